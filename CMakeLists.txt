@@ -1,0 +1,55 @@
+cmake_minimum_required(VERSION 3.20)
+project(sgflow VERSION 0.1.0 DESCRIPTION "Typed-DAG dataflow engine for robot scene-graph pipelines" LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(SGFLOW_WERROR "Treat warnings as errors" OFF)
+option(SGFLOW_BUILD_TESTS "Build the tests" ON)
+set(SGFLOW_SANITIZE "" CACHE STRING "Sanitizers for the whole build: '', 'address,undefined' or 'thread'")
+
+include(GNUInstallDirs)
+# The build tree mirrors the install layout: bin/sgflow, lib/libsgflow.so, lib/sgflow/plugins/*.so,
+# so the engine finds its plugins relative to itself in both.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
+set(SGFLOW_PLUGIN_OUTPUT_DIR ${PROJECT_BINARY_DIR}/lib/sgflow/plugins)
+set(SGFLOW_PLUGIN_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/sgflow/plugins)
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+
+add_compile_options(-Wall -Wextra -Wpedantic -Wshadow=local -Wnon-virtual-dtor)
+if(SGFLOW_WERROR)
+  add_compile_options(-Werror)
+endif()
+if(SGFLOW_SANITIZE)
+  add_compile_options(-fsanitize=${SGFLOW_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${SGFLOW_SANITIZE})
+endif()
+
+find_package(Threads REQUIRED)
+find_package(yaml-cpp 0.7 REQUIRED)
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(benchmark REQUIRED)
+
+include(plugins/cmake/SgflowPlugin.cmake)
+
+if(SGFLOW_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()
+
+add_subdirectory(engine)
+add_subdirectory(stages)
+if(SGFLOW_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+
+add_subdirectory(plugins)

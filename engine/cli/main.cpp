@@ -1,0 +1,314 @@
+// The `sgflow` command: run, validate, graph, plugins, bench.
+#include <sgflow/engine.hpp>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <thread>
+
+#include <pthread.h>
+
+int run_engine_benchmarks(int argc, char** argv);  // engine/bench/engine_bench.cpp
+
+namespace {
+
+using sgflow::PluginRegistry;
+
+struct Common {
+  std::vector<std::string> plugin_paths;
+  std::vector<std::string> overrides;
+};
+
+void add_common(CLI::App* app, Common& c, bool with_set) {
+  app->add_option("--plugin-path", c.plugin_paths,
+                  "Directory or .so searched for stage types before SGFLOW_PLUGIN_PATH, the graph's plugins: list and "
+                  "the installed plugin directory (repeatable)");
+  if (with_set) {
+    app->add_option("--set", c.overrides, "Override a parameter: stage.param=value (repeatable)");
+  }
+}
+
+int print_validation_error(const sgflow::ValidationError& e) {
+  for (const auto& d : e.diagnostics()) std::fprintf(stderr, "%s\n", d.str().c_str());
+  std::fprintf(stderr, "%zu problem%s found\n", e.diagnostics().size(), e.diagnostics().size() == 1 ? "" : "s");
+  return 2;
+}
+
+// SIGINT/SIGTERM are blocked in every thread and taken by one watcher with sigtimedwait, so no
+// handler runs in a worker. The first signal stops the sources (the graph drains); a second abandons
+// queued messages.
+class SignalWatcher {
+ public:
+  explicit SignalWatcher(sgflow::Pipeline& pipeline) : pipeline_(pipeline) {
+    sigemptyset(&set_);
+    sigaddset(&set_, SIGINT);
+    sigaddset(&set_, SIGTERM);
+    pthread_sigmask(SIG_BLOCK, &set_, nullptr);
+    thread_ = std::thread([this] {
+      const timespec timeout{0, 50'000'000};
+      while (!done_.load()) {
+        const int sig = sigtimedwait(&set_, nullptr, &timeout);
+        if (sig == SIGINT || sig == SIGTERM) {
+          const int n = ++count_;
+          std::fprintf(stderr, "\nsgflow: %s received: %s\n", sig == SIGINT ? "SIGINT" : "SIGTERM",
+                       n == 1 ? "stopping the sources and draining (again to abandon queued messages)" : "abandoning queued messages");
+          pipeline_.request_stop();
+        }
+      }
+    });
+  }
+  ~SignalWatcher() {
+    done_.store(true);
+    thread_.join();
+    pthread_sigmask(SIG_UNBLOCK, &set_, nullptr);
+  }
+  int count() const { return count_.load(); }
+
+ private:
+  sgflow::Pipeline& pipeline_;
+  sigset_t set_{};
+  std::atomic<bool> done_{false};
+  std::atomic<int> count_{0};
+  std::thread thread_;
+};
+
+int cmd_run(const std::string& file, const Common& common, sgflow::RunOptions options, bool print_stats) {
+  auto registry = PluginRegistry::with_defaults(common.plugin_paths);
+  std::unique_ptr<sgflow::Pipeline> pipeline;
+  try {
+    pipeline = sgflow::Pipeline::from_file(file, registry, {common.overrides});
+  } catch (const sgflow::ValidationError& e) {
+    return print_validation_error(e);
+  }
+  if (!options.quiet) std::fprintf(stderr, "sgflow: running '%s' (%zu stages)\n", pipeline->name().c_str(), pipeline->stage_ids().size());
+  sgflow::RunResult result;
+  {
+    SignalWatcher watcher(*pipeline);
+    result = pipeline->run(options);
+  }
+  if (print_stats) std::fprintf(stderr, "\n%s", result.format_table().c_str());
+  if (result.outcome == sgflow::RunResult::Outcome::kFailed) std::fprintf(stderr, "sgflow: error: %s\n", result.error.c_str());
+  if (result.outcome == sgflow::RunResult::Outcome::kInterrupted) std::fprintf(stderr, "sgflow: interrupted; the graph drained and stopped\n");
+  return result.exit_code();
+}
+
+int cmd_validate(const std::vector<std::string>& files, const Common& common, bool quiet) {
+  int status = 0;
+  for (const auto& file : files) {
+    auto registry = PluginRegistry::with_defaults(common.plugin_paths);
+    try {
+      auto pipeline = sgflow::Pipeline::from_file(file, registry, {common.overrides});
+      if (!quiet) std::printf("%s: valid (%zu stages)\n", file.c_str(), pipeline->stage_ids().size());
+    } catch (const sgflow::ValidationError& e) {
+      print_validation_error(e);
+      status = 1;
+    }
+  }
+  return status;
+}
+
+int cmd_graph(const std::string& file, const Common& common, const std::string& format, const std::string& output) {
+  auto registry = PluginRegistry::with_defaults(common.plugin_paths);
+  std::unique_ptr<sgflow::Pipeline> pipeline;
+  try {
+    pipeline = sgflow::Pipeline::from_file(file, registry, {common.overrides});
+  } catch (const sgflow::ValidationError& e) {
+    return print_validation_error(e);
+  }
+  std::string text = pipeline->to_dot();
+  if (format == "svg") {
+    if (std::system("command -v dot >/dev/null 2>&1") != 0) {
+      std::fprintf(stderr, "sgflow graph: --format svg needs Graphviz's 'dot' (apt-get install graphviz); use --format dot\n");
+      return 1;
+    }
+    const auto tmp = std::filesystem::temp_directory_path() / ("sgflow-graph-" + std::to_string(::getpid()) + ".dot");
+    { std::ofstream(tmp) << text; }
+    const std::string command = "dot -Tsvg '" + tmp.string() + "'";
+    FILE* pipe = popen(command.c_str(), "r");
+    std::string svg;
+    char buffer[4096];
+    std::size_t n = 0;
+    while (pipe && (n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) svg.append(buffer, n);
+    const int rc = pipe ? pclose(pipe) : -1;
+    std::filesystem::remove(tmp);
+    if (rc != 0) {
+      std::fprintf(stderr, "sgflow graph: dot failed (exit %d)\n", rc);
+      return 1;
+    }
+    text = svg;
+  }
+  if (output.empty() || output == "-") {
+    std::fwrite(text.data(), 1, text.size(), stdout);
+  } else {
+    std::ofstream out(output);
+    if (!out) {
+      std::fprintf(stderr, "sgflow graph: cannot write %s\n", output.c_str());
+      return 1;
+    }
+    out << text;
+  }
+  return 0;
+}
+
+nlohmann::json param_json(const sgflow::ParamValue& v) {
+  return std::visit([](const auto& x) { return nlohmann::json(x); }, v);
+}
+
+int cmd_plugins(const Common& common, bool json) {
+  auto registry = PluginRegistry::with_defaults(common.plugin_paths);
+  const auto types = registry->list_all();
+  if (json) {
+    nlohmann::json out = nlohmann::json::object();
+    out["search_path"] = registry->search_path();
+    out["refused"] = registry->load_errors();
+    nlohmann::json list = nlohmann::json::array();
+    for (const auto& t : types) {
+      nlohmann::json j;
+      j["type"] = t.type;
+      j["plugin"] = t.plugin;
+      j["origin"] = t.origin;
+      j["doc"] = t.contract.doc;
+      j["reentrant"] = t.contract.reentrant;
+      for (const auto* ports : {&t.contract.inputs, &t.contract.outputs}) {
+        nlohmann::json arr = nlohmann::json::array();
+        for (const auto& p : *ports) {
+          nlohmann::json pj{{"name", p.name}, {"type", p.type}, {"doc", p.doc}};
+          if (ports == &t.contract.inputs) pj["optional"] = p.optional;
+          if (!p.type_from.empty()) pj["type_from"] = p.type_from;
+          arr.push_back(pj);
+        }
+        j[ports == &t.contract.inputs ? "inputs" : "outputs"] = arr;
+      }
+      nlohmann::json params = nlohmann::json::array();
+      for (const auto& p : t.contract.params) {
+        nlohmann::json pj{{"name", p.name}, {"type", std::string(sgflow::param_type_name(p.type))}, {"doc", p.doc}, {"required", p.required()}};
+        if (p.default_value) pj["default"] = param_json(*p.default_value);
+        if (p.min) pj["min"] = *p.min;
+        if (p.max) pj["max"] = *p.max;
+        if (!p.choices.empty()) pj["choices"] = p.choices;
+        params.push_back(pj);
+      }
+      j["params"] = params;
+      list.push_back(j);
+    }
+    out["stage_types"] = list;
+    std::printf("%s\n", out.dump(2).c_str());
+    return 0;
+  }
+  std::printf("search path:\n");
+  for (const auto& p : registry->search_path()) std::printf("  %s\n", p.c_str());
+  for (const auto& e : registry->load_errors()) std::printf("refused: %s\n", e.c_str());
+  for (const auto& t : types) {
+    std::printf("\n%s  (plugin %s, %s)\n  %s\n", t.type.c_str(), t.plugin.c_str(), t.origin.c_str(), t.contract.doc.c_str());
+    for (const auto& p : t.contract.inputs) {
+      std::printf("  in   %-14s %-22s %s%s\n", p.name.c_str(), p.type.c_str(), p.optional ? "(optional) " : "", p.doc.c_str());
+    }
+    for (const auto& p : t.contract.outputs) {
+      const std::string type = p.type_from.empty() ? p.type : "<type of " + p.type_from + ">";
+      std::printf("  out  %-14s %-22s %s\n", p.name.c_str(), type.c_str(), p.doc.c_str());
+    }
+    for (const auto& p : t.contract.params) {
+      std::string bounds;
+      if (p.min || p.max) {
+        bounds = " in [" + (p.min ? sgflow::format_param(*p.min) : std::string("-inf")) + ", " +
+                 (p.max ? sgflow::format_param(*p.max) : std::string("inf")) + "]";
+      }
+      if (!p.choices.empty()) {
+        bounds = " one of";
+        for (const auto& c : p.choices) bounds += " " + c;
+      }
+      const std::string def = p.default_value ? " = " + sgflow::format_param(*p.default_value) : " (required)";
+      std::printf("  param %-13s %s%s%s  %s\n", p.name.c_str(), std::string(sgflow::param_type_name(p.type)).c_str(), def.c_str(),
+                  bounds.c_str(), p.doc.c_str());
+    }
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // `sgflow bench ...` hands the rest of the command line to Google Benchmark.
+  if (argc >= 2 && std::string(argv[1]) == "bench") {
+    std::vector<char*> args{argv[0]};
+    for (int i = 2; i < argc; ++i) args.push_back(argv[i]);
+    for (int i = 2; i < argc; ++i) {
+      if (std::string(argv[i]) == "--help" || std::string(argv[i]) == "-h") {
+        std::printf(
+            "Usage: sgflow bench [--benchmark_filter=REGEX] [--benchmark_format=console|json] [...]\n\n"
+            "Engine benchmarks (Google Benchmark): hop latency p50/p99 through chains of 2 and 10 stages for 8 B and\n"
+            "4 MiB payloads, small-message throughput through a 2-stage chain, load+validate of a generated\n"
+            "200-stage graph; each beside a hand-written std::thread + mutex/condition-variable baseline doing the\n"
+            "same work. Every Google Benchmark flag is accepted; see --benchmark_list_tests.\n");
+        return 0;
+      }
+    }
+    int n = static_cast<int>(args.size());
+    return run_engine_benchmarks(n, args.data());
+  }
+
+  CLI::App app{"sgflow: a typed-DAG dataflow engine for robot perception-and-planning pipelines built on scene graphs.\n"
+               "Stages are loaded from plugin .so files and connected by bounded queues, as a YAML graph file says."};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("sgflow ") + SGFLOW_VERSION_STRING);
+
+  Common common;
+  sgflow::RunOptions options;
+  std::string file;
+  bool stats = true;
+  double progress_s = 5.0;
+
+  auto* run = app.add_subcommand("run", "Validate a graph file, then run it to completion and print per-stage statistics");
+  run->add_option("file", file, "Graph file (YAML)")->required()->check(CLI::ExistingFile);
+  add_common(run, common, true);
+  run->add_option("--threads,-j", options.threads, "Worker threads (default: the number of cores)")->check(CLI::NonNegativeNumber);
+  run->add_flag("--deterministic", options.deterministic,
+                "One worker, stable order, source delays skipped: identical outputs run after run");
+  run->add_option("--trace", options.trace_path, "Write Chrome trace events (open in Perfetto or chrome://tracing)");
+  run->add_flag("--quiet,-q", options.quiet, "No log or progress lines");
+  run->add_flag("!--no-stats", stats, "Do not print the per-stage statistics table");
+  run->add_option("--progress", progress_s, "Seconds between progress lines on stderr (0: none)")->capture_default_str()->check(CLI::NonNegativeNumber);
+
+  std::vector<std::string> files;
+  bool quiet_validate = false;
+  auto* validate = app.add_subcommand("validate", "Check graph files without running them: exit 0 when valid, else list every problem as FILE:LINE:COL");
+  validate->add_option("files", files, "Graph files (YAML)")->required();
+  add_common(validate, common, true);
+  validate->add_flag("--quiet,-q", quiet_validate, "Print nothing when valid");
+
+  std::string format = "dot";
+  std::string output;
+  auto* graph = app.add_subcommand("graph", "Print the graph as Graphviz DOT (or SVG through Graphviz's dot)");
+  graph->add_option("file", file, "Graph file (YAML)")->required()->check(CLI::ExistingFile);
+  graph->add_option("--format", format, "dot or svg")->capture_default_str()->check(CLI::IsMember({"dot", "svg"}));
+  graph->add_option("--output,-o", output, "Write here instead of stdout");
+  add_common(graph, common, true);
+
+  bool json = false;
+  auto* plugins = app.add_subcommand("plugins", "List every stage type on the plugin search path with its ports, parameters, defaults and docs");
+  plugins->add_flag("--json", json, "Machine-readable output");
+  add_common(plugins, common, false);
+
+  app.add_subcommand("bench", "Run the engine benchmarks (Google Benchmark flags follow; see sgflow bench --help)");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  if (*run) {
+    options.progress_period = std::chrono::milliseconds(static_cast<long>(progress_s * 1000));
+    return cmd_run(file, common, options, stats);
+  }
+  if (*validate) return cmd_validate(files, common, quiet_validate);
+  if (*graph) return cmd_graph(file, common, format, output);
+  if (*plugins) return cmd_plugins(common, json);
+  return 0;
+}

@@ -1,0 +1,168 @@
+// sgflow/engine.hpp: load, validate and run pipelines from code.
+//
+//   auto registry = sgflow::PluginRegistry::with_defaults();
+//   auto pipeline = sgflow::Pipeline::from_file("graphs/counter.yaml", registry);  // throws ValidationError
+//   sgflow::RunResult result = pipeline->run({.threads = 4});
+//   std::cout << result.format_table();
+#pragma once
+
+#include <sgflow/plugin.hpp>
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace sgflow {
+
+/// One problem found in a graph file, printed as FILE:LINE:COL: message.
+struct Diagnostic {
+  std::string file;
+  int line = 0;    ///< 1-based; 0 when the problem has no position
+  int column = 0;  ///< 1-based
+  std::string message;
+  std::string str() const;
+};
+
+class ValidationError : public std::runtime_error {
+ public:
+  explicit ValidationError(std::vector<Diagnostic> diagnostics);
+  const std::vector<Diagnostic>& diagnostics() const { return diagnostics_; }
+
+ private:
+  std::vector<Diagnostic> diagnostics_;
+};
+
+/// Where a stage type came from (for `sgflow plugins` and error messages).
+struct StageTypeInfo {
+  std::string type;
+  std::string origin;  ///< plugin path, or "<builtin>"
+  std::string plugin;  ///< plugin name from its table
+  Contract contract;
+};
+
+/// Finds stage types along an ordered search path and owns the loaded plugin libraries.
+/// Search order: entries added with Tier::kCommandLine, then kEnvironment (SGFLOW_PLUGIN_PATH), then the
+/// graph file's `plugins:` list, then the build/install plugin directory. Within the path, the first
+/// entry that provides a type wins. Entries are directories (every *.so in them) or .so files.
+class PluginRegistry {
+ public:
+  enum class Tier { kBuiltin = 0, kCommandLine = 1, kEnvironment = 2, kGraph = 3, kDefault = 4 };
+
+  PluginRegistry();
+  ~PluginRegistry();
+  PluginRegistry(const PluginRegistry&) = delete;
+  PluginRegistry& operator=(const PluginRegistry&) = delete;
+
+  /// A registry with `extra_paths` (command line), SGFLOW_PLUGIN_PATH and the default plugin directory.
+  static std::shared_ptr<PluginRegistry> with_defaults(const std::vector<std::string>& extra_paths = {});
+  /// The build/install plugin directory: <dir of libsgflow.so>/sgflow/plugins.
+  static std::string default_plugin_dir();
+
+  void add_search_path(const std::string& path, Tier tier);
+  /// Registers a stage type compiled into the calling program (tests, benchmarks, harness).
+  void add_stage(StageDescriptor descriptor);
+
+  /// Loads one plugin file now, as an entry of `tier`. Returns an empty string on success, else why it
+  /// was refused (not found, not a plugin, ABI mismatch).
+  std::string load_plugin(const std::string& path, Tier tier = Tier::kCommandLine);
+
+  /// The descriptor of `type`, loading search-path entries lazily; nullptr when no entry provides it.
+  const StageDescriptor* find(std::string_view type);
+  /// Loads every search-path entry and lists every known type (first provider wins).
+  std::vector<StageTypeInfo> list_all();
+  /// Known type names closest to `type` (for did-you-mean), best first.
+  std::vector<std::string> closest(std::string_view type, std::size_t max_count = 3);
+  /// The search-path entries in order, for error messages.
+  std::vector<std::string> search_path() const;
+  /// Plugins that were refused while scanning (path: why).
+  std::vector<std::string> load_errors() const;
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+struct LoadOptions {
+  /// `stage.param=value` overrides, applied before validation (as `--set`).
+  std::vector<std::string> overrides;
+};
+
+struct RunOptions {
+  int threads = 0;             ///< workers; 0 = the number of cores
+  bool deterministic = false;  ///< one worker, stable order: identical outputs run after run
+  std::string trace_path;      ///< write Chrome trace events (Perfetto) here when not empty
+  bool quiet = false;          ///< no progress or log lines on stderr
+  /// Called with every log line (default: stderr).
+  std::function<void(std::string_view)> log;
+  /// Progress line period on stderr (0 = none).
+  std::chrono::milliseconds progress_period{0};
+};
+
+struct StageStats {
+  std::string id;
+  std::string type;
+  std::uint64_t fired = 0;
+  std::uint64_t messages_in = 0;
+  std::uint64_t messages_out = 0;
+  std::uint64_t dropped = 0;  ///< dropped by drop_oldest/latest queues and by sync alignment
+  std::uint64_t errors = 0;   ///< errors skipped under on_error: skip
+  double p50_us = 0;
+  double p99_us = 0;
+  std::uint64_t queue_high_water = 0;
+  std::map<std::string, std::int64_t> counters;
+};
+
+struct RunResult {
+  enum class Outcome { kCompleted, kInterrupted, kFailed };
+  Outcome outcome = Outcome::kCompleted;
+  std::string error;  ///< names stage id, port and message sequence when Failed
+  std::vector<StageStats> stages;
+  double wall_seconds = 0;
+  int threads = 0;
+
+  /// 0 completed, 1 failed, 130 interrupted.
+  int exit_code() const;
+  std::string format_table() const;
+  const StageStats* stage(std::string_view id) const;
+};
+
+/// A loaded and validated graph.
+class Pipeline {
+ public:
+  /// Loads and validates; throws ValidationError listing every problem at once.
+  static std::unique_ptr<Pipeline> from_file(const std::string& path, std::shared_ptr<PluginRegistry> registry,
+                                             const LoadOptions& options = {});
+  /// As from_file, from text; `display_name` is used in diagnostics and `base_dir` resolves relative
+  /// plugin paths.
+  static std::unique_ptr<Pipeline> from_string(std::string_view yaml, const std::string& display_name,
+                                               std::shared_ptr<PluginRegistry> registry,
+                                               const LoadOptions& options = {}, const std::string& base_dir = ".");
+  ~Pipeline();
+
+  const std::string& name() const;
+  std::vector<std::string> stage_ids() const;
+  std::vector<std::string> partitions() const;
+  /// Graphviz DOT of stages and typed edges.
+  std::string to_dot() const;
+
+  /// Runs to completion (or until request_stop / an error). May be called again for a fresh run.
+  RunResult run(const RunOptions& options = {});
+  /// Thread-safe: stops the sources; the graph drains and run() returns kInterrupted. A second call
+  /// abandons queued messages.
+  void request_stop();
+
+  struct Impl;
+
+ private:
+  explicit Pipeline(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace sgflow

@@ -1,0 +1,70 @@
+// sgflow/plugin.hpp: how a shared object exports stage types.
+//
+// Each plugin .so exports exactly one C entry point, `sgflow_plugin_entry`, returning an ABI version and
+// the table of stage types it provides. Write it with the macro:
+//
+//   SGFLOW_PLUGIN("my_plugin", sgflow::stage_type<Doubler>("my.doubler"),
+//                              sgflow::stage_type<Printer>("my.printer"));
+//
+// The loader checks the ABI version before it touches the table, so a plugin built against another
+// SDK version is refused with its path and both versions. Nothing relies on static initialisers.
+#pragma once
+
+#include <sgflow/stage.hpp>
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+/// Bumped whenever Stage, Context, Contract, Packet or the plugin table change layout.
+#define SGFLOW_ABI_VERSION 1u
+
+#if defined(__GNUC__)
+#define SGFLOW_EXPORT __attribute__((visibility("default")))
+#else
+#define SGFLOW_EXPORT
+#endif
+
+namespace sgflow {
+
+struct StageDescriptor {
+  std::string type;  ///< dotted lower_snake, e.g. "tracker.ocsort"
+  std::function<Contract()> contract;
+  std::function<std::unique_ptr<Stage>()> create;
+};
+
+template <class S>
+StageDescriptor stage_type(std::string type) {
+  return StageDescriptor{std::move(type), &S::contract, []() -> std::unique_ptr<Stage> { return std::make_unique<S>(); }};
+}
+
+struct PluginTable {
+  std::string name;
+  std::vector<StageDescriptor> stages;
+};
+
+}  // namespace sgflow
+
+extern "C" {
+/// What `sgflow_plugin_entry` returns. The first member is read before anything else.
+struct sgflow_plugin_info {
+  std::uint32_t abi_version;
+  const char* sdk_version;
+  const sgflow::PluginTable* table;
+};
+}
+
+#define SGFLOW_PLUGIN_ENTRY_SYMBOL "sgflow_plugin_entry"
+
+#define SGFLOW_PLUGIN(plugin_name, ...)                                                   \
+  extern "C" SGFLOW_EXPORT const sgflow_plugin_info* sgflow_plugin_entry() {              \
+    static const sgflow::PluginTable table{plugin_name, {__VA_ARGS__}};                   \
+    static const sgflow_plugin_info info{SGFLOW_ABI_VERSION, SGFLOW_VERSION_STRING, &table}; \
+    return &info;                                                                         \
+  }
+
+#ifndef SGFLOW_VERSION_STRING
+#define SGFLOW_VERSION_STRING "0.1.0"
+#endif

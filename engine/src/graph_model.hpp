@@ -1,0 +1,81 @@
+// Internal: the parsed and validated form of a graph file.
+#pragma once
+
+#include <sgflow/engine.hpp>
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace sgflow::detail {
+
+enum class QueuePolicy { kBlock, kDropOldest, kLatest };
+enum class SyncPolicy { kAll, kLatest };
+enum class OnError { kStop, kSkip };
+
+std::string_view policy_name(QueuePolicy p);
+
+struct Position {
+  int line = 0;  // 1-based, 0 = unknown
+  int column = 0;
+};
+
+inline constexpr std::size_t kDefaultDepth = 16;
+
+/// One connection into a stage input, as written in the file.
+struct InputSpec {
+  std::string port;
+  std::string from_stage;
+  std::string from_port;
+  QueuePolicy policy = QueuePolicy::kBlock;
+  std::size_t depth = kDefaultDepth;
+  bool feedback = false;
+  Position position;  // of the value naming the source
+};
+
+struct StageModel {
+  std::string id;
+  std::string type;
+  Position position;       // of the id key
+  Position type_position;  // of the type value
+  SyncPolicy sync = SyncPolicy::kAll;
+  OnError on_error = OnError::kStop;
+  std::string partition;
+  std::vector<InputSpec> inputs;  // in file order
+  std::vector<std::string> listed_inputs;  // every port named under inputs:, well-formed or not
+  const StageDescriptor* descriptor = nullptr;
+  Contract contract;
+  Params params;
+  std::vector<std::string> output_types;  // resolved (an "any" output takes its input's type)
+};
+
+/// A validated edge: producer output -> consumer input.
+struct EdgeModel {
+  std::size_t from_stage = 0;
+  std::size_t from_port = 0;  // index into the producer's contract outputs
+  std::size_t to_stage = 0;
+  std::size_t to_port = 0;  // index into the consumer's contract inputs
+  QueuePolicy policy = QueuePolicy::kBlock;
+  std::size_t depth = kDefaultDepth;
+  bool feedback = false;
+  std::string type;
+};
+
+struct GraphModel {
+  std::string file;
+  std::string name;
+  std::vector<StageModel> stages;
+  std::vector<EdgeModel> edges;
+  std::size_t stage_index(std::string_view id) const;  // npos when absent
+};
+
+/// Parses and validates. Fills `diagnostics` with every problem; the model is usable when it stays empty.
+GraphModel load_graph(std::string_view text, const std::string& display_name, const std::string& base_dir,
+                      PluginRegistry& registry, const LoadOptions& options, std::vector<Diagnostic>& diagnostics);
+
+/// Levenshtein distance (for did-you-mean).
+std::size_t edit_distance(std::string_view a, std::string_view b);
+/// ", did you mean 'x'?" for the closest candidate within a small distance, else "".
+std::string did_you_mean(std::string_view word, const std::vector<std::string>& candidates);
+
+}  // namespace sgflow::detail

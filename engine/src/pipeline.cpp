@@ -1,0 +1,181 @@
+// Pipeline: a loaded, validated graph that can be run, rendered and inspected.
+#include "graph_model.hpp"
+#include "scheduler.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <set>
+#include <sstream>
+
+namespace sgflow {
+
+namespace fs = std::filesystem;
+
+struct Pipeline::Impl {
+  std::shared_ptr<PluginRegistry> registry;  // outlives every stage instance created from it
+  detail::GraphModel model;
+  std::mutex mutex;
+  detail::Scheduler* active = nullptr;
+};
+
+Pipeline::Pipeline(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Pipeline::~Pipeline() = default;
+
+std::unique_ptr<Pipeline> Pipeline::from_string(std::string_view yaml, const std::string& display_name,
+                                                std::shared_ptr<PluginRegistry> registry, const LoadOptions& options,
+                                                const std::string& base_dir) {
+  if (!registry) registry = PluginRegistry::with_defaults();
+  std::vector<Diagnostic> diagnostics;
+  auto impl = std::make_unique<Impl>();
+  impl->model = detail::load_graph(yaml, display_name, base_dir, *registry, options, diagnostics);
+  if (!diagnostics.empty()) throw ValidationError(std::move(diagnostics));
+  impl->registry = std::move(registry);
+  return std::unique_ptr<Pipeline>(new Pipeline(std::move(impl)));
+}
+
+std::unique_ptr<Pipeline> Pipeline::from_file(const std::string& path, std::shared_ptr<PluginRegistry> registry,
+                                              const LoadOptions& options) {
+  std::ifstream in(path);
+  if (!in) throw ValidationError({Diagnostic{path, 0, 0, "cannot read the graph file (" + std::string(fs::exists(path) ? "permission denied" : "no such file") + ")"}});
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::string base = fs::path(path).has_parent_path() ? fs::path(path).parent_path().string() : std::string(".");
+  return from_string(text.str(), path, std::move(registry), options, base);
+}
+
+const std::string& Pipeline::name() const { return impl_->model.name; }
+
+std::vector<std::string> Pipeline::stage_ids() const {
+  std::vector<std::string> ids;
+  for (const auto& s : impl_->model.stages) ids.push_back(s.id);
+  return ids;
+}
+
+std::vector<std::string> Pipeline::partitions() const {
+  std::set<std::string> names;
+  for (const auto& s : impl_->model.stages) names.insert(s.partition);
+  return {names.begin(), names.end()};
+}
+
+RunResult Pipeline::run(const RunOptions& options) {
+  detail::Scheduler scheduler(impl_->model, options);
+  {
+    std::lock_guard lock(impl_->mutex);
+    impl_->active = &scheduler;
+  }
+  RunResult result = scheduler.run();
+  {
+    std::lock_guard lock(impl_->mutex);
+    impl_->active = nullptr;
+  }
+  return result;
+}
+
+void Pipeline::request_stop() {
+  std::lock_guard lock(impl_->mutex);
+  if (impl_->active != nullptr) impl_->active->request_stop();
+}
+
+namespace {
+std::string dot_escape(std::string_view s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out;
+}
+}  // namespace
+
+std::string Pipeline::to_dot() const {
+  const auto& m = impl_->model;
+  std::ostringstream out;
+  out << "digraph \"" << dot_escape(m.name) << "\" {\n  rankdir=LR;\n  node [shape=box, style=rounded, fontname=\"Helvetica\"];\n"
+      << "  edge [fontname=\"Helvetica\", fontsize=10];\n";
+  std::map<std::string, std::vector<std::size_t>> by_partition;
+  for (std::size_t i = 0; i < m.stages.size(); ++i) by_partition[m.stages[i].partition].push_back(i);
+  for (const auto& [partition, members] : by_partition) {
+    const bool cluster = !partition.empty() && by_partition.size() > 1;
+    if (cluster) out << "  subgraph \"cluster_" << dot_escape(partition) << "\" {\n    label=\"partition " << dot_escape(partition) << "\";\n";
+    for (std::size_t i : members) {
+      const auto& s = m.stages[i];
+      out << (cluster ? "    " : "  ") << "\"" << dot_escape(s.id) << "\" [label=\"" << dot_escape(s.id) << "\\n" << dot_escape(s.type) << "\"];\n";
+    }
+    if (cluster) out << "  }\n";
+  }
+  for (const auto& e : m.edges) {
+    const auto& from = m.stages[e.from_stage];
+    const auto& to = m.stages[e.to_stage];
+    out << "  \"" << dot_escape(from.id) << "\" -> \"" << dot_escape(to.id) << "\" [label=\""
+        << dot_escape(from.contract.outputs[e.from_port].name) << " -> " << dot_escape(to.contract.inputs[e.to_port].name) << "\\n"
+        << dot_escape(e.type);
+    if (e.policy != detail::QueuePolicy::kBlock) out << "\\n" << detail::policy_name(e.policy) << "(" << e.depth << ")";
+    out << "\"";
+    if (e.feedback) out << ", style=dashed, constraint=false";
+    out << "];\n";
+  }
+  out << "}\n";
+  return out.str();
+}
+
+int RunResult::exit_code() const {
+  switch (outcome) {
+    case Outcome::kCompleted: return 0;
+    case Outcome::kFailed: return 1;
+    case Outcome::kInterrupted: return 130;
+  }
+  return 1;
+}
+
+const StageStats* RunResult::stage(std::string_view id) const {
+  for (const auto& s : stages) {
+    if (s.id == id) return &s;
+  }
+  return nullptr;
+}
+
+std::string RunResult::format_table() const {
+  std::vector<std::vector<std::string>> rows;
+  rows.push_back({"stage", "type", "fired", "in", "out", "drops", "errors", "p50 us", "p99 us", "queue hwm"});
+  char buffer[32];
+  auto fmt_us = [&](double v) {
+    std::snprintf(buffer, sizeof buffer, v < 10 ? "%.2f" : v < 1000 ? "%.1f" : "%.0f", v);
+    return std::string(buffer);
+  };
+  for (const auto& s : stages) {
+    rows.push_back({s.id, s.type, std::to_string(s.fired), std::to_string(s.messages_in), std::to_string(s.messages_out),
+                    std::to_string(s.dropped), std::to_string(s.errors), fmt_us(s.p50_us), fmt_us(s.p99_us),
+                    std::to_string(s.queue_high_water)});
+  }
+  std::vector<std::size_t> width(rows[0].size(), 0);
+  for (const auto& r : rows) {
+    for (std::size_t c = 0; c < r.size(); ++c) width[c] = std::max(width[c], r[c].size());
+  }
+  std::string out;
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    for (std::size_t c = 0; c < rows[i].size(); ++c) {
+      const std::string& cell = rows[i][c];
+      const bool right = c >= 2;
+      const std::string pad(width[c] - cell.size(), ' ');
+      out += (c ? "  " : "") + (right ? pad + cell : cell + (c + 1 < rows[i].size() ? pad : ""));
+    }
+    out += '\n';
+    if (i == 0) {
+      std::size_t total = 0;
+      for (auto w : width) total += w + 2;
+      out += std::string(total - 2, '-') + '\n';
+    }
+  }
+  for (const auto& s : stages) {
+    for (const auto& [name, value] : s.counters) out += "  " + s.id + "." + name + " = " + std::to_string(value) + "\n";
+  }
+  std::snprintf(buffer, sizeof buffer, "%.3f", wall_seconds);
+  out += std::string(outcome == Outcome::kCompleted ? "completed" : outcome == Outcome::kInterrupted ? "interrupted" : "failed") +
+         " in " + buffer + " s on " + std::to_string(threads) + " worker" + (threads == 1 ? "" : "s") + "\n";
+  return out;
+}
+
+}  // namespace sgflow

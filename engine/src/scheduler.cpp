@@ -1,0 +1,816 @@
+#include "scheduler.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <thread>
+
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#define SGFLOW_PAUSE() _mm_pause()
+#else
+#define SGFLOW_PAUSE() std::this_thread::yield()
+#endif
+
+namespace sgflow::detail {
+
+namespace {
+constexpr std::size_t kNoInput = static_cast<std::size_t>(-1);
+constexpr std::size_t kMaxTraceEvents = 4'000'000;
+constexpr int kSpinsBeforeParking = 2000;
+
+std::int64_t now_ns() { return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count(); }
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------------
+// Histogram
+
+int Histogram::bucket_of(std::uint64_t ns) {
+  if (ns < static_cast<std::uint64_t>(kSub)) return static_cast<int>(ns);
+  const int msb = 63 - std::countl_zero(ns);  // >= 5
+  const int shift = msb - 5;
+  const int sub = static_cast<int>((ns >> shift) & (kSub - 1));
+  return std::min(kBuckets - 1, kSub + (shift * kSub) + sub);
+}
+
+double Histogram::value_of(int bucket) {
+  if (bucket < kSub) return bucket;
+  const int shift = (bucket - kSub) / kSub;
+  const int sub = (bucket - kSub) % kSub;
+  // Middle of the bucket's range.
+  return std::ldexp(static_cast<double>(kSub + sub) + 0.5, shift);
+}
+
+void Histogram::record(std::uint64_t ns) {
+  ++counts_[static_cast<std::size_t>(bucket_of(ns))];
+  ++count_;
+}
+
+double Histogram::percentile(double q) const {
+  if (count_ == 0) return 0;
+  const auto rank = static_cast<std::uint64_t>(std::ceil(q * static_cast<double>(count_)));
+  std::uint64_t seen = 0;
+  for (int b = 0; b < kBuckets; ++b) {
+    seen += counts_[static_cast<std::size_t>(b)];
+    if (seen >= std::max<std::uint64_t>(rank, 1)) return value_of(b);
+  }
+  return value_of(kBuckets - 1);
+}
+
+// ---------------------------------------------------------------------------------------------------
+// Workers and firings
+
+struct Scheduler::Worker {
+  std::size_t index = 0;
+  Node* next = nullptr;  // continuation: a consumer this worker made ready
+  std::vector<TraceEvent> trace;
+  std::thread thread;
+};
+
+namespace {
+thread_local Scheduler::Worker* t_worker = nullptr;
+}
+
+struct Scheduler::Firing final : Context {
+  Scheduler* scheduler = nullptr;
+  Node* node = nullptr;
+  std::vector<Packet> slots;
+  std::vector<char> present;
+  std::vector<char> is_fresh;
+  std::vector<std::pair<std::size_t, Packet>> emitted;
+  Header header;
+  std::size_t trigger = kNoInput;  // the input whose sequence this firing carries
+  std::chrono::nanoseconds delay{-1};
+
+  std::size_t input_index(std::string_view port) const {
+    const auto& inputs = node->model->contract.inputs;
+    for (std::size_t i = 0; i < inputs.size(); ++i) {
+      if (inputs[i].name == port) return i;
+    }
+    return kNoInput;
+  }
+  const Packet* packet(std::string_view port) const override {
+    const std::size_t i = input_index(port);
+    return (i != kNoInput && present[i]) ? &slots[i] : nullptr;
+  }
+  bool fresh(std::string_view port) const override {
+    const std::size_t i = input_index(port);
+    return i != kNoInput && present[i] && is_fresh[i];
+  }
+  void emit_packet(std::string_view port, Packet packet) override {
+    const auto& outputs = node->model->contract.outputs;
+    for (std::size_t o = 0; o < outputs.size(); ++o) {
+      if (outputs[o].name == port) {
+        if (packet.payload == nullptr) throw std::invalid_argument("emitted an empty message on output '" + std::string(port) + "'");
+        const std::string& declared = node->model->output_types[o];
+        if (declared != kAnyType && packet.type_name() != declared) {
+          throw std::invalid_argument("emitted a " + std::string(packet.type_name()) + " on output '" + std::string(port) +
+                                      "', which carries " + declared);
+        }
+        emitted.emplace_back(o, std::move(packet));
+        return;
+      }
+    }
+    throw std::invalid_argument("emitted on output '" + std::string(port) + "', which its contract does not declare");
+  }
+  Header default_header() const override {
+    Header h = header;
+    if (node->source) h.stamp_ns = now_ns();
+    return h;
+  }
+  std::uint64_t sequence() const override { return header.sequence; }
+  const std::string& stage_id() const override { return node->model->id; }
+  const std::string& stage_name(std::uint32_t origin) const override { return scheduler->stage_name(origin); }
+  void log_info(std::string_view text) override { scheduler->log(*node, "info", text); }
+  void log_warn(std::string_view text) override { scheduler->log(*node, "warn", text); }
+  void count(std::string_view counter, std::int64_t delta) override {
+    std::lock_guard lock(node->mutex);
+    auto it = node->counters.find(counter);
+    if (it == node->counters.end()) node->counters.emplace(std::string(counter), delta);
+    else it->second += delta;
+  }
+  bool stop_requested() const override { return scheduler->stop_requested(); }
+  void fire_again_after(std::chrono::nanoseconds d) override { delay = d; }
+};
+
+// ---------------------------------------------------------------------------------------------------
+// Construction
+
+Scheduler::Scheduler(const GraphModel& model, RunOptions options) : model_(model), options_(std::move(options)) { build(); }
+
+Scheduler::~Scheduler() {
+  // Queued packets first, then stage instances: both before the caller can close any plugin library.
+  for (auto& n : nodes_) {
+    for (auto& in : n->inputs) {
+      in->queue.clear();
+      in->last = {};
+    }
+  }
+  for (auto& n : nodes_) n->stage.reset();
+}
+
+void Scheduler::build() {
+  for (std::size_t i = 0; i < model_.stages.size(); ++i) {
+    auto node = std::make_unique<Node>();
+    node->index = i;
+    node->model = &model_.stages[i];
+    node->reentrant = node->model->contract.reentrant && !options_.deterministic;
+    for (std::size_t p = 0; p < node->model->contract.inputs.size(); ++p) node->inputs.push_back(std::make_unique<InputState>());
+    node->outputs.resize(node->model->contract.outputs.size());
+    nodes_.push_back(std::move(node));
+  }
+  for (const auto& e : model_.edges) {
+    InputState& in = *nodes_[e.to_stage]->inputs[e.to_port];
+    in.connected = true;
+    in.feedback = e.feedback;
+    in.policy = e.policy;
+    in.depth = e.depth;
+    in.producer = e.from_stage;
+    nodes_[e.from_stage]->outputs[e.from_port].push_back(
+        OutEdge{e.to_stage, e.to_port, e.policy == QueuePolicy::kBlock && !e.feedback, e.depth});
+  }
+  for (auto& n : nodes_) {
+    n->source = std::none_of(n->inputs.begin(), n->inputs.end(), [](const auto& in) { return in->connected && !in->feedback; });
+  }
+}
+
+const std::string& Scheduler::stage_name(std::uint32_t index) const {
+  static const std::string unknown = "<unknown>";
+  return index < nodes_.size() ? nodes_[index]->model->id : unknown;
+}
+
+void Scheduler::log(const Node& node, std::string_view level, std::string_view text) {
+  if (options_.quiet) return;
+  std::string line = "[" + std::string(level) + "] " + node.model->id + ": " + std::string(text);
+  std::lock_guard lock(log_mutex_);
+  if (options_.log) options_.log(line);
+  else std::fprintf(stderr, "%s\n", line.c_str());
+}
+
+// ---------------------------------------------------------------------------------------------------
+// Readiness
+
+bool Scheduler::backpressured(const Node& node) const {
+  for (const auto& port : node.outputs) {
+    for (const OutEdge& e : port) {
+      if (e.backpressure && nodes_[e.consumer]->inputs[e.input]->size.load(std::memory_order_acquire) >= e.depth) return true;
+    }
+  }
+  return false;
+}
+
+Packet Scheduler::pop_input(Node& node, std::size_t input, std::vector<std::size_t>& pokes) {
+  InputState& in = *node.inputs[input];
+  Packet p = std::move(in.queue.front().packet);
+  in.queue.pop_front();
+  const std::size_t before = in.size.fetch_sub(1, std::memory_order_acq_rel);
+  if (in.policy == QueuePolicy::kBlock && !in.feedback && before >= in.depth) pokes.push_back(in.producer);
+  return p;
+}
+
+Scheduler::Action Scheduler::evaluate(Node& n, std::vector<std::size_t>& pokes) {
+  if (n.finished || n.finishing) return Action::kNone;
+  if (n.inflight > 0 && !n.reentrant) return Action::kNone;
+  const Action finish = n.inflight == 0 ? Action::kFinish : Action::kNone;
+  if (abort_.load() || n.self_stop) return finish;
+
+  if (n.source) {
+    if (stop_sources_.load() || n.quiesce_stop) return finish;
+    if (n.waiting) {
+      const bool arrived = std::any_of(n.inputs.begin(), n.inputs.end(), [](const auto& in) { return in->feedback && !in->queue.empty(); });
+      if (!arrived) return Action::kNone;
+      n.waiting = false;
+    }
+    if (backpressured(n)) return Action::kNone;
+    if (!options_.deterministic && n.not_before != Clock::time_point{} && Clock::now() < n.not_before) {
+      arm_timer(n);
+      return Action::kNone;
+    }
+    return Action::kFire;
+  }
+
+  if (n.model->sync == SyncPolicy::kAll) {
+    // Fire on a set of messages with one sequence number; older heads can never be matched: drop them.
+    for (;;) {
+      bool all_have = true;
+      std::uint64_t newest = 0;
+      for (const auto& in : n.inputs) {
+        if (!in->connected || in->feedback) continue;
+        if (in->queue.empty()) {
+          all_have = false;
+          break;
+        }
+        newest = std::max(newest, in->queue.front().packet.header.sequence);
+      }
+      if (!all_have) break;
+      bool aligned = true;
+      for (std::size_t i = 0; i < n.inputs.size(); ++i) {
+        InputState& in = *n.inputs[i];
+        if (!in.connected || in.feedback) continue;
+        while (!in.queue.empty() && in.queue.front().packet.header.sequence < newest) {
+          pop_input(n, i, pokes);
+          ++in.dropped;
+          aligned = false;
+        }
+      }
+      if (aligned) return backpressured(n) ? Action::kNone : Action::kFire;
+    }
+    const bool exhausted = std::any_of(n.inputs.begin(), n.inputs.end(), [](const auto& in) {
+      return in->connected && !in->feedback && in->eos && in->queue.empty();
+    });
+    return exhausted ? finish : Action::kNone;
+  }
+
+  // sync: latest
+  bool any_pending = false;
+  bool all_have_value = true;
+  bool never = false;
+  bool all_done = true;
+  for (const auto& in : n.inputs) {
+    if (!in->connected || in->feedback) continue;
+    const bool pending = !in->queue.empty();
+    any_pending = any_pending || pending;
+    if (!pending && !in->has_last) {
+      all_have_value = false;
+      if (in->eos) never = true;
+    }
+    if (!(in->eos && in->queue.empty())) all_done = false;
+  }
+  if (any_pending && all_have_value && !never) return backpressured(n) ? Action::kNone : Action::kFire;
+  return (all_done || never) ? finish : Action::kNone;
+}
+
+bool Scheduler::schedule_locked(Node& n, std::vector<std::size_t>& pokes) {
+  if (n.queued) return false;
+  if (evaluate(n, pokes) == Action::kNone) return false;
+  n.queued = true;
+  pending_.fetch_add(1, std::memory_order_acq_rel);
+  return true;
+}
+
+void Scheduler::try_schedule(Node& n) {
+  std::vector<std::size_t> pokes;
+  bool scheduled = false;
+  {
+    std::lock_guard lock(n.mutex);
+    scheduled = schedule_locked(n, pokes);
+  }
+  poke(pokes);
+  if (scheduled) dispatch(n);
+}
+
+void Scheduler::poke(const std::vector<std::size_t>& producers) {
+  for (std::size_t p : producers) try_schedule(*nodes_[p]);
+}
+
+void Scheduler::dispatch(Node& n) {
+  if (t_worker != nullptr && t_worker->next == nullptr) {
+    t_worker->next = &n;
+    return;
+  }
+  std::lock_guard lock(queue_mutex_);
+  run_queue_.push_back(&n);
+  queue_length_.fetch_add(1, std::memory_order_release);
+  if (idle_workers_ > 0) queue_cv_.notify_one();
+}
+
+void Scheduler::arm_timer(Node& n) {
+  if (n.timer_armed) return;
+  n.timer_armed = true;
+  pending_.fetch_add(1, std::memory_order_acq_rel);
+  std::lock_guard lock(queue_mutex_);
+  timers_.emplace(n.not_before, &n);
+  queue_cv_.notify_one();
+}
+
+// ---------------------------------------------------------------------------------------------------
+// Running a job
+
+void Scheduler::run_job(Node& n) {
+  std::vector<std::size_t> pokes;
+  std::unique_lock lock(n.mutex);
+  n.queued = false;
+  const Action action = evaluate(n, pokes);
+  if (action == Action::kFinish) n.finishing = true;
+  if (action == Action::kFire) {
+    fire(n, lock, pokes);  // returns with the lock held again
+    if (!n.queued && evaluate(n, pokes) != Action::kNone) {
+      n.queued = true;
+      pending_.fetch_add(1, std::memory_order_acq_rel);
+      lock.unlock();
+      poke(pokes);
+      dispatch(n);
+      job_done();
+      return;
+    }
+  }
+  lock.unlock();
+  poke(pokes);
+  if (action == Action::kFinish) finish(n);
+  job_done();
+}
+
+void Scheduler::fire(Node& n, std::unique_lock<std::mutex>& lock, std::vector<std::size_t>& pokes) {
+  Firing f;
+  f.scheduler = this;
+  f.node = &n;
+  f.slots.resize(n.inputs.size());
+  f.present.assign(n.inputs.size(), 0);
+  f.is_fresh.assign(n.inputs.size(), 0);
+  f.header.origin = static_cast<std::uint32_t>(n.index);
+
+  auto take = [&](std::size_t i, bool fresh) {
+    f.slots[i] = pop_input(n, i, pokes);
+    f.present[i] = 1;
+    f.is_fresh[i] = fresh ? 1 : 0;
+    ++n.messages_in;
+  };
+  if (n.source) {
+    f.header.sequence = n.next_sequence++;
+  } else if (n.model->sync == SyncPolicy::kAll) {
+    for (std::size_t i = 0; i < n.inputs.size(); ++i) {
+      if (n.inputs[i]->connected && !n.inputs[i]->feedback) {
+        take(i, true);
+        if (f.trigger == kNoInput) f.trigger = i;
+      }
+    }
+  } else {
+    std::size_t chosen = kNoInput;
+    for (std::size_t i = 0; i < n.inputs.size(); ++i) {
+      const InputState& in = *n.inputs[i];
+      if (!in.connected || in.feedback || in.queue.empty()) continue;
+      if (chosen == kNoInput || in.queue.front().arrival < n.inputs[chosen]->queue.front().arrival) chosen = i;
+    }
+    for (std::size_t i = 0; i < n.inputs.size(); ++i) {
+      InputState& in = *n.inputs[i];
+      if (!in.connected || in.feedback) continue;
+      if (i == chosen || (!in.has_last && !in.queue.empty())) {
+        // The chosen (oldest) message, and the first message of an input that has had none yet.
+        take(i, true);
+        in.last = f.slots[i];
+        in.has_last = true;
+      } else if (in.has_last) {
+        f.slots[i] = in.last;
+        f.present[i] = 1;
+      }
+    }
+    f.trigger = chosen;
+  }
+  for (std::size_t i = 0; i < n.inputs.size(); ++i) {
+    if (n.inputs[i]->feedback && !n.inputs[i]->queue.empty()) take(i, true);
+  }
+  if (f.trigger != kNoInput) {
+    const Header& h = f.slots[f.trigger].header;
+    f.header.sequence = h.sequence;
+    f.header.stamp_ns = h.stamp_ns;
+    f.header.episode = h.episode;
+  }
+  ++n.inflight;
+  ++n.fired;
+  // A reentrant stage may start another firing on another worker right away.
+  if (n.reentrant && !n.queued && evaluate(n, pokes) == Action::kFire) {
+    n.queued = true;
+    pending_.fetch_add(1, std::memory_order_acq_rel);
+    lock.unlock();
+    std::lock_guard qlock(queue_mutex_);
+    run_queue_.push_back(&n);
+    queue_length_.fetch_add(1, std::memory_order_release);
+    if (idle_workers_ > 0) queue_cv_.notify_one();
+  } else {
+    lock.unlock();
+  }
+  poke(pokes);
+  pokes.clear();
+
+  const std::int64_t start = now_ns();
+  Status status = Status::ok();
+  std::string thrown;
+  try {
+    status = n.stage->process(f);
+  } catch (const std::exception& e) {
+    thrown = e.what();
+  } catch (...) {
+    thrown = "unknown exception";
+  }
+  const std::int64_t duration = now_ns() - start;
+  if (!options_.trace_path.empty() && t_worker != nullptr && t_worker->trace.size() < kMaxTraceEvents) {
+    t_worker->trace.push_back({static_cast<std::uint32_t>(n.index), static_cast<std::uint32_t>(t_worker->index), start, duration});
+  }
+
+  const bool failed = !thrown.empty() || status.is_error();
+  if (failed) {
+    std::string where = "stage '" + n.model->id + "' (" + n.model->type + ")";
+    if (f.trigger != kNoInput) {
+      where += " on input '" + n.model->contract.inputs[f.trigger].name + "' message sequence " + std::to_string(f.header.sequence);
+    } else {
+      where += " at firing " + std::to_string(f.header.sequence);
+    }
+    const std::string what = thrown.empty() ? status.message() : "exception: " + thrown;
+    if (n.model->on_error == OnError::kSkip) {
+      log(n, "warn", "error skipped (on_error: skip) " + where + ": " + what);
+      f.emitted.clear();
+    } else {
+      record_error(where + ": " + what);
+      f.emitted.clear();
+    }
+  }
+  for (const auto& [port, packet] : f.emitted) deliver(n, port, packet);
+
+  lock.lock();
+  --n.inflight;
+  n.process_time.record(static_cast<std::uint64_t>(std::max<std::int64_t>(duration, 0)));
+  n.messages_out += f.emitted.size();
+  if (failed && n.model->on_error == OnError::kSkip) ++n.errors;
+  if (!failed) {
+    if (status.code() == Status::Code::kStop) n.self_stop = true;
+    if (status.code() == Status::Code::kWait && n.source) n.waiting = true;
+  }
+  if (f.delay.count() >= 0) n.not_before = Clock::now() + f.delay;
+}
+
+void Scheduler::deliver(Node& n, std::size_t port, const Packet& packet) {
+  for (const OutEdge& e : n.outputs[port]) {
+    Node& c = *nodes_[e.consumer];
+    std::vector<std::size_t> pokes;
+    bool scheduled = false;
+    {
+      std::lock_guard lock(c.mutex);
+      InputState& in = *c.inputs[e.input];
+      if (c.finished || c.finishing) {
+        ++in.dropped;
+        continue;
+      }
+      if (in.policy != QueuePolicy::kBlock) {
+        while (in.queue.size() >= in.depth) {
+          in.queue.pop_front();
+          in.size.fetch_sub(1, std::memory_order_acq_rel);
+          ++in.dropped;
+        }
+      }
+      in.queue.push_back(Queued{packet, c.arrivals++});
+      const std::size_t size = in.size.fetch_add(1, std::memory_order_acq_rel) + 1;
+      in.high_water = std::max<std::uint64_t>(in.high_water, size);
+      scheduled = schedule_locked(c, pokes);
+    }
+    poke(pokes);
+    if (scheduled) dispatch(c);
+  }
+}
+
+void Scheduler::finish(Node& n) {
+  std::vector<std::size_t> pokes;
+  {
+    std::lock_guard lock(n.mutex);
+    for (std::size_t i = 0; i < n.inputs.size(); ++i) {
+      InputState& in = *n.inputs[i];
+      // Leftovers on a feedback edge are the loop's last output after the loop ended: not drops.
+      while (!in.queue.empty()) {
+        pop_input(n, i, pokes);
+        if (!in.feedback) ++in.dropped;
+      }
+      in.last = {};
+    }
+  }
+  poke(pokes);
+  if (n.opened) {
+    try {
+      n.stage->close();
+    } catch (const std::exception& e) {
+      record_error("stage '" + n.model->id + "' (" + n.model->type + "): close() threw: " + e.what());
+    } catch (...) {
+      record_error("stage '" + n.model->id + "' (" + n.model->type + "): close() threw an unknown exception");
+    }
+  }
+  {
+    std::lock_guard lock(n.mutex);
+    n.finished = true;
+  }
+  for (const auto& port : n.outputs) {
+    for (const OutEdge& e : port) {
+      Node& c = *nodes_[e.consumer];
+      std::vector<std::size_t> cpokes;
+      bool scheduled = false;
+      {
+        std::lock_guard lock(c.mutex);
+        c.inputs[e.input]->eos = true;
+        scheduled = schedule_locked(c, cpokes);
+      }
+      poke(cpokes);
+      if (scheduled) dispatch(c);
+    }
+  }
+  finished_count_.fetch_add(1, std::memory_order_acq_rel);
+}
+
+void Scheduler::job_done() {
+  if (pending_.fetch_sub(1, std::memory_order_acq_rel) == 1) on_idle();
+}
+
+void Scheduler::on_idle() {
+  if (finished_count_.load() == nodes_.size()) {
+    std::lock_guard lock(queue_mutex_);
+    done_ = true;
+    done_cv_.notify_all();
+    return;
+  }
+  // Nothing can make progress: the remaining sources wait on feedback that cannot come. Stop them;
+  // end-of-stream then drains the rest of the graph.
+  pending_.fetch_add(1, std::memory_order_acq_rel);
+  bool any = false;
+  for (auto& node : nodes_) {
+    Node& n = *node;
+    std::vector<std::size_t> pokes;
+    bool scheduled = false;
+    {
+      std::lock_guard lock(n.mutex);
+      if (n.finished) continue;
+      if (!n.quiesce_stop && n.source) any = true;
+      n.quiesce_stop = true;
+      scheduled = schedule_locked(n, pokes);
+    }
+    poke(pokes);
+    if (scheduled) dispatch(n);
+  }
+  if (!any && !abort_.load()) {
+    std::string stuck;
+    for (auto& n : nodes_) {
+      std::lock_guard lock(n->mutex);
+      if (!n->finished) stuck += (stuck.empty() ? "" : ", ") + n->model->id;
+    }
+    record_error("the graph stalled with stages still open: " + stuck);
+  }
+  job_done();
+}
+
+void Scheduler::record_error(const std::string& message) {
+  {
+    std::lock_guard lock(error_mutex_);
+    if (!error_.empty()) return;
+    error_ = message;
+  }
+  abort_.store(true);
+  for (auto& n : nodes_) try_schedule(*n);
+}
+
+void Scheduler::request_stop() {
+  if (!running_.load()) return;
+  if (stop_sources_.exchange(true)) abort_.store(true);
+  pending_.fetch_add(1, std::memory_order_acq_rel);
+  for (auto& n : nodes_) try_schedule(*n);
+  job_done();
+}
+
+Node* Scheduler::next_job(Worker& w) {
+  if (w.next != nullptr) {
+    Node* n = w.next;
+    w.next = nullptr;
+    return n;
+  }
+  for (int spin = 0; spin < kSpinsBeforeParking && queue_length_.load(std::memory_order_acquire) == 0; ++spin) {
+    SGFLOW_PAUSE();
+  }
+  std::unique_lock lock(queue_mutex_);
+  for (;;) {
+    if (shutdown_) return nullptr;
+    if (!timers_.empty() && timers_.top().first <= Clock::now()) {
+      Node* n = timers_.top().second;
+      timers_.pop();
+      lock.unlock();
+      {
+        std::lock_guard nlock(n->mutex);
+        n->timer_armed = false;
+      }
+      try_schedule(*n);
+      job_done();
+      if (w.next != nullptr) {
+        Node* next = w.next;
+        w.next = nullptr;
+        return next;
+      }
+      lock.lock();
+      continue;
+    }
+    if (!run_queue_.empty()) {
+      Node* n = run_queue_.front();
+      run_queue_.pop_front();
+      queue_length_.fetch_sub(1, std::memory_order_release);
+      return n;
+    }
+    ++idle_workers_;
+    if (timers_.empty()) queue_cv_.wait(lock);
+    else queue_cv_.wait_until(lock, timers_.top().first);
+    --idle_workers_;
+  }
+}
+
+void Scheduler::worker_main(std::size_t index) {
+  Worker& w = *workers_[index];
+  t_worker = &w;
+  while (Node* n = next_job(w)) run_job(*n);
+  t_worker = nullptr;
+}
+
+// ---------------------------------------------------------------------------------------------------
+// The run
+
+bool Scheduler::open_all(std::string& error) {
+  for (auto& node : nodes_) {
+    Node& n = *node;
+    const std::string where = "stage '" + n.model->id + "' (" + n.model->type + ")";
+    try {
+      n.stage = n.model->descriptor->create();
+      if (!n.stage) {
+        error = where + ": its factory returned no instance";
+        return false;
+      }
+      Status s = n.stage->open(n.model->params);
+      if (s.is_error()) {
+        error = where + ": open failed: " + s.message();
+        return false;
+      }
+      n.opened = true;
+    } catch (const std::exception& e) {
+      error = where + ": open threw: " + e.what();
+      return false;
+    } catch (...) {
+      error = where + ": open threw an unknown exception";
+      return false;
+    }
+  }
+  return true;
+}
+
+RunResult Scheduler::run() {
+  start_ = Clock::now();
+  std::string open_error;
+  if (!open_all(open_error)) {
+    for (auto it = nodes_.rbegin(); it != nodes_.rend(); ++it) {
+      if ((*it)->opened) {
+        try {
+          (*it)->stage->close();
+        } catch (...) {
+        }
+      }
+    }
+    RunResult r = collect(RunResult::Outcome::kFailed, 0);
+    r.error = open_error;
+    return r;
+  }
+
+  int threads = options_.deterministic ? 1 : options_.threads;
+  if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  running_.store(true);
+  pending_.fetch_add(1);  // held by this thread until the sources are queued
+  for (auto& n : nodes_) {
+    if (n->source) try_schedule(*n);
+  }
+  for (int i = 0; i < threads; ++i) {
+    auto w = std::make_unique<Worker>();
+    w->index = static_cast<std::size_t>(i);
+    workers_.push_back(std::move(w));
+  }
+  for (std::size_t i = 0; i < workers_.size(); ++i) workers_[i]->thread = std::thread([this, i] { worker_main(i); });
+  job_done();
+
+  {
+    std::unique_lock lock(queue_mutex_);
+    auto last_progress = Clock::now();
+    while (!done_) {
+      if (options_.progress_period.count() > 0 && !options_.quiet) {
+        done_cv_.wait_for(lock, std::chrono::milliseconds(100));
+        if (!done_ && Clock::now() - last_progress >= options_.progress_period) {
+          last_progress = Clock::now();
+          lock.unlock();
+          std::uint64_t fired = 0;
+          for (auto& n : nodes_) {
+            std::lock_guard nlock(n->mutex);
+            fired += n->fired;
+          }
+          const double t = std::chrono::duration<double>(Clock::now() - start_).count();
+          std::fprintf(stderr, "[sgflow] %.1f s: %llu firings, %zu/%zu stages finished\n", t,
+                       static_cast<unsigned long long>(fired), finished_count_.load(), nodes_.size());
+          lock.lock();
+        }
+      } else {
+        done_cv_.wait(lock);
+      }
+    }
+    shutdown_ = true;
+    queue_cv_.notify_all();
+  }
+  for (auto& w : workers_) w->thread.join();
+  running_.store(false);
+  const double seconds = std::chrono::duration<double>(Clock::now() - start_).count();
+  if (!options_.trace_path.empty()) write_trace();
+
+  RunResult::Outcome outcome = RunResult::Outcome::kCompleted;
+  std::string error;
+  {
+    std::lock_guard lock(error_mutex_);
+    error = error_;
+  }
+  if (!error.empty()) outcome = RunResult::Outcome::kFailed;
+  else if (stop_sources_.load()) outcome = RunResult::Outcome::kInterrupted;
+  RunResult r = collect(outcome, seconds);
+  r.error = error;
+  r.threads = threads;
+  return r;
+}
+
+RunResult Scheduler::collect(RunResult::Outcome outcome, double seconds) {
+  RunResult r;
+  r.outcome = outcome;
+  r.wall_seconds = seconds;
+  for (auto& node : nodes_) {
+    Node& n = *node;
+    std::lock_guard lock(n.mutex);
+    StageStats s;
+    s.id = n.model->id;
+    s.type = n.model->type;
+    s.fired = n.fired;
+    s.messages_in = n.messages_in;
+    s.messages_out = n.messages_out;
+    s.errors = n.errors;
+    s.p50_us = n.process_time.percentile(0.50) / 1000.0;
+    s.p99_us = n.process_time.percentile(0.99) / 1000.0;
+    for (const auto& in : n.inputs) {
+      s.dropped += in->dropped;
+      s.queue_high_water = std::max(s.queue_high_water, in->high_water);
+    }
+    for (const auto& [k, v] : n.counters) s.counters[k] = v;
+    r.stages.push_back(std::move(s));
+  }
+  return r;
+}
+
+void Scheduler::write_trace() {
+  std::ofstream out(options_.trace_path);
+  if (!out) {
+    std::fprintf(stderr, "sgflow: cannot write trace file %s\n", options_.trace_path.c_str());
+    return;
+  }
+  const std::int64_t origin = std::chrono::duration_cast<std::chrono::nanoseconds>(start_.time_since_epoch()).count();
+  out << "{\"displayTimeUnit\":\"ns\",\"traceEvents\":[\n";
+  bool first = true;
+  for (const auto& w : workers_) {
+    out << (first ? "" : ",\n") << "{\"name\":\"thread_name\",\"ph\":\"M\",\"pid\":1,\"tid\":" << w->index
+        << ",\"args\":{\"name\":\"worker " << w->index << "\"}}";
+    first = false;
+  }
+  char buffer[64];
+  for (const auto& w : workers_) {
+    for (const TraceEvent& e : w->trace) {
+      std::string name;
+      detail::append_json_string(name, nodes_[e.node]->model->id);
+      out << ",\n{\"name\":" << name << ",\"cat\":\"stage\",\"ph\":\"X\",\"pid\":1,\"tid\":" << e.worker;
+      std::snprintf(buffer, sizeof buffer, ",\"ts\":%.3f,\"dur\":%.3f}", static_cast<double>(e.start_ns - origin) / 1000.0,
+                    static_cast<double>(e.duration_ns) / 1000.0);
+      out << buffer;
+    }
+  }
+  out << "\n]}\n";
+}
+
+}  // namespace sgflow::detail

@@ -1,0 +1,180 @@
+// Internal: the executor. A pool of workers fires stages whose sync policy is satisfied; edges are
+// bounded queues owned by the consuming stage. Nothing blocks inside a firing: a `block` edge exerts
+// backpressure by not firing its producer while the edge is full, so backpressure reaches the sources
+// and a pool of any size cannot deadlock. A worker that makes a consumer ready runs it next itself
+// (no hand-off, no wake-up), which is what keeps a hop under a microsecond.
+#pragma once
+
+#include "graph_model.hpp"
+
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <queue>
+#include <string>
+#include <vector>
+
+namespace sgflow::detail {
+
+using Clock = std::chrono::steady_clock;
+
+/// Log-linear histogram of durations in nanoseconds (about 3 % resolution, fixed memory).
+class Histogram {
+ public:
+  void record(std::uint64_t ns);
+  double percentile(double q) const;  // ns
+  std::uint64_t count() const { return count_; }
+
+ private:
+  static constexpr int kSub = 32;
+  static constexpr int kBuckets = 64 * kSub;
+  static int bucket_of(std::uint64_t ns);
+  static double value_of(int bucket);
+  std::array<std::uint64_t, kBuckets> counts_{};
+  std::uint64_t count_ = 0;
+};
+
+struct Queued {
+  Packet packet;
+  std::uint64_t arrival = 0;
+};
+
+struct InputState {
+  bool connected = false;
+  bool feedback = false;
+  QueuePolicy policy = QueuePolicy::kBlock;
+  std::size_t depth = kDefaultDepth;
+  std::size_t producer = 0;
+  std::deque<Queued> queue;
+  std::atomic<std::size_t> size{0};  // mirrors queue.size(): the producer reads it without our lock
+  bool eos = false;
+  bool has_last = false;  // sync: latest keeps the last message of each input
+  Packet last;
+  std::uint64_t dropped = 0;
+  std::uint64_t high_water = 0;
+};
+
+struct OutEdge {
+  std::size_t consumer = 0;
+  std::size_t input = 0;
+  bool backpressure = false;  // block policy on a forward edge
+  std::size_t depth = 0;
+};
+
+struct Node {
+  std::size_t index = 0;
+  const StageModel* model = nullptr;
+  std::unique_ptr<Stage> stage;
+  bool opened = false;
+  bool reentrant = false;
+  bool source = false;  // no connected forward inputs: fires on its own
+
+  std::mutex mutex;
+  std::vector<std::unique_ptr<InputState>> inputs;  // one per contract input
+  std::vector<std::vector<OutEdge>> outputs;        // one list per contract output
+
+  // Scheduling state, guarded by `mutex`.
+  bool queued = false;  // in a run queue or a worker's next slot
+  int inflight = 0;
+  bool finishing = false;
+  bool finished = false;
+  bool self_stop = false;
+  bool quiesce_stop = false;
+  bool waiting = false;
+  bool timer_armed = false;
+  Clock::time_point not_before{};
+  std::uint64_t next_sequence = 0;
+  std::uint64_t arrivals = 0;
+
+  // Statistics, guarded by `mutex`.
+  std::uint64_t fired = 0;
+  std::uint64_t messages_in = 0;
+  std::uint64_t messages_out = 0;
+  std::uint64_t errors = 0;
+  Histogram process_time;
+  std::map<std::string, std::int64_t, std::less<>> counters;
+};
+
+struct TraceEvent {
+  std::uint32_t node;
+  std::uint32_t worker;
+  std::int64_t start_ns;
+  std::int64_t duration_ns;
+};
+
+class Scheduler {
+ public:
+  Scheduler(const GraphModel& model, RunOptions options);
+  ~Scheduler();
+  RunResult run();
+  void request_stop();
+
+  // Used by the firing context.
+  void log(const Node& node, std::string_view level, std::string_view text);
+  const std::string& stage_name(std::uint32_t index) const;
+  bool stop_requested() const { return stop_sources_.load() || abort_.load(); }
+  bool deterministic() const { return options_.deterministic; }
+
+  struct Worker;
+
+ private:
+  enum class Action { kNone, kFire, kFinish };
+  struct Firing;
+
+  void build();
+  bool open_all(std::string& error);
+  void worker_main(std::size_t index);
+  Node* next_job(Worker& worker);
+  void run_job(Node& node);
+  void fire(Node& node, std::unique_lock<std::mutex>& lock, std::vector<std::size_t>& pokes);
+  void finish(Node& node);
+
+  Action evaluate(Node& node, std::vector<std::size_t>& pokes);
+  bool backpressured(const Node& node) const;
+  bool schedule_locked(Node& node, std::vector<std::size_t>& pokes);  // caller holds node.mutex
+  void try_schedule(Node& node);
+  void dispatch(Node& node);
+  void poke(const std::vector<std::size_t>& producers);
+  Packet pop_input(Node& node, std::size_t input, std::vector<std::size_t>& pokes);
+  void deliver(Node& node, std::size_t port, const Packet& packet);
+  void arm_timer(Node& node);
+  void job_done();
+  void on_idle();
+  void record_error(const std::string& message);
+  void write_trace();
+  RunResult collect(RunResult::Outcome outcome, double seconds);
+
+  const GraphModel& model_;
+  RunOptions options_;
+  std::vector<std::unique_ptr<Node>> nodes_;
+
+  std::mutex queue_mutex_;
+  std::condition_variable queue_cv_;
+  std::condition_variable done_cv_;
+  std::deque<Node*> run_queue_;
+  std::atomic<std::size_t> queue_length_{0};
+  using Timer = std::pair<Clock::time_point, Node*>;
+  std::priority_queue<Timer, std::vector<Timer>, std::greater<Timer>> timers_;
+  int idle_workers_ = 0;
+  bool shutdown_ = false;
+  bool done_ = false;
+
+  std::atomic<std::int64_t> pending_{0};
+  std::atomic<std::size_t> finished_count_{0};
+  std::atomic<bool> stop_sources_{false};
+  std::atomic<bool> abort_{false};
+  std::atomic<bool> running_{false};
+  std::mutex error_mutex_;
+  std::string error_;
+  std::mutex log_mutex_;
+
+  std::vector<std::unique_ptr<Worker>> workers_;
+  Clock::time_point start_{};
+};
+
+}  // namespace sgflow::detail

@@ -1,0 +1,216 @@
+// The stage harness: the stage under test runs inside a real three-part graph
+//   harness_feed --(one output per fed input)--> stage --(each output)--> capture_<port>
+// through the same loader, validator and scheduler as any pipeline.
+#include <sgflow/testing.hpp>
+
+#include <yaml-cpp/yaml.h>
+
+#include <atomic>
+#include <map>
+#include <mutex>
+
+namespace sgflow::testing {
+
+namespace {
+std::atomic<int> g_harness_counter{0};
+
+struct Feed {
+  std::string port;
+  Packet packet;
+};
+}  // namespace
+
+struct StageHarness::Impl {
+  std::shared_ptr<PluginRegistry> registry;
+  YAML::Node snippet;
+  std::string type;
+  int uid = 0;
+  std::vector<Feed> feeds;
+  std::map<std::string, std::uint64_t, std::less<>> next_sequence;
+  std::vector<std::string> overrides;
+  std::map<std::string, std::size_t, std::less<>> stop_after;
+  Contract contract;
+  std::mutex outputs_mutex;
+  std::map<std::string, std::vector<Packet>, std::less<>> outputs;
+  std::unique_ptr<Pipeline> pipeline;
+  RunResult result;
+};
+
+namespace {
+
+class FeedStage : public Stage {
+ public:
+  FeedStage(StageHarness::Impl* impl) : impl_(impl) {}
+  Status process(Context& ctx) override {
+    if (next_ >= impl_->feeds.size()) return Status::stop();
+    const Feed& f = impl_->feeds[next_++];
+    Packet p = f.packet;
+    p.header.stamp_ns = ctx.default_header().stamp_ns;
+    p.header.origin = ctx.default_header().origin;
+    ctx.emit_packet(f.port, std::move(p));
+    return next_ >= impl_->feeds.size() ? Status::stop() : Status::ok();
+  }
+
+ private:
+  StageHarness::Impl* impl_;
+  std::size_t next_ = 0;
+};
+
+class CaptureStage : public Stage {
+ public:
+  CaptureStage(StageHarness::Impl* impl, std::string port) : impl_(impl), port_(std::move(port)) {}
+  Status process(Context& ctx) override {
+    const Packet* p = ctx.packet("in");
+    if (p == nullptr) return Status::ok();
+    std::size_t count = 0;
+    {
+      std::lock_guard lock(impl_->outputs_mutex);
+      auto& list = impl_->outputs[port_];
+      list.push_back(*p);
+      count = list.size();
+    }
+    auto limit = impl_->stop_after.find(port_);
+    if (limit != impl_->stop_after.end() && count == limit->second && impl_->pipeline) impl_->pipeline->request_stop();
+    return Status::ok();
+  }
+
+ private:
+  StageHarness::Impl* impl_;
+  std::string port_;
+};
+
+}  // namespace
+
+StageHarness::StageHarness(std::string_view stage_yaml, std::shared_ptr<PluginRegistry> registry)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->registry = registry ? std::move(registry) : PluginRegistry::with_defaults();
+  impl_->uid = ++g_harness_counter;
+  try {
+    impl_->snippet = YAML::Load(std::string(stage_yaml));
+  } catch (const YAML::ParserException& e) {
+    throw ValidationError({Diagnostic{"<harness>", e.mark.line + 1, e.mark.column + 1, "malformed YAML: " + e.msg}});
+  }
+  if (!impl_->snippet.IsMap() || !impl_->snippet["type"] || !impl_->snippet["type"].IsScalar()) {
+    throw ValidationError({Diagnostic{"<harness>", 1, 1, "the stage snippet must be a mapping with at least 'type'"}});
+  }
+  if (impl_->snippet["inputs"]) {
+    throw ValidationError({Diagnostic{"<harness>", impl_->snippet["inputs"].Mark().line + 1, 1,
+                                      "the harness connects the inputs itself: leave 'inputs' out of the snippet"}});
+  }
+  impl_->type = impl_->snippet["type"].Scalar();
+  if (const StageDescriptor* d = impl_->registry->find(impl_->type)) impl_->contract = d->contract();
+}
+
+StageHarness::~StageHarness() {
+  // Packets made by plugin code die while the registry (and its libraries) still lives.
+  impl_->outputs.clear();
+  impl_->feeds.clear();
+  impl_->pipeline.reset();
+}
+
+void StageHarness::feed_packet(std::string_view port, Packet packet, std::optional<std::uint64_t> sequence, std::uint64_t episode) {
+  auto& next = impl_->next_sequence[std::string(port)];
+  packet.header.sequence = sequence.value_or(next);
+  packet.header.episode = episode;
+  next = packet.header.sequence + 1;
+  impl_->feeds.push_back(Feed{std::string(port), std::move(packet)});
+}
+
+void StageHarness::set(std::string_view param, std::string_view value) {
+  impl_->overrides.push_back("stage." + std::string(param) + "=" + std::string(value));
+}
+
+void StageHarness::stop_after(std::string_view port, std::size_t count) { impl_->stop_after[std::string(port)] = count; }
+
+RunOptions StageHarness::deterministic_options() {
+  RunOptions o;
+  o.deterministic = true;
+  o.threads = 1;
+  return o;
+}
+
+const RunResult& StageHarness::run(RunOptions options) {
+  Impl& m = *impl_;
+  const std::string feed_type = "harness.feed_" + std::to_string(m.uid);
+  const std::string capture_prefix = "harness.capture_" + std::to_string(m.uid) + ".";
+
+  // The feeder has one output per input that is fed or required.
+  std::vector<std::string> ports;
+  auto add_port = [&](const std::string& p) {
+    if (std::find(ports.begin(), ports.end(), p) == ports.end()) ports.push_back(p);
+  };
+  for (const auto& f : m.feeds) add_port(f.port);
+  for (const auto& in : m.contract.inputs) {
+    if (!in.optional) add_port(in.name);
+  }
+  std::vector<Diagnostic> wrong;
+  for (const auto& f : m.feeds) {
+    const PortSpec* spec = m.contract.find_input(f.port);
+    if (spec != nullptr && spec->type != kAnyType && f.packet.type_name() != spec->type) {
+      wrong.push_back(Diagnostic{"<harness " + m.type + ">", 0, 0,
+                                 "fed a " + std::string(f.packet.type_name()) + " to input '" + f.port + "', which takes " + spec->type});
+    }
+  }
+  if (!wrong.empty()) throw ValidationError(std::move(wrong));
+  Contract feed_contract("harness feeder");
+  for (const auto& p : ports) {
+    const PortSpec* spec = m.contract.find_input(p);
+    feed_contract.outputs.push_back(PortSpec{p, spec ? spec->type : std::string(kAnyType), "fed messages", false, {}});
+  }
+  Impl* raw = &m;
+  m.registry->add_stage(StageDescriptor{feed_type, [feed_contract] { return feed_contract; },
+                                        [raw]() -> std::unique_ptr<Stage> { return std::make_unique<FeedStage>(raw); }});
+
+  YAML::Node graph;
+  graph["name"] = "harness";
+  YAML::Node stages;
+  if (!ports.empty()) {
+    YAML::Node feeder;
+    feeder["type"] = feed_type;
+    stages["harness_feed"] = feeder;
+  }
+  YAML::Node stage = YAML::Clone(m.snippet);
+  if (!ports.empty()) {
+    YAML::Node inputs;
+    for (const auto& p : ports) inputs[p] = "harness_feed." + p;
+    stage["inputs"] = inputs;
+  }
+  stages["stage"] = stage;
+  for (const auto& out : m.contract.outputs) {
+    const std::string capture_type = capture_prefix + out.name;
+    Contract c("harness capture");
+    c.inputs.push_back(PortSpec{"in", std::string(kAnyType), "captured messages", false, {}});
+    const std::string port = out.name;
+    m.registry->add_stage(StageDescriptor{capture_type, [c] { return c; },
+                                          [raw, port]() -> std::unique_ptr<Stage> { return std::make_unique<CaptureStage>(raw, port); }});
+    YAML::Node capture;
+    capture["type"] = capture_type;
+    capture["inputs"]["in"] = "stage." + out.name;
+    stages["capture_" + out.name] = capture;
+  }
+  graph["stages"] = stages;
+  YAML::Emitter emitter;
+  emitter << graph;
+
+  {
+    std::lock_guard lock(m.outputs_mutex);
+    m.outputs.clear();
+  }
+  LoadOptions load;
+  load.overrides = m.overrides;
+  m.pipeline = Pipeline::from_string(emitter.c_str(), "<harness " + m.type + ">", m.registry, load);
+  m.result = m.pipeline->run(options);
+  return m.result;
+}
+
+const std::vector<Packet>& StageHarness::outputs(std::string_view port) const {
+  static const std::vector<Packet> none;
+  std::lock_guard lock(impl_->outputs_mutex);
+  auto it = impl_->outputs.find(port);
+  return it == impl_->outputs.end() ? none : it->second;
+}
+
+const RunResult& StageHarness::result() const { return impl_->result; }
+const Contract& StageHarness::contract() const { return impl_->contract; }
+
+}  // namespace sgflow::testing

@@ -1,0 +1,2 @@
+# One folder per stage family; each builds one or more plugins into lib/sgflow/plugins.
+add_subdirectory(core)

@@ -1,0 +1,344 @@
+// The core plugin: generators, arithmetic, flow control and a JSONL writer. These are what the engine's
+// own tests, benchmarks and first example graphs are made of; see stages/core/README.md.
+#include <sgflow/messages.hpp>
+#include <sgflow/plugin.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <thread>
+
+namespace sgflow::core {
+
+using msg::Blob;
+using msg::Int;
+
+namespace {
+std::chrono::nanoseconds period_of(double rate_hz) {
+  return rate_hz > 0 ? std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / rate_hz)) : std::chrono::nanoseconds(-1);
+}
+}  // namespace
+
+/// core.counter: emits start, start+step, ... `count` times (0 = until stopped).
+class Counter : public Stage {
+ public:
+  static constexpr Output<Int> kOut{"out"};
+  static Contract contract() {
+    Contract c("Emits integers start, start+step, ... ; count 0 runs until stopped (SIGINT).");
+    c.output(kOut, "the integers");
+    c.param<std::int64_t>("count", 10, "how many to emit (0: unbounded)").at_least(0);
+    c.param<std::int64_t>("start", 0, "first value");
+    c.param<std::int64_t>("step", 1, "increment");
+    c.param<double>("rate_hz", 0.0, "emission rate (0: as fast as downstream accepts)").range(0, 1e6);
+    c.param<std::int64_t>("episode", 0, "episode id written into every header").at_least(0);
+    return c;
+  }
+  Status open(const Params& p) override {
+    count_ = p.get<std::int64_t>("count");
+    value_ = p.get<std::int64_t>("start");
+    step_ = p.get<std::int64_t>("step");
+    period_ = period_of(p.get<double>("rate_hz"));
+    episode_ = p.get<std::uint64_t>("episode");
+    return Status::ok();
+  }
+  Status process(Context& ctx) override {
+    if (count_ > 0 && emitted_ >= count_) return Status::stop();
+    Header h = ctx.default_header();
+    h.episode = episode_;
+    ctx.emit_packet(kOut.name, make_packet(Int{value_}, h));
+    value_ += step_;
+    ++emitted_;
+    if (period_.count() >= 0) ctx.fire_again_after(period_);
+    return (count_ > 0 && emitted_ >= count_) ? Status::stop() : Status::ok();
+  }
+
+ private:
+  std::int64_t count_ = 0, value_ = 0, step_ = 1, emitted_ = 0;
+  std::uint64_t episode_ = 0;
+  std::chrono::nanoseconds period_{-1};
+};
+
+/// core.payload: emits one immutable byte buffer of `bytes` bytes `count` times (benchmarks).
+class Payload : public Stage {
+ public:
+  static constexpr Output<Blob> kOut{"out"};
+  static Contract contract() {
+    Contract c("Emits a byte buffer of a given size; the same immutable buffer is shared by every message.");
+    c.output(kOut, "the buffers");
+    c.param<std::int64_t>("count", 10, "how many to emit (0: unbounded)").at_least(0);
+    c.param<std::int64_t>("bytes", 8, "payload size in bytes").range(0, 1LL << 32);
+    c.param<double>("rate_hz", 0.0, "emission rate (0: as fast as downstream accepts)").range(0, 1e6);
+    return c;
+  }
+  Status open(const Params& p) override {
+    count_ = p.get<std::int64_t>("count");
+    period_ = period_of(p.get<double>("rate_hz"));
+    auto blob = std::make_shared<Blob>();
+    blob->bytes.assign(p.get<std::size_t>("bytes"), std::uint8_t{0xA5});
+    blob_ = std::move(blob);
+    return Status::ok();
+  }
+  Status process(Context& ctx) override {
+    if (count_ > 0 && emitted_ >= count_) return Status::stop();
+    ctx.emit(kOut, blob_);
+    ++emitted_;
+    if (period_.count() >= 0) ctx.fire_again_after(period_);
+    return (count_ > 0 && emitted_ >= count_) ? Status::stop() : Status::ok();
+  }
+
+ private:
+  std::int64_t count_ = 0, emitted_ = 0;
+  std::chrono::nanoseconds period_{-1};
+  std::shared_ptr<const Blob> blob_;
+};
+
+/// core.affine: value * scale + offset.
+class Affine : public Stage {
+ public:
+  static constexpr Input<Int> kIn{"in"};
+  static constexpr Output<Int> kOut{"out"};
+  static Contract contract() {
+    Contract c("Maps every integer v to v * scale + offset.");
+    c.input(kIn, "integers");
+    c.output(kOut, "mapped integers");
+    c.param<std::int64_t>("scale", 1, "multiplier");
+    c.param<std::int64_t>("offset", 0, "added after scaling");
+    return c;
+  }
+  Status open(const Params& p) override {
+    scale_ = p.get<std::int64_t>("scale");
+    offset_ = p.get<std::int64_t>("offset");
+    return Status::ok();
+  }
+  Status process(Context& ctx) override {
+    ctx.emit(kOut, Int{ctx.get(kIn)->value * scale_ + offset_});
+    return Status::ok();
+  }
+
+ private:
+  std::int64_t scale_ = 1, offset_ = 0;
+};
+
+/// core.sum: a + b. With `b` on a feedback edge from its own output, a running sum.
+class Sum : public Stage {
+ public:
+  static constexpr Input<Int> kA{"a"};
+  static constexpr Input<Int> kB{"b"};
+  static constexpr Output<Int> kOut{"out"};
+  static Contract contract() {
+    Contract c("Adds its two inputs; a missing b (optional, or a feedback edge with nothing yet) counts as 0.");
+    c.input(kA, "first addend");
+    c.optional_input(kB, "second addend");
+    c.output(kOut, "a + b");
+    return c;
+  }
+  Status process(Context& ctx) override {
+    auto a = ctx.get(kA);
+    auto b = ctx.get(kB);
+    ctx.emit(kOut, Int{(a ? a->value : 0) + (b ? b->value : 0)});
+    return Status::ok();
+  }
+};
+
+/// core.throttle: forwards every n-th message and at most max_rate_hz per second.
+class Throttle : public Stage {
+ public:
+  static constexpr Input<AnyMessage> kIn{"in"};
+  static constexpr Output<AnyMessage> kOut{"out"};
+  static Contract contract() {
+    Contract c("Forwards every keep_every-th message, and no more than max_rate_hz per second; counts what it holds back.");
+    c.input(kIn, "messages of any type");
+    c.output_like(kOut, "in", "the messages let through, unchanged");
+    c.param<std::int64_t>("keep_every", 1, "forward one message in this many").range(1, 1e9);
+    c.param<double>("max_rate_hz", 0.0, "upper bound on the forwarded rate (0: none)").range(0, 1e9);
+    return c;
+  }
+  Status open(const Params& p) override {
+    keep_every_ = p.get<std::int64_t>("keep_every");
+    period_ = period_of(p.get<double>("max_rate_hz"));
+    return Status::ok();
+  }
+  Status process(Context& ctx) override {
+    const auto now = std::chrono::steady_clock::now();
+    const bool by_count = (seen_++ % keep_every_) == 0;
+    const bool by_rate = period_.count() < 0 || !last_ || now - *last_ >= period_;
+    if (by_count && by_rate) {
+      last_ = now;
+      ctx.emit_packet(kOut.name, *ctx.packet(kIn.name));
+    } else {
+      ctx.count("held_back");
+    }
+    return Status::ok();
+  }
+
+ private:
+  std::int64_t keep_every_ = 1, seen_ = 0;
+  std::chrono::nanoseconds period_{-1};
+  std::optional<std::chrono::steady_clock::time_point> last_;
+};
+
+/// core.tee: forwards everything unchanged, optionally printing each message as JSON.
+class Tee : public Stage {
+ public:
+  static constexpr Input<AnyMessage> kIn{"in"};
+  static constexpr Output<AnyMessage> kOut{"out"};
+  static Contract contract() {
+    Contract c("Forwards every message unchanged (connect 'out' to several inputs to fan out); print: true logs each one.");
+    c.input(kIn, "messages of any type");
+    c.output_like(kOut, "in", "the same messages");
+    c.param<bool>("print", false, "log each message as JSON");
+    return c;
+  }
+  Status open(const Params& p) override {
+    print_ = p.get<bool>("print");
+    return Status::ok();
+  }
+  Status process(Context& ctx) override {
+    const Packet& p = *ctx.packet(kIn.name);
+    if (print_) ctx.log_info("#" + std::to_string(p.header.sequence) + " " + std::string(p.type_name()) + " " + p.to_json());
+    ctx.emit_packet(kOut.name, p);
+    return Status::ok();
+  }
+
+ private:
+  bool print_ = false;
+};
+
+/// core.delay: holds each message for a fixed time before forwarding it (a slow consumer for tests).
+class Delay : public Stage {
+ public:
+  static constexpr Input<AnyMessage> kIn{"in"};
+  static constexpr Output<AnyMessage> kOut{"out"};
+  static Contract contract() {
+    Contract c("Sleeps sleep_us per message, then forwards it: a stand-in for a slow stage.");
+    c.input(kIn, "messages of any type");
+    c.output_like(kOut, "in", "the same messages");
+    c.param<std::int64_t>("sleep_us", 1000, "time spent per message").range(0, 60e6);
+    return c;
+  }
+  Status open(const Params& p) override {
+    sleep_ = std::chrono::microseconds(p.get<std::int64_t>("sleep_us"));
+    return Status::ok();
+  }
+  Status process(Context& ctx) override {
+    std::this_thread::sleep_for(sleep_);
+    ctx.emit_packet(kOut.name, *ctx.packet(kIn.name));
+    return Status::ok();
+  }
+
+ private:
+  std::chrono::microseconds sleep_{1000};
+};
+
+/// core.fail: forwards messages and fails on purpose (error-handling tests and demos).
+class Fail : public Stage {
+ public:
+  static constexpr Input<AnyMessage> kIn{"in"};
+  static constexpr Output<AnyMessage> kOut{"out"};
+  static Contract contract() {
+    Contract c("Forwards messages, failing at sequence fail_at (status error, or a thrown exception), or in open().");
+    c.input(kIn, "messages of any type");
+    c.output_like(kOut, "in", "the same messages, up to the failure");
+    c.param<std::int64_t>("fail_at", -1, "sequence number to fail on (-1: never)").at_least(-1);
+    c.param("mode", "error", "how to fail").one_of({"error", "throw"});
+    c.param<bool>("fail_in_open", false, "fail in open() instead");
+    return c;
+  }
+  Status open(const Params& p) override {
+    fail_at_ = p.get<std::int64_t>("fail_at");
+    throw_ = p.get<std::string>("mode") == "throw";
+    if (p.get<bool>("fail_in_open")) {
+      if (throw_) throw std::runtime_error("core.fail: told to throw in open()");
+      return Status::error("core.fail: told to fail in open()");
+    }
+    return Status::ok();
+  }
+  Status process(Context& ctx) override {
+    const Packet& p = *ctx.packet(kIn.name);
+    if (static_cast<std::int64_t>(p.header.sequence) == fail_at_) {
+      if (throw_) throw std::runtime_error("core.fail: thrown on purpose");
+      return Status::error("core.fail: failed on purpose");
+    }
+    ctx.emit_packet(kOut.name, p);
+    return Status::ok();
+  }
+
+ private:
+  std::int64_t fail_at_ = -1;
+  bool throw_ = false;
+};
+
+/// core.jsonl_writer: one JSON object per message: header fields, type and payload.
+class JsonlWriter : public Stage {
+ public:
+  static constexpr Input<AnyMessage> kIn{"in"};
+  static Contract contract() {
+    Contract c("Writes one JSON line per message: {\"seq\", \"episode\", \"origin\", \"type\", \"data\"}; the stamp is left out "
+               "unless stamp: true, so deterministic runs write identical files.");
+    c.input(kIn, "messages of any type");
+    c.required_param<std::string>("path", "output file ('-' for stdout); parent directories are created");
+    c.param<bool>("stamp", false, "also write stamp_ns");
+    c.param<std::int64_t>("flush_every", 0, "flush after this many lines (0: at close only)").at_least(0);
+    return c;
+  }
+  Status open(const Params& p) override {
+    path_ = p.get<std::string>("path");
+    stamp_ = p.get<bool>("stamp");
+    flush_every_ = p.get<std::int64_t>("flush_every");
+    if (path_ != "-") {
+      const auto parent = std::filesystem::path(path_).parent_path();
+      std::error_code ec;
+      if (!parent.empty()) std::filesystem::create_directories(parent, ec);
+      file_.open(path_, std::ios::out | std::ios::trunc);
+      if (!file_) return Status::error("cannot open '" + path_ + "' for writing");
+    }
+    return Status::ok();
+  }
+  Status process(Context& ctx) override {
+    const Packet& p = *ctx.packet(kIn.name);
+    line_.clear();
+    line_ += "{\"seq\":" + std::to_string(p.header.sequence) + ",\"episode\":" + std::to_string(p.header.episode) + ",\"origin\":";
+    detail::append_json_string(line_, ctx.stage_name(p.header.origin));
+    if (stamp_) line_ += ",\"stamp_ns\":" + std::to_string(p.header.stamp_ns);
+    line_ += ",\"type\":";
+    detail::append_json_string(line_, p.type_name());
+    line_ += ",\"data\":" + p.to_json() + "}\n";
+    if (path_ == "-") {
+      std::fwrite(line_.data(), 1, line_.size(), stdout);
+    } else {
+      file_ << line_;
+      if (!file_) return Status::error("write to '" + path_ + "' failed");
+    }
+    if (flush_every_ > 0 && ++lines_ % flush_every_ == 0) {
+      if (path_ == "-") std::fflush(stdout);
+      else file_.flush();
+    }
+    return Status::ok();
+  }
+  void close() override {
+    if (path_ == "-") std::fflush(stdout);
+    else file_.close();
+  }
+
+ private:
+  std::string path_;
+  bool stamp_ = false;
+  std::int64_t flush_every_ = 0, lines_ = 0;
+  std::ofstream file_;
+  std::string line_;
+};
+
+}  // namespace sgflow::core
+
+SGFLOW_PLUGIN("sgflow_core",
+              sgflow::stage_type<sgflow::core::Counter>("core.counter"),
+              sgflow::stage_type<sgflow::core::Payload>("core.payload"),
+              sgflow::stage_type<sgflow::core::Affine>("core.affine"),
+              sgflow::stage_type<sgflow::core::Sum>("core.sum"),
+              sgflow::stage_type<sgflow::core::Throttle>("core.throttle"),
+              sgflow::stage_type<sgflow::core::Tee>("core.tee"),
+              sgflow::stage_type<sgflow::core::Delay>("core.delay"),
+              sgflow::stage_type<sgflow::core::Fail>("core.fail"),
+              sgflow::stage_type<sgflow::core::JsonlWriter>("core.jsonl_writer"))

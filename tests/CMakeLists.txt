@@ -1,0 +1,50 @@
+# Engine tests: loader/validation, scheduler (across 1..8 workers), plugins, CLI; plus every graph in
+# graphs/ validated and run, and the out-of-tree template plugin built against this build tree.
+
+set(SGFLOW_TEST_PLUGIN_DIR ${PROJECT_BINARY_DIR}/test-plugins)
+function(sgflow_test_plugin name dir)
+  add_library(${name} SHARED ${ARGN})
+  target_link_libraries(${name} PRIVATE sgflow::sdk)
+  set_target_properties(${name} PROPERTIES CXX_VISIBILITY_PRESET hidden PREFIX "lib"
+    LIBRARY_OUTPUT_DIRECTORY ${SGFLOW_TEST_PLUGIN_DIR}/${dir})
+endfunction()
+sgflow_test_plugin(sgflow_test_bad_abi bad plugins/bad_abi.cpp)
+sgflow_test_plugin(sgflow_test_not_a_plugin bad plugins/not_a_plugin.cpp)
+sgflow_test_plugin(sgflow_test_alt alt plugins/alt_stages.cpp)
+
+add_executable(test_engine
+  engine/test_graph_loader.cpp
+  engine/test_scheduler.cpp
+  engine/test_plugins.cpp
+  engine/test_cli.cpp)
+target_link_libraries(test_engine PRIVATE sgflow::sdk GTest::gtest_main nlohmann_json::nlohmann_json)
+target_compile_definitions(test_engine PRIVATE
+  SGFLOW_TEST_PLUGIN_DIR="${SGFLOW_TEST_PLUGIN_DIR}"
+  SGFLOW_BINARY="$<TARGET_FILE:sgflow_cli>"
+  SGFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(test_engine sgflow_core sgflow_cli sgflow_test_bad_abi sgflow_test_not_a_plugin sgflow_test_alt)
+gtest_discover_tests(test_engine DISCOVERY_TIMEOUT 30 PROPERTIES LABELS engine TIMEOUT 120)
+
+# Every shipped graph validates and runs (outputs go to a scratch directory).
+file(GLOB SGFLOW_GRAPHS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/graphs/*.yaml)
+set(SGFLOW_GRAPH_RUN_DIR ${PROJECT_BINARY_DIR}/graph-runs)
+file(MAKE_DIRECTORY ${SGFLOW_GRAPH_RUN_DIR})
+foreach(graph ${SGFLOW_GRAPHS})
+  get_filename_component(name ${graph} NAME_WE)
+  add_test(NAME graph.validate.${name} COMMAND sgflow_cli validate ${graph})
+  add_test(NAME graph.run.${name} COMMAND sgflow_cli run ${graph} --quiet WORKING_DIRECTORY ${SGFLOW_GRAPH_RUN_DIR})
+  set_tests_properties(graph.validate.${name} graph.run.${name} PROPERTIES LABELS graphs TIMEOUT 300)
+endforeach()
+
+# The template plugin project, configured and built out of tree against this build tree's package,
+# then its own harness test, then a graph that swaps a core stage for the template's stage.
+add_test(NAME plugin_template.build_and_run
+  COMMAND ${CMAKE_COMMAND}
+    -DSOURCE_DIR=${PROJECT_SOURCE_DIR}/plugins/template
+    -DBUILD_DIR=${PROJECT_BINARY_DIR}/plugin-template-build
+    -DSGFLOW_DIR=${PROJECT_BINARY_DIR}/sdk
+    -DSGFLOW_BINARY=$<TARGET_FILE:sgflow_cli>
+    -DGENERATOR=${CMAKE_GENERATOR}
+    -DSANITIZE=${SGFLOW_SANITIZE}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/plugin_template_test.cmake)
+set_tests_properties(plugin_template.build_and_run PROPERTIES LABELS "engine;plugins" TIMEOUT 600)

@@ -1,0 +1,229 @@
+// The sgflow command as a user runs it: --help everywhere, exit codes, diagnostics on stderr, DOT/SVG,
+// plugins --json, --set, --trace, --deterministic, and SIGINT mid-run.
+#include "test_support.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <csignal>
+#include <fstream>
+#include <sstream>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace {
+
+struct Result {
+  int code = -1;
+  std::string out;
+  std::string err;
+};
+
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+const std::filesystem::path kTmp = sgflow::test::temp_dir("cli");
+
+Result sgflow_cli(const std::string& args) {
+  static int n = 0;
+  const auto out = kTmp / ("out" + std::to_string(++n));
+  const auto err = kTmp / ("err" + std::to_string(n));
+  const std::string command = "cd '" + kTmp.string() + "' && '" SGFLOW_BINARY "' " + args + " >'" + out.string() + "' 2>'" + err.string() + "' </dev/null";
+  const int status = std::system(command.c_str());
+  Result r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = slurp(out);
+  r.err = slurp(err);
+  return r;
+}
+
+std::string graph(const std::string& name) { return std::string(SGFLOW_SOURCE_DIR) + "/graphs/" + name; }
+
+std::filesystem::path write_file(const std::string& name, const std::string& text) {
+  const auto p = kTmp / name;
+  std::ofstream(p) << text;
+  return p;
+}
+
+}  // namespace
+
+TEST(Cli, HelpExplainsEveryCommand) {
+  auto top = sgflow_cli("--help");
+  EXPECT_EQ(top.code, 0);
+  for (const char* command : {"run", "validate", "graph", "plugins", "bench"}) EXPECT_NE(top.out.find(command), std::string::npos) << top.out;
+  for (const char* command : {"run", "validate", "graph", "plugins"}) {
+    auto r = sgflow_cli(std::string(command) + " --help");
+    EXPECT_EQ(r.code, 0) << command;
+    EXPECT_NE(r.out.find("--plugin-path"), std::string::npos) << command << ": " << r.out;
+  }
+  auto bench = sgflow_cli("bench --help");
+  EXPECT_EQ(bench.code, 0);
+  EXPECT_NE(bench.out.find("hop latency"), std::string::npos) << bench.out;
+  EXPECT_NE(sgflow_cli("").code, 0);
+  EXPECT_NE(sgflow_cli("frobnicate").code, 0);
+}
+
+TEST(Cli, ValidateExitsZeroForEveryShippedGraph) {
+  for (const auto& entry : std::filesystem::directory_iterator(std::string(SGFLOW_SOURCE_DIR) + "/graphs")) {
+    if (entry.path().extension() != ".yaml") continue;
+    auto r = sgflow_cli("validate '" + entry.path().string() + "'");
+    EXPECT_EQ(r.code, 0) << entry.path() << "\n" << r.err;
+    EXPECT_NE(r.out.find("valid"), std::string::npos);
+  }
+}
+
+TEST(Cli, ValidateListsEveryProblemWithPositionsOnStderr) {
+  const auto bad = write_file("bad.yaml", "stages:\n  n:\n    type: core.counter\n    params: {count: x}\n  w:\n    type: core.affine\n");
+  auto r = sgflow_cli("validate " + bad.string());
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find(bad.string() + ":4:21: stage 'n' has invalid 'count'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(bad.string() + ":5:3: stage 'w' (core.affine): required input 'in'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("2 problems found"), std::string::npos) << r.err;
+  // run refuses it the same way, before anything runs.
+  auto run = sgflow_cli("run " + bad.string());
+  EXPECT_EQ(run.code, 2);
+  EXPECT_NE(run.err.find(":4:21:"), std::string::npos) << run.err;
+}
+
+TEST(Cli, MissingFilesAreClearErrors) {
+  auto r = sgflow_cli("run /nonexistent.yaml");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.err.find("/nonexistent.yaml"), std::string::npos) << r.err;
+  auto v = sgflow_cli("validate /nonexistent.yaml");
+  EXPECT_EQ(v.code, 1);
+  EXPECT_NE(v.err.find("no such file"), std::string::npos) << v.err;
+}
+
+TEST(Cli, RunPrintsTheStatisticsTable) {
+  auto r = sgflow_cli("run " + graph("counter_chain.yaml") + " --set write.path=chain.jsonl");
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* column : {"stage", "fired", "drops", "p50 us", "p99 us", "queue hwm", "completed in"}) {
+    EXPECT_NE(r.err.find(column), std::string::npos) << r.err;
+  }
+  EXPECT_EQ(slurp(kTmp / "chain.jsonl").find("{\"seq\":0,"), 0u);
+}
+
+TEST(Cli, AFailingStageExitsOneNamingTheStage) {
+  const auto g = write_file("fail.yaml",
+                            "stages:\n  n: {type: core.counter, params: {count: 50}}\n  boom: {type: core.fail, params: {fail_at: 7}, inputs: {in: n.out}}\n"
+                            "  w: {type: core.jsonl_writer, params: {path: fail.jsonl}, inputs: {in: boom.out}}\n");
+  auto r = sgflow_cli("run " + g.string());
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("sgflow: error: stage 'boom' (core.fail) on input 'in' message sequence 7: core.fail: failed on purpose"), std::string::npos) << r.err;
+  auto open = sgflow_cli("run " + g.string() + " --set boom.fail_in_open=true --set boom.mode=throw");
+  EXPECT_EQ(open.code, 1);
+  EXPECT_NE(open.err.find("stage 'boom' (core.fail): open threw: core.fail: told to throw in open()"), std::string::npos) << open.err;
+}
+
+TEST(Cli, GraphPrintsDotAndSvg) {
+  auto dot = sgflow_cli("graph " + graph("running_sum.yaml"));
+  ASSERT_EQ(dot.code, 0) << dot.err;
+  EXPECT_EQ(dot.out.rfind("digraph \"running_sum\"", 0), 0u) << dot.out;
+  if (std::system("command -v dot >/dev/null 2>&1") == 0) {
+    auto svg = sgflow_cli("graph " + graph("running_sum.yaml") + " --format svg -o g.svg");
+    ASSERT_EQ(svg.code, 0) << svg.err;
+    EXPECT_NE(slurp(kTmp / "g.svg").find("<svg"), std::string::npos);
+  } else {
+    GTEST_LOG_(INFO) << "Graphviz not installed: SVG output not checked";
+  }
+  EXPECT_NE(sgflow_cli("graph " + graph("running_sum.yaml") + " --format png").code, 0);
+}
+
+TEST(Cli, PluginsJsonDescribesPortsParamsDefaultsAndDocs) {
+  auto r = sgflow_cli("plugins --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  bool found = false;
+  for (const auto& t : j["stage_types"]) {
+    if (t["type"] != "core.counter") continue;
+    found = true;
+    EXPECT_EQ(t["plugin"], "sgflow_core");
+    EXPECT_EQ(t["outputs"][0]["type"], "sgflow.msg.Int");
+    bool rate = false;
+    for (const auto& p : t["params"]) {
+      if (p["name"] == "rate_hz") {
+        rate = true;
+        EXPECT_EQ(p["type"], "real");
+        EXPECT_EQ(p["default"], 0.0);
+        EXPECT_EQ(p["max"], 1e6);
+        EXPECT_FALSE(p["doc"].get<std::string>().empty());
+      }
+    }
+    EXPECT_TRUE(rate);
+  }
+  EXPECT_TRUE(found);
+  auto text = sgflow_cli("plugins");
+  EXPECT_NE(text.out.find("core.jsonl_writer"), std::string::npos);
+  EXPECT_NE(text.out.find("param rate_hz"), std::string::npos) << text.out;
+}
+
+TEST(Cli, DeterministicRunsWriteIdenticalFiles) {
+  for (const char* name : {"a", "b"}) {
+    auto r = sgflow_cli("run " + graph("demo.yaml") + " --deterministic --quiet --no-stats --set write.path=det_" + name +
+                        ".jsonl --set write_slow.path=det_slow_" + name + ".jsonl");
+    ASSERT_EQ(r.code, 0) << r.err;
+  }
+  EXPECT_EQ(slurp(kTmp / "det_a.jsonl"), slurp(kTmp / "det_b.jsonl"));
+  EXPECT_EQ(slurp(kTmp / "det_slow_a.jsonl"), slurp(kTmp / "det_slow_b.jsonl"));
+  EXPECT_FALSE(slurp(kTmp / "det_a.jsonl").empty());
+}
+
+TEST(Cli, TraceWritesChromeTraceEvents) {
+  auto r = sgflow_cli("run " + graph("running_sum.yaml") + " --quiet --set write.path=t.jsonl --trace t.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(slurp(kTmp / "t.json"));
+  ASSERT_TRUE(j.contains("traceEvents"));
+  std::size_t complete = 0;
+  for (const auto& e : j["traceEvents"]) {
+    if (e["ph"] == "X") {
+      ++complete;
+      EXPECT_TRUE(e.contains("ts") && e.contains("dur") && e.contains("tid"));
+    }
+  }
+  EXPECT_EQ(complete, 300u);  // 100 firings of each of the three stages
+}
+
+TEST(Cli, SigintStopsTheSourcesDrainsAndPrintsStatistics) {
+  const auto g = write_file("forever.yaml",
+                            "stages:\n  n: {type: core.counter, params: {count: 0, rate_hz: 2000}}\n"
+                            "  w: {type: core.jsonl_writer, params: {path: forever.jsonl, flush_every: 1}, inputs: {in: n.out}}\n");
+  const auto err = kTmp / "sigint.err";
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    if (chdir(kTmp.c_str()) != 0) _exit(99);
+    FILE* e = std::freopen(err.c_str(), "w", stderr);
+    (void)e;
+    execl(SGFLOW_BINARY, "sgflow", "run", g.c_str(), static_cast<char*>(nullptr));
+    _exit(98);
+  }
+  // Wait until it is producing, then interrupt it.
+  for (int i = 0; i < 500 && slurp(kTmp / "forever.jsonl").size() < 2000; ++i) usleep(10'000);
+  ASSERT_EQ(kill(pid, SIGINT), 0);
+  int status = 0;
+  pid_t done = 0;
+  for (int i = 0; i < 1000 && done == 0; ++i) {
+    done = waitpid(pid, &status, WNOHANG);
+    if (done == 0) usleep(10'000);
+  }
+  if (done == 0) {
+    kill(pid, SIGKILL);
+    waitpid(pid, &status, 0);
+    FAIL() << "sgflow did not stop within 10 s of SIGINT";
+  }
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 130);
+  const std::string text = slurp(err);
+  EXPECT_NE(text.find("SIGINT received"), std::string::npos) << text;
+  EXPECT_NE(text.find("interrupted in"), std::string::npos) << text;
+  EXPECT_NE(text.find("core.jsonl_writer"), std::string::npos) << text;
+  // Drained: every line the writer got is complete.
+  const std::string lines = slurp(kTmp / "forever.jsonl");
+  ASSERT_FALSE(lines.empty());
+  EXPECT_EQ(lines.back(), '\n');
+}

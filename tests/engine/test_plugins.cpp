@@ -1,0 +1,152 @@
+// Plugin loading: refusals (ABI mismatch, not a plugin, not a shared object, missing), the search order,
+// swapping a stage by its type, and the graph's plugins: list.
+#include "test_support.hpp"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+using namespace sgflow;
+
+namespace {
+const std::string kBad = SGFLOW_TEST_PLUGIN_DIR "/bad";
+const std::string kAlt = SGFLOW_TEST_PLUGIN_DIR "/alt";
+
+std::vector<std::int64_t> run_affine(const std::string& type, std::shared_ptr<PluginRegistry> registry) {
+  test::Collector::instance().clear();
+  auto p = Pipeline::from_string("stages:\n  n: {type: core.counter, params: {count: 3, start: 1}}\n  x: {type: " + type +
+                                     ", params: {scale: 2}, inputs: {in: n.out}}\n  c: {type: test.collect, params: {key: p}, inputs: {in: x.out}}\n",
+                                 "g.yaml", registry);
+  auto r = p->run(test::options_with(2));
+  EXPECT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  auto values = test::Collector::instance().ints("p");
+  test::Collector::instance().clear();  // the messages were made by plugin code: gone before it unloads
+  return values;
+}
+}  // namespace
+
+TEST(Plugins, AbiMismatchIsRefusedWithPathAndBothVersions) {
+  PluginRegistry r;
+  const std::string path = kBad + "/libsgflow_test_bad_abi.so";
+  const std::string why = r.load_plugin(path);
+  EXPECT_NE(why.find(path), std::string::npos) << why;
+  EXPECT_NE(why.find("plugin ABI version 999 does not match this sgflow's ABI version " + std::to_string(SGFLOW_ABI_VERSION)), std::string::npos) << why;
+  EXPECT_NE(why.find("rebuild the plugin"), std::string::npos) << why;
+}
+
+TEST(Plugins, ASharedObjectWithoutTheEntryPointIsRefused) {
+  PluginRegistry r;
+  const std::string path = kBad + "/libsgflow_test_not_a_plugin.so";
+  const std::string why = r.load_plugin(path);
+  EXPECT_NE(why.find(path + ": not an sgflow plugin (it exports no 'sgflow_plugin_entry' entry point)"), std::string::npos) << why;
+}
+
+TEST(Plugins, AFileThatIsNotASharedObjectIsRefused) {
+  const auto dir = test::temp_dir("garbage");
+  const std::string path = (dir / "libgarbage.so").string();
+  std::ofstream(path) << "this is not an ELF file\n";
+  PluginRegistry r;
+  const std::string why = r.load_plugin(path);
+  EXPECT_NE(why.find(path + ": cannot be loaded as a shared object"), std::string::npos) << why;
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Plugins, AMissingPluginFileIsRefused) {
+  PluginRegistry r;
+  EXPECT_EQ(r.load_plugin("/nonexistent/libx.so"), "/nonexistent/libx.so: plugin file not found");
+}
+
+TEST(Plugins, RefusedPluginsAreNamedWhenATypeIsMissing) {
+  auto registry = test::test_registry({kBad});
+  try {
+    Pipeline::from_string("stages:\n  n: {type: nowhere.stage}\n", "g.yaml", registry);
+    FAIL() << "no error";
+  } catch (const ValidationError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("unknown stage type 'nowhere.stage'"), std::string::npos) << what;
+    EXPECT_NE(what.find("searched: " + kBad), std::string::npos) << what;
+    EXPECT_NE(what.find("refused " + kBad + "/libsgflow_test_bad_abi.so"), std::string::npos) << what;
+  }
+}
+
+TEST(Plugins, TheCommandLinePathComesBeforeTheDefaultDirectory) {
+  // Without the alternative plugin: the core plugin's affine (2x).
+  EXPECT_EQ(run_affine("core.affine", test::test_registry()), (std::vector<std::int64_t>{2, 4, 6}));
+  // With it first on the path, its core.affine (100x) shadows the default one.
+  EXPECT_EQ(run_affine("core.affine", test::test_registry({kAlt})), (std::vector<std::int64_t>{100, 200, 300}));
+}
+
+TEST(Plugins, SwappingAStageIsChangingItsType) {
+  EXPECT_EQ(run_affine("alt.affine", test::test_registry({kAlt})), (std::vector<std::int64_t>{10, 20, 30}));
+}
+
+TEST(Plugins, TheGraphPluginsListLoadsFilesRelativeToTheGraph) {
+  const auto dir = test::temp_dir("graph-plugins");
+  std::filesystem::copy_file(kAlt + "/libsgflow_test_alt.so", dir / "libalt.so", std::filesystem::copy_options::overwrite_existing);
+  {
+    std::ofstream out(dir / "g.yaml");
+    out << "plugins: [./libalt.so]\nstages:\n  n: {type: core.counter, params: {count: 2, start: 1}}\n"
+           "  x: {type: alt.affine, inputs: {in: n.out}}\n  c: {type: test.collect, params: {key: g}, inputs: {in: x.out}}\n";
+  }
+  test::Collector::instance().clear();
+  auto registry = test::test_registry();
+  auto p = Pipeline::from_file((dir / "g.yaml").string(), registry);
+  ASSERT_EQ(p->run(test::options_with(1)).outcome, RunResult::Outcome::kCompleted);
+  EXPECT_EQ(test::Collector::instance().ints("g"), (std::vector<std::int64_t>{10, 20}));
+  test::Collector::instance().clear();
+  // The graph's plugin comes after the command line but before the default directory.
+  const auto path = registry->search_path();
+  ASSERT_GE(path.size(), 2u);
+  EXPECT_EQ(path.back(), PluginRegistry::default_plugin_dir());
+  EXPECT_EQ(path[path.size() - 2], (dir / "libalt.so").string());
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Plugins, AMissingOrBrokenGraphPluginIsADiagnosticWithItsPosition) {
+  try {
+    Pipeline::from_string("plugins:\n  - ./nothing_here.so\n  - no_such_plugin\n  - " + kBad +
+                              "/libsgflow_test_not_a_plugin.so\nstages:\n  n: {type: core.counter}\n",
+                          "g.yaml", test::test_registry());
+    FAIL() << "no error";
+  } catch (const ValidationError& e) {
+    ASSERT_EQ(e.diagnostics().size(), 3u) << e.what();
+    EXPECT_EQ(e.diagnostics()[0].line, 2);
+    EXPECT_NE(e.diagnostics()[0].message.find("plugin './nothing_here.so' not found"), std::string::npos) << e.what();
+    EXPECT_EQ(e.diagnostics()[1].line, 3);
+    EXPECT_NE(e.diagnostics()[1].message.find("plugin 'no_such_plugin' not found; looked for"), std::string::npos) << e.what();
+    EXPECT_NE(e.diagnostics()[1].message.find("libno_such_plugin.so"), std::string::npos) << e.what();
+    EXPECT_EQ(e.diagnostics()[2].line, 4);
+    EXPECT_NE(e.diagnostics()[2].message.find("not an sgflow plugin"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Plugins, ListAllDescribesEveryType) {
+  auto registry = test::test_registry();
+  const auto all = registry->list_all();
+  auto counter = std::find_if(all.begin(), all.end(), [](const StageTypeInfo& t) { return t.type == "core.counter"; });
+  ASSERT_NE(counter, all.end());
+  EXPECT_EQ(counter->plugin, "sgflow_core");
+  EXPECT_NE(counter->origin.find("libsgflow_core.so"), std::string::npos);
+  ASSERT_NE(counter->contract.find_param("rate_hz"), nullptr);
+  EXPECT_EQ(std::get<double>(*counter->contract.find_param("rate_hz")->default_value), 0.0);
+  EXPECT_EQ(counter->contract.outputs.at(0).type, "sgflow.msg.Int");
+}
+
+TEST(Plugins, MessagesMayOutliveTheirPipelineAndRegistry) {
+  // Messages made by plugin code stay valid after the pipeline and the registry that loaded it are gone.
+  std::vector<Packet> kept;
+  {
+    auto registry = test::test_registry({kAlt});
+    auto p = Pipeline::from_string("stages:\n  n: {type: core.counter, params: {count: 3, start: 1}}\n  x: {type: alt.affine, inputs: {in: n.out}}\n"
+                                   "  c: {type: test.collect, params: {key: keep}, inputs: {in: x.out}}\n",
+                                   "g.yaml", registry);
+    test::Collector::instance().clear();
+    ASSERT_EQ(p->run(test::options_with(2)).outcome, RunResult::Outcome::kCompleted);
+    kept = test::Collector::instance().get("keep");
+    test::Collector::instance().clear();
+  }
+  ASSERT_EQ(kept.size(), 3u);
+  EXPECT_EQ(kept[2].as<msg::Int>()->value, 30);
+  EXPECT_EQ(kept[2].to_json(), "{\"value\":30}");
+  kept.clear();
+}

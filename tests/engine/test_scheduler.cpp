@@ -1,0 +1,345 @@
+// Scheduler tests, every one run with 1..8 workers: order, sync policies, queue policies,
+// backpressure, end-of-stream, feedback loops, error propagation, stop requests, determinism.
+#include "test_support.hpp"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <numeric>
+#include <sstream>
+#include <thread>
+
+using namespace sgflow;
+using sgflow::test::Collector;
+
+class Scheduler : public ::testing::TestWithParam<int> {
+ protected:
+  void SetUp() override { Collector::instance().clear(); }
+  RunResult run(const std::string& yaml, std::unique_ptr<Pipeline>* keep = nullptr) {
+    auto p = Pipeline::from_string(yaml, "<test>", test::test_registry());
+    RunResult r = p->run(test::options_with(GetParam()));
+    if (keep) *keep = std::move(p);
+    return r;
+  }
+};
+
+std::string worker_count_name(const ::testing::TestParamInfo<int>& param) { return "threads" + std::to_string(param.param); }
+INSTANTIATE_TEST_SUITE_P(Workers, Scheduler, ::testing::Range(1, 9), worker_count_name);
+
+TEST_P(Scheduler, ChainKeepsOrderAndLosesNothing) {
+  auto r = run(R"(
+stages:
+  n: {type: core.counter, params: {count: 2000}}
+  x: {type: core.affine, params: {scale: 3, offset: 1}, inputs: {in: n.out}}
+  c: {type: test.collect, params: {key: out}, inputs: {in: x.out}}
+)");
+  ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  const auto v = Collector::instance().ints("out");
+  ASSERT_EQ(v.size(), 2000u);
+  for (std::size_t i = 0; i < v.size(); ++i) ASSERT_EQ(v[i], 3 * static_cast<std::int64_t>(i) + 1);
+  const auto packets = Collector::instance().get("out");
+  for (std::size_t i = 0; i < packets.size(); ++i) ASSERT_EQ(packets[i].header.sequence, i);
+  EXPECT_EQ(r.stage("x")->messages_in, 2000u);
+  EXPECT_EQ(r.stage("x")->messages_out, 2000u);
+  EXPECT_EQ(r.stage("c")->dropped, 0u);
+}
+
+TEST_P(Scheduler, SyncAllJoinsMessagesOfOneSequence) {
+  auto r = run(R"(
+stages:
+  n: {type: core.counter, params: {count: 1000}}
+  a: {type: core.affine, params: {scale: 2}, inputs: {in: n.out}}
+  b: {type: core.affine, params: {offset: 7}, inputs: {in: n.out}}
+  s: {type: core.sum, sync: all, inputs: {a: a.out, b: b.out}}
+  c: {type: test.collect, params: {key: out}, inputs: {in: s.out}}
+)");
+  ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  const auto v = Collector::instance().ints("out");
+  ASSERT_EQ(v.size(), 1000u);
+  for (std::size_t i = 0; i < v.size(); ++i) ASSERT_EQ(v[i], 3 * static_cast<std::int64_t>(i) + 7);
+}
+
+TEST_P(Scheduler, SyncAllDropsMessagesThatCanNeverBeMatched) {
+  // Branch a keeps even sequence numbers only; the odd ones on b can never be matched.
+  auto r = run(R"(
+stages:
+  n: {type: core.counter, params: {count: 1000}}
+  a: {type: core.throttle, params: {keep_every: 2}, inputs: {in: n.out}}
+  b: {type: core.affine, inputs: {in: n.out}}
+  s: {type: core.sum, sync: all, inputs: {a: a.out, b: b.out}}
+  c: {type: test.collect, params: {key: out}, inputs: {in: s.out}}
+)");
+  ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  const auto packets = Collector::instance().get("out");
+  ASSERT_EQ(packets.size(), 500u);
+  for (std::size_t i = 0; i < packets.size(); ++i) {
+    ASSERT_EQ(packets[i].header.sequence, 2 * i);
+    ASSERT_EQ(packets[i].as<msg::Int>()->value, static_cast<std::int64_t>(4 * i));
+  }
+  EXPECT_EQ(r.stage("s")->dropped, 500u);
+}
+
+TEST_P(Scheduler, SyncLatestCombinesTheNewestOfEachInput) {
+  auto r = run(R"(
+stages:
+  a: {type: core.counter, params: {count: 300, start: 1}}
+  b: {type: core.counter, params: {count: 50, start: 1000, step: 1000}}
+  s: {type: core.sum, sync: latest, inputs: {a: a.out, b: b.out}}
+  c: {type: test.collect, params: {key: out}, inputs: {in: s.out}}
+)");
+  ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  const auto v = Collector::instance().ints("out");
+  // Every message is consumed exactly once; a firing consumes one, or two when it is the first of both.
+  EXPECT_EQ(r.stage("s")->messages_in, 350u);
+  EXPECT_EQ(r.stage("s")->dropped, 0u);
+  EXPECT_GE(v.size(), 349u);
+  EXPECT_LE(v.size(), 350u);
+  EXPECT_EQ(v.back(), 300 + 50000);
+  for (auto x : v) {
+    const auto a = x % 1000, b = x / 1000;
+    ASSERT_GE(a, 1);
+    ASSERT_LE(a, 300);
+    ASSERT_GE(b, 1);
+    ASSERT_LE(b, 50);
+  }
+}
+
+TEST_P(Scheduler, BlockIsLosslessAndBackpressureBoundsTheQueue) {
+  auto r = run(R"(
+stages:
+  n: {type: core.counter, params: {count: 400}}
+  slow: {type: core.delay, params: {sleep_us: 50}, inputs: {in: {from: n.out, policy: block, depth: 4}}}
+  c: {type: test.collect, params: {key: out}, inputs: {in: slow.out}}
+)");
+  ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  EXPECT_EQ(Collector::instance().size("out"), 400u);
+  EXPECT_EQ(r.stage("slow")->dropped, 0u);
+  EXPECT_LE(r.stage("slow")->queue_high_water, 4u);  // the source was held back, not buffered
+}
+
+TEST_P(Scheduler, DropOldestKeepsTheNewestAndCountsDrops) {
+  auto r = run(R"(
+stages:
+  n: {type: core.counter, params: {count: 300}}
+  slow: {type: core.delay, params: {sleep_us: 200}, inputs: {in: {from: n.out, policy: drop_oldest, depth: 2}}}
+  c: {type: test.collect, params: {key: out}, inputs: {in: slow.out}}
+)");
+  ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  const auto packets = Collector::instance().get("out");
+  EXPECT_EQ(packets.size() + r.stage("slow")->dropped, 300u);
+  if (GetParam() > 1) {
+    EXPECT_GT(r.stage("slow")->dropped, 0u);  // one worker runs producer and consumer in turn: no overflow
+  }
+  EXPECT_LE(r.stage("slow")->queue_high_water, 2u);
+  for (std::size_t i = 1; i < packets.size(); ++i) ASSERT_GT(packets[i].header.sequence, packets[i - 1].header.sequence);
+  EXPECT_EQ(packets.back().header.sequence, 299u);
+}
+
+TEST_P(Scheduler, LatestPolicyKeepsOnlyTheNewest) {
+  auto r = run(R"(
+stages:
+  n: {type: core.counter, params: {count: 300}}
+  slow: {type: core.delay, params: {sleep_us: 200}, inputs: {in: {from: n.out, policy: latest}}}
+  c: {type: test.collect, params: {key: out}, inputs: {in: slow.out}}
+)");
+  ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  const auto packets = Collector::instance().get("out");
+  EXPECT_EQ(packets.size() + r.stage("slow")->dropped, 300u);
+  EXPECT_LE(r.stage("slow")->queue_high_water, 1u);
+  EXPECT_EQ(packets.back().header.sequence, 299u);
+}
+
+TEST_P(Scheduler, EndOfStreamDrainsADiamondOfUnequalBranches) {
+  auto r = run(R"(
+stages:
+  n: {type: core.counter, params: {count: 200}}
+  fast: {type: core.affine, inputs: {in: n.out}}
+  slow: {type: core.delay, params: {sleep_us: 20}, inputs: {in: n.out}}
+  join: {type: core.sum, inputs: {a: fast.out, b: slow.out}}
+  c: {type: test.collect, params: {key: out}, inputs: {in: join.out}}
+  c2: {type: test.collect, params: {key: fast}, inputs: {in: fast.out}}
+)");
+  ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  EXPECT_EQ(Collector::instance().size("out"), 200u);
+  EXPECT_EQ(Collector::instance().size("fast"), 200u);
+  for (const auto& s : r.stages) EXPECT_GT(s.fired, 0u) << s.id;
+}
+
+TEST_P(Scheduler, FeedbackEdgeClosesARunningSum) {
+  auto r = run(R"(
+stages:
+  n: {type: core.counter, params: {count: 500, start: 1}}
+  sum: {type: core.sum, inputs: {a: n.out, b: {from: sum.out, feedback: true}}}
+  c: {type: test.collect, params: {key: out}, inputs: {in: sum.out}}
+)");
+  ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  const auto v = Collector::instance().ints("out");
+  ASSERT_EQ(v.size(), 500u);
+  for (std::size_t i = 0; i < v.size(); ++i) ASSERT_EQ(v[i], static_cast<std::int64_t>((i + 1) * (i + 2) / 2));
+}
+
+TEST_P(Scheduler, FeedbackDrivenSourceRunsAPingPongLoop) {
+  auto r = run(R"(
+stages:
+  ping: {type: test.ping, params: {count: 300}, inputs: {ack: {from: pong.out, feedback: true}}}
+  pong: {type: core.affine, inputs: {in: ping.out}}
+  c: {type: test.collect, params: {key: out}, inputs: {in: pong.out}}
+)");
+  ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  EXPECT_EQ(Collector::instance().size("out"), 300u);
+}
+
+TEST_P(Scheduler, ALoopWaitingForFeedbackThatCannotComeEnds) {
+  // ping never returns stop: once nothing can move, the engine ends it and the graph drains.
+  auto r = run(R"(
+stages:
+  ping: {type: test.ping, params: {count: 50, stop: false}, inputs: {ack: {from: pong.out, feedback: true}}}
+  pong: {type: core.affine, inputs: {in: ping.out}}
+  c: {type: test.collect, params: {key: out}, inputs: {in: pong.out}}
+)");
+  ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  EXPECT_EQ(Collector::instance().size("out"), 50u);
+}
+
+TEST_P(Scheduler, AnErrorStopsTheGraphNamingStagePortAndSequence) {
+  auto r = run(R"(
+stages:
+  n: {type: core.counter, params: {count: 1000}}
+  boom: {type: core.fail, params: {fail_at: 42}, inputs: {in: n.out}}
+  c: {type: test.collect, params: {key: out}, inputs: {in: boom.out}}
+)");
+  EXPECT_EQ(r.outcome, RunResult::Outcome::kFailed);
+  EXPECT_EQ(r.exit_code(), 1);
+  EXPECT_NE(r.error.find("stage 'boom' (core.fail)"), std::string::npos) << r.error;
+  EXPECT_NE(r.error.find("input 'in'"), std::string::npos) << r.error;
+  EXPECT_NE(r.error.find("sequence 42"), std::string::npos) << r.error;
+  EXPECT_NE(r.error.find("failed on purpose"), std::string::npos) << r.error;
+  EXPECT_LE(Collector::instance().size("out"), 42u);
+  EXPECT_LT(r.stage("n")->messages_out, 1000u);  // the source was stopped
+}
+
+TEST_P(Scheduler, AnExceptionInProcessIsAnErrorToo) {
+  auto r = run(R"(
+stages:
+  n: {type: core.counter, params: {count: 100}}
+  boom: {type: core.fail, params: {fail_at: 3, mode: throw}, inputs: {in: n.out}}
+  c: {type: test.collect, inputs: {in: boom.out}}
+)");
+  EXPECT_EQ(r.outcome, RunResult::Outcome::kFailed);
+  EXPECT_NE(r.error.find("exception: core.fail: thrown on purpose"), std::string::npos) << r.error;
+  EXPECT_NE(r.error.find("sequence 3"), std::string::npos) << r.error;
+}
+
+TEST_P(Scheduler, OnErrorSkipCountsAndContinues) {
+  auto r = run(R"(
+stages:
+  n: {type: core.counter, params: {count: 100}}
+  boom: {type: core.fail, params: {fail_at: 10, mode: throw}, on_error: skip, inputs: {in: n.out}}
+  c: {type: test.collect, params: {key: out}, inputs: {in: boom.out}}
+)");
+  ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  EXPECT_EQ(Collector::instance().size("out"), 99u);
+  EXPECT_EQ(r.stage("boom")->errors, 1u);
+}
+
+TEST_P(Scheduler, AFailedOpenFailsTheRunBeforeAnythingFires) {
+  auto r = run(R"(
+stages:
+  n: {type: core.counter, params: {count: 100}}
+  boom: {type: core.fail, params: {fail_in_open: true}, inputs: {in: n.out}}
+  c: {type: test.collect, params: {key: out}, inputs: {in: boom.out}}
+)");
+  EXPECT_EQ(r.outcome, RunResult::Outcome::kFailed);
+  EXPECT_NE(r.error.find("stage 'boom' (core.fail): open failed"), std::string::npos) << r.error;
+  EXPECT_EQ(r.stage("n")->fired, 0u);
+}
+
+TEST_P(Scheduler, RequestStopStopsSourcesAndDrains) {
+  auto pipeline = Pipeline::from_string(R"(
+stages:
+  n: {type: core.counter, params: {count: 0, rate_hz: 20000}}
+  x: {type: core.delay, params: {sleep_us: 10}, inputs: {in: n.out}}
+  c: {type: test.collect, params: {key: out}, inputs: {in: x.out}}
+)",
+                                        "<test>", test::test_registry());
+  std::thread stopper([&] {
+    while (Collector::instance().size("out") < 100) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    pipeline->request_stop();
+  });
+  RunResult r = pipeline->run(test::options_with(GetParam()));
+  stopper.join();
+  EXPECT_EQ(r.outcome, RunResult::Outcome::kInterrupted);
+  EXPECT_EQ(r.exit_code(), 130);
+  // Drained: everything the source emitted reached the sink.
+  EXPECT_EQ(r.stage("n")->messages_out, Collector::instance().size("out"));
+  EXPECT_GE(Collector::instance().size("out"), 100u);
+}
+
+TEST_P(Scheduler, ReentrantStagesOverlapAndLoseNothing) {
+  test::OverlapStage::max_active = 0;
+  auto r = run(R"(
+stages:
+  n: {type: core.counter, params: {count: 200}}
+  o: {type: test.overlap, inputs: {in: n.out}}
+  c: {type: test.collect, params: {key: out}, inputs: {in: o.out}}
+)");
+  ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  EXPECT_EQ(Collector::instance().size("out"), 200u);
+  if (GetParam() >= 3) {
+    EXPECT_GT(test::OverlapStage::max_active.load(), 1);
+  }
+  if (GetParam() == 1) {
+    EXPECT_EQ(test::OverlapStage::max_active.load(), 1);
+  }
+}
+
+TEST(SchedulerDeterminism, DeterministicRunsGiveIdenticalOutputs) {
+  const std::string yaml = R"(
+stages:
+  a: {type: core.counter, params: {count: 300, start: 1}}
+  b: {type: core.counter, params: {count: 120, start: 1000, step: 1000}}
+  s: {type: core.sum, sync: latest, inputs: {a: a.out, b: b.out}}
+  t: {type: core.sum, inputs: {a: s.out, b: {from: t.out, feedback: true}}}
+  c: {type: test.collect, params: {key: out}, inputs: {in: t.out}}
+)";
+  std::vector<std::int64_t> first;
+  for (int run = 0; run < 3; ++run) {
+    Collector::instance().clear();
+    auto p = Pipeline::from_string(yaml, "<test>", test::test_registry());
+    RunOptions o;
+    o.deterministic = true;
+    o.threads = 8;  // ignored: deterministic means one worker
+    o.quiet = true;
+    auto r = p->run(o);
+    ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+    EXPECT_EQ(r.threads, 1);
+    const auto v = Collector::instance().ints("out");
+    if (run == 0) first = v;
+    else EXPECT_EQ(v, first);
+  }
+  EXPECT_FALSE(first.empty());
+}
+
+TEST(SchedulerTrace, TraceFileHoldsOneCompleteEventPerFiring) {
+  Collector::instance().clear();
+  const auto dir = test::temp_dir("trace");
+  auto p = Pipeline::from_string(R"(
+stages:
+  n: {type: core.counter, params: {count: 25}}
+  c: {type: test.collect, inputs: {in: n.out}}
+)",
+                                 "<test>", test::test_registry());
+  RunOptions o = test::options_with(2);
+  o.trace_path = (dir / "trace.json").string();
+  auto r = p->run(o);
+  ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted);
+  std::ifstream in(o.trace_path);
+  std::stringstream s;
+  s << in.rdbuf();
+  const std::string text = s.str();
+  EXPECT_EQ(text.rfind("{\"displayTimeUnit\":\"ns\",\"traceEvents\":[", 0), 0u);
+  std::size_t events = 0;
+  for (std::size_t at = text.find("\"ph\":\"X\""); at != std::string::npos; at = text.find("\"ph\":\"X\"", at + 1)) ++events;
+  EXPECT_EQ(events, r.stage("n")->fired + r.stage("c")->fired);
+  std::filesystem::remove_all(dir);
+}

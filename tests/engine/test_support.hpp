@@ -1,0 +1,152 @@
+// Helpers shared by the engine tests: a registry with the core plugin and in-test stage types, and a
+// collecting sink.
+#pragma once
+
+#include <sgflow/engine.hpp>
+#include <sgflow/messages.hpp>
+
+#include <atomic>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace sgflow::test {
+
+/// Everything a `test.collect` stage received, by its `key` parameter.
+class Collector {
+ public:
+  static Collector& instance() {
+    static Collector c;
+    return c;
+  }
+  void add(const std::string& key, const Packet& p) {
+    std::lock_guard lock(m_);
+    packets_[key].push_back(p);
+  }
+  std::vector<Packet> get(const std::string& key) {
+    std::lock_guard lock(m_);
+    return packets_[key];
+  }
+  std::vector<std::int64_t> ints(const std::string& key) {
+    std::vector<std::int64_t> out;
+    for (const auto& p : get(key)) out.push_back(p.as<msg::Int>()->value);
+    return out;
+  }
+  std::size_t size(const std::string& key) {
+    std::lock_guard lock(m_);
+    return packets_[key].size();
+  }
+  void clear() {
+    std::lock_guard lock(m_);
+    packets_.clear();
+  }
+
+ private:
+  std::mutex m_;
+  std::map<std::string, std::vector<Packet>> packets_;
+};
+
+class CollectStage : public Stage {
+ public:
+  static constexpr Input<AnyMessage> kIn{"in"};
+  static Contract contract() {
+    Contract c("test: keeps every message it receives");
+    c.input(kIn, "anything");
+    c.param("key", "default", "collector key");
+    return c;
+  }
+  Status open(const Params& p) override {
+    key_ = p.get<std::string>("key");
+    return Status::ok();
+  }
+  Status process(Context& ctx) override {
+    Collector::instance().add(key_, *ctx.packet("in"));
+    return Status::ok();
+  }
+
+ private:
+  std::string key_;
+};
+
+/// A source driven by its feedback input: emits, then waits for an acknowledgement. After `count`
+/// messages it either stops or (stop: false) keeps waiting, so the engine must detect quiescence.
+class PingStage : public Stage {
+ public:
+  static constexpr Input<msg::Int> kAck{"ack"};
+  static constexpr Output<msg::Int> kOut{"out"};
+  static Contract contract() {
+    Contract c("test: emits one message per acknowledgement");
+    c.input(kAck, "acknowledgements");
+    c.output(kOut, "counter");
+    c.param<std::int64_t>("count", 10, "messages");
+    c.param<bool>("stop", true, "return stop after count (else wait forever)");
+    return c;
+  }
+  Status open(const Params& p) override {
+    count_ = p.get<std::int64_t>("count");
+    stop_ = p.get<bool>("stop");
+    return Status::ok();
+  }
+  Status process(Context& ctx) override {
+    if (sent_ > 0 && !ctx.has("ack")) return Status::error("fired without an acknowledgement");
+    if (sent_ >= count_) return stop_ ? Status::stop() : Status::wait();
+    ctx.emit(kOut, msg::Int{sent_++});
+    return Status::wait();
+  }
+
+ private:
+  std::int64_t count_ = 0, sent_ = 0;
+  bool stop_ = true;
+};
+
+/// Reentrant stage that records how many firings overlap.
+class OverlapStage : public Stage {
+ public:
+  static constexpr Input<msg::Int> kIn{"in"};
+  static constexpr Output<msg::Int> kOut{"out"};
+  static inline std::atomic<int> active{0};
+  static inline std::atomic<int> max_active{0};
+  static Contract contract() {
+    Contract c("test: reentrant, sleeps");
+    c.input(kIn, "in");
+    c.output(kOut, "out");
+    c.set_reentrant();
+    return c;
+  }
+  Status process(Context& ctx) override {
+    const int now = ++active;
+    int prev = max_active.load();
+    while (now > prev && !max_active.compare_exchange_weak(prev, now)) {
+    }
+    std::this_thread::sleep_for(std::chrono::microseconds(300));
+    --active;
+    ctx.emit(kOut, *ctx.get(kIn));
+    return Status::ok();
+  }
+};
+
+inline std::shared_ptr<PluginRegistry> test_registry(const std::vector<std::string>& extra = {}) {
+  auto r = PluginRegistry::with_defaults(extra);
+  r->add_stage(stage_type<CollectStage>("test.collect"));
+  r->add_stage(stage_type<PingStage>("test.ping"));
+  r->add_stage(stage_type<OverlapStage>("test.overlap"));
+  return r;
+}
+
+inline RunOptions options_with(int threads) {
+  RunOptions o;
+  o.threads = threads;
+  o.quiet = true;
+  return o;
+}
+
+inline std::filesystem::path temp_dir(const std::string& name) {
+  auto d = std::filesystem::temp_directory_path() / ("sgflow-test-" + name + "-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(d);
+  return d;
+}
+
+}  // namespace sgflow::test

@@ -1,0 +1,28 @@
+# Builds plugins/template out of tree against the sgflow build tree, runs its own test, then runs its
+# graph with the sgflow command. Invoked by CTest (tests/CMakeLists.txt).
+set(flags "")
+if(SANITIZE)
+  set(flags "-fsanitize=${SANITIZE}")
+endif()
+file(REMOVE_RECURSE ${BUILD_DIR})
+function(step)
+  execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "step failed (${rc}): ${ARGN}\n${out}\n${err}")
+  endif()
+  message(STATUS "ok: ${ARGN}")
+endfunction()
+step(${CMAKE_COMMAND} -S ${SOURCE_DIR} -B ${BUILD_DIR} -G ${GENERATOR} -Dsgflow_DIR=${SGFLOW_DIR}
+     -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS=-Wall -Wextra -Werror ${flags}" "-DCMAKE_EXE_LINKER_FLAGS=${flags}"
+     "-DCMAKE_SHARED_LINKER_FLAGS=${flags}")
+step(${CMAKE_COMMAND} --build ${BUILD_DIR})
+step(${CMAKE_CTEST_COMMAND} --output-on-failure --test-dir ${BUILD_DIR})
+step(${SGFLOW_BINARY} run ${SOURCE_DIR}/graph.yaml --plugin-path ${BUILD_DIR} --quiet --set write.path=${BUILD_DIR}/out.jsonl)
+file(STRINGS ${BUILD_DIR}/out.jsonl lines)
+list(LENGTH lines n)
+list(GET lines 0 first)
+list(GET lines -1 last)
+if(NOT n EQUAL 20 OR NOT first MATCHES "\"value\":0}" OR NOT last MATCHES "\"value\":9}")
+  message(FATAL_ERROR "unexpected output of the template graph (${n} lines): ${first} ... ${last}")
+endif()
+message(STATUS "template plugin: ${n} clamped values, first ${first}")
