@@ -20,6 +20,10 @@ namespace {
 constexpr std::size_t kNoInput = static_cast<std::size_t>(-1);
 constexpr std::size_t kMaxTraceEvents = 4'000'000;
 constexpr int kSpinsBeforeParking = 2000;
+constexpr std::size_t kMaxBatch = 32;
+// Stages whose firings take longer than this on average are worth handing to another worker (a
+// cross-core hand-off costs 1-3 us on the 2-core machines this was measured on).
+constexpr std::uint64_t kHeavyNs = 5000;
 
 std::int64_t now_ns() { return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count(); }
 }  // namespace
@@ -64,7 +68,8 @@ double Histogram::percentile(double q) const {
 
 struct Scheduler::Worker {
   std::size_t index = 0;
-  Node* next = nullptr;  // continuation: a consumer this worker made ready
+  Node* next = nullptr;      // continuation: a consumer this worker made ready
+  std::deque<Node*> local;  // more cheap jobs this worker made ready, run before the shared queue
   std::vector<TraceEvent> trace;
   std::thread thread;
 };
@@ -206,7 +211,9 @@ Packet Scheduler::pop_input(Node& node, std::size_t input, std::vector<std::size
   Packet p = std::move(in.queue.front().packet);
   in.queue.pop_front();
   const std::size_t before = in.size.fetch_sub(1, std::memory_order_acq_rel);
-  if (in.policy == QueuePolicy::kBlock && !in.feedback && before >= in.depth) pokes.push_back(in.producer);
+  // A producer held back by this edge is woken when the queue drains to half its depth, not at the first
+  // free slot: it then refills in a burst instead of trading places with its consumer on every message.
+  if (in.policy == QueuePolicy::kBlock && !in.feedback && before == in.depth / 2 + 1) pokes.push_back(in.producer);
   return p;
 }
 
@@ -306,10 +313,17 @@ void Scheduler::poke(const std::vector<std::size_t>& producers) {
 }
 
 void Scheduler::dispatch(Node& n) {
-  if (t_worker != nullptr && t_worker->next == nullptr) {
-    t_worker->next = &n;
+  // Cheap work stays on the worker that made it ready: next, or this worker's own backlog. Expensive
+  // (and reentrant) work is offered to the pool, where it is worth a hand-off to another core.
+  if (t_worker != nullptr && !n.reentrant && !n.heavy.load(std::memory_order_relaxed)) {
+    if (t_worker->next == nullptr) t_worker->next = &n;
+    else t_worker->local.push_back(&n);
     return;
   }
+  push_global(n);
+}
+
+void Scheduler::push_global(Node& n) {
   std::lock_guard lock(queue_mutex_);
   run_queue_.push_back(&n);
   queue_length_.fetch_add(1, std::memory_order_release);
@@ -330,29 +344,30 @@ void Scheduler::arm_timer(Node& n) {
 
 void Scheduler::run_job(Node& n) {
   std::vector<std::size_t> pokes;
+  std::vector<Node*> ready;  // consumers this firing made ready (already marked queued)
   std::unique_lock lock(n.mutex);
   n.queued = false;
   const Action action = evaluate(n, pokes);
   if (action == Action::kFinish) n.finishing = true;
+  bool again = false;
   if (action == Action::kFire) {
-    fire(n, lock, pokes);  // returns with the lock held again
-    if (!n.queued && evaluate(n, pokes) != Action::kNone) {
+    fire(n, lock, pokes, ready);  // returns with the lock held again
+    again = !n.queued && evaluate(n, pokes) != Action::kNone;
+    if (again) {
       n.queued = true;
       pending_.fetch_add(1, std::memory_order_acq_rel);
-      lock.unlock();
-      poke(pokes);
-      dispatch(n);
-      job_done();
-      return;
     }
   }
   lock.unlock();
   poke(pokes);
+  // A producer that can fire again right away goes first (it refills in a burst); then its consumers.
+  if (again) dispatch(n);
+  for (Node* c : ready) dispatch(*c);
   if (action == Action::kFinish) finish(n);
   job_done();
 }
 
-void Scheduler::fire(Node& n, std::unique_lock<std::mutex>& lock, std::vector<std::size_t>& pokes) {
+void Scheduler::fire(Node& n, std::unique_lock<SpinLock>& lock, std::vector<std::size_t>& pokes, std::vector<Node*>& ready) {
   Firing f;
   f.scheduler = this;
   f.node = &n;
@@ -401,68 +416,108 @@ void Scheduler::fire(Node& n, std::unique_lock<std::mutex>& lock, std::vector<st
   for (std::size_t i = 0; i < n.inputs.size(); ++i) {
     if (n.inputs[i]->feedback && !n.inputs[i]->queue.empty()) take(i, true);
   }
-  if (f.trigger != kNoInput) {
+  auto adopt_header = [&] {
+    if (f.trigger == kNoInput) return;
     const Header& h = f.slots[f.trigger].header;
     f.header.sequence = h.sequence;
     f.header.stamp_ns = h.stamp_ns;
     f.header.episode = h.episode;
+  };
+  adopt_header();
+  // A node with one forward input (sync all, no feedback, not reentrant) takes the messages queued
+  // behind this one now, under this one lock hold, and fires on them back to back: the hand-off cost
+  // between a producer's worker and this one is paid once per batch instead of once per message.
+  std::vector<Packet> batch;
+  if (!n.source && !n.reentrant && n.model->sync == SyncPolicy::kAll && f.trigger != kNoInput) {
+    std::size_t forward = 0;
+    bool feedback = false;
+    for (const auto& in : n.inputs) {
+      if (!in->connected) continue;
+      if (in->feedback) feedback = true;
+      else ++forward;
+    }
+    InputState& in = *n.inputs[f.trigger];
+    if (forward == 1 && !feedback) {
+      while (batch.size() + 1 < kMaxBatch && !in.queue.empty()) {
+        batch.push_back(pop_input(n, f.trigger, pokes));
+        ++n.messages_in;
+      }
+    }
   }
   ++n.inflight;
-  ++n.fired;
   // A reentrant stage may start another firing on another worker right away.
   if (n.reentrant && !n.queued && evaluate(n, pokes) == Action::kFire) {
     n.queued = true;
     pending_.fetch_add(1, std::memory_order_acq_rel);
     lock.unlock();
-    std::lock_guard qlock(queue_mutex_);
-    run_queue_.push_back(&n);
-    queue_length_.fetch_add(1, std::memory_order_release);
-    if (idle_workers_ > 0) queue_cv_.notify_one();
+    push_global(n);
   } else {
     lock.unlock();
   }
   poke(pokes);
   pokes.clear();
 
-  const std::int64_t start = now_ns();
+  std::array<std::int64_t, kMaxBatch> durations{};
+  std::size_t fired = 0;
+  std::size_t emitted = 0;
+  std::size_t skipped = 0;
+  bool failed = false;
   Status status = Status::ok();
-  std::string thrown;
-  try {
-    status = n.stage->process(f);
-  } catch (const std::exception& e) {
-    thrown = e.what();
-  } catch (...) {
-    thrown = "unknown exception";
-  }
-  const std::int64_t duration = now_ns() - start;
-  if (!options_.trace_path.empty() && t_worker != nullptr && t_worker->trace.size() < kMaxTraceEvents) {
-    t_worker->trace.push_back({static_cast<std::uint32_t>(n.index), static_cast<std::uint32_t>(t_worker->index), start, duration});
-  }
-
-  const bool failed = !thrown.empty() || status.is_error();
-  if (failed) {
-    std::string where = "stage '" + n.model->id + "' (" + n.model->type + ")";
-    if (f.trigger != kNoInput) {
-      where += " on input '" + n.model->contract.inputs[f.trigger].name + "' message sequence " + std::to_string(f.header.sequence);
-    } else {
-      where += " at firing " + std::to_string(f.header.sequence);
+  for (std::size_t next = 0;;) {
+    const std::int64_t start = now_ns();
+    std::string thrown;
+    try {
+      status = n.stage->process(f);
+    } catch (const std::exception& e) {
+      thrown = e.what();
+    } catch (...) {
+      thrown = "unknown exception";
     }
-    const std::string what = thrown.empty() ? status.message() : "exception: " + thrown;
-    if (n.model->on_error == OnError::kSkip) {
-      log(n, "warn", "error skipped (on_error: skip) " + where + ": " + what);
-      f.emitted.clear();
-    } else {
-      record_error(where + ": " + what);
+    const std::int64_t duration = now_ns() - start;
+    durations[fired++] = duration;
+    if (!options_.trace_path.empty() && t_worker != nullptr && t_worker->trace.size() < kMaxTraceEvents) {
+      t_worker->trace.push_back({static_cast<std::uint32_t>(n.index), static_cast<std::uint32_t>(t_worker->index), start, duration});
+    }
+    failed = !thrown.empty() || status.is_error();
+    if (failed) {
+      std::string where = "stage '" + n.model->id + "' (" + n.model->type + ")";
+      if (f.trigger != kNoInput) {
+        where += " on input '" + n.model->contract.inputs[f.trigger].name + "' message sequence " + std::to_string(f.header.sequence);
+      } else {
+        where += " at firing " + std::to_string(f.header.sequence);
+      }
+      const std::string what = thrown.empty() ? status.message() : "exception: " + thrown;
+      if (n.model->on_error == OnError::kSkip) {
+        log(n, "warn", "error skipped (on_error: skip) " + where + ": " + what);
+        ++skipped;
+      } else {
+        record_error(where + ": " + what);
+      }
       f.emitted.clear();
     }
+    for (const auto& [port, packet] : f.emitted) deliver(n, port, packet, ready);
+    emitted += f.emitted.size();
+    const bool stop = (failed && n.model->on_error == OnError::kStop) || (!failed && status.code() == Status::Code::kStop);
+    if (stop || next == batch.size()) break;
+    f.slots[f.trigger] = std::move(batch[next++]);
+    f.emitted.clear();
+    adopt_header();
+    failed = false;
   }
-  for (const auto& [port, packet] : f.emitted) deliver(n, port, packet);
 
   lock.lock();
   --n.inflight;
-  n.process_time.record(static_cast<std::uint64_t>(std::max<std::int64_t>(duration, 0)));
-  n.messages_out += f.emitted.size();
-  if (failed && n.model->on_error == OnError::kSkip) ++n.errors;
+  n.fired += fired;
+  for (std::size_t i = 0; i < fired; ++i) {
+    const auto d = static_cast<std::uint64_t>(std::max<std::int64_t>(durations[i], 0));
+    n.process_time.record(d);
+    n.mean_ns = n.mean_ns - n.mean_ns / 8 + d / 8;  // exponentially weighted, over ~8 firings
+  }
+  // Deterministic runs never classify by time, so their order does not depend on the clock.
+  n.heavy.store(!options_.deterministic && n.mean_ns > kHeavyNs, std::memory_order_relaxed);
+  n.messages_out += emitted;
+  n.errors += skipped;
+  if (fired < batch.size() + 1) n.inputs[f.trigger]->dropped += batch.size() + 1 - fired;  // after a stop or an error
   if (!failed) {
     if (status.code() == Status::Code::kStop) n.self_stop = true;
     if (status.code() == Status::Code::kWait && n.source) n.waiting = true;
@@ -470,7 +525,7 @@ void Scheduler::fire(Node& n, std::unique_lock<std::mutex>& lock, std::vector<st
   if (f.delay.count() >= 0) n.not_before = Clock::now() + f.delay;
 }
 
-void Scheduler::deliver(Node& n, std::size_t port, const Packet& packet) {
+void Scheduler::deliver(Node& n, std::size_t port, const Packet& packet, std::vector<Node*>& ready) {
   for (const OutEdge& e : n.outputs[port]) {
     Node& c = *nodes_[e.consumer];
     std::vector<std::size_t> pokes;
@@ -495,7 +550,7 @@ void Scheduler::deliver(Node& n, std::size_t port, const Packet& packet) {
       scheduled = schedule_locked(c, pokes);
     }
     poke(pokes);
-    if (scheduled) dispatch(c);
+    if (scheduled) ready.push_back(&c);
   }
 }
 
@@ -608,6 +663,11 @@ Node* Scheduler::next_job(Worker& w) {
     w.next = nullptr;
     return n;
   }
+  if (!w.local.empty()) {
+    Node* n = w.local.front();
+    w.local.pop_front();
+    return n;
+  }
   for (int spin = 0; spin < kSpinsBeforeParking && queue_length_.load(std::memory_order_acquire) == 0; ++spin) {
     SGFLOW_PAUSE();
   }
@@ -627,6 +687,11 @@ Node* Scheduler::next_job(Worker& w) {
       if (w.next != nullptr) {
         Node* next = w.next;
         w.next = nullptr;
+        return next;
+      }
+      if (!w.local.empty()) {
+        Node* next = w.local.front();
+        w.local.pop_front();
         return next;
       }
       lock.lock();

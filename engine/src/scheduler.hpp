@@ -2,7 +2,9 @@
 // bounded queues owned by the consuming stage. Nothing blocks inside a firing: a `block` edge exerts
 // backpressure by not firing its producer while the edge is full, so backpressure reaches the sources
 // and a pool of any size cannot deadlock. A worker that makes a consumer ready runs it next itself
-// (no hand-off, no wake-up), which is what keeps a hop under a microsecond.
+// (no hand-off, no wake-up), which is what keeps a hop under a microsecond; only when the producer can
+// fire again at once (a free-running source) does the worker keep the producer and hand the consumer to
+// the pool, so a busy pipeline spreads over the workers instead of bouncing between them.
 #pragma once
 
 #include "graph_model.hpp"
@@ -17,11 +19,41 @@
 #include <mutex>
 #include <queue>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace sgflow::detail {
 
 using Clock = std::chrono::steady_clock;
+
+/// Guards a stage's queues and state. Its critical sections are a few dozen nanoseconds, so waiting
+/// spins briefly (then yields) instead of sleeping in the kernel as a contended std::mutex does: that
+/// futex round trip, paid per message, was what limited two workers to a fifth of one worker's
+/// throughput.
+class SpinLock {
+ public:
+  void lock() noexcept {
+    for (int spins = 0;;) {
+      if (!locked_.exchange(true, std::memory_order_acquire)) return;
+      while (locked_.load(std::memory_order_relaxed)) {
+        if (++spins < 128) pause();
+        else std::this_thread::yield();
+      }
+    }
+  }
+  bool try_lock() noexcept { return !locked_.load(std::memory_order_relaxed) && !locked_.exchange(true, std::memory_order_acquire); }
+  void unlock() noexcept { locked_.store(false, std::memory_order_release); }
+
+ private:
+  static void pause() noexcept {
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#else
+    std::this_thread::yield();
+#endif
+  }
+  std::atomic<bool> locked_{false};
+};
 
 /// Log-linear histogram of durations in nanoseconds (about 3 % resolution, fixed memory).
 class Histogram {
@@ -74,7 +106,7 @@ struct Node {
   bool reentrant = false;
   bool source = false;  // no connected forward inputs: fires on its own
 
-  std::mutex mutex;
+  SpinLock mutex;
   std::vector<std::unique_ptr<InputState>> inputs;  // one per contract input
   std::vector<std::vector<OutEdge>> outputs;        // one list per contract output
 
@@ -97,6 +129,8 @@ struct Node {
   std::uint64_t messages_out = 0;
   std::uint64_t errors = 0;
   Histogram process_time;
+  std::uint64_t mean_ns = 0;         // recent mean firing time
+  std::atomic<bool> heavy{false};    // mean_ns above the hand-off threshold (read without the lock)
   std::map<std::string, std::int64_t, std::less<>> counters;
 };
 
@@ -131,7 +165,7 @@ class Scheduler {
   void worker_main(std::size_t index);
   Node* next_job(Worker& worker);
   void run_job(Node& node);
-  void fire(Node& node, std::unique_lock<std::mutex>& lock, std::vector<std::size_t>& pokes);
+  void fire(Node& node, std::unique_lock<SpinLock>& lock, std::vector<std::size_t>& pokes, std::vector<Node*>& ready);
   void finish(Node& node);
 
   Action evaluate(Node& node, std::vector<std::size_t>& pokes);
@@ -141,7 +175,8 @@ class Scheduler {
   void dispatch(Node& node);
   void poke(const std::vector<std::size_t>& producers);
   Packet pop_input(Node& node, std::size_t input, std::vector<std::size_t>& pokes);
-  void deliver(Node& node, std::size_t port, const Packet& packet);
+  void deliver(Node& node, std::size_t port, const Packet& packet, std::vector<Node*>& ready);
+  void push_global(Node& node);
   void arm_timer(Node& node);
   void job_done();
   void on_idle();

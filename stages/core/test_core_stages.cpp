@@ -124,7 +124,10 @@ TEST(CoreFail, FailsAtTheGivenSequence) {
   const auto& r = h.run();
   EXPECT_EQ(r.outcome, RunResult::Outcome::kFailed);
   EXPECT_NE(r.error.find("message sequence 2"), std::string::npos) << r.error;
-  EXPECT_EQ(ints(h, "out"), (std::vector<std::int64_t>{0, 1}));
+  // on_error: stop aborts: what was forwarded before the failure may still have been queued, and is dropped.
+  const auto out = ints(h, "out");
+  EXPECT_LE(out.size(), 2u);
+  for (std::size_t i = 0; i < out.size(); ++i) EXPECT_EQ(out[i], static_cast<std::int64_t>(i));
 }
 
 TEST(CoreJsonlWriter, WritesOneLinePerMessage) {

@@ -293,6 +293,26 @@ stages:
   }
 }
 
+TEST_P(Scheduler, SlowStagesOnParallelBranchesRunConcurrently) {
+  test::BusyStage::max_active = 0;
+  auto r = run(R"(
+stages:
+  n: {type: core.counter, params: {count: 60}}
+  left: {type: test.busy, inputs: {in: n.out}}
+  right: {type: test.busy, inputs: {in: n.out}}
+  c1: {type: test.collect, params: {key: l}, inputs: {in: left.out}}
+  c2: {type: test.collect, params: {key: r}, inputs: {in: right.out}}
+)");
+  ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  EXPECT_EQ(Collector::instance().size("l"), 60u);
+  EXPECT_EQ(Collector::instance().size("r"), 60u);
+  if (GetParam() >= 2) {
+    EXPECT_EQ(test::BusyStage::max_active.load(), 2);  // slow stages are handed to other workers
+  } else {
+    EXPECT_EQ(test::BusyStage::max_active.load(), 1);
+  }
+}
+
 TEST(SchedulerDeterminism, DeterministicRunsGiveIdenticalOutputs) {
   const std::string yaml = R"(
 stages:

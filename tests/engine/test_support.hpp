@@ -128,11 +128,37 @@ class OverlapStage : public Stage {
   }
 };
 
+/// Not reentrant, slow: two instances on parallel branches should overlap when workers allow.
+class BusyStage : public Stage {
+ public:
+  static constexpr Input<msg::Int> kIn{"in"};
+  static constexpr Output<msg::Int> kOut{"out"};
+  static inline std::atomic<int> active{0};
+  static inline std::atomic<int> max_active{0};
+  static Contract contract() {
+    Contract c("test: sleeps 500 us per message");
+    c.input(kIn, "in");
+    c.output(kOut, "out");
+    return c;
+  }
+  Status process(Context& ctx) override {
+    const int now = ++active;
+    int prev = max_active.load();
+    while (now > prev && !max_active.compare_exchange_weak(prev, now)) {
+    }
+    std::this_thread::sleep_for(std::chrono::microseconds(500));
+    --active;
+    ctx.emit(kOut, *ctx.get(kIn));
+    return Status::ok();
+  }
+};
+
 inline std::shared_ptr<PluginRegistry> test_registry(const std::vector<std::string>& extra = {}) {
   auto r = PluginRegistry::with_defaults(extra);
   r->add_stage(stage_type<CollectStage>("test.collect"));
   r->add_stage(stage_type<PingStage>("test.ping"));
   r->add_stage(stage_type<OverlapStage>("test.overlap"));
+  r->add_stage(stage_type<BusyStage>("test.busy"));
   return r;
 }
 
