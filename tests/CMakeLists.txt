@@ -48,3 +48,7 @@ add_test(NAME plugin_template.build_and_run
     -DSANITIZE=${SGFLOW_SANITIZE}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/plugin_template_test.cmake)
 set_tests_properties(plugin_template.build_and_run PROPERTIES LABELS "engine;plugins" TIMEOUT 600)
+
+# Graph files against the editor schema (skipped where python3-jsonschema is missing).
+add_test(NAME schema.graphs COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_graph_schema.py)
+set_tests_properties(schema.graphs PROPERTIES LABELS graphs SKIP_RETURN_CODE 77)

@@ -29,9 +29,13 @@ struct Common {
 void add_common(CLI::App* app, Common& c, bool with_set) {
   app->add_option("--plugin-path", c.plugin_paths,
                   "Directory or .so searched for stage types before SGFLOW_PLUGIN_PATH, the graph's plugins: list and "
-                  "the installed plugin directory (repeatable)");
+                  "the installed plugin directory (repeatable)")
+      ->allow_extra_args(false)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   if (with_set) {
-    app->add_option("--set", c.overrides, "Override a parameter: stage.param=value (repeatable)");
+    app->add_option("--set", c.overrides, "Override a parameter: stage.param=value (repeatable)")
+        ->allow_extra_args(false)
+        ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   }
 }
 
@@ -262,7 +266,7 @@ int main(int argc, char** argv) {
   Common common;
   sgflow::RunOptions options;
   std::string file;
-  bool stats = true;
+  bool no_stats = false;
   double progress_s = 5.0;
 
   auto* run = app.add_subcommand("run", "Validate a graph file, then run it to completion and print per-stage statistics");
@@ -273,7 +277,7 @@ int main(int argc, char** argv) {
                 "One worker, stable order, source delays skipped: identical outputs run after run");
   run->add_option("--trace", options.trace_path, "Write Chrome trace events (open in Perfetto or chrome://tracing)");
   run->add_flag("--quiet,-q", options.quiet, "No log or progress lines");
-  run->add_flag("!--no-stats", stats, "Do not print the per-stage statistics table");
+  run->add_flag("--no-stats", no_stats, "Do not print the per-stage statistics table");
   run->add_option("--progress", progress_s, "Seconds between progress lines on stderr (0: none)")->capture_default_str()->check(CLI::NonNegativeNumber);
 
   std::vector<std::string> files;
@@ -305,7 +309,7 @@ int main(int argc, char** argv) {
   }
   if (*run) {
     options.progress_period = std::chrono::milliseconds(static_cast<long>(progress_s * 1000));
-    return cmd_run(file, common, options, stats);
+    return cmd_run(file, common, options, !no_stats);
   }
   if (*validate) return cmd_validate(files, common, quiet_validate);
   if (*graph) return cmd_graph(file, common, format, output);

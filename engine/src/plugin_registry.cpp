@@ -132,7 +132,7 @@ PluginRegistry::~PluginRegistry() = default;
 std::string PluginRegistry::default_plugin_dir() {
   Dl_info info{};
   if (dladdr(reinterpret_cast<void*>(&PluginRegistry::default_plugin_dir), &info) == 0 || info.dli_fname == nullptr) return {};
-  return (fs::path(info.dli_fname).parent_path() / "sgflow" / "plugins").string();
+  return (fs::path(info.dli_fname).parent_path() / "sgflow" / "plugins").lexically_normal().string();
 }
 
 std::shared_ptr<PluginRegistry> PluginRegistry::with_defaults(const std::vector<std::string>& extra_paths) {

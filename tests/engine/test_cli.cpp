@@ -108,6 +108,14 @@ TEST(Cli, RunPrintsTheStatisticsTable) {
   EXPECT_EQ(slurp(kTmp / "chain.jsonl").find("{\"seq\":0,"), 0u);
 }
 
+TEST(Cli, RepeatedOptionsMayComeBeforeTheFile) {
+  auto r = sgflow_cli("run --set numbers.count=3 --set write.path=before.jsonl --plugin-path /nonexistent " + graph("counter_chain.yaml") +
+                      " --no-stats --quiet");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(slurp(kTmp / "before.jsonl"), "{\"seq\":0,\"episode\":0,\"origin\":\"double\",\"type\":\"sgflow.msg.Int\",\"data\":{\"value\":2}}\n");
+  EXPECT_EQ(r.err.find("stage "), std::string::npos) << "--no-stats printed the table: " << r.err;
+}
+
 TEST(Cli, AFailingStageExitsOneNamingTheStage) {
   const auto g = write_file("fail.yaml",
                             "stages:\n  n: {type: core.counter, params: {count: 50}}\n  boom: {type: core.fail, params: {fail_at: 7}, inputs: {in: n.out}}\n"

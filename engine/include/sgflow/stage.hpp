@@ -118,10 +118,10 @@ class Contract {
     ParamSpec spec;
     spec.name = std::move(name);
     spec.type = param_type_of<T>();
-    if constexpr (std::is_same_v<T, bool>) spec.default_value = ParamValue(default_value);
-    else if constexpr (std::is_integral_v<T>) spec.default_value = ParamValue(static_cast<std::int64_t>(default_value));
-    else if constexpr (std::is_floating_point_v<T>) spec.default_value = ParamValue(static_cast<double>(default_value));
-    else spec.default_value = ParamValue(std::move(default_value));
+    if constexpr (std::is_same_v<T, bool>) spec.default_value.emplace(std::in_place_type<bool>, default_value);
+    else if constexpr (std::is_integral_v<T>) spec.default_value.emplace(std::in_place_type<std::int64_t>, static_cast<std::int64_t>(default_value));
+    else if constexpr (std::is_floating_point_v<T>) spec.default_value.emplace(std::in_place_type<double>, static_cast<double>(default_value));
+    else spec.default_value.emplace(std::in_place_type<T>, std::move(default_value));
     spec.doc = std::move(doc_text);
     params.push_back(std::move(spec));
     return params.back();
