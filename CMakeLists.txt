@@ -37,6 +37,8 @@ find_package(yaml-cpp 0.7 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(benchmark REQUIRED)
+find_package(fastcdr REQUIRED)
+find_package(fastrtps 2.9 REQUIRED)
 
 include(plugins/cmake/SgflowPlugin.cmake)
 
@@ -47,6 +49,7 @@ if(SGFLOW_BUILD_TESTS)
 endif()
 
 add_subdirectory(engine)
+add_subdirectory(schemas)
 add_subdirectory(stages)
 if(SGFLOW_BUILD_TESTS)
   add_subdirectory(tests)

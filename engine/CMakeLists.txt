@@ -2,6 +2,7 @@
 # the public headers include only the standard library.
 add_library(sgflow_sdk SHARED
   src/core_types.cpp
+  src/dds_transport.cpp
   src/graph_loader.cpp
   src/pipeline.cpp
   src/plugin_registry.cpp
@@ -13,11 +14,11 @@ target_include_directories(sgflow_sdk PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_definitions(sgflow_sdk PUBLIC SGFLOW_VERSION_STRING="${PROJECT_VERSION}")
-target_link_libraries(sgflow_sdk PUBLIC Threads::Threads PRIVATE yaml-cpp ${CMAKE_DL_LIBS})
+target_link_libraries(sgflow_sdk PUBLIC Threads::Threads PRIVATE yaml-cpp fastrtps fastcdr ${CMAKE_DL_LIBS})
 
 add_executable(sgflow_cli cli/main.cpp bench/engine_bench.cpp)
 set_target_properties(sgflow_cli PROPERTIES OUTPUT_NAME sgflow)
-target_link_libraries(sgflow_cli PRIVATE sgflow_sdk CLI11::CLI11 nlohmann_json::nlohmann_json benchmark::benchmark yaml-cpp)
+target_link_libraries(sgflow_cli PRIVATE sgflow_sdk sgflow_msgs CLI11::CLI11 nlohmann_json::nlohmann_json benchmark::benchmark yaml-cpp)
 
 install(TARGETS sgflow_sdk EXPORT sgflowTargets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS sgflow_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -4,7 +4,7 @@
 set(SGFLOW_TEST_PLUGIN_DIR ${PROJECT_BINARY_DIR}/test-plugins)
 function(sgflow_test_plugin name dir)
   add_library(${name} SHARED ${ARGN})
-  target_link_libraries(${name} PRIVATE sgflow::sdk)
+  target_link_libraries(${name} PRIVATE sgflow::sdk sgflow::msgs)
   set_target_properties(${name} PROPERTIES CXX_VISIBILITY_PRESET hidden PREFIX "lib"
     LIBRARY_OUTPUT_DIRECTORY ${SGFLOW_TEST_PLUGIN_DIR}/${dir})
 endfunction()
@@ -17,7 +17,7 @@ add_executable(test_engine
   engine/test_scheduler.cpp
   engine/test_plugins.cpp
   engine/test_cli.cpp)
-target_link_libraries(test_engine PRIVATE sgflow::sdk GTest::gtest_main nlohmann_json::nlohmann_json)
+target_link_libraries(test_engine PRIVATE sgflow::sdk sgflow::msgs GTest::gtest_main nlohmann_json::nlohmann_json)
 target_compile_definitions(test_engine PRIVATE
   SGFLOW_TEST_PLUGIN_DIR="${SGFLOW_TEST_PLUGIN_DIR}"
   SGFLOW_BINARY="$<TARGET_FILE:sgflow_cli>"

@@ -13,7 +13,14 @@
 #include <iostream>
 #include <thread>
 
+#include <cerrno>
+#include <cstring>
+#include <random>
+
+#include <poll.h>
 #include <pthread.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 int run_engine_benchmarks(int argc, char** argv);  // engine/bench/engine_bench.cpp
 
@@ -91,7 +98,14 @@ int cmd_run(const std::string& file, const Common& common, sgflow::RunOptions op
   } catch (const sgflow::ValidationError& e) {
     return print_validation_error(e);
   }
-  if (!options.quiet) std::fprintf(stderr, "sgflow: running '%s' (%zu stages)\n", pipeline->name().c_str(), pipeline->stage_ids().size());
+  if (!options.quiet) {
+    if (options.partition.empty()) {
+      std::fprintf(stderr, "sgflow: running '%s' (%zu stages)\n", pipeline->name().c_str(), pipeline->stage_ids().size());
+    } else {
+      std::fprintf(stderr, "sgflow: running partition '%s' of '%s' (run %s); waiting for its peers\n", options.partition.c_str(),
+                   pipeline->name().c_str(), options.run_id.c_str());
+    }
+  }
   sgflow::RunResult result;
   {
     SignalWatcher watcher(*pipeline);
@@ -101,6 +115,152 @@ int cmd_run(const std::string& file, const Common& common, sgflow::RunOptions op
   if (result.outcome == sgflow::RunResult::Outcome::kFailed) std::fprintf(stderr, "sgflow: error: %s\n", result.error.c_str());
   if (result.outcome == sgflow::RunResult::Outcome::kInterrupted) std::fprintf(stderr, "sgflow: interrupted; the graph drained and stopped\n");
   return result.exit_code();
+}
+
+// --all-partitions: every partition in its own `sgflow run --partition` process on this host, with one
+// run id; stderr lines are prefixed with the partition name. The first failure stops the others.
+int cmd_run_all_partitions(const std::string& file, const Common& common, const sgflow::RunOptions& options,
+                           const std::vector<std::string>& passthrough) {
+  auto registry = PluginRegistry::with_defaults(common.plugin_paths);
+  std::unique_ptr<sgflow::Pipeline> pipeline;
+  try {
+    pipeline = sgflow::Pipeline::from_file(file, registry, {common.overrides});
+  } catch (const sgflow::ValidationError& e) {
+    return print_validation_error(e);
+  }
+  const auto partitions = pipeline->partitions();
+  std::string run_id = options.run_id;
+  if (run_id == "default") {
+    std::random_device rd;
+    char buffer[24];
+    std::snprintf(buffer, sizeof buffer, "%08x%04x", rd(), static_cast<unsigned>(::getpid()) & 0xFFFF);
+    run_id = buffer;
+  }
+  if (!options.quiet) {
+    std::fprintf(stderr, "sgflow: running '%s' as %zu processes (run %s):", pipeline->name().c_str(), partitions.size(), run_id.c_str());
+    for (const auto& p : partitions) std::fprintf(stderr, " %s", p.c_str());
+    std::fprintf(stderr, "\n");
+  }
+  struct Child {
+    std::string partition;
+    pid_t pid = -1;
+    int err = -1;
+    std::string pending;
+    int status = -1;
+    bool done = false;
+  };
+  std::vector<Child> children;
+  for (const auto& partition : partitions) {
+    int pipe_fds[2];
+    if (pipe(pipe_fds) != 0) {
+      std::perror("sgflow: pipe");
+      return 1;
+    }
+    std::vector<std::string> args{"sgflow", "run", file, "--partition", partition, "--run-id", run_id};
+    args.insert(args.end(), passthrough.begin(), passthrough.end());
+    if (!options.trace_path.empty()) {
+      args.push_back("--trace");
+      args.push_back(options.trace_path + "." + partition + ".json");
+    }
+    const pid_t pid = fork();
+    if (pid < 0) {
+      std::perror("sgflow: fork");
+      return 1;
+    }
+    if (pid == 0) {
+      setpgid(0, 0);  // signals reach the children through the launcher only
+      dup2(pipe_fds[1], STDERR_FILENO);
+      close(pipe_fds[0]);
+      close(pipe_fds[1]);
+      sigset_t none;
+      sigemptyset(&none);
+      pthread_sigmask(SIG_SETMASK, &none, nullptr);
+      std::vector<char*> argv;
+      for (auto& a : args) argv.push_back(a.data());
+      argv.push_back(nullptr);
+      execv("/proc/self/exe", argv.data());
+      std::fprintf(stderr, "sgflow: cannot start a partition process: %s\n", std::strerror(errno));
+      _exit(127);
+    }
+    close(pipe_fds[1]);
+    children.push_back(Child{partition, pid, pipe_fds[0], {}, -1, false});
+  }
+
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  int first_failure = 0;
+  std::string failed_partition;
+  auto stop_deadline = std::chrono::steady_clock::time_point::max();
+  auto flush_line = [&](Child& c, bool all) {
+    std::size_t nl;
+    while ((nl = c.pending.find('\n')) != std::string::npos) {
+      std::fprintf(stderr, "[%s] %s\n", c.partition.c_str(), c.pending.substr(0, nl).c_str());
+      c.pending.erase(0, nl + 1);
+    }
+    if (all && !c.pending.empty()) {
+      std::fprintf(stderr, "[%s] %s\n", c.partition.c_str(), c.pending.c_str());
+      c.pending.clear();
+    }
+  };
+  for (;;) {
+    const timespec no_wait{0, 0};
+    const int sig = sigtimedwait(&signals, nullptr, &no_wait);
+    if (sig == SIGINT || sig == SIGTERM) {
+      for (auto& c : children) {
+        if (!c.done) kill(c.pid, sig);
+      }
+    }
+    std::vector<pollfd> fds;
+    for (auto& c : children) {
+      if (c.err >= 0) fds.push_back(pollfd{c.err, POLLIN, 0});
+    }
+    if (!fds.empty()) poll(fds.data(), fds.size(), 50);
+    for (auto& c : children) {
+      if (c.err < 0) continue;
+      pollfd one{c.err, POLLIN, 0};
+      if (poll(&one, 1, 0) <= 0) continue;
+      char buffer[4096];
+      const ssize_t n = read(c.err, buffer, sizeof buffer);
+      if (n <= 0) {
+        flush_line(c, true);
+        close(c.err);
+        c.err = -1;
+      } else {
+        c.pending.append(buffer, static_cast<std::size_t>(n));
+        flush_line(c, false);
+      }
+    }
+    bool all_done = true;
+    for (auto& c : children) {
+      if (!c.done && waitpid(c.pid, &c.status, WNOHANG) == c.pid) {
+        c.done = true;
+        const int code = WIFEXITED(c.status) ? WEXITSTATUS(c.status) : 128 + WTERMSIG(c.status);
+        if (code != 0 && first_failure == 0) {
+          first_failure = code;
+          failed_partition = c.partition;
+          stop_deadline = std::chrono::steady_clock::now() + std::chrono::seconds(3);
+        }
+      }
+      all_done = all_done && c.done && c.err < 0;
+    }
+    if (all_done) break;
+    if (std::chrono::steady_clock::now() > stop_deadline) {
+      // A partition failed and the others did not end by themselves: end them.
+      for (auto& c : children) {
+        if (!c.done) kill(c.pid, SIGKILL);
+      }
+      stop_deadline = std::chrono::steady_clock::time_point::max();
+    }
+  }
+  pthread_sigmask(SIG_UNBLOCK, &signals, nullptr);
+  if (first_failure != 0) {
+    std::fprintf(stderr, "sgflow: partition '%s' failed (exit %d)\n", failed_partition.c_str(), first_failure);
+    return first_failure;
+  }
+  return 0;
 }
 
 int cmd_validate(const std::vector<std::string>& files, const Common& common, bool quiet) {
@@ -279,6 +439,14 @@ int main(int argc, char** argv) {
   run->add_flag("--quiet,-q", options.quiet, "No log or progress lines");
   run->add_flag("--no-stats", no_stats, "Do not print the per-stage statistics table");
   run->add_option("--progress", progress_s, "Seconds between progress lines on stderr (0: none)")->capture_default_str()->check(CLI::NonNegativeNumber);
+  auto* partition_opt = run->add_option("--partition", options.partition,
+                                        "Run only this partition; its edges to other partitions go over Fast DDS (see the graph's dds: section)");
+  bool all_partitions = false;
+  run->add_flag("--all-partitions", all_partitions, "Run every partition as its own process on this host and wait for them all")
+      ->excludes(partition_opt);
+  run->add_option("--run-id", options.run_id,
+                  "Names this run in the DDS topics; every partition of one run needs the same id (--all-partitions picks one)")
+      ->capture_default_str();
 
   std::vector<std::string> files;
   bool quiet_validate = false;
@@ -309,6 +477,17 @@ int main(int argc, char** argv) {
   }
   if (*run) {
     options.progress_period = std::chrono::milliseconds(static_cast<long>(progress_s * 1000));
+    if (all_partitions) {
+      std::vector<std::string> passthrough;
+      for (const auto& p : common.plugin_paths) passthrough.insert(passthrough.end(), {"--plugin-path", p});
+      for (const auto& o : common.overrides) passthrough.insert(passthrough.end(), {"--set", o});
+      if (options.threads > 0) passthrough.insert(passthrough.end(), {"--threads", std::to_string(options.threads)});
+      if (options.deterministic) passthrough.push_back("--deterministic");
+      if (options.quiet) passthrough.push_back("--quiet");
+      if (no_stats) passthrough.push_back("--no-stats");
+      passthrough.insert(passthrough.end(), {"--progress", std::to_string(progress_s)});
+      return cmd_run_all_partitions(file, common, options, passthrough);
+    }
     return cmd_run(file, common, options, !no_stats);
   }
   if (*validate) return cmd_validate(files, common, quiet_validate);

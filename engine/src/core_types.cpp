@@ -1,6 +1,5 @@
 // Small definitions behind the public headers: JSON text of messages, parameter checks, contracts.
 #include <sgflow/engine.hpp>
-#include <sgflow/messages.hpp>
 
 #include <charconv>
 #include <cmath>
@@ -48,21 +47,6 @@ std::string Packet::to_json() const {
   else out = "null";
   return out;
 }
-
-namespace msg {
-void write_json(const Int& m, std::string& out) { out += "{\"value\":" + std::to_string(m.value) + "}"; }
-void write_json(const Real& m, std::string& out) {
-  out += "{\"value\":";
-  detail::append_json_number(out, m.value);
-  out += '}';
-}
-void write_json(const Text& m, std::string& out) {
-  out += "{\"text\":";
-  detail::append_json_string(out, m.text);
-  out += '}';
-}
-void write_json(const Blob& m, std::string& out) { out += "{\"bytes\":" + std::to_string(m.bytes.size()) + "}"; }
-}  // namespace msg
 
 std::string_view param_type_name(ParamType type) {
   switch (type) {

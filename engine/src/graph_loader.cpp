@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <map>
 #include <optional>
@@ -108,7 +109,8 @@ class Loader {
              "a graph file is a mapping with the keys name, plugins and stages");
       return std::move(model_);
     }
-    check_keys(root, {"name", "description", "plugins", "stages"}, "the graph");
+    check_keys(root, {"name", "description", "plugins", "stages", "dds"}, "the graph");
+    if (auto dds = root["dds"]) parse_dds(dds);
     if (auto name = root["name"]) {
       if (name.IsScalar()) model_.name = name.Scalar();
       else report(position_of(name), "'name' must be a string");
@@ -127,6 +129,10 @@ class Loader {
     for (const auto& o : overrides_) {
       if (!o.used) diagnostics_.push_back({"--set", 0, 0, "--set " + o.text + ": unknown stage '" + o.stage + "'" +
                                                               did_you_mean(o.stage, stage_ids())});
+    }
+    for (std::size_t i = 0; i < model_.stages.size(); ++i) {
+      model_.stages[i].graph_index = i;
+      model_.graph_stage_ids.push_back(model_.stages[i].id);
     }
     // Every check runs, so one pass reports everything; checks skip what earlier problems left unknown.
     connect_edges();
@@ -208,6 +214,72 @@ class Loader {
       } else if (std::string why = registry_.load_plugin(path, PluginRegistry::Tier::kGraph); !why.empty()) {
         report(position_of(entry), why);
       }
+    }
+  }
+
+  void parse_dds(const YAML::Node& dds) {
+    if (!dds.IsMap()) {
+      report(position_of(dds), "'dds' must be a mapping (transport, interfaces, initial_peers, domain, profile, peer_timeout_s, on_peer_lost, max_message_bytes)");
+      return;
+    }
+    check_keys(dds, {"transport", "interfaces", "initial_peers", "domain", "profile", "peer_timeout_s", "on_peer_lost", "max_message_bytes"}, "dds");
+    DdsSettings& d = model_.dds;
+    auto scalar = [&](const char* key) -> std::optional<std::string> {
+      YAML::Node n = dds[key];
+      if (!n) return std::nullopt;
+      if (!n.IsScalar()) {
+        report(position_of(n), std::string("dds: '") + key + "' must be a single value");
+        return std::nullopt;
+      }
+      return n.Scalar();
+    };
+    auto list = [&](const char* key, std::vector<std::string>& out) {
+      YAML::Node n = dds[key];
+      if (!n) return;
+      if (!n.IsSequence()) {
+        report(position_of(n), std::string("dds: '") + key + "' must be a list of IPv4 addresses");
+        return;
+      }
+      out.clear();
+      for (const auto& item : n) {
+        const std::string v = item.IsScalar() ? item.Scalar() : "";
+        unsigned a = 0, b = 0, c = 0, e = 0;
+        char tail = 0;
+        if (std::sscanf(v.c_str(), "%u.%u.%u.%u%c", &a, &b, &c, &e, &tail) != 4 || a > 255 || b > 255 || c > 255 || e > 255) {
+          report(position_of(item), std::string("dds: '") + key + "' entry '" + v + "' is not an IPv4 address");
+          continue;
+        }
+        out.push_back(v);
+      }
+    };
+    if (auto v = scalar("transport")) {
+      if (*v == "shm" || *v == "udp" || *v == "shm+udp") d.transport = *v;
+      else report(position_of(dds["transport"]), "dds: invalid 'transport': '" + *v + "' (must be shm, udp or shm+udp)");
+    }
+    list("interfaces", d.interfaces);
+    list("initial_peers", d.initial_peers);
+    if (auto v = scalar("domain")) {
+      auto n = parse_int(*v);
+      if (!n || *n < 0 || *n > 232) report(position_of(dds["domain"]), "dds: invalid 'domain': '" + *v + "' (must be an integer in [0, 232])");
+      else d.domain = static_cast<int>(*n);
+    }
+    if (auto v = scalar("profile")) {
+      d.profile = fs::path(*v).is_absolute() ? *v : (fs::path(base_dir_) / *v).lexically_normal().string();
+      if (!fs::exists(d.profile)) report(position_of(dds["profile"]), "dds: profile file '" + *v + "' not found (resolved to " + d.profile + ")");
+    }
+    if (auto v = scalar("peer_timeout_s")) {
+      auto t = parse_real(*v);
+      if (!t || *t <= 0 || *t > 3600) report(position_of(dds["peer_timeout_s"]), "dds: invalid 'peer_timeout_s': '" + *v + "' (must be in (0, 3600])");
+      else d.peer_timeout_s = *t;
+    }
+    if (auto v = scalar("on_peer_lost")) {
+      if (*v == "stop" || *v == "wait") d.wait_for_lost_peer = *v == "wait";
+      else report(position_of(dds["on_peer_lost"]), "dds: invalid 'on_peer_lost': '" + *v + "' (must be stop or wait)");
+    }
+    if (auto v = scalar("max_message_bytes")) {
+      auto n = parse_int(*v);
+      if (!n || *n < 1024 || *n > (1LL << 31)) report(position_of(dds["max_message_bytes"]), "dds: invalid 'max_message_bytes': '" + *v + "' (must be in [1024, 2147483648])");
+      else d.max_message_bytes = static_cast<std::uint64_t>(*n);
     }
   }
 

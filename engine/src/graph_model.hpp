@@ -33,14 +33,29 @@ struct InputSpec {
   Position position;  // of the value naming the source
 };
 
+inline constexpr std::string_view kDefaultPartition = "main";
+
+/// The graph file's `dds:` section: how partitions of a split graph find each other.
+struct DdsSettings {
+  std::string transport = "shm";  // shm | udp | shm+udp
+  std::vector<std::string> interfaces{"127.0.0.1"};
+  std::vector<std::string> initial_peers{"127.0.0.1"};
+  int domain = 0;
+  std::string profile;  // Fast DDS XML profile file; its participant profile "sgflow" is used
+  double peer_timeout_s = 10.0;
+  bool wait_for_lost_peer = false;  // on_peer_lost: wait (else stop)
+  std::uint64_t max_message_bytes = 8u << 20;
+};
+
 struct StageModel {
   std::string id;
+  std::size_t graph_index = 0;  // index in the whole graph (what Header::origin holds)
   std::string type;
   Position position;       // of the id key
   Position type_position;  // of the type value
   SyncPolicy sync = SyncPolicy::kAll;
   OnError on_error = OnError::kStop;
-  std::string partition;
+  std::string partition{kDefaultPartition};
   std::vector<InputSpec> inputs;  // in file order
   std::vector<std::string> listed_inputs;  // every port named under inputs:, well-formed or not
   const StageDescriptor* descriptor = nullptr;
@@ -66,6 +81,8 @@ struct GraphModel {
   std::string name;
   std::vector<StageModel> stages;
   std::vector<EdgeModel> edges;
+  std::vector<std::string> graph_stage_ids;  // every stage id of the whole graph, by graph_index
+  DdsSettings dds;
   std::size_t stage_index(std::string_view id) const;  // npos when absent
 };
 

@@ -1,7 +1,9 @@
 // Pipeline: a loaded, validated graph that can be run, rendered and inspected.
 #include "graph_model.hpp"
+#include "dds_transport.hpp"
 #include "scheduler.hpp"
 
+#include <atomic>
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -19,6 +21,7 @@ struct Pipeline::Impl {
   detail::GraphModel model;
   std::mutex mutex;
   detail::Scheduler* active = nullptr;
+  std::atomic<int> stops_before_start{0};
 };
 
 Pipeline::Pipeline(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -61,15 +64,42 @@ std::vector<std::string> Pipeline::partitions() const {
 }
 
 RunResult Pipeline::run(const RunOptions& options) {
-  detail::Scheduler scheduler(impl_->model, options);
-  {
-    std::lock_guard lock(impl_->mutex);
-    impl_->active = &scheduler;
+  impl_->stops_before_start = 0;
+  const detail::GraphModel* model = &impl_->model;
+  detail::PartitionPlan plan;  // declared before the scheduler: its DDS session outlives the proxies
+  if (!options.partition.empty()) {
+    try {
+      plan = detail::plan_partition(impl_->model, options.partition, options.run_id,
+                                    [this] { return impl_->stops_before_start.load() > 0; });
+    } catch (const std::exception& e) {
+      RunResult failed;
+      failed.outcome = RunResult::Outcome::kFailed;
+      failed.error = "partition '" + options.partition + "': " + e.what();
+      return failed;
+    }
+    model = &plan.model;
   }
-  RunResult result = scheduler.run();
+  RunResult result;
   {
-    std::lock_guard lock(impl_->mutex);
-    impl_->active = nullptr;
+    detail::Scheduler scheduler(*model, options);
+    {
+      std::lock_guard lock(impl_->mutex);
+      impl_->active = &scheduler;
+    }
+    for (int i = impl_->stops_before_start.load(); i > 0; --i) scheduler.request_stop();
+    result = scheduler.run();
+    {
+      std::lock_guard lock(impl_->mutex);
+      impl_->active = nullptr;
+    }
+  }
+  if (plan.session) {
+    // The DDS side may know why a proxy failed (peer lost, schema mismatch) better than the stage did.
+    const std::string dds_error = detail::dds_session_error(*plan.session);
+    if (!dds_error.empty() && result.outcome != RunResult::Outcome::kFailed) {
+      result.outcome = RunResult::Outcome::kFailed;
+      result.error = dds_error;
+    }
   }
   return result;
 }
@@ -77,6 +107,7 @@ RunResult Pipeline::run(const RunOptions& options) {
 void Pipeline::request_stop() {
   std::lock_guard lock(impl_->mutex);
   if (impl_->active != nullptr) impl_->active->request_stop();
+  else ++impl_->stops_before_start;
 }
 
 namespace {

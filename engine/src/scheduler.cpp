@@ -138,6 +138,7 @@ struct Scheduler::Firing final : Context {
   }
   bool stop_requested() const override { return scheduler->stop_requested(); }
   void fire_again_after(std::chrono::nanoseconds d) override { delay = d; }
+  std::function<void()> waker() override { return scheduler->waker_for(*node); }
 };
 
 // ---------------------------------------------------------------------------------------------------
@@ -183,7 +184,7 @@ void Scheduler::build() {
 
 const std::string& Scheduler::stage_name(std::uint32_t index) const {
   static const std::string unknown = "<unknown>";
-  return index < nodes_.size() ? nodes_[index]->model->id : unknown;
+  return index < model_.graph_stage_ids.size() ? model_.graph_stage_ids[index] : unknown;
 }
 
 void Scheduler::log(const Node& node, std::string_view level, std::string_view text) {
@@ -224,7 +225,9 @@ Scheduler::Action Scheduler::evaluate(Node& n, std::vector<std::size_t>& pokes) 
   if (abort_.load() || n.self_stop) return finish;
 
   if (n.source) {
-    if (stop_sources_.load() || n.quiesce_stop) return finish;
+    // A stop request ends the sources; one fed from outside the graph (a DDS reader) carries on until
+    // its peer's end-of-stream arrives, so a split graph drains across processes too.
+    if ((stop_sources_.load() && !n.external) || n.quiesce_stop) return finish;
     if (n.waiting) {
       const bool arrived = std::any_of(n.inputs.begin(), n.inputs.end(), [](const auto& in) { return in->feedback && !in->queue.empty(); });
       if (!arrived) return Action::kNone;
@@ -374,7 +377,7 @@ void Scheduler::fire(Node& n, std::unique_lock<SpinLock>& lock, std::vector<std:
   f.slots.resize(n.inputs.size());
   f.present.assign(n.inputs.size(), 0);
   f.is_fresh.assign(n.inputs.size(), 0);
-  f.header.origin = static_cast<std::uint32_t>(n.index);
+  f.header.origin = static_cast<std::uint32_t>(n.model->graph_index);
 
   auto take = [&](std::size_t i, bool fresh) {
     f.slots[i] = pop_input(n, i, pokes);
@@ -382,6 +385,7 @@ void Scheduler::fire(Node& n, std::unique_lock<SpinLock>& lock, std::vector<std:
     f.is_fresh[i] = fresh ? 1 : 0;
     ++n.messages_in;
   };
+  n.wake_pending = false;
   if (n.source) {
     f.header.sequence = n.next_sequence++;
   } else if (n.model->sync == SyncPolicy::kAll) {
@@ -520,9 +524,41 @@ void Scheduler::fire(Node& n, std::unique_lock<SpinLock>& lock, std::vector<std:
   if (fired < batch.size() + 1) n.inputs[f.trigger]->dropped += batch.size() + 1 - fired;  // after a stop or an error
   if (!failed) {
     if (status.code() == Status::Code::kStop) n.self_stop = true;
-    if (status.code() == Status::Code::kWait && n.source) n.waiting = true;
+    if (status.code() == Status::Code::kWait && n.source) n.waiting = !n.wake_pending;
   }
   if (f.delay.count() >= 0) n.not_before = Clock::now() + f.delay;
+}
+
+std::function<void()> Scheduler::waker_for(Node& n) {
+  std::shared_ptr<WakeState> state;
+  {
+    std::lock_guard lock(n.mutex);
+    if (!n.wake_state) {
+      n.wake_state = std::make_shared<WakeState>();
+      n.wake_state->scheduler = this;
+      n.wake_state->node = &n;
+      n.external = true;
+    }
+    state = n.wake_state;
+  }
+  return [state] {
+    std::lock_guard lock(state->mutex);
+    if (state->scheduler != nullptr) state->scheduler->wake(*state->node);
+  };
+}
+
+void Scheduler::wake(Node& n) {
+  std::vector<std::size_t> pokes;
+  bool scheduled = false;
+  {
+    std::lock_guard lock(n.mutex);
+    if (n.finished || n.finishing) return;
+    n.wake_pending = true;
+    n.waiting = false;
+    scheduled = schedule_locked(n, pokes);
+  }
+  poke(pokes);
+  if (scheduled) dispatch(n);
 }
 
 void Scheduler::deliver(Node& n, std::size_t port, const Packet& packet, std::vector<Node*>& ready) {
@@ -609,6 +645,12 @@ void Scheduler::on_idle() {
     done_ = true;
     done_cv_.notify_all();
     return;
+  }
+  // A stage waiting on events from outside the graph (a DDS reader, a device) can still make
+  // progress: wait for it, using no CPU.
+  for (auto& node : nodes_) {
+    std::lock_guard lock(node->mutex);
+    if (node->external && !node->finished && !abort_.load()) return;
   }
   // Nothing can make progress: the remaining sources wait on feedback that cannot come. Stop them;
   // end-of-stream then drains the rest of the graph.
@@ -807,6 +849,11 @@ RunResult Scheduler::run() {
   }
   for (auto& w : workers_) w->thread.join();
   running_.store(false);
+  for (auto& n : nodes_) {
+    if (!n->wake_state) continue;
+    std::lock_guard lock(n->wake_state->mutex);
+    n->wake_state->scheduler = nullptr;
+  }
   const double seconds = std::chrono::duration<double>(Clock::now() - start_).count();
   if (!options_.trace_path.empty()) write_trace();
 

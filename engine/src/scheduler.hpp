@@ -98,6 +98,16 @@ struct OutEdge {
   std::size_t depth = 0;
 };
 
+struct Node;
+class Scheduler;
+
+/// What a waker points at; cleared when the run ends so a late call does nothing.
+struct WakeState {
+  std::mutex mutex;
+  Scheduler* scheduler = nullptr;
+  Node* node = nullptr;
+};
+
 struct Node {
   std::size_t index = 0;
   const StageModel* model = nullptr;
@@ -122,6 +132,9 @@ struct Node {
   Clock::time_point not_before{};
   std::uint64_t next_sequence = 0;
   std::uint64_t arrivals = 0;
+  std::shared_ptr<WakeState> wake_state;  // set once the stage asked for a waker
+  bool external = false;                  // waits on events from outside the graph
+  bool wake_pending = false;              // a waker call arrived during or since the last firing
 
   // Statistics, guarded by `mutex`.
   std::uint64_t fired = 0;
@@ -147,6 +160,10 @@ class Scheduler {
   ~Scheduler();
   RunResult run();
   void request_stop();
+
+  /// From any thread: fire `node` again (see Context::waker).
+  void wake(Node& node);
+  std::function<void()> waker_for(Node& node);
 
   // Used by the firing context.
   void log(const Node& node, std::string_view level, std::string_view text);

@@ -1,10 +1,11 @@
 # sgflow_add_plugin(<name> <sources>...)
-# Builds a stage plugin: a shared object exporting only its sgflow_plugin_entry point, linked to the SDK,
+# Builds a stage plugin: a shared object exporting only its sgflow_plugin_entry point, linked to the SDK
+# and the message types (sgflow::msgs),
 # placed where the engine looks for plugins (the build tree's lib/sgflow/plugins, or the directory the
 # caller sets in SGFLOW_PLUGIN_OUTPUT_DIR).
 function(sgflow_add_plugin name)
   add_library(${name} SHARED ${ARGN})
-  target_link_libraries(${name} PRIVATE sgflow::sdk)
+  target_link_libraries(${name} PRIVATE sgflow::sdk sgflow::msgs)
   set_target_properties(${name} PROPERTIES
     CXX_VISIBILITY_PRESET hidden
     VISIBILITY_INLINES_HIDDEN ON

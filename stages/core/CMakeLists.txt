@@ -3,7 +3,7 @@ install(TARGETS sgflow_core LIBRARY DESTINATION ${SGFLOW_PLUGIN_INSTALL_DIR})
 
 if(SGFLOW_BUILD_TESTS)
   add_executable(test_core_stages test_core_stages.cpp)
-  target_link_libraries(test_core_stages PRIVATE sgflow::sdk GTest::gtest_main)
+  target_link_libraries(test_core_stages PRIVATE sgflow::sdk sgflow::msgs GTest::gtest_main)
   add_dependencies(test_core_stages sgflow_core)
   gtest_discover_tests(test_core_stages DISCOVERY_TIMEOUT 30 PROPERTIES LABELS "stages;engine")
 endif()

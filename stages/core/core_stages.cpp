@@ -3,6 +3,7 @@
 #include <sgflow/messages.hpp>
 #include <sgflow/plugin.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -105,20 +106,32 @@ class Affine : public Stage {
     c.output(kOut, "mapped integers");
     c.param<std::int64_t>("scale", 1, "multiplier");
     c.param<std::int64_t>("offset", 0, "added after scaling");
+    c.param<std::int64_t>("modulo", 0, "if positive, the result is taken modulo this (in [0, modulo))").at_least(0);
     return c;
   }
   Status open(const Params& p) override {
     scale_ = p.get<std::int64_t>("scale");
     offset_ = p.get<std::int64_t>("offset");
+    modulo_ = p.get<std::int64_t>("modulo");
     return Status::ok();
   }
   Status process(Context& ctx) override {
-    ctx.emit(kOut, Int{ctx.get(kIn)->value * scale_ + offset_});
+    const std::int64_t v = ctx.get(kIn)->value;
+    __extension__ typedef __int128 Wide;
+    Wide r = static_cast<Wide>(v) * scale_ + offset_;
+    if (modulo_ > 0) {
+      r %= modulo_;
+      if (r < 0) r += modulo_;
+    }
+    if (r > INT64_MAX || r < INT64_MIN) {
+      return Status::error(std::to_string(v) + " * " + std::to_string(scale_) + " + " + std::to_string(offset_) + " overflows a 64-bit integer");
+    }
+    ctx.emit(kOut, Int{static_cast<std::int64_t>(r)});
     return Status::ok();
   }
 
  private:
-  std::int64_t scale_ = 1, offset_ = 0;
+  std::int64_t scale_ = 1, offset_ = 0, modulo_ = 0;
 };
 
 /// core.sum: a + b. With `b` on a feedback edge from its own output, a running sum.
@@ -270,6 +283,95 @@ class Fail : public Stage {
   bool throw_ = false;
 };
 
+/// core.iterate: a loop in lockstep. Emits `start`, then each value that comes back on `feedback`, until
+/// `count` values were emitted: x_{k+1} = g(x_k) where g is whatever the loop computes.
+class Iterate : public Stage {
+ public:
+  static constexpr Input<Int> kFeedback{"feedback"};
+  static constexpr Output<Int> kOut{"out"};
+  static Contract contract() {
+    Contract c("Emits start, then every value returned on its feedback input, one at a time, count values in all: "
+               "the loop's result is deterministic however its stages are scheduled or distributed.");
+    c.input(kFeedback, "the loop's result for the last value (connect with feedback: true)");
+    c.output(kOut, "x_0 = start, x_k+1 = what came back for x_k");
+    c.param<std::int64_t>("start", 1, "first value");
+    c.param<std::int64_t>("count", 10, "values to emit").range(1, 1e12);
+    return c;
+  }
+  Status open(const Params& p) override {
+    next_ = p.get<std::int64_t>("start");
+    count_ = p.get<std::int64_t>("count");
+    return Status::ok();
+  }
+  Status process(Context& ctx) override {
+    if (auto back = ctx.get(kFeedback)) next_ = back->value;
+    else if (emitted_ > 0) return Status::wait();  // woken without the answer yet
+    if (emitted_ == count_) return Status::stop();
+    ctx.emit(kOut, Int{next_});
+    ++emitted_;
+    return Status::wait();
+  }
+
+ private:
+  std::int64_t next_ = 1, count_ = 10, emitted_ = 0;
+};
+
+/// core.ping: round-trip probe. Emits a payload, waits for it (or anything) to come back, records the
+/// round-trip time, repeats; reports rtt_p50_ns, rtt_p99_ns and rtt_max_ns.
+class Ping : public Stage {
+ public:
+  static constexpr Input<AnyMessage> kEcho{"echo"};
+  static constexpr Output<Blob> kOut{"out"};
+  static Contract contract() {
+    Contract c("Round-trip probe: sends a payload of `bytes` bytes, waits for the echo (feedback), `count` times; "
+               "reports the round-trip percentiles as counters rtt_p50_ns, rtt_p99_ns, rtt_max_ns.");
+    c.input(kEcho, "what came back (connect with feedback: true)");
+    c.output(kOut, "the payloads");
+    c.param<std::int64_t>("count", 1000, "round trips").range(1, 1e9);
+    c.param<std::int64_t>("bytes", 64, "payload size").range(0, 1LL << 31);
+    c.param<std::int64_t>("warmup", 10, "first round trips left out of the statistics").at_least(0);
+    return c;
+  }
+  Status open(const Params& p) override {
+    count_ = p.get<std::int64_t>("count");
+    warmup_ = p.get<std::int64_t>("warmup");
+    auto blob = std::make_shared<Blob>();
+    blob->bytes.assign(p.get<std::size_t>("bytes"), std::uint8_t{0x5A});
+    blob_ = std::move(blob);
+    rtt_.reserve(static_cast<std::size_t>(count_));
+    return Status::ok();
+  }
+  Status process(Context& ctx) override {
+    const auto now = std::chrono::steady_clock::now();
+    if (ctx.has(kEcho.name)) {
+      if (received_++ >= warmup_) rtt_.push_back(std::chrono::duration_cast<std::chrono::nanoseconds>(now - sent_at_).count());
+    } else if (sent_ > 0) {
+      return Status::wait();
+    }
+    if (sent_ == count_ + warmup_) {
+      report(ctx);
+      return Status::stop();
+    }
+    sent_at_ = std::chrono::steady_clock::now();
+    ctx.emit(kOut, blob_);
+    ++sent_;
+    return Status::wait();
+  }
+
+ private:
+  void report(Context& ctx) {
+    if (rtt_.empty()) return;
+    std::sort(rtt_.begin(), rtt_.end());
+    ctx.count("rtt_p50_ns", rtt_[rtt_.size() / 2]);
+    ctx.count("rtt_p99_ns", rtt_[std::min(rtt_.size() - 1, rtt_.size() * 99 / 100)]);
+    ctx.count("rtt_max_ns", rtt_.back());
+  }
+  std::int64_t count_ = 0, warmup_ = 0, sent_ = 0, received_ = 0;
+  std::shared_ptr<const Blob> blob_;
+  std::chrono::steady_clock::time_point sent_at_;
+  std::vector<std::int64_t> rtt_;
+};
+
 /// core.jsonl_writer: one JSON object per message: header fields, type and payload.
 class JsonlWriter : public Stage {
  public:
@@ -341,4 +443,6 @@ SGFLOW_PLUGIN("sgflow_core",
               sgflow::stage_type<sgflow::core::Tee>("core.tee"),
               sgflow::stage_type<sgflow::core::Delay>("core.delay"),
               sgflow::stage_type<sgflow::core::Fail>("core.fail"),
+              sgflow::stage_type<sgflow::core::Iterate>("core.iterate"),
+              sgflow::stage_type<sgflow::core::Ping>("core.ping"),
               sgflow::stage_type<sgflow::core::JsonlWriter>("core.jsonl_writer"))

@@ -103,6 +103,12 @@ struct RunOptions {
   std::function<void(std::string_view)> log;
   /// Progress line period on stderr (0 = none).
   std::chrono::milliseconds progress_period{0};
+  /// Run only this partition of the graph; its edges to other partitions go over Fast DDS (empty: the
+  /// whole graph in this process, every edge in-process).
+  std::string partition;
+  /// Names this run of a split graph in its DDS topics, so concurrent runs of one graph do not mix.
+  /// Every partition of one run must use the same id.
+  std::string run_id = "default";
 };
 
 struct StageStats {

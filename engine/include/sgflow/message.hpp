@@ -7,6 +7,8 @@
 // same type compares equal across plugin .so files built with hidden visibility.
 #pragma once
 
+#include <concepts>
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -15,6 +17,10 @@
 #include <typeindex>
 #include <typeinfo>
 #include <utility>
+
+namespace eprosima::fastcdr {
+class Cdr;
+}
 
 namespace sgflow {
 
@@ -47,10 +53,17 @@ struct TypeInfo {
   /// Appends a JSON value for the payload to `out`. Types without a `write_json(const T&, std::string&)`
   /// overload (found by argument-dependent lookup) are written as {"type": name}.
   void (*to_json)(const void* payload, std::string& out);
+  /// Schema types (schemas/idl, see sgflow/messages.hpp) also carry the hash of their definition and
+  /// Fast CDR serialization, which is what lets an edge cross a process boundary. Null/0 otherwise.
+  std::uint64_t hash = 0;
+  std::size_t (*wire_size)(const void* payload) = nullptr;
+  void (*wire_write)(const void* payload, eprosima::fastcdr::Cdr& cdr) = nullptr;
+  std::shared_ptr<const void> (*wire_read)(eprosima::fastcdr::Cdr& cdr) = nullptr;
 };
 
 namespace detail {
 void append_json_string(std::string& out, std::string_view text);
+void append_json_number(std::string& out, double value);  // shortest round-trip form; null if not finite
 template <class T>
 void to_json_thunk(const void* payload, std::string& out) {
   const T& value = *static_cast<const T*>(payload);
@@ -64,9 +77,34 @@ void to_json_thunk(const void* payload, std::string& out) {
 }
 }  // namespace detail
 
+namespace detail {
+template <class T>
+concept WireType = requires(const T& c, T& m, eprosima::fastcdr::Cdr& cdr) {
+  { MessageTraits<T>::hash } -> std::convertible_to<std::uint64_t>;
+  MessageTraits<T>::wire_size(c);
+  MessageTraits<T>::wire_write(c, cdr);
+  MessageTraits<T>::wire_read(m, cdr);
+};
+template <class T>
+TypeInfo make_type_info() {
+  TypeInfo info{MessageTraits<T>::name, std::type_index(typeid(T)), &to_json_thunk<T>};
+  if constexpr (WireType<T>) {
+    info.hash = MessageTraits<T>::hash;
+    info.wire_size = [](const void* p) -> std::size_t { return MessageTraits<T>::wire_size(*static_cast<const T*>(p)); };
+    info.wire_write = [](const void* p, eprosima::fastcdr::Cdr& cdr) { MessageTraits<T>::wire_write(*static_cast<const T*>(p), cdr); };
+    info.wire_read = [](eprosima::fastcdr::Cdr& cdr) -> std::shared_ptr<const void> {
+      auto value = std::make_shared<T>();
+      MessageTraits<T>::wire_read(*value, cdr);
+      return value;
+    };
+  }
+  return info;
+}
+}  // namespace detail
+
 template <class T>
 const TypeInfo& type_info() {
-  static const TypeInfo info{MessageTraits<T>::name, std::type_index(typeid(T)), &detail::to_json_thunk<T>};
+  static const TypeInfo info = detail::make_type_info<T>();
   return info;
 }
 

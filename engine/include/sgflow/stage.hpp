@@ -26,6 +26,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -76,6 +77,11 @@ constexpr std::string_view port_type_name() {
   if constexpr (std::is_same_v<T, AnyMessage>) return kAnyType;
   else return MessageTraits<T>::name;
 }
+template <class T>
+const TypeInfo* port_type_info() {
+  if constexpr (std::is_same_v<T, AnyMessage>) return nullptr;
+  else return &type_info<T>();
+}
 
 struct PortSpec {
   std::string name;
@@ -83,6 +89,7 @@ struct PortSpec {
   std::string doc;
   bool optional = false;  ///< inputs: may be left unconnected
   std::string type_from;  ///< outputs of type "any": carry the type connected to this input
+  const TypeInfo* info = nullptr;  ///< the type's run-time description (null for "any")
 };
 
 /// What a stage type declares about itself. Built in a static `contract()` function.
@@ -93,23 +100,23 @@ class Contract {
 
   template <class T>
   Contract& input(const Input<T>& port, std::string doc_text) {
-    inputs.push_back(PortSpec{std::string(port.name), std::string(port_type_name<T>()), std::move(doc_text), false, {}});
+    inputs.push_back(PortSpec{std::string(port.name), std::string(port_type_name<T>()), std::move(doc_text), false, {}, port_type_info<T>()});
     return *this;
   }
   template <class T>
   Contract& optional_input(const Input<T>& port, std::string doc_text) {
-    inputs.push_back(PortSpec{std::string(port.name), std::string(port_type_name<T>()), std::move(doc_text), true, {}});
+    inputs.push_back(PortSpec{std::string(port.name), std::string(port_type_name<T>()), std::move(doc_text), true, {}, port_type_info<T>()});
     return *this;
   }
   template <class T>
   Contract& output(const Output<T>& port, std::string doc_text) {
-    outputs.push_back(PortSpec{std::string(port.name), std::string(port_type_name<T>()), std::move(doc_text), false, {}});
+    outputs.push_back(PortSpec{std::string(port.name), std::string(port_type_name<T>()), std::move(doc_text), false, {}, port_type_info<T>()});
     return *this;
   }
   /// An output of type "any" whose type is whatever is connected to input `input_name`.
   Contract& output_like(const Output<AnyMessage>& port, std::string_view input_name, std::string doc_text) {
     outputs.push_back(PortSpec{std::string(port.name), std::string(kAnyType), std::move(doc_text), false,
-                               std::string(input_name)});
+                               std::string(input_name), nullptr});
     return *this;
   }
   /// A parameter with a default value.
@@ -203,6 +210,11 @@ class Context {
   virtual bool stop_requested() const = 0;
   /// Sources: do not fire again before `delay` has passed (rate control without holding a worker).
   virtual void fire_again_after(std::chrono::nanoseconds delay) = 0;
+  /// A function any thread may call during the run to make this stage fire again after it returned
+  /// Status::wait() (data arrived on a socket, a DDS reader, a device). A stage that asks for one waits
+  /// on something outside the graph, so the engine never ends it for lack of work; it ends by
+  /// returning Status::stop() (or when the run is stopped). Calls after the run has ended do nothing.
+  virtual std::function<void()> waker() = 0;
 };
 
 /// Base class of every stage. One instance per stage in a graph.

@@ -1,0 +1,662 @@
+#include "dds_transport.hpp"
+
+#include <fastcdr/Cdr.h>
+#include <fastcdr/FastBuffer.h>
+#include <fastcdr/exceptions/BadParamException.h>
+#include <fastcdr/exceptions/Exception.h>
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TopicDataType.hpp>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include <unistd.h>
+
+namespace sgflow::detail {
+
+namespace dds = eprosima::fastdds::dds;
+namespace rtps = eprosima::fastrtps::rtps;
+using eprosima::fastcdr::Cdr;
+using eprosima::fastcdr::FastBuffer;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+std::string hex64(std::uint64_t v) {
+  char buffer[17];
+  std::snprintf(buffer, sizeof buffer, "%016llx", static_cast<unsigned long long>(v));
+  return buffer;
+}
+
+// ---------------------------------------------------------------------------------------------------
+// The sample and its type support
+
+struct Sample {
+  std::uint64_t edge_sequence = 0;
+  bool end_of_stream = false;
+  Packet packet;
+};
+
+constexpr std::uint32_t kEnvelopeBytes = 40;  // keeps the message 8-byte aligned after it
+
+class PacketType : public dds::TopicDataType {
+ public:
+  PacketType(const TypeInfo* type, std::string dds_name) : type_(type) {
+    setName(dds_name.c_str());
+    m_typeSize = 4 + kEnvelopeBytes + 1024;  // a first guess: payloads grow on demand (dynamic memory policy)
+    m_isGetKeyDefined = false;
+    auto_fill_type_object(false);
+    auto_fill_type_information(false);
+  }
+
+  bool serialize(void* data, rtps::SerializedPayload_t* payload) override {
+    const auto* s = static_cast<const Sample*>(data);
+    FastBuffer buffer(reinterpret_cast<char*>(payload->data), payload->max_size);
+    Cdr cdr(buffer, Cdr::DEFAULT_ENDIAN, Cdr::DDS_CDR);
+    payload->encapsulation = cdr.endianness() == Cdr::BIG_ENDIANNESS ? CDR_BE : CDR_LE;
+    try {
+      cdr.serialize_encapsulation();
+      const Header& h = s->packet.header;
+      cdr << s->edge_sequence << h.sequence << h.stamp_ns << h.episode << h.origin
+          << static_cast<std::uint32_t>(s->end_of_stream ? 1 : 0);
+      if (!s->end_of_stream) type_->wire_write(s->packet.payload.get(), cdr);
+    } catch (const eprosima::fastcdr::exception::Exception&) {
+      return false;
+    }
+    payload->length = static_cast<std::uint32_t>(cdr.getSerializedDataLength());
+    return true;
+  }
+
+  bool deserialize(rtps::SerializedPayload_t* payload, void* data) override {
+    auto* s = static_cast<Sample*>(data);
+    FastBuffer buffer(reinterpret_cast<char*>(payload->data), payload->length);
+    Cdr cdr(buffer, Cdr::DEFAULT_ENDIAN, Cdr::DDS_CDR);
+    try {
+      cdr.read_encapsulation();
+      std::uint32_t eos = 0;
+      Header& h = s->packet.header;
+      cdr >> s->edge_sequence >> h.sequence >> h.stamp_ns >> h.episode >> h.origin >> eos;
+      if (eos > 1) throw eprosima::fastcdr::exception::BadParamException("bad end-of-stream flag");
+      s->end_of_stream = eos == 1;
+      s->packet.type = type_;
+      s->packet.payload = s->end_of_stream ? nullptr : type_->wire_read(cdr);
+      if (!s->end_of_stream && cdr.getSerializedDataLength() != payload->length) {
+        throw eprosima::fastcdr::exception::BadParamException("trailing bytes after the message");
+      }
+    } catch (const std::exception& e) {
+      // Fast DDS drops a sample whose deserialize fails; remember it so the reader reports it.
+      std::lock_guard lock(mutex_);
+      ++corrupt_;
+      last_corrupt_ = std::to_string(payload->length) + " bytes: " + e.what();
+      return false;
+    }
+    return true;
+  }
+
+  std::function<std::uint32_t()> getSerializedSizeProvider(void* data) override {
+    const auto* s = static_cast<const Sample*>(data);
+    return [this, s]() -> std::uint32_t {
+      const std::size_t message = s->end_of_stream ? 0 : type_->wire_size(s->packet.payload.get());
+      return static_cast<std::uint32_t>(4 + kEnvelopeBytes + message);
+    };
+  }
+
+  void* createData() override { return new Sample(); }
+  void deleteData(void* data) override { delete static_cast<Sample*>(data); }
+  bool getKey(void*, rtps::InstanceHandle_t*, bool) override { return false; }
+
+  std::uint64_t corrupt(std::string* last) const {
+    std::lock_guard lock(mutex_);
+    if (last) *last = last_corrupt_;
+    return corrupt_;
+  }
+
+ private:
+  const TypeInfo* type_;
+  mutable std::mutex mutex_;
+  std::uint64_t corrupt_ = 0;
+  std::string last_corrupt_;
+};
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------------
+// The session: one participant per partition process, one writer or reader per crossing edge
+
+struct CrossingEdge {
+  std::string label;           // producer.port -> consumer.input
+  std::string topic;
+  std::string peer_partition;  // the other end
+  bool outgoing = false;       // this partition writes it
+  const EdgeModel* edge = nullptr;
+  const TypeInfo* type = nullptr;
+  std::string dds_type;  // type name on the wire: sgflow:<name>#<hash>
+  PacketType* type_support = nullptr;
+  dds::Topic* topic_entity = nullptr;
+  dds::DataWriter* writer = nullptr;
+  dds::DataReader* reader = nullptr;
+
+  std::unique_ptr<dds::DataWriterListener> writer_listener;
+  std::unique_ptr<dds::DataReaderListener> reader_listener;
+
+  std::mutex mutex;
+  int matched = 0;
+  bool ever_matched = false;
+  bool peer_lost = false;
+  bool end_of_stream = false;  // reader: received; writer: sent
+  std::function<void()> waker;
+};
+
+class DdsSession : public dds::DomainParticipantListener {
+ public:
+  ~DdsSession() override { shutdown(); }
+
+  std::vector<std::unique_ptr<CrossingEdge>> edges;
+  dds::DomainParticipant* participant = nullptr;
+  dds::Publisher* publisher = nullptr;
+  dds::Subscriber* subscriber = nullptr;
+  DdsSettings settings;
+  std::string partition;
+
+  mutable std::mutex mutex;
+  std::string error;  // first problem seen (mismatch, peer lost, corrupt, gap)
+  std::vector<std::string> remote_locators;
+
+  void fail(const std::string& message) {
+    std::vector<std::function<void()>> wakers;
+    {
+      std::lock_guard lock(mutex);
+      if (!error.empty()) return;
+      error = message;
+    }
+    for (auto& e : edges) {
+      std::lock_guard lock(e->mutex);
+      if (e->waker) wakers.push_back(e->waker);
+    }
+    for (auto& w : wakers) w();
+  }
+
+  std::string first_error() const {
+    std::lock_guard lock(mutex);
+    return error;
+  }
+
+  void check_type(const std::string& topic, const std::string& type_name, const std::string& remote) {
+    for (auto& e : edges) {
+      if (e->topic != topic || e->dds_type == type_name) continue;
+      const auto hash_at = type_name.rfind('#');
+      const std::string theirs = hash_at == std::string::npos ? type_name : type_name.substr(hash_at + 1);
+      fail("edge '" + e->label + "' (partition '" + partition + "' <-> '" + e->peer_partition + "'): message type " +
+           std::string(e->type->name) + " has definition hash " + hex64(e->type->hash) + " here but " + theirs + " in " + remote +
+           "; both sides must be built from the same schemas/idl");
+    }
+  }
+
+  void on_publisher_discovery(dds::DomainParticipant*, rtps::WriterDiscoveryInfo&& info) override {
+    if (info.status == rtps::WriterDiscoveryInfo::DISCOVERED_WRITER) {
+      check_type(info.info.topicName().to_string(), info.info.typeName().to_string(), "a remote writer");
+    }
+  }
+  void on_subscriber_discovery(dds::DomainParticipant*, rtps::ReaderDiscoveryInfo&& info) override {
+    if (info.status == rtps::ReaderDiscoveryInfo::DISCOVERED_READER) {
+      check_type(info.info.topicName().to_string(), info.info.typeName().to_string(), "a remote reader");
+    }
+  }
+  void on_participant_discovery(dds::DomainParticipant*, rtps::ParticipantDiscoveryInfo&& info) override {
+    if (info.status != rtps::ParticipantDiscoveryInfo::DISCOVERED_PARTICIPANT) return;
+    std::lock_guard lock(mutex);
+    auto add = [&](const rtps::Locator_t& l) {
+      std::ostringstream s;
+      s << l;
+      remote_locators.push_back(s.str());
+    };
+    for (const auto& l : info.info.metatraffic_locators.unicast) add(l);
+    for (const auto& l : info.info.metatraffic_locators.multicast) add(l);
+    for (const auto& l : info.info.default_locators.unicast) add(l);
+    for (const auto& l : info.info.default_locators.multicast) add(l);
+  }
+
+  void shutdown() {
+    if (participant == nullptr) return;
+    participant->delete_contained_entities();  // type supports are owned (shared) by the participant
+    dds::DomainParticipantFactory::get_instance()->delete_participant(participant);
+    participant = nullptr;
+  }
+};
+
+namespace {
+
+// Endpoint listeners: matching, peer loss and data arrival.
+class WriterListener : public dds::DataWriterListener {
+ public:
+  WriterListener(DdsSession& session, CrossingEdge& edge) : session_(session), edge_(edge) {}
+  void on_publication_matched(dds::DataWriter*, const dds::PublicationMatchedStatus& status) override {
+    bool lost = false;
+    {
+      std::lock_guard lock(edge_.mutex);
+      edge_.matched = status.current_count;
+      if (status.current_count > 0) edge_.ever_matched = true;
+      lost = status.current_count_change < 0 && status.current_count == 0 && !edge_.end_of_stream;
+      if (lost) edge_.peer_lost = true;
+    }
+    if (lost && !session_.settings.wait_for_lost_peer) {
+      session_.fail("edge '" + edge_.label + "': the reader in partition '" + edge_.peer_partition +
+                    "' went away before end of stream");
+    }
+  }
+
+ private:
+  DdsSession& session_;
+  CrossingEdge& edge_;
+};
+
+class ReaderListener : public dds::DataReaderListener {
+ public:
+  ReaderListener(DdsSession& session, CrossingEdge& edge) : session_(session), edge_(edge) {}
+  void on_subscription_matched(dds::DataReader*, const dds::SubscriptionMatchedStatus& status) override {
+    bool lost = false;
+    std::function<void()> waker;
+    {
+      std::lock_guard lock(edge_.mutex);
+      edge_.matched = status.current_count;
+      if (status.current_count > 0) edge_.ever_matched = true;
+      lost = status.current_count_change < 0 && status.current_count == 0 && !edge_.end_of_stream;
+      if (lost) edge_.peer_lost = true;
+      waker = edge_.waker;
+    }
+    if (lost && !session_.settings.wait_for_lost_peer) {
+      session_.fail("edge '" + edge_.label + "': the writer in partition '" + edge_.peer_partition +
+                    "' went away before end of stream");
+    }
+    if (waker) waker();
+  }
+  void on_data_available(dds::DataReader*) override {
+    std::function<void()> waker;
+    {
+      std::lock_guard lock(edge_.mutex);
+      waker = edge_.waker;
+    }
+    if (waker) waker();
+  }
+
+ private:
+  DdsSession& session_;
+  CrossingEdge& edge_;
+};
+
+eprosima::fastrtps::Duration_t duration_of(double seconds) {
+  const auto s = static_cast<std::int32_t>(seconds);
+  return eprosima::fastrtps::Duration_t(s, static_cast<std::uint32_t>((seconds - s) * 1e9));
+}
+
+// ---------------------------------------------------------------------------------------------------
+// Proxy stages
+
+/// dds.writer: forwards every message of its input to the edge's DataWriter; end-of-stream at close.
+class WriterProxy : public Stage {
+ public:
+  WriterProxy(std::shared_ptr<DdsSession> session, CrossingEdge* edge) : session_(std::move(session)), edge_(edge) {}
+
+  Status process(Context& ctx) override {
+    const Packet* p = ctx.packet("in");
+    if (p == nullptr) return Status::ok();
+    return write(Sample{next_++, false, *p}, ctx.stop_requested());
+  }
+
+  void close() override {
+    Sample eos{next_++, true, Packet{}};
+    eos.packet.type = edge_->type;
+    {
+      std::lock_guard lock(edge_->mutex);
+      edge_->end_of_stream = true;  // a reader leaving after this is no loss
+    }
+    if (write(eos, false).is_ok()) {
+      edge_->writer->wait_for_acknowledgments(duration_of(session_->settings.peer_timeout_s));
+    }
+  }
+
+ private:
+  Status write(Sample sample, bool stopping) {
+    const auto deadline = Clock::now() + std::chrono::duration<double>(session_->settings.peer_timeout_s);
+    for (;;) {
+      const std::string error = session_->first_error();
+      if (!error.empty()) return Status::error(error);
+      // write() returns false when the history stayed full for max_blocking_time: the reader is full,
+      // which is backpressure. Give up only if it accepted nothing for a whole peer timeout.
+      if (edge_->writer->write(&sample)) return Status::ok();
+      if (Clock::now() > deadline) {
+        return Status::error("edge '" + edge_->label + "': the reader in partition '" + edge_->peer_partition +
+                             "' accepted nothing for " + std::to_string(session_->settings.peer_timeout_s) + " s");
+      }
+      (void)stopping;
+    }
+  }
+
+  std::shared_ptr<DdsSession> session_;
+  CrossingEdge* edge_;
+  std::uint64_t next_ = 0;
+};
+
+/// dds.reader: a source fed by the edge's DataReader; ends at the peer's end-of-stream.
+class ReaderProxy : public Stage {
+ public:
+  ReaderProxy(std::shared_ptr<DdsSession> session, CrossingEdge* edge) : session_(std::move(session)), edge_(edge) {}
+
+  Status process(Context& ctx) override {
+    if (!registered_) {
+      std::lock_guard lock(edge_->mutex);
+      edge_->waker = ctx.waker();
+      registered_ = true;
+    }
+    if (const std::string error = session_->first_error(); !error.empty()) return Status::error(error);
+    std::string why;
+    if (edge_->type_support->corrupt(&why) > 0) {
+      return Status::error("edge '" + edge_->label + "': a sample from partition '" + edge_->peer_partition +
+                           "' could not be decoded (" + why + ")");
+    }
+    Sample sample;
+    dds::SampleInfo info;
+    while (edge_->reader->take_next_sample(&sample, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      if (sample.edge_sequence != expected_) {
+        const bool lossless = edge_->edge->policy == QueuePolicy::kBlock;
+        if (lossless || sample.edge_sequence < expected_) {
+          return Status::error("edge '" + edge_->label + "': messages " + std::to_string(expected_) + " to " +
+                               std::to_string(sample.edge_sequence) + " from partition '" + edge_->peer_partition +
+                               "' were lost on a reliable edge");
+        }
+        ctx.count("dds_dropped", static_cast<std::int64_t>(sample.edge_sequence - expected_));
+      }
+      expected_ = sample.edge_sequence + 1;
+      if (sample.end_of_stream) {
+        std::lock_guard lock(edge_->mutex);
+        edge_->end_of_stream = true;
+        return Status::stop();
+      }
+      ctx.emit_packet("out", std::move(sample.packet));
+      return Status::ok();  // one message per firing: the engine applies backpressure between firings
+    }
+    {
+      std::lock_guard lock(edge_->mutex);
+      if (edge_->peer_lost && session_->settings.wait_for_lost_peer && edge_->matched > 0) edge_->peer_lost = false;
+    }
+    return Status::wait();
+  }
+
+ private:
+  std::shared_ptr<DdsSession> session_;
+  CrossingEdge* edge_;
+  std::uint64_t expected_ = 0;
+  bool registered_ = false;
+};
+
+std::string sanitize(std::string s) {
+  for (char& c : s) {
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.' || c == '/')) c = '_';
+  }
+  return s;
+}
+
+dds::DomainParticipantQos participant_qos(const DdsSettings& d, const std::string& name) {
+  dds::DomainParticipantQos q = dds::PARTICIPANT_QOS_DEFAULT;
+  q.name(name);
+  q.transport().use_builtin_transports = false;
+  if (d.transport == "shm" || d.transport == "shm+udp") {
+    auto shm = std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>();
+    // Segments sized from the largest message: the 512 KiB default makes MiB messages tens of times slower.
+    shm->segment_size(static_cast<std::uint32_t>(std::min<std::uint64_t>(2 * d.max_message_bytes + (1u << 20), 0xFFFFFFFFull >> 1)));
+    shm->max_message_size(static_cast<std::uint32_t>(std::min<std::uint64_t>(d.max_message_bytes + (64u << 10), 0xFFFFFFFFull >> 1)));
+    q.transport().user_transports.push_back(shm);
+  }
+  if (d.transport == "udp" || d.transport == "shm+udp") {
+    auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+    udp->interfaceWhiteList = d.interfaces;
+    udp->sendBufferSize = 4u << 20;
+    udp->receiveBufferSize = 4u << 20;
+    q.transport().user_transports.push_back(udp);
+    for (const auto& peer : d.initial_peers) {
+      rtps::Locator_t locator;
+      locator.kind = LOCATOR_KIND_UDPv4;
+      eprosima::fastrtps::rtps::IPLocator::setIPv4(locator, peer);
+      q.wire_protocol().builtin.initialPeersList.push_back(locator);
+    }
+  }
+  // A peer that dies is noticed within about two seconds.
+  q.wire_protocol().builtin.discovery_config.leaseDuration = duration_of(2.0);
+  q.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod = duration_of(0.5);
+  return q;
+}
+
+}  // namespace
+
+std::string dds_session_error(const DdsSession& session) { return session.first_error(); }
+
+std::vector<std::string> dds_session_locators(const DdsSession& session) {
+  std::lock_guard lock(session.mutex);
+  return session.remote_locators;
+}
+
+PartitionPlan plan_partition(const GraphModel& graph, const std::string& partition, const std::string& run_id,
+                             const std::function<bool()>& interrupted) {
+  std::vector<std::string> names;
+  for (const auto& s : graph.stages) {
+    if (std::find(names.begin(), names.end(), s.partition) == names.end()) names.push_back(s.partition);
+  }
+  if (std::find(names.begin(), names.end(), partition) == names.end()) {
+    std::string list;
+    for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+    throw std::invalid_argument("the graph has no partition '" + partition + "' (its partitions: " + list + ")");
+  }
+
+  PartitionPlan plan;
+  auto session = std::make_shared<DdsSession>();
+  session->settings = graph.dds;
+  session->partition = partition;
+  plan.session = session;
+
+  // The partition's own stages keep their order; proxies follow.
+  GraphModel& m = plan.model;
+  m.file = graph.file;
+  m.name = graph.name;
+  m.dds = graph.dds;
+  m.graph_stage_ids = graph.graph_stage_ids;
+  std::vector<std::size_t> local(graph.stages.size(), static_cast<std::size_t>(-1));
+  for (std::size_t i = 0; i < graph.stages.size(); ++i) {
+    if (graph.stages[i].partition != partition) continue;
+    local[i] = m.stages.size();
+    m.stages.push_back(graph.stages[i]);
+  }
+  const std::string prefix = "sgflow/" + sanitize(graph.name) + "/" + sanitize(run_id) + "/";
+  for (const auto& e : graph.edges) {
+    const auto& from = graph.stages[e.from_stage];
+    const auto& to = graph.stages[e.to_stage];
+    const bool out = from.partition == partition, in = to.partition == partition;
+    if (out && in) {
+      EdgeModel copy = e;
+      copy.from_stage = local[e.from_stage];
+      copy.to_stage = local[e.to_stage];
+      m.edges.push_back(copy);
+      continue;
+    }
+    if (!out && !in) continue;
+    auto crossing = std::make_unique<CrossingEdge>();
+    CrossingEdge& c = *crossing;
+    c.label = from.id + "." + from.contract.outputs[e.from_port].name + " -> " + to.id + "." + to.contract.inputs[e.to_port].name;
+    c.topic = prefix + from.id + "." + from.contract.outputs[e.from_port].name + "->" + to.id + "." + to.contract.inputs[e.to_port].name;
+    c.peer_partition = out ? to.partition : from.partition;
+    c.outgoing = out;
+    c.edge = &e;
+    session->edges.push_back(std::move(crossing));
+  }
+
+  // The run-time description of each crossing type, from any port of the graph that names it (a
+  // generic stage's "any" port has none; the type it carries is declared concretely somewhere upstream).
+  auto find_type = [&](const std::string& name) -> const TypeInfo* {
+    for (const auto& s : graph.stages) {
+      for (const auto* ports : {&s.contract.inputs, &s.contract.outputs}) {
+        for (const auto& p : *ports) {
+          if (p.info != nullptr && p.type == name) return p.info;
+        }
+      }
+    }
+    return nullptr;
+  };
+  for (auto& c : session->edges) {
+    c->type = find_type(c->edge->type);
+    if (c->type == nullptr || c->type->wire_write == nullptr) {
+      throw std::invalid_argument("edge '" + c->label + "' crosses from partition '" + (c->outgoing ? partition : c->peer_partition) +
+                                  "' to '" + (c->outgoing ? c->peer_partition : partition) + "' but its type " + c->edge->type +
+                                  " has no schema: only types defined in schemas/idl can cross a process boundary");
+    }
+    c->dds_type = "sgflow:" + std::string(c->type->name) + "#" + hex64(c->type->hash);
+  }
+
+  auto* factory = dds::DomainParticipantFactory::get_instance();
+  const std::string participant_name = "sgflow/" + graph.name + "/" + partition + "/" + std::to_string(::getpid());
+  if (!graph.dds.profile.empty()) {
+    if (factory->load_XML_profiles_file(graph.dds.profile) != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      throw std::invalid_argument("dds: cannot load the XML profile " + graph.dds.profile);
+    }
+    session->participant = factory->create_participant_with_profile(graph.dds.domain, "sgflow", session.get(), dds::StatusMask::none());
+  } else {
+    session->participant = factory->create_participant(graph.dds.domain, participant_qos(graph.dds, participant_name), session.get(),
+                                                       dds::StatusMask::none());
+  }
+  if (session->participant == nullptr) throw std::runtime_error("dds: cannot create the domain participant (see the Fast DDS log above)");
+  session->publisher = session->participant->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
+  session->subscriber = session->participant->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
+
+  std::map<std::string, dds::TypeSupport> registered;
+  for (auto& c : session->edges) {
+    if (!registered.count(c->dds_type)) {
+      auto* support = new PacketType(c->type, c->dds_type);
+      dds::TypeSupport ts(support);
+      ts.register_type(session->participant);
+      registered.emplace(c->dds_type, ts);
+    }
+    c->type_support = static_cast<PacketType*>(registered.at(c->dds_type).get());
+    c->topic_entity = session->participant->create_topic(c->topic, c->dds_type, dds::TOPIC_QOS_DEFAULT);
+    const bool block = c->edge->policy == QueuePolicy::kBlock;
+    const auto depth = static_cast<std::int32_t>(c->edge->depth);
+    if (c->outgoing) {
+      dds::DataWriterQos q = dds::DATAWRITER_QOS_DEFAULT;
+      q.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
+      q.reliability().max_blocking_time = duration_of(0.1);
+      q.durability().kind = dds::VOLATILE_DURABILITY_QOS;
+      q.history().kind = block ? dds::KEEP_ALL_HISTORY_QOS : dds::KEEP_LAST_HISTORY_QOS;
+      q.history().depth = depth;
+      q.resource_limits().max_samples = depth + 1;  // + the end-of-stream sample
+      q.resource_limits().max_instances = 1;
+      q.resource_limits().max_samples_per_instance = depth + 1;
+      q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
+      q.reliable_writer_qos().times.heartbeatPeriod = duration_of(0.02);
+      q.reliable_writer_qos().times.nackResponseDelay = duration_of(0);
+      q.data_sharing().off();
+      c->writer_listener = std::make_unique<WriterListener>(*session, *c);
+      c->writer = session->publisher->create_datawriter(c->topic_entity, q, c->writer_listener.get());
+      if (c->writer == nullptr) throw std::runtime_error("dds: cannot create the writer of edge '" + c->label + "'");
+    } else {
+      dds::DataReaderQos q = dds::DATAREADER_QOS_DEFAULT;
+      q.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
+      q.durability().kind = dds::VOLATILE_DURABILITY_QOS;
+      q.history().kind = block ? dds::KEEP_ALL_HISTORY_QOS : dds::KEEP_LAST_HISTORY_QOS;
+      q.history().depth = depth;
+      q.resource_limits().max_samples = depth + 1;
+      q.resource_limits().max_instances = 1;
+      q.resource_limits().max_samples_per_instance = depth + 1;
+      q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
+      q.reliable_reader_qos().times.heartbeatResponseDelay = duration_of(0);
+      q.data_sharing().off();
+      c->reader_listener = std::make_unique<ReaderListener>(*session, *c);
+      c->reader = session->subscriber->create_datareader(c->topic_entity, q, c->reader_listener.get());
+      if (c->reader == nullptr) throw std::runtime_error("dds: cannot create the reader of edge '" + c->label + "'");
+    }
+  }
+
+  // Proxy stages, wired like the edges they replace.
+  for (auto& c : session->edges) {
+    CrossingEdge* raw = c.get();
+    Contract contract;
+    StageModel proxy;
+    proxy.graph_index = graph.stages.size();  // not a stage of the graph: never an origin
+    proxy.partition = partition;
+    auto descriptor = std::make_unique<StageDescriptor>();
+    if (c->outgoing) {
+      contract.doc = "DDS writer of edge " + c->label;
+      contract.inputs.push_back(PortSpec{"in", c->edge->type, "messages to send", false, {}, c->type});
+      descriptor->type = "dds.writer";
+      descriptor->create = [session, raw]() -> std::unique_ptr<Stage> { return std::make_unique<WriterProxy>(session, raw); };
+      proxy.id = "dds_writer[" + c->label + "]";
+      proxy.output_types = {};
+    } else {
+      contract.doc = "DDS reader of edge " + c->label;
+      contract.outputs.push_back(PortSpec{"out", c->edge->type, "messages received", false, {}, c->type});
+      descriptor->type = "dds.reader";
+      descriptor->create = [session, raw]() -> std::unique_ptr<Stage> { return std::make_unique<ReaderProxy>(session, raw); };
+      proxy.id = "dds_reader[" + c->label + "]";
+      proxy.output_types = {c->edge->type};
+    }
+    descriptor->contract = [contract] { return contract; };
+    proxy.type = descriptor->type;
+    proxy.descriptor = descriptor.get();
+    proxy.contract = contract;
+    const std::size_t index = m.stages.size();
+    m.stages.push_back(std::move(proxy));
+    plan.proxy_descriptors.push_back(std::move(descriptor));
+    EdgeModel e = *c->edge;
+    if (c->outgoing) {
+      e.from_stage = local[c->edge->from_stage];
+      e.to_stage = index;
+      e.to_port = 0;
+      e.feedback = false;  // the loop is closed at the consumer's end, in the other partition
+    } else {
+      e.from_stage = index;
+      e.from_port = 0;
+      e.to_stage = local[c->edge->to_stage];
+    }
+    m.edges.push_back(e);
+  }
+
+  // Wait until every crossing edge has matched its peer.
+  const auto deadline = Clock::now() + std::chrono::duration<double>(graph.dds.peer_timeout_s);
+  for (;;) {
+    if (const std::string error = session->first_error(); !error.empty()) throw std::runtime_error(error);
+    std::vector<std::string> waiting;
+    for (auto& c : session->edges) {
+      std::lock_guard lock(c->mutex);
+      if (c->matched == 0) waiting.push_back("edge '" + c->label + "' (" + (c->outgoing ? "reader" : "writer") + " in partition '" + c->peer_partition + "')");
+    }
+    if (waiting.empty()) break;
+    if (interrupted && interrupted()) throw std::runtime_error("interrupted while waiting for peer partitions");
+    if (Clock::now() > deadline) {
+      std::string list;
+      for (const auto& w : waiting) list += (list.empty() ? "" : "; ") + w;
+      char buffer[32];
+      std::snprintf(buffer, sizeof buffer, "%g", graph.dds.peer_timeout_s);
+      throw std::runtime_error("no peer appeared within " + std::string(buffer) + " s (dds.peer_timeout_s) for: " + list);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return plan;
+}
+
+}  // namespace sgflow::detail

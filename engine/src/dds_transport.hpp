@@ -1,0 +1,43 @@
+// Internal: edges between partitions, carried by Fast DDS.
+//
+// Running one partition of a graph, every edge that leaves it becomes a `dds.writer` proxy stage fed by
+// the producer, and every edge that enters it a `dds.reader` proxy stage (a source) feeding the consumer.
+// Each edge is one topic, sgflow/<graph>/<run>/<producer>.<port>-><consumer>.<input>, whose DDS type name
+// carries the message type and the hash of its definition, so endpoints built from different schemas
+// never match; the participant listener sees such an endpoint and the run is refused naming both hashes.
+// A sample is a 40-byte envelope (edge sequence, the sgflow header, an end-of-stream flag) followed by
+// the message in Fast CDR. Queue policies map onto QoS: block -> RELIABLE + KEEP_ALL bounded to the
+// edge's depth, so a full reader holds the writer back across the process boundary; drop_oldest and
+// latest -> RELIABLE + KEEP_LAST(depth). Participants use shared memory only unless the graph's `dds:`
+// section says otherwise; UDP is whitelisted to the configured interfaces (default 127.0.0.1).
+#pragma once
+
+#include "graph_model.hpp"
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace sgflow::detail {
+
+class DdsSession;
+
+struct PartitionPlan {
+  GraphModel model;                             // the partition's stages plus proxy stages
+  std::vector<std::unique_ptr<StageDescriptor>> proxy_descriptors;
+  std::shared_ptr<DdsSession> session;          // outlives every proxy stage instance
+};
+
+/// Builds the model of `partition`, creates its DDS endpoints and waits (up to the peer timeout) until
+/// every cross-partition edge has matched its peer. Throws std::runtime_error naming the edge and the
+/// peer partition when a peer does not appear or was built from another schema.
+PartitionPlan plan_partition(const GraphModel& graph, const std::string& partition, const std::string& run_id,
+                             const std::function<bool()>& interrupted);
+
+/// Errors the DDS side saw during the run (peer lost, corrupt samples, gaps), empty when none.
+std::string dds_session_error(const DdsSession& session);
+
+/// Every locator the session's participant announces, as "SHM:..." / "UDPv4:a.b.c.d:port" (tests).
+std::vector<std::string> dds_session_locators(const DdsSession& session);
+
+}  // namespace sgflow::detail

@@ -1,0 +1,481 @@
+#!/usr/bin/env python3
+"""sgflow_idlc: OMG IDL (the subset sgflow's schemas use) -> C++ message types.
+
+For every IDL file it writes <out>/include/sgflow/msg/<name>.hpp and <out>/src/<name>.cpp:
+  * plain C++ structs with public members (aggregate-initialisable: msg::Int{5}), so in-process edges
+    pass them with no serialization and no accessor boilerplate;
+  * Fast CDR serialization whose wire format is the one fastddsgen generates for the same IDL (a test
+    checks this against fastddsgen's own output), plus the exact serialized size;
+  * a JSON writer for the JSONL sink and logs;
+  * the sgflow registration: the type name (module path, dotted) and a 64-bit hash of the definition,
+    in which a nested type contributes its own hash, so changing any field anywhere changes it.
+It also writes <out>/include/sgflow/messages.hpp including every generated header.
+
+Supported: module, struct, enum, #include "x.idl", // and /* */ comments, the basic types, string,
+sequence<T> (bounded or not) and fixed arrays T name[N].
+"""
+import argparse
+import pathlib
+import re
+import sys
+
+PRIMITIVES = {
+    "boolean": ("bool", 1), "octet": ("std::uint8_t", 1), "char": ("char", 1),
+    "short": ("std::int16_t", 2), "unsigned short": ("std::uint16_t", 2),
+    "long": ("std::int32_t", 4), "unsigned long": ("std::uint32_t", 4),
+    "long long": ("std::int64_t", 8), "unsigned long long": ("std::uint64_t", 8),
+    "float": ("float", 4), "double": ("double", 8),
+}
+
+
+class IdlError(Exception):
+    pass
+
+
+def strip_comments(text):
+    text = re.sub(r"/\*.*?\*/", lambda m: "\n" * m.group(0).count("\n"), text, flags=re.S)
+    return re.sub(r"//[^\n]*", "", text)
+
+
+class Type:
+    def __init__(self, kind, name=None, element=None, size=None):
+        self.kind = kind        # primitive | string | sequence | struct | enum
+        self.name = name        # primitive idl name, or scoped name of struct/enum
+        self.element = element  # for sequence
+        self.size = size        # primitive size
+
+    def canonical(self, types):
+        if self.kind == "primitive":
+            return self.name
+        if self.kind == "string":
+            return "string"
+        if self.kind == "sequence":
+            return "sequence<" + self.element.canonical(types) + ">"
+        decl = types[self.name]
+        return f"{self.name}#{decl.hash:016x}"
+
+
+class Member:
+    def __init__(self, type_, name, array):
+        self.type, self.name, self.array = type_, name, array
+
+
+class Struct:
+    def __init__(self, scope, name, members, source):
+        self.scope, self.name, self.members, self.source = scope, name, members, source
+        self.hash = None
+
+    @property
+    def full(self):
+        return "::".join(self.scope + [self.name])
+
+    @property
+    def dotted(self):
+        return ".".join(self.scope + [self.name])
+
+
+class Enum:
+    def __init__(self, scope, name, values, source):
+        self.scope, self.name, self.values, self.source = scope, name, values, source
+        self.hash = fnv1a(f"enum {'.'.join(scope + [name])}{{{','.join(values)}}}")
+
+    @property
+    def full(self):
+        return "::".join(self.scope + [self.name])
+
+
+def fnv1a(text):
+    h = 0xCBF29CE484222325
+    for b in text.encode():
+        h ^= b
+        h = (h * 0x100000001B3) & 0xFFFFFFFFFFFFFFFF
+    return h
+
+
+TOKEN = re.compile(r"\s*(::|[A-Za-z_][A-Za-z0-9_]*|\d+|[{}<>;,\[\]])")
+
+
+class Parser:
+    def __init__(self, path, types, order):
+        self.path = path
+        self.types = types      # scoped name -> Struct/Enum (all files)
+        self.order = order      # declarations of this file, in order
+        self.includes = []
+
+    def parse(self):
+        text = self.path.read_text()
+        for line in text.splitlines():
+            m = re.match(r'\s*#include\s+"([^"]+)"', line)
+            if m:
+                self.includes.append(m.group(1))
+        body = "\n".join("" if l.lstrip().startswith("#") else l for l in strip_comments(text).splitlines())
+        self.tokens = []
+        pos = 0
+        while pos < len(body):
+            m = TOKEN.match(body, pos)
+            if not m:
+                if body[pos:].strip() == "":
+                    break
+                line = body.count("\n", 0, pos) + 1
+                raise IdlError(f"{self.path}:{line}: unexpected text '{body[pos:pos + 20].strip()}'")
+            self.tokens.append((m.group(1), body.count("\n", 0, m.start(1)) + 1))
+            pos = m.end()
+        self.i = 0
+        self.definitions([])
+
+    def peek(self, k=0):
+        return self.tokens[self.i + k][0] if self.i + k < len(self.tokens) else None
+
+    def take(self, expected=None):
+        if self.i >= len(self.tokens):
+            raise IdlError(f"{self.path}: unexpected end of file" + (f", expected '{expected}'" if expected else ""))
+        tok, line = self.tokens[self.i]
+        if expected is not None and tok != expected:
+            raise IdlError(f"{self.path}:{line}: expected '{expected}', found '{tok}'")
+        self.i += 1
+        return tok
+
+    def line(self):
+        return self.tokens[min(self.i, len(self.tokens) - 1)][1]
+
+    def definitions(self, scope):
+        while self.peek() is not None and self.peek() != "}":
+            kw = self.take()
+            if kw == "module":
+                name = self.take()
+                self.take("{")
+                self.definitions(scope + [name])
+                self.take("}")
+                self.take(";")
+            elif kw == "struct":
+                self.struct(scope)
+            elif kw == "enum":
+                self.enum(scope)
+            else:
+                raise IdlError(f"{self.path}:{self.line()}: expected module, struct or enum, found '{kw}'")
+
+    def resolve(self, name, scope):
+        # Innermost scope first, as IDL scoping rules say.
+        for k in range(len(scope), -1, -1):
+            candidate = "::".join(scope[:k] + [name])
+            if candidate in self.types:
+                return candidate
+        raise IdlError(f"{self.path}:{self.line()}: unknown type '{name}'")
+
+    def type_spec(self, scope):
+        tok = self.take()
+        if tok == "unsigned":
+            nxt = self.take()
+            if nxt == "long" and self.peek() == "long":
+                self.take()
+                nxt = "long long"
+            name = "unsigned " + nxt
+            if name not in PRIMITIVES:
+                raise IdlError(f"{self.path}:{self.line()}: unknown type '{name}'")
+            return Type("primitive", name, size=PRIMITIVES[name][1])
+        if tok == "long" and self.peek() == "long":
+            self.take()
+            tok = "long long"
+        if tok in PRIMITIVES:
+            return Type("primitive", tok, size=PRIMITIVES[tok][1])
+        if tok == "string":
+            return Type("string")
+        if tok == "sequence":
+            self.take("<")
+            element = self.type_spec(scope)
+            if self.peek() == ",":
+                self.take(",")
+                self.take()  # bound: accepted, not enforced on the C++ side
+            self.take(">")
+            return Type("sequence", element=element)
+        name = tok
+        while self.peek() == "::":
+            self.take("::")
+            name += "::" + self.take()
+        full = self.resolve(name, scope)
+        return Type("struct" if isinstance(self.types[full], Struct) else "enum", full)
+
+    def struct(self, scope):
+        start = self.line()
+        name = self.take()
+        self.take("{")
+        members = []
+        while self.peek() != "}":
+            t = self.type_spec(scope)
+            while True:
+                member = self.take()
+                array = None
+                if self.peek() == "[":
+                    self.take("[")
+                    array = int(self.take())
+                    self.take("]")
+                members.append(Member(t, member, array))
+                if self.peek() == ",":
+                    self.take(",")
+                    continue
+                break
+            self.take(";")
+        self.take("}")
+        self.take(";")
+        s = Struct(scope, name, members, f"{self.path.name}:{start}")
+        if s.full in self.types:
+            raise IdlError(f"{self.path}:{start}: '{s.full}' is defined twice")
+        canonical = "struct " + s.dotted + "{" + ";".join(
+            m.type.canonical(self.types) + " " + m.name + (f"[{m.array}]" if m.array else "") for m in members) + "}"
+        s.hash = fnv1a(canonical)
+        self.types[s.full] = s
+        self.order.append(s)
+
+    def enum(self, scope):
+        name = self.take()
+        self.take("{")
+        values = [self.take()]
+        while self.peek() == ",":
+            self.take(",")
+            values.append(self.take())
+        self.take("}")
+        self.take(";")
+        e = Enum(scope, name, values, self.path.name)
+        self.types[e.full] = e
+        self.order.append(e)
+
+
+def cpp_type(t, types):
+    if t.kind == "primitive":
+        return PRIMITIVES[t.name][0]
+    if t.kind == "string":
+        return "std::string"
+    if t.kind == "sequence":
+        return f"std::vector<{cpp_type(t.element, types)}>"
+    return "::" + t.name
+
+
+def member_type(m, types):
+    base = cpp_type(m.type, types)
+    return f"std::array<{base}, {m.array}>" if m.array else base
+
+
+def is_plain(t):
+    return t.kind == "primitive" and t.name != "boolean"
+
+
+def emit_write(t, expr, ind):
+    """Fast CDR serialization of `expr` of type t, as fastddsgen lays it out."""
+    if t.kind in ("primitive", "string"):
+        return [f"{ind}cdr << {expr};"]
+    if t.kind == "enum":
+        return [f"{ind}cdr << static_cast<std::uint32_t>({expr});"]
+    if t.kind == "struct":
+        return [f"{ind}cdr_write(cdr, {expr});"]
+    el = t.element
+    if el.kind in ("primitive", "string"):
+        return [f"{ind}cdr << {expr};"]
+    return [f"{ind}cdr << static_cast<std::uint32_t>({expr}.size());",
+            f"{ind}for (const auto& e : {expr}) {{"] + emit_write(el, "e", ind + "  ") + [f"{ind}}}"]
+
+
+def emit_read(t, expr, ind):
+    if t.kind in ("primitive", "string"):
+        return [f"{ind}cdr >> {expr};"]
+    if t.kind == "enum":
+        return [f"{ind}{{ std::uint32_t v = 0; cdr >> v; {expr} = static_cast<decltype({expr})>(v); }}"]
+    if t.kind == "struct":
+        return [f"{ind}cdr_read(cdr, {expr});"]
+    el = t.element
+    if el.kind in ("primitive", "string"):
+        return [f"{ind}cdr >> {expr};"]
+    return [f"{ind}{{",
+            f"{ind}  std::uint32_t n = 0;",
+            f"{ind}  cdr >> n;",
+            f"{ind}  {expr}.resize(n);",
+            f"{ind}  for (auto& e : {expr}) {{"] + emit_read(el, "e", ind + "    ") + [f"{ind}  }}", f"{ind}}}"]
+
+
+def emit_size(t, expr, ind):
+    """Adds the serialized size of expr to `a` (the running offset), with CDR alignment."""
+    if t.kind == "primitive":
+        s = t.size
+        return [f"{ind}a += {s} + Cdr::alignment(a, {s});"]
+    if t.kind == "enum":
+        return [f"{ind}a += 4 + Cdr::alignment(a, 4);"]
+    if t.kind == "string":
+        return [f"{ind}a += 4 + Cdr::alignment(a, 4) + {expr}.size() + 1;"]
+    if t.kind == "struct":
+        return [f"{ind}a = cdr_size({expr}, a);"]
+    el = t.element
+    lines = [f"{ind}a += 4 + Cdr::alignment(a, 4);"]
+    if el.kind == "primitive":
+        s = el.size
+        lines.append(f"{ind}if (!{expr}.empty()) a += {expr}.size() * {s} + Cdr::alignment(a, {s});")
+    else:
+        lines += [f"{ind}for (const auto& e : {expr}) {{"] + emit_size(el, "e", ind + "  ") + [f"{ind}}}"]
+    return lines
+
+
+def emit_json(t, expr, ind):
+    if t.kind == "primitive":
+        if t.name == "boolean":
+            return [f'{ind}out += {expr} ? "true" : "false";']
+        if t.name == "char":
+            return [f"{ind}::sgflow::detail::append_json_string(out, std::string(1, {expr}));"]
+        if t.name in ("float", "double"):
+            return [f"{ind}::sgflow::detail::append_json_number(out, static_cast<double>({expr}));"]
+        return [f"{ind}out += std::to_string({expr});"]
+    if t.kind == "enum":
+        return [f"{ind}out += std::to_string(static_cast<std::uint32_t>({expr}));"]
+    if t.kind == "string":
+        return [f"{ind}::sgflow::detail::append_json_string(out, {expr});"]
+    if t.kind == "struct":
+        return [f"{ind}write_json({expr}, out);"]
+    el = t.element
+    lines = []
+    if el.kind == "primitive":
+        # Large numeric sequences (images, depth) are summarised, not dumped.
+        lines += [f"{ind}if ({expr}.size() > 64) {{",
+                  f'{ind}  out += "{{\\"size\\":" + std::to_string({expr}.size()) + "}}";',
+                  f"{ind}}} else {{"]
+        inner = ind + "  "
+    else:
+        inner = ind
+        lines.append(f"{ind}{{")
+    lines += [f"{inner}out += '[';", f"{inner}bool first = true;", f"{inner}for (const auto& e : {expr}) {{",
+              f"{inner}  if (!first) out += ',';", f"{inner}  first = false;"]
+    lines += emit_json(el, "e", inner + "  ")
+    lines += [f"{inner}}}", f"{inner}out += ']';", f"{ind}}}"]
+    return lines
+
+
+def generate(idl_path, out_dir, types, order, includes):
+    stem = idl_path.stem
+    h = []
+    h.append(f"// Generated by schemas/sgflow_idlc.py from schemas/idl/{idl_path.name}. Do not edit.")
+    h.append("#pragma once\n")
+    h.append("#include <sgflow/message.hpp>\n")
+    for inc in includes:
+        h.append(f"#include <sgflow/msg/{pathlib.Path(inc).stem}.hpp>")
+    h.append("#include <array>\n#include <cstddef>\n#include <cstdint>\n#include <string>\n#include <vector>\n")
+    c = []
+    c.append(f"// Generated by schemas/sgflow_idlc.py from schemas/idl/{idl_path.name}. Do not edit.")
+    c.append(f"#include <sgflow/msg/{stem}.hpp>\n")
+    c.append("#include <fastcdr/Cdr.h>\n")
+    c.append("using eprosima::fastcdr::Cdr;\n")
+    traits = []
+    for d in order:
+        ns = "::".join(d.scope)
+        if isinstance(d, Enum):
+            h.append(f"namespace {ns} {{\nenum class {d.name} : std::uint32_t {{ {', '.join(d.values)} }};\n}}  // namespace {ns}\n")
+            continue
+        h.append(f"namespace {ns} {{\n")
+        h.append(f"/// IDL struct {d.dotted} ({d.source}); definition hash {d.hash:016x}.")
+        h.append(f"struct {d.name} {{")
+        for m in d.members:
+            h.append(f"  {member_type(m, types)} {m.name}{{}};")
+        h.append("};\n")
+        h.append(f"void cdr_write(eprosima::fastcdr::Cdr& cdr, const {d.name}& m);")
+        h.append(f"void cdr_read(eprosima::fastcdr::Cdr& cdr, {d.name}& m);")
+        h.append(f"/// Serialized size of m when it starts at offset `a` of a CDR stream; returns the end offset.")
+        h.append(f"std::size_t cdr_size(const {d.name}& m, std::size_t a = 0);")
+        h.append(f"void write_json(const {d.name}& m, std::string& out);")
+        h.append(f"\n}}  // namespace {ns}\n")
+        traits.append(
+            f"template <>\nstruct sgflow::MessageTraits<::{d.full}> {{\n"
+            f"  static constexpr std::string_view name = \"{d.dotted}\";\n"
+            f"  static constexpr std::uint64_t hash = 0x{d.hash:016x}ull;\n"
+            f"  static std::size_t wire_size(const ::{d.full}& m) {{ return ::{d.full.rsplit('::', 1)[0]}::cdr_size(m); }}\n"
+            f"  static void wire_write(const ::{d.full}& m, eprosima::fastcdr::Cdr& cdr) {{ ::{d.full.rsplit('::', 1)[0]}::cdr_write(cdr, m); }}\n"
+            f"  static void wire_read(::{d.full}& m, eprosima::fastcdr::Cdr& cdr) {{ ::{d.full.rsplit('::', 1)[0]}::cdr_read(cdr, m); }}\n"
+            f"}};\n")
+        c.append(f"namespace {ns} {{\n")
+        c.append(f"void cdr_write(Cdr& cdr, const {d.name}& m) {{")
+        for mem in d.members:
+            if mem.array:
+                c.append(f"  for (const auto& e : m.{mem.name}) {{")
+                c += emit_write(mem.type, "e", "    ")
+                c.append("  }")
+            else:
+                c += emit_write(mem.type, f"m.{mem.name}", "  ")
+        if not d.members:
+            c.append("  (void)cdr;\n  (void)m;")
+        c.append("}\n")
+        c.append(f"void cdr_read(Cdr& cdr, {d.name}& m) {{")
+        for mem in d.members:
+            if mem.array:
+                c.append(f"  for (auto& e : m.{mem.name}) {{")
+                c += emit_read(mem.type, "e", "    ")
+                c.append("  }")
+            else:
+                c += emit_read(mem.type, f"m.{mem.name}", "  ")
+        if not d.members:
+            c.append("  (void)cdr;\n  (void)m;")
+        c.append("}\n")
+        c.append(f"std::size_t cdr_size(const {d.name}& m, std::size_t a) {{")
+        c.append("  (void)m;")
+        for mem in d.members:
+            if mem.array:
+                c.append(f"  for (const auto& e : m.{mem.name}) {{")
+                c += emit_size(mem.type, "e", "    ")
+                c.append("  }")
+            else:
+                c += emit_size(mem.type, f"m.{mem.name}", "  ")
+        c.append("  return a;\n}\n")
+        c.append(f"void write_json(const {d.name}& m, std::string& out) {{")
+        c.append("  out += '{';")
+        for k, mem in enumerate(d.members):
+            c.append(f"  out += \"{',' if k else ''}\\\"{mem.name}\\\":\";")
+            if mem.array:
+                c.append("  {")
+                c.append("    out += '[';")
+                c.append("    bool first = true;")
+                c.append(f"    for (const auto& e : m.{mem.name}) {{")
+                c.append("      if (!first) out += ',';")
+                c.append("      first = false;")
+                c += emit_json(mem.type, "e", "      ")
+                c.append("    }")
+                c.append("    out += ']';")
+                c.append("  }")
+            else:
+                c += emit_json(mem.type, f"m.{mem.name}", "  ")
+        if not d.members:
+            c.append("  (void)m;")
+        c.append("  out += '}';\n}\n")
+        c.append(f"}}  // namespace {ns}\n")
+    h.append("namespace eprosima::fastcdr {\nclass Cdr;\n}\n")
+    h += traits
+    (out_dir / "include" / "sgflow" / "msg").mkdir(parents=True, exist_ok=True)
+    (out_dir / "src").mkdir(parents=True, exist_ok=True)
+    write_if_changed(out_dir / "include" / "sgflow" / "msg" / f"{stem}.hpp", "\n".join(h) + "\n")
+    write_if_changed(out_dir / "src" / f"{stem}.cpp", "\n".join(c) + "\n")
+
+
+def write_if_changed(path, text):
+    if not path.exists() or path.read_text() != text:
+        path.write_text(text)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", required=True, help="output directory")
+    ap.add_argument("idl", nargs="+", help="IDL files, included ones before those that include them")
+    args = ap.parse_args()
+    types = {}
+    parsed = {}
+    try:
+        for path in map(pathlib.Path, args.idl):
+            order = []
+            p = Parser(path, types, order)
+            p.parse()
+            parsed[path] = (order, p.includes)
+    except IdlError as e:
+        print(f"sgflow_idlc: {e}", file=sys.stderr)
+        return 1
+    out = pathlib.Path(args.out)
+    for path, (order, includes) in parsed.items():
+        generate(path, out, types, order, includes)
+    umbrella = ["// Generated by schemas/sgflow_idlc.py: every message type of schemas/idl/. Do not edit.", "#pragma once"]
+    umbrella += [f"#include <sgflow/msg/{p.stem}.hpp>" for p in parsed]
+    write_if_changed(out / "include" / "sgflow" / "messages.hpp", "\n".join(umbrella) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
