@@ -52,3 +52,10 @@ set_tests_properties(plugin_template.build_and_run PROPERTIES LABELS "engine;plu
 # Graph files against the editor schema (skipped where python3-jsonschema is missing).
 add_test(NAME schema.graphs COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_graph_schema.py)
 set_tests_properties(schema.graphs PROPERTIES LABELS graphs SKIP_RETURN_CODE 77)
+
+# Split pipelines over Fast DDS (shared memory and loopback only).
+add_executable(test_dds dds/test_dds.cpp)
+target_link_libraries(test_dds PRIVATE sgflow::sdk sgflow::msgs GTest::gtest_main fastrtps fastcdr)
+target_compile_definitions(test_dds PRIVATE SGFLOW_BINARY="$<TARGET_FILE:sgflow_cli>" SGFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(test_dds sgflow_core sgflow_cli)
+gtest_discover_tests(test_dds DISCOVERY_TIMEOUT 30 PROPERTIES LABELS dds TIMEOUT 120 RUN_SERIAL TRUE)

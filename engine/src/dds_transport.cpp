@@ -19,6 +19,7 @@
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
+#include <fastrtps/xmlparser/XMLProfileManager.h>
 
 #include <atomic>
 #include <chrono>
@@ -26,6 +27,7 @@
 #include <cstdio>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -368,14 +370,19 @@ class ReaderProxy : public Stage {
       registered_ = true;
     }
     if (const std::string error = session_->first_error(); !error.empty()) return Status::error(error);
-    std::string why;
-    if (edge_->type_support->corrupt(&why) > 0) {
-      return Status::error("edge '" + edge_->label + "': a sample from partition '" + edge_->peer_partition +
-                           "' could not be decoded (" + why + ")");
-    }
     Sample sample;
     dds::SampleInfo info;
+    // Samples are decoded when taken; one that does not decode is dropped by Fast DDS and counted by
+    // the type support.
+    auto corrupt = [&]() -> std::optional<Status> {
+      std::string why;
+      if (edge_->type_support->corrupt(&why) == 0) return std::nullopt;
+      return Status::error("edge '" + edge_->label + "': a sample from partition '" + edge_->peer_partition +
+                           "' could not be decoded (" + why + ")");
+    };
+    if (auto bad = corrupt()) return *bad;
     while (edge_->reader->take_next_sample(&sample, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      if (auto bad = corrupt()) return *bad;
       if (!info.valid_data) continue;
       if (sample.edge_sequence != expected_) {
         const bool lossless = edge_->edge->policy == QueuePolicy::kBlock;
@@ -395,6 +402,7 @@ class ReaderProxy : public Stage {
       ctx.emit_packet("out", std::move(sample.packet));
       return Status::ok();  // one message per firing: the engine applies backpressure between firings
     }
+    if (auto bad = corrupt()) return *bad;
     {
       std::lock_guard lock(edge_->mutex);
       if (edge_->peer_lost && session_->settings.wait_for_lost_peer && edge_->matched > 0) edge_->peer_lost = false;
@@ -430,6 +438,10 @@ dds::DomainParticipantQos participant_qos(const DdsSettings& d, const std::strin
   if (d.transport == "udp" || d.transport == "shm+udp") {
     auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
     udp->interfaceWhiteList = d.interfaces;
+    // Initial peers without a port are tried on the ports of participant ids 0..range-1: allow many
+    // partitions (and other participants) per host. Multicast discovery is not relied on: loopback has
+    // no multicast by default.
+    udp->maxInitialPeersRange = 32;
     udp->sendBufferSize = 4u << 20;
     udp->receiveBufferSize = 4u << 20;
     q.transport().user_transports.push_back(udp);
@@ -530,16 +542,27 @@ PartitionPlan plan_partition(const GraphModel& graph, const std::string& partiti
     c->dds_type = "sgflow:" + std::string(c->type->name) + "#" + hex64(c->type->hash);
   }
 
+  // Partitions of one process (tests, benchmarks) must behave as separate processes do: Fast DDS's
+  // intra-process shortcut bypasses the reader's resource limits that carry backpressure.
+  {
+    eprosima::fastrtps::LibrarySettingsAttributes library;
+    library.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
+    eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(library);
+  }
   auto* factory = dds::DomainParticipantFactory::get_instance();
+  // The session listens for discovery (schema checks); DATA_ON_READERS would take data callbacks away
+  // from the readers' own listeners.
+  dds::StatusMask mask = dds::StatusMask::all();
+  mask >> dds::StatusMask::data_on_readers();
   const std::string participant_name = "sgflow/" + graph.name + "/" + partition + "/" + std::to_string(::getpid());
   if (!graph.dds.profile.empty()) {
     if (factory->load_XML_profiles_file(graph.dds.profile) != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
       throw std::invalid_argument("dds: cannot load the XML profile " + graph.dds.profile);
     }
-    session->participant = factory->create_participant_with_profile(graph.dds.domain, "sgflow", session.get(), dds::StatusMask::none());
+    session->participant = factory->create_participant_with_profile(graph.dds.domain, "sgflow", session.get(), mask);
   } else {
     session->participant = factory->create_participant(graph.dds.domain, participant_qos(graph.dds, participant_name), session.get(),
-                                                       dds::StatusMask::none());
+                                                       mask);
   }
   if (session->participant == nullptr) throw std::runtime_error("dds: cannot create the domain participant (see the Fast DDS log above)");
   session->publisher = session->participant->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
@@ -563,7 +586,7 @@ PartitionPlan plan_partition(const GraphModel& graph, const std::string& partiti
       q.reliability().max_blocking_time = duration_of(0.1);
       q.durability().kind = dds::VOLATILE_DURABILITY_QOS;
       q.history().kind = block ? dds::KEEP_ALL_HISTORY_QOS : dds::KEEP_LAST_HISTORY_QOS;
-      q.history().depth = depth;
+      q.history().depth = depth + 1;  // room for the end-of-stream sample behind the newest message
       q.resource_limits().max_samples = depth + 1;  // + the end-of-stream sample
       q.resource_limits().max_instances = 1;
       q.resource_limits().max_samples_per_instance = depth + 1;
@@ -579,7 +602,7 @@ PartitionPlan plan_partition(const GraphModel& graph, const std::string& partiti
       q.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
       q.durability().kind = dds::VOLATILE_DURABILITY_QOS;
       q.history().kind = block ? dds::KEEP_ALL_HISTORY_QOS : dds::KEEP_LAST_HISTORY_QOS;
-      q.history().depth = depth;
+      q.history().depth = depth + 1;  // room for the end-of-stream sample behind the newest message
       q.resource_limits().max_samples = depth + 1;
       q.resource_limits().max_instances = 1;
       q.resource_limits().max_samples_per_instance = depth + 1;
@@ -639,7 +662,11 @@ PartitionPlan plan_partition(const GraphModel& graph, const std::string& partiti
   // Wait until every crossing edge has matched its peer.
   const auto deadline = Clock::now() + std::chrono::duration<double>(graph.dds.peer_timeout_s);
   for (;;) {
-    if (const std::string error = session->first_error(); !error.empty()) throw std::runtime_error(error);
+    if (const std::string error = session->first_error(); !error.empty()) {
+      // Stay visible a moment, so the peer discovers our endpoints and reports the mismatch too.
+      std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+      throw std::runtime_error(error);
+    }
     std::vector<std::string> waiting;
     for (auto& c : session->edges) {
       std::lock_guard lock(c->mutex);

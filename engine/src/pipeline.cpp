@@ -95,6 +95,7 @@ RunResult Pipeline::run(const RunOptions& options) {
   }
   if (plan.session) {
     // The DDS side may know why a proxy failed (peer lost, schema mismatch) better than the stage did.
+    result.peer_locators = detail::dds_session_locators(*plan.session);
     const std::string dds_error = detail::dds_session_error(*plan.session);
     if (!dds_error.empty() && result.outcome != RunResult::Outcome::kFailed) {
       result.outcome = RunResult::Outcome::kFailed;

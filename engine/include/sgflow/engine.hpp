@@ -132,6 +132,8 @@ struct RunResult {
   std::vector<StageStats> stages;
   double wall_seconds = 0;
   int threads = 0;
+  /// Partition runs: the DDS locators the peer partitions announced (diagnostics; "SHM:..." by default).
+  std::vector<std::string> peer_locators;
 
   /// 0 completed, 1 failed, 130 interrupted.
   int exit_code() const;

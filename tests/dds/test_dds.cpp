@@ -1,0 +1,369 @@
+// Split pipelines over Fast DDS, on shared memory (and loopback UDP where a test asks for it): the same
+// results in 1, 2 and 3 processes, backpressure and lossy edges across the boundary, schema mismatches,
+// peers that never come or die, corrupt samples and sequence gaps, and what the participants announce.
+#include "../engine/test_support.hpp"
+
+#include <gtest/gtest.h>
+
+#include <fastcdr/Cdr.h>
+#include <fastcdr/FastBuffer.h>
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TopicDataType.hpp>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+
+#include <csignal>
+#include <fstream>
+#include <future>
+#include <random>
+#include <sstream>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+using namespace sgflow;
+
+namespace {
+
+const std::filesystem::path kTmp = test::temp_dir("dds");
+
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string unique_run_id() {
+  static std::mt19937_64 rng(std::random_device{}());
+  return "t" + std::to_string(rng() % 1000000000ull);
+}
+
+struct Proc {
+  int code = -1;
+  std::string err;
+};
+
+Proc sgflow_cli(const std::string& args) {
+  static int n = 0;
+  const auto err = kTmp / ("err" + std::to_string(++n));
+  const std::string command = "cd '" + kTmp.string() + "' && timeout 60 '" SGFLOW_BINARY "' " + args + " 2>'" + err.string() + "' </dev/null >/dev/null";
+  const int status = std::system(command.c_str());
+  return Proc{WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(err)};
+}
+
+std::filesystem::path write_file(const std::string& name, const std::string& text) {
+  const auto p = kTmp / name;
+  std::ofstream(p) << text;
+  return p;
+}
+
+// The loop of x -> (3x + 1) mod 1000003 -> x - 7, plus a join by sequence, with the partitions given.
+std::string loop_graph(const std::string& a, const std::string& b, const std::string& c, const std::string& out) {
+  return "name: loop\nstages:\n"
+         "  iterate: {type: core.iterate, partition: " + a + ", params: {start: 5, count: 60}, inputs: {feedback: {from: minus.out, feedback: true}}}\n"
+         "  triple: {type: core.affine, partition: " + b + ", params: {scale: 3, offset: 1, modulo: 1000003}, inputs: {in: iterate.out}}\n"
+         "  minus: {type: core.affine, partition: " + c + ", params: {offset: -7}, inputs: {in: triple.out}}\n"
+         "  join: {type: core.sum, partition: " + a + ", sync: all, inputs: {a: iterate.out, b: triple.out}}\n"
+         "  write: {type: core.jsonl_writer, partition: " + a + ", params: {path: " + out + "}, inputs: {in: join.out}}\n"
+         "  write_loop: {type: core.jsonl_writer, partition: " + c + ", params: {path: " + out + ".loop}, inputs: {in: minus.out}}\n";
+}
+
+// Runs every partition of `yaml` in this process, one thread (and one DDS participant) each.
+std::map<std::string, RunResult> run_partitions(const std::string& yaml, std::shared_ptr<PluginRegistry> registry = nullptr,
+                                                std::map<std::string, std::shared_ptr<PluginRegistry>> per_partition = {}) {
+  auto probe = Pipeline::from_string(yaml, "g.yaml", registry ? registry : test::test_registry());
+  const std::string run_id = unique_run_id();
+  std::map<std::string, std::future<RunResult>> futures;
+  for (const auto& partition : probe->partitions()) {
+    auto r = per_partition.count(partition) ? per_partition[partition] : (registry ? registry : test::test_registry());
+    futures[partition] = std::async(std::launch::async, [yaml, r, partition, run_id] {
+      auto p = Pipeline::from_string(yaml, "g.yaml", r);
+      RunOptions o = test::options_with(2);
+      o.partition = partition;
+      o.run_id = run_id;
+      return p->run(o);
+    });
+  }
+  std::map<std::string, RunResult> results;
+  for (auto& [partition, f] : futures) results[partition] = f.get();
+  return results;
+}
+
+}  // namespace
+
+TEST(Dds, ALoopGivesTheSameOutputsInOneTwoAndThreeProcesses) {
+  auto one = write_file("loop1.yaml", loop_graph("robot", "robot", "robot", "one.jsonl"));
+  auto two = write_file("loop2.yaml", loop_graph("robot", "server", "robot", "two.jsonl"));
+  auto three = write_file("loop3.yaml", loop_graph("robot", "server", "planner", "three.jsonl"));
+  ASSERT_EQ(sgflow_cli("run " + one.string() + " --quiet").code, 0);
+  auto r2 = sgflow_cli("run " + two.string() + " --all-partitions --quiet");
+  ASSERT_EQ(r2.code, 0) << r2.err;
+  auto r3 = sgflow_cli("run " + three.string() + " --all-partitions --quiet");
+  ASSERT_EQ(r3.code, 0) << r3.err;
+  const std::string reference = slurp(kTmp / "one.jsonl");
+  EXPECT_EQ(std::count(reference.begin(), reference.end(), '\n'), 60);
+  EXPECT_EQ(slurp(kTmp / "two.jsonl"), reference);
+  EXPECT_EQ(slurp(kTmp / "three.jsonl"), reference);
+  EXPECT_EQ(slurp(kTmp / "two.jsonl.loop"), slurp(kTmp / "one.jsonl.loop"));
+  EXPECT_EQ(slurp(kTmp / "three.jsonl.loop"), slurp(kTmp / "one.jsonl.loop"));
+}
+
+TEST(Dds, ABlockEdgeIsLosslessUnderBackpressureAcrossProcesses) {
+  test::Collector::instance().clear();
+  auto results = run_partitions(R"(
+stages:
+  n: {type: core.counter, partition: a, params: {count: 3000}}
+  slow: {type: core.delay, partition: b, params: {sleep_us: 20}, inputs: {in: {from: n.out, depth: 4}}}
+  c: {type: test.collect, partition: b, params: {key: bp}, inputs: {in: slow.out}}
+)");
+  for (auto& [p, r] : results) ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << p << ": " << r.error;
+  const auto v = test::Collector::instance().ints("bp");
+  ASSERT_EQ(v.size(), 3000u);
+  for (std::size_t i = 0; i < v.size(); ++i) ASSERT_EQ(v[i], static_cast<std::int64_t>(i));
+  // The reader proxy never ran ahead of the slow consumer by more than the edge's depth.
+  EXPECT_LE(results["b"].stage("slow")->queue_high_water, 4u);
+  test::Collector::instance().clear();
+}
+
+TEST(Dds, ALatestEdgeDropsButDeliversTheNewest) {
+  test::Collector::instance().clear();
+  auto results = run_partitions(R"(
+stages:
+  n: {type: core.counter, partition: a, params: {count: 500}}
+  slow: {type: core.delay, partition: b, params: {sleep_us: 300}, inputs: {in: {from: n.out, policy: latest}}}
+  c: {type: test.collect, partition: b, params: {key: lossy}, inputs: {in: slow.out}}
+)");
+  for (auto& [p, r] : results) ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << p << ": " << r.error;
+  const auto v = test::Collector::instance().ints("lossy");
+  ASSERT_FALSE(v.empty());
+  EXPECT_LT(v.size(), 500u);
+  EXPECT_EQ(v.back(), 499);
+  test::Collector::instance().clear();
+}
+
+TEST(Dds, DefaultParticipantsAnnounceSharedMemoryOnly) {
+  test::Collector::instance().clear();
+  auto results = run_partitions("stages:\n  n: {type: core.counter, partition: a, params: {count: 5}}\n"
+                                "  c: {type: test.collect, partition: b, inputs: {in: n.out}}\n");
+  for (auto& [p, r] : results) {
+    ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+    ASSERT_FALSE(r.peer_locators.empty()) << p;
+    for (const auto& l : r.peer_locators) EXPECT_EQ(l.rfind("SHM:", 0), 0u) << p << " announced " << l;
+  }
+  test::Collector::instance().clear();
+}
+
+TEST(Dds, UdpIsConfinedToLoopbackByDefault) {
+  test::Collector::instance().clear();
+  auto results = run_partitions("dds: {transport: udp}\nstages:\n  n: {type: core.counter, partition: a, params: {count: 5}}\n"
+                                "  c: {type: test.collect, partition: b, params: {key: udp}, inputs: {in: n.out}}\n");
+  for (auto& [p, r] : results) {
+    ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+    ASSERT_FALSE(r.peer_locators.empty()) << p;
+    for (const auto& l : r.peer_locators) {
+      const bool loopback = l.find("[127.") != std::string::npos;
+      const bool multicast = l.find("[239.") != std::string::npos;  // sent out of the loopback interface only
+      EXPECT_TRUE(loopback || multicast) << p << " announced " << l;
+    }
+  }
+  EXPECT_EQ(test::Collector::instance().size("udp"), 5u);
+  test::Collector::instance().clear();
+}
+
+namespace {
+// A type named sgflow.msg.Int, built from "another schema": same name, different definition hash.
+struct OtherInt {
+  std::int64_t value = 0;
+  std::int32_t extra = 0;
+};
+}  // namespace
+template <>
+struct sgflow::MessageTraits<OtherInt> {
+  static constexpr std::string_view name = "sgflow.msg.Int";
+  static constexpr std::uint64_t hash = 0x00000000deadbeefull;
+  static std::size_t wire_size(const OtherInt&) { return 16; }
+  static void wire_write(const OtherInt& m, eprosima::fastcdr::Cdr& cdr) { cdr << m.value << m.extra; }
+  static void wire_read(OtherInt& m, eprosima::fastcdr::Cdr& cdr) { cdr >> m.value >> m.extra; }
+};
+namespace {
+class OtherCounter : public Stage {
+ public:
+  static constexpr Output<OtherInt> kOut{"out"};
+  static Contract contract() {
+    Contract c("test: counts with the other schema's Int");
+    c.output(kOut, "ints");
+    c.param<std::int64_t>("count", 10, "how many");
+    c.param<std::int64_t>("start", 0, "unused");
+    c.param<std::int64_t>("step", 1, "unused");
+    c.param<double>("rate_hz", 0.0, "unused");
+    c.param<std::int64_t>("episode", 0, "unused");
+    return c;
+  }
+  Status process(Context& ctx) override {
+    ctx.emit(kOut, OtherInt{n_++, 0});
+    return n_ >= 10 ? Status::stop() : Status::ok();
+  }
+
+ private:
+  std::int64_t n_ = 0;
+};
+}  // namespace
+
+TEST(Dds, AProcessBuiltFromAnotherSchemaIsRefusedNamingBothHashes) {
+  // Partition a's "core.counter" emits the other schema's sgflow.msg.Int.
+  auto other = test::test_registry();
+  other->add_stage(stage_type<OtherCounter>("core.counter"));  // a builtin comes before every plugin
+  const std::string yaml = "dds: {peer_timeout_s: 5}\nstages:\n  n: {type: core.counter, partition: a, params: {count: 10}}\n"
+                           "  c: {type: test.collect, partition: b, inputs: {in: n.out}}\n";
+  auto results = run_partitions(yaml, nullptr, {{"a", other}});
+  const std::string ours = [] {
+    char b[17];
+    std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(MessageTraits<msg::Int>::hash));
+    return std::string(b);
+  }();
+  for (auto& [p, r] : results) {
+    EXPECT_EQ(r.outcome, RunResult::Outcome::kFailed) << p;
+    EXPECT_NE(r.error.find("edge 'n.out -> c.in'"), std::string::npos) << r.error;
+    EXPECT_NE(r.error.find("sgflow.msg.Int has definition hash"), std::string::npos) << r.error;
+    EXPECT_NE(r.error.find("00000000deadbeef"), std::string::npos) << r.error;
+    EXPECT_NE(r.error.find(ours), std::string::npos) << r.error;
+  }
+}
+
+TEST(Dds, APeerThatNeverAppearsTimesOutNamingTheEdgeAndPartition) {
+  const auto g = write_file("lonely.yaml", "dds: {peer_timeout_s: 1}\nstages:\n  n: {type: core.counter, partition: a}\n"
+                                           "  w: {type: core.jsonl_writer, partition: b, params: {path: lonely.jsonl}, inputs: {in: n.out}}\n");
+  auto r = sgflow_cli("run " + g.string() + " --partition a --run-id " + unique_run_id());
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("partition 'a': no peer appeared within 1 s (dds.peer_timeout_s) for: edge 'n.out -> w.in' (reader in partition 'b')"),
+            std::string::npos)
+      << r.err;
+}
+
+TEST(Dds, AnUnknownPartitionIsAClearError) {
+  const auto g = write_file("parts.yaml", "stages:\n  n: {type: core.counter, partition: a}\n"
+                                          "  w: {type: core.jsonl_writer, partition: b, params: {path: p.jsonl}, inputs: {in: n.out}}\n");
+  auto r = sgflow_cli("run " + g.string() + " --partition robto");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("the graph has no partition 'robto' (its partitions: a, b)"), std::string::npos) << r.err;
+}
+
+TEST(Dds, AKilledPeerIsReportedByEdgeAndTheSurvivorFails) {
+  const auto g = write_file("victim.yaml",
+                            "dds: {peer_timeout_s: 10}\nstages:\n  n: {type: core.counter, partition: a, params: {count: 0, rate_hz: 200}}\n"
+                            "  w: {type: core.jsonl_writer, partition: b, params: {path: victim.jsonl, flush_every: 1}, inputs: {in: n.out}}\n");
+  const std::string run_id = unique_run_id();
+  const pid_t producer = fork();
+  ASSERT_GE(producer, 0);
+  if (producer == 0) {
+    if (chdir(kTmp.c_str()) != 0) _exit(99);
+    if (!std::freopen("/dev/null", "w", stderr)) _exit(99);
+    execl(SGFLOW_BINARY, "sgflow", "run", g.c_str(), "--partition", "a", "--run-id", run_id.c_str(), static_cast<char*>(nullptr));
+    _exit(98);
+  }
+  auto survivor = std::async(std::launch::async, [&] { return sgflow_cli("run " + g.string() + " --partition b --run-id " + run_id); });
+  for (int i = 0; i < 1000 && slurp(kTmp / "victim.jsonl").size() < 500; ++i) usleep(10'000);
+  kill(producer, SIGKILL);
+  waitpid(producer, nullptr, 0);
+  const Proc r = survivor.get();
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("edge 'n.out -> w.in': the writer in partition 'a' went away before end of stream"), std::string::npos) << r.err;
+}
+
+namespace {
+// A raw DDS writer on an edge's topic, writing hand-made envelopes: for corrupt samples and gaps.
+class RawBytes : public eprosima::fastdds::dds::TopicDataType {
+ public:
+  explicit RawBytes(const std::string& name) {
+    setName(name.c_str());
+    m_typeSize = 256;
+    m_isGetKeyDefined = false;
+    auto_fill_type_object(false);
+    auto_fill_type_information(false);
+  }
+  bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) override {
+    const auto* bytes = static_cast<const std::vector<char>*>(data);
+    std::memcpy(payload->data, bytes->data(), bytes->size());
+    payload->length = static_cast<std::uint32_t>(bytes->size());
+    payload->encapsulation = CDR_LE;
+    return true;
+  }
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t*, void*) override { return false; }
+  std::function<std::uint32_t()> getSerializedSizeProvider(void* data) override {
+    const auto n = static_cast<const std::vector<char>*>(data)->size();
+    return [n] { return static_cast<std::uint32_t>(n); };
+  }
+  void* createData() override { return new std::vector<char>(); }
+  void deleteData(void* d) override { delete static_cast<std::vector<char>*>(d); }
+  bool getKey(void*, eprosima::fastrtps::rtps::InstanceHandle_t*, bool) override { return false; }
+};
+
+std::vector<char> envelope(std::uint64_t edge_sequence, std::int64_t value, bool truncate) {
+  std::vector<char> buffer(256);
+  eprosima::fastcdr::FastBuffer fb(buffer.data(), buffer.size());
+  eprosima::fastcdr::Cdr cdr(fb, eprosima::fastcdr::Cdr::LITTLE_ENDIANNESS, eprosima::fastcdr::Cdr::DDS_CDR);
+  cdr.serialize_encapsulation();
+  cdr << edge_sequence << edge_sequence << std::int64_t{0} << std::uint64_t{0} << std::uint32_t{0} << std::uint32_t{0} << value;
+  buffer.resize(cdr.getSerializedDataLength() - (truncate ? 5 : 0));
+  return buffer;
+}
+
+// Runs partition b of "n (a) -> c (b)" against a raw writer standing in for partition a.
+RunResult run_against_raw_writer(const std::vector<std::vector<char>>& samples) {
+  namespace dds = eprosima::fastdds::dds;
+  const std::string run_id = unique_run_id();
+  const std::string yaml = "name: raw\ndds: {peer_timeout_s: 5}\nstages:\n  n: {type: core.counter, partition: a}\n"
+                           "  c: {type: test.collect, partition: b, params: {key: raw}, inputs: {in: n.out}}\n";
+  auto consumer = std::async(std::launch::async, [&] {
+    auto p = Pipeline::from_string(yaml, "g.yaml", test::test_registry());
+    RunOptions o = test::options_with(2);
+    o.partition = "b";
+    o.run_id = run_id;
+    return p->run(o);
+  });
+  dds::DomainParticipantQos q = dds::PARTICIPANT_QOS_DEFAULT;
+  q.transport().use_builtin_transports = false;
+  q.transport().user_transports.push_back(std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>());
+  auto* participant = dds::DomainParticipantFactory::get_instance()->create_participant(0, q);
+  char hash[17];
+  std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(MessageTraits<msg::Int>::hash));
+  const std::string type_name = std::string("sgflow:sgflow.msg.Int#") + hash;
+  dds::TypeSupport ts(new RawBytes(type_name));
+  ts.register_type(participant);
+  auto* topic = participant->create_topic("sgflow/raw/" + run_id + "/n.out->c.in", type_name, dds::TOPIC_QOS_DEFAULT);
+  auto* publisher = participant->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
+  dds::DataWriterQos wq = dds::DATAWRITER_QOS_DEFAULT;
+  wq.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
+  wq.history().kind = dds::KEEP_ALL_HISTORY_QOS;
+  auto* writer = publisher->create_datawriter(topic, wq);
+  dds::PublicationMatchedStatus status;
+  for (int i = 0; i < 500 && (writer->get_publication_matched_status(status), status.current_count == 0); ++i) usleep(10'000);
+  for (auto s : samples) writer->write(&s);
+  writer->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(5, 0));
+  RunResult r = consumer.get();
+  participant->delete_contained_entities();
+  dds::DomainParticipantFactory::get_instance()->delete_participant(participant);
+  return r;
+}
+}  // namespace
+
+TEST(Dds, ACorruptOrTruncatedSampleIsReported) {
+  test::Collector::instance().clear();
+  RunResult r = run_against_raw_writer({envelope(0, 41, false), envelope(1, 42, true)});
+  EXPECT_EQ(r.outcome, RunResult::Outcome::kFailed);
+  EXPECT_NE(r.error.find("edge 'n.out -> c.in': a sample from partition 'a' could not be decoded"), std::string::npos) << r.error;
+  EXPECT_EQ(test::Collector::instance().ints("raw"), (std::vector<std::int64_t>{41}));
+  test::Collector::instance().clear();
+}
+
+TEST(Dds, ASequenceGapOnAReliableEdgeIsReported) {
+  test::Collector::instance().clear();
+  RunResult r = run_against_raw_writer({envelope(0, 1, false), envelope(1, 2, false), envelope(5, 6, false)});
+  EXPECT_EQ(r.outcome, RunResult::Outcome::kFailed);
+  EXPECT_NE(r.error.find("messages 2 to 5 from partition 'a' were lost on a reliable edge"), std::string::npos) << r.error;
+  test::Collector::instance().clear();
+}
