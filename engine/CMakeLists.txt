@@ -16,9 +16,10 @@ target_include_directories(sgflow_sdk PUBLIC
 target_compile_definitions(sgflow_sdk PUBLIC SGFLOW_VERSION_STRING="${PROJECT_VERSION}")
 target_link_libraries(sgflow_sdk PUBLIC Threads::Threads PRIVATE yaml-cpp fastrtps fastcdr ${CMAKE_DL_LIBS})
 
-add_executable(sgflow_cli cli/main.cpp bench/engine_bench.cpp)
+add_executable(sgflow_cli cli/main.cpp bench/engine_bench.cpp bench/dds_bench.cpp)
 set_target_properties(sgflow_cli PROPERTIES OUTPUT_NAME sgflow)
-target_link_libraries(sgflow_cli PRIVATE sgflow_sdk sgflow_msgs CLI11::CLI11 nlohmann_json::nlohmann_json benchmark::benchmark yaml-cpp)
+target_link_libraries(sgflow_cli PRIVATE sgflow_sdk sgflow_msgs CLI11::CLI11 nlohmann_json::nlohmann_json benchmark::benchmark yaml-cpp
+  sgflow_fastddsgen_ref fastrtps fastcdr)
 
 install(TARGETS sgflow_sdk EXPORT sgflowTargets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS sgflow_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -34,3 +34,26 @@ target_compile_options(sgflow_msgs PRIVATE -Wno-shadow=local)
 install(TARGETS sgflow_msgs EXPORT sgflowTargets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY ${SGFLOW_MSGS_GEN_DIR}/include/sgflow DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY idl DESTINATION ${CMAKE_INSTALL_DATADIR}/sgflow)
+
+# fastddsgen's own code for the same IDL, with the module renamed to fastddsgen_ref so both can live in
+# one binary: the reference of the wire-format test, and the raw Fast DDS baseline of `sgflow bench`.
+find_program(FASTDDSGEN fastddsgen REQUIRED)
+set(ref_dir ${PROJECT_BINARY_DIR}/generated/fastddsgen_ref)
+set(ref_sources "")
+set(ref_idl "")
+foreach(name core geometry perception)
+  file(READ ${CMAKE_CURRENT_SOURCE_DIR}/idl/${name}.idl text)
+  string(REPLACE "module sgflow" "module fastddsgen_ref" text "${text}")
+  file(WRITE ${ref_dir}/idl/${name}.idl.in "${text}")
+  configure_file(${ref_dir}/idl/${name}.idl.in ${ref_dir}/idl/${name}.idl COPYONLY)
+  list(APPEND ref_idl ${ref_dir}/idl/${name}.idl)
+  list(APPEND ref_sources ${ref_dir}/${name}.cxx ${ref_dir}/${name}PubSubTypes.cxx)
+endforeach()
+add_custom_command(OUTPUT ${ref_sources}
+  COMMAND ${FASTDDSGEN} -replace -d ${ref_dir} -I ${ref_dir}/idl ${ref_idl} > ${ref_dir}/fastddsgen.log 2>&1
+  DEPENDS ${ref_idl} COMMENT "fastddsgen: reference types for schemas/idl" VERBATIM)
+add_library(sgflow_fastddsgen_ref STATIC ${ref_sources})
+set_target_properties(sgflow_fastddsgen_ref PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_include_directories(sgflow_fastddsgen_ref PUBLIC ${ref_dir})
+target_link_libraries(sgflow_fastddsgen_ref PUBLIC fastrtps fastcdr)
+target_compile_options(sgflow_fastddsgen_ref PRIVATE -w)  # fastddsgen's code, not ours to fix

@@ -34,6 +34,12 @@ foreach(graph ${SGFLOW_GRAPHS})
   add_test(NAME graph.validate.${name} COMMAND sgflow_cli validate ${graph})
   add_test(NAME graph.run.${name} COMMAND sgflow_cli run ${graph} --quiet WORKING_DIRECTORY ${SGFLOW_GRAPH_RUN_DIR})
   set_tests_properties(graph.validate.${name} graph.run.${name} PROPERTIES LABELS graphs TIMEOUT 300)
+  file(READ ${graph} text)
+  if(text MATCHES "partition:")
+    # A split graph also runs as one process per partition, over DDS (shared memory only).
+    add_test(NAME graph.run_split.${name} COMMAND sgflow_cli run ${graph} --all-partitions --quiet WORKING_DIRECTORY ${SGFLOW_GRAPH_RUN_DIR})
+    set_tests_properties(graph.run_split.${name} PROPERTIES LABELS "graphs;dds" TIMEOUT 300 RUN_SERIAL TRUE)
+  endif()
 endforeach()
 
 # The template plugin project, configured and built out of tree against this build tree's package,
@@ -59,3 +65,9 @@ target_link_libraries(test_dds PRIVATE sgflow::sdk sgflow::msgs GTest::gtest_mai
 target_compile_definitions(test_dds PRIVATE SGFLOW_BINARY="$<TARGET_FILE:sgflow_cli>" SGFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_dds sgflow_core sgflow_cli)
 gtest_discover_tests(test_dds DISCOVERY_TIMEOUT 30 PROPERTIES LABELS dds TIMEOUT 120 RUN_SERIAL TRUE)
+
+if(TARGET sgflow_fastddsgen_ref)
+  add_executable(test_schemas schemas/test_wire_format.cpp)
+  target_link_libraries(test_schemas PRIVATE sgflow::msgs sgflow_fastddsgen_ref GTest::gtest_main)
+  gtest_discover_tests(test_schemas DISCOVERY_TIMEOUT 30 PROPERTIES LABELS "engine;schemas")
+endif()

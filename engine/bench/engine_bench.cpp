@@ -349,7 +349,12 @@ BENCHMARK(BM_Baseline_Throughput)->Iterations(3)->UseManualTime()->Unit(benchmar
 BENCHMARK(BM_Sgflow_LoadValidate200)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Baseline_YamlParse200)->Unit(benchmark::kMillisecond);
 
+int maybe_run_raw_peer(int argc, char** argv, bool& handled);  // dds_bench.cpp
+
 int run_engine_benchmarks(int argc, char** argv) {
+  bool raw_peer = false;
+  const int rc = maybe_run_raw_peer(argc, argv, raw_peer);
+  if (raw_peer) return rc;
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 2;
   benchmark::RunSpecifiedBenchmarks();

@@ -30,7 +30,9 @@ void append_json_string(std::string& out, std::string_view text) {
   out += '"';
 }
 
-void append_json_number(std::string& out, double v) {
+namespace {
+template <class F>
+void append_shortest(std::string& out, F v) {
   if (!std::isfinite(v)) {
     out += "null";
     return;
@@ -39,6 +41,10 @@ void append_json_number(std::string& out, double v) {
   auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, v);
   out.append(buffer, ec == std::errc() ? end : buffer);
 }
+}  // namespace
+
+void append_json_number(std::string& out, double v) { append_shortest(out, v); }
+void append_json_number(std::string& out, float v) { append_shortest(out, v); }
 }  // namespace detail
 
 std::string Packet::to_json() const {

@@ -64,6 +64,7 @@ struct TypeInfo {
 namespace detail {
 void append_json_string(std::string& out, std::string_view text);
 void append_json_number(std::string& out, double value);  // shortest round-trip form; null if not finite
+void append_json_number(std::string& out, float value);
 template <class T>
 void to_json_thunk(const void* payload, std::string& out) {
   const T& value = *static_cast<const T*>(payload);
