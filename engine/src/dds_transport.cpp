@@ -285,10 +285,8 @@ class ReaderListener : public dds::DataReaderListener {
       if (lost) edge_.peer_lost = true;
       waker = edge_.waker;
     }
-    if (lost && !session_.settings.wait_for_lost_peer) {
-      session_.fail("edge '" + edge_.label + "': the writer in partition '" + edge_.peer_partition +
-                    "' went away before end of stream");
-    }
+    // The writer may have gone after its end-of-stream reached our history but before the proxy took
+    // it: the proxy drains what arrived before it decides the peer was lost.
     if (waker) waker();
   }
   void on_data_available(dds::DataReader*) override {
@@ -406,6 +404,10 @@ class ReaderProxy : public Stage {
     {
       std::lock_guard lock(edge_->mutex);
       if (edge_->peer_lost && session_->settings.wait_for_lost_peer && edge_->matched > 0) edge_->peer_lost = false;
+      if (edge_->peer_lost && !session_->settings.wait_for_lost_peer) {
+        return Status::error("edge '" + edge_->label + "': the writer in partition '" + edge_->peer_partition +
+                             "' went away before end of stream");
+      }
     }
     return Status::wait();
   }
