@@ -351,6 +351,13 @@ def emit_json(t, expr, ind):
     return lines
 
 
+def member_lines(mem, emit, ref):
+    """The code `emit` makes for one member, looping over the elements of a fixed array."""
+    if mem.array:
+        return [f"  for ({ref} e : m.{mem.name}) {{"] + emit(mem.type, "e", "    ") + ["  }"]
+    return emit(mem.type, f"m.{mem.name}", "  ")
+
+
 def generate(idl_path, out_dir, types, order, includes):
     stem = idl_path.stem
     h = []
@@ -415,35 +422,20 @@ def generate(idl_path, out_dir, types, order, includes):
         c.append(f"namespace {ns} {{\n")
         c.append(f"void cdr_write(Cdr& cdr, const {d.name}& m) {{")
         for mem in d.members:
-            if mem.array:
-                c.append(f"  for (const auto& e : m.{mem.name}) {{")
-                c += emit_write(mem.type, "e", "    ")
-                c.append("  }")
-            else:
-                c += emit_write(mem.type, f"m.{mem.name}", "  ")
+            c += member_lines(mem, emit_write, "const auto&")
         if not d.members:
             c.append("  (void)cdr;\n  (void)m;")
         c.append("}\n")
         c.append(f"void cdr_read(Cdr& cdr, {d.name}& m) {{")
         for mem in d.members:
-            if mem.array:
-                c.append(f"  for (auto& e : m.{mem.name}) {{")
-                c += emit_read(mem.type, "e", "    ")
-                c.append("  }")
-            else:
-                c += emit_read(mem.type, f"m.{mem.name}", "  ")
+            c += member_lines(mem, emit_read, "auto&")
         if not d.members:
             c.append("  (void)cdr;\n  (void)m;")
         c.append("}\n")
         c.append(f"std::size_t cdr_size(const {d.name}& m, std::size_t a) {{")
         c.append("  (void)m;")
         for mem in d.members:
-            if mem.array:
-                c.append(f"  for (const auto& e : m.{mem.name}) {{")
-                c += emit_size(mem.type, "e", "    ")
-                c.append("  }")
-            else:
-                c += emit_size(mem.type, f"m.{mem.name}", "  ")
+            c += member_lines(mem, emit_size, "const auto&")
         c.append("  return a;\n}\n")
         c.append(f"void write_json(const {d.name}& m, std::string& out) {{")
         c.append("  out += '{';")

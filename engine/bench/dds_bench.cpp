@@ -85,13 +85,16 @@ std::string write_graph(const std::string& yaml) {
 
 sgflow::RunResult run_split(const std::string& graph, const std::string& local, const std::string& remote) {
   const std::string run_id = random_id();
-  const pid_t child = spawn({self_exe(), "run", graph, "--partition", remote, "--run-id", run_id, "--quiet", "--no-stats", "--threads", "1"});
+  const int domain = 100 + static_cast<int>(std::random_device{}() % 133);
+  const pid_t child = spawn({self_exe(), "run", graph, "--partition", remote, "--run-id", run_id, "--quiet", "--no-stats", "--threads", "1",
+                             "--dds-domain", std::to_string(domain)});
   auto pipeline = sgflow::Pipeline::from_file(graph, sgflow::PluginRegistry::with_defaults());
   sgflow::RunOptions o;
   o.quiet = true;
   o.threads = 1;  // one worker per partition, as the raw peers use one application thread
   o.partition = local;
   o.run_id = run_id;
+  o.dds_domain = domain;
   sgflow::RunResult r = pipeline->run(o);
   if (reap(child) != 0 && r.outcome == sgflow::RunResult::Outcome::kCompleted) {
     r.outcome = sgflow::RunResult::Outcome::kFailed;

@@ -52,6 +52,16 @@ int print_validation_error(const sgflow::ValidationError& e) {
   return 2;
 }
 
+// Loads and validates `file`; prints every problem and returns null when it is not valid.
+std::unique_ptr<sgflow::Pipeline> load(const std::string& file, const Common& common) {
+  try {
+    return sgflow::Pipeline::from_file(file, PluginRegistry::with_defaults(common.plugin_paths), {common.overrides});
+  } catch (const sgflow::ValidationError& e) {
+    print_validation_error(e);
+    return nullptr;
+  }
+}
+
 // SIGINT/SIGTERM are blocked in every thread and taken by one watcher with sigtimedwait, so no
 // handler runs in a worker. The first signal stops the sources (the graph drains); a second abandons
 // queued messages.
@@ -91,13 +101,8 @@ class SignalWatcher {
 };
 
 int cmd_run(const std::string& file, const Common& common, sgflow::RunOptions options, bool print_stats) {
-  auto registry = PluginRegistry::with_defaults(common.plugin_paths);
-  std::unique_ptr<sgflow::Pipeline> pipeline;
-  try {
-    pipeline = sgflow::Pipeline::from_file(file, registry, {common.overrides});
-  } catch (const sgflow::ValidationError& e) {
-    return print_validation_error(e);
-  }
+  auto pipeline = load(file, common);
+  if (!pipeline) return 2;
   if (!options.quiet) {
     if (options.partition.empty()) {
       std::fprintf(stderr, "sgflow: running '%s' (%zu stages)\n", pipeline->name().c_str(), pipeline->stage_ids().size());
@@ -121,13 +126,8 @@ int cmd_run(const std::string& file, const Common& common, sgflow::RunOptions op
 // run id; stderr lines are prefixed with the partition name. The first failure stops the others.
 int cmd_run_all_partitions(const std::string& file, const Common& common, const sgflow::RunOptions& options,
                            const std::vector<std::string>& passthrough) {
-  auto registry = PluginRegistry::with_defaults(common.plugin_paths);
-  std::unique_ptr<sgflow::Pipeline> pipeline;
-  try {
-    pipeline = sgflow::Pipeline::from_file(file, registry, {common.overrides});
-  } catch (const sgflow::ValidationError& e) {
-    return print_validation_error(e);
-  }
+  auto pipeline = load(file, common);
+  if (!pipeline) return 2;
   const auto partitions = pipeline->partitions();
   std::string run_id = options.run_id;
   if (run_id == "default") {
@@ -136,8 +136,13 @@ int cmd_run_all_partitions(const std::string& file, const Common& common, const 
     std::snprintf(buffer, sizeof buffer, "%08x%04x", rd(), static_cast<unsigned>(::getpid()) & 0xFFFF);
     run_id = buffer;
   }
+  // Processes of one host-local run share a domain of their own (unless the graph or the user names
+  // one), so concurrent runs and other DDS programs on this host never meet them.
+  int domain = options.dds_domain >= 0 ? options.dds_domain : pipeline->dds_domain();
+  if (domain < 0) domain = 100 + static_cast<int>(std::random_device{}() % 133);
   if (!options.quiet) {
-    std::fprintf(stderr, "sgflow: running '%s' as %zu processes (run %s):", pipeline->name().c_str(), partitions.size(), run_id.c_str());
+    std::fprintf(stderr, "sgflow: running '%s' as %zu processes (run %s, DDS domain %d):", pipeline->name().c_str(), partitions.size(),
+                 run_id.c_str(), domain);
     for (const auto& p : partitions) std::fprintf(stderr, " %s", p.c_str());
     std::fprintf(stderr, "\n");
   }
@@ -156,7 +161,8 @@ int cmd_run_all_partitions(const std::string& file, const Common& common, const 
       std::perror("sgflow: pipe");
       return 1;
     }
-    std::vector<std::string> args{"sgflow", "run", file, "--partition", partition, "--run-id", run_id};
+    std::vector<std::string> args{"sgflow", "run", file, "--partition", partition, "--run-id", run_id, "--dds-domain",
+                                  std::to_string(domain)};
     args.insert(args.end(), passthrough.begin(), passthrough.end());
     if (!options.trace_path.empty()) {
       args.push_back("--trace");
@@ -279,13 +285,8 @@ int cmd_validate(const std::vector<std::string>& files, const Common& common, bo
 }
 
 int cmd_graph(const std::string& file, const Common& common, const std::string& format, const std::string& output) {
-  auto registry = PluginRegistry::with_defaults(common.plugin_paths);
-  std::unique_ptr<sgflow::Pipeline> pipeline;
-  try {
-    pipeline = sgflow::Pipeline::from_file(file, registry, {common.overrides});
-  } catch (const sgflow::ValidationError& e) {
-    return print_validation_error(e);
-  }
+  auto pipeline = load(file, common);
+  if (!pipeline) return 2;
   std::string text = pipeline->to_dot();
   if (format == "svg") {
     if (std::system("command -v dot >/dev/null 2>&1") != 0) {
@@ -444,6 +445,8 @@ int main(int argc, char** argv) {
   bool all_partitions = false;
   run->add_flag("--all-partitions", all_partitions, "Run every partition as its own process on this host and wait for them all")
       ->excludes(partition_opt);
+  run->add_option("--dds-domain", options.dds_domain, "DDS domain of a partition run (default: the graph's dds.domain, else 0)")
+      ->check(CLI::Range(0, 232));
   run->add_option("--run-id", options.run_id,
                   "Names this run in the DDS topics; every partition of one run needs the same id (--all-partitions picks one)")
       ->capture_default_str();

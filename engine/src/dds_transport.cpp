@@ -408,6 +408,8 @@ class ReaderProxy : public Stage {
         return Status::error("edge '" + edge_->label + "': the writer in partition '" + edge_->peer_partition +
                              "' went away before end of stream");
       }
+      // Waiting for a lost peer (on_peer_lost: wait) ends when the run is stopped.
+      if (edge_->peer_lost && ctx.stop_requested()) return Status::stop();
     }
     return Status::wait();
   }
@@ -469,7 +471,7 @@ std::vector<std::string> dds_session_locators(const DdsSession& session) {
   return session.remote_locators;
 }
 
-PartitionPlan plan_partition(const GraphModel& graph, const std::string& partition, const std::string& run_id,
+PartitionPlan plan_partition(const GraphModel& graph, const std::string& partition, const std::string& run_id, int domain,
                              const std::function<bool()>& interrupted) {
   std::vector<std::string> names;
   for (const auto& s : graph.stages) {
@@ -484,6 +486,7 @@ PartitionPlan plan_partition(const GraphModel& graph, const std::string& partiti
   PartitionPlan plan;
   auto session = std::make_shared<DdsSession>();
   session->settings = graph.dds;
+  if (domain >= 0) session->settings.domain = domain;
   session->partition = partition;
   plan.session = session;
 
@@ -561,9 +564,9 @@ PartitionPlan plan_partition(const GraphModel& graph, const std::string& partiti
     if (factory->load_XML_profiles_file(graph.dds.profile) != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
       throw std::invalid_argument("dds: cannot load the XML profile " + graph.dds.profile);
     }
-    session->participant = factory->create_participant_with_profile(graph.dds.domain, "sgflow", session.get(), mask);
+    session->participant = factory->create_participant_with_profile(session->settings.domain, "sgflow", session.get(), mask);
   } else {
-    session->participant = factory->create_participant(graph.dds.domain, participant_qos(graph.dds, participant_name), session.get(),
+    session->participant = factory->create_participant(session->settings.domain, participant_qos(graph.dds, participant_name), session.get(),
                                                        mask);
   }
   if (session->participant == nullptr) throw std::runtime_error("dds: cannot create the domain participant (see the Fast DDS log above)");

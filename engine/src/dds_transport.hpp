@@ -31,7 +31,7 @@ struct PartitionPlan {
 /// Builds the model of `partition`, creates its DDS endpoints and waits (up to the peer timeout) until
 /// every cross-partition edge has matched its peer. Throws std::runtime_error naming the edge and the
 /// peer partition when a peer does not appear or was built from another schema.
-PartitionPlan plan_partition(const GraphModel& graph, const std::string& partition, const std::string& run_id,
+PartitionPlan plan_partition(const GraphModel& graph, const std::string& partition, const std::string& run_id, int domain,
                              const std::function<bool()>& interrupted);
 
 /// Errors the DDS side saw during the run (peer lost, corrupt samples, gaps), empty when none.

@@ -261,7 +261,10 @@ class Loader {
     if (auto v = scalar("domain")) {
       auto n = parse_int(*v);
       if (!n || *n < 0 || *n > 232) report(position_of(dds["domain"]), "dds: invalid 'domain': '" + *v + "' (must be an integer in [0, 232])");
-      else d.domain = static_cast<int>(*n);
+      else {
+        d.domain = static_cast<int>(*n);
+        d.domain_set = true;
+      }
     }
     if (auto v = scalar("profile")) {
       d.profile = fs::path(*v).is_absolute() ? *v : (fs::path(base_dir_) / *v).lexically_normal().string();

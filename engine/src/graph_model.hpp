@@ -41,6 +41,7 @@ struct DdsSettings {
   std::vector<std::string> interfaces{"127.0.0.1"};
   std::vector<std::string> initial_peers{"127.0.0.1"};
   int domain = 0;
+  bool domain_set = false;  // the file names a domain
   std::string profile;  // Fast DDS XML profile file; its participant profile "sgflow" is used
   double peer_timeout_s = 10.0;
   bool wait_for_lost_peer = false;  // on_peer_lost: wait (else stop)

@@ -57,6 +57,8 @@ std::vector<std::string> Pipeline::stage_ids() const {
   return ids;
 }
 
+int Pipeline::dds_domain() const { return impl_->model.dds.domain_set ? impl_->model.dds.domain : -1; }
+
 std::vector<std::string> Pipeline::partitions() const {
   std::set<std::string> names;
   for (const auto& s : impl_->model.stages) names.insert(s.partition);
@@ -69,7 +71,7 @@ RunResult Pipeline::run(const RunOptions& options) {
   detail::PartitionPlan plan;  // declared before the scheduler: its DDS session outlives the proxies
   if (!options.partition.empty()) {
     try {
-      plan = detail::plan_partition(impl_->model, options.partition, options.run_id,
+      plan = detail::plan_partition(impl_->model, options.partition, options.run_id, options.dds_domain,
                                     [this] { return impl_->stops_before_start.load() > 0; });
     } catch (const std::exception& e) {
       RunResult failed;

@@ -695,7 +695,14 @@ void Scheduler::request_stop() {
   if (!running_.load()) return;
   if (stop_sources_.exchange(true)) abort_.store(true);
   pending_.fetch_add(1, std::memory_order_acq_rel);
-  for (auto& n : nodes_) try_schedule(*n);
+  for (auto& n : nodes_) {
+    {
+      // A stage waiting on outside events fires once more, so it can see stop_requested().
+      std::lock_guard lock(n->mutex);
+      if (n->external) n->waiting = false;
+    }
+    try_schedule(*n);
+  }
   job_done();
 }
 

@@ -42,6 +42,12 @@ std::string unique_run_id() {
   return "t" + std::to_string(rng() % 1000000000ull);
 }
 
+// A domain of its own for each test, so concurrent test runs on one host never meet.
+int unique_domain() {
+  static std::mt19937 rng(std::random_device{}());
+  return 100 + static_cast<int>(rng() % 133);
+}
+
 struct Proc {
   int code = -1;
   std::string err;
@@ -77,14 +83,16 @@ std::map<std::string, RunResult> run_partitions(const std::string& yaml, std::sh
                                                 std::map<std::string, std::shared_ptr<PluginRegistry>> per_partition = {}) {
   auto probe = Pipeline::from_string(yaml, "g.yaml", registry ? registry : test::test_registry());
   const std::string run_id = unique_run_id();
+  const int domain = unique_domain();
   std::map<std::string, std::future<RunResult>> futures;
   for (const auto& partition : probe->partitions()) {
     auto r = per_partition.count(partition) ? per_partition[partition] : (registry ? registry : test::test_registry());
-    futures[partition] = std::async(std::launch::async, [yaml, r, partition, run_id] {
+    futures[partition] = std::async(std::launch::async, [yaml, r, partition, run_id, domain] {
       auto p = Pipeline::from_string(yaml, "g.yaml", r);
       RunOptions o = test::options_with(2);
       o.partition = partition;
       o.run_id = run_id;
+      o.dds_domain = domain;
       return p->run(o);
     });
   }
@@ -237,7 +245,7 @@ TEST(Dds, AProcessBuiltFromAnotherSchemaIsRefusedNamingBothHashes) {
 TEST(Dds, APeerThatNeverAppearsTimesOutNamingTheEdgeAndPartition) {
   const auto g = write_file("lonely.yaml", "dds: {peer_timeout_s: 1}\nstages:\n  n: {type: core.counter, partition: a}\n"
                                            "  w: {type: core.jsonl_writer, partition: b, params: {path: lonely.jsonl}, inputs: {in: n.out}}\n");
-  auto r = sgflow_cli("run " + g.string() + " --partition a --run-id " + unique_run_id());
+  auto r = sgflow_cli("run " + g.string() + " --partition a --run-id " + unique_run_id() + " --dds-domain " + std::to_string(unique_domain()));
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.err.find("partition 'a': no peer appeared within 1 s (dds.peer_timeout_s) for: edge 'n.out -> w.in' (reader in partition 'b')"),
             std::string::npos)
@@ -257,21 +265,65 @@ TEST(Dds, AKilledPeerIsReportedByEdgeAndTheSurvivorFails) {
                             "dds: {peer_timeout_s: 10}\nstages:\n  n: {type: core.counter, partition: a, params: {count: 0, rate_hz: 200}}\n"
                             "  w: {type: core.jsonl_writer, partition: b, params: {path: victim.jsonl, flush_every: 1}, inputs: {in: n.out}}\n");
   const std::string run_id = unique_run_id();
+  const std::string domain = std::to_string(unique_domain());
   const pid_t producer = fork();
   ASSERT_GE(producer, 0);
   if (producer == 0) {
     if (chdir(kTmp.c_str()) != 0) _exit(99);
     if (!std::freopen("/dev/null", "w", stderr)) _exit(99);
-    execl(SGFLOW_BINARY, "sgflow", "run", g.c_str(), "--partition", "a", "--run-id", run_id.c_str(), static_cast<char*>(nullptr));
+    execl(SGFLOW_BINARY, "sgflow", "run", g.c_str(), "--partition", "a", "--run-id", run_id.c_str(), "--dds-domain", domain.c_str(),
+          static_cast<char*>(nullptr));
     _exit(98);
   }
-  auto survivor = std::async(std::launch::async, [&] { return sgflow_cli("run " + g.string() + " --partition b --run-id " + run_id); });
+  auto survivor = std::async(std::launch::async,
+                             [&] { return sgflow_cli("run " + g.string() + " --partition b --run-id " + run_id + " --dds-domain " + domain); });
   for (int i = 0; i < 1000 && slurp(kTmp / "victim.jsonl").size() < 500; ++i) usleep(10'000);
   kill(producer, SIGKILL);
   waitpid(producer, nullptr, 0);
   const Proc r = survivor.get();
   EXPECT_EQ(r.code, 1) << r.err;
   EXPECT_NE(r.err.find("edge 'n.out -> w.in': the writer in partition 'a' went away before end of stream"), std::string::npos) << r.err;
+}
+
+TEST(Dds, WithOnPeerLostWaitTheSurvivorWaitsUntilStopped) {
+  const auto g = write_file("patient.yaml",
+                            "dds: {peer_timeout_s: 10, on_peer_lost: wait}\nstages:\n  n: {type: core.counter, partition: a, params: {count: 0, rate_hz: 200}}\n"
+                            "  w: {type: core.jsonl_writer, partition: b, params: {path: patient.jsonl, flush_every: 1}, inputs: {in: n.out}}\n");
+  const std::string run_id = unique_run_id();
+  const std::string domain = std::to_string(unique_domain());
+  auto start = [&](const char* partition, const char* err) {
+    const pid_t pid = fork();
+    if (pid == 0) {
+      if (chdir(kTmp.c_str()) != 0) _exit(99);
+      if (!std::freopen(err, "w", stderr)) _exit(99);
+      execl(SGFLOW_BINARY, "sgflow", "run", g.c_str(), "--partition", partition, "--run-id", run_id.c_str(), "--dds-domain",
+            domain.c_str(), static_cast<char*>(nullptr));
+      _exit(98);
+    }
+    return pid;
+  };
+  const pid_t producer = start("a", "/dev/null");
+  const auto err = kTmp / "patient.err";
+  const pid_t survivor = start("b", err.c_str());
+  for (int i = 0; i < 1000 && slurp(kTmp / "patient.jsonl").size() < 500; ++i) usleep(10'000);
+  kill(producer, SIGKILL);
+  waitpid(producer, nullptr, 0);
+  sleep(4);  // twice the participant lease: the loss has been noticed
+  int status = 0;
+  EXPECT_EQ(waitpid(survivor, &status, WNOHANG), 0) << "the survivor ended by itself: " << slurp(err);
+  kill(survivor, SIGINT);
+  pid_t done = 0;
+  for (int i = 0; i < 500 && done == 0; ++i) {
+    done = waitpid(survivor, &status, WNOHANG);
+    if (done == 0) usleep(10'000);
+  }
+  if (done == 0) {
+    kill(survivor, SIGKILL);
+    waitpid(survivor, &status, 0);
+    FAIL() << "the survivor did not stop on SIGINT";
+  }
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 130) << slurp(err);
 }
 
 namespace {
@@ -316,6 +368,7 @@ std::vector<char> envelope(std::uint64_t edge_sequence, std::int64_t value, bool
 RunResult run_against_raw_writer(const std::vector<std::vector<char>>& samples) {
   namespace dds = eprosima::fastdds::dds;
   const std::string run_id = unique_run_id();
+  const int domain = unique_domain();
   const std::string yaml = "name: raw\ndds: {peer_timeout_s: 5}\nstages:\n  n: {type: core.counter, partition: a}\n"
                            "  c: {type: test.collect, partition: b, params: {key: raw}, inputs: {in: n.out}}\n";
   auto consumer = std::async(std::launch::async, [&] {
@@ -323,12 +376,13 @@ RunResult run_against_raw_writer(const std::vector<std::vector<char>>& samples) 
     RunOptions o = test::options_with(2);
     o.partition = "b";
     o.run_id = run_id;
+    o.dds_domain = domain;
     return p->run(o);
   });
   dds::DomainParticipantQos q = dds::PARTICIPANT_QOS_DEFAULT;
   q.transport().use_builtin_transports = false;
   q.transport().user_transports.push_back(std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>());
-  auto* participant = dds::DomainParticipantFactory::get_instance()->create_participant(0, q);
+  auto* participant = dds::DomainParticipantFactory::get_instance()->create_participant(domain, q);
   char hash[17];
   std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(MessageTraits<msg::Int>::hash));
   const std::string type_name = std::string("sgflow:sgflow.msg.Int#") + hash;
@@ -356,7 +410,8 @@ TEST(Dds, ACorruptOrTruncatedSampleIsReported) {
   RunResult r = run_against_raw_writer({envelope(0, 41, false), envelope(1, 42, true)});
   EXPECT_EQ(r.outcome, RunResult::Outcome::kFailed);
   EXPECT_NE(r.error.find("edge 'n.out -> c.in': a sample from partition 'a' could not be decoded"), std::string::npos) << r.error;
-  EXPECT_EQ(test::Collector::instance().ints("raw"), (std::vector<std::int64_t>{41}));
+  // The run aborts at the corrupt sample: the valid one before it may or may not have been written.
+  EXPECT_LE(test::Collector::instance().size("raw"), 1u);
   test::Collector::instance().clear();
 }
 

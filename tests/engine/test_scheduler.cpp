@@ -276,7 +276,7 @@ stages:
 }
 
 TEST_P(Scheduler, ReentrantStagesOverlapAndLoseNothing) {
-  test::OverlapStage::max_active = 0;
+  test::ReentrantStage::max_active = 0;
   auto r = run(R"(
 stages:
   n: {type: core.counter, params: {count: 200}}
@@ -286,10 +286,10 @@ stages:
   ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
   EXPECT_EQ(Collector::instance().size("out"), 200u);
   if (GetParam() >= 3) {
-    EXPECT_GT(test::OverlapStage::max_active.load(), 1);
+    EXPECT_GT(test::ReentrantStage::max_active.load(), 1);
   }
   if (GetParam() == 1) {
-    EXPECT_EQ(test::OverlapStage::max_active.load(), 1);
+    EXPECT_EQ(test::ReentrantStage::max_active.load(), 1);
   }
 }
 

@@ -102,7 +102,9 @@ class PingStage : public Stage {
   bool stop_ = true;
 };
 
-/// Reentrant stage that records how many firings overlap.
+/// Sleeps `kSleepUs` per message and records how many of its firings (over all instances) overlap.
+/// The reentrant variant may run several firings at once; the other relies on parallel branches.
+template <bool kReentrant, int kSleepUs>
 class OverlapStage : public Stage {
  public:
   static constexpr Input<msg::Int> kIn{"in"};
@@ -110,10 +112,10 @@ class OverlapStage : public Stage {
   static inline std::atomic<int> active{0};
   static inline std::atomic<int> max_active{0};
   static Contract contract() {
-    Contract c("test: reentrant, sleeps");
+    Contract c("test: sleeps, counts overlapping firings");
     c.input(kIn, "in");
     c.output(kOut, "out");
-    c.set_reentrant();
+    c.set_reentrant(kReentrant);
     return c;
   }
   Status process(Context& ctx) override {
@@ -121,43 +123,20 @@ class OverlapStage : public Stage {
     int prev = max_active.load();
     while (now > prev && !max_active.compare_exchange_weak(prev, now)) {
     }
-    std::this_thread::sleep_for(std::chrono::microseconds(300));
+    std::this_thread::sleep_for(std::chrono::microseconds(kSleepUs));
     --active;
     ctx.emit(kOut, *ctx.get(kIn));
     return Status::ok();
   }
 };
-
-/// Not reentrant, slow: two instances on parallel branches should overlap when workers allow.
-class BusyStage : public Stage {
- public:
-  static constexpr Input<msg::Int> kIn{"in"};
-  static constexpr Output<msg::Int> kOut{"out"};
-  static inline std::atomic<int> active{0};
-  static inline std::atomic<int> max_active{0};
-  static Contract contract() {
-    Contract c("test: sleeps 500 us per message");
-    c.input(kIn, "in");
-    c.output(kOut, "out");
-    return c;
-  }
-  Status process(Context& ctx) override {
-    const int now = ++active;
-    int prev = max_active.load();
-    while (now > prev && !max_active.compare_exchange_weak(prev, now)) {
-    }
-    std::this_thread::sleep_for(std::chrono::microseconds(500));
-    --active;
-    ctx.emit(kOut, *ctx.get(kIn));
-    return Status::ok();
-  }
-};
+using ReentrantStage = OverlapStage<true, 300>;
+using BusyStage = OverlapStage<false, 500>;
 
 inline std::shared_ptr<PluginRegistry> test_registry(const std::vector<std::string>& extra = {}) {
   auto r = PluginRegistry::with_defaults(extra);
   r->add_stage(stage_type<CollectStage>("test.collect"));
   r->add_stage(stage_type<PingStage>("test.ping"));
-  r->add_stage(stage_type<OverlapStage>("test.overlap"));
+  r->add_stage(stage_type<ReentrantStage>("test.overlap"));
   r->add_stage(stage_type<BusyStage>("test.busy"));
   return r;
 }

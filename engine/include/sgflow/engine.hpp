@@ -109,6 +109,9 @@ struct RunOptions {
   /// Names this run of a split graph in its DDS topics, so concurrent runs of one graph do not mix.
   /// Every partition of one run must use the same id.
   std::string run_id = "default";
+  /// DDS domain of a partition run; -1: the graph's dds.domain (default 0). `--all-partitions` picks
+  /// a free one per run when the graph sets none, so runs on one host stay apart.
+  int dds_domain = -1;
 };
 
 struct StageStats {
@@ -157,6 +160,8 @@ class Pipeline {
   const std::string& name() const;
   std::vector<std::string> stage_ids() const;
   std::vector<std::string> partitions() const;
+  /// The graph's dds.domain, or -1 when the graph does not set one.
+  int dds_domain() const;
   /// Graphviz DOT of stages and typed edges.
   std::string to_dot() const;
 
