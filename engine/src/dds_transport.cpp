@@ -319,7 +319,7 @@ class WriterProxy : public Stage {
   Status process(Context& ctx) override {
     const Packet* p = ctx.packet("in");
     if (p == nullptr) return Status::ok();
-    return write(Sample{next_++, false, *p}, ctx.stop_requested());
+    return write(Sample{next_++, false, *p});
   }
 
   void close() override {
@@ -329,13 +329,13 @@ class WriterProxy : public Stage {
       std::lock_guard lock(edge_->mutex);
       edge_->end_of_stream = true;  // a reader leaving after this is no loss
     }
-    if (write(eos, false).is_ok()) {
+    if (write(eos).is_ok()) {
       edge_->writer->wait_for_acknowledgments(duration_of(session_->settings.peer_timeout_s));
     }
   }
 
  private:
-  Status write(Sample sample, bool stopping) {
+  Status write(Sample sample) {
     const auto deadline = Clock::now() + std::chrono::duration<double>(session_->settings.peer_timeout_s);
     for (;;) {
       const std::string error = session_->first_error();
@@ -344,10 +344,11 @@ class WriterProxy : public Stage {
       // which is backpressure. Give up only if it accepted nothing for a whole peer timeout.
       if (edge_->writer->write(&sample)) return Status::ok();
       if (Clock::now() > deadline) {
+        char seconds[32];
+        std::snprintf(seconds, sizeof seconds, "%g", session_->settings.peer_timeout_s);
         return Status::error("edge '" + edge_->label + "': the reader in partition '" + edge_->peer_partition +
-                             "' accepted nothing for " + std::to_string(session_->settings.peer_timeout_s) + " s");
+                             "' accepted nothing for " + seconds + " s (dds.peer_timeout_s)");
       }
-      (void)stopping;
     }
   }
 
