@@ -312,18 +312,9 @@ TEST(Dds, WithOnPeerLostWaitTheSurvivorWaitsUntilStopped) {
   int status = 0;
   EXPECT_EQ(waitpid(survivor, &status, WNOHANG), 0) << "the survivor ended by itself: " << slurp(err);
   kill(survivor, SIGINT);
-  pid_t done = 0;
-  for (int i = 0; i < 500 && done == 0; ++i) {
-    done = waitpid(survivor, &status, WNOHANG);
-    if (done == 0) usleep(10'000);
-  }
-  if (done == 0) {
-    kill(survivor, SIGKILL);
-    waitpid(survivor, &status, 0);
-    FAIL() << "the survivor did not stop on SIGINT";
-  }
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 130) << slurp(err);
+  const auto code = test::wait_for_exit(survivor, 5);
+  ASSERT_TRUE(code.has_value()) << "the survivor did not stop on SIGINT";
+  EXPECT_EQ(*code, 130) << slurp(err);
 }
 
 namespace {

@@ -213,19 +213,9 @@ TEST(Cli, SigintStopsTheSourcesDrainsAndPrintsStatistics) {
   // Wait until it is producing, then interrupt it.
   for (int i = 0; i < 500 && slurp(kTmp / "forever.jsonl").size() < 2000; ++i) usleep(10'000);
   ASSERT_EQ(kill(pid, SIGINT), 0);
-  int status = 0;
-  pid_t done = 0;
-  for (int i = 0; i < 1000 && done == 0; ++i) {
-    done = waitpid(pid, &status, WNOHANG);
-    if (done == 0) usleep(10'000);
-  }
-  if (done == 0) {
-    kill(pid, SIGKILL);
-    waitpid(pid, &status, 0);
-    FAIL() << "sgflow did not stop within 10 s of SIGINT";
-  }
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 130);
+  const auto code = sgflow::test::wait_for_exit(pid, 10);
+  ASSERT_TRUE(code.has_value()) << "sgflow did not stop within 10 s of SIGINT";
+  EXPECT_EQ(*code, 130);
   const std::string text = slurp(err);
   EXPECT_NE(text.find("SIGINT received"), std::string::npos) << text;
   EXPECT_NE(text.find("interrupted in"), std::string::npos) << text;

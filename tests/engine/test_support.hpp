@@ -6,12 +6,18 @@
 #include <sgflow/messages.hpp>
 
 #include <atomic>
+#include <chrono>
+#include <csignal>
+#include <optional>
 #include <filesystem>
 #include <map>
 #include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
+
+#include <sys/wait.h>
+#include <unistd.h>
 
 namespace sgflow::test {
 
@@ -146,6 +152,22 @@ inline RunOptions options_with(int threads) {
   o.threads = threads;
   o.quiet = true;
   return o;
+}
+
+/// Waits up to `seconds` for child `pid` to exit; kills it and returns nullopt if it does not. Else its
+/// exit code (-1 when a signal ended it).
+inline std::optional<int> wait_for_exit(pid_t pid, double seconds) {
+  int status = 0;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (waitpid(pid, &status, WNOHANG) == 0) {
+    if (std::chrono::steady_clock::now() > deadline) {
+      kill(pid, SIGKILL);
+      waitpid(pid, &status, 0);
+      return std::nullopt;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
 inline std::filesystem::path temp_dir(const std::string& name) {
