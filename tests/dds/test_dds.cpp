@@ -182,6 +182,46 @@ TEST(Dds, UdpIsConfinedToLoopbackByDefault) {
   test::Collector::instance().clear();
 }
 
+TEST(Dds, AFastDdsXmlProfileReplacesTheBuiltInSettings) {
+  // A profile that keeps shared memory only, as a user would write one for a Discovery Server or TCP.
+  const auto xml = write_file("shm_profile.xml", R"(<?xml version="1.0" encoding="UTF-8" ?>
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <transport_descriptors>
+      <transport_descriptor>
+        <transport_id>sgflow_test_shm</transport_id>
+        <type>SHM</type>
+      </transport_descriptor>
+    </transport_descriptors>
+    <participant profile_name="sgflow">
+      <rtps>
+        <userTransports><transport_id>sgflow_test_shm</transport_id></userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+      </rtps>
+    </participant>
+  </profiles>
+</dds>
+)");
+  test::Collector::instance().clear();
+  auto results = run_partitions("dds: {profile: " + xml.string() + "}\nstages:\n  n: {type: core.counter, partition: a, params: {count: 7}}\n"
+                                "  c: {type: test.collect, partition: b, params: {key: xml}, inputs: {in: n.out}}\n");
+  for (auto& [p, r] : results) {
+    ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << p << ": " << r.error;
+    for (const auto& l : r.peer_locators) EXPECT_EQ(l.rfind("SHM:", 0), 0u) << p << " announced " << l;
+  }
+  EXPECT_EQ(test::Collector::instance().size("xml"), 7u);
+  test::Collector::instance().clear();
+}
+
+TEST(Dds, AMissingProfileFileIsAValidationError) {
+  try {
+    Pipeline::from_string("dds: {profile: /nonexistent/profile.xml}\nstages:\n  n: {type: core.counter}\n", "g.yaml", test::test_registry());
+    FAIL() << "no error";
+  } catch (const ValidationError& e) {
+    EXPECT_NE(std::string(e.what()).find("g.yaml:1:16: dds: profile file '/nonexistent/profile.xml' not found"), std::string::npos) << e.what();
+  }
+}
+
 namespace {
 // A type named sgflow.msg.Int, built from "another schema": same name, different definition hash.
 struct OtherInt {
