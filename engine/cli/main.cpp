@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <csignal>
 #include <cstdio>
@@ -262,6 +263,13 @@ int cmd_run_all_partitions(const std::string& file, const Common& common, const 
     }
   }
   pthread_sigmask(SIG_UNBLOCK, &signals, nullptr);
+  const bool all_interrupted = std::all_of(children.begin(), children.end(), [](const Child& c) {
+    return WIFEXITED(c.status) && WEXITSTATUS(c.status) == 130;
+  });
+  if (all_interrupted) {
+    std::fprintf(stderr, "sgflow: interrupted: every partition drained and stopped\n");
+    return 130;
+  }
   if (first_failure != 0) {
     std::fprintf(stderr, "sgflow: partition '%s' failed (exit %d)\n", failed_partition.c_str(), first_failure);
     return first_failure;

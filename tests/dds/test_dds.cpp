@@ -182,6 +182,37 @@ TEST(Dds, UdpIsConfinedToLoopbackByDefault) {
   test::Collector::instance().clear();
 }
 
+TEST(Dds, SigintDrainsASplitRunAcrossItsProcesses) {
+  const auto g = write_file("forever_split.yaml",
+                            "stages:\n  n: {type: core.counter, partition: robot, params: {count: 0, rate_hz: 500}}\n"
+                            "  x: {type: core.affine, partition: server, params: {scale: 2}, inputs: {in: n.out}}\n"
+                            "  w: {type: core.jsonl_writer, partition: robot, params: {path: forever_split.jsonl, flush_every: 1}, inputs: {in: x.out}}\n");
+  const auto err = kTmp / "forever_split.err";
+  const pid_t launcher = fork();
+  ASSERT_GE(launcher, 0);
+  if (launcher == 0) {
+    if (chdir(kTmp.c_str()) != 0) _exit(99);
+    if (!std::freopen(err.c_str(), "w", stderr)) _exit(99);
+    execl(SGFLOW_BINARY, "sgflow", "run", g.c_str(), "--all-partitions", static_cast<char*>(nullptr));
+    _exit(98);
+  }
+  for (int i = 0; i < 1000 && slurp(kTmp / "forever_split.jsonl").size() < 1000; ++i) usleep(10'000);
+  ASSERT_EQ(kill(launcher, SIGINT), 0);
+  const auto code = test::wait_for_exit(launcher, 20);
+  ASSERT_TRUE(code.has_value()) << "the split run did not stop within 20 s of SIGINT: " << slurp(err);
+  EXPECT_EQ(*code, 130) << slurp(err);
+  const std::string text = slurp(err);
+  EXPECT_NE(text.find("[robot] sgflow: interrupted; the graph drained and stopped"), std::string::npos) << text;
+  // Drained across the boundary: every number the robot emitted came back doubled.
+  const std::string lines = slurp(kTmp / "forever_split.jsonl");
+  const auto count = static_cast<std::size_t>(std::count(lines.begin(), lines.end(), '\n'));
+  ASSERT_GT(count, 0u);
+  EXPECT_NE(lines.find("\"seq\":" + std::to_string(count - 1) + ","), std::string::npos);
+  EXPECT_NE(text.find("[robot] interrupted in"), std::string::npos) << text;
+  EXPECT_NE(text.find("[server] interrupted in"), std::string::npos) << text;
+  EXPECT_NE(text.find("sgflow: interrupted: every partition drained and stopped"), std::string::npos) << text;
+}
+
 TEST(Dds, AFastDdsXmlProfileReplacesTheBuiltInSettings) {
   // A profile that keeps shared memory only, as a user would write one for a Discovery Server or TCP.
   const auto xml = write_file("shm_profile.xml", R"(<?xml version="1.0" encoding="UTF-8" ?>
