@@ -39,6 +39,11 @@ find_package(CLI11 REQUIRED)
 find_package(benchmark REQUIRED)
 find_package(fastcdr REQUIRED)
 find_package(fastrtps 2.9 REQUIRED)
+# The stage families' own dependencies (never included by the public engine headers).
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(embree 3.13 REQUIRED)
+find_package(ompl 1.5 REQUIRED)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs)
 
 include(plugins/cmake/SgflowPlugin.cmake)
 

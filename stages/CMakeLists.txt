@@ -1,2 +1,3 @@
 # One folder per stage family; each builds one or more plugins into lib/sgflow/plugins.
 add_subdirectory(core)
+add_subdirectory(sim)

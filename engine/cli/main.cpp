@@ -405,9 +405,44 @@ int cmd_plugins(const Common& common, bool json) {
   return 0;
 }
 
+
+/// Commands that stage families add: `sgflow NAME ...` runs the executable `sgflow-NAME` installed beside
+/// this one (the simulators' render tools, evaluations, trainers), so the engine command stays free of
+/// their dependencies. Returns the names found, sorted.
+std::filesystem::path self_dir() {
+  std::error_code ec;
+  auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return ec ? std::filesystem::path{} : exe.parent_path();
+}
+
+std::vector<std::string> external_commands() {
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(self_dir(), ec)) {
+    const std::string f = e.path().filename().string();
+    if (f.rfind("sgflow-", 0) == 0 && f.size() > 7 && ::access(e.path().c_str(), X_OK) == 0) names.push_back(f.substr(7));
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (argc >= 2 && argv[1][0] != '-') {
+    const std::string name = argv[1];
+    const auto tool = self_dir() / ("sgflow-" + name);
+    if (name.find('/') == std::string::npos && ::access(tool.c_str(), X_OK) == 0) {
+      std::vector<char*> args;
+      std::string shown = "sgflow " + name;
+      args.push_back(shown.data());
+      for (int i = 2; i < argc; ++i) args.push_back(argv[i]);
+      args.push_back(nullptr);
+      ::execv(tool.c_str(), args.data());
+      std::fprintf(stderr, "sgflow: cannot run %s: %s\n", tool.c_str(), std::strerror(errno));
+      return 2;
+    }
+  }
   // `sgflow bench ...` hands the rest of the command line to Google Benchmark.
   if (argc >= 2 && std::string(argv[1]) == "bench") {
     std::vector<char*> args{argv[0]};
@@ -480,6 +515,10 @@ int main(int argc, char** argv) {
   add_common(plugins, common, false);
 
   app.add_subcommand("bench", "Run the engine benchmarks (Google Benchmark flags follow; see sgflow bench --help)");
+
+  std::string more;
+  for (const auto& name : external_commands()) more += (more.empty() ? "" : ", ") + name;
+  if (!more.empty()) app.footer("More commands, from the stage families (sgflow NAME --help): " + more);
 
   try {
     app.parse(argc, argv);

@@ -49,20 +49,6 @@ std::size_t edit_distance(std::string_view a, std::string_view b) {
   return row[b.size()];
 }
 
-std::string did_you_mean(std::string_view word, const std::vector<std::string>& candidates) {
-  std::size_t best = static_cast<std::size_t>(-1);
-  const std::string* choice = nullptr;
-  for (const auto& c : candidates) {
-    const std::size_t d = edit_distance(word, c);
-    if (d < best) {
-      best = d;
-      choice = &c;
-    }
-  }
-  const std::size_t limit = std::max<std::size_t>(2, word.size() / 3);
-  if (choice == nullptr || best > limit) return {};
-  return "; did you mean '" + *choice + "'?";
-}
 
 namespace {
 
@@ -749,3 +735,22 @@ GraphModel load_graph(std::string_view text, const std::string& display_name, co
 }
 
 }  // namespace sgflow::detail
+
+namespace sgflow {
+
+std::string did_you_mean(std::string_view word, const std::vector<std::string>& candidates) {
+  std::size_t best = static_cast<std::size_t>(-1);
+  const std::string* choice = nullptr;
+  for (const auto& c : candidates) {
+    const std::size_t d = detail::edit_distance(word, c);
+    if (d < best) {
+      best = d;
+      choice = &c;
+    }
+  }
+  const std::size_t limit = std::max<std::size_t>(2, word.size() / 3);
+  if (choice == nullptr || best > limit) return {};
+  return "; did you mean '" + *choice + "'?";
+}
+
+}  // namespace sgflow

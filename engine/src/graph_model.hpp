@@ -1,6 +1,8 @@
 // Internal: the parsed and validated form of a graph file.
 #pragma once
 
+#include <sgflow/text.hpp>
+
 #include <sgflow/engine.hpp>
 
 #include <cstddef>
@@ -93,7 +95,6 @@ GraphModel load_graph(std::string_view text, const std::string& display_name, co
 
 /// Levenshtein distance (for did-you-mean).
 std::size_t edit_distance(std::string_view a, std::string_view b);
-/// ", did you mean 'x'?" for the closest candidate within a small distance, else "".
-std::string did_you_mean(std::string_view word, const std::vector<std::string>& candidates);
+using sgflow::did_you_mean;  // sgflow/text.hpp
 
 }  // namespace sgflow::detail

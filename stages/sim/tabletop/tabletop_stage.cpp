@@ -1,0 +1,227 @@
+// sim.tabletop: the tabletop world as a stage. It captures the multi-view RGB-D sweep of the current
+// state at start and after every executed action, takes actions on a feedback input, reports each
+// action's result, and publishes the ground-truth scene graph (evaluation only) on its own port.
+#include "world.hpp"
+
+#include <sgflow/messages.hpp>
+#include <sgflow/plugin.hpp>
+#include <sgflow/stage.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <memory>
+
+namespace sgflow::tabletop {
+
+using msg::ActionCommand;
+using msg::ActionResult;
+using msg::RgbdFrame;
+using msg::Text;
+using msg::UnifiedSceneGraph;
+
+msg::Pose to_msg_pose(const Eigen::Isometry3d& p, const std::string& parent, const std::string& child) {
+  msg::Pose m;
+  m.parent = parent;
+  m.child = child;
+  m.position = {p.translation().x(), p.translation().y(), p.translation().z()};
+  const Eigen::Quaterniond q(p.linear());
+  m.orientation = {q.w(), q.x(), q.y(), q.z()};
+  return m;
+}
+
+RgbdFrame to_frame(const View& v, const std::vector<Object>& objects, int step, int view, int views, bool masks) {
+  RgbdFrame f;
+  f.step = static_cast<std::uint32_t>(step);
+  f.view = static_cast<std::uint32_t>(view);
+  f.views = static_cast<std::uint32_t>(views);
+  f.intrinsics = {static_cast<std::uint32_t>(v.camera.width), static_cast<std::uint32_t>(v.camera.height), v.camera.fx, v.camera.fy,
+                  v.camera.cx, v.camera.cy};
+  f.camera_in_base = to_msg_pose(v.camera.pose, "base", "camera_optical");
+  f.rgb = v.image.rgb;
+  f.depth = v.image.depth;
+  if (masks) {
+    f.instance_mask = v.image.mask;
+    for (std::size_t i = 0; i < objects.size(); ++i) {
+      f.instance_names.push_back(objects[i].name);
+      f.instance_classes.push_back(objects[i].label);
+      const world::InstanceBox& b = v.image.boxes[i];
+      f.instance_pixels.push_back(b.pixels);
+      f.instance_boxes.push_back(b.pixels == 0 ? msg::Box2{0, 0, 0, 0}
+                                               : msg::Box2{static_cast<double>(b.x0), static_cast<double>(b.y0), static_cast<double>(b.x1 - b.x0 + 1),
+                                                           static_cast<double>(b.y1 - b.y0 + 1)});
+    }
+  }
+  return f;
+}
+
+UnifiedSceneGraph to_truth(const TabletopWorld& w) {
+  UnifiedSceneGraph g;
+  g.step = static_cast<std::uint32_t>(w.step());
+  const auto& objects = w.objects();
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    const Object& o = objects[i];
+    msg::SceneNode n;
+    n.name = o.name;
+    n.id = static_cast<std::uint32_t>(i + 1);
+    n.class_name = o.label;
+    n.position = {o.position.x(), o.position.y(), o.position.z() + 0.5 * o.size.z()};
+    if (o.info().shape == Shape::kMicrowave) n.attributes.push_back(o.door_open() ? "open" : "closed");
+    g.nodes.push_back(std::move(n));
+  }
+  for (const auto& r : w.truth()) g.edges.push_back({r.subject, r.relation, r.object, 1.0});
+  return g;
+}
+
+class TabletopStage : public Stage {
+ public:
+  static constexpr Input<ActionCommand> kActions{"actions"};
+  static constexpr Output<RgbdFrame> kFrames{"frames"};
+  static constexpr Output<ActionResult> kResults{"results"};
+  static constexpr Output<UnifiedSceneGraph> kTruth{"truth"};
+  static constexpr Output<Text> kInstruction{"instruction"};
+
+  static Contract contract() {
+    Contract c(
+        "The tabletop world of paper 000, rendered with Embree: emits the RGB-D sweep of the end-effector camera (or the fixed "
+        "camera of the harsh single-view setting) at start and after each executed action; executes pick_and_place(A, B), "
+        "open(A) and close(A) along OMPL paths with seeded failure injection; publishes the ground-truth scene graph for "
+        "evaluation. Without an `actions` input it emits one sweep and ends.");
+    c.optional_input(kActions, "actions to execute (connect with feedback: true); a command with done = true ends the episode");
+    c.output(kFrames, "one RgbdFrame per view; step, view and views say where it belongs in the sweep");
+    c.output(kResults, "one ActionResult per action: executed, success, outcome, error, blocking object, injected failure");
+    c.output(kTruth, "ground truth (evaluation only): every object with its class and centre, the relations among them");
+    c.output(kInstruction, "the task's instruction (phrasing chosen by `phrasing`), once at start");
+    c.required_param<std::string>("scene", "scene file (YAML, see examples/scenes/), relative to the working directory");
+    c.param<std::int64_t>("views", 0, "views per sweep (0: the scene's camera.views)").range(0, 360);
+    c.param<std::int64_t>("width", 640, "image width in pixels").range(16, 4096);
+    c.param<std::int64_t>("height", 480, "image height in pixels").range(16, 4096);
+    c.param<double>("hfov_deg", 60.0, "horizontal field of view").range(10.0, 150.0);
+    c.param<std::string>("mode", "multi_view", "multi_view (the camera sweep) or single_view (fixed camera with the scene's occluders)")
+        .one_of({"multi_view", "single_view"});
+    c.param<std::int64_t>("seed", 1, "seeds the random configuration, the failure injection and the sensor noise").at_least(0);
+    c.param<bool>("randomize", false, "start from a seeded random configuration of the scene instead of its poses");
+    c.param<double>("rgb_noise", 0.0, "RGB noise, standard deviation in 8-bit levels").range(0.0, 64.0);
+    c.param<double>("depth_noise", 0.0, "depth noise, standard deviation in metres at 1 m (grows with range squared)").range(0.0, 0.1);
+    c.param<bool>("shadows", true, "cast shadow rays");
+    c.param<bool>("masks", true, "evaluation only: include instance masks, names and ground-truth boxes in the frames");
+    c.param<double>("p_grasp_miss", 0.0, "probability that a grasp misses (the object stays)").range(0.0, 1.0);
+    c.param<double>("p_drop", 0.0, "probability that the object drops on the way (lands under the path)").range(0.0, 1.0);
+    c.param<double>("p_misplace", 0.0, "probability that the object ends next_to the target instead of on/in it").range(0.0, 1.0);
+    c.param<double>("p_blocked", 0.0, "probability that something blocks the carry (nothing moves; the result names it)").range(0.0, 1.0);
+    c.param<std::int64_t>("phrasing", 0, "which of the task's instruction phrasings to emit (-1: chosen by seed)").at_least(-1);
+    c.param<std::int64_t>("episode", 0, "episode id written into every header").at_least(0);
+    c.param<std::int64_t>("max_actions", 100, "refuse further actions after this many (guards a planner that never finishes)").at_least(1);
+    return c;
+  }
+
+  Status open(const Params& p) override {
+    WorldOptions o;
+    o.views = p.get<int>("views");
+    o.width = p.get<int>("width");
+    o.height = p.get<int>("height");
+    o.hfov_deg = p.get<double>("hfov_deg");
+    o.single_view = p.get<std::string>("mode") == "single_view";
+    o.seed = p.get<std::uint64_t>("seed");
+    o.randomize = p.get<bool>("randomize");
+    o.rgb_noise = static_cast<float>(p.get<double>("rgb_noise"));
+    o.depth_noise = static_cast<float>(p.get<double>("depth_noise"));
+    o.shadows = p.get<bool>("shadows");
+    o.masks = p.get<bool>("masks");
+    o.failures = {p.get<double>("p_grasp_miss"), p.get<double>("p_drop"), p.get<double>("p_misplace"), p.get<double>("p_blocked")};
+    if (o.failures.grasp_miss + o.failures.drop + o.failures.misplace + o.failures.blocked > 1.0 + 1e-9) {
+      return Status::error("p_grasp_miss + p_drop + p_misplace + p_blocked must not exceed 1");
+    }
+    masks_ = o.masks;
+    episode_ = p.get<std::uint64_t>("episode");
+    phrasing_ = p.get<std::int64_t>("phrasing");
+    max_actions_ = p.get<std::int64_t>("max_actions");
+    try {
+      world_ = std::make_unique<TabletopWorld>(load_scene(p.get<std::string>("scene")), o);
+    } catch (const SceneError& e) {
+      return Status::error("scene: " + std::string(e.what()));
+    } catch (const std::exception& e) {
+      return Status::error(e.what());
+    }
+    if (o.single_view && world_->scene().single_view.line == 0) {
+      return Status::error("mode single_view: scene '" + world_->scene().file + "' has no single_view: section (camera and occluders)");
+    }
+    return Status::ok();
+  }
+
+  Status process(Context& ctx) override {
+    if (!started_) {
+      started_ = true;
+      const Task& task = world_->scene().task;
+      if (!task.instructions.empty()) {
+        const std::size_t n = task.instructions.size();
+        const std::size_t pick = phrasing_ < 0 ? static_cast<std::size_t>(world_->options().seed % n) : static_cast<std::size_t>(phrasing_) % n;
+        emit(ctx, kInstruction, Text{task.instructions[pick]}, 0);
+      }
+      capture(ctx);
+      // Nothing more to do until an action arrives; with no `actions` connected the engine ends the
+      // stage once the sweep has drained (nothing can come back).
+      if (!ctx.has(kActions.name)) return Status::wait();
+    }
+    const auto cmd = ctx.get(kActions);
+    if (!cmd) return Status::wait();
+    if (cmd->done) return Status::stop();
+    ActionResult r;
+    r.episode = cmd->episode;
+    r.step = cmd->step;
+    r.action = cmd->action;
+    if (actions_ >= max_actions_) {
+      r.outcome = "refused";
+      r.error = "max_actions (" + std::to_string(max_actions_) + ") reached";
+      emit(ctx, kResults, r, cmd->step);
+      return Status::stop();
+    }
+    ++actions_;
+    const auto t0 = std::chrono::steady_clock::now();
+    const ActionReport rep = world_->execute(cmd->action, cmd->arguments);
+    ctx.count("plan_us", std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - t0).count());
+    r.executed = rep.executed;
+    r.success = rep.success;
+    r.outcome = rep.outcome;
+    r.error = rep.error;
+    r.blocking_object = rep.blocking;
+    r.injected_failure = rep.injected;
+    ctx.count(rep.outcome.empty() ? "unknown" : rep.outcome);
+    emit(ctx, kResults, r, cmd->step);
+    if (rep.executed) capture(ctx);
+    return Status::wait();
+  }
+
+ private:
+  template <class T>
+  void emit(Context& ctx, const Output<T>& port, T value, std::uint64_t sequence) {
+    Header h = ctx.default_header();
+    h.sequence = sequence;
+    h.episode = episode_;
+    ctx.emit_packet(port.name, make_packet<T>(std::move(value), h));
+  }
+
+  void capture(Context& ctx) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto views = world_->capture();
+    ctx.count("render_us", std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - t0).count());
+    for (std::size_t i = 0; i < views.size(); ++i) {
+      emit(ctx, kFrames, to_frame(views[i], world_->objects(), world_->step(), static_cast<int>(i), static_cast<int>(views.size()), masks_),
+           frames_++);
+    }
+    ctx.count("views", static_cast<std::int64_t>(views.size()));
+    emit(ctx, kTruth, to_truth(*world_), static_cast<std::uint64_t>(world_->step()));
+  }
+
+  std::unique_ptr<TabletopWorld> world_;
+  bool started_ = false;
+  bool masks_ = true;
+  std::uint64_t episode_ = 0;
+  std::int64_t phrasing_ = 0;
+  std::int64_t max_actions_ = 100;
+  std::int64_t actions_ = 0;
+  std::uint64_t frames_ = 0;
+};
+
+}  // namespace sgflow::tabletop
+
+SGFLOW_PLUGIN("sgflow_sim_tabletop", sgflow::stage_type<sgflow::tabletop::TabletopStage>("sim.tabletop"))

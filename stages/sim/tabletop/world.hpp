@@ -1,0 +1,98 @@
+// The tabletop world: the current state of a scene, rendered by the shared Embree renderer from the
+// end-effector camera's sweep (or the fixed single camera), and changed by actions executed along OMPL
+// paths, with seeded failure injection.
+#pragma once
+
+#include "scene.hpp"
+
+#include "raytracer.hpp"
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace sgflow::tabletop {
+
+struct FailureRates {
+  double grasp_miss = 0;  // the object stays where it was
+  double drop = 0;        // falls from the path and lands under it
+  double misplace = 0;    // ends next_to the target instead of on/in it
+  double blocked = 0;     // something gets in the way: nothing moves, the result names it
+};
+
+struct WorldOptions {
+  int width = 640;
+  int height = 480;
+  double hfov_deg = 60.0;
+  int views = 0;              // 0: the scene's camera.views
+  bool single_view = false;   // the harsh setting: the fixed camera, with the scene's occluders
+  bool shadows = true;
+  bool masks = true;
+  float rgb_noise = 0.0F;     // 8-bit levels
+  float depth_noise = 0.0F;   // metres at 1 m range (grows with range squared)
+  bool randomize = false;     // start from a seeded random configuration of the scene
+  std::uint64_t seed = 1;
+  FailureRates failures;
+  double plan_time = 2.0;     // OMPL time limit per motion, seconds
+};
+
+struct View {
+  world::Camera camera;
+  world::RgbdImage image;
+};
+
+/// What an action did. `outcome` is one of success, grasp_miss, dropped, misplaced, blocked, refused.
+struct ActionReport {
+  bool executed = false;  // the robot attempted it (false: refused before moving)
+  bool success = false;
+  std::string outcome;
+  std::string error;      // a sentence saying what went wrong
+  std::string blocking;   // outcome blocked: the object in the way
+  std::string injected;   // the failure the injector chose, if any
+  std::vector<Eigen::Vector3d> path;  // end-effector waypoints, base frame
+};
+
+class TabletopWorld {
+ public:
+  TabletopWorld(Scene scene, WorldOptions options);
+  ~TabletopWorld();
+  TabletopWorld(const TabletopWorld&) = delete;
+  TabletopWorld& operator=(const TabletopWorld&) = delete;
+
+  [[nodiscard]] const Scene& scene() const { return scene_; }
+  [[nodiscard]] const WorldOptions& options() const { return options_; }
+  /// The objects as they are now (occluders included in single-view mode).
+  [[nodiscard]] const std::vector<Object>& objects() const { return objects_; }
+  [[nodiscard]] std::vector<Object>& mutable_objects();
+  [[nodiscard]] int step() const { return step_; }
+  [[nodiscard]] std::vector<world::Camera> cameras() const;
+  /// Renders every view of the current state.
+  [[nodiscard]] std::vector<View> capture();
+  [[nodiscard]] View render_view(const world::Camera& camera, int view_index);
+  [[nodiscard]] std::vector<Relation> truth() const { return relations(objects_); }
+
+  /// pick_and_place(A, B) with B an object or "table", open(A), close(A). Advances the step unless refused.
+  ActionReport execute(const std::string& action, const std::vector<std::string>& arguments);
+
+  /// The shared ray scene of the current state (rebuilt after a change).
+  [[nodiscard]] const world::RayScene& ray_scene();
+
+ private:
+  ActionReport pick_and_place(const std::string& a, const std::string& b, std::uint64_t seed);
+  ActionReport operate_door(const std::string& a, bool open, std::uint64_t seed);
+
+  Scene scene_;
+  WorldOptions options_;
+  std::vector<Object> objects_;
+  int step_ = 0;
+  Eigen::Vector3d home_;
+  Eigen::Vector3d gripper_;
+  std::unique_ptr<world::RayScene> rays_;
+};
+
+/// The meshes and materials an object is rendered with, in the base frame.
+std::vector<std::pair<world::Mesh, world::Material>> object_meshes(const Object& object);
+
+}  // namespace sgflow::tabletop
