@@ -2,6 +2,7 @@
 #include <sgflow/engine.hpp>
 
 #include <charconv>
+#include <filesystem>
 #include <cmath>
 #include <cstdio>
 
@@ -127,6 +128,15 @@ const ParamValue& Params::value(std::string_view name) const {
   auto it = values_.find(name);
   if (it == values_.end()) throw std::invalid_argument("no parameter '" + std::string(name) + "'");
   return it->second;
+}
+
+std::string Params::input_path(std::string_view name) const {
+  const std::string& given = get<std::string>(name);
+  if (given.empty() || base_dir_.empty() || std::filesystem::path(given).is_absolute()) return given;
+  const std::filesystem::path beside = std::filesystem::path(base_dir_) / given;
+  std::error_code ec;
+  if (std::filesystem::exists(beside, ec)) return beside.lexically_normal().string();
+  return given;
 }
 
 namespace {

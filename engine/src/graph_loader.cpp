@@ -560,6 +560,7 @@ class Loader {
       }
     }
     stage.params = Params(std::move(values));
+    stage.params.set_base_dir(base_dir_);
   }
 
   void connect_edges() {

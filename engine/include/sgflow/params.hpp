@@ -73,6 +73,13 @@ class Params {
   explicit Params(std::map<std::string, ParamValue, std::less<>> values) : values_(std::move(values)) {}
 
   bool has(std::string_view name) const { return values_.find(name) != values_.end(); }
+
+  /// A string parameter naming a file to read: an absolute path as is; a relative one against the
+  /// directory of the graph file that set it when the file is there, else against the working directory.
+  std::string input_path(std::string_view name) const;
+  /// The directory of the graph file these parameters came from ("" outside a graph file).
+  const std::string& base_dir() const { return base_dir_; }
+  void set_base_dir(std::string dir) { base_dir_ = std::move(dir); }
   const ParamValue& value(std::string_view name) const;
   const std::map<std::string, ParamValue, std::less<>>& values() const { return values_; }
 
@@ -99,6 +106,7 @@ class Params {
                                 std::string(param_type_name(param_type_of<T>())));
   }
   std::map<std::string, ParamValue, std::less<>> values_;
+  std::string base_dir_;
 };
 
 }  // namespace sgflow

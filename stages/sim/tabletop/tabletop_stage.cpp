@@ -87,11 +87,11 @@ class TabletopStage : public Stage {
         "open(A) and close(A) along OMPL paths with seeded failure injection; publishes the ground-truth scene graph for "
         "evaluation. Without an `actions` input it emits one sweep and ends.");
     c.optional_input(kActions, "actions to execute (connect with feedback: true); a command with done = true ends the episode");
-    c.output(kFrames, "one RgbdFrame per view; step, view and views say where it belongs in the sweep");
+    c.output(kFrames, "one RgbdFrame per view; step, view and views say where it belongs in the sweep; stamp_ns is simulated robot time");
     c.output(kResults, "one ActionResult per action: executed, success, outcome, error, blocking object, injected failure");
     c.output(kTruth, "ground truth (evaluation only): every object with its class and centre, the relations among them");
     c.output(kInstruction, "the task's instruction (phrasing chosen by `phrasing`), once at start");
-    c.required_param<std::string>("scene", "scene file (YAML, see examples/scenes/), relative to the working directory");
+    c.required_param<std::string>("scene", "scene file (YAML, see examples/scenes/); a relative path is looked up beside the graph file, then in the working directory");
     c.param<std::int64_t>("views", 0, "views per sweep (0: the scene's camera.views)").range(0, 360);
     c.param<std::int64_t>("width", 640, "image width in pixels").range(16, 4096);
     c.param<std::int64_t>("height", 480, "image height in pixels").range(16, 4096);
@@ -136,7 +136,7 @@ class TabletopStage : public Stage {
     phrasing_ = p.get<std::int64_t>("phrasing");
     max_actions_ = p.get<std::int64_t>("max_actions");
     try {
-      world_ = std::make_unique<TabletopWorld>(load_scene(p.get<std::string>("scene")), o);
+      world_ = std::make_unique<TabletopWorld>(load_scene(p.input_path("scene")), o);
     } catch (const SceneError& e) {
       return Status::error("scene: " + std::string(e.what()));
     } catch (const std::exception& e) {
@@ -176,6 +176,7 @@ class TabletopStage : public Stage {
       return Status::stop();
     }
     ++actions_;
+    clock_ns_ += kActionNs;
     const auto t0 = std::chrono::steady_clock::now();
     const ActionReport rep = world_->execute(cmd->action, cmd->arguments);
     ctx.count("plan_us", std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - t0).count());
@@ -205,13 +206,23 @@ class TabletopStage : public Stage {
     const auto views = world_->capture();
     ctx.count("render_us", std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - t0).count());
     for (std::size_t i = 0; i < views.size(); ++i) {
-      emit(ctx, kFrames, to_frame(views[i], world_->objects(), world_->step(), static_cast<int>(i), static_cast<int>(views.size()), masks_),
-           frames_++);
+      RgbdFrame f = to_frame(views[i], world_->objects(), world_->step(), static_cast<int>(i), static_cast<int>(views.size()), masks_);
+      f.stamp_ns = clock_ns_;
+      emit(ctx, kFrames, std::move(f), frames_++);
+      clock_ns_ += kViewNs;
     }
     ctx.count("views", static_cast<std::int64_t>(views.size()));
-    emit(ctx, kTruth, to_truth(*world_), static_cast<std::uint64_t>(world_->step()));
+    UnifiedSceneGraph truth = to_truth(*world_);
+    truth.stamp_ns = clock_ns_;
+    emit(ctx, kTruth, std::move(truth), static_cast<std::uint64_t>(world_->step()));
   }
 
+  // Simulated time, stamped on frames (RgbdFrame.stamp_ns): the arm takes 0.5 s from one view of the sweep
+  // to the next and 5 s per action, so observation intervals (paper 000's t_start, t_end) are in seconds of
+  // robot time, the same in every run.
+  static constexpr std::uint64_t kViewNs = 500'000'000ULL;
+  static constexpr std::uint64_t kActionNs = 5'000'000'000ULL;
+  std::uint64_t clock_ns_ = 0;
   std::unique_ptr<TabletopWorld> world_;
   bool started_ = false;
   bool masks_ = true;

@@ -1,1 +1,460 @@
+// The tabletop world: relations, rendering, motion planning, actions with failure injection, scene-file
+// errors, and the sim.tabletop stage through the stage harness.
+#include "motion.hpp"
+#include "world.hpp"
+
+#include <sgflow/messages.hpp>
+#include <sgflow/testing.hpp>
+
 #include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <string>
+
+using namespace sgflow::tabletop;
+
+namespace {
+
+const std::string kScenes = std::string(SGFLOW_SOURCE_DIR) + "/examples/scenes/tabletop/";
+
+Scene scene_of(const std::string& body) { return parse_scene("world: tabletop\n" + body, "test.yaml"); }
+
+bool has(const std::vector<Relation>& rels, const std::string& s, const std::string& r, const std::string& o) {
+  return std::find(rels.begin(), rels.end(), Relation{s, r, o}) != rels.end();
+}
+
+std::string problems_of(const std::string& body) {
+  try {
+    scene_of(body);
+  } catch (const SceneError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+WorldOptions small(int views = 2) {
+  WorldOptions o;
+  o.width = 160;
+  o.height = 120;
+  o.views = views;
+  return o;
+}
+
+const Object& find(const TabletopWorld& w, const std::string& name) {
+  for (const auto& o : w.objects()) {
+    if (o.name == name) return o;
+  }
+  throw std::runtime_error("no " + name);
+}
+
+}  // namespace
+
+// ---- relations ---------------------------------------------------------------------------------------
+
+TEST(TabletopRelations, OnAndUnderInAStack) {
+  const Scene s = scene_of(R"(objects:
+  - {class: block, color: red, at: [0.5, 0.0]}
+  - {class: block, color: green, on: red_block_1}
+  - {class: block, color: blue, on: green_block_1}
+)");
+  const auto r = relations(s.objects);
+  EXPECT_TRUE(has(r, "green_block_1", "on", "red_block_1"));
+  EXPECT_TRUE(has(r, "blue_block_1", "on", "green_block_1"));
+  EXPECT_FALSE(has(r, "blue_block_1", "on", "red_block_1"));  // on is direct support only
+  EXPECT_TRUE(has(r, "red_block_1", "under", "green_block_1"));
+  EXPECT_TRUE(has(r, "red_block_1", "under", "blue_block_1"));  // under reaches up the stack
+  EXPECT_FALSE(has(r, "green_block_1", "next_to", "red_block_1"));
+  EXPECT_EQ(r.size(), 5u);
+}
+
+TEST(TabletopRelations, InAContainerAndNextToWithinTenCentimetres) {
+  const Scene s = scene_of(R"(objects:
+  - {class: bowl, at: [0.5, 0.0]}
+  - {class: kiwi, in: bowl_1}
+  - {class: block, color: red, at: [0.5, 0.2]}
+  - {class: block, color: blue, at: [0.5, 0.4]}
+)");
+  const auto r = relations(s.objects);
+  EXPECT_TRUE(has(r, "kiwi_1", "in", "bowl_1"));
+  EXPECT_FALSE(has(r, "kiwi_1", "on", "bowl_1"));
+  // Bowl radius 0.13, block half-width 0.025: gap 0.2 - 0.13 - 0.025 = 0.045.
+  EXPECT_TRUE(has(r, "red_block_1", "next_to", "bowl_1"));
+  EXPECT_TRUE(has(r, "bowl_1", "next_to", "red_block_1"));
+  // 0.2 apart, 0.15 gap: not next to. The kiwi is in the bowl: not next to what is outside.
+  EXPECT_FALSE(has(r, "red_block_1", "next_to", "blue_block_1"));
+  EXPECT_FALSE(has(r, "kiwi_1", "next_to", "red_block_1"));
+}
+
+TEST(TabletopRelations, NextToUsesTheFootprintGapNotTheCentres) {
+  // Two blocks 0.149 m apart centre to centre: gap 0.099 (next to); 0.151: gap 0.101 (not).
+  for (const auto& [dy, expected] : {std::pair{0.149, true}, std::pair{0.151, false}}) {
+    const Scene s = scene_of("objects:\n  - {class: block, color: red, at: [0.5, 0.0]}\n  - {class: block, color: blue, at: [0.5, " +
+                             std::to_string(dy) + "]}\n");
+    EXPECT_EQ(has(relations(s.objects), "red_block_1", "next_to", "blue_block_1"), expected) << dy;
+  }
+}
+
+TEST(TabletopRelations, ObjectInsideTheMicrowaveIsNotUnderWhatIsOnIt) {
+  const Scene s = scene_of(R"(objects:
+  - {class: microwave, at: [0.7, 0.0], door: open}
+  - {class: kiwi, in: microwave_1}
+  - {class: block, color: red, on: microwave_1}
+)");
+  const auto r = relations(s.objects);
+  EXPECT_TRUE(has(r, "kiwi_1", "in", "microwave_1"));
+  EXPECT_TRUE(has(r, "red_block_1", "on", "microwave_1"));
+  EXPECT_TRUE(has(r, "microwave_1", "under", "red_block_1"));
+  EXPECT_FALSE(has(r, "kiwi_1", "under", "red_block_1"));
+}
+
+// ---- scene files ---------------------------------------------------------------------------------------
+
+TEST(TabletopScene, EveryExampleSceneLoads) {
+  for (const char* f : {"task1_stack", "task1_stack_multi", "task2_fruit_bowl", "task2_fruit_bowl_multi", "task3_microwave", "task4_tower",
+                        "task5_bowl_next_to_box"}) {
+    const Scene s = load_scene(kScenes + f + ".yaml");
+    EXPECT_FALSE(s.task.instructions.empty()) << f;
+    EXPECT_GE(s.task.instructions.size(), 3u) << f;
+    EXPECT_FALSE(s.task.goal.empty()) << f;
+  }
+}
+
+TEST(TabletopScene, BadInputNamesFileLineAndCause) {
+  EXPECT_NE(problems_of("objects:\n  - {class: blok, at: [0.5, 0]}\n").find("test.yaml:3:"), std::string::npos);
+  EXPECT_NE(problems_of("objects:\n  - {class: blok, at: [0.5, 0]}\n").find("unknown class 'blok'; did you mean 'block'?"), std::string::npos);
+  EXPECT_NE(problems_of("objects:\n  - {class: block, colour: red, at: [0.5, 0]}\n").find("unknown key 'colour'"), std::string::npos);
+  EXPECT_NE(problems_of("objects:\n  - {class: block, color: mauve, at: [0.5, 0]}\n").find("unknown color 'mauve'"), std::string::npos);
+  const std::string overlap = problems_of("objects:\n  - {class: block, at: [0.5, 0]}\n  - {class: block, color: blue, at: [0.52, 0.01]}\n");
+  EXPECT_NE(overlap.find("test.yaml:3:1: red_block_1 overlaps blue_block_1"), std::string::npos) << overlap;
+  const std::string off = problems_of("objects:\n  - {class: block, at: [0.5, 0]}\n  - {class: kiwi, at: [0.5, 0.9]}\n");
+  EXPECT_NE(off.find("test.yaml:4:1: kiwi_1 is off the table"), std::string::npos) << off;
+  const std::string floating = problems_of("objects:\n  - {class: block, at: [0.5, 0, 0.2]}\n");
+  EXPECT_NE(floating.find("floating"), std::string::npos) << floating;
+  const std::string blind = problems_of("camera: {look_at: [0.5, 0, 3.0], height: 2.0}\nobjects:\n  - {class: block, at: [0.5, 0]}\n");
+  EXPECT_NE(blind.find("test.yaml:2:1: the camera path sees none of the objects"), std::string::npos) << blind;
+  const std::string goal = problems_of("task: {instructions: [x], goal: [[red_block_1, ontop, blue_block_1]]}\nobjects:\n  - {class: block, at: [0.5, 0]}\n");
+  EXPECT_NE(goal.find("unknown relation 'ontop'"), std::string::npos) << goal;
+  EXPECT_NE(goal.find("goal names unknown object 'blue_block_1'"), std::string::npos) << goal;
+  EXPECT_NE(problems_of("objects:\n  - {class: block, at: [0.5, 0]}\n  - {class: kiwi, on: ball_1}\n").find("on: unknown object 'ball_1'"),
+            std::string::npos);
+  EXPECT_NE(problems_of("objects:\n  - {class: ball, at: [0.5, 0]}\n  - {class: kiwi, on: red_ball_1}\n").find("has no flat top"), std::string::npos);
+  EXPECT_NE(problems_of("objects:\n  - {class: block, name: block_7, at: [0.5, 0]}\n").find("must be red_block_N"), std::string::npos);
+  EXPECT_NE(problems_of("objects: [\n").find("YAML syntax"), std::string::npos);
+}
+
+TEST(TabletopScene, RandomConfigurationsAreSeededValidAndRespectFixedObjects) {
+  const Scene s = load_scene(kScenes + "task3_microwave.yaml");
+  const auto a = random_configuration(s, 7), b = random_configuration(s, 7), c = random_configuration(s, 8);
+  ASSERT_EQ(a.size(), s.objects.size());
+  bool differs = false;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].position, b[i].position);
+    differs = differs || (a[i].position - c[i].position).norm() > 1e-6;
+    if (a[i].name == "microwave_1") {
+      EXPECT_EQ(a[i].position, s.objects[i].position);
+    }
+  }
+  EXPECT_TRUE(differs);
+  for (std::uint64_t seed = 0; seed < 50; ++seed) EXPECT_TRUE(check_layout(s.table, random_configuration(s, seed)).empty()) << seed;
+}
+
+// ---- rendering ---------------------------------------------------------------------------------------
+
+TEST(TabletopRender, DepthOfTheTablePlaneIsItsDistanceAlongTheOpticalAxis) {
+  TabletopWorld w(scene_of("objects:\n  - {class: block, at: [0.25, 0.5]}\n"), small());
+  const auto cam = sgflow::world::Camera::look_at({0.55, 0.0, 0.5}, {0.55, 0.0, 0.0}, 160, 120, 60.0, Eigen::Vector3d::UnitX());
+  const auto v = w.render_view(cam, 0);
+  // Looking straight down from 0.5 m: every table pixel is 0.5 m deep (z-depth, not range).
+  for (const auto& [x, y] : {std::pair{80, 60}, std::pair{10, 10}, std::pair{150, 110}, std::pair{20, 100}}) {
+    EXPECT_NEAR(v.image.depth[static_cast<std::size_t>(y) * 160 + x], 0.5, 1e-4) << x << "," << y;
+  }
+}
+
+TEST(TabletopRender, MasksAndBoxesSeeABoxAndLoseItBehindAnOccluder) {
+  const std::string base = "objects:\n  - {class: block, color: red, at: [0.6, 0.0]}\n";
+  const auto cam = sgflow::world::Camera::look_at({0.1, 0.0, 0.06}, {0.6, 0.0, 0.03}, 160, 120, 60.0);
+  TabletopWorld open(scene_of(base), small());
+  const auto seen = open.render_view(cam, 0);
+  ASSERT_EQ(seen.image.boxes.size(), 1u);
+  EXPECT_GT(seen.image.boxes[0].pixels, 100u);
+  // The box projects around the image centre.
+  const auto c = cam.project({0.6, 0.0, 0.025});
+  ASSERT_TRUE(c);
+  EXPECT_GE(c->x(), seen.image.boxes[0].x0);
+  EXPECT_LE(c->x(), seen.image.boxes[0].x1);
+  TabletopWorld hidden(scene_of(base + "  - {class: cereal_box, at: [0.35, 0.0]}\n"), small());
+  const auto occluded = hidden.render_view(cam, 0);
+  EXPECT_EQ(occluded.image.boxes[0].pixels, 0u);
+  EXPECT_GT(occluded.image.boxes[1].pixels, seen.image.boxes[0].pixels);
+}
+
+TEST(TabletopRender, IdenticalSeedsGiveIdenticalFramesAndNoiseDependsOnTheSeed) {
+  const Scene s = load_scene(kScenes + "task2_fruit_bowl.yaml");
+  WorldOptions o = small(3);
+  o.rgb_noise = 4.0F;
+  o.depth_noise = 0.003F;
+  o.randomize = true;
+  TabletopWorld a(s, o), b(s, o);
+  o.seed = 2;
+  TabletopWorld c(s, o);
+  const auto va = a.capture(), vb = b.capture(), vc = c.capture();
+  ASSERT_EQ(va.size(), 3u);
+  for (std::size_t i = 0; i < va.size(); ++i) {
+    EXPECT_EQ(va[i].image.rgb, vb[i].image.rgb);
+    EXPECT_EQ(va[i].image.depth, vb[i].image.depth);
+    EXPECT_EQ(va[i].image.mask, vb[i].image.mask);
+    EXPECT_NE(va[i].image.rgb, vc[i].image.rgb);
+  }
+}
+
+TEST(TabletopRender, ShadowsDarkenTheTableBesideAnObject) {
+  const std::string scene = "objects:\n  - {class: cereal_box, at: [0.55, 0.0]}\n";
+  WorldOptions lit = small();
+  WorldOptions flat = small();
+  flat.shadows = false;
+  TabletopWorld with(scene_of(scene), lit), without(scene_of(scene), flat);
+  const auto cam = sgflow::world::Camera::look_at({0.55, 0.0, 1.2}, {0.55, 0.0, 0.0}, 160, 120, 60.0, Eigen::Vector3d::UnitX());
+  const auto a = with.render_view(cam, 0), b = without.render_view(cam, 0);
+  long darker = 0;
+  for (std::size_t i = 0; i < a.image.mask.size(); ++i) {
+    if (a.image.mask[i] == 0 && a.image.rgb[3 * i] + 20 < b.image.rgb[3 * i]) ++darker;
+  }
+  EXPECT_GT(darker, 200);  // the box's shadow on the table
+}
+
+TEST(TabletopRender, SingleViewOccludersHideAKeyObject) {
+  const Scene s = load_scene(kScenes + "task4_tower.yaml");
+  WorldOptions harsh = small();
+  harsh.single_view = true;
+  TabletopWorld w(s, harsh);
+  const auto v = w.capture();
+  ASSERT_EQ(v.size(), 1u);
+  WorldOptions multi = small(8);
+  TabletopWorld m(s, multi);
+  std::uint32_t best = 0;
+  for (const auto& view : m.capture()) best = std::max(best, view.image.boxes[0].pixels);  // red_block_1 is object 0
+  EXPECT_GT(best, 50u);
+  EXPECT_LT(v[0].image.boxes[0].pixels, best / 10);
+}
+
+// ---- motion ------------------------------------------------------------------------------------------
+
+TEST(TabletopMotion, RrtConnectPathAvoidsAnObstacleAndIsDeterministic) {
+  const Eigen::Vector3d obstacle(0.0, 0.0, 0.0);
+  sgflow::world::MotionRequest req;
+  req.start = {-0.5, 0.0, 0.0};
+  req.goal = {0.5, 0.0, 0.0};
+  req.valid = [&](const Eigen::Vector3d& p) { return (p - obstacle).norm() > 0.3; };
+  req.seed = 5;
+  const auto plan = sgflow::world::plan_motion(req);
+  ASSERT_TRUE(plan.solved) << plan.failure;
+  EXPECT_FALSE(sgflow::world::segment_valid(req.start, req.goal, req.valid, req.resolution));  // the straight line is blocked
+  for (std::size_t i = 1; i < plan.waypoints.size(); ++i) {
+    EXPECT_TRUE(sgflow::world::segment_valid(plan.waypoints[i - 1], plan.waypoints[i], req.valid, req.resolution));
+  }
+  EXPECT_GT(plan.waypoints.size(), 2u);
+  const auto again = sgflow::world::plan_motion(req);
+  EXPECT_EQ(plan.waypoints, again.waypoints);
+  req.goal = obstacle;
+  EXPECT_EQ(sgflow::world::plan_motion(req).failure, "goal in collision");
+}
+
+TEST(TabletopMotion, CarryGoesAroundATallObstacleInTheEmbreeScene) {
+  TabletopWorld w(scene_of(R"(objects:
+  - {class: block, color: red, at: [0.40, 0.0]}
+  - {class: cereal_box, at: [0.55, 0.0], yaw_deg: 0}
+  - {class: block, color: blue, at: [0.70, 0.0]}
+)"),
+                  small());
+  const auto r = w.execute("pick_and_place", {"red_block_1", "blue_block_1"});
+  ASSERT_TRUE(r.success) << r.error;
+  // Every waypoint keeps the gripper clear of the cereal box (0.06 x 0.2 x 0.3 at x = 0.55).
+  bool went_around = false;
+  for (const auto& p : r.path) {
+    const bool over_box_footprint = std::abs(p.x() - 0.55) < 0.03 + 0.02 && std::abs(p.y()) < 0.1 + 0.02;
+    EXPECT_FALSE(over_box_footprint && p.z() < 0.3 + 0.02) << p.transpose();
+    went_around = went_around || std::abs(p.y()) > 0.1 || p.z() > 0.3;
+  }
+  EXPECT_TRUE(went_around);
+  EXPECT_TRUE(has(w.truth(), "red_block_1", "on", "blue_block_1"));
+}
+
+// ---- actions -----------------------------------------------------------------------------------------
+
+TEST(TabletopActions, EveryTaskIsAchievableByItsPlan) {
+  const std::map<std::string, std::vector<std::pair<std::string, std::vector<std::string>>>> plans = {
+      {"task1_stack", {{"pick_and_place", {"red_block_1", "blue_block_1"}}}},
+      {"task1_stack_multi", {{"pick_and_place", {"red_block_1", "blue_block_1"}}, {"pick_and_place", {"red_block_2", "blue_block_2"}}}},
+      {"task2_fruit_bowl", {{"pick_and_place", {"kiwi_1", "bowl_1"}}, {"pick_and_place", {"apple_1", "bowl_1"}}}},
+      {"task2_fruit_bowl_multi", {{"pick_and_place", {"kiwi_1", "bowl_1"}}, {"pick_and_place", {"kiwi_2", "bowl_1"}}}},
+      {"task3_microwave", {{"open", {"microwave_1"}}, {"pick_and_place", {"kiwi_1", "microwave_1"}}}},
+      {"task4_tower", {{"pick_and_place", {"green_block_1", "red_block_1"}}, {"pick_and_place", {"yellow_block_1", "green_block_1"}}}},
+      {"task5_bowl_next_to_box", {{"pick_and_place", {"orange_1", "bowl_1"}}}},
+  };
+  for (const auto& [task, steps] : plans) {
+    for (bool randomize : {false, true}) {
+      WorldOptions o = small();
+      o.randomize = randomize;
+      o.seed = 11;
+      TabletopWorld w(load_scene(kScenes + task + ".yaml"), o);
+      for (const auto& [action, args] : steps) {
+        const auto r = w.execute(action, args);
+        EXPECT_TRUE(r.success) << task << " " << action << ": " << r.outcome << " " << r.error;
+      }
+      for (const auto& g : w.scene().task.goal) EXPECT_TRUE(has(w.truth(), g.subject, g.relation, g.object)) << task << " " << g.subject;
+    }
+  }
+}
+
+TEST(TabletopActions, TheMicrowaveDoorMustBeOpenAndCanBeClosedAgain) {
+  TabletopWorld w(load_scene(kScenes + "task3_microwave.yaml"), small());
+  auto r = w.execute("pick_and_place", {"kiwi_1", "microwave_1"});
+  EXPECT_EQ(r.outcome, "blocked");
+  EXPECT_EQ(r.blocking, "microwave_1 (its door is closed)");
+  EXPECT_FALSE(has(w.truth(), "kiwi_1", "in", "microwave_1"));
+  EXPECT_EQ(w.execute("close", {"microwave_1"}).error, "microwave_1's door is already closed");
+  EXPECT_TRUE(w.execute("open", {"microwave_1"}).success);
+  EXPECT_TRUE(find(w, "microwave_1").door_open());
+  EXPECT_TRUE(w.execute("pick_and_place", {"kiwi_1", "microwave_1"}).success);
+  EXPECT_TRUE(w.execute("close", {"microwave_1"}).success);
+  r = w.execute("pick_and_place", {"kiwi_1", "table"});
+  EXPECT_EQ(r.outcome, "refused");
+  EXPECT_NE(r.error.find("whose door is closed"), std::string::npos);
+}
+
+TEST(TabletopActions, ImpossibleActionsAreRefusedWithTheReason) {
+  TabletopWorld w(load_scene(kScenes + "task4_tower.yaml"), small());
+  const auto step = w.step();
+  EXPECT_EQ(w.execute("pick_and_place", {"red_blok_1", "blue_block_1"}).error, "there is no object named 'red_blok_1'; did you mean 'red_block_1'?");
+  EXPECT_EQ(w.execute("pick_and_place", {"red_block_1", "red_block_1"}).error, "cannot place red_block_1 on or in itself");
+  EXPECT_NE(w.execute("pick_and_place", {"red_block_1"}).error.find("takes 2 arguments"), std::string::npos);
+  EXPECT_NE(w.execute("open", {"red_block_1"}).error.find("has no door"), std::string::npos);
+  EXPECT_NE(w.execute("fly", {}).error.find("unknown action 'fly'"), std::string::npos);
+  EXPECT_TRUE(w.execute("pick_and_place", {"green_block_1", "red_block_1"}).success);
+  const auto under = w.execute("pick_and_place", {"red_block_1", "blue_block_1"});
+  EXPECT_EQ(under.outcome, "refused");
+  EXPECT_EQ(under.error, "cannot pick red_block_1: green_block_1 is on it; move that first");
+  EXPECT_EQ(w.step(), step + 1);  // refusals do not advance the world
+  TabletopWorld fruit(load_scene(kScenes + "task2_fruit_bowl.yaml"), small());
+  EXPECT_NE(fruit.execute("pick_and_place", {"kiwi_1", "apple_1"}).error.find("has no flat top and is not a container"), std::string::npos);
+}
+
+TEST(TabletopActions, PlacingOnAnOccupiedTopIsBlockedByTheOccupant) {
+  TabletopWorld w(scene_of(R"(objects:
+  - {class: block, color: red, at: [0.40, 0.1]}
+  - {class: block, color: blue, at: [0.60, 0.0]}
+  - {class: ball, color: green, on: blue_block_1}
+)"),
+                  small());
+  const auto r = w.execute("pick_and_place", {"red_block_1", "blue_block_1"});
+  EXPECT_EQ(r.outcome, "blocked");
+  EXPECT_EQ(r.blocking, "green_ball_1");
+  EXPECT_NEAR(find(w, "red_block_1").position.x(), 0.40, 1e-9);
+}
+
+TEST(TabletopActions, InjectedFailureRatesMatchTheirProbabilitiesOver1000Trials) {
+  const Scene s = load_scene(kScenes + "task1_stack.yaml");
+  WorldOptions o = small(1);
+  o.failures = {0.1, 0.15, 0.2, 0.05};
+  std::map<std::string, int> counts;
+  for (std::uint64_t seed = 0; seed < 1000; ++seed) {
+    o.seed = seed;
+    TabletopWorld w(s, o);
+    const Eigen::Vector3d before = find(w, "red_block_1").position;
+    const auto r = w.execute("pick_and_place", {"red_block_1", "blue_block_1"});
+    ++counts[r.outcome];
+    const auto rel = w.truth();
+    const Eigen::Vector3d after = find(w, "red_block_1").position;
+    EXPECT_TRUE(check_layout(s.table, w.objects()).empty()) << seed;
+    if (r.outcome == "success") {
+      EXPECT_TRUE(has(rel, "red_block_1", "on", "blue_block_1"));
+    } else if (r.outcome == "grasp_miss" || r.outcome == "blocked") {
+      EXPECT_EQ(before, after) << r.outcome;
+      if (r.outcome == "blocked") {
+        EXPECT_FALSE(r.blocking.empty());
+      }
+    } else if (r.outcome == "dropped") {
+      EXPECT_FALSE(has(rel, "red_block_1", "on", "blue_block_1"));
+      EXPECT_GT((after - before).norm(), 0.01);
+    } else if (r.outcome == "misplaced") {
+      EXPECT_TRUE(has(rel, "red_block_1", "next_to", "blue_block_1"));
+      EXPECT_FALSE(has(rel, "red_block_1", "on", "blue_block_1"));
+    } else {
+      ADD_FAILURE() << "outcome " << r.outcome << ": " << r.error;
+    }
+    EXPECT_EQ(r.injected.empty(), r.outcome == "success") << r.outcome;
+  }
+  // Binomial, n = 1000: four standard deviations.
+  auto near = [&](const std::string& k, double p) {
+    const double sd = std::sqrt(1000 * p * (1 - p));
+    EXPECT_NEAR(counts[k], 1000 * p, 4 * sd) << k;
+  };
+  near("grasp_miss", 0.1);
+  near("dropped", 0.15);
+  near("misplaced", 0.2);
+  near("blocked", 0.05);
+  near("success", 0.5);
+}
+
+// ---- the stage ---------------------------------------------------------------------------------------
+
+TEST(TabletopStage, OneSweepWithTruthAndInstructionWithoutActions) {
+  sgflow::testing::StageHarness h("type: sim.tabletop\nparams: {scene: " + kScenes +
+                                  "task1_stack.yaml, views: 3, width: 64, height: 48, phrasing: 1, episode: 4}\n");
+  ASSERT_EQ(h.run().outcome, sgflow::RunResult::Outcome::kCompleted) << h.result().error;
+  const auto frames = h.values<sgflow::msg::RgbdFrame>("frames");
+  ASSERT_EQ(frames.size(), 3u);
+  EXPECT_EQ(frames[2].view, 2u);
+  EXPECT_EQ(frames[0].views, 3u);
+  EXPECT_EQ(frames[0].rgb.size(), 64u * 48u * 3u);
+  EXPECT_EQ(frames[0].depth.size(), 64u * 48u);
+  EXPECT_EQ(frames[0].instance_names.size(), 4u);
+  EXPECT_EQ(frames[0].instance_classes[0], "red_block");
+  EXPECT_EQ(h.outputs("frames")[0].header.episode, 4u);
+  const auto truth = h.values<sgflow::msg::UnifiedSceneGraph>("truth");
+  ASSERT_EQ(truth.size(), 1u);
+  EXPECT_EQ(truth[0].nodes.size(), 4u);
+  EXPECT_EQ(h.values<sgflow::msg::Text>("instruction").at(0).text, "stack the red block on top of the blue block");
+}
+
+TEST(TabletopStage, ExecutesActionsAndReportsResults) {
+  sgflow::testing::StageHarness h("type: sim.tabletop\nparams: {scene: " + kScenes + "task3_microwave.yaml, views: 2, width: 48, height: 32}\n");
+  auto cmd = [](std::uint32_t step, std::string action, std::vector<std::string> args) {
+    sgflow::msg::ActionCommand c;
+    c.step = step;
+    c.action = std::move(action);
+    c.arguments = std::move(args);
+    return c;
+  };
+  h.feed("actions", cmd(1, "pick_and_place", {"kiwi_1", "microwave_1"}));
+  h.feed("actions", cmd(2, "open", {"microwave_1"}));
+  h.feed("actions", cmd(3, "pick_and_place", {"kiwi_1", "microwave_1"}));
+  h.feed("actions", cmd(4, "pick_and_place", {"kiwi_9", "microwave_1"}));
+  ASSERT_EQ(h.run().outcome, sgflow::RunResult::Outcome::kCompleted) << h.result().error;
+  const auto results = h.values<sgflow::msg::ActionResult>("results");
+  ASSERT_EQ(results.size(), 4u);
+  EXPECT_EQ(results[0].outcome, "blocked");
+  EXPECT_EQ(results[0].blocking_object, "microwave_1 (its door is closed)");
+  EXPECT_TRUE(results[1].success);
+  EXPECT_TRUE(results[2].success);
+  EXPECT_EQ(results[3].outcome, "refused");
+  EXPECT_FALSE(results[3].executed);
+  // A sweep at start and after each executed action (the refused one does not change the world).
+  EXPECT_EQ(h.outputs("frames").size(), 2u * 4u);
+  const auto truth = h.values<sgflow::msg::UnifiedSceneGraph>("truth");
+  ASSERT_EQ(truth.size(), 4u);
+  const auto& last = truth.back();
+  EXPECT_EQ(last.step, 3u);
+  EXPECT_TRUE(std::any_of(last.edges.begin(), last.edges.end(),
+                          [](const auto& e) { return e.subject == "kiwi_1" && e.relation == "in" && e.object == "microwave_1"; }));
+  EXPECT_EQ(last.nodes[0].attributes.at(0), "open");
+}
+
+TEST(TabletopStage, BadSceneIsAnErrorNamingTheFile) {
+  sgflow::testing::StageHarness h("type: sim.tabletop\nparams: {scene: /nonexistent/scene.yaml}\n");
+  const auto& r = h.run();
+  EXPECT_EQ(r.outcome, sgflow::RunResult::Outcome::kFailed);
+  EXPECT_NE(r.error.find("/nonexistent/scene.yaml: cannot open the scene file"), std::string::npos) << r.error;
+}
