@@ -43,7 +43,7 @@ find_package(fastrtps 2.9 REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(embree 3.13 REQUIRED)
 find_package(ompl 1.5 REQUIRED)
-find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs dnn ml)
 
 include(plugins/cmake/SgflowPlugin.cmake)
 

@@ -222,7 +222,49 @@ int main(int argc, char** argv) {
   bench->add_option("--repeat", repeat, "Views to render per configuration")->capture_default_str()->check(CLI::Range(1, 100000));
   add_render_options(bench, ra);
 
+  auto* palette_cmd = app.add_subcommand("palette", "Write the detector palette of the tabletop catalog (every class a detector reports, "
+                                                    "with its albedo colours and size) as YAML");
+  palette_cmd->add_option("--output,-o", output, "Write here (default: stdout)");
+
   CLI11_PARSE(app, argc, argv);
+
+  if (*palette_cmd) {
+    std::string text = "# The classes of the tabletop world for detector.segment: albedo colours (linear 0..1) and full extents\n"
+                       "# x, y, z in metres. Generated from the object catalog by `sgflow sim palette`.\nclasses:\n";
+    char line[512];
+    auto colour = [&](const Eigen::Vector3f& c) {
+      std::snprintf(line, sizeof line, "[%.3f, %.3f, %.3f]", static_cast<double>(c.x()), static_cast<double>(c.y()), static_cast<double>(c.z()));
+      return std::string(line);
+    };
+    auto entry = [&](const std::string& name, const std::vector<Eigen::Vector3f>& colours, const std::string& mix, const Kind& k) {
+      std::string cs;
+      for (const auto& c : colours) cs += (cs.empty() ? "" : ", ") + colour(c);
+      const char* top = k.shape == Shape::kSphere || k.shape == Shape::kEllipsoid ? "round"
+                        : k.shape == Shape::kBox || k.shape == Shape::kCylinder || k.shape == Shape::kMicrowave ? "flat" : "any";
+      std::snprintf(line, sizeof line, "  - {name: %s, colors: [%s], %ssize: [%.3f, %.3f, %.3f], top: %s}\n", name.c_str(), cs.c_str(),
+                    mix.empty() ? "" : ("mix: [" + mix + "], ").c_str(), k.size.x(), k.size.y(), k.size.z(), top);
+      text += line;
+    };
+    for (const Kind& k : catalog()) {
+      if (k.colored) {
+        for (const auto& [cname, c] : palette()) entry(cname + "_" + k.name, {c}, "", k);
+        continue;
+      }
+      std::vector<Eigen::Vector3f> colours{k.color};
+      std::string mix;
+      if (k.color2 != Eigen::Vector3f::Zero()) {
+        colours.push_back(k.color2);
+        // The expected share of each colour on the surface (see world::shade_albedo).
+        if (k.pattern == static_cast<int>(sgflow::world::Material::Pattern::kSpeckle)) mix = "0.875, 0.125";
+        else if (k.pattern == static_cast<int>(sgflow::world::Material::Pattern::kStripes)) mix = "0.5, 0.5";
+      }
+      if (k.shape == Shape::kMicrowave) colours.push_back({0.25F, 0.25F, 0.28F});  // the control panel
+      entry(k.name, colours, mix, k);
+    }
+    if (output.empty()) std::fputs(text.c_str(), stdout);
+    else std::ofstream(output) << text;
+    return 0;
+  }
 
   if (*check) {
     int bad = 0;

@@ -1,0 +1,38 @@
+# The classes of the tabletop world for detector.segment: albedo colours (linear 0..1) and full extents
+# x, y, z in metres. Generated from the object catalog by `sgflow sim palette`.
+classes:
+  - {name: red_block, colors: [[0.800, 0.100, 0.100]], size: [0.050, 0.050, 0.050], top: flat}
+  - {name: green_block, colors: [[0.100, 0.650, 0.200]], size: [0.050, 0.050, 0.050], top: flat}
+  - {name: blue_block, colors: [[0.100, 0.250, 0.800]], size: [0.050, 0.050, 0.050], top: flat}
+  - {name: yellow_block, colors: [[0.950, 0.850, 0.100]], size: [0.050, 0.050, 0.050], top: flat}
+  - {name: purple_block, colors: [[0.500, 0.200, 0.650]], size: [0.050, 0.050, 0.050], top: flat}
+  - {name: white_block, colors: [[0.930, 0.930, 0.930]], size: [0.050, 0.050, 0.050], top: flat}
+  - {name: black_block, colors: [[0.080, 0.080, 0.080]], size: [0.050, 0.050, 0.050], top: flat}
+  - {name: pink_block, colors: [[0.950, 0.500, 0.700]], size: [0.050, 0.050, 0.050], top: flat}
+  - {name: cyan_block, colors: [[0.100, 0.750, 0.800]], size: [0.050, 0.050, 0.050], top: flat}
+  - {name: red_cylinder, colors: [[0.800, 0.100, 0.100]], size: [0.060, 0.060, 0.070], top: flat}
+  - {name: green_cylinder, colors: [[0.100, 0.650, 0.200]], size: [0.060, 0.060, 0.070], top: flat}
+  - {name: blue_cylinder, colors: [[0.100, 0.250, 0.800]], size: [0.060, 0.060, 0.070], top: flat}
+  - {name: yellow_cylinder, colors: [[0.950, 0.850, 0.100]], size: [0.060, 0.060, 0.070], top: flat}
+  - {name: purple_cylinder, colors: [[0.500, 0.200, 0.650]], size: [0.060, 0.060, 0.070], top: flat}
+  - {name: white_cylinder, colors: [[0.930, 0.930, 0.930]], size: [0.060, 0.060, 0.070], top: flat}
+  - {name: black_cylinder, colors: [[0.080, 0.080, 0.080]], size: [0.060, 0.060, 0.070], top: flat}
+  - {name: pink_cylinder, colors: [[0.950, 0.500, 0.700]], size: [0.060, 0.060, 0.070], top: flat}
+  - {name: cyan_cylinder, colors: [[0.100, 0.750, 0.800]], size: [0.060, 0.060, 0.070], top: flat}
+  - {name: red_ball, colors: [[0.800, 0.100, 0.100]], size: [0.070, 0.070, 0.070], top: round}
+  - {name: green_ball, colors: [[0.100, 0.650, 0.200]], size: [0.070, 0.070, 0.070], top: round}
+  - {name: blue_ball, colors: [[0.100, 0.250, 0.800]], size: [0.070, 0.070, 0.070], top: round}
+  - {name: yellow_ball, colors: [[0.950, 0.850, 0.100]], size: [0.070, 0.070, 0.070], top: round}
+  - {name: purple_ball, colors: [[0.500, 0.200, 0.650]], size: [0.070, 0.070, 0.070], top: round}
+  - {name: white_ball, colors: [[0.930, 0.930, 0.930]], size: [0.070, 0.070, 0.070], top: round}
+  - {name: black_ball, colors: [[0.080, 0.080, 0.080]], size: [0.070, 0.070, 0.070], top: round}
+  - {name: pink_ball, colors: [[0.950, 0.500, 0.700]], size: [0.070, 0.070, 0.070], top: round}
+  - {name: cyan_ball, colors: [[0.100, 0.750, 0.800]], size: [0.070, 0.070, 0.070], top: round}
+  - {name: kiwi, colors: [[0.450, 0.330, 0.170], [0.280, 0.200, 0.090]], mix: [0.875, 0.125], size: [0.075, 0.060, 0.060], top: round}
+  - {name: apple, colors: [[0.780, 0.100, 0.080], [0.850, 0.650, 0.200]], mix: [0.875, 0.125], size: [0.080, 0.080, 0.075], top: round}
+  - {name: orange, colors: [[0.960, 0.520, 0.050], [0.850, 0.420, 0.030]], mix: [0.875, 0.125], size: [0.075, 0.075, 0.072], top: round}
+  - {name: lemon, colors: [[0.960, 0.880, 0.150], [0.850, 0.780, 0.100]], mix: [0.875, 0.125], size: [0.085, 0.060, 0.060], top: round}
+  - {name: bowl, colors: [[0.900, 0.900, 0.840]], size: [0.260, 0.260, 0.070], top: any}
+  - {name: box, colors: [[0.620, 0.460, 0.280]], size: [0.200, 0.160, 0.080], top: any}
+  - {name: microwave, colors: [[0.820, 0.820, 0.840], [0.150, 0.150, 0.170], [0.250, 0.250, 0.280]], size: [0.320, 0.400, 0.260], top: flat}
+  - {name: cereal_box, colors: [[0.920, 0.780, 0.180], [0.800, 0.180, 0.100]], mix: [0.5, 0.5], size: [0.060, 0.200, 0.300], top: flat}

@@ -1,0 +1,453 @@
+#include "segment.hpp"
+
+#include "frame.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <numeric>
+#include <sstream>
+#include <stdexcept>
+#include <unordered_map>
+
+namespace sgflow::detector {
+
+// ---- palette -----------------------------------------------------------------------------------------
+
+Palette Palette::parse(const std::string& yaml, const std::string& file_name) {
+  auto where = [&](const YAML::Node& n) {
+    return file_name + ":" + std::to_string(n.Mark().line + 1) + ":" + std::to_string(n.Mark().column + 1) + ": ";
+  };
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml);
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(file_name + ":" + std::to_string(e.mark.line + 1) + ":" + std::to_string(e.mark.column + 1) + ": " + e.msg);
+  }
+  if (!root.IsMap() || !root["classes"] || !root["classes"].IsSequence()) {
+    throw std::runtime_error(file_name + ":1:1: a palette file is a mapping with a `classes:` list");
+  }
+  Palette p;
+  p.file = file_name;
+  auto vec3 = [&](const YAML::Node& n, const std::string& what) {
+    if (!n.IsSequence() || n.size() != 3) throw std::runtime_error(where(n) + what + " must be a list of three numbers");
+    Eigen::Vector3d v;
+    for (int k = 0; k < 3; ++k) {
+      try {
+        v[k] = n[static_cast<std::size_t>(k)].as<double>();
+      } catch (const YAML::Exception&) {
+        throw std::runtime_error(where(n) + what + " must be a list of three numbers");
+      }
+    }
+    return v;
+  };
+  for (const auto& c : root["classes"]) {
+    if (!c.IsMap() || !c["name"] || !c["colors"] || !c["size"]) throw std::runtime_error(where(c) + "a class needs name, colors and size");
+    PaletteClass k;
+    k.name = c["name"].as<std::string>();
+    if (!c["colors"].IsSequence() || c["colors"].size() == 0) throw std::runtime_error(where(c["colors"]) + "class '" + k.name + "': colors must be a non-empty list");
+    for (const auto& col : c["colors"]) {
+      const Eigen::Vector3d v = vec3(col, "class '" + k.name + "': a colour");
+      if (v.minCoeff() < 0 || v.maxCoeff() > 1) throw std::runtime_error(where(col) + "class '" + k.name + "': colour components lie in 0..1");
+      k.colors.push_back(v.cast<float>());
+    }
+    if (const auto mix = c["mix"]) {
+      if (!mix.IsSequence() || mix.size() != k.colors.size()) throw std::runtime_error(where(mix) + "class '" + k.name + "': mix needs one share per colour");
+      double total = 0;
+      for (const auto& m : mix) {
+        k.mix.push_back(m.as<double>());
+        total += k.mix.back();
+      }
+      if (std::abs(total - 1.0) > 0.02) throw std::runtime_error(where(mix) + "class '" + k.name + "': the shares of mix add up to 1");
+    }
+    if (const auto top = c["top"]) {
+      const std::string t = top.as<std::string>();
+      if (t == "flat") k.top = PaletteClass::Top::kFlat;
+      else if (t == "round") k.top = PaletteClass::Top::kRound;
+      else if (t != "any") throw std::runtime_error(where(top) + "class '" + k.name + "': top is flat, round or any, not '" + t + "'");
+    }
+    k.size = vec3(c["size"], "class '" + k.name + "': size");
+    if (k.size.minCoeff() <= 0) throw std::runtime_error(where(c["size"]) + "class '" + k.name + "': size must be positive");
+    for (const auto& other : p.classes) {
+      if (other.name == k.name) throw std::runtime_error(where(c) + "class '" + k.name + "' is listed twice");
+    }
+    p.classes.push_back(std::move(k));
+  }
+  if (p.classes.empty()) throw std::runtime_error(file_name + ":1:1: the palette lists no classes");
+  return p;
+}
+
+Palette Palette::load(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot read the palette file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse(ss.str(), path);
+}
+
+// ---- segmentation ------------------------------------------------------------------------------------
+
+namespace {
+
+struct UnionFind {
+  std::vector<int> parent;
+  explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
+  int find(int x) {
+    while (parent[static_cast<std::size_t>(x)] != x) {
+      parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
+      x = parent[static_cast<std::size_t>(x)];
+    }
+    return x;
+  }
+  void unite(int a, int b) {
+    a = find(a);
+    b = find(b);
+    if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
+  }
+};
+
+Eigen::Vector2f chroma_of(const Eigen::Vector3f& c) {
+  const float s = c.sum();
+  if (s < 0.03F) return {1.0F / 3, 1.0F / 3};
+  return {c.x() / s, c.y() / s};
+}
+
+// Saturation-like measure: distance of the chromaticity from grey.
+float colourfulness(const Eigen::Vector2f& ch) { return (ch - Eigen::Vector2f(1.0F / 3, 1.0F / 3)).norm(); }
+
+struct Region {
+  std::vector<int> pixels;
+  Eigen::Vector2f chroma = Eigen::Vector2f::Zero();
+  float bright = 0;  // 90th percentile brightness
+  Eigen::Vector3d lo, hi, mean;
+  double e1 = 0, e2 = 0, height = 0;  // principal horizontal extents and height
+  double depth = 0;
+  double top_share = 0;  // share of points within 4 mm of the highest one
+};
+
+}  // namespace
+
+Segmenter::Segmenter(Palette palette, SegmentOptions options) : palette_(std::move(palette)), options_(options) {}
+
+SegmentResult Segmenter::segment(const msg::RgbdFrame& f) const {
+  const vision::CameraModel cam = vision::CameraModel::of(f);
+  const int w = cam.width, h = cam.height;
+  const std::size_t n = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
+  SegmentResult result;
+
+  std::vector<Eigen::Vector3f> point(n);
+  std::vector<Eigen::Vector2f> chroma(n);
+  std::vector<char> fg(n, 0);
+  std::vector<float> depth(n, 0.0F);
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
+      const float d = f.depth[i];
+      if (!std::isfinite(d) || d < 0) {
+        ++result.invalid_depth;
+        continue;
+      }
+      if (d == 0) continue;
+      const Eigen::Vector3d p = cam.backproject(u, v, d);
+      if (p.z() <= options_.plane_z + options_.min_height || p.z() > options_.plane_z + options_.max_height) continue;
+      fg[i] = 1;
+      depth[i] = d;
+      point[i] = p.cast<float>();
+      chroma[i] = chroma_of(Eigen::Vector3f(f.rgb[3 * i], f.rgb[3 * i + 1], f.rgb[3 * i + 2]) / 255.0F);
+      ++result.foreground_pixels;
+    }
+  }
+
+  auto continuous = [&](std::size_t a, std::size_t b) {
+    const float da = depth[a], db = depth[b];
+    return std::abs(da - db) < options_.depth_jump + options_.depth_jump_rel * std::min(da, db);
+  };
+  auto similar = [&](std::size_t a, std::size_t b) { return (chroma[a] - chroma[b]).lpNorm<1>() < options_.chroma_threshold; };
+
+  // 2. regions
+  UnionFind uf(n);
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
+      if (!fg[i]) continue;
+      if (u + 1 < w && fg[i + 1] && continuous(i, i + 1) && similar(i, i + 1)) uf.unite(static_cast<int>(i), static_cast<int>(i + 1));
+      const std::size_t down = i + static_cast<std::size_t>(w);
+      if (v + 1 < h && fg[down] && continuous(i, down) && similar(i, down)) uf.unite(static_cast<int>(i), static_cast<int>(down));
+    }
+  }
+  std::unordered_map<int, int> region_of_root;
+  std::vector<int> label(n, -1);
+  std::vector<int> region_size;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!fg[i]) continue;
+    const int r = uf.find(static_cast<int>(i));
+    auto [it, added] = region_of_root.emplace(r, static_cast<int>(region_size.size()));
+    if (added) region_size.push_back(0);
+    label[i] = it->second;
+    ++region_size[static_cast<std::size_t>(it->second)];
+  }
+  const int regions = static_cast<int>(region_size.size());
+
+  // Boundary lengths between depth-continuous neighbouring regions.
+  std::map<std::pair<int, int>, int> border;
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
+      if (label[i] < 0) continue;
+      for (const std::size_t j : {u + 1 < w ? i + 1 : i, v + 1 < h ? i + static_cast<std::size_t>(w) : i}) {
+        if (j == i || label[j] < 0 || label[j] == label[i] || !continuous(i, j)) continue;
+        ++border[{std::min(label[i], label[j]), std::max(label[i], label[j])}];
+      }
+    }
+  }
+  std::vector<std::vector<std::pair<int, int>>> neighbours(static_cast<std::size_t>(regions));
+  for (const auto& [key, count] : border) {
+    neighbours[static_cast<std::size_t>(key.first)].emplace_back(key.second, count);
+    neighbours[static_cast<std::size_t>(key.second)].emplace_back(key.first, count);
+  }
+
+  // 3. small regions join their best-connected neighbour (smallest first).
+  UnionFind merged(static_cast<std::size_t>(regions));
+  std::vector<int> order(static_cast<std::size_t>(regions));
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return region_size[static_cast<std::size_t>(a)] < region_size[static_cast<std::size_t>(b)]; });
+  std::vector<int> grown(region_size);
+  for (const int r : order) {
+    const int root = merged.find(r);
+    if (grown[static_cast<std::size_t>(root)] >= options_.min_region) continue;
+    std::map<int, int> by_root;
+    for (const auto& [nb, count] : neighbours[static_cast<std::size_t>(r)]) {
+      const int nr = merged.find(nb);
+      if (nr != root) by_root[nr] += count;
+    }
+    if (by_root.empty()) continue;
+    const int best = std::max_element(by_root.begin(), by_root.end(), [](const auto& a, const auto& b) { return a.second < b.second; })->first;
+    const int total = grown[static_cast<std::size_t>(root)] + grown[static_cast<std::size_t>(best)];
+    merged.unite(root, best);
+    grown[static_cast<std::size_t>(merged.find(root))] = total;
+  }
+
+  // Region statistics over the current grouping.
+  auto build = [&](const std::vector<int>& pixels) {
+    Region g;
+    g.pixels = pixels;
+    std::vector<float> bright;
+    bright.reserve(pixels.size());
+    Eigen::Vector2f csum = Eigen::Vector2f::Zero(), call = Eigen::Vector2f::Zero();
+    int ccount = 0;
+    g.lo = Eigen::Vector3d::Constant(1e9);
+    g.hi = Eigen::Vector3d::Constant(-1e9);
+    g.mean = Eigen::Vector3d::Zero();
+    std::vector<float> depths;
+    depths.reserve(pixels.size());
+    for (const int pi : pixels) {
+      const std::size_t i = static_cast<std::size_t>(pi);
+      const float b = static_cast<float>(std::max({f.rgb[3 * i], f.rgb[3 * i + 1], f.rgb[3 * i + 2]})) / 255.0F;
+      bright.push_back(b);
+      call += chroma[i];
+      if (b > 0.12F) {
+        csum += chroma[i];
+        ++ccount;
+      }
+      const Eigen::Vector3d p = point[i].cast<double>();
+      g.lo = g.lo.cwiseMin(p);
+      g.hi = g.hi.cwiseMax(p);
+      g.mean += p;
+      depths.push_back(depth[i]);
+    }
+    const float count = static_cast<float>(pixels.size());
+    g.chroma = ccount > static_cast<int>(pixels.size()) / 5 ? Eigen::Vector2f(csum / static_cast<float>(ccount)) : Eigen::Vector2f(call / count);
+    std::nth_element(bright.begin(), bright.begin() + static_cast<long>(0.9 * static_cast<double>(bright.size() - 1)), bright.end());
+    g.bright = bright[static_cast<std::size_t>(0.9 * static_cast<double>(bright.size() - 1))];
+    g.mean /= static_cast<double>(pixels.size());
+    std::nth_element(depths.begin(), depths.begin() + static_cast<long>(depths.size() / 2), depths.end());
+    g.depth = depths[depths.size() / 2];
+    // Principal horizontal extents.
+    Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+    for (const int pi : pixels) {
+      const Eigen::Vector2d d = point[static_cast<std::size_t>(pi)].head<2>().cast<double>() - g.mean.head<2>();
+      cov += d * d.transpose();
+    }
+    const double a = cov(0, 0), b = cov(0, 1), c = cov(1, 1);
+    const double angle = 0.5 * std::atan2(2 * b, a - c);
+    const Eigen::Vector2d ax(std::cos(angle), std::sin(angle)), ay(-std::sin(angle), std::cos(angle));
+    double x0 = 1e9, x1 = -1e9, y0 = 1e9, y1 = -1e9;
+    for (const int pi : pixels) {
+      const Eigen::Vector2d q = point[static_cast<std::size_t>(pi)].head<2>().cast<double>();
+      x0 = std::min(x0, q.dot(ax));
+      x1 = std::max(x1, q.dot(ax));
+      y0 = std::min(y0, q.dot(ay));
+      y1 = std::max(y1, q.dot(ay));
+    }
+    g.e1 = std::max(x1 - x0, y1 - y0);
+    g.e2 = std::min(x1 - x0, y1 - y0);
+    // A region that reaches down to the foreground cut stands on the plane.
+    g.height = g.hi.z() - (g.lo.z() < options_.plane_z + options_.min_height + 0.004 ? options_.plane_z : g.lo.z());
+    int top = 0;
+    for (const int pi : pixels) top += point[static_cast<std::size_t>(pi)].z() > g.hi.z() - 0.004 ? 1 : 0;
+    g.top_share = static_cast<double>(top) / static_cast<double>(pixels.size());
+    return g;
+  };
+
+  auto size_cost = [&](const Region& g, const PaletteClass& k) {
+    Eigen::Vector2d s(k.size.x(), k.size.y());
+    if (s.x() < s.y()) std::swap(s.x(), s.y());
+    const double dh = (g.height - k.size.z()) / k.size.z();
+    double c = dh > 0 ? std::pow(dh / 0.15, 2) : std::pow(dh / 0.25, 2);
+    // Horizontal extents only bound the size from above (a view sees part of the footprint; a box
+    // seen across its corner spans its diagonal).
+    c += std::pow(std::max(0.0, g.e1 / s.norm() - 1.1) / 0.15, 2);
+    c += std::pow(std::max(0.0, g.e2 / s.norm() - 1.1) / 0.15, 2);
+    // A flat top puts a large share of the visible points within 4 mm of the highest; a round one
+    // (the cap of a ball) about an eighth.
+    if (k.top == PaletteClass::Top::kFlat && g.top_share < 0.3) c += std::pow((0.3 - g.top_share) / 0.07, 2);
+    if (k.top == PaletteClass::Top::kRound && g.top_share > 0.25) c += std::pow((g.top_share - 0.25) / 0.07, 2);
+    return c;
+  };
+  auto colour_cost = [&](const Region& g, const Eigen::Vector3f& albedo) {
+    const Eigen::Vector2f ca = chroma_of(albedo);
+    double c = (g.chroma - ca).norm() / 0.035;
+    if (colourfulness(ca) < 0.06F) {
+      const double expected = 0.93 * albedo.maxCoeff();
+      c += std::abs(std::log((g.bright + 0.03) / (expected + 0.03))) / 0.35;
+    }
+    return c;
+  };
+  // A class's colour cost over the region's pixels: each (lit) pixel takes its nearest class colour; the
+  // mean chromaticity distance plus, when the class states its mix, how far the shares are from it.
+  auto class_colour_cost = [&](const Region& g, const PaletteClass& k) {
+    if (k.colors.size() == 1) return colour_cost(g, k.colors[0]);
+    std::vector<Eigen::Vector2f> cc;
+    for (const auto& c : k.colors) cc.push_back(chroma_of(c));
+    std::vector<double> share(k.colors.size(), 0.0);
+    double dist = 0;
+    int used = 0;
+    const std::size_t stride = std::max<std::size_t>(1, g.pixels.size() / 2000);
+    for (std::size_t q = 0; q < g.pixels.size(); q += stride) {
+      const std::size_t i = static_cast<std::size_t>(g.pixels[q]);
+      if (std::max({f.rgb[3 * i], f.rgb[3 * i + 1], f.rgb[3 * i + 2]}) < 30) continue;
+      std::size_t best = 0;
+      float bd = 1e9F;
+      for (std::size_t c = 0; c < cc.size(); ++c) {
+        const float d = (chroma[i] - cc[c]).norm();
+        if (d < bd) {
+          bd = d;
+          best = c;
+        }
+      }
+      share[best] += 1;
+      dist += bd;
+      ++used;
+    }
+    if (used == 0) return colour_cost(g, k.colors[0]);
+    double c = dist / used / 0.035;
+    // Shares only tell classes apart when the colours do (a kiwi's two browns have one chromaticity).
+    bool distinct = true;
+    for (std::size_t a = 0; a < cc.size(); ++a) {
+      for (std::size_t b = a + 1; b < cc.size(); ++b) distinct = distinct && (cc[a] - cc[b]).norm() > 0.05F;
+    }
+    if (!k.mix.empty() && distinct) {
+      for (std::size_t m = 0; m < share.size(); ++m) c += std::abs(share[m] / used - k.mix[m]) / 0.08;
+    }
+    return c;
+  };
+  auto fits = [&](const Region& g, const PaletteClass& k) {
+    const double big = std::max(k.size.x(), k.size.y()), small = std::min(k.size.x(), k.size.y());
+    return g.e1 <= big * options_.size_tolerance && g.e2 <= small * options_.size_tolerance + 0.01 &&
+           g.height <= k.size.z() * options_.size_tolerance;
+  };
+
+  // 4. multi-coloured classes: merge adjacent regions that are two colours of one class.
+  auto groups = [&] {
+    std::map<int, std::vector<int>> by_root;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (label[i] >= 0) by_root[merged.find(label[i])].push_back(static_cast<int>(i));
+    }
+    return by_root;
+  };
+  for (int pass = 0; pass < 4; ++pass) {
+    auto by_root = groups();
+    std::map<int, Region> stats;
+    for (const auto& [root, pixels] : by_root) stats.emplace(root, build(pixels));
+    bool changed = false;
+    for (const auto& [key, count] : border) {
+      const int a = merged.find(key.first), b = merged.find(key.second);
+      if (a == b || count < 3) continue;
+      const Region& ra = stats.at(a);
+      const Region& rb = stats.at(b);
+      for (const PaletteClass& k : palette_.classes) {
+        if (k.colors.size() < 2) continue;
+        auto colour_of = [&](const Region& g) {
+          double best = 1e9;
+          for (const auto& col : k.colors) best = std::min(best, colour_cost(g, col));
+          return best;
+        };
+        if (colour_of(ra) > 2.0 || colour_of(rb) > 2.0) continue;
+        std::vector<int> both = ra.pixels;
+        both.insert(both.end(), rb.pixels.begin(), rb.pixels.end());
+        if (!fits(build(both), k)) continue;
+        merged.unite(a, b);
+        changed = true;
+        break;
+      }
+      if (changed) break;  // statistics are stale: recompute
+    }
+    if (!changed) break;
+  }
+
+  // 5. classify.
+  for (const auto& [root, pixels] : groups()) {
+    if (static_cast<int>(pixels.size()) < options_.min_pixels) continue;
+    const Region g = build(pixels);
+    double best = 1e18;
+    const PaletteClass* cls = nullptr;
+    for (const PaletteClass& k : palette_.classes) {
+      const double total = class_colour_cost(g, k) + size_cost(g, k);
+      if (total < best) {
+        best = total;
+        cls = &k;
+      }
+    }
+    if (!cls || best > options_.max_cost || g.e2 < 0.004) {  // nothing fits, or a sliver (an edge-on surface)
+      ++result.unknown;
+      continue;
+    }
+    Segment s;
+    s.cost = best;
+    s.pixels = pixels;
+    msg::Detection& d = s.detection;
+    int u0 = w, v0 = h, u1 = -1, v1 = -1;
+    for (const int pi : pixels) {
+      const int u = pi % w, v = pi / w;
+      u0 = std::min(u0, u);
+      u1 = std::max(u1, u);
+      v0 = std::min(v0, v);
+      v1 = std::max(v1, v);
+    }
+    d.box = {static_cast<double>(u0), static_cast<double>(v0), static_cast<double>(u1 - u0 + 1), static_cast<double>(v1 - v0 + 1)};
+    d.class_name = cls->name;
+    d.score = std::exp(-best / 4.0);
+    d.position_in_base = vision::to_msg(g.mean);
+    d.has_position = true;
+    d.extent_min = vision::to_msg(g.lo);
+    d.extent_max = vision::to_msg(g.hi);
+    d.depth = g.depth;
+    d.pixels = static_cast<std::uint32_t>(pixels.size());
+    if (!f.instance_mask.empty()) {
+      std::map<std::uint16_t, int> votes;
+      for (const int pi : pixels) ++votes[f.instance_mask[static_cast<std::size_t>(pi)]];
+      const auto top = std::max_element(votes.begin(), votes.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
+      if (top->first > 0 && top->first <= f.instance_names.size()) d.truth = f.instance_names[top->first - 1U];
+    }
+    result.segments.push_back(std::move(s));
+  }
+  std::sort(result.segments.begin(), result.segments.end(), [](const Segment& a, const Segment& b) {
+    return std::tie(a.detection.box.x, a.detection.box.y) < std::tie(b.detection.box.x, b.detection.box.y);
+  });
+  return result;
+}
+
+}  // namespace sgflow::detector

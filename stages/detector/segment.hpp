@@ -1,0 +1,81 @@
+// detector.segment's algorithm: colour and depth segmentation of an RGB-D frame of a simulated world.
+//
+//  1. foreground: pixels with a valid depth whose base-frame point lies above the support plane
+//     (z > plane_z + min_height);
+//  2. regions: 4-connected components whose neighbours are continuous in depth (a jump larger than
+//     depth_jump + depth_jump_rel * depth splits touching instances) and close in chromaticity;
+//  3. small regions join the depth-continuous neighbour they share most boundary with;
+//  4. adjacent regions whose colours are both colours of one multi-coloured class (a microwave's body and
+//     door, an apple's two skins) merge when the union still fits that class's size;
+//  5. each region is classified by the palette: the share of its pixels nearest each class colour against
+//     the class's mix, their chromaticity distance (and brightness for grey classes), its observed 3D
+//     extent against the class size, and how flat its top is.
+#pragma once
+
+#include <sgflow/msg/perception.hpp>
+
+#include <Eigen/Core>
+
+#include <string>
+#include <vector>
+
+namespace sgflow::detector {
+
+struct PaletteClass {
+  enum class Top { kAny, kFlat, kRound };
+  std::string name;
+  std::vector<Eigen::Vector3f> colors;  // albedo, linear 0..1
+  std::vector<double> mix;              // expected share of the surface in each colour (empty: any)
+  Eigen::Vector3d size;                 // nominal full extents x, y, z (metres)
+  Top top = Top::kAny;                  // flat top (boxes, cylinders) or round (balls, fruit)
+};
+
+struct Palette {
+  std::string file;
+  std::vector<PaletteClass> classes;
+  /// Reads a palette file (YAML: `classes: [{name, colors: [[r,g,b], ...], mix: [share, ...], size: [x,y,z],
+  /// top: flat|round}]`, mix and top optional). Throws
+  /// std::runtime_error naming the file, line and entry.
+  static Palette load(const std::string& path);
+  static Palette parse(const std::string& yaml, const std::string& file_name);
+};
+
+struct SegmentOptions {
+  double plane_z = 0.0;          // the support plane (table top) in the base frame
+  double min_height = 0.006;     // foreground starts this far above it
+  double max_height = 1.0;
+  double depth_jump = 0.008;     // metres: neighbours further apart in depth are not connected
+  double depth_jump_rel = 0.012; // plus this fraction of the depth
+  double chroma_threshold = 0.06;  // L1 distance of neighbouring pixels' chromaticity
+  int min_region = 40;           // pixels: smaller regions join a neighbour
+  int min_pixels = 60;           // pixels: smaller final segments are not reported
+  double max_cost = 4.0;         // segments whose best class costs more are reported as unknown (dropped)
+  double size_tolerance = 1.25;  // a merged region may exceed the class size by this factor
+};
+
+struct Segment {
+  msg::Detection detection;
+  std::vector<int> pixels;       // pixel indices (row-major)
+  double cost = 0;               // classification cost of the chosen class
+};
+
+struct SegmentResult {
+  std::vector<Segment> segments;  // classified, reported
+  int unknown = 0;                // segments no class fitted
+  int foreground_pixels = 0;
+  int invalid_depth = 0;          // NaN, infinite or negative depth values (treated as no return)
+};
+
+class Segmenter {
+ public:
+  Segmenter(Palette palette, SegmentOptions options);
+  /// The frame must pass vision::check_frame.
+  [[nodiscard]] SegmentResult segment(const msg::RgbdFrame& frame) const;
+  [[nodiscard]] const Palette& palette() const { return palette_; }
+
+ private:
+  Palette palette_;
+  SegmentOptions options_;
+};
+
+}  // namespace sgflow::detector

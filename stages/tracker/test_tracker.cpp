@@ -1,0 +1,184 @@
+// The tracker family: the assignment solver, the MOT metrics on cases worked out by hand from
+// TrackEval's definitions, OC-SORT's behaviour (occlusion re-update, class gating, crossing objects),
+// and tracker.ocsort through the stage harness on a rendered tabletop sweep.
+#include "assignment.hpp"
+#include "mot_metrics.hpp"
+#include "ocsort.hpp"
+
+#include "frame.hpp"
+#include "segment.hpp"
+#include "to_msg.hpp"
+
+#include <sgflow/messages.hpp>
+#include <sgflow/testing.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <set>
+
+using namespace sgflow;
+using namespace sgflow::tracker;
+
+namespace {
+
+const std::string kSource = SGFLOW_SOURCE_DIR;
+
+msg::Detection det(double x, double y, double w, double h, const std::string& cls = "thing", double score = 0.9) {
+  msg::Detection d;
+  d.box = {x, y, w, h};
+  d.class_name = cls;
+  d.score = score;
+  return d;
+}
+
+MotFrame frame_of(std::vector<MotBox> truth, std::vector<MotBox> tracks) { return MotFrame{std::move(truth), std::move(tracks)}; }
+
+}  // namespace
+
+TEST(Assignment, FindsTheMinimumCostMatchingOfRectangularMatrices) {
+  // 3 x 3 with a unique optimum 1 + 2 + 2 = 5 (rows -> columns 1, 0, 2).
+  const std::vector<double> c{4, 1, 3, 2, 0, 5, 3, 2, 2};
+  EXPECT_EQ(vision::min_cost_assignment(c, 3, 3), (std::vector<int>{1, 0, 2}));
+  // More rows than columns: one row is left out.
+  const std::vector<double> tall{1, 9, 9, 1, 5, 5};
+  EXPECT_EQ(vision::min_cost_assignment(tall, 3, 2), (std::vector<int>{0, 1, -1}));
+  // A benefit below the threshold never displaces a good pair.
+  const std::vector<double> b{0.9, 0.1, 0.8, 0.05};
+  EXPECT_EQ(vision::max_benefit_matching(b, 2, 2, 0.3), (std::vector<int>{0, -1}));
+  EXPECT_THROW(vision::min_cost_assignment({1, 2, 3}, 2, 2), std::invalid_argument);
+}
+
+TEST(MotMetrics, PerfectTrackingScoresOne) {
+  std::vector<MotFrame> seq;
+  for (int f = 0; f < 5; ++f) seq.push_back(frame_of({{1, {10.0 * f, 0, 20, 20}}, {2, {100, 50, 30, 30}}}, {{7, {10.0 * f, 0, 20, 20}}, {9, {100, 50, 30, 30}}}));
+  const MotScores s = evaluate_mot(seq);
+  EXPECT_DOUBLE_EQ(s.mota, 1.0);
+  EXPECT_DOUBLE_EQ(s.idf1, 1.0);
+  EXPECT_NEAR(s.hota, 1.0, 1e-12);
+  EXPECT_NEAR(s.motp, 1.0, 1e-12);
+  EXPECT_EQ(s.id_switches, 0);
+}
+
+TEST(MotMetrics, AMissedFrameHalvesDetectionAndAssociation) {
+  // Ground truth in two frames, the tracker in the first only: DetA = 1/2; the one TP's id pair has
+  // association IoU 1 / (2 + 1 - 1) = 1/2; HOTA = 1/2 at every alpha; LocA = 1; MOTA = 1/2.
+  const MotScores s = evaluate_mot({frame_of({{1, {0, 0, 10, 10}}}, {{1, {0, 0, 10, 10}}}), frame_of({{1, {0, 0, 10, 10}}}, {})});
+  EXPECT_NEAR(s.deta, 0.5, 1e-12);
+  EXPECT_NEAR(s.assa, 0.5, 1e-12);
+  EXPECT_NEAR(s.hota, 0.5, 1e-12);
+  EXPECT_NEAR(s.loca, 1.0, 1e-12);
+  EXPECT_NEAR(s.mota, 0.5, 1e-12);
+  EXPECT_NEAR(s.idf1, 2.0 / 3.0, 1e-12);  // IDTP 1, IDFN 1, IDFP 0
+}
+
+TEST(MotMetrics, AnIdSwitchCostsMotaOnceAndIdentityHalf) {
+  // One object over four frames; the tracker calls it 1 twice, then 2 twice.
+  std::vector<MotFrame> seq;
+  for (int f = 0; f < 4; ++f) seq.push_back(frame_of({{1, {0, 0, 10, 10}}}, {{f < 2 ? 1 : 2, {0, 0, 10, 10}}}));
+  const MotScores s = evaluate_mot(seq);
+  EXPECT_EQ(s.id_switches, 1);
+  EXPECT_NEAR(s.mota, 0.75, 1e-12);          // (4 - 0 - 1) / 4
+  EXPECT_NEAR(s.idf1, 0.5, 1e-12);           // IDTP 2, IDFP 2, IDFN 2
+  EXPECT_NEAR(s.deta, 1.0, 1e-12);
+  EXPECT_NEAR(s.assa, 0.5, 1e-12);           // each pair: 2 / (4 + 2 - 2)
+  EXPECT_NEAR(s.hota, std::sqrt(0.5), 1e-12);
+}
+
+TEST(MotMetrics, LocalisationThresholdsShapeHota) {
+  // A box shifted to IoU 0.6 counts at alpha <= 0.6 only: 12 of 19 thresholds, HOTA = 12/19. LocA is 0.6
+  // where it counts and, as in TrackEval (eps / eps), 1 at thresholds without any match.
+  const msg::Box2 g{0, 0, 100, 100};
+  const double shift = 100.0 - 2 * 100.0 * 0.6 / (1 + 0.6);  // IoU of two 100x100 boxes offset horizontally = 0.6
+  const MotScores s = evaluate_mot({frame_of({{1, g}}, {{1, {shift, 0, 100, 100}}})});
+  EXPECT_NEAR(s.hota, 12.0 / 19.0, 1e-9);
+  EXPECT_NEAR(s.loca, (12 * 0.6 + 7 * 1.0) / 19.0, 1e-9);
+  EXPECT_NEAR(s.mota, 1.0, 1e-12);  // CLEAR counts it at IoU >= 0.5
+}
+
+TEST(OcSort, KeepsTheIdAcrossAnOcclusionAndReupdatesTheVelocity) {
+  OcSortOptions o;
+  o.appearance_weight = 0;
+  OcSort t(o);
+  unsigned id = 0;
+  for (int f = 0; f < 20; ++f) {
+    std::vector<msg::Detection> d;
+    if (f < 8 || f >= 12) d.push_back(det(10.0 + 6.0 * f, 40, 30, 30));  // occluded in frames 8..11
+    const auto tracks = t.update(d, {}, nullptr, f * 0.05);
+    ASSERT_EQ(tracks.size(), 1u) << "frame " << f;
+    if (f == 0) id = tracks[0].id;
+    EXPECT_EQ(tracks[0].id, id) << "frame " << f;
+    EXPECT_EQ(tracks[0].visible, f < 8 || f >= 12);
+  }
+}
+
+TEST(OcSort, NeverAssociatesAcrossClassesWhenGated) {
+  OcSort t;
+  (void)t.update({det(10, 10, 40, 40, "red_block")}, {}, nullptr, 0.0);
+  const auto tracks = t.update({det(11, 10, 40, 40, "blue_block")}, {}, nullptr, 0.1);
+  ASSERT_EQ(tracks.size(), 2u);
+  EXPECT_NE(tracks[0].class_name, tracks[1].class_name);
+}
+
+TEST(OcSort, FollowsTwoObjectsThatCross) {
+  OcSortOptions o;
+  o.appearance_weight = 0;
+  OcSort t(o);
+  std::map<unsigned, std::vector<double>> xs;
+  for (int f = 0; f <= 20; ++f) {
+    // A moves right, B moves left, at different heights so their boxes overlap only partly.
+    const auto tracks = t.update({det(10.0 + 8.0 * f, 40, 30, 30), det(170.0 - 8.0 * f, 52, 30, 30)}, {}, nullptr, f * 0.05);
+    for (const auto& tr : tracks) xs[tr.id].push_back(tr.box.x);
+  }
+  ASSERT_EQ(xs.size(), 2u);
+  for (const auto& [id, x] : xs) {
+    ASSERT_EQ(x.size(), 21u);
+    const bool rightwards = x.back() > x.front();
+    for (std::size_t k = 1; k < x.size(); ++k) EXPECT_EQ(x[k] > x[k - 1], rightwards) << "track " << id << " turned at frame " << k;
+  }
+}
+
+TEST(TrackerStage, TracksASweepWithThreeDimensionalPositionsAndTheFeatureVector) {
+  tabletop::WorldOptions wo;
+  wo.width = 320;
+  wo.height = 240;
+  wo.views = 8;
+  tabletop::TabletopWorld world(tabletop::load_scene(kSource + "/examples/scenes/tabletop/task1_stack.yaml"), wo);
+  const detector::Segmenter seg(detector::Palette::load(kSource + "/examples/models/tabletop_palette.yaml"), {});
+  sgflow::testing::StageHarness h("type: tracker.ocsort\n");
+  const auto views = world.capture();
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    msg::RgbdFrame f = tabletop::to_frame(views[i], world.objects(), 0, static_cast<int>(i), static_cast<int>(views.size()), true);
+    f.stamp_ns = static_cast<std::uint64_t>(i) * 500'000'000ULL;
+    msg::Detections d;
+    d.view = f.view;
+    d.stamp_ns = f.stamp_ns;
+    for (const auto& s : seg.segment(f).segments) d.detections.push_back(s.detection);
+    h.feed("frames", f);
+    h.feed("detections", d);
+  }
+  h.run();
+  const auto out = h.values<msg::Tracks>("tracks");
+  ASSERT_EQ(out.size(), views.size());
+  const auto& last = out.back().tracks;
+  std::set<std::string> covered;
+  for (const auto& t : last) {
+    ASSERT_FALSE(t.truth.empty()) << "track " << t.id;
+    covered.insert(t.truth);
+    const auto& truth = [&]() -> const tabletop::Object& {
+      for (const auto& o : world.objects()) {
+        if (o.name == t.truth) return o;
+      }
+      throw std::runtime_error("no object " + t.truth);
+    }();
+    EXPECT_EQ(t.class_name, truth.label);
+    const Eigen::Vector3d centre = truth.position + Eigen::Vector3d(0, 0, truth.size.z() / 2);
+    EXPECT_LT((vision::to_eigen(t.position) - centre).norm(), 0.04) << t.truth;
+    EXPECT_LE(t.t_start, t.t_end);
+    EXPECT_GE(t.observations, 1u);
+  }
+  EXPECT_EQ(covered.size(), 4u);  // every object of the scene (a bowl and three blocks) has a track
+  // Duplicates are allowed (E-RGCN merges them) but most objects keep one id across the sweep.
+  EXPECT_LE(last.size(), 8u);
+}

@@ -1,0 +1,6 @@
+# sgflow_vision: what the perception stages share (frame checks and camera geometry, minimum-cost
+# assignment). A static library; Eigen only.
+add_library(sgflow_vision STATIC frame.cpp assignment.cpp)
+target_include_directories(sgflow_vision PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(sgflow_vision PUBLIC sgflow::msgs Eigen3::Eigen)
+set_target_properties(sgflow_vision PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
