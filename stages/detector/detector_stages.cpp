@@ -62,7 +62,6 @@ class SegmentStage : public Stage {
     c.param<std::int64_t>("min_pixels", 60, "segments with fewer pixels are not reported").at_least(1);
     c.param<double>("max_cost", 4.0, "segments whose best class costs more are dropped as unknown (counted)").at_least(0.0);
     c.param<double>("min_score", 0.0, "detections with a lower score are dropped").range(0.0, 1.0);
-    c.set_reentrant();
     return c;
   }
 

@@ -185,6 +185,8 @@ DnnDetector::~DnnDetector() = default;
 
 const std::vector<std::string>& DnnDetector::class_names() const { return impl_->names; }
 int DnnDetector::model_classes() const { return impl_->model_classes; }
+int DnnDetector::input_width() const { return impl_->options.input_width; }
+int DnnDetector::input_height() const { return impl_->options.input_height; }
 
 std::vector<msg::Detection> DnnDetector::detect(const msg::RgbdFrame& f) {
   Impl& m = *impl_;

@@ -48,6 +48,8 @@ class DnnDetector {
   std::vector<msg::Detection> detect(const msg::RgbdFrame& frame);
   [[nodiscard]] const std::vector<std::string>& class_names() const;
   [[nodiscard]] int model_classes() const;
+  [[nodiscard]] int input_width() const;
+  [[nodiscard]] int input_height() const;
 
   struct Impl;
 

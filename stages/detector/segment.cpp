@@ -5,6 +5,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -126,6 +127,7 @@ struct Region {
   double e1 = 0, e2 = 0, height = 0;  // principal horizontal extents and height
   double depth = 0;
   double top_share = 0;  // share of points within 4 mm of the highest one
+  bool covered = false;  // another region rests on it: its top is hidden, its shape cue unreliable
 };
 
 }  // namespace
@@ -203,13 +205,30 @@ SegmentResult Segmenter::segment(const msg::RgbdFrame& f) const {
       }
     }
   }
+  // Each region's whole boundary (to any other pixel), for telling islands from slivers.
+  std::vector<int> boundary(static_cast<std::size_t>(regions), 0);
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
+      if (label[i] < 0) continue;
+      const bool edge = u == 0 || v == 0 || u + 1 == w || v + 1 == h || label[i - 1] != label[i] || label[i + 1] != label[i] ||
+                        label[i - static_cast<std::size_t>(w)] != label[i] || label[i + static_cast<std::size_t>(w)] != label[i];
+      boundary[static_cast<std::size_t>(label[i])] += edge ? 1 : 0;
+    }
+  }
   std::vector<std::vector<std::pair<int, int>>> neighbours(static_cast<std::size_t>(regions));
   for (const auto& [key, count] : border) {
     neighbours[static_cast<std::size_t>(key.first)].emplace_back(key.second, count);
     neighbours[static_cast<std::size_t>(key.second)].emplace_back(key.first, count);
   }
 
-  // 3. small regions join their best-connected neighbour (smallest first).
+  // 3. small regions join their best-connected neighbour of the closest colour (smallest first): a fruit's
+  //    speckles join its skin, a sliver of one block's face joins that block rather than the next.
+  std::vector<Eigen::Vector2f> region_chroma(static_cast<std::size_t>(regions), Eigen::Vector2f::Zero());
+  for (std::size_t i = 0; i < n; ++i) {
+    if (label[i] >= 0) region_chroma[static_cast<std::size_t>(label[i])] += chroma[i];
+  }
+  for (int r = 0; r < regions; ++r) region_chroma[static_cast<std::size_t>(r)] /= static_cast<float>(region_size[static_cast<std::size_t>(r)]);
   UnionFind merged(static_cast<std::size_t>(regions));
   std::vector<int> order(static_cast<std::size_t>(regions));
   std::iota(order.begin(), order.end(), 0);
@@ -218,10 +237,14 @@ SegmentResult Segmenter::segment(const msg::RgbdFrame& f) const {
   for (const int r : order) {
     const int root = merged.find(r);
     if (grown[static_cast<std::size_t>(root)] >= options_.min_region) continue;
-    std::map<int, int> by_root;
+    std::map<int, double> by_root;
     for (const auto& [nb, count] : neighbours[static_cast<std::size_t>(r)]) {
       const int nr = merged.find(nb);
-      if (nr != root) by_root[nr] += count;
+      const float dc = (region_chroma[static_cast<std::size_t>(r)] - region_chroma[static_cast<std::size_t>(nb)]).lpNorm<1>();
+      // A region of another colour is joined only when it nearly encloses this one (a speckle on a skin),
+      // not when they merely touch (the edge-on side of one block against the next).
+      if (dc > 0.15F && count < boundary[static_cast<std::size_t>(r)] / 2) continue;
+      if (nr != root) by_root[nr] += count / (1.0 + dc / 0.05);
     }
     if (by_root.empty()) continue;
     const int best = std::max_element(by_root.begin(), by_root.end(), [](const auto& a, const auto& b) { return a.second < b.second; })->first;
@@ -243,6 +266,7 @@ SegmentResult Segmenter::segment(const msg::RgbdFrame& f) const {
     g.mean = Eigen::Vector3d::Zero();
     std::vector<float> depths;
     depths.reserve(pixels.size());
+    std::array<std::vector<double>, 3> axis;
     for (const int pi : pixels) {
       const std::size_t i = static_cast<std::size_t>(pi);
       const float b = static_cast<float>(std::max({f.rgb[3 * i], f.rgb[3 * i + 1], f.rgb[3 * i + 2]})) / 255.0F;
@@ -253,8 +277,7 @@ SegmentResult Segmenter::segment(const msg::RgbdFrame& f) const {
         ++ccount;
       }
       const Eigen::Vector3d p = point[i].cast<double>();
-      g.lo = g.lo.cwiseMin(p);
-      g.hi = g.hi.cwiseMax(p);
+      for (int k = 0; k < 3; ++k) axis[k].push_back(p[k]);
       g.mean += p;
       depths.push_back(depth[i]);
     }
@@ -263,6 +286,15 @@ SegmentResult Segmenter::segment(const msg::RgbdFrame& f) const {
     std::nth_element(bright.begin(), bright.begin() + static_cast<long>(0.9 * static_cast<double>(bright.size() - 1)), bright.end());
     g.bright = bright[static_cast<std::size_t>(0.9 * static_cast<double>(bright.size() - 1))];
     g.mean /= static_cast<double>(pixels.size());
+    // Robust bounds: a few stray pixels of a neighbour (joined as a small region) must not stretch them.
+    for (int k = 0; k < 3; ++k) {
+      auto& v = axis[k];
+      const auto lo_at = static_cast<long>(0.015 * static_cast<double>(v.size() - 1)), hi_at = static_cast<long>(0.985 * static_cast<double>(v.size() - 1));
+      std::nth_element(v.begin(), v.begin() + lo_at, v.end());
+      g.lo[k] = v[static_cast<std::size_t>(lo_at)];
+      std::nth_element(v.begin(), v.begin() + hi_at, v.end());
+      g.hi[k] = v[static_cast<std::size_t>(hi_at)];
+    }
     std::nth_element(depths.begin(), depths.begin() + static_cast<long>(depths.size() / 2), depths.end());
     g.depth = depths[depths.size() / 2];
     // Principal horizontal extents.
@@ -303,8 +335,8 @@ SegmentResult Segmenter::segment(const msg::RgbdFrame& f) const {
     c += std::pow(std::max(0.0, g.e2 / s.norm() - 1.1) / 0.15, 2);
     // A flat top puts a large share of the visible points within 4 mm of the highest; a round one
     // (the cap of a ball) about an eighth.
-    if (k.top == PaletteClass::Top::kFlat && g.top_share < 0.3) c += std::pow((0.3 - g.top_share) / 0.07, 2);
-    if (k.top == PaletteClass::Top::kRound && g.top_share > 0.25) c += std::pow((g.top_share - 0.25) / 0.07, 2);
+    if (!g.covered && k.top == PaletteClass::Top::kFlat && g.top_share < 0.3) c += std::pow((0.3 - g.top_share) / 0.07, 2);
+    if (!g.covered && k.top == PaletteClass::Top::kRound && g.top_share > 0.25) c += std::pow((g.top_share - 0.25) / 0.07, 2);
     return c;
   };
   auto colour_cost = [&](const Region& g, const Eigen::Vector3f& albedo) {
@@ -399,9 +431,20 @@ SegmentResult Segmenter::segment(const msg::RgbdFrame& f) const {
   }
 
   // 5. classify.
+  std::vector<Region> final_regions;
   for (const auto& [root, pixels] : groups()) {
-    if (static_cast<int>(pixels.size()) < options_.min_pixels) continue;
-    const Region g = build(pixels);
+    if (static_cast<int>(pixels.size()) >= options_.min_pixels) final_regions.push_back(build(pixels));
+  }
+  for (Region& g : final_regions) {
+    for (const Region& other : final_regions) {
+      if (&other == &g) continue;
+      const bool above = other.lo.z() > g.hi.z() - 0.015 && other.lo.z() < g.hi.z() + 0.015;
+      const bool overlaps = other.lo.x() < g.hi.x() && other.hi.x() > g.lo.x() && other.lo.y() < g.hi.y() && other.hi.y() > g.lo.y();
+      g.covered = g.covered || (above && overlaps);
+    }
+  }
+  for (const Region& g : final_regions) {
+    const std::vector<int>& pixels = g.pixels;
     double best = 1e18;
     const PaletteClass* cls = nullptr;
     for (const PaletteClass& k : palette_.classes) {

@@ -5,6 +5,7 @@
 #include "evaluate.hpp"
 #include "segment.hpp"
 
+#include "testing/onnx_builder.hpp"
 #include "to_msg.hpp"
 #include "world.hpp"
 
@@ -12,10 +13,13 @@
 #include <sgflow/testing.hpp>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <limits>
+#include <map>
 
 using namespace sgflow;
 using namespace sgflow::detector;
@@ -75,4 +79,299 @@ TEST(Segment, FindsTheObjectsOfEveryTaskWithTheirClasses) {
     EXPECT_GE(s.precision, 0.8) << scene;
     EXPECT_GE(s.recall, 0.8) << scene;
   }
+}
+
+TEST(Segment, SplitsAStackOfTouchingBlocksAndAKiwiInABowl) {
+  const auto frames = sweep("task2_fruit_bowl.yaml", 2, 320, 240);  // fruit beside a bowl
+  tabletop::WorldOptions o;
+  o.width = 320;
+  o.height = 240;
+  o.views = 3;
+  tabletop::TabletopWorld world(tabletop::parse_scene(R"(world: tabletop
+objects:
+  - {class: block, color: red, at: [0.5, -0.1]}
+  - {class: block, color: blue, on: red_block_1}
+  - {class: bowl, at: [0.6, 0.15]}
+  - {class: kiwi, in: bowl_1}
+)", "stack.yaml"), o);
+  const Segmenter seg(Palette::load(kPalette), SegmentOptions{});
+  const auto views = world.capture();
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    const auto f = tabletop::to_frame(views[i], world.objects(), 0, static_cast<int>(i), 3, true);
+    std::map<std::string, std::string> found;  // truth -> class
+    for (const auto& s : seg.segment(f).segments) found[s.detection.truth] = s.detection.class_name;
+    EXPECT_EQ(found["red_block_1"], "red_block") << "view " << i;
+    EXPECT_EQ(found["blue_block_1"], "blue_block") << "view " << i;
+    EXPECT_EQ(found["bowl_1"], "bowl") << "view " << i;
+    EXPECT_EQ(found["kiwi_1"], "kiwi") << "view " << i;
+  }
+  (void)frames;
+}
+
+TEST(Segment, PositionsAndExtentsAreInTheBaseFrame) {
+  const auto frames = sweep("task1_stack.yaml", 3);
+  tabletop::TabletopWorld world(tabletop::load_scene(kSource + "/examples/scenes/tabletop/task1_stack.yaml"), tabletop::WorldOptions{});
+  const Segmenter seg(Palette::load(kPalette), SegmentOptions{});
+  int checked = 0;
+  for (const auto& f : frames) {
+    for (const auto& s : seg.segment(f).segments) {
+      for (const auto& o : world.objects()) {
+        if (o.name != s.detection.truth) continue;
+        const auto& d = s.detection;
+        ASSERT_TRUE(d.has_position);
+        // The observed surface lies within the object's bounds (2 cm slack for the yaw).
+        EXPECT_GE(d.extent_min.z, o.bottom() - 0.01) << o.name;
+        EXPECT_LE(d.extent_max.z, o.top() + 0.01) << o.name;
+        EXPECT_LT(std::hypot(d.position_in_base.x - o.position.x(), d.position_in_base.y - o.position.y()), 0.5 * o.size.head<2>().norm() + 0.02) << o.name;
+        EXPECT_GT(d.depth, 0.2);
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GT(checked, 6);
+}
+
+TEST(SegmentStage, EmitsOneDetectionListPerFrameAndEmptyOnesForBadFrames) {
+  auto frames = sweep("task3_microwave.yaml", 2);
+  sgflow::testing::StageHarness h("type: detector.segment\nparams: {palette: " + kPalette + "}\n");
+  h.feed("frames", frames[0]);
+  msg::RgbdFrame empty;
+  h.feed("frames", empty);                              // no pixels
+  msg::RgbdFrame cut = frames[1];
+  cut.depth.resize(10);                                 // sizes do not match
+  h.feed("frames", cut);
+  msg::RgbdFrame nan = frames[1];
+  for (std::size_t i = 0; i < nan.depth.size(); i += 7) nan.depth[i] = std::numeric_limits<float>::quiet_NaN();
+  h.feed("frames", nan);                                // NaN depth: no return there
+  h.run();
+  const auto out = h.values<msg::Detections>("detections");
+  ASSERT_EQ(out.size(), 4u);
+  EXPECT_GE(out[0].detections.size(), 3u);
+  EXPECT_TRUE(out[1].detections.empty());
+  EXPECT_TRUE(out[2].detections.empty());
+  EXPECT_GE(out[3].detections.size(), 3u);
+  const auto& counters = h.result().stage("stage")->counters;
+  EXPECT_EQ(counters.at("bad_frames"), 2);
+  EXPECT_GT(counters.at("invalid_depth_pixels"), 1000);
+}
+
+TEST(SegmentStage, AMissingOrBrokenPaletteFailsAtOpenNamingTheFile) {
+  sgflow::testing::StageHarness missing("type: detector.segment\nparams: {palette: /nonexistent/palette.yaml}\n");
+  missing.feed("frames", msg::RgbdFrame{});
+  const auto& r = missing.run();
+  EXPECT_EQ(r.outcome, RunResult::Outcome::kFailed);
+  EXPECT_NE(r.error.find("/nonexistent/palette.yaml"), std::string::npos) << r.error;
+
+  const std::string bad = ::testing::TempDir() + "/bad_palette.yaml";
+  std::ofstream(bad) << "classes:\n  - {name: x, colors: red, size: [1, 1, 1]}\n";
+  sgflow::testing::StageHarness broken("type: detector.segment\nparams: {palette: " + bad + "}\n");
+  broken.feed("frames", msg::RgbdFrame{});
+  const auto& r2 = broken.run();
+  EXPECT_EQ(r2.outcome, RunResult::Outcome::kFailed);
+  EXPECT_NE(r2.error.find("bad_palette.yaml:2:"), std::string::npos) << r2.error;
+}
+
+TEST(Metrics, AveragePrecisionOfARankedListIsTheAreaUnderItsEnvelope) {
+  // Two truths; detections ranked TP, FP, TP: precision 1, 1/2, 2/3 at recall 1/2, 1/2, 1 -> AP = 1/2 + 1/2 * 2/3.
+  DetectionEvaluator ev;
+  std::vector<msg::Detection> d(3);
+  d[0].box = {0, 0, 10, 10};
+  d[0].score = 0.9;
+  d[1].box = {50, 50, 10, 10};
+  d[1].score = 0.8;
+  d[2].box = {100, 0, 10, 10};
+  d[2].score = 0.7;
+  for (auto& x : d) x.class_name = "a";
+  ev.add(d, {{"a_1", "a", {0, 0, 10, 10}}, {"a_2", "a", {100, 0, 10, 10}}});
+  const auto s = ev.score();
+  EXPECT_NEAR(s.map50, 0.5 + 0.5 * 2.0 / 3.0, 1e-12);
+  EXPECT_NEAR(s.precision, 2.0 / 3.0, 1e-12);
+  EXPECT_NEAR(s.recall, 1.0, 1e-12);
+}
+
+TEST(Nms, KeepsTheBestOfOverlappingSameClassBoxesOnly) {
+  const std::vector<msg::Box2> boxes{{0, 0, 10, 10}, {1, 1, 10, 10}, {1, 1, 10, 10}, {50, 50, 5, 5}};
+  const auto kept = non_max_suppression(boxes, {0.8, 0.9, 0.7, 0.5}, {0, 0, 1, 0}, 0.45);
+  EXPECT_EQ(kept, (std::vector<int>{1, 2, 3}));  // box 0 overlaps the better box 1; box 2 is another class
+}
+
+// ---- OpenCV DNN backends ---------------------------------------------------------------------------
+
+namespace {
+
+const std::string kYolo = kSource + "/../shared/data/yolo-fastest-1.1";
+
+bool have_yolo() {
+  std::error_code ec;
+  return std::filesystem::is_regular_file(kYolo + "/yolo-fastest-1.1.weights", ec);
+}
+
+msg::RgbdFrame photo(const std::string& path) {
+  const cv::Mat bgr = cv::imread(path, cv::IMREAD_COLOR);
+  if (bgr.empty()) throw std::runtime_error("cannot read " + path);
+  msg::RgbdFrame f;
+  f.intrinsics = {static_cast<std::uint32_t>(bgr.cols), static_cast<std::uint32_t>(bgr.rows), 500, 500, bgr.cols / 2.0, bgr.rows / 2.0};
+  f.camera_in_base.orientation = {1, 0, 0, 0};
+  f.rgb.resize(bgr.total() * 3);
+  for (int i = 0; i < static_cast<int>(bgr.total()); ++i) {
+    const auto& p = bgr.at<cv::Vec3b>(i / bgr.cols, i % bgr.cols);
+    f.rgb[3 * static_cast<std::size_t>(i)] = p[2];
+    f.rgb[3 * static_cast<std::size_t>(i) + 1] = p[1];
+    f.rgb[3 * static_cast<std::size_t>(i) + 2] = p[0];
+  }
+  return f;
+}
+
+const msg::Detection* best_of(const std::vector<msg::Detection>& dets, const std::string& cls) {
+  const msg::Detection* best = nullptr;
+  for (const auto& d : dets) {
+    if (d.class_name == cls && (!best || d.score > best->score)) best = &d;
+  }
+  return best;
+}
+
+// A YOLOv8-shaped ONNX model (output [1, 4 + 2, 16]) on a 64x64 input: a 16x16-stride convolution
+// scores each cell's mean redness (R - G - B) and blueness (B - R - G); a constant adds each cell's box
+// (centre of the cell, 16 x 16 pixels). A red patch filling a cell is therefore detected there.
+std::string write_cell_detector(const std::string& path) {
+  using namespace sgflow::testing::onnx;
+  constexpr int C = 6, K = 16, G = 4;
+  Tensor w{"W", {C, 3, K, K}, std::vector<float>(static_cast<std::size_t>(C) * 3 * K * K, 0.0F), {}};
+  for (int y = 0; y < K * K; ++y) {
+    const float a = 1.0F / (K * K);
+    w.floats[static_cast<std::size_t>((4 * 3 + 0) * K * K + y)] = a;    // red: +R
+    w.floats[static_cast<std::size_t>((4 * 3 + 1) * K * K + y)] = -a;   //      -G
+    w.floats[static_cast<std::size_t>((4 * 3 + 2) * K * K + y)] = -a;   //      -B
+    w.floats[static_cast<std::size_t>((5 * 3 + 2) * K * K + y)] = a;    // blue: +B
+    w.floats[static_cast<std::size_t>((5 * 3 + 0) * K * K + y)] = -a;
+    w.floats[static_cast<std::size_t>((5 * 3 + 1) * K * K + y)] = -a;
+  }
+  Tensor b{"B", {C}, std::vector<float>(C, 0.0F), {}};
+  Tensor cells{"cells", {1, C, G, G}, std::vector<float>(static_cast<std::size_t>(C) * G * G, 0.0F), {}};
+  for (int i = 0; i < G; ++i) {
+    for (int j = 0; j < G; ++j) {
+      cells.floats[static_cast<std::size_t>(0 * G * G + i * G + j)] = static_cast<float>(j * K + K / 2);
+      cells.floats[static_cast<std::size_t>(1 * G * G + i * G + j)] = static_cast<float>(i * K + K / 2);
+      cells.floats[static_cast<std::size_t>(2 * G * G + i * G + j)] = K;
+      cells.floats[static_cast<std::size_t>(3 * G * G + i * G + j)] = K;
+    }
+  }
+  Tensor shape{"shape", {3}, {}, {1, C, G * G}};
+  Model m;
+  m.input_name = "images";
+  m.input_dims = {1, 3, G * K, G * K};
+  m.output_name = "output0";
+  m.output_dims = {1, C, G * G};
+  m.initializers = {w, b, cells, shape};
+  m.nodes = {Node{"Conv", {"images", "W", "B"}, {"conv"}, {{"kernel_shape", std::vector<std::int64_t>{K, K}}, {"strides", std::vector<std::int64_t>{K, K}}}},
+             Node{"Add", {"conv", "cells"}, {"boxes"}, {}}, Node{"Reshape", {"boxes", "shape"}, {"output0"}, {}}};
+  m.save(path);
+  return path;
+}
+
+}  // namespace
+
+TEST(Darknet, YoloFastestFindsTheDogAndThePersonInTheSharedPhotos) {
+  if (!have_yolo()) GTEST_SKIP() << kYolo << " is absent (the shared data is not beside this checkout)";
+  DnnOptions o;
+  o.format = DnnFormat::kDarknet;
+  o.model = kYolo + "/yolo-fastest-1.1.cfg";
+  o.weights = kYolo + "/yolo-fastest-1.1.weights";
+  o.classes_file = kYolo + "/coco.names";
+  o.score_threshold = 0.3;
+  DnnDetector det(o);
+  EXPECT_EQ(det.model_classes(), 80);
+  EXPECT_EQ(det.input_width(), 320);
+
+  const auto dog = det.detect(photo(kYolo + "/dog.jpg"));
+  const msg::Detection* d = best_of(dog, "dog");
+  ASSERT_NE(d, nullptr) << "no dog in dog.jpg";
+  // dog.jpg (768x576): the dog sits in the lower left quarter.
+  EXPECT_LT(d->box.x + d->box.width / 2, 768 * 0.5);
+  EXPECT_GT(d->box.y + d->box.height / 2, 576 * 0.5);
+  EXPECT_GT(d->box.width * d->box.height, 0.03 * 768 * 576);
+  EXPECT_NE(best_of(dog, "bicycle"), nullptr);
+
+  const auto people = det.detect(photo(kYolo + "/person.jpg"));
+  const msg::Detection* p = best_of(people, "person");
+  ASSERT_NE(p, nullptr) << "no person in person.jpg";
+  EXPECT_GT(p->box.height, p->box.width);  // a standing person
+  EXPECT_NE(best_of(people, "dog"), nullptr);
+  // The horse on the right: Yolo-Fastest (COCO mAP@0.5 24.4) calls it a sheep; any large animal there counts.
+  bool animal = false;
+  for (const auto& x : people) {
+    animal = animal || ((x.class_name == "horse" || x.class_name == "sheep" || x.class_name == "cow") && x.box.x > 640 * 0.5 && x.box.height > 100);
+  }
+  EXPECT_TRUE(animal);
+  for (const auto* list : {&dog, &people}) {
+    for (const auto& x : *list) std::printf("  %s %.2f [%.0f %.0f %.0f %.0f]\n", x.class_name.c_str(), x.score, x.box.x, x.box.y, x.box.width, x.box.height);
+  }
+}
+
+TEST(Darknet, AClassFileThatDoesNotMatchTheModelIsRefusedAtOpen) {
+  if (!have_yolo()) GTEST_SKIP() << kYolo << " is absent (the shared data is not beside this checkout)";
+  const std::string names = ::testing::TempDir() + "/three.names";
+  std::ofstream(names) << "a\nb\nc\n";
+  sgflow::testing::StageHarness h("type: detector.darknet\nparams: {cfg: " + kYolo + "/yolo-fastest-1.1.cfg, weights: " + kYolo +
+                                  "/yolo-fastest-1.1.weights, classes: " + names + "}\n");
+  h.feed("frames", msg::RgbdFrame{});
+  const auto& r = h.run();
+  EXPECT_EQ(r.outcome, RunResult::Outcome::kFailed);
+  EXPECT_NE(r.error.find("lists 3 class names but"), std::string::npos) << r.error;
+  EXPECT_NE(r.error.find("80 classes"), std::string::npos) << r.error;
+}
+
+TEST(Onnx, DecodesAYoloV8OutputWithLetterboxAndNms) {
+  const std::string model = write_cell_detector(::testing::TempDir() + "/cells.onnx");
+  const std::string names = ::testing::TempDir() + "/cells.names";
+  std::ofstream(names) << "red_thing\nblue_thing\n";
+  // A 128x128 grey frame (the model sees it at 64x64: one cell is 32x32 frame pixels) with a red patch
+  // filling cell (row 1, column 2) and a blue one filling cell (3, 0).
+  msg::RgbdFrame f;
+  f.intrinsics = {128, 128, 100, 100, 64, 64};
+  f.camera_in_base.orientation = {1, 0, 0, 0};
+  f.rgb.assign(128 * 128 * 3, 128);
+  for (int y = 0; y < 128; ++y) {
+    for (int x = 0; x < 128; ++x) {
+      auto* px = &f.rgb[3 * static_cast<std::size_t>(y * 128 + x)];
+      if (y >= 32 && y < 64 && x >= 64 && x < 96) px[0] = 255, px[1] = 0, px[2] = 0;
+      if (y >= 96 && x < 32) px[0] = 0, px[1] = 0, px[2] = 255;
+    }
+  }
+  f.depth.assign(128 * 128, 2.0F);
+  sgflow::testing::StageHarness h("type: detector.onnx\nparams: {model: " + model + ", classes: " + names + ", input_width: 64, input_height: 64, score_threshold: 0.5}\n");
+  h.feed("frames", f);
+  h.run();
+  const auto out = h.values<msg::Detections>("detections");
+  ASSERT_EQ(out.size(), 1u);
+  ASSERT_EQ(out[0].detections.size(), 2u);
+  const msg::Detection* red = best_of(out[0].detections, "red_thing");
+  const msg::Detection* blue = best_of(out[0].detections, "blue_thing");
+  ASSERT_TRUE(red && blue);
+  EXPECT_NEAR(red->box.x, 64, 1e-3);
+  EXPECT_NEAR(red->box.y, 32, 1e-3);
+  EXPECT_NEAR(red->box.width, 32, 1e-3);
+  EXPECT_NEAR(red->score, 1.0, 0.02);
+  EXPECT_NEAR(blue->box.x, 0, 1e-3);
+  EXPECT_NEAR(blue->box.y, 96, 1e-3);
+  EXPECT_TRUE(red->has_position);
+  EXPECT_NEAR(red->depth, 2.0, 1e-6);
+
+  // A class file with another number of classes is refused with both counts.
+  const std::string three = ::testing::TempDir() + "/cells3.names";
+  std::ofstream(three) << "a\nb\nc\n";
+  sgflow::testing::StageHarness bad("type: detector.onnx\nparams: {model: " + model + ", classes: " + three + ", input_width: 64, input_height: 64}\n");
+  bad.feed("frames", f);
+  const auto& r = bad.run();
+  EXPECT_EQ(r.outcome, RunResult::Outcome::kFailed);
+  EXPECT_NE(r.error.find("lists 3 class names but"), std::string::npos) << r.error;
+
+  // A file that is not ONNX is refused naming it.
+  const std::string junk = ::testing::TempDir() + "/junk.onnx";
+  std::ofstream(junk) << "not a model";
+  sgflow::testing::StageHarness broken("type: detector.onnx\nparams: {model: " + junk + ", classes: " + names + "}\n");
+  broken.feed("frames", f);
+  const auto& r2 = broken.run();
+  EXPECT_EQ(r2.outcome, RunResult::Outcome::kFailed);
+  EXPECT_NE(r2.error.find("junk.onnx"), std::string::npos) << r2.error;
 }

@@ -4,3 +4,9 @@ add_library(sgflow_vision STATIC frame.cpp assignment.cpp)
 target_include_directories(sgflow_vision PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sgflow_vision PUBLIC sgflow::msgs Eigen3::Eigen)
 set_target_properties(sgflow_vision PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+
+# The vision plugin: vision.images (an image folder as frames) and vision.annotate (PNG views with what
+# perception found drawn on them).
+sgflow_add_plugin(sgflow_vision_stages vision_stages.cpp)
+target_link_libraries(sgflow_vision_stages PRIVATE sgflow_vision opencv_core opencv_imgproc opencv_imgcodecs)
+install(TARGETS sgflow_vision_stages LIBRARY DESTINATION ${SGFLOW_PLUGIN_INSTALL_DIR})

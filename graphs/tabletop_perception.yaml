@@ -1,0 +1,52 @@
+# yaml-language-server: $schema=../schemas/pipeline.schema.json
+#
+#   world --frames--> detect --detections--> track --tracks--> relate --graph--> relations_log
+#     |                  \________________________\______________\____________> draw (PNG views)
+#     +--truth--> truth_log
+#
+# The first three stages of paper 000's pipeline on the tabletop world (task 3, kiwi and microwave):
+# every view is segmented into detections, tracked across the sweep (tracks carry the feature
+# f_i = [id, class, t_start, t_end, p]), and turned into a local scene graph; the views are written
+# with boxes, track ids and relations drawn (out/perception/), the per-frame relations and the
+# ground truth as JSON lines. To compare with the rule-based baseline, copy the file and give relate
+# the type sgg2d.geometric (and drop its model parameter).
+name: tabletop_perception
+plugins: [sgflow_core, sgflow_sim_tabletop, sgflow_detector, sgflow_tracker, sgflow_sgg2d, sgflow_vision_stages]
+stages:
+  world:
+    type: sim.tabletop
+    params:
+      scene: ../examples/scenes/tabletop/task3_microwave.yaml
+      views: 8
+  detect:
+    type: detector.segment
+    params: {palette: ../examples/models/tabletop_palette.yaml}
+    inputs:
+      frames: world.frames
+  track:
+    type: tracker.ocsort
+    inputs:
+      frames: world.frames
+      detections: detect.detections
+  relate:
+    type: sgg2d.learned
+    params: {model: ../examples/models/sgg2d_rtrees.yml.gz, min_confidence: 0.5}
+    inputs:
+      tracks: track.tracks
+  draw:
+    type: vision.annotate
+    params: {out: out/perception}
+    inputs:
+      frames: world.frames
+      tracks: track.tracks
+      graph: relate.graph
+  relations_log:
+    type: core.jsonl_writer
+    params: {path: out/tabletop_relations.jsonl}
+    inputs:
+      in: relate.graph
+  truth_log:
+    type: core.jsonl_writer
+    params: {path: out/tabletop_perception_truth.jsonl}
+    inputs:
+      in: world.truth

@@ -1,0 +1,9 @@
+# The 2DSGG family: sgg2d.learned (OpenCV random trees), sgg2d.geometric (rules), sgg2d.onnx (a user's model).
+add_library(sgflow_relations STATIC relations.cpp)
+target_include_directories(sgflow_relations PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(sgflow_relations PUBLIC sgflow::msgs PRIVATE opencv_core opencv_ml opencv_dnn)
+set_target_properties(sgflow_relations PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+
+sgflow_add_plugin(sgflow_sgg2d sgg2d_stages.cpp)
+target_link_libraries(sgflow_sgg2d PRIVATE sgflow_relations)
+install(TARGETS sgflow_sgg2d LIBRARY DESTINATION ${SGFLOW_PLUGIN_INSTALL_DIR})

@@ -1,0 +1,281 @@
+#include "relations.hpp"
+
+#include <opencv2/core.hpp>
+#include <opencv2/dnn.hpp>
+#include <opencv2/ml.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <stdexcept>
+
+namespace sgflow::sgg2d {
+
+namespace {
+constexpr const char* kFormat = "sgflow-sgg2d-rtrees";
+constexpr int kVersion = 1;
+}  // namespace
+
+int relation_index(const std::string& name) {
+  for (std::size_t k = 0; k < kRelations.size(); ++k) {
+    if (name == kRelations[k]) return static_cast<int>(k);
+  }
+  return -1;
+}
+
+std::string track_name(const msg::Track& t) { return t.class_name + "#" + std::to_string(t.id); }
+
+const std::array<const char*, kFeatures>& feature_names() {
+  static const std::array<const char*, kFeatures> names{
+      "box_dx",        "box_dy",        "box_log_w_ratio", "box_log_h_ratio", "box_iou",        "box_inter_over_a", "box_inter_over_b",
+      "box_a_bottom_minus_b_top", "depth_diff", "depth_log_ratio", "centroid_dx", "centroid_dy", "centroid_dz", "a_bottom_minus_b_top",
+      "a_top_minus_b_bottom", "a_bottom_minus_b_bottom", "a_top_minus_b_top", "overlap_x", "overlap_y", "footprint_gap",
+      "a_centre_outside_b", "b_centre_outside_a", "a_height", "b_height", "a_width", "b_width"};
+  return names;
+}
+
+std::array<float, kFeatures> pair_features(const msg::Track& a, const msg::Track& b) {
+  std::array<float, kFeatures> f{};
+  const auto& A = a.box;
+  const auto& B = b.box;
+  const double n = std::max(1.0, 0.5 * (std::sqrt(std::max(1.0, A.width * A.height)) + std::sqrt(std::max(1.0, B.width * B.height))));
+  const double ix = std::max(0.0, std::min(A.x + A.width, B.x + B.width) - std::max(A.x, B.x));
+  const double iy = std::max(0.0, std::min(A.y + A.height, B.y + B.height) - std::max(A.y, B.y));
+  const double inter = ix * iy, area_a = std::max(1.0, A.width * A.height), area_b = std::max(1.0, B.width * B.height);
+  f[0] = static_cast<float>(((B.x + B.width / 2) - (A.x + A.width / 2)) / n);
+  f[1] = static_cast<float>(((B.y + B.height / 2) - (A.y + A.height / 2)) / n);
+  f[2] = static_cast<float>(std::log(std::max(1.0, A.width) / std::max(1.0, B.width)));
+  f[3] = static_cast<float>(std::log(std::max(1.0, A.height) / std::max(1.0, B.height)));
+  f[4] = static_cast<float>(inter / (area_a + area_b - inter));
+  f[5] = static_cast<float>(inter / area_a);
+  f[6] = static_cast<float>(inter / area_b);
+  f[7] = static_cast<float>(((A.y + A.height) - B.y) / n);
+  const double da = a.depth > 0 ? a.depth : 1.0, db = b.depth > 0 ? b.depth : 1.0;
+  f[8] = static_cast<float>(da - db);
+  f[9] = static_cast<float>(std::log(da / db));
+  const auto& pa = a.position_now;
+  const auto& pb = b.position_now;
+  f[10] = static_cast<float>(pa.x - pb.x);
+  f[11] = static_cast<float>(pa.y - pb.y);
+  f[12] = static_cast<float>(pa.z - pb.z);
+  const auto &alo = a.extent_min, &ahi = a.extent_max, &blo = b.extent_min, &bhi = b.extent_max;
+  f[13] = static_cast<float>(alo.z - bhi.z);
+  f[14] = static_cast<float>(ahi.z - blo.z);
+  f[15] = static_cast<float>(alo.z - blo.z);
+  f[16] = static_cast<float>(ahi.z - bhi.z);
+  const double ox = std::min(ahi.x, bhi.x) - std::max(alo.x, blo.x), oy = std::min(ahi.y, bhi.y) - std::max(alo.y, blo.y);
+  f[17] = static_cast<float>(ox);
+  f[18] = static_cast<float>(oy);
+  f[19] = static_cast<float>(std::hypot(std::max(0.0, -ox), std::max(0.0, -oy)));
+  auto outside = [](const msg::Vector3& p, const msg::Vector3& lo, const msg::Vector3& hi) {
+    return std::max(std::abs(p.x - 0.5 * (lo.x + hi.x)) - 0.5 * (hi.x - lo.x), std::abs(p.y - 0.5 * (lo.y + hi.y)) - 0.5 * (hi.y - lo.y));
+  };
+  f[20] = static_cast<float>(outside(pa, blo, bhi));
+  f[21] = static_cast<float>(outside(pb, alo, ahi));
+  f[22] = static_cast<float>(ahi.z - alo.z);
+  f[23] = static_cast<float>(bhi.z - blo.z);
+  f[24] = static_cast<float>(std::max(ahi.x - alo.x, ahi.y - alo.y));
+  f[25] = static_cast<float>(std::max(bhi.x - blo.x, bhi.y - blo.y));
+  return f;
+}
+
+PairClassifier::~PairClassifier() = default;
+
+std::vector<PairClassifier::Verdict> GeometricClassifier::classify(const std::vector<std::array<float, kFeatures>>& pairs) {
+  std::vector<Verdict> out;
+  out.reserve(pairs.size());
+  for (const auto& f : pairs) {
+    const double a_bottom_b_top = f[13], b_bottom_a_top = -f[14], a_bottom_b_bottom = f[15];
+    const bool footprints_overlap = f[17] > 0 && f[18] > 0;
+    int r = 0;
+    if (f[20] < 0 && a_bottom_b_top < -o_.contact && a_bottom_b_bottom > -0.01) r = relation_index("in");
+    else if (std::abs(a_bottom_b_top) <= o_.contact && f[20] < 0.01) r = relation_index("on");
+    else if (b_bottom_a_top >= -o_.contact && b_bottom_a_top <= 0.30 && footprints_overlap) r = relation_index("under");
+    else if (f[19] <= o_.next_to && f[14] > 0 && -f[13] > 0) r = relation_index("next_to");
+    out.push_back({r, 1.0});
+  }
+  return out;
+}
+
+// ---- random trees ------------------------------------------------------------------------------------
+
+struct ForestClassifier::Impl {
+  cv::Ptr<cv::ml::RTrees> forest;
+  int trees = 0;
+};
+
+ForestClassifier::ForestClassifier() : impl_(std::make_unique<Impl>()) {}
+ForestClassifier::~ForestClassifier() = default;
+
+std::unique_ptr<ForestClassifier> ForestClassifier::train(const std::vector<std::array<float, kFeatures>>& x, const std::vector<int>& y,
+                                                          const TrainOptions& o) {
+  if (x.empty() || x.size() != y.size()) throw std::invalid_argument("sgg2d training needs as many labels as feature rows, and at least one");
+  cv::Mat samples(static_cast<int>(x.size()), kFeatures, CV_32F), labels(static_cast<int>(y.size()), 1, CV_32S);
+  std::vector<double> counts(kRelations.size(), 0.0);
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    std::copy(x[i].begin(), x[i].end(), samples.ptr<float>(static_cast<int>(i)));
+    labels.at<int>(static_cast<int>(i)) = y[i];
+    counts[static_cast<std::size_t>(y[i])] += 1;
+  }
+  auto model = std::unique_ptr<ForestClassifier>(new ForestClassifier());
+  cv::Ptr<cv::ml::RTrees> f = cv::ml::RTrees::create();
+  f->setMaxDepth(o.max_depth);
+  f->setMinSampleCount(o.min_samples);
+  f->setCalculateVarImportance(false);
+  f->setActiveVarCount(0);  // sqrt(features)
+  f->setTermCriteria(cv::TermCriteria(cv::TermCriteria::MAX_ITER, o.trees, 0));
+  if (o.balance) {
+    cv::Mat priors(1, static_cast<int>(kRelations.size()), CV_32F);
+    for (std::size_t k = 0; k < kRelations.size(); ++k) priors.at<float>(static_cast<int>(k)) = counts[k] > 0 ? static_cast<float>(x.size() / counts[k]) : 1.0F;
+    f->setPriors(priors);
+  }
+  f->train(cv::ml::TrainData::create(samples, cv::ml::ROW_SAMPLE, labels));
+  model->impl_->forest = f;
+  model->impl_->trees = o.trees;
+  return model;
+}
+
+void ForestClassifier::save(const std::string& path, const std::string& provenance) const {
+  cv::FileStorage fs(path, cv::FileStorage::WRITE);
+  if (!fs.isOpened()) throw std::runtime_error(path + ": cannot write the model");
+  fs << "sgflow_format" << kFormat << "version" << kVersion << "features" << kFeatures << "trees" << impl_->trees;
+  fs << "relations" << "[";
+  for (const char* r : kRelations) fs << r;
+  fs << "]";
+  fs << "provenance" << provenance;
+  fs << "model" << "{";
+  impl_->forest->write(fs);
+  fs << "}";
+}
+
+std::unique_ptr<ForestClassifier> ForestClassifier::load(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw std::runtime_error(path + ": sgg2d model file not found");
+  cv::FileStorage fs;
+  try {
+    fs.open(path, cv::FileStorage::READ);
+  } catch (const cv::Exception& e) {
+    throw std::runtime_error(path + ": not an OpenCV model file (" + e.msg + ")");
+  }
+  if (!fs.isOpened()) throw std::runtime_error(path + ": not an OpenCV model file");
+  const std::string format = fs["sgflow_format"].empty() ? "" : static_cast<std::string>(fs["sgflow_format"]);
+  if (format != kFormat) throw std::runtime_error(path + ": not an sgg2d random-trees model (format '" + format + "', expected '" + kFormat + "')");
+  const int version = static_cast<int>(fs["version"]), features = static_cast<int>(fs["features"]);
+  if (version != kVersion) {
+    throw std::runtime_error(path + ": sgg2d model version " + std::to_string(version) + ", this build reads version " + std::to_string(kVersion) +
+                             "; retrain with `sgflow train sgg2d`");
+  }
+  if (features != kFeatures) {
+    throw std::runtime_error(path + ": the model uses " + std::to_string(features) + " features, this build computes " + std::to_string(kFeatures));
+  }
+  auto model = std::unique_ptr<ForestClassifier>(new ForestClassifier());
+  model->impl_->forest = cv::ml::RTrees::create();
+  try {
+    model->impl_->forest->read(fs["model"]);
+  } catch (const cv::Exception& e) {
+    throw std::runtime_error(path + ": the model section cannot be read (" + e.msg + ")");
+  }
+  model->impl_->trees = static_cast<int>(fs["trees"]);
+  if (!model->impl_->forest->isTrained()) throw std::runtime_error(path + ": the model section holds no trained forest");
+  return model;
+}
+
+std::vector<PairClassifier::Verdict> ForestClassifier::classify(const std::vector<std::array<float, kFeatures>>& pairs) {
+  std::vector<Verdict> out;
+  if (pairs.empty()) return out;
+  cv::Mat samples(static_cast<int>(pairs.size()), kFeatures, CV_32F);
+  for (std::size_t i = 0; i < pairs.size(); ++i) std::copy(pairs[i].begin(), pairs[i].end(), samples.ptr<float>(static_cast<int>(i)));
+  cv::Mat votes;
+  impl_->forest->getVotes(samples, votes, 0);
+  // Row 0 holds the class labels; row i + 1 the votes of sample i.
+  for (int i = 0; i < samples.rows; ++i) {
+    int best = 0, total = 0;
+    for (int c = 0; c < votes.cols; ++c) {
+      total += votes.at<int>(i + 1, c);
+      if (votes.at<int>(i + 1, c) > votes.at<int>(i + 1, best)) best = c;
+    }
+    out.push_back({votes.at<int>(0, best), total > 0 ? static_cast<double>(votes.at<int>(i + 1, best)) / total : 0.0});
+  }
+  return out;
+}
+
+// ---- ONNX ----------------------------------------------------------------------------------------------
+
+struct OnnxClassifier::Impl {
+  cv::dnn::Net net;
+  std::string path;
+};
+
+OnnxClassifier::OnnxClassifier(const std::string& path) : impl_(std::make_unique<Impl>()) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw std::runtime_error(path + ": ONNX relation model not found");
+  impl_->path = path;
+  try {
+    impl_->net = cv::dnn::readNetFromONNX(path);
+  } catch (const cv::Exception& e) {
+    throw std::runtime_error(path + ": OpenCV DNN cannot load it: " + e.msg);
+  }
+  // Check the contract on one blank pair.
+  const auto v = classify({std::array<float, kFeatures>{}});
+  (void)v;
+}
+
+OnnxClassifier::~OnnxClassifier() = default;
+
+std::vector<PairClassifier::Verdict> OnnxClassifier::classify(const std::vector<std::array<float, kFeatures>>& pairs) {
+  std::vector<Verdict> out;
+  if (pairs.empty()) return out;
+  cv::Mat samples(static_cast<int>(pairs.size()), kFeatures, CV_32F);
+  for (std::size_t i = 0; i < pairs.size(); ++i) std::copy(pairs[i].begin(), pairs[i].end(), samples.ptr<float>(static_cast<int>(i)));
+  cv::Mat scores;
+  try {
+    impl_->net.setInput(samples);
+    scores = impl_->net.forward();
+  } catch (const cv::Exception& e) {
+    throw std::runtime_error(impl_->path + ": inference on [" + std::to_string(pairs.size()) + ", " + std::to_string(kFeatures) + "] fails: " + e.msg);
+  }
+  scores = scores.reshape(1, static_cast<int>(pairs.size()));
+  if (scores.cols != static_cast<int>(kRelations.size())) {
+    throw std::runtime_error(impl_->path + ": the model outputs " + std::to_string(scores.cols) + " scores per pair, expected " +
+                             std::to_string(kRelations.size()) + " (none, on, next_to, in, under)");
+  }
+  for (int i = 0; i < scores.rows; ++i) {
+    const float* s = scores.ptr<float>(i);
+    const int best = static_cast<int>(std::max_element(s, s + scores.cols) - s);
+    double z = 0;
+    for (int c = 0; c < scores.cols; ++c) z += std::exp(static_cast<double>(s[c] - s[best]));
+    out.push_back({best, 1.0 / z});
+  }
+  return out;
+}
+
+msg::LocalSceneGraph local_graph(const msg::Tracks& tracks, PairClassifier& classifier, double min_confidence) {
+  msg::LocalSceneGraph g;
+  g.stamp_ns = tracks.stamp_ns;
+  g.view = tracks.view;
+  std::vector<const msg::Track*> visible;
+  for (const auto& t : tracks.tracks) {
+    if (t.visible) {
+      visible.push_back(&t);
+      g.track_ids.push_back(t.id);
+    }
+  }
+  std::vector<std::array<float, kFeatures>> x;
+  std::vector<std::pair<const msg::Track*, const msg::Track*>> who;
+  for (const auto* a : visible) {
+    for (const auto* b : visible) {
+      if (a == b) continue;
+      x.push_back(pair_features(*a, *b));
+      who.emplace_back(a, b);
+    }
+  }
+  const auto verdicts = classifier.classify(x);
+  for (std::size_t k = 0; k < verdicts.size(); ++k) {
+    const auto& v = verdicts[k];
+    if (v.relation <= 0 || v.relation >= static_cast<int>(kRelations.size()) || v.confidence < min_confidence) continue;
+    g.triplets.push_back({track_name(*who[k].first), kRelations[static_cast<std::size_t>(v.relation)], track_name(*who[k].second), v.confidence});
+  }
+  return g;
+}
+
+}  // namespace sgflow::sgg2d

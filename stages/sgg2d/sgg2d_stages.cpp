@@ -1,0 +1,115 @@
+// The 2DSGG family: tracks of a frame in, the frame's local scene graph out. sgg2d.learned (OpenCV random
+// trees trained on simulator frames), sgg2d.geometric (rules), sgg2d.onnx (a user's model).
+#include "relations.hpp"
+
+#include <sgflow/messages.hpp>
+#include <sgflow/plugin.hpp>
+#include <sgflow/stage.hpp>
+
+#include <memory>
+
+namespace sgflow::sgg2d {
+
+namespace {
+
+constexpr Input<msg::Tracks> kTracks{"tracks"};
+constexpr Output<msg::LocalSceneGraph> kGraph{"graph"};
+
+void declare(Contract& c) {
+  c.input(kTracks, "the tracker's tracks of one frame (visible ones carry this frame's box, 3D extent and depth)");
+  c.output(kGraph, "the frame's local scene graph: <subject, relation, object> over visible tracks named class#id, with confidence");
+  c.param<double>("min_confidence", 0.0, "leave out triplets with a lower confidence").range(0.0, 1.0);
+}
+
+Status run(Context& ctx, PairClassifier& classifier, double min_confidence) {
+  const auto tracks = ctx.get(kTracks);
+  msg::LocalSceneGraph g;
+  try {
+    g = local_graph(*tracks, classifier, min_confidence);
+  } catch (const std::exception& e) {
+    return Status::error(e.what());
+  }
+  ctx.count("triplets", static_cast<std::int64_t>(g.triplets.size()));
+  ctx.emit(kGraph, std::move(g));
+  return Status::ok();
+}
+
+}  // namespace
+
+class LearnedStage : public Stage {
+ public:
+  static Contract contract() {
+    Contract c("2D scene-graph generation with a random-forest pair classifier (OpenCV cv::ml) over box geometry, depth statistics and 3D extents; "
+               "trained on simulator frames by `sgflow train sgg2d`.");
+    declare(c);
+    c.required_param<std::string>("model", "model file written by `sgflow train sgg2d` (examples/models/sgg2d_rtrees.yml.gz)");
+    return c;
+  }
+  Status open(const Params& p) override {
+    min_confidence_ = p.get<double>("min_confidence");
+    try {
+      model_ = ForestClassifier::load(p.input_path("model"));
+    } catch (const std::exception& e) {
+      return Status::error(e.what());
+    }
+    return Status::ok();
+  }
+  Status process(Context& ctx) override { return run(ctx, *model_, min_confidence_); }
+
+ private:
+  std::unique_ptr<ForestClassifier> model_;
+  double min_confidence_ = 0;
+};
+
+class GeometricStage : public Stage {
+ public:
+  static Contract contract() {
+    Contract c("Rule-based 2D scene-graph generation: the tabletop relation definitions (on, in, under, next_to) applied to the tracks' observed 3D "
+               "extents. The baseline sgg2d.learned is measured against.");
+    declare(c);
+    c.param<double>("contact", 0.02, "on: |bottom(subject) - top(object)| within this, metres").range(0.0, 0.5);
+    c.param<double>("next_to", 0.10, "next_to: footprint gap within this, metres").range(0.0, 2.0);
+    return c;
+  }
+  Status open(const Params& p) override {
+    min_confidence_ = p.get<double>("min_confidence");
+    classifier_ = std::make_unique<GeometricClassifier>(GeometricClassifier::Options{p.get<double>("contact"), p.get<double>("next_to")});
+    return Status::ok();
+  }
+  Status process(Context& ctx) override { return run(ctx, *classifier_, min_confidence_); }
+
+ private:
+  std::unique_ptr<GeometricClassifier> classifier_;
+  double min_confidence_ = 0;
+};
+
+class OnnxStage : public Stage {
+ public:
+  static Contract contract() {
+    Contract c("2D scene-graph generation with a user's ONNX relation model through OpenCV DNN: input [pairs, 26] float32 pair features (see the "
+               "sgg2d README), output [pairs, 5] scores for none, on, next_to, in, under.");
+    declare(c);
+    c.required_param<std::string>("model", "ONNX model file");
+    return c;
+  }
+  Status open(const Params& p) override {
+    min_confidence_ = p.get<double>("min_confidence");
+    try {
+      model_ = std::make_unique<OnnxClassifier>(p.input_path("model"));
+    } catch (const std::exception& e) {
+      return Status::error(e.what());
+    }
+    return Status::ok();
+  }
+  Status process(Context& ctx) override { return run(ctx, *model_, min_confidence_); }
+
+ private:
+  std::unique_ptr<OnnxClassifier> model_;
+  double min_confidence_ = 0;
+};
+
+}  // namespace sgflow::sgg2d
+
+SGFLOW_PLUGIN("sgflow_sgg2d", sgflow::stage_type<sgflow::sgg2d::LearnedStage>("sgg2d.learned"),
+              sgflow::stage_type<sgflow::sgg2d::GeometricStage>("sgg2d.geometric"),
+              sgflow::stage_type<sgflow::sgg2d::OnnxStage>("sgg2d.onnx"))

@@ -1,0 +1,55 @@
+// What sgflow-eval and sgflow-train share: default file locations and the episode options on the
+// command line.
+#pragma once
+
+#include "episodes.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace sgflow::tools {
+
+/// A file of the project: relative to the working directory when it exists there, else to the source
+/// tree the tools were built from.
+inline std::string project_file(const std::string& relative) {
+  std::error_code ec;
+  if (std::filesystem::exists(relative, ec)) return relative;
+  return std::string(SGFLOW_SOURCE_DIR) + "/" + relative;
+}
+
+/// The five tasks' scenes (single- and multi-instance variants).
+inline std::vector<std::string> task_scenes() {
+  std::vector<std::string> out;
+  const std::string dir = project_file("examples/scenes/tabletop");
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("task", 0) == 0 && e.path().extension() == ".yaml") out.push_back(e.path().string());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+inline void add_episode_options(CLI::App* app, EpisodeOptions& o) {
+  app->add_option("--scenes", o.scenes, "Scene files (default: the five tasks' scenes under examples/scenes/tabletop)");
+  app->add_option("--palette", o.palette, "Detector palette (default: examples/models/tabletop_palette.yaml)");
+  app->add_option("--episodes", o.episodes, "Episodes to simulate")->capture_default_str()->check(CLI::Range(1, 1000000));
+  app->add_option("--actions", o.actions, "Random pick_and_place actions per episode (a capture sweep after each)")->capture_default_str()->check(CLI::Range(0, 100));
+  app->add_option("--views", o.views, "Views per sweep")->capture_default_str()->check(CLI::Range(1, 360));
+  app->add_option("--width", o.width, "Image width")->capture_default_str()->check(CLI::Range(16, 4096));
+  app->add_option("--height", o.height, "Image height")->capture_default_str()->check(CLI::Range(16, 4096));
+  app->add_option("--seed", o.seed, "Seed of the configurations and actions")->capture_default_str();
+  app->add_option("--rgb-noise", o.rgb_noise, "RGB noise (8-bit levels)")->capture_default_str()->check(CLI::Range(0.0, 64.0));
+  app->add_option("--depth-noise", o.depth_noise, "Depth noise at 1 m (metres)")->capture_default_str()->check(CLI::Range(0.0, 0.1));
+}
+
+inline void resolve_defaults(EpisodeOptions& o) {
+  if (o.scenes.empty()) o.scenes = task_scenes();
+  if (o.palette.empty()) o.palette = project_file("examples/models/tabletop_palette.yaml");
+}
+
+}  // namespace sgflow::tools

@@ -1,0 +1,314 @@
+// sgflow eval: measurements of the stage families against the simulator's ground truth (and, for the
+// tracker, the shared DanceTrack annotations), printed as tables.
+#include "common.hpp"
+#include "episodes.hpp"
+
+#include "evaluate.hpp"
+#include "frame.hpp"
+#include "mot_metrics.hpp"
+#include "relations.hpp"
+#include "to_msg.hpp"
+#include "world.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <random>
+#include <set>
+
+using namespace sgflow;
+using namespace sgflow::tools;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+int eval_detector(EpisodeOptions o) {
+  resolve_defaults(o);
+  detector::DetectionEvaluator ev;
+  int frames = 0;
+  run_episodes(o, [&](const Sweep& s) {
+    for (std::size_t i = 0; i < s.frames.size(); ++i) {
+      ev.add(s.detections[i].detections, detector::truth_boxes(s.frames[i], 150));
+      ++frames;
+    }
+  }, true);
+  const auto r = ev.score();
+  std::printf("detector.segment on %d simulated frames (%zu scenes, %d episodes, seed %llu, %dx%d; ground truth: instances with >= 150 visible pixels)\n",
+              frames, o.scenes.size(), o.episodes, static_cast<unsigned long long>(o.seed), o.width, o.height);
+  std::printf("  %-16s %6s %6s %6s %9s %7s %7s\n", "class", "truth", "dets", "TP", "precision", "recall", "AP@0.5");
+  for (const auto& [name, c] : r.per_class) {
+    std::printf("  %-16s %6d %6d %6d %9.3f %7.3f %7.3f\n", name.c_str(), c.truth, c.detections, c.true_positives,
+                c.detections ? static_cast<double>(c.true_positives) / c.detections : 0.0, c.truth ? static_cast<double>(c.true_positives) / c.truth : 0.0, c.ap);
+  }
+  std::printf("  %-16s %6d %6d %6d %9.3f %7.3f   mAP@0.5 %.3f\n", "all", r.truth, r.detections, r.true_positives, r.precision, r.recall, r.map50);
+  return 0;
+}
+
+// A seeded detection-noise model over ground-truth boxes: misses, jitter and false positives.
+struct NoiseModel {
+  double miss = 0.1, jitter = 0.05, false_positives = 1.0;  // per frame (Poisson mean)
+};
+
+tracker::MotScores track_dancetrack_sequence(const std::vector<std::vector<tracker::MotBox>>& gt, const NoiseModel& noise, double width,
+                                             double height, std::uint64_t seed, const tracker::OcSortOptions& to,
+                                             std::vector<tracker::MotFrame>& frames_out) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  std::poisson_distribution<int> fp(noise.false_positives);
+  tracker::OcSort t(to);
+  std::vector<tracker::MotFrame> seq;
+  for (std::size_t f = 0; f < gt.size(); ++f) {
+    std::vector<msg::Detection> dets;
+    for (const auto& g : gt[f]) {
+      if (u(rng) < noise.miss) continue;
+      msg::Detection d;
+      const double cx = g.box.x + g.box.width / 2 + noise.jitter * g.box.width * n01(rng);
+      const double cy = g.box.y + g.box.height / 2 + noise.jitter * g.box.height * n01(rng);
+      const double w = g.box.width * std::max(0.2, 1 + noise.jitter * n01(rng)), h = g.box.height * std::max(0.2, 1 + noise.jitter * n01(rng));
+      d.box = {cx - w / 2, cy - h / 2, w, h};
+      d.class_name = "dancer";
+      d.score = 0.6 + 0.4 * u(rng);
+      dets.push_back(d);
+    }
+    const int extra = fp(rng);
+    for (int k = 0; k < extra; ++k) {
+      msg::Detection d;
+      const double w = 80 + 200 * u(rng), h = 2.5 * w;
+      d.box = {u(rng) * (width - w), u(rng) * (height - h), w, h};
+      d.class_name = "dancer";
+      d.score = 0.3 + 0.4 * u(rng);
+      dets.push_back(d);
+    }
+    const auto tracks = t.update(dets, {}, nullptr, static_cast<double>(f) / 20.0);
+    tracker::MotFrame mf;
+    mf.truth = gt[f];
+    for (const auto& tr : tracks) {
+      if (tr.visible) mf.tracks.push_back({static_cast<int>(tr.id), tr.box});
+    }
+    seq.push_back(mf);
+  }
+  frames_out.insert(frames_out.end(), seq.begin(), seq.end());
+  return tracker::evaluate_mot(seq);
+}
+
+void print_mot(const char* name, const tracker::MotScores& s) {
+  std::printf("  %-22s %6.1f %6.1f %6.1f %6.1f %6.1f %7d %6d %6d %5d\n", name, 100 * s.hota, 100 * s.deta, 100 * s.assa, 100 * s.mota, 100 * s.idf1,
+              s.truth, s.fp, s.fn, s.id_switches);
+}
+
+int eval_tracker(EpisodeOptions o, const std::string& dancetrack, const NoiseModel& noise, std::uint64_t noise_seed) {
+  resolve_defaults(o);
+  std::printf("%-24s %6s %6s %6s %6s %6s %7s %6s %6s %5s\n", "", "HOTA", "DetA", "AssA", "MOTA", "IDF1", "GT", "FP", "FN", "IDSW");
+  // DanceTrack ground truth with seeded detection noise.
+  std::error_code ec;
+  if (!dancetrack.empty() && std::filesystem::is_directory(dancetrack, ec)) {
+    std::printf("DanceTrack validation ground truth + noise (miss %.2f, jitter %.2f, false positives %.2f/frame, seed %llu), OC-SORT without appearance:\n",
+                noise.miss, noise.jitter, noise.false_positives, static_cast<unsigned long long>(noise_seed));
+    tracker::OcSortOptions to;
+    to.appearance_weight = 0;
+    to.camera_motion = false;
+    to.min_hits = 3;
+    std::vector<tracker::MotFrame> all;
+    int offset = 0;
+    std::vector<std::string> seqs;
+    for (const auto& e : std::filesystem::directory_iterator(dancetrack, ec)) {
+      if (std::filesystem::is_regular_file(e.path() / "gt" / "gt.txt", ec)) seqs.push_back(e.path().string());
+    }
+    std::sort(seqs.begin(), seqs.end());
+    for (const auto& dir : seqs) {
+      const auto gt = tracker::read_mot_file(dir + "/gt/gt.txt");
+      std::vector<tracker::MotFrame> frames;
+      const auto s = track_dancetrack_sequence(gt, noise, 1920, 1080, noise_seed + static_cast<std::uint64_t>(offset), to, frames);
+      print_mot(std::filesystem::path(dir).filename().string().c_str(), s);
+      // Combined: ids offset per sequence so that they never collide.
+      for (auto& f : frames) {
+        for (auto& b : f.truth) b.id += offset * 100000;
+        for (auto& b : f.tracks) b.id += offset * 100000;
+        all.push_back(f);
+      }
+      ++offset;
+    }
+    print_mot("combined", tracker::evaluate_mot(all));
+    std::printf("  (published, DanceTrack test with a learned detector: OC-SORT HOTA 55.1 IDF1 54.2 MOTA 89.4; Deep OC-SORT HOTA 61.3 IDF1 61.5 MOTA 92.3)\n");
+  } else {
+    std::printf("DanceTrack: skipped, %s is not a directory (the shared data is absent)\n", dancetrack.c_str());
+  }
+
+  // Simulator sweeps: detector.segment + tracker.ocsort against instance ground truth.
+  std::vector<tracker::MotFrame> all;
+  int sweeps = 0, objects = 0, duplicated = 0;
+  run_episodes(o, [&](const Sweep& s) {
+    std::map<std::string, std::set<unsigned>> ids_of;
+    for (std::size_t i = 0; i < s.frames.size(); ++i) {
+      tracker::MotFrame mf;
+      for (const auto& g : detector::truth_boxes(s.frames[i], 150)) {
+        int idx = 0;
+        for (std::size_t k = 0; k < s.frames[i].instance_names.size(); ++k) {
+          if (s.frames[i].instance_names[k] == g.instance) idx = static_cast<int>(k) + 1;
+        }
+        mf.truth.push_back({sweeps * 1000 + idx, g.box});
+      }
+      for (const auto& t : s.tracks[i].tracks) {
+        if (!t.visible) continue;
+        mf.tracks.push_back({sweeps * 100000 + static_cast<int>(t.id), t.box});
+        if (!t.truth.empty()) ids_of[t.truth].insert(t.id);
+      }
+      all.push_back(mf);
+    }
+    for (const auto& [name, ids] : ids_of) {
+      ++objects;
+      duplicated += ids.size() > 1 ? 1 : 0;
+    }
+    ++sweeps;
+  }, true);
+  std::printf("Simulator: %d sweeps of %d views (%zu scenes, %d episodes, seed %llu), detector.segment + tracker.ocsort:\n", sweeps, o.views, o.scenes.size(),
+              o.episodes, static_cast<unsigned long long>(o.seed));
+  print_mot("tabletop sweeps", tracker::evaluate_mot(all));
+  std::printf("  objects tracked under more than one id within a sweep: %d of %d (%.1f %%; E-RGCN merges these)\n", duplicated, objects,
+              objects ? 100.0 * duplicated / objects : 0.0);
+  return 0;
+}
+
+int eval_sgg2d(EpisodeOptions o, const std::string& model_file) {
+  resolve_defaults(o);
+  auto forest = sgg2d::ForestClassifier::load(model_file);
+  sgg2d::GeometricClassifier geometric;
+  constexpr std::size_t kR = sgg2d::kRelations.size();
+  struct Counts {
+    std::array<int, kR> tp{}, predicted{}, truth{};
+  } learned_c, geometric_c;
+  int pairs = 0, duplicates = 0;
+  run_episodes(o, [&](const Sweep& s) {
+    const auto samples = pair_samples(s);
+    std::vector<std::array<float, sgg2d::kFeatures>> x;
+    for (const auto& p : samples) x.push_back(p.features);
+    const auto lv = forest->classify(x);
+    const auto gv = geometric.classify(x);
+    for (std::size_t k = 0; k < samples.size(); ++k) {
+      const auto y = static_cast<std::size_t>(samples[k].label);
+      ++pairs;
+      duplicates += samples[k].duplicate ? 1 : 0;
+      for (auto [c, v] : {std::pair<Counts*, int>{&learned_c, lv[k].relation}, {&geometric_c, gv[k].relation}}) {
+        ++c->truth[y];
+        ++c->predicted[static_cast<std::size_t>(v)];
+        if (static_cast<std::size_t>(v) == y) ++c->tp[y];
+      }
+    }
+  }, true);
+  std::printf("2DSGG on held-out simulator frames: %d ordered pairs of visible tracks (%d of them two tracks of one object, truth none); "
+              "%zu scenes, %d episodes, seed %llu\n", pairs, duplicates, o.scenes.size(), o.episodes, static_cast<unsigned long long>(o.seed));
+  std::printf("  %-9s %7s | %-25s | %-25s\n", "relation", "truth", "sgg2d.learned  P      R", "sgg2d.geometric  P    R");
+  for (std::size_t r = 1; r < kR; ++r) {
+    auto p = [&](const Counts& c) { return c.predicted[r] ? static_cast<double>(c.tp[r]) / c.predicted[r] : 0.0; };
+    auto rc = [&](const Counts& c) { return c.truth[r] ? static_cast<double>(c.tp[r]) / c.truth[r] : 0.0; };
+    std::printf("  %-9s %7d |          %6.3f %6.3f   |          %6.3f %6.3f\n", sgg2d::kRelations[r], learned_c.truth[r], p(learned_c), rc(learned_c), p(geometric_c),
+                rc(geometric_c));
+  }
+  return 0;
+}
+
+int eval_latency(const std::string& scene_file, const std::string& palette, const std::string& model_file, int views, int width, int height) {
+  tabletop::WorldOptions wo;
+  wo.width = width;
+  wo.height = height;
+  wo.views = views;
+  tabletop::TabletopWorld world(tabletop::load_scene(scene_file), wo);
+  const detector::Segmenter seg(detector::Palette::load(palette), {});
+  auto forest = sgg2d::ForestClassifier::load(model_file);
+  sgg2d::GeometricClassifier geometric;
+  tracker::OcSort tracker;
+  const auto rendered = world.capture();
+  double t_seg = 0, t_track = 0, t_learned = 0, t_geometric = 0;
+  std::size_t dets = 0, visible = 0;
+  const int rounds = 5;
+  for (int round = 0; round < rounds; ++round) {
+    tracker.reset();
+    for (std::size_t i = 0; i < rendered.size(); ++i) {
+      msg::RgbdFrame f = tabletop::to_frame(rendered[i], world.objects(), 0, static_cast<int>(i), static_cast<int>(rendered.size()), false);
+      f.stamp_ns = i * 500'000'000ULL;
+      auto t0 = Clock::now();
+      msg::Detections d;
+      for (const auto& s : seg.segment(f).segments) d.detections.push_back(s.detection);
+      t_seg += ms_since(t0);
+      t0 = Clock::now();
+      std::vector<std::vector<float>> emb;
+      for (const auto& det : d.detections) emb.push_back(tracker::colour_embedding(f, det.box));
+      const auto cam = vision::CameraModel::of(f);
+      msg::Tracks tr;
+      tr.tracks = tracker.update(d.detections, emb, &cam, static_cast<double>(f.stamp_ns) * 1e-9);
+      t_track += ms_since(t0);
+      t0 = Clock::now();
+      const auto gl = sgg2d::local_graph(tr, *forest, 0.0);
+      t_learned += ms_since(t0);
+      t0 = Clock::now();
+      const auto gg = sgg2d::local_graph(tr, geometric, 0.0);
+      t_geometric += ms_since(t0);
+      dets += d.detections.size();
+      visible += gl.track_ids.size();
+    }
+  }
+  const double n = static_cast<double>(rounds) * static_cast<double>(rendered.size());
+  std::printf("per-frame latency, %s: %dx%d, %zu views x %d rounds, %zu objects in the scene, %.1f detections and %.1f visible tracks per frame (one core)\n",
+              scene_file.c_str(), width, height, rendered.size(), rounds, world.objects().size(), static_cast<double>(dets) / n, static_cast<double>(visible) / n);
+  std::printf("  detector.segment            %8.2f ms\n", t_seg / n);
+  std::printf("  tracker.ocsort (+ embedding) %7.2f ms\n", t_track / n);
+  std::printf("  sgg2d.learned               %8.3f ms\n", t_learned / n);
+  std::printf("  sgg2d.geometric             %8.3f ms\n", t_geometric / n);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"sgflow eval: measure the stage families against the simulator's ground truth and the shared public data, and print the "
+               "figures beside the papers' where they exist."};
+  app.require_subcommand(1);
+  EpisodeOptions o;
+  o.seed = 1000;  // held out: `sgflow train` uses seeds from 1
+  o.episodes = 20;
+
+  auto* det = app.add_subcommand("detector", "Precision, recall and mAP@0.5 of detector.segment on simulated sweeps");
+  add_episode_options(det, o);
+
+  std::string dancetrack = project_file("../shared/data/dancetrack");
+  NoiseModel noise;
+  std::uint64_t noise_seed = 7;
+  auto* trk = app.add_subcommand("tracker", "HOTA, MOTA and IDF1 of tracker.ocsort: DanceTrack ground truth with seeded detection noise, and simulated sweeps");
+  add_episode_options(trk, o);
+  trk->add_option("--dancetrack", dancetrack, "DanceTrack folder (sequences with gt/gt.txt)")->capture_default_str();
+  trk->add_option("--miss", noise.miss, "Noise model: probability that a ground-truth box is missed")->capture_default_str()->check(CLI::Range(0.0, 1.0));
+  trk->add_option("--jitter", noise.jitter, "Noise model: box jitter, standard deviation relative to the box size")->capture_default_str()->check(CLI::Range(0.0, 1.0));
+  trk->add_option("--false-positives", noise.false_positives, "Noise model: false positives per frame (Poisson mean)")->capture_default_str()->check(CLI::Range(0.0, 100.0));
+  trk->add_option("--noise-seed", noise_seed, "Noise model seed")->capture_default_str();
+
+  std::string model = project_file("examples/models/sgg2d_rtrees.yml.gz");
+  auto* sgg = app.add_subcommand("sgg2d", "Precision and recall per relation of sgg2d.learned and sgg2d.geometric on held-out simulated scenes");
+  add_episode_options(sgg, o);
+  sgg->add_option("--model", model, "sgg2d model")->capture_default_str();
+
+  std::string scene = project_file("examples/scenes/tabletop/crowded.yaml");
+  int views = 8, width = 640, height = 480;
+  auto* lat = app.add_subcommand("latency", "Per-frame latency of detector.segment, tracker.ocsort and the 2DSGG backends at 640x480 on a crowded table");
+  lat->add_option("--scene", scene, "Scene")->capture_default_str();
+  lat->add_option("--model", model, "sgg2d model")->capture_default_str();
+  lat->add_option("--views", views, "Views")->capture_default_str()->check(CLI::Range(1, 360));
+  lat->add_option("--width", width, "Width")->capture_default_str()->check(CLI::Range(16, 4096));
+  lat->add_option("--height", height, "Height")->capture_default_str()->check(CLI::Range(16, 4096));
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (*det) return eval_detector(o);
+    if (*trk) return eval_tracker(o, dancetrack, noise, noise_seed);
+    if (*sgg) return eval_sgg2d(o, model);
+    if (*lat) return eval_latency(scene, project_file("examples/models/tabletop_palette.yaml"), model, views, width, height);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "sgflow eval: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

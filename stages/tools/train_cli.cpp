@@ -1,0 +1,75 @@
+// sgflow train: fits the learned stages' models on simulated data, reproducibly from a seed.
+#include "common.hpp"
+#include "episodes.hpp"
+
+#include "relations.hpp"
+
+#include <chrono>
+#include <cstdio>
+
+using namespace sgflow;
+using namespace sgflow::tools;
+
+namespace {
+
+int train_sgg2d(EpisodeOptions o, const std::string& out, const sgg2d::ForestClassifier::TrainOptions& to) {
+  resolve_defaults(o);
+  std::vector<std::array<float, sgg2d::kFeatures>> x;
+  std::vector<int> y;
+  std::array<int, sgg2d::kRelations.size()> counts{};
+  int frames = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  std::fprintf(stderr, "sgflow train sgg2d: simulating %d episodes over %zu scenes (seed %llu)\n", o.episodes, o.scenes.size(),
+               static_cast<unsigned long long>(o.seed));
+  run_episodes(o, [&](const Sweep& s) {
+    frames += static_cast<int>(s.frames.size());
+    for (const auto& p : pair_samples(s)) {
+      x.push_back(p.features);
+      y.push_back(p.label);
+      ++counts[static_cast<std::size_t>(p.label)];
+    }
+  }, true);
+  const double t_data = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("%d frames, %zu ordered pairs:", frames, x.size());
+  for (std::size_t k = 0; k < counts.size(); ++k) std::printf(" %s %d", sgg2d::kRelations[k], counts[k]);
+  std::printf("  (%.1f s)\n", t_data);
+  const auto t1 = std::chrono::steady_clock::now();
+  const auto model = sgg2d::ForestClassifier::train(x, y, to);
+  const double t_train = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+  const auto v = model->classify(x);
+  int right = 0;
+  for (std::size_t k = 0; k < v.size(); ++k) right += v[k].relation == y[k] ? 1 : 0;
+  std::printf("random trees: %d trees, depth %d: trained in %.1f s, training accuracy %.3f\n", to.trees, to.max_depth, t_train,
+              static_cast<double>(right) / static_cast<double>(v.size()));
+  char provenance[512];
+  std::snprintf(provenance, sizeof provenance, "sgflow train sgg2d --episodes %d --actions %d --views %d --width %d --height %d --seed %llu --trees %d --depth %d; %zu pairs from %d frames",
+                o.episodes, o.actions, o.views, o.width, o.height, static_cast<unsigned long long>(o.seed), to.trees, to.max_depth, x.size(), frames);
+  model->save(out, provenance);
+  std::printf("wrote %s\n", out.c_str());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"sgflow train: fit the learned stages' models on simulated episodes, reproducibly from a seed; evaluate them with `sgflow eval`."};
+  app.require_subcommand(1);
+  EpisodeOptions o;
+  o.episodes = 150;
+  o.actions = 3;
+  std::string out;
+  sgg2d::ForestClassifier::TrainOptions to;
+  auto* sgg = app.add_subcommand("sgg2d", "Train sgg2d.learned's random trees on simulated frames (pairs of tracked objects labelled by the simulator)");
+  add_episode_options(sgg, o);
+  sgg->add_option("--out,-o", out, "Model file to write (.yml.gz)")->required();
+  sgg->add_option("--trees", to.trees, "Trees")->capture_default_str()->check(CLI::Range(1, 2000));
+  sgg->add_option("--depth", to.max_depth, "Maximum tree depth")->capture_default_str()->check(CLI::Range(1, 64));
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (*sgg) return train_sgg2d(o, out, to);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "sgflow train: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
