@@ -125,9 +125,12 @@ std::unique_ptr<ForestClassifier> ForestClassifier::train(const std::vector<std:
   f->setActiveVarCount(0);  // sqrt(features)
   f->setTermCriteria(cv::TermCriteria(cv::TermCriteria::MAX_ITER, o.trees, 0));
   if (o.balance) {
-    cv::Mat priors(1, static_cast<int>(kRelations.size()), CV_32F);
-    for (std::size_t k = 0; k < kRelations.size(); ++k) priors.at<float>(static_cast<int>(k)) = counts[k] > 0 ? static_cast<float>(x.size() / counts[k]) : 1.0F;
-    f->setPriors(priors);
+    // One weight per class present in the labels, in label order (OpenCV's requirement).
+    std::vector<double> w;
+    for (std::size_t k = 0; k < kRelations.size(); ++k) {
+      if (counts[k] > 0) w.push_back(static_cast<double>(x.size()) / counts[k]);
+    }
+    f->setPriors(cv::Mat(w, true).reshape(1, 1));
   }
   f->train(cv::ml::TrainData::create(samples, cv::ml::ROW_SAMPLE, labels));
   model->impl_->forest = f;
