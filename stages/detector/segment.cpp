@@ -110,6 +110,24 @@ struct UnionFind {
   }
 };
 
+struct Workspace {
+  std::vector<Eigen::Vector3f> point;
+  std::vector<Eigen::Vector2f> chroma;
+  std::vector<char> fg;
+  std::vector<float> depth;
+  std::vector<int> label;
+  UnionFind uf{0};
+  void resize(std::size_t n) {
+    point.resize(n);
+    chroma.resize(n);
+    fg.assign(n, 0);
+    depth.assign(n, 0.0F);
+    label.assign(n, -1);
+    uf.parent.resize(n);
+    std::iota(uf.parent.begin(), uf.parent.end(), 0);
+  }
+};
+
 Eigen::Vector2f chroma_of(const Eigen::Vector3f& c) {
   const float s = c.sum();
   if (s < 0.03F) return {1.0F / 3, 1.0F / 3};
@@ -140,10 +158,14 @@ SegmentResult Segmenter::segment(const msg::RgbdFrame& f) const {
   const std::size_t n = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
   SegmentResult result;
 
-  std::vector<Eigen::Vector3f> point(n);
-  std::vector<Eigen::Vector2f> chroma(n);
-  std::vector<char> fg(n, 0);
-  std::vector<float> depth(n, 0.0F);
+  // Per-pixel scratch, kept per thread between frames: allocating and faulting in ~10 MB per 640x480
+  // frame cost more than the segmentation itself.
+  thread_local Workspace ws;
+  ws.resize(n);
+  std::vector<Eigen::Vector3f>& point = ws.point;
+  std::vector<Eigen::Vector2f>& chroma = ws.chroma;
+  std::vector<char>& fg = ws.fg;
+  std::vector<float>& depth = ws.depth;
   for (int v = 0; v < h; ++v) {
     for (int u = 0; u < w; ++u) {
       const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
@@ -170,7 +192,7 @@ SegmentResult Segmenter::segment(const msg::RgbdFrame& f) const {
   auto similar = [&](std::size_t a, std::size_t b) { return (chroma[a] - chroma[b]).lpNorm<1>() < options_.chroma_threshold; };
 
   // 2. regions
-  UnionFind uf(n);
+  UnionFind& uf = ws.uf;
   for (int v = 0; v < h; ++v) {
     for (int u = 0; u < w; ++u) {
       const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
@@ -181,7 +203,7 @@ SegmentResult Segmenter::segment(const msg::RgbdFrame& f) const {
     }
   }
   std::unordered_map<int, int> region_of_root;
-  std::vector<int> label(n, -1);
+  std::vector<int>& label = ws.label;
   std::vector<int> region_size;
   for (std::size_t i = 0; i < n; ++i) {
     if (!fg[i]) continue;
@@ -393,10 +415,15 @@ SegmentResult Segmenter::segment(const msg::RgbdFrame& f) const {
   };
 
   // 4. multi-coloured classes: merge adjacent regions that are two colours of one class.
+  std::vector<std::vector<int>> region_pixels(static_cast<std::size_t>(regions));
+  for (std::size_t i = 0; i < n; ++i) {
+    if (label[i] >= 0) region_pixels[static_cast<std::size_t>(label[i])].push_back(static_cast<int>(i));
+  }
   auto groups = [&] {
     std::map<int, std::vector<int>> by_root;
-    for (std::size_t i = 0; i < n; ++i) {
-      if (label[i] >= 0) by_root[merged.find(label[i])].push_back(static_cast<int>(i));
+    for (int r = 0; r < regions; ++r) {
+      auto& dst = by_root[merged.find(r)];
+      dst.insert(dst.end(), region_pixels[static_cast<std::size_t>(r)].begin(), region_pixels[static_cast<std::size_t>(r)].end());
     }
     return by_root;
   };

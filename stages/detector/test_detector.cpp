@@ -5,6 +5,7 @@
 #include "evaluate.hpp"
 #include "segment.hpp"
 
+#include "frame.hpp"
 #include "testing/onnx_builder.hpp"
 #include "to_msg.hpp"
 #include "world.hpp"
@@ -374,4 +375,53 @@ TEST(Onnx, DecodesAYoloV8OutputWithLetterboxAndNms) {
   const auto& r2 = broken.run();
   EXPECT_EQ(r2.outcome, RunResult::Outcome::kFailed);
   EXPECT_NE(r2.error.find("junk.onnx"), std::string::npos) << r2.error;
+}
+
+TEST(VisionImages, ReadsAFolderInNameOrderAndRefusesAnUndecodableFile) {
+  const std::string dir = ::testing::TempDir() + "/sgflow_images";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  cv::Mat a(40, 60, CV_8UC3, cv::Scalar(255, 0, 0));  // blue in BGR
+  cv::Mat b(40, 60, CV_8UC3, cv::Scalar(0, 0, 255));  // red
+  cv::imwrite(dir + "/b.png", b);
+  cv::imwrite(dir + "/a.png", a);
+  std::ofstream(dir + "/notes.txt") << "not an image";
+  sgflow::testing::StageHarness h("type: vision.images\nparams: {folder: " + dir + ", hfov_deg: 90}\n");
+  h.run();
+  const auto frames = h.values<msg::RgbdFrame>("frames");
+  ASSERT_EQ(frames.size(), 2u);
+  EXPECT_EQ(frames[0].intrinsics.width, 60u);
+  EXPECT_NEAR(frames[0].intrinsics.fx, 30.0, 1e-9);  // 90 degrees across 60 pixels
+  EXPECT_EQ(frames[0].rgb[2], 255);                   // a.png first, blue, as RGB
+  EXPECT_EQ(frames[1].rgb[0], 255);
+  EXPECT_TRUE(frames[0].depth.empty());
+  EXPECT_TRUE(vision::check_frame(frames[0], false).empty());
+
+  std::ofstream(dir + "/c.jpg") << "broken";
+  sgflow::testing::StageHarness broken("type: vision.images\nparams: {folder: " + dir + "}\n");
+  const auto& r = broken.run();
+  EXPECT_EQ(r.outcome, RunResult::Outcome::kFailed);
+  EXPECT_NE(r.error.find("c.jpg: cannot be decoded"), std::string::npos) << r.error;
+}
+
+TEST(VisionAnnotate, WritesOnePngPerFrameWithTheDetectionsDrawn) {
+  const auto frames = sweep("task1_stack.yaml", 2);
+  const Segmenter seg(Palette::load(kPalette), SegmentOptions{});
+  const std::string dir = ::testing::TempDir() + "/sgflow_annotate";
+  std::filesystem::remove_all(dir);
+  sgflow::testing::StageHarness h("type: vision.annotate\nparams: {out: " + dir + "}\n");
+  for (const auto& f : frames) {
+    msg::Detections d;
+    for (const auto& s : seg.segment(f).segments) d.detections.push_back(s.detection);
+    h.feed("frames", f);
+    h.feed("detections", d);
+  }
+  h.run();
+  for (int v = 0; v < 2; ++v) {
+    const std::string file = dir + "/view_00_00" + std::to_string(v) + ".png";
+    const cv::Mat img = cv::imread(file);
+    ASSERT_FALSE(img.empty()) << file;
+    EXPECT_EQ(img.cols, 320 + 260);  // the view and the relation panel
+  }
+  EXPECT_GE(h.result().stage("stage")->counters.at("objects_drawn"), 6);
 }

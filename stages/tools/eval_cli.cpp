@@ -50,7 +50,7 @@ int eval_detector(EpisodeOptions o) {
 
 // A seeded detection-noise model over ground-truth boxes: misses, jitter and false positives.
 struct NoiseModel {
-  double miss = 0.1, jitter = 0.05, false_positives = 1.0;  // per frame (Poisson mean)
+  double miss = 0.1, jitter = 0.03, false_positives = 0.5;  // false positives per frame (Poisson mean)
 };
 
 tracker::MotScores track_dancetrack_sequence(const std::vector<std::vector<tracker::MotBox>>& gt, const NoiseModel& noise, double width,
