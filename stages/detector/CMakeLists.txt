@@ -8,10 +8,5 @@ sgflow_add_plugin(sgflow_detector detector_stages.cpp)
 target_link_libraries(sgflow_detector PRIVATE sgflow_detectors)
 install(TARGETS sgflow_detector LIBRARY DESTINATION ${SGFLOW_PLUGIN_INSTALL_DIR})
 
-if(SGFLOW_BUILD_TESTS)
-  add_executable(test_detector test_detector.cpp)
-  target_link_libraries(test_detector PRIVATE sgflow_detectors sgflow_tabletop sgflow::msgs opencv_core opencv_imgcodecs GTest::gtest_main)
-  target_compile_definitions(test_detector PRIVATE SGFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  add_dependencies(test_detector sgflow_detector sgflow_vision_stages)
-  gtest_discover_tests(test_detector DISCOVERY_TIMEOUT 30 WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} PROPERTIES LABELS "stages;detector")
-endif()
+sgflow_stage_test(test_detector SOURCES test_detector.cpp LIBS sgflow_detectors sgflow_tabletop opencv_core opencv_imgcodecs
+                  PLUGINS sgflow_detector sgflow_vision_stages LABEL detector)

@@ -8,10 +8,5 @@ sgflow_add_plugin(sgflow_tracker tracker_stage.cpp)
 target_link_libraries(sgflow_tracker PRIVATE sgflow_tracking)
 install(TARGETS sgflow_tracker LIBRARY DESTINATION ${SGFLOW_PLUGIN_INSTALL_DIR})
 
-if(SGFLOW_BUILD_TESTS)
-  add_executable(test_tracker test_tracker.cpp)
-  target_link_libraries(test_tracker PRIVATE sgflow_tracking sgflow_detectors sgflow_tabletop sgflow::msgs GTest::gtest_main)
-  target_compile_definitions(test_tracker PRIVATE SGFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  add_dependencies(test_tracker sgflow_tracker sgflow_detector sgflow_sim_tabletop)
-  gtest_discover_tests(test_tracker DISCOVERY_TIMEOUT 30 WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} PROPERTIES LABELS "stages;tracker")
-endif()
+sgflow_stage_test(test_tracker SOURCES test_tracker.cpp LIBS sgflow_tracking sgflow_detectors sgflow_tabletop
+                  PLUGINS sgflow_tracker LABEL tracker)
