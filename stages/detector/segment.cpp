@@ -404,7 +404,9 @@ SegmentResult Segmenter::segment(const msg::RgbdFrame& f) const {
       for (std::size_t b = a + 1; b < cc.size(); ++b) distinct = distinct && (cc[a] - cc[b]).norm() > 0.05F;
     }
     if (!k.mix.empty() && distinct) {
-      for (std::size_t m = 0; m < share.size(); ++m) c += std::abs(share[m] / used - k.mix[m]) / 0.08;
+      // A distant object shows few speckles: the shares say less the fewer pixels there are.
+      const double trust = std::min(1.0, static_cast<double>(g.pixels.size()) / 1500.0);
+      for (std::size_t m = 0; m < share.size(); ++m) c += trust * std::abs(share[m] / used - k.mix[m]) / 0.08;
     }
     return c;
   };
