@@ -1,0 +1,616 @@
+#include "ergcn.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <random>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+namespace sgflow::ergcn {
+
+namespace {
+
+constexpr const char* kRelationNames[kBaseRelations] = {"on", "next_to", "in", "under"};
+constexpr const char* kFormat = "sgflow-ergcn";
+constexpr int kVersion = 1;
+
+double sigmoid(double x) { return x >= 0 ? 1.0 / (1.0 + std::exp(-x)) : std::exp(x) / (1.0 + std::exp(x)); }
+
+Eigen::MatrixXd relu(const Eigen::MatrixXd& m) { return m.cwiseMax(0.0); }
+
+}  // namespace
+
+int relation_index(const std::string& name) {
+  for (int k = 0; k < kBaseRelations; ++k) {
+    if (name == kRelationNames[k]) return k;
+  }
+  return -1;
+}
+
+std::vector<Pair> candidate_pairs(const std::vector<Node>& nodes) {
+  std::vector<Pair> out;
+  for (std::size_t a = 0; a < nodes.size(); ++a) {
+    for (std::size_t b = a + 1; b < nodes.size(); ++b) {
+      if (nodes[a].class_name != nodes[b].class_name || nodes[a].id == nodes[b].id) continue;
+      Pair p;
+      p.s = std::min(nodes[a].id, nodes[b].id);
+      p.o = std::max(nodes[a].id, nodes[b].id);
+      p.y = !nodes[a].truth.empty() && nodes[a].truth == nodes[b].truth ? 1 : 0;
+      out.push_back(p);
+    }
+  }
+  return out;
+}
+
+// ---- preparation -----------------------------------------------------------------------------------
+
+Prepared prepare(const Graph& g, const std::vector<std::string>& classes, bool subgraphs) {
+  Prepared p;
+  const int n = static_cast<int>(g.nodes.size());
+  std::map<unsigned, int> index;
+  for (int i = 0; i < n; ++i) {
+    if (!index.emplace(g.nodes[static_cast<std::size_t>(i)].id, i).second) {
+      throw std::invalid_argument(g.source + ": node id " + std::to_string(g.nodes[static_cast<std::size_t>(i)].id) + " appears twice");
+    }
+  }
+  double t0 = 1e300, t1 = -1e300;
+  unsigned max_id = 1;
+  for (const auto& nd : g.nodes) {
+    t0 = std::min(t0, nd.t_start);
+    t1 = std::max(t1, nd.t_end);
+    max_id = std::max(max_id, nd.id);
+  }
+  const double span = n > 0 && t1 > t0 ? t1 - t0 : 1.0;
+  p.x.resize(n, kInput);
+  for (int i = 0; i < n; ++i) {
+    const Node& nd = g.nodes[static_cast<std::size_t>(i)];
+    const auto it = std::lower_bound(classes.begin(), classes.end(), nd.class_name);
+    const double cls = (it != classes.end() && *it == nd.class_name) ? static_cast<double>(it - classes.begin()) : static_cast<double>(classes.size());
+    p.x.row(i) << static_cast<double>(nd.id) / max_id, cls / std::max<std::size_t>(1, classes.size()), (nd.t_start - t0) / span,
+        (nd.t_end - t0) / span, nd.position.x(), nd.position.y(), nd.position.z(), (nd.t_end - nd.t_start) / span;
+  }
+
+  // Sub-graph intervals (eq. 3) or the whole graph.
+  std::vector<std::pair<double, double>> spans;
+  if (subgraphs) {
+    std::set<double> points;
+    for (const auto& nd : g.nodes) {
+      points.insert(nd.t_start);
+      points.insert(nd.t_end);
+    }
+    const std::vector<double> t(points.begin(), points.end());
+    for (std::size_t k = 0; k + 1 < t.size(); ++k) spans.emplace_back(t[k], t[k + 1]);
+  }
+  std::vector<double> durations;
+  if (spans.empty()) {
+    Prepared::SubGraph all;
+    for (int i = 0; i < n; ++i) all.members.push_back(i);
+    all.links.resize(kRelations);
+    p.subs.push_back(std::move(all));
+    durations.push_back(0.0);
+    spans.emplace_back(-1e300, 1e300);
+  } else {
+    for (const auto& [a, b] : spans) {
+      Prepared::SubGraph s;
+      for (int i = 0; i < n; ++i) {
+        const Node& nd = g.nodes[static_cast<std::size_t>(i)];
+        if (nd.t_start <= a && nd.t_end >= b) s.members.push_back(i);
+      }
+      s.links.resize(kRelations);
+      p.subs.push_back(std::move(s));
+      durations.push_back(b - a);
+    }
+  }
+  // Edges: into every sub-graph whose interval holds the observation and both nodes; forward relation r
+  // carries a message from the object to the subject, its inverse r + 4 from the subject to the object.
+  for (std::size_t k = 0; k < p.subs.size(); ++k) {
+    auto& s = p.subs[k];
+    std::vector<char> in(static_cast<std::size_t>(n), 0);
+    for (const int i : s.members) in[static_cast<std::size_t>(i)] = 1;
+    std::vector<std::vector<std::map<int, int>>> count(kRelations, std::vector<std::map<int, int>>(static_cast<std::size_t>(n)));
+    for (const auto& e : g.edges) {
+      const auto si = index.find(e.subject), oi = index.find(e.object);
+      if (si == index.end() || oi == index.end()) {
+        throw std::invalid_argument(g.source + ": an edge names track " + std::to_string(si == index.end() ? e.subject : e.object) + ", which is not a node");
+      }
+      if (e.relation < 0 || e.relation >= kBaseRelations) throw std::invalid_argument(g.source + ": an edge has relation index " + std::to_string(e.relation));
+      if (e.t < spans[k].first || e.t > spans[k].second) continue;
+      const int a = si->second, b = oi->second;
+      if (!in[static_cast<std::size_t>(a)] || !in[static_cast<std::size_t>(b)] || a == b) continue;
+      count[static_cast<std::size_t>(e.relation)][static_cast<std::size_t>(a)][b] = 1;
+      count[static_cast<std::size_t>(e.relation + kBaseRelations)][static_cast<std::size_t>(b)][a] = 1;
+    }
+    for (int r = 0; r < kRelations; ++r) {
+      for (int i = 0; i < n; ++i) {
+        const auto& nb = count[static_cast<std::size_t>(r)][static_cast<std::size_t>(i)];
+        for (const auto& [j, one] : nb) s.links[static_cast<std::size_t>(r)].push_back({i, j, 1.0 / static_cast<double>(nb.size())});
+      }
+    }
+  }
+  // alpha^k = softmax of the durations (eq. 5), renormalised over the sub-graphs each node is in.
+  p.member.assign(static_cast<std::size_t>(n), {});
+  const double dmax = *std::max_element(durations.begin(), durations.end());
+  for (std::size_t k = 0; k < p.subs.size(); ++k) {
+    for (const int i : p.subs[k].members) p.member[static_cast<std::size_t>(i)].emplace_back(static_cast<int>(k), std::exp(durations[k] - dmax));
+  }
+  for (auto& m : p.member) {
+    double z = 0;
+    for (const auto& [k, a] : m) z += a;
+    for (auto& [k, a] : m) a /= z;
+  }
+  for (const auto& pr : g.pairs) {
+    const auto si = index.find(pr.s), oi = index.find(pr.o);
+    if (si == index.end() || oi == index.end()) throw std::invalid_argument(g.source + ": a pair names a track that is not a node");
+    p.index_of_pair_s.push_back(si->second);
+    p.index_of_pair_o.push_back(oi->second);
+  }
+  return p;
+}
+
+// ---- parameters ----------------------------------------------------------------------------------
+
+Eigen::MatrixXd& Parameters::operator[](const std::string& name) {
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    if (names[k] == name) return values[k];
+  }
+  throw std::out_of_range("no parameter " + name);
+}
+const Eigen::MatrixXd& Parameters::operator[](const std::string& name) const { return const_cast<Parameters&>(*this)[name]; }
+
+Model::Model(Config config, std::vector<std::string> classes) : config_(config), classes_(std::move(classes)) {
+  std::sort(classes_.begin(), classes_.end());
+  std::mt19937_64 rng(config_.seed);
+  const int d = config_.dim();
+  auto glorot = [&](int rows, int cols) {
+    const double limit = std::sqrt(6.0 / (rows + cols));
+    std::uniform_real_distribution<double> u(-limit, limit);
+    Eigen::MatrixXd m(rows, cols);
+    for (int i = 0; i < rows; ++i) {
+      for (int j = 0; j < cols; ++j) m(i, j) = u(rng);
+    }
+    return m;
+  };
+  auto add = [&](const std::string& name, Eigen::MatrixXd m) {
+    params_.names.push_back(name);
+    params_.values.push_back(std::move(m));
+  };
+  if (config_.mlp) {
+    add("W_in", glorot(kInput, d));
+    add("b_in", Eigen::MatrixXd::Zero(1, d));
+  }
+  for (int l = 0; l < 2; ++l) {
+    const std::string L = std::to_string(l + 1);
+    for (int b = 0; b < config_.bases; ++b) add("V" + L + "_" + std::to_string(b), glorot(d, d));
+    add("a" + L, glorot(kRelations, config_.bases));
+    add("W0_" + L, glorot(d, d));
+    add("bias" + L, Eigen::MatrixXd::Zero(1, d));
+  }
+  add("M", glorot(d, d));
+}
+
+namespace {
+
+// What the forward pass keeps for the backward pass.
+struct LayerCache {
+  Eigen::MatrixXd in;                   // N x d
+  std::vector<Eigen::MatrixXd> hv;      // per basis: in * V_b
+  std::vector<Eigen::MatrixXd> hw;      // per relation: sum_b a_rb hv_b
+  Eigen::MatrixXd self;                 // in * W0 + bias
+  std::vector<Eigen::MatrixXd> z;       // per sub-graph: pre-activation of its members (|g_k| x d)
+};
+struct Cache {
+  Eigen::MatrixXd pre;  // MLP pre-activation
+  LayerCache layer[2];
+  Eigen::MatrixXd e;
+};
+
+Eigen::MatrixXd forward(const Model& m, const Prepared& p, Cache* cache) {
+  const Config& c = m.config();
+  const Parameters& P = m.parameters();
+  const long n = p.x.rows();
+  const int d = c.dim();
+  Eigen::MatrixXd h;
+  if (c.mlp) {
+    Eigen::MatrixXd pre = p.x * P["W_in"];
+    pre.rowwise() += P["b_in"].row(0);
+    h = relu(pre);
+    if (cache) cache->pre = std::move(pre);
+  } else {
+    h = p.x;
+  }
+  for (int l = 0; l < 2; ++l) {
+    const std::string L = std::to_string(l + 1);
+    LayerCache lc;
+    lc.in = h;
+    const Eigen::MatrixXd& a = P["a" + L];
+    for (int b = 0; b < c.bases; ++b) lc.hv.push_back(h * P["V" + L + "_" + std::to_string(b)]);
+    for (int r = 0; r < kRelations; ++r) {
+      Eigen::MatrixXd w = Eigen::MatrixXd::Zero(n, d);
+      for (int b = 0; b < c.bases; ++b) w += a(r, b) * lc.hv[static_cast<std::size_t>(b)];
+      lc.hw.push_back(std::move(w));
+    }
+    lc.self = h * P["W0_" + L];
+    lc.self.rowwise() += P["bias" + L].row(0);
+    Eigen::MatrixXd out = Eigen::MatrixXd::Zero(n, d);
+    std::vector<int> local(static_cast<std::size_t>(n), -1);
+    for (std::size_t k = 0; k < p.subs.size(); ++k) {
+      const auto& s = p.subs[k];
+      for (std::size_t q = 0; q < s.members.size(); ++q) local[static_cast<std::size_t>(s.members[q])] = static_cast<int>(q);
+      Eigen::MatrixXd z(static_cast<long>(s.members.size()), d);
+      for (std::size_t q = 0; q < s.members.size(); ++q) z.row(static_cast<long>(q)) = lc.self.row(s.members[q]);
+      for (int r = 0; r < kRelations; ++r) {
+        for (const auto& lk : s.links[static_cast<std::size_t>(r)]) z.row(local[static_cast<std::size_t>(lk.i)]) += lk.w * lc.hw[static_cast<std::size_t>(r)].row(lk.j);
+      }
+      lc.z.push_back(std::move(z));
+    }
+    for (long i = 0; i < n; ++i) {
+      const auto& mem = p.member[static_cast<std::size_t>(i)];
+      if (mem.empty()) {
+        out.row(i) = l == 0 ? Eigen::RowVectorXd(lc.self.row(i).cwiseMax(0.0)) : Eigen::RowVectorXd(lc.self.row(i));
+        continue;
+      }
+      for (const auto& [k, alpha] : mem) {
+        const auto& s = p.subs[static_cast<std::size_t>(k)];
+        const long q = std::lower_bound(s.members.begin(), s.members.end(), static_cast<int>(i)) - s.members.begin();
+        const Eigen::RowVectorXd zr = lc.z[static_cast<std::size_t>(k)].row(q);
+        out.row(i) += alpha * (l == 0 ? Eigen::RowVectorXd(zr.cwiseMax(0.0)) : zr);
+      }
+    }
+    h = std::move(out);
+    if (cache) cache->layer[l] = std::move(lc);
+  }
+  if (cache) cache->e = h;
+  return h;
+}
+
+// Adds dL/dparams into grad given dL/de.
+void backward(const Model& m, const Prepared& p, const Cache& cache, Eigen::MatrixXd de, std::vector<Eigen::MatrixXd>& grad, double weight) {
+  const Config& c = m.config();
+  const Parameters& P = m.parameters();
+  const long n = p.x.rows();
+  const int d = c.dim();
+  auto g = [&](const std::string& name) -> Eigen::MatrixXd& {
+    for (std::size_t k = 0; k < P.names.size(); ++k) {
+      if (P.names[k] == name) return grad[k];
+    }
+    throw std::out_of_range(name);
+  };
+  Eigen::MatrixXd dh = std::move(de);
+  for (int l = 1; l >= 0; --l) {
+    const std::string L = std::to_string(l + 1);
+    const LayerCache& lc = cache.layer[l];
+    Eigen::MatrixXd dself = Eigen::MatrixXd::Zero(n, d);
+    std::vector<Eigen::MatrixXd> dhw(kRelations, Eigen::MatrixXd::Zero(n, d));
+    // Scatter dh through the per-node mixtures into each sub-graph's pre-activations.
+    std::vector<Eigen::MatrixXd> dz(p.subs.size());
+    for (std::size_t k = 0; k < p.subs.size(); ++k) dz[k] = Eigen::MatrixXd::Zero(static_cast<long>(p.subs[k].members.size()), d);
+    for (long i = 0; i < n; ++i) {
+      const auto& mem = p.member[static_cast<std::size_t>(i)];
+      if (mem.empty()) {
+        Eigen::RowVectorXd gi = dh.row(i);
+        if (l == 0) gi = gi.cwiseProduct((lc.self.row(i).array() > 0).cast<double>().matrix());
+        dself.row(i) += gi;
+        continue;
+      }
+      for (const auto& [k, alpha] : mem) {
+        const auto& s = p.subs[static_cast<std::size_t>(k)];
+        const long q = std::lower_bound(s.members.begin(), s.members.end(), static_cast<int>(i)) - s.members.begin();
+        Eigen::RowVectorXd gi = alpha * dh.row(i);
+        if (l == 0) gi = gi.cwiseProduct((lc.z[static_cast<std::size_t>(k)].row(q).array() > 0).cast<double>().matrix());
+        dz[static_cast<std::size_t>(k)].row(q) += gi;
+      }
+    }
+    std::vector<int> local(static_cast<std::size_t>(n), -1);
+    for (std::size_t k = 0; k < p.subs.size(); ++k) {
+      const auto& s = p.subs[k];
+      for (std::size_t q = 0; q < s.members.size(); ++q) {
+        local[static_cast<std::size_t>(s.members[q])] = static_cast<int>(q);
+        dself.row(s.members[q]) += dz[k].row(static_cast<long>(q));
+      }
+      for (int r = 0; r < kRelations; ++r) {
+        for (const auto& lk : s.links[static_cast<std::size_t>(r)]) dhw[static_cast<std::size_t>(r)].row(lk.j) += lk.w * dz[k].row(local[static_cast<std::size_t>(lk.i)]);
+      }
+    }
+    g("W0_" + L) += weight * lc.in.transpose() * dself;
+    g("bias" + L) += weight * dself.colwise().sum();
+    const Eigen::MatrixXd& a = P["a" + L];
+    Eigen::MatrixXd din = dself * P["W0_" + L].transpose();
+    Eigen::MatrixXd& da = g("a" + L);
+    for (int b = 0; b < c.bases; ++b) {
+      Eigen::MatrixXd dhv = Eigen::MatrixXd::Zero(n, d);
+      for (int r = 0; r < kRelations; ++r) {
+        dhv += a(r, b) * dhw[static_cast<std::size_t>(r)];
+        da(r, b) += weight * (lc.hv[static_cast<std::size_t>(b)].array() * dhw[static_cast<std::size_t>(r)].array()).sum();
+      }
+      const std::string V = "V" + L + "_" + std::to_string(b);
+      g(V) += weight * lc.in.transpose() * dhv;
+      din += dhv * P[V].transpose();
+    }
+    dh = std::move(din);
+  }
+  if (c.mlp) {
+    const Eigen::MatrixXd dpre = dh.cwiseProduct((cache.pre.array() > 0).cast<double>().matrix());
+    g("W_in") += weight * p.x.transpose() * dpre;
+    g("b_in") += weight * dpre.colwise().sum();
+  }
+}
+
+}  // namespace
+
+Eigen::MatrixXd Model::embed(const Prepared& p) const { return forward(*this, p, nullptr); }
+
+double Model::probability(const Eigen::MatrixXd& e, int s, int o) const {
+  return sigmoid(e.row(s).dot(params_["M"] * e.row(o).transpose()));
+}
+
+double Model::loss(const Prepared& p, const std::vector<int>& ps, const std::vector<int>& po, const std::vector<int>& y,
+                   std::vector<Eigen::MatrixXd>* grad, double weight) const {
+  Cache cache;
+  const Eigen::MatrixXd e = forward(*this, p, grad ? &cache : nullptr);
+  const Eigen::MatrixXd& M = params_["M"];
+  std::vector<std::tuple<int, int, int>> samples;
+  for (std::size_t k = 0; k < ps.size(); ++k) {
+    samples.emplace_back(ps[k], po[k], y[k]);
+    if (config_.augment) samples.emplace_back(po[k], ps[k], y[k]);
+  }
+  if (samples.empty()) return 0.0;
+  const double lambda = config_.l1 ? config_.lambda : 1.0;
+  Eigen::MatrixXd de = Eigen::MatrixXd::Zero(e.rows(), e.cols());
+  Eigen::MatrixXd dM = Eigen::MatrixXd::Zero(M.rows(), M.cols());
+  auto add_dD = [&](int s, int o, double g) {  // d/dD(s, o) = g
+    de.row(s) += g * (M * e.row(o).transpose()).transpose();
+    de.row(o) += g * (M.transpose() * e.row(s).transpose()).transpose();
+    dM += g * e.row(s).transpose() * e.row(o);
+  };
+  double bce = 0;
+  const double nb = static_cast<double>(samples.size());
+  for (const auto& [s, o, yy] : samples) {
+    const double D = e.row(s).dot(M * e.row(o).transpose());
+    const double pr = sigmoid(D);
+    bce -= (yy ? std::log(std::max(pr, 1e-12)) : std::log(std::max(1.0 - pr, 1e-12))) / nb;
+    if (grad) add_dD(s, o, lambda * (pr - yy) / nb);
+  }
+  double l1 = 0;
+  if (config_.l1) {
+    int positives = 0;
+    for (std::size_t k = 0; k < ps.size(); ++k) positives += y[k] == 1 ? 1 : 0;
+    for (std::size_t k = 0; k < ps.size() && positives > 0; ++k) {
+      if (y[k] != 1) continue;
+      const int s = ps[k], o = po[k];
+      const double a = sigmoid(e.row(s).dot(M * e.row(o).transpose())), b = sigmoid(e.row(o).dot(M * e.row(s).transpose()));
+      l1 += std::abs(a - b) / positives;
+      if (grad) {
+        const double sg = a > b ? 1.0 : (a < b ? -1.0 : 0.0);
+        add_dD(s, o, (1 - lambda) * sg * a * (1 - a) / positives);
+        add_dD(o, s, -(1 - lambda) * sg * b * (1 - b) / positives);
+      }
+    }
+  }
+  if (grad) {
+    for (std::size_t k = 0; k < params_.names.size(); ++k) {
+      if (params_.names[k] == "M") (*grad)[k] += weight * dM;
+    }
+    backward(*this, p, cache, weight * de, *grad, 1.0);
+  }
+  return lambda * bce + (1 - lambda) * l1;
+}
+
+double Model::flops(const Prepared& p) const {
+  const double n = static_cast<double>(p.x.rows()), d = config_.dim();
+  double f = config_.mlp ? 2 * n * kInput * d : 0;
+  for (int l = 0; l < 2; ++l) {
+    f += 2 * n * d * d * config_.bases + 2 * kRelations * config_.bases * n * d + 2 * n * d * d;  // bases, mixing, self
+    for (const auto& s : p.subs) {
+      for (const auto& links : s.links) f += 2 * static_cast<double>(links.size()) * d;
+      f += static_cast<double>(s.members.size()) * d * 2;
+    }
+  }
+  f += static_cast<double>(p.index_of_pair_s.size()) * (2 * d * d + 2 * d);
+  return f;
+}
+
+void Model::save(const std::string& path) const {
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error(path + ": cannot write the model");
+  out << kFormat << " " << kVersion << "\n";
+  out << "mlp " << config_.mlp << "\nhidden " << config_.hidden << "\nsubgraphs " << config_.subgraphs << "\nl1 " << config_.l1 << "\naugment "
+      << config_.augment << "\nbases " << config_.bases << "\nlambda " << config_.lambda << "\nseed " << config_.seed << "\n";
+  out << "classes " << classes_.size();
+  for (const auto& c : classes_) out << " " << c;
+  out << "\n";
+  char buf[40];
+  for (std::size_t k = 0; k < params_.names.size(); ++k) {
+    const auto& m = params_.values[k];
+    out << "matrix " << params_.names[k] << " " << m.rows() << " " << m.cols() << "\n";
+    for (long i = 0; i < m.rows(); ++i) {
+      for (long j = 0; j < m.cols(); ++j) {
+        std::snprintf(buf, sizeof buf, "%.17g", m(i, j));
+        out << (j ? " " : "") << buf;
+      }
+      out << "\n";
+    }
+  }
+  out << "end\n";
+}
+
+Model Model::load(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot read the E-RGCN model");
+  std::string format;
+  int version = 0;
+  in >> format >> version;
+  if (format != kFormat) throw std::runtime_error(path + ": not an E-RGCN model (expected a '" + std::string(kFormat) + " <version>' header)");
+  if (version != kVersion) {
+    throw std::runtime_error(path + ": E-RGCN model version " + std::to_string(version) + ", this build reads version " + std::to_string(kVersion) +
+                             "; retrain it with `sgflow train ergcn`");
+  }
+  Config c;
+  std::vector<std::string> classes;
+  std::string key;
+  auto expect = [&](const char* k) {
+    in >> key;
+    if (key != k) throw std::runtime_error(path + ": expected '" + std::string(k) + "', found '" + key + "'");
+  };
+  expect("mlp");
+  in >> c.mlp;
+  expect("hidden");
+  in >> c.hidden;
+  expect("subgraphs");
+  in >> c.subgraphs;
+  expect("l1");
+  in >> c.l1;
+  expect("augment");
+  in >> c.augment;
+  expect("bases");
+  in >> c.bases;
+  expect("lambda");
+  in >> c.lambda;
+  expect("seed");
+  in >> c.seed;
+  expect("classes");
+  std::size_t nc = 0;
+  in >> nc;
+  if (!in || nc > 100000 || c.hidden < 1 || c.hidden > 4096 || c.bases < 1 || c.bases > 64) throw std::runtime_error(path + ": malformed header");
+  classes.resize(nc);
+  for (auto& s : classes) in >> s;
+  Model m(c, classes);
+  for (std::size_t k = 0; k < m.params_.names.size(); ++k) {
+    std::string name;
+    long rows = 0, cols = 0;
+    expect("matrix");
+    in >> name >> rows >> cols;
+    auto& v = m.params_.values[k];
+    if (name != m.params_.names[k] || rows != v.rows() || cols != v.cols()) {
+      throw std::runtime_error(path + ": matrix " + name + " " + std::to_string(rows) + "x" + std::to_string(cols) + " where the configuration needs " +
+                               m.params_.names[k] + " " + std::to_string(v.rows()) + "x" + std::to_string(v.cols()));
+    }
+    for (long i = 0; i < rows; ++i) {
+      for (long j = 0; j < cols; ++j) in >> v(i, j);
+    }
+    if (!in) throw std::runtime_error(path + ": matrix " + name + " is truncated");
+  }
+  expect("end");
+  return m;
+}
+
+// ---- training ------------------------------------------------------------------------------------
+
+TrainReport train(Model& model, const std::vector<Prepared>& graphs, const std::vector<std::vector<int>>& s, const std::vector<std::vector<int>>& o,
+                  const std::vector<std::vector<int>>& y, bool progress) {
+  TrainReport report;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto& P = model.parameters();
+  std::vector<Eigen::MatrixXd> m1, m2;
+  for (const auto& v : P.values) {
+    m1.push_back(Eigen::MatrixXd::Zero(v.rows(), v.cols()));
+    m2.push_back(Eigen::MatrixXd::Zero(v.rows(), v.cols()));
+  }
+  std::size_t total = 0;
+  for (const auto& v : s) total += v.size();
+  if (total == 0) throw std::invalid_argument("E-RGCN training: no labelled candidate pairs (same class, different ids) in the training graphs");
+  const double b1 = 0.9, b2 = 0.999, eps = 1e-8, lr = model.config().learning_rate;
+  for (int epoch = 1; epoch <= model.config().epochs; ++epoch) {
+    std::vector<Eigen::MatrixXd> grad;
+    for (const auto& v : P.values) grad.push_back(Eigen::MatrixXd::Zero(v.rows(), v.cols()));
+    double loss = 0;
+    for (std::size_t g = 0; g < graphs.size(); ++g) {
+      if (s[g].empty()) continue;
+      const double w = static_cast<double>(s[g].size()) / static_cast<double>(total);
+      loss += w * model.loss(graphs[g], s[g], o[g], y[g], &grad, w);
+    }
+    for (std::size_t k = 0; k < P.values.size(); ++k) {
+      m1[k] = b1 * m1[k] + (1 - b1) * grad[k];
+      m2[k] = b2 * m2[k] + (1 - b2) * grad[k].cwiseAbs2();
+      const double c1 = 1 - std::pow(b1, epoch), c2 = 1 - std::pow(b2, epoch);
+      P.values[k].array() -= lr * (m1[k].array() / c1) / ((m2[k].array() / c2).sqrt() + eps);
+    }
+    report.loss_per_epoch.push_back(loss);
+    if (progress && (epoch % 25 == 0 || epoch == 1)) std::fprintf(stderr, "  epoch %4d  loss %.5f\n", epoch, loss);
+  }
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return report;
+}
+
+std::vector<std::string> class_vocabulary(const std::vector<Graph>& graphs) {
+  std::set<std::string> c;
+  for (const auto& g : graphs) {
+    for (const auto& n : g.nodes) c.insert(n.class_name);
+  }
+  return {c.begin(), c.end()};
+}
+
+// ---- dataset ---------------------------------------------------------------------------------------
+
+void write_graph_line(std::ostream& out, const Graph& g) {
+  nlohmann::json j;
+  j["source"] = g.source;
+  j["nodes"] = nlohmann::json::array();
+  for (const auto& n : g.nodes) {
+    j["nodes"].push_back({{"id", n.id}, {"class", n.class_name}, {"t_start", n.t_start}, {"t_end", n.t_end},
+                          {"position", {n.position.x(), n.position.y(), n.position.z()}}, {"truth", n.truth}});
+  }
+  j["edges"] = nlohmann::json::array();
+  for (const auto& e : g.edges) {
+    j["edges"].push_back({{"s", e.subject}, {"r", kRelationNames[e.relation]}, {"o", e.object}, {"t", e.t}, {"confidence", e.confidence}});
+  }
+  j["pairs"] = nlohmann::json::array();
+  for (const auto& p : g.pairs) j["pairs"].push_back({{"s", p.s}, {"o", p.o}, {"y", p.y}});
+  out << j.dump() << "\n";
+}
+
+std::vector<Graph> read_dataset(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot read the E-RGCN dataset");
+  std::vector<Graph> out;
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (line.empty()) continue;
+    const std::string where = path + ":" + std::to_string(n) + ": ";
+    try {
+      const auto j = nlohmann::json::parse(line);
+      Graph g;
+      g.source = j.value("source", where);
+      for (const auto& nd : j.at("nodes")) {
+        Node node;
+        node.id = nd.at("id").get<unsigned>();
+        node.class_name = nd.at("class").get<std::string>();
+        node.t_start = nd.at("t_start").get<double>();
+        node.t_end = nd.at("t_end").get<double>();
+        const auto& p = nd.at("position");
+        if (!p.is_array() || p.size() != 3) throw std::runtime_error("a node's position has " + std::to_string(p.size()) + " values, not 3");
+        node.position = {p[0].get<double>(), p[1].get<double>(), p[2].get<double>()};
+        node.truth = nd.value("truth", "");
+        if (node.t_end < node.t_start) throw std::runtime_error("node " + std::to_string(node.id) + " ends before it starts");
+        g.nodes.push_back(node);
+      }
+      for (const auto& e : j.at("edges")) {
+        Edge edge;
+        edge.subject = e.at("s").get<unsigned>();
+        edge.object = e.at("o").get<unsigned>();
+        edge.relation = relation_index(e.at("r").get<std::string>());
+        if (edge.relation < 0) throw std::runtime_error("unknown relation '" + e.at("r").get<std::string>() + "'");
+        edge.t = e.at("t").get<double>();
+        edge.confidence = e.value("confidence", 1.0);
+        g.edges.push_back(edge);
+      }
+      for (const auto& p : j.at("pairs")) g.pairs.push_back({p.at("s").get<unsigned>(), p.at("o").get<unsigned>(), p.at("y").get<int>()});
+      out.push_back(std::move(g));
+    } catch (const std::exception& e) {
+      throw std::runtime_error(where + e.what());
+    }
+  }
+  return out;
+}
+
+}  // namespace sgflow::ergcn

@@ -1,0 +1,280 @@
+// E-RGCN: every gradient against central differences, sub-graph construction (eq. 3) and alphas (eq. 5),
+// training on separable data, the weights format and its errors, the dataset format.
+#include "ergcn.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+using namespace sgflow::ergcn;
+
+namespace {
+
+Node node(unsigned id, const std::string& cls, double t0, double t1, Eigen::Vector3d p, const std::string& truth) {
+  Node n;
+  n.id = id;
+  n.class_name = cls;
+  n.t_start = t0;
+  n.t_end = t1;
+  n.position = p;
+  n.truth = truth;
+  return n;
+}
+
+// A sweep of 4 s in which the camera loses red block A and re-tracks it as id 4.
+Graph small_graph() {
+  Graph g;
+  g.source = "test";
+  g.nodes = {node(1, "red_block", 0.0, 1.5, {0.50, 0.00, 0.025}, "red_block_1"), node(2, "red_block", 0.0, 4.0, {0.50, 0.20, 0.025}, "red_block_2"),
+             node(3, "bowl", 0.5, 4.0, {0.60, -0.2, 0.035}, "bowl_1"), node(4, "red_block", 2.0, 4.0, {0.51, 0.01, 0.025}, "red_block_1"),
+             node(5, "kiwi", 1.0, 1.0, {0.60, -0.2, 0.05}, "kiwi_1")};
+  g.edges = {{1, 2, 1, 0.5, 0.9}, {2, 1, 1, 0.5, 0.9}, {5, 3, 2, 1.0, 0.8}, {4, 2, 1, 3.0, 0.9}, {2, 4, 1, 3.0, 0.7}, {1, 3, 1, 1.0, 0.6}};
+  g.pairs = candidate_pairs(g.nodes);
+  return g;
+}
+
+std::vector<int> labels(const Graph& g) {
+  std::vector<int> y;
+  for (const auto& p : g.pairs) y.push_back(p.y);
+  return y;
+}
+
+}  // namespace
+
+TEST(Ergcn, CandidatePairsAreSameClassDifferentIdsLabelledByIdentity) {
+  const Graph g = small_graph();
+  ASSERT_EQ(g.pairs.size(), 3u);  // (1,2), (1,4), (2,4): the three red blocks
+  int positives = 0;
+  for (const auto& p : g.pairs) {
+    EXPECT_LT(p.s, p.o);
+    positives += p.y;
+    if (p.s == 1 && p.o == 4) {
+      EXPECT_EQ(p.y, 1);
+    }
+  }
+  EXPECT_EQ(positives, 1);
+}
+
+TEST(Ergcn, SubGraphsFollowTheSortedIntervalEndPoints) {
+  const Graph g = small_graph();
+  const Prepared p = prepare(g, class_vocabulary({g}), true);
+  // End points 0, 0.5, 1, 1.5, 2, 4: five intervals.
+  ASSERT_EQ(p.subs.size(), 5u);
+  // [0, 0.5]: ids 1 and 2 (indices 0, 1); [1.5, 2]: only id 2 and the bowl; [2, 4]: 2, bowl, 4.
+  EXPECT_EQ(p.subs[0].members, (std::vector<int>{0, 1}));
+  EXPECT_EQ(p.subs[3].members, (std::vector<int>{1, 2}));
+  EXPECT_EQ(p.subs[4].members, (std::vector<int>{1, 2, 3}));
+  // The kiwi, seen at one instant, belongs to no sub-graph.
+  EXPECT_TRUE(p.member[4].empty());
+  // alphas: softmax of durations over the sub-graphs a node is in; id 2 is in all five.
+  double z = 0;
+  for (const double d : {0.5, 0.5, 0.5, 0.5, 2.0}) z += std::exp(d);
+  ASSERT_EQ(p.member[1].size(), 5u);
+  EXPECT_NEAR(p.member[1][4].second, std::exp(2.0) / z, 1e-12);
+  // The next_to edge 4 -> 2 observed at t = 3 lies in [2, 4] only, with its inverse.
+  const auto& links = p.subs[4].links;
+  ASSERT_EQ(links[1].size(), 2u);  // next_to both ways: 2<-4 and 4<-2
+  EXPECT_EQ(links[1 + kBaseRelations].size(), 2u);
+  // Without sub-graphs: one graph with every node.
+  const Prepared whole = prepare(g, class_vocabulary({g}), false);
+  ASSERT_EQ(whole.subs.size(), 1u);
+  EXPECT_EQ(whole.subs[0].members.size(), 5u);
+}
+
+class ErgcnGradient : public ::testing::TestWithParam<int> {};
+
+TEST_P(ErgcnGradient, MatchesCentralDifferencesForEveryParameter) {
+  const int variant = GetParam();
+  Config c;
+  c.mlp = (variant & 1) != 0;
+  c.subgraphs = (variant & 2) != 0;
+  c.l1 = (variant & 4) != 0;
+  c.augment = (variant & 8) != 0;
+  c.hidden = 5;
+  c.bases = 2;
+  c.seed = 11 + static_cast<std::uint64_t>(variant);
+  Graph g = small_graph();
+  // Every pair of nodes as a sample (labels from identity), so that every parameter gets a gradient.
+  g.pairs.clear();
+  for (unsigned a = 1; a <= 5; ++a) {
+    for (unsigned b = a + 1; b <= 5; ++b) g.pairs.push_back({a, b, (a == 1 && b == 4) ? 1 : ((a + b) % 3 == 0 ? 1 : 0)});
+  }
+  Model m(c, class_vocabulary({g}));
+  // Move the biases away from zero so that ReLUs are not all at their kink.
+  std::mt19937 rng(5);
+  std::normal_distribution<double> nd(0.0, 0.3);
+  for (std::size_t k = 0; k < m.parameters().values.size(); ++k) {
+    for (long i = 0; i < m.parameters().values[k].size(); ++i) m.parameters().values[k].data()[i] += nd(rng);
+  }
+  const Prepared p = prepare(g, m.classes(), c.subgraphs);
+  const std::vector<int> y = labels(g);
+  std::vector<Eigen::MatrixXd> grad;
+  for (const auto& v : m.parameters().values) grad.push_back(Eigen::MatrixXd::Zero(v.rows(), v.cols()));
+  m.loss(p, p.index_of_pair_s, p.index_of_pair_o, y, &grad);
+  int checked = 0;
+  for (std::size_t k = 0; k < m.parameters().values.size(); ++k) {
+    auto& v = m.parameters().values[k];
+    for (long i = 0; i < v.size(); ++i) {
+      const double keep = v.data()[i], h = 1e-6;
+      v.data()[i] = keep + h;
+      const double up = m.loss(p, p.index_of_pair_s, p.index_of_pair_o, y, nullptr);
+      v.data()[i] = keep - h;
+      const double down = m.loss(p, p.index_of_pair_s, p.index_of_pair_o, y, nullptr);
+      v.data()[i] = keep;
+      const double numeric = (up - down) / (2 * h);
+      EXPECT_NEAR(grad[k].data()[i], numeric, 1e-6 + 1e-4 * std::abs(numeric)) << m.parameters().names[k] << "[" << i << "] variant " << variant;
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 100);
+}
+
+INSTANTIATE_TEST_SUITE_P(AllTableIIComponents, ErgcnGradient, ::testing::Range(0, 16));
+
+namespace {
+
+// Synthetic sweeps: objects of two classes, some re-tracked under a second id later in the sweep with a
+// nearby position (a positive pair); distinct objects of one class stand apart (negatives).
+std::vector<Graph> synthetic(int count, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<Graph> out;
+  for (int g = 0; g < count; ++g) {
+    Graph gr;
+    gr.source = "synthetic " + std::to_string(g);
+    unsigned id = 1;
+    for (int o = 0; o < 4; ++o) {
+      const std::string cls = o % 2 ? "kiwi" : "red_block";
+      const Eigen::Vector3d p(0.3 + 0.5 * u(rng), -0.4 + 0.8 * u(rng), 0.03);
+      const std::string truth = cls + "_" + std::to_string(o);
+      if (u(rng) < 0.5) {
+        const double cut = 1.0 + 2.0 * u(rng);
+        gr.nodes.push_back(node(id++, cls, 0.0, cut, p, truth));
+        gr.nodes.push_back(node(id++, cls, cut + 0.5, 4.0, p + Eigen::Vector3d(0.01 * u(rng), 0.01 * u(rng), 0), truth));
+      } else {
+        gr.nodes.push_back(node(id++, cls, 0.0, 4.0, p, truth));
+      }
+    }
+    gr.pairs = candidate_pairs(gr.nodes);
+    out.push_back(std::move(gr));
+  }
+  return out;
+}
+
+double accuracy(const Model& m, const std::vector<Graph>& graphs) {
+  int right = 0, total = 0;
+  for (const auto& g : graphs) {
+    const Prepared p = prepare(g, m.classes(), m.config().subgraphs);
+    const Eigen::MatrixXd e = m.embed(p);
+    for (std::size_t k = 0; k < g.pairs.size(); ++k) {
+      right += (m.probability(e, p.index_of_pair_s[k], p.index_of_pair_o[k]) > 0.5) == (g.pairs[k].y == 1) ? 1 : 0;
+      ++total;
+    }
+  }
+  return static_cast<double>(right) / total;
+}
+
+}  // namespace
+
+TEST(Ergcn, LearnsToTellDuplicatesFromDistinctObjects) {
+  const auto train_set = synthetic(60, 1), test_set = synthetic(30, 2);
+  Config c;
+  c.hidden = 16;
+  c.epochs = 120;
+  c.learning_rate = 0.01;
+  Model m(c, class_vocabulary(train_set));
+  std::vector<Prepared> prepared;
+  std::vector<std::vector<int>> s, o, y;
+  for (const auto& g : train_set) {
+    prepared.push_back(prepare(g, m.classes(), c.subgraphs));
+    s.push_back(prepared.back().index_of_pair_s);
+    o.push_back(prepared.back().index_of_pair_o);
+    y.push_back(labels(g));
+  }
+  const TrainReport r = train(m, prepared, s, o, y);
+  EXPECT_LT(r.loss_per_epoch.back(), r.loss_per_epoch.front());
+  EXPECT_GT(accuracy(m, test_set), 0.9);
+}
+
+TEST(Ergcn, TheWeightsFileRoundTripsAndRefusesOtherVersionsAndShapes) {
+  Config c;
+  c.hidden = 6;
+  const Graph g = small_graph();
+  Model m(c, class_vocabulary({g}));
+  const std::string path = ::testing::TempDir() + "/ergcn_test.model";
+  m.save(path);
+  const Model back = Model::load(path);
+  const Prepared p = prepare(g, m.classes(), true);
+  EXPECT_NEAR((m.embed(p) - back.embed(p)).norm(), 0.0, 1e-12);
+  EXPECT_EQ(back.classes(), m.classes());
+
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string text = ss.str();
+  const std::string v2 = ::testing::TempDir() + "/ergcn_v2.model";
+  std::ofstream(v2) << "sgflow-ergcn 2" << text.substr(text.find('\n'));
+  EXPECT_THROW(Model::load(v2), std::runtime_error);
+  try {
+    Model::load(v2);
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("version 2"), std::string::npos) << e.what();
+  }
+  const std::string wide = ::testing::TempDir() + "/ergcn_wide.model";
+  std::string changed = text;
+  changed.replace(changed.find("hidden 6"), 8, "hidden 7");
+  std::ofstream(wide) << changed;
+  try {
+    Model::load(wide);
+    ADD_FAILURE() << "a model whose matrices do not fit its configuration was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("where the configuration needs"), std::string::npos) << e.what();
+  }
+  const std::string junk = ::testing::TempDir() + "/ergcn_junk.model";
+  std::ofstream(junk) << "hello\n";
+  EXPECT_THROW(Model::load(junk), std::runtime_error);
+}
+
+TEST(Ergcn, TheDatasetFormatRoundTripsAndNamesTheLineOfABadRecord) {
+  const Graph g = small_graph();
+  const std::string path = ::testing::TempDir() + "/ergcn_data.jsonl";
+  {
+    std::ofstream out(path);
+    write_graph_line(out, g);
+    write_graph_line(out, g);
+  }
+  const auto back = read_dataset(path);
+  ASSERT_EQ(back.size(), 2u);
+  EXPECT_EQ(back[1].nodes.size(), g.nodes.size());
+  EXPECT_EQ(back[1].edges.size(), g.edges.size());
+  EXPECT_EQ(back[1].pairs.size(), g.pairs.size());
+  EXPECT_EQ(back[1].nodes[3].truth, "red_block_1");
+  {
+    std::ofstream out(path, std::ios::app);
+    out << R"({"nodes": [{"id": 1, "class": "a", "t_start": 0, "t_end": 1, "position": [0, 0]}], "edges": [], "pairs": []})" << "\n";
+  }
+  try {
+    read_dataset(path);
+    ADD_FAILURE() << "accepted a position with two values";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("ergcn_data.jsonl:3:"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Ergcn, BadGraphsAreRefusedOrPassedThrough) {
+  Graph g = small_graph();
+  g.edges.push_back({1, 99, 0, 0.5, 1.0});
+  EXPECT_THROW(prepare(g, {}, true), std::invalid_argument);
+  Graph single;
+  single.nodes = {node(1, "bowl", 0, 1, {0.5, 0, 0}, "bowl_1")};
+  EXPECT_TRUE(candidate_pairs(single.nodes).empty());
+  Config c;
+  c.hidden = 4;
+  Model m(c, {"bowl"});
+  const Prepared p = prepare(single, m.classes(), true);
+  EXPECT_EQ(m.embed(p).rows(), 1);
+  EXPECT_EQ(m.loss(p, {}, {}, {}, nullptr), 0.0);
+}
