@@ -1,17 +1,18 @@
 # yaml-language-server: $schema=../schemas/pipeline.schema.json
 #
-#   world --frames--> detect --detections--> track --tracks--> relate --graph--> relations_log
-#     |                  \________________________\______________\____________> draw (PNG views)
-#     +--truth--> truth_log
+#   world --frames--> detect --detections--> track --tracks--> relate --graph--> unify --unified--> unified_log
+#     |                  \________________________\______________\__________\___> draw (PNG views)
+#     +--truth--> truth_log                                                \--> relations_log
 #
-# The first three stages of paper 000's pipeline on the tabletop world (task 3, kiwi and microwave):
-# every view is segmented into detections, tracked across the sweep (tracks carry the feature
-# f_i = [id, class, t_start, t_end, p]), and turned into a local scene graph; the views are written
-# with boxes, track ids and relations drawn (out/perception/), the per-frame relations and the
-# ground truth as JSON lines. To compare with the rule-based baseline, copy the file and give relate
-# the type sgg2d.geometric (and drop its model parameter).
+# Paper 000's perception on the tabletop world (task 3, kiwi and microwave): every view is segmented
+# into detections, tracked across the sweep (tracks carry the feature f_i = [id, class, t_start,
+# t_end, p]) and turned into a local scene graph; E-RGCN merges the track ids of one object into the
+# unified scene graph G*. The views are written with boxes, track ids and relations drawn
+# (out/perception/); the per-frame relations, G* and the ground truth as JSON lines. To compare with
+# the rule-based baseline, copy the file and give relate the type sgg2d.geometric (and drop its model
+# parameter).
 name: tabletop_perception
-plugins: [sgflow_core, sgflow_sim_tabletop, sgflow_detector, sgflow_tracker, sgflow_sgg2d, sgflow_vision_stages]
+plugins: [sgflow_core, sgflow_sim_tabletop, sgflow_detector, sgflow_tracker, sgflow_sgg2d, sgflow_ergcn, sgflow_vision_stages]
 stages:
   world:
     type: sim.tabletop
@@ -33,6 +34,18 @@ stages:
     params: {model: ../examples/models/sgg2d_rtrees.yml.gz, min_confidence: 0.5}
     inputs:
       tracks: track.tracks
+  unify:
+    type: ergcn.unify
+    params: {model: ../examples/models/ergcn.model}
+    inputs:
+      frames: world.frames
+      tracks: track.tracks
+      graph: relate.graph
+  unified_log:
+    type: core.jsonl_writer
+    params: {path: out/tabletop_unified.jsonl}
+    inputs:
+      in: unify.unified
   draw:
     type: vision.annotate
     params: {out: out/perception}

@@ -278,3 +278,113 @@ TEST(Ergcn, BadGraphsAreRefusedOrPassedThrough) {
   EXPECT_EQ(m.embed(p).rows(), 1);
   EXPECT_EQ(m.loss(p, {}, {}, {}, nullptr), 0.0);
 }
+
+// ---- G* and the stage ----------------------------------------------------------------------------
+
+#include "unify.hpp"
+
+#include <sgflow/messages.hpp>
+#include <sgflow/testing.hpp>
+
+namespace {
+
+sgflow::msg::Track track(unsigned id, const std::string& cls, double t0, double t1, Eigen::Vector3d p, const std::string& truth) {
+  sgflow::msg::Track t;
+  t.id = id;
+  t.class_name = cls;
+  t.t_start = t0;
+  t.t_end = t1;
+  t.position = {p.x(), p.y(), p.z()};
+  t.truth = truth;
+  t.visible = true;
+  return t;
+}
+
+sgflow::msg::Triplet triplet(const std::string& s, const std::string& r, const std::string& o, double c = 0.9) { return {s, r, o, c}; }
+
+}  // namespace
+
+TEST(Unify, MergesLinkedIdsRemapsAndDeduplicatesRelations) {
+  sgflow::msg::Tracks last;
+  last.tracks = {track(1, "red_block", 0.0, 1.5, {0.50, 0.00, 0.025}, ""), track(2, "bowl", 0.0, 4.0, {0.6, -0.2, 0.035}, ""),
+                 track(4, "red_block", 2.0, 4.0, {0.52, 0.02, 0.025}, "")};
+  std::vector<sgflow::msg::LocalSceneGraph> frames(3);
+  frames[0].triplets = {triplet("red_block#1", "next_to", "bowl#2"), triplet("bowl#2", "next_to", "red_block#1")};
+  frames[1].triplets = {triplet("red_block#4", "next_to", "bowl#2"), triplet("red_block#4", "on", "bowl#2", 0.3), triplet("ghost#9", "on", "bowl#2")};
+  frames[2].triplets = {triplet("red_block#4", "next_to", "bowl#2", 0.7)};
+  int unknown = 0;
+  const Graph g = redundant_graph(last, frames, {0.5, 2.5, 3.5}, &unknown);
+  EXPECT_EQ(unknown, 1);  // ghost#9 is not a track
+  ASSERT_EQ(g.pairs.size(), 1u);
+  const auto u = unify(g, {0.93}, 0.5);
+  ASSERT_EQ(u.nodes.size(), 2u);
+  EXPECT_EQ(u.nodes[0].name, "red_block_1");
+  EXPECT_EQ(u.nodes[0].t_start, 0.0);
+  EXPECT_EQ(u.nodes[0].t_end, 4.0);  // the union of both intervals
+  EXPECT_NEAR(u.nodes[0].position.x, 0.51, 1e-12);  // the averaged positions
+  EXPECT_EQ(u.nodes[1].name, "bowl_1");
+  ASSERT_EQ(u.merges.size(), 2u);
+  EXPECT_EQ(u.merges[0].track_ids, (std::vector<std::uint32_t>{1, 4}));
+  EXPECT_NEAR(u.merges[0].confidence, 0.93, 1e-12);
+  // red_block_1 -> bowl_1: next_to in 3 frames beats on in 1; bowl_1 -> red_block_1 next_to once.
+  ASSERT_EQ(u.edges.size(), 2u);
+  for (const auto& e : u.edges) {
+    EXPECT_EQ(e.relation, "next_to");
+    EXPECT_NE(e.subject, e.object);
+  }
+  // Below the threshold: nothing merges.
+  EXPECT_EQ(unify(g, {0.2}, 0.5).nodes.size(), 3u);
+}
+
+TEST(ErgcnStage, EmitsOneUnifiedSceneGraphPerSweepFromATrainedModel) {
+  // Train a small model on synthetic sweeps, then run the stage over two sweeps of three views.
+  const auto data = synthetic(60, 7);
+  Config c;
+  c.hidden = 12;
+  c.epochs = 80;
+  c.learning_rate = 0.01;
+  Model m(c, class_vocabulary(data));
+  std::vector<Prepared> prepared;
+  std::vector<std::vector<int>> s, o, y;
+  for (const auto& g : data) {
+    prepared.push_back(prepare(g, m.classes(), true));
+    s.push_back(prepared.back().index_of_pair_s);
+    o.push_back(prepared.back().index_of_pair_o);
+    y.push_back(labels(g));
+  }
+  train(m, prepared, s, o, y);
+  const std::string model = ::testing::TempDir() + "/ergcn_stage.model";
+  m.save(model);
+
+  sgflow::testing::StageHarness h("type: ergcn.unify\nparams: {model: " + model + "}\n");
+  for (std::uint32_t step = 0; step < 2; ++step) {
+    for (std::uint32_t view = 0; view < 3; ++view) {
+      sgflow::msg::RgbdFrame f;
+      f.step = step;
+      f.view = view;
+      f.views = 3;
+      f.stamp_ns = (step * 3 + view) * 1'000'000'000ULL;
+      sgflow::msg::Tracks t;
+      // Kiwi 1 is lost after view 0 and re-tracked as id 3 at nearly the same place.
+      t.tracks = {track(1, "kiwi", 0.0, 0.5, {0.5, 0.1, 0.03}, ""), track(2, "kiwi", 0.0, 2.0, {0.5, -0.3, 0.03}, "")};
+      if (view >= 1) t.tracks.push_back(track(3, "kiwi", 1.0, 2.0, {0.505, 0.102, 0.03}, ""));
+      sgflow::msg::LocalSceneGraph g;
+      h.feed("frames", f);
+      h.feed("tracks", t);
+      h.feed("graph", g);
+    }
+  }
+  h.run();
+  const auto out = h.values<sgflow::msg::UnifiedSceneGraph>("unified");
+  ASSERT_EQ(out.size(), 2u);
+  EXPECT_EQ(out[1].step, 1u);
+  EXPECT_EQ(out[0].nodes.size(), 2u) << "the two ids of kiwi 1 were not merged";
+  bool merged = false;
+  for (const auto& me : out[0].merges) merged = merged || me.track_ids == std::vector<std::uint32_t>{1, 3};
+  EXPECT_TRUE(merged);
+
+  sgflow::testing::StageHarness missing("type: ergcn.unify\nparams: {model: /nonexistent/ergcn.model}\n");
+  const auto& r = missing.run();
+  EXPECT_EQ(r.outcome, sgflow::RunResult::Outcome::kFailed);
+  EXPECT_NE(r.error.find("/nonexistent/ergcn.model"), std::string::npos) << r.error;
+}

@@ -1,8 +1,8 @@
 # Tools that cross stage families: simulated perception episodes (world + detector + tracker with ground
 # truth), `sgflow eval` and `sgflow train`.
-add_library(sgflow_episodes STATIC episodes.cpp)
+add_library(sgflow_episodes STATIC episodes.cpp ergcn_tools.cpp)
 target_include_directories(sgflow_episodes PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(sgflow_episodes PUBLIC sgflow_tabletop sgflow_detectors sgflow_tracking sgflow_relations)
+target_link_libraries(sgflow_episodes PUBLIC sgflow_tabletop sgflow_detectors sgflow_tracking sgflow_relations sgflow_ergcn_core Threads::Threads)
 set_target_properties(sgflow_episodes PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 
 add_executable(sgflow_eval_cli eval_cli.cpp)
@@ -10,6 +10,12 @@ set_target_properties(sgflow_eval_cli PROPERTIES OUTPUT_NAME sgflow-eval)
 target_link_libraries(sgflow_eval_cli PRIVATE sgflow_episodes CLI11::CLI11)
 target_compile_definitions(sgflow_eval_cli PRIVATE SGFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 install(TARGETS sgflow_eval_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+add_executable(sgflow_dataset_cli dataset_cli.cpp)
+set_target_properties(sgflow_dataset_cli PROPERTIES OUTPUT_NAME sgflow-dataset)
+target_link_libraries(sgflow_dataset_cli PRIVATE sgflow_episodes CLI11::CLI11)
+target_compile_definitions(sgflow_dataset_cli PRIVATE SGFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+install(TARGETS sgflow_dataset_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 add_executable(sgflow_train_cli train_cli.cpp)
 set_target_properties(sgflow_train_cli PROPERTIES OUTPUT_NAME sgflow-train)
@@ -35,6 +41,10 @@ if(SGFLOW_BUILD_TESTS)
   set_tests_properties(tools.eval_missing_model PROPERTIES WILL_FAIL TRUE)
   add_test(NAME tools.eval_missing_model_message COMMAND sh -c "$<TARGET_FILE:sgflow_eval_cli> sgg2d --episodes 1 --model /nonexistent/sgg2d.yml.gz 2>&1; true")
   set_tests_properties(tools.eval_missing_model_message PROPERTIES PASS_REGULAR_EXPRESSION "/nonexistent/sgg2d.yml.gz: sgg2d model file not found")
-  set_tests_properties(tools.eval_detector tools.eval_tracker tools.eval_sgg2d tools.eval_latency tools.train_sgg2d tools.eval_missing_model
+  set(multi "--scenes examples/scenes/tabletop/task1_stack_multi.yaml examples/scenes/tabletop/task2_fruit_bowl_multi.yaml --episodes 2 --actions 1 --views 3")
+  set(e ${CMAKE_CURRENT_BINARY_DIR}/tiny_ergcn)
+  add_test(NAME tools.ergcn_dataset_train_eval COMMAND sh -c "$<TARGET_FILE:sgflow_dataset_cli> ergcn ${multi} --out ${e} && $<TARGET_FILE:sgflow_train_cli> ergcn --data ${e} --out ${e}/model --hidden 8 --epochs 5 && $<TARGET_FILE:sgflow_eval_cli> ergcn --data ${e} --folds 2 --seeds 1 --epochs 3 --hidden 8 --sizes 0 8 --plot ${e}/fig5.png && $<TARGET_FILE:sgflow_eval_cli> ergcn-bench --model ${e}/model --data ${e}")
+  set_tests_properties(tools.ergcn_dataset_train_eval PROPERTIES PASS_REGULAR_EXPRESSION "E-RGCN +x +x +x +x .*1000 +[0-9]+ +[0-9]+")
+  set_tests_properties(tools.eval_detector tools.eval_tracker tools.ergcn_dataset_train_eval tools.eval_sgg2d tools.eval_latency tools.train_sgg2d tools.eval_missing_model
                        tools.eval_missing_model_message PROPERTIES LABELS "stages;tools" WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} TIMEOUT 300)
 endif()

@@ -2,6 +2,7 @@
 // tracker, the shared DanceTrack annotations), printed as tables.
 #include "common.hpp"
 #include "episodes.hpp"
+#include "ergcn_tools.hpp"
 
 #include "evaluate.hpp"
 #include "frame.hpp"
@@ -11,6 +12,7 @@
 #include "world.hpp"
 
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -262,6 +264,146 @@ int eval_latency(const std::string& scene_file, const std::string& palette, cons
   return 0;
 }
 
+struct TableRow {
+  const char* model;
+  bool mlp, sg, l1, da;
+  double paper[4];
+};
+
+// Paper 000, Table II (accuracy per split seed).
+constexpr TableRow kTableII[] = {
+    {"RGCN", false, false, false, false, {0.8437, 0.8123, 0.7861, 0.7916}}, {"RGCN", true, false, false, false, {0.8981, 0.8919, 0.9012, 0.8966}},
+    {"RGCN", true, true, false, false, {0.9496, 0.9508, 0.9629, 0.9305}},   {"RGCN", true, false, true, false, {0.9270, 0.9435, 0.9696, 0.9345}},
+    {"RGCN", true, false, false, true, {0.9357, 0.9289, 0.9595, 0.9285}},   {"RGCN", true, true, true, false, {0.9548, 0.9526, 0.9764, 0.9384}},
+    {"RGCN", true, true, false, true, {0.9635, 0.9544, 0.9747, 0.9464}},    {"RGCN", true, false, true, true, {0.9218, 0.9453, 0.9663, 0.9365}},
+    {"E-RGCN", true, true, true, true, {0.9670, 0.9581, 0.9797, 0.9523}}};
+
+int eval_ergcn(const std::string& data, ergcn::Config base, int folds, int seeds, const std::string& plot, const std::vector<int>& sizes, int threads) {
+  const auto graphs = ergcn::read_dataset(std::filesystem::is_directory(data) ? data + "/graphs.jsonl" : data);
+  int pairs = 0, positives = 0, usable = 0;
+  for (const auto& g : graphs) {
+    pairs += static_cast<int>(g.pairs.size());
+    usable += g.pairs.empty() ? 0 : 1;
+    for (const auto& p : g.pairs) positives += p.y;
+  }
+  std::printf("E-RGCN ablation (paper 000, Table II): %d-fold cross-validation over the %d graphs with candidate pairs of %s (%d pairs, %d positive), "
+              "%d split seeds; hidden %d, %d epochs, lr %g, lambda %g\n",
+              folds, usable, data.c_str(), pairs, positives, seeds, base.hidden, base.epochs, base.learning_rate, base.lambda);
+  std::printf("  %-7s %3s %3s %3s %3s |", "model", "MLP", "SG", "L1", "DA");
+  for (int s = 1; s <= seeds; ++s) std::printf("  seed %d (paper)  ", s);
+  std::printf("\n");
+  for (const auto& row : kTableII) {
+    ergcn::Config c = base;
+    c.mlp = row.mlp;
+    c.subgraphs = row.sg;
+    c.l1 = row.l1;
+    c.augment = row.da;
+    std::printf("  %-7s %3s %3s %3s %3s |", row.model, row.mlp ? "x" : "", row.sg ? "x" : "", row.l1 ? "x" : "", row.da ? "x" : "");
+    std::fflush(stdout);
+    for (int s = 1; s <= seeds; ++s) {
+      const auto r = cross_validate(c, graphs, folds, static_cast<std::uint64_t>(s), threads);
+      std::printf("  %.4f (%.4f)  ", r.score.accuracy(), s <= 4 ? row.paper[s - 1] : 0.0);
+      std::fflush(stdout);
+    }
+    std::printf("\n");
+  }
+  if (sizes.empty()) return 0;
+  // Fig. 5: accuracy and GFLOPs against the MLP's hidden size (0 = none: the raw features are decoded).
+  std::printf("E-RGCN against the MLP hidden size (paper 000, Fig. 5), %d-fold cross-validation, split seed 1:\n", folds);
+  std::printf("  %-6s %9s %14s %9s\n", "hidden", "accuracy", "MFLOP / graph", "seconds");
+  std::string csv = "hidden accuracy gflops\n";
+  for (const int h : sizes) {
+    ergcn::Config c = base;
+    c.mlp = h > 0;
+    c.hidden = h > 0 ? h : base.hidden;
+    const auto r = cross_validate(c, graphs, folds, 1, threads);
+    std::printf("  %-6s %9.4f %14.3f %9.1f\n", h > 0 ? std::to_string(h).c_str() : "none", r.score.accuracy(), r.flops_per_graph / 1e6, r.seconds);
+    std::fflush(stdout);
+    csv += (h > 0 ? std::to_string(h) : std::string("none")) + " " + std::to_string(r.score.accuracy()) + " " + std::to_string(r.flops_per_graph / 1e9) + "\n";
+  }
+  if (!plot.empty()) {
+    const std::string dat = plot + ".dat";
+    std::ofstream(dat) << csv;
+    const std::string script = plot + ".gp";
+    std::ofstream(script) << "set terminal pngcairo size 800,480\nset output '" << plot
+                          << "'\nset title 'E-RGCN: accuracy and GFLOPs against the MLP hidden size'\nset xlabel 'MLP hidden size'\n"
+                             "set ylabel 'accuracy'\nset y2label 'GFLOPs per graph'\nset ytics nomirror\nset y2tics\nset key bottom right\n"
+                             "set grid\nplot '" << dat << "' using 0:2:xtic(1) with linespoints lw 2 title 'accuracy', '' using 0:3 axes x1y2 with linespoints lw 2 title 'GFLOPs'\n";
+    const int rc = std::system(("gnuplot '" + script + "' 2>&1").c_str());
+    if (rc == 0) std::printf("wrote %s (data %s)\n", plot.c_str(), dat.c_str());
+    else std::printf("gnuplot failed or is not installed (apt-get install gnuplot-nox); the data is in %s\n", dat.c_str());
+  }
+  return 0;
+}
+
+// A redundant scene graph of n nodes: classes from a pool of 12, a third of the objects re-tracked under a
+// second id, observation intervals over a 10 s sweep, about three relations per node.
+ergcn::Graph synthetic_graph(int n, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  ergcn::Graph g;
+  unsigned id = 1;
+  while (static_cast<int>(g.nodes.size()) < n) {
+    ergcn::Node a;
+    a.class_name = "class_" + std::to_string(static_cast<int>(u(rng) * 12));
+    a.position = {u(rng), u(rng) - 0.5, 0.05 * u(rng)};
+    a.truth = "object_" + std::to_string(id);
+    a.id = id++;
+    a.t_start = 8 * u(rng);
+    a.t_end = a.t_start + 2 * u(rng);
+    g.nodes.push_back(a);
+    if (u(rng) < 0.33 && static_cast<int>(g.nodes.size()) < n) {
+      ergcn::Node b = a;
+      b.id = id++;
+      b.t_start = a.t_end + 0.5;
+      b.t_end = b.t_start + 1.0;
+      g.nodes.push_back(b);
+    }
+  }
+  for (int e = 0; e < 3 * n; ++e) {
+    const auto& a = g.nodes[static_cast<std::size_t>(u(rng) * n) % g.nodes.size()];
+    const auto& b = g.nodes[static_cast<std::size_t>(u(rng) * n) % g.nodes.size()];
+    if (a.id == b.id) continue;
+    g.edges.push_back({a.id, b.id, static_cast<int>(u(rng) * 4) % 4, std::max(a.t_start, b.t_start), 0.9});
+  }
+  g.pairs = ergcn::candidate_pairs(g.nodes);
+  return g;
+}
+
+int eval_ergcn_bench(const std::string& model_file, const std::string& data) {
+  const ergcn::Model m = ergcn::Model::load(model_file);
+  std::printf("E-RGCN inference (%s: hidden %d, %s), one core:\n", model_file.c_str(), m.config().hidden, m.config().subgraphs ? "sub-graphs" : "one graph");
+  std::printf("  %6s %8s %10s %8s %12s %12s\n", "nodes", "edges", "sub-graphs", "pairs", "ms / graph", "MFLOP");
+  for (const int n : {20, 100, 1000}) {
+    const ergcn::Graph g = synthetic_graph(n, 42);
+    const auto t0 = Clock::now();
+    int reps = 0;
+    ergcn::Prepared p;
+    do {
+      p = ergcn::prepare(g, m.classes(), m.config().subgraphs);
+      const Eigen::MatrixXd e = m.embed(p);
+      double sum = 0;
+      for (std::size_t k = 0; k < g.pairs.size(); ++k) sum += m.probability(e, p.index_of_pair_s[k], p.index_of_pair_o[k]);
+      if (sum < 0) std::printf("?");
+      ++reps;
+    } while (ms_since(t0) < 1000 && reps < 1000);
+    std::printf("  %6d %8zu %10zu %8zu %12.3f %12.2f\n", n, g.edges.size(), p.subs.size(), g.pairs.size(), ms_since(t0) / reps, m.flops(p) / 1e6);
+  }
+  std::error_code ec;
+  const std::string file = std::filesystem::is_directory(data, ec) ? data + "/graphs.jsonl" : data;
+  if (std::filesystem::is_regular_file(file, ec)) {
+    const auto graphs = ergcn::read_dataset(file);
+    ergcn::Config c = m.config();
+    c.epochs = 3;
+    const auto t0 = Clock::now();
+    (void)fit_ergcn(c, graphs);
+    std::printf("training: %.3f s per epoch over %s (hidden %d)\n", ms_since(t0) / 1e3 / c.epochs, file.c_str(), c.hidden);
+  } else {
+    std::printf("training time per epoch: skipped, no dataset at %s (sgflow dataset ergcn --out %s)\n", data.c_str(), data.c_str());
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -300,8 +442,36 @@ int main(int argc, char** argv) {
   lat->add_option("--width", width, "Width")->capture_default_str()->check(CLI::Range(16, 4096));
   lat->add_option("--height", height, "Height")->capture_default_str()->check(CLI::Range(16, 4096));
 
+  std::string data = "out/ergcn_data", plot = "out/ergcn_fig5.png";
+  ergcn::Config ec;
+  ec.hidden = 32;
+  ec.epochs = 100;
+  ec.learning_rate = 0.01;
+  int folds = 10, seeds = 4, threads = 2;
+  std::vector<int> sizes{0, 8, 16, 32, 64, 128, 256};
+  auto* erg = app.add_subcommand("ergcn", "Table II of paper 000 (the E-RGCN ablation, k-fold cross-validation per split seed, beside the paper's values) "
+                                          "and Fig. 5 (accuracy and GFLOPs against the MLP hidden size, as a PNG through gnuplot)");
+  erg->add_option("--data", data, "Dataset folder (sgflow dataset ergcn --out DIR) or its graphs.jsonl")->capture_default_str();
+  erg->add_option("--folds", folds, "Cross-validation folds")->capture_default_str()->check(CLI::Range(2, 100));
+  erg->add_option("--seeds", seeds, "Split seeds (Table II columns)")->capture_default_str()->check(CLI::Range(1, 16));
+  erg->add_option("--hidden", ec.hidden, "Hidden size of the Table II models")->capture_default_str()->check(CLI::Range(1, 1024));
+  erg->add_option("--epochs", ec.epochs, "Training epochs per fold")->capture_default_str()->check(CLI::Range(1, 100000));
+  erg->add_option("--lr", ec.learning_rate, "Adam learning rate")->capture_default_str();
+  bool figure = true;
+  erg->add_option("--sizes", sizes, "Fig. 5 hidden sizes (0: no MLP)")->capture_default_str();
+  erg->add_flag("!--no-figure", figure, "Table II only");
+  erg->add_option("--plot", plot, "Fig. 5 PNG")->capture_default_str();
+  erg->add_option("--threads", threads, "Folds trained at once")->capture_default_str()->check(CLI::Range(1, 64));
+
+  std::string ergcn_model = project_file("examples/models/ergcn.model");
+  auto* ebench = app.add_subcommand("ergcn-bench", "E-RGCN inference time on redundant graphs of 20, 100 and 1000 nodes, and training time per epoch");
+  ebench->add_option("--model", ergcn_model, "E-RGCN model")->capture_default_str();
+  ebench->add_option("--data", data, "Dataset for the training time")->capture_default_str();
+
   CLI11_PARSE(app, argc, argv);
   try {
+    if (*ebench) return eval_ergcn_bench(ergcn_model, data);
+    if (*erg) return eval_ergcn(data, ec, folds, seeds, plot, figure ? sizes : std::vector<int>{}, threads);
     if (*det) return eval_detector(o);
     if (*trk) return eval_tracker(o, dancetrack, noise, noise_seed);
     if (*sgg) return eval_sgg2d(o, model);

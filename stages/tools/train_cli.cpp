@@ -2,9 +2,11 @@
 #include "common.hpp"
 #include "episodes.hpp"
 
+#include "ergcn_tools.hpp"
 #include "relations.hpp"
 
 #include <chrono>
+#include <filesystem>
 #include <cstdio>
 
 using namespace sgflow;
@@ -49,6 +51,37 @@ int train_sgg2d(EpisodeOptions o, const std::string& out, const sgg2d::ForestCla
   return 0;
 }
 
+void add_ergcn_options(CLI::App* app, ergcn::Config& c) {
+  app->add_option("--hidden", c.hidden, "MLP / embedding width")->capture_default_str()->check(CLI::Range(1, 1024));
+  app->add_option("--epochs", c.epochs, "Full-batch Adam epochs")->capture_default_str()->check(CLI::Range(1, 100000));
+  app->add_option("--lr", c.learning_rate, "Adam learning rate")->capture_default_str()->check(CLI::Range(1e-6, 1.0));
+  app->add_option("--lambda", c.lambda, "Weight of BCE against the L1 symmetry loss (eq. 10)")->capture_default_str()->check(CLI::Range(0.0, 1.0));
+  app->add_option("--bases", c.bases, "Bases of the relation weights")->capture_default_str()->check(CLI::Range(1, 32));
+  app->add_option("--seed", c.seed, "Initialisation seed")->capture_default_str();
+  app->add_flag("!--no-mlp", c.mlp, "Without the MLP input encoder");
+  app->add_flag("!--no-subgraphs", c.subgraphs, "Without temporal sub-graphs (one graph)");
+  app->add_flag("!--no-l1", c.l1, "Without the L1 symmetry loss");
+  app->add_flag("!--no-augment", c.augment, "Without swapped training pairs");
+}
+
+int train_ergcn(const std::string& data, const std::string& out, const ergcn::Config& c) {
+  const auto graphs = ergcn::read_dataset(std::filesystem::is_directory(data) ? data + "/graphs.jsonl" : data);
+  int pairs = 0, positives = 0;
+  for (const auto& g : graphs) {
+    pairs += static_cast<int>(g.pairs.size());
+    for (const auto& p : g.pairs) positives += p.y;
+  }
+  std::printf("%zu graphs, %d candidate pairs (%d positive)\n", graphs.size(), pairs, positives);
+  const auto t0 = std::chrono::steady_clock::now();
+  const ergcn::Model m = fit_ergcn(c, graphs, true);
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const auto sc = score_ergcn(m, graphs);
+  std::printf("trained in %.1f s (%.3f s per epoch); training accuracy %.4f\n", secs, secs / c.epochs, sc.accuracy());
+  m.save(out);
+  std::printf("wrote %s\n", out.c_str());
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -64,9 +97,16 @@ int main(int argc, char** argv) {
   sgg->add_option("--out,-o", out, "Model file to write (.yml.gz)")->required();
   sgg->add_option("--trees", to.trees, "Trees")->capture_default_str()->check(CLI::Range(1, 2000));
   sgg->add_option("--depth", to.max_depth, "Maximum tree depth")->capture_default_str()->check(CLI::Range(1, 64));
+  std::string data;
+  ergcn::Config ec;
+  auto* erg = app.add_subcommand("ergcn", "Train E-RGCN on a `sgflow dataset ergcn` folder (or its graphs.jsonl)");
+  erg->add_option("--data", data, "Dataset folder or file")->required();
+  erg->add_option("--out,-o", out, "Model file to write")->required();
+  add_ergcn_options(erg, ec);
   CLI11_PARSE(app, argc, argv);
   try {
     if (*sgg) return train_sgg2d(o, out, to);
+    if (*erg) return train_ergcn(data, out, ec);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "sgflow train: %s\n", e.what());
     return 1;

@@ -173,5 +173,5 @@ class AnnotateStage : public Stage {
 
 }  // namespace sgflow::vision
 
-SGFLOW_PLUGIN("sgflow_vision", sgflow::stage_type<sgflow::vision::ImagesStage>("vision.images"),
+SGFLOW_PLUGIN("sgflow_vision_stages", sgflow::stage_type<sgflow::vision::ImagesStage>("vision.images"),
               sgflow::stage_type<sgflow::vision::AnnotateStage>("vision.annotate"))

@@ -1,0 +1,92 @@
+// ergcn: the unified scene graph G* of each capture sweep. It collects the sweep's tracks and local
+// scene graphs, predicts with E-RGCN which same-class track ids are one object, and emits G* with the
+// merge map when the sweep's last view has arrived.
+#include "unify.hpp"
+
+#include <sgflow/messages.hpp>
+#include <sgflow/plugin.hpp>
+#include <sgflow/stage.hpp>
+
+#include <memory>
+
+namespace sgflow::ergcn {
+
+class ErgcnStage : public Stage {
+ public:
+  static constexpr Input<msg::RgbdFrame> kFrames{"frames"};
+  static constexpr Input<msg::Tracks> kTracks{"tracks"};
+  static constexpr Input<msg::LocalSceneGraph> kGraph{"graph"};
+  static constexpr Output<msg::UnifiedSceneGraph> kUnified{"unified"};
+
+  static Contract contract() {
+    Contract c("E-RGCN (paper 000, Sec. III-E): merges the track ids that name one physical object into the unified scene graph G* of each "
+               "capture sweep (union of observation intervals, averaged positions, relations remapped and deduplicated, merge map kept).");
+    c.input(kFrames, "the sweep's frames (step, view and views tell where a sweep ends)");
+    c.input(kTracks, "the tracker's tracks of the same frame");
+    c.input(kGraph, "the 2DSGG local scene graph of the same frame");
+    c.output(kUnified, "G* once per sweep, after its last view: nodes class_k with f_i, edges, and which track ids each node merges");
+    c.required_param<std::string>("model", "E-RGCN weights written by `sgflow train ergcn` (examples/models/ergcn.model)");
+    c.param<double>("threshold", 0.5, "merge a pair when the predicted probability exceeds this").range(0.0, 1.0);
+    return c;
+  }
+
+  Status open(const Params& p) override {
+    threshold_ = p.get<double>("threshold");
+    try {
+      model_ = std::make_unique<Model>(Model::load(p.input_path("model")));
+    } catch (const std::exception& e) {
+      return Status::error(e.what());
+    }
+    return Status::ok();
+  }
+
+  Status process(Context& ctx) override {
+    const auto frame = ctx.get(kFrames);
+    const auto tracks = ctx.get(kTracks);
+    const auto graph = ctx.get(kGraph);
+    if (!frames_.empty() && frame->step != step_) {
+      ctx.log_warn("sweep of step " + std::to_string(step_) + " ended before its last view; emitting what it saw");
+      emit(ctx);
+    }
+    step_ = frame->step;
+    frames_.push_back(*graph);
+    times_.push_back(static_cast<double>(frame->stamp_ns) * 1e-9);
+    last_ = *tracks;
+    if (frame->views == 0 || frame->view + 1 >= frame->views) emit(ctx);
+    return Status::ok();
+  }
+
+ private:
+  void emit(Context& ctx) {
+    int unknown = 0;
+    const Graph g = redundant_graph(last_, frames_, times_, &unknown);
+    if (unknown > 0) ctx.count("triplets_without_track", unknown);
+    std::vector<double> prob;
+    try {
+      prob = link_probabilities(*model_, g);
+    } catch (const std::exception& e) {
+      ctx.log_warn(std::string("E-RGCN: ") + e.what() + "; no merges for this sweep");
+    }
+    msg::UnifiedSceneGraph u = unify(g, prob, threshold_);
+    u.step = step_;
+    u.stamp_ns = static_cast<std::uint64_t>(times_.empty() ? 0 : times_.back() * 1e9);
+    ctx.count("sweeps");
+    ctx.count("nodes_in", static_cast<std::int64_t>(g.nodes.size()));
+    ctx.count("nodes_out", static_cast<std::int64_t>(u.nodes.size()));
+    ctx.emit(kUnified, std::move(u));
+    frames_.clear();
+    times_.clear();
+    last_ = msg::Tracks{};
+  }
+
+  std::unique_ptr<Model> model_;
+  double threshold_ = 0.5;
+  std::uint32_t step_ = 0;
+  std::vector<msg::LocalSceneGraph> frames_;
+  std::vector<double> times_;
+  msg::Tracks last_;
+};
+
+}  // namespace sgflow::ergcn
+
+SGFLOW_PLUGIN("sgflow_ergcn", sgflow::stage_type<sgflow::ergcn::ErgcnStage>("ergcn.unify"))

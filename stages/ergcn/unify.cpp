@@ -1,0 +1,141 @@
+#include "unify.hpp"
+
+#include <algorithm>
+#include <map>
+#include <numeric>
+
+namespace sgflow::ergcn {
+
+Graph redundant_graph(const msg::Tracks& last, const std::vector<msg::LocalSceneGraph>& frames, const std::vector<double>& times, int* unknown) {
+  Graph g;
+  for (const auto& t : last.tracks) {
+    Node n;
+    n.id = t.id;
+    n.class_name = t.class_name;
+    n.t_start = t.t_start;
+    n.t_end = t.t_end;
+    n.position = {t.position.x, t.position.y, t.position.z};
+    n.truth = t.truth;
+    g.nodes.push_back(n);
+  }
+  std::map<unsigned, bool> known;
+  for (const auto& n : g.nodes) known[n.id] = true;
+  auto id_of = [](const std::string& name) -> long {
+    const auto hash = name.rfind('#');
+    if (hash == std::string::npos) return -1;
+    try {
+      return std::stol(name.substr(hash + 1));
+    } catch (const std::exception&) {
+      return -1;
+    }
+  };
+  int missing = 0;
+  for (std::size_t f = 0; f < frames.size(); ++f) {
+    for (const auto& t : frames[f].triplets) {
+      const long s = id_of(t.subject), o = id_of(t.object);
+      const int r = relation_index(t.relation);
+      if (s < 0 || o < 0 || r < 0 || !known.count(static_cast<unsigned>(s)) || !known.count(static_cast<unsigned>(o))) {
+        ++missing;
+        continue;
+      }
+      g.edges.push_back({static_cast<unsigned>(s), static_cast<unsigned>(o), r, f < times.size() ? times[f] : 0.0, t.confidence});
+    }
+  }
+  if (unknown) *unknown = missing;
+  g.pairs = candidate_pairs(g.nodes);
+  return g;
+}
+
+std::vector<double> link_probabilities(const Model& model, const Graph& g) {
+  if (g.pairs.empty()) return {};
+  const Prepared p = prepare(g, model.classes(), model.config().subgraphs);
+  const Eigen::MatrixXd e = model.embed(p);
+  std::vector<double> out;
+  for (std::size_t k = 0; k < g.pairs.size(); ++k) out.push_back(model.probability(e, p.index_of_pair_s[k], p.index_of_pair_o[k]));
+  return out;
+}
+
+msg::UnifiedSceneGraph unify(const Graph& g, const std::vector<double>& prob, double threshold) {
+  const std::size_t n = g.nodes.size();
+  std::map<unsigned, std::size_t> index;
+  for (std::size_t i = 0; i < n; ++i) index[g.nodes[i].id] = i;
+  std::vector<std::size_t> parent(n);
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](std::size_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  std::vector<double> link_conf(n, 1.0);
+  for (std::size_t k = 0; k < g.pairs.size() && k < prob.size(); ++k) {
+    if (!(prob[k] > threshold)) continue;
+    const std::size_t a = find(index.at(g.pairs[k].s)), b = find(index.at(g.pairs[k].o));
+    const double c = std::min({link_conf[a], link_conf[b], prob[k]});
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    link_conf[find(a)] = c;
+  }
+  // Groups in the order of their smallest id; names class_k per class.
+  std::map<std::size_t, std::vector<std::size_t>> groups;
+  for (std::size_t i = 0; i < n; ++i) groups[find(i)].push_back(i);
+  std::vector<std::vector<std::size_t>> ordered;
+  for (auto& [root, members] : groups) ordered.push_back(members);
+  auto min_id = [&](const std::vector<std::size_t>& m) {
+    unsigned v = ~0U;
+    for (const auto i : m) v = std::min(v, g.nodes[i].id);
+    return v;
+  };
+  std::sort(ordered.begin(), ordered.end(), [&](const auto& a, const auto& b) { return min_id(a) < min_id(b); });
+  msg::UnifiedSceneGraph out;
+  std::map<std::string, int> per_class;
+  std::vector<std::string> name_of(n);
+  for (const auto& members : ordered) {
+    const Node& first = g.nodes[members.front()];
+    msg::SceneNode sn;
+    sn.name = first.class_name + "_" + std::to_string(++per_class[first.class_name]);
+    sn.id = min_id(members);
+    sn.class_name = first.class_name;
+    sn.t_start = 1e300;
+    sn.t_end = -1e300;
+    Eigen::Vector3d p = Eigen::Vector3d::Zero();
+    msg::MergeEntry me;
+    me.node = sn.name;
+    for (const auto i : members) {
+      sn.t_start = std::min(sn.t_start, g.nodes[i].t_start);
+      sn.t_end = std::max(sn.t_end, g.nodes[i].t_end);
+      p += g.nodes[i].position;
+      me.track_ids.push_back(g.nodes[i].id);
+      name_of[i] = sn.name;
+    }
+    p /= static_cast<double>(members.size());
+    sn.position = {p.x(), p.y(), p.z()};
+    std::sort(me.track_ids.begin(), me.track_ids.end());
+    me.confidence = members.size() > 1 ? link_conf[find(members.front())] : 1.0;
+    out.nodes.push_back(std::move(sn));
+    out.merges.push_back(std::move(me));
+  }
+  // Relations: per ordered pair of merged nodes, the relation seen in most frames.
+  struct Votes {
+    int count = 0;
+    double confidence = 0;
+  };
+  std::map<std::pair<std::string, std::string>, std::map<int, Votes>> votes;
+  for (const auto& e : g.edges) {
+    const auto si = index.find(e.subject), oi = index.find(e.object);
+    if (si == index.end() || oi == index.end()) continue;
+    const std::string& s = name_of[si->second];
+    const std::string& o = name_of[oi->second];
+    if (s == o) continue;
+    auto& v = votes[{s, o}][e.relation];
+    ++v.count;
+    v.confidence += e.confidence;
+  }
+  static const char* names[kBaseRelations] = {"on", "next_to", "in", "under"};
+  for (const auto& [pair, by_relation] : votes) {
+    const auto best = std::max_element(by_relation.begin(), by_relation.end(), [](const auto& a, const auto& b) {
+      return a.second.count != b.second.count ? a.second.count < b.second.count : a.second.confidence < b.second.confidence;
+    });
+    out.edges.push_back({pair.first, names[best->first], pair.second, best->second.confidence / best->second.count});
+  }
+  return out;
+}
+
+}  // namespace sgflow::ergcn

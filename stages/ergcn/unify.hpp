@@ -1,0 +1,29 @@
+// The unified scene graph G* (paper 000, Sec. III-E): track ids that E-RGCN links are merged into one
+// node (union of observation intervals, averaged positions), relations are remapped and deduplicated,
+// and the merge map is kept for explanations.
+#pragma once
+
+#include "ergcn.hpp"
+
+#include <sgflow/msg/perception.hpp>
+#include <sgflow/msg/scene_graph.hpp>
+
+#include <string>
+#include <vector>
+
+namespace sgflow::ergcn {
+
+/// The redundant graph G+ of one sweep: every track of its last Tracks message as a node, every triplet
+/// of its local scene graphs ("class#id") as an edge at its frame's time. Triplets that name a track the
+/// tracks do not list are left out (counted in `unknown`).
+Graph redundant_graph(const msg::Tracks& last, const std::vector<msg::LocalSceneGraph>& frames, const std::vector<double>& frame_times,
+                      int* unknown = nullptr);
+
+/// Probabilities of the graph's candidate pairs (same class, different ids) under the model.
+std::vector<double> link_probabilities(const Model& model, const Graph& g);
+
+/// G*: pairs with probability > threshold are merged (transitively). Nodes are named class_k in the order
+/// of their smallest track id; per ordered pair of nodes the relation observed in most frames is kept.
+msg::UnifiedSceneGraph unify(const Graph& g, const std::vector<double>& probabilities, double threshold);
+
+}  // namespace sgflow::ergcn

@@ -1,0 +1,33 @@
+// E-RGCN training and cross-validation over `sgflow dataset ergcn` graphs, shared by `sgflow train ergcn`
+// and `sgflow eval ergcn`.
+#pragma once
+
+#include "ergcn.hpp"
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace sgflow::tools {
+
+/// Trains a model on the graphs' labelled pairs.
+ergcn::Model fit_ergcn(const ergcn::Config& config, const std::vector<ergcn::Graph>& graphs, bool progress = false);
+
+struct PairScore {
+  int correct = 0, total = 0, true_positive = 0, positives = 0, predicted_positive = 0;
+  [[nodiscard]] double accuracy() const { return total ? static_cast<double>(correct) / total : 0.0; }
+};
+/// Accuracy of sigma(D(s, o)) > 0.5 on the graphs' pairs (each in its canonical order, lower id first).
+PairScore score_ergcn(const ergcn::Model& model, const std::vector<ergcn::Graph>& graphs);
+
+/// k-fold cross-validation over the graphs that have labelled pairs, folds drawn with `split_seed`;
+/// the folds run on `threads` threads. Returns the pooled score over all held-out pairs and the mean
+/// inference FLOPs per graph.
+struct CvResult {
+  PairScore score;
+  double flops_per_graph = 0;
+  double seconds = 0;
+};
+CvResult cross_validate(const ergcn::Config& config, const std::vector<ergcn::Graph>& graphs, int folds, std::uint64_t split_seed, int threads);
+
+}  // namespace sgflow::tools
