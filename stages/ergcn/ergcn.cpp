@@ -14,6 +14,7 @@
 #include <set>
 #include <sstream>
 #include <stdexcept>
+#include <tuple>
 
 namespace sgflow::ergcn {
 
@@ -112,28 +113,36 @@ Prepared prepare(const Graph& g, const std::vector<std::string>& classes, bool s
   }
   // Edges: into every sub-graph whose interval holds the observation and both nodes; forward relation r
   // carries a message from the object to the subject, its inverse r + 4 from the subject to the object.
+  std::vector<std::pair<int, int>> edge_nodes;
+  for (const auto& e : g.edges) {
+    const auto si = index.find(e.subject), oi = index.find(e.object);
+    if (si == index.end() || oi == index.end()) {
+      throw std::invalid_argument(g.source + ": an edge names track " + std::to_string(si == index.end() ? e.subject : e.object) + ", which is not a node");
+    }
+    if (e.relation < 0 || e.relation >= kBaseRelations) throw std::invalid_argument(g.source + ": an edge has relation index " + std::to_string(e.relation));
+    edge_nodes.emplace_back(si->second, oi->second);
+  }
   for (std::size_t k = 0; k < p.subs.size(); ++k) {
     auto& s = p.subs[k];
     std::vector<char> in(static_cast<std::size_t>(n), 0);
     for (const int i : s.members) in[static_cast<std::size_t>(i)] = 1;
-    std::vector<std::vector<std::map<int, int>>> count(kRelations, std::vector<std::map<int, int>>(static_cast<std::size_t>(n)));
-    for (const auto& e : g.edges) {
-      const auto si = index.find(e.subject), oi = index.find(e.object);
-      if (si == index.end() || oi == index.end()) {
-        throw std::invalid_argument(g.source + ": an edge names track " + std::to_string(si == index.end() ? e.subject : e.object) + ", which is not a node");
-      }
-      if (e.relation < 0 || e.relation >= kBaseRelations) throw std::invalid_argument(g.source + ": an edge has relation index " + std::to_string(e.relation));
+    std::vector<std::tuple<int, int, int>> found;  // (relation, receiver, sender)
+    for (std::size_t q = 0; q < g.edges.size(); ++q) {
+      const auto& e = g.edges[q];
       if (e.t < spans[k].first || e.t > spans[k].second) continue;
-      const int a = si->second, b = oi->second;
+      const int a = edge_nodes[q].first, b = edge_nodes[q].second;
       if (!in[static_cast<std::size_t>(a)] || !in[static_cast<std::size_t>(b)] || a == b) continue;
-      count[static_cast<std::size_t>(e.relation)][static_cast<std::size_t>(a)][b] = 1;
-      count[static_cast<std::size_t>(e.relation + kBaseRelations)][static_cast<std::size_t>(b)][a] = 1;
+      found.emplace_back(e.relation, a, b);
+      found.emplace_back(e.relation + kBaseRelations, b, a);
     }
-    for (int r = 0; r < kRelations; ++r) {
-      for (int i = 0; i < n; ++i) {
-        const auto& nb = count[static_cast<std::size_t>(r)][static_cast<std::size_t>(i)];
-        for (const auto& [j, one] : nb) s.links[static_cast<std::size_t>(r)].push_back({i, j, 1.0 / static_cast<double>(nb.size())});
-      }
+    std::sort(found.begin(), found.end());
+    found.erase(std::unique(found.begin(), found.end()), found.end());
+    for (std::size_t q = 0; q < found.size();) {
+      std::size_t end = q;
+      while (end < found.size() && std::get<0>(found[end]) == std::get<0>(found[q]) && std::get<1>(found[end]) == std::get<1>(found[q])) ++end;
+      const double w = 1.0 / static_cast<double>(end - q);  // 1 / c_i,r
+      for (std::size_t t = q; t < end; ++t) s.links[static_cast<std::size_t>(std::get<0>(found[t]))].push_back({std::get<1>(found[t]), std::get<2>(found[t]), w});
+      q = end;
     }
   }
   // alpha^k = softmax of the durations (eq. 5), renormalised over the sub-graphs each node is in.
@@ -146,6 +155,13 @@ Prepared prepare(const Graph& g, const std::vector<std::string>& classes, bool s
     double z = 0;
     for (const auto& [k, a] : m) z += a;
     for (auto& [k, a] : m) a /= z;
+  }
+  for (auto& s : p.subs) s.alpha.assign(s.members.size(), 0.0);
+  for (int i = 0; i < n; ++i) {
+    for (const auto& [k, a] : p.member[static_cast<std::size_t>(i)]) {
+      auto& s = p.subs[static_cast<std::size_t>(k)];
+      s.alpha[static_cast<std::size_t>(std::lower_bound(s.members.begin(), s.members.end(), i) - s.members.begin())] = a;
+    }
   }
   for (const auto& pr : g.pairs) {
     const auto si = index.find(pr.s), oi = index.find(pr.o);
@@ -250,20 +266,17 @@ Eigen::MatrixXd forward(const Model& m, const Prepared& p, Cache* cache) {
       for (int r = 0; r < kRelations; ++r) {
         for (const auto& lk : s.links[static_cast<std::size_t>(r)]) z.row(local[static_cast<std::size_t>(lk.i)]) += lk.w * lc.hw[static_cast<std::size_t>(r)].row(lk.j);
       }
-      lc.z.push_back(std::move(z));
+      // Each member mixes this sub-graph in with its weight (eq. 6).
+      for (std::size_t q = 0; q < s.members.size(); ++q) {
+        if (l == 0) out.row(s.members[q]) += s.alpha[q] * z.row(static_cast<long>(q)).cwiseMax(0.0);
+        else out.row(s.members[q]) += s.alpha[q] * z.row(static_cast<long>(q));
+      }
+      if (cache) lc.z.push_back(std::move(z));
     }
     for (long i = 0; i < n; ++i) {
-      const auto& mem = p.member[static_cast<std::size_t>(i)];
-      if (mem.empty()) {
-        out.row(i) = l == 0 ? Eigen::RowVectorXd(lc.self.row(i).cwiseMax(0.0)) : Eigen::RowVectorXd(lc.self.row(i));
-        continue;
-      }
-      for (const auto& [k, alpha] : mem) {
-        const auto& s = p.subs[static_cast<std::size_t>(k)];
-        const long q = std::lower_bound(s.members.begin(), s.members.end(), static_cast<int>(i)) - s.members.begin();
-        const Eigen::RowVectorXd zr = lc.z[static_cast<std::size_t>(k)].row(q);
-        out.row(i) += alpha * (l == 0 ? Eigen::RowVectorXd(zr.cwiseMax(0.0)) : zr);
-      }
+      if (!p.member[static_cast<std::size_t>(i)].empty()) continue;
+      if (l == 0) out.row(i) = lc.self.row(i).cwiseMax(0.0);
+      else out.row(i) = lc.self.row(i);
     }
     h = std::move(out);
     if (cache) cache->layer[l] = std::move(lc);
@@ -292,22 +305,19 @@ void backward(const Model& m, const Prepared& p, const Cache& cache, Eigen::Matr
     std::vector<Eigen::MatrixXd> dhw(kRelations, Eigen::MatrixXd::Zero(n, d));
     // Scatter dh through the per-node mixtures into each sub-graph's pre-activations.
     std::vector<Eigen::MatrixXd> dz(p.subs.size());
-    for (std::size_t k = 0; k < p.subs.size(); ++k) dz[k] = Eigen::MatrixXd::Zero(static_cast<long>(p.subs[k].members.size()), d);
+    for (std::size_t k = 0; k < p.subs.size(); ++k) {
+      const auto& s = p.subs[k];
+      dz[k].resize(static_cast<long>(s.members.size()), d);
+      for (std::size_t q = 0; q < s.members.size(); ++q) {
+        const long qq = static_cast<long>(q);
+        if (l == 0) dz[k].row(qq) = s.alpha[q] * dh.row(s.members[q]).cwiseProduct((lc.z[k].row(qq).array() > 0).cast<double>().matrix());
+        else dz[k].row(qq) = s.alpha[q] * dh.row(s.members[q]);
+      }
+    }
     for (long i = 0; i < n; ++i) {
-      const auto& mem = p.member[static_cast<std::size_t>(i)];
-      if (mem.empty()) {
-        Eigen::RowVectorXd gi = dh.row(i);
-        if (l == 0) gi = gi.cwiseProduct((lc.self.row(i).array() > 0).cast<double>().matrix());
-        dself.row(i) += gi;
-        continue;
-      }
-      for (const auto& [k, alpha] : mem) {
-        const auto& s = p.subs[static_cast<std::size_t>(k)];
-        const long q = std::lower_bound(s.members.begin(), s.members.end(), static_cast<int>(i)) - s.members.begin();
-        Eigen::RowVectorXd gi = alpha * dh.row(i);
-        if (l == 0) gi = gi.cwiseProduct((lc.z[static_cast<std::size_t>(k)].row(q).array() > 0).cast<double>().matrix());
-        dz[static_cast<std::size_t>(k)].row(q) += gi;
-      }
+      if (!p.member[static_cast<std::size_t>(i)].empty()) continue;
+      if (l == 0) dself.row(i) += dh.row(i).cwiseProduct((lc.self.row(i).array() > 0).cast<double>().matrix());
+      else dself.row(i) += dh.row(i);
     }
     std::vector<int> local(static_cast<std::size_t>(n), -1);
     for (std::size_t k = 0; k < p.subs.size(); ++k) {

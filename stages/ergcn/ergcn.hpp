@@ -83,7 +83,8 @@ struct Prepared {
     double w;  // 1 / c_i,r
   };
   struct SubGraph {
-    std::vector<int> members;
+    std::vector<int> members;              // ascending node indices
+    std::vector<double> alpha;             // each member's weight for this sub-graph (renormalised alpha^k)
     std::vector<std::vector<Link>> links;  // per relation
   };
   Eigen::MatrixXd x;                                        // N x kInput

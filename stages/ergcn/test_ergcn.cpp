@@ -177,24 +177,32 @@ double accuracy(const Model& m, const std::vector<Graph>& graphs) {
   return static_cast<double>(right) / total;
 }
 
-}  // namespace
-
-TEST(Ergcn, LearnsToTellDuplicatesFromDistinctObjects) {
-  const auto train_set = synthetic(60, 1), test_set = synthetic(30, 2);
+// A model of the given width trained on the graphs' pairs.
+Model trained(const std::vector<Graph>& data, int hidden, int epochs, TrainReport* report = nullptr) {
   Config c;
-  c.hidden = 16;
-  c.epochs = 120;
+  c.hidden = hidden;
+  c.epochs = epochs;
   c.learning_rate = 0.01;
-  Model m(c, class_vocabulary(train_set));
+  Model m(c, class_vocabulary(data));
   std::vector<Prepared> prepared;
   std::vector<std::vector<int>> s, o, y;
-  for (const auto& g : train_set) {
+  for (const auto& g : data) {
     prepared.push_back(prepare(g, m.classes(), c.subgraphs));
     s.push_back(prepared.back().index_of_pair_s);
     o.push_back(prepared.back().index_of_pair_o);
     y.push_back(labels(g));
   }
   const TrainReport r = train(m, prepared, s, o, y);
+  if (report) *report = r;
+  return m;
+}
+
+}  // namespace
+
+TEST(Ergcn, LearnsToTellDuplicatesFromDistinctObjects) {
+  const auto train_set = synthetic(60, 1), test_set = synthetic(30, 2);
+  TrainReport r;
+  const Model m = trained(train_set, 16, 120, &r);
   EXPECT_LT(r.loss_per_epoch.back(), r.loss_per_epoch.front());
   EXPECT_GT(accuracy(m, test_set), 0.9);
 }
@@ -338,21 +346,7 @@ TEST(Unify, MergesLinkedIdsRemapsAndDeduplicatesRelations) {
 
 TEST(ErgcnStage, EmitsOneUnifiedSceneGraphPerSweepFromATrainedModel) {
   // Train a small model on synthetic sweeps, then run the stage over two sweeps of three views.
-  const auto data = synthetic(60, 7);
-  Config c;
-  c.hidden = 12;
-  c.epochs = 80;
-  c.learning_rate = 0.01;
-  Model m(c, class_vocabulary(data));
-  std::vector<Prepared> prepared;
-  std::vector<std::vector<int>> s, o, y;
-  for (const auto& g : data) {
-    prepared.push_back(prepare(g, m.classes(), true));
-    s.push_back(prepared.back().index_of_pair_s);
-    o.push_back(prepared.back().index_of_pair_o);
-    y.push_back(labels(g));
-  }
-  train(m, prepared, s, o, y);
+  const Model m = trained(synthetic(60, 7), 12, 80);
   const std::string model = ::testing::TempDir() + "/ergcn_stage.model";
   m.save(model);
 
