@@ -1,6 +1,10 @@
 // E-RGCN: every gradient against central differences, sub-graph construction (eq. 3) and alphas (eq. 5),
 // training on separable data, the weights format and its errors, the dataset format.
 #include "ergcn.hpp"
+#include "unify.hpp"
+
+#include <sgflow/messages.hpp>
+#include <sgflow/testing.hpp>
 
 #include <gtest/gtest.h>
 
@@ -288,11 +292,6 @@ TEST(Ergcn, BadGraphsAreRefusedOrPassedThrough) {
 }
 
 // ---- G* and the stage ----------------------------------------------------------------------------
-
-#include "unify.hpp"
-
-#include <sgflow/messages.hpp>
-#include <sgflow/testing.hpp>
 
 namespace {
 

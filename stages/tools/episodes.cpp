@@ -1,6 +1,7 @@
 #include "episodes.hpp"
 
 #include "frame.hpp"
+#include "relations.hpp"
 #include "to_msg.hpp"
 #include "world.hpp"
 
@@ -95,8 +96,6 @@ void run_episodes(const EpisodeOptions& o, const std::function<void(const Sweep&
 }
 
 }  // namespace sgflow::tools
-
-#include "relations.hpp"
 
 namespace sgflow::tools {
 

@@ -371,6 +371,7 @@ ergcn::Graph synthetic_graph(int n, std::uint64_t seed) {
 }
 
 int eval_ergcn_bench(const std::string& model_file, const std::string& data) {
+  [[maybe_unused]] volatile double sink = 0;
   const ergcn::Model m = ergcn::Model::load(model_file);
   std::printf("E-RGCN inference (%s: hidden %d, %s), one core:\n", model_file.c_str(), m.config().hidden, m.config().subgraphs ? "sub-graphs" : "one graph");
   std::printf("  %6s %8s %10s %8s %12s %12s\n", "nodes", "edges", "sub-graphs", "pairs", "ms / graph", "MFLOP");
@@ -384,7 +385,7 @@ int eval_ergcn_bench(const std::string& model_file, const std::string& data) {
       const Eigen::MatrixXd e = m.embed(p);
       double sum = 0;
       for (std::size_t k = 0; k < g.pairs.size(); ++k) sum += m.probability(e, p.index_of_pair_s[k], p.index_of_pair_o[k]);
-      if (sum < 0) std::printf("?");
+      sink = sum;  // keeps the decoder from being optimised away
       ++reps;
     } while (ms_since(t0) < 1000 && reps < 1000);
     std::printf("  %6d %8zu %10zu %8zu %12.3f %12.2f\n", n, g.edges.size(), p.subs.size(), g.pairs.size(), ms_since(t0) / reps, m.flops(p) / 1e6);

@@ -1,16 +1,8 @@
 #include "to_msg.hpp"
 
-namespace sgflow::tabletop {
+#include "frame.hpp"
 
-msg::Pose to_msg_pose(const Eigen::Isometry3d& p, const std::string& parent, const std::string& child) {
-  msg::Pose m;
-  m.parent = parent;
-  m.child = child;
-  m.position = {p.translation().x(), p.translation().y(), p.translation().z()};
-  const Eigen::Quaterniond q(p.linear());
-  m.orientation = {q.w(), q.x(), q.y(), q.z()};
-  return m;
-}
+namespace sgflow::tabletop {
 
 msg::RgbdFrame to_frame(const View& v, const std::vector<Object>& objects, int step, int view, int views, bool masks) {
   msg::RgbdFrame f;
@@ -19,7 +11,7 @@ msg::RgbdFrame to_frame(const View& v, const std::vector<Object>& objects, int s
   f.views = static_cast<std::uint32_t>(views);
   f.intrinsics = {static_cast<std::uint32_t>(v.camera.width), static_cast<std::uint32_t>(v.camera.height), v.camera.fx, v.camera.fy,
                   v.camera.cx, v.camera.cy};
-  f.camera_in_base = to_msg_pose(v.camera.pose, "base", "camera_optical");
+  f.camera_in_base = vision::to_pose(v.camera.pose, "base", "camera_optical");
   f.rgb = v.image.rgb;
   f.depth = v.image.depth;
   if (masks) {

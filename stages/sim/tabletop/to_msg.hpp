@@ -8,7 +8,6 @@
 
 namespace sgflow::tabletop {
 
-msg::Pose to_msg_pose(const Eigen::Isometry3d& p, const std::string& parent, const std::string& child);
 /// One view of a sweep; with `masks`, the evaluation-only instance mask, names, classes and boxes.
 msg::RgbdFrame to_frame(const View& v, const std::vector<Object>& objects, int step, int view, int views, bool masks);
 /// Every object with its class and centre, and the relations among them.
