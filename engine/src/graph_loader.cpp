@@ -338,7 +338,8 @@ class Loader {
       const std::string v = sync.IsScalar() ? sync.Scalar() : "";
       if (v == "all") stage.sync = SyncPolicy::kAll;
       else if (v == "latest") stage.sync = SyncPolicy::kLatest;
-      else report(position_of(sync), owner + " has invalid 'sync': '" + v + "' (must be all or latest)");
+      else if (v == "any") stage.sync = SyncPolicy::kAny;
+      else report(position_of(sync), owner + " has invalid 'sync': '" + v + "' (must be all, latest or any)");
     }
     if (auto on_error = node["on_error"]) {
       const std::string v = on_error.IsScalar() ? on_error.Scalar() : "";

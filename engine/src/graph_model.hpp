@@ -12,7 +12,7 @@
 namespace sgflow::detail {
 
 enum class QueuePolicy { kBlock, kDropOldest, kLatest };
-enum class SyncPolicy { kAll, kLatest };
+enum class SyncPolicy { kAll, kLatest, kAny };
 enum class OnError { kStop, kSkip };
 
 std::string_view policy_name(QueuePolicy p);

@@ -273,13 +273,20 @@ Scheduler::Action Scheduler::evaluate(Node& n, std::vector<std::size_t>& pokes) 
     return exhausted ? finish : Action::kNone;
   }
 
-  // sync: latest
+  // sync: latest and any
   bool any_pending = false;
   bool all_have_value = true;
   bool never = false;
   bool all_done = true;
+  bool feedback_pending = false;
+  bool feedback_open = false;  // a feedback producer that may still send
   for (const auto& in : n.inputs) {
-    if (!in->connected || in->feedback) continue;
+    if (!in->connected) continue;
+    if (in->feedback) {
+      feedback_pending = feedback_pending || !in->queue.empty();
+      feedback_open = feedback_open || !in->eos;
+      continue;
+    }
     const bool pending = !in->queue.empty();
     any_pending = any_pending || pending;
     if (!pending && !in->has_last) {
@@ -287,6 +294,14 @@ Scheduler::Action Scheduler::evaluate(Node& n, std::vector<std::size_t>& pokes) 
       if (in->eos) never = true;
     }
     if (!(in->eos && in->queue.empty())) all_done = false;
+  }
+  if (n.model->sync == SyncPolicy::kAny) {
+    // Event-driven stages (sequencers, planners): every message fires, feedback included, whether or
+    // not the other inputs have had one yet.
+    if (any_pending || feedback_pending) return backpressured(n) ? Action::kNone : Action::kFire;
+    // With its forward inputs exhausted it still waits for its loop, until the loop's producers end or
+    // the graph goes idle (nothing can send it anything).
+    return all_done && (!feedback_open || n.quiesce_stop) ? finish : Action::kNone;
   }
   if (any_pending && all_have_value && !never) return backpressured(n) ? Action::kNone : Action::kFire;
   return (all_done || never) ? finish : Action::kNone;
@@ -663,7 +678,7 @@ void Scheduler::on_idle() {
     {
       std::lock_guard lock(n.mutex);
       if (n.finished) continue;
-      if (!n.quiesce_stop && n.source) any = true;
+      if (!n.quiesce_stop && (n.source || n.model->sync == SyncPolicy::kAny)) any = true;
       n.quiesce_stop = true;
       scheduled = schedule_locked(n, pokes);
     }

@@ -185,7 +185,7 @@ TEST(GraphLoader, InvalidQueueSettingsAreReported) {
 }
 
 TEST(GraphLoader, InvalidSyncAndOnErrorAreReported) {
-  expect_problem("stages:\n  n: {type: core.counter, sync: any}\n", 2, 33, "invalid 'sync': 'any' (must be all or latest)");
+  expect_problem("stages:\n  n: {type: core.counter, sync: every}\n", 2, 33, "invalid 'sync': 'every' (must be all, latest or any)");
   expect_problem("stages:\n  n: {type: core.counter, on_error: ignore}\n", 2, 37, "invalid 'on_error': 'ignore' (must be stop or skip)");
 }
 

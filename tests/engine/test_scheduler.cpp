@@ -104,6 +104,33 @@ stages:
   }
 }
 
+TEST_P(Scheduler, SyncAnyFiresOnEveryMessageFeedbackIncluded) {
+  // A loop whose only traffic after the first message is feedback: under sync: any every feedback
+  // message fires the merge; under sync: latest it would fire once (on a) and the loop would stall.
+  auto r = run(R"(
+stages:
+  a: {type: core.counter, params: {count: 1, start: 5}}
+  m: {type: test.merge, sync: any, inputs: {a: a.out, b: {from: d.out, feedback: true}}}
+  d: {type: test.countdown, inputs: {in: m.out}}
+  c: {type: test.collect, params: {key: out}, inputs: {in: m.out}}
+)");
+  ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  EXPECT_EQ(Collector::instance().ints("out"), (std::vector<std::int64_t>{5, 4, 3, 2, 1, 0}));
+}
+
+TEST_P(Scheduler, SyncAnyFiresBeforeEveryInputHasHadAMessage) {
+  auto r = run(R"(
+stages:
+  a: {type: core.counter, params: {count: 3, start: 1}}
+  z: {type: core.counter, params: {count: 1, start: 0}}
+  never: {type: test.countdown, inputs: {in: z.out}}
+  m: {type: test.merge, sync: any, inputs: {a: a.out, b: never.out}}
+  c: {type: test.collect, params: {key: out}, inputs: {in: m.out}}
+)");
+  ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  EXPECT_EQ(Collector::instance().ints("out"), (std::vector<std::int64_t>{1, 2, 3}));
+}
+
 TEST_P(Scheduler, BlockIsLosslessAndBackpressureBoundsTheQueue) {
   auto r = run(R"(
 stages:

@@ -138,12 +138,52 @@ class OverlapStage : public Stage {
 using ReentrantStage = OverlapStage<true, 300>;
 using BusyStage = OverlapStage<false, 500>;
 
+/// test.countdown: in - 1 while in > 0 (a loop that ends by itself).
+class CountdownStage : public Stage {
+ public:
+  static constexpr Input<msg::Int> kIn{"in"};
+  static constexpr Output<msg::Int> kOut{"out"};
+  static Contract contract() {
+    Contract c("test: emits in - 1 while in > 0");
+    c.input(kIn, "in");
+    c.output(kOut, "out");
+    return c;
+  }
+  Status process(Context& ctx) override {
+    const auto v = ctx.get(kIn)->value;
+    if (v > 0) ctx.emit(kOut, msg::Int{v - 1});
+    return Status::ok();
+  }
+};
+
+/// test.merge: forwards whichever input is fresh in this firing (a, then b).
+class MergeStage : public Stage {
+ public:
+  static constexpr Input<msg::Int> kA{"a"};
+  static constexpr Input<msg::Int> kB{"b"};
+  static constexpr Output<msg::Int> kOut{"out"};
+  static Contract contract() {
+    Contract c("test: forwards the fresh inputs");
+    c.input(kA, "a");
+    c.optional_input(kB, "b");
+    c.output(kOut, "out");
+    return c;
+  }
+  Status process(Context& ctx) override {
+    if (ctx.has(kA.name) && ctx.fresh(kA.name)) ctx.emit(kOut, *ctx.get(kA));
+    if (ctx.has(kB.name) && ctx.fresh(kB.name)) ctx.emit(kOut, *ctx.get(kB));
+    return Status::ok();
+  }
+};
+
 inline std::shared_ptr<PluginRegistry> test_registry(const std::vector<std::string>& extra = {}) {
   auto r = PluginRegistry::with_defaults(extra);
   r->add_stage(stage_type<CollectStage>("test.collect"));
   r->add_stage(stage_type<PingStage>("test.ping"));
   r->add_stage(stage_type<ReentrantStage>("test.overlap"));
   r->add_stage(stage_type<BusyStage>("test.busy"));
+  r->add_stage(stage_type<CountdownStage>("test.countdown"));
+  r->add_stage(stage_type<MergeStage>("test.merge"));
   return r;
 }
 
