@@ -5,9 +5,10 @@ target_include_directories(sgflow_episodes PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sgflow_episodes PUBLIC sgflow_tabletop sgflow_detectors sgflow_tracking sgflow_relations sgflow_ergcn_core Threads::Threads)
 set_target_properties(sgflow_episodes PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 
-add_executable(sgflow_eval_cli eval_cli.cpp)
+add_executable(sgflow_eval_cli eval_cli.cpp eval_planning.cpp)
 set_target_properties(sgflow_eval_cli PROPERTIES OUTPUT_NAME sgflow-eval)
-target_link_libraries(sgflow_eval_cli PRIVATE sgflow_episodes CLI11::CLI11)
+target_link_libraries(sgflow_eval_cli PRIVATE sgflow_episodes sgflow_pddl sgflow_diff_core sgflow::sdk CLI11::CLI11)
+add_dependencies(sgflow_eval_cli sgflow_planner sgflow_diff)
 target_compile_definitions(sgflow_eval_cli PRIVATE SGFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 install(TARGETS sgflow_eval_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 

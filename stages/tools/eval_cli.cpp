@@ -3,6 +3,7 @@
 #include "common.hpp"
 #include "episodes.hpp"
 #include "ergcn_tools.hpp"
+#include "eval_planning.hpp"
 
 #include "evaluate.hpp"
 #include "frame.hpp"
@@ -469,8 +470,45 @@ int main(int argc, char** argv) {
   ebench->add_option("--model", ergcn_model, "E-RGCN model")->capture_default_str();
   ebench->add_option("--data", data, "Dataset for the training time")->capture_default_str();
 
+  TaskographyOptions tg;
+  auto* tgc = app.add_subcommand("taskography", "sgflow plan on every Taskography problem of ../shared/data/taskography: success, validity (each plan "
+                                                "simulated), plan length and time per problem, beside the published figures");
+  tgc->add_option("--data", tg.data, "Folder of the Taskography domains and problems (default ../shared/data/taskography)");
+  tgc->add_option("--sets", tg.sets, "Problem sets")->capture_default_str();
+  tgc->add_option("--time-limit", tg.time_limit, "Seconds per problem")->capture_default_str()->check(CLI::Range(0.01, 3600.0));
+  tgc->add_option("--limit", tg.limit, "Problems per set (0: all)")->capture_default_str()->check(CLI::NonNegativeNumber);
+  LoopOptions lo;
+  auto add_loop = [&](CLI::App* c) {
+    c->add_option("--scenes", lo.scenes, "Scene files (default: the tasks' scenes under examples/scenes/tabletop)");
+    c->add_option("--trials", lo.trials, "Trials (Table I) or failure scenarios (Table III) per task")->capture_default_str()->check(CLI::Range(1, 10000));
+    c->add_option("--seed", lo.seed, "First seed")->capture_default_str();
+    c->add_option("--views", lo.views, "Views per sweep")->capture_default_str()->check(CLI::Range(1, 64));
+    c->add_option("--width", lo.width, "Image width")->capture_default_str()->check(CLI::Range(64, 4096));
+    c->add_option("--height", lo.height, "Image height")->capture_default_str()->check(CLI::Range(48, 4096));
+    c->add_option("--p-failure", lo.p_failure, "Per-action failure probability (half misplace, a quarter each grasp miss and drop)")
+        ->capture_default_str()->check(CLI::Range(0.0, 1.0));
+    c->add_option("--max-episodes", lo.max_episodes, "Episodes per task at most when collecting failures (0: 4 x trials)")->capture_default_str();
+    c->add_option("--logs", lo.log_dir, "Write every episode's log into this folder");
+  };
+  auto* rep = app.add_subcommand("replan", "Table I of paper 000: planning and replanning success of the closed loop per task, beside the paper");
+  add_loop(rep);
+  auto* fail = app.add_subcommand("failures", "Table III of paper 000: failure detection and reasoning, sub-task and final validation, multi-view, "
+                                              "single-view harsh and without E-RGCN, beside the paper");
+  add_loop(fail);
+  bool no_single = false, no_ablation = false;
+  fail->add_flag("--no-single-view", no_single, "Skip the single-view setting");
+  fail->add_flag("--no-ablation", no_ablation, "Skip the setting without E-RGCN");
+
   CLI11_PARSE(app, argc, argv);
   try {
+    if (*tgc) return eval_taskography(tg);
+    if (*rep) return eval_replan(lo);
+    if (*fail) {
+      lo.single_view = !no_single;
+      lo.ablation = !no_ablation;
+      if (lo.p_failure == LoopOptions{}.p_failure) lo.p_failure = 0.6;
+      return eval_failures(lo);
+    }
     if (*ebench) return eval_ergcn_bench(ergcn_model, data);
     if (*erg) return eval_ergcn(data, ec, folds, seeds, plot, figure ? sizes : std::vector<int>{}, threads);
     if (*det) return eval_detector(o);

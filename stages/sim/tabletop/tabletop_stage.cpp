@@ -10,6 +10,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 
 namespace sgflow::tabletop {
@@ -34,7 +35,8 @@ class TabletopStage : public Stage {
         "camera of the harsh single-view setting) at start and after each executed action; executes pick_and_place(A, B), "
         "open(A) and close(A) along OMPL paths with seeded failure injection; publishes the ground-truth scene graph for "
         "evaluation. Without an `actions` input it emits one sweep and ends.");
-    c.optional_input(kActions, "actions to execute (connect with feedback: true); a command with done = true ends the episode");
+    c.optional_input(kActions, "actions to execute (connect with feedback: true); a command with done = true ends the episode. With `positions`, "
+                                "each argument names a class (class_k) and the object of that class nearest to its position (within 15 cm of its footprint) is used");
     c.output(kFrames, "one RgbdFrame per view; step, view and views say where it belongs in the sweep; stamp_ns is simulated robot time");
     c.output(kResults, "one ActionResult per action: executed, success, outcome, error, blocking object, injected failure");
     c.output(kTruth, "ground truth (evaluation only): every object with its class and centre, the relations among them");
@@ -126,7 +128,10 @@ class TabletopStage : public Stage {
     ++actions_;
     clock_ns_ += kActionNs;
     const auto t0 = std::chrono::steady_clock::now();
-    const ActionReport rep = world_->execute(cmd->action, cmd->arguments);
+    std::vector<std::string> args = cmd->arguments;
+    std::string unresolved;
+    if (!cmd->positions.empty()) unresolved = resolve(args, cmd->positions);
+    const ActionReport rep = unresolved.empty() ? world_->execute(cmd->action, args) : refused_report(unresolved);
     ctx.count("plan_us", std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - t0).count());
     r.executed = rep.executed;
     r.success = rep.success;
@@ -149,6 +154,50 @@ class TabletopStage : public Stage {
     ctx.emit_packet(port.name, make_packet<T>(std::move(value), h));
   }
 
+  // Perceived names (class_k, as the planner calls objects) resolved to the world's objects by class and
+  // nearest position: the robot grasps what it saw where it saw it. Returns why one cannot be, or "".
+  std::string resolve(std::vector<std::string>& args, const std::vector<msg::Vector3>& positions) const {
+    if (positions.size() != args.size()) return "the command has " + std::to_string(positions.size()) + " positions for " + std::to_string(args.size()) + " arguments";
+    for (std::size_t i = 0; i < args.size(); ++i) {
+      if (args[i] == "table") continue;
+      std::string label = args[i];
+      if (const auto u = label.find_last_of('_'); u != std::string::npos && u + 1 < label.size() &&
+                                                 label.find_first_not_of("0123456789", u + 1) == std::string::npos) {
+        label.resize(u);
+      }
+      const Object* best = nullptr;
+      double best_d = kResolveRadius;
+      for (const auto& o : world_->objects()) {
+        if (o.label != label) continue;
+        // Horizontal distance from the perceived position to the object's footprint (0 over it): a large
+        // object's perceived centre (what the camera saw of it) need not be its geometric centre.
+        const double dx = positions[i].x - o.position.x(), dy = positions[i].y - o.position.y();
+        const double c = std::cos(o.yaw), s = std::sin(o.yaw);
+        const double lx = std::max(0.0, std::abs(c * dx + s * dy) - 0.5 * o.size.x());
+        const double ly = std::max(0.0, std::abs(-s * dx + c * dy) - 0.5 * o.size.y());
+        const double d = std::hypot(lx, ly) + 1e-3 * std::hypot(dx, dy);  // ties: the nearer centre
+        if (d < best_d) {
+          best_d = d;
+          best = &o;
+        }
+      }
+      if (!best) {
+        char where[64];
+        std::snprintf(where, sizeof where, "(%.2f, %.2f)", positions[i].x, positions[i].y);
+        return "there is no " + label + " within " + std::to_string(static_cast<int>(kResolveRadius * 100)) + " cm of " + where + " (" + args[i] + ")";
+      }
+      args[i] = best->name;
+    }
+    return {};
+  }
+
+  static ActionReport refused_report(const std::string& why) {
+    ActionReport r;
+    r.outcome = "refused";
+    r.error = why;
+    return r;
+  }
+
   void capture(Context& ctx) {
     const auto t0 = std::chrono::steady_clock::now();
     const auto views = world_->capture();
@@ -168,6 +217,7 @@ class TabletopStage : public Stage {
   // Simulated time, stamped on frames (RgbdFrame.stamp_ns): the arm takes 0.5 s from one view of the sweep
   // to the next and 5 s per action, so observation intervals (paper 000's t_start, t_end) are in seconds of
   // robot time, the same in every run.
+  static constexpr double kResolveRadius = 0.15;  // metres, horizontal, from the footprint
   static constexpr std::uint64_t kViewNs = 500'000'000ULL;
   static constexpr std::uint64_t kActionNs = 5'000'000'000ULL;
   std::uint64_t clock_ns_ = 0;

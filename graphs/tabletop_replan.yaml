@@ -1,0 +1,96 @@
+# yaml-language-server: $schema=../schemas/pipeline.schema.json
+#
+# Paper 000's closed loop (Fig. 2) on the tabletop world, the README's main job:
+#
+#   world --frames--> detect --> track --> relate --> unify --G*--> diff --report--> sequencer --actions--> world
+#     |                                                  \                              ^  |  \
+#     +--instruction-------------------------------------> planner --plan---------------+  |   +--expected--> diff
+#     +--results------------------------------------------------------------------------+  +--replan--> planner
+#
+# The world renders the multi-view sweep; perception turns it into G*; the planner turns the instruction
+# into sub-tasks T_m with expected relations R_m; the sequencer executes one sub-task at a time; diff
+# validates each against the next G* and reports wrong results and fail reasons; a failure is planned
+# again from the observed state. Failures are injected by the world (p_misplace, p_drop, ...).
+# Output: the log on the console and in out/replan/log.jsonl, the outcome, the views with detections
+# (out/replan/views/), each G* rendered with Graphviz (out/replan/graphs/).
+name: tabletop_replan
+plugins: [sgflow_core, sgflow_sim_tabletop, sgflow_detector, sgflow_tracker, sgflow_sgg2d, sgflow_ergcn, sgflow_diff, sgflow_planner, sgflow_vision_stages]
+stages:
+  world:
+    type: sim.tabletop
+    params:
+      scene: ../examples/scenes/tabletop/task3_microwave.yaml
+      views: 8
+      width: 480
+      height: 360
+      seed: 3
+      p_misplace: 0.5
+    inputs:
+      actions: {from: sequencer.actions, feedback: true}
+  detect:
+    type: detector.segment
+    params: {palette: ../examples/models/tabletop_palette.yaml}
+    inputs:
+      frames: world.frames
+  track:
+    type: tracker.ocsort
+    inputs:
+      frames: world.frames
+      detections: detect.detections
+  relate:
+    type: sgg2d.learned
+    params: {model: ../examples/models/sgg2d_rtrees.yml.gz, min_confidence: 0.5}
+    inputs:
+      tracks: track.tracks
+  unify:
+    type: ergcn.unify
+    params: {model: ../examples/models/ergcn.model}
+    inputs:
+      frames: world.frames
+      tracks: track.tracks
+      graph: relate.graph
+  planner:
+    type: planner.symbolic
+    sync: any
+    params: {domain: ../examples/domains/tabletop.pddl, max_replans: 5}
+    inputs:
+      instruction: world.instruction
+      graph: unify.unified
+      replan: {from: sequencer.replan, feedback: true}
+  diff:
+    type: diff
+    sync: any
+    inputs:
+      graph: unify.unified
+      expected: {from: sequencer.expected, feedback: true}
+  sequencer:
+    type: sequencer
+    sync: any
+    inputs:
+      plan: planner.plan
+      report: diff.report
+      results: world.results
+  log:
+    type: core.jsonl_writer
+    params: {path: out/replan/log.jsonl}
+    inputs:
+      in: sequencer.log
+  reports:
+    type: core.jsonl_writer
+    params: {path: out/replan/reports.jsonl}
+    inputs:
+      in: diff.report
+  draw:
+    type: vision.annotate
+    params: {out: out/replan/views}
+    inputs:
+      frames: world.frames
+      tracks: track.tracks
+      graph: relate.graph
+  graphs:
+    type: report.scene_graph
+    sync: any
+    params: {out: out/replan}
+    inputs:
+      graph: unify.unified
+      report: diff.report

@@ -1,0 +1,359 @@
+// The PDDL core, the instruction grammar, tabletop planning and the planner stages through the harness.
+#include "pddl.hpp"
+#include "scene.hpp"
+#include "search.hpp"
+#include "symbolic.hpp"
+
+#include <sgflow/messages.hpp>
+#include <sgflow/testing.hpp>
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <set>
+
+using namespace sgflow;
+using namespace sgflow::pddl;
+using namespace sgflow::planning;
+
+namespace {
+
+const char* kBlocks = R"(
+(define (domain blocks)
+  (:requirements :typing :negative-preconditions)
+  (:types block)
+  (:predicates (on ?a - block ?b - block) (ontable ?a - block) (clear ?a - block) (holding ?a - block) (handfull))
+  (:action pick
+    :parameters (?a - block)
+    :precondition (and (ontable ?a) (clear ?a) (not (handfull)))
+    :effect (and (holding ?a) (handfull) (not (ontable ?a)) (not (clear ?a))))
+  (:action unstack
+    :parameters (?a - block ?b - block)
+    :precondition (and (on ?a ?b) (clear ?a) (not (handfull)))
+    :effect (and (holding ?a) (handfull) (clear ?b) (not (on ?a ?b)) (not (clear ?a))))
+  (:action putdown
+    :parameters (?a - block)
+    :precondition (holding ?a)
+    :effect (and (ontable ?a) (clear ?a) (not (handfull)) (not (holding ?a))))
+  (:action stack
+    :parameters (?a - block ?b - block)
+    :precondition (and (holding ?a) (clear ?b) (not (= ?a ?b)))
+    :effect (and (on ?a ?b) (clear ?a) (not (handfull)) (not (holding ?a)) (not (clear ?b)))))
+)";
+
+// Sussman's anomaly: c on a; goal a on b on c.
+const char* kSussman = R"(
+(define (problem sussman) (:domain blocks)
+  (:objects a b c - block)
+  (:init (on c a) (ontable a) (ontable b) (clear c) (clear b))
+  (:goal (and (on a b) (on b c))))
+)";
+
+std::string shared_data(const std::string& rel) { return std::string(SGFLOW_SOURCE_DIR) + "/../shared/data/" + rel; }
+
+}  // namespace
+
+TEST(Pddl, SolvesSussmansAnomalyOptimallyAndTheValidatorAgrees) {
+  const Domain d = parse_domain(kBlocks, "blocks.pddl");
+  const Problem p = parse_problem(d, kSussman, "sussman.pddl");
+  const PlanOutcome r = plan(d, p);
+  ASSERT_EQ(r.status, SearchStatus::kSolved) << r.reason;
+  EXPECT_EQ(r.plan.size(), 6u);  // unstack c a, putdown c, pick b, stack b c, pick a, stack a b
+  EXPECT_EQ(validate_plan(d, p, r.plan), "");
+  // Dropping the first step breaks the plan at its first action.
+  std::vector<Step> broken(r.plan.begin() + 1, r.plan.end());
+  EXPECT_NE(validate_plan(d, p, broken).find("step 1"), std::string::npos);
+}
+
+TEST(Pddl, GroundsByReachabilityNotByEnumeration) {
+  const Domain d = parse_domain(kBlocks, "blocks.pddl");
+  const Problem p = parse_problem(d, kSussman, "sussman.pddl");
+  const GroundTask t = ground(d, p);
+  // Every ground action has its positive preconditions reachable, and no (stack a a).
+  for (const auto& a : t.actions) {
+    const Step s = t.step(d, p, a);
+    if (s.action == "stack") {
+      EXPECT_NE(s.arguments[0], s.arguments[1]);
+    }
+  }
+  EXPECT_LT(t.actions.size(), 3u + 9u + 3u + 9u);  // fewer than every typed tuple
+  EXPECT_GT(t.actions.size(), 0u);
+}
+
+TEST(Pddl, ReportsUnsolvableAndUnreachableGoalsAsStatuses) {
+  const Domain d = parse_domain(kBlocks, "blocks.pddl");
+  // A goal no action can make true: (handfull) while a is on a? Use on a a: stack forbids it.
+  const Problem p = parse_problem(d, R"((define (problem x) (:domain blocks) (:objects a - block) (:init (ontable a) (clear a)) (:goal (on a a))))", "x.pddl");
+  const PlanOutcome r = plan(d, p);
+  EXPECT_EQ(r.status, SearchStatus::kUnsolvable);
+  EXPECT_NE(r.reason.find("(on a a)"), std::string::npos) << r.reason;
+  // Reachable in the relaxation but not really: a on b and b on a.
+  const Problem q = parse_problem(d, R"((define (problem y) (:domain blocks) (:objects a b - block) (:init (ontable a) (ontable b) (clear a) (clear b))
+     (:goal (and (on a b) (on b a)))))", "y.pddl");
+  SearchOptions o;
+  o.time_limit_s = 5;
+  const PlanOutcome s = plan(d, q, o);
+  EXPECT_EQ(s.status, SearchStatus::kUnsolvable) << s.reason;
+}
+
+TEST(Pddl, MalformedFilesAreRefusedWithFileLineAndColumn) {
+  auto error_of = [](const std::string& text) {
+    try {
+      parse_domain(text, "bad.pddl");
+    } catch (const PddlError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(error_of("(define (domain d)\n  (:predicates (p ?x))\n  (:action a :parameters (?x) :precondition (q ?x) :effect (p ?x)))"),
+            "bad.pddl:3:46: unknown predicate 'q'");
+  EXPECT_NE(error_of("(define (domain d)\n  (:predicates (p ?x)").find("bad.pddl:2:3: '(' is never closed"), std::string::npos);
+  EXPECT_NE(error_of("(define (domain d) (:requirements :fluents))").find("bad.pddl:1:35: requirement :fluents is not supported"), std::string::npos);
+  EXPECT_NE(error_of("").find("bad.pddl:1:1: empty file"), std::string::npos);
+  const Domain d = parse_domain(kBlocks, "blocks.pddl");
+  try {
+    parse_problem(d, "(define (problem p) (:domain other) (:objects a - block) (:init) (:goal (clear a)))", "p.pddl");
+    FAIL() << "a problem for another domain was accepted";
+  } catch (const PddlError& e) {
+    EXPECT_NE(std::string(e.what()).find("p.pddl:1:30: problem is for domain 'other'"), std::string::npos) << e.what();
+  }
+  try {
+    parse_problem(d, "(define (problem p) (:domain blocks)\n (:objects a - block)\n (:init (clear z))\n (:goal (clear a)))", "p.pddl");
+    FAIL();
+  } catch (const PddlError& e) {
+    EXPECT_NE(std::string(e.what()).find("p.pddl:3:16: unknown object 'z'"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Pddl, SolvesATaskographyProblemAndTheLiftedValidatorAccepts) {
+  const std::string dom = shared_data("taskography/taskographyv2tiny1.pddl");
+  if (!std::filesystem::exists(dom)) GTEST_SKIP() << "../shared/data/taskography is absent (a clone without the shared data)";
+  const Domain d = load_domain(dom);
+  const Problem p = load_problem(d, shared_data("taskography/taskographyv2tiny1/problem2.pddl"));
+  SearchOptions o;
+  o.time_limit_s = 30;
+  const PlanOutcome r = plan(d, p, o);
+  ASSERT_EQ(r.status, SearchStatus::kSolved) << r.reason;
+  EXPECT_EQ(validate_plan(d, p, r.plan), "");
+  EXPECT_GT(r.actions, 1000u);
+}
+
+// ---------------------------------------------------------------------------------------------------
+
+namespace {
+
+struct SceneView {
+  std::vector<Object> objects;
+  std::vector<Relation> relations;
+  tabletop::Scene scene;
+};
+
+SceneView view_of(const std::string& file) {
+  SceneView v;
+  v.scene = tabletop::load_scene(std::string(SGFLOW_SOURCE_DIR) + "/examples/scenes/tabletop/" + file);
+  for (const auto& o : v.scene.objects) v.objects.push_back(Object{o.name, o.label, o.position.x(), o.position.y(), o.position.z(), {}});
+  for (const auto& r : tabletop::relations(v.scene.objects)) v.relations.push_back(Relation{r.subject, r.relation, r.object});
+  return v;
+}
+
+std::set<Relation> goal_of(const tabletop::Scene& s) {
+  std::set<Relation> g;
+  for (const auto& r : s.task.goal) g.insert(Relation{r.subject, r.relation, r.object});
+  return g;
+}
+
+}  // namespace
+
+TEST(Grammar, EveryPhrasingOfEveryTaskGivesTheScenesGoal) {
+  for (const char* file : {"task1_stack.yaml", "task1_stack_multi.yaml", "task2_fruit_bowl.yaml", "task2_fruit_bowl_multi.yaml", "task3_microwave.yaml",
+                           "task4_tower.yaml", "task5_bowl_next_to_box.yaml"}) {
+    const SceneView v = view_of(file);
+    for (const auto& text : v.scene.task.instructions) {
+      const Goal g = parse_instruction(text, v.objects, v.relations);
+      ASSERT_TRUE(g.understood) << file << ": \"" << text << "\": " << g.error;
+      const auto want = goal_of(v.scene);
+      const auto full = with_derived_under({want.begin(), want.end()});
+      EXPECT_EQ(std::set<Relation>(g.relations.begin(), g.relations.end()), std::set<Relation>(full.begin(), full.end())) << file << ": \"" << text << "\"";
+    }
+  }
+}
+
+TEST(Grammar, SaysWhatItDidNotUnderstandAndWhichObjectsAreMissing) {
+  const SceneView v = view_of("task3_microwave.yaml");
+  const Goal a = parse_instruction("dance with the kiwi", v.objects, v.relations);
+  EXPECT_FALSE(a.understood);
+  EXPECT_NE(a.error.find("no target for kiwi_1"), std::string::npos) << a.error;
+  EXPECT_NE(a.error.find("'dance'"), std::string::npos) << a.error;
+  const Goal b = parse_instruction("put the banana in the microwave", v.objects, v.relations);
+  EXPECT_FALSE(b.understood);
+  EXPECT_NE(b.error.find("'banana'"), std::string::npos) << b.error;
+  const SceneView m = view_of("task1_stack_multi.yaml");
+  const Goal c = parse_instruction("put the red block on the blue block", m.objects, m.relations);
+  EXPECT_FALSE(c.understood);
+  EXPECT_NE(c.error.find("ambiguous: red_block_1, red_block_2"), std::string::npos) << c.error;
+  EXPECT_FALSE(parse_instruction("", v.objects, v.relations).understood);
+}
+
+TEST(TabletopPlanning, OpensTheMicrowaveFirstAndProgressesTheExpectedRelations) {
+  const Domain d = load_domain(std::string(SGFLOW_SOURCE_DIR) + "/examples/domains/tabletop.pddl");
+  const SceneView v = view_of("task3_microwave.yaml");
+  const Plan p = plan_tabletop(d, v.objects, v.relations, {{"kiwi_1", "in", "microwave_1"}});
+  ASSERT_EQ(p.status, PlanStatus::kOk) << p.reason;
+  ASSERT_EQ(p.subtasks.size(), 2u);
+  EXPECT_EQ(subtask_text(p.subtasks[0]), "robot.open(\"microwave_1\")");
+  EXPECT_EQ(subtask_text(p.subtasks[1]), "robot.pick_and_place(\"kiwi_1\", \"microwave_1\")");
+  ASSERT_EQ(p.subtasks[1].expected.size(), 1u);
+  EXPECT_EQ(relation_text(p.subtasks[1].expected[0]), "object.in(\"kiwi_1\", \"microwave_1\")");
+}
+
+TEST(TabletopPlanning, BuildsTheTowerBottomUpWithTheUnderRelations) {
+  const Domain d = load_domain(std::string(SGFLOW_SOURCE_DIR) + "/examples/domains/tabletop.pddl");
+  const SceneView v = view_of("task4_tower.yaml");
+  const auto goal = goal_of(v.scene);
+  const Plan p = plan_tabletop(d, v.objects, v.relations, {goal.begin(), goal.end()});
+  ASSERT_EQ(p.status, PlanStatus::kOk) << p.reason;
+  ASSERT_EQ(p.subtasks.size(), 2u);
+  EXPECT_EQ(p.subtasks[0].arguments, (std::vector<std::string>{"green_block_1", "red_block_1"}));
+  EXPECT_EQ(p.subtasks[1].arguments, (std::vector<std::string>{"yellow_block_1", "green_block_1"}));
+  const auto& r2 = p.subtasks[1].expected;
+  EXPECT_NE(std::find(r2.begin(), r2.end(), Relation{"red_block_1", "under", "yellow_block_1"}), r2.end());
+}
+
+TEST(TabletopPlanning, ImpossibleGoalsReturnAStatusThatSaysWhy) {
+  const Domain d = load_domain(std::string(SGFLOW_SOURCE_DIR) + "/examples/domains/tabletop.pddl");
+  const SceneView v = view_of("task3_microwave.yaml");
+  const Plan a = plan_tabletop(d, v.objects, v.relations, {{"microwave_1", "in", "kiwi_1"}});
+  EXPECT_FALSE(a.feasible());
+  EXPECT_NE(a.reason.find("(in microwave_1 kiwi_1)"), std::string::npos) << a.reason;
+  const Plan b = plan_tabletop(d, v.objects, v.relations, {{"banana_1", "on", "kiwi_1"}});
+  EXPECT_FALSE(b.feasible());
+  EXPECT_NE(b.reason.find("'banana_1', which is not in the scene"), std::string::npos) << b.reason;
+  const Plan c = plan_tabletop(d, v.objects, v.relations, {{"kiwi_1", "next_to", "microwave_1"}});
+  EXPECT_FALSE(c.feasible());
+  EXPECT_NE(c.reason.find("next_to is observed, not planned for"), std::string::npos) << c.reason;
+}
+
+TEST(TabletopPlanning, ReplansFromAMisplacedObject) {
+  const Domain d = load_domain(std::string(SGFLOW_SOURCE_DIR) + "/examples/domains/tabletop.pddl");
+  SceneView v = view_of("task2_fruit_bowl.yaml");
+  // The kiwi ended on the yellow block instead of in the bowl.
+  v.relations.push_back({"kiwi_1", "on", "yellow_block_1"});
+  const Plan p = plan_tabletop(d, v.objects, v.relations, {{"kiwi_1", "in", "bowl_1"}, {"apple_1", "in", "bowl_1"}});
+  ASSERT_EQ(p.status, PlanStatus::kOk) << p.reason;
+  EXPECT_EQ(p.subtasks.size(), 2u);
+  EXPECT_EQ(p.subtasks[0].pddl.find("(pick_and_place_in_from_on kiwi_1 yellow_block_1 bowl_1)") == 0 ||
+                p.subtasks[1].pddl.find("(pick_and_place_in_from_on kiwi_1 yellow_block_1 bowl_1)") == 0,
+            true);
+}
+
+// ---------------------------------------------------------------------------------------------------
+// The stages through the harness.
+
+namespace {
+
+msg::UnifiedSceneGraph graph_of(const SceneView& v) {
+  msg::UnifiedSceneGraph g;
+  for (const auto& o : v.objects) {
+    msg::SceneNode n;
+    n.name = o.name;
+    n.class_name = o.label;
+    n.position = {o.x, o.y, o.z};
+    g.nodes.push_back(n);
+  }
+  for (const auto& r : v.relations) g.edges.push_back({r.subject, r.relation, r.object, 1.0});
+  return g;
+}
+
+}  // namespace
+
+TEST(PlannerStage, PlansTheInstructionOverTheFirstGraphAndReplansOnAReport) {
+  const SceneView v = view_of("task2_fruit_bowl.yaml");
+  sgflow::testing::StageHarness h("type: planner.symbolic\nsync: any\nparams: {domain: " + std::string(SGFLOW_SOURCE_DIR) + "/examples/domains/tabletop.pddl}\n");
+  h.feed("instruction", msg::Text{"put the kiwi and the apple in the bowl"});
+  h.feed("graph", graph_of(v));
+  msg::ValidationReport rep;
+  for (const auto& n : graph_of(v).nodes) rep.objects.push_back(n);
+  rep.observed.push_back({"kiwi_1", "in", "bowl_1", 1.0});
+  h.feed("replan", rep);
+  h.run();
+  const auto plans = h.values<msg::TaskPlan>("plan");
+  ASSERT_EQ(plans.size(), 2u);
+  EXPECT_TRUE(plans[0].feasible) << plans[0].status;
+  EXPECT_EQ(plans[0].subtasks.size(), 2u);
+  EXPECT_EQ(plans[1].revision, 1u);
+  ASSERT_EQ(plans[1].subtasks.size(), 1u);  // the kiwi is already in: only the apple is left
+  EXPECT_EQ(plans[1].subtasks[0].arguments[0], "apple_1");
+}
+
+TEST(PlannerStage, AnInstructionOutsideTheGrammarGivesAnInfeasiblePlanWithTheReason) {
+  const SceneView v = view_of("task2_fruit_bowl.yaml");
+  sgflow::testing::StageHarness h("type: planner.symbolic\nsync: any\nparams: {domain: " + std::string(SGFLOW_SOURCE_DIR) + "/examples/domains/tabletop.pddl}\n");
+  h.feed("instruction", msg::Text{"juggle the apples"});
+  h.feed("graph", graph_of(v));
+  h.run();
+  const auto plans = h.values<msg::TaskPlan>("plan");
+  ASSERT_EQ(plans.size(), 1u);
+  EXPECT_FALSE(plans[0].feasible);
+  EXPECT_NE(plans[0].status.find("not understood"), std::string::npos) << plans[0].status;
+}
+
+TEST(PlannerStage, AMissingDomainFailsAtOpenNamingTheFile) {
+  sgflow::testing::StageHarness h("type: planner.symbolic\nsync: any\nparams: {domain: /nonexistent/tabletop.pddl}\n");
+  h.feed("instruction", msg::Text{"put the kiwi in the bowl"});
+  try {
+    const auto& r = h.run();
+    EXPECT_EQ(r.outcome, sgflow::RunResult::Outcome::kFailed);
+    EXPECT_NE(r.error.find("/nonexistent/tabletop.pddl"), std::string::npos) << r.error;
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/tabletop.pddl"), std::string::npos) << e.what();
+  }
+}
+
+TEST(SequencerStage, SendsTheFirstSubTaskThenExpectsItsRelationsAfterTheResult) {
+  msg::TaskPlan p;
+  p.feasible = true;
+  p.instruction = "put the kiwi in the bowl";
+  msg::SubTask st;
+  st.action = "pick_and_place";
+  st.arguments = {"kiwi_1", "bowl_1"};
+  st.expected = {{"kiwi_1", "in", "bowl_1", 1.0}};
+  p.subtasks = {st};
+  p.goal = st.expected;
+  msg::SceneNode kiwi, bowl;
+  kiwi.name = "kiwi_1";
+  kiwi.class_name = "kiwi";
+  bowl.name = "bowl_1";
+  bowl.class_name = "bowl";
+  bowl.position = {0.6, 0.0, 0.0};
+  p.objects = {kiwi, bowl};
+  sgflow::testing::StageHarness h("type: sequencer\nsync: any\n");
+  h.feed("plan", p);
+  msg::ActionResult r;
+  r.executed = true;
+  r.success = true;
+  r.outcome = "success";
+  r.action = "pick_and_place";
+  r.step = 1;
+  h.feed("results", r);
+  msg::ValidationReport ok;
+  ok.step = 1;
+  ok.final_validation = true;
+  ok.success = true;
+  ok.objects = p.objects;
+  h.feed("report", ok);
+  h.run();
+  const auto actions = h.values<msg::ActionCommand>("actions");
+  ASSERT_EQ(actions.size(), 2u);
+  EXPECT_EQ(actions[0].action, "pick_and_place");
+  EXPECT_TRUE(actions[1].done);
+  const auto ex = h.values<msg::Expectation>("expected");
+  ASSERT_EQ(ex.size(), 1u);
+  EXPECT_TRUE(ex[0].final_validation);
+  EXPECT_EQ(ex[0].step, 1u);
+  EXPECT_EQ(ex[0].moved, "kiwi_1");
+  EXPECT_DOUBLE_EQ(ex[0].moved_to.x, 0.6);
+  const auto out = h.values<msg::Text>("outcome");
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].text.rfind("outcome: success", 0), 0u) << out[0].text;
+}

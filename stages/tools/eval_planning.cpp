@@ -1,0 +1,471 @@
+#include "eval_planning.hpp"
+
+#include "common.hpp"
+#include "diff.hpp"
+#include "pddl.hpp"
+#include "scene.hpp"
+#include "search.hpp"
+
+#include <sgflow/engine.hpp>
+#include <sgflow/messages.hpp>
+#include <sgflow/stage.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <set>
+#include <sstream>
+
+namespace sgflow::tools {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------------
+// Taskography.
+
+int eval_taskography(const TaskographyOptions& o) {
+  const std::string dir = o.data.empty() ? project_file("../shared/data/taskography") : o.data;
+  if (!std::filesystem::exists(dir)) {
+    std::fprintf(stderr, "sgflow eval taskography: %s: not found (the shared Taskography problems; pass --data)\n", dir.c_str());
+    return 1;
+  }
+  std::printf("sgflow plan on the Taskography v2 problems in %s (%.0f s limit per problem, one core; each plan simulated on the lifted task)\n",
+              dir.c_str(), o.time_limit);
+  struct Row {
+    std::string set;
+    int problems = 0, solved = 0, valid = 0;
+    double length = 0;
+    std::vector<double> ms, ground_ms;
+    std::size_t max_actions = 0;
+  };
+  std::vector<Row> rows;
+  for (const auto& set : o.sets) {
+    const std::string domain_file = dir + "/taskographyv2" + set + ".pddl";
+    Row row;
+    row.set = set;
+    pddl::Domain d;
+    try {
+      d = pddl::load_domain(domain_file);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "sgflow eval taskography: %s\n", e.what());
+      return 1;
+    }
+    std::vector<std::pair<int, std::string>> files;
+    for (const auto& e : std::filesystem::directory_iterator(dir + "/taskographyv2" + set)) {
+      const std::string n = e.path().filename().string();
+      if (n.rfind("problem", 0) == 0 && e.path().extension() == ".pddl") files.emplace_back(std::stoi(n.substr(7)), e.path().string());
+    }
+    std::sort(files.begin(), files.end());
+    if (o.limit > 0 && static_cast<int>(files.size()) > o.limit) files.resize(static_cast<std::size_t>(o.limit));
+    std::printf("\n  %-8s %-10s %6s %6s %8s %9s %9s %9s\n", set.c_str(), "problem", "solved", "valid", "length", "actions", "ground ms", "total ms");
+    for (const auto& [k, file] : files) {
+      ++row.problems;
+      std::fprintf(stderr, "\r%s problem %d (%d/%zu) ...", set.c_str(), k, row.problems, files.size());
+      const auto t0 = Clock::now();
+      pddl::Problem p;
+      try {
+        p = pddl::load_problem(d, file);
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "\nsgflow eval taskography: %s\n", e.what());
+        return 1;
+      }
+      pddl::SearchOptions so;
+      so.time_limit_s = o.time_limit;
+      const pddl::PlanOutcome r = pddl::plan(d, p, so);
+      const double ms = ms_since(t0);
+      const bool solved = r.status == pddl::SearchStatus::kSolved;
+      const bool valid = solved && pddl::validate_plan(d, p, r.plan).empty();
+      row.solved += solved;
+      row.valid += valid;
+      if (valid) row.length += static_cast<double>(r.plan.size());
+      row.ms.push_back(ms);
+      row.ground_ms.push_back(r.ground_ms);
+      row.max_actions = std::max(row.max_actions, r.actions);
+      std::printf("  %-8s %-10d %6s %6s %8zu %9zu %9.0f %9.0f\n", "", k, solved ? "yes" : "no", valid ? "yes" : "no", r.plan.size(), r.actions, r.ground_ms, ms);
+      std::fflush(stdout);
+    }
+    std::fprintf(stderr, "\r%60s\r", "");
+    rows.push_back(std::move(row));
+  }
+  std::printf("\n  %-8s %9s %7s %12s %11s %11s %11s %13s\n", "set", "problems", "solved", "valid/exec.", "mean len.", "median ms", "max ms",
+              "ground (med.)");
+  for (const auto& r : rows) {
+    std::printf("  %-8s %9d %6.0f%% %11.0f%% %11.2f %11.0f %11.0f %10.0f ms\n", r.set.c_str(), r.problems, 100.0 * r.solved / std::max(1, r.problems),
+                100.0 * r.valid / std::max(1, r.problems), r.valid ? r.length / r.valid : 0.0, median(r.ms),
+                r.ms.empty() ? 0.0 : *std::max_element(r.ms.begin(), r.ms.end()), median(r.ground_ms));
+  }
+  std::printf(
+      "\n  Published (Taskography paper and ../shared/design/EVALUATION.md), on the 55-problem *test* splits (these are the 40 training\n"
+      "  problems, so lengths are not directly comparable):\n"
+      "    tiny1:  FF success 100%%, mean length 16.71; Fast Downward lmcut (optimal) 96.4%%, 15.77; lama-first 55/55, 16.42, median 10.7 s\n"
+      "    tiny10: lama-first 52/55, median 13.7 s (up to 189k ground operators)\n");
+  return 0;
+}
+
+// ---------------------------------------------------------------------------------------------------
+// The closed loop as a whole graph.
+
+namespace {
+
+class Sink {
+ public:
+  static Sink& instance() {
+    static Sink s;
+    return s;
+  }
+  void add(const std::string& key, const Packet& p) {
+    std::lock_guard lock(m_);
+    packets_[key].push_back(p);
+  }
+  template <class T>
+  std::vector<T> take(const std::string& key) {
+    std::lock_guard lock(m_);
+    std::vector<T> out;
+    for (const auto& p : packets_[key]) {
+      if (auto v = p.as<T>()) out.push_back(*v);
+    }
+    return out;
+  }
+  void clear() {
+    std::lock_guard lock(m_);
+    packets_.clear();
+  }
+
+ private:
+  std::mutex m_;
+  std::map<std::string, std::vector<Packet>> packets_;
+};
+
+class CollectStage : public Stage {
+ public:
+  static constexpr Input<AnyMessage> kIn{"in"};
+  static Contract contract() {
+    Contract c("eval: keeps every message for the evaluation");
+    c.input(kIn, "anything");
+    c.param("key", "default", "where to keep it");
+    return c;
+  }
+  Status open(const Params& p) override {
+    key_ = p.get<std::string>("key");
+    return Status::ok();
+  }
+  Status process(Context& ctx) override {
+    Sink::instance().add(key_, *ctx.packet(kIn.name));
+    return Status::ok();
+  }
+
+ private:
+  std::string key_;
+};
+
+struct Episode {
+  std::string scene;
+  std::uint64_t seed = 1;
+  bool randomize = true;
+  double p_misplace = 0, p_grasp_miss = 0, p_drop = 0;
+  bool single_view = false;
+  bool merge = true;  // E-RGCN merges duplicate track ids (false: the ablation)
+  int views = 8, width = 480, height = 360;
+};
+
+struct EpisodeRun {
+  bool ran = false;
+  std::string error;
+  std::string outcome;
+  std::vector<std::string> log;
+  std::vector<msg::TaskPlan> plans;
+  std::vector<msg::Expectation> expectations;
+  std::vector<msg::ValidationReport> reports;
+  std::vector<msg::ActionResult> results;
+  std::vector<msg::UnifiedSceneGraph> truth;
+};
+
+std::string loop_yaml(const Episode& e) {
+  std::ostringstream y;
+  const std::string models = project_file("examples/models");
+  y << "name: eval_replan\n"
+    << "plugins: [sgflow_sim_tabletop, sgflow_detector, sgflow_tracker, sgflow_sgg2d, sgflow_ergcn, sgflow_diff, sgflow_planner]\n"
+    << "stages:\n"
+    << "  world:\n    type: sim.tabletop\n    params: {scene: \"" << e.scene << "\", views: " << e.views << ", width: " << e.width << ", height: " << e.height
+    << ", seed: " << e.seed << ", randomize: " << (e.randomize ? "true" : "false") << ", mode: " << (e.single_view ? "single_view" : "multi_view")
+    << ", p_misplace: " << e.p_misplace << ", p_grasp_miss: " << e.p_grasp_miss << ", p_drop: " << e.p_drop << ", phrasing: -1, max_actions: 30}\n"
+    << "    inputs: {actions: {from: sequencer.actions, feedback: true}}\n"
+    << "  detect: {type: detector.segment, params: {palette: \"" << models << "/tabletop_palette.yaml\"}, inputs: {frames: world.frames}}\n"
+    << "  track: {type: tracker.ocsort, inputs: {frames: world.frames, detections: detect.detections}}\n"
+    << "  relate: {type: sgg2d.learned, params: {model: \"" << models << "/sgg2d_rtrees.yml.gz\", min_confidence: 0.5}, inputs: {tracks: track.tracks}}\n"
+    << "  unify: {type: ergcn.unify, params: {model: \"" << models << "/ergcn.model\", threshold: " << (e.merge ? "0.5" : "1.0")
+    << "}, inputs: {frames: world.frames, tracks: track.tracks, graph: relate.graph}}\n"
+    << "  planner: {type: planner.symbolic, sync: any, params: {domain: \"" << project_file("examples/domains/tabletop.pddl")
+    << "\", max_replans: 5}, inputs: {instruction: world.instruction, graph: unify.unified, replan: {from: sequencer.replan, feedback: true}}}\n"
+    << "  diff: {type: diff, sync: any, inputs: {graph: unify.unified, expected: {from: sequencer.expected, feedback: true}}}\n"
+    << "  sequencer: {type: sequencer, sync: any, inputs: {plan: planner.plan, report: diff.report, results: world.results}}\n";
+  for (const char* k : {"sequencer.outcome", "sequencer.log", "planner.plan", "sequencer.expected", "diff.report", "world.results", "world.truth"}) {
+    std::string id = k;
+    std::replace(id.begin(), id.end(), '.', '_');
+    y << "  c_" << id << ": {type: eval.collect, params: {key: " << k << "}, inputs: {in: " << k << "}}\n";
+  }
+  return y.str();
+}
+
+EpisodeRun run_episode(const Episode& e) {
+  static std::shared_ptr<PluginRegistry> registry = [] {
+    auto r = PluginRegistry::with_defaults();
+    r->add_stage(stage_type<CollectStage>("eval.collect"));
+    return r;
+  }();
+  EpisodeRun out;
+  Sink::instance().clear();
+  try {
+    auto p = Pipeline::from_string(loop_yaml(e), "<eval replan>", registry);
+    RunOptions ro;
+    ro.quiet = true;
+    ro.threads = 2;
+    const RunResult r = p->run(ro);
+    if (r.outcome != RunResult::Outcome::kCompleted) {
+      out.error = r.error;
+      return out;
+    }
+  } catch (const std::exception& ex) {
+    out.error = ex.what();
+    return out;
+  }
+  out.ran = true;
+  for (const auto& t : Sink::instance().take<msg::Text>("sequencer.outcome")) out.outcome = t.text;
+  for (const auto& t : Sink::instance().take<msg::Text>("sequencer.log")) out.log.push_back(t.text);
+  out.plans = Sink::instance().take<msg::TaskPlan>("planner.plan");
+  out.expectations = Sink::instance().take<msg::Expectation>("sequencer.expected");
+  out.reports = Sink::instance().take<msg::ValidationReport>("diff.report");
+  out.results = Sink::instance().take<msg::ActionResult>("world.results");
+  out.truth = Sink::instance().take<msg::UnifiedSceneGraph>("world.truth");
+  return out;
+}
+
+// Whether the final ground truth satisfies the scene's goal, up to renaming objects of one class
+// ("each red block on a blue block" is done whichever red is on whichever blue).
+bool goal_done(const tabletop::Scene& scene, const msg::UnifiedSceneGraph& truth) {
+  std::set<std::tuple<std::string, std::string, std::string>> rel;
+  for (const auto& e : truth.edges) rel.emplace(e.subject, e.relation, e.object);
+  std::map<std::string, std::string> label_of;
+  for (const auto& n : truth.nodes) label_of[n.name] = n.class_name;
+  std::vector<std::string> names;
+  for (const auto& g : scene.task.goal) {
+    for (const auto* n : {&g.subject, &g.object}) {
+      if (std::find(names.begin(), names.end(), *n) == names.end()) names.push_back(*n);
+    }
+  }
+  // Candidate images: every same-class object of the scene for each goal object; try the assignments.
+  std::vector<std::vector<std::string>> cands;
+  for (const auto& n : names) {
+    std::vector<std::string> c;
+    for (const auto& [m, l] : label_of) {
+      if (l == label_of[n]) c.push_back(m);
+    }
+    cands.push_back(c);
+  }
+  std::vector<std::string> pick(names.size());
+  std::function<bool(std::size_t)> rec = [&](std::size_t i) -> bool {
+    if (i == names.size()) {
+      std::map<std::string, std::string> m;
+      for (std::size_t k = 0; k < names.size(); ++k) m[names[k]] = pick[k];
+      for (const auto& g : scene.task.goal) {
+        if (!rel.count({m[g.subject], g.relation, m[g.object]})) return false;
+      }
+      return true;
+    }
+    for (const auto& c : cands[i]) {
+      if (std::find(pick.begin(), pick.begin() + static_cast<long>(i), c) != pick.begin() + static_cast<long>(i)) continue;
+      pick[i] = c;
+      if (rec(i + 1)) return true;
+    }
+    return false;
+  };
+  return rec(0);
+}
+
+std::string task_name(const std::string& scene) { return std::filesystem::path(scene).stem().string(); }
+
+bool succeeded(const EpisodeRun& r) { return r.outcome.rfind("outcome: success", 0) == 0; }
+
+int injected_failures(const EpisodeRun& r) {
+  int n = 0;
+  for (const auto& a : r.results) n += !a.injected_failure.empty() && !a.success;
+  return n;
+}
+
+void write_log(const LoopOptions& o, const std::string& name, const EpisodeRun& r) {
+  if (o.log_dir.empty()) return;
+  std::filesystem::create_directories(o.log_dir);
+  std::ofstream f(o.log_dir + "/" + name + ".log");
+  for (const auto& l : r.log) f << l << "\n";
+  if (!r.error.empty()) f << "error: " << r.error << "\n";
+}
+
+}  // namespace
+
+int eval_replan(const LoopOptions& o0) {
+  LoopOptions o = o0;
+  if (o.scenes.empty()) o.scenes = task_scenes();
+  std::printf("Table I of paper 000: planning and replanning success of the closed loop (graphs/tabletop_replan.yaml's stages), %d trials per\n"
+              "task and phase, random configurations (seeds from %llu), %d views of %dx%d; replanning trials are episodes in which the world\n"
+              "injected at least one failure (per action: misplace %.2f, grasp miss %.2f, drop %.2f). Success: the goal holds in the world's\n"
+              "ground truth at the end (up to renaming same-class objects).\n",
+              o.trials, static_cast<unsigned long long>(o.seed), o.views, o.width, o.height, o.p_failure / 2, o.p_failure / 4, o.p_failure / 4);
+  std::printf("\n  %-26s %10s %12s %9s %12s %9s\n", "task", "planning", "replanning", "episodes", "mean replans", "errors");
+  int total = 0, ok_total = 0;
+  for (const auto& scene_file : o.scenes) {
+    const tabletop::Scene scene = tabletop::load_scene(scene_file);
+    const std::string name = task_name(scene_file);
+    int plan_ok = 0, errors = 0;
+    for (int t = 0; t < o.trials; ++t) {
+      std::fprintf(stderr, "\r%s: planning trial %d/%d ...   ", name.c_str(), t + 1, o.trials);
+      Episode e;
+      e.scene = scene_file;
+      e.seed = o.seed + static_cast<std::uint64_t>(t);
+      e.views = o.views;
+      e.width = o.width;
+      e.height = o.height;
+      const EpisodeRun r = run_episode(e);
+      write_log(o, name + "_plan_" + std::to_string(t), r);
+      if (!r.ran) ++errors;
+      plan_ok += r.ran && succeeded(r) && !r.truth.empty() && goal_done(scene, r.truth.back());
+    }
+    int re_ok = 0, re_n = 0, episodes = 0, replans = 0;
+    const int cap = o.max_episodes > 0 ? o.max_episodes : 4 * o.trials;
+    for (int t = 0; re_n < o.trials && t < cap; ++t) {
+      std::fprintf(stderr, "\r%s: replanning trial %d/%d (episode %d) ...   ", name.c_str(), re_n + 1, o.trials, t + 1);
+      Episode e;
+      e.scene = scene_file;
+      e.seed = o.seed + 100000 + static_cast<std::uint64_t>(t);
+      e.p_misplace = o.p_failure / 2;
+      e.p_grasp_miss = o.p_failure / 4;
+      e.p_drop = o.p_failure / 4;
+      e.views = o.views;
+      e.width = o.width;
+      e.height = o.height;
+      const EpisodeRun r = run_episode(e);
+      ++episodes;
+      write_log(o, name + "_replan_" + std::to_string(t), r);
+      if (!r.ran) ++errors;
+      if (!r.ran || injected_failures(r) == 0) continue;
+      ++re_n;
+      replans += r.plans.empty() ? 0 : static_cast<int>(r.plans.back().revision);
+      re_ok += succeeded(r) && !r.truth.empty() && goal_done(scene, r.truth.back());
+    }
+    std::fprintf(stderr, "\r%70s\r", "");
+    std::printf("  %-26s %6d/%-3d %8d/%-3d %9d %12.2f %9d\n", name.c_str(), plan_ok, o.trials, re_ok, re_n, episodes,
+                re_n ? static_cast<double>(replans) / re_n : 0.0, errors);
+    std::fflush(stdout);
+    total += o.trials + re_n;
+    ok_total += plan_ok + re_ok;
+  }
+  std::printf("\n  all: %d/%d (%.1f%%). Paper 000 Table I: planning 85-95%%, replanning 70-95%% per task; target >= 95%% on every task, both phases.\n",
+              ok_total, total, total ? 100.0 * ok_total / total : 0.0);
+  return 0;
+}
+
+int eval_failures(const LoopOptions& o0) {
+  LoopOptions o = o0;
+  if (o.scenes.empty()) {
+    for (const auto& s : task_scenes()) {
+      if (s.find("_multi") == std::string::npos) o.scenes.push_back(s);
+    }
+  }
+  struct Setting {
+    std::string name;
+    bool single_view, merge;
+  };
+  std::vector<Setting> settings = {{"multi-view", false, true}};
+  if (o.single_view) settings.push_back({"single-view (harsh)", true, true});
+  if (o.ablation) settings.push_back({"multi-view, no E-RGCN", false, false});
+  std::printf("Table III of paper 000: failure detection D (a failure is reported) and reasoning R (the reported wrong results and fail\n"
+              "reasons are exactly those of the ground truth), sub-task and final validation, %d failure scenarios per task and setting\n"
+              "(episodes with per-action failure probability %.2f; a scenario is a validation at which the ground truth differs from the\n"
+              "expectation). Paper (multi-view): sub-task D 100 on every task, R 95/100/100/100/75; final D 100, R 95/100/100/100/70;\n"
+              "single-view harsh R 0. Target: D = 100 and R >= 95 on every task, harsh included.\n",
+              o.trials, o.p_failure);
+  for (const auto& st : settings) {
+    std::printf("\n  %s\n  %-26s %10s %14s %14s %14s %14s %9s\n", st.name.c_str(), "task", "scenarios", "sub-task D", "sub-task R", "final D", "final R",
+                "episodes");
+    for (const auto& scene_file : o.scenes) {
+      const std::string name = task_name(scene_file);
+      int sub_n = 0, sub_d = 0, sub_r = 0, fin_n = 0, fin_d = 0, fin_r = 0, episodes = 0;
+      const int cap = o.max_episodes > 0 ? o.max_episodes : 4 * o.trials;
+      for (int t = 0; sub_n + fin_n < o.trials && t < cap; ++t) {
+        std::fprintf(stderr, "\r%s, %s: scenario %d/%d (episode %d) ...   ", st.name.c_str(), name.c_str(), sub_n + fin_n + 1, o.trials, t + 1);
+        Episode e;
+        e.scene = scene_file;
+        e.seed = o.seed + 200000 + static_cast<std::uint64_t>(t);
+        e.p_misplace = o.p_failure / 2;
+        e.p_grasp_miss = o.p_failure / 4;
+        e.p_drop = o.p_failure / 4;
+        e.single_view = st.single_view;
+        e.merge = st.merge;
+        e.views = o.views;
+        e.width = o.width;
+        e.height = o.height;
+        const EpisodeRun r = run_episode(e);
+        ++episodes;
+        write_log(o, name + "_" + (st.single_view ? "single" : st.merge ? "multi" : "noergcn") + "_" + std::to_string(t), r);
+        if (!r.ran) continue;
+        std::map<std::uint32_t, const msg::UnifiedSceneGraph*> truth_at;
+        for (const auto& g : r.truth) truth_at[g.step] = &g;
+        const std::size_t n = std::min(r.expectations.size(), r.reports.size());
+        for (std::size_t k = 0; k < n && sub_n + fin_n < o.trials; ++k) {
+          const auto& ex = r.expectations[k];
+          const auto it = truth_at.find(ex.step);
+          if (it == truth_at.end()) continue;
+          // The truth graph contains occluders in single-view mode; they are not plan objects.
+          const msg::ValidationReport truth = diff::validate(ex, *it->second);
+          if (truth.success) continue;  // no real failure at this validation
+          const auto& rep = r.reports[k];
+          auto key = [](const msg::ValidationReport& v) {
+            std::set<std::string> s;
+            for (const auto& w : v.wrong_results) s.insert("-" + w.subject + " " + w.relation + " " + w.object);
+            for (const auto& f : v.fail_reasons) s.insert("+" + f.subject + " " + f.relation + " " + f.object);
+            return s;
+          };
+          const bool d = !rep.success;
+          const bool reason = d && key(rep) == key(truth);
+          if (ex.final_validation) {
+            ++fin_n;
+            fin_d += d;
+            fin_r += reason;
+          } else {
+            ++sub_n;
+            sub_d += d;
+            sub_r += reason;
+          }
+        }
+      }
+      std::fprintf(stderr, "\r%80s\r", "");
+      auto pct = [](int a, int b) {
+        char buf[32];
+        if (b == 0) std::snprintf(buf, sizeof buf, "-");
+        else std::snprintf(buf, sizeof buf, "%5.1f (%d/%d)", 100.0 * a / b, a, b);
+        return std::string(buf);
+      };
+      std::printf("  %-26s %10d %14s %14s %14s %14s %9d\n", name.c_str(), sub_n + fin_n, pct(sub_d, sub_n).c_str(), pct(sub_r, sub_n).c_str(),
+                  pct(fin_d, fin_n).c_str(), pct(fin_r, fin_n).c_str(), episodes);
+      std::fflush(stdout);
+    }
+  }
+  return 0;
+}
+
+}  // namespace sgflow::tools

@@ -1,0 +1,35 @@
+// sgflow eval taskography | replan | failures: the planner on the shared Taskography problems, and the
+// closed loop of paper 000 (Table I: planning and replanning success; Table III: failure detection and
+// reasoning) run as whole graphs on the simulator.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace sgflow::tools {
+
+struct TaskographyOptions {
+  std::string data;          // folder with taskographyv2tiny1.pddl, ... (default ../shared/data/taskography)
+  std::vector<std::string> sets = {"tiny1", "tiny10"};
+  double time_limit = 60;    // seconds per problem
+  int limit = 0;             // problems per set (0: all)
+};
+int eval_taskography(const TaskographyOptions& o);
+
+struct LoopOptions {
+  std::vector<std::string> scenes;   // default: the five tasks, single- and multi-instance
+  int trials = 20;
+  std::uint64_t seed = 5000;
+  int views = 8;
+  int width = 480, height = 360;
+  double p_failure = 0.35;           // replanning phase / failure scenarios: per-action failure probability
+  int max_episodes = 0;              // failure scenarios: episodes per task at most (0: 4 x trials)
+  bool single_view = true;           // Table III: also the harsh single-view setting
+  bool ablation = true;              // Table III: also without E-RGCN (duplicate ids left unmerged)
+  std::string log_dir;               // write each episode's log here when not empty
+};
+int eval_replan(const LoopOptions& o);
+int eval_failures(const LoopOptions& o);
+
+}  // namespace sgflow::tools
