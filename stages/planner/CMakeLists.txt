@@ -7,9 +7,9 @@ add_library(sgflow_pddl STATIC pddl.cpp search.cpp)
 target_include_directories(sgflow_pddl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(sgflow_pddl PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 
-add_library(sgflow_planning STATIC symbolic.cpp)
+add_library(sgflow_planning STATIC symbolic.cpp llm.cpp)
 target_include_directories(sgflow_planning PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(sgflow_planning PUBLIC sgflow_pddl PRIVATE sgflow_tabletop)
+target_link_libraries(sgflow_planning PUBLIC sgflow_pddl PRIVATE sgflow_tabletop nlohmann_json::nlohmann_json)
 set_target_properties(sgflow_planning PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 
 sgflow_add_plugin(sgflow_planner planner_stages.cpp)

@@ -1,5 +1,6 @@
 // planner.symbolic (instruction + G* -> TaskPlan, replanning from validation reports) and sequencer (one
 // sub-task at a time to the world, each validated by diff; failures sent back to the planner).
+#include "llm.hpp"
 #include "symbolic.hpp"
 
 #include <sgflow/messages.hpp>
@@ -27,39 +28,26 @@ std::vector<Object> objects_of(const std::vector<msg::SceneNode>& nodes) {
 
 }  // namespace
 
-class SymbolicPlanner : public Stage {
+// What planner.symbolic and planner.llm share: the ports, the first plan over the first G*, replanning
+// from validation reports up to max_replans, and the TaskPlan message.
+class PlannerBase : public Stage {
  public:
   static constexpr Input<msg::Text> kInstruction{"instruction"};
   static constexpr Input<msg::UnifiedSceneGraph> kGraph{"graph"};
   static constexpr Input<msg::ValidationReport> kReplan{"replan"};
   static constexpr Output<msg::TaskPlan> kPlan{"plan"};
 
-  static Contract contract() {
-    Contract c("planner.symbolic (paper 000 Sec. III-C): the instruction becomes goal relations R* through a grammar over the tabletop "
-               "vocabulary; the first G* becomes a PDDL problem over the tabletop domain, solved by the FF-heuristic planner; the plan is "
-               "emitted as sub-tasks T_m with expected relations R_m. A validation report on `replan` is planned again from its observed "
-               "state, up to max_replans times. Run it with `sync: any`.");
+  static void ports(Contract& c) {
     c.input(kInstruction, "the task's instruction (once)");
     c.input(kGraph, "G* of each sweep; the first one is planned over");
     c.optional_input(kReplan, "a failed validation (connect with feedback: true from the sequencer): replan from its objects and observed relations");
     c.output(kPlan, "the plan (revision 0), then one per replanning; feasible = false with a status saying why when there is none");
-    c.param<std::string>("domain", "examples/domains/tabletop.pddl", "PDDL domain (looked up beside the graph file, then in the working directory)");
-    c.param<double>("time_limit", 5.0, "seconds per planning call").range(0.001, 3600.0);
     c.param<std::int64_t>("max_replans", 5, "replanning iterations before the task is given up").range(0, 1000);
-    return c;
   }
 
   Status open(const Params& p) override {
-    try {
-      domain_ = pddl::load_domain(p.input_path("domain"));
-    } catch (const std::exception& e) {
-      return Status::error(e.what());
-    }
-    options_.time_limit_s = p.get<double>("time_limit");
-    options_.improve = true;  // tabletop state spaces are small: the bounded rounds finish and return shortest plans
-    options_.improve_time_s = std::min(0.2, options_.time_limit_s / 10);
     max_replans_ = p.get<std::int64_t>("max_replans");
-    return Status::ok();
+    return open_backend(p);
   }
 
   Status process(Context& ctx) override {
@@ -72,15 +60,7 @@ class SymbolicPlanner : public Stage {
       for (const auto& e : first_graph_->edges) observed.push_back(from_msg(e));
       msg::TaskPlan tp;
       tp.instruction = *instruction_;
-      const Goal goal = parse_instruction(*instruction_, objects, observed);
-      if (!goal.understood) {
-        tp.feasible = false;
-        tp.status = goal.error;
-        ctx.log_warn("instruction \"" + *instruction_ + "\": " + goal.error);
-      } else {
-        goal_ = goal.relations;
-        fill(tp, plan_tabletop(domain_, objects, observed, goal_, options_), first_graph_->nodes);
-      }
+      fill(tp, first_plan(ctx, *instruction_, objects, observed), first_graph_->nodes);
       emit(ctx, std::move(tp));
     }
     if (ctx.has(kReplan.name) && ctx.fresh(kReplan.name)) {
@@ -92,14 +72,22 @@ class SymbolicPlanner : public Stage {
         tp.feasible = false;
         tp.status = "iteration limit: " + std::to_string(max_replans_) + " replans did not complete the task";
       } else {
-        std::vector<Relation> observed;
+        std::vector<Relation> observed, wrong, fail;
         for (const auto& e : rep->observed) observed.push_back(from_msg(e));
-        fill(tp, plan_tabletop(domain_, objects_of(rep->objects), observed, goal_, options_), rep->objects);
+        for (const auto& e : rep->wrong_results) wrong.push_back(from_msg(e));
+        for (const auto& e : rep->fail_reasons) fail.push_back(from_msg(e));
+        fill(tp, replan(ctx, tp.instruction, objects_of(rep->objects), observed, wrong, fail), rep->objects);
       }
       emit(ctx, std::move(tp));
     }
     return Status::ok();
   }
+
+ protected:
+  virtual Status open_backend(const Params& p) = 0;
+  virtual Plan first_plan(Context& ctx, const std::string& instruction, const std::vector<Object>& objects, const std::vector<Relation>& observed) = 0;
+  virtual Plan replan(Context& ctx, const std::string& instruction, const std::vector<Object>& objects, const std::vector<Relation>& observed,
+                      const std::vector<Relation>& wrong, const std::vector<Relation>& fail) = 0;
 
  private:
   void fill(msg::TaskPlan& tp, const Plan& p, const std::vector<msg::SceneNode>& objects) {
@@ -123,14 +111,111 @@ class SymbolicPlanner : public Stage {
     ctx.emit_packet(kPlan.name, make_packet<msg::TaskPlan>(std::move(tp), h));
   }
 
-  pddl::Domain domain_;
-  pddl::SearchOptions options_;
   std::int64_t max_replans_ = 5;
   std::shared_ptr<const msg::UnifiedSceneGraph> first_graph_;
   std::optional<std::string> instruction_;
-  std::vector<Relation> goal_;
   bool planned_ = false;
   std::uint32_t revision_ = 0;
+};
+
+class SymbolicPlanner : public PlannerBase {
+ public:
+  static Contract contract() {
+    Contract c("planner.symbolic (paper 000 Sec. III-C): the instruction becomes goal relations R* through a grammar over the tabletop "
+               "vocabulary; the first G* becomes a PDDL problem over the tabletop domain, solved by the FF-heuristic planner; the plan is "
+               "emitted as sub-tasks T_m with expected relations R_m. A validation report on `replan` is planned again from its observed "
+               "state, up to max_replans times. Run it with `sync: any`.");
+    ports(c);
+    c.param<std::string>("domain", "examples/domains/tabletop.pddl", "PDDL domain (looked up beside the graph file, then in the working directory)");
+    c.param<double>("time_limit", 5.0, "seconds per planning call").range(0.001, 3600.0);
+    return c;
+  }
+
+ protected:
+  Status open_backend(const Params& p) override {
+    try {
+      domain_ = pddl::load_domain(p.input_path("domain"));
+    } catch (const std::exception& e) {
+      return Status::error(e.what());
+    }
+    options_.time_limit_s = p.get<double>("time_limit");
+    options_.improve = true;  // tabletop state spaces are small: the bounded rounds finish and return shortest plans
+    options_.improve_time_s = std::min(0.2, options_.time_limit_s / 10);
+    return Status::ok();
+  }
+
+  Plan first_plan(Context& ctx, const std::string& instruction, const std::vector<Object>& objects, const std::vector<Relation>& observed) override {
+    const Goal goal = parse_instruction(instruction, objects, observed);
+    if (!goal.understood) {
+      ctx.log_warn("instruction \"" + instruction + "\": " + goal.error);
+      Plan p;
+      p.reason = goal.error;
+      return p;
+    }
+    goal_ = goal.relations;
+    return plan_tabletop(domain_, objects, observed, goal_, options_);
+  }
+
+  Plan replan(Context&, const std::string&, const std::vector<Object>& objects, const std::vector<Relation>& observed, const std::vector<Relation>&,
+              const std::vector<Relation>&) override {
+    return plan_tabletop(domain_, objects, observed, goal_, options_);
+  }
+
+ private:
+  pddl::Domain domain_;
+  pddl::SearchOptions options_;
+  std::vector<Relation> goal_;
+};
+
+class LlmPlanner : public PlannerBase {
+ public:
+  static Contract contract() {
+    Contract c("planner.llm (paper 000 eq. (1)): asks an OpenAI-compatible chat-completions endpoint (llama.cpp server, Ollama, vLLM) for the "
+               "sub-tasks T_m with their expected relations R_m and the final goal R*, given the instruction T, the detected objects F and the "
+               "observed relations; replans with the wrong results and fail reasons of a failed validation. Replies are parsed and checked "
+               "against the scene; a malformed one is asked again with the error. Waits are bounded; an endpoint that is down, slow or "
+               "answers garbage gives an infeasible plan whose status says so. Run it with `sync: any`.");
+    ports(c);
+    c.param<std::string>("url", "http://127.0.0.1:8080/v1/chat/completions", "chat-completions endpoint (http://; the default is a local server)");
+    c.param<std::string>("model", "default", "model name sent with each request");
+    c.param<std::string>("api_key", "", "Bearer token, when the server wants one");
+    c.param<double>("connect_timeout", 2.0, "seconds to connect").range(0.01, 600.0);
+    c.param<double>("timeout", 60.0, "seconds for a reply").range(0.01, 3600.0);
+    c.param<std::int64_t>("max_attempts", 3, "tries per plan when replies are malformed").range(1, 20);
+    c.param<double>("temperature", 0.0, "sampling temperature").range(0.0, 2.0);
+    return c;
+  }
+
+ protected:
+  Status open_backend(const Params& p) override {
+    o_.url = p.get<std::string>("url");
+    o_.model = p.get<std::string>("model");
+    o_.api_key = p.get<std::string>("api_key");
+    o_.connect_timeout_s = p.get<double>("connect_timeout");
+    o_.timeout_s = p.get<double>("timeout");
+    o_.max_attempts = p.get<int>("max_attempts");
+    o_.temperature = p.get<double>("temperature");
+    if (o_.url.rfind("http://", 0) != 0) return Status::error("url '" + o_.url + "': only http:// endpoints are supported");
+    return Status::ok();
+  }
+
+  Plan first_plan(Context& ctx, const std::string& instruction, const std::vector<Object>& objects, const std::vector<Relation>& observed) override {
+    return run(ctx, plan_llm(o_, instruction, objects, observed));
+  }
+
+  Plan replan(Context& ctx, const std::string& instruction, const std::vector<Object>& objects, const std::vector<Relation>& observed,
+              const std::vector<Relation>& wrong, const std::vector<Relation>& fail) override {
+    return run(ctx, plan_llm(o_, instruction, objects, observed, wrong, fail));
+  }
+
+ private:
+  Plan run(Context& ctx, LlmPlanResult r) {
+    ctx.count("llm_requests", r.attempts);
+    if (!r.plan.feasible()) ctx.log_warn(r.plan.reason);
+    return std::move(r.plan);
+  }
+
+  LlmOptions o_;
 };
 
 class Sequencer : public Stage {
@@ -358,4 +443,5 @@ class Sequencer : public Stage {
 }  // namespace sgflow::planning
 
 SGFLOW_PLUGIN("sgflow_planner", sgflow::stage_type<sgflow::planning::SymbolicPlanner>("planner.symbolic"),
+              sgflow::stage_type<sgflow::planning::LlmPlanner>("planner.llm"),
               sgflow::stage_type<sgflow::planning::Sequencer>("sequencer"))

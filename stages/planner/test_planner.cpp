@@ -3,6 +3,7 @@
 #include "scene.hpp"
 #include "search.hpp"
 #include "symbolic.hpp"
+#include "llm.hpp"
 
 #include <sgflow/messages.hpp>
 #include <sgflow/testing.hpp>
@@ -11,7 +12,16 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <atomic>
+#include <cstring>
+#include <mutex>
 #include <set>
+#include <thread>
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 using namespace sgflow;
 using namespace sgflow::pddl;
@@ -356,4 +366,231 @@ TEST(SequencerStage, SendsTheFirstSubTaskThenExpectsItsRelationsAfterTheResult) 
   const auto out = h.values<msg::Text>("outcome");
   ASSERT_EQ(out.size(), 1u);
   EXPECT_EQ(out[0].text.rfind("outcome: success", 0), 0u) << out[0].text;
+}
+
+// ---------------------------------------------------------------------------------------------------
+// planner.llm against a loopback HTTP server with canned replies.
+
+namespace {
+
+struct Canned {
+  int status = 200;
+  std::string content;        // the assistant's text (wrapped in a chat completion), or
+  std::string raw;            // a raw body sent as is
+  int delay_ms = 0;
+};
+
+class CannedServer {
+ public:
+  explicit CannedServer(std::vector<Canned> replies) : replies_(std::move(replies)) {
+    fd_ = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    a.sin_port = 0;
+    if (::bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 || ::listen(fd_, 8) != 0) throw std::runtime_error("bind");
+    socklen_t len = sizeof a;
+    ::getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &len);
+    port_ = ntohs(a.sin_port);
+    thread_ = std::thread([this] { serve(); });
+  }
+  ~CannedServer() {
+    stop_ = true;
+    ::shutdown(fd_, SHUT_RDWR);
+    ::close(fd_);
+    thread_.join();
+  }
+  [[nodiscard]] std::string url() const { return "http://127.0.0.1:" + std::to_string(port_) + "/v1/chat/completions"; }
+  std::vector<std::string> requests() {
+    std::lock_guard lock(m_);
+    return requests_;
+  }
+
+ private:
+  void serve() {
+    std::size_t next = 0;
+    while (!stop_) {
+      const int c = ::accept(fd_, nullptr, nullptr);
+      if (c < 0) return;
+      std::string in;
+      char buf[4096];
+      std::size_t need = std::string::npos;
+      while (true) {
+        const auto he = in.find("\r\n\r\n");
+        if (he != std::string::npos && need == std::string::npos) {
+          const auto k = in.find("Content-Length: ");
+          need = he + 4 + (k == std::string::npos ? 0 : std::stoul(in.substr(k + 16)));
+        }
+        if (need != std::string::npos && in.size() >= need) break;
+        const ssize_t n = ::recv(c, buf, sizeof buf, 0);
+        if (n <= 0) break;
+        in.append(buf, static_cast<std::size_t>(n));
+      }
+      {
+        std::lock_guard lock(m_);
+        requests_.push_back(in.substr(in.find("\r\n\r\n") + 4));
+      }
+      const Canned r = next < replies_.size() ? replies_[next++] : replies_.back();
+      if (r.delay_ms) std::this_thread::sleep_for(std::chrono::milliseconds(r.delay_ms));
+      std::string body = r.raw;
+      if (body.empty()) {
+        std::string esc;
+        for (char ch : r.content) {
+          if (ch == '"' || ch == '\\') esc += '\\';
+          if (ch == '\n') {
+            esc += "\\n";
+            continue;
+          }
+          esc += ch;
+        }
+        body = "{\"choices\": [{\"message\": {\"role\": \"assistant\", \"content\": \"" + esc + "\"}}]}";
+      }
+      const std::string out = "HTTP/1.1 " + std::to_string(r.status) + " OK\r\nContent-Type: application/json\r\nContent-Length: " +
+                              std::to_string(body.size()) + "\r\nConnection: close\r\n\r\n" + body;
+      ::send(c, out.data(), out.size(), MSG_NOSIGNAL);
+      ::close(c);
+    }
+  }
+
+  std::vector<Canned> replies_;
+  int fd_ = -1;
+  int port_ = 0;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+  std::mutex m_;
+  std::vector<std::string> requests_;
+};
+
+const char* kGoodReply =
+    "robot.open(\"microwave_1\")\n"
+    "expect: \n"
+    "robot.pick_and_place(\"kiwi_1\", \"microwave_1\")\n"
+    "expect: object.in(\"kiwi_1\", \"microwave_1\")\n"
+    "goal: object.in(\"kiwi_1\", \"microwave_1\")\n";
+
+}  // namespace
+
+TEST(Llm, AWellFormedReplyBecomesThePlanAndThePromptCarriesTheScene) {
+  CannedServer server({{200, kGoodReply, "", 0}});
+  const SceneView v = view_of("task3_microwave.yaml");
+  LlmOptions o;
+  o.url = server.url();
+  const LlmPlanResult r = plan_llm(o, "put the kiwi in the microwave", v.objects, v.relations);
+  ASSERT_EQ(r.plan.status, PlanStatus::kOk) << r.plan.reason;
+  ASSERT_EQ(r.plan.subtasks.size(), 2u);
+  EXPECT_EQ(subtask_text(r.plan.subtasks[1]), "robot.pick_and_place(\"kiwi_1\", \"microwave_1\")");
+  EXPECT_EQ(r.plan.subtasks[1].expected, (std::vector<Relation>{{"kiwi_1", "in", "microwave_1"}}));
+  EXPECT_EQ(r.plan.goal, (std::vector<Relation>{{"kiwi_1", "in", "microwave_1"}}));
+  const auto req = server.requests();
+  ASSERT_EQ(req.size(), 1u);
+  EXPECT_NE(req[0].find("Instruction: put the kiwi in the microwave"), std::string::npos);
+  EXPECT_NE(req[0].find("Detected objects: microwave_1, kiwi_1, lemon_1, red_block_1"), std::string::npos) << req[0];
+}
+
+TEST(Llm, AMalformedReplyIsAskedAgainWithTheError) {
+  CannedServer server({{200, "Sure! First I would open the microwave.", "", 0},
+                       {200, "robot.pick_and_place(\"banana_1\", \"microwave_1\")\ngoal: object.in(\"banana_1\", \"microwave_1\")", "", 0},
+                       {200, kGoodReply, "", 0}});
+  const SceneView v = view_of("task3_microwave.yaml");
+  LlmOptions o;
+  o.url = server.url();
+  const LlmPlanResult r = plan_llm(o, "put the kiwi in the microwave", v.objects, v.relations);
+  EXPECT_EQ(r.plan.status, PlanStatus::kOk) << r.plan.reason;
+  EXPECT_EQ(r.attempts, 3);
+  const auto req = server.requests();
+  ASSERT_EQ(req.size(), 3u);
+  EXPECT_NE(req[1].find("is neither a robot line"), std::string::npos);
+  EXPECT_NE(req[2].find("'banana_1' in"), std::string::npos);
+  EXPECT_NE(req[2].find("is not a detected object"), std::string::npos);
+}
+
+TEST(Llm, GarbageEveryTimeEndsWithAStatusNotAnException) {
+  CannedServer server({{200, "", "this is not json", 0}});
+  const SceneView v = view_of("task3_microwave.yaml");
+  LlmOptions o;
+  o.url = server.url();
+  const LlmPlanResult a = plan_llm(o, "put the kiwi in the microwave", v.objects, v.relations);
+  EXPECT_FALSE(a.plan.feasible());
+  EXPECT_NE(a.plan.reason.find("not a chat completion"), std::string::npos) << a.plan.reason;
+  CannedServer words({{200, "I cannot help with that.", "", 0}});
+  o.url = words.url();
+  o.max_attempts = 2;
+  const LlmPlanResult b = plan_llm(o, "put the kiwi in the microwave", v.objects, v.relations);
+  EXPECT_FALSE(b.plan.feasible());
+  EXPECT_EQ(b.attempts, 2);
+  EXPECT_NE(b.plan.reason.find("malformed after 2 attempt(s)"), std::string::npos) << b.plan.reason;
+  CannedServer error({{500, "", "{\"error\": \"model not loaded\"}", 0}});
+  o.url = error.url();
+  const LlmPlanResult c = plan_llm(o, "put the kiwi in the microwave", v.objects, v.relations);
+  EXPECT_NE(c.plan.reason.find("HTTP 500"), std::string::npos) << c.plan.reason;
+}
+
+TEST(Llm, ADownOrSlowEndpointIsABoundedWaitWithAClearStatus) {
+  const SceneView v = view_of("task3_microwave.yaml");
+  LlmOptions o;
+  int port = 0;
+  {
+    CannedServer s({{200, kGoodReply, "", 0}});
+    port = std::stoi(s.url().substr(17, 5));
+  }
+  o.url = "http://127.0.0.1:" + std::to_string(port) + "/v1/chat/completions";  // closed: nothing listens
+  const LlmPlanResult down = plan_llm(o, "put the kiwi in the microwave", v.objects, v.relations);
+  EXPECT_FALSE(down.plan.feasible());
+  EXPECT_NE(down.plan.reason.find("cannot connect to 127.0.0.1"), std::string::npos) << down.plan.reason;
+  CannedServer slow({{200, kGoodReply, "", 1500}});
+  o.url = slow.url();
+  o.timeout_s = 0.3;
+  const auto t0 = std::chrono::steady_clock::now();
+  const LlmPlanResult late = plan_llm(o, "put the kiwi in the microwave", v.objects, v.relations);
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 1.2);
+  EXPECT_FALSE(late.plan.feasible());
+  EXPECT_NE(late.plan.reason.find("no reply within"), std::string::npos) << late.plan.reason;
+  o.url = "https://example.org/v1/chat/completions";
+  EXPECT_NE(plan_llm(o, "x", v.objects, v.relations).plan.reason.find("only http://"), std::string::npos);
+}
+
+TEST(Llm, TheReplanPromptCarriesTheFailure) {
+  CannedServer server({{200, kGoodReply, "", 0}});
+  const SceneView v = view_of("task3_microwave.yaml");
+  LlmOptions o;
+  o.url = server.url();
+  plan_llm(o, "put the kiwi in the microwave", v.objects, v.relations, {{"kiwi_1", "on", "microwave_1"}}, {{"kiwi_1", "in", "microwave_1"}});
+  const auto req = server.requests();
+  ASSERT_EQ(req.size(), 1u);
+  EXPECT_NE(req[0].find("Wrong result: kiwi_1 is on microwave_1."), std::string::npos) << req[0];
+  EXPECT_NE(req[0].find("Fail reason: kiwi_1 is not in microwave_1."), std::string::npos) << req[0];
+}
+
+TEST(LlmStage, PlansThroughTheEndpointAndReportsADownEndpointInThePlan) {
+  CannedServer server({{200, kGoodReply, "", 0}});
+  const SceneView v = view_of("task3_microwave.yaml");
+  sgflow::testing::StageHarness h("type: planner.llm\nsync: any\nparams: {url: \"" + server.url() + "\"}\n");
+  h.feed("instruction", msg::Text{"put the kiwi in the microwave"});
+  h.feed("graph", graph_of(v));
+  h.run();
+  const auto plans = h.values<msg::TaskPlan>("plan");
+  ASSERT_EQ(plans.size(), 1u);
+  EXPECT_TRUE(plans[0].feasible) << plans[0].status;
+  EXPECT_EQ(plans[0].subtasks.size(), 2u);
+  sgflow::testing::StageHarness down("type: planner.llm\nsync: any\nparams: {url: \"http://127.0.0.1:9/v1/chat/completions\", connect_timeout: 0.5}\n");
+  down.feed("instruction", msg::Text{"put the kiwi in the microwave"});
+  down.feed("graph", graph_of(v));
+  down.run();
+  const auto none = down.values<msg::TaskPlan>("plan");
+  ASSERT_EQ(none.size(), 1u);
+  EXPECT_FALSE(none[0].feasible);
+  EXPECT_NE(none[0].status.find("cannot connect"), std::string::npos) << none[0].status;
+}
+
+TEST(Pddl, AnActionWhoseOnlyPreconditionIsNegativeIsFoundByBothHeuristicViews) {
+  // open's precondition is (not (opened ?b)) after the static has-door is compiled away: a regression for
+  // the relaxation that ignores complement preconditions, which must still fire it.
+  const Domain d = load_domain(std::string(SGFLOW_SOURCE_DIR) + "/examples/domains/tabletop.pddl");
+  const Problem p = parse_problem(d, R"((define (problem p) (:domain tabletop) (:objects kiwi_1 microwave_1 - thing)
+    (:init (movable kiwi_1) (on kiwi_1 table) (support microwave_1) (container microwave_1) (has-door microwave_1))
+    (:goal (in kiwi_1 microwave_1))))", "p.pddl");
+  const PlanOutcome r = plan(d, p);
+  ASSERT_EQ(r.status, SearchStatus::kSolved) << r.reason;
+  EXPECT_EQ(r.plan.size(), 2u);
+  EXPECT_EQ(r.plan[0].action, "open");
 }
