@@ -104,10 +104,31 @@ msg::ValidationReport validate(const msg::Expectation& ex, const msg::UnifiedSce
       }
     }
     const auto match = vision::min_cost_assignment(cost, static_cast<int>(rows.size()), static_cast<int>(cols.size()));
+    std::vector<char> used(cols.size(), 0);
+    std::vector<std::size_t> left;  // rows with no node within max_distance
     for (std::size_t r = 0; r < rows.size(); ++r) {
-      if (match[r] < 0) continue;
-      if (cost[r * cols.size() + static_cast<std::size_t>(match[r])] >= kFar) continue;
+      if (match[r] < 0 || cost[r * cols.size() + static_cast<std::size_t>(match[r])] >= kFar) {
+        left.push_back(r);
+        continue;
+      }
       node_of[rows[r]] = static_cast<int>(cols[static_cast<std::size_t>(match[r])]);
+      used[static_cast<std::size_t>(match[r])] = 1;
+    }
+    // An object that fell or was pushed far away is still the one of its class left over: the rows
+    // without a near node take the remaining nodes of their class, nearest first.
+    std::vector<std::size_t> free_cols;
+    for (std::size_t c = 0; c < cols.size(); ++c) {
+      if (!used[c]) free_cols.push_back(c);
+    }
+    if (!left.empty() && !free_cols.empty() && options.reassociate_far) {
+      std::vector<double> c2(left.size() * free_cols.size());
+      for (std::size_t a = 0; a < left.size(); ++a) {
+        for (std::size_t b = 0; b < free_cols.size(); ++b) c2[a * free_cols.size() + b] = cost[left[a] * cols.size() + free_cols[b]] - kFar;
+      }
+      const auto m2 = vision::min_cost_assignment(c2, static_cast<int>(left.size()), static_cast<int>(free_cols.size()));
+      for (std::size_t a = 0; a < left.size(); ++a) {
+        if (m2[a] >= 0) node_of[rows[left[a]]] = static_cast<int>(cols[free_cols[static_cast<std::size_t>(m2[a])]]);
+      }
     }
   }
   std::unordered_map<std::string, std::string> plan_name;  // G* node name -> plan name
@@ -144,9 +165,18 @@ msg::ValidationReport validate(const msg::Expectation& ex, const msg::UnifiedSce
     rep.observed.push_back(std::move(t));
   }
 
-  // 3. D = E - O over the union of objects and relation types.
+  // 3. D = E - O over the union of objects and relation types; next_to is symmetric, so it is compared
+  // with its two names in a fixed order.
+  auto canonical = [](std::vector<msg::Triplet> v) {
+    for (auto& t : v) {
+      if (t.relation == "next_to" && t.object < t.subject) std::swap(t.subject, t.object);
+    }
+    return v;
+  };
+  const std::vector<msg::Triplet> expected_c = canonical(ex.expected);
+  compared = canonical(compared);
   std::vector<std::string> objects, relations = {"on", "in", "under", "next_to"};
-  msg::RelationTensor e = tensor_of(ex.expected, objects, relations);
+  msg::RelationTensor e = tensor_of(expected_c, objects, relations);
   msg::RelationTensor o = tensor_of(compared, objects, relations);
   e.objects = o.objects = objects;
   e.relations = o.relations = relations;

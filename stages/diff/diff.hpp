@@ -6,7 +6,8 @@
 //
 // Plan names (class_instance) are grounded in G* by class and position: each plan object is associated
 // with a node of its class by minimum total distance (the Hungarian method), the distance of a moved
-// object being the smaller of its distance to where it was and to where the sub-task should have put it.
+// object being the smaller of its distance to where it was and to where the sub-task should have put it;
+// an object with no node of its class nearby (it fell, it was pushed) takes a leftover node of its class.
 #pragma once
 
 #include <sgflow/messages.hpp>
@@ -18,7 +19,8 @@
 namespace sgflow::diff {
 
 struct Options {
-  double max_distance = 0.25;  // metres: a plan object farther than this from every node of its class is missing
+  double max_distance = 0.25;  // metres: nodes nearer than this are preferred
+  bool reassociate_far = true;  // a plan object with no node that near takes a leftover node of its class
 };
 
 /// Validates an expectation against an observed G*: the report (tensors, wrong results, fail reasons,

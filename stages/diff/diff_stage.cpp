@@ -34,13 +34,15 @@ class DiffStage : public Stage {
     c.input(kGraph, "G* of every capture sweep (kept by world step until an expectation asks for it)");
     c.input(kExpected, "what to validate: world step, R_m or R*, the plan's objects where last seen (connect with feedback: true from the sequencer)");
     c.output(kReport, "one ValidationReport per expectation");
-    c.param<double>("max_distance", 0.25, "metres: a plan object farther than this from every G* node of its class is reported missing").range(0.01, 10.0);
+    c.param<double>("max_distance", 0.25, "metres: G* nodes of its class nearer than this are preferred for a plan object").range(0.01, 10.0);
+    c.param<bool>("reassociate_far", true, "a plan object with no node that near takes a leftover node of its class (false: it is reported missing)");
     c.param<std::int64_t>("keep_graphs", 64, "how many recent G* to keep for expectations still to come").range(1, 100000);
     return c;
   }
 
   Status open(const Params& p) override {
     options_.max_distance = p.get<double>("max_distance");
+    options_.reassociate_far = p.get<bool>("reassociate_far");
     keep_ = static_cast<std::size_t>(p.get<std::int64_t>("keep_graphs"));
     return Status::ok();
   }

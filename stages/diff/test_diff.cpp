@@ -135,3 +135,26 @@ TEST(DiffStage, ValidatesEachExpectationAgainstTheGraphOfItsStep) {
   EXPECT_TRUE(reports[0].success);
   EXPECT_FALSE(reports[1].success);
 }
+
+TEST(Diff, AnObjectThatFellFarAwayIsStillTheOneOfItsClass) {
+  msg::UnifiedSceneGraph g;
+  g.nodes = {node("microwave_1", "microwave", 0.78, -0.2), node("kiwi_1", "kiwi", 0.30, -0.45), node("lemon_1", "lemon", 0.52, 0.36)};
+  const auto r = diff::validate(expect_kiwi_in_microwave(), g);
+  EXPECT_TRUE(r.missing.empty());
+  EXPECT_NEAR(r.objects[0].position.y, -0.45, 1e-9);
+  EXPECT_EQ(r.fail_reasons.size(), 1u);
+  diff::Options strict;
+  strict.reassociate_far = false;
+  EXPECT_EQ(diff::validate(expect_kiwi_in_microwave(), g, strict).missing, (std::vector<std::string>{"kiwi_1"}));
+}
+
+TEST(Diff, NextToIsSymmetric) {
+  msg::Expectation ex;
+  ex.expected = {{"bowl_1", "next_to", "box_1", 1.0}};
+  ex.objects = {node("bowl_1", "bowl", 0.72, 0.0), node("box_1", "box", 0.72, 0.27)};
+  msg::UnifiedSceneGraph g;
+  g.nodes = ex.objects;
+  g.edges = {{"box_1", "next_to", "bowl_1", 0.9}};
+  const auto r = diff::validate(ex, g);
+  EXPECT_TRUE(r.success) << (r.sentences.empty() ? "" : r.sentences[0]);
+}

@@ -7,6 +7,7 @@
 #include <sgflow/plugin.hpp>
 #include <sgflow/stage.hpp>
 
+#include <limits>
 #include <memory>
 
 namespace sgflow::ergcn {
@@ -27,11 +28,15 @@ class ErgcnStage : public Stage {
     c.output(kUnified, "G* once per sweep, after its last view: nodes class_k with f_i, edges, and which track ids each node merges");
     c.required_param<std::string>("model", "E-RGCN weights written by `sgflow train ergcn` (examples/models/ergcn.model)");
     c.param<double>("threshold", 0.5, "merge a pair when the predicted probability exceeds this").range(0.0, 1.0);
+    c.param<double>("max_merge_distance", 0.15, "metres: tracks farther apart than this are never merged, however likely the chain of pairs "
+                                                "between them (complete linkage; 0: no limit)").range(0.0, 100.0);
     return c;
   }
 
   Status open(const Params& p) override {
     threshold_ = p.get<double>("threshold");
+    max_merge_distance_ = p.get<double>("max_merge_distance");
+    if (max_merge_distance_ <= 0) max_merge_distance_ = std::numeric_limits<double>::infinity();
     try {
       model_ = std::make_unique<Model>(Model::load(p.input_path("model")));
     } catch (const std::exception& e) {
@@ -67,7 +72,7 @@ class ErgcnStage : public Stage {
     } catch (const std::exception& e) {
       ctx.log_warn(std::string("E-RGCN: ") + e.what() + "; no merges for this sweep");
     }
-    msg::UnifiedSceneGraph u = unify(g, prob, threshold_);
+    msg::UnifiedSceneGraph u = unify(g, prob, threshold_, max_merge_distance_);
     u.step = step_;
     u.stamp_ns = static_cast<std::uint64_t>(times_.empty() ? 0 : times_.back() * 1e9);
     ctx.count("sweeps");
@@ -81,6 +86,7 @@ class ErgcnStage : public Stage {
 
   std::unique_ptr<Model> model_;
   double threshold_ = 0.5;
+  double max_merge_distance_ = 0.15;
   std::uint32_t step_ = 0;
   std::vector<msg::LocalSceneGraph> frames_;
   std::vector<double> times_;

@@ -381,3 +381,21 @@ TEST(ErgcnStage, EmitsOneUnifiedSceneGraphPerSweepFromATrainedModel) {
   EXPECT_EQ(r.outcome, sgflow::RunResult::Outcome::kFailed);
   EXPECT_NE(r.error.find("/nonexistent/ergcn.model"), std::string::npos) << r.error;
 }
+
+TEST(Unify, AChainOfLikelyPairsNeverFusesDistantObjects) {
+  // Three red blocks in a row, 10 cm apart; every pair predicted "the same object".
+  Graph g;
+  for (unsigned i = 1; i <= 3; ++i) {
+    Node n;
+    n.id = i;
+    n.class_name = "red_block";
+    n.position = Eigen::Vector3d(0.1 * (i - 1), 0, 0);
+    g.nodes.push_back(n);
+  }
+  g.pairs = {{1, 2, 0}, {2, 3, 0}, {1, 3, 0}};
+  const std::vector<double> p = {0.9, 0.8, 0.7};
+  EXPECT_EQ(unify(g, p, 0.5).nodes.size(), 1u);  // transitive closure: one node
+  const auto guarded = unify(g, p, 0.5, 0.15);
+  ASSERT_EQ(guarded.nodes.size(), 2u);            // 1-2 merged (the likelier pair), 3 kept apart from both
+  EXPECT_EQ(guarded.merges.size(), 2u);
+}

@@ -1,6 +1,7 @@
 #include "unify.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <numeric>
 
@@ -55,7 +56,7 @@ std::vector<double> link_probabilities(const Model& model, const Graph& g) {
   return out;
 }
 
-msg::UnifiedSceneGraph unify(const Graph& g, const std::vector<double>& prob, double threshold) {
+msg::UnifiedSceneGraph unify(const Graph& g, const std::vector<double>& prob, double threshold, double max_distance) {
   const std::size_t n = g.nodes.size();
   std::map<unsigned, std::size_t> index;
   for (std::size_t i = 0; i < n; ++i) index[g.nodes[i].id] = i;
@@ -66,9 +67,27 @@ msg::UnifiedSceneGraph unify(const Graph& g, const std::vector<double>& prob, do
     return x;
   };
   std::vector<double> link_conf(n, 1.0);
-  for (std::size_t k = 0; k < g.pairs.size() && k < prob.size(); ++k) {
+  std::vector<std::vector<std::size_t>> group_of(n);
+  for (std::size_t i = 0; i < n; ++i) group_of[i] = {i};
+  // Most likely pairs first, so the guard keeps the best-supported merges.
+  std::vector<std::size_t> order(std::min(g.pairs.size(), prob.size()));
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) { return prob[x] > prob[y]; });
+  for (const std::size_t k : order) {
     if (!(prob[k] > threshold)) continue;
     const std::size_t a = find(index.at(g.pairs[k].s)), b = find(index.at(g.pairs[k].o));
+    if (a != b && std::isfinite(max_distance)) {
+      bool close = true;
+      for (std::size_t i : group_of[a]) {
+        for (std::size_t j : group_of[b]) close = close && (g.nodes[i].position - g.nodes[j].position).norm() <= max_distance;
+      }
+      if (!close) continue;
+    }
+    if (a != b) {
+      const std::size_t root = std::min(a, b), other = std::max(a, b);
+      group_of[root].insert(group_of[root].end(), group_of[other].begin(), group_of[other].end());
+      group_of[other].clear();
+    }
     const double c = std::min({link_conf[a], link_conf[b], prob[k]});
     if (a != b) parent[std::max(a, b)] = std::min(a, b);
     link_conf[find(a)] = c;

@@ -9,6 +9,7 @@
 #include <sgflow/msg/scene_graph.hpp>
 
 #include <string>
+#include <limits>
 #include <vector>
 
 namespace sgflow::ergcn {
@@ -24,6 +25,10 @@ std::vector<double> link_probabilities(const Model& model, const Graph& g);
 
 /// G*: pairs with probability > threshold are merged (transitively). Nodes are named class_k in the order
 /// of their smallest track id; per ordered pair of nodes the relation observed in most frames is kept.
-msg::UnifiedSceneGraph unify(const Graph& g, const std::vector<double>& probabilities, double threshold);
+/// `max_distance` (metres) is a physical guard on the transitive merges: two groups are joined only when
+/// every pair of their members lies within it (complete linkage), so a chain of likely pairs cannot
+/// fuse two distant objects of one class into one node.
+msg::UnifiedSceneGraph unify(const Graph& g, const std::vector<double>& probabilities, double threshold,
+                             double max_distance = std::numeric_limits<double>::infinity());
 
 }  // namespace sgflow::ergcn

@@ -13,7 +13,9 @@
 namespace sgflow::pddl {
 
 PddlError::PddlError(const std::string& file, int line, int col, const std::string& message)
-    : std::runtime_error(file + ":" + std::to_string(line) + ":" + std::to_string(col) + ": " + message), file_(file), line_(line) {}
+    : std::runtime_error(line > 0 ? file + ":" + std::to_string(line) + ":" + std::to_string(col) + ": " + message : file + ": " + message),
+      file_(file),
+      line_(line) {}
 
 namespace {
 

@@ -499,8 +499,11 @@ int main(int argc, char** argv) {
   fail->add_flag("--no-single-view", no_single, "Skip the single-view setting");
   fail->add_flag("--no-ablation", no_ablation, "Skip the setting without E-RGCN");
 
+  auto* dbench = app.add_subcommand("diff-bench", "Time of the diff's validation on scene graphs of 100 to 100 000 nodes");
+
   CLI11_PARSE(app, argc, argv);
   try {
+    if (*dbench) return eval_diff_bench();
     if (*tgc) return eval_taskography(tg);
     if (*rep) return eval_replan(lo);
     if (*fail) {

@@ -468,4 +468,41 @@ int eval_failures(const LoopOptions& o0) {
   return 0;
 }
 
+int eval_diff_bench() {
+  std::printf("diff::validate on synthetic G* (100 classes, a chain of next_to edges plus on edges for a quarter of the nodes), the\n"
+              "expectation naming one node in 100 with the relations of its neighbours; median of 9 runs, one core\n");
+  std::printf("  %8s %8s %10s %12s %14s %12s\n", "nodes", "edges", "expected", "plan objects", "tensor entries", "ms");
+  for (const int n : {100, 1000, 10000, 100000}) {
+    msg::UnifiedSceneGraph g;
+    msg::Expectation ex;
+    g.nodes.reserve(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) {
+      msg::SceneNode node;
+      node.class_name = "class" + std::to_string(i % 100);
+      node.name = node.class_name + "_" + std::to_string(i / 100 + 1);
+      node.id = static_cast<std::uint32_t>(i + 1);
+      node.position = {0.01 * i, 0.001 * (i % 7), 0};
+      g.nodes.push_back(node);
+      if (i > 0) g.edges.push_back({node.name, "next_to", g.nodes[static_cast<std::size_t>(i - 1)].name, 1.0});
+      if (i % 4 == 0 && i > 1) g.edges.push_back({node.name, "on", g.nodes[static_cast<std::size_t>(i - 2)].name, 1.0});
+      if (i % 100 == 50) {
+        ex.objects.push_back(node);
+        ex.objects.push_back(g.nodes[static_cast<std::size_t>(i - 1)]);
+        ex.expected.push_back({node.name, "next_to", g.nodes[static_cast<std::size_t>(i - 1)].name, 1.0});
+        ex.expected.push_back({node.name, "in", g.nodes[static_cast<std::size_t>(i - 1)].name, 1.0});
+      }
+    }
+    std::vector<double> ms;
+    std::size_t entries = 0;
+    for (int rep = 0; rep < 9; ++rep) {
+      const auto t0 = Clock::now();
+      const msg::ValidationReport r = diff::validate(ex, g);
+      ms.push_back(ms_since(t0));
+      entries = r.difference.entries.size();
+    }
+    std::printf("  %8d %8zu %10zu %12zu %14zu %12.3f\n", n, g.edges.size(), ex.expected.size(), ex.objects.size(), entries, median(ms));
+  }
+  return 0;
+}
+
 }  // namespace sgflow::tools

@@ -31,5 +31,7 @@ struct LoopOptions {
 };
 int eval_replan(const LoopOptions& o);
 int eval_failures(const LoopOptions& o);
+/// diff::validate on synthetic scene graphs of 100 to 100 000 nodes.
+int eval_diff_bench();
 
 }  // namespace sgflow::tools
