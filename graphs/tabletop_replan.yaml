@@ -23,7 +23,7 @@ stages:
       views: 8
       width: 480
       height: 360
-      seed: 3
+      seed: 4
       p_misplace: 0.5
     inputs:
       actions: {from: sequencer.actions, feedback: true}
@@ -58,13 +58,13 @@ stages:
       graph: unify.unified
       replan: {from: sequencer.replan, feedback: true}
   diff:
-    type: diff
+    type: diff.validate
     sync: any
     inputs:
       graph: unify.unified
       expected: {from: sequencer.expected, feedback: true}
   sequencer:
-    type: sequencer
+    type: planner.sequencer
     sync: any
     inputs:
       plan: planner.plan

@@ -192,5 +192,5 @@ class SceneGraphReport : public Stage {
 
 }  // namespace sgflow::diff
 
-SGFLOW_PLUGIN("sgflow_diff", sgflow::stage_type<sgflow::diff::DiffStage>("diff"),
+SGFLOW_PLUGIN("sgflow_diff", sgflow::stage_type<sgflow::diff::DiffStage>("diff.validate"),
               sgflow::stage_type<sgflow::diff::SceneGraphReport>("report.scene_graph"))

@@ -116,7 +116,7 @@ TEST(Diff, StaysSparseOnTenThousandNodes) {
 }
 
 TEST(DiffStage, ValidatesEachExpectationAgainstTheGraphOfItsStep) {
-  sgflow::testing::StageHarness h("type: diff\nsync: any\n");
+  sgflow::testing::StageHarness h("type: diff.validate\nsync: any\n");
   msg::UnifiedSceneGraph g0, g2;
   g0.step = 0;
   g0.nodes = {node("microwave_1", "microwave", 0.78, -0.2), node("kiwi_1", "kiwi", 0.36, 0.24)};

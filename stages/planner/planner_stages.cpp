@@ -444,4 +444,4 @@ class Sequencer : public Stage {
 
 SGFLOW_PLUGIN("sgflow_planner", sgflow::stage_type<sgflow::planning::SymbolicPlanner>("planner.symbolic"),
               sgflow::stage_type<sgflow::planning::LlmPlanner>("planner.llm"),
-              sgflow::stage_type<sgflow::planning::Sequencer>("sequencer"))
+              sgflow::stage_type<sgflow::planning::Sequencer>("planner.sequencer"))

@@ -337,7 +337,7 @@ TEST(SequencerStage, SendsTheFirstSubTaskThenExpectsItsRelationsAfterTheResult) 
   bowl.class_name = "bowl";
   bowl.position = {0.6, 0.0, 0.0};
   p.objects = {kiwi, bowl};
-  sgflow::testing::StageHarness h("type: sequencer\nsync: any\n");
+  sgflow::testing::StageHarness h("type: planner.sequencer\nsync: any\n");
   h.feed("plan", p);
   msg::ActionResult r;
   r.executed = true;

@@ -213,8 +213,8 @@ std::string loop_yaml(const Episode& e) {
     << "}, inputs: {frames: world.frames, tracks: track.tracks, graph: relate.graph}}\n"
     << "  planner: {type: planner.symbolic, sync: any, params: {domain: \"" << project_file("examples/domains/tabletop.pddl")
     << "\", max_replans: 5}, inputs: {instruction: world.instruction, graph: unify.unified, replan: {from: sequencer.replan, feedback: true}}}\n"
-    << "  diff: {type: diff, sync: any, inputs: {graph: unify.unified, expected: {from: sequencer.expected, feedback: true}}}\n"
-    << "  sequencer: {type: sequencer, sync: any, inputs: {plan: planner.plan, report: diff.report, results: world.results}}\n";
+    << "  diff: {type: diff.validate, sync: any, inputs: {graph: unify.unified, expected: {from: sequencer.expected, feedback: true}}}\n"
+    << "  sequencer: {type: planner.sequencer, sync: any, inputs: {plan: planner.plan, report: diff.report, results: world.results}}\n";
   for (const char* k : {"sequencer.outcome", "sequencer.log", "planner.plan", "sequencer.expected", "diff.report", "world.results", "world.truth"}) {
     std::string id = k;
     std::replace(id.begin(), id.end(), '.', '_');
