@@ -28,6 +28,9 @@ std::vector<Object> objects_of(const std::vector<msg::SceneNode>& nodes) {
 
 }  // namespace
 
+// The sequencer's mark on a report whose last action was blocked on the way.
+constexpr const char* kMoveAside = "move aside: ";
+
 // What planner.symbolic and planner.llm share: the ports, the first plan over the first G*, replanning
 // from validation reports up to max_replans, and the TaskPlan message.
 class PlannerBase : public Stage {
@@ -76,7 +79,16 @@ class PlannerBase : public Stage {
         for (const auto& e : rep->observed) observed.push_back(from_msg(e));
         for (const auto& e : rep->wrong_results) wrong.push_back(from_msg(e));
         for (const auto& e : rep->fail_reasons) fail.push_back(from_msg(e));
-        fill(tp, replan(ctx, tp.instruction, objects_of(rep->objects), observed, wrong, fail), rep->objects);
+        Plan p = replan(ctx, tp.instruction, objects_of(rep->objects), observed, wrong, fail);
+        // An object whose carry was blocked is first put down elsewhere on the table, from where the
+        // world finds another path (the sequencer marks it "move aside: NAME").
+        for (const auto& sentence : rep->sentences) {
+          if (sentence.rfind(kMoveAside, 0) != 0 || !p.feasible()) continue;
+          SubTask aside{"pick_and_place", {sentence.substr(std::string(kMoveAside).size()), "table"}, {}, "(move aside)"};
+          p.subtasks.insert(p.subtasks.begin(), aside);
+          p.status = PlanStatus::kOk;
+        }
+        fill(tp, p, rep->objects);
       }
       emit(ctx, std::move(tp));
     }
@@ -379,6 +391,11 @@ class Sequencer : public Stage {
     if (!r.error.empty()) line += " (" + r.error + ")";
     log(ctx, line);
     if (!r.executed) action_error_ = "the world refused " + s.action + ": " + r.error;
+    move_aside_.clear();
+    if (r.outcome == "blocked" && s.action == "pick_and_place" && !s.arguments.empty()) {
+      action_error_ = s.action + " was blocked: " + r.error;
+      move_aside_ = s.arguments[0];
+    }
     if (s.action == "open" || s.action == "close") {
       if (r.success) {
         if (auto* o = object(s.arguments.at(0))) o->attributes = {s.action == "open" ? "open" : "closed"};
@@ -425,6 +442,7 @@ class Sequencer : public Stage {
     msg::ValidationReport out = rep;
     out.objects = objects_;
     if (!action_error_.empty()) out.sentences.push_back(action_error_);
+    if (!move_aside_.empty()) out.sentences.push_back(kMoveAside + move_aside_);
     log(ctx, "replanning from the observed state");
     emit(ctx, kReplan, std::move(out));
   }
@@ -437,6 +455,7 @@ class Sequencer : public Stage {
   std::uint32_t world_step_ = 0;
   int actions_ = 0, replans_ = 0;
   std::string action_error_;
+  std::string move_aside_;  // the object whose carry was blocked
   bool finished_ = false;
 };
 

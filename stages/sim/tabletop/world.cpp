@@ -521,13 +521,31 @@ ActionReport TabletopWorld::pick_and_place(const std::string& a_name, const std:
     return rep;
   }
 
-  // 2. Carry: from above the grasp to the place approach, with the object in the gripper.
-  world::MotionRequest carry{pre_grasp, pre_place, lower, upper, validity(*without_a, carrying)};
+  // 2. Carry: from above the grasp to the place approach, with the object in the gripper. An object
+  // standing against another (put down beside it) is first lifted straight up, checked with its tight
+  // shape, until its carrying envelope is clear.
+  Eigen::Vector3d carry_from = pre_grasp;
+  {
+    const auto loose = validity(*without_a, carrying);
+    const auto tight = validity(*without_a, placing);
+    if (!loose(carry_from)) {
+      for (double dz = 0.02; dz <= 0.30 + 1e-9; dz += 0.02) {
+        const Eigen::Vector3d p = pre_grasp + Eigen::Vector3d(0, 0, dz);
+        if (p.z() > upper.z() || !tight(p)) break;
+        if (loose(p)) {
+          rep.path.push_back(p);
+          carry_from = p;
+          break;
+        }
+      }
+    }
+  }
+  world::MotionRequest carry{carry_from, pre_place, lower, upper, validity(*without_a, carrying)};
   carry.time_limit = options_.plan_time;
   carry.seed = mix(seed, 2);
   const auto transfer = world::plan_motion(carry);
   if (!transfer.solved) {
-    const Eigen::Vector3d at = transfer.failure == "start in collision" ? pre_grasp : pre_place;
+    const Eigen::Vector3d at = transfer.failure == "start in collision" ? carry_from : pre_place;
     return blocked("carry " + a_name + " to " + (to_table ? "the table" : b_name), blocker_at(*without_a, carrying, at));
   }
   if (auto hit = first_collision(pre_place, place, validity(*without_a, placing))) {
