@@ -396,7 +396,7 @@ int eval_failures(const LoopOptions& o0) {
   std::printf("Table III of paper 000: failure detection D (a failure is reported) and reasoning R (the reported wrong results and fail\n"
               "reasons are exactly those of the ground truth), sub-task and final validation, %d failure scenarios per task and setting\n"
               "(episodes with per-action failure probability %.2f; a scenario is a validation at which the ground truth differs from the\n"
-              "expectation). Paper (multi-view): sub-task D 100 on every task, R 95/100/100/100/75; final D 100, R 95/100/100/100/70;\n"
+              "expectation, each world state counted once). Paper (multi-view): sub-task D 100 on every task, R 95/100/100/100/75; final D 100, R 95/100/100/100/70;\n"
               "single-view harsh R 0. Target: D = 100 and R >= 95 on every task, harsh included.\n",
               o.trials, o.p_failure);
   for (const auto& st : settings) {
@@ -426,8 +426,10 @@ int eval_failures(const LoopOptions& o0) {
         std::map<std::uint32_t, const msg::UnifiedSceneGraph*> truth_at;
         for (const auto& g : r.truth) truth_at[g.step] = &g;
         const std::size_t n = std::min(r.expectations.size(), r.reports.size());
+        std::set<std::pair<std::uint32_t, bool>> seen;  // a refused or blocked action validates the same world state again: count it once
         for (std::size_t k = 0; k < n && sub_n + fin_n < o.trials; ++k) {
           const auto& ex = r.expectations[k];
+          if (!seen.emplace(ex.step, ex.final_validation).second) continue;
           const auto it = truth_at.find(ex.step);
           if (it == truth_at.end()) continue;
           // The truth graph contains occluders in single-view mode; they are not plan objects.
@@ -442,6 +444,17 @@ int eval_failures(const LoopOptions& o0) {
           };
           const bool d = !rep.success;
           const bool reason = d && key(rep) == key(truth);
+          if (!reason && !o.log_dir.empty()) {
+            // What perception and the ground truth said, for the cases that differ.
+            std::ofstream f(o.log_dir + "/" + name + "_reasoning.txt", std::ios::app);
+            auto join = [](const std::set<std::string>& v) {
+              std::string j;
+              for (const auto& x : v) j += (j.empty() ? "" : ", ") + x;
+              return j;
+            };
+            f << st.name << " episode " << t << " step " << ex.step << (ex.final_validation ? " final" : " sub-task") << ": perceived {" << join(key(rep))
+              << "} truth {" << join(key(truth)) << "}\n";
+          }
           if (ex.final_validation) {
             ++fin_n;
             fin_d += d;
