@@ -345,10 +345,6 @@ class DomainParser : public Parser {
       }
       l.args.push_back(term);
     }
-    if (l.negated && !effect && l.predicate >= 0 &&
-        std::find(d_.requirements.begin(), d_.requirements.end(), ":negative-preconditions") == d_.requirements.end()) {
-      // Accepted, as most planners do, but the requirement should be declared.
-    }
     return l;
   }
 
@@ -916,7 +912,7 @@ class Grounder {
       t.actions.push_back(std::move(g));
     }
     pending_.clear();
-    complement_negative_preconditions(t);
+    complement_negative_preconditions(t, fact_of);
     auto fact = [&](const Atom& a) {
       const auto it = atom_ids_.find(key_of(a));
       return it == atom_ids_.end() || !reached_[it->second] ? -1 : fact_of[it->second];
@@ -973,7 +969,7 @@ class Grounder {
   // Negative preconditions (and goals) become positive preconditions on complement facts "not p", kept
   // true exactly when p is false: the search sees the same states, and the relaxed-plan heuristic sees
   // that an action needing (not p) must wait for whatever deletes p (FD's translator does the same).
-  void complement_negative_preconditions(GroundTask& t) {
+  void complement_negative_preconditions(GroundTask& t, const std::vector<int>& fact_of) {
     const std::size_t nf = t.facts.size();
     std::vector<char> need(nf, 0);
     for (const auto& a : t.actions) {
@@ -983,7 +979,7 @@ class Grounder {
       if (!g.negated) continue;
       const auto it = atom_ids_.find(key_of(g.atom));
       if (it == atom_ids_.end() || !reached_[it->second] || !fluent_[static_cast<std::size_t>(g.atom.predicate)]) continue;
-      if (const int f = fact_index(t, it->second); f >= 0) need[static_cast<std::size_t>(f)] = 1;
+      if (const int f = fact_of[it->second]; f >= 0) need[static_cast<std::size_t>(f)] = 1;
     }
     complement_.assign(nf, -1);
     for (std::size_t f = 0; f < nf; ++f) {
@@ -1010,14 +1006,6 @@ class Grounder {
       a.add = std::move(add);
       a.del = std::move(del);
     }
-  }
-
-  int fact_index(const GroundTask& t, std::size_t atom) const {
-    const auto& key = atoms_[atom];
-    for (std::size_t f = 0; f < t.facts.size(); ++f) {
-      if (t.facts[f].predicate == key[0] && std::equal(t.facts[f].args.begin(), t.facts[f].args.end(), key.begin() + 1)) return static_cast<int>(f);
-    }
-    return -1;
   }
 
   struct Pending {

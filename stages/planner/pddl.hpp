@@ -120,17 +120,18 @@ struct GroundAction {
   int schema = 0;
   std::vector<int> args;       // object indices
   std::vector<int> pre;        // fluent facts that must hold
-  std::vector<int> pre_not;    // fluent facts that must not hold
+  std::vector<int> pre_not;    // fluent facts that must not hold (ground() compiles them into complement facts: empty)
   std::vector<int> add;
   std::vector<int> del;
 };
 
 struct GroundTask {
-  std::vector<Atom> facts;              // the fluent facts reachable from the initial state
+  std::vector<Atom> facts;              // the fluent facts reachable from the initial state, then the
+                                        // complements "not p" of negated ones (predicate -1 - p)
   std::vector<GroundAction> actions;
   std::vector<int> init;                // fluent facts true initially
   std::vector<int> goal;                // facts that must hold
-  std::vector<int> goal_not;            // facts that must not hold
+  std::vector<int> goal_not;            // facts that must not hold (empty after ground(), as pre_not)
   bool goal_unreachable = false;        // a positive goal atom is not even relaxed-reachable
   std::string unreachable_goal;         // the first such atom, as text
   std::size_t static_facts = 0;         // facts of predicates no action changes (compiled away)

@@ -28,9 +28,6 @@ std::vector<Object> objects_of(const std::vector<msg::SceneNode>& nodes) {
 
 }  // namespace
 
-// The sequencer's mark on a report whose last action was blocked on the way.
-constexpr const char* kMoveAside = "move aside: ";
-
 // What planner.symbolic and planner.llm share: the ports, the first plan over the first G*, replanning
 // from validation reports up to max_replans, and the TaskPlan message.
 class PlannerBase : public Stage {
@@ -81,11 +78,10 @@ class PlannerBase : public Stage {
         for (const auto& e : rep->fail_reasons) fail.push_back(from_msg(e));
         Plan p = replan(ctx, tp.instruction, objects_of(rep->objects), observed, wrong, fail);
         // An object whose carry was blocked is first put down elsewhere on the table, from where the
-        // world finds another path (the sequencer marks it "move aside: NAME").
-        for (const auto& sentence : rep->sentences) {
-          if (sentence.rfind(kMoveAside, 0) != 0 || !p.feasible()) continue;
-          SubTask aside{"pick_and_place", {sentence.substr(std::string(kMoveAside).size()), "table"}, {}, "(move aside)"};
-          p.subtasks.insert(p.subtasks.begin(), aside);
+        // world finds another path.
+        for (const auto& name : rep->blocked) {
+          if (!p.feasible()) break;
+          p.subtasks.insert(p.subtasks.begin(), SubTask{"pick_and_place", {name, "table"}, {}, "(move aside)"});
           p.status = PlanStatus::kOk;
         }
         fill(tp, p, rep->objects);
@@ -442,7 +438,7 @@ class Sequencer : public Stage {
     msg::ValidationReport out = rep;
     out.objects = objects_;
     if (!action_error_.empty()) out.sentences.push_back(action_error_);
-    if (!move_aside_.empty()) out.sentences.push_back(kMoveAside + move_aside_);
+    if (!move_aside_.empty()) out.blocked.push_back(move_aside_);
     log(ctx, "replanning from the observed state");
     emit(ctx, kReplan, std::move(out));
   }

@@ -118,7 +118,6 @@ class Engine {
     }
     has_complements_ = false;
     for (const auto& f : t.facts) has_complements_ = has_complements_ || f.predicate < 0;
-    op_cost_.resize(t.actions.size());
     unsat_.resize(t.actions.size());
     marked_.assign(t.actions.size(), 0);
     goal_seen_.assign(nf, 0);
@@ -456,7 +455,7 @@ class Engine {
   StateRegistry reg_;
   std::vector<std::vector<int>> pre_of_, anchored_;
   std::vector<int> free_;
-  std::vector<int> cost_, supporter_, op_cost_, unsat_;
+  std::vector<int> cost_, supporter_, unsat_;
   std::vector<int> pre_count_[2];
   std::vector<int> free_view_[2];  // actions without preconditions in each view
   std::vector<std::vector<int>> pre_view_[2];

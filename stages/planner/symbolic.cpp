@@ -124,7 +124,6 @@ class Grammar {
     if (w_.empty()) return fail("the instruction is empty");
     if (std::find(w_.begin(), w_.end(), "tower") != w_.end()) return tower();
     std::vector<std::vector<int>> pending;  // subjects waiting for their relation
-    std::vector<std::string> pending_det;
     std::size_t i = 0;
     while (i < w_.size()) {
       if (skip_word(w_[i])) {
@@ -138,9 +137,6 @@ class Grammar {
         if (!noun_phrase(i, target, det, true)) return fail(error_.empty() ? "expected an object after '" + rel + "'" : error_);
         std::string r = rel;
         if (r == "to") r = kind_facts(objects_[static_cast<std::size_t>(target[0])].label).container ? "in" : "on";
-        if (r == "next_to") {
-          // A goal "next to": observed, never planned for; reported as such by the planner.
-        }
         if (!relate(pending, target, det, r)) return fail(error_);
         pending.clear();
         continue;
@@ -150,7 +146,6 @@ class Grammar {
       const std::size_t start = i;
       if (noun_phrase(i, subjects, det, false)) {
         pending.push_back(subjects);
-        pending_det.push_back(det);
         continue;
       }
       if (!error_.empty()) return fail(error_);
@@ -406,10 +401,11 @@ class Grammar {
       std::string kind;
       for (std::size_t k = i + 1; k < w_.size() && kind.empty(); ++k) kind = singular(w_[k]);
       if (kind.empty()) kind = "block";
-      const bool at_bottom = i + 3 < w_.size() + 0 && ((i + 3 < w_.size() && w_[i + 1] == "at" && w_[i + 3] == "bottom") ||
-                                                      (i + 4 < w_.size() && w_[i + 2] == "at" && w_[i + 4] == "bottom"));
-      const bool on_top = (i + 2 < w_.size() && w_[i + 1] == "on" && w_[i + 2] == "top") || (i + 3 < w_.size() && w_[i + 2] == "on" && w_[i + 3] == "top") ||
-                          (i + 3 < w_.size() && w_[i + 1] == "at" && w_[i + 2] == "the" && w_[i + 3] == "top");
+      // "red at the bottom", "the red block at the bottom", "yellow on top", "yellow at the top".
+      auto word = [&](std::size_t k, const char* s) { return k < w_.size() && w_[k] == s; };
+      const bool at_bottom = (word(i + 1, "at") && word(i + 3, "bottom")) || (word(i + 2, "at") && word(i + 4, "bottom"));
+      const bool on_top = (word(i + 1, "on") && word(i + 2, "top")) || (word(i + 2, "on") && word(i + 3, "top")) ||
+                          (word(i + 1, "at") && word(i + 3, "top"));
       if (at_bottom) bottom = w_[i];
       if (on_top) top = w_[i];
       if (std::find_if(order.begin(), order.end(), [&](const auto& p) { return p.first == w_[i]; }) == order.end()) order.emplace_back(w_[i], kind);

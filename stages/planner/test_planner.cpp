@@ -594,3 +594,23 @@ TEST(Pddl, AnActionWhoseOnlyPreconditionIsNegativeIsFoundByBothHeuristicViews) {
   EXPECT_EQ(r.plan.size(), 2u);
   EXPECT_EQ(r.plan[0].action, "open");
 }
+
+TEST(PlannerStage, AnObjectWhoseCarryWasBlockedIsMovedAsideFirst) {
+  const SceneView v = view_of("task3_microwave.yaml");
+  sgflow::testing::StageHarness h("type: planner.symbolic\nsync: any\nparams: {domain: " + std::string(SGFLOW_SOURCE_DIR) + "/examples/domains/tabletop.pddl}\n");
+  h.feed("instruction", msg::Text{"put the kiwi in the microwave"});
+  h.feed("graph", graph_of(v));
+  msg::ValidationReport rep;
+  rep.objects = graph_of(v).nodes;
+  for (auto& o : rep.objects) {
+    if (o.name == "microwave_1") o.attributes = {"open"};
+  }
+  rep.blocked = {"kiwi_1"};
+  h.feed("replan", rep);
+  h.run();
+  const auto plans = h.values<msg::TaskPlan>("plan");
+  ASSERT_EQ(plans.size(), 2u);
+  ASSERT_EQ(plans[1].subtasks.size(), 2u);
+  EXPECT_EQ(plans[1].subtasks[0].arguments, (std::vector<std::string>{"kiwi_1", "table"}));
+  EXPECT_EQ(plans[1].subtasks[1].arguments, (std::vector<std::string>{"kiwi_1", "microwave_1"}));
+}

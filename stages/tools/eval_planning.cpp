@@ -10,6 +10,8 @@
 #include <sgflow/messages.hpp>
 #include <sgflow/stage.hpp>
 
+#include <yaml-cpp/yaml.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -184,6 +186,23 @@ struct Episode {
   int views = 8, width = 480, height = 360;
 };
 
+// An episode of the loop options' size, seeded; `failures`: the per-action failure probability split
+// half misplace, a quarter each grasp miss and drop.
+Episode episode(const LoopOptions& o, const std::string& scene, std::uint64_t seed, bool failures) {
+  Episode e;
+  e.scene = scene;
+  e.seed = seed;
+  if (failures) {
+    e.p_misplace = o.p_failure / 2;
+    e.p_grasp_miss = o.p_failure / 4;
+    e.p_drop = o.p_failure / 4;
+  }
+  e.views = o.views;
+  e.width = o.width;
+  e.height = o.height;
+  return e;
+}
+
 struct EpisodeRun {
   bool ran = false;
   std::string error;
@@ -196,31 +215,50 @@ struct EpisodeRun {
   std::vector<msg::UnifiedSceneGraph> truth;
 };
 
-std::string loop_yaml(const Episode& e) {
-  std::ostringstream y;
-  const std::string models = project_file("examples/models");
-  y << "name: eval_replan\n"
-    << "plugins: [sgflow_sim_tabletop, sgflow_detector, sgflow_tracker, sgflow_sgg2d, sgflow_ergcn, sgflow_diff, sgflow_planner]\n"
-    << "stages:\n"
-    << "  world:\n    type: sim.tabletop\n    params: {scene: \"" << e.scene << "\", views: " << e.views << ", width: " << e.width << ", height: " << e.height
-    << ", seed: " << e.seed << ", randomize: " << (e.randomize ? "true" : "false") << ", mode: " << (e.single_view ? "single_view" : "multi_view")
-    << ", p_misplace: " << e.p_misplace << ", p_grasp_miss: " << e.p_grasp_miss << ", p_drop: " << e.p_drop << ", phrasing: -1, max_actions: 30}\n"
-    << "    inputs: {actions: {from: sequencer.actions, feedback: true}}\n"
-    << "  detect: {type: detector.segment, params: {palette: \"" << models << "/tabletop_palette.yaml\"}, inputs: {frames: world.frames}}\n"
-    << "  track: {type: tracker.ocsort, inputs: {frames: world.frames, detections: detect.detections}}\n"
-    << "  relate: {type: sgg2d.learned, params: {model: \"" << models << "/sgg2d_rtrees.yml.gz\", min_confidence: 0.5}, inputs: {tracks: track.tracks}}\n"
-    << "  unify: {type: ergcn.unify, params: {model: \"" << models << "/ergcn.model\", threshold: " << (e.merge ? "0.5" : "1.0")
-    << "}, inputs: {frames: world.frames, tracks: track.tracks, graph: relate.graph}}\n"
-    << "  planner: {type: planner.symbolic, sync: any, params: {domain: \"" << project_file("examples/domains/tabletop.pddl")
-    << "\", max_replans: 5}, inputs: {instruction: world.instruction, graph: unify.unified, replan: {from: sequencer.replan, feedback: true}}}\n"
-    << "  diff: {type: diff.validate, sync: any, inputs: {graph: unify.unified, expected: {from: sequencer.expected, feedback: true}}}\n"
-    << "  sequencer: {type: planner.sequencer, sync: any, inputs: {plan: planner.plan, report: diff.report, results: world.results}}\n";
-  for (const char* k : {"sequencer.outcome", "sequencer.log", "planner.plan", "sequencer.expected", "diff.report", "world.results", "world.truth"}) {
-    std::string id = k;
-    std::replace(id.begin(), id.end(), '.', '_');
-    y << "  c_" << id << ": {type: eval.collect, params: {key: " << k << "}, inputs: {in: " << k << "}}\n";
+// The closed loop exactly as graphs/tabletop_replan.yaml wires it, without its file outputs (views,
+// Graphviz, JSON lines) and with collectors on what the evaluation reads.
+std::string loop_yaml() {
+  YAML::Node g = YAML::LoadFile(project_file("graphs/tabletop_replan.yaml"));
+  YAML::Node stages = g["stages"];
+  std::vector<std::string> outputs;
+  for (const auto& kv : stages) {
+    const std::string type = kv.second["type"].as<std::string>();
+    if (type == "core.jsonl_writer" || type == "vision.annotate" || type == "report.scene_graph") outputs.push_back(kv.first.as<std::string>());
   }
-  return y.str();
+  for (const auto& id : outputs) stages.remove(id);
+  for (const char* k : {"sequencer.outcome", "sequencer.log", "planner.plan", "sequencer.expected", "diff.report", "world.results", "world.truth"}) {
+    std::string id = std::string("c_") + k;
+    std::replace(id.begin(), id.end(), '.', '_');
+    YAML::Node c;
+    c["type"] = "eval.collect";
+    c["params"]["key"] = k;
+    c["inputs"]["in"] = k;
+    stages[id] = c;
+  }
+  YAML::Emitter out;
+  out << g;
+  return out.c_str();
+}
+
+std::vector<std::string> overrides(const Episode& e) {
+  auto num = [](double v) {
+    std::ostringstream s;
+    s << v;
+    return s.str();
+  };
+  return {"world.scene=" + e.scene,
+          "world.views=" + std::to_string(e.views),
+          "world.width=" + std::to_string(e.width),
+          "world.height=" + std::to_string(e.height),
+          "world.seed=" + std::to_string(e.seed),
+          std::string("world.randomize=") + (e.randomize ? "true" : "false"),
+          std::string("world.mode=") + (e.single_view ? "single_view" : "multi_view"),
+          "world.p_misplace=" + num(e.p_misplace),
+          "world.p_grasp_miss=" + num(e.p_grasp_miss),
+          "world.p_drop=" + num(e.p_drop),
+          "world.phrasing=-1",
+          "world.max_actions=30",
+          std::string("unify.threshold=") + (e.merge ? "0.5" : "1.0")};
 }
 
 EpisodeRun run_episode(const Episode& e) {
@@ -232,7 +270,10 @@ EpisodeRun run_episode(const Episode& e) {
   EpisodeRun out;
   Sink::instance().clear();
   try {
-    auto p = Pipeline::from_string(loop_yaml(e), "<eval replan>", registry);
+    static const std::string yaml = loop_yaml();
+    LoadOptions lo;
+    lo.overrides = overrides(e);
+    auto p = Pipeline::from_string(yaml, project_file("graphs/tabletop_replan.yaml"), registry, lo, project_file("graphs"));
     RunOptions ro;
     ro.quiet = true;
     ro.threads = 2;
@@ -334,13 +375,7 @@ int eval_replan(const LoopOptions& o0) {
     int plan_ok = 0, errors = 0;
     for (int t = 0; t < o.trials; ++t) {
       std::fprintf(stderr, "\r%s: planning trial %d/%d ...   ", name.c_str(), t + 1, o.trials);
-      Episode e;
-      e.scene = scene_file;
-      e.seed = o.seed + static_cast<std::uint64_t>(t);
-      e.views = o.views;
-      e.width = o.width;
-      e.height = o.height;
-      const EpisodeRun r = run_episode(e);
+      const EpisodeRun r = run_episode(episode(o, scene_file, o.seed + static_cast<std::uint64_t>(t), false));
       write_log(o, name + "_plan_" + std::to_string(t), r);
       if (!r.ran) ++errors;
       plan_ok += r.ran && succeeded(r) && !r.truth.empty() && goal_done(scene, r.truth.back());
@@ -349,16 +384,7 @@ int eval_replan(const LoopOptions& o0) {
     const int cap = o.max_episodes > 0 ? o.max_episodes : 4 * o.trials;
     for (int t = 0; re_n < o.trials && t < cap; ++t) {
       std::fprintf(stderr, "\r%s: replanning trial %d/%d (episode %d) ...   ", name.c_str(), re_n + 1, o.trials, t + 1);
-      Episode e;
-      e.scene = scene_file;
-      e.seed = o.seed + 100000 + static_cast<std::uint64_t>(t);
-      e.p_misplace = o.p_failure / 2;
-      e.p_grasp_miss = o.p_failure / 4;
-      e.p_drop = o.p_failure / 4;
-      e.views = o.views;
-      e.width = o.width;
-      e.height = o.height;
-      const EpisodeRun r = run_episode(e);
+      const EpisodeRun r = run_episode(episode(o, scene_file, o.seed + 100000 + static_cast<std::uint64_t>(t), true));
       ++episodes;
       write_log(o, name + "_replan_" + std::to_string(t), r);
       if (!r.ran) ++errors;
@@ -408,17 +434,9 @@ int eval_failures(const LoopOptions& o0) {
       const int cap = o.max_episodes > 0 ? o.max_episodes : 4 * o.trials;
       for (int t = 0; sub_n + fin_n < o.trials && t < cap; ++t) {
         std::fprintf(stderr, "\r%s, %s: scenario %d/%d (episode %d) ...   ", st.name.c_str(), name.c_str(), sub_n + fin_n + 1, o.trials, t + 1);
-        Episode e;
-        e.scene = scene_file;
-        e.seed = o.seed + 200000 + static_cast<std::uint64_t>(t);
-        e.p_misplace = o.p_failure / 2;
-        e.p_grasp_miss = o.p_failure / 4;
-        e.p_drop = o.p_failure / 4;
+        Episode e = episode(o, scene_file, o.seed + 200000 + static_cast<std::uint64_t>(t), true);
         e.single_view = st.single_view;
         e.merge = st.merge;
-        e.views = o.views;
-        e.width = o.width;
-        e.height = o.height;
         const EpisodeRun r = run_episode(e);
         ++episodes;
         write_log(o, name + "_" + (st.single_view ? "single" : st.merge ? "multi" : "noergcn") + "_" + std::to_string(t), r);
