@@ -146,18 +146,21 @@ class Engine {
     return true;
   }
 
+  // Calls fn(f) for every fact f true in s.
+  template <class Fn>
+  void for_each_fact(const std::uint64_t* s, Fn&& fn) const {
+    for (std::size_t w = 0; w < reg_.words(); ++w) {
+      for (std::uint64_t bits = s[w]; bits != 0; bits &= bits - 1) fn(static_cast<int>(w * 64 + static_cast<std::size_t>(__builtin_ctzll(bits))));
+    }
+  }
+
   void successors(const std::uint64_t* s, std::vector<int>& out) const {
     out.clear();
-    for (std::size_t w = 0; w < reg_.words(); ++w) {
-      std::uint64_t bits = s[w];
-      while (bits) {
-        const int f = static_cast<int>(w * 64 + static_cast<std::size_t>(__builtin_ctzll(bits)));
-        bits &= bits - 1;
-        for (int a : anchored_[static_cast<std::size_t>(f)]) {
-          if (applicable(s, t_.actions[static_cast<std::size_t>(a)])) out.push_back(a);
-        }
+    for_each_fact(s, [&](int f) {
+      for (int a : anchored_[static_cast<std::size_t>(f)]) {
+        if (applicable(s, t_.actions[static_cast<std::size_t>(a)])) out.push_back(a);
       }
-    }
+    });
     for (int a : free_) {
       if (applicable(s, t_.actions[static_cast<std::size_t>(a)])) out.push_back(a);
     }
@@ -192,16 +195,11 @@ class Engine {
     std::vector<int>& next = next_;
     layer.clear();
     next.clear();
-    for (std::size_t w = 0; w < reg_.words(); ++w) {
-      std::uint64_t bits = s[w];
-      while (bits) {
-        const int f = static_cast<int>(w * 64 + static_cast<std::size_t>(__builtin_ctzll(bits)));
-        bits &= bits - 1;
-        cost_[static_cast<std::size_t>(f)] = 0;
-        supporter_[static_cast<std::size_t>(f)] = -1;
-        layer.push_back(f);
-      }
-    }
+    for_each_fact(s, [&](int f) {
+      cost_[static_cast<std::size_t>(f)] = 0;
+      supporter_[static_cast<std::size_t>(f)] = -1;
+      layer.push_back(f);
+    });
     std::copy(pre_count_[view].begin(), pre_count_[view].end(), unsat_.begin());
     const auto& pre_of = pre_view_[view];
     auto fire = [&](int a, int c) {

@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <memory>
 #include <atomic>
 #include <cstring>
 #include <mutex>
@@ -275,19 +276,26 @@ msg::UnifiedSceneGraph graph_of(const SceneView& v) {
   return g;
 }
 
+// planner.symbolic through the harness, fed an instruction and the scene as its first G*.
+std::unique_ptr<sgflow::testing::StageHarness> symbolic_planner(const std::string& instruction, const SceneView& v) {
+  auto h = std::make_unique<sgflow::testing::StageHarness>("type: planner.symbolic\nsync: any\nparams: {domain: " + std::string(SGFLOW_SOURCE_DIR) +
+                                                           "/examples/domains/tabletop.pddl}\n");
+  h->feed("instruction", msg::Text{instruction});
+  h->feed("graph", graph_of(v));
+  return h;
+}
+
 }  // namespace
 
 TEST(PlannerStage, PlansTheInstructionOverTheFirstGraphAndReplansOnAReport) {
   const SceneView v = view_of("task2_fruit_bowl.yaml");
-  sgflow::testing::StageHarness h("type: planner.symbolic\nsync: any\nparams: {domain: " + std::string(SGFLOW_SOURCE_DIR) + "/examples/domains/tabletop.pddl}\n");
-  h.feed("instruction", msg::Text{"put the kiwi and the apple in the bowl"});
-  h.feed("graph", graph_of(v));
+  auto h = symbolic_planner("put the kiwi and the apple in the bowl", v);
   msg::ValidationReport rep;
   for (const auto& n : graph_of(v).nodes) rep.objects.push_back(n);
   rep.observed.push_back({"kiwi_1", "in", "bowl_1", 1.0});
-  h.feed("replan", rep);
-  h.run();
-  const auto plans = h.values<msg::TaskPlan>("plan");
+  h->feed("replan", rep);
+  h->run();
+  const auto plans = h->values<msg::TaskPlan>("plan");
   ASSERT_EQ(plans.size(), 2u);
   EXPECT_TRUE(plans[0].feasible) << plans[0].status;
   EXPECT_EQ(plans[0].subtasks.size(), 2u);
@@ -298,11 +306,9 @@ TEST(PlannerStage, PlansTheInstructionOverTheFirstGraphAndReplansOnAReport) {
 
 TEST(PlannerStage, AnInstructionOutsideTheGrammarGivesAnInfeasiblePlanWithTheReason) {
   const SceneView v = view_of("task2_fruit_bowl.yaml");
-  sgflow::testing::StageHarness h("type: planner.symbolic\nsync: any\nparams: {domain: " + std::string(SGFLOW_SOURCE_DIR) + "/examples/domains/tabletop.pddl}\n");
-  h.feed("instruction", msg::Text{"juggle the apples"});
-  h.feed("graph", graph_of(v));
-  h.run();
-  const auto plans = h.values<msg::TaskPlan>("plan");
+  auto h = symbolic_planner("juggle the apples", v);
+  h->run();
+  const auto plans = h->values<msg::TaskPlan>("plan");
   ASSERT_EQ(plans.size(), 1u);
   EXPECT_FALSE(plans[0].feasible);
   EXPECT_NE(plans[0].status.find("not understood"), std::string::npos) << plans[0].status;
@@ -597,18 +603,16 @@ TEST(Pddl, AnActionWhoseOnlyPreconditionIsNegativeIsFoundByBothHeuristicViews) {
 
 TEST(PlannerStage, AnObjectWhoseCarryWasBlockedIsMovedAsideFirst) {
   const SceneView v = view_of("task3_microwave.yaml");
-  sgflow::testing::StageHarness h("type: planner.symbolic\nsync: any\nparams: {domain: " + std::string(SGFLOW_SOURCE_DIR) + "/examples/domains/tabletop.pddl}\n");
-  h.feed("instruction", msg::Text{"put the kiwi in the microwave"});
-  h.feed("graph", graph_of(v));
+  auto h = symbolic_planner("put the kiwi in the microwave", v);
   msg::ValidationReport rep;
   rep.objects = graph_of(v).nodes;
   for (auto& o : rep.objects) {
     if (o.name == "microwave_1") o.attributes = {"open"};
   }
   rep.blocked = {"kiwi_1"};
-  h.feed("replan", rep);
-  h.run();
-  const auto plans = h.values<msg::TaskPlan>("plan");
+  h->feed("replan", rep);
+  h->run();
+  const auto plans = h->values<msg::TaskPlan>("plan");
   ASSERT_EQ(plans.size(), 2u);
   ASSERT_EQ(plans[1].subtasks.size(), 2u);
   EXPECT_EQ(plans[1].subtasks[0].arguments, (std::vector<std::string>{"kiwi_1", "table"}));
