@@ -27,6 +27,7 @@
 #include <cstdio>
 #include <map>
 #include <mutex>
+#include <set>
 #include <optional>
 #include <sstream>
 #include <thread>
@@ -139,6 +140,55 @@ class PacketType : public dds::TopicDataType {
   std::string last_corrupt_;
 };
 
+// The control topic of a run with best-effort edges: short reliable text messages between partitions,
+// "ready <partition>" once a partition's endpoints have all matched and "eos <topic> <last sequence>"
+// when a best-effort edge ends (its own end-of-stream sample may be lost like any other).
+struct ControlMessage {
+  std::string text;
+};
+
+class ControlType : public dds::TopicDataType {
+ public:
+  ControlType() {
+    setName("sgflow:control");
+    m_typeSize = 4 + 4 + 1024;
+    m_isGetKeyDefined = false;
+    auto_fill_type_object(false);
+    auto_fill_type_information(false);
+  }
+  bool serialize(void* data, rtps::SerializedPayload_t* payload) override {
+    FastBuffer buffer(reinterpret_cast<char*>(payload->data), payload->max_size);
+    Cdr cdr(buffer, Cdr::DEFAULT_ENDIAN, Cdr::DDS_CDR);
+    payload->encapsulation = cdr.endianness() == Cdr::BIG_ENDIANNESS ? CDR_BE : CDR_LE;
+    try {
+      cdr.serialize_encapsulation();
+      cdr << static_cast<const ControlMessage*>(data)->text;
+    } catch (const eprosima::fastcdr::exception::Exception&) {
+      return false;
+    }
+    payload->length = static_cast<std::uint32_t>(cdr.getSerializedDataLength());
+    return true;
+  }
+  bool deserialize(rtps::SerializedPayload_t* payload, void* data) override {
+    FastBuffer buffer(reinterpret_cast<char*>(payload->data), payload->length);
+    Cdr cdr(buffer, Cdr::DEFAULT_ENDIAN, Cdr::DDS_CDR);
+    try {
+      cdr.read_encapsulation();
+      cdr >> static_cast<ControlMessage*>(data)->text;
+    } catch (const std::exception&) {
+      return false;
+    }
+    return true;
+  }
+  std::function<std::uint32_t()> getSerializedSizeProvider(void* data) override {
+    const auto n = static_cast<const ControlMessage*>(data)->text.size();
+    return [n] { return static_cast<std::uint32_t>(4 + 4 + n + 1); };
+  }
+  void* createData() override { return new ControlMessage(); }
+  void deleteData(void* data) override { delete static_cast<ControlMessage*>(data); }
+  bool getKey(void*, rtps::InstanceHandle_t*, bool) override { return false; }
+};
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------------
@@ -165,6 +215,7 @@ struct CrossingEdge {
   bool ever_matched = false;
   bool peer_lost = false;
   bool end_of_stream = false;  // reader: received; writer: sent
+  std::optional<std::uint64_t> control_eos;  // best-effort reader: the writer's last sequence, from the control topic
   std::function<void()> waker;
 };
 
@@ -182,6 +233,41 @@ class DdsSession : public dds::DomainParticipantListener {
   mutable std::mutex mutex;
   std::string error;  // first problem seen (mismatch, peer lost, corrupt, gap)
   std::vector<std::string> remote_locators;
+
+  // The control topic (only when an edge of this partition is best effort).
+  dds::Topic* control_topic = nullptr;
+  dds::DataWriter* control_writer = nullptr;
+  dds::DataReader* control_reader = nullptr;
+  std::unique_ptr<dds::DataReaderListener> control_listener;
+  std::set<std::string> ready_partitions;  // guarded by mutex
+
+  void send_control(const std::string& text) {
+    ControlMessage m{text};
+    control_writer->write(&m);
+  }
+
+  void on_control(const std::string& text) {
+    std::istringstream in(text);
+    std::string verb, a;
+    in >> verb >> a;
+    if (verb == "ready") {
+      std::lock_guard lock(mutex);
+      ready_partitions.insert(a);
+      return;
+    }
+    std::uint64_t last = 0;
+    if (verb != "eos" || !(in >> last)) return;
+    for (auto& e : edges) {
+      if (e->outgoing || e->topic != a) continue;
+      std::function<void()> waker;
+      {
+        std::lock_guard lock(e->mutex);
+        e->control_eos = last;
+        waker = e->waker;
+      }
+      if (waker) waker();
+    }
+  }
 
   void fail(const std::string& message) {
     std::vector<std::function<void()>> wakers;
@@ -303,9 +389,29 @@ class ReaderListener : public dds::DataReaderListener {
   CrossingEdge& edge_;
 };
 
+class ControlListener : public dds::DataReaderListener {
+ public:
+  explicit ControlListener(DdsSession& session) : session_(session) {}
+  void on_data_available(dds::DataReader* reader) override {
+    ControlMessage m;
+    dds::SampleInfo info;
+    while (reader->take_next_sample(&m, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      if (info.valid_data) session_.on_control(m.text);
+    }
+  }
+
+ private:
+  DdsSession& session_;
+};
+
 eprosima::fastrtps::Duration_t duration_of(double seconds) {
   const auto s = static_cast<std::int32_t>(seconds);
   return eprosima::fastrtps::Duration_t(s, static_cast<std::uint32_t>((seconds - s) * 1e9));
+}
+
+/// The largest message an edge expects: its input's max_message_bytes, else the dds: section's.
+std::uint64_t edge_bytes(const CrossingEdge& c, const DdsSettings& d) {
+  return c.edge->max_message_bytes != 0 ? c.edge->max_message_bytes : d.max_message_bytes;
 }
 
 // ---------------------------------------------------------------------------------------------------
@@ -319,6 +425,14 @@ class WriterProxy : public Stage {
   Status process(Context& ctx) override {
     const Packet* p = ctx.packet("in");
     if (p == nullptr) return Status::ok();
+    if (!warned_ && p->type != nullptr && p->type->wire_size != nullptr) {
+      const std::uint64_t bytes = p->type->wire_size(p->payload.get()), limit = edge_bytes(*edge_, session_->settings);
+      if (bytes > limit) {
+        warned_ = true;
+        ctx.log_warn("edge '" + edge_->label + "': a message of " + std::to_string(bytes) + " bytes exceeds its max_message_bytes (" +
+                     std::to_string(limit) + "); such messages are sent in fragments, much slower: raise the input's max_message_bytes");
+      }
+    }
     return write(Sample{next_++, false, *p});
   }
 
@@ -329,7 +443,13 @@ class WriterProxy : public Stage {
       std::lock_guard lock(edge_->mutex);
       edge_->end_of_stream = true;  // a reader leaving after this is no loss
     }
-    if (write(eos).is_ok()) {
+    if (!write(eos).is_ok()) return;
+    if (edge_->edge->best_effort) {
+      // Nothing acknowledges a best-effort sample: the end of stream also goes over the reliable
+      // control topic, with the last sequence, and stays until the reader has it.
+      session_->send_control("eos " + edge_->topic + " " + std::to_string(eos.edge_sequence));
+      session_->control_writer->wait_for_acknowledgments(duration_of(session_->settings.peer_timeout_s));
+    } else {
       edge_->writer->wait_for_acknowledgments(duration_of(session_->settings.peer_timeout_s));
     }
   }
@@ -355,6 +475,7 @@ class WriterProxy : public Stage {
   std::shared_ptr<DdsSession> session_;
   CrossingEdge* edge_;
   std::uint64_t next_ = 0;
+  bool warned_ = false;
 };
 
 /// dds.reader: a source fed by the edge's DataReader; ends at the peer's end-of-stream.
@@ -402,6 +523,24 @@ class ReaderProxy : public Stage {
       return Status::ok();  // one message per firing: the engine applies backpressure between firings
     }
     if (auto bad = corrupt()) return *bad;
+    std::optional<std::uint64_t> control_eos;
+    {
+      std::lock_guard lock(edge_->mutex);
+      control_eos = edge_->control_eos;
+    }
+    if (control_eos) {
+      // A best-effort edge has ended (the control topic said so) but its end-of-stream sample has not
+      // come: samples still in flight get a moment, then what never came counts as dropped.
+      if (!eos_announced_) eos_announced_ = Clock::now();
+      if (Clock::now() - *eos_announced_ < std::chrono::milliseconds(200)) {
+        ctx.fire_again_after(std::chrono::milliseconds(10));
+        return Status::ok();
+      }
+      if (*control_eos > expected_) ctx.count("dds_dropped", static_cast<std::int64_t>(*control_eos - expected_));
+      std::lock_guard lock(edge_->mutex);
+      edge_->end_of_stream = true;
+      return Status::stop();
+    }
     {
       std::lock_guard lock(edge_->mutex);
       if (edge_->peer_lost && session_->settings.wait_for_lost_peer && edge_->matched > 0) edge_->peer_lost = false;
@@ -420,6 +559,7 @@ class ReaderProxy : public Stage {
   CrossingEdge* edge_;
   std::uint64_t expected_ = 0;
   bool registered_ = false;
+  std::optional<Clock::time_point> eos_announced_;
 };
 
 std::string sanitize(std::string s) {
@@ -429,15 +569,37 @@ std::string sanitize(std::string s) {
   return s;
 }
 
-dds::DomainParticipantQos participant_qos(const DdsSettings& d, const std::string& name) {
+// Shared-memory sizes of a partition's participant, from its crossing edges. Fast DDS allocates a
+// message's buffer in the sending participant's segment, so the segment holds two messages of each
+// edge the partition writes (one being read, one being written) and room for discovery traffic; the
+// largest message bounds the transport's message size (larger ones would be sent in fragments).
+struct ShmSizes {
+  std::uint64_t segment = 0;
+  std::uint64_t max_message = 0;
+};
+
+ShmSizes shm_sizes(const std::vector<std::unique_ptr<CrossingEdge>>& edges, const DdsSettings& d) {
+  constexpr std::uint64_t kSlack = 64u << 10, kLimit = 0xFFFFFFFFull >> 1;
+  ShmSizes s{1u << 20, 0};
+  for (const auto& c : edges) {
+    const std::uint64_t bytes = edge_bytes(*c, d) + kSlack;
+    s.max_message = std::max(s.max_message, bytes);
+    if (c->outgoing) s.segment += 2 * bytes;
+  }
+  if (s.max_message == 0) s.max_message = d.max_message_bytes + kSlack;
+  s.segment = std::max(s.segment, s.max_message + (1u << 20));
+  return ShmSizes{std::min(s.segment, kLimit), std::min(s.max_message, kLimit)};
+}
+
+dds::DomainParticipantQos participant_qos(const DdsSettings& d, const std::string& name, const ShmSizes& sizes) {
   dds::DomainParticipantQos q = dds::PARTICIPANT_QOS_DEFAULT;
   q.name(name);
   q.transport().use_builtin_transports = false;
   if (d.transport == "shm" || d.transport == "shm+udp") {
     auto shm = std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>();
-    // Segments sized from the largest message: the 512 KiB default makes MiB messages tens of times slower.
-    shm->segment_size(static_cast<std::uint32_t>(std::min<std::uint64_t>(2 * d.max_message_bytes + (1u << 20), 0xFFFFFFFFull >> 1)));
-    shm->max_message_size(static_cast<std::uint32_t>(std::min<std::uint64_t>(d.max_message_bytes + (64u << 10), 0xFFFFFFFFull >> 1)));
+    // Sized from the edges' largest messages: the 512 KiB default makes MiB messages tens of times slower.
+    shm->segment_size(static_cast<std::uint32_t>(sizes.segment));
+    shm->max_message_size(static_cast<std::uint32_t>(sizes.max_message));
     q.transport().user_transports.push_back(shm);
   }
   if (d.transport == "udp" || d.transport == "shm+udp") {
@@ -567,7 +729,8 @@ PartitionPlan plan_partition(const GraphModel& graph, const std::string& partiti
     }
     session->participant = factory->create_participant_with_profile(session->settings.domain, "sgflow", session.get(), mask);
   } else {
-    session->participant = factory->create_participant(session->settings.domain, participant_qos(graph.dds, participant_name), session.get(),
+    session->participant = factory->create_participant(session->settings.domain, participant_qos(graph.dds, participant_name, shm_sizes(session->edges, graph.dds)),
+                                                       session.get(),
                                                        mask);
   }
   if (session->participant == nullptr) throw std::runtime_error("dds: cannot create the domain participant (see the Fast DDS log above)");
@@ -585,10 +748,11 @@ PartitionPlan plan_partition(const GraphModel& graph, const std::string& partiti
     c->type_support = static_cast<PacketType*>(registered.at(c->dds_type).get());
     c->topic_entity = session->participant->create_topic(c->topic, c->dds_type, dds::TOPIC_QOS_DEFAULT);
     const bool block = c->edge->policy == QueuePolicy::kBlock;
+    const bool best_effort = c->edge->best_effort;  // never with block (the loader refuses it)
     const auto depth = static_cast<std::int32_t>(c->edge->depth);
     if (c->outgoing) {
       dds::DataWriterQos q = dds::DATAWRITER_QOS_DEFAULT;
-      q.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
+      q.reliability().kind = best_effort ? dds::BEST_EFFORT_RELIABILITY_QOS : dds::RELIABLE_RELIABILITY_QOS;
       q.reliability().max_blocking_time = duration_of(0.1);
       q.durability().kind = dds::VOLATILE_DURABILITY_QOS;
       q.history().kind = block ? dds::KEEP_ALL_HISTORY_QOS : dds::KEEP_LAST_HISTORY_QOS;
@@ -605,7 +769,7 @@ PartitionPlan plan_partition(const GraphModel& graph, const std::string& partiti
       if (c->writer == nullptr) throw std::runtime_error("dds: cannot create the writer of edge '" + c->label + "'");
     } else {
       dds::DataReaderQos q = dds::DATAREADER_QOS_DEFAULT;
-      q.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
+      q.reliability().kind = best_effort ? dds::BEST_EFFORT_RELIABILITY_QOS : dds::RELIABLE_RELIABILITY_QOS;
       q.durability().kind = dds::VOLATILE_DURABILITY_QOS;
       q.history().kind = block ? dds::KEEP_ALL_HISTORY_QOS : dds::KEEP_LAST_HISTORY_QOS;
       q.history().depth = depth + 1;  // room for the end-of-stream sample behind the newest message
@@ -619,6 +783,31 @@ PartitionPlan plan_partition(const GraphModel& graph, const std::string& partiti
       c->reader = session->subscriber->create_datareader(c->topic_entity, q, c->reader_listener.get());
       if (c->reader == nullptr) throw std::runtime_error("dds: cannot create the reader of edge '" + c->label + "'");
     }
+  }
+
+  const bool any_best_effort = std::any_of(session->edges.begin(), session->edges.end(), [](const auto& c) { return c->edge->best_effort; });
+  if (any_best_effort) {
+    static const std::string kControlType = "sgflow:control";
+    dds::TypeSupport ts(new ControlType());
+    ts.register_type(session->participant);
+    session->control_topic = session->participant->create_topic(prefix + "_control", kControlType, dds::TOPIC_QOS_DEFAULT);
+    dds::DataWriterQos wq = dds::DATAWRITER_QOS_DEFAULT;
+    wq.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
+    wq.durability().kind = dds::TRANSIENT_LOCAL_DURABILITY_QOS;  // a partition that matches late still hears "ready"
+    wq.history().kind = dds::KEEP_ALL_HISTORY_QOS;
+    wq.reliable_writer_qos().times.heartbeatPeriod = duration_of(0.02);
+    wq.reliable_writer_qos().times.nackResponseDelay = duration_of(0);
+    wq.data_sharing().off();
+    session->control_writer = session->publisher->create_datawriter(session->control_topic, wq);
+    dds::DataReaderQos rq = dds::DATAREADER_QOS_DEFAULT;
+    rq.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
+    rq.durability().kind = dds::TRANSIENT_LOCAL_DURABILITY_QOS;
+    rq.history().kind = dds::KEEP_ALL_HISTORY_QOS;
+    rq.reliable_reader_qos().times.heartbeatResponseDelay = duration_of(0);
+    rq.data_sharing().off();
+    session->control_listener = std::make_unique<ControlListener>(*session);
+    session->control_reader = session->subscriber->create_datareader(session->control_topic, rq, session->control_listener.get());
+    if (session->control_writer == nullptr || session->control_reader == nullptr) throw std::runtime_error("dds: cannot create the control topic's endpoints");
   }
 
   // Proxy stages, wired like the edges they replace.
@@ -688,6 +877,32 @@ PartitionPlan plan_partition(const GraphModel& graph, const std::string& partiti
       throw std::runtime_error("no peer appeared within " + std::string(buffer) + " s (dds.peer_timeout_s) for: " + list);
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  // A writer learns of its reader before the reader may have learnt of it, and a best-effort reader
+  // drops samples from a writer it has not matched yet (a reliable one gets them again from the
+  // writer's heartbeats): the first best-effort sample waits until the reading partition says that
+  // all its endpoints have matched.
+  if (any_best_effort) {
+    session->send_control("ready " + partition);
+    for (;;) {
+      std::vector<std::string> waiting;
+      {
+        std::lock_guard lock(session->mutex);
+        for (auto& c : session->edges) {
+          if (c->outgoing && c->edge->best_effort && !session->ready_partitions.count(c->peer_partition)) {
+            waiting.push_back("edge '" + c->label + "' (partition '" + c->peer_partition + "' not ready)");
+          }
+        }
+      }
+      if (waiting.empty()) break;
+      if (interrupted && interrupted()) throw std::runtime_error("interrupted while waiting for peer partitions");
+      if (Clock::now() > deadline) {
+        std::string list;
+        for (const auto& w : waiting) list += (list.empty() ? "" : "; ") + w;
+        throw std::runtime_error("no ready signal on the control topic within dds.peer_timeout_s for: " + list);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
   }
   return plan;
 }

@@ -379,7 +379,7 @@ class Loader {
       if (value.IsScalar()) {
         from = value;
       } else if (value.IsMap()) {
-        check_keys(value, {"from", "policy", "depth", "feedback"}, owner + " input '" + in.port + "'");
+        check_keys(value, {"from", "policy", "depth", "feedback", "reliability", "max_message_bytes"}, owner + " input '" + in.port + "'");
         from = value["from"];
         if (auto policy = value["policy"]) {
           const std::string v = policy.IsScalar() ? policy.Scalar() : "";
@@ -405,13 +405,34 @@ class Loader {
           else if (v == "false") in.feedback = false;
           else report(position_of(feedback), owner + " input '" + in.port + "' has invalid 'feedback': '" + v + "' (must be true or false)");
         }
+        if (auto reliability = value["reliability"]) {
+          const std::string v = reliability.IsScalar() ? reliability.Scalar() : "";
+          if (v == "best_effort") in.best_effort = true;
+          else if (v == "reliable") in.best_effort = false;
+          else report(position_of(reliability), owner + " input '" + in.port + "' has invalid 'reliability': '" + v +
+                                                   "' (must be reliable or best_effort)" + did_you_mean(v, {"reliable", "best_effort"}));
+          if (in.best_effort && in.policy == QueuePolicy::kBlock) {
+            report(position_of(reliability), owner + " input '" + in.port +
+                                                 "': 'reliability: best_effort' may lose messages, but policy 'block' is lossless: "
+                                                 "use policy drop_oldest or latest with it");
+          }
+        }
+        if (auto bytes = value["max_message_bytes"]) {
+          auto n = parse_int(bytes.IsScalar() ? bytes.Scalar() : "");
+          if (!n || *n < 1024 || *n > (1LL << 31)) {
+            report(position_of(bytes), owner + " input '" + in.port + "' has invalid 'max_message_bytes': '" +
+                                           (bytes.IsScalar() ? bytes.Scalar() : "") + "' (must be an integer in [1024, 2147483648])");
+          } else {
+            in.max_message_bytes = static_cast<std::uint64_t>(*n);
+          }
+        }
         if (!from) {
           report(key_position, owner + " input '" + in.port + "' has no 'from' (the producer, as stage.port)");
           continue;
         }
       } else {
         report(position_of(value).line ? position_of(value) : key_position,
-               owner + " input '" + in.port + "' must be 'stage.port' or {from: stage.port, policy, depth, feedback}");
+               owner + " input '" + in.port + "' must be 'stage.port' or {from: stage.port, policy, depth, feedback, reliability, max_message_bytes}");
         continue;
       }
       in.position = position_of(from);
@@ -606,6 +627,8 @@ class Loader {
         edge.policy = in.policy;
         edge.depth = in.depth;
         edge.feedback = in.feedback;
+        edge.best_effort = in.best_effort;
+        edge.max_message_bytes = in.max_message_bytes;
         model_.edges.push_back(edge);
       }
     }

@@ -6,6 +6,7 @@
 #include <sgflow/engine.hpp>
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,8 @@ struct InputSpec {
   QueuePolicy policy = QueuePolicy::kBlock;
   std::size_t depth = kDefaultDepth;
   bool feedback = false;
+  bool best_effort = false;             // DDS reliability when the edge crosses partitions
+  std::uint64_t max_message_bytes = 0;  // largest message across DDS; 0 = the dds: section's
   Position position;  // of the value naming the source
 };
 
@@ -76,6 +79,8 @@ struct EdgeModel {
   QueuePolicy policy = QueuePolicy::kBlock;
   std::size_t depth = kDefaultDepth;
   bool feedback = false;
+  bool best_effort = false;             // crossing partitions: BEST_EFFORT instead of RELIABLE
+  std::uint64_t max_message_bytes = 0;  // crossing partitions: sizes shared memory; 0 = dds.max_message_bytes
   std::string type;
 };
 

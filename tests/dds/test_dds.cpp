@@ -11,6 +11,9 @@
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TopicDataType.hpp>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
@@ -151,6 +154,36 @@ stages:
   EXPECT_LT(v.size(), 500u);
   EXPECT_EQ(v.back(), 499);
   test::Collector::instance().clear();
+}
+
+TEST(Dds, ABestEffortEdgeDeliversInOrderAndEndsCleanly) {
+  test::Collector::instance().clear();
+  auto results = run_partitions(R"(
+stages:
+  n: {type: core.counter, partition: a, params: {count: 400}}
+  slow: {type: core.delay, partition: b, params: {sleep_us: 100}, inputs: {in: {from: n.out, policy: drop_oldest, depth: 8, reliability: best_effort}}}
+  c: {type: test.collect, partition: b, params: {key: be}, inputs: {in: slow.out}}
+)");
+  // The end of stream crossed (both sides completed) although nothing acknowledges a sample.
+  for (auto& [p, r] : results) ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << p << ": " << r.error;
+  const auto v = test::Collector::instance().ints("be");
+  ASSERT_FALSE(v.empty());
+  for (std::size_t i = 1; i < v.size(); ++i) ASSERT_LT(v[i - 1], v[i]) << "out of order or duplicated at " << i;
+  test::Collector::instance().clear();
+}
+
+TEST(Dds, AMessageLargerThanItsEdgeAllowsIsDeliveredWithAWarning) {
+  const auto out = kTmp / "big.jsonl";
+  auto graph = write_file("big.yaml", "name: big\nstages:\n"
+                                      "  p: {type: core.payload, partition: a, params: {count: 3, bytes: 4096}}\n"
+                                      "  w: {type: core.jsonl_writer, partition: b, params: {path: " + out.string() +
+                                          "}, inputs: {in: {from: p.out, max_message_bytes: 1024}}}\n");
+  auto r = sgflow_cli("run " + graph.string() + " --all-partitions");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("edge 'p.out -> w.in': a message of 4"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("exceeds its max_message_bytes (1024)"), std::string::npos) << r.err;
+  const std::string lines = slurp(out);
+  EXPECT_EQ(std::count(lines.begin(), lines.end(), '\n'), 3);
 }
 
 TEST(Dds, DefaultParticipantsAnnounceSharedMemoryOnly) {
@@ -416,23 +449,62 @@ class RawBytes : public eprosima::fastdds::dds::TopicDataType {
   bool getKey(void*, eprosima::fastrtps::rtps::InstanceHandle_t*, bool) override { return false; }
 };
 
-std::vector<char> envelope(std::uint64_t edge_sequence, std::int64_t value, bool truncate) {
+// The control topic's text messages, as a partition with best-effort edges exchanges them.
+class RawText : public eprosima::fastdds::dds::TopicDataType {
+ public:
+  RawText() {
+    setName("sgflow:control");
+    m_typeSize = 1024;
+    m_isGetKeyDefined = false;
+    auto_fill_type_object(false);
+    auto_fill_type_information(false);
+  }
+  bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) override {
+    eprosima::fastcdr::FastBuffer fb(reinterpret_cast<char*>(payload->data), payload->max_size);
+    eprosima::fastcdr::Cdr cdr(fb, eprosima::fastcdr::Cdr::LITTLE_ENDIANNESS, eprosima::fastcdr::Cdr::DDS_CDR);
+    cdr.serialize_encapsulation();
+    cdr << *static_cast<const std::string*>(data);
+    payload->length = static_cast<std::uint32_t>(cdr.getSerializedDataLength());
+    payload->encapsulation = CDR_LE;
+    return true;
+  }
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    eprosima::fastcdr::FastBuffer fb(reinterpret_cast<char*>(payload->data), payload->length);
+    eprosima::fastcdr::Cdr cdr(fb, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN, eprosima::fastcdr::Cdr::DDS_CDR);
+    cdr.read_encapsulation();
+    cdr >> *static_cast<std::string*>(data);
+    return true;
+  }
+  std::function<std::uint32_t()> getSerializedSizeProvider(void* data) override {
+    const auto n = static_cast<const std::string*>(data)->size();
+    return [n] { return static_cast<std::uint32_t>(4 + 4 + n + 1); };
+  }
+  void* createData() override { return new std::string(); }
+  void deleteData(void* d) override { delete static_cast<std::string*>(d); }
+  bool getKey(void*, eprosima::fastrtps::rtps::InstanceHandle_t*, bool) override { return false; }
+};
+
+std::vector<char> envelope(std::uint64_t edge_sequence, std::int64_t value, bool truncate, bool end_of_stream = false) {
   std::vector<char> buffer(256);
   eprosima::fastcdr::FastBuffer fb(buffer.data(), buffer.size());
   eprosima::fastcdr::Cdr cdr(fb, eprosima::fastcdr::Cdr::LITTLE_ENDIANNESS, eprosima::fastcdr::Cdr::DDS_CDR);
   cdr.serialize_encapsulation();
-  cdr << edge_sequence << edge_sequence << std::int64_t{0} << std::uint64_t{0} << std::uint32_t{0} << std::uint32_t{0} << value;
+  cdr << edge_sequence << edge_sequence << std::int64_t{0} << std::uint64_t{0} << std::uint32_t{0} << std::uint32_t{end_of_stream ? 1u : 0u};
+  if (!end_of_stream) cdr << value;
   buffer.resize(cdr.getSerializedDataLength() - (truncate ? 5 : 0));
   return buffer;
 }
 
 // Runs partition b of "n (a) -> c (b)" against a raw writer standing in for partition a.
-RunResult run_against_raw_writer(const std::vector<std::vector<char>>& samples) {
+// With `best_effort_writer`, the raw writer also speaks the control topic: it waits for partition b's
+// "ready" before its first sample and announces the end with the last sequence.
+RunResult run_against_raw_writer(const std::vector<std::vector<char>>& samples, const std::string& input = "n.out", bool best_effort_writer = false,
+                                 std::uint64_t last_sequence = 0) {
   namespace dds = eprosima::fastdds::dds;
   const std::string run_id = unique_run_id();
   const int domain = unique_domain();
   const std::string yaml = "name: raw\ndds: {peer_timeout_s: 5}\nstages:\n  n: {type: core.counter, partition: a}\n"
-                           "  c: {type: test.collect, partition: b, params: {key: raw}, inputs: {in: n.out}}\n";
+                           "  c: {type: test.collect, partition: b, params: {key: raw}, inputs: {in: " + input + "}}\n";
   auto consumer = std::async(std::launch::async, [&] {
     auto p = Pipeline::from_string(yaml, "g.yaml", test::test_registry());
     RunOptions o = test::options_with(2);
@@ -453,17 +525,48 @@ RunResult run_against_raw_writer(const std::vector<std::vector<char>>& samples) 
   auto* topic = participant->create_topic("sgflow/raw/" + run_id + "/n.out->c.in", type_name, dds::TOPIC_QOS_DEFAULT);
   auto* publisher = participant->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
   dds::DataWriterQos wq = dds::DATAWRITER_QOS_DEFAULT;
-  wq.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
+  wq.reliability().kind = best_effort_writer ? dds::BEST_EFFORT_RELIABILITY_QOS : dds::RELIABLE_RELIABILITY_QOS;
   wq.history().kind = dds::KEEP_ALL_HISTORY_QOS;
   auto* writer = publisher->create_datawriter(topic, wq);
   dds::PublicationMatchedStatus status;
   for (int i = 0; i < 500 && (writer->get_publication_matched_status(status), status.current_count == 0); ++i) usleep(10'000);
+  dds::DataWriter* control_writer = nullptr;
+  const bool speaks_control = input.find("best_effort") != std::string::npos;
+  if (speaks_control) {
+    dds::TypeSupport text(new RawText());
+    text.register_type(participant);
+    auto* control = participant->create_topic("sgflow/raw/" + run_id + "/_control", "sgflow:control", dds::TOPIC_QOS_DEFAULT);
+    dds::DataReaderQos rq = dds::DATAREADER_QOS_DEFAULT;
+    rq.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
+    rq.durability().kind = dds::TRANSIENT_LOCAL_DURABILITY_QOS;
+    rq.history().kind = dds::KEEP_ALL_HISTORY_QOS;
+    auto* reader = participant->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT)->create_datareader(control, rq);
+    dds::DataWriterQos cq = dds::DATAWRITER_QOS_DEFAULT;
+    cq.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
+    cq.durability().kind = dds::TRANSIENT_LOCAL_DURABILITY_QOS;
+    cq.history().kind = dds::KEEP_ALL_HISTORY_QOS;
+    cq.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 20'000'000);
+    control_writer = publisher->create_datawriter(control, cq);
+    bool ready = false;
+    for (int i = 0; i < 1000 && !ready; ++i) {
+      std::string m;
+      dds::SampleInfo info;
+      while (reader->take_next_sample(&m, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) ready = ready || m == "ready b";
+      if (!ready) usleep(10'000);
+    }
+  }
   for (auto s : samples) writer->write(&s);
+  if (control_writer != nullptr) {
+    std::string eos = "eos sgflow/raw/" + run_id + "/n.out->c.in " + std::to_string(last_sequence);
+    control_writer->write(&eos);
+  }
   writer->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(5, 0));
-  RunResult r = consumer.get();
+  // Never wait for ever: a consumer still running after 20 s sees this participant leave and fails.
+  consumer.wait_for(std::chrono::seconds(20));
+  if (control_writer != nullptr) control_writer->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(5, 0));
   participant->delete_contained_entities();
   dds::DomainParticipantFactory::get_instance()->delete_participant(participant);
-  return r;
+  return consumer.get();
 }
 }  // namespace
 
@@ -482,5 +585,33 @@ TEST(Dds, ASequenceGapOnAReliableEdgeIsReported) {
   RunResult r = run_against_raw_writer({envelope(0, 1, false), envelope(1, 2, false), envelope(5, 6, false)});
   EXPECT_EQ(r.outcome, RunResult::Outcome::kFailed);
   EXPECT_NE(r.error.find("messages 2 to 5 from partition 'a' were lost on a reliable edge"), std::string::npos) << r.error;
+  test::Collector::instance().clear();
+}
+
+TEST(Dds, ABestEffortEdgeCountsGapsInsteadOfFailing) {
+  test::Collector::instance().clear();
+  // Messages 2..4 lost; the end of stream comes as a sample and on the control topic, or (second
+  // run) on the control topic only, as when its sample is lost too.
+  for (const bool eos_sample : {true, false}) {
+    std::vector<std::vector<char>> samples{envelope(0, 1, false), envelope(1, 2, false), envelope(5, 6, false)};
+    if (eos_sample) samples.push_back(envelope(6, 0, false, true));
+    RunResult r = run_against_raw_writer(samples, "{from: n.out, policy: drop_oldest, reliability: best_effort}", true, 6);
+    ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+    EXPECT_EQ(test::Collector::instance().ints("raw"), (std::vector<std::int64_t>{1, 2, 6}));
+    const StageStats* reader = r.stage("dds_reader[n.out -> c.in]");
+    ASSERT_NE(reader, nullptr);
+    EXPECT_EQ(reader->counters.at("dds_dropped"), 3);
+    test::Collector::instance().clear();
+  }
+}
+
+TEST(Dds, AReliableEdgeDoesNotMatchABestEffortWriter) {
+  // The edge's QoS is what the participant offers: a reliable reader refuses a best-effort writer.
+  test::Collector::instance().clear();
+  RunResult r = run_against_raw_writer({envelope(0, 1, false)}, "n.out", true);
+  EXPECT_EQ(r.outcome, RunResult::Outcome::kFailed);
+  EXPECT_NE(r.error.find("no peer appeared within 5 s (dds.peer_timeout_s) for: edge 'n.out -> c.in' (writer in partition 'a')"),
+            std::string::npos)
+      << r.error;
   test::Collector::instance().clear();
 }

@@ -184,6 +184,19 @@ TEST(GraphLoader, InvalidQueueSettingsAreReported) {
                  "unknown key 'feedbak'; did you mean 'feedback'?");
 }
 
+TEST(GraphLoader, DdsEdgeSettingsAreChecked) {
+  // Best effort may lose messages; a block edge promises not to.
+  expect_problem("stages:\n  n: {type: core.counter}\n  w:\n    type: test.collect\n    inputs:\n      in: {from: n.out, reliability: best_effort}\n", 6, 38,
+                 "'reliability: best_effort' may lose messages, but policy 'block' is lossless: use policy drop_oldest or latest with it");
+  expect_problem("stages:\n  n: {type: core.counter}\n  w:\n    type: test.collect\n    inputs:\n      in: {from: n.out, policy: latest, reliability: sometimes}\n", 6, 54,
+                 "invalid 'reliability': 'sometimes' (must be reliable or best_effort)");
+  expect_problem("stages:\n  n: {type: core.counter}\n  w:\n    type: test.collect\n    inputs:\n      in: {from: n.out, max_message_bytes: 12}\n", 6, 44,
+                 "invalid 'max_message_bytes': '12' (must be an integer in [1024, 2147483648])");
+  EXPECT_TRUE(problems("stages:\n  n: {type: core.counter}\n  w:\n    type: test.collect\n    inputs:\n"
+                       "      in: {from: n.out, policy: drop_oldest, depth: 4, reliability: best_effort, max_message_bytes: 2097152}\n")
+                  .empty());
+}
+
 TEST(GraphLoader, InvalidSyncAndOnErrorAreReported) {
   expect_problem("stages:\n  n: {type: core.counter, sync: every}\n", 2, 33, "invalid 'sync': 'every' (must be all, latest or any)");
   expect_problem("stages:\n  n: {type: core.counter, on_error: ignore}\n", 2, 37, "invalid 'on_error': 'ignore' (must be stop or skip)");
