@@ -43,7 +43,14 @@ find_package(fastrtps 2.9 REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(embree 3.13 REQUIRED)
 find_package(ompl 1.5 REQUIRED)
-find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs dnn ml)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs dnn ml features2d)
+# SuiteSparse ships no CMake config on Debian 12: CHOLMOD as an imported target.
+find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
+find_library(CHOLMOD_LIBRARY cholmod REQUIRED)
+find_library(SUITESPARSECONFIG_LIBRARY suitesparseconfig REQUIRED)
+add_library(SuiteSparse::CHOLMOD INTERFACE IMPORTED)
+target_include_directories(SuiteSparse::CHOLMOD SYSTEM INTERFACE ${CHOLMOD_INCLUDE_DIR})
+target_link_libraries(SuiteSparse::CHOLMOD INTERFACE ${CHOLMOD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY})
 
 include(plugins/cmake/SgflowPlugin.cmake)
 

@@ -4,6 +4,7 @@
 #include "episodes.hpp"
 #include "ergcn_tools.hpp"
 #include "eval_planning.hpp"
+#include "eval_vtr.hpp"
 
 #include "evaluate.hpp"
 #include "frame.hpp"
@@ -501,8 +502,31 @@ int main(int argc, char** argv) {
 
   auto* dbench = app.add_subcommand("diff-bench", "Time of the diff's validation on scene graphs of 100 to 100 000 nodes");
 
+  VtrGroundOptions vg;
+  auto* vground = app.add_subcommand("vtr-ground", "Table II of paper 004: grounding score per linguistic category and time per instruction, beside the paper");
+  vground->add_option("--instructions", vg.instructions, "Instruction file (default examples/vtr/instructions.yaml)");
+  vground->add_option("--backend", vg.backend, "parser or llm")->check(CLI::IsMember({"parser", "llm"}));
+  vground->add_option("--url", vg.url, "llm: OpenAI-compatible chat-completions endpoint");
+  vground->add_option("--model", vg.model, "llm: model name");
+  vground->add_flag("--verbose", vg.verbose, "Print every instruction with its answer");
+  VtrRepeatOptions vr;
+  auto* vrepeat = app.add_subcommand("vtr-repeat", "Table III of paper 004: repeat success and RMSE for every teach x repeat condition, one- and two-row "
+                                                   "routes, and with all conditions kept as experiences");
+  vrepeat->add_option("--routes", vr.routes, "one and/or two")->expected(1, 2);
+  vrepeat->add_option("--teach", vr.teach, "teach conditions (SMD SA CMD CA)")->expected(1, 4);
+  vrepeat->add_option("--repeat", vr.repeat, "repeat conditions (SMD SA CMD CA)")->expected(1, 4);
+  bool single_experience = false;
+  vrepeat->add_flag("--no-multi-experience", single_experience, "Skip the teach with all four conditions as experiences");
+  vrepeat->add_option("--speed", vr.speed, "repeat speed, m/s");
+  vrepeat->add_option("--threads", vr.threads, "teach maps evaluated at once");
+
   CLI11_PARSE(app, argc, argv);
   try {
+    if (*vground) return eval_vtr_ground(vg);
+    if (*vrepeat) {
+      vr.multi_experience = !single_experience;
+      return eval_vtr_repeat(vr);
+    }
     if (*dbench) return eval_diff_bench();
     if (*tgc) return eval_taskography(tg);
     if (*rep) return eval_replan(lo);

@@ -1,0 +1,227 @@
+#include "eval_vtr.hpp"
+
+#include <convert.hpp>
+#include <ground.hpp>
+#include <repeat.hpp>
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <future>
+#include <map>
+#include <mutex>
+#include <stdexcept>
+
+namespace sgflow::tools {
+
+namespace {
+
+std::string project_file(const std::string& relative) {
+  return std::string(SGFLOW_SOURCE_DIR) + "/" + relative;
+}
+
+vtr::Map evaluation_map(const vtr::Farm& farm, const std::vector<int>& rows, vtr::Condition c, std::uint64_t seed) {
+  vtr::TeachOptions o;
+  o.route.rows = rows;
+  o.route.close_loop = rows.size() % 2 == 0;
+  o.condition = c;
+  o.seed = seed;
+  return vtr::teach(farm, o);
+}
+
+// The keyframes an instruction means on the map, from its `expect` entry.
+std::optional<std::vector<int>> expected_keyframes(const YAML::Node& expect, const vtr::Map& map, const std::string& where) {
+  if (expect.IsScalar() && expect.Scalar() == "fail") return std::nullopt;
+  if (!expect.IsSequence()) throw std::invalid_argument(where + ": 'expect' must be a list of targets or 'fail'");
+  std::vector<int> out;
+  for (const auto& t : expect) {
+    if (auto p = t["plant"]) {
+      const int line = p[0].as<int>();
+      const vtr::Line* l = map.line(line);
+      if (l == nullptr || l->plants.empty()) throw std::invalid_argument(where + ": the evaluation map has no Line " + std::to_string(line));
+      const std::string which = p[1].Scalar();
+      const int n = static_cast<int>(l->plants.size());
+      const int index = which == "first" ? 0 : which == "last" ? n - 1 : which == "middle" ? (n - 1) / 2 : p[1].as<int>();
+      if (index < 0 || index >= n) throw std::invalid_argument(where + ": Line " + std::to_string(line) + " has no plant " + which);
+      out.push_back(map.plants[l->plants[index]].keyframe);
+    } else if (auto ln = t["line"]) {
+      const vtr::Line* l = map.line(ln.as<int>());
+      if (l == nullptr) throw std::invalid_argument(where + ": the evaluation map has no Line " + ln.Scalar());
+      out.push_back(map.plants[l->plants.front()].keyframe);
+      out.push_back(map.plants[l->plants.back()].keyframe);
+    } else if (auto rn = t["row"]) {
+      const vtr::Row* r = map.row(rn.as<int>());
+      if (r == nullptr || r->keyframes.empty()) throw std::invalid_argument(where + ": the evaluation map has no driven Row " + rn.Scalar());
+      out.push_back(r->keyframes.front());
+      out.push_back(r->keyframes.back());
+    } else {
+      throw std::invalid_argument(where + ": a target is {plant: [line, n]}, {line: l} or {row: r}");
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+int eval_vtr_ground(const VtrGroundOptions& o) {
+  const std::string file = o.instructions.empty() ? project_file("examples/vtr/instructions.yaml") : o.instructions;
+  YAML::Node doc;
+  try {
+    doc = YAML::LoadFile(file);
+  } catch (const YAML::Exception& e) {
+    throw std::invalid_argument(file + ": " + e.what());
+  }
+  if (!doc["categories"] || !doc["categories"].IsMap()) throw std::invalid_argument(file + ": expected a 'categories' mapping");
+  const vtr::Farm farm;
+  const vtr::Map map = evaluation_map(farm, {0, 1}, vtr::Condition::kSunnyMidday, 1);
+  std::printf("Grounding (paper 004 Table II) on the teach map of rows 0 and 1: %zu plants, %zu lines, %zu rows; backend %s\n\n", map.plants.size(),
+              map.lines.size(), map.rows.size(), o.backend.c_str());
+  // Paper Table II: GPT-4o-mini, Gemini 2 Flash Lite, Gemma 2-2b score (of 10) and time (s).
+  const std::map<std::string, std::string> paper = {{"DSGC", "10  0.6 | 10  0.5 | 10 10"}, {"CSGC", "10 1.16 | 10  0.5 |  6 15"},
+                                                    {"SNI", "10    1 | 10  0.6 |  4 15"},  {"CR", "10    1 | 10  0.5 |  3 15"},
+                                                    {"SR", "10    1 | 10  0.9 |  3 45"},   {"DCWC", "10    1 | 10  0.9 |  0 45"},
+                                                    {"FAIL", "10  0.8 | 10  0.5 | 10 45"}};
+  std::printf("%-6s %6s %12s %12s   | paper: GPT-4o-mini | Gemini 2 FL | Gemma 2-2b (score, s)\n", "", "score", "median us", "max us");
+  int total = 0, correct = 0;
+  std::vector<double> all_us;
+  vtr::LlmEndpoint endpoint;
+  endpoint.url = o.url;
+  endpoint.model = o.model;
+  for (const auto& category : doc["categories"]) {
+    const std::string name = category.first.Scalar();
+    int score = 0, n = 0;
+    std::vector<double> us;
+    for (const auto& item : category.second) {
+      const std::string text = item["text"].Scalar();
+      const std::string where = file + ":" + std::to_string(item.Mark().line + 1);
+      const auto expected = expected_keyframes(item["expect"], map, where);
+      const auto t0 = std::chrono::steady_clock::now();
+      const vtr::Grounding g = o.backend == "llm" ? vtr::ground_llm(text, map, endpoint) : vtr::ground(text, map);
+      us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+      const bool ok = expected ? (g.ok && g.keyframes == *expected) : !g.ok;
+      score += ok;
+      ++n;
+      if (o.verbose || !ok) {
+        std::string got = g.ok ? "" : "refused (" + g.status + ")";
+        for (int k : g.keyframes) got += (got.empty() ? "" : ",") + std::to_string(k);
+        std::string want = expected ? "" : "a refusal";
+        if (expected) {
+          for (int k : *expected) want += (want.empty() ? "" : ",") + std::to_string(k);
+        }
+        std::printf("  %s %s: '%s' -> %s (expected %s)\n", ok ? "ok  " : "MISS", name.c_str(), text.c_str(), got.c_str(), want.c_str());
+      }
+    }
+    std::sort(us.begin(), us.end());
+    all_us.insert(all_us.end(), us.begin(), us.end());
+    std::printf("%-6s %3d/%-2d %12.1f %12.1f   | %s\n", name.c_str(), score, n, us.empty() ? 0.0 : us[us.size() / 2], us.empty() ? 0.0 : us.back(),
+                paper.count(name) ? paper.at(name).c_str() : "");
+    total += n;
+    correct += score;
+  }
+  std::sort(all_us.begin(), all_us.end());
+  std::printf("%-6s %3d/%-2d %12.1f %12.1f   | 70/70 | 70/70 | 36/70\n", "Total", correct, total, all_us.empty() ? 0.0 : all_us[all_us.size() / 2],
+              all_us.empty() ? 0.0 : all_us.back());
+  return 0;
+}
+
+int eval_vtr_repeat(const VtrRepeatOptions& o) {
+  const vtr::Farm farm;
+  std::vector<vtr::Condition> teach, repeat;
+  for (const auto& c : o.teach) teach.push_back(vtr::parse_condition(c));
+  for (const auto& c : o.repeat) repeat.push_back(vtr::parse_condition(c));
+  struct Cell {
+    bool success = false;
+    double rmse = 0;
+    std::string status;
+  };
+  std::map<std::pair<std::string, std::string>, Cell> cells;  // (teach row label + route, repeat code)
+  std::mutex mutex;
+  std::vector<std::string> rows;
+  struct Job {
+    std::string label;
+    std::string route;
+    std::vector<vtr::Condition> teach;  // the first is privileged, the others experiences
+  };
+  std::vector<Job> jobs;
+  for (const auto& route : o.routes) {
+    if (route != "one" && route != "two") throw std::invalid_argument("--routes: 'one' or 'two', got '" + route + "'");
+    for (auto t : teach) jobs.push_back(Job{vtr::condition_code(t), route, {t}});
+    if (o.multi_experience) jobs.push_back(Job{"all 4", route, {vtr::kConditions[0], vtr::kConditions[1], vtr::kConditions[2], vtr::kConditions[3]}});
+  }
+  const auto started = std::chrono::steady_clock::now();
+  std::size_t done = 0;
+  auto run_job = [&](const Job& job) {
+    const std::vector<int> rows_driven = job.route == "one" ? std::vector<int>{0} : std::vector<int>{0, 1};
+    vtr::Map map = evaluation_map(farm, rows_driven, job.teach[0], 11);
+    for (std::size_t e = 1; e < job.teach.size(); ++e) vtr::add_experience(map, farm, job.teach[e], 300 + e);
+    // The route's goal: the end of the last row driven, from the start (the whole taught route, without
+    // the loop-closing pass back into row 0).
+    const vtr::Row* last = map.row(job.route == "one" ? 0 : 1);
+    const int goal = last != nullptr && !last->keyframes.empty() ? last->keyframes.back() : map.privileged - 1;
+    const vtr::ForwardRoute r = vtr::forward_route(map, 0, {goal});
+    for (auto c : repeat) {
+      vtr::RepeatOptions ro;
+      ro.condition = c;
+      ro.speed = o.speed;
+      ro.seed = 51;
+      const vtr::RepeatRun run = vtr::repeat(farm, map, r, {goal}, ro);
+      std::lock_guard lock(mutex);
+      cells[{job.label + "/" + job.route, vtr::condition_code(c)}] = Cell{run.success, run.rmse, run.status};
+      ++done;
+      std::fprintf(stderr, "\rvtr-repeat: %zu/%zu repeats (%.0f s)", done, jobs.size() * repeat.size(),
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
+    }
+  };
+  std::vector<std::future<void>> running;
+  std::size_t next = 0;
+  while (next < jobs.size() || !running.empty()) {
+    while (next < jobs.size() && static_cast<int>(running.size()) < std::max(1, o.threads)) {
+      running.push_back(std::async(std::launch::async, run_job, jobs[next++]));
+    }
+    running.front().get();
+    running.erase(running.begin());
+  }
+  std::fprintf(stderr, "\n");
+  std::printf("Repeat (paper 004 Table III): success (S/F) and RMSE in metres of the true repeat path against the true teach path\n");
+  std::printf("rows: teach condition (\"all 4\": SMD teach with SA, CMD, CA kept as experiences); columns: repeat condition x route\n\n");
+  std::printf("%-8s", "teach");
+  for (auto c : repeat) {
+    for (const auto& route : o.routes) std::printf(" %11s", (vtr::condition_code(c) + " " + route + "-row").c_str());
+  }
+  std::printf("\n");
+  int success = 0, total = 0;
+  double worst = 0;
+  std::vector<std::string> labels;
+  for (const auto& j : jobs) {
+    if (std::find(labels.begin(), labels.end(), j.label) == labels.end()) labels.push_back(j.label);
+  }
+  std::vector<std::string> failures;
+  for (const auto& label : labels) {
+    std::printf("%-8s", label.c_str());
+    for (auto c : repeat) {
+      for (const auto& route : o.routes) {
+        const auto it = cells.find({label + "/" + route, vtr::condition_code(c)});
+        if (it == cells.end()) {
+          std::printf(" %11s", "-");
+          continue;
+        }
+        char cell[32];
+        std::snprintf(cell, sizeof cell, "%s (%.3f)", it->second.success ? "S" : "F", it->second.rmse);
+        std::printf(" %11s", cell);
+        ++total;
+        success += it->second.success;
+        if (it->second.success) worst = std::max(worst, it->second.rmse);
+        else failures.push_back(label + " -> " + vtr::condition_code(c) + " " + route + "-row: " + it->second.status);
+      }
+    }
+    std::printf("\n");
+  }
+  std::printf("\n%d/%d repeats succeeded; largest RMSE of a success %.3f m (paper: same-condition 0.11-0.15 m one row, 3.0-3.6 m two rows)\n", success,
+              total, worst);
+  for (const auto& f : failures) std::printf("  %s\n", f.c_str());
+  return 0;
+}
+
+}  // namespace sgflow::tools

@@ -1,0 +1,322 @@
+// The teach-and-repeat stages of paper 004: vtr.teach (the teach runs in the simulated farm, the map and
+// its hierarchical scene graph), vtr.ground (instruction -> keyframes -> forward route), vtr.repeat (the
+// drive along the taught path), and vtr.instructions (a list of instructions as a source).
+#include "convert.hpp"
+#include "ground.hpp"
+#include "plot.hpp"
+
+#include <sgflow/plugin.hpp>
+#include <sgflow/stage.hpp>
+
+#include <cstdio>
+#include <deque>
+#include <memory>
+
+namespace sgflow::vtr {
+
+namespace {
+
+FarmOptions farm_options(const Params& p) {
+  FarmOptions o;
+  o.seed = static_cast<std::uint64_t>(p.get<std::int64_t>("farm_seed"));
+  o.lines_per_section.clear();
+  for (auto n : p.get<std::vector<std::int64_t>>("lines")) o.lines_per_section.push_back(static_cast<int>(n));
+  return o;
+}
+
+void farm_params(Contract& c) {
+  c.param<std::int64_t>("farm_seed", 1, "seeds the farm's layout (plant sizes, gaps); teach and repeat must use the same farm").at_least(0);
+  c.param<std::vector<std::int64_t>>("lines", {4, 3}, "planting lines per section (a row lies between two lines of a section)");
+}
+
+std::string format(const char* f, double a) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, f, a);
+  return buffer;
+}
+
+}  // namespace
+
+class InstructionSource : public Stage {
+ public:
+  static constexpr Output<msg::Text> kOut{"instructions"};
+  static Contract contract() {
+    Contract c("Emits each instruction of its list, in order, then ends.");
+    c.output(kOut, "one Text per instruction");
+    c.required_param<std::vector<std::string>>("instructions", "the instructions, e.g. [\"inspect plant 4 in line 2\"]");
+    return c;
+  }
+  Status open(const Params& p) override {
+    list_ = p.get<std::vector<std::string>>("instructions");
+    return Status::ok();
+  }
+  Status process(Context& ctx) override {
+    if (next_ >= list_.size()) return Status::stop();
+    ctx.emit(kOut, msg::Text{list_[next_++]});
+    return next_ >= list_.size() ? Status::stop() : Status::ok();
+  }
+
+ private:
+  std::vector<std::string> list_;
+  std::size_t next_ = 0;
+};
+
+class TeachStage : public Stage {
+ public:
+  static constexpr Output<msg::FarmSceneGraph> kGraph{"graph"};
+  static Contract contract() {
+    Contract c(
+        "Teach in the simulated farm (paper 004 Sec. III): an expert drives the route; keyframes with ORB features and odometry form the "
+        "robot layer, loop closures found by ORB matching join revisited places, the pose graph is optimized by Gauss-Newton with CHOLMOD, and "
+        "plants (segmentation + depth), planting lines (RANSAC), rows and sections are built with the paper's addressing. Further runs in other "
+        "conditions are kept as experiences. Emits the scene graph once.");
+    c.output(kGraph, "the hierarchical scene graph with the robot layer and the prompt serialization");
+    farm_params(c);
+    c.param<std::vector<std::int64_t>>("rows", {0, 1}, "rows to drive, in order (alternating direction)");
+    c.param<bool>("close_loop", true, "with an even number of rows, drive back into the first row so that loop closures join the ends");
+    c.param<std::string>("condition", "sunny_midday", "the privileged teach's condition: sunny_midday, sunny_afternoon, cloudy_midday, cloudy_afternoon")
+        .one_of({"sunny_midday", "sunny_afternoon", "cloudy_midday", "cloudy_afternoon"});
+    c.param<std::vector<std::string>>("experiences", {}, "conditions of further teach runs kept as experiences, in order");
+    c.param<double>("speed", 0.5, "teach speed, m/s").range(0.05, 3.0);
+    c.param<double>("keyframe_spacing", 0.5, "metres driven between keyframes").range(0.1, 5.0);
+    c.param<double>("odometry_noise", 1.0, "scales the wheel-odometry noise (0: perfect odometry)").range(0.0, 20.0);
+    c.param<std::int64_t>("seed", 1, "seeds the robot's slip, odometry and sensor noise").at_least(0);
+    return c;
+  }
+  Status open(const Params& p) override {
+    farm_ = farm_options(p);
+    options_.route.rows.clear();
+    for (auto r : p.get<std::vector<std::int64_t>>("rows")) options_.route.rows.push_back(static_cast<int>(r));
+    options_.route.close_loop = p.get<bool>("close_loop");
+    options_.condition = parse_condition(p.get<std::string>("condition"));
+    for (const auto& e : p.get<std::vector<std::string>>("experiences")) {
+      try {
+        experiences_.push_back(parse_condition(e));
+      } catch (const std::invalid_argument& error) {
+        return Status::error(std::string("experiences: ") + error.what());
+      }
+    }
+    options_.speed = p.get<double>("speed");
+    options_.keyframe_spacing = p.get<double>("keyframe_spacing");
+    options_.odometry_noise = p.get<double>("odometry_noise");
+    options_.seed = static_cast<std::uint64_t>(p.get<std::int64_t>("seed"));
+    if (farm_.lines_per_section.empty()) return Status::error("lines: the farm needs at least one section");
+    for (int n : farm_.lines_per_section) {
+      if (n < 2 || n > 40) return Status::error("lines: a section needs 2 to 40 planting lines, got " + std::to_string(n));
+    }
+    return Status::ok();
+  }
+  Status process(Context& ctx) override {
+    const Farm farm(farm_);
+    Map map;
+    try {
+      map = teach(farm, options_);
+    } catch (const std::invalid_argument& e) {
+      return Status::error(e.what());
+    }
+    ctx.log_info("privileged teach (" + condition_name(options_.condition) + "): " + std::to_string(map.privileged) + " keyframes, " +
+                 std::to_string(map.loop_closures) + " loop closures, map error " + format("%.2f", map.drift_before_m) + " m -> " +
+                 format("%.3f", map.drift_after_m) + " m after optimization; " + std::to_string(map.plants.size()) + " plants in " +
+                 std::to_string(map.lines.size()) + " lines, " + std::to_string(map.rows.size()) + " rows, " + std::to_string(map.sections) + " section(s)");
+    for (Condition c : experiences_) {
+      const RepeatRun run = add_experience(map, farm, c, options_.seed + 101 * (map.experiences + 1));
+      ctx.log_info("experience " + std::to_string(map.experiences - 1) + " (" + condition_name(c) + "): " + std::to_string(run.localizations) +
+                   " localizations, " + (run.success ? std::string("route completed") : run.status));
+    }
+    ctx.count("keyframes", map.privileged);
+    ctx.count("loop_closures", map.loop_closures);
+    ctx.count("plants", static_cast<std::int64_t>(map.plants.size()));
+    ctx.emit(kGraph, to_msg(map, world_name(farm_)));
+    return Status::stop();
+  }
+
+ private:
+  FarmOptions farm_;
+  TeachOptions options_;
+  std::vector<Condition> experiences_;
+};
+
+class GroundStage : public Stage {
+ public:
+  static constexpr Input<msg::FarmSceneGraph> kGraph{"graph"};
+  static constexpr Input<msg::Text> kInstruction{"instruction"};
+  static constexpr Output<msg::Route> kRoute{"route"};
+  static Contract contract() {
+    Contract c(
+        "Instruction grounding (paper 004 Sec. IV): the instruction and the scene graph give the keyframes to drive to, then the forward-only "
+        "search on the teach graph gives the route. backend parser: the deterministic grammar (Table I's categories in free phrasing); llm: the "
+        "paper's prompt to an OpenAI-compatible endpoint. Refusals (unknown plant, line or row, ambiguous reference, no forward path, an "
+        "instruction about nothing in the farm) are routes with found = false and the reason. Run it with `sync: any`.");
+    c.input(kGraph, "the teach's scene graph");
+    c.input(kInstruction, "instructions (queued until the scene graph has come)");
+    c.output(kRoute, "one Route per instruction");
+    c.param<std::string>("backend", "parser", "parser or llm").one_of({"parser", "llm"});
+    c.param<std::string>("url", "http://127.0.0.1:8080/v1/chat/completions", "llm: the chat-completions endpoint");
+    c.param<std::string>("model", "default", "llm: model name");
+    c.param<std::string>("api_key", "", "llm: bearer token (empty: none)");
+    c.param<double>("timeout_s", 60.0, "llm: longest wait for a reply").range(0.1, 3600.0);
+    c.param<std::int64_t>("start", 0, "the teach keyframe the robot is at").at_least(0);
+    return c;
+  }
+  Status open(const Params& p) override {
+    llm_ = p.get<std::string>("backend") == "llm";
+    endpoint_.url = p.get<std::string>("url");
+    endpoint_.model = p.get<std::string>("model");
+    endpoint_.api_key = p.get<std::string>("api_key");
+    endpoint_.timeout_s = p.get<double>("timeout_s");
+    start_ = static_cast<int>(p.get<std::int64_t>("start"));
+    return Status::ok();
+  }
+  Status process(Context& ctx) override {
+    if (ctx.has(kGraph.name) && ctx.fresh(kGraph.name)) {
+      try {
+        map_ = std::make_unique<Map>(from_msg(*ctx.get(kGraph)));
+      } catch (const std::invalid_argument& e) {
+        return Status::error(std::string("the scene graph is inconsistent: ") + e.what());
+      }
+    }
+    if (ctx.has(kInstruction.name) && ctx.fresh(kInstruction.name)) pending_.push_back(ctx.get(kInstruction)->text);
+    while (map_ && !pending_.empty()) {
+      const std::string instruction = pending_.front();
+      pending_.pop_front();
+      const Grounding g = llm_ ? ground_llm(instruction, *map_, endpoint_) : ground(instruction, *map_);
+      msg::Route route;
+      route.instruction = instruction;
+      route.status = g.status;
+      if (g.ok) {
+        for (int k : g.keyframes) route.targets.push_back(static_cast<std::uint32_t>(k));
+        const ForwardRoute r = forward_route(*map_, start_, g.keyframes);
+        route.found = r.found;
+        route.status = r.status;
+        for (int k : r.keyframes) route.keyframes.push_back(static_cast<std::uint32_t>(k));
+      }
+      std::string targets;
+      for (std::size_t i = 0; i < g.targets.size(); ++i) targets += (i ? ", " : "") + g.targets[i];
+      ctx.log_info("'" + instruction + "' -> " +
+                   (route.found ? targets + "; route of " + std::to_string(route.keyframes.size()) + " keyframes" : "refused: " + route.status));
+      ctx.count(route.found ? "grounded" : "refused");
+      ctx.emit(kRoute, std::move(route));
+    }
+    return Status::ok();
+  }
+
+ private:
+  bool llm_ = false;
+  LlmEndpoint endpoint_;
+  int start_ = 0;
+  std::unique_ptr<Map> map_;
+  std::deque<std::string> pending_;
+};
+
+class RepeatStage : public Stage {
+ public:
+  static constexpr Input<msg::FarmSceneGraph> kGraph{"graph"};
+  static constexpr Input<msg::Route> kRoute{"route"};
+  static constexpr Output<msg::RepeatResult> kResult{"result"};
+  static Contract contract() {
+    Contract c(
+        "Repeat (paper 004 Sec. IV-B, V) in the simulated farm: the robot starts at the route's first keyframe, localizes against the teach "
+        "keyframes at every step (ORB, guided matching, planar relative pose, the best of the experiences), tracks the taught path with pure "
+        "pursuit in the frame of the vertex it is at, and stops safely when localization is lost for lost_after_s. Run it with `sync: any`.");
+    c.input(kGraph, "the teach's scene graph (its world must be this stage's farm)");
+    c.input(kRoute, "routes to drive (queued until the scene graph has come)");
+    c.output(kResult, "one RepeatResult per route: success, status, estimated and true paths, RMSE against the teach path");
+    farm_params(c);
+    c.param<std::string>("condition", "sunny_midday", "the repeat's condition").one_of({"sunny_midday", "sunny_afternoon", "cloudy_midday", "cloudy_afternoon"});
+    c.param<double>("speed", 0.5, "repeat speed, m/s").range(0.05, 3.0);
+    c.param<double>("lost_after_s", 3.0, "seconds without a localization before the robot stops").range(0.1, 60.0);
+    c.param<std::int64_t>("min_inliers", 20, "matches that must agree for a localization").range(5, 1000);
+    c.param<double>("odometry_noise", 1.0, "scales the wheel-odometry noise").range(0.0, 20.0);
+    c.param<std::int64_t>("seed", 2, "seeds the robot's slip, odometry and sensor noise").at_least(0);
+    c.param<std::string>("plot", "", "PNG of the teach path, the plants and every repeat so far (empty: none)");
+    return c;
+  }
+  Status open(const Params& p) override {
+    farm_options_ = farm_options(p);
+    options_.condition = parse_condition(p.get<std::string>("condition"));
+    options_.speed = p.get<double>("speed");
+    options_.lost_after_s = p.get<double>("lost_after_s");
+    options_.min_inliers = static_cast<int>(p.get<std::int64_t>("min_inliers"));
+    options_.odometry_noise = p.get<double>("odometry_noise");
+    options_.seed = static_cast<std::uint64_t>(p.get<std::int64_t>("seed"));
+    plot_ = p.get<std::string>("plot");
+    return Status::ok();
+  }
+  Status process(Context& ctx) override {
+    if (ctx.has(kGraph.name) && ctx.fresh(kGraph.name)) {
+      const auto g = ctx.get(kGraph);
+      if (g->world != world_name(farm_options_)) {
+        return Status::error("the scene graph was taught in '" + g->world + "' but this stage drives '" + world_name(farm_options_) +
+                             "': give vtr.repeat the teach's farm_seed and lines");
+      }
+      try {
+        map_ = std::make_unique<Map>(from_msg(*g));
+      } catch (const std::invalid_argument& e) {
+        return Status::error(std::string("the scene graph is inconsistent: ") + e.what());
+      }
+      if (!farm_) farm_ = std::make_unique<Farm>(farm_options_);
+    }
+    if (ctx.has(kRoute.name) && ctx.fresh(kRoute.name)) pending_.push_back(ctx.get(kRoute));
+    while (map_ && !pending_.empty()) {
+      const auto route = pending_.front();
+      pending_.pop_front();
+      ForwardRoute r;
+      r.found = route->found;
+      r.status = route->status;
+      for (auto k : route->keyframes) r.keyframes.push_back(static_cast<int>(k));
+      std::vector<int> targets;
+      for (auto k : route->targets) targets.push_back(static_cast<int>(k));
+      for (int k : r.keyframes) {
+        if (k < 0 || k >= map_->privileged) {
+          r.found = false;
+          r.status = "the route names Keyframe " + std::to_string(k) + ", which the teach map does not have";
+        }
+      }
+      RepeatOptions o = options_;
+      o.seed = options_.seed + 7 * runs_.size();
+      RepeatRun run = r.found ? repeat(*farm_, *map_, r, targets, o) : RepeatRun{};
+      if (!r.found) run.status = "no route: " + r.status;
+      msg::RepeatResult m;
+      m.route = *route;
+      m.success = run.success;
+      m.status = run.status;
+      m.condition = condition_name(options_.condition);
+      for (const auto& p : run.estimated) m.estimated.push_back(to_msg(p));
+      for (const auto& p : run.truth) m.truth.push_back(to_msg(p));
+      m.rmse = run.rmse;
+      m.max_error = run.max_error;
+      m.localizations = static_cast<std::uint32_t>(run.localizations);
+      m.failed_localizations = static_cast<std::uint32_t>(run.failed_localizations);
+      for (int n : run.per_experience) m.experiences_used.push_back(static_cast<std::uint32_t>(n));
+      ctx.log_info(condition_name(options_.condition) + ": '" + route->instruction + "': " +
+                   (run.success ? "reached every target" : run.status) + (run.truth.empty() ? "" : ", RMSE " + format("%.3f", run.rmse) + " m against the teach path, " +
+                   format("%.1f", run.seconds) + " s driven, " + std::to_string(run.localizations) + " localizations"));
+      ctx.count(run.success ? "succeeded" : "failed");
+      if (!run.truth.empty()) {
+        runs_.push_back(run);
+        targets_.insert(targets_.end(), targets.begin(), targets.end());
+        if (!plot_.empty()) {
+          const std::string error = plot_runs(plot_, *map_, runs_, targets_);
+          if (!error.empty()) return Status::error("plot: " + error);
+        }
+      }
+      ctx.emit(kResult, std::move(m));
+    }
+    return Status::ok();
+  }
+
+ private:
+  FarmOptions farm_options_;
+  RepeatOptions options_;
+  std::string plot_;
+  std::unique_ptr<Farm> farm_;
+  std::unique_ptr<Map> map_;
+  std::deque<std::shared_ptr<const msg::Route>> pending_;
+  std::vector<RepeatRun> runs_;
+  std::vector<int> targets_;
+};
+
+}  // namespace sgflow::vtr
+
+SGFLOW_PLUGIN("sgflow_vtr", sgflow::stage_type<sgflow::vtr::TeachStage>("vtr.teach"), sgflow::stage_type<sgflow::vtr::GroundStage>("vtr.ground"),
+              sgflow::stage_type<sgflow::vtr::RepeatStage>("vtr.repeat"), sgflow::stage_type<sgflow::vtr::InstructionSource>("vtr.instructions"))
