@@ -30,8 +30,13 @@ msg::FarmSceneGraph to_msg(const Map& map, const std::string& world) {
     m.descriptors = k.features.descriptors;
     m.keypoints = k.features.keypoints;
     m.points = k.features.points;
+    m.image = k.image;
     g.robot.vertices.push_back(std::move(m));
     g.truth.push_back(to_msg(k.truth));
+  }
+  for (const auto& v : map.spatial) {
+    g.spatial.push_back(msg::SpatialVertex{msg::Vector3{v.position.x(), v.position.y(), v.position.z()}, static_cast<std::uint32_t>(v.keyframe),
+                                           static_cast<std::uint32_t>(v.points)});
   }
   for (const auto& c : map.constraints) {
     g.robot.edges.push_back(msg::PoseGraphEdge{static_cast<std::uint32_t>(c.from), static_cast<std::uint32_t>(c.to), to_msg(c.relative), c.info_xy,
@@ -76,6 +81,7 @@ Map from_msg(const msg::FarmSceneGraph& g) {
     k.features.descriptors = m.descriptors;
     k.features.keypoints = m.keypoints;
     k.features.points = m.points;
+    k.image = m.image;
     if (i < g.truth.size()) k.truth = from_msg(g.truth[i]);
     if (k.experience == 0) ++map.privileged;
     map.experiences = std::max(map.experiences, k.experience + 1);
@@ -94,6 +100,10 @@ Map from_msg(const msg::FarmSceneGraph& g) {
     map.constraints.push_back(Constraint{static_cast<int>(e.from), static_cast<int>(e.to), from_msg(e.relative), e.information_xy, e.information_theta,
                                          e.loop_closure});
     if (e.loop_closure) ++map.loop_closures;
+  }
+  for (const auto& v : g.spatial) {
+    if (v.keyframe >= n) throw std::invalid_argument("a spatial vertex is joined to keyframe " + std::to_string(v.keyframe) + ", which is not there");
+    map.spatial.push_back(SpatialVertex{Eigen::Vector3d(v.position.x, v.position.y, v.position.z), static_cast<int>(v.keyframe), static_cast<int>(v.points)});
   }
   for (const auto& l : g.lines) map.lines.push_back(Line{static_cast<int>(l.number), static_cast<int>(l.section), l.x, l.heading, {}});
   for (const auto& p : g.plants) {

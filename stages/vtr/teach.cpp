@@ -1,11 +1,15 @@
 #include "teach.hpp"
 
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <map>
 #include <random>
 #include <sstream>
 #include <stdexcept>
+#include <tuple>
 
 namespace sgflow::vtr {
 
@@ -100,7 +104,53 @@ std::vector<Eigen::Vector3f> canopy_points(const View& v) {
   return out;
 }
 
+// Every 8th pixel with depth: the surface the keyframe saw, for the spatial vertices.
+std::vector<Eigen::Vector3f> surface_points(const View& v) {
+  std::vector<Eigen::Vector3f> out;
+  const auto& im = v.image;
+  const auto& cam = v.camera;
+  for (int y = 4; y < im.height; y += 8) {
+    for (int x = 4; x < im.width; x += 8) {
+      const float z = im.depth[static_cast<std::size_t>(y) * im.width + x];
+      if (!(z > 0.2F && z < 5.0F)) continue;
+      out.emplace_back((cam.pose * Eigen::Vector3d((x - cam.cx) * z / cam.fx, (y - cam.cy) * z / cam.fy, z)).cast<float>());
+    }
+  }
+  return out;
+}
+
+std::vector<std::uint8_t> jpeg(const View& v) {
+  cv::Mat rgb(v.image.height, v.image.width, CV_8UC3, const_cast<std::uint8_t*>(v.image.rgb.data()));
+  cv::Mat bgr;
+  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+  std::vector<std::uint8_t> out;
+  cv::imencode(".jpg", bgr, out, {cv::IMWRITE_JPEG_QUALITY, 85});
+  return out;
+}
+
 }  // namespace
+
+void build_spatial_vertices(Map& map, double voxel_m) {
+  map.spatial.clear();
+  std::map<std::tuple<int, int, int>, std::size_t> index;
+  std::vector<Eigen::Vector3d> sums;
+  for (int k = 0; k < map.privileged; ++k) {
+    const auto& kf = map.keyframes[k];
+    for (const auto& p : kf.geometry) {
+      const Eigen::Vector2d m = apply(kf.pose, Eigen::Vector2d(p.x(), p.y()));
+      const auto key = std::make_tuple(static_cast<int>(std::floor(m.x() / voxel_m)), static_cast<int>(std::floor(m.y() / voxel_m)),
+                                       static_cast<int>(std::floor(p.z() / voxel_m)));
+      auto [it, fresh] = index.try_emplace(key, map.spatial.size());
+      if (fresh) {
+        map.spatial.push_back(SpatialVertex{Eigen::Vector3d::Zero(), k, 0});
+        sums.emplace_back(Eigen::Vector3d::Zero());
+      }
+      sums[it->second] += Eigen::Vector3d(m.x(), m.y(), p.z());
+      ++map.spatial[it->second].points;
+    }
+  }
+  for (std::size_t i = 0; i < map.spatial.size(); ++i) map.spatial[i].position = sums[i] / map.spatial[i].points;
+}
 
 Map teach(const Farm& farm, const TeachOptions& o) {
   Map map;
@@ -122,6 +172,8 @@ Map teach(const Farm& farm, const TeachOptions& o) {
     const View v = farm.render(robot.truth(), o.condition, o.seed * 1000003 + frame++);
     k.features = extract(v);
     k.canopy = canopy_points(v);
+    k.geometry = surface_points(v);
+    if (o.keep_images) k.image = jpeg(v);
     // Temporal edge from the previous keyframe (odometry), and loop closures to earlier places.
     if (k.id > 0) {
       const auto& prev = map.keyframes.back();
@@ -166,6 +218,7 @@ Map teach(const Farm& farm, const TeachOptions& o) {
   }
   map.drift_before_m = std::sqrt(before / static_cast<double>(poses.size()));
   map.drift_after_m = std::sqrt(after / static_cast<double>(poses.size()));
+  build_spatial_vertices(map, o.voxel_m);
   build_scene_graph(map);
   return map;
 }

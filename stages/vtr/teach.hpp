@@ -32,7 +32,16 @@ struct KeyframeData {
   Pose2 truth;           // evaluation only
   Condition condition = Condition::kSunnyMidday;
   Features features;
-  std::vector<Eigen::Vector3f> canopy;  // canopy points seen, robot frame
+  std::vector<Eigen::Vector3f> canopy;    // canopy points seen, robot frame
+  std::vector<Eigen::Vector3f> geometry;  // sub-sampled surface points seen, robot frame
+  std::vector<std::uint8_t> image;        // the view as JPEG (empty when not kept)
+};
+
+/// A spatial vertex: the points of one voxel, merged over the keyframes that saw them.
+struct SpatialVertex {
+  Eigen::Vector3d position;
+  int keyframe = 0;  // the first keyframe that observed it
+  int points = 0;
 };
 
 struct Plant {
@@ -54,6 +63,7 @@ struct Map {
   int privileged = 0;
   int experiences = 1;
   std::vector<Constraint> constraints;
+  std::vector<SpatialVertex> spatial;
   int loop_closures = 0;
   OptimizeReport optimization;
   double drift_before_m = 0, drift_after_m = 0;  // RMS map error of the keyframes, against the truth
@@ -75,6 +85,8 @@ struct TeachOptions {
   double keyframe_spacing = 0.5;
   std::uint64_t seed = 1;
   double odometry_noise = 1.0;
+  bool keep_images = true;      // keep each keyframe's view (JPEG) in the robot layer
+  double voxel_m = 0.25;        // spatial vertices: voxel size of the merging
 };
 
 /// The privileged teach run, its pose graph optimized and its scene graph built.
@@ -82,6 +94,9 @@ Map teach(const Farm& farm, const TeachOptions& options);
 
 /// Builds (or rebuilds) plants, lines, rows, sections and the text from the keyframes' optimized poses.
 void build_scene_graph(Map& map);
+/// Merges the keyframes' surface points per voxel (in the map frame, keyframes in teach order) into
+/// spatial vertices, each joined to the first keyframe that observed it.
+void build_spatial_vertices(Map& map, double voxel_m);
 
 /// The nodes serialization of the paper's prompt: "Section 0": "Row 0, Row 1", "Row 0": "Line 1, Line 2",
 /// ..., "Line 1": "Plant 0 Keyframe 3, ...".

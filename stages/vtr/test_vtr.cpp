@@ -12,6 +12,8 @@
 
 #include <gtest/gtest.h>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include <random>
 
 using namespace sgflow;
@@ -120,6 +122,32 @@ TEST(Teach, TheSceneGraphMatchesTheFarm) {
   for (const auto& l : map.lines) {
     for (std::size_t i = 1; i < l.plants.size(); ++i) EXPECT_LT(map.plants[l.plants[i - 1]].position.y(), map.plants[l.plants[i]].position.y());
   }
+  // The robot layer: each keyframe keeps its view; spatial vertices merge the surface seen per voxel,
+  // each joined to the first keyframe that saw it.
+  for (int k = 0; k < map.privileged; ++k) {
+    const cv::Mat view = cv::imdecode(map.keyframes[k].image, cv::IMREAD_COLOR);
+    ASSERT_EQ(view.cols, 320) << "keyframe " << k;
+    ASSERT_EQ(view.rows, 240) << "keyframe " << k;
+  }
+  ASSERT_GT(map.spatial.size(), 500u);
+  for (const auto& v : map.spatial) {
+    ASSERT_GE(v.keyframe, 0);
+    ASSERT_LT(v.keyframe, map.privileged);
+    EXPECT_GT(v.points, 0);
+    EXPECT_GT(v.position.z(), -0.1);
+    EXPECT_LT(v.position.z(), 0.8);  // the ground and the canopies
+    const auto& kf = map.keyframes[v.keyframe].pose;
+    // Within what its keyframe sees: depth under 5 m along the axis and up to 50 degrees to the side is
+    // at most 5 / cos(50 deg) = 7.8 m from the camera, which is 0.3 m ahead; plus a voxel.
+    EXPECT_LT(std::hypot(v.position.x() - kf.x, v.position.y() - kf.y), 7.8 + 0.3 + 0.25);
+  }
+  // The message round trip keeps every layer.
+  const Map back = from_msg(to_msg(map, world_name(FarmOptions{})));
+  EXPECT_EQ(back.keyframes.size(), map.keyframes.size());
+  EXPECT_EQ(back.spatial.size(), map.spatial.size());
+  EXPECT_EQ(back.plants.size(), map.plants.size());
+  EXPECT_EQ(back.text, map.text);
+  EXPECT_EQ(back.keyframes[5].image, map.keyframes[5].image);
   EXPECT_EQ(map.text.rfind("nodes: \"Section 0\": \"Row 0, Row 1\", \"Row 0\": \"Line 1, Line 2\", \"Row 1\": \"Line 2, Line 3\", \"Line 1\": \"Plant 0 Keyframe ", 0), 0u)
       << map.text.substr(0, 200);
 }

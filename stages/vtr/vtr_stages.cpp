@@ -81,10 +81,14 @@ class TeachStage : public Stage {
     c.param<double>("keyframe_spacing", 0.5, "metres driven between keyframes").range(0.1, 5.0);
     c.param<double>("odometry_noise", 1.0, "scales the wheel-odometry noise (0: perfect odometry)").range(0.0, 20.0);
     c.param<std::int64_t>("seed", 1, "seeds the robot's slip, odometry and sensor noise").at_least(0);
+    c.param<bool>("keep_images", true, "keep each keyframe's view (JPEG) in the robot layer");
+    c.param<double>("voxel_m", 0.25, "voxel size of the spatial vertices").range(0.02, 5.0);
     return c;
   }
   Status open(const Params& p) override {
     farm_ = farm_options(p);
+    options_.keep_images = p.get<bool>("keep_images");
+    options_.voxel_m = p.get<double>("voxel_m");
     options_.route.rows.clear();
     for (auto r : p.get<std::vector<std::int64_t>>("rows")) options_.route.rows.push_back(static_cast<int>(r));
     options_.route.close_loop = p.get<bool>("close_loop");
@@ -115,7 +119,7 @@ class TeachStage : public Stage {
       return Status::error(e.what());
     }
     ctx.log_info("privileged teach (" + condition_name(options_.condition) + "): " + std::to_string(map.privileged) + " keyframes, " +
-                 std::to_string(map.loop_closures) + " loop closures, map error " + format("%.2f", map.drift_before_m) + " m -> " +
+                 std::to_string(map.loop_closures) + " loop closures, " + std::to_string(map.spatial.size()) + " spatial vertices, map error " + format("%.2f", map.drift_before_m) + " m -> " +
                  format("%.3f", map.drift_after_m) + " m after optimization; " + std::to_string(map.plants.size()) + " plants in " +
                  std::to_string(map.lines.size()) + " lines, " + std::to_string(map.rows.size()) + " rows, " + std::to_string(map.sections) + " section(s)");
     for (Condition c : experiences_) {
