@@ -1,5 +1,7 @@
 #include "eval_vtr.hpp"
 
+#include "common.hpp"
+
 #include <convert.hpp>
 #include <ground.hpp>
 #include <repeat.hpp>
@@ -17,10 +19,6 @@
 namespace sgflow::tools {
 
 namespace {
-
-std::string project_file(const std::string& relative) {
-  return std::string(SGFLOW_SOURCE_DIR) + "/" + relative;
-}
 
 vtr::Map evaluation_map(const vtr::Farm& farm, const std::vector<int>& rows, vtr::Condition c, std::uint64_t seed) {
   vtr::TeachOptions o;

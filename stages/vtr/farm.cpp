@@ -28,25 +28,26 @@ Eigen::Vector2d apply(const Pose2& a, const Eigen::Vector2d& p) {
   return {a.x + c * p.x() - s * p.y(), a.y + s * p.x() + c * p.y()};
 }
 
-std::string condition_name(Condition c) {
-  switch (c) {
-    case Condition::kSunnyMidday: return "sunny_midday";
-    case Condition::kSunnyAfternoon: return "sunny_afternoon";
-    case Condition::kCloudyMidday: return "cloudy_midday";
-    case Condition::kCloudyAfternoon: return "cloudy_afternoon";
+namespace {
+struct ConditionNames {
+  Condition condition;
+  const char* name;
+  const char* code;  // Table III's abbreviation
+};
+constexpr ConditionNames kNames[] = {{Condition::kSunnyMidday, "sunny_midday", "SMD"},
+                                     {Condition::kSunnyAfternoon, "sunny_afternoon", "SA"},
+                                     {Condition::kCloudyMidday, "cloudy_midday", "CMD"},
+                                     {Condition::kCloudyAfternoon, "cloudy_afternoon", "CA"}};
+const ConditionNames& names_of(Condition c) {
+  for (const auto& n : kNames) {
+    if (n.condition == c) return n;
   }
-  return "?";
+  return kNames[0];  // unreachable: every enumerator is listed
 }
+}  // namespace
 
-std::string condition_code(Condition c) {
-  switch (c) {
-    case Condition::kSunnyMidday: return "SMD";
-    case Condition::kSunnyAfternoon: return "SA";
-    case Condition::kCloudyMidday: return "CMD";
-    case Condition::kCloudyAfternoon: return "CA";
-  }
-  return "?";
-}
+std::string condition_name(Condition c) { return names_of(c).name; }
+std::string condition_code(Condition c) { return names_of(c).code; }
 
 Condition parse_condition(const std::string& text) {
   for (Condition c : kConditions) {

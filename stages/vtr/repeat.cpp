@@ -74,13 +74,12 @@ double distance_to_path(const std::vector<Pose2>& path, const Pose2& p) {
 }
 
 struct Driver {
-  const Farm& farm;
   const Map& map;
   const RepeatOptions& o;
   // The keyframes of each privileged vertex, across experiences.
   std::vector<std::vector<int>> refs;
 
-  Driver(const Farm& f, const Map& m, const RepeatOptions& options) : farm(f), map(m), o(options), refs(m.privileged) {
+  Driver(const Map& m, const RepeatOptions& options) : map(m), o(options), refs(m.privileged) {
     for (const auto& k : m.keyframes) {
       if (k.vertex >= 0 && k.vertex < m.privileged) refs[k.vertex].push_back(k.id);
     }
@@ -112,15 +111,16 @@ struct Driver {
 
 }  // namespace
 
-RepeatRun drive(const Farm& farm, const Map& map, const ForwardRoute& route, const std::vector<int>& targets, const RepeatOptions& o,
-                Map* record, int experience_id) {
+// The drive itself; with `record`, a keyframe is kept there at every vertex localized at (an experience).
+static RepeatRun drive(const Farm& farm, const Map& map, const ForwardRoute& route, const std::vector<int>& targets, const RepeatOptions& o,
+                std::vector<KeyframeData>* record, int experience_id) {
   RepeatRun run;
   run.per_experience.assign(static_cast<std::size_t>(map.experiences), 0);
   if (!route.found || route.keyframes.empty()) {
     run.status = route.status;
     return run;
   }
-  const Driver driver(farm, map, o);
+  const Driver driver(map, o);
   const auto& path = route.keyframes;
   const auto& kfs = map.keyframes;
   // The robot starts near the first vertex, a little off the taught path.
@@ -145,10 +145,10 @@ RepeatRun drive(const Farm& farm, const Map& map, const ForwardRoute& route, con
   const int max_misses = static_cast<int>(o.lost_after_s / dt);
   int misses = 0;
   std::size_t last_recorded = static_cast<std::size_t>(-1);
-  auto record_keyframe = [&](const Features& f, const View& v) {
+  auto record_keyframe = [&](const Features& f) {
     if (record == nullptr || at == last_recorded) return;
     KeyframeData k;
-    k.id = static_cast<int>(record->keyframes.size());
+    k.id = static_cast<int>(map.keyframes.size() + record->size());
     k.experience = experience_id;
     k.vertex = path[at];
     k.in_vertex = local;
@@ -157,8 +157,7 @@ RepeatRun drive(const Farm& farm, const Map& map, const ForwardRoute& route, con
     k.truth = robot.truth();
     k.condition = o.condition;
     k.features = f;
-    (void)v;
-    record->keyframes.push_back(std::move(k));
+    record->push_back(std::move(k));
     last_recorded = at;
   };
   for (int step = 0; step < 20000; ++step) {
@@ -204,7 +203,7 @@ RepeatRun drive(const Farm& farm, const Map& map, const ForwardRoute& route, con
       ++run.localizations;
       ++run.per_experience[exp];
       misses = 0;
-      record_keyframe(f, view);
+      record_keyframe(f);
     } else {
       ++run.failed_localizations;
       if (++misses > max_misses) {
@@ -249,9 +248,10 @@ RepeatRun add_experience(Map& map, const Farm& farm, Condition condition, std::u
   RepeatOptions o;
   o.condition = condition;
   o.seed = seed;
-  Map copy = map;  // localization reads the map as it was; new keyframes go to `map`
-  const int id = map.experiences;
-  RepeatRun run = drive(farm, copy, route, {map.privileged - 1}, o, &map, id);
+  // Localization reads the map as it was; the new keyframes join it after the drive.
+  std::vector<KeyframeData> recorded;
+  RepeatRun run = drive(farm, map, route, {map.privileged - 1}, o, &recorded, map.experiences);
+  for (auto& k : recorded) map.keyframes.push_back(std::move(k));
   ++map.experiences;
   return run;
 }

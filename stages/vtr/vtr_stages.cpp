@@ -29,6 +29,16 @@ void farm_params(Contract& c) {
   c.param<std::vector<std::int64_t>>("lines", {4, 3}, "planting lines per section (a row lies between two lines of a section)");
 }
 
+// The map of a scene-graph message; an inconsistent message is the stage's error.
+Status load_map(const msg::FarmSceneGraph& graph, std::unique_ptr<Map>& map) {
+  try {
+    map = std::make_unique<Map>(from_msg(graph));
+  } catch (const std::invalid_argument& e) {
+    return Status::error(std::string("the scene graph is inconsistent: ") + e.what());
+  }
+  return Status::ok();
+}
+
 std::string format(const char* f, double a) {
   char buffer[64];
   std::snprintf(buffer, sizeof buffer, f, a);
@@ -173,11 +183,7 @@ class GroundStage : public Stage {
   }
   Status process(Context& ctx) override {
     if (ctx.has(kGraph.name) && ctx.fresh(kGraph.name)) {
-      try {
-        map_ = std::make_unique<Map>(from_msg(*ctx.get(kGraph)));
-      } catch (const std::invalid_argument& e) {
-        return Status::error(std::string("the scene graph is inconsistent: ") + e.what());
-      }
+      if (Status s = load_map(*ctx.get(kGraph), map_); !s.is_ok()) return s;
     }
     if (ctx.has(kInstruction.name) && ctx.fresh(kInstruction.name)) pending_.push_back(ctx.get(kInstruction)->text);
     while (map_ && !pending_.empty()) {
@@ -253,11 +259,7 @@ class RepeatStage : public Stage {
         return Status::error("the scene graph was taught in '" + g->world + "' but this stage drives '" + world_name(farm_options_) +
                              "': give vtr.repeat the teach's farm_seed and lines");
       }
-      try {
-        map_ = std::make_unique<Map>(from_msg(*g));
-      } catch (const std::invalid_argument& e) {
-        return Status::error(std::string("the scene graph is inconsistent: ") + e.what());
-      }
+      if (Status s = load_map(*g, map_); !s.is_ok()) return s;
       if (!farm_) farm_ = std::make_unique<Farm>(farm_options_);
     }
     if (ctx.has(kRoute.name) && ctx.fresh(kRoute.name)) pending_.push_back(ctx.get(kRoute));
