@@ -4,6 +4,7 @@
 #include "episodes.hpp"
 #include "ergcn_tools.hpp"
 #include "eval_planning.hpp"
+#include "eval_breadth.hpp"
 #include "eval_vtr.hpp"
 
 #include "evaluate.hpp"
@@ -520,8 +521,24 @@ int main(int argc, char** argv) {
   vrepeat->add_option("--speed", vr.speed, "repeat speed, m/s");
   vrepeat->add_option("--threads", vr.threads, "teach maps evaluated at once");
 
+  BuildingEvalOptions be;
+  auto* bld = app.add_subcommand("building", "Paper 001's Table 1 metrics (valid, executable, parseable, timeout, mean time, mean length) for single-shot/"
+                                            "iterative x full/pruned planning over building scene graphs: generated buildings and the Taskography tiny1 ones");
+  bld->add_option("--buildings", be.buildings, "Generated buildings")->capture_default_str()->check(CLI::Range(0, 100000));
+  bld->add_option("--tasks", be.tasks, "Generated tasks per building")->capture_default_str()->check(CLI::Range(0, 100000));
+  bld->add_option("--seed", be.seed, "First building's seed")->capture_default_str();
+  bld->add_option("--taskography", be.taskography, "Folder with taskographyv2tiny1.pddl and its problems (default ../shared/data/taskography; none: skip)");
+  bld->add_option("--taskography-limit", be.taskography_limit, "Taskography problems at most (0: all)")->check(CLI::Range(0, 100000));
+  bld->add_option("--backends", be.backends, "symbolic and/or llm")->check(CLI::IsMember({"symbolic", "llm"}));
+  bld->add_option("--url", be.url, "llm: OpenAI-compatible chat-completions endpoint");
+  bld->add_option("--model", be.model, "llm: model name");
+  bld->add_option("--time-limit", be.time_limit, "Seconds per planning round")->capture_default_str()->check(CLI::Range(0.01, 3600.0));
+  bld->add_option("--improve", be.improve, "Symbolic: seconds spent shortening the first plan (0: none)")->capture_default_str()->check(CLI::Range(0.0, 600.0));
+  bld->add_option("--max-rounds", be.max_rounds, "Iterative: planning rounds in all")->capture_default_str()->check(CLI::Range(1, 100));
+
   CLI11_PARSE(app, argc, argv);
   try {
+    if (*bld) return eval_building(be);
     if (*vground) return eval_vtr_ground(vg);
     if (*vrepeat) {
       vr.multi_experience = !single_experience;

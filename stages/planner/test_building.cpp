@@ -1,0 +1,341 @@
+// Building scene graphs (paper 001): the JSON form, the simulator's rules, instructions and goals, the
+// symbolic and LLM backends (the LLM against a loopback server), pruning, Taskography import, bad input,
+// and the stages through the harness.
+#include "building.hpp"
+#include "testing/canned_llm_server.hpp"
+
+#include <sgflow/messages.hpp>
+#include <sgflow/testing.hpp>
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+using namespace sgflow;
+using namespace sgflow::building;
+
+namespace {
+
+const std::string kHouse = std::string(SGFLOW_SOURCE_DIR) + "/examples/buildings/house.json";
+std::string shared_data(const std::string& rel) { return std::string(SGFLOW_SOURCE_DIR) + "/../shared/data/" + rel; }
+
+std::vector<Step> steps(const std::vector<std::string>& texts) {
+  std::vector<Step> out;
+  for (const auto& t : texts) {
+    std::string error;
+    auto s = parse_step(t, error);
+    EXPECT_TRUE(s) << error;
+    if (s) out.push_back(*s);
+  }
+  return out;
+}
+
+// Executes a plan on b and checks the instruction's goals: "" when valid.
+std::string validate(const Building& b, const std::string& instruction, const std::vector<Step>& plan) {
+  std::string error;
+  const auto goals = parse_instruction(b, instruction, error);
+  if (!error.empty()) return "instruction: " + error;
+  const Execution ex = execute(b, plan);
+  return ex.executable ? check_goals(ex.final, goals) : ex.reason;
+}
+
+}  // namespace
+
+TEST(Building, TheJsonFormRoundTrips) {
+  const Building b = load(kHouse);
+  EXPECT_EQ(b.rooms.size(), 11u);
+  EXPECT_EQ(b.assets.size(), 12u);
+  EXPECT_EQ(b.items.size(), 8u);
+  EXPECT_EQ(b.asset("fridge_16")->affordance, Affordance::kOpenable);
+  EXPECT_TRUE(b.adjacent("corridor_7", "staircase_14"));
+  EXPECT_FALSE(b.adjacent("corridor_7", "kitchen_11"));
+  const Building again = from_json(to_json(b, true), "again");
+  EXPECT_EQ(to_json(again), to_json(b));
+  EXPECT_EQ(node_class("teddy_bear_32"), "teddy_bear");
+  EXPECT_EQ(node_class("kitchen"), "kitchen");
+}
+
+TEST(Building, InconsistentGraphsAreErrorsNamingTheNode) {
+  const std::string base = to_json(load(kHouse));
+  auto error_of = [](const std::string& text) {
+    try {
+      from_json(text, "g.json");
+    } catch (const BuildingError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  auto swap = [](std::string t, const std::string& from, const std::string& to) { return t.replace(t.find(from), from.size(), to); };
+  std::string t = swap(base, "\"at\":\"fridge_16\"", "\"at\":\"fridge_99\"");
+  EXPECT_EQ(error_of(t), "g.json: object 'apple_25' is at 'fridge_99', which is neither an asset nor a room");
+  t = swap(base, "\"corridor_6\"]", "\"attic_1\"]");
+  EXPECT_EQ(error_of(t), "g.json: room_connections names 'attic_1', which is not a room");
+  EXPECT_NE(error_of("{\"rooms\": [}").find("g.json: not JSON"), std::string::npos);
+  EXPECT_EQ(error_of("{\"rooms\": [], \"room_connections\": []}"), "g.json: no 'agent'");
+  EXPECT_THROW(load("/nonexistent/b.json"), BuildingError);
+}
+
+TEST(Building, TheSimulatorAppliesTheRulesOfSection4) {
+  const Building b = load(kHouse);
+  // Rooms must be adjacent.
+  Execution ex = execute(b, steps({"goto(corridor_6)", "goto(corridor_7)"}));
+  EXPECT_FALSE(ex.executable);
+  EXPECT_EQ(ex.failed_step, 2);
+  EXPECT_EQ(ex.reason, "step 2 goto(corridor_7): corridor_6 and corridor_7 are not adjacent! Follow room transition rules.");
+  const std::vector<std::string> to_kitchen = {"goto(corridor_6)", "goto(staircase_14)", "goto(corridor_7)", "goto(dining_room_9)", "goto(kitchen_11)"};
+  // An object in a closed fridge is out of reach until it is opened.
+  auto plan = to_kitchen;
+  plan.insert(plan.end(), {"access(fridge_16)", "pickup(apple_25)"});
+  ex = execute(b, steps(plan));
+  EXPECT_EQ(ex.reason, "step 7 pickup(apple_25): apple_25 is inside fridge_16, which is closed; open(fridge_16) first");
+  plan = to_kitchen;
+  plan.insert(plan.end(), {"pickup(bowl_27)"});
+  EXPECT_EQ(execute(b, steps(plan)).reason, "step 6 pickup(bowl_27): bowl_27 is at table_2, which the agent has not accessed; access(table_2) first");
+  plan = to_kitchen;
+  plan.insert(plan.end(), {"access(fridge_16)", "open(fridge_16)", "pickup(apple_25)", "access(table_2)", "release(apple_25)", "access(sink_18)", "turn_on(sink_18)"});
+  ex = execute(b, steps(plan));
+  ASSERT_TRUE(ex.executable) << ex.reason;
+  EXPECT_EQ(ex.final.item("apple_25")->at, "table_2");
+  EXPECT_TRUE(ex.final.asset("sink_18")->on);
+  EXPECT_TRUE(ex.final.asset("fridge_16")->open);
+  // One object at a time; release needs an accessed asset; only switchable assets switch.
+  plan = to_kitchen;
+  plan.insert(plan.end(), {"access(table_2)", "pickup(bowl_27)", "access(fridge_16)", "open(fridge_16)", "pickup(apple_25)"});
+  EXPECT_EQ(execute(b, steps(plan)).reason, "step 10 pickup(apple_25): the agent already holds bowl_27");
+  EXPECT_EQ(execute(b, steps({"goto(corridor_6)", "access(table_2)"})).reason, "step 2 access(table_2): table_2 is in kitchen_11, not in the agent's room corridor_6");
+  plan = to_kitchen;
+  plan.insert(plan.end(), {"access(table_2)", "turn_on(table_2)"});
+  EXPECT_EQ(execute(b, steps(plan)).reason, "step 7 turn_on(table_2): table_2 cannot be switched (it is passive)");
+  // Unknown nodes.
+  EXPECT_EQ(execute(b, steps({"goto(attic_1)"})).reason, "step 1 goto(attic_1): attic_1 is not a node of the scene graph");
+  EXPECT_EQ(execute(b, steps({"pickup(tv_99)"})).reason, "step 1 pickup(tv_99): tv_99 is not a node of the scene graph");
+  std::string error;
+  EXPECT_FALSE(parse_step("fly(kitchen_11)", error));
+  EXPECT_NE(error.find("unknown action 'fly'"), std::string::npos);
+}
+
+TEST(Building, InstructionsGiveConcreteOpenAndSwitchGoals) {
+  const Building b = load(kHouse);
+  std::string error;
+  auto g = parse_instruction(b, "Please go to bedroom_5, pick up tv_39, and place it on couch_28 in living_room_12.", error);
+  // "pick up tv_39" names no asset: the clause grammar wants the object and its place in one clause.
+  EXPECT_FALSE(error.empty());
+  g = parse_instruction(b, "Please move tv_39 to couch_28 in living_room_12, and a book to table_2 in kitchen_11, and then turn on sink_18.", error);
+  ASSERT_TRUE(error.empty()) << error;
+  ASSERT_EQ(g.size(), 3u);
+  EXPECT_EQ(g[0].item, "tv_39");
+  EXPECT_EQ(g[0].asset, "couch_28");
+  EXPECT_EQ(g[1].item_class, "book");
+  EXPECT_EQ(g[1].asset, "table_2");
+  EXPECT_EQ(g[2].asset, "sink_18");
+  EXPECT_TRUE(*g[2].switch_to);
+  g = parse_instruction(b, "Put a teddy bear and cup_29 in fridge_16.", error);
+  ASSERT_EQ(g.size(), 2u) << error;
+  EXPECT_EQ(g[0].item, "cup_29");
+  EXPECT_EQ(g[1].item_class, "teddy_bear");
+  // Bad input: rooms and nodes that do not exist, a room that does not hold the asset, unknown classes.
+  parse_instruction(b, "Please bring a book to couch_28 in living_room_99.", error);
+  EXPECT_EQ(error, "'living_room_99' is not a node of the scene graph (no room, asset or object has this id)");
+  parse_instruction(b, "Please bring a book to couch_28 in kitchen_11.", error);
+  EXPECT_EQ(error, "couch_28 is in living_room_12, not in kitchen_11");
+  parse_instruction(b, "Please bring a unicorn to couch_28.", error);
+  EXPECT_EQ(error, "no object of class 'unicorn' in the scene graph");
+  parse_instruction(b, "Please bring a book to the kitchen_11.", error);
+  EXPECT_EQ(error, "'please bring a book to the kitchen_11.' names the room kitchen_11 but no asset in it to put things at");
+  parse_instruction(b, "Please turn on table_2.", error);
+  EXPECT_EQ(error, "table_2 cannot be switched (it is passive)");
+}
+
+TEST(Building, TheValidatorChecksConcreteAndOpenGoalsWithDistinctObjects) {
+  Building b = load(kHouse);
+  std::string error;
+  const auto two_books = parse_instruction(b, "Put a book and a book on bed_4.", error);
+  ASSERT_EQ(two_books.size(), 2u);
+  EXPECT_EQ(check_goals(b, two_books), "not enough objects of the asked classes are at their places, replan!");
+  b.item("book_30")->at = "bed_4";
+  EXPECT_EQ(check_goals(b, two_books), "");
+  const auto g = parse_instruction(b, "Please move bowl_27 to chair_20.", error);
+  EXPECT_EQ(check_goals(b, g), "bowl_27 is not at chair_20, replan!");
+  const auto open = parse_instruction(b, "Please bring a cup to couch_28.", error);
+  EXPECT_EQ(check_goals(b, open), "no cup is at couch_28, replan!");
+}
+
+TEST(Building, TheSymbolicBackendPlansThePapersExampleAndRespectsAffordances) {
+  const Building b = load(kHouse);
+  const std::string task = "Please move tv_39 to couch_28 in living_room_12, and apple_25 to table_2 in kitchen_11.";
+  PlanOptions o;
+  const PlanResult r = plan(b, task, o);
+  ASSERT_TRUE(r.found) << r.status;
+  EXPECT_EQ(validate(b, task, r.steps), "");
+  bool opened = false;
+  for (const auto& s : r.steps) opened = opened || step_text(s) == "open(fridge_16)";
+  EXPECT_TRUE(opened) << "the apple is in the closed fridge";
+  // Pruned: the same validity over fewer nodes.
+  o.pruned = true;
+  const PlanResult p = plan(b, task, o);
+  ASSERT_TRUE(p.found) << p.status;
+  EXPECT_EQ(validate(b, task, p.steps), "");
+  EXPECT_LT(p.planned_nodes, p.graph_nodes);
+  EXPECT_EQ(p.steps.size(), r.steps.size());
+}
+
+TEST(Building, PruningKeepsRoomsAndTheRelevantRoomsContents) {
+  const Building b = load(kHouse);
+  const Pruned p = prune(b, "Please bring a book to table_2 in kitchen_11.");
+  EXPECT_EQ(p.building.rooms.size(), b.rooms.size());
+  EXPECT_EQ(p.building.connections.size(), b.connections.size());
+  // The agent's room, the kitchen, and the two rooms with books.
+  EXPECT_EQ(p.relevant_rooms, (std::vector<std::string>{"bedroom_5", "empty_room_10", "kitchen_11", "living_room_12"}));
+  EXPECT_EQ(p.building.asset("couch_28") != nullptr, true);
+  EXPECT_EQ(p.building.asset("sink_22"), nullptr);
+  EXPECT_LT(p.chars_after, p.chars_before);
+  EXPECT_EQ(p.nodes_before, b.node_count());
+}
+
+TEST(Building, GeneratedTasksParseBackAndAreSolvedOnFullAndPrunedGraphs) {
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    GenerateOptions g;
+    g.seed = seed;
+    const Building b = generate(g);
+    EXPECT_NO_THROW(b.check("generated"));
+    TaskOptions t;
+    t.seed = seed;
+    t.count = 8;
+    const auto tasks = generate_tasks(b, t);
+    ASSERT_EQ(tasks.size(), 8u);
+    for (const auto& task : tasks) {
+      std::string error;
+      const auto goals = parse_instruction(b, task.instruction, error);
+      ASSERT_TRUE(error.empty()) << task.instruction << ": " << error;
+      ASSERT_EQ(goals.size(), task.goals.size()) << task.instruction;
+      for (std::size_t k = 0; k < goals.size(); ++k) {
+        EXPECT_EQ(goals[k].item, task.goals[k].item) << task.instruction;
+        EXPECT_EQ(goals[k].item_class, task.goals[k].item_class) << task.instruction;
+        EXPECT_EQ(goals[k].asset, task.goals[k].asset) << task.instruction;
+      }
+      EXPECT_FALSE(check_goals(b, goals).empty()) << "a generated task must not hold already: " << task.instruction;
+      for (bool pruned : {false, true}) {
+        PlanOptions o;
+        o.pruned = pruned;
+        const PlanResult r = plan(b, task.instruction, o);
+        ASSERT_TRUE(r.found) << task.instruction << ": " << r.status;
+        EXPECT_EQ(validate(b, task.instruction, r.steps), "") << task.instruction;
+      }
+    }
+  }
+}
+
+TEST(Building, ADisconnectedBuildingIsAStatusNotACrash) {
+  Building b = load(kHouse);
+  b.connections.erase(std::remove(b.connections.begin(), b.connections.end(), std::pair<std::string, std::string>{"staircase_14", "corridor_7"}), b.connections.end());
+  b.connections.erase(std::remove(b.connections.begin(), b.connections.end(), std::pair<std::string, std::string>{"staircase_15", "corridor_8"}), b.connections.end());
+  const PlanResult r = plan(b, "Please move bowl_27 to bed_4.", {});
+  EXPECT_FALSE(r.found);
+  EXPECT_EQ(r.status, "no plan: kitchen_11 (where bowl_27 is) cannot be reached from empty_room_10: the building is disconnected (3 of 11 rooms are reachable)");
+  const PlanResult u = plan(b, "Please move bowl_27 to bed_4 in attic_3.", {});
+  EXPECT_EQ(u.status, "cannot read the instruction: 'attic_3' is not a node of the scene graph (no room, asset or object has this id)");
+}
+
+TEST(Building, TheLlmBackendParsesRepliesAndReplansFromTheSimulatorsFeedback) {
+  const Building b = load(kHouse);
+  const std::string task = "Please move bowl_27 to chair_20 in dining_room_9.";
+  const std::string bad = R"x(["goto(corridor_6)", "goto(corridor_7)"])x";
+  const std::string good =
+      "```json\n[\"goto(corridor_6)\", \"goto(staircase_14)\", \"goto(corridor_7)\", \"goto(dining_room_9)\", \"goto(kitchen_11)\", "
+      "\"access(table_2)\", \"pickup(bowl_27)\", \"goto(dining_room_9)\", \"access(chair_20)\", \"release(bowl_27)\"]\n```";
+  {
+    sgflow::testing::CannedServer server({{200, bad, "", 0}, {200, good, "", 0}});
+    PlanOptions o;
+    o.backend = Backend::kLlm;
+    o.iterative = true;
+    o.llm.url = server.url();
+    const PlanResult r = plan(b, task, o);
+    ASSERT_TRUE(r.found) << r.status;
+    EXPECT_EQ(r.rounds, 2);
+    EXPECT_EQ(validate(b, task, r.steps), "");
+    const auto req = server.requests();
+    ASSERT_EQ(req.size(), 2u);
+    EXPECT_NE(req[0].find("The room adjacencies to strictly follow"), std::string::npos);
+    EXPECT_NE(req[0].find("corridor_7: staircase_14 dining_room_9 living_room_12 staircase_15"), std::string::npos);
+    EXPECT_NE(req[1].find("step 2 goto(corridor_7): corridor_6 and corridor_7 are not adjacent! Follow room transition rules."), std::string::npos);
+  }
+  {
+    // Single-shot keeps the first reply, however wrong; an unparseable reply is not parseable.
+    sgflow::testing::CannedServer server({{200, bad, "", 0}, {200, "I would go to the kitchen first.", "", 0}});
+    PlanOptions o;
+    o.backend = Backend::kLlm;
+    o.llm.url = server.url();
+    const PlanResult r = plan(b, task, o);
+    EXPECT_TRUE(r.found);
+    EXPECT_EQ(r.rounds, 1);
+    EXPECT_FALSE(execute(b, r.steps).executable);
+    const PlanResult u = plan(b, task, o);
+    EXPECT_FALSE(u.found);
+    EXPECT_FALSE(u.parseable);
+    EXPECT_EQ(u.status, "unparseable reply: the reply holds no JSON list");
+  }
+  {
+    // A reply slower than the time limit is a timeout.
+    sgflow::testing::CannedServer server({{200, good, "", 1500}});
+    PlanOptions o;
+    o.backend = Backend::kLlm;
+    o.time_limit_s = 0.3;
+    o.llm.url = server.url();
+    const PlanResult r = plan(b, task, o);
+    EXPECT_FALSE(r.found);
+    EXPECT_TRUE(r.timeout) << r.status;
+  }
+}
+
+TEST(Building, TaskographyProblemsImportWithNaturalLanguageIds) {
+  const std::string dom = shared_data("taskography/taskographyv2tiny1.pddl");
+  if (!std::filesystem::exists(dom)) GTEST_SKIP() << "../shared/data/taskography is absent (a clone without the shared data)";
+  const Imported im = import_taskography(dom, shared_data("taskography/taskographyv2tiny1/problem0.pddl"));
+  const Building& b = im.building;
+  EXPECT_NE(b.room("kitchen_20"), nullptr);
+  EXPECT_NE(b.asset("refrigerator_58"), nullptr);
+  EXPECT_EQ(b.asset("refrigerator_58")->affordance, Affordance::kOpenable);
+  EXPECT_EQ(b.asset("sink_54")->affordance, Affordance::kSwitchable);
+  EXPECT_NE(b.item("book_59"), nullptr);
+  EXPECT_EQ(im.instruction.rfind("Please move potted_plant_38 on chair_12 in ", 0), 0u) << im.instruction;
+  const PlanResult r = plan(b, im.instruction, {});
+  ASSERT_TRUE(r.found) << r.status;
+  EXPECT_EQ(validate(b, im.instruction, r.steps), "");
+}
+
+TEST(BuildingStages, WorldPlannerExecuteThroughTheHarness) {
+  sgflow::testing::StageHarness world("type: building.world\nparams: {source: json, path: " + kHouse +
+                              ", instructions: [\"Please move tv_39 to couch_28 in living_room_12.\", \"Please bring a unicorn to bed_4.\"]}\n");
+  world.run();
+  const auto graph = world.values<msg::Text>("graph");
+  const auto instructions = world.values<msg::Text>("instruction");
+  ASSERT_EQ(graph.size(), 1u);
+  ASSERT_EQ(instructions.size(), 2u);
+
+  sgflow::testing::StageHarness planner("type: planner.building\nsync: any\nparams: {pruned: true}\n");
+  for (const auto& i : instructions) planner.feed("instruction", i);
+  planner.feed("graph", graph[0]);
+  planner.run();
+  const auto plans = planner.values<msg::StepPlan>("plan");
+  ASSERT_EQ(plans.size(), 2u);
+  EXPECT_TRUE(plans[0].found) << plans[0].status;
+  EXPECT_EQ(plans[0].configuration, "single-shot, pruned");
+  EXPECT_LT(plans[0].planned_nodes, plans[0].graph_nodes);
+  EXPECT_FALSE(plans[1].found);
+  EXPECT_EQ(plans[1].status, "cannot read the instruction: no object of class 'unicorn' in the scene graph");
+
+  sgflow::testing::StageHarness exec("type: building.execute\nsync: any\n");
+  exec.feed("graph", graph[0]);
+  for (const auto& p : plans) exec.feed("plan", p);
+  exec.run();
+  const auto outcomes = exec.values<msg::StepOutcome>("outcome");
+  ASSERT_EQ(outcomes.size(), 2u);
+  EXPECT_TRUE(outcomes[0].valid) << outcomes[0].reason;
+  EXPECT_FALSE(outcomes[1].executable);
+  EXPECT_NE(outcomes[1].reason.find("no plan: "), std::string::npos);
+
+  sgflow::testing::StageHarness bad("type: planner.building\nsync: any\n");
+  bad.feed("graph", msg::Text{"{\"rooms\": 3}"});
+  EXPECT_EQ(bad.run().outcome, RunResult::Outcome::kFailed);
+  EXPECT_NE(bad.result().error.find("the graph input: 'rooms' must be a list"), std::string::npos) << bad.result().error;
+}

@@ -1,0 +1,26 @@
+// sgflow eval building | functional | atomic: the planner backends of papers 001-003 on their worlds,
+// with the papers' metrics printed beside their tables.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace sgflow::tools {
+
+struct BuildingEvalOptions {
+  int buildings = 10;            // generated buildings
+  int tasks = 10;                // generated tasks per building (and per Taskography problem)
+  std::uint64_t seed = 1;
+  std::string taskography;       // folder of taskographyv2tiny1 (default ../shared/data/taskography); "none": skip
+  int taskography_limit = 0;     // problems (0: all)
+  std::vector<std::string> backends = {"symbolic"};
+  std::string url;               // llm backend
+  std::string model = "default";
+  double time_limit = 20;        // per round, s
+  double improve = 0.05;         // symbolic: plan-shortening time, s
+  int max_rounds = 3;
+};
+int eval_building(const BuildingEvalOptions& o);
+
+}  // namespace sgflow::tools
