@@ -7,7 +7,7 @@ add_library(sgflow_pddl STATIC pddl.cpp search.cpp)
 target_include_directories(sgflow_pddl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(sgflow_pddl PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 
-add_library(sgflow_planning STATIC symbolic.cpp llm.cpp building.cpp)
+add_library(sgflow_planning STATIC symbolic.cpp llm.cpp building.cpp atomic.cpp)
 target_include_directories(sgflow_planning PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sgflow_planning PUBLIC sgflow_pddl PRIVATE sgflow_tabletop nlohmann_json::nlohmann_json)
 set_target_properties(sgflow_planning PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
@@ -16,9 +16,9 @@ sgflow_add_plugin(sgflow_planner planner_stages.cpp)
 target_link_libraries(sgflow_planner PRIVATE sgflow_planning)
 install(TARGETS sgflow_planner LIBRARY DESTINATION ${SGFLOW_PLUGIN_INSTALL_DIR})
 
-sgflow_add_plugin(sgflow_building building_stages.cpp)
-target_link_libraries(sgflow_building PRIVATE sgflow_planning)
-install(TARGETS sgflow_building LIBRARY DESTINATION ${SGFLOW_PLUGIN_INSTALL_DIR})
+sgflow_add_plugin(sgflow_task_planners task_planner_stages.cpp)
+target_link_libraries(sgflow_task_planners PRIVATE sgflow_planning)
+install(TARGETS sgflow_task_planners LIBRARY DESTINATION ${SGFLOW_PLUGIN_INSTALL_DIR})
 
 add_executable(sgflow_plan_cli plan_cli.cpp)
 set_target_properties(sgflow_plan_cli PROPERTIES OUTPUT_NAME sgflow-plan)
@@ -26,7 +26,8 @@ target_link_libraries(sgflow_plan_cli PRIVATE sgflow_pddl CLI11::CLI11)
 install(TARGETS sgflow_plan_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 sgflow_stage_test(test_planner SOURCES test_planner.cpp LIBS sgflow_planning sgflow_tabletop sgflow::sdk PLUGINS sgflow_planner LABEL planner)
-sgflow_stage_test(test_building SOURCES test_building.cpp LIBS sgflow_planning sgflow::sdk PLUGINS sgflow_building LABEL planner)
+sgflow_stage_test(test_building SOURCES test_building.cpp LIBS sgflow_planning sgflow::sdk PLUGINS sgflow_task_planners LABEL planner)
+sgflow_stage_test(test_atomic SOURCES test_atomic.cpp LIBS sgflow_planning sgflow::sdk PLUGINS sgflow_task_planners LABEL planner)
 
 if(SGFLOW_BUILD_TESTS)
   # sgflow plan's exit statuses: 0 plan found, 1 unsolvable, 2 bad input (with file:line).

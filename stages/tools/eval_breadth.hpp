@@ -23,4 +23,10 @@ struct BuildingEvalOptions {
 };
 int eval_building(const BuildingEvalOptions& o);
 
+struct AtomicEvalOptions {
+  int samples = 100;             // per task and setting (clean scenes, interference mid-sequence)
+  std::uint64_t seed = 1;
+};
+int eval_atomic(const AtomicEvalOptions& o);
+
 }  // namespace sgflow::tools

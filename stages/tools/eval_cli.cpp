@@ -536,9 +536,16 @@ int main(int argc, char** argv) {
   bld->add_option("--improve", be.improve, "Symbolic: seconds spent shortening the first plan (0: none)")->capture_default_str()->check(CLI::Range(0.0, 600.0));
   bld->add_option("--max-rounds", be.max_rounds, "Iterative: planning rounds in all")->capture_default_str()->check(CLI::Range(1, 100));
 
+  AtomicEvalOptions ae;
+  auto* atm = app.add_subcommand("atomic", "Paper 003's Tables III and IV: exact-sequence accuracy and inference time of the atomic-action planner on "
+                                          "generated scenes of the six tasks and the two unseen ones, clean and after interference mid-sequence");
+  atm->add_option("--samples", ae.samples, "Scenes per task and setting")->capture_default_str()->check(CLI::Range(1, 1000000));
+  atm->add_option("--seed", ae.seed, "Dataset seed")->capture_default_str();
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (*bld) return eval_building(be);
+    if (*atm) return eval_atomic(ae);
     if (*vground) return eval_vtr_ground(vg);
     if (*vrepeat) {
       vr.multi_experience = !single_experience;

@@ -1,0 +1,128 @@
+// Atomic-action task replanning over a digital twin's semantic network (paper 003, Alita): the network
+// of attribute triplets <cup, stiffness, 200 N/m> and relation triplets <banana, in, bowl>, atomic
+// actions <operation, object> with the operations approach, grasp, move_together, place, pour_into,
+// push, stir and hold, the sorting, pour and wash tasks of the paper's Table II (and the two tasks of its
+// Table IV), a tabletop simulator that executes atomic actions, a dataset generator with the paper's
+// interference cases (scene changes and task switches mid-sequence), and the planner backend: a generic
+// decomposition of the instruction over the network, which replans from whatever state the network
+// shows (the completed actions are in it: what the gripper holds, where it moved).
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+namespace sgflow::atomic {
+
+struct Triplet {
+  std::string subject, predicate, object;  // <cup, stiffness, 200 N/m> or <banana, in, bowl>
+  bool operator==(const Triplet&) const = default;
+};
+
+/// The semantic layer of the twin: attribute triplets (class, color, stiffness, x, content, clean) and
+/// relation triplets (on, in, in_front_of; and the gripper's: <gripper, holding, X>, <gripper, at, Y>,
+/// <gripper, near, X>).
+struct SemanticNetwork {
+  std::vector<Triplet> attributes;
+  std::vector<Triplet> relations;
+  [[nodiscard]] std::string attribute(const std::string& entity, const std::string& property) const;  // "" when absent
+  [[nodiscard]] std::vector<std::string> subjects(const std::string& predicate, const std::string& object) const;
+  [[nodiscard]] std::string object_of(const std::string& subject, const std::string& predicate) const;  // "" when absent
+  [[nodiscard]] std::vector<std::string> entities() const;  // every entity with a class attribute
+};
+std::string to_json(const SemanticNetwork& n);
+/// {"attributes": [[e, p, v], ...], "relations": [[s, r, o], ...]}; throws std::runtime_error naming `source`.
+SemanticNetwork network_from_json(const std::string& text, const std::string& source);
+
+struct Action {
+  std::string operation;  // approach, grasp, move_together, place, pour_into, push, stir, hold
+  std::string object;
+  bool operator==(const Action&) const = default;
+};
+std::string text(const Action& a);                 // "<approach, kettle>"
+std::string text(const std::vector<Action>& seq);  // "<approach, kettle>, <grasp, kettle>, ..."
+const std::vector<std::string>& operations();
+
+// ---------------------------------------------------------------------------------------------------
+// The simulated tabletop.
+
+struct Thing {
+  std::string id;          // also its class: one object per class, as in the paper's scenes
+  std::string color;
+  double x = 0;            // left to right on the table, m
+  double stiffness = 0;    // N/m
+  bool container = false;  // bowl, cup, kettle: things go in; water can be poured in
+  std::string content;     // "water" or ""
+  bool clean = false;
+};
+
+struct Scene {
+  std::vector<Thing> things;                   // without the fixed table and basin
+  std::map<std::string, std::string> support;  // what each thing stands on or is in: table, plate, bowl, kettle (a lid)
+  std::set<std::pair<std::string, std::string>> in_front;  // (obstacle, target): approach target only after push(obstacle)
+  std::string holding, near, at;               // the gripper: held object, approached object, where it moved to
+
+  [[nodiscard]] const Thing* thing(const std::string& id) const;
+  Thing* thing(const std::string& id);
+  [[nodiscard]] bool exists(const std::string& id) const;  // a thing, the table or the basin
+  [[nodiscard]] std::vector<std::string> inside(const std::string& container) const;  // things in or on it, by x
+};
+
+/// The network the twin shows for a scene.
+SemanticNetwork network_of(const Scene& s);
+
+/// Applies one atomic action: "" when it was feasible, else why not.
+std::string apply(Scene& s, const Action& a);
+
+enum class TaskKind { kOrganize, kPut, kGetWater, kPour, kWash };
+struct Task {
+  TaskKind kind = TaskKind::kPut;
+  std::string object;   // put: what; pour: the source ("" for "pour water into Y": the other container with water); wash: what
+  std::string target;   // put, pour: where
+  bool green_fruits = false;  // wash the green fruits
+};
+/// Reads "organize the desktop", "put banana onto plate", "put orange into bowl", "get a cup of water",
+/// "pour water from cup into bowl", "pour water into kettle", "wash the bowl", "wash the green fruits"
+/// (and other objects in the same phrasings). nullopt with `error` otherwise.
+std::optional<Task> parse_task(const std::string& instruction, std::string& error);
+/// Empty when the task's goal holds in `s` (and the hand is empty), else what does not.
+std::string goal_unmet(const Scene& s, const Task& t);
+
+// ---------------------------------------------------------------------------------------------------
+// The planner backend.
+
+struct AtomicPlan {
+  bool ok = false;
+  std::vector<Action> actions;
+  std::string status;  // "ok" or why there is no plan
+  double us = 0;       // inference time
+};
+/// The remaining atomic actions for the instruction from the state the network shows.
+AtomicPlan plan(const SemanticNetwork& n, const std::string& instruction);
+
+// ---------------------------------------------------------------------------------------------------
+// The dataset.
+
+struct Sample {
+  int task = 1;                  // 1-8: the paper's task numbers
+  std::string instruction;
+  Scene scene;                   // the state planned from
+  std::vector<Action> expected;  // the annotation
+  std::string interference;      // "" or what changed mid-sequence before this state
+};
+/// The paper's tasks: #1 organize the desktop, #2 get a cup of water, #3 wash the bowl, #4 put banana
+/// onto plate, #5 pour water from cup into bowl, #6 wash the green fruits; the unseen #7 put orange into
+/// bowl and #8 pour water into kettle.
+const std::map<int, std::string>& task_instructions();
+/// `count` samples of task `task` on random scenes; with `interference`, each sample is taken mid-
+/// sequence after one of the interference cases (an object dropped into the target, a lid put on it, an
+/// obstacle in front of the next object, a new object to sort, a task switch).
+std::vector<Sample> generate_samples(int task, int count, std::uint64_t seed, bool interference);
+/// The annotation protocol (per task, written from the tasks' definitions): what an annotator writes
+/// for the instruction from a state.
+std::vector<Action> annotate(const Scene& s, int task);
+
+}  // namespace sgflow::atomic
