@@ -7,7 +7,7 @@ add_library(sgflow_pddl STATIC pddl.cpp search.cpp)
 target_include_directories(sgflow_pddl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(sgflow_pddl PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 
-add_library(sgflow_planning STATIC symbolic.cpp llm.cpp building.cpp atomic.cpp)
+add_library(sgflow_planning STATIC symbolic.cpp llm.cpp building.cpp atomic.cpp functional.cpp)
 target_include_directories(sgflow_planning PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sgflow_planning PUBLIC sgflow_pddl PRIVATE sgflow_tabletop nlohmann_json::nlohmann_json)
 set_target_properties(sgflow_planning PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
@@ -28,6 +28,7 @@ install(TARGETS sgflow_plan_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 sgflow_stage_test(test_planner SOURCES test_planner.cpp LIBS sgflow_planning sgflow_tabletop sgflow::sdk PLUGINS sgflow_planner LABEL planner)
 sgflow_stage_test(test_building SOURCES test_building.cpp LIBS sgflow_planning sgflow::sdk PLUGINS sgflow_task_planners LABEL planner)
 sgflow_stage_test(test_atomic SOURCES test_atomic.cpp LIBS sgflow_planning sgflow::sdk PLUGINS sgflow_task_planners LABEL planner)
+sgflow_stage_test(test_functional SOURCES test_functional.cpp LIBS sgflow_planning sgflow::sdk PLUGINS sgflow_task_planners LABEL planner)
 
 if(SGFLOW_BUILD_TESTS)
   # sgflow plan's exit statuses: 0 plan found, 1 unsolvable, 2 bad input (with file:line).

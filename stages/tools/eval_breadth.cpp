@@ -2,11 +2,13 @@
 
 #include "atomic.hpp"
 #include "building.hpp"
+#include "functional.hpp"
 #include "common.hpp"
 
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <cmath>
 #include <map>
 
 namespace sgflow::tools {
@@ -211,6 +213,117 @@ int eval_atomic(const AtomicEvalOptions& o) {
       "\nPaper 003 Table III (GNs-LSTM, its dataset of 1,062 sequences): T#1 90.5, T#2 93.8, T#3 95.1, T#4 91.8, T#5 93.5, T#6 95.7, overall 93.5 %%, "
       "inference 70 ms;\nTable IV (unseen tasks): T#7 85.5, T#8 88.3 %%.\n"
       "The annotations here come from this project's protocol (stages/planner/README.md), not from the paper's dataset.\n");
+  return 0;
+}
+
+int eval_functional(const FunctionalEvalOptions& o) {
+  using namespace sgflow::functional;
+  struct Config {
+    const char* name;
+    Knowledge knowledge;
+    Probe probe;
+  };
+  const std::vector<Config> configs = {{"unified, halving tests", Knowledge::kUnified, Probe::kHalving},
+                                       {"unified, one at a time", Knowledge::kUnified, Probe::kOneAtATime},
+                                       {"spatial only", Knowledge::kSpatialOnly, Probe::kHalving},
+                                       {"functional only", Knowledge::kFunctionalOnly, Probe::kHalving}};
+  const std::vector<std::pair<std::string, std::vector<std::string>>> tasks = {
+      {"burner by spatial reference", {"turn on the front left burner", "turn on the front right burner", "turn on the back left burner", "turn on the back right burner"}},
+      {"lamp (which plug; plug in first)", {"turn on the lamp"}},
+      {"tv (which remote; power first)", {"turn on the tv"}},
+      {"fridge (handle)", {"open the fridge"}},
+      {"microwave (power, door, button)", {"start the microwave"}}};
+  std::printf("Functional scene graphs (paper 002): %d random kitchens (hidden knob-burner wiring over 2-6 burners, the lamp's plug among 2-4, "
+              "the TV's remote among 2-4; the TV and microwave unplugged half the time, the microwave door open half the time)\n\n",
+              o.kitchens);
+  std::printf("%-34s", "success");
+  for (const auto& c : configs) std::printf(" %24s", c.name);
+  std::printf("\n");
+  struct Stat {
+    int n = 0, ok = 0;
+  };
+  std::map<std::string, std::vector<Stat>> success;
+  std::vector<Stat> overall(configs.size()), prerequisite(configs.size());
+  struct Probing {
+    int ambiguities = 0, within = 0;
+    double tests = 0, log2h = 0;
+    int max_excess = -100;
+  };
+  std::vector<Probing> probing(2);
+  double before_nodes = 0, before_edges = 0, before_action = 0, after_nodes = 0, after_edges = 0, after_action = 0;
+  int aligned = 0;
+  for (int i = 0; i < o.kitchens; ++i) {
+    KitchenOptions ko;
+    ko.seed = o.seed + static_cast<std::uint64_t>(i);
+    ko.burners = 2 + 2 * (i % 3);
+    ko.plugs = 2 + i % 3;
+    ko.remotes = 2 + (i / 3) % 3;
+    for (const auto& [task, instructions] : tasks) {
+      for (const auto& instruction : instructions) {
+        if (ko.burners == 2 && instruction.find("back") != std::string::npos) continue;  // one row
+        auto& row = success[task];
+        row.resize(configs.size());
+        for (std::size_t c = 0; c < configs.size(); ++c) {
+          Kitchen k(ko);
+          const Episode ep = run(k, instruction, configs[c].knowledge, configs[c].probe);
+          ++row[c].n;
+          row[c].ok += ep.success;
+          ++overall[c].n;
+          overall[c].ok += ep.success;
+          if (configs[c].knowledge == Knowledge::kUnified) {
+            for (const auto& a : ep.ambiguities) {
+              auto& p = probing[c];
+              ++p.ambiguities;
+              p.tests += a.interactions;
+              p.log2h += std::log2(static_cast<double>(a.hypotheses));
+              const int bound = static_cast<int>(std::ceil(std::log2(static_cast<double>(a.hypotheses)) - 1e-9));
+              p.within += a.interactions <= bound;
+              p.max_excess = std::max(p.max_excess, a.interactions - bound);
+            }
+          }
+          if (c == 0) {
+            ++aligned;
+            before_nodes += ep.before.nodes;
+            before_edges += ep.before.edges;
+            before_action += ep.before.action;
+            after_nodes += ep.after.nodes;
+            after_edges += ep.after.edges;
+            after_action += ep.after.action;
+          }
+        }
+        // Success on the tasks whose plan needed a prerequisite, under each configuration.
+        Kitchen probe_kitchen(ko);
+        if (run(probe_kitchen, instruction).needed_prerequisite) {
+          for (std::size_t c = 0; c < configs.size(); ++c) {
+            Kitchen k(ko);
+            ++prerequisite[c].n;
+            prerequisite[c].ok += run(k, instruction, configs[c].knowledge, configs[c].probe).success;
+          }
+        }
+      }
+    }
+  }
+  for (const auto& [task, _] : tasks) {
+    std::printf("%-34s", task.c_str());
+    for (const auto& s : success[task]) std::printf(" %17.1f%% (%3d)", pct(s.ok, s.n), s.n);
+    std::printf("\n");
+  }
+  std::printf("%-34s", "tasks with functional prerequisites");
+  for (const auto& s : prerequisite) std::printf(" %17.1f%% (%3d)", pct(s.ok, s.n), s.n);
+  std::printf("\n%-34s", "overall");
+  for (const auto& s : overall) std::printf(" %17.1f%% (%3d)", pct(s.ok, s.n), s.n);
+  std::printf("\n\nInteractions to resolve each ambiguity (H hypotheses; the minimum with yes/no observations is log2 H, ceil(log2 H) in the worst case):\n");
+  for (std::size_t c = 0; c < 2; ++c) {
+    const auto& p = probing[c];
+    std::printf("  %-24s %4d ambiguities: mean %.2f tests vs mean log2 H %.2f; within ceil(log2 H): %.1f %%; worst excess over it: %+d\n", configs[c].name, p.ambiguities,
+                p.ambiguities ? p.tests / p.ambiguities : 0.0, p.ambiguities ? p.log2h / p.ambiguities : 0.0, pct(p.within, p.ambiguities), p.max_excess);
+  }
+  const double n = std::max(1, aligned);
+  std::printf("\nAlignment of the task graph with the truth (paper 002's reward terms), unified with halving tests, %d episodes:\n", aligned);
+  std::printf("  before the updates: node IoU %.3f, edge similarity %.3f, action accuracy %.3f\n", before_nodes / n, before_edges / n, before_action / n);
+  std::printf("  after the updates:  node IoU %.3f, edge similarity %.3f, action accuracy %.3f\n", after_nodes / n, after_edges / n, after_action / n);
+  std::printf("\nPaper 002 (MomaGraph-Bench, multiple-choice planning): MomaGraph-R1 71.6 %% overall; ablation spatial-only 59.9, functional-only 64.9, "
+              "unified 71.6 %%.\n");
   return 0;
 }
 

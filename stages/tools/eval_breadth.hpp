@@ -29,4 +29,10 @@ struct AtomicEvalOptions {
 };
 int eval_atomic(const AtomicEvalOptions& o);
 
+struct FunctionalEvalOptions {
+  int kitchens = 100;            // random kitchens (wiring, 2-6 burners, 2-4 plugs, 2-4 remotes)
+  std::uint64_t seed = 1;
+};
+int eval_functional(const FunctionalEvalOptions& o);
+
 }  // namespace sgflow::tools

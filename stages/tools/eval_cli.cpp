@@ -542,9 +542,17 @@ int main(int argc, char** argv) {
   atm->add_option("--samples", ae.samples, "Scenes per task and setting")->capture_default_str()->check(CLI::Range(1, 1000000));
   atm->add_option("--seed", ae.seed, "Dataset seed")->capture_default_str();
 
+  FunctionalEvalOptions fe;
+  auto* fun = app.add_subcommand("functional", "Paper 002 in the simulated kitchen: success of graph-then-plan on tasks with functional prerequisites and "
+                                              "spatial references, interactions per ambiguity against log2 of the hypotheses, the spatial-only and "
+                                              "functional-only ablations, and the alignment scores");
+  fun->add_option("--kitchens", fe.kitchens, "Random kitchens")->capture_default_str()->check(CLI::Range(1, 1000000));
+  fun->add_option("--seed", fe.seed, "First kitchen's seed")->capture_default_str();
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (*bld) return eval_building(be);
+    if (*fun) return eval_functional(fe);
     if (*atm) return eval_atomic(ae);
     if (*vground) return eval_vtr_ground(vg);
     if (*vrepeat) {
