@@ -29,6 +29,7 @@ sgflow_stage_test(test_planner SOURCES test_planner.cpp LIBS sgflow_planning sgf
 sgflow_stage_test(test_building SOURCES test_building.cpp LIBS sgflow_planning sgflow::sdk PLUGINS sgflow_task_planners LABEL planner)
 sgflow_stage_test(test_atomic SOURCES test_atomic.cpp LIBS sgflow_planning sgflow::sdk PLUGINS sgflow_task_planners LABEL planner)
 sgflow_stage_test(test_functional SOURCES test_functional.cpp LIBS sgflow_planning sgflow::sdk PLUGINS sgflow_task_planners LABEL planner)
+sgflow_stage_test(test_conformance SOURCES test_conformance.cpp LIBS sgflow_planning sgflow::sdk PLUGINS sgflow_planner sgflow_task_planners LABEL planner)
 
 if(SGFLOW_BUILD_TESTS)
   # sgflow plan's exit statuses: 0 plan found, 1 unsolvable, 2 bad input (with file:line).

@@ -1067,6 +1067,13 @@ PlanResult plan(const Building& b, const std::string& instruction, const PlanOpt
     r.status = "cannot read the instruction: " + error;
     return r;
   }
+  // The LLM reads instructions the grammar cannot, but an id that is not in the graph is refused before
+  // any request.
+  for (const auto& w : split_words(lower(instruction)))
+    if (looks_like_id(w) && !b.room(w) && !b.asset(w) && !b.item(w)) {
+      r.status = "cannot read the instruction: '" + w + "' is not a node of the scene graph (no room, asset or object has this id)";
+      return r;
+    }
   if (const std::string u = unreachable(b, goals); !u.empty()) {
     r.status = "no plan: " + u;
     return r;

@@ -339,3 +339,13 @@ TEST(BuildingStages, WorldPlannerExecuteThroughTheHarness) {
   EXPECT_EQ(bad.run().outcome, RunResult::Outcome::kFailed);
   EXPECT_NE(bad.result().error.find("the graph input: 'rooms' must be a list"), std::string::npos) << bad.result().error;
 }
+
+TEST(Building, TheLlmBackendRefusesUnknownNodesBeforeAnyRequest) {
+  const Building b = load(kHouse);
+  PlanOptions o;
+  o.backend = Backend::kLlm;
+  o.llm.url = "http://127.0.0.1:9/v1/chat/completions";
+  const PlanResult r = plan(b, "Please put unicorn_1 in microwave_17 in kitchen_11.", o);
+  EXPECT_FALSE(r.found);
+  EXPECT_EQ(r.status, "cannot read the instruction: 'unicorn_1' is not a node of the scene graph (no room, asset or object has this id)");
+}
