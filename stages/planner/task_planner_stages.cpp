@@ -180,8 +180,11 @@ class PlannerStage : public Stage {
       out.planning_ms = r.ms;
       out.graph_nodes = static_cast<std::uint32_t>(r.graph_nodes);
       out.planned_nodes = static_cast<std::uint32_t>(r.planned_nodes);
+      std::string steps;
+      for (const auto& s : r.steps) steps += (steps.empty() ? "" : ", ") + step_text(s);
       ctx.log_info("'" + instruction + "' -> " + (r.found ? std::to_string(r.steps.size()) + " steps" : "no plan: " + r.status) + " (" +
-                   std::to_string(static_cast<int>(r.ms)) + " ms, " + std::to_string(r.planned_nodes) + "/" + std::to_string(r.graph_nodes) + " nodes)");
+                   std::to_string(static_cast<int>(r.ms)) + " ms, " + std::to_string(r.planned_nodes) + "/" + std::to_string(r.graph_nodes) + " nodes)" +
+                   (r.found ? ": " + steps : ""));
       ctx.count(r.found ? "planned" : "refused");
       ctx.emit(kPlan, std::move(out));
     }
