@@ -207,11 +207,39 @@ int eval_atomic(const AtomicEvalOptions& o) {
               seen.n ? seen.us / seen.n : 0.0, seen.max_us);
   std::printf("%-34s %10d %13.1f%% %9.1f%% %8s %9.1f us %7.1f us\n", "Unseen T#7-8 (Table IV)", unseen.n, pct(unseen.exact, unseen.n), pct(unseen.goal, unseen.n), "",
               unseen.n ? unseen.us / unseen.n : 0.0, unseen.max_us);
+  // Ablations in the manner of Table III's "no rel." and "no attr." rows: the same samples planned from a
+  // network without the relations between objects (the gripper's own state kept), or without the
+  // attributes other than class and category.
+  std::printf("\nAblations (all %d samples of T#1-8; annotation and goal as above):\n", seen.n + unseen.n);
+  for (const char* ablation : {"no relations", "no attributes"}) {
+    int n = 0, exact = 0, goal = 0;
+    for (int task = 1; task <= 8; ++task) {
+      for (bool interference : {false, true}) {
+        for (const Sample& smp : generate_samples(task, o.samples, o.seed, interference)) {
+          SemanticNetwork net = network_of(smp.scene);
+          if (std::string(ablation) == "no relations") {
+            std::erase_if(net.relations, [](const Triplet& t) { return t.subject != "gripper"; });
+          } else {
+            std::erase_if(net.attributes, [](const Triplet& t) { return t.predicate != "class" && t.predicate != "category"; });
+          }
+          const AtomicPlan p = plan(net, smp.instruction);
+          Scene s = smp.scene;
+          bool executed = p.ok;
+          for (const auto& a : p.actions) executed = executed && apply(s, a).empty();
+          std::string error;
+          ++n;
+          exact += p.ok && p.actions == smp.expected;
+          goal += executed && goal_unmet(s, *parse_task(smp.instruction, error)).empty();
+        }
+      }
+    }
+    std::printf("  %-16s exact %5.1f%%  goal %5.1f%%\n", ablation, pct(exact, n), pct(goal, n));
+  }
   std::printf("\nInterference cases (mid-sequence, Fig. 11):\n");
   for (const auto& [kind, t] : by_interference) std::printf("  %-34s %6d samples  exact %5.1f%%  goal %5.1f%%\n", kind.c_str(), t.n, pct(t.exact, t.n), pct(t.goal, t.n));
   std::printf(
       "\nPaper 003 Table III (GNs-LSTM, its dataset of 1,062 sequences): T#1 90.5, T#2 93.8, T#3 95.1, T#4 91.8, T#5 93.5, T#6 95.7, overall 93.5 %%, "
-      "inference 70 ms;\nTable IV (unseen tasks): T#7 85.5, T#8 88.3 %%.\n"
+      "inference 70 ms;\nablations overall: no class 82.9, no rel. 83.2, no attr. 86.7 %%; Table IV (unseen tasks): T#7 85.5, T#8 88.3 %%.\n"
       "The annotations here come from this project's protocol (stages/planner/README.md), not from the paper's dataset.\n");
   return 0;
 }
