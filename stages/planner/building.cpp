@@ -380,7 +380,6 @@ Building generate(const GenerateOptions& o) {
   int next = 1;
   auto id = [&](const std::string& cls) { return cls + "_" + std::to_string(next++); };
   std::string previous_stairs;
-  std::vector<std::string> item_hosts;  // assets and rooms that can hold items
   for (int f = 0; f < std::max(1, o.floors); ++f) {
     const std::string floor = "floor_" + std::string(1, static_cast<char>('A' + f));
     b.floors.push_back(floor);
@@ -410,9 +409,7 @@ Building generate(const GenerateOptions& o) {
         if (!chance(0.8)) continue;
         Asset s{id(cls), room, aff};
         b.assets.push_back(s);
-        item_hosts.push_back(s.id);
       }
-      item_hosts.push_back(room);
       for (int i = 0; i < o.items_per_room; ++i) {
         // Mostly on the room's assets, some on the floor.
         std::vector<std::string> here;
@@ -1025,6 +1022,120 @@ PlanResult plan_llm_rounds(const Building& planned, const Building& full, const 
 }
 
 }  // namespace
+
+int optimal_plan_length(const Building& b, const std::vector<Goal>& goals) {
+  if (!b.agent.holding.empty() || goals.size() > 4 || goals.empty()) return -1;
+  // Room distances by breadth-first search from every room.
+  std::map<std::string, std::vector<std::string>> adj;
+  for (const auto& [x, y] : b.connections) {
+    adj[x].push_back(y);
+    adj[y].push_back(x);
+  }
+  std::map<std::string, std::map<std::string, int>> dist;
+  auto distance = [&](const std::string& from, const std::string& to) -> int {
+    auto& d = dist[from];
+    if (d.empty()) {
+      d[from] = 0;
+      std::vector<std::string> frontier{from};
+      while (!frontier.empty()) {
+        std::vector<std::string> next;
+        for (const auto& r : frontier)
+          for (const auto& n : adj[r])
+            if (!d.count(n)) {
+              d[n] = d[r] + 1;
+              next.push_back(n);
+            }
+        frontier = std::move(next);
+      }
+    }
+    auto it = d.find(to);
+    return it == d.end() ? -1 : it->second;
+  };
+  // Choices for open goals: distinct objects of the class, not named by a concrete goal.
+  std::set<std::string> named;
+  for (const auto& g : goals)
+    if (!g.item.empty()) named.insert(g.item);
+  std::vector<std::vector<std::string>> choices;
+  for (const auto& g : goals) {
+    std::vector<std::string> c;
+    if (g.switch_to) c.push_back("");
+    else if (!g.item.empty()) c.push_back(g.item);
+    else
+      for (const auto& i : b.items)
+        if (node_class(i.id) == g.item_class && !named.count(i.id)) c.push_back(i.id);
+    if (c.empty()) return -1;
+    choices.push_back(c);
+  }
+  int best = -1;
+  std::vector<std::size_t> pick(goals.size(), 0);
+  for (;;) {
+    std::set<std::string> chosen;
+    bool distinct = true;
+    for (std::size_t k = 0; k < goals.size(); ++k)
+      if (!choices[k][pick[k]].empty() && !chosen.insert(choices[k][pick[k]]).second) distinct = false;
+    if (distinct) {
+      std::vector<std::size_t> order(goals.size());
+      for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+      do {
+        std::string room = b.agent.room, accessed = b.agent.accessed;
+        std::set<std::string> open;
+        for (const auto& s : b.assets)
+          if (s.open) open.insert(s.id);
+        std::map<std::string, std::string> at;
+        for (const auto& i : b.items) at[i.id] = i.at;
+        int cost = 0;
+        bool ok = true;
+        auto go = [&](const std::string& to) {
+          const int d = distance(room, to);
+          if (d < 0) ok = false;
+          if (d > 0) {
+            cost += d;
+            accessed.clear();
+          }
+          room = to;
+        };
+        auto reach = [&](const std::string& asset) {  // access and open an asset in the agent's room
+          if (accessed != asset) {
+            ++cost;
+            accessed = asset;
+          }
+          const Asset* s = b.asset(asset);
+          if (s->affordance == Affordance::kOpenable && !open.count(asset)) {
+            ++cost;
+            open.insert(asset);
+          }
+        };
+        for (std::size_t k : order) {
+          const Goal& g = goals[k];
+          const Asset* target = b.asset(g.asset);
+          if (g.switch_to) {
+            if (target->on == *g.switch_to) continue;
+            go(target->room);
+            if (accessed != g.asset) ++cost;
+            accessed = g.asset;
+            ++cost;
+            continue;
+          }
+          const std::string item = choices[k][pick[k]];
+          if (at[item] == g.asset) continue;
+          const Asset* host = b.asset(at[item]);
+          go(host ? host->room : at[item]);
+          if (host) reach(host->id);
+          ++cost;  // pickup
+          go(target->room);
+          reach(g.asset);
+          ++cost;  // release
+          at[item] = g.asset;
+        }
+        if (ok && (best < 0 || cost < best)) best = cost;
+      } while (std::next_permutation(order.begin(), order.end()));
+    }
+    std::size_t k = 0;
+    while (k < goals.size() && ++pick[k] == choices[k].size()) pick[k++] = 0;
+    if (k == goals.size()) break;
+  }
+  return best;
+}
 
 std::string unreachable(const Building& b, const std::vector<Goal>& goals) {
   std::map<std::string, std::vector<std::string>> adj;

@@ -205,6 +205,13 @@ struct PlanResult {
 
 PlanResult plan(const Building& b, const std::string& instruction, const PlanOptions& o);
 
+/// The length of a shortest plan, computed apart from the planners: each placement is a leg (shortest
+/// room path to the object, access and open its asset if needed, pickup, shortest path to the target,
+/// access and open it if needed, release), each switch goal a leg, minimized over the order of the legs
+/// and the choice of objects for open goals. -1 when it is not computed: the agent starts holding
+/// something, more than four goals, or a goal cannot be reached.
+int optimal_plan_length(const Building& b, const std::vector<Goal>& goals);
+
 /// Empty when every goal's rooms can be reached from the agent's room, else which cannot.
 std::string unreachable(const Building& b, const std::vector<Goal>& goals);
 

@@ -349,3 +349,26 @@ TEST(Building, TheLlmBackendRefusesUnknownNodesBeforeAnyRequest) {
   EXPECT_FALSE(r.found);
   EXPECT_EQ(r.status, "cannot read the instruction: 'unicorn_1' is not a node of the scene graph (no room, asset or object has this id)");
 }
+
+TEST(Building, ShortestPlanLengthsBoundThePlannersFromBelow) {
+  const Building b = load(kHouse);
+  std::string error;
+  // The paper's example task: 7 rooms to the bedroom, pickup, 6 rooms back, access, release.
+  EXPECT_EQ(optimal_plan_length(b, parse_instruction(b, "Please move tv_39 to couch_28 in living_room_12.", error)), 15);
+  // The fridge must be opened: 5 rooms, access, open, pickup, access the table, release.
+  EXPECT_EQ(optimal_plan_length(b, parse_instruction(b, "Please move apple_25 to table_2.", error)), 10);
+  for (std::uint64_t seed : {4u, 5u}) {
+    GenerateOptions g;
+    g.seed = seed;
+    const Building gb = generate(g);
+    TaskOptions t;
+    t.seed = seed;
+    for (const auto& task : generate_tasks(gb, t)) {
+      const int best = optimal_plan_length(gb, task.goals);
+      ASSERT_GT(best, 0) << task.instruction;
+      const PlanResult r = plan(gb, task.instruction, {});
+      ASSERT_TRUE(r.found) << r.status;
+      EXPECT_GE(static_cast<int>(r.steps.size()), best) << task.instruction;
+    }
+  }
+}

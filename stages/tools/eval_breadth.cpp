@@ -97,7 +97,22 @@ int eval_building(const BuildingEvalOptions& o) {
   std::printf("Semantic pruning: mean %.0f -> %.0f nodes (-%.0f %%), JSON %.0f -> %.0f characters (-%.0f %%, ~%.0f -> %.0f tokens at 4 characters each)\n\n",
               nodes / n, nodes_pruned / n, 100 * (1 - nodes_pruned / std::max(1.0, nodes)), chars / n, chars_pruned / n, 100 * (1 - chars_pruned / std::max(1.0, chars)),
               chars / n / 4, chars_pruned / n / 4);
-  std::printf("%-9s %-22s %8s %11s %10s %8s %10s %10s %12s\n", "backend", "configuration", "valid", "executable", "parseable", "timeout", "mean time", "median", "mean length");
+  // Shortest plan lengths, computed apart from the planners (building::optimal_plan_length).
+  std::vector<int> optimal;
+  double optimal_sum = 0;
+  int optimal_n = 0;
+  for (const auto& [w, instruction] : cases) {
+    std::string error;
+    const auto goals = parse_instruction(worlds[w], instruction, error);
+    optimal.push_back(error.empty() ? optimal_plan_length(worlds[w], goals) : -1);
+    if (optimal.back() >= 0) {
+      optimal_sum += optimal.back();
+      ++optimal_n;
+    }
+  }
+  std::printf("Shortest plans (computed apart from the planners, %d of %zu tasks): mean length %.2f\n\n", optimal_n, cases.size(), optimal_n ? optimal_sum / optimal_n : 0.0);
+  std::printf("%-9s %-22s %8s %11s %10s %8s %10s %10s %12s %10s\n", "backend", "configuration", "valid", "executable", "parseable", "timeout", "mean time", "median", "mean length",
+              "shortest");
   for (const std::string& backend : o.backends) {
     if (backend == "llm" && o.url.empty()) {
       std::printf("%-9s %-22s not run: no --url (an OpenAI-compatible endpoint) was given\n", "llm", "(all four)");
@@ -115,7 +130,9 @@ int eval_building(const BuildingEvalOptions& o) {
         po.llm.url = o.url;
         po.llm.model = o.model;
         Row row;
-        for (const auto& [w, instruction] : cases) {
+        int at_optimum = 0, compared = 0;
+        for (std::size_t c = 0; c < cases.size(); ++c) {
+          const auto& [w, instruction] = cases[c];
           const Building& b = worlds[w];
           const PlanResult r = plan(b, instruction, po);
           std::string error;
@@ -128,15 +145,21 @@ int eval_building(const BuildingEvalOptions& o) {
           if (r.found) {
             const Execution ex = execute(b, r.steps);
             row.executable += ex.executable;
-            if (ex.executable && error.empty() && check_goals(ex.final, goals).empty()) ++row.valid;
+            if (ex.executable && error.empty() && check_goals(ex.final, goals).empty()) {
+              ++row.valid;
+              if (optimal[c] >= 0) {
+                ++compared;
+                at_optimum += static_cast<int>(r.steps.size()) == optimal[c];
+              }
+            }
             row.steps += static_cast<long>(r.steps.size());
             ++row.plans;
           }
         }
         const std::string config = std::string(iterative ? "iterative" : "single-shot") + ", " + (pruned ? "pruned" : "full");
-        std::printf("%-9s %-22s %7.1f%% %10.1f%% %9.1f%% %7.1f%% %7.1f ms %7.1f ms %12.2f\n", backend.c_str(), config.c_str(), pct(row.valid, row.n), pct(row.executable, row.n),
-                    pct(row.parseable, row.n), pct(row.timeout, row.n), row.ms / std::max(1, row.n), median(row.times),
-                    row.plans ? static_cast<double>(row.steps) / row.plans : 0.0);
+        std::printf("%-9s %-22s %7.1f%% %10.1f%% %9.1f%% %7.1f%% %7.1f ms %7.1f ms %12.2f %9.1f%%\n", backend.c_str(), config.c_str(), pct(row.valid, row.n),
+                    pct(row.executable, row.n), pct(row.parseable, row.n), pct(row.timeout, row.n), row.ms / std::max(1, row.n), median(row.times),
+                    row.plans ? static_cast<double>(row.steps) / row.plans : 0.0, pct(at_optimum, compared));
         std::fflush(stdout);
       }
     }
@@ -148,7 +171,7 @@ int eval_building(const BuildingEvalOptions& o) {
       "          Iterative, Full        62.94%%       4.41%%     32.06%%    2.05%%     3.87 s               15.76\n"
       "          Iterative, Pruned      55.29%%       1.18%%     40.29%%    4.71%%    10.45 s               15.07\n"
       "Valid: executable and the goals hold (this table); executable: every step feasible; parseable: a plan came back in the "
-      "expected form; timeout: a round over --time-limit.\n");
+      "expected form; timeout: a round over --time-limit; shortest: valid plans as short as the shortest plan.\n");
   return 0;
 }
 
