@@ -865,6 +865,67 @@ std::string pddl_problem(const Building& b, const std::vector<Goal>& goals) {
   return o.str();
 }
 
+namespace {
+
+// Every walk between two manipulation steps (a run of gotos) becomes a shortest room path, and accesses
+// of the asset already accessed or followed by no use of it are dropped; the result is kept only if it
+// still executes. Goto steps
+// change nothing but the agent's room (and end access), so the plan's other steps are unaffected.
+std::vector<Step> shorten_walks(const Building& b, const std::vector<Step>& plan) {
+  std::map<std::string, std::vector<std::string>> adj;
+  for (const auto& [x, y] : b.connections) {
+    adj[x].push_back(y);
+    adj[y].push_back(x);
+  }
+  auto path = [&](const std::string& from, const std::string& to) {
+    std::map<std::string, std::string> parent{{from, ""}};
+    std::vector<std::string> frontier{from};
+    while (!frontier.empty() && !parent.count(to)) {
+      std::vector<std::string> next;
+      for (const auto& r : frontier)
+        for (const auto& n : adj[r])
+          if (parent.emplace(n, r).second) next.push_back(n);
+      frontier = std::move(next);
+    }
+    std::vector<std::string> rooms;
+    if (!parent.count(to)) return rooms;
+    for (std::string r = to; r != from; r = parent[r]) rooms.push_back(r);
+    std::reverse(rooms.begin(), rooms.end());
+    return rooms;
+  };
+  std::vector<Step> out;
+  std::string room = b.agent.room, accessed = b.agent.accessed;
+  for (std::size_t k = 0; k < plan.size();) {
+    if (plan[k].action == "goto") {
+      std::size_t end = k;
+      while (end < plan.size() && plan[end].action == "goto") ++end;
+      const std::string to = plan[end - 1].argument;
+      if (to != room) {
+        for (const auto& r : path(room, to)) out.push_back(Step{"goto", r});
+        accessed.clear();
+      }
+      room = to;
+      k = end;
+      continue;
+    }
+    if (plan[k].action == "access") {
+      if (plan[k].argument == accessed) {
+        ++k;
+        continue;
+      }
+      accessed = plan[k].argument;
+    }
+    out.push_back(plan[k++]);
+  }
+  // An access followed by another access or a goto is of no use.
+  std::vector<Step> kept;
+  for (std::size_t k = 0; k < out.size(); ++k)
+    if (out[k].action != "access" || (k + 1 < out.size() && out[k + 1].action != "access" && out[k + 1].action != "goto")) kept.push_back(out[k]);
+  return execute(b, kept).executable ? kept : plan;
+}
+
+}  // namespace
+
 PlanResult plan_symbolic(const Building& b, const std::vector<Goal>& goals, double time_limit_s, double improve_s) {
   const auto t0 = Clock::now();
   PlanResult r;
@@ -894,15 +955,17 @@ PlanResult plan_symbolic(const Building& b, const std::vector<Goal>& goals, doub
     r.status = r.timeout ? "time limit: " + out.reason : "no plan: " + out.reason;
     return r;
   }
+  std::vector<Step> steps;
   for (const auto& s : out.plan) {
     const auto& a = s.arguments;
-    if (s.action == "goto") r.steps.push_back(Step{"goto", a[1]});
-    else if (s.action == "goto-leaving") r.steps.push_back(Step{"goto", a[2]});
-    else if (s.action == "access") r.steps.push_back(Step{"access", a[0]});
-    else if (s.action == "access-other") r.steps.push_back(Step{"access", a[1]});
-    else if (s.action == "pickup" || s.action == "pickup-from-floor" || s.action == "release") r.steps.push_back(Step{s.action == "release" ? "release" : "pickup", a[0]});
-    else if (s.action != "claim") r.steps.push_back(Step{s.action, a[0]});
+    if (s.action == "goto") steps.push_back(Step{"goto", a[1]});
+    else if (s.action == "goto-leaving") steps.push_back(Step{"goto", a[2]});
+    else if (s.action == "access") steps.push_back(Step{"access", a[0]});
+    else if (s.action == "access-other") steps.push_back(Step{"access", a[1]});
+    else if (s.action == "pickup" || s.action == "pickup-from-floor" || s.action == "release") steps.push_back(Step{s.action == "release" ? "release" : "pickup", a[0]});
+    else if (s.action != "claim") steps.push_back(Step{s.action, a[0]});
   }
+  r.steps = shorten_walks(b, steps);
   r.found = true;
   r.status = "ok";
   return r;
