@@ -362,6 +362,16 @@ std::string goal_unmet(const Scene& s, const Task& t) {
   return "";
 }
 
+bool reaches_goal(const Scene& start, const std::string& instruction, const std::vector<Action>& actions) {
+  std::string error;
+  const auto task = parse_task(instruction, error);
+  if (!task) return false;
+  Scene s = start;
+  for (const auto& a : actions)
+    if (!apply(s, a).empty()) return false;
+  return goal_unmet(s, *task).empty();
+}
+
 // ---------------------------------------------------------------------------------------------------
 // The planner: the instruction decomposed into macros (put X on D, pour H into Y, wash a container,
 // wash a fruit), each expanded over the twin's model of the scene, which every emitted action updates.
@@ -742,11 +752,7 @@ Scene random_scene(std::mt19937_64& rng, int task) {
 bool feasible(const Scene& s, int task) {
   if (task == 6 && fruits_by_x(s, true).empty()) return false;  // nothing to wash
   const std::vector<Action> seq = annotate(s, task);
-  Scene run = s;
-  for (const auto& a : seq)
-    if (!apply(run, a).empty()) return false;
-  std::string error;
-  return !seq.empty() && goal_unmet(run, *parse_task(task_instructions().at(task), error)).empty();
+  return !seq.empty() && reaches_goal(s, task_instructions().at(task), seq);
 }
 
 }  // namespace

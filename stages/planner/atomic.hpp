@@ -90,6 +90,9 @@ struct Task {
 std::optional<Task> parse_task(const std::string& instruction, std::string& error);
 /// Empty when the task's goal holds in `s` (and the hand is empty), else what does not.
 std::string goal_unmet(const Scene& s, const Task& t);
+/// Executes `actions` from `s` in the simulator: true when every one is feasible and the instruction's
+/// goal holds at the end.
+bool reaches_goal(const Scene& s, const std::string& instruction, const std::vector<Action>& actions);
 
 // ---------------------------------------------------------------------------------------------------
 // The planner backend.

@@ -148,9 +148,7 @@ TEST(Atomic, GeneratedSamplesAgreeWithTheAnnotationAndReachTheGoal) {
         const AtomicPlan p = plan(network_of(smp.scene), smp.instruction);
         ++total;
         exact += p.ok && p.actions == smp.expected;
-        Scene s = smp.scene;
-        std::string error;
-        reached += p.ok && run(s, p.actions).empty() && goal_unmet(s, *parse_task(smp.instruction, error)).empty();
+        reached += p.ok && reaches_goal(smp.scene, smp.instruction, p.actions);
         EXPECT_EQ(text(p.actions), text(smp.expected)) << "task " << smp.task << " '" << smp.instruction << "' after " << smp.interference << ": " << p.status;
       }
     }

@@ -27,6 +27,16 @@ struct Outcome {
   bool accepted = false;  // the world's simulator or validator accepts the plan
 };
 
+// The one StepPlan a harness run gave, as an Outcome (accepted is the caller's to decide).
+Outcome outcome_of(const std::vector<msg::StepPlan>& plans) {
+  Outcome o;
+  if (plans.size() != 1) return o;
+  o.found = plans[0].found;
+  o.status = plans[0].status;
+  o.steps = plans[0].steps;
+  return o;
+}
+
 struct Backend {
   std::string name;
   std::vector<std::string> problems;  // solvable, unknown object, not a task
@@ -76,11 +86,8 @@ Outcome building_plan(const std::string& params, const std::string& instruction)
   h.feed("instruction", msg::Text{instruction});
   EXPECT_EQ(h.run().outcome, RunResult::Outcome::kCompleted) << h.result().error;
   const auto plans = h.values<msg::StepPlan>("plan");
-  Outcome o;
+  Outcome o = outcome_of(plans);
   if (plans.size() != 1) return o;
-  o.found = plans[0].found;
-  o.status = plans[0].status;
-  o.steps = plans[0].steps;
   // The scene-graph simulator and the goal validator, through building.execute.
   sgflow::testing::StageHarness ex("type: building.execute\nsync: any\n");
   ex.feed("graph", msg::Text{building::to_json(b)});
@@ -111,21 +118,13 @@ Outcome atomic_plan(const std::string& instruction) {
   h.feed("network", msg::Text{atomic::to_json(atomic::network_of(scene))});
   h.feed("instruction", msg::Text{instruction});
   EXPECT_EQ(h.run().outcome, RunResult::Outcome::kCompleted) << h.result().error;
-  const auto plans = h.values<msg::StepPlan>("plan");
-  Outcome o;
-  if (plans.size() != 1) return o;
-  o.found = plans[0].found;
-  o.status = plans[0].status;
-  o.steps = plans[0].steps;
-  atomic::Scene s = scene;
-  bool executed = o.found;
+  Outcome o = outcome_of(h.values<msg::StepPlan>("plan"));
+  std::vector<atomic::Action> actions;
   for (const auto& step : o.steps) {
     const auto open = step.find('(');
-    executed = executed && atomic::apply(s, {step.substr(0, open), step.substr(open + 1, step.size() - open - 2)}).empty();
+    actions.push_back({step.substr(0, open), step.substr(open + 1, step.size() - open - 2)});
   }
-  std::string error;
-  const auto task = atomic::parse_task(instruction, error);
-  o.accepted = executed && task && atomic::goal_unmet(s, *task).empty();
+  o.accepted = o.found && atomic::reaches_goal(scene, instruction, actions);
   return o;
 }
 
@@ -133,13 +132,8 @@ Outcome functional_plan(const std::string& instruction) {
   sgflow::testing::StageHarness h("type: planner.functional\nparams: {seed: 2}\n");
   h.feed("instruction", msg::Text{instruction});
   EXPECT_EQ(h.run().outcome, RunResult::Outcome::kCompleted) << h.result().error;
-  const auto plans = h.values<msg::StepPlan>("plan");
-  Outcome o;
-  if (plans.size() != 1) return o;
-  o.found = plans[0].found;
-  o.status = plans[0].status;
-  o.steps = plans[0].steps;
-  o.accepted = plans[0].found;  // found = the kitchen's state reached the goal, nothing else left changed
+  Outcome o = outcome_of(h.values<msg::StepPlan>("plan"));
+  o.accepted = o.found;  // found = the kitchen's state reached the goal, nothing else left changed
   return o;
 }
 

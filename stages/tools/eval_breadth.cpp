@@ -193,11 +193,7 @@ int eval_atomic(const AtomicEvalOptions& o) {
     for (bool interference : {false, true}) {
       for (const Sample& smp : generate_samples(task, o.samples, o.seed, interference)) {
         const AtomicPlan p = plan(network_of(smp.scene), smp.instruction);
-        Scene s = smp.scene;
-        bool executed = p.ok;
-        for (const auto& a : p.actions) executed = executed && apply(s, a).empty();
-        std::string error;
-        const bool goal = executed && goal_unmet(s, *parse_task(smp.instruction, error)).empty();
+        const bool goal = p.ok && reaches_goal(smp.scene, smp.instruction, p.actions);
         const bool exact = p.ok && p.actions == smp.expected;
         ++t.n;
         t.exact += exact;
@@ -246,13 +242,9 @@ int eval_atomic(const AtomicEvalOptions& o) {
             std::erase_if(net.attributes, [](const Triplet& t) { return t.predicate != "class" && t.predicate != "category"; });
           }
           const AtomicPlan p = plan(net, smp.instruction);
-          Scene s = smp.scene;
-          bool executed = p.ok;
-          for (const auto& a : p.actions) executed = executed && apply(s, a).empty();
-          std::string error;
           ++n;
           exact += p.ok && p.actions == smp.expected;
-          goal += executed && goal_unmet(s, *parse_task(smp.instruction, error)).empty();
+          goal += p.ok && reaches_goal(smp.scene, smp.instruction, p.actions);
         }
       }
     }
