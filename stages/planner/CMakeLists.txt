@@ -2,12 +2,14 @@
 #  - sgflow_pddl: the PDDL core (parser, grounding by reachability, FF-heuristic search, plan validator);
 #  - sgflow_planning: the tabletop instruction grammar and planning over G* (uses the object catalog);
 #  - plugin sgflow_planner: planner.symbolic and the sequencer of the closed loop;
+#  - sgflow_task_planning: buildings (001), functional scene graphs (002), atomic actions (003);
+#  - plugin sgflow_task_planners: their stages;
 #  - `sgflow plan`.
 add_library(sgflow_pddl STATIC pddl.cpp search.cpp)
 target_include_directories(sgflow_pddl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(sgflow_pddl PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 
-add_library(sgflow_planning STATIC symbolic.cpp llm.cpp building.cpp atomic.cpp functional.cpp)
+add_library(sgflow_planning STATIC symbolic.cpp llm.cpp)
 target_include_directories(sgflow_planning PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sgflow_planning PUBLIC sgflow_pddl PRIVATE sgflow_tabletop nlohmann_json::nlohmann_json)
 set_target_properties(sgflow_planning PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
@@ -16,8 +18,14 @@ sgflow_add_plugin(sgflow_planner planner_stages.cpp)
 target_link_libraries(sgflow_planner PRIVATE sgflow_planning)
 install(TARGETS sgflow_planner LIBRARY DESTINATION ${SGFLOW_PLUGIN_INSTALL_DIR})
 
+# building.cpp uses the LLM client of llm.cpp and the PDDL core.
+add_library(sgflow_task_planning STATIC building.cpp atomic.cpp functional.cpp)
+target_include_directories(sgflow_task_planning PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(sgflow_task_planning PUBLIC sgflow_planning PRIVATE nlohmann_json::nlohmann_json)
+set_target_properties(sgflow_task_planning PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+
 sgflow_add_plugin(sgflow_task_planners task_planner_stages.cpp)
-target_link_libraries(sgflow_task_planners PRIVATE sgflow_planning)
+target_link_libraries(sgflow_task_planners PRIVATE sgflow_task_planning)
 install(TARGETS sgflow_task_planners LIBRARY DESTINATION ${SGFLOW_PLUGIN_INSTALL_DIR})
 
 add_executable(sgflow_plan_cli plan_cli.cpp)
@@ -26,10 +34,10 @@ target_link_libraries(sgflow_plan_cli PRIVATE sgflow_pddl CLI11::CLI11)
 install(TARGETS sgflow_plan_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 sgflow_stage_test(test_planner SOURCES test_planner.cpp LIBS sgflow_planning sgflow_tabletop sgflow::sdk PLUGINS sgflow_planner LABEL planner)
-sgflow_stage_test(test_building SOURCES test_building.cpp LIBS sgflow_planning sgflow::sdk PLUGINS sgflow_task_planners LABEL planner)
-sgflow_stage_test(test_atomic SOURCES test_atomic.cpp LIBS sgflow_planning sgflow::sdk PLUGINS sgflow_task_planners LABEL planner)
-sgflow_stage_test(test_functional SOURCES test_functional.cpp LIBS sgflow_planning sgflow::sdk PLUGINS sgflow_task_planners LABEL planner)
-sgflow_stage_test(test_conformance SOURCES test_conformance.cpp LIBS sgflow_planning sgflow::sdk PLUGINS sgflow_planner sgflow_task_planners LABEL planner)
+sgflow_stage_test(test_building SOURCES test_building.cpp LIBS sgflow_task_planning sgflow::sdk PLUGINS sgflow_task_planners LABEL planner)
+sgflow_stage_test(test_atomic SOURCES test_atomic.cpp LIBS sgflow_task_planning sgflow::sdk PLUGINS sgflow_task_planners LABEL planner)
+sgflow_stage_test(test_functional SOURCES test_functional.cpp LIBS sgflow_task_planning sgflow::sdk PLUGINS sgflow_task_planners LABEL planner)
+sgflow_stage_test(test_conformance SOURCES test_conformance.cpp LIBS sgflow_task_planning sgflow::sdk PLUGINS sgflow_planner sgflow_task_planners LABEL planner)
 
 if(SGFLOW_BUILD_TESTS)
   # sgflow plan's exit statuses: 0 plan found, 1 unsolvable, 2 bad input (with file:line).
