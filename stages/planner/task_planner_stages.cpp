@@ -105,6 +105,7 @@ class WorldStage : public Stage {
     }
     return Status::ok();
   }
+  // The graph with the first firing, then one instruction per firing (each its own sequence number).
   Status process(Context& ctx) override {
     if (!sent_graph_) {
       sent_graph_ = true;
@@ -112,13 +113,14 @@ class WorldStage : public Stage {
                    std::to_string(building_.items.size()) + " objects; " + std::to_string(instructions_.size()) + " tasks");
       ctx.emit(kGraph, msg::Text{to_json(building_)});
     }
-    for (const auto& i : instructions_) ctx.emit(kInstruction, msg::Text{i});
-    return Status::stop();
+    if (next_ < instructions_.size()) ctx.emit(kInstruction, msg::Text{instructions_[next_++]});
+    return next_ >= instructions_.size() ? Status::stop() : Status::ok();
   }
 
  private:
   Building building_;
   std::vector<std::string> instructions_;
+  std::size_t next_ = 0;
   bool sent_graph_ = false;
 };
 
