@@ -38,6 +38,42 @@ bool looks_like_id(const std::string& w) {
   return std::regex_match(w, re);
 }
 
+// Room adjacency (both directions) and breadth-first search over it: every room reached from `from`
+// with the room it was reached from ("" for `from`) and its distance in gotos.
+using Adjacency = std::map<std::string, std::vector<std::string>>;
+Adjacency adjacency(const Building& b) {
+  Adjacency adj;
+  for (const auto& [x, y] : b.connections) {
+    adj[x].push_back(y);
+    adj[y].push_back(x);
+  }
+  return adj;
+}
+struct Reached {
+  std::map<std::string, std::string> parent;
+  std::map<std::string, int> distance;
+};
+Reached breadth_first(const Adjacency& adj, const std::string& from) {
+  Reached r;
+  r.parent[from] = "";
+  r.distance[from] = 0;
+  std::vector<std::string> frontier{from};
+  while (!frontier.empty()) {
+    std::vector<std::string> next;
+    for (const auto& room : frontier) {
+      auto it = adj.find(room);
+      if (it == adj.end()) continue;
+      for (const auto& n : it->second)
+        if (r.parent.emplace(n, room).second) {
+          r.distance[n] = r.distance[room] + 1;
+          next.push_back(n);
+        }
+    }
+    frontier = std::move(next);
+  }
+  return r;
+}
+
 std::string words(const std::string& cls) {  // potted_plant -> "potted plant"
   std::string s = cls;
   std::replace(s.begin(), s.end(), '_', ' ');
@@ -869,27 +905,15 @@ namespace {
 
 // Every walk between two manipulation steps (a run of gotos) becomes a shortest room path, and accesses
 // of the asset already accessed or followed by no use of it are dropped; the result is kept only if it
-// still executes. Goto steps
-// change nothing but the agent's room (and end access), so the plan's other steps are unaffected.
+// still executes. Goto steps change nothing but the agent's room (and end access), so the plan's other
+// steps are unaffected.
 std::vector<Step> shorten_walks(const Building& b, const std::vector<Step>& plan) {
-  std::map<std::string, std::vector<std::string>> adj;
-  for (const auto& [x, y] : b.connections) {
-    adj[x].push_back(y);
-    adj[y].push_back(x);
-  }
+  const Adjacency adj = adjacency(b);
   auto path = [&](const std::string& from, const std::string& to) {
-    std::map<std::string, std::string> parent{{from, ""}};
-    std::vector<std::string> frontier{from};
-    while (!frontier.empty() && !parent.count(to)) {
-      std::vector<std::string> next;
-      for (const auto& r : frontier)
-        for (const auto& n : adj[r])
-          if (parent.emplace(n, r).second) next.push_back(n);
-      frontier = std::move(next);
-    }
+    const Reached r = breadth_first(adj, from);
     std::vector<std::string> rooms;
-    if (!parent.count(to)) return rooms;
-    for (std::string r = to; r != from; r = parent[r]) rooms.push_back(r);
+    if (!r.parent.count(to)) return rooms;
+    for (std::string room = to; room != from; room = r.parent.at(room)) rooms.push_back(room);
     std::reverse(rooms.begin(), rooms.end());
     return rooms;
   };
@@ -991,11 +1015,7 @@ std::string llm_system_prompt() {
 }
 
 std::string llm_user_prompt(const Building& b, const std::string& instruction) {
-  std::map<std::string, std::vector<std::string>> adj;
-  for (const auto& [x, y] : b.connections) {
-    adj[x].push_back(y);
-    adj[y].push_back(x);
-  }
+  Adjacency adj = adjacency(b);
   std::string s = "The room adjacencies to strictly follow:\n";
   for (const auto& r : b.rooms) {
     s += r.id + ":";
@@ -1088,31 +1108,14 @@ PlanResult plan_llm_rounds(const Building& planned, const Building& full, const 
 
 int optimal_plan_length(const Building& b, const std::vector<Goal>& goals) {
   if (!b.agent.holding.empty() || goals.size() > 4 || goals.empty()) return -1;
-  // Room distances by breadth-first search from every room.
-  std::map<std::string, std::vector<std::string>> adj;
-  for (const auto& [x, y] : b.connections) {
-    adj[x].push_back(y);
-    adj[y].push_back(x);
-  }
-  std::map<std::string, std::map<std::string, int>> dist;
-  auto distance = [&](const std::string& from, const std::string& to) -> int {
-    auto& d = dist[from];
-    if (d.empty()) {
-      d[from] = 0;
-      std::vector<std::string> frontier{from};
-      while (!frontier.empty()) {
-        std::vector<std::string> next;
-        for (const auto& r : frontier)
-          for (const auto& n : adj[r])
-            if (!d.count(n)) {
-              d[n] = d[r] + 1;
-              next.push_back(n);
-            }
-        frontier = std::move(next);
-      }
-    }
-    auto it = d.find(to);
-    return it == d.end() ? -1 : it->second;
+  // Room distances, one breadth-first search per room the legs start from.
+  const Adjacency adj = adjacency(b);
+  std::map<std::string, Reached> from;
+  auto distance = [&](const std::string& a, const std::string& to) -> int {
+    auto it = from.find(a);
+    if (it == from.end()) it = from.emplace(a, breadth_first(adj, a)).first;
+    auto d = it->second.distance.find(to);
+    return d == it->second.distance.end() ? -1 : d->second;
   };
   // Choices for open goals: distinct objects of the class, not named by a concrete goal.
   std::set<std::string> named;
@@ -1201,19 +1204,7 @@ int optimal_plan_length(const Building& b, const std::vector<Goal>& goals) {
 }
 
 std::string unreachable(const Building& b, const std::vector<Goal>& goals) {
-  std::map<std::string, std::vector<std::string>> adj;
-  for (const auto& [x, y] : b.connections) {
-    adj[x].push_back(y);
-    adj[y].push_back(x);
-  }
-  std::set<std::string> seen{b.agent.room};
-  std::vector<std::string> todo{b.agent.room};
-  while (!todo.empty()) {
-    const std::string r = todo.back();
-    todo.pop_back();
-    for (const auto& n : adj[r])
-      if (seen.insert(n).second) todo.push_back(n);
-  }
+  const auto seen = breadth_first(adjacency(b), b.agent.room).distance;
   auto why = [&](const std::string& room, const std::string& node) {
     return room + (node.empty() ? "" : " (where " + node + " is)") + " cannot be reached from " + b.agent.room + ": the building is disconnected (" +
            std::to_string(seen.size()) + " of " + std::to_string(b.rooms.size()) + " rooms are reachable)";

@@ -510,7 +510,8 @@ Graph task_graph(const Graph& g, const std::string& goal) {
 
 Episode run(Kitchen& k, const std::string& instruction, Knowledge knowledge, Probe probe, Graph* graph) {
   Episode ep;
-  Graph g = graph && !graph->nodes.empty() ? *graph : k.perceived();
+  const Graph perceived = k.perceived();
+  Graph g = graph && !graph->nodes.empty() ? *graph : perceived;
   if (knowledge == Knowledge::kSpatialOnly) {
     g.functional.clear();
     g.hypotheses.clear();
@@ -617,7 +618,7 @@ Episode run(Kitchen& k, const std::string& instruction, Knowledge knowledge, Pro
   // Judged against what the instruction means in the world (a graph without spatial edges may have
   // grounded it to another node).
   std::string unused;
-  const Goal meant = ground(k.perceived(), instruction, Knowledge::kUnified, unused).value_or(*goal);
+  const Goal meant = ground(perceived, instruction, Knowledge::kUnified, unused).value_or(*goal);
   if (final.at(meant.node) != meant.state) {
     ep.status = meant.node + " is " + final.at(meant.node) + ", not " + meant.state;
     return ep;

@@ -306,9 +306,13 @@ int eval_functional(const FunctionalEvalOptions& o) {
         if (ko.burners == 2 && instruction.find("back") != std::string::npos) continue;  // one row
         auto& row = success[task];
         row.resize(configs.size());
+        std::vector<bool> succeeded(configs.size());
+        bool needed_prerequisite = false;
         for (std::size_t c = 0; c < configs.size(); ++c) {
           Kitchen k(ko);
           const Episode ep = run(k, instruction, configs[c].knowledge, configs[c].probe);
+          succeeded[c] = ep.success;
+          if (c == 0) needed_prerequisite = ep.needed_prerequisite;
           ++row[c].n;
           row[c].ok += ep.success;
           ++overall[c].n;
@@ -334,13 +338,11 @@ int eval_functional(const FunctionalEvalOptions& o) {
             after_action += ep.after.action;
           }
         }
-        // Success on the tasks whose plan needed a prerequisite, under each configuration.
-        Kitchen probe_kitchen(ko);
-        if (run(probe_kitchen, instruction).needed_prerequisite) {
+        // Success on the tasks whose plan (unified, halving) needed a prerequisite, under each configuration.
+        if (needed_prerequisite) {
           for (std::size_t c = 0; c < configs.size(); ++c) {
-            Kitchen k(ko);
             ++prerequisite[c].n;
-            prerequisite[c].ok += run(k, instruction, configs[c].knowledge, configs[c].probe).success;
+            prerequisite[c].ok += succeeded[c];
           }
         }
       }
