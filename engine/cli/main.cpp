@@ -50,7 +50,7 @@ void add_common(CLI::App* app, Common& c, bool with_set) {
 int print_validation_error(const sgflow::ValidationError& e) {
   for (const auto& d : e.diagnostics()) std::fprintf(stderr, "%s\n", d.str().c_str());
   std::fprintf(stderr, "%zu problem%s found\n", e.diagnostics().size(), e.diagnostics().size() == 1 ? "" : "s");
-  return 2;
+  return 1;
 }
 
 // Loads and validates `file`; prints every problem and returns null when it is not valid.
@@ -103,7 +103,7 @@ class SignalWatcher {
 
 int cmd_run(const std::string& file, const Common& common, sgflow::RunOptions options, bool print_stats) {
   auto pipeline = load(file, common);
-  if (!pipeline) return 2;
+  if (!pipeline) return 1;
   if (!options.quiet) {
     if (options.partition.empty()) {
       std::fprintf(stderr, "sgflow: running '%s' (%zu stages)\n", pipeline->name().c_str(), pipeline->stage_ids().size());
@@ -128,7 +128,7 @@ int cmd_run(const std::string& file, const Common& common, sgflow::RunOptions op
 int cmd_run_all_partitions(const std::string& file, const Common& common, const sgflow::RunOptions& options,
                            const std::vector<std::string>& passthrough) {
   auto pipeline = load(file, common);
-  if (!pipeline) return 2;
+  if (!pipeline) return 1;
   const auto partitions = pipeline->partitions();
   std::string run_id = options.run_id;
   if (run_id == "default") {
@@ -294,7 +294,7 @@ int cmd_validate(const std::vector<std::string>& files, const Common& common, bo
 
 int cmd_graph(const std::string& file, const Common& common, const std::string& format, const std::string& output) {
   auto pipeline = load(file, common);
-  if (!pipeline) return 2;
+  if (!pipeline) return 1;
   std::string text = pipeline->to_dot();
   if (format == "svg") {
     if (std::system("command -v dot >/dev/null 2>&1") != 0) {
@@ -428,7 +428,9 @@ std::vector<std::string> external_commands() {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+namespace {
+
+int run_command(int argc, char** argv) {
   if (argc >= 2 && argv[1][0] != '-') {
     const std::string name = argv[1];
     const auto tool = self_dir() / ("sgflow-" + name);
@@ -544,4 +546,19 @@ int main(int argc, char** argv) {
   if (*graph) return cmd_graph(file, common, format, output);
   if (*plugins) return cmd_plugins(common, json);
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Every command reports its own errors; this is the net under them: an exception that still escapes
+  // is a bug, reported with exit 1 rather than std::terminate's abort.
+  try {
+    return run_command(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "sgflow: error: %s\n", e.what());
+  } catch (...) {
+    std::fprintf(stderr, "sgflow: error: an unknown exception escaped\n");
+  }
+  return 1;
 }

@@ -53,6 +53,7 @@ std::size_t edit_distance(std::string_view a, std::string_view b) {
 namespace {
 
 Position position_of(const YAML::Node& node) {
+  if (!node.IsDefined()) return {};  // a missing node has no mark (yaml-cpp throws for one)
   const YAML::Mark mark = node.Mark();
   if (mark.line < 0) return {};
   return {mark.line + 1, mark.column + 1};
@@ -83,6 +84,19 @@ class Loader {
 
   GraphModel load(std::string_view text) {
     model_.file = file_;
+    try {
+      return load_unguarded(text);
+    } catch (const YAML::Exception& e) {
+      // Every access above checks the node's kind first; this is the net under them, so that a
+      // structure no check foresaw is still a positioned diagnostic and never an escaped exception.
+      const Position p = e.mark.is_null() ? context_ : Position{e.mark.line + 1, e.mark.column + 1};
+      report(p, "unexpected YAML structure here (" + e.msg + ")");
+      return std::move(model_);
+    }
+  }
+
+ private:
+  GraphModel load_unguarded(std::string_view text) {
     YAML::Node root;
     try {
       root = YAML::Load(std::string(text));
@@ -130,7 +144,6 @@ class Loader {
     return std::move(model_);
   }
 
- private:
   struct Override {
     std::string text, stage, param, value;
     bool used = false;
@@ -290,6 +303,7 @@ class Loader {
       StageModel stage;
       stage.id = it->first.Scalar();
       stage.position = position_of(it->first);
+      context_ = stage.position;
       if (auto [where, fresh] = seen.emplace(stage.id, stage.position); !fresh) {
         report(stage.position, "duplicate stage id '" + stage.id + "' (first defined at line " +
                                    std::to_string(where->second.line) + ")");
@@ -375,12 +389,11 @@ class Loader {
       }
       stage.listed_inputs.push_back(in.port);
       const YAML::Node value = it->second;
-      YAML::Node from;
+      // Constructed, never assigned: yaml-cpp throws when a missing ("zombie") node is assigned.
+      const YAML::Node from = value.IsMap() ? value["from"] : value;
       if (value.IsScalar()) {
-        from = value;
       } else if (value.IsMap()) {
         check_keys(value, {"from", "policy", "depth", "feedback", "reliability", "max_message_bytes"}, owner + " input '" + in.port + "'");
-        from = value["from"];
         if (auto policy = value["policy"]) {
           const std::string v = policy.IsScalar() ? policy.Scalar() : "";
           if (v == "block") in.policy = QueuePolicy::kBlock;
@@ -427,7 +440,13 @@ class Loader {
           }
         }
         if (!from) {
-          report(key_position, owner + " input '" + in.port + "' has no 'from' (the producer, as stage.port)");
+          // A misspelt key is the usual cause: name it beside the missing one.
+          std::string hint;
+          for (auto key = value.begin(); key != value.end() && hint.empty(); ++key) {
+            const std::string k = key->first.IsScalar() ? key->first.Scalar() : "";
+            if (k != "from" && edit_distance(k, "from") <= 2 && k.size() >= 2) hint = "; did you mean 'from' for '" + k + "'?";
+          }
+          report(key_position, owner + ": input '" + in.port + "' has no 'from' (the producer, as stage.port)" + hint);
           continue;
         }
       } else {
@@ -749,6 +768,7 @@ class Loader {
   std::vector<Diagnostic>& diagnostics_;
   std::vector<Override> overrides_;
   GraphModel model_;
+  Position context_{1, 1};  // where the stage being read starts, for diagnostics without a mark
 };
 
 }  // namespace

@@ -168,8 +168,13 @@ void PluginRegistry::add_stage(StageDescriptor descriptor) {
 
 std::string PluginRegistry::load_plugin(const std::string& path, Tier tier) {
   std::lock_guard lock(impl_->mutex);
-  impl_->add_entry(path, tier, true);
+  // A graph that names a plugin already loaded (the same graph loaded again, in a test or an evaluation)
+  // adds no second entry: the search path would grow with every load.
   auto it = std::find_if(impl_->entries.begin(), impl_->entries.end(), [&](const Entry& e) { return e.path == path && e.loaded; });
+  if (it == impl_->entries.end()) {
+    impl_->add_entry(path, tier, true);
+    it = std::find_if(impl_->entries.begin(), impl_->entries.end(), [&](const Entry& e) { return e.path == path && e.loaded; });
+  }
   return impl_->load_file(path, it->rank());
 }
 

@@ -8,6 +8,7 @@
 #include <atomic>
 #include <map>
 #include <mutex>
+#include <stdexcept>
 
 namespace sgflow::testing {
 
@@ -212,5 +213,101 @@ const std::vector<Packet>& StageHarness::outputs(std::string_view port) const {
 
 const RunResult& StageHarness::result() const { return impl_->result; }
 const Contract& StageHarness::contract() const { return impl_->contract; }
+
+namespace {
+
+struct PathStep {
+  bool is_key;
+  std::string key;
+  std::size_t index = 0;
+};
+
+std::string path_text(const std::vector<PathStep>& path) {
+  std::string out;
+  for (const auto& step : path) {
+    if (step.is_key) out += (out.empty() ? "" : ".") + step.key;
+    else out += "[" + std::to_string(step.index) + "]";
+  }
+  return out.empty() ? "(document)" : out;
+}
+
+void collect_paths(const YAML::Node& node, std::vector<PathStep>& path, std::vector<std::vector<PathStep>>& out) {
+  out.push_back(path);
+  if (node.IsMap()) {
+    for (auto it = node.begin(); it != node.end(); ++it) {
+      if (!it->first.IsScalar()) continue;
+      path.push_back({true, it->first.Scalar()});
+      collect_paths(it->second, path, out);
+      path.pop_back();
+    }
+  } else if (node.IsSequence()) {
+    for (std::size_t i = 0; i < node.size(); ++i) {
+      path.push_back({false, {}, i});
+      collect_paths(node[i], path, out);
+      path.pop_back();
+    }
+  }
+}
+
+// Replaces (or, with `remove`, deletes) the node at `path` in a fresh copy of `root`.
+std::string mutated(const YAML::Node& root, const std::vector<PathStep>& path, const YAML::Node* replacement) {
+  YAML::Node copy = YAML::Clone(root);
+  if (path.empty()) {
+    YAML::Emitter e;
+    e << (replacement ? *replacement : YAML::Node());
+    return e.c_str();
+  }
+  YAML::Node parent = copy;
+  for (std::size_t i = 0; i + 1 < path.size(); ++i) {
+    // reset() rebinds the handle; operator= would overwrite the node it points to.
+    parent.reset(path[i].is_key ? parent[path[i].key] : parent[path[i].index]);
+  }
+  const PathStep& last = path.back();
+  if (replacement == nullptr) {
+    if (last.is_key) parent.remove(last.key);
+    else parent.remove(last.index);
+  } else if (last.is_key) {
+    parent[last.key] = YAML::Clone(*replacement);
+  } else {
+    parent[last.index] = YAML::Clone(*replacement);
+  }
+  YAML::Emitter e;
+  e << copy;
+  return e.c_str();
+}
+
+}  // namespace
+
+std::vector<YamlMutation> yaml_mutations(std::string_view yaml, std::size_t limit) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(std::string(yaml));
+  } catch (const YAML::Exception& e) {
+    throw std::invalid_argument(std::string("yaml_mutations: the document does not parse: ") + e.what());
+  }
+  std::vector<std::vector<PathStep>> paths;
+  std::vector<PathStep> path;
+  collect_paths(root, path, paths);
+  YAML::Node as_map = YAML::Load("{zz_unexpected: 1}");
+  YAML::Node as_sequence = YAML::Load("[1, two]");
+  YAML::Node as_null = YAML::Load("~");
+  YAML::Node as_scalar = YAML::Load("zz_unexpected");
+  const std::vector<std::pair<const char*, const YAML::Node*>> kinds = {
+      {"a mapping", &as_map}, {"a sequence", &as_sequence}, {"null", &as_null}, {"a scalar", &as_scalar}};
+  const std::size_t per_path = kinds.size() + 1;
+  const std::size_t total = paths.size() * per_path;
+  const std::size_t stride = total <= limit ? 1 : (total + limit - 1) / limit;
+  std::vector<YamlMutation> out;
+  for (std::size_t k = 0; k < total; k += stride) {
+    const auto& p = paths[k / per_path];
+    const std::size_t variant = k % per_path;
+    if (variant < kinds.size()) {
+      out.push_back({path_text(p) + " -> " + kinds[variant].first, mutated(root, p, kinds[variant].second)});
+    } else if (!p.empty() && p.back().is_key) {
+      out.push_back({"remove " + path_text(p), mutated(root, p, nullptr)});
+    }
+  }
+  return out;
+}
 
 }  // namespace sgflow::testing

@@ -18,16 +18,42 @@ namespace sgflow::detector {
 
 // ---- palette -----------------------------------------------------------------------------------------
 
+namespace {
+
+Palette parse_palette(const YAML::Node& root, const std::string& file_name, int& context_line);
+
+}  // namespace
+
 Palette Palette::parse(const std::string& yaml, const std::string& file_name) {
+  YAML::Node root;
+  int context_line = 1;
+  try {
+    root = YAML::Load(yaml);
+    return parse_palette(root, file_name, context_line);
+  } catch (const YAML::Exception& e) {
+    // Syntax errors, and the net under the kind checks of parse_palette: always FILE:LINE:COL.
+    if (e.mark.is_null()) throw std::runtime_error(file_name + ":" + std::to_string(context_line) + ":1: unexpected YAML structure (" + e.msg + ")");
+    throw std::runtime_error(file_name + ":" + std::to_string(e.mark.line + 1) + ":" + std::to_string(e.mark.column + 1) + ": " + e.msg);
+  }
+}
+
+namespace {
+
+Palette parse_palette(const YAML::Node& root, const std::string& file_name, int& context_line) {
   auto where = [&](const YAML::Node& n) {
     return file_name + ":" + std::to_string(n.Mark().line + 1) + ":" + std::to_string(n.Mark().column + 1) + ": ";
   };
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml);
-  } catch (const YAML::Exception& e) {
-    throw std::runtime_error(file_name + ":" + std::to_string(e.mark.line + 1) + ":" + std::to_string(e.mark.column + 1) + ": " + e.msg);
-  }
+  auto text = [&](const YAML::Node& n, const std::string& what) {
+    if (!n.IsScalar()) throw std::runtime_error(where(n) + what + " must be a single value");
+    return n.Scalar();
+  };
+  auto number = [&](const YAML::Node& n, const std::string& what) {
+    try {
+      return n.as<double>();
+    } catch (const YAML::Exception&) {
+      throw std::runtime_error(where(n) + what + " must be a number");
+    }
+  };
   if (!root.IsMap() || !root["classes"] || !root["classes"].IsSequence()) {
     throw std::runtime_error(file_name + ":1:1: a palette file is a mapping with a `classes:` list");
   }
@@ -47,8 +73,9 @@ Palette Palette::parse(const std::string& yaml, const std::string& file_name) {
   };
   for (const auto& c : root["classes"]) {
     if (!c.IsMap() || !c["name"] || !c["colors"] || !c["size"]) throw std::runtime_error(where(c) + "a class needs name, colors and size");
+    context_line = c.Mark().line + 1;
     PaletteClass k;
-    k.name = c["name"].as<std::string>();
+    k.name = text(c["name"], "a class's name");
     if (!c["colors"].IsSequence() || c["colors"].size() == 0) throw std::runtime_error(where(c["colors"]) + "class '" + k.name + "': colors must be a non-empty list");
     for (const auto& col : c["colors"]) {
       const Eigen::Vector3d v = vec3(col, "class '" + k.name + "': a colour");
@@ -59,13 +86,13 @@ Palette Palette::parse(const std::string& yaml, const std::string& file_name) {
       if (!mix.IsSequence() || mix.size() != k.colors.size()) throw std::runtime_error(where(mix) + "class '" + k.name + "': mix needs one share per colour");
       double total = 0;
       for (const auto& m : mix) {
-        k.mix.push_back(m.as<double>());
+        k.mix.push_back(number(m, "class '" + k.name + "': a share of mix"));
         total += k.mix.back();
       }
       if (std::abs(total - 1.0) > 0.02) throw std::runtime_error(where(mix) + "class '" + k.name + "': the shares of mix add up to 1");
     }
     if (const auto top = c["top"]) {
-      const std::string t = top.as<std::string>();
+      const std::string t = text(top, "class '" + k.name + "': top");
       if (t == "flat") k.top = PaletteClass::Top::kFlat;
       else if (t == "round") k.top = PaletteClass::Top::kRound;
       else if (t != "any") throw std::runtime_error(where(top) + "class '" + k.name + "': top is flat, round or any, not '" + t + "'");
@@ -80,6 +107,8 @@ Palette Palette::parse(const std::string& yaml, const std::string& file_name) {
   if (p.classes.empty()) throw std::runtime_error(file_name + ":1:1: the palette lists no classes");
   return p;
 }
+
+}  // namespace
 
 Palette Palette::load(const std::string& path) {
   std::ifstream in(path);

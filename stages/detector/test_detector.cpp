@@ -21,6 +21,8 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <regex>
+#include <sstream>
 
 using namespace sgflow;
 using namespace sgflow::detector;
@@ -424,4 +426,39 @@ TEST(VisionAnnotate, WritesOnePngPerFrameWithTheDetectionsDrawn) {
     EXPECT_EQ(img.cols, 320 + 260);  // the view and the relation panel
   }
   EXPECT_GE(h.result().stage("stage")->counters.at("objects_drawn"), 6);
+}
+
+// Issue 26: no yaml-cpp exception escapes the palette reader; every error names FILE:LINE:COL.
+TEST(Palette, MutatedPalettesGiveOnlyPositionedErrors) {
+  std::ifstream in(kPalette);
+  std::stringstream text;
+  text << in.rdbuf();
+  std::size_t tried = 0, refused = 0;
+  for (const auto& m : sgflow::testing::yaml_mutations(text.str(), 600)) {
+    ++tried;
+    try {
+      Palette::parse(m.text, "p.yaml");
+    } catch (const std::runtime_error& e) {
+      ++refused;
+      EXPECT_TRUE(std::regex_search(e.what(), std::regex("^p\\.yaml:[0-9]+:[0-9]+: "))) << m.what << ": " << e.what();
+      EXPECT_EQ(std::string(e.what()).find("bad conversion"), std::string::npos) << m.what << ": " << e.what();
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << m.what << ": escaped " << e.what();
+    }
+  }
+  EXPECT_GT(tried, 100u);
+  EXPECT_GT(refused, tried / 2);
+  auto message = [](const std::string& yaml) {
+    try {
+      Palette::parse(yaml, "p.yaml");
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(message("classes:\n  - {name: [a], colors: [[0.1, 0.2, 0.3]], size: [0.1, 0.1, 0.1]}\n"), "p.yaml:2:12: a class's name must be a single value");
+  EXPECT_EQ(message("classes:\n  - {name: a, colors: [[0.1, 0.2, 0.3]], mix: [{x: 1}], size: [0.1, 0.1, 0.1]}\n"),
+            "p.yaml:2:48: class 'a': a share of mix must be a number");
+  EXPECT_EQ(message("classes: {name: a}\n"), "p.yaml:1:1: a palette file is a mapping with a `classes:` list");
+  EXPECT_EQ(message("classes:\n  - ~\n"), "p.yaml:2:5: a class needs name, colors and size");
 }

@@ -6,7 +6,7 @@
 #include <ground.hpp>
 #include <repeat.hpp>
 
-#include <yaml-cpp/yaml.h>
+#include <instruction_set.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -29,33 +29,35 @@ vtr::Map evaluation_map(const vtr::Farm& farm, const std::vector<int>& rows, vtr
   return vtr::teach(farm, o);
 }
 
-// The keyframes an instruction means on the map, from its `expect` entry.
-std::optional<std::vector<int>> expected_keyframes(const YAML::Node& expect, const vtr::Map& map, const std::string& where) {
-  if (expect.IsScalar() && expect.Scalar() == "fail") return std::nullopt;
-  if (!expect.IsSequence()) throw std::invalid_argument(where + ": 'expect' must be a list of targets or 'fail'");
+// The keyframes an instruction's targets mean on the map (nullopt: a refusal is expected).
+std::optional<std::vector<int>> expected_keyframes(const vtr::GroundItem& item, const vtr::Map& map) {
+  if (item.expect_refusal) return std::nullopt;
   std::vector<int> out;
-  for (const auto& t : expect) {
-    if (auto p = t["plant"]) {
-      const int line = p[0].as<int>();
-      const vtr::Line* l = map.line(line);
-      if (l == nullptr || l->plants.empty()) throw std::invalid_argument(where + ": the evaluation map has no Line " + std::to_string(line));
-      const std::string which = p[1].Scalar();
-      const int n = static_cast<int>(l->plants.size());
-      const int index = which == "first" ? 0 : which == "last" ? n - 1 : which == "middle" ? (n - 1) / 2 : p[1].as<int>();
-      if (index < 0 || index >= n) throw std::invalid_argument(where + ": Line " + std::to_string(line) + " has no plant " + which);
-      out.push_back(map.plants[l->plants[index]].keyframe);
-    } else if (auto ln = t["line"]) {
-      const vtr::Line* l = map.line(ln.as<int>());
-      if (l == nullptr) throw std::invalid_argument(where + ": the evaluation map has no Line " + ln.Scalar());
-      out.push_back(map.plants[l->plants.front()].keyframe);
-      out.push_back(map.plants[l->plants.back()].keyframe);
-    } else if (auto rn = t["row"]) {
-      const vtr::Row* r = map.row(rn.as<int>());
-      if (r == nullptr || r->keyframes.empty()) throw std::invalid_argument(where + ": the evaluation map has no driven Row " + rn.Scalar());
-      out.push_back(r->keyframes.front());
-      out.push_back(r->keyframes.back());
-    } else {
-      throw std::invalid_argument(where + ": a target is {plant: [line, n]}, {line: l} or {row: r}");
+  for (const auto& t : item.targets) {
+    switch (t.kind) {
+      case vtr::GroundTarget::Kind::kPlant: {
+        const vtr::Line* l = map.line(t.number);
+        if (l == nullptr || l->plants.empty()) throw std::invalid_argument(item.where + ": the evaluation map has no Line " + std::to_string(t.number));
+        const int n = static_cast<int>(l->plants.size());
+        const int index = t.plant == "first" ? 0 : t.plant == "last" ? n - 1 : t.plant == "middle" ? (n - 1) / 2 : std::stoi(t.plant);
+        if (index < 0 || index >= n) throw std::invalid_argument(item.where + ": Line " + std::to_string(t.number) + " has no plant " + t.plant);
+        out.push_back(map.plants[l->plants[index]].keyframe);
+        break;
+      }
+      case vtr::GroundTarget::Kind::kLine: {
+        const vtr::Line* l = map.line(t.number);
+        if (l == nullptr || l->plants.empty()) throw std::invalid_argument(item.where + ": the evaluation map has no Line " + std::to_string(t.number));
+        out.push_back(map.plants[l->plants.front()].keyframe);
+        out.push_back(map.plants[l->plants.back()].keyframe);
+        break;
+      }
+      case vtr::GroundTarget::Kind::kRow: {
+        const vtr::Row* r = map.row(t.number);
+        if (r == nullptr || r->keyframes.empty()) throw std::invalid_argument(item.where + ": the evaluation map has no driven Row " + std::to_string(t.number));
+        out.push_back(r->keyframes.front());
+        out.push_back(r->keyframes.back());
+        break;
+      }
     }
   }
   return out;
@@ -65,13 +67,7 @@ std::optional<std::vector<int>> expected_keyframes(const YAML::Node& expect, con
 
 int eval_vtr_ground(const VtrGroundOptions& o) {
   const std::string file = o.instructions.empty() ? project_file("examples/vtr/instructions.yaml") : o.instructions;
-  YAML::Node doc;
-  try {
-    doc = YAML::LoadFile(file);
-  } catch (const YAML::Exception& e) {
-    throw std::invalid_argument(file + ": " + e.what());
-  }
-  if (!doc["categories"] || !doc["categories"].IsMap()) throw std::invalid_argument(file + ": expected a 'categories' mapping");
+  const auto categories = vtr::load_instruction_set(file);  // checked whole before the teach
   const vtr::Farm farm;
   const vtr::Map map = evaluation_map(farm, {0, 1}, vtr::Condition::kSunnyMidday, 1);
   std::printf("Grounding (paper 004 Table II) on the teach map of rows 0 and 1: %zu plants, %zu lines, %zu rows; backend %s\n\n", map.plants.size(),
@@ -87,14 +83,13 @@ int eval_vtr_ground(const VtrGroundOptions& o) {
   vtr::LlmEndpoint endpoint;
   endpoint.url = o.url;
   endpoint.model = o.model;
-  for (const auto& category : doc["categories"]) {
-    const std::string name = category.first.Scalar();
+  for (const auto& category : categories) {
+    const std::string& name = category.name;
     int score = 0, n = 0;
     std::vector<double> us;
-    for (const auto& item : category.second) {
-      const std::string text = item["text"].Scalar();
-      const std::string where = file + ":" + std::to_string(item.Mark().line + 1);
-      const auto expected = expected_keyframes(item["expect"], map, where);
+    for (const auto& item : category.items) {
+      const std::string& text = item.text;
+      const auto expected = expected_keyframes(item, map);
       const auto t0 = std::chrono::steady_clock::now();
       const vtr::Grounding g = o.backend == "llm" ? vtr::ground_llm(text, map, endpoint) : vtr::ground(text, map);
       us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());

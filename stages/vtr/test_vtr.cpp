@@ -3,6 +3,7 @@
 // search, repeat, and the stages through the harness (the LLM backend against a loopback server).
 #include "convert.hpp"
 #include "ground.hpp"
+#include "instruction_set.hpp"
 #include "repeat.hpp"
 
 #include "../planner/testing/canned_llm_server.hpp"
@@ -14,7 +15,10 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include <fstream>
 #include <random>
+#include <regex>
+#include <sstream>
 
 using namespace sgflow;
 using namespace sgflow::vtr;
@@ -321,4 +325,44 @@ TEST(Ground, TheLlmBackendSendsThePromptAndChecksTheAnswer) {
   const Grounding down = ground_llm("inspect line 1", map, closed);
   EXPECT_FALSE(down.ok);
   EXPECT_EQ(down.status.rfind("the LLM endpoint failed: ", 0), 0u) << down.status;
+}
+
+// Issue 26: the grounding evaluation set is read whole before any teach; no yaml-cpp exception escapes.
+TEST(InstructionSet, TheShippedSetReadsAndMutantsGiveOnlyPositionedErrors) {
+  const std::string file = std::string(SGFLOW_SOURCE_DIR) + "/examples/vtr/instructions.yaml";
+  const auto set = sgflow::vtr::load_instruction_set(file);
+  std::size_t items = 0;
+  for (const auto& c : set) items += c.items.size();
+  EXPECT_EQ(items, 70u);
+  std::ifstream in(file);
+  std::stringstream text;
+  text << in.rdbuf();
+  std::size_t tried = 0, refused = 0;
+  for (const auto& m : sgflow::testing::yaml_mutations(text.str(), 800)) {
+    ++tried;
+    try {
+      sgflow::vtr::parse_instruction_set(m.text, "i.yaml");
+    } catch (const std::invalid_argument& e) {
+      ++refused;
+      EXPECT_TRUE(std::regex_search(e.what(), std::regex("^i\\.yaml:[0-9]+:[0-9]+: "))) << m.what << ": " << e.what();
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << m.what << ": escaped " << e.what();
+    }
+  }
+  EXPECT_GT(tried, 500u);
+  EXPECT_GT(refused, tried / 2);
+  auto message = [](const std::string& yaml) {
+    try {
+      sgflow::vtr::parse_instruction_set(yaml, "i.yaml");
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(message("categories:\n  A:\n    - {text: go, expect: [{plant: 1}]}\n"), "i.yaml:3:35: plant: takes [line, n] (n a number, or first, middle or last)");
+  EXPECT_EQ(message("categories:\n  A:\n    - {text: [go], expect: fail}\n"), "i.yaml:3:14: text must be a sentence");
+  EXPECT_EQ(message("categories:\n  A: {text: go}\n"), "i.yaml:2:6: category 'A' must be a list of {text, expect}");
+  EXPECT_EQ(message("categories:\n  A:\n    - {text: go}\n"), "i.yaml:3:7: an instruction is {text: \"...\", expect: [targets] or fail}");
+  EXPECT_EQ(message("categories:\n  A:\n    - {text: go, expect: [{line: x}]}\n"), "i.yaml:3:34: line must be a whole number");
+  EXPECT_EQ(message("categories: ~\n"), "i.yaml:1:13: expected a 'categories' mapping of category name to instruction list");
 }

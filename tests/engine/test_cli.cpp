@@ -86,7 +86,7 @@ TEST(Cli, ValidateListsEveryProblemWithPositionsOnStderr) {
   EXPECT_NE(r.err.find("2 problems found"), std::string::npos) << r.err;
   // run refuses it the same way, before anything runs.
   auto run = sgflow_cli("run " + bad.string());
-  EXPECT_EQ(run.code, 2);
+  EXPECT_EQ(run.code, 1);
   EXPECT_NE(run.err.find(":4:21:"), std::string::npos) << run.err;
 }
 

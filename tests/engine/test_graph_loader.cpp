@@ -2,7 +2,13 @@
 // of a file's problems reported together.
 #include "test_support.hpp"
 
+#include <sgflow/testing.hpp>
+
 #include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 
 using namespace sgflow;
 
@@ -272,4 +278,71 @@ TEST(GraphLoader, MissingGraphFileIsAClearError) {
   } catch (const ValidationError& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/graph.yaml: cannot read the graph file (no such file)"), std::string::npos) << e.what();
   }
+}
+
+// Issue 26: an input written as a mapping without `from:` aborted the loader (a yaml-cpp exception).
+TEST(GraphLoader, AnInputMappingWithoutFromIsADiagnostic) {
+  const std::string typo = R"(stages:
+  numbers:
+    type: core.counter
+  write:
+    type: test.collect
+    inputs:
+      in: {form: numbers.out, policy: block, depth: 8}
+)";
+  const auto d = problems(typo);
+  ASSERT_FALSE(d.empty());
+  bool named = false;
+  for (const auto& p : d) {
+    if (p.message == "stage 'write': input 'in' has no 'from' (the producer, as stage.port); did you mean 'from' for 'form'?") {
+      named = true;
+      EXPECT_EQ(p.line, 7);
+      EXPECT_EQ(p.column, 7);
+    }
+  }
+  EXPECT_TRUE(named) << ValidationError(d).what();
+  expect_problem("stages:\n  numbers:\n    type: core.counter\n  write:\n    type: test.collect\n    inputs:\n      in: {policy: block, depth: 8}\n",
+                 7, 7, "input 'in' has no 'from' (the producer, as stage.port)");
+}
+
+TEST(GraphLoader, InputValuesOfEveryWrongKindAreDiagnostics) {
+  for (const char* value : {"~", "[numbers.out]", "{from: [numbers.out]}", "{from: {a: 1}}", "{from: ~}", "{}", "{from: numbers.out, depth: [1]}",
+                            "{from: numbers.out, policy: {a: b}}", "{? [a, b] : c}"}) {
+    const std::string yaml = std::string("stages:\n  numbers:\n    type: core.counter\n  write:\n    type: test.collect\n    inputs:\n      in: ") +
+                             value + "\n";
+    const auto d = problems(yaml);
+    ASSERT_FALSE(d.empty()) << value;
+    for (const auto& p : d) EXPECT_GT(p.line, 0) << value << ": " << p.str();
+  }
+}
+
+// Every node of every shipped graph replaced by a mapping, a sequence, a null or a stray scalar, and every
+// key removed: each mutant loads or is refused with positioned diagnostics; nothing escapes.
+TEST(GraphLoader, MutatedShippedGraphsNeverThrowAnythingButDiagnostics) {
+  auto registry = test::test_registry();
+  std::size_t tried = 0, refused = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(std::string(SGFLOW_SOURCE_DIR) + "/graphs")) {
+    if (entry.path().extension() != ".yaml") continue;
+    std::ifstream in(entry.path());
+    std::stringstream text;
+    text << in.rdbuf();
+    for (const auto& m : sgflow::testing::yaml_mutations(text.str(), 300)) {
+      ++tried;
+      try {
+        Pipeline::from_string(m.text, entry.path().filename().string(), registry, {}, entry.path().parent_path().string());
+      } catch (const ValidationError& e) {
+        ++refused;
+        ASSERT_FALSE(e.diagnostics().empty()) << m.what;
+        for (const auto& p : e.diagnostics()) {
+          if (p.file != "--set") {
+            EXPECT_GT(p.line, 0) << entry.path().filename() << " " << m.what << ": " << p.str();
+          }
+        }
+      } catch (const std::exception& e) {
+        ADD_FAILURE() << entry.path().filename() << " " << m.what << ": escaped " << e.what();
+      }
+    }
+  }
+  EXPECT_GT(tried, 1000u);
+  EXPECT_GT(refused, tried / 2);  // most mutants are wrong; a loader that accepts them all checks nothing
 }

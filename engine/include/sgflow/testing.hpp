@@ -71,4 +71,16 @@ class StageHarness {
   std::unique_ptr<Impl> impl_;
 };
 
+/// One structural mutation of a YAML document, for testing a reader's errors.
+struct YamlMutation {
+  std::string what;  ///< e.g. "stages.write.inputs.in -> a mapping", "remove stages.numbers.type"
+  std::string text;  ///< the mutated document
+};
+
+/// Mutations of a YAML document that a reader must answer with an error value (or accept), never with a
+/// crash or an escaped yaml-cpp exception: every node replaced in turn by a mapping, a sequence, a null
+/// and an unexpected scalar, and every mapping key removed. At most `limit` mutations, spread evenly
+/// over the document. Throws std::invalid_argument when `yaml` itself does not parse.
+std::vector<YamlMutation> yaml_mutations(std::string_view yaml, std::size_t limit = 2000);
+
 }  // namespace sgflow::testing

@@ -280,6 +280,18 @@ class Parser {
   explicit Parser(std::string file) : file_(std::move(file)) {}
 
   Scene parse(const std::string& text) {
+    try {
+      return parse_unguarded(text);
+    } catch (const YAML::Exception& e) {
+      // The net under the kind checks below: a structure they did not foresee is still a positioned error.
+      if (e.mark.is_null()) problems_.push_back(file_ + ":" + std::to_string(context_line_) + ":1: unexpected YAML structure (" + e.msg + ")");
+      else error(e.mark, "unexpected YAML structure (" + e.msg + ")");
+      throw SceneError(problems_);
+    }
+  }
+
+ private:
+  Scene parse_unguarded(const std::string& text) {
     Scene scene;
     scene.file = file_;
     YAML::Node root;
@@ -294,10 +306,11 @@ class Parser {
       throw SceneError(problems_);
     }
     keys(root, {"world", "name", "table", "objects", "camera", "single_view", "task", "randomize"}, "scene");
-    if (root["world"] && root["world"].as<std::string>("") != "tabletop") {
-      error(root["world"].Mark(), "this is the tabletop world's loader; world '" + root["world"].as<std::string>("") + "' is not tabletop");
+    if (root["world"]) {
+      const std::string w = scalar_text(root["world"], "world");
+      if (w != "tabletop") error(root["world"].Mark(), "this is the tabletop world's loader; world '" + w + "' is not tabletop");
     }
-    scene.name = root["name"] ? root["name"].as<std::string>("") : stem(file_);
+    scene.name = root["name"] ? scalar_text(root["name"], "name") : stem(file_);
     if (const auto t = root["table"]) parse_table(t, scene.table);
     if (!root["objects"] || !root["objects"].IsSequence() || root["objects"].size() == 0) {
       error(root.Mark(), "the scene has no `objects:` list");
@@ -310,11 +323,10 @@ class Parser {
     else scene.camera.look_at = {scene.table.center.x(), scene.table.center.y(), 0.05};
     if (const auto s = root["single_view"]) parse_single(s, scene);
     if (const auto t = root["task"]) parse_task(t, scene);
-    if (const auto r = root["randomize"]) {
-      keys(r, {"fixed"}, "randomize");
-      if (r["fixed"]) {
+    if (const auto r = root["randomize"]; r && keys(r, {"fixed"}, "randomize")) {
+      if (r["fixed"] && list(r["fixed"], "randomize.fixed")) {
         for (const auto& f : r["fixed"]) {
-          const std::string n = f.as<std::string>("");
+          const std::string n = scalar_text(f, "randomize.fixed entry");
           if (!has_object(scene.objects, n)) error(f.Mark(), "randomize.fixed: unknown object '" + n + "'" + did_you_mean(n, names(scene.objects)));
           scene.fixed.push_back(n);
         }
@@ -331,7 +343,6 @@ class Parser {
     return scene;
   }
 
- private:
   static std::string stem(const std::string& f) {
     const auto slash = f.find_last_of('/');
     std::string base = slash == std::string::npos ? f : f.substr(slash + 1);
@@ -343,17 +354,34 @@ class Parser {
     problems_.push_back(file_ + ":" + std::to_string(m.line + 1) + ":" + std::to_string(m.column + 1) + ": " + message);
   }
 
-  void keys(const YAML::Node& map, const std::vector<std::string>& allowed, const std::string& where) {
+  // False (and an error) when `map` is not a mapping: the caller then reads nothing from it.
+  bool keys(const YAML::Node& map, const std::vector<std::string>& allowed, const std::string& where) {
     if (!map.IsMap()) {
       error(map.Mark(), where + " must be a mapping");
-      return;
+      return false;
     }
+    context_line_ = static_cast<int>(map.Mark().line) + 1;
     for (const auto& kv : map) {
       const std::string k = kv.first.as<std::string>("");
       if (std::find(allowed.begin(), allowed.end(), k) == allowed.end()) {
         error(kv.first.Mark(), "unknown key '" + k + "' in " + where + did_you_mean(k, allowed));
       }
     }
+    return true;
+  }
+
+  // A scalar's text; an error (and "") for a mapping, a list or a null.
+  std::string scalar_text(const YAML::Node& n, const std::string& what) {
+    if (n.IsScalar()) return n.Scalar();
+    error(n.Mark(), what + " must be a single value, not " + (n.IsMap() ? "a mapping" : n.IsSequence() ? "a list" : "empty"));
+    return "";
+  }
+
+  // False (and an error) when `n` is not a list.
+  bool list(const YAML::Node& n, const std::string& what) {
+    if (n.IsSequence()) return true;
+    error(n.Mark(), what + " must be a list");
+    return false;
   }
 
   std::optional<double> number(const YAML::Node& n, const std::string& what) {
@@ -390,7 +418,7 @@ class Parser {
   }
 
   void parse_table(const YAML::Node& t, Table& table) {
-    keys(t, {"center", "size", "height"}, "table");
+    if (!keys(t, {"center", "size", "height"}, "table")) return;
     if (t["center"]) {
       if (auto v = vec(t["center"], "table.center", 2, 2)) table.center = v->head<2>();
     }
@@ -415,7 +443,7 @@ class Parser {
       error(n.Mark(), where + " has no `class:`");
       return std::nullopt;
     }
-    const std::string kind = n["class"].as<std::string>("");
+    const std::string kind = scalar_text(n["class"], where + " class");
     const Kind* k = find_kind(kind);
     if (k == nullptr) {
       std::vector<std::string> known;
@@ -427,7 +455,7 @@ class Parser {
     }
     std::string color;
     if (n["color"]) {
-      color = n["color"].as<std::string>("");
+      color = scalar_text(n["color"], "color");
       if (!k->colored) {
         error(n["color"].Mark(), "class '" + kind + "' has its own colour; `color:` applies to block, cylinder and ball");
         return std::nullopt;
@@ -442,7 +470,7 @@ class Parser {
     Object o = make_object(kind, color);
     o.line = static_cast<int>(n.Mark().line) + 1;
     if (n["name"]) {
-      o.name = n["name"].as<std::string>("");
+      o.name = scalar_text(n["name"], "name");
       if (!std::regex_match(o.name, std::regex("^" + o.label + "_[0-9]+$"))) {
         error(n["name"].Mark(), "name '" + o.name + "' must be " + o.label + "_N (class_instance, as plans and scene graphs name objects)");
         return std::nullopt;
@@ -463,7 +491,7 @@ class Parser {
       if (auto y = number(n["yaw_deg"], "yaw_deg")) o.yaw = *y * kDeg;
     }
     if (n["door"]) {
-      const std::string d = n["door"].as<std::string>("");
+      const std::string d = scalar_text(n["door"], "door");
       if (k->shape != Shape::kMicrowave) error(n["door"].Mark(), "only a microwave has a door");
       else if (d == "open") o.door = 90 * kDeg;
       else if (d == "closed") o.door = 0;
@@ -485,7 +513,7 @@ class Parser {
     }
     for (const char* rel : {"on", "in"}) {
       if (!n[rel]) continue;
-      const std::string target = n[rel].as<std::string>("");
+      const std::string target = scalar_text(n[rel], rel);
       const Object* t = nullptr;
       for (const auto& b : before) {
         if (b.name == target) t = &b;
@@ -525,7 +553,7 @@ class Parser {
   }
 
   void parse_camera(const YAML::Node& c, CameraPath& cam) {
-    keys(c, {"views", "radius", "height", "azimuth_deg", "look_at"}, "camera");
+    if (!keys(c, {"views", "radius", "height", "azimuth_deg", "look_at"}, "camera")) return;
     cam.line = static_cast<int>(c.Mark().line) + 1;
     if (c["views"]) {
       const auto v = number(c["views"], "camera.views");
@@ -552,7 +580,7 @@ class Parser {
   }
 
   void parse_single(const YAML::Node& s, Scene& scene) {
-    keys(s, {"eye", "look_at", "occluders"}, "single_view");
+    if (!keys(s, {"eye", "look_at", "occluders"}, "single_view")) return;
     scene.single_view.line = static_cast<int>(s.Mark().line) + 1;
     has_single_ = true;
     if (s["eye"]) {
@@ -561,7 +589,7 @@ class Parser {
     if (s["look_at"]) {
       if (auto v = vec(s["look_at"], "single_view.look_at", 3, 3)) scene.single_view.look_at = *v;
     }
-    if (s["occluders"]) {
+    if (s["occluders"] && list(s["occluders"], "single_view.occluders")) {
       std::vector<Object> all = scene.objects;
       for (const auto& n : s["occluders"]) {
         if (auto o = parse_object(n, all, "occluder")) {
@@ -573,13 +601,13 @@ class Parser {
   }
 
   void parse_task(const YAML::Node& t, Scene& scene) {
-    keys(t, {"id", "title", "instructions", "goal"}, "task");
-    scene.task.id = t["id"] ? t["id"].as<std::string>("") : scene.name;
-    scene.task.title = t["title"] ? t["title"].as<std::string>("") : "";
+    if (!keys(t, {"id", "title", "instructions", "goal"}, "task")) return;
+    scene.task.id = t["id"] ? scalar_text(t["id"], "task.id") : scene.name;
+    scene.task.title = t["title"] ? scalar_text(t["title"], "task.title") : "";
     if (!t["instructions"] || !t["instructions"].IsSequence() || t["instructions"].size() == 0) {
       error(t.Mark(), "task needs `instructions:`, a list of phrasings");
     } else {
-      for (const auto& i : t["instructions"]) scene.task.instructions.push_back(i.as<std::string>(""));
+      for (const auto& i : t["instructions"]) scene.task.instructions.push_back(scalar_text(i, "an instruction"));
     }
     if (!t["goal"] || !t["goal"].IsSequence() || t["goal"].size() == 0) {
       error(t.Mark(), "task needs `goal:`, a list of [subject, relation, object]");
@@ -591,12 +619,12 @@ class Parser {
         error(g.Mark(), "a goal relation is [subject, relation, object]");
         continue;
       }
-      Relation r{g[0].as<std::string>(""), g[1].as<std::string>(""), g[2].as<std::string>("")};
+      Relation r{scalar_text(g[0], "a goal's subject"), scalar_text(g[1], "a goal's relation"), scalar_text(g[2], "a goal's object")};
       if (std::find(rels.begin(), rels.end(), r.relation) == rels.end()) {
         error(g[1].Mark(), "unknown relation '" + r.relation + "'" + did_you_mean(r.relation, rels) + " (on, in, under, next_to)");
       }
       for (int k : {0, 2}) {
-        const std::string n = g[k].as<std::string>("");
+        const std::string n = g[k].Scalar();
         if (!has_object(scene.objects, n)) error(g[k].Mark(), "goal names unknown object '" + n + "'" + did_you_mean(n, names(scene.objects)));
       }
       scene.task.goal.push_back(r);
@@ -652,6 +680,7 @@ class Parser {
   std::vector<std::string> problems_;
   std::set<std::string> used_names_;
   bool has_single_ = false;
+  int context_line_ = 1;  // the mapping being read, for an error without a mark
 };
 
 }  // namespace

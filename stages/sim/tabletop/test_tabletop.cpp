@@ -10,7 +10,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <map>
+#include <regex>
+#include <sstream>
 #include <string>
 
 using namespace sgflow::tabletop;
@@ -457,4 +460,40 @@ TEST(TabletopStage, BadSceneIsAnErrorNamingTheFile) {
   const auto& r = h.run();
   EXPECT_EQ(r.outcome, sgflow::RunResult::Outcome::kFailed);
   EXPECT_NE(r.error.find("/nonexistent/scene.yaml: cannot open the scene file"), std::string::npos) << r.error;
+}
+
+// Issue 26: no yaml-cpp exception escapes the scene reader. Each shipped scene with every node replaced by
+// a mapping, a list, a null or a stray scalar, and every key removed: it loads, or SceneError names
+// FILE:LINE:COL for each problem.
+TEST(SceneFile, MutatedScenesGiveOnlyPositionedErrors) {
+  std::size_t tried = 0, refused = 0;
+  for (const char* name : {"task1_stack.yaml", "task3_microwave.yaml", "crowded.yaml"}) {
+    std::ifstream in(kScenes + name);
+    std::stringstream text;
+    text << in.rdbuf();
+    for (const auto& m : sgflow::testing::yaml_mutations(text.str(), 400)) {
+      ++tried;
+      try {
+        parse_scene(m.text, name);
+      } catch (const SceneError& e) {
+        ++refused;
+        for (const auto& p : e.problems()) EXPECT_TRUE(std::regex_search(p, std::regex(std::string("^") + name + ":[0-9]+:[0-9]+: "))) << m.what << ": " << p;
+      } catch (const std::exception& e) {
+        ADD_FAILURE() << name << " " << m.what << ": escaped " << e.what();
+      }
+    }
+  }
+  EXPECT_GT(tried, 300u);
+  EXPECT_GT(refused, tried / 2);
+}
+
+TEST(SceneFile, WrongKindsAreNamed) {
+  EXPECT_NE(problems_of("objects: {class: apple}\n").find("the scene has no `objects:` list"), std::string::npos);
+  EXPECT_NE(problems_of("table: [1, 2]\nobjects:\n  - {class: apple, at: [0.5, 0]}\n").find("table must be a mapping"), std::string::npos);
+  EXPECT_NE(problems_of("objects:\n  - {class: [apple], at: [0.5, 0]}\n").find("object class must be a single value, not a list"), std::string::npos);
+  EXPECT_NE(problems_of("objects:\n  - {class: apple, at: [0.5, 0], name: {a: 1}}\n").find("name must be a single value, not a mapping"), std::string::npos);
+  EXPECT_NE(problems_of("objects:\n  - {class: apple, at: [0.5, 0]}\ntask: {instructions: [~], goal: [[apple_1, on, apple_1]]}\n").find("an instruction must be a single value, not empty"),
+            std::string::npos);
+  EXPECT_NE(problems_of("objects:\n  - {class: apple, at: [0.5, 0]}\nrandomize: {fixed: apple_1}\n").find("randomize.fixed must be a list"), std::string::npos);
+  EXPECT_NE(problems_of("objects:\n  - {class: apple, at: [0.5, 0]}\nsingle_view: {occluders: {class: box}}\n").find("single_view.occluders must be a list"), std::string::npos);
 }
