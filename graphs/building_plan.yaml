@@ -13,7 +13,7 @@
 # for an OpenAI-compatible endpoint, `iterative: true` to replan from the simulator's feedback.
 # Output: the log, and out/building_plan/results.jsonl (one StepOutcome per task).
 name: building_plan
-plugins: [sgflow_core, sgflow_task_planners]
+plugins: [sgflow_core, sgflow_building]
 stages:
   world:
     type: building.world

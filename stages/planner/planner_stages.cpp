@@ -1,6 +1,6 @@
 // planner.symbolic (instruction + G* -> TaskPlan, replanning from validation reports) and sequencer (one
 // sub-task at a time to the world, each validated by diff; failures sent back to the planner).
-#include "llm.hpp"
+#include "llm_planner.hpp"
 #include "symbolic.hpp"
 
 #include <sgflow/messages.hpp>
@@ -184,27 +184,15 @@ class LlmPlanner : public PlannerBase {
                "against the scene; a malformed one is asked again with the error. Waits are bounded; an endpoint that is down, slow or "
                "answers garbage gives an infeasible plan whose status says so. Run it with `sync: any`.");
     ports(c);
-    c.param<std::string>("url", "http://127.0.0.1:8080/v1/chat/completions", "chat-completions endpoint (http://; the default is a local server)");
-    c.param<std::string>("model", "default", "model name sent with each request");
-    c.param<std::string>("api_key", "", "Bearer token, when the server wants one");
-    c.param<double>("connect_timeout", 2.0, "seconds to connect").range(0.01, 600.0);
-    c.param<double>("timeout", 60.0, "seconds for a reply").range(0.01, 3600.0);
+    llm::declare_params(c);
     c.param<std::int64_t>("max_attempts", 3, "tries per plan when replies are malformed").range(1, 20);
-    c.param<double>("temperature", 0.0, "sampling temperature").range(0.0, 2.0);
     return c;
   }
 
  protected:
   Status open_backend(const Params& p) override {
-    o_.url = p.get<std::string>("url");
-    o_.model = p.get<std::string>("model");
-    o_.api_key = p.get<std::string>("api_key");
-    o_.connect_timeout_s = p.get<double>("connect_timeout");
-    o_.timeout_s = p.get<double>("timeout");
     o_.max_attempts = p.get<int>("max_attempts");
-    o_.temperature = p.get<double>("temperature");
-    if (o_.url.rfind("http://", 0) != 0) return Status::error("url '" + o_.url + "': only http:// endpoints are supported");
-    return Status::ok();
+    return llm::options_from(p, o_.client);
   }
 
   Plan first_plan(Context& ctx, const std::string& instruction, const std::vector<Object>& objects, const std::vector<Relation>& observed) override {

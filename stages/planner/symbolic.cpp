@@ -1,6 +1,6 @@
 #include "symbolic.hpp"
 
-#include "scene.hpp"  // the tabletop catalog: which classes are movable, supports, containers
+#include "catalog.hpp"  // the tabletop catalog: which classes are movable, supports, containers
 
 #include <algorithm>
 #include <chrono>

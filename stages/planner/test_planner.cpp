@@ -1,9 +1,7 @@
-// The PDDL core, the instruction grammar, tabletop planning and the planner stages through the harness.
-#include "pddl.hpp"
+// The tabletop instruction grammar, tabletop planning and the planner stages of paper 000 through the harness.
+#include "llm_planner.hpp"
 #include "scene.hpp"
-#include "search.hpp"
 #include "symbolic.hpp"
-#include "llm.hpp"
 #include "testing/canned_llm_server.hpp"
 
 #include <sgflow/messages.hpp>
@@ -28,128 +26,6 @@
 using namespace sgflow;
 using namespace sgflow::pddl;
 using namespace sgflow::planning;
-
-namespace {
-
-const char* kBlocks = R"(
-(define (domain blocks)
-  (:requirements :typing :negative-preconditions)
-  (:types block)
-  (:predicates (on ?a - block ?b - block) (ontable ?a - block) (clear ?a - block) (holding ?a - block) (handfull))
-  (:action pick
-    :parameters (?a - block)
-    :precondition (and (ontable ?a) (clear ?a) (not (handfull)))
-    :effect (and (holding ?a) (handfull) (not (ontable ?a)) (not (clear ?a))))
-  (:action unstack
-    :parameters (?a - block ?b - block)
-    :precondition (and (on ?a ?b) (clear ?a) (not (handfull)))
-    :effect (and (holding ?a) (handfull) (clear ?b) (not (on ?a ?b)) (not (clear ?a))))
-  (:action putdown
-    :parameters (?a - block)
-    :precondition (holding ?a)
-    :effect (and (ontable ?a) (clear ?a) (not (handfull)) (not (holding ?a))))
-  (:action stack
-    :parameters (?a - block ?b - block)
-    :precondition (and (holding ?a) (clear ?b) (not (= ?a ?b)))
-    :effect (and (on ?a ?b) (clear ?a) (not (handfull)) (not (holding ?a)) (not (clear ?b)))))
-)";
-
-// Sussman's anomaly: c on a; goal a on b on c.
-const char* kSussman = R"(
-(define (problem sussman) (:domain blocks)
-  (:objects a b c - block)
-  (:init (on c a) (ontable a) (ontable b) (clear c) (clear b))
-  (:goal (and (on a b) (on b c))))
-)";
-
-std::string shared_data(const std::string& rel) { return std::string(SGFLOW_SOURCE_DIR) + "/../shared/data/" + rel; }
-
-}  // namespace
-
-TEST(Pddl, SolvesSussmansAnomalyOptimallyAndTheValidatorAgrees) {
-  const Domain d = parse_domain(kBlocks, "blocks.pddl");
-  const Problem p = parse_problem(d, kSussman, "sussman.pddl");
-  const PlanOutcome r = plan(d, p);
-  ASSERT_EQ(r.status, SearchStatus::kSolved) << r.reason;
-  EXPECT_EQ(r.plan.size(), 6u);  // unstack c a, putdown c, pick b, stack b c, pick a, stack a b
-  EXPECT_EQ(validate_plan(d, p, r.plan), "");
-  // Dropping the first step breaks the plan at its first action.
-  std::vector<Step> broken(r.plan.begin() + 1, r.plan.end());
-  EXPECT_NE(validate_plan(d, p, broken).find("step 1"), std::string::npos);
-}
-
-TEST(Pddl, GroundsByReachabilityNotByEnumeration) {
-  const Domain d = parse_domain(kBlocks, "blocks.pddl");
-  const Problem p = parse_problem(d, kSussman, "sussman.pddl");
-  const GroundTask t = ground(d, p);
-  // Every ground action has its positive preconditions reachable, and no (stack a a).
-  for (const auto& a : t.actions) {
-    const Step s = t.step(d, p, a);
-    if (s.action == "stack") {
-      EXPECT_NE(s.arguments[0], s.arguments[1]);
-    }
-  }
-  EXPECT_LT(t.actions.size(), 3u + 9u + 3u + 9u);  // fewer than every typed tuple
-  EXPECT_GT(t.actions.size(), 0u);
-}
-
-TEST(Pddl, ReportsUnsolvableAndUnreachableGoalsAsStatuses) {
-  const Domain d = parse_domain(kBlocks, "blocks.pddl");
-  // A goal no action can make true: (handfull) while a is on a? Use on a a: stack forbids it.
-  const Problem p = parse_problem(d, R"((define (problem x) (:domain blocks) (:objects a - block) (:init (ontable a) (clear a)) (:goal (on a a))))", "x.pddl");
-  const PlanOutcome r = plan(d, p);
-  EXPECT_EQ(r.status, SearchStatus::kUnsolvable);
-  EXPECT_NE(r.reason.find("(on a a)"), std::string::npos) << r.reason;
-  // Reachable in the relaxation but not really: a on b and b on a.
-  const Problem q = parse_problem(d, R"((define (problem y) (:domain blocks) (:objects a b - block) (:init (ontable a) (ontable b) (clear a) (clear b))
-     (:goal (and (on a b) (on b a)))))", "y.pddl");
-  SearchOptions o;
-  o.time_limit_s = 5;
-  const PlanOutcome s = plan(d, q, o);
-  EXPECT_EQ(s.status, SearchStatus::kUnsolvable) << s.reason;
-}
-
-TEST(Pddl, MalformedFilesAreRefusedWithFileLineAndColumn) {
-  auto error_of = [](const std::string& text) {
-    try {
-      parse_domain(text, "bad.pddl");
-    } catch (const PddlError& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
-  };
-  EXPECT_EQ(error_of("(define (domain d)\n  (:predicates (p ?x))\n  (:action a :parameters (?x) :precondition (q ?x) :effect (p ?x)))"),
-            "bad.pddl:3:46: unknown predicate 'q'");
-  EXPECT_NE(error_of("(define (domain d)\n  (:predicates (p ?x)").find("bad.pddl:2:3: '(' is never closed"), std::string::npos);
-  EXPECT_NE(error_of("(define (domain d) (:requirements :fluents))").find("bad.pddl:1:35: requirement :fluents is not supported"), std::string::npos);
-  EXPECT_NE(error_of("").find("bad.pddl:1:1: empty file"), std::string::npos);
-  const Domain d = parse_domain(kBlocks, "blocks.pddl");
-  try {
-    parse_problem(d, "(define (problem p) (:domain other) (:objects a - block) (:init) (:goal (clear a)))", "p.pddl");
-    FAIL() << "a problem for another domain was accepted";
-  } catch (const PddlError& e) {
-    EXPECT_NE(std::string(e.what()).find("p.pddl:1:30: problem is for domain 'other'"), std::string::npos) << e.what();
-  }
-  try {
-    parse_problem(d, "(define (problem p) (:domain blocks)\n (:objects a - block)\n (:init (clear z))\n (:goal (clear a)))", "p.pddl");
-    FAIL();
-  } catch (const PddlError& e) {
-    EXPECT_NE(std::string(e.what()).find("p.pddl:3:16: unknown object 'z'"), std::string::npos) << e.what();
-  }
-}
-
-TEST(Pddl, SolvesATaskographyProblemAndTheLiftedValidatorAccepts) {
-  const std::string dom = shared_data("taskography/taskographyv2tiny1.pddl");
-  if (!std::filesystem::exists(dom)) GTEST_SKIP() << "../shared/data/taskography is absent (a clone without the shared data)";
-  const Domain d = load_domain(dom);
-  const Problem p = load_problem(d, shared_data("taskography/taskographyv2tiny1/problem2.pddl"));
-  SearchOptions o;
-  o.time_limit_s = 30;
-  const PlanOutcome r = plan(d, p, o);
-  ASSERT_EQ(r.status, SearchStatus::kSolved) << r.reason;
-  EXPECT_EQ(validate_plan(d, p, r.plan), "");
-  EXPECT_GT(r.actions, 1000u);
-}
 
 // ---------------------------------------------------------------------------------------------------
 
@@ -395,7 +271,7 @@ TEST(Llm, AWellFormedReplyBecomesThePlanAndThePromptCarriesTheScene) {
   CannedServer server({{200, kGoodReply, "", 0}});
   const SceneView v = view_of("task3_microwave.yaml");
   LlmOptions o;
-  o.url = server.url();
+  o.client.url = server.url();
   const LlmPlanResult r = plan_llm(o, "put the kiwi in the microwave", v.objects, v.relations);
   ASSERT_EQ(r.plan.status, PlanStatus::kOk) << r.plan.reason;
   ASSERT_EQ(r.plan.subtasks.size(), 2u);
@@ -414,7 +290,7 @@ TEST(Llm, AMalformedReplyIsAskedAgainWithTheError) {
                        {200, kGoodReply, "", 0}});
   const SceneView v = view_of("task3_microwave.yaml");
   LlmOptions o;
-  o.url = server.url();
+  o.client.url = server.url();
   const LlmPlanResult r = plan_llm(o, "put the kiwi in the microwave", v.objects, v.relations);
   EXPECT_EQ(r.plan.status, PlanStatus::kOk) << r.plan.reason;
   EXPECT_EQ(r.attempts, 3);
@@ -429,19 +305,21 @@ TEST(Llm, GarbageEveryTimeEndsWithAStatusNotAnException) {
   CannedServer server({{200, "", "this is not json", 0}});
   const SceneView v = view_of("task3_microwave.yaml");
   LlmOptions o;
-  o.url = server.url();
+  o.client.url = server.url();
   const LlmPlanResult a = plan_llm(o, "put the kiwi in the microwave", v.objects, v.relations);
   EXPECT_FALSE(a.plan.feasible());
   EXPECT_NE(a.plan.reason.find("not a chat completion"), std::string::npos) << a.plan.reason;
   CannedServer words({{200, "I cannot help with that.", "", 0}});
-  o.url = words.url();
+  o.client.url = words.url();
   o.max_attempts = 2;
   const LlmPlanResult b = plan_llm(o, "put the kiwi in the microwave", v.objects, v.relations);
   EXPECT_FALSE(b.plan.feasible());
   EXPECT_EQ(b.attempts, 2);
   EXPECT_NE(b.plan.reason.find("malformed after 2 attempt(s)"), std::string::npos) << b.plan.reason;
   CannedServer error({{500, "", "{\"error\": \"model not loaded\"}", 0}});
-  o.url = error.url();
+  o.client.url = error.url();
+  o.client.max_retries = 1;
+  o.client.backoff_s = 0.01;
   const LlmPlanResult c = plan_llm(o, "put the kiwi in the microwave", v.objects, v.relations);
   EXPECT_NE(c.plan.reason.find("HTTP 500"), std::string::npos) << c.plan.reason;
 }
@@ -449,32 +327,33 @@ TEST(Llm, GarbageEveryTimeEndsWithAStatusNotAnException) {
 TEST(Llm, ADownOrSlowEndpointIsABoundedWaitWithAClearStatus) {
   const SceneView v = view_of("task3_microwave.yaml");
   LlmOptions o;
+  o.client.backoff_s = 0.01;  // a refused connection is retried: keep the test short
   int port = 0;
   {
     CannedServer s({{200, kGoodReply, "", 0}});
     port = std::stoi(s.url().substr(17, 5));
   }
-  o.url = "http://127.0.0.1:" + std::to_string(port) + "/v1/chat/completions";  // closed: nothing listens
+  o.client.url = "http://127.0.0.1:" + std::to_string(port) + "/v1/chat/completions";  // closed: nothing listens
   const LlmPlanResult down = plan_llm(o, "put the kiwi in the microwave", v.objects, v.relations);
   EXPECT_FALSE(down.plan.feasible());
   EXPECT_NE(down.plan.reason.find("cannot connect to 127.0.0.1"), std::string::npos) << down.plan.reason;
   CannedServer slow({{200, kGoodReply, "", 1500}});
-  o.url = slow.url();
-  o.timeout_s = 0.3;
+  o.client.url = slow.url();
+  o.client.timeout_s = 0.3;
   const auto t0 = std::chrono::steady_clock::now();
   const LlmPlanResult late = plan_llm(o, "put the kiwi in the microwave", v.objects, v.relations);
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 1.2);
   EXPECT_FALSE(late.plan.feasible());
   EXPECT_NE(late.plan.reason.find("no reply within"), std::string::npos) << late.plan.reason;
-  o.url = "https://example.org/v1/chat/completions";
-  EXPECT_NE(plan_llm(o, "x", v.objects, v.relations).plan.reason.find("only http://"), std::string::npos);
+  o.client.url = "ftp://127.0.0.1/v1/chat/completions";
+  EXPECT_NE(plan_llm(o, "x", v.objects, v.relations).plan.reason.find("only http:// and https://"), std::string::npos);
 }
 
 TEST(Llm, TheReplanPromptCarriesTheFailure) {
   CannedServer server({{200, kGoodReply, "", 0}});
   const SceneView v = view_of("task3_microwave.yaml");
   LlmOptions o;
-  o.url = server.url();
+  o.client.url = server.url();
   plan_llm(o, "put the kiwi in the microwave", v.objects, v.relations, {{"kiwi_1", "on", "microwave_1"}}, {{"kiwi_1", "in", "microwave_1"}});
   const auto req = server.requests();
   ASSERT_EQ(req.size(), 1u);
@@ -493,7 +372,7 @@ TEST(LlmStage, PlansThroughTheEndpointAndReportsADownEndpointInThePlan) {
   ASSERT_EQ(plans.size(), 1u);
   EXPECT_TRUE(plans[0].feasible) << plans[0].status;
   EXPECT_EQ(plans[0].subtasks.size(), 2u);
-  sgflow::testing::StageHarness down("type: planner.llm\nsync: any\nparams: {url: \"http://127.0.0.1:9/v1/chat/completions\", connect_timeout: 0.5}\n");
+  sgflow::testing::StageHarness down("type: planner.llm\nsync: any\nparams: {url: \"http://127.0.0.1:9/v1/chat/completions\", connect_timeout: 0.5, max_retries: 0}\n");
   down.feed("instruction", msg::Text{"put the kiwi in the microwave"});
   down.feed("graph", graph_of(v));
   down.run();
@@ -501,19 +380,6 @@ TEST(LlmStage, PlansThroughTheEndpointAndReportsADownEndpointInThePlan) {
   ASSERT_EQ(none.size(), 1u);
   EXPECT_FALSE(none[0].feasible);
   EXPECT_NE(none[0].status.find("cannot connect"), std::string::npos) << none[0].status;
-}
-
-TEST(Pddl, AnActionWhoseOnlyPreconditionIsNegativeIsFoundByBothHeuristicViews) {
-  // open's precondition is (not (opened ?b)) after the static has-door is compiled away: a regression for
-  // the relaxation that ignores complement preconditions, which must still fire it.
-  const Domain d = load_domain(std::string(SGFLOW_SOURCE_DIR) + "/examples/domains/tabletop.pddl");
-  const Problem p = parse_problem(d, R"((define (problem p) (:domain tabletop) (:objects kiwi_1 microwave_1 - thing)
-    (:init (movable kiwi_1) (on kiwi_1 table) (support microwave_1) (container microwave_1) (has-door microwave_1))
-    (:goal (in kiwi_1 microwave_1))))", "p.pddl");
-  const PlanOutcome r = plan(d, p);
-  ASSERT_EQ(r.status, SearchStatus::kSolved) << r.reason;
-  EXPECT_EQ(r.plan.size(), 2u);
-  EXPECT_EQ(r.plan[0].action, "open");
 }
 
 TEST(PlannerStage, AnObjectWhoseCarryWasBlockedIsMovedAsideFirst) {

@@ -7,7 +7,7 @@ set_target_properties(sgflow_episodes PROPERTIES CXX_VISIBILITY_PRESET hidden VI
 
 add_executable(sgflow_eval_cli eval_cli.cpp eval_planning.cpp eval_vtr.cpp eval_breadth.cpp)
 set_target_properties(sgflow_eval_cli PROPERTIES OUTPUT_NAME sgflow-eval)
-target_link_libraries(sgflow_eval_cli PRIVATE sgflow_episodes sgflow_pddl sgflow_task_planning sgflow_diff_core sgflow_vtr_core sgflow::sdk CLI11::CLI11 yaml-cpp)
+target_link_libraries(sgflow_eval_cli PRIVATE sgflow_episodes sgflow_pddl sgflow_planning sgflow_building_core sgflow_functional_core sgflow_atomic_core sgflow_diff_core sgflow_vtr_core sgflow::sdk CLI11::CLI11 yaml-cpp)
 add_dependencies(sgflow_eval_cli sgflow_planner sgflow_diff)
 target_compile_definitions(sgflow_eval_cli PRIVATE SGFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 install(TARGETS sgflow_eval_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

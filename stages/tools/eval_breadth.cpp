@@ -129,6 +129,8 @@ int eval_building(const BuildingEvalOptions& o) {
         po.improve_s = o.improve;
         po.llm.url = o.url;
         po.llm.model = o.model;
+        po.llm.cache_dir = o.cache_dir;
+        if (o.no_cache) po.llm.cache = llm::Options::Cache::kOff;
         Row row;
         int at_optimum = 0, compared = 0;
         for (std::size_t c = 0; c < cases.size(); ++c) {

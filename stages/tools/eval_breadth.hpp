@@ -17,6 +17,8 @@ struct BuildingEvalOptions {
   std::vector<std::string> backends = {"symbolic"};
   std::string url;               // llm backend
   std::string model = "default";
+  std::string cache_dir;         // llm: reply cache (a rerun sends no request)
+  bool no_cache = false;         // llm: bypass the cache
   double time_limit = 20;        // per round, s
   double improve = 0.05;         // symbolic: plan-shortening time, s
   int max_rounds = 3;

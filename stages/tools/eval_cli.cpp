@@ -509,6 +509,8 @@ int main(int argc, char** argv) {
   vground->add_option("--backend", vg.backend, "parser or llm")->check(CLI::IsMember({"parser", "llm"}));
   vground->add_option("--url", vg.url, "llm: OpenAI-compatible chat-completions endpoint");
   vground->add_option("--model", vg.model, "llm: model name");
+  vground->add_option("--cache-dir", vg.cache_dir, "llm: reply cache folder; a rerun sends no request (see stages/llm)");
+  vground->add_flag("--no-cache", vg.no_cache, "llm: bypass the reply cache");
   vground->add_flag("--verbose", vg.verbose, "Print every instruction with its answer");
   VtrRepeatOptions vr;
   auto* vrepeat = app.add_subcommand("vtr-repeat", "Table III of paper 004: repeat success and RMSE for every teach x repeat condition, one- and two-row "
@@ -532,6 +534,8 @@ int main(int argc, char** argv) {
   bld->add_option("--backends", be.backends, "symbolic and/or llm")->check(CLI::IsMember({"symbolic", "llm"}));
   bld->add_option("--url", be.url, "llm: OpenAI-compatible chat-completions endpoint");
   bld->add_option("--model", be.model, "llm: model name");
+  bld->add_option("--cache-dir", be.cache_dir, "llm: reply cache folder; a rerun sends no request (see stages/llm)");
+  bld->add_flag("--no-cache", be.no_cache, "llm: bypass the reply cache");
   bld->add_option("--time-limit", be.time_limit, "Seconds per planning round")->capture_default_str()->check(CLI::Range(0.01, 3600.0));
   bld->add_option("--improve", be.improve, "Symbolic: seconds spent shortening the first plan (0: none)")->capture_default_str()->check(CLI::Range(0.0, 600.0));
   bld->add_option("--max-rounds", be.max_rounds, "Iterative: planning rounds in all")->capture_default_str()->check(CLI::Range(1, 100));

@@ -83,6 +83,8 @@ int eval_vtr_ground(const VtrGroundOptions& o) {
   vtr::LlmEndpoint endpoint;
   endpoint.url = o.url;
   endpoint.model = o.model;
+  endpoint.cache_dir = o.cache_dir;
+  if (o.no_cache) endpoint.cache = llm::Options::Cache::kOff;
   for (const auto& category : categories) {
     const std::string& name = category.name;
     int score = 0, n = 0;

@@ -13,6 +13,8 @@ struct VtrGroundOptions {
   std::string backend = "parser";
   std::string url;           // llm backend
   std::string model = "default";
+  std::string cache_dir;     // llm: reply cache (a rerun sends no request)
+  bool no_cache = false;     // llm: bypass the cache
   bool verbose = false;      // print every instruction with its answer
 };
 int eval_vtr_ground(const VtrGroundOptions& o);

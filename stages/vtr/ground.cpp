@@ -1,6 +1,5 @@
 #include "ground.hpp"
 
-#include <llm.hpp>
 
 #include <algorithm>
 #include <cctype>
@@ -388,19 +387,14 @@ Grounding parse_grounding_answer(const std::string& answer, const Map& map) {
 }
 
 Grounding ground_llm(const std::string& instruction, const Map& map, const LlmEndpoint& endpoint) {
-  planning::LlmOptions o;
-  o.url = endpoint.url;
-  o.model = endpoint.model;
-  o.api_key = endpoint.api_key;
-  o.timeout_s = endpoint.timeout_s;
-  std::string error;
-  const std::string reply = planning::chat(o, {{"user", grounding_prompt(instruction, map)}}, error);
+  const llm::Reply reply = llm::chat(endpoint, {{"user", grounding_prompt(instruction, map)}});
+  const std::string& error = reply.error;
   if (!error.empty()) {
     Grounding g;
     g.status = "the LLM endpoint failed: " + error;
     return g;
   }
-  return parse_grounding_answer(reply, map);
+  return parse_grounding_answer(reply.text, map);
 }
 
 }  // namespace sgflow::vtr

@@ -6,6 +6,8 @@
 // OpenAI-compatible endpoint and checks the keyframes it answers.
 #pragma once
 
+#include <chat_client.hpp>
+
 #include "teach.hpp"
 
 #include <string>
@@ -27,12 +29,8 @@ std::string grounding_prompt(const std::string& instruction, const Map& map);
 /// Parses an answer such as "Keyframe 3,92" (or "FAIL: ...") and checks the keyframes exist.
 Grounding parse_grounding_answer(const std::string& answer, const Map& map);
 
-struct LlmEndpoint {
-  std::string url = "http://127.0.0.1:8080/v1/chat/completions";
-  std::string model = "default";
-  std::string api_key;
-  double timeout_s = 60;
-};
+/// The endpoint of the llm backend: the chat client shared by every LLM backend (stages/llm).
+using LlmEndpoint = llm::Options;
 /// Grounds through the endpoint; a transport error or an unusable answer is a refusal naming it.
 Grounding ground_llm(const std::string& instruction, const Map& map, const LlmEndpoint& endpoint);
 

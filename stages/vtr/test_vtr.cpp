@@ -6,7 +6,7 @@
 #include "instruction_set.hpp"
 #include "repeat.hpp"
 
-#include "../planner/testing/canned_llm_server.hpp"
+#include "testing/canned_llm_server.hpp"
 
 #include <sgflow/messages.hpp>
 #include <sgflow/testing.hpp>
@@ -322,6 +322,7 @@ TEST(Ground, TheLlmBackendSendsThePromptAndChecksTheAnswer) {
   LlmEndpoint closed;
   closed.url = "http://127.0.0.1:1/v1/chat/completions";
   closed.timeout_s = 2;
+  closed.backoff_s = 0.01;  // a refused connection is retried: keep the test short
   const Grounding down = ground_llm("inspect line 1", map, closed);
   EXPECT_FALSE(down.ok);
   EXPECT_EQ(down.status.rfind("the LLM endpoint failed: ", 0), 0u) << down.status;

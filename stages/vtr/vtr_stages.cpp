@@ -165,21 +165,14 @@ class GroundStage : public Stage {
     c.input(kInstruction, "instructions (queued until the scene graph has come)");
     c.output(kRoute, "one Route per instruction");
     c.param<std::string>("backend", "parser", "parser or llm").one_of({"parser", "llm"});
-    c.param<std::string>("url", "http://127.0.0.1:8080/v1/chat/completions", "llm: the chat-completions endpoint");
-    c.param<std::string>("model", "default", "llm: model name");
-    c.param<std::string>("api_key", "", "llm: bearer token (empty: none)");
-    c.param<double>("timeout_s", 60.0, "llm: longest wait for a reply").range(0.1, 3600.0);
+    llm::declare_params(c, "llm: ");
     c.param<std::int64_t>("start", 0, "the teach keyframe the robot is at").at_least(0);
     return c;
   }
   Status open(const Params& p) override {
     llm_ = p.get<std::string>("backend") == "llm";
-    endpoint_.url = p.get<std::string>("url");
-    endpoint_.model = p.get<std::string>("model");
-    endpoint_.api_key = p.get<std::string>("api_key");
-    endpoint_.timeout_s = p.get<double>("timeout_s");
     start_ = static_cast<int>(p.get<std::int64_t>("start"));
-    return Status::ok();
+    return llm::options_from(p, endpoint_);
   }
   Status process(Context& ctx) override {
     if (ctx.has(kGraph.name) && ctx.fresh(kGraph.name)) {

@@ -2,7 +2,7 @@
 # and the `sgflow sim` command.
 add_library(sgflow_tabletop STATIC scene.cpp world.cpp to_msg.cpp)
 target_include_directories(sgflow_tabletop PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(sgflow_tabletop PUBLIC sgflow_world sgflow::sdk sgflow::msgs PRIVATE sgflow_vision yaml-cpp)
+target_link_libraries(sgflow_tabletop PUBLIC sgflow_tabletop_catalog sgflow_world sgflow::sdk sgflow::msgs PRIVATE sgflow_vision yaml-cpp)
 set_target_properties(sgflow_tabletop PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 
 sgflow_add_plugin(sgflow_sim_tabletop tabletop_stage.cpp)

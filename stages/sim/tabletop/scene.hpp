@@ -2,6 +2,8 @@
 // the geometric relations on / in / under / next_to, and the seeded random-configuration generator.
 #pragma once
 
+#include "catalog.hpp"
+
 #include <Eigen/Core>
 
 #include <cstdint>
@@ -11,26 +13,6 @@
 #include <vector>
 
 namespace sgflow::tabletop {
-
-enum class Shape { kBox, kCylinder, kSphere, kEllipsoid, kBowl, kOpenBox, kMicrowave };
-
-/// One entry of the object catalog: a kind of object and how it is built.
-struct Kind {
-  std::string name;               // block, kiwi, bowl, microwave, ...
-  Shape shape;
-  Eigen::Vector3d size;           // full extents along local x, y, z (z up; local -x is the front)
-  bool colored;                   // takes a `color:` and is named color_kind (red_block)
-  Eigen::Vector3f color;          // default albedo
-  Eigen::Vector3f color2;         // pattern colour
-  int pattern;                    // world::Material::Pattern
-  bool movable;                   // can be picked
-  bool support;                   // its flat top holds objects (`on`)
-  bool container;                 // objects can be `in` it
-};
-const std::vector<Kind>& catalog();
-const Kind* find_kind(const std::string& name);
-/// The named colours a colored kind may take.
-const std::vector<std::pair<std::string, Eigen::Vector3f>>& palette();
 
 /// An object of the scene in its current state.
 struct Object {

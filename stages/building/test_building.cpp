@@ -345,6 +345,7 @@ TEST(Building, TheLlmBackendRefusesUnknownNodesBeforeAnyRequest) {
   PlanOptions o;
   o.backend = Backend::kLlm;
   o.llm.url = "http://127.0.0.1:9/v1/chat/completions";
+  o.llm.backoff_s = 0.01;
   const PlanResult r = plan(b, "Please put unicorn_1 in microwave_17 in kitchen_11.", o);
   EXPECT_FALSE(r.found);
   EXPECT_EQ(r.status, "cannot read the instruction: 'unicorn_1' is not a node of the scene graph (no room, asset or object has this id)");
@@ -371,4 +372,35 @@ TEST(Building, ShortestPlanLengthsBoundThePlannersFromBelow) {
       EXPECT_GE(static_cast<int>(r.steps.size()), best) << task.instruction;
     }
   }
+}
+
+// Issue 25: an evaluation rerun with a reply cache costs nothing. The LLM backend plans the same generated
+// tasks twice with a cache folder: the first pass asks the server once per task, the second not at all,
+// and both give the same plans.
+TEST(Building, AnLlmEvaluationRerunWithACacheSendsNoRequest) {
+  const Building b = generate(GenerateOptions{});
+  TaskOptions t;
+  t.count = 4;
+  t.seed = 3;
+  const auto tasks = generate_tasks(b, t);
+  ASSERT_EQ(tasks.size(), 4u);
+  sgflow::testing::CannedServer server({{200, "[\"goto(kitchen_1)\"]", "", 0}});
+  PlanOptions o;
+  o.backend = Backend::kLlm;
+  o.llm.url = server.url();
+  o.llm.cache_dir = (std::filesystem::temp_directory_path() / ("sgflow_building_cache_" + std::to_string(::getpid()))).string();
+  std::filesystem::remove_all(o.llm.cache_dir);
+  std::vector<std::string> first, second;
+  auto text = [](const std::vector<Step>& steps) {
+    std::string out;
+    for (const auto& s : steps) out += step_text(s) + " ";
+    return out;
+  };
+  for (const auto& task : tasks) first.push_back(text(plan(b, task.instruction, o).steps));
+  const std::size_t sent = server.requests().size();
+  EXPECT_EQ(sent, tasks.size());
+  for (const auto& task : tasks) second.push_back(text(plan(b, task.instruction, o).steps));
+  EXPECT_EQ(server.requests().size(), sent);
+  EXPECT_EQ(first, second);
+  std::filesystem::remove_all(o.llm.cache_dir);
 }

@@ -1062,16 +1062,19 @@ PlanResult plan_llm_rounds(const Building& planned, const Building& full, const 
                            const PlanOptions& o) {
   PlanResult r;
   const auto t0 = Clock::now();
-  planning::LlmOptions llm = o.llm;
+  llm::Options llm = o.llm;
   llm.timeout_s = std::min(llm.timeout_s, o.time_limit_s);
-  llm.max_attempts = 1;
-  std::vector<planning::ChatMessage> messages{{"system", llm_system_prompt()}, {"user", llm_user_prompt(planned, instruction)}};
+  // With structured output the server is held to {"plan": [step, ...]}; parse_llm_plan reads the list.
+  const std::string schema =
+      R"({"type":"object","properties":{"plan":{"type":"array","items":{"type":"string"}}},"required":["plan"],"additionalProperties":false})";
+  std::vector<llm::ChatMessage> messages{{"system", llm_system_prompt()}, {"user", llm_user_prompt(planned, instruction)}};
   r.prompt_chars = messages[0].content.size() + messages[1].content.size();
   const int rounds = o.iterative ? std::max(1, o.max_rounds) : 1;
   for (int round = 1; round <= rounds; ++round) {
     r.rounds = round;
-    std::string error;
-    const std::string reply = planning::chat(llm, messages, error);
+    const llm::Reply answer = llm::chat(llm, messages, schema);
+    std::string error = answer.error;
+    const std::string& reply = answer.text;
     r.transcript += "--- round " + std::to_string(round) + "\n" + (error.empty() ? reply : "error: " + error) + "\n";
     if (!error.empty()) {
       r.found = false;

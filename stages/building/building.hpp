@@ -15,7 +15,7 @@
 //    pruned graph.
 #pragma once
 
-#include "llm.hpp"
+#include <chat_client.hpp>
 
 #include <cstdint>
 #include <optional>
@@ -187,7 +187,7 @@ struct PlanOptions {
   int max_rounds = 3;          // iterative: planning rounds in all
   double time_limit_s = 20;    // per round; a round past it is a timeout
   double improve_s = 0.05;     // symbolic: time for shortening the first plan (weighted A* rounds); 0: keep it
-  planning::LlmOptions llm;    // the LLM backend's endpoint
+  llm::Options llm;            // the LLM backend's endpoint (stages/llm)
 };
 
 struct PlanResult {

@@ -1,13 +1,7 @@
-// The task planners over scene graphs of papers 001-003 (plugin sgflow_task_planners):
-//  - buildings (paper 001): building.world (a generated, JSON or Taskography building and its tasks),
-//    planner.building (symbolic or LLM; single-shot or iterative; full or pruned graph) and
-//    building.execute (the scene-graph simulator and the goal validator);
-//  - functional scene graphs (paper 002): planner.functional (instructions run in the simulated kitchen,
-//    ambiguity resolved by tests and the state-aware update);
-//  - atomic actions (paper 003): planner.atomic (instruction + semantic network -> <operation, object>).
-#include "atomic.hpp"
+// Buildings (paper 001), plugin sgflow_building: building.world (a generated, JSON or Taskography
+// building and its tasks), planner.building (symbolic or LLM; single-shot or iterative; full or pruned
+// graph) and building.execute (the scene-graph simulator and the goal validator).
 #include "building.hpp"
-#include "functional.hpp"
 
 #include <sgflow/messages.hpp>
 #include <sgflow/plugin.hpp>
@@ -124,7 +118,7 @@ class WorldStage : public Stage {
   bool sent_graph_ = false;
 };
 
-class PlannerStage : public Stage {
+class BuildingPlannerStage : public Stage {
  public:
   static constexpr Input<msg::Text> kGraph{"graph"};
   static constexpr Input<msg::Text> kInstruction{"instruction"};
@@ -144,9 +138,7 @@ class PlannerStage : public Stage {
     c.param<bool>("pruned", false, "plan over the task-relevant rooms only");
     c.param<std::int64_t>("max_rounds", 3, "iterative: planning rounds in all").range(1, 100);
     c.param<double>("time_limit_s", 20.0, "per round: search time, or the wait for the endpoint's reply").range(0.01, 3600.0);
-    c.param<std::string>("url", "http://127.0.0.1:8080/v1/chat/completions", "llm: the chat-completions endpoint");
-    c.param<std::string>("model", "default", "llm: model name");
-    c.param<std::string>("api_key", "", "llm: bearer token (empty: none)");
+    llm::declare_params(c, "llm: ");
     return c;
   }
   Status open(const Params& p) override {
@@ -155,11 +147,7 @@ class PlannerStage : public Stage {
     o_.pruned = p.get<bool>("pruned");
     o_.max_rounds = static_cast<int>(p.get<std::int64_t>("max_rounds"));
     o_.time_limit_s = p.get<double>("time_limit_s");
-    o_.llm.url = p.get<std::string>("url");
-    o_.llm.model = p.get<std::string>("model");
-    o_.llm.api_key = p.get<std::string>("api_key");
-    o_.llm.timeout_s = o_.time_limit_s;
-    return Status::ok();
+    return llm::options_from(p, o_.llm);  // the wait per round is also bounded by time_limit_s
   }
   Status process(Context& ctx) override {
     if (ctx.has(kGraph.name) && ctx.fresh(kGraph.name)) {
@@ -269,146 +257,6 @@ class ExecuteStage : public Stage {
 
 }  // namespace sgflow::building
 
-namespace sgflow::atomic {
-
-class PlannerStage : public Stage {
- public:
-  static constexpr Input<msg::Text> kNetwork{"network"};
-  static constexpr Input<msg::Text> kInstruction{"instruction"};
-  static constexpr Output<msg::StepPlan> kPlan{"plan"};
-  static Contract contract() {
-    Contract c(
-        "Atomic-action task replanning (paper 003): the instruction (sorting, pour, wash tasks) over the digital twin's semantic network "
-        "(JSON: attribute and relation triplets, the gripper's state among them) gives the remaining atomic actions <operation, object>, "
-        "as steps \"operation(object)\". Every new network replans the last instruction from the state it shows (a scene change); every "
-        "new instruction replans over the last network (a task switch). Run it with `sync: any`.");
-    c.input(kNetwork, "the semantic network, {\"attributes\": [[e, p, v]], \"relations\": [[s, r, o]]}");
-    c.input(kInstruction, "the task");
-    c.output(kPlan, "one StepPlan per replanning; found = false with the reason when the task cannot be done");
-    return c;
-  }
-  Status process(Context& ctx) override {
-    bool replan = false;
-    if (ctx.has(kNetwork.name) && ctx.fresh(kNetwork.name)) {
-      try {
-        network_ = network_from_json(ctx.get(kNetwork)->text, "the network input");
-      } catch (const std::exception& e) {
-        return Status::error(e.what());
-      }
-      have_network_ = replan = true;
-    }
-    if (ctx.has(kInstruction.name) && ctx.fresh(kInstruction.name)) {
-      instruction_ = ctx.get(kInstruction)->text;
-      replan = true;
-    }
-    if (!replan || !have_network_ || instruction_.empty()) return Status::ok();
-    const AtomicPlan p = plan(network_, instruction_);
-    msg::StepPlan out;
-    out.instruction = instruction_;
-    out.backend = "atomic";
-    out.configuration = "decomposition over the semantic network";
-    for (const auto& a : p.actions) out.steps.push_back(a.operation + "(" + a.object + ")");
-    out.found = p.ok;
-    out.parseable = true;
-    out.rounds = ++rounds_;
-    out.status = p.status;
-    out.planning_ms = p.us / 1000;
-    out.graph_nodes = out.planned_nodes = static_cast<std::uint32_t>(network_.entities().size());
-    ctx.log_info("'" + instruction_ + "' -> " + (p.ok ? text(p.actions) : "no plan: " + p.status));
-    ctx.count(p.ok ? "planned" : "refused");
-    ctx.emit(kPlan, std::move(out));
-    return Status::ok();
-  }
-
- private:
-  SemanticNetwork network_;
-  bool have_network_ = false;
-  std::string instruction_;
-  std::uint32_t rounds_ = 0;
-};
-
-}  // namespace sgflow::atomic
-
-namespace sgflow::functional {
-
-class PlannerStage : public Stage {
- public:
-  static constexpr Input<msg::Text> kInstruction{"instruction"};
-  static constexpr Output<msg::StepPlan> kPlan{"plan"};
-  static constexpr Output<msg::Text> kGraph{"graph"};
-  static Contract contract() {
-    Contract c(
-        "Graph-then-plan over a unified spatial-functional scene graph (paper 002) in the simulated kitchen: each instruction is grounded "
-        "(spatial references such as 'the front left burner'), the functional edges it needs are disambiguated by tests (several knobs, "
-        "several plugs, several remotes) and the state-aware update U(G, a, s'), then planned with functional edges as prerequisites (plug in "
-        "before switching on) and executed. What one instruction learns about the wiring serves the next. Contradictory observations (a "
-        "broken burner) end the instruction with the reason.");
-    c.input(kInstruction, "instructions: turn on the front left burner / burner_3, turn on the lamp, turn on the tv, open the fridge, start the microwave");
-    c.output(kPlan, "one StepPlan per instruction: every step done (tests included), found = the goal was reached, rounds = tests");
-    c.output(kGraph, "the scene graph (JSON) after each instruction");
-    c.param<std::int64_t>("seed", 1, "the kitchen's hidden wiring").at_least(0);
-    c.param<std::int64_t>("burners", 4, "burners on the stove (as many knobs)").range(1, 12);
-    c.param<std::int64_t>("plugs", 3, "loose plugs, one of them the lamp's").range(1, 16);
-    c.param<std::int64_t>("remotes", 3, "remotes, one of them the TV's").range(1, 16);
-    c.param<std::string>("knowledge", "unified", "unified, spatial_only or functional_only (the ablations)").one_of({"unified", "spatial_only", "functional_only"});
-    c.param<std::string>("probe", "halving", "halving (test half the candidates at once) or one_at_a_time").one_of({"halving", "one_at_a_time"});
-    c.param<std::string>("broken", "", "a burner that never lights (e.g. burner_2)");
-    return c;
-  }
-  Status open(const Params& p) override {
-    KitchenOptions o;
-    o.seed = static_cast<std::uint64_t>(p.get<std::int64_t>("seed"));
-    o.burners = static_cast<int>(p.get<std::int64_t>("burners"));
-    o.plugs = static_cast<int>(p.get<std::int64_t>("plugs"));
-    o.remotes = static_cast<int>(p.get<std::int64_t>("remotes"));
-    o.broken = p.get<std::string>("broken");
-    kitchen_ = std::make_unique<Kitchen>(o);
-    const std::string k = p.get<std::string>("knowledge");
-    knowledge_ = k == "spatial_only" ? Knowledge::kSpatialOnly : k == "functional_only" ? Knowledge::kFunctionalOnly : Knowledge::kUnified;
-    probe_ = p.get<std::string>("probe") == "one_at_a_time" ? Probe::kOneAtATime : Probe::kHalving;
-    return Status::ok();
-  }
-  Status process(Context& ctx) override {
-    const std::string instruction = ctx.get(kInstruction)->text;
-    const Episode ep = run(*kitchen_, instruction, knowledge_, probe_, &graph_);
-    msg::StepPlan out;
-    out.instruction = instruction;
-    out.backend = "functional";
-    out.configuration = std::string(knowledge_ == Knowledge::kUnified ? "unified" : knowledge_ == Knowledge::kSpatialOnly ? "spatial only" : "functional only") + ", " +
-                        (probe_ == Probe::kHalving ? "halving" : "one at a time");
-    out.steps = ep.steps;
-    out.found = ep.success;
-    out.parseable = true;
-    int tests = 0;
-    std::string amb;
-    for (const auto& a : ep.ambiguities) {
-      tests += a.interactions;
-      amb += "; " + a.what + ": " + std::to_string(a.hypotheses) + " hypotheses, " + std::to_string(a.interactions) + " tests";
-    }
-    out.rounds = static_cast<std::uint32_t>(tests);
-    out.status = ep.status;
-    out.graph_nodes = static_cast<std::uint32_t>(graph_.nodes.size());
-    out.planned_nodes = static_cast<std::uint32_t>(ep.task_graph.nodes.size());
-    std::string plan;
-    for (const auto& s : ep.plan) plan += (plan.empty() ? "" : ", ") + s;
-    ctx.log_info("'" + instruction + "' -> " + (ep.success ? "done: " + plan : "failed: " + ep.status) + amb);
-    ctx.count(ep.success ? "done" : "failed");
-    ctx.emit(kPlan, std::move(out));
-    ctx.emit(kGraph, msg::Text{to_json(graph_)});
-    return Status::ok();
-  }
-
- private:
-  std::unique_ptr<Kitchen> kitchen_;
-  Knowledge knowledge_ = Knowledge::kUnified;
-  Probe probe_ = Probe::kHalving;
-  Graph graph_;
-};
-
-}  // namespace sgflow::functional
-
-SGFLOW_PLUGIN("sgflow_task_planners", sgflow::stage_type<sgflow::building::WorldStage>("building.world"),
-              sgflow::stage_type<sgflow::building::PlannerStage>("planner.building"),
-              sgflow::stage_type<sgflow::building::ExecuteStage>("building.execute"),
-              sgflow::stage_type<sgflow::functional::PlannerStage>("planner.functional"),
-              sgflow::stage_type<sgflow::atomic::PlannerStage>("planner.atomic"))
+SGFLOW_PLUGIN("sgflow_building", sgflow::stage_type<sgflow::building::WorldStage>("building.world"),
+              sgflow::stage_type<sgflow::building::BuildingPlannerStage>("planner.building"),
+              sgflow::stage_type<sgflow::building::ExecuteStage>("building.execute"))

@@ -1,43 +1,21 @@
-// planner.llm's core: an OpenAI-compatible chat-completions client (llama.cpp server, Ollama, vLLM) over
-// plain HTTP/1.1, the prompts of paper 000's eq. (1) and of replanning, and a parser that validates the
-// reply against the scene (actions, arity, object names, relation words), so a malformed reply can be
-// asked again with the error.
+// planner.llm's core: the prompts of paper 000's eq. (1) and of replanning, sent through the shared chat
+// client (stages/llm), and a parser that validates the reply against the scene (actions, arity, object
+// names, relation words), so a malformed reply can be asked again with the error.
 #pragma once
 
 #include "symbolic.hpp"
+
+#include <chat_client.hpp>
 
 #include <string>
 #include <vector>
 
 namespace sgflow::planning {
 
-struct HttpResponse {
-  int status = 0;          // HTTP status; 0 when no response came
-  std::string body;
-  std::string error;       // transport error: refused, timed out, malformed response
-};
-
-/// POSTs `body` (JSON) to an http:// URL with bounded connect and reply times.
-HttpResponse http_post(const std::string& url, const std::string& body, double connect_timeout_s, double timeout_s,
-                       const std::string& api_key = "");
-
 struct LlmOptions {
-  std::string url = "http://127.0.0.1:8080/v1/chat/completions";
-  std::string model = "default";
-  std::string api_key;           // sent as a Bearer token when set
-  double connect_timeout_s = 2;
-  double timeout_s = 60;
-  int max_attempts = 3;          // a malformed reply is asked again with the error, this many tries in all
-  double temperature = 0;
+  llm::Options client;   // the endpoint, shared with every LLM backend (stages/llm)
+  int max_attempts = 3;  // a malformed reply is asked again with the error, this many tries in all
 };
-
-struct ChatMessage {
-  std::string role;  // system, user, assistant
-  std::string content;
-};
-
-/// One chat completion: the assistant's text, or "" with `error` set.
-std::string chat(const LlmOptions& o, const std::vector<ChatMessage>& messages, std::string& error);
 
 /// The system prompt (the output format and the vocabulary) and the user prompts of eq. (1)
 /// (instruction T, detected objects F, observed relations R) and of replanning (plus the wrong results
