@@ -470,27 +470,36 @@ class Expander {
 
 }  // namespace
 
+msg::SemanticNetwork network_message(const SemanticNetwork& n) {
+  msg::SemanticNetwork m;
+  m.attributes = static_cast<std::uint32_t>(n.attributes.size());
+  m.relations = static_cast<std::uint32_t>(n.relations.size());
+  m.json = to_json(n);
+  return m;
+}
+
 AtomicPlan plan(const SemanticNetwork& n, const std::string& instruction) {
   const auto t0 = std::chrono::steady_clock::now();
   AtomicPlan r;
-  auto done = [&](bool ok, std::string status) {
+  auto done = [&](bool ok, std::string status, bool bad_input = false) {
     r.ok = ok;
+    r.bad_input = bad_input;
     r.status = std::move(status);
     r.us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
     return r;
   };
   std::string error;
   const auto task = parse_task(instruction, error);
-  if (!task) return done(false, error);
+  if (!task) return done(false, error, true);
   Scene scene;
   try {
     scene = scene_of(n);
   } catch (const std::exception& e) {
-    return done(false, e.what());
+    return done(false, e.what(), true);
   }
   for (const auto& t : scene.things)
-    if (t.id == "gripper") return done(false, "the network names an object 'gripper', the robot's own name");
-  if (!scene.holding.empty() && !scene.thing(scene.holding)) return done(false, "the gripper holds " + scene.holding + ", which is not in the network");
+    if (t.id == "gripper") return done(false, "the network names an object 'gripper', the robot's own name", true);
+  if (!scene.holding.empty() && !scene.thing(scene.holding)) return done(false, "the gripper holds " + scene.holding + ", which is not in the network", true);
   Expander e(scene);
   auto need = [&](const std::string& id) -> bool {
     if (scene.thing(id) || id == "table") return true;

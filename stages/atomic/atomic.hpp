@@ -8,6 +8,8 @@
 // shows (the completed actions are in it: what the gripper holds, where it moved).
 #pragma once
 
+#include <sgflow/messages.hpp>
+
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -36,6 +38,8 @@ struct SemanticNetwork {
 std::string to_json(const SemanticNetwork& n);
 /// {"attributes": [[e, p, v], ...], "relations": [[s, r, o], ...]}; throws std::runtime_error naming `source`.
 SemanticNetwork network_from_json(const std::string& text, const std::string& source);
+/// The network as it travels on an edge (msg::SemanticNetwork: its JSON form and counts).
+msg::SemanticNetwork network_message(const SemanticNetwork& n);
 
 struct Action {
   std::string operation;  // approach, grasp, move_together, place, pour_into, push, stir, hold
@@ -101,6 +105,7 @@ struct AtomicPlan {
   bool ok = false;
   std::vector<Action> actions;
   std::string status;  // "ok" or why there is no plan
+  bool bad_input = false;  // the instruction or the network could not be read (else: the task cannot be done here)
   double us = 0;       // inference time
 };
 /// The remaining atomic actions for the instruction from the state the network shows.

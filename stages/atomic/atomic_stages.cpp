@@ -10,7 +10,7 @@ namespace sgflow::atomic {
 
 class AtomicPlannerStage : public Stage {
  public:
-  static constexpr Input<msg::Text> kNetwork{"network"};
+  static constexpr Input<msg::SemanticNetwork> kNetwork{"network"};
   static constexpr Input<msg::Text> kInstruction{"instruction"};
   static constexpr Output<msg::StepPlan> kPlan{"plan"};
   static Contract contract() {
@@ -19,7 +19,7 @@ class AtomicPlannerStage : public Stage {
         "(JSON: attribute and relation triplets, the gripper's state among them) gives the remaining atomic actions <operation, object>, "
         "as steps \"operation(object)\". Every new network replans the last instruction from the state it shows (a scene change); every "
         "new instruction replans over the last network (a task switch). Run it with `sync: any`.");
-    c.input(kNetwork, "the semantic network, {\"attributes\": [[e, p, v]], \"relations\": [[s, r, o]]}");
+    c.input(kNetwork, "the semantic network; its json is {\"attributes\": [[e, p, v]], \"relations\": [[s, r, o]]}");
     c.input(kInstruction, "the task");
     c.output(kPlan, "one StepPlan per replanning; found = false with the reason when the task cannot be done");
     return c;
@@ -28,7 +28,7 @@ class AtomicPlannerStage : public Stage {
     bool replan = false;
     if (ctx.has(kNetwork.name) && ctx.fresh(kNetwork.name)) {
       try {
-        network_ = network_from_json(ctx.get(kNetwork)->text, "the network input");
+        network_ = network_from_json(ctx.get(kNetwork)->json, "the network input");
       } catch (const std::exception& e) {
         return Status::error(e.what());
       }
@@ -49,6 +49,8 @@ class AtomicPlannerStage : public Stage {
     out.parseable = true;
     out.rounds = ++rounds_;
     out.status = p.status;
+    out.code = p.ok ? (p.actions.empty() ? msg::PlanStatus::kAlreadySatisfied : msg::PlanStatus::kPlanOk)
+                    : (p.bad_input ? msg::PlanStatus::kBadInput : msg::PlanStatus::kUnsolvable);
     out.planning_ms = p.us / 1000;
     out.graph_nodes = out.planned_nodes = static_cast<std::uint32_t>(network_.entities().size());
     ctx.log_info("'" + instruction_ + "' -> " + (p.ok ? text(p.actions) : "no plan: " + p.status));

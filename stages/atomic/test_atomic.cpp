@@ -160,11 +160,11 @@ TEST(Atomic, GeneratedSamplesAgreeWithTheAnnotationAndReachTheGoal) {
 TEST(AtomicStages, PlannerReplansOnSceneChangesAndTaskSwitches) {
   Scene s = table_scene();
   sgflow::testing::StageHarness h("type: planner.atomic\nsync: any\n");
-  h.feed("network", msg::Text{to_json(network_of(s))});
+  h.feed("network", network_message(network_of(s)));
   h.feed("instruction", msg::Text{"get a cup of water"});
   // The scene changes: the banana is dropped into the cup.
   s.support["banana"] = "cup";
-  h.feed("network", msg::Text{to_json(network_of(s))});
+  h.feed("network", network_message(network_of(s)));
   h.feed("instruction", msg::Text{"put orange into bowl"});
   h.run();
   const auto plans = h.values<msg::StepPlan>("plan");
@@ -174,10 +174,14 @@ TEST(AtomicStages, PlannerReplansOnSceneChangesAndTaskSwitches) {
   EXPECT_TRUE(plans[1].found);
   EXPECT_EQ(plans[1].steps.front(), "approach(banana)");  // out of the cup first
   EXPECT_FALSE(plans[2].found);
+  EXPECT_EQ(plans[0].code, msg::PlanStatus::kPlanOk);
+  EXPECT_EQ(plans[2].code, msg::PlanStatus::kUnsolvable);
   EXPECT_EQ(plans[2].status, "there is no orange in the scene");
 
   sgflow::testing::StageHarness bad("type: planner.atomic\nsync: any\n");
-  bad.feed("network", msg::Text{"[1, 2]"});
+  msg::SemanticNetwork garbage;
+  garbage.json = "[1, 2]";
+  bad.feed("network", garbage);
   EXPECT_EQ(bad.run().outcome, RunResult::Outcome::kFailed);
   EXPECT_NE(bad.result().error.find("the network input: no 'attributes' list"), std::string::npos) << bad.result().error;
 }

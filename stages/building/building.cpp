@@ -184,6 +184,16 @@ std::string to_json(const Building& b, bool pretty) {
   return pretty ? j.dump(2) : j.dump();
 }
 
+msg::BuildingGraph graph_message(const Building& b) {
+  msg::BuildingGraph m;
+  m.name = b.name;
+  m.floors = static_cast<std::uint32_t>(b.floors.size());
+  m.rooms = static_cast<std::uint32_t>(b.rooms.size());
+  m.nodes = static_cast<std::uint32_t>(b.floors.size() + b.rooms.size() + b.assets.size() + b.items.size() + 1);
+  m.json = to_json(b);
+  return m;
+}
+
 Building from_json(const std::string& text, const std::string& source) {
   json j;
   try {
@@ -961,6 +971,7 @@ PlanResult plan_symbolic(const Building& b, const std::vector<Goal>& goals, doub
       for (const auto& i : b.items) any = any || node_class(i.id) == g.item_class;
       if (!any) {
         r.status = "no object of class '" + g.item_class + "' in the graph planned over";
+        r.code = msg::PlanStatus::kUnsolvable;
         r.ms = ms_since(t0);
         return r;
       }
@@ -977,6 +988,7 @@ PlanResult plan_symbolic(const Building& b, const std::vector<Goal>& goals, doub
   if (out.status != pddl::SearchStatus::kSolved) {
     r.timeout = out.status == pddl::SearchStatus::kLimit;
     r.status = r.timeout ? "time limit: " + out.reason : "no plan: " + out.reason;
+    r.code = r.timeout ? msg::PlanStatus::kLimit : msg::PlanStatus::kUnsolvable;
     return r;
   }
   std::vector<Step> steps;
@@ -992,6 +1004,7 @@ PlanResult plan_symbolic(const Building& b, const std::vector<Goal>& goals, doub
   r.steps = shorten_walks(b, steps);
   r.found = true;
   r.status = "ok";
+  r.code = r.steps.empty() ? msg::PlanStatus::kAlreadySatisfied : msg::PlanStatus::kPlanOk;
   return r;
 }
 
@@ -1080,6 +1093,7 @@ PlanResult plan_llm_rounds(const Building& planned, const Building& full, const 
       r.found = false;
       r.timeout = error.find("no reply within") != std::string::npos || error.find("timed out") != std::string::npos;
       r.status = "the endpoint failed: " + error;
+      r.code = r.timeout ? msg::PlanStatus::kLimit : msg::PlanStatus::kBackendError;
       break;
     }
     auto steps = parse_llm_plan(reply, error);
@@ -1088,17 +1102,20 @@ PlanResult plan_llm_rounds(const Building& planned, const Building& full, const 
       r.parseable = false;
       r.found = false;
       r.status = "unparseable reply: " + error;
+      r.code = msg::PlanStatus::kBackendError;
       feedback = "Your answer could not be parsed: " + error + ". Answer with one JSON list of strings only.";
     } else {
       r.parseable = true;
       r.found = true;
       r.steps = *steps;
       r.status = "ok";
+      r.code = r.steps.empty() ? msg::PlanStatus::kAlreadySatisfied : msg::PlanStatus::kPlanOk;
       const Execution ex = execute(full, r.steps);
       if (!ex.executable) feedback = ex.reason;
       else if (!goals.empty()) feedback = check_goals(ex.final, goals);
       if (feedback.empty()) break;
       r.status = "ok (not validated: " + feedback + ")";
+      r.code = r.steps.empty() ? msg::PlanStatus::kAlreadySatisfied : msg::PlanStatus::kPlanOk;
     }
     messages.push_back({"assistant", reply});
     messages.push_back({"user", "The plan failed: " + feedback + " Answer with the whole corrected plan as one JSON list."});
@@ -1233,17 +1250,20 @@ PlanResult plan(const Building& b, const std::string& instruction, const PlanOpt
   r.graph_nodes = r.planned_nodes = b.node_count();
   if (o.backend == Backend::kSymbolic && !error.empty()) {
     r.status = "cannot read the instruction: " + error;
+    r.code = msg::PlanStatus::kBadInput;
     return r;
   }
   // The LLM reads instructions the grammar cannot, but an id that is not in the graph is refused before
   // any request.
   for (const auto& w : split_words(lower(instruction)))
     if (looks_like_id(w) && !b.room(w) && !b.asset(w) && !b.item(w)) {
+      r.code = msg::PlanStatus::kBadInput;
       r.status = "cannot read the instruction: '" + w + "' is not a node of the scene graph (no room, asset or object has this id)";
       return r;
     }
   if (const std::string u = unreachable(b, goals); !u.empty()) {
     r.status = "no plan: " + u;
+    r.code = msg::PlanStatus::kUnsolvable;
     return r;
   }
   std::optional<Pruned> pruned;

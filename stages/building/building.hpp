@@ -16,6 +16,7 @@
 #pragma once
 
 #include <chat_client.hpp>
+#include <sgflow/messages.hpp>
 
 #include <cstdint>
 #include <optional>
@@ -89,6 +90,8 @@ std::string node_class(const std::string& id);
 /// "objects": [{"id", "at"}], "agent": {"room", "accessed", "holding"}}.
 std::string to_json(const Building& b, bool pretty = false);
 Building from_json(const std::string& text, const std::string& source);
+/// The graph as it travels on an edge (msg::BuildingGraph: its JSON form and a summary).
+msg::BuildingGraph graph_message(const Building& b);
 Building load(const std::string& path);
 
 /// A Taskography problem (taskographyv2 domains: rooms, places, locations, receptacles, items) as a
@@ -196,6 +199,7 @@ struct PlanResult {
   bool timeout = false;
   std::vector<Step> steps;
   std::string status;          // "ok" or why there is no plan
+  msg::PlanStatus code = msg::PlanStatus::kBadInput;
   int rounds = 0;
   double ms = 0;
   std::size_t graph_nodes = 0, planned_nodes = 0;

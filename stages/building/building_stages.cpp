@@ -16,9 +16,9 @@ namespace sgflow::building {
 
 namespace {
 
-Status load_graph(const msg::Text& t, std::unique_ptr<Building>& out) {
+Status load_graph(const msg::BuildingGraph& g, std::unique_ptr<Building>& out) {
   try {
-    out = std::make_unique<Building>(from_json(t.text, "the graph input"));
+    out = std::make_unique<Building>(from_json(g.json, "the graph input"));
   } catch (const BuildingError& e) {
     return Status::error(e.what());
   }
@@ -31,13 +31,13 @@ std::string percent(std::size_t a, std::size_t b) { return b ? std::to_string((1
 
 class WorldStage : public Stage {
  public:
-  static constexpr Output<msg::Text> kGraph{"graph"};
+  static constexpr Output<msg::BuildingGraph> kGraph{"graph"};
   static constexpr Output<msg::Text> kInstruction{"instruction"};
   static Contract contract() {
     Contract c(
         "A building's 3D scene graph (paper 001) and its tasks: generated (floors of corridors and rooms, assets by room type, objects), read "
         "from its JSON form, or imported from a Taskography problem (whose goal becomes the first task). Emits the graph once (JSON, as "
-        "documented in stages/planner/README.md), then one instruction per task, then ends.");
+        "documented in stages/building/README.md), then one instruction per task, then ends.");
     c.output(kGraph, "the scene graph, in its JSON form");
     c.output(kInstruction, "one instruction per task");
     c.param<std::string>("source", "generate", "generate, json or taskography").one_of({"generate", "json", "taskography"});
@@ -105,7 +105,7 @@ class WorldStage : public Stage {
       sent_graph_ = true;
       ctx.log_info(building_.name + ": " + std::to_string(building_.rooms.size()) + " rooms, " + std::to_string(building_.assets.size()) + " assets, " +
                    std::to_string(building_.items.size()) + " objects; " + std::to_string(instructions_.size()) + " tasks");
-      ctx.emit(kGraph, msg::Text{to_json(building_)});
+      ctx.emit(kGraph, graph_message(building_));
     }
     if (next_ < instructions_.size()) ctx.emit(kInstruction, msg::Text{instructions_[next_++]});
     return next_ >= instructions_.size() ? Status::stop() : Status::ok();
@@ -120,7 +120,7 @@ class WorldStage : public Stage {
 
 class BuildingPlannerStage : public Stage {
  public:
-  static constexpr Input<msg::Text> kGraph{"graph"};
+  static constexpr Input<msg::BuildingGraph> kGraph{"graph"};
   static constexpr Input<msg::Text> kInstruction{"instruction"};
   static constexpr Output<msg::StepPlan> kPlan{"plan"};
   static Contract contract() {
@@ -167,6 +167,7 @@ class BuildingPlannerStage : public Stage {
       out.parseable = r.parseable;
       out.rounds = static_cast<std::uint32_t>(r.rounds);
       out.status = r.status;
+      out.code = r.code;
       out.planning_ms = r.ms;
       out.graph_nodes = static_cast<std::uint32_t>(r.graph_nodes);
       out.planned_nodes = static_cast<std::uint32_t>(r.planned_nodes);
@@ -189,7 +190,7 @@ class BuildingPlannerStage : public Stage {
 
 class ExecuteStage : public Stage {
  public:
-  static constexpr Input<msg::Text> kGraph{"graph"};
+  static constexpr Input<msg::BuildingGraph> kGraph{"graph"};
   static constexpr Input<msg::StepPlan> kPlan{"plan"};
   static constexpr Output<msg::StepOutcome> kOutcome{"outcome"};
   static Contract contract() {

@@ -307,10 +307,13 @@ TEST(BuildingStages, WorldPlannerExecuteThroughTheHarness) {
   sgflow::testing::StageHarness world("type: building.world\nparams: {source: json, path: " + kHouse +
                               ", instructions: [\"Please move tv_39 to couch_28 in living_room_12.\", \"Please bring a unicorn to bed_4.\"]}\n");
   world.run();
-  const auto graph = world.values<msg::Text>("graph");
+  const auto graph = world.values<msg::BuildingGraph>("graph");
   const auto instructions = world.values<msg::Text>("instruction");
   ASSERT_EQ(graph.size(), 1u);
   ASSERT_EQ(instructions.size(), 2u);
+  EXPECT_EQ(graph[0].floors, 2u);
+  EXPECT_EQ(graph[0].rooms, 11u);
+  EXPECT_EQ(from_json(graph[0].json, "g").rooms.size(), 11u);
 
   sgflow::testing::StageHarness planner("type: planner.building\nsync: any\nparams: {pruned: true}\n");
   for (const auto& i : instructions) planner.feed("instruction", i);
@@ -321,7 +324,9 @@ TEST(BuildingStages, WorldPlannerExecuteThroughTheHarness) {
   EXPECT_TRUE(plans[0].found) << plans[0].status;
   EXPECT_EQ(plans[0].configuration, "single-shot, pruned");
   EXPECT_LT(plans[0].planned_nodes, plans[0].graph_nodes);
+  EXPECT_EQ(plans[0].code, msg::PlanStatus::kPlanOk);
   EXPECT_FALSE(plans[1].found);
+  EXPECT_EQ(plans[1].code, msg::PlanStatus::kBadInput);
   EXPECT_EQ(plans[1].status, "cannot read the instruction: no object of class 'unicorn' in the scene graph");
 
   sgflow::testing::StageHarness exec("type: building.execute\nsync: any\n");
@@ -335,7 +340,9 @@ TEST(BuildingStages, WorldPlannerExecuteThroughTheHarness) {
   EXPECT_NE(outcomes[1].reason.find("no plan: "), std::string::npos);
 
   sgflow::testing::StageHarness bad("type: planner.building\nsync: any\n");
-  bad.feed("graph", msg::Text{"{\"rooms\": 3}"});
+  msg::BuildingGraph broken;
+  broken.json = "{\"rooms\": 3}";
+  bad.feed("graph", broken);
   EXPECT_EQ(bad.run().outcome, RunResult::Outcome::kFailed);
   EXPECT_NE(bad.result().error.find("the graph input: 'rooms' must be a list"), std::string::npos) << bad.result().error;
 }

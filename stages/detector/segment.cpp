@@ -181,131 +181,163 @@ struct Region {
 
 Segmenter::Segmenter(Palette palette, SegmentOptions options) : palette_(std::move(palette)), options_(options) {}
 
-SegmentResult Segmenter::segment(const msg::RgbdFrame& f) const {
-  const vision::CameraModel cam = vision::CameraModel::of(f);
-  const int w = cam.width, h = cam.height;
-  const std::size_t n = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
-  SegmentResult result;
+namespace {
 
-  // Per-pixel scratch, kept per thread between frames: allocating and faulting in ~10 MB per 640x480
-  // frame cost more than the segmentation itself.
-  thread_local Workspace ws;
-  ws.resize(n);
-  std::vector<Eigen::Vector3f>& point = ws.point;
-  std::vector<Eigen::Vector2f>& chroma = ws.chroma;
-  std::vector<char>& fg = ws.fg;
-  std::vector<float>& depth = ws.depth;
-  for (int v = 0; v < h; ++v) {
-    for (int u = 0; u < w; ++u) {
-      const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
-      const float d = f.depth[i];
-      if (!std::isfinite(d) || d < 0) {
-        ++result.invalid_depth;
-        continue;
+// One frame's segmentation, step by step: foreground pixels, colour- and depth-continuous regions, their
+// borders, small regions absorbed, multi-coloured classes merged, then each region classified. The
+// steps share the per-pixel scratch (kept per thread) and the frame.
+class Pass {
+ public:
+  Pass(const msg::RgbdFrame& frame, const Palette& palette, const SegmentOptions& options, Workspace& ws)
+      : f(frame), palette_(palette), options_(options), cam(vision::CameraModel::of(frame)), w(cam.width), h(cam.height),
+        n(static_cast<std::size_t>(w) * static_cast<std::size_t>(h)), ws_(ws) {
+    ws_.resize(n);
+  }
+
+  SegmentResult run() {
+    foreground();
+    initial_regions();
+    borders();
+    absorb_small_regions();
+    merge_multicoloured();
+    classify();
+    std::sort(result.segments.begin(), result.segments.end(), [](const Segment& a, const Segment& b) {
+      return std::tie(a.detection.box.x, a.detection.box.y) < std::tie(b.detection.box.x, b.detection.box.y);
+    });
+    return std::move(result);
+  }
+
+ private:
+  // 1. Foreground: pixels with valid depth between the plane's cut and the largest height.
+  void foreground() {
+    std::vector<Eigen::Vector3f>& point = ws_.point;
+    std::vector<Eigen::Vector2f>& chroma = ws_.chroma;
+    std::vector<char>& fg = ws_.fg;
+    std::vector<float>& depth = ws_.depth;
+    for (int v = 0; v < h; ++v) {
+      for (int u = 0; u < w; ++u) {
+        const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
+        const float d = f.depth[i];
+        if (!std::isfinite(d) || d < 0) {
+          ++result.invalid_depth;
+          continue;
+        }
+        if (d == 0) continue;
+        const Eigen::Vector3d p = cam.backproject(u, v, d);
+        if (p.z() <= options_.plane_z + options_.min_height || p.z() > options_.plane_z + options_.max_height) continue;
+        fg[i] = 1;
+        depth[i] = d;
+        point[i] = p.cast<float>();
+        chroma[i] = chroma_of(Eigen::Vector3f(f.rgb[3 * i], f.rgb[3 * i + 1], f.rgb[3 * i + 2]) / 255.0F);
+        ++result.foreground_pixels;
       }
-      if (d == 0) continue;
-      const Eigen::Vector3d p = cam.backproject(u, v, d);
-      if (p.z() <= options_.plane_z + options_.min_height || p.z() > options_.plane_z + options_.max_height) continue;
-      fg[i] = 1;
-      depth[i] = d;
-      point[i] = p.cast<float>();
-      chroma[i] = chroma_of(Eigen::Vector3f(f.rgb[3 * i], f.rgb[3 * i + 1], f.rgb[3 * i + 2]) / 255.0F);
-      ++result.foreground_pixels;
     }
   }
 
-  auto continuous = [&](std::size_t a, std::size_t b) {
-    const float da = depth[a], db = depth[b];
+  bool continuous(std::size_t a, std::size_t b) const {
+    const float da = ws_.depth[a], db = ws_.depth[b];
     return std::abs(da - db) < options_.depth_jump + options_.depth_jump_rel * std::min(da, db);
-  };
-  auto similar = [&](std::size_t a, std::size_t b) { return (chroma[a] - chroma[b]).lpNorm<1>() < options_.chroma_threshold; };
-
-  // 2. regions
-  UnionFind& uf = ws.uf;
-  for (int v = 0; v < h; ++v) {
-    for (int u = 0; u < w; ++u) {
-      const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
-      if (!fg[i]) continue;
-      if (u + 1 < w && fg[i + 1] && continuous(i, i + 1) && similar(i, i + 1)) uf.unite(static_cast<int>(i), static_cast<int>(i + 1));
-      const std::size_t down = i + static_cast<std::size_t>(w);
-      if (v + 1 < h && fg[down] && continuous(i, down) && similar(i, down)) uf.unite(static_cast<int>(i), static_cast<int>(down));
-    }
   }
-  std::unordered_map<int, int> region_of_root;
-  std::vector<int>& label = ws.label;
-  std::vector<int> region_size;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!fg[i]) continue;
-    const int r = uf.find(static_cast<int>(i));
-    auto [it, added] = region_of_root.emplace(r, static_cast<int>(region_size.size()));
-    if (added) region_size.push_back(0);
-    label[i] = it->second;
-    ++region_size[static_cast<std::size_t>(it->second)];
-  }
-  const int regions = static_cast<int>(region_size.size());
+  bool similar(std::size_t a, std::size_t b) const { return (ws_.chroma[a] - ws_.chroma[b]).lpNorm<1>() < options_.chroma_threshold; }
 
-  // Boundary lengths between depth-continuous neighbouring regions.
-  std::map<std::pair<int, int>, int> border;
-  for (int v = 0; v < h; ++v) {
-    for (int u = 0; u < w; ++u) {
-      const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
-      if (label[i] < 0) continue;
-      for (const std::size_t j : {u + 1 < w ? i + 1 : i, v + 1 < h ? i + static_cast<std::size_t>(w) : i}) {
-        if (j == i || label[j] < 0 || label[j] == label[i] || !continuous(i, j)) continue;
-        ++border[{std::min(label[i], label[j]), std::max(label[i], label[j])}];
+  // 2. Regions: union of 4-neighbours that are depth-continuous and of similar chromaticity.
+  void initial_regions() {
+    const std::vector<char>& fg = ws_.fg;
+    UnionFind& uf = ws_.uf;
+    for (int v = 0; v < h; ++v) {
+      for (int u = 0; u < w; ++u) {
+        const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
+        if (!fg[i]) continue;
+        if (u + 1 < w && fg[i + 1] && continuous(i, i + 1) && similar(i, i + 1)) uf.unite(static_cast<int>(i), static_cast<int>(i + 1));
+        const std::size_t down = i + static_cast<std::size_t>(w);
+        if (v + 1 < h && fg[down] && continuous(i, down) && similar(i, down)) uf.unite(static_cast<int>(i), static_cast<int>(down));
       }
     }
-  }
-  // Each region's whole boundary (to any other pixel), for telling islands from slivers.
-  std::vector<int> boundary(static_cast<std::size_t>(regions), 0);
-  for (int v = 0; v < h; ++v) {
-    for (int u = 0; u < w; ++u) {
-      const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
-      if (label[i] < 0) continue;
-      const bool edge = u == 0 || v == 0 || u + 1 == w || v + 1 == h || label[i - 1] != label[i] || label[i + 1] != label[i] ||
-                        label[i - static_cast<std::size_t>(w)] != label[i] || label[i + static_cast<std::size_t>(w)] != label[i];
-      boundary[static_cast<std::size_t>(label[i])] += edge ? 1 : 0;
+    std::unordered_map<int, int> region_of_root;
+    std::vector<int>& label = ws_.label;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!fg[i]) continue;
+      const int r = uf.find(static_cast<int>(i));
+      auto [it, added] = region_of_root.emplace(r, static_cast<int>(region_size.size()));
+      if (added) region_size.push_back(0);
+      label[i] = it->second;
+      ++region_size[static_cast<std::size_t>(it->second)];
     }
-  }
-  std::vector<std::vector<std::pair<int, int>>> neighbours(static_cast<std::size_t>(regions));
-  for (const auto& [key, count] : border) {
-    neighbours[static_cast<std::size_t>(key.first)].emplace_back(key.second, count);
-    neighbours[static_cast<std::size_t>(key.second)].emplace_back(key.first, count);
+    regions = static_cast<int>(region_size.size());
   }
 
-  // 3. small regions join their best-connected neighbour of the closest colour (smallest first): a fruit's
+  // Boundary lengths between depth-continuous neighbouring regions, each region's whole boundary, and
+  // its neighbours.
+  void borders() {
+    const std::vector<int>& label = ws_.label;
+    for (int v = 0; v < h; ++v) {
+      for (int u = 0; u < w; ++u) {
+        const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
+        if (label[i] < 0) continue;
+        for (const std::size_t j : {u + 1 < w ? i + 1 : i, v + 1 < h ? i + static_cast<std::size_t>(w) : i}) {
+          if (j == i || label[j] < 0 || label[j] == label[i] || !continuous(i, j)) continue;
+          ++border[{std::min(label[i], label[j]), std::max(label[i], label[j])}];
+        }
+      }
+    }
+    // Each region's whole boundary (to any other pixel), for telling islands from slivers.
+    boundary.assign(static_cast<std::size_t>(regions), 0);
+    for (int v = 0; v < h; ++v) {
+      for (int u = 0; u < w; ++u) {
+        const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
+        if (label[i] < 0) continue;
+        const bool edge = u == 0 || v == 0 || u + 1 == w || v + 1 == h || label[i - 1] != label[i] || label[i + 1] != label[i] ||
+                          label[i - static_cast<std::size_t>(w)] != label[i] || label[i + static_cast<std::size_t>(w)] != label[i];
+        boundary[static_cast<std::size_t>(label[i])] += edge ? 1 : 0;
+      }
+    }
+    neighbours.assign(static_cast<std::size_t>(regions), {});
+    for (const auto& [key, count] : border) {
+      neighbours[static_cast<std::size_t>(key.first)].emplace_back(key.second, count);
+      neighbours[static_cast<std::size_t>(key.second)].emplace_back(key.first, count);
+    }
+  }
+
+  // 3. Small regions join their best-connected neighbour of the closest colour (smallest first): a fruit's
   //    speckles join its skin, a sliver of one block's face joins that block rather than the next.
-  std::vector<Eigen::Vector2f> region_chroma(static_cast<std::size_t>(regions), Eigen::Vector2f::Zero());
-  for (std::size_t i = 0; i < n; ++i) {
-    if (label[i] >= 0) region_chroma[static_cast<std::size_t>(label[i])] += chroma[i];
-  }
-  for (int r = 0; r < regions; ++r) region_chroma[static_cast<std::size_t>(r)] /= static_cast<float>(region_size[static_cast<std::size_t>(r)]);
-  UnionFind merged(static_cast<std::size_t>(regions));
-  std::vector<int> order(static_cast<std::size_t>(regions));
-  std::iota(order.begin(), order.end(), 0);
-  std::sort(order.begin(), order.end(), [&](int a, int b) { return region_size[static_cast<std::size_t>(a)] < region_size[static_cast<std::size_t>(b)]; });
-  std::vector<int> grown(region_size);
-  for (const int r : order) {
-    const int root = merged.find(r);
-    if (grown[static_cast<std::size_t>(root)] >= options_.min_region) continue;
-    std::map<int, double> by_root;
-    for (const auto& [nb, count] : neighbours[static_cast<std::size_t>(r)]) {
-      const int nr = merged.find(nb);
-      const float dc = (region_chroma[static_cast<std::size_t>(r)] - region_chroma[static_cast<std::size_t>(nb)]).lpNorm<1>();
-      // A region of another colour is joined only when it nearly encloses this one (a speckle on a skin),
-      // not when they merely touch (the edge-on side of one block against the next).
-      if (dc > 0.15F && count < boundary[static_cast<std::size_t>(r)] / 2) continue;
-      if (nr != root) by_root[nr] += count / (1.0 + dc / 0.05);
+  void absorb_small_regions() {
+    const std::vector<int>& label = ws_.label;
+    const std::vector<Eigen::Vector2f>& chroma = ws_.chroma;
+    std::vector<Eigen::Vector2f> region_chroma(static_cast<std::size_t>(regions), Eigen::Vector2f::Zero());
+    for (std::size_t i = 0; i < n; ++i) {
+      if (label[i] >= 0) region_chroma[static_cast<std::size_t>(label[i])] += chroma[i];
     }
-    if (by_root.empty()) continue;
-    const int best = std::max_element(by_root.begin(), by_root.end(), [](const auto& a, const auto& b) { return a.second < b.second; })->first;
-    const int total = grown[static_cast<std::size_t>(root)] + grown[static_cast<std::size_t>(best)];
-    merged.unite(root, best);
-    grown[static_cast<std::size_t>(merged.find(root))] = total;
+    for (int r = 0; r < regions; ++r) region_chroma[static_cast<std::size_t>(r)] /= static_cast<float>(region_size[static_cast<std::size_t>(r)]);
+    merged = UnionFind(static_cast<std::size_t>(regions));
+    std::vector<int> order(static_cast<std::size_t>(regions));
+    std::iota(order.begin(), order.end(), 0);
+    std::sort(order.begin(), order.end(), [&](int a, int b) { return region_size[static_cast<std::size_t>(a)] < region_size[static_cast<std::size_t>(b)]; });
+    std::vector<int> grown(region_size);
+    for (const int r : order) {
+      const int root = merged.find(r);
+      if (grown[static_cast<std::size_t>(root)] >= options_.min_region) continue;
+      std::map<int, double> by_root;
+      for (const auto& [nb, count] : neighbours[static_cast<std::size_t>(r)]) {
+        const int nr = merged.find(nb);
+        const float dc = (region_chroma[static_cast<std::size_t>(r)] - region_chroma[static_cast<std::size_t>(nb)]).lpNorm<1>();
+        // A region of another colour is joined only when it nearly encloses this one (a speckle on a skin),
+        // not when they merely touch (the edge-on side of one block against the next).
+        if (dc > 0.15F && count < boundary[static_cast<std::size_t>(r)] / 2) continue;
+        if (nr != root) by_root[nr] += count / (1.0 + dc / 0.05);
+      }
+      if (by_root.empty()) continue;
+      const int best = std::max_element(by_root.begin(), by_root.end(), [](const auto& a, const auto& b) { return a.second < b.second; })->first;
+      const int total = grown[static_cast<std::size_t>(root)] + grown[static_cast<std::size_t>(best)];
+      merged.unite(root, best);
+      grown[static_cast<std::size_t>(merged.find(root))] = total;
+    }
   }
 
-  // Region statistics over the current grouping.
-  auto build = [&](const std::vector<int>& pixels) {
+  // Region statistics over a grouping's pixels.
+  Region build(const std::vector<int>& pixels) const {
+    const std::vector<Eigen::Vector3f>& point = ws_.point;
+    const std::vector<Eigen::Vector2f>& chroma = ws_.chroma;
+    const std::vector<float>& depth = ws_.depth;
     Region g;
     g.pixels = pixels;
     std::vector<float> bright;
@@ -373,9 +405,9 @@ SegmentResult Segmenter::segment(const msg::RgbdFrame& f) const {
     for (const int pi : pixels) top += point[static_cast<std::size_t>(pi)].z() > g.hi.z() - 0.004 ? 1 : 0;
     g.top_share = static_cast<double>(top) / static_cast<double>(pixels.size());
     return g;
-  };
+  }
 
-  auto size_cost = [&](const Region& g, const PaletteClass& k) {
+  double size_cost(const Region& g, const PaletteClass& k) const {
     Eigen::Vector2d s(k.size.x(), k.size.y());
     if (s.x() < s.y()) std::swap(s.x(), s.y());
     const double dh = (g.height - k.size.z()) / k.size.z();
@@ -389,8 +421,9 @@ SegmentResult Segmenter::segment(const msg::RgbdFrame& f) const {
     if (!g.covered && k.top == PaletteClass::Top::kFlat && g.top_share < 0.3) c += std::pow((0.3 - g.top_share) / 0.07, 2);
     if (!g.covered && k.top == PaletteClass::Top::kRound && g.top_share > 0.25) c += std::pow((g.top_share - 0.25) / 0.07, 2);
     return c;
-  };
-  auto colour_cost = [&](const Region& g, const Eigen::Vector3f& albedo) {
+  }
+
+  double colour_cost(const Region& g, const Eigen::Vector3f& albedo) const {
     const Eigen::Vector2f ca = chroma_of(albedo);
     double c = (g.chroma - ca).norm() / 0.035;
     if (colourfulness(ca) < 0.06F) {
@@ -398,10 +431,12 @@ SegmentResult Segmenter::segment(const msg::RgbdFrame& f) const {
       c += std::abs(std::log((g.bright + 0.03) / (expected + 0.03))) / 0.35;
     }
     return c;
-  };
+  }
+
   // A class's colour cost over the region's pixels: each (lit) pixel takes its nearest class colour; the
   // mean chromaticity distance plus, when the class states its mix, how far the shares are from it.
-  auto class_colour_cost = [&](const Region& g, const PaletteClass& k) {
+  double class_colour_cost(const Region& g, const PaletteClass& k) const {
+    const std::vector<Eigen::Vector2f>& chroma = ws_.chroma;
     if (k.colors.size() == 1) return colour_cost(g, k.colors[0]);
     std::vector<Eigen::Vector2f> cc;
     for (const auto& c : k.colors) cc.push_back(chroma_of(c));
@@ -438,117 +473,146 @@ SegmentResult Segmenter::segment(const msg::RgbdFrame& f) const {
       for (std::size_t m = 0; m < share.size(); ++m) c += trust * std::abs(share[m] / used - k.mix[m]) / 0.08;
     }
     return c;
-  };
-  auto fits = [&](const Region& g, const PaletteClass& k) {
+  }
+
+  bool fits(const Region& g, const PaletteClass& k) const {
     const double big = std::max(k.size.x(), k.size.y()), small = std::min(k.size.x(), k.size.y());
     return g.e1 <= big * options_.size_tolerance && g.e2 <= small * options_.size_tolerance + 0.01 &&
            g.height <= k.size.z() * options_.size_tolerance;
-  };
-
-  // 4. multi-coloured classes: merge adjacent regions that are two colours of one class.
-  std::vector<std::vector<int>> region_pixels(static_cast<std::size_t>(regions));
-  for (std::size_t i = 0; i < n; ++i) {
-    if (label[i] >= 0) region_pixels[static_cast<std::size_t>(label[i])].push_back(static_cast<int>(i));
   }
-  auto groups = [&] {
+
+  // The current groups of regions (by their merged root) with their pixels.
+  std::map<int, std::vector<int>> groups() {
     std::map<int, std::vector<int>> by_root;
     for (int r = 0; r < regions; ++r) {
       auto& dst = by_root[merged.find(r)];
       dst.insert(dst.end(), region_pixels[static_cast<std::size_t>(r)].begin(), region_pixels[static_cast<std::size_t>(r)].end());
     }
     return by_root;
-  };
-  for (int pass = 0; pass < 4; ++pass) {
-    auto by_root = groups();
-    std::map<int, Region> stats;
-    for (const auto& [root, pixels] : by_root) stats.emplace(root, build(pixels));
-    bool changed = false;
-    for (const auto& [key, count] : border) {
-      const int a = merged.find(key.first), b = merged.find(key.second);
-      if (a == b || count < 3) continue;
-      const Region& ra = stats.at(a);
-      const Region& rb = stats.at(b);
-      for (const PaletteClass& k : palette_.classes) {
-        if (k.colors.size() < 2) continue;
-        auto colour_of = [&](const Region& g) {
-          double best = 1e9;
-          for (const auto& col : k.colors) best = std::min(best, colour_cost(g, col));
-          return best;
-        };
-        if (colour_of(ra) > 2.0 || colour_of(rb) > 2.0) continue;
-        std::vector<int> both = ra.pixels;
-        both.insert(both.end(), rb.pixels.begin(), rb.pixels.end());
-        if (!fits(build(both), k)) continue;
-        merged.unite(a, b);
-        changed = true;
-        break;
-      }
-      if (changed) break;  // statistics are stale: recompute
-    }
-    if (!changed) break;
   }
 
-  // 5. classify.
-  std::vector<Region> final_regions;
-  for (const auto& [root, pixels] : groups()) {
-    if (static_cast<int>(pixels.size()) >= options_.min_pixels) final_regions.push_back(build(pixels));
-  }
-  for (Region& g : final_regions) {
-    for (const Region& other : final_regions) {
-      if (&other == &g) continue;
-      const bool above = other.lo.z() > g.hi.z() - 0.015 && other.lo.z() < g.hi.z() + 0.015;
-      const bool overlaps = other.lo.x() < g.hi.x() && other.hi.x() > g.lo.x() && other.lo.y() < g.hi.y() && other.hi.y() > g.lo.y();
-      g.covered = g.covered || (above && overlaps);
+  // 4. Multi-coloured classes: merge adjacent regions that are two colours of one class.
+  void merge_multicoloured() {
+    const std::vector<int>& label = ws_.label;
+    region_pixels.assign(static_cast<std::size_t>(regions), {});
+    for (std::size_t i = 0; i < n; ++i) {
+      if (label[i] >= 0) region_pixels[static_cast<std::size_t>(label[i])].push_back(static_cast<int>(i));
+    }
+    for (int pass = 0; pass < 4; ++pass) {
+      auto by_root = groups();
+      std::map<int, Region> stats;
+      for (const auto& [root, pixels] : by_root) stats.emplace(root, build(pixels));
+      bool changed = false;
+      for (const auto& [key, count] : border) {
+        const int a = merged.find(key.first), b = merged.find(key.second);
+        if (a == b || count < 3) continue;
+        const Region& ra = stats.at(a);
+        const Region& rb = stats.at(b);
+        for (const PaletteClass& k : palette_.classes) {
+          if (k.colors.size() < 2) continue;
+          auto colour_of = [&](const Region& g) {
+            double best = 1e9;
+            for (const auto& col : k.colors) best = std::min(best, colour_cost(g, col));
+            return best;
+          };
+          if (colour_of(ra) > 2.0 || colour_of(rb) > 2.0) continue;
+          std::vector<int> both = ra.pixels;
+          both.insert(both.end(), rb.pixels.begin(), rb.pixels.end());
+          if (!fits(build(both), k)) continue;
+          merged.unite(a, b);
+          changed = true;
+          break;
+        }
+        if (changed) break;  // statistics are stale: recompute
+      }
+      if (!changed) break;
     }
   }
-  for (const Region& g : final_regions) {
-    const std::vector<int>& pixels = g.pixels;
-    double best = 1e18;
-    const PaletteClass* cls = nullptr;
-    for (const PaletteClass& k : palette_.classes) {
-      const double total = class_colour_cost(g, k) + size_cost(g, k);
-      if (total < best) {
-        best = total;
-        cls = &k;
+
+  // 5. Classify: each group of enough pixels takes the palette class of least colour and size cost.
+  void classify() {
+    std::vector<Region> final_regions;
+    for (const auto& [root, pixels] : groups()) {
+      if (static_cast<int>(pixels.size()) >= options_.min_pixels) final_regions.push_back(build(pixels));
+    }
+    for (Region& g : final_regions) {
+      for (const Region& other : final_regions) {
+        if (&other == &g) continue;
+        const bool above = other.lo.z() > g.hi.z() - 0.015 && other.lo.z() < g.hi.z() + 0.015;
+        const bool overlaps = other.lo.x() < g.hi.x() && other.hi.x() > g.lo.x() && other.lo.y() < g.hi.y() && other.hi.y() > g.lo.y();
+        g.covered = g.covered || (above && overlaps);
       }
     }
-    if (!cls || best > options_.max_cost || g.e2 < 0.004) {  // nothing fits, or a sliver (an edge-on surface)
-      ++result.unknown;
-      continue;
+    for (const Region& g : final_regions) {
+      const std::vector<int>& pixels = g.pixels;
+      double best = 1e18;
+      const PaletteClass* cls = nullptr;
+      for (const PaletteClass& k : palette_.classes) {
+        const double total = class_colour_cost(g, k) + size_cost(g, k);
+        if (total < best) {
+          best = total;
+          cls = &k;
+        }
+      }
+      if (!cls || best > options_.max_cost || g.e2 < 0.004) {  // nothing fits, or a sliver (an edge-on surface)
+        ++result.unknown;
+        continue;
+      }
+      Segment s;
+      s.cost = best;
+      s.pixels = pixels;
+      msg::Detection& d = s.detection;
+      int u0 = w, v0 = h, u1 = -1, v1 = -1;
+      for (const int pi : pixels) {
+        const int u = pi % w, v = pi / w;
+        u0 = std::min(u0, u);
+        u1 = std::max(u1, u);
+        v0 = std::min(v0, v);
+        v1 = std::max(v1, v);
+      }
+      d.box = {static_cast<double>(u0), static_cast<double>(v0), static_cast<double>(u1 - u0 + 1), static_cast<double>(v1 - v0 + 1)};
+      d.class_name = cls->name;
+      d.score = std::exp(-best / 4.0);
+      d.position_in_base = vision::to_msg(g.mean);
+      d.has_position = true;
+      d.extent_min = vision::to_msg(g.lo);
+      d.extent_max = vision::to_msg(g.hi);
+      d.depth = g.depth;
+      d.pixels = static_cast<std::uint32_t>(pixels.size());
+      if (!f.instance_mask.empty()) {
+        std::map<std::uint16_t, int> votes;
+        for (const int pi : pixels) ++votes[f.instance_mask[static_cast<std::size_t>(pi)]];
+        const auto top = std::max_element(votes.begin(), votes.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
+        if (top->first > 0 && top->first <= f.instance_names.size()) d.truth = f.instance_names[top->first - 1U];
+      }
+      result.segments.push_back(std::move(s));
     }
-    Segment s;
-    s.cost = best;
-    s.pixels = pixels;
-    msg::Detection& d = s.detection;
-    int u0 = w, v0 = h, u1 = -1, v1 = -1;
-    for (const int pi : pixels) {
-      const int u = pi % w, v = pi / w;
-      u0 = std::min(u0, u);
-      u1 = std::max(u1, u);
-      v0 = std::min(v0, v);
-      v1 = std::max(v1, v);
-    }
-    d.box = {static_cast<double>(u0), static_cast<double>(v0), static_cast<double>(u1 - u0 + 1), static_cast<double>(v1 - v0 + 1)};
-    d.class_name = cls->name;
-    d.score = std::exp(-best / 4.0);
-    d.position_in_base = vision::to_msg(g.mean);
-    d.has_position = true;
-    d.extent_min = vision::to_msg(g.lo);
-    d.extent_max = vision::to_msg(g.hi);
-    d.depth = g.depth;
-    d.pixels = static_cast<std::uint32_t>(pixels.size());
-    if (!f.instance_mask.empty()) {
-      std::map<std::uint16_t, int> votes;
-      for (const int pi : pixels) ++votes[f.instance_mask[static_cast<std::size_t>(pi)]];
-      const auto top = std::max_element(votes.begin(), votes.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
-      if (top->first > 0 && top->first <= f.instance_names.size()) d.truth = f.instance_names[top->first - 1U];
-    }
-    result.segments.push_back(std::move(s));
   }
-  std::sort(result.segments.begin(), result.segments.end(), [](const Segment& a, const Segment& b) {
-    return std::tie(a.detection.box.x, a.detection.box.y) < std::tie(b.detection.box.x, b.detection.box.y);
-  });
-  return result;
+
+  const msg::RgbdFrame& f;
+  const Palette& palette_;
+  const SegmentOptions& options_;
+  const vision::CameraModel cam;
+  const int w, h;
+  const std::size_t n;
+  Workspace& ws_;
+  SegmentResult result;
+  int regions = 0;
+  std::vector<int> region_size;
+  std::map<std::pair<int, int>, int> border;
+  std::vector<int> boundary;
+  std::vector<std::vector<std::pair<int, int>>> neighbours;
+  UnionFind merged{0};
+  std::vector<std::vector<int>> region_pixels;
+};
+
+}  // namespace
+
+SegmentResult Segmenter::segment(const msg::RgbdFrame& f) const {
+  // Per-pixel scratch, kept per thread between frames: allocating and faulting in ~10 MB per 640x480
+  // frame cost more than the segmentation itself.
+  thread_local Workspace ws;
+  return Pass(f, palette_, options_, ws).run();
 }
 
 }  // namespace sgflow::detector

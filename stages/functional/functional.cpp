@@ -37,6 +37,15 @@ std::string Graph::source(const std::string& relation, const std::string& to) co
   return "";
 }
 
+msg::FunctionalGraph graph_message(const Graph& g) {
+  msg::FunctionalGraph m;
+  m.nodes = static_cast<std::uint32_t>(g.nodes.size());
+  m.spatial_edges = static_cast<std::uint32_t>(g.spatial.size());
+  m.functional_edges = static_cast<std::uint32_t>(g.functional.size());
+  m.json = to_json(g);
+  return m;
+}
+
 std::string to_json(const Graph& g) {
   nlohmann::json j;
   j["nodes"] = nlohmann::json::array();
@@ -528,6 +537,7 @@ Episode run(Kitchen& k, const std::string& instruction, Knowledge knowledge, Pro
   const auto goal = ground(g, instruction, knowledge, error);
   if (!goal) {
     ep.status = error;
+    ep.understood = false;
     return ep;
   }
   const auto initial = k.state();

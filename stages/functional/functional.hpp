@@ -8,6 +8,8 @@
 // few interactions as the observations allow; and the paper's graph alignment scores.
 #pragma once
 
+#include <sgflow/messages.hpp>
+
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -54,6 +56,8 @@ struct Graph {
 };
 std::string to_json(const Graph& g);
 Graph graph_from_json(const std::string& text, const std::string& source);  // throws std::runtime_error
+/// The graph as it travels on an edge (msg::FunctionalGraph: its JSON form and counts).
+msg::FunctionalGraph graph_message(const Graph& g);
 
 /// Spatial edges from node positions: directional relations between nodes of one class aligned on an
 /// axis (left/right in a row, front/back in a column, higher/lower in a stack), and near (< 0.6 m),
@@ -144,6 +148,7 @@ struct Ambiguity {
 struct Episode {
   bool success = false;
   std::string status;                 // "ok" or why not
+  bool understood = true;             // false: the instruction could not be grounded in the graph
   std::vector<std::string> steps;     // every step done, tests included
   std::vector<std::string> plan;      // the final plan's steps
   bool needed_prerequisite = false;   // the plan included a functional prerequisite (plug in, close the door)

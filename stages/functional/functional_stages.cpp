@@ -12,7 +12,7 @@ class FunctionalPlannerStage : public Stage {
  public:
   static constexpr Input<msg::Text> kInstruction{"instruction"};
   static constexpr Output<msg::StepPlan> kPlan{"plan"};
-  static constexpr Output<msg::Text> kGraph{"graph"};
+  static constexpr Output<msg::FunctionalGraph> kGraph{"graph"};
   static Contract contract() {
     Contract c(
         "Graph-then-plan over a unified spatial-functional scene graph (paper 002) in the simulated kitchen: each instruction is grounded "
@@ -64,6 +64,8 @@ class FunctionalPlannerStage : public Stage {
     }
     out.rounds = static_cast<std::uint32_t>(tests);
     out.status = ep.status;
+    out.code = ep.success ? (ep.plan.empty() ? msg::PlanStatus::kAlreadySatisfied : msg::PlanStatus::kPlanOk)
+                          : (ep.understood ? msg::PlanStatus::kUnsolvable : msg::PlanStatus::kBadInput);
     out.graph_nodes = static_cast<std::uint32_t>(graph_.nodes.size());
     out.planned_nodes = static_cast<std::uint32_t>(ep.task_graph.nodes.size());
     std::string plan;
@@ -71,7 +73,7 @@ class FunctionalPlannerStage : public Stage {
     ctx.log_info("'" + instruction + "' -> " + (ep.success ? "done: " + plan : "failed: " + ep.status) + amb);
     ctx.count(ep.success ? "done" : "failed");
     ctx.emit(kPlan, std::move(out));
-    ctx.emit(kGraph, msg::Text{to_json(graph_)});
+    ctx.emit(kGraph, graph_message(graph_));
     return Status::ok();
   }
 

@@ -180,9 +180,12 @@ TEST(FunctionalStages, PlannerLearnsTheWiringOnceAndReportsContradictions) {
   EXPECT_TRUE(plans[2].found) << plans[2].status;
   EXPECT_EQ(plans[2].rounds, 0u);  // the knob is known now
   EXPECT_FALSE(plans[3].found);
-  const auto graphs = h.values<msg::Text>("graph");
+  EXPECT_EQ(plans[0].code, msg::PlanStatus::kPlanOk);
+  EXPECT_EQ(plans[3].code, msg::PlanStatus::kBadInput);  // "paint the ceiling" is not about the kitchen's graph
+  const auto graphs = h.values<msg::FunctionalGraph>("graph");
   ASSERT_EQ(graphs.size(), 4u);
-  EXPECT_LT(graph_from_json(graphs[1].text, "g").hypotheses.size(), graph_from_json(graphs[0].text, "g").hypotheses.size());
+  EXPECT_EQ(graphs[0].nodes, graph_from_json(graphs[0].json, "g").nodes.size());
+  EXPECT_LT(graph_from_json(graphs[1].json, "g").hypotheses.size(), graph_from_json(graphs[0].json, "g").hypotheses.size());
 
   sgflow::testing::StageHarness broken("type: planner.functional\nparams: {broken: burner_1}\n");
   broken.feed("instruction", msg::Text{"turn on burner_1"});
@@ -190,5 +193,6 @@ TEST(FunctionalStages, PlannerLearnsTheWiringOnceAndReportsContradictions) {
   const auto b = broken.values<msg::StepPlan>("plan");
   ASSERT_EQ(b.size(), 1u);
   EXPECT_FALSE(b[0].found);
+  EXPECT_EQ(b[0].code, msg::PlanStatus::kUnsolvable);
   EXPECT_NE(b[0].status.find("contradictory observation"), std::string::npos) << b[0].status;
 }

@@ -182,7 +182,7 @@ LlmPlanResult plan_llm(const LlmOptions& o, const std::string& instruction, cons
                                        {"user", wrong_results.empty() && fail_reasons.empty()
                                                     ? plan_prompt(instruction, objects, observed)
                                                     : replan_prompt(instruction, objects, observed, wrong_results, fail_reasons)}};
-  out.plan.status = PlanStatus::kBadInput;
+  out.plan.status = PlanStatus::kBackendError;  // until a reply parses
   for (int attempt = 1; attempt <= std::max(1, o.max_attempts); ++attempt) {
     out.attempts = attempt;
     const llm::Reply r = llm::chat(o.client, messages);

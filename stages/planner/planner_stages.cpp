@@ -20,6 +20,18 @@ namespace {
 msg::Triplet to_msg(const Relation& r) { return msg::Triplet{r.subject, r.relation, r.object, 1.0}; }
 Relation from_msg(const msg::Triplet& t) { return Relation{t.subject, t.relation, t.object}; }
 
+msg::PlanStatus wire_status(PlanStatus s) {
+  switch (s) {
+    case PlanStatus::kOk: return msg::PlanStatus::kPlanOk;
+    case PlanStatus::kAlreadySatisfied: return msg::PlanStatus::kAlreadySatisfied;
+    case PlanStatus::kUnsolvable: return msg::PlanStatus::kUnsolvable;
+    case PlanStatus::kLimit: return msg::PlanStatus::kLimit;
+    case PlanStatus::kBadInput: return msg::PlanStatus::kBadInput;
+    case PlanStatus::kBackendError: return msg::PlanStatus::kBackendError;
+  }
+  return msg::PlanStatus::kBadInput;
+}
+
 std::vector<Object> objects_of(const std::vector<msg::SceneNode>& nodes) {
   std::vector<Object> out;
   for (const auto& n : nodes) out.push_back(Object{n.name, n.class_name, n.position.x, n.position.y, n.position.z, n.attributes});
@@ -70,6 +82,7 @@ class PlannerBase : public Stage {
       tp.revision = ++revision_;
       if (revision_ > static_cast<std::uint32_t>(max_replans_)) {
         tp.feasible = false;
+        tp.code = msg::PlanStatus::kReplanLimit;
         tp.status = "iteration limit: " + std::to_string(max_replans_) + " replans did not complete the task";
       } else {
         std::vector<Relation> observed, wrong, fail;
@@ -100,6 +113,7 @@ class PlannerBase : public Stage {
  private:
   void fill(msg::TaskPlan& tp, const Plan& p, const std::vector<msg::SceneNode>& objects) {
     tp.feasible = p.feasible();
+    tp.code = wire_status(p.status);
     tp.status = p.feasible() ? (p.status == PlanStatus::kAlreadySatisfied ? "ok: the goal already holds" : "ok") : p.reason;
     tp.planning_ms = p.planning_ms;
     for (const auto& s : p.subtasks) {

@@ -53,7 +53,7 @@ struct SubTask {
   std::string pddl;                  // the ground PDDL action it came from
 };
 
-enum class PlanStatus { kOk, kAlreadySatisfied, kUnsolvable, kLimit, kBadInput };
+enum class PlanStatus { kOk, kAlreadySatisfied, kUnsolvable, kLimit, kBadInput, kBackendError };
 
 struct Plan {
   PlanStatus status = PlanStatus::kBadInput;

@@ -22,6 +22,7 @@ namespace {
 
 struct Outcome {
   bool found = false;
+  msg::PlanStatus code = msg::PlanStatus::kBadInput;  // the typed status on the wire
   std::string status;
   std::vector<std::string> steps;
   bool accepted = false;  // the world's simulator or validator accepts the plan
@@ -32,6 +33,7 @@ Outcome outcome_of(const std::vector<msg::StepPlan>& plans) {
   Outcome o;
   if (plans.size() != 1) return o;
   o.found = plans[0].found;
+  o.code = plans[0].code;
   o.status = plans[0].status;
   o.steps = plans[0].steps;
   return o;
@@ -68,6 +70,7 @@ Outcome tabletop(const std::string& type, const std::string& params, const std::
   Outcome o;
   if (plans.size() != 1) return o;
   o.found = plans[0].feasible;
+  o.code = plans[0].code;
   o.status = plans[0].status;
   for (const auto& s : plans[0].subtasks) {
     std::string t = s.action + "(";
@@ -82,7 +85,7 @@ Outcome tabletop(const std::string& type, const std::string& params, const std::
 Outcome building_plan(const std::string& params, const std::string& instruction) {
   const building::Building b = building::load(kHouse);
   sgflow::testing::StageHarness h("type: planner.building\nsync: any\nparams: {" + params + "}\n");
-  h.feed("graph", msg::Text{building::to_json(b)});
+  h.feed("graph", building::graph_message(b));
   h.feed("instruction", msg::Text{instruction});
   EXPECT_EQ(h.run().outcome, RunResult::Outcome::kCompleted) << h.result().error;
   const auto plans = h.values<msg::StepPlan>("plan");
@@ -90,7 +93,7 @@ Outcome building_plan(const std::string& params, const std::string& instruction)
   if (plans.size() != 1) return o;
   // The scene-graph simulator and the goal validator, through building.execute.
   sgflow::testing::StageHarness ex("type: building.execute\nsync: any\n");
-  ex.feed("graph", msg::Text{building::to_json(b)});
+  ex.feed("graph", building::graph_message(b));
   ex.feed("plan", plans[0]);
   ex.run();
   const auto out = ex.values<msg::StepOutcome>("outcome");
@@ -115,7 +118,7 @@ atomic::Scene atomic_scene() {
 Outcome atomic_plan(const std::string& instruction) {
   const atomic::Scene scene = atomic_scene();
   sgflow::testing::StageHarness h("type: planner.atomic\nsync: any\n");
-  h.feed("network", msg::Text{atomic::to_json(atomic::network_of(scene))});
+  h.feed("network", atomic::network_message(atomic::network_of(scene)));
   h.feed("instruction", msg::Text{instruction});
   EXPECT_EQ(h.run().outcome, RunResult::Outcome::kCompleted) << h.result().error;
   Outcome o = outcome_of(h.values<msg::StepPlan>("plan"));
@@ -174,15 +177,19 @@ TEST(PlannerConformance, EveryBackendPlansRefusesAndExplainsTheSameProblems) {
     SCOPED_TRACE(b.name);
     const Outcome solvable = b.run(b.problems[0], 0);
     EXPECT_TRUE(solvable.found) << solvable.status;
+    EXPECT_EQ(solvable.code, msg::PlanStatus::kPlanOk);
     EXPECT_FALSE(solvable.steps.empty());
     EXPECT_TRUE(solvable.accepted) << "the world rejects the plan";
     const Outcome again = b.run(b.problems[0], 0);
     EXPECT_EQ(again.steps, solvable.steps) << "the same problem gives the same plan";
     const Outcome unknown = b.run(b.problems[1], 1);
     EXPECT_FALSE(unknown.found);
+    EXPECT_NE(unknown.code, msg::PlanStatus::kPlanOk);
+    EXPECT_NE(unknown.code, msg::PlanStatus::kAlreadySatisfied);
     EXPECT_NE(unknown.status.find("unicorn"), std::string::npos) << "the refusal names the unknown object: " << unknown.status;
     const Outcome nonsense = b.run(b.problems[2], 2);
     EXPECT_FALSE(nonsense.found);
+    EXPECT_NE(nonsense.code, msg::PlanStatus::kPlanOk);
     EXPECT_FALSE(nonsense.status.empty());
   }
 }
