@@ -330,59 +330,95 @@ ActionReport TabletopWorld::execute(const std::string& action, const std::vector
   return r;
 }
 
-ActionReport TabletopWorld::pick_and_place(const std::string& a_name, const std::string& b_name, std::uint64_t seed) {
-  const int ai = index_of(objects_, a_name);
-  if (ai < 0) return refused("there is no object named '" + a_name + "'" + did_you_mean(a_name, names_of(objects_)));
-  const bool to_table = b_name == "table";
-  const int bi = to_table ? -1 : index_of(objects_, b_name);
-  if (!to_table && bi < 0) return refused("there is no object named '" + b_name + "'" + did_you_mean(b_name, names_of(objects_)));
-  if (ai == bi) return refused("cannot place " + a_name + " on or in itself");
-  const Object a = objects_[static_cast<std::size_t>(ai)];  // copies: objects_ changes below
-  if (!a.info().movable) return refused("cannot pick " + a_name + ": a " + a.kind + " is fixed in place");
-  const auto rels = relations(objects_);
-  for (const auto& rel : rels) {
-    if (rel.object == a_name && (rel.relation == "on" || rel.relation == "in")) {
-      return refused("cannot pick " + a_name + ": " + rel.subject + " is " + rel.relation + " it; move that first");
+namespace {
+
+// One pick_and_place(A, B), step by step: the refusals (what cannot be picked, placed or reached), the
+// failure the simulator injects, where A goes, the grasp and place approaches, the reach, the carry
+// (with the injected block, miss, drop or misplacement), and the new state. The random draws happen in
+// one fixed order, so a seed gives the same outcome.
+class PickAndPlace {
+ public:
+  PickAndPlace(const Scene& scene, const WorldOptions& options, std::vector<Object>& objects, Eigen::Vector3d& gripper, const std::string& a_name,
+               const std::string& b_name, std::uint64_t seed)
+      : scene_(scene), options_(options), objects_(objects), gripper_(gripper), a_name(a_name), b_name(b_name), seed(seed), rng(seed) {}
+
+  ActionReport run() {
+    if (auto r = refusal()) return *r;
+    draw_failure();
+    workspace_bounds();
+    after = objects_;
+    if (auto r = destination()) return *r;
+    approaches();
+    rep.executed = true;
+    rep.injected = injected;
+    without_a = collision_scene(scene_.table, objects_, {ai});
+    if (auto r = reach_and_grasp()) return *r;
+    if (auto r = injected_before_carry()) return *r;
+    if (auto r = carry_to_place()) return *r;
+    if (auto r = drop()) return *r;
+    if (auto r = misplace()) return *r;
+    return finish();
+  }
+
+ private:
+  // What cannot be done at all: unknown names, a fixed object, something on it, no top or cavity, no
+  // fit, a closed door in the way.
+  std::optional<ActionReport> refusal() {
+    ai = index_of(objects_, a_name);
+    if (ai < 0) return refused("there is no object named '" + a_name + "'" + did_you_mean(a_name, names_of(objects_)));
+    to_table = b_name == "table";
+    bi = to_table ? -1 : index_of(objects_, b_name);
+    if (!to_table && bi < 0) return refused("there is no object named '" + b_name + "'" + did_you_mean(b_name, names_of(objects_)));
+    if (ai == bi) return refused("cannot place " + a_name + " on or in itself");
+    a = objects_[static_cast<std::size_t>(ai)];  // copies: objects_ changes below
+    if (!a.info().movable) return refused("cannot pick " + a_name + ": a " + a.kind + " is fixed in place");
+    rels = relations(objects_);
+    for (const auto& rel : rels) {
+      if (rel.object == a_name && (rel.relation == "on" || rel.relation == "in")) {
+        return refused("cannot pick " + a_name + ": " + rel.subject + " is " + rel.relation + " it; move that first");
+      }
     }
-  }
-  const std::optional<Object> b_copy = to_table ? std::nullopt : std::optional<Object>(objects_[static_cast<std::size_t>(bi)]);
-  const Object* b = b_copy ? &*b_copy : nullptr;
-  if (b != nullptr && !b->info().support && !b->info().container) {
-    return refused("cannot place " + a_name + " on " + b_name + ": a " + b->kind + " has no flat top and is not a container");
-  }
-  if (b != nullptr && b->info().container) {
-    const auto [lo, hi] = cavity(*b);
-    if (a.size.x() > hi.x() - lo.x() || a.size.y() > hi.y() - lo.y() || a.size.z() > hi.z() - lo.z() + 0.03) {
-      return refused(a_name + " does not fit in " + b_name);
+    b_copy = to_table ? std::nullopt : std::optional<Object>(objects_[static_cast<std::size_t>(bi)]);
+    b = b_copy ? &*b_copy : nullptr;
+    if (b != nullptr && !b->info().support && !b->info().container) {
+      return refused("cannot place " + a_name + " on " + b_name + ": a " + b->kind + " has no flat top and is not a container");
     }
-  }
-  // Inside a container: reachable through its opening; a closed microwave must be opened first.
-  std::optional<Object> a_in;
-  for (const auto& rel : rels) {
-    if (rel.subject == a_name && rel.relation == "in") a_in = objects_[static_cast<std::size_t>(index_of(objects_, rel.object))];
-  }
-  if (a_in && a_in->info().shape == Shape::kMicrowave && !a_in->door_open()) {
-    return refused("cannot reach " + a_name + ": it is in " + a_in->name + ", whose door is closed; open it first");
+    if (b != nullptr && b->info().container) {
+      const auto [lo, hi] = cavity(*b);
+      if (a.size.x() > hi.x() - lo.x() || a.size.y() > hi.y() - lo.y() || a.size.z() > hi.z() - lo.z() + 0.03) {
+        return refused(a_name + " does not fit in " + b_name);
+      }
+    }
+    // Inside a container: reachable through its opening; a closed microwave must be opened first.
+    for (const auto& rel : rels) {
+      if (rel.subject == a_name && rel.relation == "in") a_in = objects_[static_cast<std::size_t>(index_of(objects_, rel.object))];
+    }
+    if (a_in && a_in->info().shape == Shape::kMicrowave && !a_in->door_open()) {
+      return refused("cannot reach " + a_name + ": it is in " + a_in->name + ", whose door is closed; open it first");
+    }
+
+    return std::nullopt;
   }
 
-  std::mt19937_64 rng(seed);
-  const double u = std::uniform_real_distribution<double>(0.0, 1.0)(rng);
-  const FailureRates& f = options_.failures;
-  std::string injected;
-  if (u < f.blocked) injected = "blocked";
-  else if (u < f.blocked + f.grasp_miss) injected = "grasp_miss";
-  else if (u < f.blocked + f.grasp_miss + f.drop) injected = "dropped";
-  else if (u < f.blocked + f.grasp_miss + f.drop + f.misplace) injected = "misplaced";
+  void draw_failure() {
+    const double u = std::uniform_real_distribution<double>(0.0, 1.0)(rng);
+    const FailureRates& f = options_.failures;
+    if (u < f.blocked) injected = "blocked";
+    else if (u < f.blocked + f.grasp_miss) injected = "grasp_miss";
+    else if (u < f.blocked + f.grasp_miss + f.drop) injected = "dropped";
+    else if (u < f.blocked + f.grasp_miss + f.drop + f.misplace) injected = "misplaced";
+  }
 
-  const Eigen::Vector2d tlo = scene_.table.center - 0.5 * scene_.table.size, thi = scene_.table.center + 0.5 * scene_.table.size;
-  const Eigen::Vector3d lower(tlo.x() - 0.05, tlo.y() - 0.05, 0.0), upper(thi.x() + 0.05, thi.y() + 0.05, 0.65);
+  void workspace_bounds() {
+    const Eigen::Vector2d tlo = scene_.table.center - 0.5 * scene_.table.size, thi = scene_.table.center + 0.5 * scene_.table.size;
+    lower = Eigen::Vector3d(tlo.x() - 0.05, tlo.y() - 0.05, 0.0);
+    upper = Eigen::Vector3d(thi.x() + 0.05, thi.y() + 0.05, 0.65);
+  }
 
-  // Where the object goes: its new bottom-centre position.
-  std::vector<Object> after = objects_;
-  Object& moved = after[static_cast<std::size_t>(ai)];
-  bool front_entry = false;  // into the microwave: horizontally through its door
-  auto layout_ok = [&](const std::vector<Object>& objs) { return check_layout(scene_.table, objs).empty(); };
-  auto free_spot_on_table = [&](const Eigen::Vector2d& near, std::vector<Object>& objs, Object& o) {
+  bool layout_ok(const std::vector<Object>& objs) const { return check_layout(scene_.table, objs).empty(); }
+
+  // The nearest place on the table, spiralling out from `near`, where `o` stands alone (only next_to).
+  bool free_spot_on_table(const Eigen::Vector2d& near, std::vector<Object>& objs, Object& o) const {
     for (double radius = 0.0; radius < 0.8; radius += 0.02) {
       const int n = radius == 0.0 ? 1 : static_cast<int>(std::ceil(2 * std::numbers::pi * radius / 0.02));
       for (int k = 0; k < n; ++k) {
@@ -397,238 +433,296 @@ ActionReport TabletopWorld::pick_and_place(const std::string& a_name, const std:
       }
     }
     return false;
-  };
-  if (to_table) {
-    if (!free_spot_on_table({scene_.table.center.x() - 0.15, a.position.y()}, after, moved)) {
-      return refused("no free place on the table for " + a_name);
-    }
-  } else if (b->info().container) {
-    // A free spot in the cavity: farthest from what is in it already (an empty container: against its
-    // wall, which leaves room for the next object).
-    const auto [lo, hi] = cavity(*b);
-    const Eigen::Vector3d mid = 0.5 * (lo + hi);
-    std::vector<Eigen::Vector3d> contents;
-    for (const auto& rel : rels) {
-      if (rel.object == b_name && rel.relation == "in") contents.push_back(objects_[static_cast<std::size_t>(index_of(objects_, rel.subject))].position);
-    }
-    bool found = false;
-    double best_score = -1.0;
-    Eigen::Vector3d best_pos = moved.position;
-    for (double ly = lo.y(); ly <= hi.y(); ly += 0.01) {
-      for (double lx = lo.x(); lx <= hi.x(); lx += 0.01) {
-        moved.position = to_base(*b, {lx, ly, lo.z()});
-        moved.yaw = b->yaw;
-        bool inside = true;
-        for (const auto& c : footprint(moved)) {
-          const Eigen::Vector2d out = c + 0.008 * (c - moved.position.head<2>()).normalized();  // keep clear of the wall
-          inside = inside && inside_cavity(*b, {out.x(), out.y(), moved.position.z() + 0.01});
-        }
-        if (!inside) continue;
-        double score = 1e9;
-        for (const auto& c : contents) score = std::min(score, (c - moved.position).head<2>().norm());
-        if (contents.empty()) score = std::hypot(lx - mid.x(), ly - mid.y());
-        if (score > best_score + 1e-9 && layout_ok(after)) {
-          best_score = score;
-          best_pos = moved.position;
-          found = true;
-        }
-      }
-    }
-    moved.position = best_pos;
-    if (!found) {
-      std::string occupant = b_name + "'s contents";
-      for (const auto& rel : rels) {
-        if (rel.object == b_name && rel.relation == "in") occupant = rel.subject;
-      }
-      ActionReport rep;
-      rep.executed = true;
-      rep.outcome = "blocked";
-      rep.blocking = occupant;
-      rep.error = "no room for " + a_name + " in " + b_name + ": " + occupant + " is in the way";
-      return rep;
-    }
-    front_entry = b->info().shape == Shape::kMicrowave;
-  } else {
-    moved.position = {b->position.x(), b->position.y(), b->top()};
-    moved.yaw = b->yaw;
   }
 
-  // Grasp: from above, or through the microwave's opening.
-  const Eigen::Vector3d grasp = a.position + Eigen::Vector3d(0, 0, a.size.z() + 0.005);
-  auto front_of = [&](const Object& mw, const Eigen::Vector3d& p) {
+  // Where the object goes: its new bottom-centre position, in `after`.
+  std::optional<ActionReport> destination() {
+    Object& moved = after[static_cast<std::size_t>(ai)];
+    if (to_table) {
+      if (!free_spot_on_table({scene_.table.center.x() - 0.15, a.position.y()}, after, moved)) {
+        return refused("no free place on the table for " + a_name);
+      }
+    } else if (b->info().container) {
+      // A free spot in the cavity: farthest from what is in it already (an empty container: against its
+      // wall, which leaves room for the next object).
+      const auto [lo, hi] = cavity(*b);
+      const Eigen::Vector3d mid = 0.5 * (lo + hi);
+      std::vector<Eigen::Vector3d> contents;
+      for (const auto& rel : rels) {
+        if (rel.object == b_name && rel.relation == "in") contents.push_back(objects_[static_cast<std::size_t>(index_of(objects_, rel.subject))].position);
+      }
+      bool found = false;
+      double best_score = -1.0;
+      Eigen::Vector3d best_pos = moved.position;
+      for (double ly = lo.y(); ly <= hi.y(); ly += 0.01) {
+        for (double lx = lo.x(); lx <= hi.x(); lx += 0.01) {
+          moved.position = to_base(*b, {lx, ly, lo.z()});
+          moved.yaw = b->yaw;
+          bool inside = true;
+          for (const auto& c : footprint(moved)) {
+            const Eigen::Vector2d out = c + 0.008 * (c - moved.position.head<2>()).normalized();  // keep clear of the wall
+            inside = inside && inside_cavity(*b, {out.x(), out.y(), moved.position.z() + 0.01});
+          }
+          if (!inside) continue;
+          double score = 1e9;
+          for (const auto& c : contents) score = std::min(score, (c - moved.position).head<2>().norm());
+          if (contents.empty()) score = std::hypot(lx - mid.x(), ly - mid.y());
+          if (score > best_score + 1e-9 && layout_ok(after)) {
+            best_score = score;
+            best_pos = moved.position;
+            found = true;
+          }
+        }
+      }
+      moved.position = best_pos;
+      if (!found) {
+        std::string occupant = b_name + "'s contents";
+        for (const auto& rel : rels) {
+          if (rel.object == b_name && rel.relation == "in") occupant = rel.subject;
+        }
+        ActionReport rep;
+        rep.executed = true;
+        rep.outcome = "blocked";
+        rep.blocking = occupant;
+        rep.error = "no room for " + a_name + " in " + b_name + ": " + occupant + " is in the way";
+        return rep;
+      }
+      front_entry = b->info().shape == Shape::kMicrowave;
+    } else {
+      moved.position = {b->position.x(), b->position.y(), b->top()};
+      moved.yaw = b->yaw;
+    }
+
+    return std::nullopt;
+  }
+
+  // The point in front of the microwave's opening level with `p`.
+  static Eigen::Vector3d front_of(const Object& mw, const Eigen::Vector3d& p) {
     const Eigen::Vector3d l = pose_of(mw).inverse() * p;
     return to_base(mw, {-0.5 * mw.size.x() - 0.12, l.y(), l.z()});
-  };
-  const Eigen::Vector3d pre_grasp = (a_in && a_in->info().shape == Shape::kMicrowave) ? front_of(*a_in, grasp)
-                                                                                                   : grasp + Eigen::Vector3d(0, 0, kAbove);
-  const Eigen::Vector3d place = moved.position + Eigen::Vector3d(0, 0, a.size.z() + 0.005);
-  const Eigen::Vector3d pre_place = front_entry ? front_of(*b, place) : place + Eigen::Vector3d(0, 0, kAbove);
+  }
 
-  ActionReport rep;
-  rep.executed = true;
-  rep.injected = injected;
-  const std::vector<int> skip_a{ai};
-  auto with_a = collision_scene(scene_.table, objects_, {});
-  auto without_a = collision_scene(scene_.table, objects_, skip_a);
-  const Load empty{};
-  const Load carrying{&a, false};
-  const Load placing{&a, true};
+  // Grasp: from above, or through the microwave's opening; likewise the place.
+  void approaches() {
+    const Object& moved = after[static_cast<std::size_t>(ai)];
+    grasp = a.position + Eigen::Vector3d(0, 0, a.size.z() + 0.005);
+    pre_grasp = (a_in && a_in->info().shape == Shape::kMicrowave) ? front_of(*a_in, grasp)
+                                                                                                     : grasp + Eigen::Vector3d(0, 0, kAbove);
+    place = moved.position + Eigen::Vector3d(0, 0, a.size.z() + 0.005);
+    pre_place = front_entry ? front_of(*b, place) : place + Eigen::Vector3d(0, 0, kAbove);
+  }
 
-  auto blocked = [&](const std::string& what, const std::string& blocker) {
+  ActionReport blocked(const std::string& what, const std::string& blocker) {
     rep.outcome = "blocked";
     rep.blocking = blocker;
     rep.error = "no collision-free path to " + what + ": blocked by " + blocker;
     return rep;
-  };
+  }
 
-  // 1. To the object, then straight to the grasp.
-  world::MotionRequest to_pick{gripper_, pre_grasp, lower, upper, validity(*without_a, empty)};
-  to_pick.time_limit = options_.plan_time;
-  to_pick.seed = seed;
-  const auto reach = world::plan_motion(to_pick);
-  if (!reach.solved) return blocked("reach " + a_name, blocker_at(*without_a, empty, reach.failure == "start in collision" ? gripper_ : pre_grasp));
-  if (auto hit = first_collision(pre_grasp, grasp, validity(*without_a, empty))) return blocked("grasp " + a_name, blocker_at(*without_a, empty, *hit));
-  rep.path = reach.waypoints;
-  rep.path.push_back(grasp);
+  std::optional<ActionReport> reach_and_grasp() {
+    // 1. To the object, then straight to the grasp.
+    world::MotionRequest to_pick{gripper_, pre_grasp, lower, upper, validity(*without_a, empty)};
+    to_pick.time_limit = options_.plan_time;
+    to_pick.seed = seed;
+    const auto reach = world::plan_motion(to_pick);
+    if (!reach.solved) return blocked("reach " + a_name, blocker_at(*without_a, empty, reach.failure == "start in collision" ? gripper_ : pre_grasp));
+    if (auto hit = first_collision(pre_grasp, grasp, validity(*without_a, empty))) return blocked("grasp " + a_name, blocker_at(*without_a, empty, *hit));
+    rep.path = reach.waypoints;
+    rep.path.push_back(grasp);
 
-  if (injected == "blocked") {
-    // Something gets in the way of the carry: the nearest other object to the straight carry, or nothing
-    // to blame (then the action goes on).
-    double best = 1e9;
-    std::string who;
-    for (std::size_t i = 0; i < objects_.size(); ++i) {
-      if (static_cast<int>(i) == ai || static_cast<int>(i) == bi) continue;
-      const Eigen::Vector3d c = objects_[i].position;
-      const Eigen::Vector3d ab = pre_place - pre_grasp;
-      const double t = std::clamp((c - pre_grasp).dot(ab) / std::max(ab.squaredNorm(), 1e-9), 0.0, 1.0);
-      const double d = (pre_grasp + t * ab - c).head<2>().norm();
-      if (d < best) {
-        best = d;
-        who = objects_[i].name;
+    return std::nullopt;
+  }
+
+  // The injected failures that happen before the carry: something in the way, or a grasp on nothing.
+  std::optional<ActionReport> injected_before_carry() {
+    if (injected == "blocked") {
+      // Something gets in the way of the carry: the nearest other object to the straight carry, or nothing
+      // to blame (then the action goes on).
+      double best = 1e9;
+      std::string who;
+      for (std::size_t i = 0; i < objects_.size(); ++i) {
+        if (static_cast<int>(i) == ai || static_cast<int>(i) == bi) continue;
+        const Eigen::Vector3d c = objects_[i].position;
+        const Eigen::Vector3d ab = pre_place - pre_grasp;
+        const double t = std::clamp((c - pre_grasp).dot(ab) / std::max(ab.squaredNorm(), 1e-9), 0.0, 1.0);
+        const double d = (pre_grasp + t * ab - c).head<2>().norm();
+        if (d < best) {
+          best = d;
+          who = objects_[i].name;
+        }
       }
+      if (!who.empty()) {
+        gripper_ = pre_grasp;
+        return blocked("carry " + a_name + " to " + b_name, who);
+      }
+      rep.injected.clear();
+      injected.clear();
     }
-    if (!who.empty()) {
+    if (injected == "grasp_miss") {
       gripper_ = pre_grasp;
-      return blocked("carry " + a_name + " to " + b_name, who);
+      rep.outcome = "grasp_miss";
+      rep.error = "the gripper closed on nothing: " + a_name + " stayed where it was";
+      return rep;
     }
-    rep.injected.clear();
-    injected.clear();
-  }
-  if (injected == "grasp_miss") {
-    gripper_ = pre_grasp;
-    rep.outcome = "grasp_miss";
-    rep.error = "the gripper closed on nothing: " + a_name + " stayed where it was";
-    return rep;
+
+    return std::nullopt;
   }
 
-  // 2. Carry: from above the grasp to the place approach, with the object in the gripper. An object
-  // standing against another (put down beside it) is first lifted straight up, checked with its tight
-  // shape, until its carrying envelope is clear.
-  Eigen::Vector3d carry_from = pre_grasp;
-  {
-    const auto loose = validity(*without_a, carrying);
-    const auto tight = validity(*without_a, placing);
-    if (!loose(carry_from)) {
-      for (double dz = 0.02; dz <= 0.30 + 1e-9; dz += 0.02) {
-        const Eigen::Vector3d p = pre_grasp + Eigen::Vector3d(0, 0, dz);
-        if (p.z() > upper.z() || !tight(p)) break;
-        if (loose(p)) {
-          rep.path.push_back(p);
-          carry_from = p;
-          break;
+  std::optional<ActionReport> carry_to_place() {
+    const Object& moved = after[static_cast<std::size_t>(ai)];
+    // 2. Carry: from above the grasp to the place approach, with the object in the gripper. An object
+    // standing against another (put down beside it) is first lifted straight up, checked with its tight
+    // shape, until its carrying envelope is clear.
+    Eigen::Vector3d carry_from = pre_grasp;
+    {
+      const auto loose = validity(*without_a, carrying);
+      const auto tight = validity(*without_a, placing);
+      if (!loose(carry_from)) {
+        for (double dz = 0.02; dz <= 0.30 + 1e-9; dz += 0.02) {
+          const Eigen::Vector3d p = pre_grasp + Eigen::Vector3d(0, 0, dz);
+          if (p.z() > upper.z() || !tight(p)) break;
+          if (loose(p)) {
+            rep.path.push_back(p);
+            carry_from = p;
+            break;
+          }
         }
       }
     }
-  }
-  world::MotionRequest carry{carry_from, pre_place, lower, upper, validity(*without_a, carrying)};
-  carry.time_limit = options_.plan_time;
-  carry.seed = mix(seed, 2);
-  const auto transfer = world::plan_motion(carry);
-  if (!transfer.solved) {
-    const Eigen::Vector3d at = transfer.failure == "start in collision" ? carry_from : pre_place;
-    return blocked("carry " + a_name + " to " + (to_table ? "the table" : b_name), blocker_at(*without_a, carrying, at));
-  }
-  if (auto hit = first_collision(pre_place, place, validity(*without_a, placing))) {
-    std::string who = blocker_at(*without_a, placing, *hit);
-    if (front_entry && who == b_name && !b->door_open()) who += " (its door is closed)";
-    return blocked("place " + a_name + (b != nullptr && b->info().container ? " in " : " on ") + (to_table ? "the table" : b_name), who);
-  }
-  if (!layout_ok(after)) {
-    // The object would overlap something at its destination (on an occupied top).
-    std::string who = to_table ? "the table" : b_name;
-    for (std::size_t i = 0; i < after.size(); ++i) {
-      if (static_cast<int>(i) == ai) continue;
-      if (footprint_gap(after[i], moved) == 0.0 && std::abs(after[i].bottom() - moved.bottom()) < 0.02) who = after[i].name;
+    world::MotionRequest carry{carry_from, pre_place, lower, upper, validity(*without_a, carrying)};
+    carry.time_limit = options_.plan_time;
+    carry.seed = mix(seed, 2);
+    transfer = world::plan_motion(carry);
+    if (!transfer.solved) {
+      const Eigen::Vector3d at = transfer.failure == "start in collision" ? carry_from : pre_place;
+      return blocked("carry " + a_name + " to " + (to_table ? "the table" : b_name), blocker_at(*without_a, carrying, at));
     }
-    return blocked("place " + a_name + " on " + (to_table ? "the table" : b_name), who);
-  }
-  for (const auto& w : transfer.waypoints) rep.path.push_back(w);
-  rep.path.push_back(place);
+    if (auto hit = first_collision(pre_place, place, validity(*without_a, placing))) {
+      std::string who = blocker_at(*without_a, placing, *hit);
+      if (front_entry && who == b_name && !b->door_open()) who += " (its door is closed)";
+      return blocked("place " + a_name + (b != nullptr && b->info().container ? " in " : " on ") + (to_table ? "the table" : b_name), who);
+    }
+    if (!layout_ok(after)) {
+      // The object would overlap something at its destination (on an occupied top).
+      std::string who = to_table ? "the table" : b_name;
+      for (std::size_t i = 0; i < after.size(); ++i) {
+        if (static_cast<int>(i) == ai) continue;
+        if (footprint_gap(after[i], moved) == 0.0 && std::abs(after[i].bottom() - moved.bottom()) < 0.02) who = after[i].name;
+      }
+      return blocked("place " + a_name + " on " + (to_table ? "the table" : b_name), who);
+    }
+    for (const auto& w : transfer.waypoints) rep.path.push_back(w);
+    rep.path.push_back(place);
 
-  if (injected == "dropped") {
-    // Falls from a point of the carry and lands below it: in a container, on a flat top, else the table.
-    const double frac = std::uniform_real_distribution<double>(0.25, 0.75)(rng);
-    const Eigen::Vector3d from = transfer.at(frac);
-    std::vector<Object> dropped = objects_;
-    Object& d = dropped[static_cast<std::size_t>(ai)];
-    bool landed = false;
-    for (std::size_t i = 0; i < dropped.size() && !landed; ++i) {
-      if (static_cast<int>(i) == ai) continue;
-      const Object& under = dropped[i];
-      if (under.info().container && under.info().shape != Shape::kMicrowave && inside_cavity(under, {from.x(), from.y(), under.position.z() + 0.02})) {
-        d.position = {from.x(), from.y(), under.position.z() + cavity(under).first.z()};
-        landed = layout_ok(dropped);
-      } else if (under.info().support && over_footprint(under, from.head<2>()) && under.top() < from.z()) {
-        d.position = {from.x(), from.y(), under.top()};
-        landed = layout_ok(dropped);
+    return std::nullopt;
+  }
+
+  std::optional<ActionReport> drop() {
+    if (injected == "dropped") {
+      // Falls from a point of the carry and lands below it: in a container, on a flat top, else the table.
+      const double frac = std::uniform_real_distribution<double>(0.25, 0.75)(rng);
+      const Eigen::Vector3d from = transfer.at(frac);
+      std::vector<Object> dropped = objects_;
+      Object& d = dropped[static_cast<std::size_t>(ai)];
+      bool landed = false;
+      for (std::size_t i = 0; i < dropped.size() && !landed; ++i) {
+        if (static_cast<int>(i) == ai) continue;
+        const Object& under = dropped[i];
+        if (under.info().container && under.info().shape != Shape::kMicrowave && inside_cavity(under, {from.x(), from.y(), under.position.z() + 0.02})) {
+          d.position = {from.x(), from.y(), under.position.z() + cavity(under).first.z()};
+          landed = layout_ok(dropped);
+        } else if (under.info().support && over_footprint(under, from.head<2>()) && under.top() < from.z()) {
+          d.position = {from.x(), from.y(), under.top()};
+          landed = layout_ok(dropped);
+        }
+      }
+      if (!landed) {
+        d.position.z() = 0.0;
+        landed = free_spot_on_table(from.head<2>(), dropped, d);
+      }
+      if (landed) {
+        objects_ = dropped;
+        gripper_ = from;
+        rep.outcome = "dropped";
+        rep.error = a_name + " slipped from the gripper on the way and fell";
+        return rep;
       }
     }
-    if (!landed) {
-      d.position.z() = 0.0;
-      landed = free_spot_on_table(from.head<2>(), dropped, d);
-    }
-    if (landed) {
-      objects_ = dropped;
-      gripper_ = from;
-      rep.outcome = "dropped";
-      rep.error = a_name + " slipped from the gripper on the way and fell";
-      return rep;
-    }
+    return std::nullopt;
   }
-  if (injected == "misplaced" && !to_table) {
-    // Ends beside the target (on the table, next_to it) instead of on or in it.
-    std::vector<Object> beside = objects_;
-    Object& m = beside[static_cast<std::size_t>(ai)];
-    const Object& target = beside[static_cast<std::size_t>(bi)];
-    const double reach_out = 0.5 * std::max(target.size.x(), target.size.y()) + 0.5 * std::max(a.size.x(), a.size.y()) + 0.04;
-    const double start = std::uniform_real_distribution<double>(0.0, 2 * std::numbers::pi)(rng);
-    bool ok = false;
-    for (int k = 0; k < 24 && !ok; ++k) {
-      for (double extra = 0.0; extra <= 0.04 && !ok; extra += 0.01) {
-        const double ang = start + 2 * std::numbers::pi * k / 24;
-        m.position = {target.position.x() + (reach_out + extra) * std::cos(ang), target.position.y() + (reach_out + extra) * std::sin(ang), 0.0};
-        ok = layout_ok(beside) && holds(relations(beside), a_name, "next_to", b_name);
+
+  std::optional<ActionReport> misplace() {
+    if (injected == "misplaced" && !to_table) {
+      // Ends beside the target (on the table, next_to it) instead of on or in it.
+      std::vector<Object> beside = objects_;
+      Object& m = beside[static_cast<std::size_t>(ai)];
+      const Object& target = beside[static_cast<std::size_t>(bi)];
+      const double reach_out = 0.5 * std::max(target.size.x(), target.size.y()) + 0.5 * std::max(a.size.x(), a.size.y()) + 0.04;
+      const double start = std::uniform_real_distribution<double>(0.0, 2 * std::numbers::pi)(rng);
+      bool ok = false;
+      for (int k = 0; k < 24 && !ok; ++k) {
+        for (double extra = 0.0; extra <= 0.04 && !ok; extra += 0.01) {
+          const double ang = start + 2 * std::numbers::pi * k / 24;
+          m.position = {target.position.x() + (reach_out + extra) * std::cos(ang), target.position.y() + (reach_out + extra) * std::sin(ang), 0.0};
+          ok = layout_ok(beside) && holds(relations(beside), a_name, "next_to", b_name);
+        }
+      }
+      if (ok) {
+        objects_ = beside;
+        gripper_ = m.position + Eigen::Vector3d(0, 0, a.size.z() + kAbove);
+        rep.outcome = "misplaced";
+        rep.error = a_name + " was put down beside " + b_name + " instead of " + (target.info().container ? "in" : "on") + " it";
+        return rep;
       }
     }
-    if (ok) {
-      objects_ = beside;
-      gripper_ = m.position + Eigen::Vector3d(0, 0, a.size.z() + kAbove);
-      rep.outcome = "misplaced";
-      rep.error = a_name + " was put down beside " + b_name + " instead of " + (target.info().container ? "in" : "on") + " it";
-      return rep;
+    return std::nullopt;
+  }
+
+  ActionReport finish() {
+    if (injected == "dropped" || injected == "misplaced") rep.injected.clear();  // found no place to apply it
+    objects_ = after;
+    gripper_ = pre_place;
+    const std::string expect = to_table ? "" : (b->info().container ? "in" : "on");
+    const auto now = relations(objects_);
+    if (!to_table && !holds(now, a_name, expect, b_name)) {
+      throw std::logic_error("tabletop: placing " + a_name + " " + expect + " " + b_name + " did not give that relation");
     }
-  }
-  if (injected == "dropped" || injected == "misplaced") rep.injected.clear();  // found no place to apply it
-  objects_ = after;
-  gripper_ = pre_place;
-  const std::string expect = to_table ? "" : (b->info().container ? "in" : "on");
-  const auto now = relations(objects_);
-  if (!to_table && !holds(now, a_name, expect, b_name)) {
-    throw std::logic_error("tabletop: placing " + a_name + " " + expect + " " + b_name + " did not give that relation");
-  }
-  rep.outcome = "success";
-  rep.success = true;
-  return rep;
+    rep.outcome = "success";
+    rep.success = true;
+    return rep;  }
+
+  const Scene& scene_;
+  const WorldOptions& options_;
+  std::vector<Object>& objects_;
+  Eigen::Vector3d& gripper_;
+  const std::string& a_name;
+  const std::string& b_name;
+  const std::uint64_t seed;
+  std::mt19937_64 rng;
+  int ai = -1, bi = -1;
+  bool to_table = false;
+  Object a;
+  std::optional<Object> b_copy;
+  const Object* b = nullptr;
+  std::vector<Relation> rels;
+  std::optional<Object> a_in;  // the container A is in, if any
+  std::string injected;
+  Eigen::Vector3d lower, upper;  // the arm's workspace
+  std::vector<Object> after;     // the state once A is where it goes
+  bool front_entry = false;      // into the microwave: horizontally through its door
+  Eigen::Vector3d grasp, pre_grasp, place, pre_place;
+  ActionReport rep;
+  std::unique_ptr<CollisionScene> without_a;
+  const Load empty{};
+  const Load carrying{&a, false};
+  const Load placing{&a, true};
+  world::MotionPlan transfer;
+};
+
+}  // namespace
+
+ActionReport TabletopWorld::pick_and_place(const std::string& a_name, const std::string& b_name, std::uint64_t seed) {
+  return PickAndPlace(scene_, options_, objects_, gripper_, a_name, b_name, seed).run();
 }
 
 ActionReport TabletopWorld::operate_door(const std::string& a_name, bool open, std::uint64_t seed) {
