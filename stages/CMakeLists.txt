@@ -18,6 +18,7 @@ function(sgflow_stage_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30 WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} PROPERTIES LABELS stages-${T_LABEL})
 endfunction()
 
+add_subdirectory(evaluation)
 add_subdirectory(core)
 add_subdirectory(sim)
 add_subdirectory(vision)

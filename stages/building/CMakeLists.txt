@@ -11,3 +11,13 @@ target_link_libraries(sgflow_building PRIVATE sgflow_building_core)
 install(TARGETS sgflow_building LIBRARY DESTINATION ${SGFLOW_PLUGIN_INSTALL_DIR})
 
 sgflow_stage_test(test_building SOURCES test_building.cpp LIBS sgflow_building_core sgflow::sdk sgflow_llm PLUGINS sgflow_building LABEL building)
+
+# sgflow eval building (sgflow-eval-building): this family's evaluation.
+sgflow_family_eval(building SOURCES eval_building.cpp LIBS sgflow_building_core sgflow_pddl sgflow_llm)
+
+if(SGFLOW_BUILD_TESTS)
+  # The evaluation end to end on a small run (it prints its table; bad input exits 1 naming the file).
+  add_test(NAME building.eval COMMAND sgflow_eval_building --buildings 2 --tasks 4 --taskography-limit 2 --backends symbolic llm)
+  set_tests_properties(building.eval PROPERTIES PASS_REGULAR_EXPRESSION "symbolic +iterative, pruned +100.0%.*llm +\\(all four\\) +not run: no --url")
+  set_tests_properties(building.eval PROPERTIES LABELS "stages;stages-building;eval" WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} TIMEOUT 300)
+endif()

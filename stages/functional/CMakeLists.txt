@@ -10,3 +10,13 @@ target_link_libraries(sgflow_functional PRIVATE sgflow_functional_core)
 install(TARGETS sgflow_functional LIBRARY DESTINATION ${SGFLOW_PLUGIN_INSTALL_DIR})
 
 sgflow_stage_test(test_functional SOURCES test_functional.cpp LIBS sgflow_functional_core sgflow::sdk PLUGINS sgflow_functional LABEL functional)
+
+# sgflow eval functional (sgflow-eval-functional): this family's evaluation.
+sgflow_family_eval(functional SOURCES eval_functional.cpp LIBS sgflow_functional_core)
+
+if(SGFLOW_BUILD_TESTS)
+  # The evaluation end to end on a small run (it prints its table; bad input exits 1 naming the file).
+  add_test(NAME functional.eval COMMAND sgflow_eval_functional --kitchens 12)
+  set_tests_properties(functional.eval PROPERTIES PASS_REGULAR_EXPRESSION "tasks with functional prerequisites +100.0%")
+  set_tests_properties(functional.eval PROPERTIES LABELS "stages;stages-functional;eval" WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} TIMEOUT 300)
+endif()

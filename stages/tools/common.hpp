@@ -4,6 +4,8 @@
 
 #include "episodes.hpp"
 
+#include <evaluation.hpp>
+
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
@@ -13,13 +15,7 @@
 
 namespace sgflow::tools {
 
-/// A file of the project: relative to the working directory when it exists there, else to the source
-/// tree the tools were built from.
-inline std::string project_file(const std::string& relative) {
-  std::error_code ec;
-  if (std::filesystem::exists(relative, ec)) return relative;
-  return std::string(SGFLOW_SOURCE_DIR) + "/" + relative;
-}
+using evaluation::project_file;
 
 /// The five tasks' scenes (single- and multi-instance variants).
 inline std::vector<std::string> task_scenes() {

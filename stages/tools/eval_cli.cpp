@@ -4,8 +4,6 @@
 #include "episodes.hpp"
 #include "ergcn_tools.hpp"
 #include "eval_planning.hpp"
-#include "eval_breadth.hpp"
-#include "eval_vtr.hpp"
 
 #include "evaluate.hpp"
 #include "frame.hpp"
@@ -14,7 +12,11 @@
 #include "to_msg.hpp"
 #include "world.hpp"
 
+#include <algorithm>
+#include <cerrno>
 #include <chrono>
+#include <cstring>
+#include <filesystem>
 #include <cstdlib>
 #include <cmath>
 #include <cstdio>
@@ -22,6 +24,8 @@
 #include <map>
 #include <random>
 #include <set>
+
+#include <unistd.h>
 
 using namespace sgflow;
 using namespace sgflow::tools;
@@ -410,10 +414,58 @@ int eval_ergcn_bench(const std::string& model_file, const std::string& data) {
 
 }  // namespace
 
+// The families' own evaluations: `sgflow eval NAME` runs sgflow-eval-NAME beside this program, or, for
+// NAME = FAMILY-SUB, sgflow-eval-FAMILY SUB (vtr-ground is sgflow-eval-vtr ground), as `sgflow NAME` runs
+// sgflow-NAME.
+std::filesystem::path self_dir() {
+  std::error_code ec;
+  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return ec ? std::filesystem::path(".") : exe.parent_path();
+}
+
+int dispatch_to_family(int argc, char** argv) {
+  if (argc < 2 || argv[1][0] == '-') return -1;
+  const std::string name = argv[1];
+  if (name.find('/') != std::string::npos) return -1;
+  std::vector<std::string> args;
+  auto tool = self_dir() / ("sgflow-eval-" + name);
+  if (::access(tool.c_str(), X_OK) != 0) {
+    const auto dash = name.find('-');
+    if (dash == std::string::npos) return -1;
+    tool = self_dir() / ("sgflow-eval-" + name.substr(0, dash));
+    if (::access(tool.c_str(), X_OK) != 0) return -1;
+    args.push_back(name.substr(dash + 1));
+  }
+  std::vector<std::string> all{"sgflow eval " + name};
+  all.insert(all.end(), args.begin(), args.end());
+  for (int i = 2; i < argc; ++i) all.emplace_back(argv[i]);
+  std::vector<char*> raw;
+  for (auto& a : all) raw.push_back(a.data());
+  raw.push_back(nullptr);
+  ::execv(tool.c_str(), raw.data());
+  std::fprintf(stderr, "sgflow eval: cannot run %s: %s\n", tool.c_str(), std::strerror(errno));
+  return 1;
+}
+
+std::vector<std::string> family_evaluations() {
+  std::vector<std::string> out;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(self_dir(), ec)) {
+    const std::string f = e.path().filename().string();
+    if (f.rfind("sgflow-eval-", 0) == 0) out.push_back(f.substr(12) == "vtr" ? "vtr-ground, vtr-repeat" : f.substr(12));
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
 int main(int argc, char** argv) {
+  if (const int rc = dispatch_to_family(argc, argv); rc >= 0) return rc;
   CLI::App app{"sgflow eval: measure the stage families against the simulator's ground truth and the shared public data, and print the "
                "figures beside the papers' where they exist."};
   app.require_subcommand(1);
+  std::string families;
+  for (const auto& f : family_evaluations()) families += (families.empty() ? "" : ", ") + f;
+  if (!families.empty()) app.footer("The families' own evaluations (sgflow eval NAME --help): " + families);
   EpisodeOptions o;
   o.seed = 1000;  // held out: `sgflow train` uses seeds from 1
   o.episodes = 20;
@@ -503,66 +555,9 @@ int main(int argc, char** argv) {
 
   auto* dbench = app.add_subcommand("diff-bench", "Time of the diff's validation on scene graphs of 100 to 100 000 nodes");
 
-  VtrGroundOptions vg;
-  auto* vground = app.add_subcommand("vtr-ground", "Table II of paper 004: grounding score per linguistic category and time per instruction, beside the paper");
-  vground->add_option("--instructions", vg.instructions, "Instruction file (default examples/vtr/instructions.yaml)");
-  vground->add_option("--backend", vg.backend, "parser or llm")->check(CLI::IsMember({"parser", "llm"}));
-  vground->add_option("--url", vg.url, "llm: OpenAI-compatible chat-completions endpoint");
-  vground->add_option("--model", vg.model, "llm: model name");
-  vground->add_option("--cache-dir", vg.cache_dir, "llm: reply cache folder; a rerun sends no request (see stages/llm)");
-  vground->add_flag("--no-cache", vg.no_cache, "llm: bypass the reply cache");
-  vground->add_flag("--verbose", vg.verbose, "Print every instruction with its answer");
-  VtrRepeatOptions vr;
-  auto* vrepeat = app.add_subcommand("vtr-repeat", "Table III of paper 004: repeat success and RMSE for every teach x repeat condition, one- and two-row "
-                                                   "routes, and with all conditions kept as experiences");
-  vrepeat->add_option("--routes", vr.routes, "one and/or two")->expected(1, 2);
-  vrepeat->add_option("--teach", vr.teach, "teach conditions (SMD SA CMD CA)")->expected(1, 4);
-  vrepeat->add_option("--repeat", vr.repeat, "repeat conditions (SMD SA CMD CA)")->expected(1, 4);
-  bool single_experience = false;
-  vrepeat->add_flag("--no-multi-experience", single_experience, "Skip the teach with all four conditions as experiences");
-  vrepeat->add_option("--speed", vr.speed, "repeat speed, m/s");
-  vrepeat->add_option("--threads", vr.threads, "teach maps evaluated at once");
-
-  BuildingEvalOptions be;
-  auto* bld = app.add_subcommand("building", "Paper 001's Table 1 metrics (valid, executable, parseable, timeout, mean time, mean length) for single-shot/"
-                                            "iterative x full/pruned planning over building scene graphs: generated buildings and the Taskography tiny1 ones");
-  bld->add_option("--buildings", be.buildings, "Generated buildings")->capture_default_str()->check(CLI::Range(0, 100000));
-  bld->add_option("--tasks", be.tasks, "Generated tasks per building")->capture_default_str()->check(CLI::Range(0, 100000));
-  bld->add_option("--seed", be.seed, "First building's seed")->capture_default_str();
-  bld->add_option("--taskography", be.taskography, "Folder with taskographyv2tiny1.pddl and its problems (default ../shared/data/taskography; none: skip)");
-  bld->add_option("--taskography-limit", be.taskography_limit, "Taskography problems at most (0: all)")->check(CLI::Range(0, 100000));
-  bld->add_option("--backends", be.backends, "symbolic and/or llm")->check(CLI::IsMember({"symbolic", "llm"}));
-  bld->add_option("--url", be.url, "llm: OpenAI-compatible chat-completions endpoint");
-  bld->add_option("--model", be.model, "llm: model name");
-  bld->add_option("--cache-dir", be.cache_dir, "llm: reply cache folder; a rerun sends no request (see stages/llm)");
-  bld->add_flag("--no-cache", be.no_cache, "llm: bypass the reply cache");
-  bld->add_option("--time-limit", be.time_limit, "Seconds per planning round")->capture_default_str()->check(CLI::Range(0.01, 3600.0));
-  bld->add_option("--improve", be.improve, "Symbolic: seconds spent shortening the first plan (0: none)")->capture_default_str()->check(CLI::Range(0.0, 600.0));
-  bld->add_option("--max-rounds", be.max_rounds, "Iterative: planning rounds in all")->capture_default_str()->check(CLI::Range(1, 100));
-
-  AtomicEvalOptions ae;
-  auto* atm = app.add_subcommand("atomic", "Paper 003's Tables III and IV: exact-sequence accuracy and inference time of the atomic-action planner on "
-                                          "generated scenes of the six tasks and the two unseen ones, clean and after interference mid-sequence");
-  atm->add_option("--samples", ae.samples, "Scenes per task and setting")->capture_default_str()->check(CLI::Range(1, 1000000));
-  atm->add_option("--seed", ae.seed, "Dataset seed")->capture_default_str();
-
-  FunctionalEvalOptions fe;
-  auto* fun = app.add_subcommand("functional", "Paper 002 in the simulated kitchen: success of graph-then-plan on tasks with functional prerequisites and "
-                                              "spatial references, interactions per ambiguity against log2 of the hypotheses, the spatial-only and "
-                                              "functional-only ablations, and the alignment scores");
-  fun->add_option("--kitchens", fe.kitchens, "Random kitchens")->capture_default_str()->check(CLI::Range(1, 1000000));
-  fun->add_option("--seed", fe.seed, "First kitchen's seed")->capture_default_str();
 
   CLI11_PARSE(app, argc, argv);
   try {
-    if (*bld) return eval_building(be);
-    if (*fun) return eval_functional(fe);
-    if (*atm) return eval_atomic(ae);
-    if (*vground) return eval_vtr_ground(vg);
-    if (*vrepeat) {
-      vr.multi_experience = !single_experience;
-      return eval_vtr_repeat(vr);
-    }
     if (*dbench) return eval_diff_bench();
     if (*tgc) return eval_taskography(tg);
     if (*rep) return eval_replan(lo);

@@ -12,3 +12,17 @@ target_link_libraries(sgflow_vtr PRIVATE sgflow_vtr_core)
 install(TARGETS sgflow_vtr LIBRARY DESTINATION ${SGFLOW_PLUGIN_INSTALL_DIR})
 
 sgflow_stage_test(test_vtr SOURCES test_vtr.cpp LIBS sgflow_vtr_core sgflow::sdk ${OpenCV_LIBS} PLUGINS sgflow_vtr LABEL vtr)
+
+# sgflow eval vtr-ground | vtr-repeat (sgflow-eval-vtr ground | repeat): this family's evaluations.
+sgflow_family_eval(vtr SOURCES eval_vtr.cpp LIBS sgflow_vtr_core)
+
+if(SGFLOW_BUILD_TESTS)
+  # The evaluation end to end on a small run (it prints its table; bad input exits 1 naming the file).
+  add_test(NAME vtr.eval_ground COMMAND sgflow_eval_vtr ground)
+  set_tests_properties(vtr.eval_ground PROPERTIES PASS_REGULAR_EXPRESSION "Total +70/70")
+  add_test(NAME vtr.eval_repeat COMMAND sgflow_eval_vtr repeat --routes one --teach CMD --repeat SA --no-multi-experience)
+  set_tests_properties(vtr.eval_repeat PROPERTIES PASS_REGULAR_EXPRESSION "CMD +[SF] \\([0-9.]+\\)")
+  add_test(NAME vtr.eval_bad_instructions COMMAND sh -c "$<TARGET_FILE:sgflow_eval_vtr> ground --instructions /nonexistent/i.yaml 2>&1; test $? -eq 1")
+  set_tests_properties(vtr.eval_bad_instructions PROPERTIES PASS_REGULAR_EXPRESSION "/nonexistent/i.yaml: ")
+  set_tests_properties(vtr.eval_ground vtr.eval_repeat vtr.eval_bad_instructions PROPERTIES LABELS "stages;stages-vtr;eval" WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} TIMEOUT 300)
+endif()

@@ -1,6 +1,9 @@
-#include "eval_vtr.hpp"
+// sgflow eval vtr-ground | vtr-repeat (sgflow-eval-vtr ground | repeat): paper 004's Table II (grounding per
+// linguistic category, time per instruction) and Table III (repeat success and RMSE for every teach x repeat
+// condition, one-row and two-row routes, and with all four conditions kept as experiences), on the simulated farm.
+#include <evaluation.hpp>
 
-#include "common.hpp"
+#include <CLI/CLI.hpp>
 
 #include <convert.hpp>
 #include <ground.hpp>
@@ -16,27 +19,48 @@
 #include <mutex>
 #include <stdexcept>
 
-namespace sgflow::tools {
+namespace sgflow::vtr {
+
+struct VtrGroundOptions {
+  std::string instructions;  // default examples/vtr/instructions.yaml
+  std::string backend = "parser";
+  std::string url;           // llm backend
+  std::string model = "default";
+  std::string cache_dir;     // llm: reply cache (a rerun sends no request)
+  bool no_cache = false;     // llm: bypass the cache
+  bool verbose = false;      // print every instruction with its answer
+};
+int eval_vtr_ground(const VtrGroundOptions& o);
+
+struct VtrRepeatOptions {
+  std::vector<std::string> routes = {"one", "two"};
+  std::vector<std::string> teach = {"SMD", "SA", "CMD", "CA"};
+  std::vector<std::string> repeat = {"SMD", "SA", "CMD", "CA"};
+  bool multi_experience = true;
+  double speed = 0.5;
+  int threads = 2;
+};
+int eval_vtr_repeat(const VtrRepeatOptions& o);
 
 namespace {
 
-vtr::Map evaluation_map(const vtr::Farm& farm, const std::vector<int>& rows, vtr::Condition c, std::uint64_t seed) {
-  vtr::TeachOptions o;
+Map evaluation_map(const Farm& farm, const std::vector<int>& rows, Condition c, std::uint64_t seed) {
+  TeachOptions o;
   o.route.rows = rows;
   o.route.close_loop = rows.size() % 2 == 0;
   o.condition = c;
   o.seed = seed;
-  return vtr::teach(farm, o);
+  return teach(farm, o);
 }
 
 // The keyframes an instruction's targets mean on the map (nullopt: a refusal is expected).
-std::optional<std::vector<int>> expected_keyframes(const vtr::GroundItem& item, const vtr::Map& map) {
+std::optional<std::vector<int>> expected_keyframes(const GroundItem& item, const Map& map) {
   if (item.expect_refusal) return std::nullopt;
   std::vector<int> out;
   for (const auto& t : item.targets) {
     switch (t.kind) {
-      case vtr::GroundTarget::Kind::kPlant: {
-        const vtr::Line* l = map.line(t.number);
+      case GroundTarget::Kind::kPlant: {
+        const Line* l = map.line(t.number);
         if (l == nullptr || l->plants.empty()) throw std::invalid_argument(item.where + ": the evaluation map has no Line " + std::to_string(t.number));
         const int n = static_cast<int>(l->plants.size());
         const int index = t.plant == "first" ? 0 : t.plant == "last" ? n - 1 : t.plant == "middle" ? (n - 1) / 2 : std::stoi(t.plant);
@@ -44,15 +68,15 @@ std::optional<std::vector<int>> expected_keyframes(const vtr::GroundItem& item, 
         out.push_back(map.plants[l->plants[index]].keyframe);
         break;
       }
-      case vtr::GroundTarget::Kind::kLine: {
-        const vtr::Line* l = map.line(t.number);
+      case GroundTarget::Kind::kLine: {
+        const Line* l = map.line(t.number);
         if (l == nullptr || l->plants.empty()) throw std::invalid_argument(item.where + ": the evaluation map has no Line " + std::to_string(t.number));
         out.push_back(map.plants[l->plants.front()].keyframe);
         out.push_back(map.plants[l->plants.back()].keyframe);
         break;
       }
-      case vtr::GroundTarget::Kind::kRow: {
-        const vtr::Row* r = map.row(t.number);
+      case GroundTarget::Kind::kRow: {
+        const Row* r = map.row(t.number);
         if (r == nullptr || r->keyframes.empty()) throw std::invalid_argument(item.where + ": the evaluation map has no driven Row " + std::to_string(t.number));
         out.push_back(r->keyframes.front());
         out.push_back(r->keyframes.back());
@@ -66,10 +90,10 @@ std::optional<std::vector<int>> expected_keyframes(const vtr::GroundItem& item, 
 }  // namespace
 
 int eval_vtr_ground(const VtrGroundOptions& o) {
-  const std::string file = o.instructions.empty() ? project_file("examples/vtr/instructions.yaml") : o.instructions;
-  const auto categories = vtr::load_instruction_set(file);  // checked whole before the teach
-  const vtr::Farm farm;
-  const vtr::Map map = evaluation_map(farm, {0, 1}, vtr::Condition::kSunnyMidday, 1);
+  const std::string file = o.instructions.empty() ? evaluation::project_file("examples/vtr/instructions.yaml") : o.instructions;
+  const auto categories = load_instruction_set(file);  // checked whole before the teach
+  const Farm farm;
+  const Map map = evaluation_map(farm, {0, 1}, Condition::kSunnyMidday, 1);
   std::printf("Grounding (paper 004 Table II) on the teach map of rows 0 and 1: %zu plants, %zu lines, %zu rows; backend %s\n\n", map.plants.size(),
               map.lines.size(), map.rows.size(), o.backend.c_str());
   // Paper Table II: GPT-4o-mini, Gemini 2 Flash Lite, Gemma 2-2b score (of 10) and time (s).
@@ -80,7 +104,7 @@ int eval_vtr_ground(const VtrGroundOptions& o) {
   std::printf("%-6s %6s %12s %12s   | paper: GPT-4o-mini | Gemini 2 FL | Gemma 2-2b (score, s)\n", "", "score", "median us", "max us");
   int total = 0, correct = 0;
   std::vector<double> all_us;
-  vtr::LlmEndpoint endpoint;
+  LlmEndpoint endpoint;
   endpoint.url = o.url;
   endpoint.model = o.model;
   endpoint.cache_dir = o.cache_dir;
@@ -93,7 +117,7 @@ int eval_vtr_ground(const VtrGroundOptions& o) {
       const std::string& text = item.text;
       const auto expected = expected_keyframes(item, map);
       const auto t0 = std::chrono::steady_clock::now();
-      const vtr::Grounding g = o.backend == "llm" ? vtr::ground_llm(text, map, endpoint) : vtr::ground(text, map);
+      const Grounding g = o.backend == "llm" ? ground_llm(text, map, endpoint) : ground(text, map);
       us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
       const bool ok = expected ? (g.ok && g.keyframes == *expected) : !g.ok;
       score += ok;
@@ -122,10 +146,10 @@ int eval_vtr_ground(const VtrGroundOptions& o) {
 }
 
 int eval_vtr_repeat(const VtrRepeatOptions& o) {
-  const vtr::Farm farm;
-  std::vector<vtr::Condition> teach, repeat;
-  for (const auto& c : o.teach) teach.push_back(vtr::parse_condition(c));
-  for (const auto& c : o.repeat) repeat.push_back(vtr::parse_condition(c));
+  const Farm farm;
+  std::vector<Condition> teach, repeat;
+  for (const auto& c : o.teach) teach.push_back(parse_condition(c));
+  for (const auto& c : o.repeat) repeat.push_back(parse_condition(c));
   struct Cell {
     bool success = false;
     double rmse = 0;
@@ -137,33 +161,33 @@ int eval_vtr_repeat(const VtrRepeatOptions& o) {
   struct Job {
     std::string label;
     std::string route;
-    std::vector<vtr::Condition> teach;  // the first is privileged, the others experiences
+    std::vector<Condition> teach;  // the first is privileged, the others experiences
   };
   std::vector<Job> jobs;
   for (const auto& route : o.routes) {
     if (route != "one" && route != "two") throw std::invalid_argument("--routes: 'one' or 'two', got '" + route + "'");
-    for (auto t : teach) jobs.push_back(Job{vtr::condition_code(t), route, {t}});
-    if (o.multi_experience) jobs.push_back(Job{"all 4", route, {vtr::kConditions[0], vtr::kConditions[1], vtr::kConditions[2], vtr::kConditions[3]}});
+    for (auto t : teach) jobs.push_back(Job{condition_code(t), route, {t}});
+    if (o.multi_experience) jobs.push_back(Job{"all 4", route, {kConditions[0], kConditions[1], kConditions[2], kConditions[3]}});
   }
   const auto started = std::chrono::steady_clock::now();
   std::size_t done = 0;
   auto run_job = [&](const Job& job) {
     const std::vector<int> rows_driven = job.route == "one" ? std::vector<int>{0} : std::vector<int>{0, 1};
-    vtr::Map map = evaluation_map(farm, rows_driven, job.teach[0], 11);
-    for (std::size_t e = 1; e < job.teach.size(); ++e) vtr::add_experience(map, farm, job.teach[e], 300 + e);
+    Map map = evaluation_map(farm, rows_driven, job.teach[0], 11);
+    for (std::size_t e = 1; e < job.teach.size(); ++e) add_experience(map, farm, job.teach[e], 300 + e);
     // The route's goal: the end of the last row driven, from the start (the whole taught route, without
     // the loop-closing pass back into row 0).
-    const vtr::Row* last = map.row(job.route == "one" ? 0 : 1);
+    const Row* last = map.row(job.route == "one" ? 0 : 1);
     const int goal = last != nullptr && !last->keyframes.empty() ? last->keyframes.back() : map.privileged - 1;
-    const vtr::ForwardRoute r = vtr::forward_route(map, 0, {goal});
+    const ForwardRoute r = forward_route(map, 0, {goal});
     for (auto c : repeat) {
-      vtr::RepeatOptions ro;
+      RepeatOptions ro;
       ro.condition = c;
       ro.speed = o.speed;
       ro.seed = 51;
-      const vtr::RepeatRun run = vtr::repeat(farm, map, r, {goal}, ro);
+      const RepeatRun run = vtr::repeat(farm, map, r, {goal}, ro);
       std::lock_guard lock(mutex);
-      cells[{job.label + "/" + job.route, vtr::condition_code(c)}] = Cell{run.success, run.rmse, run.status};
+      cells[{job.label + "/" + job.route, condition_code(c)}] = Cell{run.success, run.rmse, run.status};
       ++done;
       std::fprintf(stderr, "\rvtr-repeat: %zu/%zu repeats (%.0f s)", done, jobs.size() * repeat.size(),
                    std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
@@ -183,7 +207,7 @@ int eval_vtr_repeat(const VtrRepeatOptions& o) {
   std::printf("rows: teach condition (\"all 4\": SMD teach with SA, CMD, CA kept as experiences); columns: repeat condition x route\n\n");
   std::printf("%-8s", "teach");
   for (auto c : repeat) {
-    for (const auto& route : o.routes) std::printf(" %11s", (vtr::condition_code(c) + " " + route + "-row").c_str());
+    for (const auto& route : o.routes) std::printf(" %11s", (condition_code(c) + " " + route + "-row").c_str());
   }
   std::printf("\n");
   int success = 0, total = 0;
@@ -197,7 +221,7 @@ int eval_vtr_repeat(const VtrRepeatOptions& o) {
     std::printf("%-8s", label.c_str());
     for (auto c : repeat) {
       for (const auto& route : o.routes) {
-        const auto it = cells.find({label + "/" + route, vtr::condition_code(c)});
+        const auto it = cells.find({label + "/" + route, condition_code(c)});
         if (it == cells.end()) {
           std::printf(" %11s", "-");
           continue;
@@ -208,7 +232,7 @@ int eval_vtr_repeat(const VtrRepeatOptions& o) {
         ++total;
         success += it->second.success;
         if (it->second.success) worst = std::max(worst, it->second.rmse);
-        else failures.push_back(label + " -> " + vtr::condition_code(c) + " " + route + "-row: " + it->second.status);
+        else failures.push_back(label + " -> " + condition_code(c) + " " + route + "-row: " + it->second.status);
       }
     }
     std::printf("\n");
@@ -219,4 +243,41 @@ int eval_vtr_repeat(const VtrRepeatOptions& o) {
   return 0;
 }
 
-}  // namespace sgflow::tools
+}  // namespace sgflow::vtr
+
+using namespace sgflow::vtr;
+
+int main(int argc, char** argv) {
+  CLI::App app{"Paper 004's evaluations on the simulated farm: grounding (Table II) and teach and repeat (Table III)"};
+  app.name("sgflow eval vtr");
+  app.require_subcommand(1);
+  VtrGroundOptions vg;
+  auto* vground = app.add_subcommand("ground", "Table II of paper 004: grounding score per linguistic category and time per instruction, beside the paper");
+  vground->add_option("--instructions", vg.instructions, "Instruction file (default examples/vtr/instructions.yaml)");
+  vground->add_option("--backend", vg.backend, "parser or llm")->check(CLI::IsMember({"parser", "llm"}));
+  vground->add_option("--url", vg.url, "llm: OpenAI-compatible chat-completions endpoint");
+  vground->add_option("--model", vg.model, "llm: model name");
+  vground->add_option("--cache-dir", vg.cache_dir, "llm: reply cache folder; a rerun sends no request (see stages/llm)");
+  vground->add_flag("--no-cache", vg.no_cache, "llm: bypass the reply cache");
+  vground->add_flag("--verbose", vg.verbose, "Print every instruction with its answer");
+  VtrRepeatOptions vr;
+  auto* vrepeat = app.add_subcommand("repeat", "Table III of paper 004: repeat success and RMSE for every teach x repeat condition, one- and two-row "
+                                                   "routes, and with all conditions kept as experiences");
+  vrepeat->add_option("--routes", vr.routes, "one and/or two")->expected(1, 2);
+  vrepeat->add_option("--teach", vr.teach, "teach conditions (SMD SA CMD CA)")->expected(1, 4);
+  vrepeat->add_option("--repeat", vr.repeat, "repeat conditions (SMD SA CMD CA)")->expected(1, 4);
+  bool single_experience = false;
+  vrepeat->add_flag("--no-multi-experience", single_experience, "Skip the teach with all four conditions as experiences");
+  vrepeat->add_option("--speed", vr.speed, "repeat speed, m/s");
+  vrepeat->add_option("--threads", vr.threads, "teach maps evaluated at once");
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (*vground) return eval_vtr_ground(vg);
+    vr.multi_experience = !single_experience;
+    return eval_vtr_repeat(vr);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "sgflow eval vtr-%s: %s\n", *vground ? "ground" : "repeat", e.what());
+    return 1;
+  }
+}
