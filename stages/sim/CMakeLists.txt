@@ -4,3 +4,4 @@
 add_subdirectory(catalog)
 add_subdirectory(world)
 add_subdirectory(tabletop)
+add_subdirectory(farm)
