@@ -82,33 +82,41 @@ Prepared prepare(const Graph& g, const std::vector<std::string>& classes, bool s
 
   // Sub-graph intervals (eq. 3) or the whole graph.
   std::vector<std::pair<double, double>> spans;
+  std::vector<double> ends;  // the distinct interval end points, ascending: span k is [ends[k], ends[k+1]]
   if (subgraphs) {
     std::set<double> points;
     for (const auto& nd : g.nodes) {
       points.insert(nd.t_start);
       points.insert(nd.t_end);
     }
-    const std::vector<double> t(points.begin(), points.end());
-    for (std::size_t k = 0; k + 1 < t.size(); ++k) spans.emplace_back(t[k], t[k + 1]);
+    ends.assign(points.begin(), points.end());
+    for (std::size_t k = 0; k + 1 < ends.size(); ++k) spans.emplace_back(ends[k], ends[k + 1]);
   }
+  // A node is in span k when t_start <= ends[k] and t_end >= ends[k+1]: the spans [first_span, end_span).
+  std::vector<std::pair<std::size_t, std::size_t>> covered(static_cast<std::size_t>(n), {0, 0});
   std::vector<double> durations;
   if (spans.empty()) {
     Prepared::SubGraph all;
-    for (int i = 0; i < n; ++i) all.members.push_back(i);
+    for (int i = 0; i < n; ++i) {
+      all.members.push_back(i);
+      covered[static_cast<std::size_t>(i)] = {0, 1};
+    }
     all.links.resize(kRelations);
     p.subs.push_back(std::move(all));
     durations.push_back(0.0);
     spans.emplace_back(-1e300, 1e300);
   } else {
-    for (const auto& [a, b] : spans) {
-      Prepared::SubGraph s;
-      for (int i = 0; i < n; ++i) {
-        const Node& nd = g.nodes[static_cast<std::size_t>(i)];
-        if (nd.t_start <= a && nd.t_end >= b) s.members.push_back(i);
-      }
-      s.links.resize(kRelations);
-      p.subs.push_back(std::move(s));
-      durations.push_back(b - a);
+    p.subs.resize(spans.size());
+    for (std::size_t k = 0; k < spans.size(); ++k) {
+      p.subs[k].links.resize(kRelations);
+      durations.push_back(spans[k].second - spans[k].first);
+    }
+    for (int i = 0; i < n; ++i) {
+      const Node& nd = g.nodes[static_cast<std::size_t>(i)];
+      const auto first = static_cast<std::size_t>(std::lower_bound(ends.begin(), ends.end(), nd.t_start) - ends.begin());
+      const auto end = static_cast<std::size_t>(std::lower_bound(ends.begin(), ends.end(), nd.t_end) - ends.begin());
+      covered[static_cast<std::size_t>(i)] = {first, std::max(first, end)};
+      for (std::size_t k = first; k < end; ++k) p.subs[k].members.push_back(i);  // ascending: i grows
     }
   }
   // Edges: into every sub-graph whose interval holds the observation and both nodes; forward relation r
@@ -122,19 +130,31 @@ Prepared prepare(const Graph& g, const std::vector<std::string>& classes, bool s
     if (e.relation < 0 || e.relation >= kBaseRelations) throw std::invalid_argument(g.source + ": an edge has relation index " + std::to_string(e.relation));
     edge_nodes.emplace_back(si->second, oi->second);
   }
+  // Each edge goes to the spans whose interval holds its time (found by bisection, not by a scan of every
+  // span) and that hold both its nodes.
+  std::vector<std::vector<std::tuple<int, int, int>>> found_in(p.subs.size());  // (relation, receiver, sender)
+  auto in_span = [&](int i, std::size_t k) { return covered[static_cast<std::size_t>(i)].first <= k && k < covered[static_cast<std::size_t>(i)].second; };
+  for (std::size_t q = 0; q < g.edges.size(); ++q) {
+    const auto& e = g.edges[q];
+    const int a = edge_nodes[q].first, b = edge_nodes[q].second;
+    if (a == b) continue;
+    std::size_t k0 = 0, k1 = p.subs.size();  // the spans with first <= e.t <= second
+    if (!ends.empty()) {
+      // spans[k].second = ends[k+1] >= e.t  <=>  k >= (first index with ends >= e.t) - 1
+      const auto ge = static_cast<std::size_t>(std::lower_bound(ends.begin(), ends.end(), e.t) - ends.begin());
+      k0 = ge == 0 ? 0 : ge - 1;
+      // spans[k].first = ends[k] <= e.t  <=>  k < (first index with ends > e.t)
+      k1 = std::min(p.subs.size(), static_cast<std::size_t>(std::upper_bound(ends.begin(), ends.end(), e.t) - ends.begin()));
+    }
+    for (std::size_t k = k0; k < k1; ++k) {
+      if (e.t < spans[k].first || e.t > spans[k].second || !in_span(a, k) || !in_span(b, k)) continue;
+      found_in[k].emplace_back(e.relation, a, b);
+      found_in[k].emplace_back(e.relation + kBaseRelations, b, a);
+    }
+  }
   for (std::size_t k = 0; k < p.subs.size(); ++k) {
     auto& s = p.subs[k];
-    std::vector<char> in(static_cast<std::size_t>(n), 0);
-    for (const int i : s.members) in[static_cast<std::size_t>(i)] = 1;
-    std::vector<std::tuple<int, int, int>> found;  // (relation, receiver, sender)
-    for (std::size_t q = 0; q < g.edges.size(); ++q) {
-      const auto& e = g.edges[q];
-      if (e.t < spans[k].first || e.t > spans[k].second) continue;
-      const int a = edge_nodes[q].first, b = edge_nodes[q].second;
-      if (!in[static_cast<std::size_t>(a)] || !in[static_cast<std::size_t>(b)] || a == b) continue;
-      found.emplace_back(e.relation, a, b);
-      found.emplace_back(e.relation + kBaseRelations, b, a);
-    }
+    auto& found = found_in[k];
     std::sort(found.begin(), found.end());
     found.erase(std::unique(found.begin(), found.end()), found.end());
     for (std::size_t q = 0; q < found.size();) {
@@ -229,7 +249,55 @@ struct Cache {
   Eigen::MatrixXd e;
 };
 
-Eigen::MatrixXd forward(const Model& m, const Prepared& p, Cache* cache) {
+// Inference's aggregation (eq. 2, 4-6) over the links only. A sub-graph k changes member i's row only
+// where a link ends at i; elsewhere z_k(i) = self(i). Since a member's weights sum to one,
+//   h(i) = f(self(i)) + sum over (k, i) with links of alpha_k(i) * (f(self(i) + msg_k(i)) - f(self(i)))
+// with f = ReLU in the first layer and the identity in the second: O(links x dim + N x dim) instead of
+// O(sum of sub-graph sizes x dim). The same values as the per-sub-graph loop up to rounding (the
+// training path, which keeps every z_k for the backward pass, still runs that loop).
+// The relation weights W_r = sum_b a_rb V_b are applied per link from the basis products h V_b, so no
+// N x dim matrix per relation is formed.
+Eigen::MatrixXd aggregate_sparse(const Prepared& p, const LayerCache& lc, const Eigen::MatrixXd& a, bool relu_layer) {
+  const long n = lc.self.rows(), d = lc.self.cols();
+  Eigen::MatrixXd out = relu_layer ? Eigen::MatrixXd(lc.self.cwiseMax(0.0)) : lc.self;
+  std::vector<int> local(static_cast<std::size_t>(n), -1);
+  std::vector<int> row_of(static_cast<std::size_t>(n), -1);  // a receiver's row in `msg` for this sub-graph
+  std::vector<int> touched;
+  Eigen::MatrixXd msg;  // msg_k: one row per receiver of this sub-graph's links
+  for (const auto& s : p.subs) {
+    std::size_t links = 0;
+    for (const auto& per_relation : s.links) links += per_relation.size();
+    if (links == 0) continue;  // every member keeps f(self)
+    for (std::size_t q = 0; q < s.members.size(); ++q) local[static_cast<std::size_t>(s.members[q])] = static_cast<int>(q);
+    touched.clear();
+    for (const auto& per_relation : s.links) {
+      for (const auto& lk : per_relation) {
+        if (row_of[static_cast<std::size_t>(lk.i)] < 0) {
+          row_of[static_cast<std::size_t>(lk.i)] = static_cast<int>(touched.size());
+          touched.push_back(lk.i);
+        }
+      }
+    }
+    msg.setZero(static_cast<long>(touched.size()), d);
+    for (std::size_t r = 0; r < s.links.size(); ++r) {
+      for (const auto& lk : s.links[r]) {
+        auto row = msg.row(row_of[static_cast<std::size_t>(lk.i)]);
+        for (std::size_t b = 0; b < lc.hv.size(); ++b) row += (lk.w * a(static_cast<long>(r), static_cast<long>(b))) * lc.hv[b].row(lk.j);
+      }
+    }
+    for (std::size_t t = 0; t < touched.size(); ++t) {
+      const int i = touched[t];
+      const double alpha = s.alpha[static_cast<std::size_t>(local[static_cast<std::size_t>(i)])];
+      const auto m = msg.row(static_cast<long>(t));
+      if (relu_layer) out.row(i) += alpha * ((lc.self.row(i) + m).cwiseMax(0.0) - lc.self.row(i).cwiseMax(0.0));
+      else out.row(i) += alpha * m;
+      row_of[static_cast<std::size_t>(i)] = -1;
+    }
+  }
+  return out;
+}
+
+Eigen::MatrixXd forward(const Model& m, const Prepared& p, Cache* cache, bool reference = false) {
   const Config& c = m.config();
   const Parameters& P = m.parameters();
   const long n = p.x.rows();
@@ -249,13 +317,17 @@ Eigen::MatrixXd forward(const Model& m, const Prepared& p, Cache* cache) {
     lc.in = h;
     const Eigen::MatrixXd& a = P["a" + L];
     for (int b = 0; b < c.bases; ++b) lc.hv.push_back(h * P["V" + L + "_" + std::to_string(b)]);
+    lc.self = h * P["W0_" + L];
+    lc.self.rowwise() += P["bias" + L].row(0);
+    if (cache == nullptr && !reference) {
+      h = aggregate_sparse(p, lc, a, l == 0);
+      continue;
+    }
     for (int r = 0; r < kRelations; ++r) {
       Eigen::MatrixXd w = Eigen::MatrixXd::Zero(n, d);
       for (int b = 0; b < c.bases; ++b) w += a(r, b) * lc.hv[static_cast<std::size_t>(b)];
       lc.hw.push_back(std::move(w));
     }
-    lc.self = h * P["W0_" + L];
-    lc.self.rowwise() += P["bias" + L].row(0);
     Eigen::MatrixXd out = Eigen::MatrixXd::Zero(n, d);
     std::vector<int> local(static_cast<std::size_t>(n), -1);
     for (std::size_t k = 0; k < p.subs.size(); ++k) {
@@ -358,8 +430,18 @@ void backward(const Model& m, const Prepared& p, const Cache& cache, Eigen::Matr
 
 Eigen::MatrixXd Model::embed(const Prepared& p) const { return forward(*this, p, nullptr); }
 
+Eigen::MatrixXd Model::embed_reference(const Prepared& p) const { return forward(*this, p, nullptr, true); }
+
 double Model::probability(const Eigen::MatrixXd& e, int s, int o) const {
   return sigmoid(e.row(s).dot(params_["M"] * e.row(o).transpose()));
+}
+
+std::vector<double> Model::probabilities(const Eigen::MatrixXd& e, const std::vector<int>& s, const std::vector<int>& o) const {
+  // e_s^T M e_o = (e M^T)_o . e_s: one matrix product for all pairs.
+  const Eigen::MatrixXd right = e * params_["M"].transpose();
+  std::vector<double> out(s.size());
+  for (std::size_t k = 0; k < s.size(); ++k) out[k] = sigmoid(e.row(s[k]).dot(right.row(o[k])));
+  return out;
 }
 
 double Model::loss(const Prepared& p, const std::vector<int>& ps, const std::vector<int>& po, const std::vector<int>& y,

@@ -115,8 +115,14 @@ class Model {
 
   /// Node embeddings e (N x dim).
   [[nodiscard]] Eigen::MatrixXd embed(const Prepared& p) const;
+  /// The same through the per-sub-graph loop that training runs (the baseline embed() is checked and
+  /// timed against).
+  [[nodiscard]] Eigen::MatrixXd embed_reference(const Prepared& p) const;
   /// sigma(D(s, o)) for node indices.
   [[nodiscard]] double probability(const Eigen::MatrixXd& e, int s, int o) const;
+  /// sigma(D(s_k, o_k)) for every pair k at once: e M is formed once (N x dim x dim), then each pair is a
+  /// dot product, instead of one dim x dim product per pair.
+  [[nodiscard]] std::vector<double> probabilities(const Eigen::MatrixXd& e, const std::vector<int>& s, const std::vector<int>& o) const;
 
   /// The loss over the graph's pairs (with swapped copies when augment) and, when `grad` is given, its
   /// gradient added into `grad` scaled by `weight`.

@@ -399,3 +399,83 @@ TEST(Unify, AChainOfLikelyPairsNeverFusesDistantObjects) {
   ASSERT_EQ(guarded.nodes.size(), 2u);            // 1-2 merged (the likelier pair), 3 kept apart from both
   EXPECT_EQ(guarded.merges.size(), 2u);
 }
+
+// Issue 21: inference runs over the links only (aggregate_sparse), decodes all pairs with one product and
+// prepares sub-graphs by bisection. A random graph with shared interval end points, edges on span
+// boundaries and self loops: the sub-graphs equal a brute-force construction, and the embeddings and
+// probabilities equal the per-sub-graph loop that training runs (to 1e-9; the issue asks 1e-6).
+TEST(ErgcnInference, TheFastPathEqualsTheReferenceLoop) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  Graph g;
+  g.source = "random";
+  for (unsigned id = 1; id <= 300; ++id) {
+    Node nd;
+    nd.id = id;
+    nd.class_name = "class_" + std::to_string(id % 5);
+    nd.position = {u(rng), u(rng), 0.05 * u(rng)};
+    nd.t_start = std::floor(20 * u(rng)) / 4;  // on a coarse grid: many shared end points
+    nd.t_end = nd.t_start + std::floor(1 + 8 * u(rng)) / 4;
+    nd.truth = "object_" + std::to_string(id / 2);
+    g.nodes.push_back(nd);
+  }
+  for (int e = 0; e < 900; ++e) {
+    const auto& a = g.nodes[static_cast<std::size_t>(u(rng) * 300) % 300];
+    const auto& b = g.nodes[static_cast<std::size_t>(u(rng) * 300) % 300];
+    const double t = e % 3 == 0 ? a.t_start : std::max(a.t_start, b.t_start) + 0.1 * u(rng);  // some exactly on a boundary
+    g.edges.push_back({a.id, b.id, static_cast<int>(u(rng) * 4) % 4, t, 0.9});
+  }
+  g.pairs = candidate_pairs(g.nodes);
+  const std::vector<Graph> train_set = synthetic(20, 3);
+  Config c;
+  c.hidden = 24;
+  c.epochs = 5;
+  Model m(c, class_vocabulary({g}));
+  const Prepared p = prepare(g, m.classes(), true);
+
+  // Brute force: span k = [t_k, t_k+1] of the sorted distinct end points; members cover it; an edge
+  // belongs where its time lies in the span and both its nodes are members.
+  std::set<double> points;
+  for (const auto& nd : g.nodes) points.insert(nd.t_start), points.insert(nd.t_end);
+  const std::vector<double> t(points.begin(), points.end());
+  ASSERT_EQ(p.subs.size(), t.size() - 1);
+  std::size_t links_total = 0;
+  for (std::size_t k = 0; k + 1 < t.size(); ++k) {
+    std::vector<int> members;
+    for (int i = 0; i < 300; ++i) {
+      if (g.nodes[static_cast<std::size_t>(i)].t_start <= t[k] && g.nodes[static_cast<std::size_t>(i)].t_end >= t[k + 1]) members.push_back(i);
+    }
+    ASSERT_EQ(p.subs[k].members, members) << "span " << k;
+    std::set<std::tuple<int, int, int>> expected;
+    for (const auto& e : g.edges) {
+      const int a = static_cast<int>(e.subject) - 1, b = static_cast<int>(e.object) - 1;
+      const bool in_a = std::binary_search(members.begin(), members.end(), a), in_b = std::binary_search(members.begin(), members.end(), b);
+      if (e.t < t[k] || e.t > t[k + 1] || !in_a || !in_b || a == b) continue;
+      expected.insert({e.relation, a, b});
+      expected.insert({e.relation + kBaseRelations, b, a});
+    }
+    std::set<std::tuple<int, int, int>> got;
+    for (std::size_t r = 0; r < p.subs[k].links.size(); ++r) {
+      for (const auto& lk : p.subs[k].links[r]) got.insert({static_cast<int>(r), lk.i, lk.j});
+    }
+    ASSERT_EQ(got, expected) << "span " << k;
+    links_total += got.size();
+  }
+  EXPECT_GT(links_total, 500u);
+
+  const Eigen::MatrixXd fast = m.embed(p), reference = m.embed_reference(p);
+  EXPECT_LT((fast - reference).cwiseAbs().maxCoeff(), 1e-9);
+  const std::vector<double> batched = m.probabilities(fast, p.index_of_pair_s, p.index_of_pair_o);
+  ASSERT_EQ(batched.size(), g.pairs.size());
+  ASSERT_GT(batched.size(), 1000u);
+  double worst = 0;
+  for (std::size_t k = 0; k < batched.size(); ++k) {
+    worst = std::max(worst, std::abs(batched[k] - m.probability(reference, p.index_of_pair_s[k], p.index_of_pair_o[k])));
+  }
+  EXPECT_LT(worst, 1e-9);
+  // The trained shipped model too (its weights make the ReLU of layer 1 cut).
+  const Model shipped = Model::load(std::string(SGFLOW_SOURCE_DIR) + "/examples/models/ergcn.model");
+  Graph sg = train_set[0];
+  const Prepared sp = prepare(sg, shipped.classes(), shipped.config().subgraphs);
+  EXPECT_LT((shipped.embed(sp) - shipped.embed_reference(sp)).cwiseAbs().maxCoeff(), 1e-9);
+}

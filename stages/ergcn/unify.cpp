@@ -51,9 +51,7 @@ std::vector<double> link_probabilities(const Model& model, const Graph& g) {
   if (g.pairs.empty()) return {};
   const Prepared p = prepare(g, model.classes(), model.config().subgraphs);
   const Eigen::MatrixXd e = model.embed(p);
-  std::vector<double> out;
-  for (std::size_t k = 0; k < g.pairs.size(); ++k) out.push_back(model.probability(e, p.index_of_pair_s[k], p.index_of_pair_o[k]));
-  return out;
+  return model.probabilities(e, p.index_of_pair_s, p.index_of_pair_o);
 }
 
 msg::UnifiedSceneGraph unify(const Graph& g, const std::vector<double>& prob, double threshold, double max_distance) {

@@ -31,8 +31,9 @@ PairScore score_ergcn(const ergcn::Model& model, const std::vector<ergcn::Graph>
     if (g.pairs.empty()) continue;
     const ergcn::Prepared p = ergcn::prepare(g, model.classes(), model.config().subgraphs);
     const Eigen::MatrixXd e = model.embed(p);
+    const std::vector<double> prob = model.probabilities(e, p.index_of_pair_s, p.index_of_pair_o);
     for (std::size_t k = 0; k < g.pairs.size(); ++k) {
-      const bool predicted = model.probability(e, p.index_of_pair_s[k], p.index_of_pair_o[k]) > 0.5;
+      const bool predicted = prob[k] > 0.5;
       const bool truth = g.pairs[k].y == 1;
       sc.correct += predicted == truth ? 1 : 0;
       sc.true_positive += predicted && truth ? 1 : 0;

@@ -381,21 +381,51 @@ int eval_ergcn_bench(const std::string& model_file, const std::string& data) {
   [[maybe_unused]] volatile double sink = 0;
   const ergcn::Model m = ergcn::Model::load(model_file);
   std::printf("E-RGCN inference (%s: hidden %d, %s), one core:\n", model_file.c_str(), m.config().hidden, m.config().subgraphs ? "sub-graphs" : "one graph");
-  std::printf("  %6s %8s %10s %8s %12s %12s\n", "nodes", "edges", "sub-graphs", "pairs", "ms / graph", "MFLOP");
+  std::printf("  %6s %8s %10s %8s %12s %14s %12s %8s\n", "nodes", "edges", "sub-graphs", "pairs", "ms / graph", "before (ms)", "MFLOP", "max |dp|");
   for (const int n : {20, 100, 1000}) {
     const ergcn::Graph g = synthetic_graph(n, 42);
-    const auto t0 = Clock::now();
-    int reps = 0;
-    ergcn::Prepared p;
-    do {
-      p = ergcn::prepare(g, m.classes(), m.config().subgraphs);
-      const Eigen::MatrixXd e = m.embed(p);
-      double sum = 0;
-      for (std::size_t k = 0; k < g.pairs.size(); ++k) sum += m.probability(e, p.index_of_pair_s[k], p.index_of_pair_o[k]);
-      sink = sum;  // keeps the decoder from being optimised away
-      ++reps;
-    } while (ms_since(t0) < 1000 && reps < 1000);
-    std::printf("  %6d %8zu %10zu %8zu %12.3f %12.2f\n", n, g.edges.size(), p.subs.size(), g.pairs.size(), ms_since(t0) / reps, m.flops(p) / 1e6);
+    // Inference as it ran before (the per-sub-graph loop, one dim x dim product per pair), timed in the same
+    // run, as the baseline.
+    auto timed = [&](bool batched, std::vector<double>& probs) {
+      const auto t0 = Clock::now();
+      int reps = 0;
+      do {
+        const ergcn::Prepared p = ergcn::prepare(g, m.classes(), m.config().subgraphs);
+        const Eigen::MatrixXd e = batched ? m.embed(p) : m.embed_reference(p);
+        if (batched) {
+          probs = m.probabilities(e, p.index_of_pair_s, p.index_of_pair_o);
+        } else {
+          probs.assign(g.pairs.size(), 0.0);
+          for (std::size_t k = 0; k < g.pairs.size(); ++k) probs[k] = m.probability(e, p.index_of_pair_s[k], p.index_of_pair_o[k]);
+        }
+        sink = probs.empty() ? 0.0 : probs.back();  // keeps the decoder from being optimised away
+        ++reps;
+      } while (ms_since(t0) < 1000 && reps < 1000);
+      return ms_since(t0) / reps;
+    };
+    std::vector<double> batched, per_pair;
+    const double ms = timed(true, batched);
+    const double ms_per_pair = timed(false, per_pair);
+    double worst = 0;
+    for (std::size_t k = 0; k < batched.size(); ++k) worst = std::max(worst, std::abs(batched[k] - per_pair[k]));
+    const ergcn::Prepared p = ergcn::prepare(g, m.classes(), m.config().subgraphs);
+    std::printf("  %6d %8zu %10zu %8zu %12.3f %14.3f %12.2f %8.1e\n", n, g.edges.size(), p.subs.size(), g.pairs.size(), ms, ms_per_pair, m.flops(p) / 1e6, worst);
+    if (n == 1000) {
+      double t_prepare = 0, t_embed = 0, t_decode = 0;
+      const int reps = 5;
+      for (int r = 0; r < reps; ++r) {
+        auto t = Clock::now();
+        const ergcn::Prepared q = ergcn::prepare(g, m.classes(), m.config().subgraphs);
+        t_prepare += ms_since(t);
+        t = Clock::now();
+        const Eigen::MatrixXd e = m.embed(q);
+        t_embed += ms_since(t);
+        t = Clock::now();
+        sink = m.probabilities(e, q.index_of_pair_s, q.index_of_pair_o).back();
+        t_decode += ms_since(t);
+      }
+      std::printf("  at 1000 nodes: prepare %.1f ms, embed %.1f ms, decode %.1f ms\n", t_prepare / reps, t_embed / reps, t_decode / reps);
+    }
   }
   std::error_code ec;
   const std::string file = std::filesystem::is_directory(data, ec) ? data + "/graphs.jsonl" : data;
