@@ -65,7 +65,11 @@ std::unique_ptr<sgflow::Pipeline> load(const std::string& file, const Common& co
 
 // SIGINT/SIGTERM are blocked in every thread and taken by one watcher with sigtimedwait, so no
 // handler runs in a worker. The first signal stops the sources (the graph drains); a second abandons
-// queued messages.
+// queued messages. A handler is installed all the same (it never runs while the signals are blocked):
+// a signal whose disposition is "ignore" is discarded before sigtimedwait could see it, and a command
+// started with SIGINT ignored (a background job of a script) must still be interruptible.
+void ignore_signal(int) {}
+
 class SignalWatcher {
  public:
   explicit SignalWatcher(sgflow::Pipeline& pipeline) : pipeline_(pipeline) {
@@ -73,6 +77,11 @@ class SignalWatcher {
     sigaddset(&set_, SIGINT);
     sigaddset(&set_, SIGTERM);
     pthread_sigmask(SIG_BLOCK, &set_, nullptr);
+    struct sigaction action {};
+    action.sa_handler = ignore_signal;
+    sigemptyset(&action.sa_mask);
+    sigaction(SIGINT, &action, &old_int_);
+    sigaction(SIGTERM, &action, &old_term_);
     thread_ = std::thread([this] {
       const timespec timeout{0, 50'000'000};
       while (!done_.load()) {
@@ -89,6 +98,12 @@ class SignalWatcher {
   ~SignalWatcher() {
     done_.store(true);
     thread_.join();
+    // A signal that came after the run ended is taken here, not left pending to kill the process once
+    // it is unblocked: the run is over and its result stands.
+    const timespec no_wait{0, 0};
+    while (sigtimedwait(&set_, nullptr, &no_wait) > 0) ++count_;
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
     pthread_sigmask(SIG_UNBLOCK, &set_, nullptr);
   }
   int count() const { return count_.load(); }
@@ -96,14 +111,31 @@ class SignalWatcher {
  private:
   sgflow::Pipeline& pipeline_;
   sigset_t set_{};
+  struct sigaction old_int_ {};
+  struct sigaction old_term_ {};
   std::atomic<bool> done_{false};
   std::atomic<int> count_{0};
   std::thread thread_;
 };
 
+std::string join_names(const std::vector<std::string>& names) {
+  std::string out;
+  for (const auto& n : names) out += (out.empty() ? "" : ", ") + n;
+  return out;
+}
+
 int cmd_run(const std::string& file, const Common& common, sgflow::RunOptions options, bool print_stats) {
   auto pipeline = load(file, common);
   if (!pipeline) return 1;
+  if (!options.partition.empty()) {
+    // Before anything is announced or waited for: a partition the graph does not have.
+    const auto partitions = pipeline->partitions();
+    if (std::find(partitions.begin(), partitions.end(), options.partition) == partitions.end()) {
+      std::fprintf(stderr, "sgflow: error: %s has no partition '%s' (its partitions: %s)\n", file.c_str(), options.partition.c_str(),
+                   join_names(partitions).c_str());
+      return 1;
+    }
+  }
   if (!options.quiet) {
     if (options.partition.empty()) {
       std::fprintf(stderr, "sgflow: running '%s' (%zu stages)\n", pipeline->name().c_str(), pipeline->stage_ids().size());
@@ -117,9 +149,24 @@ int cmd_run(const std::string& file, const Common& common, sgflow::RunOptions op
     SignalWatcher watcher(*pipeline);
     result = pipeline->run(options);
   }
-  if (print_stats) std::fprintf(stderr, "\n%s", result.format_table().c_str());
+  // A run that ended before its stages existed (a partition that found no peers) has no table.
+  if (print_stats && !result.stages.empty()) std::fprintf(stderr, "\n%s", result.format_table().c_str());
   if (result.outcome == sgflow::RunResult::Outcome::kFailed) std::fprintf(stderr, "sgflow: error: %s\n", result.error.c_str());
-  if (result.outcome == sgflow::RunResult::Outcome::kInterrupted) std::fprintf(stderr, "sgflow: interrupted; the graph drained and stopped\n");
+  if (result.outcome == sgflow::RunResult::Outcome::kInterrupted) {
+    std::uint64_t fired = 0, dropped = 0;
+    for (const auto& s : result.stages) {
+      fired += s.fired;
+      dropped += s.dropped;
+    }
+    if (result.stages.empty() || fired == 0) {
+      std::fprintf(stderr, "sgflow: interrupted before any stage fired\n");
+    } else if (result.abandoned) {
+      std::fprintf(stderr, "sgflow: interrupted; queued messages were abandoned, not drained (%llu dropped in all)\n",
+                   static_cast<unsigned long long>(dropped));
+    } else {
+      std::fprintf(stderr, "sgflow: interrupted; the graph drained and stopped\n");
+    }
+  }
   return result.exit_code();
 }
 
@@ -198,6 +245,11 @@ int cmd_run_all_partitions(const std::string& file, const Common& common, const 
   sigaddset(&signals, SIGINT);
   sigaddset(&signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  struct sigaction forward {};
+  forward.sa_handler = ignore_signal;  // see SignalWatcher: an ignored signal would never be forwarded
+  sigemptyset(&forward.sa_mask);
+  sigaction(SIGINT, &forward, nullptr);
+  sigaction(SIGTERM, &forward, nullptr);
   int first_failure = 0;
   std::string failed_partition;
   auto stop_deadline = std::chrono::steady_clock::time_point::max();

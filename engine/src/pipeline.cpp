@@ -66,7 +66,8 @@ std::vector<std::string> Pipeline::partitions() const {
 }
 
 RunResult Pipeline::run(const RunOptions& options) {
-  impl_->stops_before_start = 0;
+  // Stops requested before this call (between loading and running, as a SIGINT may come) count for
+  // this run; they are cleared when it ends, so a later run starts afresh.
   const detail::GraphModel* model = &impl_->model;
   detail::PartitionPlan plan;  // declared before the scheduler: its DDS session outlives the proxies
   if (!options.partition.empty()) {
@@ -75,8 +76,11 @@ RunResult Pipeline::run(const RunOptions& options) {
                                     [this] { return impl_->stops_before_start.load() > 0; });
     } catch (const std::exception& e) {
       RunResult failed;
-      failed.outcome = RunResult::Outcome::kFailed;
+      std::lock_guard lock(impl_->mutex);
+      // A stop while waiting for the peers is an interruption, not a failure.
+      failed.outcome = impl_->stops_before_start.load() > 0 ? RunResult::Outcome::kInterrupted : RunResult::Outcome::kFailed;
       failed.error = "partition '" + options.partition + "': " + e.what();
+      impl_->stops_before_start = 0;
       return failed;
     }
     model = &plan.model;
@@ -87,12 +91,14 @@ RunResult Pipeline::run(const RunOptions& options) {
     {
       std::lock_guard lock(impl_->mutex);
       impl_->active = &scheduler;
+      // The replay of earlier stops: the scheduler records them although it is not running yet.
+      for (int i = std::min(impl_->stops_before_start.load(), 2); i > 0; --i) scheduler.request_stop();
     }
-    for (int i = impl_->stops_before_start.load(); i > 0; --i) scheduler.request_stop();
     result = scheduler.run();
     {
       std::lock_guard lock(impl_->mutex);
       impl_->active = nullptr;
+      impl_->stops_before_start = 0;
     }
   }
   if (plan.session) {

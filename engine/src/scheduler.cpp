@@ -707,8 +707,10 @@ void Scheduler::record_error(const std::string& message) {
 }
 
 void Scheduler::request_stop() {
-  if (!running_.load()) return;
+  // Recorded whether or not the workers run yet: a stop that arrives while the stages are being opened
+  // (or before run()) ends the run as soon as the opening is done, without firing anything.
   if (stop_sources_.exchange(true)) abort_.store(true);
+  if (!running_.load()) return;
   pending_.fetch_add(1, std::memory_order_acq_rel);
   for (auto& n : nodes_) {
     {
@@ -787,6 +789,9 @@ void Scheduler::worker_main(std::size_t index) {
 bool Scheduler::open_all(std::string& error) {
   for (auto& node : nodes_) {
     Node& n = *node;
+    // Interrupted while opening: the rest stays unopened (and is never fired or closed); the run that
+    // follows ends the sources at once, so nothing fires.
+    if (stop_sources_.load()) return true;
     const std::string where = "stage '" + n.model->id + "' (" + n.model->type + ")";
     try {
       n.stage = n.model->descriptor->create();
@@ -830,8 +835,8 @@ RunResult Scheduler::run() {
 
   int threads = options_.deterministic ? 1 : options_.threads;
   if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  pending_.fetch_add(1);  // held by this thread until the sources are queued (before running_: see request_stop)
   running_.store(true);
-  pending_.fetch_add(1);  // held by this thread until the sources are queued
   for (auto& n : nodes_) {
     if (n->source) try_schedule(*n);
   }
@@ -889,6 +894,7 @@ RunResult Scheduler::run() {
   else if (stop_sources_.load()) outcome = RunResult::Outcome::kInterrupted;
   RunResult r = collect(outcome, seconds);
   r.error = error;
+  r.abandoned = outcome == RunResult::Outcome::kInterrupted && abort_.load();
   r.threads = threads;
   return r;
 }

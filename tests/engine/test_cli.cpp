@@ -225,3 +225,108 @@ TEST(Cli, SigintStopsTheSourcesDrainsAndPrintsStatistics) {
   ASSERT_FALSE(lines.empty());
   EXPECT_EQ(lines.back(), '\n');
 }
+
+namespace {
+
+// Starts `sgflow ARGS...` in kTmp with stderr into `err`; returns its pid.
+pid_t start_sgflow(const std::vector<std::string>& args, const std::filesystem::path& err) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    if (chdir(kTmp.c_str()) != 0) _exit(99);
+    FILE* e = std::freopen(err.c_str(), "w", stderr);
+    (void)e;
+    std::vector<char*> argv{const_cast<char*>("sgflow")};
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(SGFLOW_BINARY, argv.data());
+    _exit(98);
+  }
+  return pid;
+}
+
+// Waits (bounded) until `predicate` holds; false when it never did.
+template <class F>
+bool eventually(F predicate, double seconds = 30) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (!predicate()) {
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    usleep(10'000);
+  }
+  return true;
+}
+
+}  // namespace
+
+// Issue 20: SIGINT while the stages are being opened (about 0.3 s into tabletop_replan.yaml) printed
+// "stopping the sources and draining", then ran the whole graph and exited 0.
+TEST(Cli, SigintWhileOpeningStopsBeforeAnythingRuns) {
+  const auto marker = kTmp / "opening.marker";
+  std::filesystem::remove(marker);
+  const auto g = write_file("slow_open.yaml",
+                            "stages:\n  n: {type: core.counter, params: {count: 0}}\n"
+                            "  slow: {type: alt.slow_open, params: {open_ms: 1500, marker: '" + marker.string() + "'}, inputs: {in: n.out}}\n"
+                            "  w: {type: core.jsonl_writer, params: {path: slow_open.jsonl}, inputs: {in: slow.out}}\n");
+  const auto err = kTmp / "sigint_open.err";
+  const pid_t pid = start_sgflow({"run", g.string(), "--plugin-path", SGFLOW_TEST_PLUGIN_DIR "/alt"}, err);
+  ASSERT_GE(pid, 0);
+  ASSERT_TRUE(eventually([&] { return std::filesystem::exists(marker); })) << slurp(err);
+  ASSERT_EQ(kill(pid, SIGINT), 0);
+  const auto code = sgflow::test::wait_for_exit(pid, 30);
+  ASSERT_TRUE(code.has_value()) << "sgflow ran on after SIGINT during open: " << slurp(err);
+  EXPECT_EQ(*code, 130);
+  const std::string text = slurp(err);
+  EXPECT_NE(text.find("SIGINT received"), std::string::npos) << text;
+  EXPECT_NE(text.find("sgflow: interrupted before any stage fired"), std::string::npos) << text;
+  EXPECT_NE(text.find("interrupted in"), std::string::npos) << text;  // the table still comes
+}
+
+// Issue 20: a second SIGINT abandons the queued messages; the last line must not claim a drain.
+TEST(Cli, SecondSigintSaysTheQueuedMessagesWereAbandoned) {
+  const auto g = write_file("slow_drain.yaml",
+                            "stages:\n  n: {type: core.counter, params: {count: 0}}\n"
+                            "  d: {type: core.delay, params: {sleep_us: 300000}, inputs: {in: {from: n.out, depth: 16}}}\n"
+                            "  w: {type: core.jsonl_writer, params: {path: slow_drain.jsonl, flush_every: 1}, inputs: {in: d.out}}\n");
+  const auto err = kTmp / "sigint_twice.err";
+  std::filesystem::remove(kTmp / "slow_drain.jsonl");
+  const pid_t pid = start_sgflow({"run", g.string()}, err);
+  ASSERT_GE(pid, 0);
+  // Running, with the delay's queue full (the counter is far faster): draining would take ~5 s.
+  ASSERT_TRUE(eventually([&] { return !slurp(kTmp / "slow_drain.jsonl").empty(); })) << slurp(err);
+  ASSERT_EQ(kill(pid, SIGINT), 0);
+  ASSERT_TRUE(eventually([&] { return slurp(err).find("SIGINT received") != std::string::npos; })) << slurp(err);
+  ASSERT_EQ(kill(pid, SIGINT), 0);
+  const auto code = sgflow::test::wait_for_exit(pid, 30);
+  ASSERT_TRUE(code.has_value()) << slurp(err);
+  EXPECT_EQ(*code, 130);
+  const std::string text = slurp(err);
+  EXPECT_NE(text.find("abandoning queued messages"), std::string::npos) << text;
+  EXPECT_NE(text.find("sgflow: interrupted; queued messages were abandoned, not drained"), std::string::npos) << text;
+  EXPECT_EQ(text.find("drained and stopped"), std::string::npos) << text;
+}
+
+// A command started with SIGINT ignored (a background job of a script) can still be interrupted.
+TEST(Cli, SigintWorksWhenStartedWithSigintIgnored) {
+  const auto g = write_file("ignored.yaml",
+                            "stages:\n  n: {type: core.counter, params: {count: 0, rate_hz: 2000}}\n"
+                            "  w: {type: core.jsonl_writer, params: {path: ignored.jsonl, flush_every: 1}, inputs: {in: n.out}}\n");
+  std::filesystem::remove(kTmp / "ignored.jsonl");
+  const auto err = kTmp / "ignored.err";
+  std::signal(SIGINT, SIG_IGN);  // inherited across fork and exec
+  const pid_t pid = start_sgflow({"run", g.string()}, err);
+  std::signal(SIGINT, SIG_DFL);
+  ASSERT_GE(pid, 0);
+  ASSERT_TRUE(eventually([&] { return slurp(kTmp / "ignored.jsonl").size() > 100; })) << slurp(err);
+  ASSERT_EQ(kill(pid, SIGINT), 0);
+  const auto code = sgflow::test::wait_for_exit(pid, 30);
+  ASSERT_TRUE(code.has_value()) << "SIGINT was ignored: " << slurp(err);
+  EXPECT_EQ(*code, 130);
+}
+
+// Issue 20: `--partition bogus` printed "waiting for its peers" and an empty table before the error.
+TEST(Cli, AnUnknownPartitionFailsBeforeWaiting) {
+  auto r = sgflow_cli("run " + graph("split_robot_server.yaml") + " --partition bogus");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("has no partition 'bogus' (its partitions: robot, server)"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("waiting"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("queue hwm"), std::string::npos) << r.err;
+}

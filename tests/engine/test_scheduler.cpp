@@ -302,6 +302,71 @@ stages:
   EXPECT_GE(Collector::instance().size("out"), 100u);
 }
 
+// Issue 20: a stop requested before run() (a SIGINT between loading and running) used to be dropped,
+// and the graph ran to its end.
+TEST_P(Scheduler, AStopBeforeRunEndsTheRunBeforeAnythingFires) {
+  auto pipeline = Pipeline::from_string(R"(
+stages:
+  n: {type: core.counter, params: {count: 0}}
+  c: {type: test.collect, params: {key: out}, inputs: {in: n.out}}
+)",
+                                        "<test>", test::test_registry());
+  pipeline->request_stop();
+  RunResult r = pipeline->run(test::options_with(GetParam()));
+  EXPECT_EQ(r.outcome, RunResult::Outcome::kInterrupted) << r.error;
+  EXPECT_FALSE(r.abandoned);
+  EXPECT_EQ(r.stage("n")->fired, 0u);
+  EXPECT_EQ(Collector::instance().size("out"), 0u);
+  // The stop counted for that run only: the next run goes to its end.
+  auto bounded = Pipeline::from_string("stages:\n  n: {type: core.counter, params: {count: 5}}\n"
+                                       "  c: {type: test.collect, params: {key: again}, inputs: {in: n.out}}\n",
+                                       "<test>", test::test_registry());
+  bounded->request_stop();
+  EXPECT_EQ(bounded->run(test::options_with(GetParam())).outcome, RunResult::Outcome::kInterrupted);
+  EXPECT_EQ(bounded->run(test::options_with(GetParam())).outcome, RunResult::Outcome::kCompleted);
+  EXPECT_EQ(Collector::instance().size("again"), 5u);
+}
+
+TEST_P(Scheduler, TwoStopsBeforeRunAbandon) {
+  auto pipeline = Pipeline::from_string("stages:\n  n: {type: core.counter, params: {count: 0}}\n"
+                                        "  c: {type: test.collect, params: {key: out}, inputs: {in: n.out}}\n",
+                                        "<test>", test::test_registry());
+  pipeline->request_stop();
+  pipeline->request_stop();
+  RunResult r = pipeline->run(test::options_with(GetParam()));
+  EXPECT_EQ(r.outcome, RunResult::Outcome::kInterrupted) << r.error;
+  EXPECT_TRUE(r.abandoned);
+  EXPECT_EQ(r.exit_code(), 130);
+}
+
+// Issue 20: a stop while the stages are being opened (Scheduler::request_stop returned early when the
+// workers did not run yet): the stages after the one opening are not opened, nothing fires.
+TEST_P(Scheduler, AStopWhileOpeningEndsTheRunWithoutFiring) {
+  test::GatedOpenStage::opening = false;
+  test::GatedOpenStage::gate_open = false;
+  auto pipeline = Pipeline::from_string(R"(
+stages:
+  n: {type: core.counter, params: {count: 0}}
+  slow: {type: test.gated_open, inputs: {in: n.out}}
+  c: {type: test.collect, params: {key: out}, inputs: {in: slow.out}}
+)",
+                                        "<test>", test::test_registry());
+  std::thread stopper([&] {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    while (!test::GatedOpenStage::opening.load() && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    pipeline->request_stop();
+    test::GatedOpenStage::gate_open = true;
+  });
+  RunResult r = pipeline->run(test::options_with(GetParam()));
+  stopper.join();
+  ASSERT_TRUE(test::GatedOpenStage::opening.load());
+  EXPECT_EQ(r.outcome, RunResult::Outcome::kInterrupted) << r.error;
+  EXPECT_EQ(r.stage("n")->fired, 0u);
+  EXPECT_EQ(r.stage("c")->fired, 0u);
+}
+
 TEST_P(Scheduler, ReentrantStagesOverlapAndLoseNothing) {
   test::ReentrantStage::max_active = 0;
   auto r = run(R"(

@@ -176,6 +176,32 @@ class MergeStage : public Stage {
   }
 };
 
+/// test.gated_open: forwards its input; open() announces itself and then waits (up to 30 s) until the
+/// test opens the gate, so a test can act while a run is opening its stages, without timing.
+class GatedOpenStage : public Stage {
+ public:
+  static constexpr Input<msg::Int> kIn{"in"};
+  static constexpr Output<msg::Int> kOut{"out"};
+  static inline std::atomic<bool> opening{false};
+  static inline std::atomic<bool> gate_open{false};
+  static Contract contract() {
+    Contract c("test: open() waits for the test's gate");
+    c.input(kIn, "in");
+    c.output(kOut, "out");
+    return c;
+  }
+  Status open(const Params&) override {
+    opening = true;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    while (!gate_open.load() && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    return Status::ok();
+  }
+  Status process(Context& ctx) override {
+    ctx.emit(kOut, *ctx.get(kIn));
+    return Status::ok();
+  }
+};
+
 inline std::shared_ptr<PluginRegistry> test_registry(const std::vector<std::string>& extra = {}) {
   auto r = PluginRegistry::with_defaults(extra);
   r->add_stage(stage_type<CollectStage>("test.collect"));
@@ -184,6 +210,7 @@ inline std::shared_ptr<PluginRegistry> test_registry(const std::vector<std::stri
   r->add_stage(stage_type<BusyStage>("test.busy"));
   r->add_stage(stage_type<CountdownStage>("test.countdown"));
   r->add_stage(stage_type<MergeStage>("test.merge"));
+  r->add_stage(stage_type<GatedOpenStage>("test.gated_open"));
   return r;
 }
 

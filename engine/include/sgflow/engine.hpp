@@ -131,6 +131,9 @@ struct StageStats {
 struct RunResult {
   enum class Outcome { kCompleted, kInterrupted, kFailed };
   Outcome outcome = Outcome::kCompleted;
+  /// Interrupted by a second stop request: queued messages were abandoned (counted as drops) instead
+  /// of drained.
+  bool abandoned = false;
   std::string error;  ///< names stage id, port and message sequence when Failed
   std::vector<StageStats> stages;
   double wall_seconds = 0;
