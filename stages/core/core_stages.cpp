@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -15,6 +16,7 @@ namespace sgflow::core {
 
 using msg::Blob;
 using msg::Int;
+using msg::Real;
 
 namespace {
 std::chrono::nanoseconds period_of(double rate_hz) {
@@ -132,6 +134,55 @@ class Affine : public Stage {
 
  private:
   std::int64_t scale_ = 1, offset_ = 0, modulo_ = 0;
+};
+
+/// core.to_real: an integer as a real.
+class ToReal : public Stage {
+ public:
+  static constexpr Input<Int> kIn{"in"};
+  static constexpr Output<Real> kOut{"out"};
+  static Contract contract() {
+    Contract c("Converts every integer to a real (sgflow.msg.Real), for the stages that compute on reals.");
+    c.input(kIn, "integers");
+    c.output(kOut, "the same values as reals");
+    return c;
+  }
+  Status process(Context& ctx) override {
+    ctx.emit(kOut, Real{static_cast<double>(ctx.get(kIn)->value)});
+    return Status::ok();
+  }
+};
+
+/// core.affine_real: value * scale + offset on reals.
+class AffineReal : public Stage {
+ public:
+  static constexpr Input<Real> kIn{"in"};
+  static constexpr Output<Real> kOut{"out"};
+  static Contract contract() {
+    Contract c("Maps every real v to v * scale + offset (core.affine for sgflow.msg.Real); a result that is not finite is an error.");
+    c.input(kIn, "reals");
+    c.output(kOut, "mapped reals");
+    c.param<double>("scale", 1.0, "multiplier");
+    c.param<double>("offset", 0.0, "added after scaling");
+    return c;
+  }
+  Status open(const Params& p) override {
+    scale_ = p.get<double>("scale");
+    offset_ = p.get<double>("offset");
+    return Status::ok();
+  }
+  Status process(Context& ctx) override {
+    const double v = ctx.get(kIn)->value;
+    const double r = v * scale_ + offset_;
+    if (!std::isfinite(r) && std::isfinite(v)) {
+      return Status::error(std::to_string(v) + " * " + std::to_string(scale_) + " + " + std::to_string(offset_) + " is not finite");
+    }
+    ctx.emit(kOut, Real{r});
+    return Status::ok();
+  }
+
+ private:
+  double scale_ = 1.0, offset_ = 0.0;
 };
 
 /// core.sum: a + b. With `b` on a feedback edge from its own output, a running sum.
@@ -438,6 +489,8 @@ SGFLOW_PLUGIN("sgflow_core",
               sgflow::stage_type<sgflow::core::Counter>("core.counter"),
               sgflow::stage_type<sgflow::core::Payload>("core.payload"),
               sgflow::stage_type<sgflow::core::Affine>("core.affine"),
+              sgflow::stage_type<sgflow::core::AffineReal>("core.affine_real"),
+              sgflow::stage_type<sgflow::core::ToReal>("core.to_real"),
               sgflow::stage_type<sgflow::core::Sum>("core.sum"),
               sgflow::stage_type<sgflow::core::Throttle>("core.throttle"),
               sgflow::stage_type<sgflow::core::Tee>("core.tee"),

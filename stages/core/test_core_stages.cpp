@@ -11,6 +11,7 @@
 using sgflow::RunResult;
 using sgflow::msg::Blob;
 using sgflow::msg::Int;
+using sgflow::msg::Real;
 using sgflow::testing::StageHarness;
 
 namespace {
@@ -174,4 +175,33 @@ TEST(Harness, BadSnippetsAndFeedsAreValidationErrors) {
   StageHarness bad_param("type: core.affine\n");
   bad_param.set("scale", "big");
   EXPECT_THROW(bad_param.run(), sgflow::ValidationError);
+}
+
+TEST(CoreReal, ToRealAndAffineRealComputeOnReals) {
+  StageHarness to("type: core.to_real\n");
+  for (int v : {-2, 0, 3}) to.feed("in", Int{v});
+  ASSERT_EQ(to.run().outcome, RunResult::Outcome::kCompleted);
+  std::vector<double> reals;
+  for (const auto& r : to.values<Real>("out")) reals.push_back(r.value);
+  EXPECT_EQ(reals, (std::vector<double>{-2.0, 0.0, 3.0}));
+
+  StageHarness h("type: core.affine_real\nparams: {scale: 0.5, offset: -1.25}\n");
+  for (double v : {-2.0, 0.0, 3.0, 1e6}) h.feed("in", Real{v});
+  const auto& r = h.run();
+  ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  std::vector<double> out;
+  for (const auto& v : h.values<Real>("out")) out.push_back(v.value);
+  EXPECT_EQ(out, (std::vector<double>{-2.25, -1.25, 0.25, 499998.75}));
+  EXPECT_EQ(h.contract().outputs[0].type, "sgflow.msg.Real");
+
+  StageHarness overflow("type: core.affine_real\nparams: {scale: 1e300}\n");
+  overflow.feed("in", Real{1e300});
+  EXPECT_EQ(overflow.run().outcome, RunResult::Outcome::kFailed);
+  EXPECT_NE(overflow.result().error.find("is not finite"), std::string::npos) << overflow.result().error;
+}
+
+TEST(CoreReal, AnIntegerOutputDoesNotFeedAffineReal) {
+  StageHarness h("type: core.affine_real\n");
+  h.feed("in", Int{1});
+  EXPECT_THROW(h.run(), sgflow::ValidationError);
 }
