@@ -18,7 +18,8 @@ namespace sgflow::detail {
 
 namespace {
 constexpr std::size_t kNoInput = static_cast<std::size_t>(-1);
-constexpr std::size_t kMaxTraceEvents = 4'000'000;
+constexpr std::size_t kMaxTraceEvents = 4'000'000;  // of each kind, per worker
+constexpr std::int64_t kLifecycleTid = 1000;          // the trace's track of the open and run phases
 constexpr int kSpinsBeforeParking = 2000;
 constexpr std::size_t kMaxBatch = 32;
 // Stages whose firings take longer than this on average are worth handing to another worker (a
@@ -71,6 +72,9 @@ struct Scheduler::Worker {
   Node* next = nullptr;      // continuation: a consumer this worker made ready
   std::deque<Node*> local;  // more cheap jobs this worker made ready, run before the shared queue
   std::vector<TraceEvent> trace;
+  std::vector<TraceFlow> flows;
+  std::vector<TraceCounter> counters;
+  std::vector<TracePhase> phases;
   std::thread thread;
 };
 
@@ -144,7 +148,10 @@ struct Scheduler::Firing final : Context {
 // ---------------------------------------------------------------------------------------------------
 // Construction
 
-Scheduler::Scheduler(const GraphModel& model, RunOptions options) : model_(model), options_(std::move(options)) { build(); }
+Scheduler::Scheduler(const GraphModel& model, RunOptions options) : model_(model), options_(std::move(options)) {
+  tracing_ = !options_.trace_path.empty();
+  build();
+}
 
 Scheduler::~Scheduler() {
   // Queued packets first, then stage instances: both before the caller can close any plugin library.
@@ -207,11 +214,13 @@ bool Scheduler::backpressured(const Node& node) const {
   return false;
 }
 
-Packet Scheduler::pop_input(Node& node, std::size_t input, std::vector<std::size_t>& pokes) {
+Packet Scheduler::pop_input(Node& node, std::size_t input, std::vector<std::size_t>& pokes, std::uint64_t* flow) {
   InputState& in = *node.inputs[input];
   Packet p = std::move(in.queue.front().packet);
+  if (flow != nullptr) *flow = in.queue.front().flow;
   in.queue.pop_front();
   const std::size_t before = in.size.fetch_sub(1, std::memory_order_acq_rel);
+  if (tracing_) trace_queue(node, input, before - 1);
   // A producer held back by this edge is woken when the queue drains to half its depth, not at the first
   // free slot: it then refills in a burst instead of trading places with its consumer on every message.
   if (in.policy == QueuePolicy::kBlock && !in.feedback && before == in.depth / 2 + 1) pokes.push_back(in.producer);
@@ -394,8 +403,11 @@ void Scheduler::fire(Node& n, std::unique_lock<SpinLock>& lock, std::vector<std:
   f.is_fresh.assign(n.inputs.size(), 0);
   f.header.origin = static_cast<std::uint32_t>(n.model->graph_index);
 
+  std::vector<std::uint64_t> flows_in;  // --trace: the messages this firing consumes (its first, with a batch)
   auto take = [&](std::size_t i, bool fresh) {
-    f.slots[i] = pop_input(n, i, pokes);
+    std::uint64_t flow = 0;
+    f.slots[i] = pop_input(n, i, pokes, &flow);
+    if (flow != 0) flows_in.push_back(flow);
     f.present[i] = 1;
     f.is_fresh[i] = fresh ? 1 : 0;
     ++n.messages_in;
@@ -447,6 +459,7 @@ void Scheduler::fire(Node& n, std::unique_lock<SpinLock>& lock, std::vector<std:
   // behind this one now, under this one lock hold, and fires on them back to back: the hand-off cost
   // between a producer's worker and this one is paid once per batch instead of once per message.
   std::vector<Packet> batch;
+  std::vector<std::uint64_t> batch_flows;  // --trace: one per batched message
   if (!n.source && !n.reentrant && n.model->sync == SyncPolicy::kAll && f.trigger != kNoInput) {
     std::size_t forward = 0;
     bool feedback = false;
@@ -458,7 +471,9 @@ void Scheduler::fire(Node& n, std::unique_lock<SpinLock>& lock, std::vector<std:
     InputState& in = *n.inputs[f.trigger];
     if (forward == 1 && !feedback) {
       while (batch.size() + 1 < kMaxBatch && !in.queue.empty()) {
-        batch.push_back(pop_input(n, f.trigger, pokes));
+        std::uint64_t flow = 0;
+        batch.push_back(pop_input(n, f.trigger, pokes, &flow));
+        if (tracing_) batch_flows.push_back(flow);
         ++n.messages_in;
       }
     }
@@ -494,9 +509,17 @@ void Scheduler::fire(Node& n, std::unique_lock<SpinLock>& lock, std::vector<std:
     }
     const std::int64_t duration = now_ns() - start;
     durations[fired++] = duration;
-    if (!options_.trace_path.empty() && t_worker != nullptr && t_worker->trace.size() < kMaxTraceEvents) {
-      t_worker->trace.push_back({static_cast<std::uint32_t>(n.index), static_cast<std::uint32_t>(t_worker->index), start, duration});
+    const std::int64_t middle = start + duration / 2;  // where this slice's flow events bind
+    if (tracing_ && t_worker != nullptr) {
+      const auto worker = static_cast<std::uint32_t>(t_worker->index);
+      if (t_worker->trace.size() < kMaxTraceEvents) {
+        t_worker->trace.push_back({static_cast<std::uint32_t>(n.index), worker, start, duration, f.header.sequence, f.header.episode});
+      }
+      for (const std::uint64_t id : flows_in) {
+        if (t_worker->flows.size() < kMaxTraceEvents) t_worker->flows.push_back({id, middle, worker, 0, 0, false});
+      }
     }
+    flows_in.clear();
     failed = !thrown.empty() || status.is_error();
     if (failed) {
       std::string where = "stage '" + n.model->id + "' (" + n.model->type + ")";
@@ -514,10 +537,11 @@ void Scheduler::fire(Node& n, std::unique_lock<SpinLock>& lock, std::vector<std:
       }
       f.emitted.clear();
     }
-    for (const auto& [port, packet] : f.emitted) deliver(n, port, packet, ready);
+    for (const auto& [port, packet] : f.emitted) deliver(n, port, packet, ready, middle);
     emitted += f.emitted.size();
     const bool stop = (failed && n.model->on_error == OnError::kStop) || (!failed && status.code() == Status::Code::kStop);
     if (stop || next == batch.size()) break;
+    if (tracing_ && batch_flows[next] != 0) flows_in.push_back(batch_flows[next]);
     f.slots[f.trigger] = std::move(batch[next++]);
     f.emitted.clear();
     adopt_header();
@@ -576,7 +600,7 @@ void Scheduler::wake(Node& n) {
   if (scheduled) dispatch(n);
 }
 
-void Scheduler::deliver(Node& n, std::size_t port, const Packet& packet, std::vector<Node*>& ready) {
+void Scheduler::deliver(Node& n, std::size_t port, const Packet& packet, std::vector<Node*>& ready, std::int64_t trace_ts) {
   for (const OutEdge& e : n.outputs[port]) {
     Node& c = *nodes_[e.consumer];
     std::vector<std::size_t> pokes;
@@ -595,9 +619,16 @@ void Scheduler::deliver(Node& n, std::size_t port, const Packet& packet, std::ve
           ++in.dropped;
         }
       }
-      in.queue.push_back(Queued{packet, c.arrivals++});
+      std::uint64_t flow = 0;
+      if (tracing_ && t_worker != nullptr && t_worker->flows.size() < kMaxTraceEvents) {
+        flow = ++next_flow_;
+        t_worker->flows.push_back({flow, trace_ts, static_cast<std::uint32_t>(t_worker->index), static_cast<std::uint32_t>(e.consumer),
+                                   static_cast<std::uint32_t>(e.input), true});
+      }
+      in.queue.push_back(Queued{packet, c.arrivals++, flow});
       const std::size_t size = in.size.fetch_add(1, std::memory_order_acq_rel) + 1;
       in.high_water = std::max<std::uint64_t>(in.high_water, size);
+      if (tracing_) trace_queue(c, e.input, size);
       scheduled = schedule_locked(c, pokes);
     }
     poke(pokes);
@@ -621,6 +652,15 @@ void Scheduler::finish(Node& n) {
   }
   poke(pokes);
   if (n.opened) {
+    const std::int64_t close_start = tracing_ ? now_ns() : 0;
+    struct TraceClose {  // records the close() slice however close() ends
+      Scheduler* self;
+      const Node* node;
+      std::int64_t start;
+      ~TraceClose() {
+        if (self->tracing_) self->trace_phase("close " + node->model->id, "close", start);
+      }
+    } trace_close{this, &n, close_start};
     try {
       n.stage->close();
     } catch (const std::exception& e) {
@@ -793,6 +833,14 @@ bool Scheduler::open_all(std::string& error) {
     // follows ends the sources at once, so nothing fires.
     if (stop_sources_.load()) return true;
     const std::string where = "stage '" + n.model->id + "' (" + n.model->type + ")";
+    struct TraceOpen {  // records the open() slice however open() ends
+      Scheduler* self;
+      const Node* node;
+      std::int64_t start;
+      ~TraceOpen() {
+        if (self->tracing_) self->trace_phase("open " + node->model->id, "open", start);
+      }
+    } trace_open{this, &n, tracing_ ? now_ns() : 0};
     try {
       n.stage = n.model->descriptor->create();
       if (!n.stage) {
@@ -819,7 +867,10 @@ bool Scheduler::open_all(std::string& error) {
 RunResult Scheduler::run() {
   start_ = Clock::now();
   std::string open_error;
-  if (!open_all(open_error)) {
+  const std::int64_t open_start = now_ns();
+  const bool opened = open_all(open_error);
+  if (tracing_) trace_phase("open", "phase", open_start);
+  if (!opened) {
     for (auto it = nodes_.rbegin(); it != nodes_.rend(); ++it) {
       if ((*it)->opened) {
         try {
@@ -828,10 +879,12 @@ RunResult Scheduler::run() {
         }
       }
     }
+    if (tracing_) write_trace();
     RunResult r = collect(RunResult::Outcome::kFailed, 0);
     r.error = open_error;
     return r;
   }
+  const std::int64_t run_start = now_ns();
 
   int threads = options_.deterministic ? 1 : options_.threads;
   if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
@@ -876,6 +929,7 @@ RunResult Scheduler::run() {
   }
   for (auto& w : workers_) w->thread.join();
   running_.store(false);
+  if (tracing_) trace_phase("run", "phase", run_start);
   for (auto& n : nodes_) {
     if (!n->wake_state) continue;
     std::lock_guard lock(n->wake_state->mutex);
@@ -925,6 +979,36 @@ RunResult Scheduler::collect(RunResult::Outcome outcome, double seconds) {
   return r;
 }
 
+void Scheduler::trace_queue(const Node& node, std::size_t input, std::size_t depth) {
+  const TraceCounter c{static_cast<std::uint32_t>(node.index), static_cast<std::uint32_t>(input), now_ns(), depth};
+  if (t_worker != nullptr) {
+    if (t_worker->counters.size() < kMaxTraceEvents) t_worker->counters.push_back(c);
+    return;
+  }
+  std::lock_guard lock(trace_mutex_);
+  if (shared_counters_.size() < kMaxTraceEvents) shared_counters_.push_back(c);
+}
+
+void Scheduler::trace_phase(std::string name, const char* category, std::int64_t start_ns) {
+  TracePhase p{std::move(name), category, t_worker != nullptr ? static_cast<std::int64_t>(t_worker->index) : kLifecycleTid, start_ns,
+               now_ns() - start_ns};
+  if (t_worker != nullptr) {
+    if (t_worker->phases.size() < kMaxTraceEvents) t_worker->phases.push_back(std::move(p));
+    return;
+  }
+  std::lock_guard lock(trace_mutex_);
+  shared_phases_.push_back(std::move(p));
+}
+
+// Chrome trace events (JSON), as Perfetto and chrome://tracing read them:
+//   - one slice ("X", category "stage") per firing on its worker's track, with the sequence number and
+//     episode of the message it fired on in its args;
+//   - one arrow per message from the firing that emitted it to the firing that consumed it: a flow
+//     start ("s") inside the emitting slice and a flow end ("f", binding to the enclosing slice) inside
+//     the consuming one, with the same id; messages that were dropped, or never consumed, have none;
+//   - a counter track ("C") per edge with its queue depth after every push and pop;
+//   - the lifecycle: "open <stage>" slices inside an "open" phase, then a "run" phase, on the track
+//     "lifecycle", and "close <stage>" slices on the worker that closed the stage.
 void Scheduler::write_trace() {
   std::ofstream out(options_.trace_path);
   if (!out) {
@@ -932,23 +1016,73 @@ void Scheduler::write_trace() {
     return;
   }
   const std::int64_t origin = std::chrono::duration_cast<std::chrono::nanoseconds>(start_.time_since_epoch()).count();
+  char buffer[160];
+  auto ts = [&](std::int64_t ns) {
+    std::snprintf(buffer, sizeof buffer, "%.3f", static_cast<double>(ns - origin) / 1000.0);
+    return std::string(buffer);
+  };
+  auto us = [&](std::int64_t ns) {
+    std::snprintf(buffer, sizeof buffer, "%.3f", static_cast<double>(ns) / 1000.0);
+    return std::string(buffer);
+  };
+  auto json = [](std::string_view text) {
+    std::string s;
+    detail::append_json_string(s, text);
+    return s;
+  };
+  auto input_name = [&](std::uint32_t node, std::uint32_t input) {
+    const auto& m = *nodes_[node]->model;
+    return m.id + "." + m.contract.inputs[input].name;
+  };
   out << "{\"displayTimeUnit\":\"ns\",\"traceEvents\":[\n";
-  bool first = true;
+  out << "{\"name\":\"process_name\",\"ph\":\"M\",\"pid\":1,\"args\":{\"name\":" << json("sgflow " + model_.name) << "}}";
+  out << ",\n{\"name\":\"thread_name\",\"ph\":\"M\",\"pid\":1,\"tid\":" << kLifecycleTid << ",\"args\":{\"name\":\"lifecycle\"}}";
   for (const auto& w : workers_) {
-    out << (first ? "" : ",\n") << "{\"name\":\"thread_name\",\"ph\":\"M\",\"pid\":1,\"tid\":" << w->index
-        << ",\"args\":{\"name\":\"worker " << w->index << "\"}}";
-    first = false;
+    out << ",\n{\"name\":\"thread_name\",\"ph\":\"M\",\"pid\":1,\"tid\":" << w->index << ",\"args\":{\"name\":\"worker " << w->index << "\"}}";
   }
-  char buffer[64];
+  std::vector<const TracePhase*> phases;
+  for (const auto& p : shared_phases_) phases.push_back(&p);
+  for (const auto& w : workers_) {
+    for (const auto& p : w->phases) phases.push_back(&p);
+  }
+  for (const TracePhase* p : phases) {
+    out << ",\n{\"name\":" << json(p->name) << ",\"cat\":\"" << p->category << "\",\"ph\":\"X\",\"pid\":1,\"tid\":" << p->tid
+        << ",\"ts\":" << ts(p->start_ns) << ",\"dur\":" << us(p->duration_ns) << "}";
+  }
+  std::map<std::uint64_t, const TraceFlow*> starts;
   for (const auto& w : workers_) {
     for (const TraceEvent& e : w->trace) {
-      std::string name;
-      detail::append_json_string(name, nodes_[e.node]->model->id);
-      out << ",\n{\"name\":" << name << ",\"cat\":\"stage\",\"ph\":\"X\",\"pid\":1,\"tid\":" << e.worker;
-      std::snprintf(buffer, sizeof buffer, ",\"ts\":%.3f,\"dur\":%.3f}", static_cast<double>(e.start_ns - origin) / 1000.0,
-                    static_cast<double>(e.duration_ns) / 1000.0);
-      out << buffer;
+      out << ",\n{\"name\":" << json(nodes_[e.node]->model->id) << ",\"cat\":\"stage\",\"ph\":\"X\",\"pid\":1,\"tid\":" << e.worker
+          << ",\"ts\":" << ts(e.start_ns) << ",\"dur\":" << us(e.duration_ns) << ",\"args\":{\"seq\":" << e.sequence
+          << ",\"episode\":" << e.episode << "}}";
     }
+    for (const TraceFlow& f : w->flows) {
+      if (f.out) starts.emplace(f.id, &f);
+    }
+  }
+  for (const auto& w : workers_) {
+    for (const TraceFlow& f : w->flows) {
+      if (f.out) continue;
+      const auto it = starts.find(f.id);
+      if (it == starts.end()) continue;
+      const TraceFlow& s = *it->second;
+      const std::size_t producer = nodes_[s.node]->inputs[s.input]->producer;  // an edge per input
+      const std::string name = json(nodes_[producer]->model->id + " -> " + input_name(s.node, s.input));
+      out << ",\n{\"name\":" << name << ",\"cat\":\"message\",\"ph\":\"s\",\"id\":" << f.id << ",\"pid\":1,\"tid\":" << s.worker
+          << ",\"ts\":" << ts(s.ts_ns) << "}";
+      out << ",\n{\"name\":" << name << ",\"cat\":\"message\",\"ph\":\"f\",\"bp\":\"e\",\"id\":" << f.id << ",\"pid\":1,\"tid\":"
+          << f.worker << ",\"ts\":" << ts(f.ts_ns) << "}";
+    }
+  }
+  std::vector<const TraceCounter*> counters;
+  for (const auto& c : shared_counters_) counters.push_back(&c);
+  for (const auto& w : workers_) {
+    for (const auto& c : w->counters) counters.push_back(&c);
+  }
+  std::stable_sort(counters.begin(), counters.end(), [](const TraceCounter* a, const TraceCounter* b) { return a->ts_ns < b->ts_ns; });
+  for (const TraceCounter* c : counters) {
+    out << ",\n{\"name\":" << json("queue " + input_name(c->node, c->input)) << ",\"cat\":\"queue\",\"ph\":\"C\",\"pid\":1,\"ts\":"
+        << ts(c->ts_ns) << ",\"args\":{\"depth\":" << c->depth << "}}";
   }
   out << "\n]}\n";
 }

@@ -74,6 +74,7 @@ class Histogram {
 struct Queued {
   Packet packet;
   std::uint64_t arrival = 0;
+  std::uint64_t flow = 0;  // --trace: the flow event linking the emitting firing to the consuming one (0: none)
 };
 
 struct InputState {
@@ -147,9 +148,33 @@ struct Node {
   std::map<std::string, std::int64_t, std::less<>> counters;
 };
 
-struct TraceEvent {
+// --trace records, kept per worker while the graph runs and written when it ends.
+struct TraceEvent {  // one firing (a slice)
   std::uint32_t node;
   std::uint32_t worker;
+  std::int64_t start_ns;
+  std::int64_t duration_ns;
+  std::uint64_t sequence;
+  std::uint64_t episode;
+};
+struct TraceFlow {  // one end of a message's arrow: where it was emitted (out) or consumed
+  std::uint64_t id;
+  std::int64_t ts_ns;  // inside the firing's slice
+  std::uint32_t worker;
+  std::uint32_t node;   // out: the consumer the message was queued for
+  std::uint32_t input;  // out: the consumer's input
+  bool out;
+};
+struct TraceCounter {  // an edge's queue depth after a push or a pop
+  std::uint32_t node;
+  std::uint32_t input;
+  std::int64_t ts_ns;
+  std::uint64_t depth;
+};
+struct TracePhase {  // a lifecycle slice: open or close of one stage, the open and run phases
+  std::string name;
+  const char* category;
+  std::int64_t tid;  // a worker, or kLifecycleTid
   std::int64_t start_ns;
   std::int64_t duration_ns;
 };
@@ -191,8 +216,10 @@ class Scheduler {
   void try_schedule(Node& node);
   void dispatch(Node& node);
   void poke(const std::vector<std::size_t>& producers);
-  Packet pop_input(Node& node, std::size_t input, std::vector<std::size_t>& pokes);
-  void deliver(Node& node, std::size_t port, const Packet& packet, std::vector<Node*>& ready);
+  Packet pop_input(Node& node, std::size_t input, std::vector<std::size_t>& pokes, std::uint64_t* flow = nullptr);
+  void deliver(Node& node, std::size_t port, const Packet& packet, std::vector<Node*>& ready, std::int64_t trace_ts);
+  void trace_queue(const Node& node, std::size_t input, std::size_t depth);
+  void trace_phase(std::string name, const char* category, std::int64_t start_ns);
   void push_global(Node& node);
   void arm_timer(Node& node);
   void job_done();
@@ -227,6 +254,12 @@ class Scheduler {
 
   std::vector<std::unique_ptr<Worker>> workers_;
   Clock::time_point start_{};
+
+  bool tracing_ = false;                      // --trace given
+  std::atomic<std::uint64_t> next_flow_{0};
+  std::mutex trace_mutex_;                    // records made outside the workers
+  std::vector<TraceCounter> shared_counters_;
+  std::vector<TracePhase> shared_phases_;
 };
 
 }  // namespace sgflow::detail

@@ -7,6 +7,8 @@
 
 #include <csignal>
 #include <fstream>
+#include <map>
+#include <set>
 #include <sstream>
 
 #include <sys/wait.h>
@@ -188,7 +190,7 @@ TEST(Cli, TraceWritesChromeTraceEvents) {
   ASSERT_TRUE(j.contains("traceEvents"));
   std::size_t complete = 0;
   for (const auto& e : j["traceEvents"]) {
-    if (e["ph"] == "X") {
+    if (e["ph"] == "X" && e["cat"] == "stage") {
       ++complete;
       EXPECT_TRUE(e.contains("ts") && e.contains("dur") && e.contains("tid"));
     }
@@ -329,4 +331,85 @@ TEST(Cli, AnUnknownPartitionFailsBeforeWaiting) {
   EXPECT_NE(r.err.find("has no partition 'bogus' (its partitions: robot, server)"), std::string::npos) << r.err;
   EXPECT_EQ(r.err.find("waiting"), std::string::npos) << r.err;
   EXPECT_EQ(r.err.find("queue hwm"), std::string::npos) << r.err;
+}
+
+// Issue 20: --trace links every message from the firing that emitted it to the firing that consumed it;
+// follow one message through the whole chain.
+TEST(Cli, TraceFollowsOneMessageFromSourceToSink) {
+  auto r = sgflow_cli("run " + graph("counter_chain.yaml") + " --quiet -j 2 --set write.path=flow.jsonl --trace flow.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(slurp(kTmp / "flow.json"));
+  struct Slice {
+    std::string name;
+    long long tid;
+    double ts, dur;
+    std::uint64_t seq;
+  };
+  std::vector<Slice> slices;
+  std::map<std::uint64_t, nlohmann::json> starts, ends;
+  std::set<std::string> counters, lifecycle;
+  for (const auto& e : j["traceEvents"]) {
+    const std::string ph = e["ph"];
+    if (ph == "X" && e["cat"] == "stage") {
+      ASSERT_TRUE(e["args"].contains("seq") && e["args"].contains("episode")) << e.dump();
+      slices.push_back({e["name"], e["tid"], e["ts"], e["dur"], e["args"]["seq"]});
+    } else if (ph == "X") {
+      lifecycle.insert(e["name"].get<std::string>());
+    } else if (ph == "s") {
+      starts[e["id"]] = e;
+    } else if (ph == "f") {
+      EXPECT_EQ(e["bp"], "e");
+      ends[e["id"]] = e;
+    } else if (ph == "C") {
+      counters.insert(e["name"].get<std::string>());
+    }
+  }
+  // The slice of `tid` enclosing `ts`.
+  auto enclosing = [&](long long tid, double ts) -> const Slice* {
+    for (const auto& s : slices) {
+      if (s.tid == tid && s.ts <= ts && ts <= s.ts + s.dur) return &s;
+    }
+    return nullptr;
+  };
+  // The firing that consumed what `from` emitted: the end of a flow that starts inside it.
+  auto next_hop = [&](const Slice& from) -> const Slice* {
+    for (const auto& [id, s] : starts) {
+      if (enclosing(s["tid"], s["ts"]) != &from) continue;
+      const auto end = ends.find(id);
+      if (end == ends.end()) continue;
+      return enclosing(end->second["tid"], end->second["ts"]);
+    }
+    return nullptr;
+  };
+  auto firing = [&](const std::string& name, std::uint64_t seq) -> const Slice* {
+    for (const auto& s : slices) {
+      if (s.name == name && s.seq == seq) return &s;
+    }
+    return nullptr;
+  };
+  // numbers -> double -> every_third -> write: message 6 passes the throttle (one in three, from 0).
+  const Slice* at = firing("numbers", 6);
+  ASSERT_NE(at, nullptr) << "no firing of 'numbers' with seq 6";
+  for (const char* stage : {"double", "every_third", "write"}) {
+    const Slice* next = next_hop(*at);
+    ASSERT_NE(next, nullptr) << "no arrow out of " << at->name << " #6";
+    EXPECT_EQ(next->name, stage);
+    EXPECT_EQ(next->seq, 6u);
+    at = next;
+  }
+  EXPECT_EQ(next_hop(*at), nullptr) << "the sink emits nothing";
+  // Message 7 is held back by the throttle: its way ends there.
+  const Slice* held = firing("every_third", 7);
+  ASSERT_NE(held, nullptr);
+  EXPECT_EQ(next_hop(*held), nullptr);
+  // Every consumed message has its arrow: one per message on each of the two edges.
+  EXPECT_EQ(starts.size(), ends.size());
+  std::size_t firings_in = 0;
+  for (const auto& s : slices) firings_in += s.name != "numbers";
+  EXPECT_EQ(ends.size(), firings_in);
+  EXPECT_TRUE(counters.count("queue double.in") && counters.count("queue every_third.in") && counters.count("queue write.in"))
+      << j.dump().substr(0, 2000);
+  for (const char* phase : {"open", "run", "open numbers", "open write", "close numbers", "close write"}) {
+    EXPECT_TRUE(lifecycle.count(phase)) << phase;
+  }
 }

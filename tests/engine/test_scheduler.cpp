@@ -451,7 +451,8 @@ stages:
   const std::string text = s.str();
   EXPECT_EQ(text.rfind("{\"displayTimeUnit\":\"ns\",\"traceEvents\":[", 0), 0u);
   std::size_t events = 0;
-  for (std::size_t at = text.find("\"ph\":\"X\""); at != std::string::npos; at = text.find("\"ph\":\"X\"", at + 1)) ++events;
+  const std::string firing = "\"cat\":\"stage\",\"ph\":\"X\"";  // the lifecycle slices are X events too
+  for (std::size_t at = text.find(firing); at != std::string::npos; at = text.find(firing, at + 1)) ++events;
   EXPECT_EQ(events, r.stage("n")->fired + r.stage("c")->fired);
   std::filesystem::remove_all(dir);
 }
