@@ -2,6 +2,7 @@
 // FILE:LINE:COL: message, before anything is constructed or run.
 #include "graph_model.hpp"
 
+#include <yaml-cpp/depthguard.h>  // YAML::DeepRecursion
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -75,6 +76,30 @@ bool valid_identifier(std::string_view id) {
   });
 }
 
+std::string nesting_message() {
+  return "nested deeper than " + std::to_string(Pipeline::kMaxNestingDepth) + " levels (the limit of a graph file)";
+}
+
+/// The first node below `root` at a depth greater than `limit` (root: depth 1), else an undefined node.
+/// Iterative: the depth it checks is what keeps later recursive walks shallow.
+YAML::Node deeper_than(const YAML::Node& root, int limit) {
+  std::vector<std::pair<YAML::Node, int>> stack{{root, 1}};
+  while (!stack.empty()) {
+    auto [node, depth] = stack.back();
+    stack.pop_back();
+    if (depth > limit) return node;
+    if (node.IsSequence()) {
+      for (const auto& child : node) stack.emplace_back(child, depth + 1);
+    } else if (node.IsMap()) {
+      for (const auto& kv : node) {
+        stack.emplace_back(kv.first, depth + 1);
+        stack.emplace_back(kv.second, depth + 1);
+      }
+    }
+  }
+  return YAML::Node(YAML::NodeType::Undefined);
+}
+
 class Loader {
  public:
   Loader(std::string display_name, std::string base_dir, PluginRegistry& registry, const LoadOptions& options,
@@ -97,11 +122,26 @@ class Loader {
 
  private:
   GraphModel load_unguarded(std::string_view text) {
+    if (text.size() > Pipeline::kMaxFileBytes) {
+      report({}, "is " + std::to_string(text.size() >> 20) + " MiB; a graph file may be at most " + std::to_string(Pipeline::kMaxFileBytes >> 20) + " MiB");
+      return std::move(model_);
+    }
     YAML::Node root;
     try {
       root = YAML::Load(std::string(text));
+    } catch (const YAML::DeepRecursion& e) {
+      report({e.mark.line + 1, e.mark.column + 1}, nesting_message());
+      return std::move(model_);
     } catch (const YAML::ParserException& e) {
       report({e.mark.line + 1, e.mark.column + 1}, "malformed YAML: " + e.msg);
+      return std::move(model_);
+    }
+    if (!root.IsDefined() || root.IsNull()) {
+      report({1, 1}, "empty file (a graph file is a mapping with the keys name, plugins and stages)");
+      return std::move(model_);
+    }
+    if (const YAML::Node deep = deeper_than(root, Pipeline::kMaxNestingDepth); deep.IsDefined()) {
+      report(position_of(deep), nesting_message());
       return std::move(model_);
     }
     if (!root.IsMap()) {

@@ -41,10 +41,25 @@ std::unique_ptr<Pipeline> Pipeline::from_string(std::string_view yaml, const std
 
 std::unique_ptr<Pipeline> Pipeline::from_file(const std::string& path, std::shared_ptr<PluginRegistry> registry,
                                               const LoadOptions& options) {
+  auto refuse = [&](const std::string& why) { return ValidationError({Diagnostic{path, 0, 0, why}}); };
+  std::error_code ec;
+  const auto status = fs::status(path, ec);
+  if (fs::is_directory(status)) throw refuse("is a directory, not a graph file");
+  if (fs::is_regular_file(status)) {
+    // Refused before it is read: parsing a 50 MB graph takes a minute and gigabytes.
+    const auto size = fs::file_size(path, ec);
+    if (!ec && size > kMaxFileBytes) {
+      char buffer[96];
+      std::snprintf(buffer, sizeof buffer, "is %.1f MiB; a graph file may be at most %zu MiB", static_cast<double>(size) / (1 << 20),
+                    kMaxFileBytes >> 20);
+      throw refuse(buffer);
+    }
+  }
   std::ifstream in(path);
-  if (!in) throw ValidationError({Diagnostic{path, 0, 0, "cannot read the graph file (" + std::string(fs::exists(path) ? "permission denied" : "no such file") + ")"}});
+  if (!in) throw refuse("cannot read the graph file (" + std::string(fs::exists(status) ? "permission denied" : "no such file") + ")");
   std::stringstream text;
   text << in.rdbuf();
+  if (text.str().empty()) throw refuse("empty file (a graph file is a mapping with the keys name, plugins and stages)");
   const std::string base = fs::path(path).has_parent_path() ? fs::path(path).parent_path().string() : std::string(".");
   return from_string(text.str(), path, std::move(registry), options, base);
 }

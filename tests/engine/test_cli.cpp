@@ -413,3 +413,31 @@ TEST(Cli, TraceFollowsOneMessageFromSourceToSink) {
     EXPECT_TRUE(lifecycle.count(phase)) << phase;
   }
 }
+
+// Issue 20: the loader's limits, each with a clear message.
+TEST(Cli, TheLoaderRefusesEmptyHugeDeepFilesAndDirectories) {
+  const auto empty = write_file("empty.yaml", "");
+  auto e = sgflow_cli("validate " + empty.string());
+  EXPECT_EQ(e.code, 1);
+  EXPECT_NE(e.err.find(empty.string() + ": empty file"), std::string::npos) << e.err;
+  auto dir = sgflow_cli("validate " + kTmp.string());
+  EXPECT_EQ(dir.code, 1);
+  EXPECT_NE(dir.err.find(kTmp.string() + ": is a directory"), std::string::npos) << dir.err;
+  {
+    std::ofstream big(kTmp / "big.yaml");
+    big << "stages:\n";
+    const std::string line = "  # " + std::string(1000, 'x') + "\n";
+    for (std::size_t n = 0; n * line.size() < sgflow::Pipeline::kMaxFileBytes + 1000; ++n) big << line;
+  }
+  auto b = sgflow_cli("validate " + (kTmp / "big.yaml").string());
+  EXPECT_EQ(b.code, 1);
+  EXPECT_NE(b.err.find("big.yaml: is 8.0 MiB; a graph file may be at most 8 MiB"), std::string::npos) << b.err;
+  std::filesystem::remove(kTmp / "big.yaml");
+  for (int depth : {100, 200000}) {
+    const auto deep = write_file("deep.yaml", "stages: " + std::string(static_cast<std::size_t>(depth), '[') + std::string(static_cast<std::size_t>(depth), ']') + "\n");
+    auto d = sgflow_cli("validate " + deep.string());
+    EXPECT_EQ(d.code, 1);
+    EXPECT_NE(d.err.find("nested deeper than 64 levels (the limit of a graph file)"), std::string::npos) << depth << ": " << d.err;
+    EXPECT_EQ(d.err.find("bad file"), std::string::npos) << d.err;
+  }
+}

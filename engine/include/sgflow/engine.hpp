@@ -150,6 +150,12 @@ struct RunResult {
 /// A loaded and validated graph.
 class Pipeline {
  public:
+  /// Loader limits: a larger file, or one nested deeper, is refused with a diagnostic before it is
+  /// parsed further (a real graph is a few kilobytes and five or six levels deep; 8 MiB is about
+  /// 150 000 stages).
+  static constexpr std::size_t kMaxFileBytes = std::size_t{8} << 20;
+  static constexpr int kMaxNestingDepth = 64;
+
   /// Loads and validates; throws ValidationError listing every problem at once.
   static std::unique_ptr<Pipeline> from_file(const std::string& path, std::shared_ptr<PluginRegistry> registry,
                                              const LoadOptions& options = {});
