@@ -386,43 +386,86 @@ nlohmann::json param_json(const sgflow::ParamValue& v) {
   return std::visit([](const auto& x) { return nlohmann::json(x); }, v);
 }
 
-int cmd_plugins(const Common& common, bool json) {
+nlohmann::json type_json(const sgflow::StageTypeInfo& t) {
+  nlohmann::json j;
+  j["type"] = t.type;
+  j["plugin"] = t.plugin;
+  j["origin"] = t.origin;
+  j["doc"] = t.contract.doc;
+  j["reentrant"] = t.contract.reentrant;
+  for (const auto* ports : {&t.contract.inputs, &t.contract.outputs}) {
+    nlohmann::json arr = nlohmann::json::array();
+    for (const auto& p : *ports) {
+      nlohmann::json pj{{"name", p.name}, {"type", p.type}, {"doc", p.doc}};
+      if (ports == &t.contract.inputs) pj["optional"] = p.optional;
+      if (!p.type_from.empty()) pj["type_from"] = p.type_from;
+      arr.push_back(pj);
+    }
+    j[ports == &t.contract.inputs ? "inputs" : "outputs"] = arr;
+  }
+  nlohmann::json params = nlohmann::json::array();
+  for (const auto& p : t.contract.params) {
+    nlohmann::json pj{{"name", p.name}, {"type", std::string(sgflow::param_type_name(p.type))}, {"doc", p.doc}, {"required", p.required()}};
+    if (p.default_value) pj["default"] = param_json(*p.default_value);
+    if (p.min) pj["min"] = *p.min;
+    if (p.max) pj["max"] = *p.max;
+    if (!p.choices.empty()) pj["choices"] = p.choices;
+    params.push_back(pj);
+  }
+  j["params"] = params;
+  return j;
+}
+
+void print_type(const sgflow::StageTypeInfo& t) {
+  std::printf("%s  (plugin %s, %s)\n  %s\n", t.type.c_str(), t.plugin.c_str(), t.origin.c_str(), t.contract.doc.c_str());
+  if (t.contract.reentrant) std::printf("  reentrant: several firings may run at once\n");
+  for (const auto& p : t.contract.inputs) {
+    std::printf("  in   %-14s %-22s %s%s\n", p.name.c_str(), p.type.c_str(), p.optional ? "(optional) " : "", p.doc.c_str());
+  }
+  for (const auto& p : t.contract.outputs) {
+    const std::string type = p.type_from.empty() ? p.type : "<type of " + p.type_from + ">";
+    std::printf("  out  %-14s %-22s %s\n", p.name.c_str(), type.c_str(), p.doc.c_str());
+  }
+  for (const auto& p : t.contract.params) {
+    std::string bounds;
+    if (p.min || p.max) {
+      bounds = " in [" + (p.min ? sgflow::format_param(*p.min) : std::string("-inf")) + ", " +
+               (p.max ? sgflow::format_param(*p.max) : std::string("inf")) + "]";
+    }
+    if (!p.choices.empty()) {
+      bounds = " one of";
+      for (const auto& c : p.choices) bounds += " " + c;
+    }
+    const std::string def = p.default_value ? " = " + sgflow::format_param(*p.default_value) : " (required)";
+    std::printf("  param %-13s %s%s%s  %s\n", p.name.c_str(), std::string(sgflow::param_type_name(p.type)).c_str(), def.c_str(),
+                bounds.c_str(), p.doc.c_str());
+  }
+}
+
+// `sgflow plugins [TYPE] [--json]`: every stage type on the search path, or one type's contract.
+int cmd_plugins(const Common& common, bool json, const std::string& only) {
   auto registry = PluginRegistry::with_defaults(common.plugin_paths);
+  if (!only.empty()) {
+    // The provider that the search path picks (the first one), as `run` would use it.
+    const auto info = registry->describe(only);
+    if (!info) {
+      const auto close = registry->closest(only);
+      std::fprintf(stderr, "sgflow plugins: unknown stage type '%s'%s; searched: %s. Add its plugin with --plugin-path or SGFLOW_PLUGIN_PATH\n",
+                   only.c_str(), close.empty() ? "" : ("; closest known types: " + join_names(close)).c_str(),
+                   join_names(registry->search_path()).c_str());
+      return 1;
+    }
+    if (json) std::printf("%s\n", type_json(*info).dump(2).c_str());
+    else print_type(*info);
+    return 0;
+  }
   const auto types = registry->list_all();
   if (json) {
     nlohmann::json out = nlohmann::json::object();
     out["search_path"] = registry->search_path();
     out["refused"] = registry->load_errors();
     nlohmann::json list = nlohmann::json::array();
-    for (const auto& t : types) {
-      nlohmann::json j;
-      j["type"] = t.type;
-      j["plugin"] = t.plugin;
-      j["origin"] = t.origin;
-      j["doc"] = t.contract.doc;
-      j["reentrant"] = t.contract.reentrant;
-      for (const auto* ports : {&t.contract.inputs, &t.contract.outputs}) {
-        nlohmann::json arr = nlohmann::json::array();
-        for (const auto& p : *ports) {
-          nlohmann::json pj{{"name", p.name}, {"type", p.type}, {"doc", p.doc}};
-          if (ports == &t.contract.inputs) pj["optional"] = p.optional;
-          if (!p.type_from.empty()) pj["type_from"] = p.type_from;
-          arr.push_back(pj);
-        }
-        j[ports == &t.contract.inputs ? "inputs" : "outputs"] = arr;
-      }
-      nlohmann::json params = nlohmann::json::array();
-      for (const auto& p : t.contract.params) {
-        nlohmann::json pj{{"name", p.name}, {"type", std::string(sgflow::param_type_name(p.type))}, {"doc", p.doc}, {"required", p.required()}};
-        if (p.default_value) pj["default"] = param_json(*p.default_value);
-        if (p.min) pj["min"] = *p.min;
-        if (p.max) pj["max"] = *p.max;
-        if (!p.choices.empty()) pj["choices"] = p.choices;
-        params.push_back(pj);
-      }
-      j["params"] = params;
-      list.push_back(j);
-    }
+    for (const auto& t : types) list.push_back(type_json(t));
     out["stage_types"] = list;
     std::printf("%s\n", out.dump(2).c_str());
     return 0;
@@ -431,28 +474,8 @@ int cmd_plugins(const Common& common, bool json) {
   for (const auto& p : registry->search_path()) std::printf("  %s\n", p.c_str());
   for (const auto& e : registry->load_errors()) std::printf("refused: %s\n", e.c_str());
   for (const auto& t : types) {
-    std::printf("\n%s  (plugin %s, %s)\n  %s\n", t.type.c_str(), t.plugin.c_str(), t.origin.c_str(), t.contract.doc.c_str());
-    for (const auto& p : t.contract.inputs) {
-      std::printf("  in   %-14s %-22s %s%s\n", p.name.c_str(), p.type.c_str(), p.optional ? "(optional) " : "", p.doc.c_str());
-    }
-    for (const auto& p : t.contract.outputs) {
-      const std::string type = p.type_from.empty() ? p.type : "<type of " + p.type_from + ">";
-      std::printf("  out  %-14s %-22s %s\n", p.name.c_str(), type.c_str(), p.doc.c_str());
-    }
-    for (const auto& p : t.contract.params) {
-      std::string bounds;
-      if (p.min || p.max) {
-        bounds = " in [" + (p.min ? sgflow::format_param(*p.min) : std::string("-inf")) + ", " +
-                 (p.max ? sgflow::format_param(*p.max) : std::string("inf")) + "]";
-      }
-      if (!p.choices.empty()) {
-        bounds = " one of";
-        for (const auto& c : p.choices) bounds += " " + c;
-      }
-      const std::string def = p.default_value ? " = " + sgflow::format_param(*p.default_value) : " (required)";
-      std::printf("  param %-13s %s%s%s  %s\n", p.name.c_str(), std::string(sgflow::param_type_name(p.type)).c_str(), def.c_str(),
-                  bounds.c_str(), p.doc.c_str());
-    }
+    std::printf("\n");
+    print_type(t);
   }
   return 0;
 }
@@ -564,8 +587,11 @@ int run_command(int argc, char** argv) {
   add_common(graph, common, true);
 
   bool json = false;
-  auto* plugins = app.add_subcommand("plugins", "List every stage type on the plugin search path with its ports, parameters, defaults and docs");
-  plugins->add_flag("--json", json, "Machine-readable output");
+  std::string only_type;
+  auto* plugins = app.add_subcommand("plugins", "List every stage type on the plugin search path with its ports, parameters, defaults and "
+                                                "docs; with TYPE, that type's contract alone");
+  plugins->add_option("type", only_type, "One stage type (core.counter): its provider, ports, parameters, defaults, ranges and docs");
+  plugins->add_flag("--json", json, "Machine-readable output (with TYPE: that type's object alone)");
   add_common(plugins, common, false);
 
   app.add_subcommand("bench", "Run the engine benchmarks (Google Benchmark flags follow; see sgflow bench --help)");
@@ -596,7 +622,7 @@ int run_command(int argc, char** argv) {
   }
   if (*validate) return cmd_validate(files, common, quiet_validate);
   if (*graph) return cmd_graph(file, common, format, output);
-  if (*plugins) return cmd_plugins(common, json);
+  if (*plugins) return cmd_plugins(common, json, only_type);
   return 0;
 }
 

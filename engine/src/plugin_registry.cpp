@@ -207,6 +207,20 @@ std::vector<StageTypeInfo> PluginRegistry::list_all() {
   return out;
 }
 
+std::optional<StageTypeInfo> PluginRegistry::describe(std::string_view type) {
+  if (find(type) == nullptr) return std::nullopt;
+  std::lock_guard lock(impl_->mutex);
+  auto it = impl_->providers.find(type);
+  if (it == impl_->providers.end()) return std::nullopt;
+  StageTypeInfo info{std::string(type), it->second.origin, it->second.plugin, {}};
+  try {
+    info.contract = it->second.descriptor.contract();
+  } catch (const std::exception& e) {
+    info.contract.doc = std::string("(contract threw: ") + e.what() + ")";
+  }
+  return info;
+}
+
 std::vector<std::string> PluginRegistry::closest(std::string_view type, std::size_t max_count) {
   std::lock_guard lock(impl_->mutex);
   impl_->load_all();

@@ -441,3 +441,20 @@ TEST(Cli, TheLoaderRefusesEmptyHugeDeepFilesAndDirectories) {
     EXPECT_EQ(d.err.find("bad file"), std::string::npos) << d.err;
   }
 }
+
+TEST(Cli, PluginsTypeShowsOneContract) {
+  auto r = sgflow_cli("plugins core.counter");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.out.rfind("core.counter  (plugin sgflow_core, ", 0), 0u) << r.out;
+  EXPECT_NE(r.out.find("param rate_hz"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("core.affine"), std::string::npos) << "another type was listed: " << r.out;
+  auto j = sgflow_cli("plugins core.counter --json");
+  ASSERT_EQ(j.code, 0) << j.err;
+  const auto contract = nlohmann::json::parse(j.out);
+  EXPECT_EQ(contract["type"], "core.counter");
+  EXPECT_EQ(contract["outputs"][0]["type"], "sgflow.msg.Int");
+  EXPECT_FALSE(contract.contains("stage_types"));
+  auto unknown = sgflow_cli("plugins core.countr");
+  EXPECT_EQ(unknown.code, 1);
+  EXPECT_NE(unknown.err.find("unknown stage type 'core.countr'; closest known types: core.counter"), std::string::npos) << unknown.err;
+}

@@ -13,6 +13,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -76,6 +77,9 @@ class PluginRegistry {
   const StageDescriptor* find(std::string_view type);
   /// Loads every search-path entry and lists every known type (first provider wins).
   std::vector<StageTypeInfo> list_all();
+  /// One type's provider and contract, loading only the entries up to the first that provides it
+  /// (as find); nullopt when none does.
+  std::optional<StageTypeInfo> describe(std::string_view type);
   /// Known type names closest to `type` (for did-you-mean), best first.
   std::vector<std::string> closest(std::string_view type, std::size_t max_count = 3);
   /// The search-path entries in order, for error messages.
