@@ -159,6 +159,11 @@ Status Stage::open(const Params&) { return Status::ok(); }
 void Stage::close() {}
 
 std::string Diagnostic::str() const {
+  // A problem of a command-line option ("--set") whose message already starts with the option: once.
+  if (line <= 0 && !file.empty() && message.size() > file.size() && message.compare(0, file.size(), file) == 0 &&
+      message[file.size()] == ' ') {
+    return message;
+  }
   std::string out = file;
   if (line > 0) out += ":" + std::to_string(line) + ":" + std::to_string(column);
   return out + ": " + message;

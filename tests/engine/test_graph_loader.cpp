@@ -253,6 +253,9 @@ TEST(GraphLoader, BadSetOverridesAreReported) {
   EXPECT_NE(all.find("--set n.count: stage 'n' has invalid 'count': must be of type int, got 'lots'"), std::string::npos) << all;
   EXPECT_NE(all.find("no parameter 'cont'; did you mean 'count'?"), std::string::npos) << all;
   EXPECT_NE(all.find("--set justtext: expected stage.param=value"), std::string::npos) << all;
+  // Printed once, not "--set: --set ..." (issue 20).
+  for (const auto& problem : d) EXPECT_EQ(problem.str().rfind("--set ", 0), 0u) << problem.str();
+  EXPECT_EQ(all.find("--set: "), std::string::npos) << all;
 }
 
 TEST(GraphLoader, PartitionsAreValidated) {
