@@ -1,5 +1,6 @@
 // The `sgflow` command: run, validate, graph, plugins, bench.
 #include <sgflow/engine.hpp>
+#include <sgflow/exit_codes.hpp>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -126,14 +127,14 @@ std::string join_names(const std::vector<std::string>& names) {
 
 int cmd_run(const std::string& file, const Common& common, sgflow::RunOptions options, bool print_stats) {
   auto pipeline = load(file, common);
-  if (!pipeline) return 1;
+  if (!pipeline) return sgflow::exit_code::kFailed;
   if (!options.partition.empty()) {
     // Before anything is announced or waited for: a partition the graph does not have.
     const auto partitions = pipeline->partitions();
     if (std::find(partitions.begin(), partitions.end(), options.partition) == partitions.end()) {
       std::fprintf(stderr, "sgflow: error: %s has no partition '%s' (its partitions: %s)\n", file.c_str(), options.partition.c_str(),
                    join_names(partitions).c_str());
-      return 1;
+      return sgflow::exit_code::kFailed;
     }
   }
   if (!options.quiet) {
@@ -453,11 +454,11 @@ int cmd_plugins(const Common& common, bool json, const std::string& only) {
       std::fprintf(stderr, "sgflow plugins: unknown stage type '%s'%s; searched: %s. Add its plugin with --plugin-path or SGFLOW_PLUGIN_PATH\n",
                    only.c_str(), close.empty() ? "" : ("; closest known types: " + join_names(close)).c_str(),
                    join_names(registry->search_path()).c_str());
-      return 1;
+      return sgflow::exit_code::kFailed;
     }
     if (json) std::printf("%s\n", type_json(*info).dump(2).c_str());
     else print_type(*info);
-    return 0;
+    return sgflow::exit_code::kOk;
   }
   const auto types = registry->list_all();
   if (json) {
@@ -517,7 +518,7 @@ int run_command(int argc, char** argv) {
       args.push_back(nullptr);
       ::execv(tool.c_str(), args.data());
       std::fprintf(stderr, "sgflow: cannot run %s: %s\n", tool.c_str(), std::strerror(errno));
-      return 2;
+      return sgflow::exit_code::kFailed;
     }
   }
   // `sgflow bench ...` hands the rest of the command line to Google Benchmark.
@@ -531,7 +532,8 @@ int run_command(int argc, char** argv) {
             "Engine benchmarks (Google Benchmark): hop latency p50/p99 through chains of 2 and 10 stages for 8 B and\n"
             "4 MiB payloads, small-message throughput through a 2-stage chain, load+validate of a generated\n"
             "200-stage graph; each beside a hand-written std::thread + mutex/condition-variable baseline doing the\n"
-            "same work. Every Google Benchmark flag is accepted; see --benchmark_list_tests.\n");
+            "same work. Every Google Benchmark flag is accepted; see --benchmark_list_tests.\n\n%s\n",
+            sgflow::exit_code::kHelpFooter);
         return 0;
       }
     }
@@ -541,6 +543,7 @@ int run_command(int argc, char** argv) {
 
   CLI::App app{"sgflow: a typed-DAG dataflow engine for robot perception-and-planning pipelines built on scene graphs.\n"
                "Stages are loaded from plugin .so files and connected by bounded queues, as a YAML graph file says."};
+  app.name("sgflow");  // the usage line shows the command, not the path it was started from
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("sgflow ") + SGFLOW_VERSION_STRING);
 
@@ -551,7 +554,9 @@ int run_command(int argc, char** argv) {
   double progress_s = 5.0;
 
   auto* run = app.add_subcommand("run", "Validate a graph file, then run it to completion and print per-stage statistics");
-  run->add_option("file", file, "Graph file (YAML)")->required()->check(CLI::ExistingFile);
+  // No CLI::ExistingFile check: a missing graph file is invalid input (exit 1, as for validate), reported
+  // by the loader, not a usage error.
+  run->add_option("file", file, "Graph file (YAML)")->required();
   add_common(run, common, true);
   run->add_option("--threads,-j", options.threads, "Worker threads (default: the number of cores)")->check(CLI::NonNegativeNumber);
   run->add_flag("--deterministic", options.deterministic,
@@ -581,7 +586,7 @@ int run_command(int argc, char** argv) {
   std::string format = "dot";
   std::string output;
   auto* graph = app.add_subcommand("graph", "Print the graph as Graphviz DOT (or SVG through Graphviz's dot)");
-  graph->add_option("file", file, "Graph file (YAML)")->required()->check(CLI::ExistingFile);
+  graph->add_option("file", file, "Graph file (YAML)")->required();
   graph->add_option("--format", format, "dot or svg")->capture_default_str()->check(CLI::IsMember({"dot", "svg"}));
   graph->add_option("--output,-o", output, "Write here instead of stdout");
   add_common(graph, common, true);
@@ -596,14 +601,15 @@ int run_command(int argc, char** argv) {
 
   app.add_subcommand("bench", "Run the engine benchmarks (Google Benchmark flags follow; see sgflow bench --help)");
 
-  std::string more;
-  for (const auto& name : external_commands()) more += (more.empty() ? "" : ", ") + name;
-  if (!more.empty()) app.footer("More commands, from the stage families (sgflow NAME --help): " + more);
+  const auto externals = external_commands();
+  if (!externals.empty()) app.footer("More commands, from the stage families (sgflow NAME --help): " + join_names(externals));
+  sgflow::state_exit_codes(app);
+  if (sgflow::unknown_command(app, argc, argv, "sgflow", externals)) return sgflow::exit_code::kUsage;
 
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    return sgflow::usage_exit(app, e);
   }
   if (*run) {
     options.progress_period = std::chrono::milliseconds(static_cast<long>(progress_s * 1000));

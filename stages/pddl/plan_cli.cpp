@@ -1,5 +1,6 @@
 // sgflow plan: the planning core of planner.symbolic on PDDL files. Prints the plan, one "(action arg ...)"
-// per line. Exit 0: a plan was found; 1: the problem is unsolvable or a limit was hit; 2: bad input.
+// per line. Exit 0: a plan was found; 1: bad input, or the problem is unsolvable or a limit was hit; 2: usage
+// (the scheme of every sgflow command, sgflow/exit_codes.hpp).
 #include "pddl.hpp"
 #include "search.hpp"
 
@@ -17,7 +18,11 @@ int main(int argc, char** argv) {
       "sgflow plan: find a plan for a PDDL problem (typed STRIPS with negative preconditions and '=') by grounding with\n"
       "relaxed reachability and greedy best-first search with the FF heuristic and preferred operators, then shorten it\n"
       "(redundant actions removed; optionally weighted A* rounds bounded by the plan found, --improve-time).\n"
-      "Prints one \"(action arg ...)\" per line. Exit status: 0 plan found, 1 unsolvable or limit reached, 2 bad input."};
+      "Prints one \"(action arg ...)\" per line."};
+  app.name("sgflow plan");
+  app.footer("Exit status: 0 plan found (or --validate: the plan is valid), 1 invalid input or failed run (a file that is missing or does "
+             "not parse, unsolvable, limit reached, invalid plan), 2 usage error (unknown command or option, bad argument), 130 interrupted "
+             "(SIGINT).");
   std::string domain_file, problem_file, validate_file;
   SearchOptions o;
   bool stats = false, check = false;
@@ -33,15 +38,12 @@ int main(int argc, char** argv) {
   app.add_option("--improve-time", improve, "Seconds for weighted A* rounds bounded by the first plan's length, looking for a shorter one (default 0: none; they seldom finish on Taskography)")
       ->check(CLI::Range(0.0, 86400.0));
   app.add_flag("--stats", stats, "Print grounding and search statistics to stderr");
-  app.add_flag("--check", check, "Simulate the plan on the lifted task before printing it (exit 2 if it is invalid: a planner bug)");
+  app.add_flag("--check", check, "Simulate the plan on the lifted task before printing it (exit 1 if it is invalid: a planner bug)");
   app.add_option("--validate", validate_file, "Do not plan: check this plan file against the problem (exit 0 valid, 1 invalid)");
   try {
     app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    app.exit(e);
-    return 2;
+    return app.exit(e) == 0 ? 0 : 2;  // --help: 0; a usage error: 2
   }
   o.algorithm = algorithm == "wastar" ? SearchOptions::Algorithm::kWeightedAStar : SearchOptions::Algorithm::kGreedy;
   if (improve >= 0) {
@@ -56,14 +58,14 @@ int main(int argc, char** argv) {
     p = load_problem(d, problem_file);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "sgflow plan: %s\n", e.what());
-    return 2;
+    return 1;
   }
   const double parse_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   if (!validate_file.empty()) {
     std::ifstream in(validate_file);
     if (!in) {
       std::fprintf(stderr, "sgflow plan: %s: cannot open plan file\n", validate_file.c_str());
-      return 2;
+      return 1;
     }
     std::stringstream ss;
     ss << in.rdbuf();
@@ -78,7 +80,7 @@ int main(int argc, char** argv) {
       return 1;
     } catch (const std::exception& e) {
       std::fprintf(stderr, "sgflow plan: %s\n", e.what());
-      return 2;
+      return 1;
     }
   }
   if (o.time_limit_s > 0) o.time_limit_s = std::max(0.001, o.time_limit_s - parse_ms / 1000.0);
@@ -100,7 +102,7 @@ int main(int argc, char** argv) {
     const std::string why = validate_plan(d, p, r.plan);
     if (!why.empty()) {
       std::fprintf(stderr, "sgflow plan: the plan found does not validate: %s\n", why.c_str());
-      return 2;
+      return 1;
     }
   }
   for (const auto& s : r.plan) std::printf("%s\n", step_text(s).c_str());

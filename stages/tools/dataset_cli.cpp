@@ -1,5 +1,7 @@
 // sgflow dataset: writes training data for the learned stages from simulated episodes.
 #include "common.hpp"
+
+#include <sgflow/exit_codes.hpp>
 #include "episodes.hpp"
 
 #include "relations.hpp"
@@ -56,18 +58,27 @@ int dataset_ergcn(EpisodeOptions o, const std::string& out_dir, const std::strin
 int main(int argc, char** argv) {
   CLI::App app{"sgflow dataset: write training data for the learned stages from simulated episodes (world -> detector.segment -> "
                "tracker.ocsort -> sgg2d.learned, with the simulator's identities as labels)."};
+  app.name("sgflow dataset");
   app.require_subcommand(1);
   EpisodeOptions o;
   o.episodes = 200;
   o.actions = 2;
   o.seed = 1;
-  std::string out, model = project_file("examples/models/sgg2d_rtrees.yml.gz");
+  const std::string model_default = "examples/models/sgg2d_rtrees.yml.gz";  // shown as given, resolved after parsing
+  std::string out, model = model_default;
   auto* erg = app.add_subcommand("ergcn", "E-RGCN graphs: one redundant scene graph G+ per sweep (nodes = tracks with f_i, edges = 2DSGG triplets "
                                           "with their times, candidate pairs labelled 1 when two ids cover one object) as JSON lines in DIR/graphs.jsonl");
   add_episode_options(erg, o);
   erg->add_option("--out,-o", out, "Output folder")->required();
   erg->add_option("--sgg2d-model", model, "2DSGG model for the edges")->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
+  state_exit_codes(app);
+  if (unknown_command(app, argc, argv, "sgflow dataset")) return exit_code::kUsage;
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return usage_exit(app, e);
+  }
+  if (model == model_default) model = std::filesystem::path(project_file(model_default)).lexically_normal().string();
   try {
     if (*erg) return dataset_ergcn(o, out, model);
   } catch (const std::exception& e) {

@@ -1,5 +1,7 @@
 // sgflow train: fits the learned stages' models on simulated data, reproducibly from a seed.
 #include "common.hpp"
+
+#include <sgflow/exit_codes.hpp>
 #include "episodes.hpp"
 
 #include "ergcn_tools.hpp"
@@ -86,6 +88,7 @@ int train_ergcn(const std::string& data, const std::string& out, const ergcn::Co
 
 int main(int argc, char** argv) {
   CLI::App app{"sgflow train: fit the learned stages' models on simulated episodes, reproducibly from a seed; evaluate them with `sgflow eval`."};
+  app.name("sgflow train");
   app.require_subcommand(1);
   EpisodeOptions o;
   o.episodes = 150;
@@ -103,7 +106,13 @@ int main(int argc, char** argv) {
   erg->add_option("--data", data, "Dataset folder or file")->required();
   erg->add_option("--out,-o", out, "Model file to write")->required();
   add_ergcn_options(erg, ec);
-  CLI11_PARSE(app, argc, argv);
+  state_exit_codes(app);
+  if (unknown_command(app, argc, argv, "sgflow train")) return exit_code::kUsage;
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return usage_exit(app, e);
+  }
   try {
     if (*sgg) return train_sgg2d(o, out, to);
     if (*erg) return train_ergcn(data, out, ec);

@@ -333,6 +333,68 @@ TEST(Cli, AnUnknownPartitionFailsBeforeWaiting) {
   EXPECT_EQ(r.err.find("queue hwm"), std::string::npos) << r.err;
 }
 
+TEST(Cli, AnUnknownCommandNamesTheClosestOnes) {
+  auto r = sgflow_cli("frobnicate");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("sgflow: unknown command 'frobnicate'; closest: "), std::string::npos) << r.err;
+  auto typo = sgflow_cli("valdate x.yaml");
+  EXPECT_EQ(typo.code, 2);
+  EXPECT_NE(typo.err.find("unknown command 'valdate'; closest: validate"), std::string::npos) << typo.err;
+  EXPECT_EQ(sgflow_cli("").code, 2);
+  EXPECT_EQ(sgflow_cli("run").code, 2);               // a missing argument
+  EXPECT_EQ(sgflow_cli("run --frobnicate x").code, 2);  // an unknown option
+  EXPECT_EQ(sgflow_cli("run /nonexistent.yaml").code, 1);  // invalid input, as validate
+  auto help = sgflow_cli("run --help");
+  EXPECT_EQ(help.code, 0);
+  EXPECT_NE(help.out.find("Exit status: 0 success, 1 invalid input or failed run, 2 usage error"), std::string::npos) << help.out;
+  EXPECT_EQ(help.out.find(SGFLOW_BINARY), std::string::npos) << "the usage line shows the build path: " << help.out;
+}
+
+TEST(Cli, PluginsTypeShowsOneContract) {
+  auto r = sgflow_cli("plugins core.counter");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.out.rfind("core.counter  (plugin sgflow_core, ", 0), 0u) << r.out;
+  EXPECT_NE(r.out.find("param rate_hz"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("core.affine"), std::string::npos) << "another type was listed: " << r.out;
+  auto j = sgflow_cli("plugins core.counter --json");
+  ASSERT_EQ(j.code, 0) << j.err;
+  const auto contract = nlohmann::json::parse(j.out);
+  EXPECT_EQ(contract["type"], "core.counter");
+  EXPECT_EQ(contract["outputs"][0]["type"], "sgflow.msg.Int");
+  EXPECT_FALSE(contract.contains("stage_types"));
+  auto unknown = sgflow_cli("plugins core.countr");
+  EXPECT_EQ(unknown.code, 1);
+  EXPECT_NE(unknown.err.find("unknown stage type 'core.countr'; closest known types: core.counter"), std::string::npos) << unknown.err;
+}
+
+// Issue 20: the loader's limits, each with a clear message.
+TEST(Cli, TheLoaderRefusesEmptyHugeDeepFilesAndDirectories) {
+  const auto empty = write_file("empty.yaml", "");
+  auto e = sgflow_cli("validate " + empty.string());
+  EXPECT_EQ(e.code, 1);
+  EXPECT_NE(e.err.find(empty.string() + ": empty file"), std::string::npos) << e.err;
+  auto dir = sgflow_cli("run " + kTmp.string());
+  EXPECT_EQ(dir.code, 1);
+  EXPECT_NE(dir.err.find(kTmp.string() + ": is a directory"), std::string::npos) << dir.err;
+  {
+    std::ofstream big(kTmp / "big.yaml");
+    big << "stages:\n";
+    const std::string line = "  # " + std::string(1000, 'x') + "\n";
+    for (std::size_t n = 0; n * line.size() < sgflow::Pipeline::kMaxFileBytes + 1000; ++n) big << line;
+  }
+  auto b = sgflow_cli("validate " + (kTmp / "big.yaml").string());
+  EXPECT_EQ(b.code, 1);
+  EXPECT_NE(b.err.find("big.yaml: is 8.0 MiB; a graph file may be at most 8 MiB"), std::string::npos) << b.err;
+  std::filesystem::remove(kTmp / "big.yaml");
+  for (int depth : {100, 200000}) {
+    const auto deep = write_file("deep.yaml", "stages: " + std::string(static_cast<std::size_t>(depth), '[') + std::string(static_cast<std::size_t>(depth), ']') + "\n");
+    auto d = sgflow_cli("validate " + deep.string());
+    EXPECT_EQ(d.code, 1);
+    EXPECT_NE(d.err.find("nested deeper than 64 levels (the limit of a graph file)"), std::string::npos) << depth << ": " << d.err;
+    EXPECT_EQ(d.err.find("bad file"), std::string::npos) << d.err;
+  }
+}
+
 // Issue 20: --trace links every message from the firing that emitted it to the firing that consumed it;
 // follow one message through the whole chain.
 TEST(Cli, TraceFollowsOneMessageFromSourceToSink) {
@@ -412,49 +474,4 @@ TEST(Cli, TraceFollowsOneMessageFromSourceToSink) {
   for (const char* phase : {"open", "run", "open numbers", "open write", "close numbers", "close write"}) {
     EXPECT_TRUE(lifecycle.count(phase)) << phase;
   }
-}
-
-// Issue 20: the loader's limits, each with a clear message.
-TEST(Cli, TheLoaderRefusesEmptyHugeDeepFilesAndDirectories) {
-  const auto empty = write_file("empty.yaml", "");
-  auto e = sgflow_cli("validate " + empty.string());
-  EXPECT_EQ(e.code, 1);
-  EXPECT_NE(e.err.find(empty.string() + ": empty file"), std::string::npos) << e.err;
-  auto dir = sgflow_cli("validate " + kTmp.string());
-  EXPECT_EQ(dir.code, 1);
-  EXPECT_NE(dir.err.find(kTmp.string() + ": is a directory"), std::string::npos) << dir.err;
-  {
-    std::ofstream big(kTmp / "big.yaml");
-    big << "stages:\n";
-    const std::string line = "  # " + std::string(1000, 'x') + "\n";
-    for (std::size_t n = 0; n * line.size() < sgflow::Pipeline::kMaxFileBytes + 1000; ++n) big << line;
-  }
-  auto b = sgflow_cli("validate " + (kTmp / "big.yaml").string());
-  EXPECT_EQ(b.code, 1);
-  EXPECT_NE(b.err.find("big.yaml: is 8.0 MiB; a graph file may be at most 8 MiB"), std::string::npos) << b.err;
-  std::filesystem::remove(kTmp / "big.yaml");
-  for (int depth : {100, 200000}) {
-    const auto deep = write_file("deep.yaml", "stages: " + std::string(static_cast<std::size_t>(depth), '[') + std::string(static_cast<std::size_t>(depth), ']') + "\n");
-    auto d = sgflow_cli("validate " + deep.string());
-    EXPECT_EQ(d.code, 1);
-    EXPECT_NE(d.err.find("nested deeper than 64 levels (the limit of a graph file)"), std::string::npos) << depth << ": " << d.err;
-    EXPECT_EQ(d.err.find("bad file"), std::string::npos) << d.err;
-  }
-}
-
-TEST(Cli, PluginsTypeShowsOneContract) {
-  auto r = sgflow_cli("plugins core.counter");
-  ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_EQ(r.out.rfind("core.counter  (plugin sgflow_core, ", 0), 0u) << r.out;
-  EXPECT_NE(r.out.find("param rate_hz"), std::string::npos) << r.out;
-  EXPECT_EQ(r.out.find("core.affine"), std::string::npos) << "another type was listed: " << r.out;
-  auto j = sgflow_cli("plugins core.counter --json");
-  ASSERT_EQ(j.code, 0) << j.err;
-  const auto contract = nlohmann::json::parse(j.out);
-  EXPECT_EQ(contract["type"], "core.counter");
-  EXPECT_EQ(contract["outputs"][0]["type"], "sgflow.msg.Int");
-  EXPECT_FALSE(contract.contains("stage_types"));
-  auto unknown = sgflow_cli("plugins core.countr");
-  EXPECT_EQ(unknown.code, 1);
-  EXPECT_NE(unknown.err.find("unknown stage type 'core.countr'; closest known types: core.counter"), std::string::npos) << unknown.err;
 }

@@ -6,6 +6,8 @@
 //   bench     RGB-D views per second at a resolution, on one core
 #include "world.hpp"
 
+#include <sgflow/exit_codes.hpp>
+
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -96,7 +98,7 @@ int write_views(TabletopWorld& world, const fs::path& out, const std::string& pr
   fs::create_directories(out, ec);
   if (ec) {
     std::fprintf(stderr, "sgflow sim: cannot create %s: %s\n", out.c_str(), ec.message().c_str());
-    return 2;
+    return 1;
   }
   nlohmann::json truth = truth_json(world);
   const auto views = world.capture();
@@ -139,7 +141,7 @@ int write_views(TabletopWorld& world, const fs::path& out, const std::string& pr
               cv::imwrite(base.string() + "_boxes.png", boxes);
     if (!ok) {
       std::fprintf(stderr, "sgflow sim: cannot write %s_*.png\n", base.c_str());
-      return 2;
+      return 1;
     }
     truth["views"].push_back(jview);
   }
@@ -185,12 +187,13 @@ bool parse_action(const std::string& text, std::string& name, std::vector<std::s
 int main(int argc, char** argv) {
   CLI::App app{"sgflow sim: the simulated worlds (tabletop) from the command line: render views a person can look at, check and "
                "generate scene files, execute actions, measure rendering speed."};
+  app.name("sgflow sim");
   app.require_subcommand(1);
 
   std::string scene_file, out_dir;
   RenderArgs ra;
   auto* render = app.add_subcommand("render", "Render a scene's views as PNG files (RGB, colorized depth, 16-bit depth in mm, masks, boxes) and truth.json");
-  render->add_option("scene", scene_file, "Scene file (YAML)")->required()->check(CLI::ExistingFile);
+  render->add_option("scene", scene_file, "Scene file (YAML)")->required();
   render->add_option("--out,-o", out_dir, "Output directory")->required();
   add_render_options(render, ra);
 
@@ -200,14 +203,14 @@ int main(int argc, char** argv) {
 
   std::string output;
   auto* generate = app.add_subcommand("generate", "Write a seeded random configuration of a scene as a new scene file");
-  generate->add_option("scene", scene_file, "Scene file (YAML)")->required()->check(CLI::ExistingFile);
+  generate->add_option("scene", scene_file, "Scene file (YAML)")->required();
   generate->add_option("--seed", ra.seed, "Seed")->capture_default_str();
   generate->add_option("--output,-o", output, "Write here (default: stdout)");
 
   std::vector<std::string> actions;
   double p_miss = 0, p_drop = 0, p_misplace = 0, p_blocked = 0;
   auto* act = app.add_subcommand("act", "Execute actions in a scene, print each result, then render the final state");
-  act->add_option("scene", scene_file, "Scene file (YAML)")->required()->check(CLI::ExistingFile);
+  act->add_option("scene", scene_file, "Scene file (YAML)")->required();
   act->add_option("actions", actions, "Actions: 'open(microwave_1)' 'pick_and_place(kiwi_1, microwave_1)' ...")->required();
   act->add_option("--out,-o", out_dir, "Render the views after every action into this directory");
   act->add_option("--p-grasp-miss", p_miss, "Failure injection: grasp miss probability")->check(CLI::Range(0.0, 1.0));
@@ -218,7 +221,7 @@ int main(int argc, char** argv) {
 
   int repeat = 60;
   auto* bench = app.add_subcommand("bench", "Rendering speed: RGB-D views per second on one core (packet queries), with and without shadows and noise");
-  bench->add_option("scene", scene_file, "Scene file (YAML)")->required()->check(CLI::ExistingFile);
+  bench->add_option("scene", scene_file, "Scene file (YAML)")->required();
   bench->add_option("--repeat", repeat, "Views to render per configuration")->capture_default_str()->check(CLI::Range(1, 100000));
   add_render_options(bench, ra);
 
@@ -226,7 +229,13 @@ int main(int argc, char** argv) {
                                                     "with its albedo colours and size) as YAML");
   palette_cmd->add_option("--output,-o", output, "Write here (default: stdout)");
 
-  CLI11_PARSE(app, argc, argv);
+  sgflow::state_exit_codes(app);
+  if (sgflow::unknown_command(app, argc, argv, "sgflow sim")) return sgflow::exit_code::kUsage;
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return sgflow::usage_exit(app, e);
+  }
 
   if (*palette_cmd) {
     std::string text = "# The classes of the tabletop world for detector.segment: albedo colours (linear 0..1) and full extents\n"
