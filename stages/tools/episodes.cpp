@@ -1,4 +1,5 @@
 #include "episodes.hpp"
+#include "progress.hpp"
 
 #include "frame.hpp"
 #include "relations.hpp"
@@ -6,6 +7,7 @@
 #include "world.hpp"
 
 #include <cstdio>
+#include <optional>
 #include <random>
 
 #include <unistd.h>
@@ -20,7 +22,8 @@ std::string truth_relation(const std::vector<tabletop::Relation>& truth, const s
 }
 
 void run_episodes(const EpisodeOptions& o, const std::function<void(const Sweep&)>& visit, bool progress) {
-  progress = progress && isatty(2) != 0;  // a counter that rewrites its line, for people watching
+  std::optional<Progress> line;  // on a terminal a line that rewrites itself; in a log, plain periodic lines
+  if (progress) line.emplace();
   if (o.scenes.empty()) throw std::invalid_argument("run_episodes: no scene files");
   const detector::Segmenter segmenter(detector::Palette::load(o.palette), detector::SegmentOptions{});
   std::vector<tabletop::Scene> scenes;
@@ -90,9 +93,8 @@ void run_episodes(const EpisodeOptions& o, const std::function<void(const Sweep&
       if (!report.executed) continue;
       sweep();
     }
-    if (progress) std::fprintf(stderr, "\r  episode %d/%d", e + 1, o.episodes);
+    if (line) line->update("  episodes", static_cast<std::size_t>(e) + 1, static_cast<std::size_t>(o.episodes));
   }
-  if (progress) std::fprintf(stderr, "\n");
 }
 
 }  // namespace sgflow::tools

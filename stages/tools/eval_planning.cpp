@@ -1,6 +1,7 @@
 #include "eval_planning.hpp"
 
 #include "common.hpp"
+#include "progress.hpp"
 #include "diff.hpp"
 #include "pddl.hpp"
 #include "scene.hpp"
@@ -42,6 +43,7 @@ double median(std::vector<double> v) {
 // Taskography.
 
 int eval_taskography(const TaskographyOptions& o) {
+  Progress progress;
   const std::string dir = o.data.empty() ? project_file("../shared/data/taskography") : o.data;
   if (!std::filesystem::exists(dir)) {
     std::fprintf(stderr, "sgflow eval taskography: %s: not found (the shared Taskography problems; pass --data)\n", dir.c_str());
@@ -78,13 +80,14 @@ int eval_taskography(const TaskographyOptions& o) {
     std::printf("\n  %-8s %-10s %6s %6s %8s %9s %9s %9s\n", set.c_str(), "problem", "solved", "valid", "length", "actions", "ground ms", "total ms");
     for (const auto& [k, file] : files) {
       ++row.problems;
-      std::fprintf(stderr, "\r%s problem %d (%d/%zu) ...", set.c_str(), k, row.problems, files.size());
+      progress.update(set + ": problem " + std::to_string(k), static_cast<std::size_t>(row.problems - 1), files.size());
       const auto t0 = Clock::now();
       pddl::Problem p;
       try {
         p = pddl::load_problem(d, file);
       } catch (const std::exception& e) {
-        std::fprintf(stderr, "\nsgflow eval taskography: %s\n", e.what());
+        progress.clear();
+        std::fprintf(stderr, "sgflow eval taskography: %s\n", e.what());
         return 1;
       }
       pddl::SearchOptions so;
@@ -102,7 +105,7 @@ int eval_taskography(const TaskographyOptions& o) {
       std::printf("  %-8s %-10d %6s %6s %8zu %9zu %9.0f %9.0f\n", "", k, solved ? "yes" : "no", valid ? "yes" : "no", r.plan.size(), r.actions, r.ground_ms, ms);
       std::fflush(stdout);
     }
-    std::fprintf(stderr, "\r%60s\r", "");
+    progress.clear();
     rows.push_back(std::move(row));
   }
   std::printf("\n  %-8s %9s %7s %12s %11s %11s %11s %13s\n", "set", "problems", "solved", "valid/exec.", "mean len.", "median ms", "max ms",
@@ -360,6 +363,7 @@ void write_log(const LoopOptions& o, const std::string& name, const EpisodeRun& 
 }  // namespace
 
 int eval_replan(const LoopOptions& o0) {
+  Progress progress;
   LoopOptions o = o0;
   if (o.scenes.empty()) o.scenes = task_scenes();
   std::printf("Table I of paper 000: planning and replanning success of the closed loop (graphs/tabletop_replan.yaml's stages), %d trials per\n"
@@ -374,7 +378,7 @@ int eval_replan(const LoopOptions& o0) {
     const std::string name = task_name(scene_file);
     int plan_ok = 0, errors = 0;
     for (int t = 0; t < o.trials; ++t) {
-      std::fprintf(stderr, "\r%s: planning trial %d/%d ...   ", name.c_str(), t + 1, o.trials);
+      progress.update(name + ": planning trials", static_cast<std::size_t>(t), static_cast<std::size_t>(o.trials));
       const EpisodeRun r = run_episode(episode(o, scene_file, o.seed + static_cast<std::uint64_t>(t), false));
       write_log(o, name + "_plan_" + std::to_string(t), r);
       if (!r.ran) ++errors;
@@ -383,7 +387,8 @@ int eval_replan(const LoopOptions& o0) {
     int re_ok = 0, re_n = 0, episodes = 0, replans = 0;
     const int cap = o.max_episodes > 0 ? o.max_episodes : 4 * o.trials;
     for (int t = 0; re_n < o.trials && t < cap; ++t) {
-      std::fprintf(stderr, "\r%s: replanning trial %d/%d (episode %d) ...   ", name.c_str(), re_n + 1, o.trials, t + 1);
+      progress.update(name + ": replanning trials (episode " + std::to_string(t + 1) + ")", static_cast<std::size_t>(re_n),
+                      static_cast<std::size_t>(o.trials));
       const EpisodeRun r = run_episode(episode(o, scene_file, o.seed + 100000 + static_cast<std::uint64_t>(t), true));
       ++episodes;
       write_log(o, name + "_replan_" + std::to_string(t), r);
@@ -393,7 +398,7 @@ int eval_replan(const LoopOptions& o0) {
       replans += r.plans.empty() ? 0 : static_cast<int>(r.plans.back().revision);
       re_ok += succeeded(r) && !r.truth.empty() && goal_done(scene, r.truth.back());
     }
-    std::fprintf(stderr, "\r%70s\r", "");
+    progress.clear();
     std::printf("  %-26s %6d/%-3d %8d/%-3d %9d %12.2f %9d\n", name.c_str(), plan_ok, o.trials, re_ok, re_n, episodes,
                 re_n ? static_cast<double>(replans) / re_n : 0.0, errors);
     std::fflush(stdout);
@@ -406,6 +411,7 @@ int eval_replan(const LoopOptions& o0) {
 }
 
 int eval_failures(const LoopOptions& o0) {
+  Progress progress;
   LoopOptions o = o0;
   if (o.scenes.empty()) {
     for (const auto& s : task_scenes()) {
@@ -433,7 +439,8 @@ int eval_failures(const LoopOptions& o0) {
       int sub_n = 0, sub_d = 0, sub_r = 0, fin_n = 0, fin_d = 0, fin_r = 0, episodes = 0;
       const int cap = o.max_episodes > 0 ? o.max_episodes : 4 * o.trials;
       for (int t = 0; sub_n + fin_n < o.trials && t < cap; ++t) {
-        std::fprintf(stderr, "\r%s, %s: scenario %d/%d (episode %d) ...   ", st.name.c_str(), name.c_str(), sub_n + fin_n + 1, o.trials, t + 1);
+        progress.update(st.name + ", " + name + ": scenarios (episode " + std::to_string(t + 1) + ")", static_cast<std::size_t>(sub_n + fin_n),
+                        static_cast<std::size_t>(o.trials));
         Episode e = episode(o, scene_file, o.seed + 200000 + static_cast<std::uint64_t>(t), true);
         e.single_view = st.single_view;
         e.merge = st.merge;
@@ -484,7 +491,7 @@ int eval_failures(const LoopOptions& o0) {
           }
         }
       }
-      std::fprintf(stderr, "\r%80s\r", "");
+      progress.clear();
       auto pct = [](int a, int b) {
         char buf[32];
         if (b == 0) std::snprintf(buf, sizeof buf, "-");

@@ -1,6 +1,7 @@
 #include "eval_vtr.hpp"
 
 #include "common.hpp"
+#include "progress.hpp"
 
 #include <convert.hpp>
 #include <ground.hpp>
@@ -145,7 +146,7 @@ int eval_vtr_repeat(const VtrRepeatOptions& o) {
     for (auto t : teach) jobs.push_back(Job{vtr::condition_code(t), route, {t}});
     if (o.multi_experience) jobs.push_back(Job{"all 4", route, {vtr::kConditions[0], vtr::kConditions[1], vtr::kConditions[2], vtr::kConditions[3]}});
   }
-  const auto started = std::chrono::steady_clock::now();
+  Progress progress;
   std::size_t done = 0;
   auto run_job = [&](const Job& job) {
     const std::vector<int> rows_driven = job.route == "one" ? std::vector<int>{0} : std::vector<int>{0, 1};
@@ -165,8 +166,7 @@ int eval_vtr_repeat(const VtrRepeatOptions& o) {
       std::lock_guard lock(mutex);
       cells[{job.label + "/" + job.route, vtr::condition_code(c)}] = Cell{run.success, run.rmse, run.status};
       ++done;
-      std::fprintf(stderr, "\rvtr-repeat: %zu/%zu repeats (%.0f s)", done, jobs.size() * repeat.size(),
-                   std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
+      progress.update("vtr-repeat: repeats", done, jobs.size() * repeat.size());
     }
   };
   std::vector<std::future<void>> running;
@@ -178,7 +178,7 @@ int eval_vtr_repeat(const VtrRepeatOptions& o) {
     running.front().get();
     running.erase(running.begin());
   }
-  std::fprintf(stderr, "\n");
+  progress.clear();
   std::printf("Repeat (paper 004 Table III): success (S/F) and RMSE in metres of the true repeat path against the true teach path\n");
   std::printf("rows: teach condition (\"all 4\": SMD teach with SA, CMD, CA kept as experiences); columns: repeat condition x route\n\n");
   std::printf("%-8s", "teach");
