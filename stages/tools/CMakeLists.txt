@@ -42,11 +42,15 @@ if(SGFLOW_BUILD_TESTS)
   set_tests_properties(tools.eval_missing_model PROPERTIES WILL_FAIL TRUE)
   add_test(NAME tools.eval_missing_model_message COMMAND sh -c "$<TARGET_FILE:sgflow_eval_cli> sgg2d --episodes 1 --model /nonexistent/sgg2d.yml.gz 2>&1; true")
   set_tests_properties(tools.eval_missing_model_message PROPERTIES PASS_REGULAR_EXPRESSION "/nonexistent/sgg2d.yml.gz: sgg2d model file not found")
+  # SIGINT: the partial table and 130, also when started with SIGINT ignored (a script's background job).
+  add_test(NAME tools.eval_sigint_partial_table COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/test_eval_sigint.sh $<TARGET_FILE:sgflow_eval_cli>)
+  set_tests_properties(tools.eval_sigint_partial_table PROPERTIES
+    PASS_REGULAR_EXPRESSION "mAP@0.5 [0-9.]+\n\\(interrupted: the figures above cover only the part that ran\\).*SIGINT received.*exit status 130\n$")
   set(multi "--scenes examples/scenes/tabletop/task1_stack_multi.yaml examples/scenes/tabletop/task2_fruit_bowl_multi.yaml --episodes 2 --actions 1 --views 3")
   set(e ${CMAKE_CURRENT_BINARY_DIR}/tiny_ergcn)
   add_test(NAME tools.ergcn_dataset_train_eval COMMAND sh -c "$<TARGET_FILE:sgflow_dataset_cli> ergcn ${multi} --out ${e} && $<TARGET_FILE:sgflow_train_cli> ergcn --data ${e} --out ${e}/model --hidden 8 --epochs 5 && $<TARGET_FILE:sgflow_eval_cli> ergcn --data ${e} --folds 2 --seeds 1 --epochs 3 --hidden 8 --sizes 0 8 --plot ${e}/fig5.png && $<TARGET_FILE:sgflow_eval_cli> ergcn-bench --model ${e}/model --data ${e}")
   set_tests_properties(tools.ergcn_dataset_train_eval PROPERTIES PASS_REGULAR_EXPRESSION "E-RGCN +x +x +x +x .*1000 +[0-9]+ +[0-9]+")
-  set_tests_properties(tools.eval_detector tools.eval_tracker tools.ergcn_dataset_train_eval tools.eval_sgg2d tools.eval_latency tools.train_sgg2d tools.eval_missing_model
+  set_tests_properties(tools.eval_detector tools.eval_sigint_partial_table tools.eval_tracker tools.ergcn_dataset_train_eval tools.eval_sgg2d tools.eval_latency tools.train_sgg2d tools.eval_missing_model
                        tools.eval_missing_model_message PROPERTIES LABELS "stages;tools" WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} TIMEOUT 300)
 endif()
 

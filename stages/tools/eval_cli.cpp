@@ -14,7 +14,10 @@
 #include "to_msg.hpp"
 #include "world.hpp"
 
+#include <sgflow/exit_codes.hpp>
+
 #include <chrono>
+#include <csignal>
 #include <cstdlib>
 #include <cmath>
 #include <cstdio>
@@ -22,6 +25,8 @@
 #include <map>
 #include <random>
 #include <set>
+
+#include <unistd.h>
 
 using namespace sgflow;
 using namespace sgflow::tools;
@@ -31,26 +36,71 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
+// SIGINT: the commands that can report a partial result (detector, tracker, sgg2d, ergcn) set
+// g_partial; their loops call check_interrupt() between units of work, which throws Interrupted, and
+// they print the table of what was measured and exit 130. Any other command, or a second SIGINT, ends
+// at once with 130 (stdout is line-buffered, so every line printed so far is out).
+volatile std::sig_atomic_t g_interrupts = 0;
+volatile std::sig_atomic_t g_partial = 0;
+struct Interrupted {};
+
+void on_interrupt(int) {
+  g_interrupts = g_interrupts + 1;
+  if (g_partial == 0 || g_interrupts > 1) {
+    const char text[] = "\nsgflow eval: interrupted\n";
+    (void)!write(STDERR_FILENO, text, sizeof text - 1);
+    _exit(exit_code::kInterrupted);
+  }
+  const char text[] = "\nsgflow eval: SIGINT received: finishing this step, then printing what was measured (again to quit at once)\n";
+  (void)!write(STDERR_FILENO, text, sizeof text - 1);
+}
+
+void check_interrupt() {
+  if (g_interrupts != 0) throw Interrupted{};
+}
+
+// Runs `body`; true when it was interrupted (the caller prints its partial table and returns 130).
+template <class F>
+bool interruptible(F&& body) {
+  g_partial = 1;
+  try {
+    body();
+  } catch (const Interrupted&) {
+    return true;
+  }
+  return false;
+}
+
+int interrupted_exit() {
+  std::printf("(interrupted: the figures above cover only the part that ran)\n");
+  return exit_code::kInterrupted;
+}
+
 int eval_detector(EpisodeOptions o) {
   resolve_defaults(o);
   detector::DetectionEvaluator ev;
-  int frames = 0;
-  run_episodes(o, [&](const Sweep& s) {
-    for (std::size_t i = 0; i < s.frames.size(); ++i) {
-      ev.add(s.detections[i].detections, detector::truth_boxes(s.frames[i], 150));
-      ++frames;
-    }
-  }, true);
+  int frames = 0, episodes = 0;
+  const bool stopped = interruptible([&] {
+    run_episodes(o, [&](const Sweep& s) {
+      for (std::size_t i = 0; i < s.frames.size(); ++i) {
+        ev.add(s.detections[i].detections, detector::truth_boxes(s.frames[i], 150));
+        ++frames;
+      }
+      episodes = s.episode + 1;
+      check_interrupt();
+    }, true);
+  });
   const auto r = ev.score();
-  std::printf("detector.segment on %d simulated frames (%zu scenes, %d episodes, seed %llu, %dx%d; ground truth: instances with >= 150 visible pixels)\n",
-              frames, o.scenes.size(), o.episodes, static_cast<unsigned long long>(o.seed), o.width, o.height);
+  const std::string of = stopped ? std::to_string(episodes) + " of " : "";
+  std::printf("detector.segment on %d simulated frames (%zu scenes, %s%d episodes, seed %llu, %dx%d; ground truth: instances with >= 150 visible pixels)\n",
+              frames, o.scenes.size(), of.c_str(), o.episodes, static_cast<unsigned long long>(o.seed), o.width, o.height);
   std::printf("  %-16s %6s %6s %6s %9s %7s %7s\n", "class", "truth", "dets", "TP", "precision", "recall", "AP@0.5");
   for (const auto& [name, c] : r.per_class) {
     std::printf("  %-16s %6d %6d %6d %9.3f %7.3f %7.3f\n", name.c_str(), c.truth, c.detections, c.true_positives,
                 c.detections ? static_cast<double>(c.true_positives) / c.detections : 0.0, c.truth ? static_cast<double>(c.true_positives) / c.truth : 0.0, c.ap);
   }
   std::printf("  %-16s %6d %6d %6d %9.3f %7.3f   mAP@0.5 %.3f\n", "all", r.truth, r.detections, r.true_positives, r.precision, r.recall, r.map50);
-  return 0;
+  return stopped ? interrupted_exit() : 0;
 }
 
 // A seeded detection-noise model over ground-truth boxes: misses, jitter and false positives.
@@ -125,7 +175,9 @@ int eval_tracker(EpisodeOptions o, const std::string& dancetrack, const NoiseMod
       if (std::filesystem::is_regular_file(e.path() / "gt" / "gt.txt", ec)) seqs.push_back(e.path().string());
     }
     std::sort(seqs.begin(), seqs.end());
+    g_partial = 1;
     for (const auto& dir : seqs) {
+      if (g_interrupts != 0) break;
       const auto gt = tracker::read_mot_file(dir + "/gt/gt.txt");
       std::vector<tracker::MotFrame> frames;
       const auto s = track_dancetrack_sequence(gt, noise, 1920, 1080, noise_seed + static_cast<std::uint64_t>(offset), to, frames);
@@ -143,11 +195,13 @@ int eval_tracker(EpisodeOptions o, const std::string& dancetrack, const NoiseMod
   } else {
     std::printf("DanceTrack: skipped, %s is not a directory (the shared data is absent)\n", dancetrack.c_str());
   }
+  if (g_interrupts != 0) return interrupted_exit();
 
   // Simulator sweeps: detector.segment + tracker.ocsort against instance ground truth.
   std::vector<tracker::MotFrame> all;
   int sweeps = 0, objects = 0, duplicated = 0;
-  run_episodes(o, [&](const Sweep& s) {
+  const bool stopped = interruptible([&] {
+   run_episodes(o, [&](const Sweep& s) {
     std::map<std::string, std::set<unsigned>> ids_of;
     for (std::size_t i = 0; i < s.frames.size(); ++i) {
       tracker::MotFrame mf;
@@ -170,13 +224,15 @@ int eval_tracker(EpisodeOptions o, const std::string& dancetrack, const NoiseMod
       duplicated += ids.size() > 1 ? 1 : 0;
     }
     ++sweeps;
-  }, true);
+    check_interrupt();
+   }, true);
+  });
   std::printf("Simulator: %d sweeps of %d views (%zu scenes, %d episodes, seed %llu), detector.segment + tracker.ocsort:\n", sweeps, o.views, o.scenes.size(),
               o.episodes, static_cast<unsigned long long>(o.seed));
   print_mot("tabletop sweeps", tracker::evaluate_mot(all));
   std::printf("  objects tracked under more than one id within a sweep: %d of %d (%.1f %%; E-RGCN merges these)\n", duplicated, objects,
               objects ? 100.0 * duplicated / objects : 0.0);
-  return 0;
+  return stopped ? interrupted_exit() : 0;
 }
 
 int eval_sgg2d(EpisodeOptions o, const std::string& model_file) {
@@ -188,7 +244,8 @@ int eval_sgg2d(EpisodeOptions o, const std::string& model_file) {
     std::array<int, kR> tp{}, predicted{}, truth{};
   } learned_c, geometric_c;
   int pairs = 0, duplicates = 0;
-  run_episodes(o, [&](const Sweep& s) {
+  const bool stopped = interruptible([&] {
+   run_episodes(o, [&](const Sweep& s) {
     const auto samples = pair_samples(s);
     std::vector<std::array<float, sgg2d::kFeatures>> x;
     for (const auto& p : samples) x.push_back(p.features);
@@ -204,7 +261,9 @@ int eval_sgg2d(EpisodeOptions o, const std::string& model_file) {
         if (static_cast<std::size_t>(v) == y) ++c->tp[y];
       }
     }
-  }, true);
+    check_interrupt();
+   }, true);
+  });
   std::printf("2DSGG on held-out simulator frames: %d ordered pairs of visible tracks (%d of them two tracks of one object, truth none); "
               "%zu scenes, %d episodes, seed %llu\n", pairs, duplicates, o.scenes.size(), o.episodes, static_cast<unsigned long long>(o.seed));
   std::printf("  %-9s %7s | %-25s | %-25s\n", "relation", "truth", "sgg2d.learned  P      R", "sgg2d.geometric  P    R");
@@ -214,7 +273,7 @@ int eval_sgg2d(EpisodeOptions o, const std::string& model_file) {
     std::printf("  %-9s %7d |          %6.3f %6.3f   |          %6.3f %6.3f\n", sgg2d::kRelations[r], learned_c.truth[r], p(learned_c), rc(learned_c), p(geometric_c),
                 rc(geometric_c));
   }
-  return 0;
+  return stopped ? interrupted_exit() : 0;
 }
 
 int eval_latency(const std::string& scene_file, const std::string& palette, const std::string& model_file, int views, int width, int height) {
@@ -295,7 +354,9 @@ int eval_ergcn(const std::string& data, ergcn::Config base, int folds, int seeds
   std::printf("  %-7s %3s %3s %3s %3s |", "model", "MLP", "SG", "L1", "DA");
   for (int s = 1; s <= seeds; ++s) std::printf("  seed %d (paper)  ", s);
   std::printf("\n");
+  g_partial = 1;  // each row and column is printed when done: an interruption keeps the rows so far
   for (const auto& row : kTableII) {
+    if (g_interrupts != 0) return interrupted_exit();
     ergcn::Config c = base;
     c.mlp = row.mlp;
     c.subgraphs = row.sg;
@@ -304,6 +365,10 @@ int eval_ergcn(const std::string& data, ergcn::Config base, int folds, int seeds
     std::printf("  %-7s %3s %3s %3s %3s |", row.model, row.mlp ? "x" : "", row.sg ? "x" : "", row.l1 ? "x" : "", row.da ? "x" : "");
     std::fflush(stdout);
     for (int s = 1; s <= seeds; ++s) {
+      if (g_interrupts != 0) {
+        std::printf("\n");
+        return interrupted_exit();
+      }
       const auto r = cross_validate(c, graphs, folds, static_cast<std::uint64_t>(s), threads);
       std::printf("  %.4f (%.4f)  ", r.score.accuracy(), s <= 4 ? row.paper[s - 1] : 0.0);
       std::fflush(stdout);
@@ -316,6 +381,7 @@ int eval_ergcn(const std::string& data, ergcn::Config base, int folds, int seeds
   std::printf("  %-6s %9s %14s %9s\n", "hidden", "accuracy", "MFLOP / graph", "seconds");
   std::string csv = "hidden accuracy gflops\n";
   for (const int h : sizes) {
+    if (g_interrupts != 0) return interrupted_exit();
     ergcn::Config c = base;
     c.mlp = h > 0;
     c.hidden = h > 0 ? h : base.hidden;
@@ -410,9 +476,22 @@ int eval_ergcn_bench(const std::string& model_file, const std::string& data) {
 
 }  // namespace
 
+// A default file of the project, shown in --help as given (relative to the working directory, else
+// to the source tree) and resolved after parsing; a path the user gives is left as it is.
+void resolve_default(std::string& value, const std::string& relative) {
+  if (value == relative) value = std::filesystem::path(project_file(relative)).lexically_normal().string();
+}
+
 int main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // every finished line is out, should a SIGINT end the run at once
+  struct sigaction action {};
+  action.sa_handler = on_interrupt;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);  // also when started with SIGINT ignored (a script's background job)
   CLI::App app{"sgflow eval: measure the stage families against the simulator's ground truth and the shared public data, and print the "
-               "figures beside the papers' where they exist."};
+               "figures beside the papers' where they exist. SIGINT stops detector, tracker, sgg2d and ergcn after the current "
+               "step and prints the partial table (exit 130); other commands, or a second SIGINT, stop at once."};
+  app.name("sgflow eval");
   app.require_subcommand(1);
   EpisodeOptions o;
   o.seed = 1000;  // held out: `sgflow train` uses seeds from 1
@@ -421,23 +500,27 @@ int main(int argc, char** argv) {
   auto* det = app.add_subcommand("detector", "Precision, recall and mAP@0.5 of detector.segment on simulated sweeps");
   add_episode_options(det, o);
 
-  std::string dancetrack = project_file("../shared/data/dancetrack");
+  const std::string dancetrack_default = "../shared/data/dancetrack";
+  std::string dancetrack = dancetrack_default;
   NoiseModel noise;
   std::uint64_t noise_seed = 7;
   auto* trk = app.add_subcommand("tracker", "HOTA, MOTA and IDF1 of tracker.ocsort: DanceTrack ground truth with seeded detection noise, and simulated sweeps");
   add_episode_options(trk, o);
-  trk->add_option("--dancetrack", dancetrack, "DanceTrack folder (sequences with gt/gt.txt)")->capture_default_str();
+  trk->add_option("--dancetrack", dancetrack, "DanceTrack folder (sequences with gt/gt.txt); relative to the working directory, else to the source tree")
+      ->capture_default_str();
   trk->add_option("--miss", noise.miss, "Noise model: probability that a ground-truth box is missed")->capture_default_str()->check(CLI::Range(0.0, 1.0));
   trk->add_option("--jitter", noise.jitter, "Noise model: box jitter, standard deviation relative to the box size")->capture_default_str()->check(CLI::Range(0.0, 1.0));
   trk->add_option("--false-positives", noise.false_positives, "Noise model: false positives per frame (Poisson mean)")->capture_default_str()->check(CLI::Range(0.0, 100.0));
   trk->add_option("--noise-seed", noise_seed, "Noise model seed")->capture_default_str();
 
-  std::string model = project_file("examples/models/sgg2d_rtrees.yml.gz");
+  const std::string model_default = "examples/models/sgg2d_rtrees.yml.gz";
+  std::string model = model_default;
   auto* sgg = app.add_subcommand("sgg2d", "Precision and recall per relation of sgg2d.learned and sgg2d.geometric on held-out simulated scenes");
   add_episode_options(sgg, o);
   sgg->add_option("--model", model, "sgg2d model")->capture_default_str();
 
-  std::string scene = project_file("examples/scenes/tabletop/crowded.yaml");
+  const std::string scene_default = "examples/scenes/tabletop/crowded.yaml";
+  std::string scene = scene_default;
   int views = 8, width = 640, height = 480;
   auto* lat = app.add_subcommand("latency", "Per-frame latency of detector.segment, tracker.ocsort and the 2DSGG backends at 640x480 on a crowded table");
   lat->add_option("--scene", scene, "Scene")->capture_default_str();
@@ -461,13 +544,14 @@ int main(int argc, char** argv) {
   erg->add_option("--hidden", ec.hidden, "Hidden size of the Table II models")->capture_default_str()->check(CLI::Range(1, 1024));
   erg->add_option("--epochs", ec.epochs, "Training epochs per fold")->capture_default_str()->check(CLI::Range(1, 100000));
   erg->add_option("--lr", ec.learning_rate, "Adam learning rate")->capture_default_str();
-  bool figure = true;
+  bool no_figure = false;
   erg->add_option("--sizes", sizes, "Fig. 5 hidden sizes (0: no MLP)")->capture_default_str();
-  erg->add_flag("!--no-figure", figure, "Table II only");
+  erg->add_flag("--no-figure", no_figure, "Table II only");
   erg->add_option("--plot", plot, "Fig. 5 PNG")->capture_default_str();
   erg->add_option("--threads", threads, "Folds trained at once")->capture_default_str()->check(CLI::Range(1, 64));
 
-  std::string ergcn_model = project_file("examples/models/ergcn.model");
+  const std::string ergcn_model_default = "examples/models/ergcn.model";
+  std::string ergcn_model = ergcn_model_default;
   auto* ebench = app.add_subcommand("ergcn-bench", "E-RGCN inference time on redundant graphs of 20, 100 and 1000 nodes, and training time per epoch");
   ebench->add_option("--model", ergcn_model, "E-RGCN model")->capture_default_str();
   ebench->add_option("--data", data, "Dataset for the training time")->capture_default_str();
@@ -479,24 +563,32 @@ int main(int argc, char** argv) {
   tgc->add_option("--sets", tg.sets, "Problem sets")->capture_default_str();
   tgc->add_option("--time-limit", tg.time_limit, "Seconds per problem")->capture_default_str()->check(CLI::Range(0.01, 3600.0));
   tgc->add_option("--limit", tg.limit, "Problems per set (0: all)")->capture_default_str()->check(CLI::NonNegativeNumber);
-  LoopOptions lo;
-  auto add_loop = [&](CLI::App* c) {
-    c->add_option("--scenes", lo.scenes, "Scene files (default: the tasks' scenes under examples/scenes/tabletop)");
-    c->add_option("--trials", lo.trials, "Trials (Table I) or failure scenarios (Table III) per task")->capture_default_str()->check(CLI::Range(1, 10000));
+  LoopOptions lo_replan, lo_fail;
+  lo_fail.p_failure = 0.6;  // Table III wants failures in most episodes
+  auto add_loop = [&](CLI::App* c, LoopOptions& lo, bool failures) {
+    c->add_option("--scenes", lo.scenes, failures ? "Scene files (default: the single-instance tasks' scenes under examples/scenes/tabletop)"
+                                                  : "Scene files (default: every task's scene under examples/scenes/tabletop)");
+    c->add_option("--trials", lo.trials, failures ? "Failure scenarios per task and setting" : "Trials per task and phase (planning, replanning)")
+        ->capture_default_str()->check(CLI::Range(1, 10000));
     c->add_option("--seed", lo.seed, "First seed")->capture_default_str();
     c->add_option("--views", lo.views, "Views per sweep")->capture_default_str()->check(CLI::Range(1, 64));
     c->add_option("--width", lo.width, "Image width")->capture_default_str()->check(CLI::Range(64, 4096));
     c->add_option("--height", lo.height, "Image height")->capture_default_str()->check(CLI::Range(48, 4096));
-    c->add_option("--p-failure", lo.p_failure, "Per-action failure probability (half misplace, a quarter each grasp miss and drop)")
+    c->add_option("--p-failure", lo.p_failure,
+                  std::string(failures ? "Per-action failure probability" : "Replanning phase: per-action failure probability") +
+                      " (half misplace, a quarter each grasp miss and drop)")
         ->capture_default_str()->check(CLI::Range(0.0, 1.0));
-    c->add_option("--max-episodes", lo.max_episodes, "Episodes per task at most when collecting failures (0: 4 x trials)")->capture_default_str();
+    c->add_option("--max-episodes", lo.max_episodes,
+                  failures ? "Episodes per task and setting at most while collecting failure scenarios (0: 4 x trials)"
+                           : "Replanning phase: episodes per task at most while looking for episodes with a failure (0: 4 x trials)")
+        ->capture_default_str()->check(CLI::NonNegativeNumber);
     c->add_option("--logs", lo.log_dir, "Write every episode's log into this folder");
   };
   auto* rep = app.add_subcommand("replan", "Table I of paper 000: planning and replanning success of the closed loop per task, beside the paper");
-  add_loop(rep);
+  add_loop(rep, lo_replan, false);
   auto* fail = app.add_subcommand("failures", "Table III of paper 000: failure detection and reasoning, sub-task and final validation, multi-view, "
                                               "single-view harsh and without E-RGCN, beside the paper");
-  add_loop(fail);
+  add_loop(fail, lo_fail, true);
   bool no_single = false, no_ablation = false;
   fail->add_flag("--no-single-view", no_single, "Skip the single-view setting");
   fail->add_flag("--no-ablation", no_ablation, "Skip the setting without E-RGCN");
@@ -505,23 +597,26 @@ int main(int argc, char** argv) {
 
   VtrGroundOptions vg;
   auto* vground = app.add_subcommand("vtr-ground", "Table II of paper 004: grounding score per linguistic category and time per instruction, beside the paper");
-  vground->add_option("--instructions", vg.instructions, "Instruction file (default examples/vtr/instructions.yaml)");
-  vground->add_option("--backend", vg.backend, "parser or llm")->check(CLI::IsMember({"parser", "llm"}));
-  vground->add_option("--url", vg.url, "llm: OpenAI-compatible chat-completions endpoint");
-  vground->add_option("--model", vg.model, "llm: model name");
-  vground->add_option("--cache-dir", vg.cache_dir, "llm: reply cache folder; a rerun sends no request (see stages/llm)");
+  vground->add_option("--instructions", vg.instructions, "Instruction file (default examples/vtr/instructions.yaml)")->type_name("FILE");
+  vground->add_option("--backend", vg.backend, "parser or llm")->capture_default_str()->check(CLI::IsMember({"parser", "llm"}));
+  vground->add_option("--url", vg.url, "llm: OpenAI-compatible chat-completions endpoint")->type_name("URL");
+  vground->add_option("--model", vg.model, "llm: model name")->capture_default_str();
+  vground->add_option("--cache-dir", vg.cache_dir, "llm: reply cache folder; a rerun sends no request (see stages/llm)")->type_name("DIR");
   vground->add_flag("--no-cache", vg.no_cache, "llm: bypass the reply cache");
   vground->add_flag("--verbose", vg.verbose, "Print every instruction with its answer");
   VtrRepeatOptions vr;
   auto* vrepeat = app.add_subcommand("vtr-repeat", "Table III of paper 004: repeat success and RMSE for every teach x repeat condition, one- and two-row "
                                                    "routes, and with all conditions kept as experiences");
-  vrepeat->add_option("--routes", vr.routes, "one and/or two")->expected(1, 2);
-  vrepeat->add_option("--teach", vr.teach, "teach conditions (SMD SA CMD CA)")->expected(1, 4);
-  vrepeat->add_option("--repeat", vr.repeat, "repeat conditions (SMD SA CMD CA)")->expected(1, 4);
+  vrepeat->add_option("--routes", vr.routes, "one and/or two")->expected(1, 2)->type_name("TEXT ...")->capture_default_str()
+      ->check(CLI::IsMember({"one", "two"}));
+  vrepeat->add_option("--teach", vr.teach, "Teach conditions: SMD (sunny midday), SA (sunny afternoon), CMD (cloudy midday), CA (cloudy afternoon)")
+      ->expected(1, 4)->type_name("TEXT ...")->capture_default_str()->check(CLI::IsMember({"SMD", "SA", "CMD", "CA"}));
+  vrepeat->add_option("--repeat", vr.repeat, "Repeat conditions (SMD SA CMD CA)")->expected(1, 4)->type_name("TEXT ...")->capture_default_str()
+      ->check(CLI::IsMember({"SMD", "SA", "CMD", "CA"}));
   bool single_experience = false;
   vrepeat->add_flag("--no-multi-experience", single_experience, "Skip the teach with all four conditions as experiences");
-  vrepeat->add_option("--speed", vr.speed, "repeat speed, m/s");
-  vrepeat->add_option("--threads", vr.threads, "teach maps evaluated at once");
+  vrepeat->add_option("--speed", vr.speed, "Repeat speed, m/s")->capture_default_str()->check(CLI::Range(0.05, 5.0));
+  vrepeat->add_option("--threads", vr.threads, "Teach maps evaluated at once")->capture_default_str()->check(CLI::Range(1, 64));
 
   BuildingEvalOptions be;
   auto* bld = app.add_subcommand("building", "Paper 001's Table 1 metrics (valid, executable, parseable, timeout, mean time, mean length) for single-shot/"
@@ -553,7 +648,17 @@ int main(int argc, char** argv) {
   fun->add_option("--kitchens", fe.kitchens, "Random kitchens")->capture_default_str()->check(CLI::Range(1, 1000000));
   fun->add_option("--seed", fe.seed, "First kitchen's seed")->capture_default_str();
 
-  CLI11_PARSE(app, argc, argv);
+  state_exit_codes(app);
+  if (unknown_command(app, argc, argv, "sgflow eval")) return exit_code::kUsage;
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return usage_exit(app, e);
+  }
+  resolve_default(dancetrack, dancetrack_default);
+  resolve_default(model, model_default);
+  resolve_default(scene, scene_default);
+  resolve_default(ergcn_model, ergcn_model_default);
   try {
     if (*bld) return eval_building(be);
     if (*fun) return eval_functional(fe);
@@ -565,15 +670,14 @@ int main(int argc, char** argv) {
     }
     if (*dbench) return eval_diff_bench();
     if (*tgc) return eval_taskography(tg);
-    if (*rep) return eval_replan(lo);
+    if (*rep) return eval_replan(lo_replan);
     if (*fail) {
-      lo.single_view = !no_single;
-      lo.ablation = !no_ablation;
-      if (lo.p_failure == LoopOptions{}.p_failure) lo.p_failure = 0.6;
-      return eval_failures(lo);
+      lo_fail.single_view = !no_single;
+      lo_fail.ablation = !no_ablation;
+      return eval_failures(lo_fail);
     }
     if (*ebench) return eval_ergcn_bench(ergcn_model, data);
-    if (*erg) return eval_ergcn(data, ec, folds, seeds, plot, figure ? sizes : std::vector<int>{}, threads);
+    if (*erg) return eval_ergcn(data, ec, folds, seeds, plot, no_figure ? std::vector<int>{} : sizes, threads);
     if (*det) return eval_detector(o);
     if (*trk) return eval_tracker(o, dancetrack, noise, noise_seed);
     if (*sgg) return eval_sgg2d(o, model);
