@@ -21,7 +21,9 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
 set(SGFLOW_PLUGIN_OUTPUT_DIR ${PROJECT_BINARY_DIR}/lib/sgflow/plugins)
 set(SGFLOW_PLUGIN_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/sgflow/plugins)
-set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")  # bin/ -> <libdir>
+# Plugins are installed in <libdir>/sgflow/plugins: <libdir> is two levels up (sgflow_add_plugin).
+set(SGFLOW_PLUGIN_INSTALL_RPATH "$ORIGIN/../..")
 
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow=local -Wnon-virtual-dtor)
 if(SGFLOW_WERROR)

@@ -79,3 +79,10 @@ target_link_libraries(test_planner_conformance PRIVATE sgflow_building_core sgfl
 target_compile_definitions(test_planner_conformance PRIVATE SGFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_planner_conformance sgflow_planner sgflow_building sgflow_functional sgflow_atomic)
 gtest_discover_tests(test_planner_conformance DISCOVERY_TIMEOUT 30 WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} PROPERTIES LABELS "stages;stages-conformance")
+
+# The installed SDK: `cmake --install --strip` into a scratch prefix, ldd of every installed program,
+# library and plugin, then the template copied from <prefix>/share/sgflow built against the installed
+# package, its test, and its graph through the installed sgflow (tests/install_check.sh; .ci/run runs
+# the same script as its own step).
+add_test(NAME install.strip_template COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_check.sh ${PROJECT_BINARY_DIR} ${PROJECT_BINARY_DIR}/install-check)
+set_tests_properties(install.strip_template PROPERTIES LABELS install TIMEOUT 900 RUN_SERIAL TRUE)

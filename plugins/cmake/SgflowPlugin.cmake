@@ -13,4 +13,9 @@ function(sgflow_add_plugin name)
   if(SGFLOW_PLUGIN_OUTPUT_DIR)
     set_target_properties(${name} PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${SGFLOW_PLUGIN_OUTPUT_DIR})
   endif()
+  # Where the installed plugin finds libsgflow and the message library (the sgflow build sets it: its
+  # plugins go to <libdir>/sgflow/plugins, two levels below <libdir>).
+  if(DEFINED SGFLOW_PLUGIN_INSTALL_RPATH)
+    set_target_properties(${name} PROPERTIES INSTALL_RPATH "${SGFLOW_PLUGIN_INSTALL_RPATH}")
+  endif()
 endfunction()
