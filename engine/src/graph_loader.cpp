@@ -14,6 +14,7 @@
 #include <optional>
 #include <set>
 #include <sstream>
+#include <unordered_map>
 
 namespace sgflow::detail {
 
@@ -645,6 +646,10 @@ class Loader {
   }
 
   void connect_edges() {
+    // Ids to indices once: a search per edge made loading quadratic (150 000 stages took 73 s).
+    std::unordered_map<std::string_view, std::size_t> index_of;
+    index_of.reserve(model_.stages.size());
+    for (std::size_t i = 0; i < model_.stages.size(); ++i) index_of.emplace(model_.stages[i].id, i);
     for (std::size_t consumer = 0; consumer < model_.stages.size(); ++consumer) {
       StageModel& stage = model_.stages[consumer];
       if (stage.descriptor == nullptr) continue;
@@ -660,7 +665,8 @@ class Loader {
                                   (names.empty() ? " (it is a source and takes no inputs)" : " (inputs: " + join(names) + ")"));
           ok = false;
         }
-        const std::size_t producer = model_.stage_index(in.from_stage);
+        const auto found = index_of.find(in.from_stage);
+        const std::size_t producer = found == index_of.end() ? static_cast<std::size_t>(-1) : found->second;
         if (producer == static_cast<std::size_t>(-1)) {
           report(in.position, owner + " input '" + in.port + "': unknown stage '" + in.from_stage + "'" + did_you_mean(in.from_stage, stage_ids()));
           continue;

@@ -384,7 +384,7 @@ TEST(Cli, TheLoaderRefusesEmptyHugeDeepFilesAndDirectories) {
   }
   auto b = sgflow_cli("validate " + (kTmp / "big.yaml").string());
   EXPECT_EQ(b.code, 1);
-  EXPECT_NE(b.err.find("big.yaml: is 8.0 MiB; a graph file may be at most 8 MiB"), std::string::npos) << b.err;
+  EXPECT_NE(b.err.find("big.yaml: is 4.0 MiB; a graph file may be at most 4 MiB"), std::string::npos) << b.err;
   std::filesystem::remove(kTmp / "big.yaml");
   for (int depth : {100, 200000}) {
     const auto deep = write_file("deep.yaml", "stages: " + std::string(static_cast<std::size_t>(depth), '[') + std::string(static_cast<std::size_t>(depth), ']') + "\n");

@@ -155,9 +155,9 @@ struct RunResult {
 class Pipeline {
  public:
   /// Loader limits: a larger file, or one nested deeper, is refused with a diagnostic before it is
-  /// parsed further (a real graph is a few kilobytes and five or six levels deep; 8 MiB is about
-  /// 150 000 stages).
-  static constexpr std::size_t kMaxFileBytes = std::size_t{8} << 20;
+  /// parsed further (a real graph is a few kilobytes and five or six levels deep; 4 MiB is about
+  /// 75 000 stages, which take about 5 s and 550 MB to load and check on this machine).
+  static constexpr std::size_t kMaxFileBytes = std::size_t{4} << 20;
   static constexpr int kMaxNestingDepth = 64;
 
   /// Loads and validates; throws ValidationError listing every problem at once.
