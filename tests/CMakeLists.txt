@@ -25,6 +25,18 @@ target_compile_definitions(test_engine PRIVATE
 add_dependencies(test_engine sgflow_core sgflow_cli sgflow_test_bad_abi sgflow_test_not_a_plugin sgflow_test_alt)
 gtest_discover_tests(test_engine DISCOVERY_TIMEOUT 30 PROPERTIES LABELS engine TIMEOUT 120)
 
+# The exit-code scheme across sgflow and every sgflow-NAME tool (built first), and the README's table.
+add_executable(test_exit_codes engine/test_exit_codes.cpp)
+target_link_libraries(test_exit_codes PRIVATE sgflow::sdk GTest::gtest_main)
+target_compile_definitions(test_exit_codes PRIVATE SGFLOW_BINARY="$<TARGET_FILE:sgflow_cli>" SGFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(test_exit_codes sgflow_cli sgflow_core)
+foreach(tool sgflow_eval_cli sgflow_sim_cli sgflow_train_cli sgflow_dataset_cli sgflow_plan_cli)
+  if(TARGET ${tool})
+    add_dependencies(test_exit_codes ${tool})
+  endif()
+endforeach()
+gtest_discover_tests(test_exit_codes DISCOVERY_TIMEOUT 30 PROPERTIES LABELS cli TIMEOUT 300)
+
 # Every shipped graph validates and runs (outputs go to a scratch directory).
 file(GLOB SGFLOW_GRAPHS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/graphs/*.yaml)
 set(SGFLOW_GRAPH_RUN_DIR ${PROJECT_BINARY_DIR}/graph-runs)
