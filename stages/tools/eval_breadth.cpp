@@ -4,6 +4,7 @@
 #include "building.hpp"
 #include "functional.hpp"
 #include "common.hpp"
+#include "progress.hpp"
 
 #include <algorithm>
 #include <cstdio>
@@ -113,6 +114,7 @@ int eval_building(const BuildingEvalOptions& o) {
   std::printf("Shortest plans (computed apart from the planners, %d of %zu tasks): mean length %.2f\n\n", optimal_n, cases.size(), optimal_n ? optimal_sum / optimal_n : 0.0);
   std::printf("%-9s %-22s %8s %11s %10s %8s %10s %10s %12s %10s\n", "backend", "configuration", "valid", "executable", "parseable", "timeout", "mean time", "median", "mean length",
               "shortest");
+  Progress progress;
   for (const std::string& backend : o.backends) {
     if (backend == "llm" && o.url.empty()) {
       std::printf("%-9s %-22s not run: no --url (an OpenAI-compatible endpoint) was given\n", "llm", "(all four)");
@@ -134,6 +136,7 @@ int eval_building(const BuildingEvalOptions& o) {
         Row row;
         int at_optimum = 0, compared = 0;
         for (std::size_t c = 0; c < cases.size(); ++c) {
+          progress.update(backend + (iterative ? ", iterative" : ", single-shot") + (pruned ? ", pruned" : ", full") + ": tasks", c, cases.size());
           const auto& [w, instruction] = cases[c];
           const Building& b = worlds[w];
           const PlanResult r = plan(b, instruction, po);
@@ -159,6 +162,7 @@ int eval_building(const BuildingEvalOptions& o) {
           }
         }
         const std::string config = std::string(iterative ? "iterative" : "single-shot") + ", " + (pruned ? "pruned" : "full");
+        progress.clear();
         std::printf("%-9s %-22s %7.1f%% %10.1f%% %9.1f%% %7.1f%% %7.1f ms %7.1f ms %12.2f %9.1f%%\n", backend.c_str(), config.c_str(), pct(row.valid, row.n),
                     pct(row.executable, row.n), pct(row.parseable, row.n), pct(row.timeout, row.n), row.ms / std::max(1, row.n), median(row.times),
                     row.plans ? static_cast<double>(row.steps) / row.plans : 0.0, pct(at_optimum, compared));
