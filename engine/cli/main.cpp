@@ -1,5 +1,6 @@
 // The `sgflow` command: run, validate, graph, plugins, bench.
 #include <sgflow/engine.hpp>
+#include <sgflow/exit_codes.hpp>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -65,7 +66,11 @@ std::unique_ptr<sgflow::Pipeline> load(const std::string& file, const Common& co
 
 // SIGINT/SIGTERM are blocked in every thread and taken by one watcher with sigtimedwait, so no
 // handler runs in a worker. The first signal stops the sources (the graph drains); a second abandons
-// queued messages.
+// queued messages. A handler is installed all the same (it never runs while the signals are blocked):
+// a signal whose disposition is "ignore" is discarded before sigtimedwait could see it, and a command
+// started with SIGINT ignored (a background job of a script) must still be interruptible.
+void ignore_signal(int) {}
+
 class SignalWatcher {
  public:
   explicit SignalWatcher(sgflow::Pipeline& pipeline) : pipeline_(pipeline) {
@@ -73,6 +78,11 @@ class SignalWatcher {
     sigaddset(&set_, SIGINT);
     sigaddset(&set_, SIGTERM);
     pthread_sigmask(SIG_BLOCK, &set_, nullptr);
+    struct sigaction action {};
+    action.sa_handler = ignore_signal;
+    sigemptyset(&action.sa_mask);
+    sigaction(SIGINT, &action, &old_int_);
+    sigaction(SIGTERM, &action, &old_term_);
     thread_ = std::thread([this] {
       const timespec timeout{0, 50'000'000};
       while (!done_.load()) {
@@ -89,6 +99,12 @@ class SignalWatcher {
   ~SignalWatcher() {
     done_.store(true);
     thread_.join();
+    // A signal that came after the run ended is taken here, not left pending to kill the process once
+    // it is unblocked: the run is over and its result stands.
+    const timespec no_wait{0, 0};
+    while (sigtimedwait(&set_, nullptr, &no_wait) > 0) ++count_;
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
     pthread_sigmask(SIG_UNBLOCK, &set_, nullptr);
   }
   int count() const { return count_.load(); }
@@ -96,14 +112,31 @@ class SignalWatcher {
  private:
   sgflow::Pipeline& pipeline_;
   sigset_t set_{};
+  struct sigaction old_int_ {};
+  struct sigaction old_term_ {};
   std::atomic<bool> done_{false};
   std::atomic<int> count_{0};
   std::thread thread_;
 };
 
+std::string join_names(const std::vector<std::string>& names) {
+  std::string out;
+  for (const auto& n : names) out += (out.empty() ? "" : ", ") + n;
+  return out;
+}
+
 int cmd_run(const std::string& file, const Common& common, sgflow::RunOptions options, bool print_stats) {
   auto pipeline = load(file, common);
-  if (!pipeline) return 1;
+  if (!pipeline) return sgflow::exit_code::kFailed;
+  if (!options.partition.empty()) {
+    // Before anything is announced or waited for: a partition the graph does not have.
+    const auto partitions = pipeline->partitions();
+    if (std::find(partitions.begin(), partitions.end(), options.partition) == partitions.end()) {
+      std::fprintf(stderr, "sgflow: error: %s has no partition '%s' (its partitions: %s)\n", file.c_str(), options.partition.c_str(),
+                   join_names(partitions).c_str());
+      return sgflow::exit_code::kFailed;
+    }
+  }
   if (!options.quiet) {
     if (options.partition.empty()) {
       std::fprintf(stderr, "sgflow: running '%s' (%zu stages)\n", pipeline->name().c_str(), pipeline->stage_ids().size());
@@ -117,9 +150,24 @@ int cmd_run(const std::string& file, const Common& common, sgflow::RunOptions op
     SignalWatcher watcher(*pipeline);
     result = pipeline->run(options);
   }
-  if (print_stats) std::fprintf(stderr, "\n%s", result.format_table().c_str());
+  // A run that ended before its stages existed (a partition that found no peers) has no table.
+  if (print_stats && !result.stages.empty()) std::fprintf(stderr, "\n%s", result.format_table().c_str());
   if (result.outcome == sgflow::RunResult::Outcome::kFailed) std::fprintf(stderr, "sgflow: error: %s\n", result.error.c_str());
-  if (result.outcome == sgflow::RunResult::Outcome::kInterrupted) std::fprintf(stderr, "sgflow: interrupted; the graph drained and stopped\n");
+  if (result.outcome == sgflow::RunResult::Outcome::kInterrupted) {
+    std::uint64_t fired = 0, dropped = 0;
+    for (const auto& s : result.stages) {
+      fired += s.fired;
+      dropped += s.dropped;
+    }
+    if (result.stages.empty() || fired == 0) {
+      std::fprintf(stderr, "sgflow: interrupted before any stage fired\n");
+    } else if (result.abandoned) {
+      std::fprintf(stderr, "sgflow: interrupted; queued messages were abandoned, not drained (%llu dropped in all)\n",
+                   static_cast<unsigned long long>(dropped));
+    } else {
+      std::fprintf(stderr, "sgflow: interrupted; the graph drained and stopped\n");
+    }
+  }
   return result.exit_code();
 }
 
@@ -198,6 +246,11 @@ int cmd_run_all_partitions(const std::string& file, const Common& common, const 
   sigaddset(&signals, SIGINT);
   sigaddset(&signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  struct sigaction forward {};
+  forward.sa_handler = ignore_signal;  // see SignalWatcher: an ignored signal would never be forwarded
+  sigemptyset(&forward.sa_mask);
+  sigaction(SIGINT, &forward, nullptr);
+  sigaction(SIGTERM, &forward, nullptr);
   int first_failure = 0;
   std::string failed_partition;
   auto stop_deadline = std::chrono::steady_clock::time_point::max();
@@ -334,43 +387,86 @@ nlohmann::json param_json(const sgflow::ParamValue& v) {
   return std::visit([](const auto& x) { return nlohmann::json(x); }, v);
 }
 
-int cmd_plugins(const Common& common, bool json) {
+nlohmann::json type_json(const sgflow::StageTypeInfo& t) {
+  nlohmann::json j;
+  j["type"] = t.type;
+  j["plugin"] = t.plugin;
+  j["origin"] = t.origin;
+  j["doc"] = t.contract.doc;
+  j["reentrant"] = t.contract.reentrant;
+  for (const auto* ports : {&t.contract.inputs, &t.contract.outputs}) {
+    nlohmann::json arr = nlohmann::json::array();
+    for (const auto& p : *ports) {
+      nlohmann::json pj{{"name", p.name}, {"type", p.type}, {"doc", p.doc}};
+      if (ports == &t.contract.inputs) pj["optional"] = p.optional;
+      if (!p.type_from.empty()) pj["type_from"] = p.type_from;
+      arr.push_back(pj);
+    }
+    j[ports == &t.contract.inputs ? "inputs" : "outputs"] = arr;
+  }
+  nlohmann::json params = nlohmann::json::array();
+  for (const auto& p : t.contract.params) {
+    nlohmann::json pj{{"name", p.name}, {"type", std::string(sgflow::param_type_name(p.type))}, {"doc", p.doc}, {"required", p.required()}};
+    if (p.default_value) pj["default"] = param_json(*p.default_value);
+    if (p.min) pj["min"] = *p.min;
+    if (p.max) pj["max"] = *p.max;
+    if (!p.choices.empty()) pj["choices"] = p.choices;
+    params.push_back(pj);
+  }
+  j["params"] = params;
+  return j;
+}
+
+void print_type(const sgflow::StageTypeInfo& t) {
+  std::printf("%s  (plugin %s, %s)\n  %s\n", t.type.c_str(), t.plugin.c_str(), t.origin.c_str(), t.contract.doc.c_str());
+  if (t.contract.reentrant) std::printf("  reentrant: several firings may run at once\n");
+  for (const auto& p : t.contract.inputs) {
+    std::printf("  in   %-14s %-22s %s%s\n", p.name.c_str(), p.type.c_str(), p.optional ? "(optional) " : "", p.doc.c_str());
+  }
+  for (const auto& p : t.contract.outputs) {
+    const std::string type = p.type_from.empty() ? p.type : "<type of " + p.type_from + ">";
+    std::printf("  out  %-14s %-22s %s\n", p.name.c_str(), type.c_str(), p.doc.c_str());
+  }
+  for (const auto& p : t.contract.params) {
+    std::string bounds;
+    if (p.min || p.max) {
+      bounds = " in [" + (p.min ? sgflow::format_param(*p.min) : std::string("-inf")) + ", " +
+               (p.max ? sgflow::format_param(*p.max) : std::string("inf")) + "]";
+    }
+    if (!p.choices.empty()) {
+      bounds = " one of";
+      for (const auto& c : p.choices) bounds += " " + c;
+    }
+    const std::string def = p.default_value ? " = " + sgflow::format_param(*p.default_value) : " (required)";
+    std::printf("  param %-13s %s%s%s  %s\n", p.name.c_str(), std::string(sgflow::param_type_name(p.type)).c_str(), def.c_str(),
+                bounds.c_str(), p.doc.c_str());
+  }
+}
+
+// `sgflow plugins [TYPE] [--json]`: every stage type on the search path, or one type's contract.
+int cmd_plugins(const Common& common, bool json, const std::string& only) {
   auto registry = PluginRegistry::with_defaults(common.plugin_paths);
+  if (!only.empty()) {
+    // The provider that the search path picks (the first one), as `run` would use it.
+    const auto info = registry->describe(only);
+    if (!info) {
+      const auto close = registry->closest(only);
+      std::fprintf(stderr, "sgflow plugins: unknown stage type '%s'%s; searched: %s. Add its plugin with --plugin-path or SGFLOW_PLUGIN_PATH\n",
+                   only.c_str(), close.empty() ? "" : ("; closest known types: " + join_names(close)).c_str(),
+                   join_names(registry->search_path()).c_str());
+      return sgflow::exit_code::kFailed;
+    }
+    if (json) std::printf("%s\n", type_json(*info).dump(2).c_str());
+    else print_type(*info);
+    return sgflow::exit_code::kOk;
+  }
   const auto types = registry->list_all();
   if (json) {
     nlohmann::json out = nlohmann::json::object();
     out["search_path"] = registry->search_path();
     out["refused"] = registry->load_errors();
     nlohmann::json list = nlohmann::json::array();
-    for (const auto& t : types) {
-      nlohmann::json j;
-      j["type"] = t.type;
-      j["plugin"] = t.plugin;
-      j["origin"] = t.origin;
-      j["doc"] = t.contract.doc;
-      j["reentrant"] = t.contract.reentrant;
-      for (const auto* ports : {&t.contract.inputs, &t.contract.outputs}) {
-        nlohmann::json arr = nlohmann::json::array();
-        for (const auto& p : *ports) {
-          nlohmann::json pj{{"name", p.name}, {"type", p.type}, {"doc", p.doc}};
-          if (ports == &t.contract.inputs) pj["optional"] = p.optional;
-          if (!p.type_from.empty()) pj["type_from"] = p.type_from;
-          arr.push_back(pj);
-        }
-        j[ports == &t.contract.inputs ? "inputs" : "outputs"] = arr;
-      }
-      nlohmann::json params = nlohmann::json::array();
-      for (const auto& p : t.contract.params) {
-        nlohmann::json pj{{"name", p.name}, {"type", std::string(sgflow::param_type_name(p.type))}, {"doc", p.doc}, {"required", p.required()}};
-        if (p.default_value) pj["default"] = param_json(*p.default_value);
-        if (p.min) pj["min"] = *p.min;
-        if (p.max) pj["max"] = *p.max;
-        if (!p.choices.empty()) pj["choices"] = p.choices;
-        params.push_back(pj);
-      }
-      j["params"] = params;
-      list.push_back(j);
-    }
+    for (const auto& t : types) list.push_back(type_json(t));
     out["stage_types"] = list;
     std::printf("%s\n", out.dump(2).c_str());
     return 0;
@@ -379,28 +475,8 @@ int cmd_plugins(const Common& common, bool json) {
   for (const auto& p : registry->search_path()) std::printf("  %s\n", p.c_str());
   for (const auto& e : registry->load_errors()) std::printf("refused: %s\n", e.c_str());
   for (const auto& t : types) {
-    std::printf("\n%s  (plugin %s, %s)\n  %s\n", t.type.c_str(), t.plugin.c_str(), t.origin.c_str(), t.contract.doc.c_str());
-    for (const auto& p : t.contract.inputs) {
-      std::printf("  in   %-14s %-22s %s%s\n", p.name.c_str(), p.type.c_str(), p.optional ? "(optional) " : "", p.doc.c_str());
-    }
-    for (const auto& p : t.contract.outputs) {
-      const std::string type = p.type_from.empty() ? p.type : "<type of " + p.type_from + ">";
-      std::printf("  out  %-14s %-22s %s\n", p.name.c_str(), type.c_str(), p.doc.c_str());
-    }
-    for (const auto& p : t.contract.params) {
-      std::string bounds;
-      if (p.min || p.max) {
-        bounds = " in [" + (p.min ? sgflow::format_param(*p.min) : std::string("-inf")) + ", " +
-                 (p.max ? sgflow::format_param(*p.max) : std::string("inf")) + "]";
-      }
-      if (!p.choices.empty()) {
-        bounds = " one of";
-        for (const auto& c : p.choices) bounds += " " + c;
-      }
-      const std::string def = p.default_value ? " = " + sgflow::format_param(*p.default_value) : " (required)";
-      std::printf("  param %-13s %s%s%s  %s\n", p.name.c_str(), std::string(sgflow::param_type_name(p.type)).c_str(), def.c_str(),
-                  bounds.c_str(), p.doc.c_str());
-    }
+    std::printf("\n");
+    print_type(t);
   }
   return 0;
 }
@@ -442,7 +518,7 @@ int run_command(int argc, char** argv) {
       args.push_back(nullptr);
       ::execv(tool.c_str(), args.data());
       std::fprintf(stderr, "sgflow: cannot run %s: %s\n", tool.c_str(), std::strerror(errno));
-      return 2;
+      return sgflow::exit_code::kFailed;
     }
   }
   // `sgflow bench ...` hands the rest of the command line to Google Benchmark.
@@ -456,7 +532,8 @@ int run_command(int argc, char** argv) {
             "Engine benchmarks (Google Benchmark): hop latency p50/p99 through chains of 2 and 10 stages for 8 B and\n"
             "4 MiB payloads, small-message throughput through a 2-stage chain, load+validate of a generated\n"
             "200-stage graph; each beside a hand-written std::thread + mutex/condition-variable baseline doing the\n"
-            "same work. Every Google Benchmark flag is accepted; see --benchmark_list_tests.\n");
+            "same work. Every Google Benchmark flag is accepted; see --benchmark_list_tests.\n\n%s\n",
+            sgflow::exit_code::kHelpFooter);
         return 0;
       }
     }
@@ -466,6 +543,7 @@ int run_command(int argc, char** argv) {
 
   CLI::App app{"sgflow: a typed-DAG dataflow engine for robot perception-and-planning pipelines built on scene graphs.\n"
                "Stages are loaded from plugin .so files and connected by bounded queues, as a YAML graph file says."};
+  app.name("sgflow");  // the usage line shows the command, not the path it was started from
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("sgflow ") + SGFLOW_VERSION_STRING);
 
@@ -476,7 +554,9 @@ int run_command(int argc, char** argv) {
   double progress_s = 5.0;
 
   auto* run = app.add_subcommand("run", "Validate a graph file, then run it to completion and print per-stage statistics");
-  run->add_option("file", file, "Graph file (YAML)")->required()->check(CLI::ExistingFile);
+  // No CLI::ExistingFile check: a missing graph file is invalid input (exit 1, as for validate), reported
+  // by the loader, not a usage error.
+  run->add_option("file", file, "Graph file (YAML)")->required();
   add_common(run, common, true);
   run->add_option("--threads,-j", options.threads, "Worker threads (default: the number of cores)")->check(CLI::NonNegativeNumber);
   run->add_flag("--deterministic", options.deterministic,
@@ -506,26 +586,30 @@ int run_command(int argc, char** argv) {
   std::string format = "dot";
   std::string output;
   auto* graph = app.add_subcommand("graph", "Print the graph as Graphviz DOT (or SVG through Graphviz's dot)");
-  graph->add_option("file", file, "Graph file (YAML)")->required()->check(CLI::ExistingFile);
+  graph->add_option("file", file, "Graph file (YAML)")->required();
   graph->add_option("--format", format, "dot or svg")->capture_default_str()->check(CLI::IsMember({"dot", "svg"}));
   graph->add_option("--output,-o", output, "Write here instead of stdout");
   add_common(graph, common, true);
 
   bool json = false;
-  auto* plugins = app.add_subcommand("plugins", "List every stage type on the plugin search path with its ports, parameters, defaults and docs");
-  plugins->add_flag("--json", json, "Machine-readable output");
+  std::string only_type;
+  auto* plugins = app.add_subcommand("plugins", "List every stage type on the plugin search path with its ports, parameters, defaults and "
+                                                "docs; with TYPE, that type's contract alone");
+  plugins->add_option("type", only_type, "One stage type (core.counter): its provider, ports, parameters, defaults, ranges and docs");
+  plugins->add_flag("--json", json, "Machine-readable output (with TYPE: that type's object alone)");
   add_common(plugins, common, false);
 
   app.add_subcommand("bench", "Run the engine benchmarks (Google Benchmark flags follow; see sgflow bench --help)");
 
-  std::string more;
-  for (const auto& name : external_commands()) more += (more.empty() ? "" : ", ") + name;
-  if (!more.empty()) app.footer("More commands, from the stage families (sgflow NAME --help): " + more);
+  const auto externals = external_commands();
+  if (!externals.empty()) app.footer("More commands, from the stage families (sgflow NAME --help): " + join_names(externals));
+  sgflow::state_exit_codes(app);
+  if (sgflow::unknown_command(app, argc, argv, "sgflow", externals)) return sgflow::exit_code::kUsage;
 
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    return sgflow::usage_exit(app, e);
   }
   if (*run) {
     options.progress_period = std::chrono::milliseconds(static_cast<long>(progress_s * 1000));
@@ -544,7 +628,7 @@ int run_command(int argc, char** argv) {
   }
   if (*validate) return cmd_validate(files, common, quiet_validate);
   if (*graph) return cmd_graph(file, common, format, output);
-  if (*plugins) return cmd_plugins(common, json);
+  if (*plugins) return cmd_plugins(common, json, only_type);
   return 0;
 }
 

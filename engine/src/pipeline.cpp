@@ -41,10 +41,25 @@ std::unique_ptr<Pipeline> Pipeline::from_string(std::string_view yaml, const std
 
 std::unique_ptr<Pipeline> Pipeline::from_file(const std::string& path, std::shared_ptr<PluginRegistry> registry,
                                               const LoadOptions& options) {
+  auto refuse = [&](const std::string& why) { return ValidationError({Diagnostic{path, 0, 0, why}}); };
+  std::error_code ec;
+  const auto status = fs::status(path, ec);
+  if (fs::is_directory(status)) throw refuse("is a directory, not a graph file");
+  if (fs::is_regular_file(status)) {
+    // Refused before it is read: parsing a 50 MB graph takes a minute and gigabytes.
+    const auto size = fs::file_size(path, ec);
+    if (!ec && size > kMaxFileBytes) {
+      char buffer[96];
+      std::snprintf(buffer, sizeof buffer, "is %.1f MiB; a graph file may be at most %zu MiB", static_cast<double>(size) / (1 << 20),
+                    kMaxFileBytes >> 20);
+      throw refuse(buffer);
+    }
+  }
   std::ifstream in(path);
-  if (!in) throw ValidationError({Diagnostic{path, 0, 0, "cannot read the graph file (" + std::string(fs::exists(path) ? "permission denied" : "no such file") + ")"}});
+  if (!in) throw refuse("cannot read the graph file (" + std::string(fs::exists(status) ? "permission denied" : "no such file") + ")");
   std::stringstream text;
   text << in.rdbuf();
+  if (text.str().empty()) throw refuse("empty file (a graph file is a mapping with the keys name, plugins and stages)");
   const std::string base = fs::path(path).has_parent_path() ? fs::path(path).parent_path().string() : std::string(".");
   return from_string(text.str(), path, std::move(registry), options, base);
 }
@@ -66,7 +81,8 @@ std::vector<std::string> Pipeline::partitions() const {
 }
 
 RunResult Pipeline::run(const RunOptions& options) {
-  impl_->stops_before_start = 0;
+  // Stops requested before this call (between loading and running, as a SIGINT may come) count for
+  // this run; they are cleared when it ends, so a later run starts afresh.
   const detail::GraphModel* model = &impl_->model;
   detail::PartitionPlan plan;  // declared before the scheduler: its DDS session outlives the proxies
   if (!options.partition.empty()) {
@@ -75,8 +91,11 @@ RunResult Pipeline::run(const RunOptions& options) {
                                     [this] { return impl_->stops_before_start.load() > 0; });
     } catch (const std::exception& e) {
       RunResult failed;
-      failed.outcome = RunResult::Outcome::kFailed;
+      std::lock_guard lock(impl_->mutex);
+      // A stop while waiting for the peers is an interruption, not a failure.
+      failed.outcome = impl_->stops_before_start.load() > 0 ? RunResult::Outcome::kInterrupted : RunResult::Outcome::kFailed;
       failed.error = "partition '" + options.partition + "': " + e.what();
+      impl_->stops_before_start = 0;
       return failed;
     }
     model = &plan.model;
@@ -87,12 +106,14 @@ RunResult Pipeline::run(const RunOptions& options) {
     {
       std::lock_guard lock(impl_->mutex);
       impl_->active = &scheduler;
+      // The replay of earlier stops: the scheduler records them although it is not running yet.
+      for (int i = std::min(impl_->stops_before_start.load(), 2); i > 0; --i) scheduler.request_stop();
     }
-    for (int i = impl_->stops_before_start.load(); i > 0; --i) scheduler.request_stop();
     result = scheduler.run();
     {
       std::lock_guard lock(impl_->mutex);
       impl_->active = nullptr;
+      impl_->stops_before_start = 0;
     }
   }
   if (plan.session) {

@@ -3,6 +3,8 @@
 
 #include <evaluation.hpp>
 
+#include <sgflow/exit_codes.hpp>
+
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
@@ -123,7 +125,12 @@ int main(int argc, char** argv) {
   app.add_option("--samples", ae.samples, "Scenes per task and setting")->capture_default_str()->check(CLI::Range(1, 1000000));
   app.add_option("--seed", ae.seed, "Dataset seed")->capture_default_str();
 
-  CLI11_PARSE(app, argc, argv);
+  sgflow::state_exit_codes(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return sgflow::usage_exit(app, e);
+  }
   try {
     return eval_atomic(ae);
   } catch (const std::exception& e) {

@@ -3,6 +3,9 @@
 #include "building.hpp"
 
 #include <evaluation.hpp>
+#include <progress.hpp>
+
+#include <sgflow/exit_codes.hpp>
 
 #include <CLI/CLI.hpp>
 
@@ -129,6 +132,7 @@ int eval_building(const BuildingEvalOptions& o) {
   std::printf("Shortest plans (computed apart from the planners, %d of %zu tasks): mean length %.2f\n\n", optimal_n, cases.size(), optimal_n ? optimal_sum / optimal_n : 0.0);
   std::printf("%-9s %-22s %8s %11s %10s %8s %10s %10s %12s %10s\n", "backend", "configuration", "valid", "executable", "parseable", "timeout", "mean time", "median", "mean length",
               "shortest");
+  evaluation::Progress progress;
   for (const std::string& backend : o.backends) {
     if (backend == "llm" && o.url.empty()) {
       std::printf("%-9s %-22s not run: no --url (an OpenAI-compatible endpoint) was given\n", "llm", "(all four)");
@@ -150,6 +154,7 @@ int eval_building(const BuildingEvalOptions& o) {
         Row row;
         int at_optimum = 0, compared = 0;
         for (std::size_t c = 0; c < cases.size(); ++c) {
+          progress.update(backend + (iterative ? ", iterative" : ", single-shot") + (pruned ? ", pruned" : ", full") + ": tasks", c, cases.size());
           const auto& [w, instruction] = cases[c];
           const Building& b = worlds[w];
           const PlanResult r = plan(b, instruction, po);
@@ -175,6 +180,7 @@ int eval_building(const BuildingEvalOptions& o) {
           }
         }
         const std::string config = std::string(iterative ? "iterative" : "single-shot") + ", " + (pruned ? "pruned" : "full");
+        progress.clear();
         std::printf("%-9s %-22s %7.1f%% %10.1f%% %9.1f%% %7.1f%% %7.1f ms %7.1f ms %12.2f %9.1f%%\n", backend.c_str(), config.c_str(), pct(row.valid, row.n),
                     pct(row.executable, row.n), pct(row.parseable, row.n), pct(row.timeout, row.n), row.ms / std::max(1, row.n), median(row.times),
                     row.plans ? static_cast<double>(row.steps) / row.plans : 0.0, pct(at_optimum, compared));
@@ -216,7 +222,12 @@ int main(int argc, char** argv) {
   app.add_option("--improve", be.improve, "Symbolic: seconds spent shortening the first plan (0: none)")->capture_default_str()->check(CLI::Range(0.0, 600.0));
   app.add_option("--max-rounds", be.max_rounds, "Iterative: planning rounds in all")->capture_default_str()->check(CLI::Range(1, 100));
 
-  CLI11_PARSE(app, argc, argv);
+  sgflow::state_exit_codes(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return sgflow::usage_exit(app, e);
+  }
   try {
     return eval_building(be);
   } catch (const std::exception& e) {

@@ -3,7 +3,10 @@
 // condition, one-row and two-row routes, and with all four conditions kept as experiences), on the simulated farm.
 #include <evaluation.hpp>
 
+#include <sgflow/exit_codes.hpp>
+
 #include <CLI/CLI.hpp>
+#include <progress.hpp>
 
 #include <convert.hpp>
 #include <ground.hpp>
@@ -169,7 +172,7 @@ int eval_vtr_repeat(const VtrRepeatOptions& o) {
     for (auto t : teach) jobs.push_back(Job{condition_code(t), route, {t}});
     if (o.multi_experience) jobs.push_back(Job{"all 4", route, {kConditions[0], kConditions[1], kConditions[2], kConditions[3]}});
   }
-  const auto started = std::chrono::steady_clock::now();
+  evaluation::Progress progress;
   std::size_t done = 0;
   auto run_job = [&](const Job& job) {
     const std::vector<int> rows_driven = job.route == "one" ? std::vector<int>{0} : std::vector<int>{0, 1};
@@ -189,8 +192,7 @@ int eval_vtr_repeat(const VtrRepeatOptions& o) {
       std::lock_guard lock(mutex);
       cells[{job.label + "/" + job.route, condition_code(c)}] = Cell{run.success, run.rmse, run.status};
       ++done;
-      std::fprintf(stderr, "\rvtr-repeat: %zu/%zu repeats (%.0f s)", done, jobs.size() * repeat.size(),
-                   std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
+      progress.update("vtr-repeat: repeats", done, jobs.size() * repeat.size());
     }
   };
   std::vector<std::future<void>> running;
@@ -202,7 +204,7 @@ int eval_vtr_repeat(const VtrRepeatOptions& o) {
     running.front().get();
     running.erase(running.begin());
   }
-  std::fprintf(stderr, "\n");
+  progress.clear();
   std::printf("Repeat (paper 004 Table III): success (S/F) and RMSE in metres of the true repeat path against the true teach path\n");
   std::printf("rows: teach condition (\"all 4\": SMD teach with SA, CMD, CA kept as experiences); columns: repeat condition x route\n\n");
   std::printf("%-8s", "teach");
@@ -271,7 +273,13 @@ int main(int argc, char** argv) {
   vrepeat->add_option("--speed", vr.speed, "repeat speed, m/s");
   vrepeat->add_option("--threads", vr.threads, "teach maps evaluated at once");
 
-  CLI11_PARSE(app, argc, argv);
+  sgflow::state_exit_codes(app);
+  if (sgflow::unknown_command(app, argc, argv, "sgflow eval vtr")) return sgflow::exit_code::kUsage;
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return sgflow::usage_exit(app, e);
+  }
   try {
     if (*vground) return eval_vtr_ground(vg);
     vr.multi_experience = !single_experience;

@@ -7,6 +7,8 @@
 
 #include <csignal>
 #include <fstream>
+#include <map>
+#include <set>
 #include <sstream>
 
 #include <sys/wait.h>
@@ -188,7 +190,7 @@ TEST(Cli, TraceWritesChromeTraceEvents) {
   ASSERT_TRUE(j.contains("traceEvents"));
   std::size_t complete = 0;
   for (const auto& e : j["traceEvents"]) {
-    if (e["ph"] == "X") {
+    if (e["ph"] == "X" && e["cat"] == "stage") {
       ++complete;
       EXPECT_TRUE(e.contains("ts") && e.contains("dur") && e.contains("tid"));
     }
@@ -224,4 +226,252 @@ TEST(Cli, SigintStopsTheSourcesDrainsAndPrintsStatistics) {
   const std::string lines = slurp(kTmp / "forever.jsonl");
   ASSERT_FALSE(lines.empty());
   EXPECT_EQ(lines.back(), '\n');
+}
+
+namespace {
+
+// Starts `sgflow ARGS...` in kTmp with stderr into `err`; returns its pid.
+pid_t start_sgflow(const std::vector<std::string>& args, const std::filesystem::path& err) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    if (chdir(kTmp.c_str()) != 0) _exit(99);
+    FILE* e = std::freopen(err.c_str(), "w", stderr);
+    (void)e;
+    std::vector<char*> argv{const_cast<char*>("sgflow")};
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(SGFLOW_BINARY, argv.data());
+    _exit(98);
+  }
+  return pid;
+}
+
+// Waits (bounded) until `predicate` holds; false when it never did.
+template <class F>
+bool eventually(F predicate, double seconds = 30) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (!predicate()) {
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    usleep(10'000);
+  }
+  return true;
+}
+
+}  // namespace
+
+// Issue 20: SIGINT while the stages are being opened (about 0.3 s into tabletop_replan.yaml) printed
+// "stopping the sources and draining", then ran the whole graph and exited 0.
+TEST(Cli, SigintWhileOpeningStopsBeforeAnythingRuns) {
+  const auto marker = kTmp / "opening.marker";
+  std::filesystem::remove(marker);
+  const auto g = write_file("slow_open.yaml",
+                            "stages:\n  n: {type: core.counter, params: {count: 0}}\n"
+                            "  slow: {type: alt.slow_open, params: {open_ms: 1500, marker: '" + marker.string() + "'}, inputs: {in: n.out}}\n"
+                            "  w: {type: core.jsonl_writer, params: {path: slow_open.jsonl}, inputs: {in: slow.out}}\n");
+  const auto err = kTmp / "sigint_open.err";
+  const pid_t pid = start_sgflow({"run", g.string(), "--plugin-path", SGFLOW_TEST_PLUGIN_DIR "/alt"}, err);
+  ASSERT_GE(pid, 0);
+  ASSERT_TRUE(eventually([&] { return std::filesystem::exists(marker); })) << slurp(err);
+  ASSERT_EQ(kill(pid, SIGINT), 0);
+  const auto code = sgflow::test::wait_for_exit(pid, 30);
+  ASSERT_TRUE(code.has_value()) << "sgflow ran on after SIGINT during open: " << slurp(err);
+  EXPECT_EQ(*code, 130);
+  const std::string text = slurp(err);
+  EXPECT_NE(text.find("SIGINT received"), std::string::npos) << text;
+  EXPECT_NE(text.find("sgflow: interrupted before any stage fired"), std::string::npos) << text;
+  EXPECT_NE(text.find("interrupted in"), std::string::npos) << text;  // the table still comes
+}
+
+// Issue 20: a second SIGINT abandons the queued messages; the last line must not claim a drain.
+TEST(Cli, SecondSigintSaysTheQueuedMessagesWereAbandoned) {
+  const auto g = write_file("slow_drain.yaml",
+                            "stages:\n  n: {type: core.counter, params: {count: 0}}\n"
+                            "  d: {type: core.delay, params: {sleep_us: 300000}, inputs: {in: {from: n.out, depth: 16}}}\n"
+                            "  w: {type: core.jsonl_writer, params: {path: slow_drain.jsonl, flush_every: 1}, inputs: {in: d.out}}\n");
+  const auto err = kTmp / "sigint_twice.err";
+  std::filesystem::remove(kTmp / "slow_drain.jsonl");
+  const pid_t pid = start_sgflow({"run", g.string()}, err);
+  ASSERT_GE(pid, 0);
+  // Running, with the delay's queue full (the counter is far faster): draining would take ~5 s.
+  ASSERT_TRUE(eventually([&] { return !slurp(kTmp / "slow_drain.jsonl").empty(); })) << slurp(err);
+  ASSERT_EQ(kill(pid, SIGINT), 0);
+  ASSERT_TRUE(eventually([&] { return slurp(err).find("SIGINT received") != std::string::npos; })) << slurp(err);
+  ASSERT_EQ(kill(pid, SIGINT), 0);
+  const auto code = sgflow::test::wait_for_exit(pid, 30);
+  ASSERT_TRUE(code.has_value()) << slurp(err);
+  EXPECT_EQ(*code, 130);
+  const std::string text = slurp(err);
+  EXPECT_NE(text.find("abandoning queued messages"), std::string::npos) << text;
+  EXPECT_NE(text.find("sgflow: interrupted; queued messages were abandoned, not drained"), std::string::npos) << text;
+  EXPECT_EQ(text.find("drained and stopped"), std::string::npos) << text;
+}
+
+// A command started with SIGINT ignored (a background job of a script) can still be interrupted.
+TEST(Cli, SigintWorksWhenStartedWithSigintIgnored) {
+  const auto g = write_file("ignored.yaml",
+                            "stages:\n  n: {type: core.counter, params: {count: 0, rate_hz: 2000}}\n"
+                            "  w: {type: core.jsonl_writer, params: {path: ignored.jsonl, flush_every: 1}, inputs: {in: n.out}}\n");
+  std::filesystem::remove(kTmp / "ignored.jsonl");
+  const auto err = kTmp / "ignored.err";
+  std::signal(SIGINT, SIG_IGN);  // inherited across fork and exec
+  const pid_t pid = start_sgflow({"run", g.string()}, err);
+  std::signal(SIGINT, SIG_DFL);
+  ASSERT_GE(pid, 0);
+  ASSERT_TRUE(eventually([&] { return slurp(kTmp / "ignored.jsonl").size() > 100; })) << slurp(err);
+  ASSERT_EQ(kill(pid, SIGINT), 0);
+  const auto code = sgflow::test::wait_for_exit(pid, 30);
+  ASSERT_TRUE(code.has_value()) << "SIGINT was ignored: " << slurp(err);
+  EXPECT_EQ(*code, 130);
+}
+
+// Issue 20: `--partition bogus` printed "waiting for its peers" and an empty table before the error.
+TEST(Cli, AnUnknownPartitionFailsBeforeWaiting) {
+  auto r = sgflow_cli("run " + graph("split_robot_server.yaml") + " --partition bogus");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("has no partition 'bogus' (its partitions: robot, server)"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("waiting"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("queue hwm"), std::string::npos) << r.err;
+}
+
+TEST(Cli, AnUnknownCommandNamesTheClosestOnes) {
+  auto r = sgflow_cli("frobnicate");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("sgflow: unknown command 'frobnicate'; closest: "), std::string::npos) << r.err;
+  auto typo = sgflow_cli("valdate x.yaml");
+  EXPECT_EQ(typo.code, 2);
+  EXPECT_NE(typo.err.find("unknown command 'valdate'; closest: validate"), std::string::npos) << typo.err;
+  EXPECT_EQ(sgflow_cli("").code, 2);
+  EXPECT_EQ(sgflow_cli("run").code, 2);               // a missing argument
+  EXPECT_EQ(sgflow_cli("run --frobnicate x").code, 2);  // an unknown option
+  EXPECT_EQ(sgflow_cli("run /nonexistent.yaml").code, 1);  // invalid input, as validate
+  auto help = sgflow_cli("run --help");
+  EXPECT_EQ(help.code, 0);
+  EXPECT_NE(help.out.find("Exit status: 0 success, 1 invalid input or failed run, 2 usage error"), std::string::npos) << help.out;
+  EXPECT_EQ(help.out.find(SGFLOW_BINARY), std::string::npos) << "the usage line shows the build path: " << help.out;
+}
+
+TEST(Cli, PluginsTypeShowsOneContract) {
+  auto r = sgflow_cli("plugins core.counter");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.out.rfind("core.counter  (plugin sgflow_core, ", 0), 0u) << r.out;
+  EXPECT_NE(r.out.find("param rate_hz"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("core.affine"), std::string::npos) << "another type was listed: " << r.out;
+  auto j = sgflow_cli("plugins core.counter --json");
+  ASSERT_EQ(j.code, 0) << j.err;
+  const auto contract = nlohmann::json::parse(j.out);
+  EXPECT_EQ(contract["type"], "core.counter");
+  EXPECT_EQ(contract["outputs"][0]["type"], "sgflow.msg.Int");
+  EXPECT_FALSE(contract.contains("stage_types"));
+  auto unknown = sgflow_cli("plugins core.countr");
+  EXPECT_EQ(unknown.code, 1);
+  EXPECT_NE(unknown.err.find("unknown stage type 'core.countr'; closest known types: core.counter"), std::string::npos) << unknown.err;
+}
+
+// Issue 20: the loader's limits, each with a clear message.
+TEST(Cli, TheLoaderRefusesEmptyHugeDeepFilesAndDirectories) {
+  const auto empty = write_file("empty.yaml", "");
+  auto e = sgflow_cli("validate " + empty.string());
+  EXPECT_EQ(e.code, 1);
+  EXPECT_NE(e.err.find(empty.string() + ": empty file"), std::string::npos) << e.err;
+  auto dir = sgflow_cli("run " + kTmp.string());
+  EXPECT_EQ(dir.code, 1);
+  EXPECT_NE(dir.err.find(kTmp.string() + ": is a directory"), std::string::npos) << dir.err;
+  {
+    std::ofstream big(kTmp / "big.yaml");
+    big << "stages:\n";
+    const std::string line = "  # " + std::string(1000, 'x') + "\n";
+    for (std::size_t n = 0; n * line.size() < sgflow::Pipeline::kMaxFileBytes + 1000; ++n) big << line;
+  }
+  auto b = sgflow_cli("validate " + (kTmp / "big.yaml").string());
+  EXPECT_EQ(b.code, 1);
+  EXPECT_NE(b.err.find("big.yaml: is 4.0 MiB; a graph file may be at most 4 MiB"), std::string::npos) << b.err;
+  std::filesystem::remove(kTmp / "big.yaml");
+  for (int depth : {100, 200000}) {
+    const auto deep = write_file("deep.yaml", "stages: " + std::string(static_cast<std::size_t>(depth), '[') + std::string(static_cast<std::size_t>(depth), ']') + "\n");
+    auto d = sgflow_cli("validate " + deep.string());
+    EXPECT_EQ(d.code, 1);
+    EXPECT_NE(d.err.find("nested deeper than 64 levels (the limit of a graph file)"), std::string::npos) << depth << ": " << d.err;
+    EXPECT_EQ(d.err.find("bad file"), std::string::npos) << d.err;
+  }
+}
+
+// Issue 20: --trace links every message from the firing that emitted it to the firing that consumed it;
+// follow one message through the whole chain.
+TEST(Cli, TraceFollowsOneMessageFromSourceToSink) {
+  auto r = sgflow_cli("run " + graph("counter_chain.yaml") + " --quiet -j 2 --set write.path=flow.jsonl --trace flow.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(slurp(kTmp / "flow.json"));
+  struct Slice {
+    std::string name;
+    long long tid;
+    double ts, dur;
+    std::uint64_t seq;
+  };
+  std::vector<Slice> slices;
+  std::map<std::uint64_t, nlohmann::json> starts, ends;
+  std::set<std::string> counters, lifecycle;
+  for (const auto& e : j["traceEvents"]) {
+    const std::string ph = e["ph"];
+    if (ph == "X" && e["cat"] == "stage") {
+      ASSERT_TRUE(e["args"].contains("seq") && e["args"].contains("episode")) << e.dump();
+      slices.push_back({e["name"], e["tid"], e["ts"], e["dur"], e["args"]["seq"]});
+    } else if (ph == "X") {
+      lifecycle.insert(e["name"].get<std::string>());
+    } else if (ph == "s") {
+      starts[e["id"]] = e;
+    } else if (ph == "f") {
+      EXPECT_EQ(e["bp"], "e");
+      ends[e["id"]] = e;
+    } else if (ph == "C") {
+      counters.insert(e["name"].get<std::string>());
+    }
+  }
+  // The slice of `tid` enclosing `ts`.
+  auto enclosing = [&](long long tid, double ts) -> const Slice* {
+    for (const auto& s : slices) {
+      if (s.tid == tid && s.ts <= ts && ts <= s.ts + s.dur) return &s;
+    }
+    return nullptr;
+  };
+  // The firing that consumed what `from` emitted: the end of a flow that starts inside it.
+  auto next_hop = [&](const Slice& from) -> const Slice* {
+    for (const auto& [id, s] : starts) {
+      if (enclosing(s["tid"], s["ts"]) != &from) continue;
+      const auto end = ends.find(id);
+      if (end == ends.end()) continue;
+      return enclosing(end->second["tid"], end->second["ts"]);
+    }
+    return nullptr;
+  };
+  auto firing = [&](const std::string& name, std::uint64_t seq) -> const Slice* {
+    for (const auto& s : slices) {
+      if (s.name == name && s.seq == seq) return &s;
+    }
+    return nullptr;
+  };
+  // numbers -> double -> every_third -> write: message 6 passes the throttle (one in three, from 0).
+  const Slice* at = firing("numbers", 6);
+  ASSERT_NE(at, nullptr) << "no firing of 'numbers' with seq 6";
+  for (const char* stage : {"double", "every_third", "write"}) {
+    const Slice* next = next_hop(*at);
+    ASSERT_NE(next, nullptr) << "no arrow out of " << at->name << " #6";
+    EXPECT_EQ(next->name, stage);
+    EXPECT_EQ(next->seq, 6u);
+    at = next;
+  }
+  EXPECT_EQ(next_hop(*at), nullptr) << "the sink emits nothing";
+  // Message 7 is held back by the throttle: its way ends there.
+  const Slice* held = firing("every_third", 7);
+  ASSERT_NE(held, nullptr);
+  EXPECT_EQ(next_hop(*held), nullptr);
+  // Every consumed message has its arrow: one per message on each of the two edges.
+  EXPECT_EQ(starts.size(), ends.size());
+  std::size_t firings_in = 0;
+  for (const auto& s : slices) firings_in += s.name != "numbers";
+  EXPECT_EQ(ends.size(), firings_in);
+  EXPECT_TRUE(counters.count("queue double.in") && counters.count("queue every_third.in") && counters.count("queue write.in"))
+      << j.dump().substr(0, 2000);
+  for (const char* phase : {"open", "run", "open numbers", "open write", "close numbers", "close write"}) {
+    EXPECT_TRUE(lifecycle.count(phase)) << phase;
+  }
 }

@@ -13,6 +13,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -76,6 +77,9 @@ class PluginRegistry {
   const StageDescriptor* find(std::string_view type);
   /// Loads every search-path entry and lists every known type (first provider wins).
   std::vector<StageTypeInfo> list_all();
+  /// One type's provider and contract, loading only the entries up to the first that provides it
+  /// (as find); nullopt when none does.
+  std::optional<StageTypeInfo> describe(std::string_view type);
   /// Known type names closest to `type` (for did-you-mean), best first.
   std::vector<std::string> closest(std::string_view type, std::size_t max_count = 3);
   /// The search-path entries in order, for error messages.
@@ -131,6 +135,9 @@ struct StageStats {
 struct RunResult {
   enum class Outcome { kCompleted, kInterrupted, kFailed };
   Outcome outcome = Outcome::kCompleted;
+  /// Interrupted by a second stop request: queued messages were abandoned (counted as drops) instead
+  /// of drained.
+  bool abandoned = false;
   std::string error;  ///< names stage id, port and message sequence when Failed
   std::vector<StageStats> stages;
   double wall_seconds = 0;
@@ -147,6 +154,12 @@ struct RunResult {
 /// A loaded and validated graph.
 class Pipeline {
  public:
+  /// Loader limits: a larger file, or one nested deeper, is refused with a diagnostic before it is
+  /// parsed further (a real graph is a few kilobytes and five or six levels deep; 4 MiB is about
+  /// 75 000 stages, which take about 5 s and 550 MB to load and check on this machine).
+  static constexpr std::size_t kMaxFileBytes = std::size_t{4} << 20;
+  static constexpr int kMaxNestingDepth = 64;
+
   /// Loads and validates; throws ValidationError listing every problem at once.
   static std::unique_ptr<Pipeline> from_file(const std::string& path, std::shared_ptr<PluginRegistry> registry,
                                              const LoadOptions& options = {});
