@@ -132,7 +132,7 @@ int cmd_run(const std::string& file, const Common& common, sgflow::RunOptions op
     // Before anything is announced or waited for: a partition the graph does not have.
     const auto partitions = pipeline->partitions();
     if (std::find(partitions.begin(), partitions.end(), options.partition) == partitions.end()) {
-      std::fprintf(stderr, "sgflow: error: %s has no partition '%s' (its partitions: %s)\n", file.c_str(), options.partition.c_str(),
+      std::fprintf(stderr, "sgflow: error: %s: the graph has no partition '%s' (its partitions: %s)\n", file.c_str(), options.partition.c_str(),
                    join_names(partitions).c_str());
       return sgflow::exit_code::kFailed;
     }
