@@ -16,6 +16,7 @@ add_executable(test_engine
   engine/test_graph_loader.cpp
   engine/test_scheduler.cpp
   engine/test_plugins.cpp
+  engine/test_params.cpp
   engine/test_cli.cpp)
 target_link_libraries(test_engine PRIVATE sgflow::sdk sgflow::msgs GTest::gtest_main nlohmann_json::nlohmann_json)
 target_compile_definitions(test_engine PRIVATE

@@ -4,6 +4,46 @@
 //   open(params) -> process(ctx)* -> close()
 // The engine validates whole graphs from contracts alone, without constructing any stage.
 //
+// Parameters are named once: a settings struct holds their values and defaults, and one bind function
+// (sgflow::ParamBinder, params.hpp) names each field's parameter, its doc and its range. contract()
+// declares what it binds and open() reads by it, so the two cannot disagree:
+//
+//   class Repeat : public sgflow::Stage {
+//    public:
+//     struct Settings {
+//       std::int64_t times = 2;
+//       double gain = 1.0;
+//       enum class Mode { kCopy, kSum } mode = Mode::kCopy;
+//       std::string table;  // a file to read
+//     };
+//     static void bind(sgflow::ParamBinder<Settings>& b) {
+//       b.param("times", &Settings::times, "copies of each value").range(1, 100);
+//       b.param("gain", &Settings::gain, "factor applied to every copy").at_least(0);
+//       b.choice("mode", &Settings::mode, {{"copy", Settings::Mode::kCopy}, {"sum", Settings::Mode::kSum}}, "copy or sum");
+//       b.required_input_path("table", &Settings::table, "lookup table (beside the graph file)");
+//     }
+//     static sgflow::Contract contract() {
+//       sgflow::Contract c("Repeats every value.");
+//       ...ports...
+//       sgflow::declare_params(c, &bind);          // specs: names, types, defaults (from Settings{}), ranges, docs
+//       return c;
+//     }
+//     sgflow::Status open(const sgflow::Params& p) override {
+//       settings_ = sgflow::read_params(p, &bind);  // every bound field, by the same names
+//       return sgflow::Status::ok();
+//     }
+//    private:
+//     Settings settings_;
+//   };
+//
+// Besides param() (default from the field) there are required(), input_path() / required_input_path()
+// (resolved beside the graph file, as Params::input_path), choice() (a string naming one of several
+// values of the field: an enum, a bool) and group() (a member struct's own bind function, for options
+// several stages share, e.g. an LLM endpoint). Field types: bool, any integer, float, double,
+// std::string, std::vector of integers, reals or strings. A bound field may belong to a base of the
+// settings struct, so a library's options struct can be bound in place. Contract::param() and
+// Params::get() remain for a parameter declared by hand.
+//
 //   class Doubler : public sgflow::Stage {
 //    public:
 //     static constexpr sgflow::Input<sgflow::msg::Int> kIn{"in"};
@@ -130,8 +170,7 @@ class Contract {
     else if constexpr (std::is_floating_point_v<T>) spec.default_value.emplace(std::in_place_type<double>, static_cast<double>(default_value));
     else spec.default_value.emplace(std::in_place_type<T>, std::move(default_value));
     spec.doc = std::move(doc_text);
-    params.push_back(std::move(spec));
-    return params.back();
+    return detail::push_param(params, std::move(spec));
   }
   ParamSpec& param(std::string name, const char* default_value, std::string doc_text) {
     return param<std::string>(std::move(name), std::string(default_value), std::move(doc_text));
@@ -143,8 +182,7 @@ class Contract {
     spec.name = std::move(name);
     spec.type = param_type_of<T>();
     spec.doc = std::move(doc_text);
-    params.push_back(std::move(spec));
-    return params.back();
+    return detail::push_param(params, std::move(spec));
   }
   /// The stage may run several firings at once (process() must then be thread-safe).
   Contract& set_reentrant(bool value = true) {
@@ -159,9 +197,18 @@ class Contract {
   std::string doc;
   std::vector<PortSpec> inputs;
   std::vector<PortSpec> outputs;
-  std::vector<ParamSpec> params;
+  std::vector<ParamSpec> params;  ///< a name declared twice throws std::logic_error (the contract fails)
   bool reentrant = false;
 };
+
+/// Declares in `c` the parameters `bind` binds (ParamBinder, params.hpp), in its order, with defaults
+/// from a default-constructed S and `doc_prefix` before each doc. In contract(): `sgflow::declare_params(c, &bind);`.
+template <class S>
+void declare_params(Contract& c, void (*bind)(ParamBinder<S>&), std::string doc_prefix = {}) {
+  const S defaults{};
+  ParamBinder<S> binder(c.params, defaults, std::move(doc_prefix));
+  bind(binder);
+}
 
 /// What a stage sees while it fires: the inputs of this firing, where to emit, logging and counters.
 class Context {
