@@ -284,40 +284,36 @@ Reply chat(const Options& o, const std::vector<ChatMessage>& messages, const std
   }
 }
 
-void declare_params(Contract& c, const std::string& p) {
-  c.param<std::string>("url", "http://127.0.0.1:8080/v1/chat/completions", p + "chat-completions endpoint, http:// or https:// (default: a local server)");
-  c.param<std::string>("model", "default", p + "model name sent with each request");
-  c.param<std::string>("api_key_env", "OPENAI_API_KEY", p + "environment variable holding the API key (sent as a Bearer token when set; never logged)");
-  c.param<double>("connect_timeout", 2.0, p + "seconds to connect").range(0.01, 600.0);
-  c.param<double>("timeout", 60.0, p + "seconds for one request, connection included").range(0.01, 3600.0);
-  c.param<std::int64_t>("max_retries", 3, p + "retries on connection errors, 429 and 5xx, with exponential backoff from 0.5 s (Retry-After honoured)").range(0, 20);
-  c.param<std::string>("ca_file", "", p + "extra CA bundle (PEM) trusted for https, e.g. a self-signed server's certificate");
-  c.param<std::int64_t>("max_reply_bytes", 8 << 20, p + "larger replies are refused").range(1024, 1LL << 31);
-  c.param<double>("temperature", 0.0, p + "sampling temperature").range(0.0, 2.0);
-  c.param<bool>("structured", false, p + "send the reply's JSON schema as response_format (OpenAI, vLLM, llama.cpp server); refused: asked again without");
-  c.param<std::string>("cache_dir", "", p + "reply cache folder, keyed by endpoint, model, parameters and messages ('' off)");
-  c.param<std::string>("cache", "use", p + "use: read and write the cache; off: bypass it; require: a miss is an error (replays)").one_of({"use", "off", "require"});
+void bind_params(ParamBinder<Options>& b) {
+  b.param("url", &Options::url, "chat-completions endpoint, http:// or https:// (default: a local server)");
+  b.param("model", &Options::model, "model name sent with each request");
+  b.param("api_key_env", &Options::api_key_env, "environment variable holding the API key (sent as a Bearer token when set; never logged)");
+  b.param("connect_timeout", &Options::connect_timeout_s, "seconds to connect").range(0.01, 600.0);
+  b.param("timeout", &Options::timeout_s, "seconds for one request, connection included").range(0.01, 3600.0);
+  b.param("max_retries", &Options::max_retries, "retries on connection errors, 429 and 5xx, with exponential backoff from 0.5 s (Retry-After honoured)").range(0, 20);
+  b.input_path("ca_file", &Options::ca_file, "extra CA bundle (PEM) trusted for https, e.g. a self-signed server's certificate");
+  b.param("max_reply_bytes", &Options::max_reply_bytes, "larger replies are refused").range(1024, 1LL << 31);
+  b.param("temperature", &Options::temperature, "sampling temperature").range(0.0, 2.0);
+  b.param("structured", &Options::structured, "send the reply's JSON schema as response_format (OpenAI, vLLM, llama.cpp server); refused: asked again without");
+  b.param("cache_dir", &Options::cache_dir, "reply cache folder, keyed by endpoint, model, parameters and messages ('' off)");
+  b.choice("cache", &Options::cache, {{"use", Options::Cache::kUse}, {"off", Options::Cache::kOff}, {"require", Options::Cache::kRequire}},
+           "use: read and write the cache; off: bypass it; require: a miss is an error (replays)");
 }
 
-Status options_from(const Params& p, Options& o) {
-  o.url = p.get<std::string>("url");
-  o.model = p.get<std::string>("model");
-  o.api_key_env = p.get<std::string>("api_key_env");
-  o.connect_timeout_s = p.get<double>("connect_timeout");
-  o.timeout_s = p.get<double>("timeout");
-  o.max_retries = p.get<int>("max_retries");
-  o.ca_file = p.get<std::string>("ca_file").empty() ? "" : p.input_path("ca_file");
-  o.max_reply_bytes = static_cast<std::size_t>(p.get<std::int64_t>("max_reply_bytes"));
-  o.temperature = p.get<double>("temperature");
-  o.structured = p.get<bool>("structured");
-  o.cache_dir = p.get<std::string>("cache_dir");
-  const std::string cache = p.get<std::string>("cache");
-  o.cache = cache == "off" ? Options::Cache::kOff : cache == "require" ? Options::Cache::kRequire : Options::Cache::kUse;
+Status check_options(const Options& o) {
   if (o.url.rfind("http://", 0) != 0 && o.url.rfind("https://", 0) != 0) {
     return Status::error("url '" + o.url + "': only http:// and https:// endpoints are supported");
   }
   if (!o.ca_file.empty() && !fs::exists(o.ca_file)) return Status::error("ca_file '" + o.ca_file + "' not found");
   return Status::ok();
+}
+
+void declare_params(Contract& c, const std::string& doc_prefix) { sgflow::declare_params(c, &bind_params, doc_prefix); }
+
+Status options_from(const Params& p, Options& o) {
+  ParamBinder<Options> reader(p, o);  // the bound fields; the others (backoff_s, ...) stay as they are
+  bind_params(reader);
+  return check_options(o);
 }
 
 }  // namespace sgflow::llm

@@ -56,10 +56,17 @@ Reply chat(const Options& o, const std::vector<ChatMessage>& messages, const std
 std::string cache_key(const Options& o, const std::vector<ChatMessage>& messages, const std::string& schema);
 
 /// The shared stage parameters (url, model, api_key_env, connect_timeout, timeout, max_retries,
-/// ca_file, max_reply_bytes, temperature, structured, cache_dir, cache), declared once for every LLM
-/// backend; `prefix` is prepended to each doc ("llm: " where the stage has other backends).
+/// ca_file, max_reply_bytes, temperature, structured, cache_dir, cache), bound once for every LLM
+/// backend: a stage whose settings hold an Options binds them with
+/// `b.group(&Settings::llm, llm::bind_params, "llm: ")` (the prefix goes before each doc where the stage
+/// has other backends) and checks them in open() with check_options().
+void bind_params(ParamBinder<Options>& b);
+/// What the parameters' ranges cannot say; an error names the parameter (an unsupported url scheme, a
+/// missing ca_file).
+Status check_options(const Options& o);
+/// For a stage whose only parameters are these: declares them in `c` ...
 void declare_params(Contract& c, const std::string& doc_prefix = "");
-/// Reads them back; an error names the parameter (an unsupported url scheme, say).
+/// ... and reads them back, checked.
 Status options_from(const Params& p, Options& out);
 
 }  // namespace sgflow::llm
