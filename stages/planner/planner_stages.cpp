@@ -49,16 +49,23 @@ class PlannerBase : public Stage {
   static constexpr Input<msg::ValidationReport> kReplan{"replan"};
   static constexpr Output<msg::TaskPlan> kPlan{"plan"};
 
+  struct BaseSettings {
+    std::int64_t max_replans = 5;
+  };
+  static void bind_base(ParamBinder<BaseSettings>& b) {
+    b.param("max_replans", &BaseSettings::max_replans, "replanning iterations before the task is given up").range(0, 1000);
+  }
+
   static void ports(Contract& c) {
     c.input(kInstruction, "the task's instruction (once)");
     c.input(kGraph, "G* of each sweep; the first one is planned over");
     c.optional_input(kReplan, "a failed validation (connect with feedback: true from the sequencer): replan from its objects and observed relations");
     c.output(kPlan, "the plan (revision 0), then one per replanning; feasible = false with a status saying why when there is none");
-    c.param<std::int64_t>("max_replans", 5, "replanning iterations before the task is given up").range(0, 1000);
+    declare_params(c, &bind_base);
   }
 
   Status open(const Params& p) override {
-    max_replans_ = p.get<std::int64_t>("max_replans");
+    max_replans_ = read_params(p, &bind_base).max_replans;
     return open_backend(p);
   }
 
@@ -142,25 +149,34 @@ class PlannerBase : public Stage {
 
 class SymbolicPlanner : public PlannerBase {
  public:
+  struct Settings {
+    std::string domain = "examples/domains/tabletop.pddl";
+    double time_limit = 5.0;
+  };
+  static void bind(ParamBinder<Settings>& b) {
+    b.input_path("domain", &Settings::domain, "PDDL domain (looked up beside the graph file, then in the working directory)");
+    b.param("time_limit", &Settings::time_limit, "seconds per planning call").range(0.001, 3600.0);
+  }
+
   static Contract contract() {
     Contract c("planner.symbolic (paper 000 Sec. III-C): the instruction becomes goal relations R* through a grammar over the tabletop "
                "vocabulary; the first G* becomes a PDDL problem over the tabletop domain, solved by the FF-heuristic planner; the plan is "
                "emitted as sub-tasks T_m with expected relations R_m. A validation report on `replan` is planned again from its observed "
                "state, up to max_replans times. Run it with `sync: any`.");
     ports(c);
-    c.param<std::string>("domain", "examples/domains/tabletop.pddl", "PDDL domain (looked up beside the graph file, then in the working directory)");
-    c.param<double>("time_limit", 5.0, "seconds per planning call").range(0.001, 3600.0);
+    declare_params(c, &bind);
     return c;
   }
 
  protected:
   Status open_backend(const Params& p) override {
+    const Settings s = read_params(p, &bind);
     try {
-      domain_ = pddl::load_domain(p.input_path("domain"));
+      domain_ = pddl::load_domain(s.domain);
     } catch (const std::exception& e) {
       return Status::error(e.what());
     }
-    options_.time_limit_s = p.get<double>("time_limit");
+    options_.time_limit_s = s.time_limit;
     options_.improve = true;  // tabletop state spaces are small: the bounded rounds finish and return shortest plans
     options_.improve_time_s = std::min(0.2, options_.time_limit_s / 10);
     return Status::ok();
@@ -191,6 +207,11 @@ class SymbolicPlanner : public PlannerBase {
 
 class LlmPlanner : public PlannerBase {
  public:
+  static void bind(ParamBinder<LlmOptions>& b) {
+    b.group(&LlmOptions::client, llm::bind_params);
+    b.param("max_attempts", &LlmOptions::max_attempts, "tries per plan when replies are malformed").range(1, 20);
+  }
+
   static Contract contract() {
     Contract c("planner.llm (paper 000 eq. (1)): asks an OpenAI-compatible chat-completions endpoint (llama.cpp server, Ollama, vLLM) for the "
                "sub-tasks T_m with their expected relations R_m and the final goal R*, given the instruction T, the detected objects F and the "
@@ -198,15 +219,14 @@ class LlmPlanner : public PlannerBase {
                "against the scene; a malformed one is asked again with the error. Waits are bounded; an endpoint that is down, slow or "
                "answers garbage gives an infeasible plan whose status says so. Run it with `sync: any`.");
     ports(c);
-    llm::declare_params(c);
-    c.param<std::int64_t>("max_attempts", 3, "tries per plan when replies are malformed").range(1, 20);
+    declare_params(c, &bind);
     return c;
   }
 
  protected:
   Status open_backend(const Params& p) override {
-    o_.max_attempts = p.get<int>("max_attempts");
-    return llm::options_from(p, o_.client);
+    o_ = read_params(p, &bind);
+    return llm::check_options(o_.client);
   }
 
   Plan first_plan(Context& ctx, const std::string& instruction, const std::vector<Object>& objects, const std::vector<Relation>& observed) override {
@@ -230,6 +250,11 @@ class LlmPlanner : public PlannerBase {
 
 class Sequencer : public Stage {
  public:
+  struct Settings {
+    std::uint64_t episode = 0;
+  };
+  static void bind(ParamBinder<Settings>& b) { b.param("episode", &Settings::episode, "episode id in the commands and expectations").at_least(0); }
+
   static constexpr Input<msg::TaskPlan> kPlan{"plan"};
   static constexpr Input<msg::ValidationReport> kReport{"report"};
   static constexpr Input<msg::ActionResult> kResults{"results"};
@@ -252,12 +277,12 @@ class Sequencer : public Stage {
     c.output(kReplan, "failed validations for the planner (connect with feedback: true)");
     c.output(kOutcome, "one line at the end: success or failure, actions, replans");
     c.output(kLog, "the episode's log, one line per event (instruction, plan, validations, failures, replans, outcome)");
-    c.param<std::int64_t>("episode", 0, "episode id in the commands and expectations").at_least(0);
+    declare_params(c, &bind);
     return c;
   }
 
   Status open(const Params& p) override {
-    episode_ = p.get<std::uint64_t>("episode");
+    episode_ = read_params(p, &bind).episode;
     return Status::ok();
   }
 
