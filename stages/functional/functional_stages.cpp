@@ -13,6 +13,25 @@ class FunctionalPlannerStage : public Stage {
   static constexpr Input<msg::Text> kInstruction{"instruction"};
   static constexpr Output<msg::StepPlan> kPlan{"plan"};
   static constexpr Output<msg::FunctionalGraph> kGraph{"graph"};
+
+  /// The kitchen's options as they are, and how instructions are run in it.
+  struct Settings : KitchenOptions {
+    Knowledge knowledge = Knowledge::kUnified;
+    Probe probe = Probe::kHalving;
+  };
+  static void bind(ParamBinder<Settings>& b) {
+    b.param("seed", &Settings::seed, "the kitchen's hidden wiring").at_least(0);
+    b.param("burners", &Settings::burners, "burners on the stove (as many knobs)").range(1, 12);
+    b.param("plugs", &Settings::plugs, "loose plugs, one of them the lamp's").range(1, 16);
+    b.param("remotes", &Settings::remotes, "remotes, one of them the TV's").range(1, 16);
+    b.choice("knowledge", &Settings::knowledge,
+             {{"unified", Knowledge::kUnified}, {"spatial_only", Knowledge::kSpatialOnly}, {"functional_only", Knowledge::kFunctionalOnly}},
+             "unified, spatial_only or functional_only (the ablations)");
+    b.choice("probe", &Settings::probe, {{"halving", Probe::kHalving}, {"one_at_a_time", Probe::kOneAtATime}},
+             "halving (test half the candidates at once) or one_at_a_time");
+    b.param("broken", &Settings::broken, "a burner that never lights (e.g. burner_2)");
+  }
+
   static Contract contract() {
     Contract c(
         "Graph-then-plan over a unified spatial-functional scene graph (paper 002) in the simulated kitchen: each instruction is grounded "
@@ -23,26 +42,14 @@ class FunctionalPlannerStage : public Stage {
     c.input(kInstruction, "instructions: turn on the front left burner / burner_3, turn on the lamp, turn on the tv, open the fridge, start the microwave");
     c.output(kPlan, "one StepPlan per instruction: every step done (tests included), found = the goal was reached, rounds = tests");
     c.output(kGraph, "the scene graph (JSON) after each instruction");
-    c.param<std::int64_t>("seed", 1, "the kitchen's hidden wiring").at_least(0);
-    c.param<std::int64_t>("burners", 4, "burners on the stove (as many knobs)").range(1, 12);
-    c.param<std::int64_t>("plugs", 3, "loose plugs, one of them the lamp's").range(1, 16);
-    c.param<std::int64_t>("remotes", 3, "remotes, one of them the TV's").range(1, 16);
-    c.param<std::string>("knowledge", "unified", "unified, spatial_only or functional_only (the ablations)").one_of({"unified", "spatial_only", "functional_only"});
-    c.param<std::string>("probe", "halving", "halving (test half the candidates at once) or one_at_a_time").one_of({"halving", "one_at_a_time"});
-    c.param<std::string>("broken", "", "a burner that never lights (e.g. burner_2)");
+    declare_params(c, &bind);
     return c;
   }
   Status open(const Params& p) override {
-    KitchenOptions o;
-    o.seed = static_cast<std::uint64_t>(p.get<std::int64_t>("seed"));
-    o.burners = static_cast<int>(p.get<std::int64_t>("burners"));
-    o.plugs = static_cast<int>(p.get<std::int64_t>("plugs"));
-    o.remotes = static_cast<int>(p.get<std::int64_t>("remotes"));
-    o.broken = p.get<std::string>("broken");
-    kitchen_ = std::make_unique<Kitchen>(o);
-    const std::string k = p.get<std::string>("knowledge");
-    knowledge_ = k == "spatial_only" ? Knowledge::kSpatialOnly : k == "functional_only" ? Knowledge::kFunctionalOnly : Knowledge::kUnified;
-    probe_ = p.get<std::string>("probe") == "one_at_a_time" ? Probe::kOneAtATime : Probe::kHalving;
+    const Settings s = read_params(p, &bind);
+    kitchen_ = std::make_unique<Kitchen>(s);
+    knowledge_ = s.knowledge;
+    probe_ = s.probe;
     return Status::ok();
   }
   Status process(Context& ctx) override {
