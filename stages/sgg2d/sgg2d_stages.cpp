@@ -15,10 +15,22 @@ namespace {
 constexpr Input<msg::Tracks> kTracks{"tracks"};
 constexpr Output<msg::LocalSceneGraph> kGraph{"graph"};
 
+// What every backend's settings start with.
+struct Common {
+  double min_confidence = 0.0;
+};
+void bind_common(ParamBinder<Common>& b) {
+  b.param("min_confidence", &Common::min_confidence, "leave out triplets with a lower confidence").range(0.0, 1.0);
+}
+
+// A model file to load, and the common settings.
+struct ModelSettings : Common {
+  std::string model;
+};
+
 void declare(Contract& c) {
   c.input(kTracks, "the tracker's tracks of one frame (visible ones carry this frame's box, 3D extent and depth)");
   c.output(kGraph, "the frame's local scene graph: <subject, relation, object> over visible tracks named class#id, with confidence");
-  c.param<double>("min_confidence", 0.0, "leave out triplets with a lower confidence").range(0.0, 1.0);
 }
 
 Status run(Context& ctx, PairClassifier& classifier, double min_confidence) {
@@ -42,13 +54,18 @@ class LearnedStage : public Stage {
     Contract c("2D scene-graph generation with a random-forest pair classifier (OpenCV cv::ml) over box geometry, depth statistics and 3D extents; "
                "trained on simulator frames by `sgflow train sgg2d`.");
     declare(c);
-    c.required_param<std::string>("model", "model file written by `sgflow train sgg2d` (examples/models/sgg2d_rtrees.yml.gz)");
+    declare_params(c, &bind);
     return c;
   }
+  static void bind(ParamBinder<ModelSettings>& b) {
+    b.group(bind_common);
+    b.required_input_path("model", &ModelSettings::model, "model file written by `sgflow train sgg2d` (examples/models/sgg2d_rtrees.yml.gz)");
+  }
   Status open(const Params& p) override {
-    min_confidence_ = p.get<double>("min_confidence");
+    const ModelSettings s = read_params(p, &bind);
+    min_confidence_ = s.min_confidence;
     try {
-      model_ = ForestClassifier::load(p.input_path("model"));
+      model_ = ForestClassifier::load(s.model);
     } catch (const std::exception& e) {
       return Status::error(e.what());
     }
@@ -67,13 +84,25 @@ class GeometricStage : public Stage {
     Contract c("Rule-based 2D scene-graph generation: the tabletop relation definitions (on, in, under, next_to) applied to the tracks' observed 3D "
                "extents. The baseline sgg2d.learned is measured against.");
     declare(c);
-    c.param<double>("contact", 0.02, "on: |bottom(subject) - top(object)| within this, metres").range(0.0, 0.5);
-    c.param<double>("next_to", 0.10, "next_to: footprint gap within this, metres").range(0.0, 2.0);
+    declare_params(c, &bind);
     return c;
   }
+  struct Settings : Common {
+    GeometricClassifier::Options rules;
+  };
+  static void bind_rules(ParamBinder<GeometricClassifier::Options>& b) {
+    using O = GeometricClassifier::Options;
+    b.param("contact", &O::contact, "on: |bottom(subject) - top(object)| within this, metres").range(0.0, 0.5);
+    b.param("next_to", &O::next_to, "next_to: footprint gap within this, metres").range(0.0, 2.0);
+  }
+  static void bind(ParamBinder<Settings>& b) {
+    b.group(bind_common);
+    b.group(&Settings::rules, bind_rules);
+  }
   Status open(const Params& p) override {
-    min_confidence_ = p.get<double>("min_confidence");
-    classifier_ = std::make_unique<GeometricClassifier>(GeometricClassifier::Options{p.get<double>("contact"), p.get<double>("next_to")});
+    const Settings s = read_params(p, &bind);
+    min_confidence_ = s.min_confidence;
+    classifier_ = std::make_unique<GeometricClassifier>(s.rules);
     return Status::ok();
   }
   Status process(Context& ctx) override { return run(ctx, *classifier_, min_confidence_); }
@@ -89,13 +118,18 @@ class OnnxStage : public Stage {
     Contract c("2D scene-graph generation with a user's ONNX relation model through OpenCV DNN: input [pairs, 26] float32 pair features (see the "
                "sgg2d README), output [pairs, 5] scores for none, on, next_to, in, under.");
     declare(c);
-    c.required_param<std::string>("model", "ONNX model file");
+    declare_params(c, &bind);
     return c;
   }
+  static void bind(ParamBinder<ModelSettings>& b) {
+    b.group(bind_common);
+    b.required_input_path("model", &ModelSettings::model, "ONNX model file");
+  }
   Status open(const Params& p) override {
-    min_confidence_ = p.get<double>("min_confidence");
+    const ModelSettings s = read_params(p, &bind);
+    min_confidence_ = s.min_confidence;
     try {
-      model_ = std::make_unique<OnnxClassifier>(p.input_path("model"));
+      model_ = std::make_unique<OnnxClassifier>(s.model);
     } catch (const std::exception& e) {
       return Status::error(e.what());
     }
