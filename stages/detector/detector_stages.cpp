@@ -45,39 +45,41 @@ bool usable(Context& ctx, const RgbdFrame& f, Detections& out, bool need_depth) 
 
 class SegmentStage : public Stage {
  public:
+  /// The segmenter's options as they are, the palette and the score floor.
+  struct Settings : SegmentOptions {
+    std::string palette;
+    double min_score = 0.0;
+  };
+  static void bind(ParamBinder<Settings>& b) {
+    b.required_input_path("palette", &Settings::palette,
+                          "palette file (YAML; `sgflow sim palette` writes the tabletop one, examples/models/tabletop_palette.yaml)");
+    b.param("plane_z", &Settings::plane_z, "height of the support plane (table top) in the base frame, metres");
+    b.param("min_height", &Settings::min_height, "foreground starts this far above the plane, metres").range(0.0, 0.5);
+    b.param("depth_jump", &Settings::depth_jump, "neighbouring pixels further apart in depth than depth_jump + depth_jump_rel * depth are not connected")
+        .range(0.0005, 1.0);
+    b.param("depth_jump_rel", &Settings::depth_jump_rel, "relative part of the depth-jump threshold").range(0.0, 1.0);
+    b.param("chroma_threshold", &Settings::chroma_threshold, "neighbouring pixels whose chromaticity differs more (L1) are not connected").range(0.001, 2.0);
+    b.param("min_region", &Settings::min_region, "regions with fewer pixels join their best-connected neighbour").at_least(1);
+    b.param("min_pixels", &Settings::min_pixels, "segments with fewer pixels are not reported").at_least(1);
+    b.param("max_cost", &Settings::max_cost, "segments whose best class costs more are dropped as unknown (counted)").at_least(0.0);
+    b.param("min_score", &Settings::min_score, "detections with a lower score are dropped").range(0.0, 1.0);
+  }
+
   static Contract contract() {
     Contract c(
         "Detector for the simulated worlds: segments the RGB-D frame by colour and depth (objects above the support plane; touching "
         "instances split at depth discontinuities and colour edges) and names each segment with the closest class of a palette file "
         "(colour and 3D size).");
     declare_ports(c);
-    c.required_param<std::string>("palette", "palette file (YAML; `sgflow sim palette` writes the tabletop one, examples/models/tabletop_palette.yaml)");
-    c.param<double>("plane_z", 0.0, "height of the support plane (table top) in the base frame, metres");
-    c.param<double>("min_height", 0.006, "foreground starts this far above the plane, metres").range(0.0, 0.5);
-    c.param<double>("depth_jump", 0.008, "neighbouring pixels further apart in depth than depth_jump + depth_jump_rel * depth are not connected")
-        .range(0.0005, 1.0);
-    c.param<double>("depth_jump_rel", 0.012, "relative part of the depth-jump threshold").range(0.0, 1.0);
-    c.param<double>("chroma_threshold", 0.06, "neighbouring pixels whose chromaticity differs more (L1) are not connected").range(0.001, 2.0);
-    c.param<std::int64_t>("min_region", 40, "regions with fewer pixels join their best-connected neighbour").at_least(1);
-    c.param<std::int64_t>("min_pixels", 60, "segments with fewer pixels are not reported").at_least(1);
-    c.param<double>("max_cost", 4.0, "segments whose best class costs more are dropped as unknown (counted)").at_least(0.0);
-    c.param<double>("min_score", 0.0, "detections with a lower score are dropped").range(0.0, 1.0);
+    declare_params(c, &bind);
     return c;
   }
 
   Status open(const Params& p) override {
-    SegmentOptions o;
-    o.plane_z = p.get<double>("plane_z");
-    o.min_height = p.get<double>("min_height");
-    o.depth_jump = p.get<double>("depth_jump");
-    o.depth_jump_rel = p.get<double>("depth_jump_rel");
-    o.chroma_threshold = p.get<double>("chroma_threshold");
-    o.min_region = p.get<int>("min_region");
-    o.min_pixels = p.get<int>("min_pixels");
-    o.max_cost = p.get<double>("max_cost");
-    min_score_ = p.get<double>("min_score");
+    const Settings s = read_params(p, &bind);
+    min_score_ = s.min_score;
     try {
-      segmenter_ = std::make_unique<Segmenter>(Palette::load(p.input_path("palette")), o);
+      segmenter_ = std::make_unique<Segmenter>(Palette::load(s.palette), s);
     } catch (const std::exception& e) {
       return Status::error(std::string("palette: ") + e.what());
     }
@@ -109,6 +111,30 @@ class SegmentStage : public Stage {
 template <DnnFormat kFormat>
 class DnnStage : public Stage {
  public:
+  /// The detector's options as they are; the stage's input size defaults to the usual network size where
+  /// the library's 0 means "from the cfg / model".
+  struct Settings : DnnOptions {
+    Settings() {
+      format = kFormat;
+      input_width = input_height = kFormat == DnnFormat::kDarknet ? 320 : 640;
+    }
+  };
+  static void bind(ParamBinder<Settings>& b) {
+    if (kFormat == DnnFormat::kDarknet) {
+      b.required_input_path("cfg", &Settings::model, "Darknet network description (.cfg)");
+      b.required_input_path("weights", &Settings::weights, "Darknet weights (.weights)");
+    } else {
+      b.required_input_path("model", &Settings::model, "ONNX model file");
+    }
+    b.required_input_path("classes", &Settings::classes_file, "class names, one per line in the model's output order (coco.names)");
+    b.param("input_width", &Settings::input_width, "network input width (0: from the cfg / model)").at_least(0);
+    b.param("input_height", &Settings::input_height, "network input height").at_least(0);
+    b.param("score_threshold", &Settings::score_threshold, "minimum class confidence").range(0.0, 1.0);
+    b.param("nms_threshold", &Settings::nms_threshold, "IoU above which the weaker of two same-class boxes is suppressed").range(0.0, 1.0);
+    b.param("keep", &Settings::keep, "report only these class names (empty: all)");
+    b.param("threads", &Settings::threads, "OpenCV threads for inference").range(1, 64);
+  }
+
   static Contract contract() {
     Contract c(kFormat == DnnFormat::kDarknet
                    ? "Darknet YOLO detector through OpenCV DNN (v3/v4-style region outputs, e.g. Yolo-Fastest), with per-class "
@@ -116,40 +142,14 @@ class DnnStage : public Stage {
                    : "YOLOv8-style ONNX detector through OpenCV DNN (output [1, 4 + classes, anchors]: centre, size, class scores), "
                      "letterboxed input, per-class non-maximum suppression; 3D positions from the frame's depth where it has one.");
     declare_ports(c);
-    if (kFormat == DnnFormat::kDarknet) {
-      c.required_param<std::string>("cfg", "Darknet network description (.cfg)");
-      c.required_param<std::string>("weights", "Darknet weights (.weights)");
-    } else {
-      c.required_param<std::string>("model", "ONNX model file");
-    }
-    c.required_param<std::string>("classes", "class names, one per line in the model's output order (coco.names)");
-    c.param<std::int64_t>("input_width", kFormat == DnnFormat::kDarknet ? 320 : 640, "network input width (0: from the cfg / model)").at_least(0);
-    c.param<std::int64_t>("input_height", kFormat == DnnFormat::kDarknet ? 320 : 640, "network input height").at_least(0);
-    c.param<double>("score_threshold", 0.25, "minimum class confidence").range(0.0, 1.0);
-    c.param<double>("nms_threshold", 0.45, "IoU above which the weaker of two same-class boxes is suppressed").range(0.0, 1.0);
-    c.param<std::vector<std::string>>("keep", {}, "report only these class names (empty: all)");
-    c.param<std::int64_t>("threads", 1, "OpenCV threads for inference").range(1, 64);
+    declare_params(c, &bind);
     return c;
   }
 
   Status open(const Params& p) override {
-    DnnOptions o;
-    o.format = kFormat;
-    if (kFormat == DnnFormat::kDarknet) {
-      o.model = p.input_path("cfg");
-      o.weights = p.input_path("weights");
-    } else {
-      o.model = p.input_path("model");
-    }
-    o.classes_file = p.input_path("classes");
-    o.input_width = p.get<int>("input_width");
-    o.input_height = p.get<int>("input_height");
-    o.score_threshold = p.get<double>("score_threshold");
-    o.nms_threshold = p.get<double>("nms_threshold");
-    o.keep = p.get<std::vector<std::string>>("keep");
-    o.threads = p.get<int>("threads");
+    const Settings s = read_params(p, &bind);
     try {
-      detector_ = std::make_unique<DnnDetector>(o);
+      detector_ = std::make_unique<DnnDetector>(s);
     } catch (const std::exception& e) {
       return Status::error(e.what());
     }
