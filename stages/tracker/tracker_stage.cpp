@@ -17,6 +17,23 @@ class OcSortStage : public Stage {
   static constexpr Input<msg::Detections> kDetections{"detections"};
   static constexpr Output<msg::Tracks> kTracks{"tracks"};
 
+  /// The tracker's options as they are, and when to start afresh.
+  struct Settings : OcSortOptions {
+    bool reset_each_sweep = true;
+  };
+  static void bind(ParamBinder<Settings>& b) {
+    b.param("iou_threshold", &Settings::iou_threshold, "minimum IoU of an association").range(0.0, 1.0);
+    b.param("max_age", &Settings::max_age, "frames a lost track is kept before it is retired (it stays in the report)").at_least(1);
+    b.param("min_hits", &Settings::min_hits, "observations before a track is reported").at_least(1);
+    b.param("delta_t", &Settings::delta_t, "frames back for the momentum direction").at_least(1);
+    b.param("inertia", &Settings::inertia, "weight of the observation-centric momentum term").range(0.0, 10.0);
+    b.param("appearance_weight", &Settings::appearance_weight, "weight of the appearance similarity (0: plain OC-SORT)").range(0.0, 10.0);
+    b.param("class_gated", &Settings::class_gated, "never associate a detection with a track of another class");
+    b.param("camera_motion", &Settings::camera_motion, "compensate camera motion from the frames' poses");
+    b.param("reset_each_sweep", &Settings::reset_each_sweep,
+            "start afresh when a new capture sweep begins (frame step changes): the world may have changed");
+  }
+
   static Contract contract() {
     Contract c(
         "OC-SORT multi-object tracker (Kalman filter over box centre/area/aspect, Hungarian association with the observation-centric "
@@ -26,28 +43,14 @@ class OcSortStage : public Stage {
     c.input(kFrames, "the frames the detections come from (camera pose, image for the appearance cue); matched by sequence");
     c.input(kDetections, "detections of the same frame");
     c.output(kTracks, "per frame: every track of the current sweep (visible ones with this frame's box, 3D extent and depth), id order");
-    c.param<double>("iou_threshold", 0.3, "minimum IoU of an association").range(0.0, 1.0);
-    c.param<std::int64_t>("max_age", 30, "frames a lost track is kept before it is retired (it stays in the report)").at_least(1);
-    c.param<std::int64_t>("min_hits", 1, "observations before a track is reported").at_least(1);
-    c.param<std::int64_t>("delta_t", 3, "frames back for the momentum direction").at_least(1);
-    c.param<double>("inertia", 0.2, "weight of the observation-centric momentum term").range(0.0, 10.0);
-    c.param<double>("appearance_weight", 0.5, "weight of the appearance similarity (0: plain OC-SORT)").range(0.0, 10.0);
-    c.param<bool>("class_gated", true, "never associate a detection with a track of another class");
-    c.param<bool>("camera_motion", true, "compensate camera motion from the frames' poses");
-    c.param<bool>("reset_each_sweep", true, "start afresh when a new capture sweep begins (frame step changes): the world may have changed");
+    declare_params(c, &bind);
     return c;
   }
 
   Status open(const Params& p) override {
-    options_.iou_threshold = p.get<double>("iou_threshold");
-    options_.max_age = p.get<int>("max_age");
-    options_.min_hits = p.get<int>("min_hits");
-    options_.delta_t = p.get<int>("delta_t");
-    options_.inertia = p.get<double>("inertia");
-    options_.appearance_weight = p.get<double>("appearance_weight");
-    options_.class_gated = p.get<bool>("class_gated");
-    options_.camera_motion = p.get<bool>("camera_motion");
-    reset_each_sweep_ = p.get<bool>("reset_each_sweep");
+    const Settings s = read_params(p, &bind);
+    options_ = s;
+    reset_each_sweep_ = s.reset_each_sweep;
     tracker_ = OcSort(options_);
     return Status::ok();
   }
