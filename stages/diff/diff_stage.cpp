@@ -27,6 +27,17 @@ class DiffStage : public Stage {
   static constexpr Input<msg::Expectation> kExpected{"expected"};
   static constexpr Output<msg::ValidationReport> kReport{"report"};
 
+  /// The validation's options as they are, and how many G* to keep.
+  struct Settings : Options {
+    std::size_t keep_graphs = 64;
+  };
+  static void bind(ParamBinder<Settings>& b) {
+    b.param("max_distance", &Settings::max_distance, "metres: G* nodes of its class nearer than this are preferred for a plan object").range(0.01, 10.0);
+    b.param("reassociate_far", &Settings::reassociate_far,
+            "a plan object with no node that near takes a leftover node of its class (false: it is reported missing)");
+    b.param("keep_graphs", &Settings::keep_graphs, "how many recent G* to keep for expectations still to come").range(1, 100000);
+  }
+
   static Contract contract() {
     Contract c("Paper 000's diff (Sec. III-C/D): expected relations against the relations of G*, as sparse binary tensors; D = E - O gives "
                "-1 wrong results (observed, not expected) and +1 fail reasons (expected, not observed), as tensor entries and sentences. "
@@ -34,16 +45,14 @@ class DiffStage : public Stage {
     c.input(kGraph, "G* of every capture sweep (kept by world step until an expectation asks for it)");
     c.input(kExpected, "what to validate: world step, R_m or R*, the plan's objects where last seen (connect with feedback: true from the sequencer)");
     c.output(kReport, "one ValidationReport per expectation");
-    c.param<double>("max_distance", 0.25, "metres: G* nodes of its class nearer than this are preferred for a plan object").range(0.01, 10.0);
-    c.param<bool>("reassociate_far", true, "a plan object with no node that near takes a leftover node of its class (false: it is reported missing)");
-    c.param<std::int64_t>("keep_graphs", 64, "how many recent G* to keep for expectations still to come").range(1, 100000);
+    declare_params(c, &bind);
     return c;
   }
 
   Status open(const Params& p) override {
-    options_.max_distance = p.get<double>("max_distance");
-    options_.reassociate_far = p.get<bool>("reassociate_far");
-    keep_ = static_cast<std::size_t>(p.get<std::int64_t>("keep_graphs"));
+    const Settings s = read_params(p, &bind);
+    options_ = s;
+    keep_ = s.keep_graphs;
     return Status::ok();
   }
 
@@ -106,20 +115,29 @@ class SceneGraphReport : public Stage {
   static constexpr Input<msg::UnifiedSceneGraph> kGraph{"graph"};
   static constexpr Input<msg::ValidationReport> kReport{"report"};
 
+  struct Settings {
+    std::string out;
+    bool png = true;
+  };
+  static void bind(ParamBinder<Settings>& b) {
+    b.required("out", &Settings::out, "report folder (created)");
+    b.param("png", &Settings::png, "render PNGs with Graphviz's dot (the .dot files are kept either way)");
+  }
+
   static Contract contract() {
     Contract c("Writes every G* (graphs/step_K.dot) and every validation (validations/N_step_K.dot: the plan's objects, the observed "
                "relations, wrong results in red, missing expected relations dashed) as Graphviz files, and renders them to PNG with `dot` "
                "when Graphviz is installed. Run it with `sync: any`.");
     c.input(kGraph, "G* of each sweep");
     c.optional_input(kReport, "diff's validation reports");
-    c.required_param<std::string>("out", "report folder (created)");
-    c.param<bool>("png", true, "render PNGs with Graphviz's dot (the .dot files are kept either way)");
+    declare_params(c, &bind);
     return c;
   }
 
   Status open(const Params& p) override {
-    out_ = p.get<std::string>("out");
-    png_ = p.get<bool>("png");
+    const Settings s = read_params(p, &bind);
+    out_ = s.out;
+    png_ = s.png;
     std::error_code ec;
     std::filesystem::create_directories(out_ + "/graphs", ec);
     std::filesystem::create_directories(out_ + "/validations", ec);
