@@ -19,6 +19,19 @@ class ErgcnStage : public Stage {
   static constexpr Input<msg::LocalSceneGraph> kGraph{"graph"};
   static constexpr Output<msg::UnifiedSceneGraph> kUnified{"unified"};
 
+  struct Settings {
+    std::string model;
+    double threshold = 0.5;
+    double max_merge_distance = 0.15;
+  };
+  static void bind(ParamBinder<Settings>& b) {
+    b.required_input_path("model", &Settings::model, "E-RGCN weights written by `sgflow train ergcn` (examples/models/ergcn.model)");
+    b.param("threshold", &Settings::threshold, "merge a pair when the predicted probability exceeds this").range(0.0, 1.0);
+    b.param("max_merge_distance", &Settings::max_merge_distance,
+            "metres: tracks farther apart than this are never merged, however likely the chain of pairs between them (complete linkage; 0: no limit)")
+        .range(0.0, 100.0);
+  }
+
   static Contract contract() {
     Contract c("E-RGCN (paper 000, Sec. III-E): merges the track ids that name one physical object into the unified scene graph G* of each "
                "capture sweep (union of observation intervals, averaged positions, relations remapped and deduplicated, merge map kept).");
@@ -26,19 +39,17 @@ class ErgcnStage : public Stage {
     c.input(kTracks, "the tracker's tracks of the same frame");
     c.input(kGraph, "the 2DSGG local scene graph of the same frame");
     c.output(kUnified, "G* once per sweep, after its last view: nodes class_k with f_i, edges, and which track ids each node merges");
-    c.required_param<std::string>("model", "E-RGCN weights written by `sgflow train ergcn` (examples/models/ergcn.model)");
-    c.param<double>("threshold", 0.5, "merge a pair when the predicted probability exceeds this").range(0.0, 1.0);
-    c.param<double>("max_merge_distance", 0.15, "metres: tracks farther apart than this are never merged, however likely the chain of pairs "
-                                                "between them (complete linkage; 0: no limit)").range(0.0, 100.0);
+    declare_params(c, &bind);
     return c;
   }
 
   Status open(const Params& p) override {
-    threshold_ = p.get<double>("threshold");
-    max_merge_distance_ = p.get<double>("max_merge_distance");
+    const Settings s = read_params(p, &bind);
+    threshold_ = s.threshold;
+    max_merge_distance_ = s.max_merge_distance;
     if (max_merge_distance_ <= 0) max_merge_distance_ = std::numeric_limits<double>::infinity();
     try {
-      model_ = std::make_unique<Model>(Model::load(p.input_path("model")));
+      model_ = std::make_unique<Model>(Model::load(s.model));
     } catch (const std::exception& e) {
       return Status::error(e.what());
     }
