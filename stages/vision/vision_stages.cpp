@@ -23,18 +23,28 @@ namespace fs = std::filesystem;
 class ImagesStage : public Stage {
  public:
   static constexpr Output<msg::RgbdFrame> kFrames{"frames"};
+  struct Settings {
+    std::string folder;
+    double hfov_deg = 60.0;
+    double rate_hz = 10.0;
+    std::int64_t repeat = 1;
+  };
+  static void bind(ParamBinder<Settings>& b) {
+    b.required_input_path("folder", &Settings::folder, "folder of images (.jpg, .jpeg, .png, .bmp)");
+    b.param("hfov_deg", &Settings::hfov_deg, "horizontal field of view for the intrinsics").range(1.0, 179.0);
+    b.param("rate_hz", &Settings::rate_hz, "stamps advance by 1 / rate_hz per image (no waiting)").range(0.001, 1e6);
+    b.param("repeat", &Settings::repeat, "pass over the folder this many times").at_least(1);
+  }
   static Contract contract() {
     Contract c("Camera images from a folder, in file-name order, as RgbdFrame messages without depth (pinhole intrinsics from the image size "
                "and a horizontal field of view; camera pose the identity). The real-data path into detector.darknet and detector.onnx.");
     c.output(kFrames, "one frame per image: RGB8, no depth, stamp from the frame rate");
-    c.required_param<std::string>("folder", "folder of images (.jpg, .jpeg, .png, .bmp)");
-    c.param<double>("hfov_deg", 60.0, "horizontal field of view for the intrinsics").range(1.0, 179.0);
-    c.param<double>("rate_hz", 10.0, "stamps advance by 1 / rate_hz per image (no waiting)").range(0.001, 1e6);
-    c.param<std::int64_t>("repeat", 1, "pass over the folder this many times").at_least(1);
+    declare_params(c, &bind);
     return c;
   }
   Status open(const Params& p) override {
-    const std::string folder = p.input_path("folder");
+    const Settings s = read_params(p, &bind);
+    const std::string& folder = s.folder;
     std::error_code ec;
     if (!fs::is_directory(folder, ec)) return Status::error(folder + ": not a folder");
     for (const auto& e : fs::directory_iterator(folder, ec)) {
@@ -44,9 +54,9 @@ class ImagesStage : public Stage {
     }
     std::sort(files_.begin(), files_.end());
     if (files_.empty()) return Status::error(folder + ": no images (.jpg, .jpeg, .png, .bmp)");
-    hfov_ = p.get<double>("hfov_deg");
-    period_ns_ = static_cast<std::uint64_t>(1e9 / p.get<double>("rate_hz"));
-    repeat_ = p.get<std::int64_t>("repeat");
+    hfov_ = s.hfov_deg;
+    period_ns_ = static_cast<std::uint64_t>(1e9 / s.rate_hz);
+    repeat_ = s.repeat;
     return Status::ok();
   }
   Status process(Context& ctx) override {
@@ -83,6 +93,14 @@ class AnnotateStage : public Stage {
   static constexpr Input<msg::Tracks> kTracks{"tracks"};
   static constexpr Input<msg::Detections> kDetections{"detections"};
   static constexpr Input<msg::LocalSceneGraph> kGraph{"graph"};
+  struct Settings {
+    std::string out;
+    std::string prefix = "view";
+  };
+  static void bind(ParamBinder<Settings>& b) {
+    b.required("out", &Settings::out, "folder for the PNG files (created); relative paths are relative to the working directory");
+    b.param("prefix", &Settings::prefix, "file names: PREFIX_STEP_VIEW.png");
+  }
   static Contract contract() {
     Contract c("Draws what perception found onto each view and writes it as a PNG file: tracks (box, class#id) or detections (box, class, "
                "score), and the frame's relations listed beside the image. Connect frames and at least one of tracks or detections.");
@@ -90,13 +108,13 @@ class AnnotateStage : public Stage {
     c.optional_input(kTracks, "tracks of the same frame (drawn with their ids)");
     c.optional_input(kDetections, "detections of the same frame (drawn when no tracks are connected)");
     c.optional_input(kGraph, "the frame's local scene graph (relations listed beside the image)");
-    c.required_param<std::string>("out", "folder for the PNG files (created); relative paths are relative to the working directory");
-    c.param<std::string>("prefix", "view", "file names: PREFIX_STEP_VIEW.png");
+    declare_params(c, &bind);
     return c;
   }
   Status open(const Params& p) override {
-    out_ = p.get<std::string>("out");
-    prefix_ = p.get<std::string>("prefix");
+    const Settings s = read_params(p, &bind);
+    out_ = s.out;
+    prefix_ = s.prefix;
     std::error_code ec;
     fs::create_directories(out_, ec);
     if (ec) return Status::error(out_ + ": cannot create the folder: " + ec.message());
