@@ -29,6 +29,40 @@ class TabletopStage : public Stage {
   static constexpr Output<UnifiedSceneGraph> kTruth{"truth"};
   static constexpr Output<Text> kInstruction{"instruction"};
 
+  /// The world's options as they are, the scene file and the episode's limits.
+  struct Settings : WorldOptions {
+    std::string scene;
+    std::int64_t phrasing = 0;
+    std::uint64_t episode = 0;
+    std::int64_t max_actions = 100;
+  };
+  static void bind_failures(ParamBinder<FailureRates>& b) {
+    b.param("p_grasp_miss", &FailureRates::grasp_miss, "probability that a grasp misses (the object stays)").range(0.0, 1.0);
+    b.param("p_drop", &FailureRates::drop, "probability that the object drops on the way (lands under the path)").range(0.0, 1.0);
+    b.param("p_misplace", &FailureRates::misplace, "probability that the object ends next_to the target instead of on/in it").range(0.0, 1.0);
+    b.param("p_blocked", &FailureRates::blocked, "probability that something blocks the carry (nothing moves; the result names it)").range(0.0, 1.0);
+  }
+  static void bind(ParamBinder<Settings>& b) {
+    b.required_input_path("scene", &Settings::scene,
+                          "scene file (YAML, see examples/scenes/); a relative path is looked up beside the graph file, then in the working directory");
+    b.param("views", &Settings::views, "views per sweep (0: the scene's camera.views)").range(0, 360);
+    b.param("width", &Settings::width, "image width in pixels").range(16, 4096);
+    b.param("height", &Settings::height, "image height in pixels").range(16, 4096);
+    b.param("hfov_deg", &Settings::hfov_deg, "horizontal field of view").range(10.0, 150.0);
+    b.choice("mode", &Settings::single_view, {{"multi_view", false}, {"single_view", true}},
+             "multi_view (the camera sweep) or single_view (fixed camera with the scene's occluders)");
+    b.param("seed", &Settings::seed, "seeds the random configuration, the failure injection and the sensor noise").at_least(0);
+    b.param("randomize", &Settings::randomize, "start from a seeded random configuration of the scene instead of its poses");
+    b.param("rgb_noise", &Settings::rgb_noise, "RGB noise, standard deviation in 8-bit levels").range(0.0, 64.0);
+    b.param("depth_noise", &Settings::depth_noise, "depth noise, standard deviation in metres at 1 m (grows with range squared)").range(0.0, 0.1);
+    b.param("shadows", &Settings::shadows, "cast shadow rays");
+    b.param("masks", &Settings::masks, "evaluation only: include instance masks, names and ground-truth boxes in the frames");
+    b.group(&Settings::failures, bind_failures);
+    b.param("phrasing", &Settings::phrasing, "which of the task's instruction phrasings to emit (-1: chosen by seed)").at_least(-1);
+    b.param("episode", &Settings::episode, "episode id written into every header").at_least(0);
+    b.param("max_actions", &Settings::max_actions, "refuse further actions after this many (guards a planner that never finishes)").at_least(1);
+  }
+
   static Contract contract() {
     Contract c(
         "The tabletop world of paper 000, rendered with Embree: emits the RGB-D sweep of the end-effector camera (or the fixed "
@@ -41,52 +75,22 @@ class TabletopStage : public Stage {
     c.output(kResults, "one ActionResult per action: executed, success, outcome, error, blocking object, injected failure");
     c.output(kTruth, "ground truth (evaluation only): every object with its class and centre, the relations among them");
     c.output(kInstruction, "the task's instruction (phrasing chosen by `phrasing`), once at start");
-    c.required_param<std::string>("scene", "scene file (YAML, see examples/scenes/); a relative path is looked up beside the graph file, then in the working directory");
-    c.param<std::int64_t>("views", 0, "views per sweep (0: the scene's camera.views)").range(0, 360);
-    c.param<std::int64_t>("width", 640, "image width in pixels").range(16, 4096);
-    c.param<std::int64_t>("height", 480, "image height in pixels").range(16, 4096);
-    c.param<double>("hfov_deg", 60.0, "horizontal field of view").range(10.0, 150.0);
-    c.param<std::string>("mode", "multi_view", "multi_view (the camera sweep) or single_view (fixed camera with the scene's occluders)")
-        .one_of({"multi_view", "single_view"});
-    c.param<std::int64_t>("seed", 1, "seeds the random configuration, the failure injection and the sensor noise").at_least(0);
-    c.param<bool>("randomize", false, "start from a seeded random configuration of the scene instead of its poses");
-    c.param<double>("rgb_noise", 0.0, "RGB noise, standard deviation in 8-bit levels").range(0.0, 64.0);
-    c.param<double>("depth_noise", 0.0, "depth noise, standard deviation in metres at 1 m (grows with range squared)").range(0.0, 0.1);
-    c.param<bool>("shadows", true, "cast shadow rays");
-    c.param<bool>("masks", true, "evaluation only: include instance masks, names and ground-truth boxes in the frames");
-    c.param<double>("p_grasp_miss", 0.0, "probability that a grasp misses (the object stays)").range(0.0, 1.0);
-    c.param<double>("p_drop", 0.0, "probability that the object drops on the way (lands under the path)").range(0.0, 1.0);
-    c.param<double>("p_misplace", 0.0, "probability that the object ends next_to the target instead of on/in it").range(0.0, 1.0);
-    c.param<double>("p_blocked", 0.0, "probability that something blocks the carry (nothing moves; the result names it)").range(0.0, 1.0);
-    c.param<std::int64_t>("phrasing", 0, "which of the task's instruction phrasings to emit (-1: chosen by seed)").at_least(-1);
-    c.param<std::int64_t>("episode", 0, "episode id written into every header").at_least(0);
-    c.param<std::int64_t>("max_actions", 100, "refuse further actions after this many (guards a planner that never finishes)").at_least(1);
+    declare_params(c, &bind);
     return c;
   }
 
   Status open(const Params& p) override {
-    WorldOptions o;
-    o.views = p.get<int>("views");
-    o.width = p.get<int>("width");
-    o.height = p.get<int>("height");
-    o.hfov_deg = p.get<double>("hfov_deg");
-    o.single_view = p.get<std::string>("mode") == "single_view";
-    o.seed = p.get<std::uint64_t>("seed");
-    o.randomize = p.get<bool>("randomize");
-    o.rgb_noise = static_cast<float>(p.get<double>("rgb_noise"));
-    o.depth_noise = static_cast<float>(p.get<double>("depth_noise"));
-    o.shadows = p.get<bool>("shadows");
-    o.masks = p.get<bool>("masks");
-    o.failures = {p.get<double>("p_grasp_miss"), p.get<double>("p_drop"), p.get<double>("p_misplace"), p.get<double>("p_blocked")};
+    const Settings s = read_params(p, &bind);
+    const WorldOptions& o = s;
     if (o.failures.grasp_miss + o.failures.drop + o.failures.misplace + o.failures.blocked > 1.0 + 1e-9) {
       return Status::error("p_grasp_miss + p_drop + p_misplace + p_blocked must not exceed 1");
     }
     masks_ = o.masks;
-    episode_ = p.get<std::uint64_t>("episode");
-    phrasing_ = p.get<std::int64_t>("phrasing");
-    max_actions_ = p.get<std::int64_t>("max_actions");
+    episode_ = s.episode;
+    phrasing_ = s.phrasing;
+    max_actions_ = s.max_actions;
     try {
-      world_ = std::make_unique<TabletopWorld>(load_scene(p.input_path("scene")), o);
+      world_ = std::make_unique<TabletopWorld>(load_scene(s.scene), o);
     } catch (const SceneError& e) {
       return Status::error("scene: " + std::string(e.what()));
     } catch (const std::exception& e) {
