@@ -33,6 +33,30 @@ class WorldStage : public Stage {
  public:
   static constexpr Output<msg::BuildingGraph> kGraph{"graph"};
   static constexpr Output<msg::Text> kInstruction{"instruction"};
+
+  /// The generator's options as they are (its seed also seeds the generated tasks), the other sources
+  /// and the tasks.
+  struct Settings : GenerateOptions {
+    std::string source = "generate";
+    std::string path;
+    std::string domain;
+    std::vector<std::string> instructions;
+    int tasks = 5;
+    std::string save;
+  };
+  static void bind(ParamBinder<Settings>& b) {
+    b.param("source", &Settings::source, "generate, json or taskography").one_of({"generate", "json", "taskography"});
+    b.input_path("path", &Settings::path, "json: the graph file; taskography: the problem file");
+    b.input_path("domain", &Settings::domain, "taskography: the domain file (default: DIR.pddl beside the problem's folder DIR)");
+    b.param("seed", &Settings::seed, "generate: the building; and the generated tasks").at_least(0);
+    b.param("floors", &Settings::floors, "generate: floors").range(1, 20);
+    b.param("rooms_per_floor", &Settings::rooms_per_floor, "generate: rooms per floor besides corridors and stairs").range(1, 200);
+    b.param("items_per_room", &Settings::items_per_room, "generate: objects per room").range(0, 50);
+    b.param("instructions", &Settings::instructions, "the tasks; when empty, `tasks` generated ones (and a Taskography problem's own goal first)");
+    b.param("tasks", &Settings::tasks, "generated tasks when `instructions` is empty").range(0, 100000);
+    b.param("save", &Settings::save, "also write the graph's JSON here (pretty)");
+  }
+
   static Contract contract() {
     Contract c(
         "A building's 3D scene graph (paper 001) and its tasks: generated (floors of corridors and rooms, assets by room type, objects), read "
@@ -40,36 +64,23 @@ class WorldStage : public Stage {
         "documented in stages/building/README.md), then one instruction per task, then ends.");
     c.output(kGraph, "the scene graph, in its JSON form");
     c.output(kInstruction, "one instruction per task");
-    c.param<std::string>("source", "generate", "generate, json or taskography").one_of({"generate", "json", "taskography"});
-    c.param<std::string>("path", "", "json: the graph file; taskography: the problem file");
-    c.param<std::string>("domain", "", "taskography: the domain file (default: DIR.pddl beside the problem's folder DIR)");
-    c.param<std::int64_t>("seed", 1, "generate: the building; and the generated tasks").at_least(0);
-    c.param<std::int64_t>("floors", 2, "generate: floors").range(1, 20);
-    c.param<std::int64_t>("rooms_per_floor", 8, "generate: rooms per floor besides corridors and stairs").range(1, 200);
-    c.param<std::int64_t>("items_per_room", 3, "generate: objects per room").range(0, 50);
-    c.param<std::vector<std::string>>("instructions", {}, "the tasks; when empty, `tasks` generated ones (and a Taskography problem's own goal first)");
-    c.param<std::int64_t>("tasks", 5, "generated tasks when `instructions` is empty").range(0, 100000);
-    c.param<std::string>("save", "", "also write the graph's JSON here (pretty)");
+    declare_params(c, &bind);
     return c;
   }
   Status open(const Params& p) override {
-    const std::string source = p.get<std::string>("source");
-    const std::string path = p.get<std::string>("path").empty() ? "" : p.input_path("path");
+    const Settings s = read_params(p, &bind);
+    const std::string& source = s.source;
+    const std::string& path = s.path;
     try {
       std::string own;
       if (source == "generate") {
-        GenerateOptions g;
-        g.seed = static_cast<std::uint64_t>(p.get<std::int64_t>("seed"));
-        g.floors = static_cast<int>(p.get<std::int64_t>("floors"));
-        g.rooms_per_floor = static_cast<int>(p.get<std::int64_t>("rooms_per_floor"));
-        g.items_per_room = static_cast<int>(p.get<std::int64_t>("items_per_room"));
-        building_ = generate(g);
+        building_ = generate(s);
       } else if (path.empty()) {
         return Status::error("source " + source + " needs `path`");
       } else if (source == "json") {
         building_ = load(path);
       } else {
-        std::string domain = p.get<std::string>("domain").empty() ? "" : p.input_path("domain");
+        std::string domain = s.domain;
         if (domain.empty()) {
           const auto dir = std::filesystem::path(path).parent_path();
           domain = (dir.parent_path() / (dir.filename().string() + ".pddl")).string();
@@ -78,18 +89,18 @@ class WorldStage : public Stage {
         building_ = std::move(im.building);
         own = im.instruction;
       }
-      instructions_ = p.get<std::vector<std::string>>("instructions");
+      instructions_ = s.instructions;
       if (instructions_.empty()) {
         if (!own.empty()) instructions_.push_back(own);
         TaskOptions t;
-        t.seed = static_cast<std::uint64_t>(p.get<std::int64_t>("seed"));
-        t.count = static_cast<int>(p.get<std::int64_t>("tasks"));
+        t.seed = s.seed;
+        t.count = s.tasks;
         for (const auto& task : generate_tasks(building_, t)) instructions_.push_back(task.instruction);
       }
     } catch (const BuildingError& e) {
       return Status::error(e.what());
     }
-    if (const std::string save = p.get<std::string>("save"); !save.empty()) {
+    if (const std::string& save = s.save; !save.empty()) {
       const auto parent = std::filesystem::path(save).parent_path();
       std::error_code ec;
       if (!parent.empty()) std::filesystem::create_directories(parent, ec);
@@ -123,6 +134,17 @@ class BuildingPlannerStage : public Stage {
   static constexpr Input<msg::BuildingGraph> kGraph{"graph"};
   static constexpr Input<msg::Text> kInstruction{"instruction"};
   static constexpr Output<msg::StepPlan> kPlan{"plan"};
+
+  /// The planner's options as they are, the endpoint's as a group.
+  static void bind(ParamBinder<PlanOptions>& b) {
+    b.choice("backend", &PlanOptions::backend, {{"symbolic", Backend::kSymbolic}, {"llm", Backend::kLlm}}, "symbolic or llm");
+    b.param("iterative", &PlanOptions::iterative, "replan from the simulator's and the validator's feedback");
+    b.param("pruned", &PlanOptions::pruned, "plan over the task-relevant rooms only");
+    b.param("max_rounds", &PlanOptions::max_rounds, "iterative: planning rounds in all").range(1, 100);
+    b.param("time_limit_s", &PlanOptions::time_limit_s, "per round: search time, or the wait for the endpoint's reply").range(0.01, 3600.0);
+    b.group(&PlanOptions::llm, llm::bind_params, "llm: ");
+  }
+
   static Contract contract() {
     Contract c(
         "Plans over a building's 3D scene graph (paper 001): backend symbolic (the graph compiled to PDDL, solved by the shared search core) "
@@ -133,21 +155,12 @@ class BuildingPlannerStage : public Stage {
     c.input(kGraph, "the scene graph (JSON)");
     c.input(kInstruction, "instructions (queued until the graph has come)");
     c.output(kPlan, "one StepPlan per instruction");
-    c.param<std::string>("backend", "symbolic", "symbolic or llm").one_of({"symbolic", "llm"});
-    c.param<bool>("iterative", false, "replan from the simulator's and the validator's feedback");
-    c.param<bool>("pruned", false, "plan over the task-relevant rooms only");
-    c.param<std::int64_t>("max_rounds", 3, "iterative: planning rounds in all").range(1, 100);
-    c.param<double>("time_limit_s", 20.0, "per round: search time, or the wait for the endpoint's reply").range(0.01, 3600.0);
-    llm::declare_params(c, "llm: ");
+    declare_params(c, &bind);
     return c;
   }
   Status open(const Params& p) override {
-    o_.backend = p.get<std::string>("backend") == "llm" ? Backend::kLlm : Backend::kSymbolic;
-    o_.iterative = p.get<bool>("iterative");
-    o_.pruned = p.get<bool>("pruned");
-    o_.max_rounds = static_cast<int>(p.get<std::int64_t>("max_rounds"));
-    o_.time_limit_s = p.get<double>("time_limit_s");
-    return llm::options_from(p, o_.llm);  // the wait per round is also bounded by time_limit_s
+    o_ = read_params(p, &bind);
+    return llm::check_options(o_.llm);  // the wait per round is also bounded by time_limit_s
   }
   Status process(Context& ctx) override {
     if (ctx.has(kGraph.name) && ctx.fresh(kGraph.name)) {
