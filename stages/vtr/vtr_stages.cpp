@@ -16,17 +16,17 @@ namespace sgflow::vtr {
 
 namespace {
 
-FarmOptions farm_options(const Params& p) {
-  FarmOptions o;
-  o.seed = static_cast<std::uint64_t>(p.get<std::int64_t>("farm_seed"));
-  o.lines_per_section.clear();
-  for (auto n : p.get<std::vector<std::int64_t>>("lines")) o.lines_per_section.push_back(static_cast<int>(n));
-  return o;
+// The farm's parameters, which teach and repeat share (they must drive the same farm).
+void bind_farm(ParamBinder<FarmOptions>& b) {
+  b.param("farm_seed", &FarmOptions::seed, "seeds the farm's layout (plant sizes, gaps); teach and repeat must use the same farm").at_least(0);
+  b.param("lines", &FarmOptions::lines_per_section, "planting lines per section (a row lies between two lines of a section)");
 }
 
-void farm_params(Contract& c) {
-  c.param<std::int64_t>("farm_seed", 1, "seeds the farm's layout (plant sizes, gaps); teach and repeat must use the same farm").at_least(0);
-  c.param<std::vector<std::int64_t>>("lines", {4, 3}, "planting lines per section (a row lies between two lines of a section)");
+// The four conditions by name, in their order.
+std::vector<std::pair<std::string, Condition>> condition_choices() {
+  std::vector<std::pair<std::string, Condition>> out;
+  for (Condition c : kConditions) out.emplace_back(condition_name(c), c);
+  return out;
 }
 
 // The map of a scene-graph message; an inconsistent message is the stage's error.
@@ -50,14 +50,20 @@ std::string format(const char* f, double a) {
 class InstructionSource : public Stage {
  public:
   static constexpr Output<msg::Text> kOut{"instructions"};
+  struct Settings {
+    std::vector<std::string> instructions;
+  };
+  static void bind(ParamBinder<Settings>& b) {
+    b.required("instructions", &Settings::instructions, "the instructions, e.g. [\"inspect plant 4 in line 2\"]");
+  }
   static Contract contract() {
     Contract c("Emits each instruction of its list, in order, then ends.");
     c.output(kOut, "one Text per instruction");
-    c.required_param<std::vector<std::string>>("instructions", "the instructions, e.g. [\"inspect plant 4 in line 2\"]");
+    declare_params(c, &bind);
     return c;
   }
   Status open(const Params& p) override {
-    list_ = p.get<std::vector<std::string>>("instructions");
+    list_ = read_params(p, &bind).instructions;
     return Status::ok();
   }
   Status process(Context& ctx) override {
@@ -74,6 +80,30 @@ class InstructionSource : public Stage {
 class TeachStage : public Stage {
  public:
   static constexpr Output<msg::FarmSceneGraph> kGraph{"graph"};
+
+  /// The teach's options as they are, the farm, and the further runs kept as experiences.
+  struct Settings : TeachOptions {
+    FarmOptions farm;
+    std::vector<std::string> experiences;  // condition names, checked in open()
+  };
+  static void bind_route(ParamBinder<RouteSpec>& b) {
+    b.param("rows", &RouteSpec::rows, "rows to drive, in order (alternating direction)");
+    b.param("close_loop", &RouteSpec::close_loop, "with an even number of rows, drive back into the first row so that loop closures join the ends");
+  }
+  static void bind(ParamBinder<Settings>& b) {
+    b.group(&Settings::farm, bind_farm);
+    b.group(&Settings::route, bind_route);
+    b.choice("condition", &Settings::condition, condition_choices(),
+             "the privileged teach's condition: sunny_midday, sunny_afternoon, cloudy_midday, cloudy_afternoon");
+    b.param("experiences", &Settings::experiences, "conditions of further teach runs kept as experiences, in order");
+    b.param("speed", &Settings::speed, "teach speed, m/s").range(0.05, 3.0);
+    b.param("keyframe_spacing", &Settings::keyframe_spacing, "metres driven between keyframes").range(0.1, 5.0);
+    b.param("odometry_noise", &Settings::odometry_noise, "scales the wheel-odometry noise (0: perfect odometry)").range(0.0, 20.0);
+    b.param("seed", &Settings::seed, "seeds the robot's slip, odometry and sensor noise").at_least(0);
+    b.param("keep_images", &Settings::keep_images, "keep each keyframe's view (JPEG) in the robot layer");
+    b.param("voxel_m", &Settings::voxel_m, "voxel size of the spatial vertices").range(0.02, 5.0);
+  }
+
   static Contract contract() {
     Contract c(
         "Teach in the simulated farm (paper 004 Sec. III): an expert drives the route; keyframes with ORB features and odometry form the "
@@ -81,39 +111,20 @@ class TeachStage : public Stage {
         "plants (segmentation + depth), planting lines (RANSAC), rows and sections are built with the paper's addressing. Further runs in other "
         "conditions are kept as experiences. Emits the scene graph once.");
     c.output(kGraph, "the hierarchical scene graph with the robot layer and the prompt serialization");
-    farm_params(c);
-    c.param<std::vector<std::int64_t>>("rows", {0, 1}, "rows to drive, in order (alternating direction)");
-    c.param<bool>("close_loop", true, "with an even number of rows, drive back into the first row so that loop closures join the ends");
-    c.param<std::string>("condition", "sunny_midday", "the privileged teach's condition: sunny_midday, sunny_afternoon, cloudy_midday, cloudy_afternoon")
-        .one_of({"sunny_midday", "sunny_afternoon", "cloudy_midday", "cloudy_afternoon"});
-    c.param<std::vector<std::string>>("experiences", {}, "conditions of further teach runs kept as experiences, in order");
-    c.param<double>("speed", 0.5, "teach speed, m/s").range(0.05, 3.0);
-    c.param<double>("keyframe_spacing", 0.5, "metres driven between keyframes").range(0.1, 5.0);
-    c.param<double>("odometry_noise", 1.0, "scales the wheel-odometry noise (0: perfect odometry)").range(0.0, 20.0);
-    c.param<std::int64_t>("seed", 1, "seeds the robot's slip, odometry and sensor noise").at_least(0);
-    c.param<bool>("keep_images", true, "keep each keyframe's view (JPEG) in the robot layer");
-    c.param<double>("voxel_m", 0.25, "voxel size of the spatial vertices").range(0.02, 5.0);
+    declare_params(c, &bind);
     return c;
   }
   Status open(const Params& p) override {
-    farm_ = farm_options(p);
-    options_.keep_images = p.get<bool>("keep_images");
-    options_.voxel_m = p.get<double>("voxel_m");
-    options_.route.rows.clear();
-    for (auto r : p.get<std::vector<std::int64_t>>("rows")) options_.route.rows.push_back(static_cast<int>(r));
-    options_.route.close_loop = p.get<bool>("close_loop");
-    options_.condition = parse_condition(p.get<std::string>("condition"));
-    for (const auto& e : p.get<std::vector<std::string>>("experiences")) {
+    const Settings s = read_params(p, &bind);
+    farm_ = s.farm;
+    options_ = s;
+    for (const auto& e : s.experiences) {
       try {
         experiences_.push_back(parse_condition(e));
       } catch (const std::invalid_argument& error) {
         return Status::error(std::string("experiences: ") + error.what());
       }
     }
-    options_.speed = p.get<double>("speed");
-    options_.keyframe_spacing = p.get<double>("keyframe_spacing");
-    options_.odometry_noise = p.get<double>("odometry_noise");
-    options_.seed = static_cast<std::uint64_t>(p.get<std::int64_t>("seed"));
     if (farm_.lines_per_section.empty()) return Status::error("lines: the farm needs at least one section");
     for (int n : farm_.lines_per_section) {
       if (n < 2 || n > 40) return Status::error("lines: a section needs 2 to 40 planting lines, got " + std::to_string(n));
@@ -155,6 +166,18 @@ class GroundStage : public Stage {
   static constexpr Input<msg::FarmSceneGraph> kGraph{"graph"};
   static constexpr Input<msg::Text> kInstruction{"instruction"};
   static constexpr Output<msg::Route> kRoute{"route"};
+
+  struct Settings {
+    bool llm = false;
+    LlmEndpoint endpoint;
+    int start = 0;
+  };
+  static void bind(ParamBinder<Settings>& b) {
+    b.choice("backend", &Settings::llm, {{"parser", false}, {"llm", true}}, "parser or llm");
+    b.group(&Settings::endpoint, llm::bind_params, "llm: ");
+    b.param("start", &Settings::start, "the teach keyframe the robot is at").at_least(0);
+  }
+
   static Contract contract() {
     Contract c(
         "Instruction grounding (paper 004 Sec. IV): the instruction and the scene graph give the keyframes to drive to, then the forward-only "
@@ -164,15 +187,15 @@ class GroundStage : public Stage {
     c.input(kGraph, "the teach's scene graph");
     c.input(kInstruction, "instructions (queued until the scene graph has come)");
     c.output(kRoute, "one Route per instruction");
-    c.param<std::string>("backend", "parser", "parser or llm").one_of({"parser", "llm"});
-    llm::declare_params(c, "llm: ");
-    c.param<std::int64_t>("start", 0, "the teach keyframe the robot is at").at_least(0);
+    declare_params(c, &bind);
     return c;
   }
   Status open(const Params& p) override {
-    llm_ = p.get<std::string>("backend") == "llm";
-    start_ = static_cast<int>(p.get<std::int64_t>("start"));
-    return llm::options_from(p, endpoint_);
+    const Settings s = read_params(p, &bind);
+    llm_ = s.llm;
+    endpoint_ = s.endpoint;
+    start_ = s.start;
+    return llm::check_options(endpoint_);
   }
   Status process(Context& ctx) override {
     if (ctx.has(kGraph.name) && ctx.fresh(kGraph.name)) {
@@ -216,6 +239,24 @@ class RepeatStage : public Stage {
   static constexpr Input<msg::FarmSceneGraph> kGraph{"graph"};
   static constexpr Input<msg::Route> kRoute{"route"};
   static constexpr Output<msg::RepeatResult> kResult{"result"};
+
+  /// The repeat's options as they are (but for the seed's default), the farm and the plot file.
+  struct Settings : RepeatOptions {
+    Settings() { seed = 2; }  // not the teach's default seed: the repeat's noise differs from the teach's
+    FarmOptions farm;
+    std::string plot;
+  };
+  static void bind(ParamBinder<Settings>& b) {
+    b.group(&Settings::farm, bind_farm);
+    b.choice("condition", &Settings::condition, condition_choices(), "the repeat's condition");
+    b.param("speed", &Settings::speed, "repeat speed, m/s").range(0.05, 3.0);
+    b.param("lost_after_s", &Settings::lost_after_s, "seconds without a localization before the robot stops").range(0.1, 60.0);
+    b.param("min_inliers", &Settings::min_inliers, "matches that must agree for a localization").range(5, 1000);
+    b.param("odometry_noise", &Settings::odometry_noise, "scales the wheel-odometry noise").range(0.0, 20.0);
+    b.param("seed", &Settings::seed, "seeds the robot's slip, odometry and sensor noise").at_least(0);
+    b.param("plot", &Settings::plot, "PNG of the teach path, the plants and every repeat so far (empty: none)");
+  }
+
   static Contract contract() {
     Contract c(
         "Repeat (paper 004 Sec. IV-B, V) in the simulated farm: the robot starts at the route's first keyframe, localizes against the teach "
@@ -224,25 +265,14 @@ class RepeatStage : public Stage {
     c.input(kGraph, "the teach's scene graph (its world must be this stage's farm)");
     c.input(kRoute, "routes to drive (queued until the scene graph has come)");
     c.output(kResult, "one RepeatResult per route: success, status, estimated and true paths, RMSE against the teach path");
-    farm_params(c);
-    c.param<std::string>("condition", "sunny_midday", "the repeat's condition").one_of({"sunny_midday", "sunny_afternoon", "cloudy_midday", "cloudy_afternoon"});
-    c.param<double>("speed", 0.5, "repeat speed, m/s").range(0.05, 3.0);
-    c.param<double>("lost_after_s", 3.0, "seconds without a localization before the robot stops").range(0.1, 60.0);
-    c.param<std::int64_t>("min_inliers", 20, "matches that must agree for a localization").range(5, 1000);
-    c.param<double>("odometry_noise", 1.0, "scales the wheel-odometry noise").range(0.0, 20.0);
-    c.param<std::int64_t>("seed", 2, "seeds the robot's slip, odometry and sensor noise").at_least(0);
-    c.param<std::string>("plot", "", "PNG of the teach path, the plants and every repeat so far (empty: none)");
+    declare_params(c, &bind);
     return c;
   }
   Status open(const Params& p) override {
-    farm_options_ = farm_options(p);
-    options_.condition = parse_condition(p.get<std::string>("condition"));
-    options_.speed = p.get<double>("speed");
-    options_.lost_after_s = p.get<double>("lost_after_s");
-    options_.min_inliers = static_cast<int>(p.get<std::int64_t>("min_inliers"));
-    options_.odometry_noise = p.get<double>("odometry_noise");
-    options_.seed = static_cast<std::uint64_t>(p.get<std::int64_t>("seed"));
-    plot_ = p.get<std::string>("plot");
+    const Settings s = read_params(p, &bind);
+    farm_options_ = s.farm;
+    options_ = s;
+    plot_ = s.plot;
     return Status::ok();
   }
   Status process(Context& ctx) override {
