@@ -157,14 +157,18 @@ class Sink {
 class CollectStage : public Stage {
  public:
   static constexpr Input<AnyMessage> kIn{"in"};
+  struct Settings {
+    std::string key = "default";
+  };
+  static void bind(ParamBinder<Settings>& b) { b.param("key", &Settings::key, "where to keep it"); }
   static Contract contract() {
     Contract c("eval: keeps every message for the evaluation");
     c.input(kIn, "anything");
-    c.param("key", "default", "where to keep it");
+    declare_params(c, &bind);
     return c;
   }
   Status open(const Params& p) override {
-    key_ = p.get<std::string>("key");
+    key_ = read_params(p, &bind).key;
     return Status::ok();
   }
   Status process(Context& ctx) override {
