@@ -28,22 +28,33 @@ std::chrono::nanoseconds period_of(double rate_hz) {
 class Counter : public Stage {
  public:
   static constexpr Output<Int> kOut{"out"};
+  struct Settings {
+    std::int64_t count = 10;
+    std::int64_t start = 0;
+    std::int64_t step = 1;
+    double rate_hz = 0.0;
+    std::int64_t episode = 0;
+  };
+  static void bind(ParamBinder<Settings>& b) {
+    b.param("count", &Settings::count, "how many to emit (0: unbounded)").at_least(0);
+    b.param("start", &Settings::start, "first value");
+    b.param("step", &Settings::step, "increment");
+    b.param("rate_hz", &Settings::rate_hz, "emission rate (0: as fast as downstream accepts)").range(0, 1e6);
+    b.param("episode", &Settings::episode, "episode id written into every header").at_least(0);
+  }
   static Contract contract() {
     Contract c("Emits integers start, start+step, ... ; count 0 runs until stopped (SIGINT).");
     c.output(kOut, "the integers");
-    c.param<std::int64_t>("count", 10, "how many to emit (0: unbounded)").at_least(0);
-    c.param<std::int64_t>("start", 0, "first value");
-    c.param<std::int64_t>("step", 1, "increment");
-    c.param<double>("rate_hz", 0.0, "emission rate (0: as fast as downstream accepts)").range(0, 1e6);
-    c.param<std::int64_t>("episode", 0, "episode id written into every header").at_least(0);
+    declare_params(c, &bind);
     return c;
   }
   Status open(const Params& p) override {
-    count_ = p.get<std::int64_t>("count");
-    value_ = p.get<std::int64_t>("start");
-    step_ = p.get<std::int64_t>("step");
-    period_ = period_of(p.get<double>("rate_hz"));
-    episode_ = p.get<std::uint64_t>("episode");
+    const Settings s = read_params(p, &bind);
+    count_ = s.count;
+    value_ = s.start;
+    step_ = s.step;
+    period_ = period_of(s.rate_hz);
+    episode_ = static_cast<std::uint64_t>(s.episode);
     return Status::ok();
   }
   Status process(Context& ctx) override {
@@ -67,19 +78,28 @@ class Counter : public Stage {
 class Payload : public Stage {
  public:
   static constexpr Output<Blob> kOut{"out"};
+  struct Settings {
+    std::int64_t count = 10;
+    std::int64_t bytes = 8;
+    double rate_hz = 0.0;
+  };
+  static void bind(ParamBinder<Settings>& b) {
+    b.param("count", &Settings::count, "how many to emit (0: unbounded)").at_least(0);
+    b.param("bytes", &Settings::bytes, "payload size in bytes").range(0, 1LL << 32);
+    b.param("rate_hz", &Settings::rate_hz, "emission rate (0: as fast as downstream accepts)").range(0, 1e6);
+  }
   static Contract contract() {
     Contract c("Emits a byte buffer of a given size; the same immutable buffer is shared by every message.");
     c.output(kOut, "the buffers");
-    c.param<std::int64_t>("count", 10, "how many to emit (0: unbounded)").at_least(0);
-    c.param<std::int64_t>("bytes", 8, "payload size in bytes").range(0, 1LL << 32);
-    c.param<double>("rate_hz", 0.0, "emission rate (0: as fast as downstream accepts)").range(0, 1e6);
+    declare_params(c, &bind);
     return c;
   }
   Status open(const Params& p) override {
-    count_ = p.get<std::int64_t>("count");
-    period_ = period_of(p.get<double>("rate_hz"));
+    const Settings s = read_params(p, &bind);
+    count_ = s.count;
+    period_ = period_of(s.rate_hz);
     auto blob = std::make_shared<Blob>();
-    blob->bytes.assign(p.get<std::size_t>("bytes"), std::uint8_t{0xA5});
+    blob->bytes.assign(static_cast<std::size_t>(s.bytes), std::uint8_t{0xA5});
     blob_ = std::move(blob);
     return Status::ok();
   }
@@ -102,19 +122,28 @@ class Affine : public Stage {
  public:
   static constexpr Input<Int> kIn{"in"};
   static constexpr Output<Int> kOut{"out"};
+  struct Settings {
+    std::int64_t scale = 1;
+    std::int64_t offset = 0;
+    std::int64_t modulo = 0;
+  };
+  static void bind(ParamBinder<Settings>& b) {
+    b.param("scale", &Settings::scale, "multiplier");
+    b.param("offset", &Settings::offset, "added after scaling");
+    b.param("modulo", &Settings::modulo, "if positive, the result is taken modulo this (in [0, modulo))").at_least(0);
+  }
   static Contract contract() {
     Contract c("Maps every integer v to v * scale + offset.");
     c.input(kIn, "integers");
     c.output(kOut, "mapped integers");
-    c.param<std::int64_t>("scale", 1, "multiplier");
-    c.param<std::int64_t>("offset", 0, "added after scaling");
-    c.param<std::int64_t>("modulo", 0, "if positive, the result is taken modulo this (in [0, modulo))").at_least(0);
+    declare_params(c, &bind);
     return c;
   }
   Status open(const Params& p) override {
-    scale_ = p.get<std::int64_t>("scale");
-    offset_ = p.get<std::int64_t>("offset");
-    modulo_ = p.get<std::int64_t>("modulo");
+    const Settings s = read_params(p, &bind);
+    scale_ = s.scale;
+    offset_ = s.offset;
+    modulo_ = s.modulo;
     return Status::ok();
   }
   Status process(Context& ctx) override {
@@ -158,17 +187,25 @@ class AffineReal : public Stage {
  public:
   static constexpr Input<Real> kIn{"in"};
   static constexpr Output<Real> kOut{"out"};
+  struct Settings {
+    double scale = 1.0;
+    double offset = 0.0;
+  };
+  static void bind(ParamBinder<Settings>& b) {
+    b.param("scale", &Settings::scale, "multiplier");
+    b.param("offset", &Settings::offset, "added after scaling");
+  }
   static Contract contract() {
     Contract c("Maps every real v to v * scale + offset (core.affine for sgflow.msg.Real); a result that is not finite is an error.");
     c.input(kIn, "reals");
     c.output(kOut, "mapped reals");
-    c.param<double>("scale", 1.0, "multiplier");
-    c.param<double>("offset", 0.0, "added after scaling");
+    declare_params(c, &bind);
     return c;
   }
   Status open(const Params& p) override {
-    scale_ = p.get<double>("scale");
-    offset_ = p.get<double>("offset");
+    const Settings s = read_params(p, &bind);
+    scale_ = s.scale;
+    offset_ = s.offset;
     return Status::ok();
   }
   Status process(Context& ctx) override {
@@ -211,17 +248,25 @@ class Throttle : public Stage {
  public:
   static constexpr Input<AnyMessage> kIn{"in"};
   static constexpr Output<AnyMessage> kOut{"out"};
+  struct Settings {
+    std::int64_t keep_every = 1;
+    double max_rate_hz = 0.0;
+  };
+  static void bind(ParamBinder<Settings>& b) {
+    b.param("keep_every", &Settings::keep_every, "forward one message in this many").range(1, 1e9);
+    b.param("max_rate_hz", &Settings::max_rate_hz, "upper bound on the forwarded rate (0: none)").range(0, 1e9);
+  }
   static Contract contract() {
     Contract c("Forwards every keep_every-th message, and no more than max_rate_hz per second; counts what it holds back.");
     c.input(kIn, "messages of any type");
     c.output_like(kOut, "in", "the messages let through, unchanged");
-    c.param<std::int64_t>("keep_every", 1, "forward one message in this many").range(1, 1e9);
-    c.param<double>("max_rate_hz", 0.0, "upper bound on the forwarded rate (0: none)").range(0, 1e9);
+    declare_params(c, &bind);
     return c;
   }
   Status open(const Params& p) override {
-    keep_every_ = p.get<std::int64_t>("keep_every");
-    period_ = period_of(p.get<double>("max_rate_hz"));
+    const Settings s = read_params(p, &bind);
+    keep_every_ = s.keep_every;
+    period_ = period_of(s.max_rate_hz);
     return Status::ok();
   }
   Status process(Context& ctx) override {
@@ -248,15 +293,22 @@ class Tee : public Stage {
  public:
   static constexpr Input<AnyMessage> kIn{"in"};
   static constexpr Output<AnyMessage> kOut{"out"};
+  struct Settings {
+    bool print = false;
+  };
+  static void bind(ParamBinder<Settings>& b) {
+    b.param("print", &Settings::print, "log each message as JSON");
+  }
   static Contract contract() {
     Contract c("Forwards every message unchanged (connect 'out' to several inputs to fan out); print: true logs each one.");
     c.input(kIn, "messages of any type");
     c.output_like(kOut, "in", "the same messages");
-    c.param<bool>("print", false, "log each message as JSON");
+    declare_params(c, &bind);
     return c;
   }
   Status open(const Params& p) override {
-    print_ = p.get<bool>("print");
+    const Settings s = read_params(p, &bind);
+    print_ = s.print;
     return Status::ok();
   }
   Status process(Context& ctx) override {
@@ -275,15 +327,22 @@ class Delay : public Stage {
  public:
   static constexpr Input<AnyMessage> kIn{"in"};
   static constexpr Output<AnyMessage> kOut{"out"};
+  struct Settings {
+    std::int64_t sleep_us = 1000;
+  };
+  static void bind(ParamBinder<Settings>& b) {
+    b.param("sleep_us", &Settings::sleep_us, "time spent per message").range(0, 60e6);
+  }
   static Contract contract() {
     Contract c("Sleeps sleep_us per message, then forwards it: a stand-in for a slow stage.");
     c.input(kIn, "messages of any type");
     c.output_like(kOut, "in", "the same messages");
-    c.param<std::int64_t>("sleep_us", 1000, "time spent per message").range(0, 60e6);
+    declare_params(c, &bind);
     return c;
   }
   Status open(const Params& p) override {
-    sleep_ = std::chrono::microseconds(p.get<std::int64_t>("sleep_us"));
+    const Settings s = read_params(p, &bind);
+    sleep_ = std::chrono::microseconds(s.sleep_us);
     return Status::ok();
   }
   Status process(Context& ctx) override {
@@ -301,19 +360,28 @@ class Fail : public Stage {
  public:
   static constexpr Input<AnyMessage> kIn{"in"};
   static constexpr Output<AnyMessage> kOut{"out"};
+  struct Settings {
+    std::int64_t fail_at = -1;
+    std::string mode = "error";
+    bool fail_in_open = false;
+  };
+  static void bind(ParamBinder<Settings>& b) {
+    b.param("fail_at", &Settings::fail_at, "sequence number to fail on (-1: never)").at_least(-1);
+    b.param("mode", &Settings::mode, "how to fail").one_of({"error", "throw"});
+    b.param("fail_in_open", &Settings::fail_in_open, "fail in open() instead");
+  }
   static Contract contract() {
     Contract c("Forwards messages, failing at sequence fail_at (status error, or a thrown exception), or in open().");
     c.input(kIn, "messages of any type");
     c.output_like(kOut, "in", "the same messages, up to the failure");
-    c.param<std::int64_t>("fail_at", -1, "sequence number to fail on (-1: never)").at_least(-1);
-    c.param("mode", "error", "how to fail").one_of({"error", "throw"});
-    c.param<bool>("fail_in_open", false, "fail in open() instead");
+    declare_params(c, &bind);
     return c;
   }
   Status open(const Params& p) override {
-    fail_at_ = p.get<std::int64_t>("fail_at");
-    throw_ = p.get<std::string>("mode") == "throw";
-    if (p.get<bool>("fail_in_open")) {
+    const Settings s = read_params(p, &bind);
+    fail_at_ = s.fail_at;
+    throw_ = s.mode == "throw";
+    if (s.fail_in_open) {
       if (throw_) throw std::runtime_error("core.fail: told to throw in open()");
       return Status::error("core.fail: told to fail in open()");
     }
@@ -340,18 +408,26 @@ class Iterate : public Stage {
  public:
   static constexpr Input<Int> kFeedback{"feedback"};
   static constexpr Output<Int> kOut{"out"};
+  struct Settings {
+    std::int64_t start = 1;
+    std::int64_t count = 10;
+  };
+  static void bind(ParamBinder<Settings>& b) {
+    b.param("start", &Settings::start, "first value");
+    b.param("count", &Settings::count, "values to emit").range(1, 1e12);
+  }
   static Contract contract() {
     Contract c("Emits start, then every value returned on its feedback input, one at a time, count values in all: "
                "the loop's result is deterministic however its stages are scheduled or distributed.");
     c.input(kFeedback, "the loop's result for the last value (connect with feedback: true)");
     c.output(kOut, "x_0 = start, x_k+1 = what came back for x_k");
-    c.param<std::int64_t>("start", 1, "first value");
-    c.param<std::int64_t>("count", 10, "values to emit").range(1, 1e12);
+    declare_params(c, &bind);
     return c;
   }
   Status open(const Params& p) override {
-    next_ = p.get<std::int64_t>("start");
-    count_ = p.get<std::int64_t>("count");
+    const Settings s = read_params(p, &bind);
+    next_ = s.start;
+    count_ = s.count;
     return Status::ok();
   }
   Status process(Context& ctx) override {
@@ -373,21 +449,30 @@ class Ping : public Stage {
  public:
   static constexpr Input<AnyMessage> kEcho{"echo"};
   static constexpr Output<Blob> kOut{"out"};
+  struct Settings {
+    std::int64_t count = 1000;
+    std::int64_t bytes = 64;
+    std::int64_t warmup = 10;
+  };
+  static void bind(ParamBinder<Settings>& b) {
+    b.param("count", &Settings::count, "round trips").range(1, 1e9);
+    b.param("bytes", &Settings::bytes, "payload size").range(0, 1LL << 31);
+    b.param("warmup", &Settings::warmup, "first round trips left out of the statistics").at_least(0);
+  }
   static Contract contract() {
     Contract c("Round-trip probe: sends a payload of `bytes` bytes, waits for the echo (feedback), `count` times; "
                "reports the round-trip percentiles as counters rtt_p50_ns, rtt_p99_ns, rtt_max_ns.");
     c.input(kEcho, "what came back (connect with feedback: true)");
     c.output(kOut, "the payloads");
-    c.param<std::int64_t>("count", 1000, "round trips").range(1, 1e9);
-    c.param<std::int64_t>("bytes", 64, "payload size").range(0, 1LL << 31);
-    c.param<std::int64_t>("warmup", 10, "first round trips left out of the statistics").at_least(0);
+    declare_params(c, &bind);
     return c;
   }
   Status open(const Params& p) override {
-    count_ = p.get<std::int64_t>("count");
-    warmup_ = p.get<std::int64_t>("warmup");
+    const Settings s = read_params(p, &bind);
+    count_ = s.count;
+    warmup_ = s.warmup;
     auto blob = std::make_shared<Blob>();
-    blob->bytes.assign(p.get<std::size_t>("bytes"), std::uint8_t{0x5A});
+    blob->bytes.assign(static_cast<std::size_t>(s.bytes), std::uint8_t{0x5A});
     blob_ = std::move(blob);
     rtt_.reserve(static_cast<std::size_t>(count_));
     return Status::ok();
@@ -427,19 +512,28 @@ class Ping : public Stage {
 class JsonlWriter : public Stage {
  public:
   static constexpr Input<AnyMessage> kIn{"in"};
+  struct Settings {
+    std::string path;
+    bool stamp = false;
+    std::int64_t flush_every = 0;
+  };
+  static void bind(ParamBinder<Settings>& b) {
+    b.required("path", &Settings::path, "output file ('-' for stdout); parent directories are created");
+    b.param("stamp", &Settings::stamp, "also write stamp_ns");
+    b.param("flush_every", &Settings::flush_every, "flush after this many lines (0: at close only)").at_least(0);
+  }
   static Contract contract() {
     Contract c("Writes one JSON line per message: {\"seq\", \"episode\", \"origin\", \"type\", \"data\"}; the stamp is left out "
                "unless stamp: true, so deterministic runs write identical files.");
     c.input(kIn, "messages of any type");
-    c.required_param<std::string>("path", "output file ('-' for stdout); parent directories are created");
-    c.param<bool>("stamp", false, "also write stamp_ns");
-    c.param<std::int64_t>("flush_every", 0, "flush after this many lines (0: at close only)").at_least(0);
+    declare_params(c, &bind);
     return c;
   }
   Status open(const Params& p) override {
-    path_ = p.get<std::string>("path");
-    stamp_ = p.get<bool>("stamp");
-    flush_every_ = p.get<std::int64_t>("flush_every");
+    const Settings s = read_params(p, &bind);
+    path_ = s.path;
+    stamp_ = s.stamp;
+    flush_every_ = s.flush_every;
     if (path_ != "-") {
       const auto parent = std::filesystem::path(path_).parent_path();
       std::error_code ec;
