@@ -81,14 +81,30 @@ std::string nesting_message() {
   return "nested deeper than " + std::to_string(Pipeline::kMaxNestingDepth) + " levels (the limit of a graph file)";
 }
 
-/// The first node below `root` at a depth greater than `limit` (root: depth 1), else an undefined node.
-/// Iterative: the depth it checks is what keeps later recursive walks shallow.
-YAML::Node deeper_than(const YAML::Node& root, int limit) {
+/// The first node below `root` at a depth greater than `limit` (root: depth 1), else an undefined node;
+/// `too_many` when the walk meets more than `max_nodes` nodes. yaml-cpp shares one node among all the
+/// aliases (*a) of an anchor, so a few hundred bytes of nested aliases expand to 2^60 nodes for any walk;
+/// the budget stops such a file here, before any later walk could hang on it. Iterative: the depth it
+/// checks is what keeps later recursive walks shallow.
+struct ShapeCheck {
+  YAML::Node too_deep{YAML::NodeType::Undefined};
+  bool too_many = false;
+};
+ShapeCheck check_shape(const YAML::Node& root, int limit, std::size_t max_nodes) {
+  ShapeCheck out;
   std::vector<std::pair<YAML::Node, int>> stack{{root, 1}};
+  std::size_t visited = 0;
   while (!stack.empty()) {
     auto [node, depth] = stack.back();
     stack.pop_back();
-    if (depth > limit) return node;
+    if (++visited > max_nodes) {
+      out.too_many = true;
+      return out;
+    }
+    if (depth > limit) {
+      out.too_deep = node;
+      return out;
+    }
     if (node.IsSequence()) {
       for (const auto& child : node) stack.emplace_back(child, depth + 1);
     } else if (node.IsMap()) {
@@ -98,7 +114,7 @@ YAML::Node deeper_than(const YAML::Node& root, int limit) {
       }
     }
   }
-  return YAML::Node(YAML::NodeType::Undefined);
+  return out;
 }
 
 class Loader {
@@ -141,8 +157,13 @@ class Loader {
       report({1, 1}, "empty file (a graph file is a mapping with the keys name, plugins and stages)");
       return std::move(model_);
     }
-    if (const YAML::Node deep = deeper_than(root, Pipeline::kMaxNestingDepth); deep.IsDefined()) {
-      report(position_of(deep), nesting_message());
+    // A file without aliases has fewer nodes than bytes: more than that is an alias expansion.
+    if (const ShapeCheck shape = check_shape(root, Pipeline::kMaxNestingDepth, Pipeline::kMaxFileBytes); shape.too_many) {
+      report({1, 1}, "the document expands to more than " + std::to_string(Pipeline::kMaxFileBytes) +
+                         " nodes through its aliases (*name); a graph file may not");
+      return std::move(model_);
+    } else if (shape.too_deep.IsDefined()) {
+      report(position_of(shape.too_deep), nesting_message());
       return std::move(model_);
     }
     if (!root.IsMap()) {

@@ -5,9 +5,11 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <atomic>
 #include <map>
 #include <mutex>
+#include <numeric>
 #include <stdexcept>
 
 namespace sgflow::testing {
@@ -296,7 +298,9 @@ std::vector<YamlMutation> yaml_mutations(std::string_view yaml, std::size_t limi
       {"a mapping", &as_map}, {"a sequence", &as_sequence}, {"null", &as_null}, {"a scalar", &as_scalar}};
   const std::size_t per_path = kinds.size() + 1;
   const std::size_t total = paths.size() * per_path;
-  const std::size_t stride = total <= limit ? 1 : (total + limit - 1) / limit;
+  limit = std::max<std::size_t>(limit, 1);
+  std::size_t stride = total <= limit ? 1 : (total + limit - 1) / limit;
+  while (std::gcd(stride, per_path) != 1) ++stride;  // else every sample would be the same kind of mutation
   std::vector<YamlMutation> out;
   for (std::size_t k = 0; k < total; k += stride) {
     const auto& p = paths[k / per_path];

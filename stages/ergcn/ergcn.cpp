@@ -139,7 +139,7 @@ Prepared prepare(const Graph& g, const std::vector<std::string>& classes, bool s
     const int a = edge_nodes[q].first, b = edge_nodes[q].second;
     if (a == b) continue;
     std::size_t k0 = 0, k1 = p.subs.size();  // the spans with first <= e.t <= second
-    if (!ends.empty()) {
+    if (ends.size() >= 2) {  // else one sub-graph spans everything (no interval, or a single time point)
       // spans[k].second = ends[k+1] >= e.t  <=>  k >= (first index with ends >= e.t) - 1
       const auto ge = static_cast<std::size_t>(std::lower_bound(ends.begin(), ends.end(), e.t) - ends.begin());
       k0 = ge == 0 ? 0 : ge - 1;

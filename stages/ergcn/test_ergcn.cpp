@@ -479,3 +479,24 @@ TEST(ErgcnInference, TheFastPathEqualsTheReferenceLoop) {
   const Prepared sp = prepare(sg, shipped.classes(), shipped.config().subgraphs);
   EXPECT_LT((shipped.embed(sp) - shipped.embed_reference(sp)).cwiseAbs().maxCoeff(), 1e-9);
 }
+
+// Review finding: when every node is seen at one instant there is no interval, one sub-graph spans
+// everything, and every edge belongs to it whatever its time (as before the bisection).
+TEST(ErgcnInference, OneTimePointKeepsEveryEdge) {
+  Graph g;
+  g.source = "one instant";
+  for (unsigned id = 1; id <= 4; ++id) {
+    Node nd;
+    nd.id = id;
+    nd.class_name = "kiwi";
+    nd.t_start = nd.t_end = 2.0;
+    g.nodes.push_back(nd);
+  }
+  g.edges = {{1, 2, 0, 1.0, 1.0}, {2, 3, 1, 2.0, 1.0}, {3, 4, 2, 3.0, 1.0}};
+  g.pairs = candidate_pairs(g.nodes);
+  const Prepared p = prepare(g, {"kiwi"}, true);
+  ASSERT_EQ(p.subs.size(), 1u);
+  std::size_t links = 0;
+  for (const auto& per_relation : p.subs[0].links) links += per_relation.size();
+  EXPECT_EQ(links, 6u);  // three edges, each in both directions
+}

@@ -237,6 +237,10 @@ Reply chat(const Options& o, const std::vector<ChatMessage>& messages, const std
     r.error = where + ": the reply schema is not JSON";
     return r;
   }
+  if (o.cache == Options::Cache::kRequire && o.cache_dir.empty()) {
+    r.error = where + ": cache: require needs a cache_dir (it forbids any request)";
+    return r;
+  }
   const bool caching = !o.cache_dir.empty() && o.cache != Options::Cache::kOff;
   const std::string identity = caching ? cache_identity(o, messages, schema) : std::string();
   const std::string key = caching ? digest(identity) : std::string();
@@ -305,6 +309,7 @@ Status check_options(const Options& o) {
     return Status::error("url '" + o.url + "': only http:// and https:// endpoints are supported");
   }
   if (!o.ca_file.empty() && !fs::exists(o.ca_file)) return Status::error("ca_file '" + o.ca_file + "' not found");
+  if (o.cache == Options::Cache::kRequire && o.cache_dir.empty()) return Status::error("cache: require needs a cache_dir (it forbids any request)");
   return Status::ok();
 }
 

@@ -161,6 +161,9 @@ TEST(ChatClient, ARedirectIsFollowedWithThePost) {
   EXPECT_EQ(r.text, "moved");
   ASSERT_EQ(target.count(), 1u);
   EXPECT_EQ(target.requests()[0].rfind("POST /v2/chat", 0), 0u);
+  // The target is another host:port: libcurl drops the Authorization header there, so the key stays home.
+  EXPECT_NE(server.requests()[0].find(std::string("Authorization: Bearer ") + kKey), std::string::npos);
+  EXPECT_EQ(target.requests()[0].find(kKey), std::string::npos);
   EXPECT_NE(target.requests()[0].find("\"say hello\""), std::string::npos);
 }
 
@@ -220,6 +223,11 @@ TEST(ChatClient, TheCacheServesARepeatedRequestWithoutSendingIt) {
   EXPECT_TRUE(llm::chat(o, kHello).from_cache);
   const llm::Reply miss = llm::chat(o, {{"user", "never asked"}});
   EXPECT_NE(miss.error.find("cache miss (key " + llm::cache_key(o, {{"user", "never asked"}}, "") + " in "), std::string::npos) << miss.error;
+  EXPECT_EQ(server.count(), 3u);
+  // require without a cache folder would reach the model: refused before any request.
+  llm::Options no_dir = o;
+  no_dir.cache_dir.clear();
+  EXPECT_NE(llm::chat(no_dir, kHello).error.find("cache: require needs a cache_dir"), std::string::npos);
   EXPECT_EQ(server.count(), 3u);
   // The key is in no cache file.
   for (const auto& f : fs::directory_iterator(o.cache_dir)) {

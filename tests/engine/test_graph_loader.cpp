@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -348,4 +349,18 @@ TEST(GraphLoader, MutatedShippedGraphsNeverThrowAnythingButDiagnostics) {
   }
   EXPECT_GT(tried, 1000u);
   EXPECT_GT(refused, tried / 2);  // most mutants are wrong; a loader that accepts them all checks nothing
+}
+
+// Review finding: nested aliases share one node in yaml-cpp, so a few hundred bytes expand to 2^40 nodes
+// for any walk. The loader refuses such a file at once instead of hanging on it.
+TEST(GraphLoader, AnAliasBombIsRefusedQuickly) {
+  std::string yaml = "a0: &a0 [x, x]\n";
+  for (int k = 1; k <= 40; ++k) yaml += "a" + std::to_string(k) + ": &a" + std::to_string(k) + " [*a" + std::to_string(k - 1) + ", *a" + std::to_string(k - 1) + "]\n";
+  yaml += "stages: {n: {type: core.counter}}\n";
+  ASSERT_LT(yaml.size(), 2000u);
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto d = problems(yaml);
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 60.0);  // bounded, not a timing target
+  ASSERT_EQ(d.size(), 1u) << ValidationError(d).what();
+  EXPECT_NE(d[0].message.find("nodes through its aliases"), std::string::npos) << d[0].str();
 }
