@@ -3,7 +3,7 @@
 
 #include <evaluation.hpp>
 
-#include <sgflow/exit_codes.hpp>
+#include <evaluation_main.hpp>
 
 #include <CLI/CLI.hpp>
 
@@ -125,16 +125,5 @@ int main(int argc, char** argv) {
   app.add_option("--samples", ae.samples, "Scenes per task and setting")->capture_default_str()->check(CLI::Range(1, 1000000));
   app.add_option("--seed", ae.seed, "Dataset seed")->capture_default_str();
 
-  sgflow::state_exit_codes(app);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return sgflow::usage_exit(app, e);
-  }
-  try {
-    return eval_atomic(ae);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "sgflow eval atomic: %s\n", e.what());
-    return 1;
-  }
+  return sgflow::evaluation::run_main(app, argc, argv, [&] { return eval_atomic(ae); });
 }

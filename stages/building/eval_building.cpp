@@ -5,7 +5,7 @@
 #include <evaluation.hpp>
 #include <progress.hpp>
 
-#include <sgflow/exit_codes.hpp>
+#include <evaluation_main.hpp>
 
 #include <CLI/CLI.hpp>
 
@@ -222,16 +222,5 @@ int main(int argc, char** argv) {
   app.add_option("--improve", be.improve, "Symbolic: seconds spent shortening the first plan (0: none)")->capture_default_str()->check(CLI::Range(0.0, 600.0));
   app.add_option("--max-rounds", be.max_rounds, "Iterative: planning rounds in all")->capture_default_str()->check(CLI::Range(1, 100));
 
-  sgflow::state_exit_codes(app);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return sgflow::usage_exit(app, e);
-  }
-  try {
-    return eval_building(be);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "sgflow eval building: %s\n", e.what());
-    return 1;
-  }
+  return sgflow::evaluation::run_main(app, argc, argv, [&] { return eval_building(be); });
 }

@@ -3,7 +3,7 @@
 
 #include <evaluation.hpp>
 
-#include <sgflow/exit_codes.hpp>
+#include <evaluation_main.hpp>
 
 #include <CLI/CLI.hpp>
 
@@ -155,16 +155,5 @@ int main(int argc, char** argv) {
   app.add_option("--kitchens", fe.kitchens, "Random kitchens")->capture_default_str()->check(CLI::Range(1, 1000000));
   app.add_option("--seed", fe.seed, "First kitchen's seed")->capture_default_str();
 
-  sgflow::state_exit_codes(app);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return sgflow::usage_exit(app, e);
-  }
-  try {
-    return eval_functional(fe);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "sgflow eval functional: %s\n", e.what());
-    return 1;
-  }
+  return sgflow::evaluation::run_main(app, argc, argv, [&] { return eval_functional(fe); });
 }

@@ -3,7 +3,7 @@
 // condition, one-row and two-row routes, and with all four conditions kept as experiences), on the simulated farm.
 #include <evaluation.hpp>
 
-#include <sgflow/exit_codes.hpp>
+#include <evaluation_main.hpp>
 
 #include <CLI/CLI.hpp>
 #include <progress.hpp>
@@ -255,37 +255,30 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   VtrGroundOptions vg;
   auto* vground = app.add_subcommand("ground", "Table II of paper 004: grounding score per linguistic category and time per instruction, beside the paper");
-  vground->add_option("--instructions", vg.instructions, "Instruction file (default examples/vtr/instructions.yaml)");
-  vground->add_option("--backend", vg.backend, "parser or llm")->check(CLI::IsMember({"parser", "llm"}));
-  vground->add_option("--url", vg.url, "llm: OpenAI-compatible chat-completions endpoint");
-  vground->add_option("--model", vg.model, "llm: model name");
-  vground->add_option("--cache-dir", vg.cache_dir, "llm: reply cache folder; a rerun sends no request (see stages/llm)");
+  vground->add_option("--instructions", vg.instructions, "Instruction file (default examples/vtr/instructions.yaml)")->type_name("FILE");
+  vground->add_option("--backend", vg.backend, "parser or llm")->capture_default_str()->check(CLI::IsMember({"parser", "llm"}));
+  vground->add_option("--url", vg.url, "llm: OpenAI-compatible chat-completions endpoint")->type_name("URL");
+  vground->add_option("--model", vg.model, "llm: model name")->capture_default_str();
+  vground->add_option("--cache-dir", vg.cache_dir, "llm: reply cache folder; a rerun sends no request (see stages/llm)")->type_name("DIR");
   vground->add_flag("--no-cache", vg.no_cache, "llm: bypass the reply cache");
   vground->add_flag("--verbose", vg.verbose, "Print every instruction with its answer");
   VtrRepeatOptions vr;
   auto* vrepeat = app.add_subcommand("repeat", "Table III of paper 004: repeat success and RMSE for every teach x repeat condition, one- and two-row "
                                                    "routes, and with all conditions kept as experiences");
-  vrepeat->add_option("--routes", vr.routes, "one and/or two")->expected(1, 2);
-  vrepeat->add_option("--teach", vr.teach, "teach conditions (SMD SA CMD CA)")->expected(1, 4);
-  vrepeat->add_option("--repeat", vr.repeat, "repeat conditions (SMD SA CMD CA)")->expected(1, 4);
+  vrepeat->add_option("--routes", vr.routes, "one and/or two")->expected(1, 2)->type_name("TEXT ...")->capture_default_str()
+      ->check(CLI::IsMember({"one", "two"}));
+  vrepeat->add_option("--teach", vr.teach, "Teach conditions: SMD (sunny midday), SA (sunny afternoon), CMD (cloudy midday), CA (cloudy afternoon)")
+      ->expected(1, 4)->type_name("TEXT ...")->capture_default_str()->check(CLI::IsMember({"SMD", "SA", "CMD", "CA"}));
+  vrepeat->add_option("--repeat", vr.repeat, "Repeat conditions (SMD SA CMD CA)")->expected(1, 4)->type_name("TEXT ...")->capture_default_str()
+      ->check(CLI::IsMember({"SMD", "SA", "CMD", "CA"}));
   bool single_experience = false;
   vrepeat->add_flag("--no-multi-experience", single_experience, "Skip the teach with all four conditions as experiences");
-  vrepeat->add_option("--speed", vr.speed, "repeat speed, m/s");
-  vrepeat->add_option("--threads", vr.threads, "teach maps evaluated at once");
+  vrepeat->add_option("--speed", vr.speed, "Repeat speed, m/s")->capture_default_str()->check(CLI::Range(0.05, 5.0));
+  vrepeat->add_option("--threads", vr.threads, "Teach maps evaluated at once")->capture_default_str()->check(CLI::Range(1, 64));
 
-  sgflow::state_exit_codes(app);
-  if (sgflow::unknown_command(app, argc, argv, "sgflow eval vtr")) return sgflow::exit_code::kUsage;
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return sgflow::usage_exit(app, e);
-  }
-  try {
+  return sgflow::evaluation::run_main(app, argc, argv, [&] {
     if (*vground) return eval_vtr_ground(vg);
     vr.multi_experience = !single_experience;
     return eval_vtr_repeat(vr);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "sgflow eval vtr-%s: %s\n", *vground ? "ground" : "repeat", e.what());
-    return 1;
-  }
+  });
 }
