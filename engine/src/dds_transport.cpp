@@ -865,7 +865,9 @@ PartitionPlan plan_partition(const GraphModel& graph, const std::string& partiti
     std::vector<std::string> waiting;
     for (auto& c : session->edges) {
       std::lock_guard lock(c->mutex);
-      if (c->matched == 0) waiting.push_back("edge '" + c->label + "' (" + (c->outgoing ? "reader" : "writer") + " in partition '" + c->peer_partition + "')");
+      // ever_matched, not matched: a fast writer may match, send everything, end its stream and go
+      // between two looks here; its samples wait in our history (the proxy drains them).
+      if (!c->ever_matched) waiting.push_back("edge '" + c->label + "' (" + (c->outgoing ? "reader" : "writer") + " in partition '" + c->peer_partition + "')");
     }
     if (waiting.empty()) break;
     if (interrupted && interrupted()) throw std::runtime_error("interrupted while waiting for peer partitions");
