@@ -634,8 +634,11 @@ std::vector<std::string> dds_session_locators(const DdsSession& session) {
   return session.remote_locators;
 }
 
-PartitionPlan plan_partition(const GraphModel& graph, const std::string& partition, const std::string& run_id, int domain,
-                             const std::function<bool()>& interrupted) {
+namespace {
+
+// The steps of plan_partition, in order.
+
+void check_partition_exists(const GraphModel& graph, const std::string& partition) {
   std::vector<std::string> names;
   for (const auto& s : graph.stages) {
     if (std::find(names.begin(), names.end(), s.partition) == names.end()) names.push_back(s.partition);
@@ -645,16 +648,13 @@ PartitionPlan plan_partition(const GraphModel& graph, const std::string& partiti
     for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
     throw std::invalid_argument("the graph has no partition '" + partition + "' (its partitions: " + list + ")");
   }
+}
 
-  PartitionPlan plan;
-  auto session = std::make_shared<DdsSession>();
-  session->settings = graph.dds;
-  if (domain >= 0) session->settings.domain = domain;
-  session->partition = partition;
-  plan.session = session;
-
-  // The partition's own stages keep their order; proxies follow.
-  GraphModel& m = plan.model;
+// The partition's own stages (in the graph's order) and the edges between them go into `m`; each edge
+// with one end here becomes a crossing edge of the session, on a topic of this graph and run. Returns
+// each graph stage's index in `m` (-1 for stages of other partitions).
+std::vector<std::size_t> split_graph(const GraphModel& graph, const std::string& partition, const std::string& prefix, GraphModel& m,
+                                     DdsSession& session) {
   m.file = graph.file;
   m.name = graph.name;
   m.dds = graph.dds;
@@ -665,7 +665,6 @@ PartitionPlan plan_partition(const GraphModel& graph, const std::string& partiti
     local[i] = m.stages.size();
     m.stages.push_back(graph.stages[i]);
   }
-  const std::string prefix = "sgflow/" + sanitize(graph.name) + "/" + sanitize(run_id) + "/";
   for (const auto& e : graph.edges) {
     const auto& from = graph.stages[e.from_stage];
     const auto& to = graph.stages[e.to_stage];
@@ -685,11 +684,14 @@ PartitionPlan plan_partition(const GraphModel& graph, const std::string& partiti
     c.peer_partition = out ? to.partition : from.partition;
     c.outgoing = out;
     c.edge = &e;
-    session->edges.push_back(std::move(crossing));
+    session.edges.push_back(std::move(crossing));
   }
+  return local;
+}
 
-  // The run-time description of each crossing type, from any port of the graph that names it (a
-  // generic stage's "any" port has none; the type it carries is declared concretely somewhere upstream).
+// The run-time description of each crossing type, from any port of the graph that names it (a
+// generic stage's "any" port has none; the type it carries is declared concretely somewhere upstream).
+void resolve_crossing_types(const GraphModel& graph, const std::string& partition, DdsSession& session) {
   auto find_type = [&](const std::string& name) -> const TypeInfo* {
     for (const auto& s : graph.stages) {
       for (const auto* ports : {&s.contract.inputs, &s.contract.outputs}) {
@@ -700,7 +702,7 @@ PartitionPlan plan_partition(const GraphModel& graph, const std::string& partiti
     }
     return nullptr;
   };
-  for (auto& c : session->edges) {
+  for (auto& c : session.edges) {
     c->type = find_type(c->edge->type);
     if (c->type == nullptr || c->type->wire_write == nullptr) {
       throw std::invalid_argument("edge '" + c->label + "' crosses from partition '" + (c->outgoing ? partition : c->peer_partition) +
@@ -709,7 +711,9 @@ PartitionPlan plan_partition(const GraphModel& graph, const std::string& partiti
     }
     c->dds_type = "sgflow:" + std::string(c->type->name) + "#" + hex64(c->type->hash);
   }
+}
 
+void create_participant(const GraphModel& graph, DdsSession& session) {
   // Partitions of one process (tests, benchmarks) must behave as separate processes do: Fast DDS's
   // intra-process shortcut bypasses the reader's resource limits that carry backpressure.
   {
@@ -722,95 +726,115 @@ PartitionPlan plan_partition(const GraphModel& graph, const std::string& partiti
   // from the readers' own listeners.
   dds::StatusMask mask = dds::StatusMask::all();
   mask >> dds::StatusMask::data_on_readers();
-  const std::string participant_name = "sgflow/" + graph.name + "/" + partition + "/" + std::to_string(::getpid());
+  const std::string participant_name = "sgflow/" + graph.name + "/" + session.partition + "/" + std::to_string(::getpid());
   if (!graph.dds.profile.empty()) {
     if (factory->load_XML_profiles_file(graph.dds.profile) != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
       throw std::invalid_argument("dds: cannot load the XML profile " + graph.dds.profile);
     }
-    session->participant = factory->create_participant_with_profile(session->settings.domain, "sgflow", session.get(), mask);
+    session.participant = factory->create_participant_with_profile(session.settings.domain, "sgflow", &session, mask);
   } else {
-    session->participant = factory->create_participant(session->settings.domain, participant_qos(graph.dds, participant_name, shm_sizes(session->edges, graph.dds)),
-                                                       session.get(),
+    session.participant = factory->create_participant(session.settings.domain, participant_qos(graph.dds, participant_name, shm_sizes(session.edges, graph.dds)),
+                                                       &session,
                                                        mask);
   }
-  if (session->participant == nullptr) throw std::runtime_error("dds: cannot create the domain participant (see the Fast DDS log above)");
-  session->publisher = session->participant->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
-  session->subscriber = session->participant->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
+  if (session.participant == nullptr) throw std::runtime_error("dds: cannot create the domain participant (see the Fast DDS log above)");
+  session.publisher = session.participant->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
+  session.subscriber = session.participant->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
+}
 
+// Reliability, history and resource limits of an edge's endpoints, from its queue policy and depth.
+dds::DataWriterQos edge_writer_qos(const EdgeModel& edge) {
+  const bool block = edge.policy == QueuePolicy::kBlock;
+  const bool best_effort = edge.best_effort;  // never with block (the loader refuses it)
+  const auto depth = static_cast<std::int32_t>(edge.depth);
+  dds::DataWriterQos q = dds::DATAWRITER_QOS_DEFAULT;
+  q.reliability().kind = best_effort ? dds::BEST_EFFORT_RELIABILITY_QOS : dds::RELIABLE_RELIABILITY_QOS;
+  q.reliability().max_blocking_time = duration_of(0.1);
+  q.durability().kind = dds::VOLATILE_DURABILITY_QOS;
+  q.history().kind = block ? dds::KEEP_ALL_HISTORY_QOS : dds::KEEP_LAST_HISTORY_QOS;
+  q.history().depth = depth + 1;  // room for the end-of-stream sample behind the newest message
+  q.resource_limits().max_samples = depth + 1;  // + the end-of-stream sample
+  q.resource_limits().max_instances = 1;
+  q.resource_limits().max_samples_per_instance = depth + 1;
+  q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
+  q.reliable_writer_qos().times.heartbeatPeriod = duration_of(0.02);
+  q.reliable_writer_qos().times.nackResponseDelay = duration_of(0);
+  q.data_sharing().off();
+  return q;
+}
+
+dds::DataReaderQos edge_reader_qos(const EdgeModel& edge) {
+  const bool block = edge.policy == QueuePolicy::kBlock;
+  const bool best_effort = edge.best_effort;
+  const auto depth = static_cast<std::int32_t>(edge.depth);
+  dds::DataReaderQos q = dds::DATAREADER_QOS_DEFAULT;
+  q.reliability().kind = best_effort ? dds::BEST_EFFORT_RELIABILITY_QOS : dds::RELIABLE_RELIABILITY_QOS;
+  q.durability().kind = dds::VOLATILE_DURABILITY_QOS;
+  q.history().kind = block ? dds::KEEP_ALL_HISTORY_QOS : dds::KEEP_LAST_HISTORY_QOS;
+  q.history().depth = depth + 1;  // room for the end-of-stream sample behind the newest message
+  q.resource_limits().max_samples = depth + 1;
+  q.resource_limits().max_instances = 1;
+  q.resource_limits().max_samples_per_instance = depth + 1;
+  q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
+  q.reliable_reader_qos().times.heartbeatResponseDelay = duration_of(0);
+  q.data_sharing().off();
+  return q;
+}
+
+// One topic, type and endpoint (a writer for an outgoing edge, a reader for an incoming one) per crossing edge.
+void create_edge_endpoints(DdsSession& session) {
   std::map<std::string, dds::TypeSupport> registered;
-  for (auto& c : session->edges) {
+  for (auto& c : session.edges) {
     if (!registered.count(c->dds_type)) {
       auto* support = new PacketType(c->type, c->dds_type);
       dds::TypeSupport ts(support);
-      ts.register_type(session->participant);
+      ts.register_type(session.participant);
       registered.emplace(c->dds_type, ts);
     }
     c->type_support = static_cast<PacketType*>(registered.at(c->dds_type).get());
-    c->topic_entity = session->participant->create_topic(c->topic, c->dds_type, dds::TOPIC_QOS_DEFAULT);
-    const bool block = c->edge->policy == QueuePolicy::kBlock;
-    const bool best_effort = c->edge->best_effort;  // never with block (the loader refuses it)
-    const auto depth = static_cast<std::int32_t>(c->edge->depth);
+    c->topic_entity = session.participant->create_topic(c->topic, c->dds_type, dds::TOPIC_QOS_DEFAULT);
     if (c->outgoing) {
-      dds::DataWriterQos q = dds::DATAWRITER_QOS_DEFAULT;
-      q.reliability().kind = best_effort ? dds::BEST_EFFORT_RELIABILITY_QOS : dds::RELIABLE_RELIABILITY_QOS;
-      q.reliability().max_blocking_time = duration_of(0.1);
-      q.durability().kind = dds::VOLATILE_DURABILITY_QOS;
-      q.history().kind = block ? dds::KEEP_ALL_HISTORY_QOS : dds::KEEP_LAST_HISTORY_QOS;
-      q.history().depth = depth + 1;  // room for the end-of-stream sample behind the newest message
-      q.resource_limits().max_samples = depth + 1;  // + the end-of-stream sample
-      q.resource_limits().max_instances = 1;
-      q.resource_limits().max_samples_per_instance = depth + 1;
-      q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
-      q.reliable_writer_qos().times.heartbeatPeriod = duration_of(0.02);
-      q.reliable_writer_qos().times.nackResponseDelay = duration_of(0);
-      q.data_sharing().off();
-      c->writer_listener = std::make_unique<WriterListener>(*session, *c);
-      c->writer = session->publisher->create_datawriter(c->topic_entity, q, c->writer_listener.get());
+      c->writer_listener = std::make_unique<WriterListener>(session, *c);
+      c->writer = session.publisher->create_datawriter(c->topic_entity, edge_writer_qos(*c->edge), c->writer_listener.get());
       if (c->writer == nullptr) throw std::runtime_error("dds: cannot create the writer of edge '" + c->label + "'");
     } else {
-      dds::DataReaderQos q = dds::DATAREADER_QOS_DEFAULT;
-      q.reliability().kind = best_effort ? dds::BEST_EFFORT_RELIABILITY_QOS : dds::RELIABLE_RELIABILITY_QOS;
-      q.durability().kind = dds::VOLATILE_DURABILITY_QOS;
-      q.history().kind = block ? dds::KEEP_ALL_HISTORY_QOS : dds::KEEP_LAST_HISTORY_QOS;
-      q.history().depth = depth + 1;  // room for the end-of-stream sample behind the newest message
-      q.resource_limits().max_samples = depth + 1;
-      q.resource_limits().max_instances = 1;
-      q.resource_limits().max_samples_per_instance = depth + 1;
-      q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
-      q.reliable_reader_qos().times.heartbeatResponseDelay = duration_of(0);
-      q.data_sharing().off();
-      c->reader_listener = std::make_unique<ReaderListener>(*session, *c);
-      c->reader = session->subscriber->create_datareader(c->topic_entity, q, c->reader_listener.get());
+      c->reader_listener = std::make_unique<ReaderListener>(session, *c);
+      c->reader = session.subscriber->create_datareader(c->topic_entity, edge_reader_qos(*c->edge), c->reader_listener.get());
       if (c->reader == nullptr) throw std::runtime_error("dds: cannot create the reader of edge '" + c->label + "'");
     }
   }
+}
 
-  const bool any_best_effort = std::any_of(session->edges.begin(), session->edges.end(), [](const auto& c) { return c->edge->best_effort; });
-  if (any_best_effort) {
-    static const std::string kControlType = "sgflow:control";
-    dds::TypeSupport ts(new ControlType());
-    ts.register_type(session->participant);
-    session->control_topic = session->participant->create_topic(prefix + "_control", kControlType, dds::TOPIC_QOS_DEFAULT);
-    dds::DataWriterQos wq = dds::DATAWRITER_QOS_DEFAULT;
-    wq.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
-    wq.durability().kind = dds::TRANSIENT_LOCAL_DURABILITY_QOS;  // a partition that matches late still hears "ready"
-    wq.history().kind = dds::KEEP_ALL_HISTORY_QOS;
-    wq.reliable_writer_qos().times.heartbeatPeriod = duration_of(0.02);
-    wq.reliable_writer_qos().times.nackResponseDelay = duration_of(0);
-    wq.data_sharing().off();
-    session->control_writer = session->publisher->create_datawriter(session->control_topic, wq);
-    dds::DataReaderQos rq = dds::DATAREADER_QOS_DEFAULT;
-    rq.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
-    rq.durability().kind = dds::TRANSIENT_LOCAL_DURABILITY_QOS;
-    rq.history().kind = dds::KEEP_ALL_HISTORY_QOS;
-    rq.reliable_reader_qos().times.heartbeatResponseDelay = duration_of(0);
-    rq.data_sharing().off();
-    session->control_listener = std::make_unique<ControlListener>(*session);
-    session->control_reader = session->subscriber->create_datareader(session->control_topic, rq, session->control_listener.get());
-    if (session->control_writer == nullptr || session->control_reader == nullptr) throw std::runtime_error("dds: cannot create the control topic's endpoints");
-  }
+// The control topic of a graph with best-effort edges: "ready" and end-of-stream announcements.
+void create_control_topic(DdsSession& session, const std::string& prefix) {
+  static const std::string kControlType = "sgflow:control";
+  dds::TypeSupport ts(new ControlType());
+  ts.register_type(session.participant);
+  session.control_topic = session.participant->create_topic(prefix + "_control", kControlType, dds::TOPIC_QOS_DEFAULT);
+  dds::DataWriterQos wq = dds::DATAWRITER_QOS_DEFAULT;
+  wq.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
+  wq.durability().kind = dds::TRANSIENT_LOCAL_DURABILITY_QOS;  // a partition that matches late still hears "ready"
+  wq.history().kind = dds::KEEP_ALL_HISTORY_QOS;
+  wq.reliable_writer_qos().times.heartbeatPeriod = duration_of(0.02);
+  wq.reliable_writer_qos().times.nackResponseDelay = duration_of(0);
+  wq.data_sharing().off();
+  session.control_writer = session.publisher->create_datawriter(session.control_topic, wq);
+  dds::DataReaderQos rq = dds::DATAREADER_QOS_DEFAULT;
+  rq.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
+  rq.durability().kind = dds::TRANSIENT_LOCAL_DURABILITY_QOS;
+  rq.history().kind = dds::KEEP_ALL_HISTORY_QOS;
+  rq.reliable_reader_qos().times.heartbeatResponseDelay = duration_of(0);
+  rq.data_sharing().off();
+  session.control_listener = std::make_unique<ControlListener>(session);
+  session.control_reader = session.subscriber->create_datareader(session.control_topic, rq, session.control_listener.get());
+  if (session.control_writer == nullptr || session.control_reader == nullptr) throw std::runtime_error("dds: cannot create the control topic's endpoints");
+}
 
-  // Proxy stages, wired like the edges they replace.
+// Proxy stages, wired like the edges they replace: a writer consumes what the edge's producer emits
+// here, a reader feeds the edge's consumer here.
+void add_proxies(const GraphModel& graph, const std::string& partition, const std::shared_ptr<DdsSession>& session,
+                 const std::vector<std::size_t>& local, PartitionPlan& plan) {
+  GraphModel& m = plan.model;
   for (auto& c : session->edges) {
     CrossingEdge* raw = c.get();
     Contract contract;
@@ -853,17 +877,18 @@ PartitionPlan plan_partition(const GraphModel& graph, const std::string& partiti
     }
     m.edges.push_back(e);
   }
+}
 
-  // Wait until every crossing edge has matched its peer.
-  const auto deadline = Clock::now() + std::chrono::duration<double>(graph.dds.peer_timeout_s);
+// Waits until every crossing edge has matched its peer (or a session error, an interrupt, the deadline).
+void wait_for_peers(const DdsSession& session, const GraphModel& graph, Clock::time_point deadline, const std::function<bool()>& interrupted) {
   for (;;) {
-    if (const std::string error = session->first_error(); !error.empty()) {
+    if (const std::string error = session.first_error(); !error.empty()) {
       // Stay visible a moment, so the peer discovers our endpoints and reports the mismatch too.
       std::this_thread::sleep_for(std::chrono::milliseconds(1500));
       throw std::runtime_error(error);
     }
     std::vector<std::string> waiting;
-    for (auto& c : session->edges) {
+    for (auto& c : session.edges) {
       std::lock_guard lock(c->mutex);
       // ever_matched, not matched: a fast writer may match, send everything, end its stream and go
       // between two looks here; its samples wait in our history (the proxy drains them).
@@ -880,32 +905,59 @@ PartitionPlan plan_partition(const GraphModel& graph, const std::string& partiti
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
-  // A writer learns of its reader before the reader may have learnt of it, and a best-effort reader
-  // drops samples from a writer it has not matched yet (a reliable one gets them again from the
-  // writer's heartbeats): the first best-effort sample waits until the reading partition says that
-  // all its endpoints have matched.
-  if (any_best_effort) {
-    session->send_control("ready " + partition);
-    for (;;) {
-      std::vector<std::string> waiting;
-      {
-        std::lock_guard lock(session->mutex);
-        for (auto& c : session->edges) {
-          if (c->outgoing && c->edge->best_effort && !session->ready_partitions.count(c->peer_partition)) {
-            waiting.push_back("edge '" + c->label + "' (partition '" + c->peer_partition + "' not ready)");
-          }
+}
+
+// A writer learns of its reader before the reader may have learnt of it, and a best-effort reader
+// drops samples from a writer it has not matched yet (a reliable one gets them again from the
+// writer's heartbeats): the first best-effort sample waits until the reading partition says that
+// all its endpoints have matched.
+void wait_for_ready(DdsSession& session, const std::string& partition, Clock::time_point deadline, const std::function<bool()>& interrupted) {
+  session.send_control("ready " + partition);
+  for (;;) {
+    std::vector<std::string> waiting;
+    {
+      std::lock_guard lock(session.mutex);
+      for (auto& c : session.edges) {
+        if (c->outgoing && c->edge->best_effort && !session.ready_partitions.count(c->peer_partition)) {
+          waiting.push_back("edge '" + c->label + "' (partition '" + c->peer_partition + "' not ready)");
         }
       }
-      if (waiting.empty()) break;
-      if (interrupted && interrupted()) throw std::runtime_error("interrupted while waiting for peer partitions");
-      if (Clock::now() > deadline) {
-        std::string list;
-        for (const auto& w : waiting) list += (list.empty() ? "" : "; ") + w;
-        throw std::runtime_error("no ready signal on the control topic within dds.peer_timeout_s for: " + list);
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(2));
     }
+    if (waiting.empty()) break;
+    if (interrupted && interrupted()) throw std::runtime_error("interrupted while waiting for peer partitions");
+    if (Clock::now() > deadline) {
+      std::string list;
+      for (const auto& w : waiting) list += (list.empty() ? "" : "; ") + w;
+      throw std::runtime_error("no ready signal on the control topic within dds.peer_timeout_s for: " + list);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
+}
+
+}  // namespace
+
+PartitionPlan plan_partition(const GraphModel& graph, const std::string& partition, const std::string& run_id, int domain,
+                             const std::function<bool()>& interrupted) {
+  check_partition_exists(graph, partition);
+  PartitionPlan plan;
+  auto session = std::make_shared<DdsSession>();
+  session->settings = graph.dds;
+  if (domain >= 0) session->settings.domain = domain;
+  session->partition = partition;
+  plan.session = session;
+
+  const std::string prefix = "sgflow/" + sanitize(graph.name) + "/" + sanitize(run_id) + "/";
+  const std::vector<std::size_t> local = split_graph(graph, partition, prefix, plan.model, *session);
+  resolve_crossing_types(graph, partition, *session);
+  create_participant(graph, *session);
+  create_edge_endpoints(*session);
+  const bool any_best_effort = std::any_of(session->edges.begin(), session->edges.end(), [](const auto& c) { return c->edge->best_effort; });
+  if (any_best_effort) create_control_topic(*session, prefix);
+  add_proxies(graph, partition, session, local, plan);
+
+  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(graph.dds.peer_timeout_s));
+  wait_for_peers(*session, graph, deadline, interrupted);
+  if (any_best_effort) wait_for_ready(*session, partition, deadline, interrupted);
   return plan;
 }
 
