@@ -21,7 +21,6 @@ constexpr std::size_t kNoInput = static_cast<std::size_t>(-1);
 constexpr std::size_t kMaxTraceEvents = 4'000'000;  // of each kind, per worker
 constexpr std::int64_t kLifecycleTid = 1000;          // the trace's track of the open and run phases
 constexpr int kSpinsBeforeParking = 2000;
-constexpr std::size_t kMaxBatch = 32;
 // Stages whose firings take longer than this on average are worth handing to another worker (a
 // cross-core hand-off costs 1-3 us on the 2-core machines this was measured on).
 constexpr std::uint64_t kHeavyNs = 5000;
@@ -92,6 +91,18 @@ struct Scheduler::Firing final : Context {
   Header header;
   std::size_t trigger = kNoInput;  // the input whose sequence this firing carries
   std::chrono::nanoseconds delay{-1};
+  std::vector<Packet> batch;                 // messages queued behind the trigger's, fired back to back
+  std::vector<std::uint64_t> flows_in;       // --trace: the messages the next call consumes
+  std::vector<std::uint64_t> batch_flows;    // --trace: one per batched message
+
+  // The firing carries the sequence, stamp and episode of the message that triggered it.
+  void adopt_trigger_header() {
+    if (trigger == kNoInput) return;
+    const Header& h = slots[trigger].header;
+    header.sequence = h.sequence;
+    header.stamp_ns = h.stamp_ns;
+    header.episode = h.episode;
+  }
 
   std::size_t input_index(std::string_view port) const {
     const auto& inputs = node->model->contract.inputs;
@@ -394,31 +405,25 @@ void Scheduler::run_job(Node& n) {
   job_done();
 }
 
-void Scheduler::fire(Node& n, std::unique_lock<SpinLock>& lock, std::vector<std::size_t>& pokes, std::vector<Node*>& ready) {
-  Firing f;
-  f.scheduler = this;
-  f.node = &n;
-  f.slots.resize(n.inputs.size());
-  f.present.assign(n.inputs.size(), 0);
-  f.is_fresh.assign(n.inputs.size(), 0);
-  f.header.origin = static_cast<std::uint32_t>(n.model->graph_index);
+// fire() in steps: take the inputs (and a batch behind them) under the node's lock, call the stage
+// without it, then account for the calls under the lock again.
 
-  std::vector<std::uint64_t> flows_in;  // --trace: the messages this firing consumes (its first, with a batch)
-  auto take = [&](std::size_t i, bool fresh) {
-    std::uint64_t flow = 0;
-    f.slots[i] = pop_input(n, i, pokes, &flow);
-    if (flow != 0) flows_in.push_back(flow);
-    f.present[i] = 1;
-    f.is_fresh[i] = fresh ? 1 : 0;
-    ++n.messages_in;
-  };
-  n.wake_pending = false;
+void Scheduler::take_input(Node& n, Firing& f, std::size_t i, bool fresh, std::vector<std::size_t>& pokes) {
+  std::uint64_t flow = 0;
+  f.slots[i] = pop_input(n, i, pokes, &flow);
+  if (flow != 0) f.flows_in.push_back(flow);
+  f.present[i] = 1;
+  f.is_fresh[i] = fresh ? 1 : 0;
+  ++n.messages_in;
+}
+
+void Scheduler::take_inputs(Node& n, Firing& f, std::vector<std::size_t>& pokes) {
   if (n.source) {
     f.header.sequence = n.next_sequence++;
   } else if (n.model->sync == SyncPolicy::kAll) {
     for (std::size_t i = 0; i < n.inputs.size(); ++i) {
       if (n.inputs[i]->connected && !n.inputs[i]->feedback) {
-        take(i, true);
+        take_input(n, f, i, true, pokes);
         if (f.trigger == kNoInput) f.trigger = i;
       }
     }
@@ -434,7 +439,7 @@ void Scheduler::fire(Node& n, std::unique_lock<SpinLock>& lock, std::vector<std:
       if (!in.connected || in.feedback) continue;
       if (i == chosen || (!in.has_last && !in.queue.empty())) {
         // The chosen (oldest) message, and the first message of an input that has had none yet.
-        take(i, true);
+        take_input(n, f, i, true, pokes);
         in.last = f.slots[i];
         in.has_last = true;
       } else if (in.has_last) {
@@ -445,39 +450,133 @@ void Scheduler::fire(Node& n, std::unique_lock<SpinLock>& lock, std::vector<std:
     f.trigger = chosen;
   }
   for (std::size_t i = 0; i < n.inputs.size(); ++i) {
-    if (n.inputs[i]->feedback && !n.inputs[i]->queue.empty()) take(i, true);
+    if (n.inputs[i]->feedback && !n.inputs[i]->queue.empty()) take_input(n, f, i, true, pokes);
   }
-  auto adopt_header = [&] {
-    if (f.trigger == kNoInput) return;
-    const Header& h = f.slots[f.trigger].header;
-    f.header.sequence = h.sequence;
-    f.header.stamp_ns = h.stamp_ns;
-    f.header.episode = h.episode;
-  };
-  adopt_header();
-  // A node with one forward input (sync all, no feedback, not reentrant) takes the messages queued
-  // behind this one now, under this one lock hold, and fires on them back to back: the hand-off cost
-  // between a producer's worker and this one is paid once per batch instead of once per message.
-  std::vector<Packet> batch;
-  std::vector<std::uint64_t> batch_flows;  // --trace: one per batched message
-  if (!n.source && !n.reentrant && n.model->sync == SyncPolicy::kAll && f.trigger != kNoInput) {
-    std::size_t forward = 0;
-    bool feedback = false;
-    for (const auto& in : n.inputs) {
-      if (!in->connected) continue;
-      if (in->feedback) feedback = true;
-      else ++forward;
+  f.adopt_trigger_header();
+}
+
+// A node with one forward input (sync all, no feedback, not reentrant) takes the messages queued
+// behind this one now, under this one lock hold, and fires on them back to back: the hand-off cost
+// between a producer's worker and this one is paid once per batch instead of once per message.
+void Scheduler::take_batch(Node& n, Firing& f, std::vector<std::size_t>& pokes) {
+  if (n.source || n.reentrant || n.model->sync != SyncPolicy::kAll || f.trigger == kNoInput) return;
+  std::size_t forward = 0;
+  bool feedback = false;
+  for (const auto& in : n.inputs) {
+    if (!in->connected) continue;
+    if (in->feedback) feedback = true;
+    else ++forward;
+  }
+  if (forward != 1 || feedback) return;
+  InputState& in = *n.inputs[f.trigger];
+  while (f.batch.size() + 1 < kMaxBatch && !in.queue.empty()) {
+    std::uint64_t flow = 0;
+    f.batch.push_back(pop_input(n, f.trigger, pokes, &flow));
+    if (tracing_) f.batch_flows.push_back(flow);
+    ++n.messages_in;
+  }
+}
+
+// --trace: the call's slice, and the ends of the flows of the messages it consumed.
+void Scheduler::trace_call(const Node& n, Firing& f, std::int64_t start, std::int64_t duration) {
+  if (tracing_ && t_worker != nullptr) {
+    const std::int64_t middle = start + duration / 2;
+    const auto worker = static_cast<std::uint32_t>(t_worker->index);
+    if (t_worker->trace.size() < kMaxTraceEvents) {
+      t_worker->trace.push_back({static_cast<std::uint32_t>(n.index), worker, start, duration, f.header.sequence, f.header.episode});
     }
-    InputState& in = *n.inputs[f.trigger];
-    if (forward == 1 && !feedback) {
-      while (batch.size() + 1 < kMaxBatch && !in.queue.empty()) {
-        std::uint64_t flow = 0;
-        batch.push_back(pop_input(n, f.trigger, pokes, &flow));
-        if (tracing_) batch_flows.push_back(flow);
-        ++n.messages_in;
-      }
+    for (const std::uint64_t id : f.flows_in) {
+      if (t_worker->flows.size() < kMaxTraceEvents) t_worker->flows.push_back({id, middle, worker, 0, 0, false});
     }
   }
+  f.flows_in.clear();
+}
+
+// A failed call: skipped with a warning (on_error: skip, returns true) or recorded as the run's error.
+bool Scheduler::report_failure(const Node& n, const Firing& f, const Status& status, const std::string& thrown) {
+  std::string where = "stage '" + n.model->id + "' (" + n.model->type + ")";
+  if (f.trigger != kNoInput) {
+    where += " on input '" + n.model->contract.inputs[f.trigger].name + "' message sequence " + std::to_string(f.header.sequence);
+  } else {
+    where += " at firing " + std::to_string(f.header.sequence);
+  }
+  const std::string what = thrown.empty() ? status.message() : "exception: " + thrown;
+  if (n.model->on_error == OnError::kSkip) {
+    log(n, "warn", "error skipped (on_error: skip) " + where + ": " + what);
+    return true;
+  }
+  record_error(where + ": " + what);
+  return false;
+}
+
+// Calls the stage on the firing's inputs, then on each batched message, delivering what each call
+// emitted; stops early after a stop or a failure that stops the stage.
+Scheduler::CallTally Scheduler::call_stage(Node& n, Firing& f, std::vector<Node*>& ready) {
+  CallTally t;
+  for (std::size_t next = 0;;) {
+    const std::int64_t start = now_ns();
+    std::string thrown;
+    try {
+      t.status = n.stage->process(f);
+    } catch (const std::exception& e) {
+      thrown = e.what();
+    } catch (...) {
+      thrown = "unknown exception";
+    }
+    const std::int64_t duration = now_ns() - start;
+    t.durations[t.calls++] = duration;
+    trace_call(n, f, start, duration);
+    t.failed = !thrown.empty() || t.status.is_error();
+    if (t.failed) {
+      if (report_failure(n, f, t.status, thrown)) ++t.skipped;
+      f.emitted.clear();
+    }
+    const std::int64_t middle = start + duration / 2;  // where this slice's flow events bind
+    for (const auto& [port, packet] : f.emitted) deliver(n, port, packet, ready, middle);
+    t.emitted += f.emitted.size();
+    const bool stop = (t.failed && n.model->on_error == OnError::kStop) || (!t.failed && t.status.code() == Status::Code::kStop);
+    if (stop || next == f.batch.size()) break;
+    if (tracing_ && f.batch_flows[next] != 0) f.flows_in.push_back(f.batch_flows[next]);
+    f.slots[f.trigger] = std::move(f.batch[next++]);
+    f.emitted.clear();
+    f.adopt_trigger_header();
+    t.failed = false;
+  }
+  return t;
+}
+
+// Under the node's lock: statistics, the heavy-stage classification, and what the last call asked for.
+void Scheduler::account(Node& n, const Firing& f, const CallTally& t) {
+  --n.inflight;
+  n.fired += t.calls;
+  for (std::size_t i = 0; i < t.calls; ++i) {
+    const auto d = static_cast<std::uint64_t>(std::max<std::int64_t>(t.durations[i], 0));
+    n.process_time.record(d);
+    n.mean_ns = n.mean_ns - n.mean_ns / 8 + d / 8;  // exponentially weighted, over ~8 firings
+  }
+  // Deterministic runs never classify by time, so their order does not depend on the clock.
+  n.heavy.store(!options_.deterministic && n.mean_ns > kHeavyNs, std::memory_order_relaxed);
+  n.messages_out += t.emitted;
+  n.errors += t.skipped;
+  if (t.calls < f.batch.size() + 1) n.inputs[f.trigger]->dropped += f.batch.size() + 1 - t.calls;  // after a stop or an error
+  if (!t.failed) {
+    if (t.status.code() == Status::Code::kStop) n.self_stop = true;
+    if (t.status.code() == Status::Code::kWait && n.source) n.waiting = !n.wake_pending;
+  }
+  if (f.delay.count() >= 0) n.not_before = Clock::now() + f.delay;
+}
+
+void Scheduler::fire(Node& n, std::unique_lock<SpinLock>& lock, std::vector<std::size_t>& pokes, std::vector<Node*>& ready) {
+  Firing f;
+  f.scheduler = this;
+  f.node = &n;
+  f.slots.resize(n.inputs.size());
+  f.present.assign(n.inputs.size(), 0);
+  f.is_fresh.assign(n.inputs.size(), 0);
+  f.header.origin = static_cast<std::uint32_t>(n.model->graph_index);
+  n.wake_pending = false;
+  take_inputs(n, f, pokes);
+  take_batch(n, f, pokes);
   ++n.inflight;
   // A reentrant stage may start another firing on another worker right away.
   if (n.reentrant && !n.queued && evaluate(n, pokes) == Action::kFire) {
@@ -490,82 +589,9 @@ void Scheduler::fire(Node& n, std::unique_lock<SpinLock>& lock, std::vector<std:
   }
   poke(pokes);
   pokes.clear();
-
-  std::array<std::int64_t, kMaxBatch> durations{};
-  std::size_t fired = 0;
-  std::size_t emitted = 0;
-  std::size_t skipped = 0;
-  bool failed = false;
-  Status status = Status::ok();
-  for (std::size_t next = 0;;) {
-    const std::int64_t start = now_ns();
-    std::string thrown;
-    try {
-      status = n.stage->process(f);
-    } catch (const std::exception& e) {
-      thrown = e.what();
-    } catch (...) {
-      thrown = "unknown exception";
-    }
-    const std::int64_t duration = now_ns() - start;
-    durations[fired++] = duration;
-    const std::int64_t middle = start + duration / 2;  // where this slice's flow events bind
-    if (tracing_ && t_worker != nullptr) {
-      const auto worker = static_cast<std::uint32_t>(t_worker->index);
-      if (t_worker->trace.size() < kMaxTraceEvents) {
-        t_worker->trace.push_back({static_cast<std::uint32_t>(n.index), worker, start, duration, f.header.sequence, f.header.episode});
-      }
-      for (const std::uint64_t id : flows_in) {
-        if (t_worker->flows.size() < kMaxTraceEvents) t_worker->flows.push_back({id, middle, worker, 0, 0, false});
-      }
-    }
-    flows_in.clear();
-    failed = !thrown.empty() || status.is_error();
-    if (failed) {
-      std::string where = "stage '" + n.model->id + "' (" + n.model->type + ")";
-      if (f.trigger != kNoInput) {
-        where += " on input '" + n.model->contract.inputs[f.trigger].name + "' message sequence " + std::to_string(f.header.sequence);
-      } else {
-        where += " at firing " + std::to_string(f.header.sequence);
-      }
-      const std::string what = thrown.empty() ? status.message() : "exception: " + thrown;
-      if (n.model->on_error == OnError::kSkip) {
-        log(n, "warn", "error skipped (on_error: skip) " + where + ": " + what);
-        ++skipped;
-      } else {
-        record_error(where + ": " + what);
-      }
-      f.emitted.clear();
-    }
-    for (const auto& [port, packet] : f.emitted) deliver(n, port, packet, ready, middle);
-    emitted += f.emitted.size();
-    const bool stop = (failed && n.model->on_error == OnError::kStop) || (!failed && status.code() == Status::Code::kStop);
-    if (stop || next == batch.size()) break;
-    if (tracing_ && batch_flows[next] != 0) flows_in.push_back(batch_flows[next]);
-    f.slots[f.trigger] = std::move(batch[next++]);
-    f.emitted.clear();
-    adopt_header();
-    failed = false;
-  }
-
+  const CallTally tally = call_stage(n, f, ready);
   lock.lock();
-  --n.inflight;
-  n.fired += fired;
-  for (std::size_t i = 0; i < fired; ++i) {
-    const auto d = static_cast<std::uint64_t>(std::max<std::int64_t>(durations[i], 0));
-    n.process_time.record(d);
-    n.mean_ns = n.mean_ns - n.mean_ns / 8 + d / 8;  // exponentially weighted, over ~8 firings
-  }
-  // Deterministic runs never classify by time, so their order does not depend on the clock.
-  n.heavy.store(!options_.deterministic && n.mean_ns > kHeavyNs, std::memory_order_relaxed);
-  n.messages_out += emitted;
-  n.errors += skipped;
-  if (fired < batch.size() + 1) n.inputs[f.trigger]->dropped += batch.size() + 1 - fired;  // after a stop or an error
-  if (!failed) {
-    if (status.code() == Status::Code::kStop) n.self_stop = true;
-    if (status.code() == Status::Code::kWait && n.source) n.waiting = !n.wake_pending;
-  }
-  if (f.delay.count() >= 0) n.not_before = Clock::now() + f.delay;
+  account(n, f, tally);
 }
 
 std::function<void()> Scheduler::waker_for(Node& n) {

@@ -208,6 +208,21 @@ class Scheduler {
   Node* next_job(Worker& worker);
   void run_job(Node& node);
   void fire(Node& node, std::unique_lock<SpinLock>& lock, std::vector<std::size_t>& pokes, std::vector<Node*>& ready);
+  // The steps of fire().
+  static constexpr std::size_t kMaxBatch = 32;  // messages one firing takes from a single-input queue
+  struct CallTally {
+    std::array<std::int64_t, kMaxBatch> durations{};
+    std::size_t calls = 0, emitted = 0, skipped = 0;
+    bool failed = false;  // the last call
+    Status status = Status::ok();
+  };
+  void take_input(Node& node, Firing& f, std::size_t input, bool fresh, std::vector<std::size_t>& pokes);
+  void take_inputs(Node& node, Firing& f, std::vector<std::size_t>& pokes);
+  void take_batch(Node& node, Firing& f, std::vector<std::size_t>& pokes);
+  CallTally call_stage(Node& node, Firing& f, std::vector<Node*>& ready);
+  void trace_call(const Node& node, Firing& f, std::int64_t start, std::int64_t duration);
+  bool report_failure(const Node& node, const Firing& f, const Status& status, const std::string& thrown);
+  void account(Node& node, const Firing& f, const CallTally& tally);
   void finish(Node& node);
 
   Action evaluate(Node& node, std::vector<std::size_t>& pokes);
