@@ -7,6 +7,7 @@
 #include "scene.hpp"
 #include "search.hpp"
 
+#include <sgflow/testing.hpp>
 #include <sgflow/engine.hpp>
 #include <sgflow/messages.hpp>
 #include <sgflow/stage.hpp>
@@ -130,60 +131,11 @@ int eval_taskography(const TaskographyOptions& o) {
 
 namespace {
 
-class Sink {
- public:
-  static Sink& instance() {
-    static Sink s;
-    return s;
-  }
-  void add(const std::string& key, const Packet& p) {
-    std::lock_guard lock(m_);
-    packets_[key].push_back(p);
-  }
-  template <class T>
-  std::vector<T> take(const std::string& key) {
-    std::lock_guard lock(m_);
-    std::vector<T> out;
-    for (const auto& p : packets_[key]) {
-      if (auto v = p.as<T>()) out.push_back(*v);
-    }
-    return out;
-  }
-  void clear() {
-    std::lock_guard lock(m_);
-    packets_.clear();
-  }
-
- private:
-  std::mutex m_;
-  std::map<std::string, std::vector<Packet>> packets_;
-};
-
-class CollectStage : public Stage {
- public:
-  static constexpr Input<AnyMessage> kIn{"in"};
-  struct Settings {
-    std::string key = "default";
-  };
-  static void bind(ParamBinder<Settings>& b) { b.param("key", &Settings::key, "where to keep it"); }
-  static Contract contract() {
-    Contract c("eval: keeps every message for the evaluation");
-    c.input(kIn, "anything");
-    declare_params(c, &bind);
-    return c;
-  }
-  Status open(const Params& p) override {
-    key_ = read_params(p, &bind).key;
-    return Status::ok();
-  }
-  Status process(Context& ctx) override {
-    Sink::instance().add(key_, *ctx.packet(kIn.name));
-    return Status::ok();
-  }
-
- private:
-  std::string key_;
-};
+// What the evaluation reads, kept by the SDK's collector under the collected port's name.
+testing::Collector& sink() {
+  static testing::Collector c;
+  return c;
+}
 
 struct Episode {
   std::string scene;
@@ -273,11 +225,11 @@ std::vector<std::string> overrides(const Episode& e) {
 EpisodeRun run_episode(const Episode& e) {
   static std::shared_ptr<PluginRegistry> registry = [] {
     auto r = PluginRegistry::with_defaults();
-    r->add_stage(stage_type<CollectStage>("eval.collect"));
+    sink().install(*r, "eval.collect");
     return r;
   }();
   EpisodeRun out;
-  Sink::instance().clear();
+  sink().clear();
   try {
     static const std::string yaml = loop_yaml();
     LoadOptions lo;
@@ -296,13 +248,13 @@ EpisodeRun run_episode(const Episode& e) {
     return out;
   }
   out.ran = true;
-  for (const auto& t : Sink::instance().take<msg::Text>("sequencer.outcome")) out.outcome = t.text;
-  for (const auto& t : Sink::instance().take<msg::Text>("sequencer.log")) out.log.push_back(t.text);
-  out.plans = Sink::instance().take<msg::TaskPlan>("planner.plan");
-  out.expectations = Sink::instance().take<msg::Expectation>("sequencer.expected");
-  out.reports = Sink::instance().take<msg::ValidationReport>("diff.report");
-  out.results = Sink::instance().take<msg::ActionResult>("world.results");
-  out.truth = Sink::instance().take<msg::UnifiedSceneGraph>("world.truth");
+  for (const auto& t : sink().take<msg::Text>("sequencer.outcome")) out.outcome = t.text;
+  for (const auto& t : sink().take<msg::Text>("sequencer.log")) out.log.push_back(t.text);
+  out.plans = sink().take<msg::TaskPlan>("planner.plan");
+  out.expectations = sink().take<msg::Expectation>("sequencer.expected");
+  out.reports = sink().take<msg::ValidationReport>("diff.report");
+  out.results = sink().take<msg::ActionResult>("world.results");
+  out.truth = sink().take<msg::UnifiedSceneGraph>("world.truth");
   return out;
 }
 

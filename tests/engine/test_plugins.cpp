@@ -150,3 +150,28 @@ TEST(Plugins, MessagesMayOutliveTheirPipelineAndRegistry) {
   EXPECT_EQ(kept[2].to_json(), "{\"value\":30}");
   kept.clear();
 }
+
+TEST(Sdk, ACollectorKeepsMessagesByKeyAndTwoCollectorsNeverMix) {
+  auto r1 = PluginRegistry::with_defaults();
+  auto r2 = PluginRegistry::with_defaults();
+  sgflow::testing::Collector a, b;
+  a.install(*r1, "eval.collect");
+  b.install(*r2, "eval.collect");
+  const std::string graph =
+      "stages:\n  n: {type: core.counter, params: {count: 4, start: 1}}\n"
+      "  odd: {type: core.throttle, params: {keep_every: 2}, inputs: {in: n.out}}\n"
+      "  all: {type: eval.collect, params: {key: all}, inputs: {in: n.out}}\n"
+      "  some: {type: eval.collect, params: {key: some}, inputs: {in: odd.out}}\n";
+  ASSERT_EQ(Pipeline::from_string(graph, "g.yaml", r1)->run(test::options_with(2)).outcome, RunResult::Outcome::kCompleted);
+  EXPECT_EQ(a.size("all"), 4u);
+  EXPECT_EQ(a.size("some"), 2u);
+  EXPECT_EQ(b.size("all"), 0u);  // the other registry's collector saw nothing
+  const auto all = a.take<msg::Int>("all");
+  ASSERT_EQ(all.size(), 4u);
+  EXPECT_EQ(all.front().value, 1);
+  EXPECT_EQ(all.back().value, 4);
+  EXPECT_EQ(a.size("all"), 0u);  // taken
+  EXPECT_TRUE(a.values<msg::Text>("some").empty());  // other types are left out, not misread
+  a.clear();
+  EXPECT_EQ(a.size("some"), 0u);
+}

@@ -4,6 +4,7 @@
 
 #include <sgflow/engine.hpp>
 #include <sgflow/messages.hpp>
+#include <sgflow/testing.hpp>
 
 #include <atomic>
 #include <chrono>
@@ -21,60 +22,20 @@
 
 namespace sgflow::test {
 
-/// Everything a `test.collect` stage received, by its `key` parameter.
-class Collector {
+/// Everything a `test.collect` stage of test_registry() received, by its `key` parameter: the SDK's
+/// collector, with the shorthands these tests use.
+class Collector : public sgflow::testing::Collector {
  public:
   static Collector& instance() {
     static Collector c;
     return c;
   }
-  void add(const std::string& key, const Packet& p) {
-    std::lock_guard lock(m_);
-    packets_[key].push_back(p);
-  }
-  std::vector<Packet> get(const std::string& key) {
-    std::lock_guard lock(m_);
-    return packets_[key];
-  }
-  std::vector<std::int64_t> ints(const std::string& key) {
+  std::vector<Packet> get(const std::string& key) const { return packets(key); }
+  std::vector<std::int64_t> ints(const std::string& key) const {
     std::vector<std::int64_t> out;
-    for (const auto& p : get(key)) out.push_back(p.as<msg::Int>()->value);
+    for (const auto& v : values<msg::Int>(key)) out.push_back(v.value);
     return out;
   }
-  std::size_t size(const std::string& key) {
-    std::lock_guard lock(m_);
-    return packets_[key].size();
-  }
-  void clear() {
-    std::lock_guard lock(m_);
-    packets_.clear();
-  }
-
- private:
-  std::mutex m_;
-  std::map<std::string, std::vector<Packet>> packets_;
-};
-
-class CollectStage : public Stage {
- public:
-  static constexpr Input<AnyMessage> kIn{"in"};
-  static Contract contract() {
-    Contract c("test: keeps every message it receives");
-    c.input(kIn, "anything");
-    c.param("key", "default", "collector key");
-    return c;
-  }
-  Status open(const Params& p) override {
-    key_ = p.get<std::string>("key");
-    return Status::ok();
-  }
-  Status process(Context& ctx) override {
-    Collector::instance().add(key_, *ctx.packet("in"));
-    return Status::ok();
-  }
-
- private:
-  std::string key_;
 };
 
 /// A source driven by its feedback input: emits, then waits for an acknowledgement. After `count`
@@ -204,7 +165,7 @@ class GatedOpenStage : public Stage {
 
 inline std::shared_ptr<PluginRegistry> test_registry(const std::vector<std::string>& extra = {}) {
   auto r = PluginRegistry::with_defaults(extra);
-  r->add_stage(stage_type<CollectStage>("test.collect"));
+  Collector::instance().install(*r, "test.collect");
   r->add_stage(stage_type<PingStage>("test.ping"));
   r->add_stage(stage_type<ReentrantStage>("test.overlap"));
   r->add_stage(stage_type<BusyStage>("test.busy"));

@@ -13,6 +13,7 @@
 #include <sgflow/engine.hpp>
 #include <sgflow/message.hpp>
 
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -82,5 +83,47 @@ struct YamlMutation {
 /// and an unexpected scalar, and every mapping key removed. At most `limit` mutations, spread evenly
 /// over the document. Throws std::invalid_argument when `yaml` itself does not parse.
 std::vector<YamlMutation> yaml_mutations(std::string_view yaml, std::size_t limit = 2000);
+
+/// A sink for graphs assembled in tests and evaluations. `install` adds a stage type (one input `in` of
+/// any type, a parameter `key`) to a registry; every message those stages receive is kept under their
+/// key, in arrival order, until taken or cleared. Thread-safe; copies share one store.
+///
+///   sgflow::testing::Collector sink;
+///   sink.install(*registry, "eval.collect");
+///   // ... a graph with  c: {type: eval.collect, params: {key: plans}, inputs: {in: planner.plan}}
+///   auto plans = sink.take<sgflow::msg::TaskPlan>("plans");
+class Collector {
+ public:
+  Collector();
+  void install(PluginRegistry& registry, std::string type = "testing.collect") const;
+
+  void add(std::string_view key, const Packet& packet);
+  std::vector<Packet> packets(std::string_view key) const;
+  std::size_t size(std::string_view key) const;
+  /// What was kept under `key`, which is then emptied.
+  std::vector<Packet> take_packets(std::string_view key);
+  void clear();
+
+  template <class T>
+  std::vector<T> values(std::string_view key) const {
+    return unpack<T>(packets(key));
+  }
+  template <class T>
+  std::vector<T> take(std::string_view key) {
+    return unpack<T>(take_packets(key));
+  }
+
+ private:
+  template <class T>
+  static std::vector<T> unpack(const std::vector<Packet>& packets) {
+    std::vector<T> out;
+    for (const Packet& p : packets) {
+      if (auto v = p.as<T>()) out.push_back(*v);
+    }
+    return out;
+  }
+  struct Store;
+  std::shared_ptr<Store> store_;
+};
 
 }  // namespace sgflow::testing
