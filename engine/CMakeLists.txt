@@ -8,7 +8,7 @@ add_library(sgflow_sdk SHARED
   src/plugin_registry.cpp
   src/scheduler.cpp
   src/testing.cpp
-  src/testing_collector.cpp)
+  src/testing_graphs.cpp)
 add_library(sgflow::sdk ALIAS sgflow_sdk)
 set_target_properties(sgflow_sdk PROPERTIES OUTPUT_NAME sgflow EXPORT_NAME sdk VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 target_include_directories(sgflow_sdk PUBLIC

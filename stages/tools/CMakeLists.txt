@@ -2,7 +2,7 @@
 # truth), `sgflow eval` and `sgflow train`.
 add_library(sgflow_episodes STATIC episodes.cpp ergcn_tools.cpp)
 target_include_directories(sgflow_episodes PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(sgflow_episodes PUBLIC sgflow_tabletop sgflow_detectors sgflow_tracking sgflow_relations sgflow_ergcn_core sgflow_evaluation Threads::Threads)
+target_link_libraries(sgflow_episodes PUBLIC sgflow::sdk sgflow_tabletop sgflow_detectors sgflow_tracking sgflow_relations sgflow_ergcn_core sgflow_evaluation Threads::Threads)
 set_target_properties(sgflow_episodes PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 
 add_executable(sgflow_eval_cli eval_cli.cpp eval_planning.cpp)

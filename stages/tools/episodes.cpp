@@ -6,7 +6,12 @@
 #include "to_msg.hpp"
 #include "world.hpp"
 
+#include <sgflow/engine.hpp>
+#include <sgflow/testing.hpp>
+
 #include <cstdio>
+#include <filesystem>
+#include <sstream>
 #include <optional>
 #include <random>
 
@@ -23,77 +28,126 @@ std::string truth_relation(const std::vector<tabletop::Relation>& truth, const s
   return "none";
 }
 
+namespace {
+
+std::string number(double v) {
+  std::ostringstream s;
+  s.precision(17);
+  s << v;
+  return s.str();
+}
+
+// The perception half of the main job as a graph: the captured frames go through detector.segment and
+// tracker.ocsort (which starts afresh at each sweep) exactly as in graphs/tabletop_perception.yaml.
+std::string perception_yaml(const EpisodeOptions& o) {
+  const auto& t = o.tracking;
+  const std::string palette = std::filesystem::absolute(o.palette).string();
+  return "name: episodes\nstages:\n"
+         "  feed: {type: episodes.frames}\n"
+         "  detect: {type: detector.segment, params: {palette: '" + palette + "'}, inputs: {frames: feed.frames}}\n"
+         "  track:\n    type: tracker.ocsort\n"
+         "    params: {iou_threshold: " + number(t.iou_threshold) + ", max_age: " + std::to_string(t.max_age) +
+         ", min_hits: " + std::to_string(t.min_hits) + ", delta_t: " + std::to_string(t.delta_t) + ", inertia: " + number(t.inertia) +
+         ", appearance_weight: " + number(t.appearance_weight) + ", class_gated: " + (t.class_gated ? "true" : "false") +
+         ", camera_motion: " + (t.camera_motion ? "true" : "false") + ", reset_each_sweep: true}\n"
+         "    inputs: {frames: feed.frames, detections: detect.detections}\n"
+         "  keep_detections: {type: episodes.collect, params: {key: detections}, inputs: {in: detect.detections}}\n"
+         "  keep_tracks: {type: episodes.collect, params: {key: tracks}, inputs: {in: track.tracks}}\n";
+}
+
+// The episode's world: seeded configuration, a capture sweep, then random pick_and_place actions with
+// a sweep after each one that executed. Sweeps come back with their frames and ground truth.
+std::vector<Sweep> simulate_episode(const EpisodeOptions& o, const tabletop::Scene& scene, int e) {
+  tabletop::WorldOptions wo;
+  wo.width = o.width;
+  wo.height = o.height;
+  wo.views = o.views;
+  wo.randomize = o.randomize;
+  wo.seed = o.seed * 1000003ULL + static_cast<std::uint64_t>(e);
+  wo.rgb_noise = static_cast<float>(o.rgb_noise);
+  wo.depth_noise = static_cast<float>(o.depth_noise);
+  wo.plan_time = 0.5;
+  tabletop::TabletopWorld world(scene, wo);
+  std::mt19937_64 rng(wo.seed ^ 0x9e3779b97f4a7c15ULL);
+  std::uint64_t clock_ns = 0;
+  std::vector<Sweep> sweeps;
+  auto sweep = [&] {
+    Sweep s;
+    s.scene = scene.file;
+    s.episode = e;
+    s.step = world.step();
+    s.truth = world.truth();
+    s.objects = world.objects();
+    const auto views = world.capture();
+    for (std::size_t i = 0; i < views.size(); ++i) {
+      msg::RgbdFrame f = tabletop::to_frame(views[i], world.objects(), world.step(), static_cast<int>(i), static_cast<int>(views.size()), true);
+      f.stamp_ns = clock_ns;
+      clock_ns += 500'000'000ULL;
+      s.frames.push_back(std::move(f));
+    }
+    sweeps.push_back(std::move(s));
+  };
+  sweep();
+  for (int a = 0; a < o.actions; ++a) {
+    // A random pick_and_place: a movable object onto or into another object, or onto the table.
+    std::vector<std::string> movable, targets{"table"};
+    for (const auto& obj : world.objects()) {
+      if (obj.info().movable && obj.info().shape != tabletop::Shape::kBowl && obj.info().shape != tabletop::Shape::kOpenBox) movable.push_back(obj.name);
+      if (obj.info().support || obj.info().container) targets.push_back(obj.name);
+    }
+    if (movable.empty()) break;
+    const std::string what = movable[std::uniform_int_distribution<std::size_t>(0, movable.size() - 1)(rng)];
+    std::string where = targets[std::uniform_int_distribution<std::size_t>(0, targets.size() - 1)(rng)];
+    if (where == what) where = "table";
+    for (const auto& obj : world.objects()) {
+      if (obj.name == where && obj.info().shape == tabletop::Shape::kMicrowave && !obj.door_open()) (void)world.execute("open", {where});
+    }
+    const auto report = world.execute("pick_and_place", {what, where});
+    if (!report.executed) continue;
+    sweep();
+  }
+  return sweeps;
+}
+
+}  // namespace
+
 void run_episodes(const EpisodeOptions& o, const std::function<void(const Sweep&)>& visit, bool progress) {
   std::optional<Progress> line;  // on a terminal a line that rewrites itself; in a log, plain periodic lines
   if (progress) line.emplace();
   if (o.scenes.empty()) throw std::invalid_argument("run_episodes: no scene files");
-  const detector::Segmenter segmenter(detector::Palette::load(o.palette), detector::SegmentOptions{});
   std::vector<tabletop::Scene> scenes;
   for (const auto& s : o.scenes) scenes.push_back(tabletop::load_scene(s));
+
+  // One graph run per episode, through the engine like any pipeline; the frames come from a feeder
+  // and what the evaluation reads is kept by a collector (sgflow/testing.hpp).
+  auto registry = PluginRegistry::with_defaults();
+  testing::Feeder frames;
+  frames.output<msg::RgbdFrame>("frames").install(*registry, "episodes.frames");
+  testing::Collector kept;
+  kept.install(*registry, "episodes.collect");
+  const std::string yaml = perception_yaml(o);
+  RunOptions run;
+  run.quiet = true;
+  run.threads = 2;
+
   for (int e = 0; e < o.episodes; ++e) {
-    const tabletop::Scene& scene = scenes[static_cast<std::size_t>(e) % scenes.size()];
-    tabletop::WorldOptions wo;
-    wo.width = o.width;
-    wo.height = o.height;
-    wo.views = o.views;
-    wo.randomize = o.randomize;
-    wo.seed = o.seed * 1000003ULL + static_cast<std::uint64_t>(e);
-    wo.rgb_noise = static_cast<float>(o.rgb_noise);
-    wo.depth_noise = static_cast<float>(o.depth_noise);
-    wo.plan_time = 0.5;
-    tabletop::TabletopWorld world(scene, wo);
-    std::mt19937_64 rng(wo.seed ^ 0x9e3779b97f4a7c15ULL);
-    std::uint64_t clock_ns = 0;
-    auto sweep = [&] {
-      Sweep s;
-      s.scene = scene.file;
-      s.episode = e;
-      s.step = world.step();
-      s.truth = world.truth();
-      s.objects = world.objects();
-      tracker::OcSort tracker(o.tracking);
-      const auto views = world.capture();
-      for (std::size_t i = 0; i < views.size(); ++i) {
-        msg::RgbdFrame f = tabletop::to_frame(views[i], world.objects(), world.step(), static_cast<int>(i), static_cast<int>(views.size()), true);
-        f.stamp_ns = clock_ns;
-        clock_ns += 500'000'000ULL;
-        msg::Detections d;
-        d.stamp_ns = f.stamp_ns;
-        d.view = f.view;
-        for (const auto& seg : segmenter.segment(f).segments) d.detections.push_back(seg.detection);
-        std::vector<std::vector<float>> emb;
-        if (o.tracking.appearance_weight > 0) {
-          for (const auto& det : d.detections) emb.push_back(tracker::colour_embedding(f, det.box));
-        }
-        const vision::CameraModel cam = vision::CameraModel::of(f);
-        msg::Tracks t;
-        t.stamp_ns = f.stamp_ns;
-        t.view = f.view;
-        t.tracks = tracker.update(d.detections, emb, &cam, static_cast<double>(f.stamp_ns) * 1e-9);
-        s.frames.push_back(std::move(f));
-        s.detections.push_back(std::move(d));
-        s.tracks.push_back(std::move(t));
+    std::vector<Sweep> sweeps = simulate_episode(o, scenes[static_cast<std::size_t>(e) % scenes.size()], e);
+    for (const auto& s : sweeps) {
+      for (const auto& f : s.frames) frames.push("frames", f);
+    }
+    kept.clear();
+    const RunResult r = Pipeline::from_string(yaml, "<episodes>", registry)->run(run);
+    if (r.outcome != RunResult::Outcome::kCompleted) throw std::runtime_error("episode " + std::to_string(e) + ": the perception graph failed: " + r.error);
+    auto detections = kept.take<msg::Detections>("detections");
+    auto tracks = kept.take<msg::Tracks>("tracks");
+    std::size_t next = 0;
+    for (auto& s : sweeps) {
+      for (std::size_t i = 0; i < s.frames.size(); ++i, ++next) {
+        if (next >= detections.size() || next >= tracks.size()) throw std::runtime_error("episode " + std::to_string(e) + ": the perception graph lost frames");
+        s.detections.push_back(std::move(detections[next]));
+        s.tracks.push_back(std::move(tracks[next]));
       }
       visit(s);
-    };
-    sweep();
-    for (int a = 0; a < o.actions; ++a) {
-      // A random pick_and_place: a movable object onto or into another object, or onto the table.
-      std::vector<std::string> movable, targets{"table"};
-      for (const auto& obj : world.objects()) {
-        if (obj.info().movable && obj.info().shape != tabletop::Shape::kBowl && obj.info().shape != tabletop::Shape::kOpenBox) movable.push_back(obj.name);
-        if (obj.info().support || obj.info().container) targets.push_back(obj.name);
-      }
-      if (movable.empty()) break;
-      const std::string what = movable[std::uniform_int_distribution<std::size_t>(0, movable.size() - 1)(rng)];
-      std::string where = targets[std::uniform_int_distribution<std::size_t>(0, targets.size() - 1)(rng)];
-      if (where == what) where = "table";
-      for (const auto& obj : world.objects()) {
-        if (obj.name == where && obj.info().shape == tabletop::Shape::kMicrowave && !obj.door_open()) (void)world.execute("open", {where});
-      }
-      const auto report = world.execute("pick_and_place", {what, where});
-      if (!report.executed) continue;
-      sweep();
     }
     if (line) line->update("  episodes", static_cast<std::size_t>(e) + 1, static_cast<std::size_t>(o.episodes));
   }

@@ -1,6 +1,6 @@
 // Simulated perception episodes: the tabletop world, seeded random configurations and random actions,
-// each capture sweep run through detector.segment and tracker.ocsort in process, with the simulator's
-// ground truth beside it. The data behind `sgflow train sgg2d`, `sgflow eval detector|tracker|sgg2d`
+// each episode's capture sweeps run through detector.segment and tracker.ocsort as a graph on the engine
+// (frames from an SDK Feeder, outputs kept by an SDK Collector), with the simulator's ground truth beside it. The data behind `sgflow train sgg2d`, `sgflow eval detector|tracker|sgg2d`
 // and the E-RGCN dataset.
 #pragma once
 

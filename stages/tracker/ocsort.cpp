@@ -267,6 +267,8 @@ void OcSort::reset() {
   impl_->finished.clear();
   impl_->previous_camera.reset();
   impl_->matches.clear();
+  impl_->next_id = 1;  // afresh, as a new tracker: ids and frame indices restart (E-RGCN's f_i reads the id)
+  impl_->frame = 0;
 }
 
 const std::vector<std::pair<unsigned, int>>& OcSort::last_matches() const { return impl_->matches; }

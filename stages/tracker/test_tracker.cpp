@@ -182,3 +182,31 @@ TEST(TrackerStage, TracksASweepWithThreeDimensionalPositionsAndTheFeatureVector)
   // Duplicates are allowed (E-RGCN merges them) but most objects keep one id across the sweep.
   EXPECT_LE(last.size(), 8u);
 }
+
+// A new sweep starts the tracker afresh, ids included: E-RGCN's node feature reads the id over the
+// sweep's largest id, and its training data (one tracker per sweep) numbered every sweep from 1.
+TEST(TrackerStage, ANewSweepRestartsTheIdsAsANewTrackerWould) {
+  sgflow::testing::StageHarness h("type: tracker.ocsort\nparams: {appearance_weight: 0}\n");
+  for (std::uint32_t step = 0; step < 2; ++step) {
+    for (int view = 0; view < 3; ++view) {
+      msg::RgbdFrame f;
+      f.step = step;
+      f.view = static_cast<std::uint32_t>(view);
+      f.stamp_ns = static_cast<std::uint64_t>(step * 3 + static_cast<std::uint32_t>(view)) * 500'000'000ULL;
+      msg::Detections d;
+      d.view = f.view;
+      d.stamp_ns = f.stamp_ns;
+      d.detections = {det(10 + 5.0 * view, 10, 30, 30, "a"), det(100, 80, 30, 30, "b")};
+      h.feed("frames", f);
+      h.feed("detections", d);
+    }
+  }
+  h.run();
+  const auto out = h.values<msg::Tracks>("tracks");
+  ASSERT_EQ(out.size(), 6u);
+  for (const std::size_t last_of_sweep : {std::size_t{2}, std::size_t{5}}) {
+    std::set<unsigned> ids;
+    for (const auto& t : out[last_of_sweep].tracks) ids.insert(t.id);
+    EXPECT_EQ(ids, (std::set<unsigned>{1, 2})) << "sweep ending at frame " << last_of_sweep;
+  }
+}

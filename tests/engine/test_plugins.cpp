@@ -175,3 +175,29 @@ TEST(Sdk, ACollectorKeepsMessagesByKeyAndTwoCollectorsNeverMix) {
   a.clear();
   EXPECT_EQ(a.size("some"), 0u);
 }
+
+TEST(Sdk, AFeederEmitsWhatWasPushedInOrderNumberedPerPortOnce) {
+  auto r = PluginRegistry::with_defaults();
+  sgflow::testing::Feeder feed;
+  feed.output<msg::Int>("numbers").install(*r, "eval.numbers");
+  sgflow::testing::Collector sink;
+  sink.install(*r, "eval.collect");
+  EXPECT_THROW(feed.push("nope", msg::Int{1}), std::invalid_argument);
+  for (std::int64_t v : {5, 6, 7}) feed.push("numbers", msg::Int{v});
+  EXPECT_EQ(feed.pending(), 3u);
+  const std::string graph =
+      "stages:\n  f: {type: eval.numbers}\n"
+      "  x: {type: core.affine, params: {scale: 10}, inputs: {in: f.numbers}}\n"
+      "  c: {type: eval.collect, params: {key: out}, inputs: {in: x.out}}\n";
+  ASSERT_EQ(Pipeline::from_string(graph, "g.yaml", r)->run(test::options_with(2)).outcome, RunResult::Outcome::kCompleted);
+  const auto packets = sink.packets("out");
+  ASSERT_EQ(packets.size(), 3u);
+  for (std::size_t i = 0; i < packets.size(); ++i) {
+    EXPECT_EQ(packets[i].as<msg::Int>()->value, 10 * (5 + static_cast<std::int64_t>(i)));
+    EXPECT_EQ(packets[i].header.sequence, i);
+  }
+  EXPECT_EQ(feed.pending(), 0u);  // a run takes what was pushed: a second run emits nothing
+  sink.clear();
+  ASSERT_EQ(Pipeline::from_string(graph, "g.yaml", r)->run(test::options_with(2)).outcome, RunResult::Outcome::kCompleted);
+  EXPECT_EQ(sink.size("out"), 0u);
+}

@@ -126,4 +126,37 @@ class Collector {
   std::shared_ptr<Store> store_;
 };
 
+/// A source for graphs assembled in tests and evaluations. Declare its outputs, `install` it under a
+/// type name, `push` messages; at the next run a stage of that type emits them in the order pushed, one
+/// per firing, then ends its stream. Each port numbers its messages 0, 1, ... (the sequence a `sync:
+/// all` consumer matches on); what a run emitted is gone. Copies share one queue.
+///
+///   sgflow::testing::Feeder frames;
+///   frames.output<sgflow::msg::RgbdFrame>("frames").install(*registry, "eval.frames");
+///   for (auto& f : captured) frames.push("frames", f);
+///   // ... a graph with  feed: {type: eval.frames},  detect: {..., inputs: {frames: feed.frames}}
+class Feeder {
+ public:
+  Feeder();
+  template <class T>
+  Feeder& output(std::string port) {
+    return add_output(std::move(port), std::string(port_type_name<T>()));
+  }
+  Feeder& add_output(std::string port, std::string type);
+  void install(PluginRegistry& registry, std::string type = "testing.feed") const;
+
+  template <class T>
+  void push(std::string_view port, T value) {
+    push_packet(port, make_packet<T>(std::move(value)));
+  }
+  /// Throws std::invalid_argument for a port that was not declared.
+  void push_packet(std::string_view port, Packet packet);
+  std::size_t pending() const;
+
+  struct Queue;
+
+ private:
+  std::shared_ptr<Queue> queue_;
+};
+
 }  // namespace sgflow::testing
