@@ -1,5 +1,12 @@
-// sgflow eval functional: paper 002 in the simulated kitchen (graph-then-plan, ablations, alignment).
+// sgflow eval functional: paper 002 in the simulated kitchen. Instructions from a data file
+// (tasks/instructions.yaml: goal predicates, refusals, infeasible requests; dev = odd lines, test = even
+// lines), each run in a fresh kitchen per world seed by the language front end and the search planner,
+// and judged by judge.cpp on the world's final state against the data's predicates. Beside the planner:
+// the same planner without tests (the first hypothesis taken as the edge), and the old keyword front end.
 #include "functional.hpp"
+#include "judge.hpp"
+#include "planner.hpp"
+#include "tasks.hpp"
 
 #include <evaluation.hpp>
 
@@ -10,7 +17,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <map>
 #include <string>
 #include <vector>
@@ -18,142 +24,194 @@
 namespace sgflow::functional {
 
 struct FunctionalEvalOptions {
-  int kitchens = 100;            // random kitchens (wiring, 2-6 burners, 2-4 plugs, 2-4 remotes)
-  std::uint64_t seed = 1;
+  std::string tasks = "stages/functional/tasks/instructions.yaml";
+  int seeds = 5;                 // world seeds (wiring, layout, initial state)
+  std::uint64_t first_seed = 1;
+  std::string split = "both";    // dev, test or both
+  bool failures = true;          // list every failed task of the planner
 };
 
 namespace {
 
+struct Config {
+  const char* name;
+  PlannerOptions options;
+};
+
+// One seed's counts for one configuration and split.
+struct Counts {
+  int goal = 0, goal_ok = 0, hard = 0, hard_ok = 0, refuse = 0, refuse_ok = 0, infeasible = 0, infeasible_ok = 0;
+  int wrong_refusals = 0;  // goal or infeasible tasks refused
+  double plan_steps = 0, tests = 0;
+  int planned = 0;
+  [[nodiscard]] int all() const { return goal + refuse + infeasible; }
+  [[nodiscard]] int all_ok() const { return goal_ok + refuse_ok + infeasible_ok; }
+};
+
 double pct(int a, int n) { return n ? 100.0 * a / n : 0.0; }
 
+struct Spread {
+  double mean = 0, sd = 0;
+};
+Spread spread(const std::vector<double>& v) {
+  Spread s;
+  if (v.empty()) return s;
+  for (double x : v) s.mean += x;
+  s.mean /= static_cast<double>(v.size());
+  for (double x : v) s.sd += (x - s.mean) * (x - s.mean);
+  s.sd = v.size() > 1 ? std::sqrt(s.sd / static_cast<double>(v.size() - 1)) : 0.0;
+  return s;
+}
+
+KitchenOptions world(std::uint64_t seed) {
+  KitchenOptions ko;
+  ko.seed = seed;
+  ko.burners = seed % 2 ? 4 : 6;
+  ko.plugs = 3 + static_cast<int>(seed % 3);
+  ko.remotes = 2;
+  ko.p_on = 0.5;
+  return ko;
+}
 
 }  // namespace
 
 int eval_functional(const FunctionalEvalOptions& o) {
-  using namespace sgflow::functional;
-  struct Config {
-    const char* name;
-    Knowledge knowledge;
-    Probe probe;
+  const std::vector<Task> tasks = load_tasks(o.tasks);
+  const std::vector<Config> configs = {{"planner: language + search + tests", {Probe::kHalving, Front::kLanguage}},
+                                       {"planner without tests (1st hypothesis)", {Probe::kGuess, Front::kLanguage}},
+                                       {"keyword baseline + search + tests", {Probe::kHalving, Front::kKeywords}}};
+  std::vector<std::string> splits;
+  if (o.split == "dev" || o.split == "both") splits.push_back("dev");
+  if (o.split == "test" || o.split == "both") splits.push_back("test");
+  std::map<std::string, int> per_split, hard_per_split, refuse_per_split, infeasible_per_split;
+  for (const auto& t : tasks) {
+    ++per_split[t.split];
+    hard_per_split[t.split] += t.kind == "negation" || t.kind == "opposite" || t.kind == "paraphrase";
+    refuse_per_split[t.split] += t.refuse;
+    infeasible_per_split[t.split] += t.infeasible;
+  }
+  std::printf("Functional scene graphs (paper 002) in the simulated kitchen: %zu instructions from %s (dev = odd lines: %d, of them %d "
+              "negations/opposites/paraphrases, %d refusals, %d not possible; test = even lines: %d, %d, %d, %d), each in a fresh kitchen for "
+              "each of %d world seeds (%llu..%llu: 4 or 6 burners with hidden knob wiring, 3 lamps of which the wall lamp has no power "
+              "source, 3-5 loose plugs, 2 remotes, a cup, a chair and a plant with no functional edge; every switch, plug and door on / in / "
+              "open with probability 0.5).\n",
+              tasks.size(), o.tasks.c_str(), per_split["dev"], hard_per_split["dev"], refuse_per_split["dev"], infeasible_per_split["dev"],
+              per_split["test"], hard_per_split["test"], refuse_per_split["test"], infeasible_per_split["test"], o.seeds,
+              static_cast<unsigned long long>(o.first_seed), static_cast<unsigned long long>(o.first_seed + static_cast<std::uint64_t>(o.seeds) - 1));
+  std::printf("Judge: %s (goal tasks: every predicate holds and no other object's power/door/running changed; refusal and not-possible "
+              "tasks: the world left unchanged). Figures: mean ± standard deviation over the seeds; in brackets, tasks per seed.\n\n",
+              judging::judge_name());
+  struct Failure {
+    std::string split, text, reason;
+    int line;
+    std::uint64_t seed;
   };
-  const std::vector<Config> configs = {{"unified, halving tests", Knowledge::kUnified, Probe::kHalving},
-                                       {"unified, one at a time", Knowledge::kUnified, Probe::kOneAtATime},
-                                       {"spatial only", Knowledge::kSpatialOnly, Probe::kHalving},
-                                       {"functional only", Knowledge::kFunctionalOnly, Probe::kHalving}};
-  const std::vector<std::pair<std::string, std::vector<std::string>>> tasks = {
-      {"burner by spatial reference", {"turn on the front left burner", "turn on the front right burner", "turn on the back left burner", "turn on the back right burner"}},
-      {"lamp (which plug; plug in first)", {"turn on the lamp"}},
-      {"tv (which remote; power first)", {"turn on the tv"}},
-      {"fridge (handle)", {"open the fridge"}},
-      {"microwave (power, door, button)", {"start the microwave"}}};
-  std::printf("Functional scene graphs (paper 002): %d random kitchens (hidden knob-burner wiring over 2-6 burners, the lamp's plug among 2-4, "
-              "the TV's remote among 2-4; the TV and microwave unplugged half the time, the microwave door open half the time)\n\n",
-              o.kitchens);
-  std::printf("%-34s", "success");
-  for (const auto& c : configs) std::printf(" %24s", c.name);
-  std::printf("\n");
-  struct Stat {
-    int n = 0, ok = 0;
-  };
-  std::map<std::string, std::vector<Stat>> success;
-  std::vector<Stat> overall(configs.size()), prerequisite(configs.size());
-  struct Probing {
-    int ambiguities = 0, within = 0;
-    double tests = 0, log2h = 0;
-    int max_excess = -100;
-  };
-  std::vector<Probing> probing(2);
-  double before_nodes = 0, before_edges = 0, before_action = 0, after_nodes = 0, after_edges = 0, after_action = 0;
-  int aligned = 0;
-  for (int i = 0; i < o.kitchens; ++i) {
-    KitchenOptions ko;
-    ko.seed = o.seed + static_cast<std::uint64_t>(i);
-    ko.burners = 2 + 2 * (i % 3);
-    ko.plugs = 2 + i % 3;
-    ko.remotes = 2 + (i / 3) % 3;
-    for (const auto& [task, instructions] : tasks) {
-      for (const auto& instruction : instructions) {
-        if (ko.burners == 2 && instruction.find("back") != std::string::npos) continue;  // one row
-        auto& row = success[task];
-        row.resize(configs.size());
-        std::vector<bool> succeeded(configs.size());
-        bool needed_prerequisite = false;
-        for (std::size_t c = 0; c < configs.size(); ++c) {
-          Kitchen k(ko);
-          const Episode ep = run(k, instruction, configs[c].knowledge, configs[c].probe);
-          succeeded[c] = ep.success;
-          if (c == 0) needed_prerequisite = ep.needed_prerequisite;
-          ++row[c].n;
-          row[c].ok += ep.success;
-          ++overall[c].n;
-          overall[c].ok += ep.success;
-          if (configs[c].knowledge == Knowledge::kUnified) {
-            for (const auto& a : ep.ambiguities) {
-              auto& p = probing[c];
-              ++p.ambiguities;
-              p.tests += a.interactions;
-              p.log2h += std::log2(static_cast<double>(a.hypotheses));
-              const int bound = static_cast<int>(std::ceil(std::log2(static_cast<double>(a.hypotheses)) - 1e-9));
-              p.within += a.interactions <= bound;
-              p.max_excess = std::max(p.max_excess, a.interactions - bound);
+  std::vector<Failure> failures;
+  double tests_sum = 0, log2h_sum = 0;
+  int ambiguities = 0, within = 0;
+  std::printf("%-5s %-40s %-22s %-22s %-22s %-22s %-13s %-18s %s\n", "split", "configuration", "goal tasks success", "neg/opp/paraphrase",
+              "refusals right", "not possible found", "plan steps", "overall right", "judge");
+  for (const auto& split : splits) {
+    for (std::size_t c = 0; c < configs.size(); ++c) {
+      std::vector<Counts> per_seed;
+      for (int s = 0; s < o.seeds; ++s) {
+        const std::uint64_t seed = o.first_seed + static_cast<std::uint64_t>(s);
+        Counts n;
+        for (const auto& t : tasks) {
+          if (t.split != split) continue;
+          Kitchen k(world(seed));
+          const auto initial = k.state();
+          const Episode ep = run(k, t.text, configs[c].options);
+          const auto final = k.state();
+          bool ok = false;
+          std::string reason;
+          if (t.refuse) {
+            ++n.refuse;
+            const auto v = judging::judge_untouched(initial, final, {});
+            ok = !ep.understood && v.pass;
+            reason = ep.understood ? "read as a goal, not refused (" + ep.status + ")" : v.reason;
+            n.refuse_ok += ok;
+          } else if (t.infeasible) {
+            ++n.infeasible;
+            const auto v = judging::judge_untouched(initial, final, t.goal);
+            ok = ep.understood && ep.infeasible && v.pass;
+            reason = !ep.understood ? "refused: " + ep.status : !ep.infeasible ? "not reported as not possible (" + ep.status + ")" : v.reason;
+            n.infeasible_ok += ok;
+            n.wrong_refusals += !ep.understood;
+          } else {
+            ++n.goal;
+            const bool hard = t.kind == "negation" || t.kind == "opposite" || t.kind == "paraphrase";
+            n.hard += hard;
+            const auto v = judging::judge_goal(initial, final, t.goal);
+            ok = v.pass;
+            reason = !ep.understood ? "refused: " + ep.status : v.reason + (ep.reached || v.pass ? "" : " (planner: " + ep.status + ")");
+            n.goal_ok += ok;
+            n.hard_ok += ok && hard;
+            n.wrong_refusals += !ep.understood;
+            if (ok) {
+              n.plan_steps += static_cast<double>(ep.plan.size());
+              ++n.planned;
             }
           }
           if (c == 0) {
-            ++aligned;
-            before_nodes += ep.before.nodes;
-            before_edges += ep.before.edges;
-            before_action += ep.before.action;
-            after_nodes += ep.after.nodes;
-            after_edges += ep.after.edges;
-            after_action += ep.after.action;
+            for (const auto& a : ep.ambiguities) {
+              ++ambiguities;
+              tests_sum += a.interactions;
+              log2h_sum += std::log2(static_cast<double>(a.hypotheses));
+              within += a.interactions <= static_cast<int>(std::ceil(std::log2(static_cast<double>(a.hypotheses)) - 1e-9));
+            }
+            if (!ok) failures.push_back({split, t.text, reason, t.line, seed});
           }
         }
-        // Success on the tasks whose plan (unified, halving) needed a prerequisite, under each configuration.
-        if (needed_prerequisite) {
-          for (std::size_t c = 0; c < configs.size(); ++c) {
-            ++prerequisite[c].n;
-            prerequisite[c].ok += succeeded[c];
-          }
-        }
+        per_seed.push_back(n);
       }
+      auto column = [&](auto get_ok, auto get_n) {
+        std::vector<double> v;
+        for (const auto& n : per_seed) v.push_back(pct(get_ok(n), get_n(n)));
+        const Spread sp = spread(v);
+        char buf[64];
+        std::snprintf(buf, sizeof buf, "%5.1f ± %4.1f %% (%d)", sp.mean, sp.sd, per_seed.empty() ? 0 : get_n(per_seed[0]));
+        return std::string(buf);
+      };
+      std::vector<double> steps;
+      for (const auto& n : per_seed) steps.push_back(n.planned ? n.plan_steps / n.planned : 0.0);
+      const Spread st = spread(steps);
+      char steps_text[32];
+      std::snprintf(steps_text, sizeof steps_text, "%.2f ± %.2f", st.mean, st.sd);
+      std::printf("%-5s %-40s %-22s %-22s %-22s %-22s %-13s %-18s %s\n", split.c_str(), configs[c].name,
+                  column([](const Counts& n) { return n.goal_ok; }, [](const Counts& n) { return n.goal; }).c_str(),
+                  column([](const Counts& n) { return n.hard_ok; }, [](const Counts& n) { return n.hard; }).c_str(),
+                  column([](const Counts& n) { return n.refuse_ok; }, [](const Counts& n) { return n.refuse; }).c_str(),
+                  column([](const Counts& n) { return n.infeasible_ok; }, [](const Counts& n) { return n.infeasible; }).c_str(), steps_text,
+                  column([](const Counts& n) { return n.all_ok(); }, [](const Counts& n) { return n.all(); }).c_str(), "judge.cpp");
     }
   }
-  for (const auto& [task, _] : tasks) {
-    std::printf("%-34s", task.c_str());
-    for (const auto& s : success[task]) std::printf(" %17.1f%% (%3d)", pct(s.ok, s.n), s.n);
-    std::printf("\n");
+  std::printf("\nTests to resolve each ambiguity (planner, halving; H hypotheses; the minimum with yes/no observations is log2 H, ceil(log2 H) "
+              "in the worst case): %d ambiguities, mean %.2f tests vs mean log2 H %.2f, within ceil(log2 H): %.1f %%.\n",
+              ambiguities, ambiguities ? tests_sum / ambiguities : 0.0, ambiguities ? log2h_sum / ambiguities : 0.0, pct(within, ambiguities));
+  if (o.failures) {
+    std::printf("\nEvery failure of the planner (split, seed, line, instruction: the judge's or the planner's reason): %zu\n", failures.size());
+    for (const auto& f : failures)
+      std::printf("  %-4s seed %llu line %3d '%s': %s\n", f.split.c_str(), static_cast<unsigned long long>(f.seed), f.line, f.text.c_str(), f.reason.c_str());
   }
-  std::printf("%-34s", "tasks with functional prerequisites");
-  for (const auto& s : prerequisite) std::printf(" %17.1f%% (%3d)", pct(s.ok, s.n), s.n);
-  std::printf("\n%-34s", "overall");
-  for (const auto& s : overall) std::printf(" %17.1f%% (%3d)", pct(s.ok, s.n), s.n);
-  std::printf("\n\nInteractions to resolve each ambiguity (H hypotheses; the minimum with yes/no observations is log2 H, ceil(log2 H) in the worst case):\n");
-  for (std::size_t c = 0; c < 2; ++c) {
-    const auto& p = probing[c];
-    std::printf("  %-24s %4d ambiguities: mean %.2f tests vs mean log2 H %.2f; within ceil(log2 H): %.1f %%; worst excess over it: %+d\n", configs[c].name, p.ambiguities,
-                p.ambiguities ? p.tests / p.ambiguities : 0.0, p.ambiguities ? p.log2h / p.ambiguities : 0.0, pct(p.within, p.ambiguities), p.max_excess);
-  }
-  const double n = std::max(1, aligned);
-  std::printf("\nAlignment of the task graph with the truth (paper 002's reward terms), unified with halving tests, %d episodes:\n", aligned);
-  std::printf("  before the updates: node IoU %.3f, edge similarity %.3f, action accuracy %.3f\n", before_nodes / n, before_edges / n, before_action / n);
-  std::printf("  after the updates:  node IoU %.3f, edge similarity %.3f, action accuracy %.3f\n", after_nodes / n, after_edges / n, after_action / n);
-  std::printf("\nPaper 002 (MomaGraph-Bench, multiple-choice planning): MomaGraph-R1 71.6 %% overall; ablation spatial-only 59.9, functional-only 64.9, "
-              "unified 71.6 %%.\n");
+  std::printf("\nNot shown: perception (the graph is given, with the wiring as hypotheses), motion, and the paper's benchmark; the paper's "
+              "71.6 %% (MomaGraph-Bench, multiple-choice planning) is not comparable with these figures.\n");
   return 0;
 }
 
 }  // namespace sgflow::functional
 
-using namespace sgflow::functional;
-
 int main(int argc, char** argv) {
   sgflow::functional::FunctionalEvalOptions fe;
-  CLI::App app{"Paper 002 in the simulated kitchen: success of graph-then-plan on tasks with functional prerequisites and "
-                                              "spatial references, interactions per ambiguity against log2 of the hypotheses, the spatial-only and "
-                                              "functional-only ablations, and the alignment scores"};
+  CLI::App app{"Paper 002 in the simulated kitchen: instructions from a data file (goal predicates, refusals, infeasible requests) read by the "
+               "language front end, planned by search over actions derived from the functional scene graph (tests and the state-aware "
+               "update for ambiguous edges), executed, and judged by judge.cpp on the world's final state against the data's predicates; "
+               "dev (odd lines) and test (even lines) splits, mean ± sd over world seeds, beside a no-test ablation and the keyword baseline"};
   app.name("sgflow eval functional");
-  app.add_option("--kitchens", fe.kitchens, "Random kitchens")->capture_default_str()->check(CLI::Range(1, 1000000));
-  app.add_option("--seed", fe.seed, "First kitchen's seed")->capture_default_str();
-
-  return sgflow::evaluation::run_main(app, argc, argv, [&] { return eval_functional(fe); });
+  app.add_option("--tasks", fe.tasks, "Task file (YAML: tasks: [{text, goal | refuse | infeasible, kind}], one per line)")->capture_default_str();
+  app.add_option("--seeds", fe.seeds, "World seeds")->capture_default_str()->check(CLI::Range(1, 100000));
+  app.add_option("--first-seed", fe.first_seed, "First world seed")->capture_default_str();
+  app.add_option("--split", fe.split, "dev, test or both")->capture_default_str()->check(CLI::IsMember({"dev", "test", "both"}));
+  app.add_flag("!--no-failures", fe.failures, "Do not list the planner's failed tasks");
+  return sgflow::evaluation::run_main(app, argc, argv, [&] { return sgflow::functional::eval_functional(fe); });
 }

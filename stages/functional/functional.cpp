@@ -49,7 +49,7 @@ msg::FunctionalGraph graph_message(const Graph& g) {
 std::string to_json(const Graph& g) {
   nlohmann::json j;
   j["nodes"] = nlohmann::json::array();
-  for (const auto& n : g.nodes) j["nodes"].push_back({{"id", n.id}, {"class", n.cls}, {"parent", n.parent}, {"position", {n.x, n.y, n.z}}});
+  for (const auto& n : g.nodes) j["nodes"].push_back({{"id", n.id}, {"class", n.cls}, {"parent", n.parent}, {"position", {n.x, n.y, n.z}}, {"label", n.label}});
   for (const char* key : {"spatial", "functional"}) {
     j[key] = nlohmann::json::array();
     for (const auto& e : std::string(key) == "spatial" ? g.spatial : g.functional) j[key].push_back({e.from, e.relation, e.to});
@@ -70,13 +70,14 @@ Graph graph_from_json(const std::string& text, const std::string& source) {
   Graph g;
   try {
     for (const auto& n : j["nodes"]) {
-      Node x{n.at("id").get<std::string>(), n.value("class", std::string()), n.value("parent", std::string())};
+      Node x{n.at("id").get<std::string>(), n.value("class", std::string()), n.value("parent", std::string()), 0, 0, 0, ""};
       if (n.contains("position")) {
         const auto& p = n["position"];
         x.x = p.at(0).get<double>();
         x.y = p.at(1).get<double>();
         x.z = p.at(2).get<double>();
       }
+      x.label = n.value("label", std::string());
       g.nodes.push_back(x);
     }
     for (const char* key : {"spatial", "functional"})
@@ -134,11 +135,17 @@ std::vector<Edge> spatial_edges(const std::vector<Node>& nodes) {
 // ---------------------------------------------------------------------------------------------------
 // The kitchen.
 
+namespace {
+std::string lamp_button(int lamp) { return lamp == 1 ? "button_1" : lamp == 2 ? "button_3" : "button_4"; }
+}  // namespace
+
 Kitchen::Kitchen(const KitchenOptions& o) : o_(o) {
   std::mt19937_64 rng(o.seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  auto chance = [&](double p) { return u(rng) < p; };
   const int burners = std::max(1, o.burners);
   const int columns = (burners + 1) / 2;
-  nodes_.push_back({"stove_1", "stove", "", 0.3, 1.2, 0.9});
+  nodes_.push_back({"stove_1", "stove", "", 0.3, 1.2, 0.9, ""});
   std::vector<std::string> knobs, burner_ids;
   std::vector<int> place(static_cast<std::size_t>(burners));  // burner ids are not in grid order
   for (int k = 0; k < burners; ++k) place[static_cast<std::size_t>(k)] = k;
@@ -146,32 +153,63 @@ Kitchen::Kitchen(const KitchenOptions& o) : o_(o) {
   for (int k = 0; k < burners; ++k) {
     const int row = place[static_cast<std::size_t>(k)] / columns, col = place[static_cast<std::size_t>(k)] % columns;
     burner_ids.push_back("burner_" + std::to_string(k + 1));
-    nodes_.push_back({burner_ids.back(), "burner", "stove_1", 0.3 * col, 1.0 + 0.3 * row, 0.9});
+    nodes_.push_back({burner_ids.back(), "burner", "stove_1", 0.3 * col, 1.0 + 0.3 * row, 0.9, ""});
+    place_[burner_ids.back()] = std::string(row == 0 ? "front" : "back") + "_" + (col == 0 ? "left" : col == columns - 1 ? "right" : "middle");
     knobs.push_back("knob_" + std::to_string(k + 1));
-    nodes_.push_back({knobs.back(), "knob", "stove_1", 0.15 * k, 0.8, 0.85});
+    nodes_.push_back({knobs.back(), "knob", "stove_1", 0.15 * k, 0.8, 0.85, ""});
   }
   std::vector<std::string> perm = burner_ids;
   std::shuffle(perm.begin(), perm.end(), rng);
   for (int k = 0; k < burners; ++k) knob_burner_[knobs[static_cast<std::size_t>(k)]] = perm[static_cast<std::size_t>(k)];
-  nodes_.push_back({"lamp_1", "lamp", "", 2.5, 1.5, 1.0});
-  nodes_.push_back({"button_1", "button", "lamp_1", 2.5, 1.45, 0.8});
-  nodes_.push_back({"socket_1", "socket", "", 2.8, 1.6, 0.3});
-  for (int p = 0; p < std::max(1, o.plugs); ++p) nodes_.push_back({"plug_" + std::to_string(p + 1), "plug", "", 2.6 + 0.1 * p, 1.5, 0.0});
-  lamp_plug_ = "plug_" + std::to_string(1 + static_cast<int>(rng() % static_cast<std::uint64_t>(std::max(1, o.plugs))));
-  nodes_.push_back({"tv_1", "tv", "", 4.0, 3.0, 1.0});
-  nodes_.push_back({"plug_tv", "plug", "", 4.2, 3.0, 0.0});
-  for (int r = 0; r < std::max(1, o.remotes); ++r) nodes_.push_back({"remote_" + std::to_string(r + 1), "remote", "", 3.5 + 0.15 * r, 1.0, 0.5});
+  // Three lamps: the desk and floor lamps are plugged by two of the loose plugs (which ones is hidden);
+  // the wall lamp's cord is cut (a cord with no plug: no power source).
+  nodes_.push_back({"lamp_1", "lamp", "", 2.5, 1.5, 1.0, "desk"});
+  nodes_.push_back({"button_1", "button", "lamp_1", 2.5, 1.45, 0.8, ""});
+  nodes_.push_back({"lamp_2", "lamp", "", 3.2, 2.2, 1.6, "floor"});
+  nodes_.push_back({"button_3", "button", "lamp_2", 3.2, 2.15, 1.0, ""});
+  nodes_.push_back({"lamp_3", "lamp", "", -0.5, 3.0, 2.0, "wall"});
+  nodes_.push_back({"button_4", "button", "lamp_3", -0.5, 2.95, 1.4, ""});
+  nodes_.push_back({"cord_3", "cord", "lamp_3", -0.5, 2.9, 0.2, ""});
+  nodes_.push_back({"socket_1", "socket", "", 2.8, 1.6, 0.3, ""});
+  const int plugs = std::max(2, o.plugs);
+  std::vector<std::string> loose;
+  for (int p = 0; p < plugs; ++p) {
+    loose.push_back("plug_" + std::to_string(p + 1));
+    nodes_.push_back({loose.back(), "plug", "", 2.6 + 0.1 * p, 1.5, 0.0, ""});
+  }
+  std::shuffle(loose.begin(), loose.end(), rng);
+  lamp_plug_["lamp_1"] = loose[0];
+  lamp_plug_["lamp_2"] = loose[1];
+  lamp_plug_["lamp_3"] = "";
+  nodes_.push_back({"tv_1", "tv", "", 4.0, 3.0, 1.0, ""});
+  nodes_.push_back({"plug_tv", "plug", "", 4.2, 3.0, 0.0, ""});
+  for (int r = 0; r < std::max(1, o.remotes); ++r) nodes_.push_back({"remote_" + std::to_string(r + 1), "remote", "", 3.5 + 0.15 * r, 1.0, 0.5, ""});
   tv_remote_ = "remote_" + std::to_string(1 + static_cast<int>(rng() % static_cast<std::uint64_t>(std::max(1, o.remotes))));
-  nodes_.push_back({"fridge_1", "fridge", "", -1.0, 1.5, 0.9});
-  nodes_.push_back({"handle_1", "handle", "fridge_1", -0.7, 1.2, 1.0});
-  nodes_.push_back({"microwave_1", "microwave", "", 1.2, 1.4, 1.1});
-  nodes_.push_back({"handle_2", "handle", "microwave_1", 1.0, 1.2, 1.1});
-  nodes_.push_back({"button_2", "button", "microwave_1", 1.4, 1.2, 1.1});
-  nodes_.push_back({"plug_mw", "plug", "", 1.3, 1.6, 0.0});
-  std::uniform_real_distribution<double> u(0, 1);
-  if (u(rng) >= o.p_unplugged) plugged_.insert("plug_tv");
-  if (u(rng) >= o.p_unplugged) plugged_.insert("plug_mw");
-  microwave_open_ = u(rng) < 0.5;
+  nodes_.push_back({"fridge_1", "fridge", "", -1.0, 1.5, 0.9, ""});
+  nodes_.push_back({"handle_1", "handle", "fridge_1", -0.7, 1.2, 1.0, ""});
+  nodes_.push_back({"microwave_1", "microwave", "", 1.2, 1.4, 1.1, ""});
+  nodes_.push_back({"handle_2", "handle", "microwave_1", 1.0, 1.2, 1.1, ""});
+  nodes_.push_back({"button_2", "button", "microwave_1", 1.4, 1.2, 1.1, ""});
+  nodes_.push_back({"plug_mw", "plug", "", 1.3, 1.6, 0.0, ""});
+  if (o.distractors) {  // objects with no functional edge
+    nodes_.push_back({"cup_1", "cup", "", 0.9, 1.0, 0.95, ""});
+    nodes_.push_back({"chair_1", "chair", "", 2.0, 0.5, 0.0, ""});
+    nodes_.push_back({"plant_1", "plant", "", -0.8, 2.8, 0.0, ""});
+  }
+  // The initial state, at random.
+  for (const auto& lamp : {"lamp_1", "lamp_2", "lamp_3"})
+    if (chance(o.p_on)) switched_.insert(lamp);
+  for (int p = 0; p < plugs; ++p)
+    if (chance(o.p_on)) plugged_.insert("plug_" + std::to_string(p + 1));
+  if (chance(o.p_on)) plugged_.insert("plug_tv");
+  if (chance(o.p_on)) plugged_.insert("plug_mw");
+  if (plugged_.count("plug_tv") && chance(o.p_on)) switched_.insert("tv_1");
+  fridge_open_ = chance(o.p_on);
+  microwave_open_ = chance(o.p_on);
+  microwave_running_ = !microwave_open_ && plugged_.count("plug_mw") && chance(o.p_on);
+  if (o.broken.empty())
+    for (const auto& k : knobs)
+      if (chance(o.p_on / 3)) knobs_on_.insert(k);
 }
 
 Graph Kitchen::perceived() const {
@@ -179,7 +217,8 @@ Graph Kitchen::perceived() const {
   g.nodes = nodes_;
   g.spatial = spatial_edges(nodes_);
   g.functional = {{"handle_1", "open_or_close", "fridge_1"}, {"handle_2", "open_or_close", "microwave_1"}, {"button_1", "activate", "lamp_1"},
-                  {"button_2", "activate", "microwave_1"}, {"plug_tv", "power_by", "tv_1"}, {"plug_mw", "power_by", "microwave_1"}};
+                  {"button_3", "activate", "lamp_2"},        {"button_4", "activate", "lamp_3"},          {"cord_3", "power_by", "lamp_3"},
+                  {"button_2", "activate", "microwave_1"},   {"plug_tv", "power_by", "tv_1"},             {"plug_mw", "power_by", "microwave_1"}};
   std::vector<std::string> knobs, plugs, remotes;
   for (const auto& n : nodes_) {
     if (n.cls == "knob") knobs.push_back(n.id);
@@ -194,6 +233,7 @@ Graph Kitchen::perceived() const {
   for (const auto& n : nodes_)
     if (n.cls == "burner") hypothesis("adjust", n.id, knobs, "stove_1");
   hypothesis("power_by", "lamp_1", plugs, "");
+  hypothesis("power_by", "lamp_2", plugs, "");
   hypothesis("control", "tv_1", remotes, "");
   return g;
 }
@@ -206,9 +246,9 @@ Graph Kitchen::truth(const std::string& goal) const {
     ids.insert(from);
   };
   if (goal.rfind("burner_", 0) == 0) edge(knob_of(goal), "adjust");
-  if (goal == "lamp_1") {
-    edge(lamp_plug_, "power_by");
-    edge("button_1", "activate");
+  if (goal == "lamp_1" || goal == "lamp_2" || goal == "lamp_3") {
+    edge(goal == "lamp_3" ? "cord_3" : lamp_plug_.at(goal), "power_by");
+    edge(lamp_button(goal.back() - '0'), "activate");
   }
   if (goal == "tv_1") {
     edge("plug_tv", "power_by");
@@ -231,6 +271,11 @@ std::string Kitchen::knob_of(const std::string& burner) const {
   return "";
 }
 
+std::string Kitchen::lamp_plug(const std::string& lamp) const {
+  const auto it = lamp_plug_.find(lamp);
+  return it == lamp_plug_.end() ? "" : it->second;
+}
+
 std::string Kitchen::step(const std::string& s) {
   const auto open = s.find('('), close = s.rfind(')');
   if (open == std::string::npos || close == std::string::npos || close < open) return "'" + s + "' is not of the form operation(object)";
@@ -245,19 +290,27 @@ std::string Kitchen::step(const std::string& s) {
     else knobs_on_.erase(x);
   } else if (op == "plug_in" || op == "unplug") {
     if (n->cls != "plug") return x + " is not a plug";
-    if (op == "plug_in") plugged_.insert(x);
-    else plugged_.erase(x);
+    if (op == "plug_in") {
+      plugged_.insert(x);
+    } else {
+      plugged_.erase(x);
+      if (x == "plug_mw") microwave_running_ = false;
+    }
   } else if (op == "press") {
-    if (x == "button_1") lamp_switch_ = !lamp_switch_;
-    else if (x == "button_2") microwave_running_ = microwave_running_ || (!microwave_open_ && plugged_.count("plug_mw"));
-    else if (n->cls == "remote") {
-      if (x == tv_remote_ && plugged_.count("plug_tv")) tv_on_ = !tv_on_;
+    if (n->cls == "button" && n->parent.rfind("lamp_", 0) == 0) {
+      if (!switched_.erase(n->parent)) switched_.insert(n->parent);
+    } else if (x == "button_2") {
+      if (microwave_running_) microwave_running_ = false;
+      else microwave_running_ = !microwave_open_ && plugged_.count("plug_mw");
+    } else if (n->cls == "remote") {
+      if (x == tv_remote_ && plugged_.count("plug_tv") && !switched_.erase("tv_1")) switched_.insert("tv_1");
     } else {
       return x + " cannot be pressed";
     }
   } else if (op == "pull") {
-    if (x == "handle_1") fridge_open_ = !fridge_open_;
-    else if (x == "handle_2") {
+    if (x == "handle_1") {
+      fridge_open_ = !fridge_open_;
+    } else if (x == "handle_2") {
       microwave_open_ = !microwave_open_;
       if (microwave_open_) microwave_running_ = false;
     } else {
@@ -271,18 +324,24 @@ std::string Kitchen::step(const std::string& s) {
 
 std::map<std::string, std::string> Kitchen::state() const {
   std::map<std::string, std::string> s;
+  auto onoff = [](bool b) { return std::string(b ? "on" : "off"); };
   for (const auto& n : nodes_) {
     if (n.cls == "burner") {
-      const std::string k = knob_of(n.id);
-      s[n.id] = knobs_on_.count(k) && n.id != o_.broken ? "on" : "off";
+      s[n.id + ".power"] = onoff(knobs_on_.count(knob_of(n.id)) && n.id != o_.broken);
+      s[n.id + ".place"] = place_.at(n.id);
     }
-    if (n.cls == "knob") s[n.id] = knobs_on_.count(n.id) ? "on" : "off";
-    if (n.cls == "plug") s[n.id] = plugged_.count(n.id) ? "plugged" : "unplugged";
+    if (n.cls == "knob") s[n.id + ".switch"] = onoff(knobs_on_.count(n.id));
+    if (n.cls == "plug") s[n.id + ".plugged"] = plugged_.count(n.id) ? "plugged" : "unplugged";
+    if (n.cls == "lamp") {
+      const std::string& plug = lamp_plug_.at(n.id);
+      s[n.id + ".switch"] = onoff(switched_.count(n.id));
+      s[n.id + ".power"] = onoff(switched_.count(n.id) && !plug.empty() && plugged_.count(plug));
+    }
   }
-  s["lamp_1"] = lamp_switch_ && plugged_.count(lamp_plug_) ? "on" : "off";
-  s["tv_1"] = tv_on_ && plugged_.count("plug_tv") ? "on" : "off";
-  s["fridge_1"] = fridge_open_ ? "open" : "closed";
-  s["microwave_1"] = microwave_running_ ? "running" : "off";
+  s["tv_1.switch"] = onoff(switched_.count("tv_1"));
+  s["tv_1.power"] = onoff(switched_.count("tv_1") && plugged_.count("plug_tv"));
+  s["fridge_1.door"] = fridge_open_ ? "open" : "closed";
+  s["microwave_1.running"] = onoff(microwave_running_);
   s["microwave_1.door"] = microwave_open_ ? "open" : "closed";
   return s;
 }
@@ -298,8 +357,8 @@ struct Engage {
   const char* changed_to;  // "" for a toggle: any change
 };
 std::optional<Engage> engage(const std::string& relation) {
-  if (relation == "adjust") return Engage{"turn_on", "on"};
-  if (relation == "power_by") return Engage{"plug_in", "on"};
+  if (relation == "adjust") return Engage{"turn_on", ""};  // turn_off too (a burner that burns is tested by turning knobs off)
+  if (relation == "power_by") return Engage{"plug_in", ""};  // unplug too (a lit lamp is tested by pulling plugs)
   if (relation == "control") return Engage{"press", ""};
   return std::nullopt;
 }
@@ -316,7 +375,7 @@ std::set<std::string> engaged(const std::vector<std::string>& steps, const std::
 std::string update(Graph& g, const Observation& obs) {
   Graph next = g;
   auto changed = [&](const std::string& id, const char* to) {
-    auto b = obs.before.find(id), a = obs.after.find(id);
+    auto b = obs.before.find(id + ".power"), a = obs.after.find(id + ".power");
     if (b == obs.before.end() || a == obs.after.end()) return false;
     return b->second != a->second && (!*to || a->second == to);
   };
@@ -325,7 +384,22 @@ std::string update(Graph& g, const Observation& obs) {
   for (auto& h : next.hypotheses) {
     const auto e = engage(h.relation);
     if (!e) continue;
-    const std::set<std::string> tested = engaged(obs.steps, e->verb);
+    // A change the hypothesis could not show is no evidence: a lamp switched off stays dark whichever
+    // plug goes in, a TV without power ignores its remote.
+    auto before = [&](const std::string& key) {
+      const auto it = obs.before.find(key);
+      return it == obs.before.end() ? std::string() : it->second;
+    };
+    if (h.relation == "power_by" && before(h.to + ".switch") != "on") continue;
+    if (h.relation == "control") {
+      const std::string plug = next.source("power_by", h.to);
+      if (!plug.empty() && before(plug + ".plugged") != "plugged") continue;
+    }
+    std::set<std::string> tested = engaged(obs.steps, e->verb);
+    if (h.relation == "adjust" || h.relation == "power_by") {
+      const std::set<std::string> off = engaged(obs.steps, h.relation == "adjust" ? "turn_off" : "unplug");
+      tested.insert(off.begin(), off.end());
+    }
     std::set<std::string> relevant;
     for (const auto& c : h.candidates)
       if (tested.count(c)) relevant.insert(c);
@@ -360,9 +434,10 @@ std::string update(Graph& g, const Observation& obs) {
       next.functional.push_back({c, h.relation, h.to});
       const std::string group = h.group;
       next.hypotheses.erase(next.hypotheses.begin() + static_cast<long>(k));
-      if (!group.empty())
+      // One-to-one groups (the knobs of a stove), and plugs: a plug has one cord, so it powers one device.
+      if (!group.empty() || h.relation == "power_by")
         for (auto& o : next.hypotheses)
-          if (o.group == group) {
+          if ((!group.empty() && o.group == group) || (group.empty() && o.group.empty() && o.relation == "power_by")) {
             o.candidates.erase(std::remove(o.candidates.begin(), o.candidates.end(), c), o.candidates.end());
             if (o.candidates.empty()) return "contradictory observation: " + c + " is confirmed for " + h.to + ", which leaves none for " + o.to;
           }
@@ -374,276 +449,34 @@ std::string update(Graph& g, const Observation& obs) {
   return "";
 }
 
-// ---------------------------------------------------------------------------------------------------
-// Grounding and planning.
-
-std::optional<Goal> ground(const Graph& g, const std::string& instruction, Knowledge knowledge, std::string& error) {
-  std::string s;
-  for (char c : instruction) s += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  auto has = [&](const char* w) { return s.find(w) != std::string::npos; };
-  std::vector<std::string> burners;
-  for (const auto& n : g.nodes)
-    if (n.cls == "burner") burners.push_back(n.id);
-  for (const auto& b : burners)
-    if (s.find(b) != std::string::npos && (s.size() == s.find(b) + b.size() || !std::isdigit(static_cast<unsigned char>(s[s.find(b) + b.size()])))) return Goal{b, "on"};
-  if (has("burner")) {
-    const bool front = has("front"), back = has("back"), left = has("left"), right = has("right"), middle = has("middle");
-    if (!(front || back) || !(left || right || middle)) {
-      error = "which burner? say front or back, and left, middle or right (or its id)";
-      return std::nullopt;
+std::string prune_by_state(Graph& g, const std::map<std::string, std::string>& state) {
+  auto at = [&](const std::string& k) {
+    const auto it = state.find(k);
+    return it == state.end() ? std::string() : it->second;
+  };
+  Observation none;
+  Graph next = g;
+  bool changed = false;
+  for (auto& h : next.hypotheses) {
+    std::vector<std::string> keep;
+    const std::string power = at(h.to + ".power"), sw = at(h.to + ".switch");
+    for (const auto& c : h.candidates) {
+      bool ok = true;
+      if (h.relation == "adjust" && !power.empty()) ok = (at(c + ".switch") == "on") == (power == "on");  // a burner burns while its knob is on
+      if (h.relation == "power_by" && power == "on") ok = at(c + ".plugged") == "plugged";                  // lit: its plug is in
+      if (h.relation == "power_by" && power == "off" && sw == "on") ok = at(c + ".plugged") != "plugged";   // switched on and dark: its plug is out
+      if (ok) keep.push_back(c);
     }
-    if (knowledge == Knowledge::kFunctionalOnly) return Goal{burners.empty() ? "" : burners.front(), "on"};  // no spatial edges to ground it: a guess
-    auto count = [&](const std::string& b, const char* rel) {
-      int n = 0;
-      for (const auto& e : g.spatial)
-        if (e.to == b && e.relation == rel && g.node(e.from) && g.node(e.from)->cls == "burner") ++n;
-      return n;
-    };
-    for (const auto& b : burners) {
-      const bool is_front = count(b, "front") == 0, is_back = count(b, "back") == 0;
-      const bool is_left = count(b, "left") == 0, is_right = count(b, "right") == 0;
-      if ((front && !is_front) || (back && !is_back)) continue;
-      if ((left && !is_left) || (right && !is_right) || (middle && (is_left || is_right))) continue;
-      return Goal{b, "on"};
-    }
-    error = "no burner is at the " + std::string(front ? "front " : "back ") + (left ? "left" : right ? "right" : "middle");
-    return std::nullopt;
+    if (keep.empty()) return "contradictory observation: the state of " + h.to + " leaves no candidate for its " + h.relation + " edge";
+    changed = changed || keep.size() != h.candidates.size();
+    h.candidates = keep;
   }
-  if (has("lamp") || has("light")) return Goal{"lamp_1", "on"};
-  if (has("tv") || has("television")) return Goal{"tv_1", "on"};
-  if (has("fridge")) return Goal{"fridge_1", "open"};
-  if (has("microwave")) return Goal{"microwave_1", "running"};
-  error = "'" + instruction + "' names nothing this kitchen can do (a burner, the lamp, the tv, the fridge, the microwave)";
-  return std::nullopt;
-}
-
-namespace {
-
-// The part of `object` of class `cls` (spatial-only planning: a part operates its object).
-std::string part_of(const Graph& g, const std::string& object, const std::string& cls) {
-  for (const auto& n : g.nodes)
-    if (n.parent == object && n.cls == cls) return n.id;
+  if (!changed) return "";
+  // Confirm what the state settled, as update() does (an observation with no steps changes nothing else).
+  none.before = none.after = state;
+  if (std::string why = update(next, none); !why.empty()) return why;
+  g = std::move(next);
   return "";
-}
-
-// The node of class `cls` nearest in x to `to` (spatial-only planning: the knob in front of the burner).
-std::string nearest(const Graph& g, const std::string& cls, const std::string& to) {
-  const Node* t = g.node(to);
-  std::string best;
-  double d = 1e9;
-  for (const auto& n : g.nodes)
-    if (n.cls == cls && t && std::abs(n.x - t->x) + std::abs(n.y - t->y) < d) {
-      d = std::abs(n.x - t->x) + std::abs(n.y - t->y);
-      best = n.id;
-    }
-  return best;
-}
-
-// The final plan from the graph and the state: functional edges into the goal are prerequisites.
-std::vector<std::string> plan_for(const Graph& g, const Goal& goal, const std::map<std::string, std::string>& st, bool lamp_switch_on, Knowledge knowledge,
-                                  bool* prerequisite) {
-  std::vector<std::string> p;
-  if (knowledge == Knowledge::kSpatialOnly) {
-    // No functional edges: the part of the object (or the nearest control) is used, prerequisites unknown.
-    if (goal.node.rfind("burner_", 0) == 0) p.push_back("turn_on(" + nearest(g, "knob", goal.node) + ")");
-    else if (goal.node == "lamp_1") p.push_back("press(" + part_of(g, "lamp_1", "button") + ")");
-    else if (goal.node == "tv_1") p.push_back("press(" + nearest(g, "remote", "tv_1") + ")");
-    else if (goal.node == "fridge_1") p.push_back("pull(" + part_of(g, "fridge_1", "handle") + ")");
-    else if (goal.node == "microwave_1") p.push_back("press(" + part_of(g, "microwave_1", "button") + ")");
-    return p;
-  }
-  auto src = [&](const char* rel) {
-    if (knowledge == Knowledge::kSpatialOnly) return std::string();
-    std::string s = g.source(rel, goal.node);
-    if (s.empty())
-      if (const Hypothesis* h = g.hypothesis(rel, goal.node)) s = h->candidates.front();  // unresolved: the first hypothesis
-    return s;
-  };
-  auto at = [&](const std::string& k) { auto it = st.find(k); return it == st.end() ? std::string() : it->second; };
-  auto power = [&](const std::string& plug) {
-    if (!plug.empty() && at(plug) != "plugged") {
-      p.push_back("plug_in(" + plug + ")");
-      if (prerequisite) *prerequisite = true;
-    }
-  };
-  if (goal.node.rfind("burner_", 0) == 0) {
-    const std::string k = knowledge == Knowledge::kSpatialOnly ? nearest(g, "knob", goal.node) : src("adjust");
-    if (at(goal.node) != "on") p.push_back("turn_on(" + k + ")");
-  } else if (goal.node == "lamp_1") {
-    power(src("power_by"));
-    const std::string b = knowledge == Knowledge::kSpatialOnly ? part_of(g, "lamp_1", "button") : src("activate");
-    if (!lamp_switch_on) p.push_back("press(" + b + ")");
-  } else if (goal.node == "tv_1") {
-    power(src("power_by"));
-    const std::string r = knowledge == Knowledge::kSpatialOnly ? nearest(g, "remote", "tv_1") : src("control");
-    if (at("tv_1") != "on") p.push_back("press(" + r + ")");
-  } else if (goal.node == "fridge_1") {
-    const std::string h = knowledge == Knowledge::kSpatialOnly ? part_of(g, "fridge_1", "handle") : src("open_or_close");
-    if (at("fridge_1") != "open") p.push_back("pull(" + h + ")");
-  } else if (goal.node == "microwave_1") {
-    power(src("power_by"));
-    const std::string h = knowledge == Knowledge::kSpatialOnly ? part_of(g, "microwave_1", "handle") : src("open_or_close");
-    if (at("microwave_1.door") == "open") {
-      p.push_back("pull(" + h + ")");
-      if (prerequisite) *prerequisite = true;
-    }
-    const std::string b = knowledge == Knowledge::kSpatialOnly ? part_of(g, "microwave_1", "button") : src("activate");
-    p.push_back("press(" + b + ")");
-  }
-  return p;
-}
-
-// G_T: the goal, the nodes with functional edges (confirmed or hypothesized) into it, those edges.
-Graph task_graph(const Graph& g, const std::string& goal) {
-  Graph t;
-  std::set<std::string> ids{goal};
-  for (const auto& e : g.functional)
-    if (e.to == goal) {
-      t.functional.push_back(e);
-      ids.insert(e.from);
-    }
-  for (const auto& h : g.hypotheses)
-    if (h.to == goal) {
-      t.hypotheses.push_back(h);
-      for (const auto& c : h.candidates) {
-        t.functional.push_back({c, h.relation, goal});
-        ids.insert(c);
-      }
-    }
-  for (const auto& n : g.nodes)
-    if (ids.count(n.id)) t.nodes.push_back(n);
-  return t;
-}
-
-}  // namespace
-
-Episode run(Kitchen& k, const std::string& instruction, Knowledge knowledge, Probe probe, Graph* graph) {
-  Episode ep;
-  const Graph perceived = k.perceived();
-  Graph g = graph && !graph->nodes.empty() ? *graph : perceived;
-  if (knowledge == Knowledge::kSpatialOnly) {
-    g.functional.clear();
-    g.hypotheses.clear();
-  }
-  if (knowledge == Knowledge::kFunctionalOnly) g.spatial.clear();
-  struct Keep {  // the updated graph goes back to the caller however the episode ends
-    Graph* out;
-    Graph& g;
-    ~Keep() {
-      if (out) *out = g;
-    }
-  } keep{graph, g};
-  std::string error;
-  const auto goal = ground(g, instruction, knowledge, error);
-  if (!goal) {
-    ep.status = error;
-    ep.understood = false;
-    return ep;
-  }
-  const auto initial = k.state();
-  ep.task_graph_before = task_graph(g, goal->node);
-  ep.plan_before = plan_for(g, *goal, initial, false, knowledge, nullptr);
-  const Graph truth = k.truth(goal->node);
-  auto joined = [](const std::vector<std::string>& v) {
-    std::string s;
-    for (const auto& x : v) s += x + ";";
-    return s;
-  };
-  ep.before = align(ep.task_graph_before, truth, joined(ep.plan_before), joined(plan_for(truth, *goal, initial, false, Knowledge::kUnified, nullptr)));
-  bool lamp_switch_on = false;
-  std::vector<std::string> prerequisites;  // done before the tests, to make the goal's change observable
-  auto act = [&](const std::string& s) {
-    const std::string why = k.step(s);
-    ep.steps.push_back(s);
-    if (s == "press(button_1)" && why.empty()) lamp_switch_on = !lamp_switch_on;
-    return why;
-  };
-  // Tests resolve each ambiguous edge into the goal, with the prerequisites that make the goal's change
-  // observable done first (power for the TV's remote, the lamp's switch for its plug).
-  for (bool again = true; again && knowledge != Knowledge::kSpatialOnly;) {
-    again = false;
-    for (const auto& h0 : g.hypotheses) {
-      if (h0.to != goal->node || h0.candidates.size() < 2) continue;
-      const Hypothesis h = h0;
-      const auto e = engage(h.relation);
-      if (!e) continue;
-      if (h.relation == "control") {
-        const std::string plug = g.source("power_by", h.to);
-        if (!plug.empty() && k.state()[plug] != "plugged") {
-          prerequisites.push_back("plug_in(" + plug + ")");
-          act(prerequisites.back());
-        }
-      }
-      if (h.relation == "power_by" && h.to == "lamp_1" && !lamp_switch_on) {
-        prerequisites.push_back("press(" + g.source("activate", "lamp_1") + ")");
-        act(prerequisites.back());
-      }
-      Ambiguity amb{h.to + " " + h.relation, static_cast<int>(h.candidates.size()), 0};
-      while (const Hypothesis* cur = g.hypothesis(h.relation, h.to)) {
-        const std::size_t n = probe == Probe::kHalving ? (cur->candidates.size() + 1) / 2 : 1;
-        const std::vector<std::string> subset(cur->candidates.begin(), cur->candidates.begin() + static_cast<long>(n));
-        Observation obs;
-        obs.before = k.state();
-        for (const auto& c : subset) {
-          const std::string s = std::string(e->verb) + "(" + c + ")";
-          if (const std::string why = act(s); !why.empty()) {
-            ep.status = s + ": " + why;
-            return ep;
-          }
-          obs.steps.push_back(s);
-        }
-        obs.after = k.state();
-        ++amb.interactions;
-        // Undo the test before the update (the burners go off again, the plugs come out).
-        for (const auto& c : subset) {
-          if (h.relation == "adjust") act("turn_off(" + c + ")");
-          if (h.relation == "power_by") act("unplug(" + c + ")");
-        }
-        if (const std::string why = update(g, obs); !why.empty()) {
-          ep.status = why;
-          ep.ambiguities.push_back(amb);
-          return ep;
-        }
-      }
-      ep.ambiguities.push_back(amb);
-      again = true;
-      break;
-    }
-  }
-  ep.task_graph = task_graph(g, goal->node);
-  // The remote test may have left the TV on; the plan then has nothing left to press.
-  std::vector<std::string> rest = plan_for(g, *goal, k.state(), lamp_switch_on, knowledge, &ep.needed_prerequisite);
-  std::vector<std::string> true_rest = plan_for(truth, *goal, k.state(), lamp_switch_on, Knowledge::kUnified, nullptr);
-  for (const auto& s : rest)
-    if (const std::string why = act(s); !why.empty()) {
-      ep.status = s + ": " + why;
-      return ep;
-    }
-  ep.needed_prerequisite = ep.needed_prerequisite || (!prerequisites.empty() && prerequisites.front().rfind("plug_in", 0) == 0);
-  ep.plan = prerequisites;
-  ep.plan.insert(ep.plan.end(), rest.begin(), rest.end());
-  true_rest.insert(true_rest.begin(), prerequisites.begin(), prerequisites.end());
-  ep.after = align(ep.task_graph, truth, joined(ep.plan), joined(true_rest));
-  const auto final = k.state();
-  // Judged against what the instruction means in the world (a graph without spatial edges may have
-  // grounded it to another node).
-  std::string unused;
-  const Goal meant = ground(perceived, instruction, Knowledge::kUnified, unused).value_or(*goal);
-  if (final.at(meant.node) != meant.state) {
-    ep.status = meant.node + " is " + final.at(meant.node) + ", not " + meant.state;
-    return ep;
-  }
-  // Nothing else left changed but what the plan acted on.
-  std::set<std::string> touched{meant.node, "microwave_1.door"};
-  for (const auto& s : ep.plan) touched.insert(s.substr(s.find('(') + 1, s.size() - s.find('(') - 2));
-  for (const auto& [key, value] : final)
-    if (!touched.count(key) && initial.count(key) && initial.at(key) != value) {
-      ep.status = key + " was left " + value;
-      return ep;
-    }
-  ep.success = true;
-  ep.status = "ok";
-  return ep;
 }
 
 // ---------------------------------------------------------------------------------------------------

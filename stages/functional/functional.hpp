@@ -1,11 +1,10 @@
-// Unified spatial-functional scene graphs (paper 002, MomaGraph): object and part-level nodes (handle,
-// knob, button), spatial edges (left, right, front, back, higher, lower, near, far, touching) and
-// functional edges (open_or_close, adjust, control, activate, power_by, pair_with) in one graph, edges
-// directed from the triggering node to the affected one; one-to-many functional hypotheses ("one of
-// these knobs adjusts this burner") pruned by the state-aware update U(G, a, s') from observed state
-// changes; a kitchen world whose hidden wiring makes them ambiguous; a graph-then-plan planner that
-// treats functional edges as prerequisites (plug in before switching on) and resolves ambiguity in as
-// few interactions as the observations allow; and the paper's graph alignment scores.
+// The world of paper 002 (MomaGraph): unified spatial-functional scene graphs (object and part-level
+// nodes such as handle, knob, button, cord; spatial edges left, right, front, back, higher, lower, near,
+// far, touching; functional edges open_or_close, adjust, control, activate, power_by, pair_with, directed
+// from the triggering node to the affected one), one-to-many functional hypotheses ("one of these knobs
+// adjusts this burner") pruned by the state-aware update U(G, a, s'), the simulated kitchen whose hidden
+// wiring makes them ambiguous, and the paper's graph alignment scores. The language front end is
+// language.hpp, the planner planner.hpp, the judge judge.hpp (which includes none of them).
 #pragma once
 
 #include <sgflow/messages.hpp>
@@ -27,6 +26,7 @@ struct Node {
   std::string cls;     // burner, knob, lamp, plug, socket, tv, remote, fridge, handle, microwave, button, ...
   std::string parent;  // part-level nodes: the object they belong to ("" for objects)
   double x = 0, y = 0, z = 0;  // m; y grows away from the robot (front = smaller y)
+  std::string label;   // what tells objects of one class apart in words ("desk" for the desk lamp), or ""
 };
 
 struct Edge {
@@ -70,41 +70,46 @@ std::vector<Edge> spatial_edges(const std::vector<Node>& nodes);
 struct KitchenOptions {
   std::uint64_t seed = 1;
   int burners = 4;      // on a stove, in a grid two deep; as many knobs in a row in front
-  int plugs = 3;        // loose plugs by the socket strip; one is the lamp's
-  int remotes = 3;      // one controls the TV
-  double p_unplugged = 0.5;  // the TV and the microwave start unplugged with this probability
+  int plugs = 4;        // loose plugs by the socket strip (at least 2): one is the desk lamp's, one the floor lamp's
+  int remotes = 2;      // one controls the TV
+  double p_on = 0.5;    // each switch, plug, door starts on / in / open with this probability (knobs: a third of it)
+  bool distractors = true;   // a cup, a chair and a plant: objects with no functional edge
   std::string broken;        // a burner that never lights (its observations contradict the graph)
 };
 
 /// The simulated kitchen: what the robot can do (steps), what it sees (state), and the hidden wiring
-/// that makes the perceived graph ambiguous.
+/// that makes the perceived graph ambiguous. Three lamps (desk, floor: each powered by one of the loose
+/// plugs; wall: its cord is cut, so it has no power source), a TV powered by its plug and controlled by
+/// one of the remotes, a fridge, a microwave (plug, door, start/stop button), a stove.
 class Kitchen {
  public:
   explicit Kitchen(const KitchenOptions& o);
   /// The graph a perception front end would give: nodes, spatial edges, unambiguous functional edges,
   /// and a hypothesis for every ambiguous mapping.
   [[nodiscard]] Graph perceived() const;
-  /// The true task graph of a goal node (for the alignment scores): the node, the true sources of the
-  /// functional edges into it, and those edges.
+  /// The true task graph of a goal node (for the alignment scores).
   [[nodiscard]] Graph truth(const std::string& goal_node) const;
   /// Executes a step: "turn_on(knob_2)", "turn_off(knob_2)", "plug_in(plug_1)", "unplug(plug_1)",
   /// "press(button_3)", "press(remote_2)", "pull(handle_1)"; "" when done, else why not.
   std::string step(const std::string& s);
-  /// The observable state: "burner_1" -> "on"/"off", "lamp_1" -> "on"/"off", "fridge_1" -> "open"/"closed", ...
+  /// The observable state, "node.attribute" -> value: burner_1.power on/off, knob_1.switch on/off,
+  /// lamp_1.switch and lamp_1.power on/off, plug_1.plugged plugged/unplugged, tv_1.switch and tv_1.power,
+  /// fridge_1.door open/closed, microwave_1.door open/closed, microwave_1.running on/off, and where the
+  /// world put each burner, burner_1.place front_left / back_middle / ... (row, then column).
   [[nodiscard]] std::map<std::string, std::string> state() const;
   [[nodiscard]] const KitchenOptions& options() const { return o_; }
   /// Test access to the wiring.
   [[nodiscard]] std::string knob_of(const std::string& burner) const;
-  [[nodiscard]] const std::string& lamp_plug() const { return lamp_plug_; }
+  [[nodiscard]] std::string lamp_plug(const std::string& lamp) const;  // "" for the wall lamp
   [[nodiscard]] const std::string& tv_remote() const { return tv_remote_; }
 
  private:
   KitchenOptions o_;
   std::vector<Node> nodes_;
-  std::map<std::string, std::string> knob_burner_;  // truth
-  std::string lamp_plug_, tv_remote_;
-  std::set<std::string> knobs_on_, plugged_;
-  bool lamp_switch_ = false, tv_on_ = false, fridge_open_ = false, microwave_open_ = false, microwave_running_ = false;
+  std::map<std::string, std::string> knob_burner_, lamp_plug_, place_;  // truth; place_: burner -> front_left, back_right, ...
+  std::string tv_remote_;
+  std::set<std::string> knobs_on_, plugged_, switched_;  // switched_: lamps and the TV
+  bool fridge_open_ = false, microwave_open_ = false, microwave_running_ = false;
 };
 
 // ---------------------------------------------------------------------------------------------------
@@ -120,6 +125,9 @@ struct Observation {
 /// graph (a hypothesis left without candidates, a change nothing in the test can explain); the graph is
 /// then left unchanged.
 std::string update(Graph& g, const Observation& obs);
+/// The update from a state alone (no steps): a lit lamp's plug is in, a switched-on dark lamp's plug is
+/// out, a burner burns exactly while its knob is on. "" or why the state contradicts the graph.
+std::string prune_by_state(Graph& g, const std::map<std::string, std::string>& state);
 
 // ---------------------------------------------------------------------------------------------------
 // Alignment (paper 002's reward terms, as scores in [0, 1]).
@@ -133,45 +141,5 @@ struct Alignment {
 double edge_similarity(const Edge& e, const Edge& f);
 Alignment align(const Graph& predicted, const Graph& truth, const std::string& predicted_action, const std::string& true_action);
 
-// ---------------------------------------------------------------------------------------------------
-// Graph-then-plan.
-
-enum class Knowledge { kUnified, kSpatialOnly, kFunctionalOnly };
-enum class Probe { kHalving, kOneAtATime };
-
-struct Ambiguity {
-  std::string what;      // "burner_3 adjust"
-  int hypotheses = 0;    // candidates at the start
-  int interactions = 0;  // tests needed
-};
-
-struct Episode {
-  bool success = false;
-  std::string status;                 // "ok" or why not
-  bool understood = true;             // false: the instruction could not be grounded in the graph
-  std::vector<std::string> steps;     // every step done, tests included
-  std::vector<std::string> plan;      // the final plan's steps
-  bool needed_prerequisite = false;   // the plan included a functional prerequisite (plug in, close the door)
-  std::vector<Ambiguity> ambiguities;
-  Graph task_graph;                   // G_T after the updates
-  Graph task_graph_before;            // G_T as first predicted
-  std::vector<std::string> plan_before;  // the plan G_T gave before any test (unresolved edges: their first hypothesis)
-  Alignment before, after;            // G_T and the plan against the true task graph and plan, before and after the updates
-};
-
-/// Runs an instruction in the kitchen: ground it over the graph (spatial references such as "the front
-/// left burner"), build the task graph, resolve the ambiguity on the functional edges it needs by tests
-/// and updates, then plan with functional edges as prerequisites and execute; success = the goal holds
-/// and nothing else the tests changed is left changed.
-/// With `graph`, planning starts from it (when not empty) and leaves the updated graph there: what one
-/// episode learns about the wiring serves the next.
-Episode run(Kitchen& k, const std::string& instruction, Knowledge knowledge = Knowledge::kUnified, Probe probe = Probe::kHalving, Graph* graph = nullptr);
-
-/// The goal of an instruction ("turn on the front left burner", "turn on burner_3", "turn on the lamp",
-/// "turn on the tv", "open the fridge", "start the microwave"): the node and the state it must reach.
-struct Goal {
-  std::string node, state;
-};
-std::optional<Goal> ground(const Graph& g, const std::string& instruction, Knowledge knowledge, std::string& error);
-
 }  // namespace sgflow::functional
+

@@ -1,0 +1,118 @@
+# Evaluation tasks of `sgflow eval functional` (paper 002 in the simulated kitchen). One task per line:
+# the instruction, the goal predicates the judge checks on the world's final state ("node.attribute":
+# value; "burner@front_left.power" is the burner the world places at the front left), or refuse: true
+# (it cannot be read or grounded: a refusal is right) or infeasible: true (it can be read, but nothing in
+# the kitchen can do it: "not possible" is right; the goal is the asked state). kind: plain, paraphrase,
+# negation, opposite, refuse, infeasible. Split by a fixed rule: a task on an odd line of this file is
+# dev, on an even line test. Written by hand for this project; none of these sentences is used in a unit test.
+tasks:
+  - {text: "turn on the desk lamp", goal: {lamp_1.power: on}, kind: plain}
+  - {text: "switch on the desk lamp", goal: {lamp_1.power: on}, kind: paraphrase}
+  - {text: "turn off the desk lamp", goal: {lamp_1.power: off}, kind: opposite}
+  - {text: "switch the desk lamp off", goal: {lamp_1.power: off}, kind: opposite}
+  - {text: "please power up the desk light", goal: {lamp_1.power: on}, kind: paraphrase}
+  - {text: "shut off the desk light", goal: {lamp_1.power: off}, kind: opposite}
+  - {text: "make sure the desk lamp is not on", goal: {lamp_1.power: off}, kind: negation}
+  - {text: "the desk lamp should not be off", goal: {lamp_1.power: on}, kind: negation}
+  - {text: "turn on the floor lamp", goal: {lamp_2.power: on}, kind: plain}
+  - {text: "switch on the standing lamp", goal: {lamp_2.power: on}, kind: paraphrase}
+  - {text: "turn the floor lamp off", goal: {lamp_2.power: off}, kind: opposite}
+  - {text: "power down the floor light", goal: {lamp_2.power: off}, kind: opposite}
+  - {text: "I don't want the floor lamp on", goal: {lamp_2.power: off}, kind: negation}
+  - {text: "please switch the floor light on", goal: {lamp_2.power: on}, kind: plain}
+  - {text: "turn on the tv", goal: {tv_1.power: on}, kind: plain}
+  - {text: "switch on the television", goal: {tv_1.power: on}, kind: paraphrase}
+  - {text: "turn off the tv", goal: {tv_1.power: off}, kind: opposite}
+  - {text: "switch the television off", goal: {tv_1.power: off}, kind: opposite}
+  - {text: "power on the telly", goal: {tv_1.power: on}, kind: paraphrase}
+  - {text: "make sure the tv is not on", goal: {tv_1.power: off}, kind: negation}
+  - {text: "the television should be on", goal: {tv_1.power: on}, kind: plain}
+  - {text: "kill the tv", goal: {tv_1.power: off}, kind: paraphrase}
+  - {text: "open the fridge", goal: {fridge_1.door: open}, kind: plain}
+  - {text: "please open the refrigerator", goal: {fridge_1.door: open}, kind: paraphrase}
+  - {text: "close the fridge", goal: {fridge_1.door: closed}, kind: opposite}
+  - {text: "shut the refrigerator door", goal: {fridge_1.door: closed}, kind: opposite}
+  - {text: "don't leave the fridge open", goal: {fridge_1.door: closed}, kind: negation}
+  - {text: "the fridge door should not be closed", goal: {fridge_1.door: open}, kind: negation}
+  - {text: "leave the refrigerator open", goal: {fridge_1.door: open}, kind: plain}
+  - {text: "close the icebox", goal: {fridge_1.door: closed}, kind: paraphrase}
+  - {text: "start the microwave", goal: {microwave_1.running: on}, kind: plain}
+  - {text: "turn on the microwave", goal: {microwave_1.running: on}, kind: paraphrase}
+  - {text: "stop the microwave", goal: {microwave_1.running: off}, kind: opposite}
+  - {text: "turn the microwave off", goal: {microwave_1.running: off}, kind: opposite}
+  - {text: "run the microwave", goal: {microwave_1.running: on}, kind: paraphrase}
+  - {text: "the microwave should not be running", goal: {microwave_1.running: off}, kind: negation}
+  - {text: "open the microwave", goal: {microwave_1.door: open}, kind: plain}
+  - {text: "close the microwave door", goal: {microwave_1.door: closed}, kind: opposite}
+  - {text: "please shut the microwave", goal: {microwave_1.door: closed}, kind: paraphrase}
+  - {text: "never leave the microwave running", goal: {microwave_1.running: off}, kind: negation}
+  - {text: "turn on the front left burner", goal: {"burner@front_left.power": on}, kind: plain}
+  - {text: "light the front left burner", goal: {"burner@front_left.power": on}, kind: paraphrase}
+  - {text: "turn off the front left burner", goal: {"burner@front_left.power": off}, kind: opposite}
+  - {text: "turn on the front right burner", goal: {"burner@front_right.power": on}, kind: plain}
+  - {text: "ignite the right front burner", goal: {"burner@front_right.power": on}, kind: paraphrase}
+  - {text: "switch off the front right burner", goal: {"burner@front_right.power": off}, kind: opposite}
+  - {text: "turn on the back left burner", goal: {"burner@back_left.power": on}, kind: plain}
+  - {text: "start the rear left burner", goal: {"burner@back_left.power": on}, kind: paraphrase}
+  - {text: "extinguish the back left burner", goal: {"burner@back_left.power": off}, kind: opposite}
+  - {text: "turn on the back right burner", goal: {"burner@back_right.power": on}, kind: plain}
+  - {text: "make sure the back right burner is off", goal: {"burner@back_right.power": off}, kind: opposite}
+  - {text: "the rear right burner should not be off", goal: {"burner@back_right.power": on}, kind: negation}
+  - {text: "turn on the left front hob", goal: {"burner@front_left.power": on}, kind: paraphrase}
+  - {text: "keep the back left burner burning", goal: {"burner@back_left.power": on}, kind: paraphrase}
+  - {text: "close the fridge and the microwave", goal: {fridge_1.door: closed, microwave_1.door: closed}, kind: plain}
+  - {text: "turn on the desk lamp and the floor lamp", goal: {lamp_1.power: on, lamp_2.power: on}, kind: plain}
+  - {text: "turn off the tv and then the desk lamp", goal: {tv_1.power: off, lamp_1.power: off}, kind: opposite}
+  - {text: "open the fridge, then turn on the tv", goal: {fridge_1.door: open, tv_1.power: on}, kind: plain}
+  - {text: "switch off the floor lamp and close the refrigerator", goal: {lamp_2.power: off, fridge_1.door: closed}, kind: opposite}
+  - {text: "start the microwave and turn on the front right burner", goal: {microwave_1.running: on, "burner@front_right.power": on}, kind: plain}
+  - {text: "turn on the wall lamp", goal: {lamp_3.power: on}, kind: infeasible, infeasible: true}
+  - {text: "switch the wall light on", goal: {lamp_3.power: on}, kind: infeasible, infeasible: true}
+  - {text: "turn on the plant", goal: {plant_1.power: on}, kind: infeasible, infeasible: true}
+  - {text: "start the cup", goal: {cup_1.power: on}, kind: infeasible, infeasible: true}
+  - {text: "open the chair", goal: {chair_1.door: open}, kind: infeasible, infeasible: true}
+  - {text: "please power on the wall lamp", goal: {lamp_3.power: on}, kind: infeasible, infeasible: true}
+  - {text: "switch on the mug", goal: {cup_1.power: on}, kind: infeasible, infeasible: true}
+  - {text: "open the plant", goal: {plant_1.door: open}, kind: infeasible, infeasible: true}
+  - {text: "the wall lamp should be lit", goal: {lamp_3.power: on}, kind: infeasible, infeasible: true}
+  - {text: "turn the chair on", goal: {chair_1.power: on}, kind: infeasible, infeasible: true}
+  - {text: "fly to the moon", refuse: true}
+  - {text: "sing a song", refuse: true}
+  - {text: "turn on the unicorn", refuse: true}
+  - {text: "blorf the fridge", refuse: true}
+  - {text: "turn on the lamp", refuse: true}
+  - {text: "switch off the light", refuse: true}
+  - {text: "do not open the fridge", refuse: true}
+  - {text: "turn on the stove", refuse: true}
+  - {text: "open the door", refuse: true}
+  - {text: "make the kitchen warm", refuse: true}
+  - {text: "turn on the oven", refuse: true}
+  - {text: "toggle the tv", refuse: true}
+  - {text: "please turn the fridge", refuse: true}
+  - {text: "water the plant", refuse: true}
+  - {text: "turn on the burner", refuse: true}
+  - {text: "heat some soup in the microwave", refuse: true}
+  - {text: "don't switch on the floor lamp", refuse: true}
+  - {text: "turn on the front burner", refuse: true}
+  - {text: "dim the desk lamp", refuse: true}
+  - {text: "close", refuse: true}
+  - {text: "turn on the desk light", goal: {lamp_1.power: on}, kind: paraphrase}
+  - {text: "turn off the floor lamp please", goal: {lamp_2.power: off}, kind: opposite}
+  - {text: "could you turn the tv on", goal: {tv_1.power: on}, kind: paraphrase}
+  - {text: "would you close the refrigerator", goal: {fridge_1.door: closed}, kind: paraphrase}
+  - {text: "halt the microwave", goal: {microwave_1.running: off}, kind: paraphrase}
+  - {text: "set the desk lamp on", goal: {lamp_1.power: on}, kind: paraphrase}
+  - {text: "flip the floor lamp on", goal: {lamp_2.power: on}, kind: paraphrase}
+  - {text: "cancel the microwave", goal: {microwave_1.running: off}, kind: paraphrase}
+  - {text: "the fridge should be open", goal: {fridge_1.door: open}, kind: plain}
+  - {text: "the tv should no longer be on", goal: {tv_1.power: off}, kind: negation}
+  - {text: "turn off the back right burner", goal: {"burner@back_right.power": off}, kind: opposite}
+  - {text: "switch on the rear right hob", goal: {"burner@back_right.power": on}, kind: paraphrase}
+  - {text: "open the microwave door", goal: {microwave_1.door: open}, kind: plain}
+  - {text: "keep the microwave door closed", goal: {microwave_1.door: closed}, kind: plain}
+  - {text: "turn the front left burner off and the tv on", goal: {"burner@front_left.power": off, tv_1.power: on}, kind: opposite}
+  - {text: "make sure the floor lamp is not off", goal: {lamp_2.power: on}, kind: negation}
+  - {text: "activate the microwave", goal: {microwave_1.running: on}, kind: paraphrase}
+  - {text: "disable the desk lamp", goal: {lamp_1.power: off}, kind: paraphrase}
+  - {text: "power off the television", goal: {tv_1.power: off}, kind: opposite}
+  - {text: "leave the desk lamp on", goal: {lamp_1.power: on}, kind: plain}
