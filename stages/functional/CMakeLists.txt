@@ -25,6 +25,6 @@ sgflow_family_eval(functional SOURCES eval_functional.cpp LIBS sgflow_functional
 if(SGFLOW_BUILD_TESTS)
   # The evaluation end to end on a small run (both splits, the judge named beside each figure).
   add_test(NAME functional.eval COMMAND sgflow_eval_functional --seeds 2)
-  set_tests_properties(functional.eval PROPERTIES PASS_REGULAR_EXPRESSION "test split.*judge: judge.cpp"
+  set_tests_properties(functional.eval PROPERTIES PASS_REGULAR_EXPRESSION "test +planner: language \\+ search \\+ tests .*judge.cpp"
                        LABELS "stages;stages-functional;eval" WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} TIMEOUT 300)
 endif()

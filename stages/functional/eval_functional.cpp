@@ -36,12 +36,15 @@ namespace {
 struct Config {
   const char* name;
   PlannerOptions options;
+  bool nothing = false;  // the do-nothing baseline: refuses everything, acts on nothing
 };
 
 // One seed's counts for one configuration and split.
 struct Counts {
   int goal = 0, goal_ok = 0, hard = 0, hard_ok = 0, refuse = 0, refuse_ok = 0, infeasible = 0, infeasible_ok = 0;
   int wrong_refusals = 0;  // goal or infeasible tasks refused
+  int held = 0;            // goal tasks whose goal already held at the start
+  int acting = 0, acting_ok = 0;  // the others: something had to be done
   double plan_steps = 0, tests = 0;
   int planned = 0;
   [[nodiscard]] int all() const { return goal + refuse + infeasible; }
@@ -79,7 +82,8 @@ int eval_functional(const FunctionalEvalOptions& o) {
   const std::vector<Task> tasks = load_tasks(o.tasks);
   const std::vector<Config> configs = {{"planner: language + search + tests", {Probe::kHalving, Front::kLanguage}},
                                        {"planner without tests (1st hypothesis)", {Probe::kGuess, Front::kLanguage}},
-                                       {"keyword baseline + search + tests", {Probe::kHalving, Front::kKeywords}}};
+                                       {"keyword baseline + search + tests", {Probe::kHalving, Front::kKeywords}},
+                                       {"do nothing (refuse everything)", {}, true}};
   std::vector<std::string> splits;
   if (o.split == "dev" || o.split == "both") splits.push_back("dev");
   if (o.split == "test" || o.split == "both") splits.push_back("test");
@@ -99,7 +103,7 @@ int eval_functional(const FunctionalEvalOptions& o) {
               per_split["test"], hard_per_split["test"], refuse_per_split["test"], infeasible_per_split["test"], o.seeds,
               static_cast<unsigned long long>(o.first_seed), static_cast<unsigned long long>(o.first_seed + static_cast<std::uint64_t>(o.seeds) - 1));
   std::printf("Judge: %s (goal tasks: every predicate holds and no other object's power/door/running changed; refusal and not-possible "
-              "tasks: the world left unchanged). Figures: mean ± standard deviation over the seeds; in brackets, tasks per seed.\n\n",
+              "tasks: the world left unchanged). Figures: mean ± standard deviation over the seeds; in brackets, tasks per seed (mean). 'Where acting was needed': the goal tasks whose goal did not hold at the start.\n\n",
               judging::judge_name());
   struct Failure {
     std::string split, text, reason;
@@ -109,8 +113,9 @@ int eval_functional(const FunctionalEvalOptions& o) {
   std::vector<Failure> failures;
   double tests_sum = 0, log2h_sum = 0;
   int ambiguities = 0, within = 0;
-  std::printf("%-5s %-40s %-22s %-22s %-22s %-22s %-13s %-18s %s\n", "split", "configuration", "goal tasks success", "neg/opp/paraphrase",
+  std::printf("%-5s %-40s %-22s %-22s %-22s %-22s %-22s %-13s %-22s %s\n", "split", "configuration", "goal tasks success", "where acting was needed", "neg/opp/paraphrase",
               "refusals right", "not possible found", "plan steps", "overall right", "judge");
+  std::vector<double> held_share;
   for (const auto& split : splits) {
     for (std::size_t c = 0; c < configs.size(); ++c) {
       std::vector<Counts> per_seed;
@@ -121,7 +126,7 @@ int eval_functional(const FunctionalEvalOptions& o) {
           if (t.split != split) continue;
           Kitchen k(world(seed));
           const auto initial = k.state();
-          const Episode ep = run(k, t.text, configs[c].options);
+          const Episode ep = configs[c].nothing ? Episode{} : run(k, t.text, configs[c].options);
           const auto final = k.state();
           bool ok = false;
           std::string reason;
@@ -146,9 +151,13 @@ int eval_functional(const FunctionalEvalOptions& o) {
             ok = v.pass;
             reason = !ep.understood ? "refused: " + ep.status : v.reason + (ep.reached || v.pass ? "" : " (planner: " + ep.status + ")");
             n.goal_ok += ok;
+            const bool held_already = judging::judge_goal(initial, initial, t.goal).pass;
+            n.held += held_already;
+            n.acting += !held_already;
+            n.acting_ok += ok && !held_already;
             n.hard_ok += ok && hard;
             n.wrong_refusals += !ep.understood;
-            if (ok) {
+            if (ok && !held_already) {
               n.plan_steps += static_cast<double>(ep.plan.size());
               ++n.planned;
             }
@@ -170,22 +179,32 @@ int eval_functional(const FunctionalEvalOptions& o) {
         for (const auto& n : per_seed) v.push_back(pct(get_ok(n), get_n(n)));
         const Spread sp = spread(v);
         char buf[64];
-        std::snprintf(buf, sizeof buf, "%5.1f ± %4.1f %% (%d)", sp.mean, sp.sd, per_seed.empty() ? 0 : get_n(per_seed[0]));
+        double tasks_per_seed = 0;
+        for (const auto& n : per_seed) tasks_per_seed += get_n(n);
+        tasks_per_seed /= std::max<std::size_t>(1, per_seed.size());
+        std::snprintf(buf, sizeof buf, "%5.1f ± %4.1f %% (%.0f)", sp.mean, sp.sd, tasks_per_seed);
         return std::string(buf);
       };
       std::vector<double> steps;
       for (const auto& n : per_seed) steps.push_back(n.planned ? n.plan_steps / n.planned : 0.0);
+      if (c == 0)
+        for (const auto& n : per_seed) held_share.push_back(pct(n.held, n.goal));
       const Spread st = spread(steps);
       char steps_text[32];
       std::snprintf(steps_text, sizeof steps_text, "%.2f ± %.2f", st.mean, st.sd);
-      std::printf("%-5s %-40s %-22s %-22s %-22s %-22s %-13s %-18s %s\n", split.c_str(), configs[c].name,
+      std::printf("%-5s %-40s %-22s %-22s %-22s %-22s %-22s %-13s %-22s %s\n", split.c_str(), configs[c].name,
                   column([](const Counts& n) { return n.goal_ok; }, [](const Counts& n) { return n.goal; }).c_str(),
+                  column([](const Counts& n) { return n.acting_ok; }, [](const Counts& n) { return n.acting; }).c_str(),
                   column([](const Counts& n) { return n.hard_ok; }, [](const Counts& n) { return n.hard; }).c_str(),
                   column([](const Counts& n) { return n.refuse_ok; }, [](const Counts& n) { return n.refuse; }).c_str(),
                   column([](const Counts& n) { return n.infeasible_ok; }, [](const Counts& n) { return n.infeasible; }).c_str(), steps_text,
                   column([](const Counts& n) { return n.all_ok(); }, [](const Counts& n) { return n.all(); }).c_str(), "judge.cpp");
     }
   }
+  const Spread held = spread(held_share);
+  std::printf("\nGoal tasks whose goal already held at the start (what doing nothing scores): %.1f ± %.1f %%; plan steps count every step of "
+              "the successful goal tasks where acting was needed, tests and their undoing excluded.\n",
+              held.mean, held.sd);
   std::printf("\nTests to resolve each ambiguity (planner, halving; H hypotheses; the minimum with yes/no observations is log2 H, ceil(log2 H) "
               "in the worst case): %d ambiguities, mean %.2f tests vs mean log2 H %.2f, within ceil(log2 H): %.1f %%.\n",
               ambiguities, ambiguities ? tests_sum / ambiguities : 0.0, ambiguities ? log2h_sum / ambiguities : 0.0, pct(within, ambiguities));
