@@ -18,6 +18,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -112,6 +113,8 @@ int eval_functional(const FunctionalEvalOptions& o) {
   };
   std::vector<Failure> failures;
   double tests_sum = 0, log2h_sum = 0;
+  double align_sum[4] = {0, 0, 0, 0};
+  int aligned = 0;
   int ambiguities = 0, within = 0;
   std::printf("%-5s %-40s %-22s %-22s %-22s %-22s %-22s %-13s %-22s %s\n", "split", "configuration", "goal tasks success", "where acting was needed", "neg/opp/paraphrase",
               "refusals right", "not possible found", "plan steps", "overall right", "judge");
@@ -126,7 +129,8 @@ int eval_functional(const FunctionalEvalOptions& o) {
           if (t.split != split) continue;
           Kitchen k(world(seed));
           const auto initial = k.state();
-          const Episode ep = configs[c].nothing ? Episode{} : run(k, t.text, configs[c].options);
+          Graph learned;
+          const Episode ep = configs[c].nothing ? Episode{} : run(k, t.text, configs[c].options, &learned);
           const auto final = k.state();
           bool ok = false;
           std::string reason;
@@ -170,6 +174,24 @@ int eval_functional(const FunctionalEvalOptions& o) {
               within += a.interactions <= static_cast<int>(std::ceil(std::log2(static_cast<double>(a.hypotheses)) - 1e-9));
             }
             if (!ok) failures.push_back({split, t.text, reason, t.line, seed});
+            // Alignment of G_T with the true task graph, before and after the updates (paper 002's reward terms).
+            if (!t.refuse && !t.infeasible && ep.understood && !ep.goal.empty()) {
+              std::set<std::string> goal_nodes;
+              for (const auto& p : ep.goal) goal_nodes.insert(p.node);
+              Graph truth;
+              for (const auto& node : goal_nodes) {
+                const Graph one = k.truth(node);
+                truth.nodes.insert(truth.nodes.end(), one.nodes.begin(), one.nodes.end());
+                truth.functional.insert(truth.functional.end(), one.functional.begin(), one.functional.end());
+              }
+              const Alignment before = align(task_graph(k.perceived(), goal_nodes), truth, "", "");
+              const Alignment after = align(task_graph(learned, goal_nodes), truth, "", "");
+              ++aligned;
+              align_sum[0] += before.nodes;
+              align_sum[1] += before.edges;
+              align_sum[2] += after.nodes;
+              align_sum[3] += after.edges;
+            }
           }
         }
         per_seed.push_back(n);
@@ -208,6 +230,10 @@ int eval_functional(const FunctionalEvalOptions& o) {
   std::printf("\nTests to resolve each ambiguity (planner, halving; H hypotheses; the minimum with yes/no observations is log2 H, ceil(log2 H) "
               "in the worst case): %d ambiguities, mean %.2f tests vs mean log2 H %.2f, within ceil(log2 H): %.1f %%.\n",
               ambiguities, ambiguities ? tests_sum / ambiguities : 0.0, ambiguities ? log2h_sum / ambiguities : 0.0, pct(within, ambiguities));
+  const double na = std::max(1, aligned);
+  std::printf("\nAlignment of the task graph G_T with the true one (paper 002's reward terms; planner, goal tasks it read, both splits, "
+              "%d episodes): before the updates node IoU %.3f, edge similarity %.3f; after them node IoU %.3f, edge similarity %.3f.\n",
+              aligned, align_sum[0] / na, align_sum[1] / na, align_sum[2] / na, align_sum[3] / na);
   if (o.failures) {
     std::printf("\nEvery failure of the planner (split, seed, line, instruction: the judge's or the planner's reason): %zu\n", failures.size());
     for (const auto& f : failures)

@@ -482,6 +482,27 @@ std::string prune_by_state(Graph& g, const std::map<std::string, std::string>& s
 // ---------------------------------------------------------------------------------------------------
 // Alignment.
 
+Graph task_graph(const Graph& g, const std::set<std::string>& goal_nodes) {
+  Graph t;
+  std::set<std::string> ids = goal_nodes;
+  for (const auto& e : g.functional)
+    if (goal_nodes.count(e.to)) {
+      t.functional.push_back(e);
+      ids.insert(e.from);
+    }
+  for (const auto& h : g.hypotheses)
+    if (goal_nodes.count(h.to)) {
+      t.hypotheses.push_back(h);
+      for (const auto& c : h.candidates) {
+        t.functional.push_back({c, h.relation, h.to});
+        ids.insert(c);
+      }
+    }
+  for (const auto& n : g.nodes)
+    if (ids.count(n.id)) t.nodes.push_back(n);
+  return t;
+}
+
 double edge_similarity(const Edge& e, const Edge& f) {
   return ((e.from == f.from) + (e.relation == f.relation) + (e.to == f.to)) / 3.0;
 }

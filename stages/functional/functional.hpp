@@ -137,6 +137,9 @@ struct Alignment {
   double edges = 0;   // mean over truth edges of the best similarity to a predicted edge
   double action = 0;  // 1 when the final action (operation and object) matches
 };
+/// G_T: the goal nodes, every node with a functional edge or a hypothesis into one of them, and those
+/// edges (a hypothesis counts as an edge from each of its candidates).
+Graph task_graph(const Graph& g, const std::set<std::string>& goal_nodes);
 /// S_edge(e, f) = (I[from] + I[relation] + I[to]) / 3.
 double edge_similarity(const Edge& e, const Edge& f);
 Alignment align(const Graph& predicted, const Graph& truth, const std::string& predicted_action, const std::string& true_action);
