@@ -28,8 +28,10 @@ int ceil_log2(int n) { return static_cast<int>(std::ceil(std::log2(static_cast<d
 
 const std::string kTasks = std::string(SGFLOW_SOURCE_DIR) + "/stages/functional/tasks/instructions.yaml";
 
-// Every instruction these tests feed; none may appear in the evaluation data.
+// Every instruction these tests (and tests/planners/test_conformance.cpp) feed; none may appear in the
+// evaluation data.
 const std::vector<std::string> kUnitSentences = {
+    "please switch the desk lamp on",    "switch the unicorn on",            "sing me a song",
     "please turn the desk lamp off now", "please turn the desk lamp on now", "would you shut the fridge door", "would you open up the fridge door",
     "stop the microwave now",            "start the microwave now",          "frobnicate the zorp lamp",       "kindly power on the wall lamp",
     "put the plant on",                  "switch burner_2 on",               "switch burner_2 off",            "the icebox should not stay closed",

@@ -166,7 +166,7 @@ std::vector<Backend> backends() {
                  return building_plan("backend: llm, url: \"" + server.url() + "\"", i);
                }});
   b.push_back({"planner.atomic (paper 003)", {"put orange into bowl", "put unicorn into bowl", "sing a song"}, [](const std::string& i, int) { return atomic_plan(i); }});
-  b.push_back({"planner.functional (paper 002)", {"turn on the desk lamp", "turn on the unicorn", "sing a song"}, [](const std::string& i, int) { return functional_plan(i); }});
+  b.push_back({"planner.functional (paper 002)", {"please switch the desk lamp on", "switch the unicorn on", "sing me a song"}, [](const std::string& i, int) { return functional_plan(i); }});
   return b;
 }
 
