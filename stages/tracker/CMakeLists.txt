@@ -8,5 +8,5 @@ sgflow_add_plugin(sgflow_tracker tracker_stage.cpp)
 target_link_libraries(sgflow_tracker PRIVATE sgflow_tracking)
 install(TARGETS sgflow_tracker LIBRARY DESTINATION ${SGFLOW_PLUGIN_INSTALL_DIR})
 
-sgflow_stage_test(test_tracker SOURCES test_tracker.cpp LIBS sgflow_tracking sgflow_detectors sgflow_tabletop
-                  PLUGINS sgflow_tracker LABEL tracker)
+sgflow_stage_test(test_tracker SOURCES test_tracker.cpp LIBS sgflow_tracking sgflow_tabletop
+                  PLUGINS sgflow_tracker sgflow_detector LABEL tracker)

@@ -6,7 +6,6 @@
 #include "ocsort.hpp"
 
 #include "frame.hpp"
-#include "segment.hpp"
 #include "to_msg.hpp"
 
 #include <sgflow/messages.hpp>
@@ -145,18 +144,23 @@ TEST(TrackerStage, TracksASweepWithThreeDimensionalPositionsAndTheFeatureVector)
   wo.height = 240;
   wo.views = 8;
   tabletop::TabletopWorld world(tabletop::load_scene(kSource + "/examples/scenes/tabletop/task1_stack.yaml"), wo);
-  const detector::Segmenter seg(detector::Palette::load(kSource + "/examples/models/tabletop_palette.yaml"), {});
+  // The detections come from the detector stage itself, through its own harness.
+  sgflow::testing::StageHarness detect("type: detector.segment\nparams: {palette: " + kSource + "/examples/models/tabletop_palette.yaml}\n");
   sgflow::testing::StageHarness h("type: tracker.ocsort\n");
   const auto views = world.capture();
+  std::vector<msg::RgbdFrame> frames;
   for (std::size_t i = 0; i < views.size(); ++i) {
     msg::RgbdFrame f = tabletop::to_frame(views[i], world.objects(), 0, static_cast<int>(i), static_cast<int>(views.size()), true);
     f.stamp_ns = static_cast<std::uint64_t>(i) * 500'000'000ULL;
-    msg::Detections d;
-    d.view = f.view;
-    d.stamp_ns = f.stamp_ns;
-    for (const auto& s : seg.segment(f).segments) d.detections.push_back(s.detection);
-    h.feed("frames", f);
-    h.feed("detections", d);
+    detect.feed("frames", f);
+    frames.push_back(std::move(f));
+  }
+  detect.run();
+  const auto detections = detect.values<msg::Detections>("detections");
+  ASSERT_EQ(detections.size(), frames.size());
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    h.feed("frames", frames[i]);
+    h.feed("detections", detections[i]);
   }
   h.run();
   const auto out = h.values<msg::Tracks>("tracks");
