@@ -11,6 +11,7 @@
 #include <fstream>
 #include <memory>
 #include <thread>
+#include <type_traits>
 
 namespace sgflow::core {
 
@@ -117,53 +118,64 @@ class Payload : public Stage {
   std::shared_ptr<const Blob> blob_;
 };
 
-/// core.affine: value * scale + offset.
-class Affine : public Stage {
+/// core.affine (integers) and core.affine_real (reals): value * scale + offset. One class for both:
+/// integers compute in 128 bits and may take a modulo, reals must stay finite.
+template <class M>
+class AffineOf : public Stage {
  public:
-  static constexpr Input<Int> kIn{"in"};
-  static constexpr Output<Int> kOut{"out"};
+  static constexpr bool kInt = std::is_same_v<M, Int>;
+  using Value = decltype(M::value);
+  static constexpr Input<M> kIn{"in"};
+  static constexpr Output<M> kOut{"out"};
   struct Settings {
-    std::int64_t scale = 1;
-    std::int64_t offset = 0;
-    std::int64_t modulo = 0;
+    Value scale = 1;
+    Value offset = 0;
+    std::int64_t modulo = 0;  // integers only
   };
   static void bind(ParamBinder<Settings>& b) {
     b.param("scale", &Settings::scale, "multiplier");
     b.param("offset", &Settings::offset, "added after scaling");
-    b.param("modulo", &Settings::modulo, "if positive, the result is taken modulo this (in [0, modulo))").at_least(0);
+    if constexpr (kInt) b.param("modulo", &Settings::modulo, "if positive, the result is taken modulo this (in [0, modulo))").at_least(0);
   }
   static Contract contract() {
-    Contract c("Maps every integer v to v * scale + offset.");
-    c.input(kIn, "integers");
-    c.output(kOut, "mapped integers");
+    Contract c(kInt ? "Maps every integer v to v * scale + offset."
+                    : "Maps every real v to v * scale + offset (core.affine for sgflow.msg.Real); a result that is not finite is an error.");
+    c.input(kIn, kInt ? "integers" : "reals");
+    c.output(kOut, kInt ? "mapped integers" : "mapped reals");
     declare_params(c, &bind);
     return c;
   }
   Status open(const Params& p) override {
-    const Settings s = read_params(p, &bind);
-    scale_ = s.scale;
-    offset_ = s.offset;
-    modulo_ = s.modulo;
+    s_ = read_params(p, &bind);
     return Status::ok();
   }
   Status process(Context& ctx) override {
-    const std::int64_t v = ctx.get(kIn)->value;
-    __extension__ typedef __int128 Wide;
-    Wide r = static_cast<Wide>(v) * scale_ + offset_;
-    if (modulo_ > 0) {
-      r %= modulo_;
-      if (r < 0) r += modulo_;
+    const Value v = ctx.get(kIn)->value;
+    const auto what = [&](const char* problem) {
+      return Status::error(std::to_string(v) + " * " + std::to_string(s_.scale) + " + " + std::to_string(s_.offset) + " " + problem);
+    };
+    if constexpr (kInt) {
+      __extension__ typedef __int128 Wide;
+      Wide r = static_cast<Wide>(v) * s_.scale + s_.offset;
+      if (s_.modulo > 0) {
+        r %= s_.modulo;
+        if (r < 0) r += s_.modulo;
+      }
+      if (r > INT64_MAX || r < INT64_MIN) return what("overflows a 64-bit integer");
+      ctx.emit(kOut, Int{static_cast<std::int64_t>(r)});
+    } else {
+      const double r = v * s_.scale + s_.offset;
+      if (!std::isfinite(r) && std::isfinite(v)) return what("is not finite");
+      ctx.emit(kOut, Real{r});
     }
-    if (r > INT64_MAX || r < INT64_MIN) {
-      return Status::error(std::to_string(v) + " * " + std::to_string(scale_) + " + " + std::to_string(offset_) + " overflows a 64-bit integer");
-    }
-    ctx.emit(kOut, Int{static_cast<std::int64_t>(r)});
     return Status::ok();
   }
 
  private:
-  std::int64_t scale_ = 1, offset_ = 0, modulo_ = 0;
+  Settings s_;
 };
+using Affine = AffineOf<Int>;
+using AffineReal = AffineOf<Real>;
 
 /// core.to_real: an integer as a real.
 class ToReal : public Stage {
@@ -180,46 +192,6 @@ class ToReal : public Stage {
     ctx.emit(kOut, Real{static_cast<double>(ctx.get(kIn)->value)});
     return Status::ok();
   }
-};
-
-/// core.affine_real: value * scale + offset on reals.
-class AffineReal : public Stage {
- public:
-  static constexpr Input<Real> kIn{"in"};
-  static constexpr Output<Real> kOut{"out"};
-  struct Settings {
-    double scale = 1.0;
-    double offset = 0.0;
-  };
-  static void bind(ParamBinder<Settings>& b) {
-    b.param("scale", &Settings::scale, "multiplier");
-    b.param("offset", &Settings::offset, "added after scaling");
-  }
-  static Contract contract() {
-    Contract c("Maps every real v to v * scale + offset (core.affine for sgflow.msg.Real); a result that is not finite is an error.");
-    c.input(kIn, "reals");
-    c.output(kOut, "mapped reals");
-    declare_params(c, &bind);
-    return c;
-  }
-  Status open(const Params& p) override {
-    const Settings s = read_params(p, &bind);
-    scale_ = s.scale;
-    offset_ = s.offset;
-    return Status::ok();
-  }
-  Status process(Context& ctx) override {
-    const double v = ctx.get(kIn)->value;
-    const double r = v * scale_ + offset_;
-    if (!std::isfinite(r) && std::isfinite(v)) {
-      return Status::error(std::to_string(v) + " * " + std::to_string(scale_) + " + " + std::to_string(offset_) + " is not finite");
-    }
-    ctx.emit(kOut, Real{r});
-    return Status::ok();
-  }
-
- private:
-  double scale_ = 1.0, offset_ = 0.0;
 };
 
 /// core.sum: a + b. With `b` on a feedback edge from its own output, a running sum.
