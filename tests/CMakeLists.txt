@@ -88,7 +88,7 @@ endif()
 # Every planner backend of every family through the stage harness (conformance across families, so it
 # lives here rather than in one family's folder).
 add_executable(test_planner_conformance planners/test_conformance.cpp)
-target_link_libraries(test_planner_conformance PRIVATE sgflow_building_core sgflow_functional_core sgflow_atomic_core sgflow_llm sgflow::sdk sgflow::msgs GTest::gtest_main)
+target_link_libraries(test_planner_conformance PRIVATE sgflow_building_core sgflow_functional_core sgflow_atomic_core sgflow_llm sgflow_llm_testing sgflow::sdk sgflow::msgs GTest::gtest_main)
 target_compile_definitions(test_planner_conformance PRIVATE SGFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_planner_conformance sgflow_planner sgflow_building sgflow_functional sgflow_atomic)
 gtest_discover_tests(test_planner_conformance DISCOVERY_TIMEOUT 30 WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} PROPERTIES LABELS "stages;stages-conformance")

@@ -10,7 +10,7 @@ sgflow_add_plugin(sgflow_building building_stages.cpp)
 target_link_libraries(sgflow_building PRIVATE sgflow_building_core)
 install(TARGETS sgflow_building LIBRARY DESTINATION ${SGFLOW_PLUGIN_INSTALL_DIR})
 
-sgflow_stage_test(test_building SOURCES test_building.cpp LIBS sgflow_building_core sgflow::sdk sgflow_llm PLUGINS sgflow_building LABEL building)
+sgflow_stage_test(test_building SOURCES test_building.cpp LIBS sgflow_building_core sgflow::sdk sgflow_llm sgflow_llm_testing PLUGINS sgflow_building LABEL building)
 
 # sgflow eval building (sgflow-eval-building): this family's evaluation.
 sgflow_family_eval(building SOURCES eval_building.cpp LIBS sgflow_building_core sgflow_pddl sgflow_llm)

@@ -13,4 +13,4 @@ sgflow_add_plugin(sgflow_planner planner_stages.cpp)
 target_link_libraries(sgflow_planner PRIVATE sgflow_planning)
 install(TARGETS sgflow_planner LIBRARY DESTINATION ${SGFLOW_PLUGIN_INSTALL_DIR})
 
-sgflow_stage_test(test_planner SOURCES test_planner.cpp LIBS sgflow_planning sgflow_tabletop sgflow::sdk PLUGINS sgflow_planner LABEL planner)
+sgflow_stage_test(test_planner SOURCES test_planner.cpp LIBS sgflow_planning sgflow_tabletop sgflow_llm_testing sgflow::sdk PLUGINS sgflow_planner LABEL planner)

@@ -11,7 +11,7 @@ sgflow_add_plugin(sgflow_vtr vtr_stages.cpp)
 target_link_libraries(sgflow_vtr PRIVATE sgflow_vtr_core)
 install(TARGETS sgflow_vtr LIBRARY DESTINATION ${SGFLOW_PLUGIN_INSTALL_DIR})
 
-sgflow_stage_test(test_vtr SOURCES test_vtr.cpp LIBS sgflow_vtr_core sgflow::sdk ${OpenCV_LIBS} PLUGINS sgflow_vtr LABEL vtr)
+sgflow_stage_test(test_vtr SOURCES test_vtr.cpp LIBS sgflow_vtr_core sgflow_llm_testing sgflow::sdk ${OpenCV_LIBS} PLUGINS sgflow_vtr LABEL vtr)
 
 # sgflow eval vtr-ground | vtr-repeat (sgflow-eval-vtr ground | repeat): this family's evaluations.
 sgflow_family_eval(vtr SOURCES eval_vtr.cpp LIBS sgflow_vtr_core)
