@@ -41,7 +41,9 @@ int eval_atomic(const AtomicEvalOptions& o) {
   };
   Total seen, unseen;
   std::map<std::string, Total> by_interference;
-  for (int task = 1; task <= 8; ++task) {
+  // SIGINT (run_main): the tasks finished so far; the ablations only after all eight.
+  int tasks_done = 0;
+  for (int task = 1; task <= 8 && !evaluation::interrupted(); ++task, ++tasks_done) {
     Total t;
     long steps = 0;
     for (bool interference : {false, true}) {
@@ -83,12 +85,16 @@ int eval_atomic(const AtomicEvalOptions& o) {
   // Ablations in the manner of Table III's "no rel." and "no attr." rows: the same samples planned from a
   // network without the relations between objects (the gripper's own state kept), or without the
   // attributes other than class and category.
-  std::printf("\nAblations (all %d samples of T#1-8; annotation and goal as above):\n", seen.n + unseen.n);
+  if (tasks_done == 8 && !evaluation::interrupted()) {
+    std::printf("\nAblations (all %d samples of T#1-8; annotation and goal as above):\n", seen.n + unseen.n);
+  }
   for (const char* ablation : {"no relations", "no attributes"}) {
+    if (tasks_done < 8 || evaluation::interrupted()) break;
     int n = 0, exact = 0, goal = 0;
-    for (int task = 1; task <= 8; ++task) {
+    for (int task = 1; task <= 8 && !evaluation::interrupted(); ++task) {
       for (bool interference : {false, true}) {
         for (const Sample& smp : generate_samples(task, o.samples, o.seed, interference)) {
+          if (evaluation::interrupted()) break;
           SemanticNetwork net = network_of(smp.scene);
           if (std::string(ablation) == "no relations") {
             std::erase_if(net.relations, [](const Triplet& t) { return t.subject != "gripper"; });

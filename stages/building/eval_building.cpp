@@ -133,13 +133,16 @@ int eval_building(const BuildingEvalOptions& o) {
   std::printf("%-9s %-22s %8s %11s %10s %8s %10s %10s %12s %10s\n", "backend", "configuration", "valid", "executable", "parseable", "timeout", "mean time", "median", "mean length",
               "shortest");
   evaluation::Progress progress;
+  // SIGINT (run_main): the task under way finishes, its configuration's row covers the tasks done.
   for (const std::string& backend : o.backends) {
+    if (evaluation::interrupted()) break;
     if (backend == "llm" && o.url.empty()) {
       std::printf("%-9s %-22s not run: no --url (an OpenAI-compatible endpoint) was given\n", "llm", "(all four)");
       continue;
     }
     for (bool iterative : {false, true}) {
       for (bool pruned : {false, true}) {
+        if (evaluation::interrupted()) break;
         PlanOptions po;
         po.backend = backend == "llm" ? Backend::kLlm : Backend::kSymbolic;
         po.iterative = iterative;
@@ -153,7 +156,7 @@ int eval_building(const BuildingEvalOptions& o) {
         if (o.no_cache) po.llm.cache = llm::Options::Cache::kOff;
         Row row;
         int at_optimum = 0, compared = 0;
-        for (std::size_t c = 0; c < cases.size(); ++c) {
+        for (std::size_t c = 0; c < cases.size() && !evaluation::interrupted(); ++c) {
           progress.update(backend + (iterative ? ", iterative" : ", single-shot") + (pruned ? ", pruned" : ", full") + ": tasks", c, cases.size());
           const auto& [w, instruction] = cases[c];
           const Building& b = worlds[w];
@@ -179,8 +182,10 @@ int eval_building(const BuildingEvalOptions& o) {
             ++row.plans;
           }
         }
-        const std::string config = std::string(iterative ? "iterative" : "single-shot") + ", " + (pruned ? "pruned" : "full");
+        std::string config = std::string(iterative ? "iterative" : "single-shot") + ", " + (pruned ? "pruned" : "full");
         progress.clear();
+        if (row.n == 0 && evaluation::interrupted()) break;
+        if (static_cast<std::size_t>(row.n) < cases.size()) config += " (" + std::to_string(row.n) + " tasks)";
         std::printf("%-9s %-22s %7.1f%% %10.1f%% %9.1f%% %7.1f%% %7.1f ms %7.1f ms %12.2f %9.1f%%\n", backend.c_str(), config.c_str(), pct(row.valid, row.n),
                     pct(row.executable, row.n), pct(row.parseable, row.n), pct(row.timeout, row.n), row.ms / std::max(1, row.n), median(row.times),
                     row.plans ? static_cast<double>(row.steps) / row.plans : 0.0, pct(at_optimum, compared));

@@ -65,7 +65,7 @@ int eval_functional(const FunctionalEvalOptions& o) {
   std::vector<Probing> probing(2);
   double before_nodes = 0, before_edges = 0, before_action = 0, after_nodes = 0, after_edges = 0, after_action = 0;
   int aligned = 0;
-  for (int i = 0; i < o.kitchens; ++i) {
+  for (int i = 0; i < o.kitchens && !evaluation::interrupted(); ++i) {  // SIGINT: the kitchens so far (run_main)
     KitchenOptions ko;
     ko.seed = o.seed + static_cast<std::uint64_t>(i);
     ko.burners = 2 + 2 * (i % 3);

@@ -12,12 +12,12 @@
 #include "to_msg.hpp"
 #include "world.hpp"
 
+#include <interrupt.hpp>
 #include <sgflow/exit_codes.hpp>
 
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
-#include <csignal>
 #include <cstring>
 #include <filesystem>
 #include <cstdlib>
@@ -38,45 +38,14 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
-// SIGINT: the commands that can report a partial result (detector, tracker, sgg2d, ergcn) set
-// g_partial; their loops call check_interrupt() between units of work, which throws Interrupted, and
-// they print the table of what was measured and exit 130. Any other command, or a second SIGINT, ends
-// at once with 130 (stdout is line-buffered, so every line printed so far is out).
-volatile std::sig_atomic_t g_interrupts = 0;
-volatile std::sig_atomic_t g_partial = 0;
-struct Interrupted {};
-
-void on_interrupt(int) {
-  g_interrupts = g_interrupts + 1;
-  if (g_partial == 0 || g_interrupts > 1) {
-    const char text[] = "\nsgflow eval: interrupted\n";
-    (void)!write(STDERR_FILENO, text, sizeof text - 1);
-    _exit(exit_code::kInterrupted);
-  }
-  const char text[] = "\nsgflow eval: SIGINT received: finishing this step, then printing what was measured (again to quit at once)\n";
-  (void)!write(STDERR_FILENO, text, sizeof text - 1);
-}
-
-void check_interrupt() {
-  if (g_interrupts != 0) throw Interrupted{};
-}
-
-// Runs `body`; true when it was interrupted (the caller prints its partial table and returns 130).
-template <class F>
-bool interruptible(F&& body) {
-  g_partial = 1;
-  try {
-    body();
-  } catch (const Interrupted&) {
-    return true;
-  }
-  return false;
-}
-
-int interrupted_exit() {
-  std::printf("(interrupted: the figures above cover only the part that ran)\n");
-  return exit_code::kInterrupted;
-}
+// SIGINT (stages/evaluation/interrupt.hpp): detector, tracker, sgg2d, ergcn, replan, failures and
+// taskography stop between units of work (a sweep, a DanceTrack sequence, a fold, an episode, a problem):
+// the first SIGINT finishes the one under way, the table of what was measured is printed marked as
+// partial, and the exit status is 130. Any other command, or a second SIGINT, ends at once with 130.
+using evaluation::check_interrupt;
+using evaluation::interrupted;
+using evaluation::interrupted_exit;
+using evaluation::interruptible;
 
 int eval_detector(EpisodeOptions o) {
   resolve_defaults(o);
@@ -177,9 +146,9 @@ int eval_tracker(EpisodeOptions o, const std::string& dancetrack, const NoiseMod
       if (std::filesystem::is_regular_file(e.path() / "gt" / "gt.txt", ec)) seqs.push_back(e.path().string());
     }
     std::sort(seqs.begin(), seqs.end());
-    g_partial = 1;
+    evaluation::stop_between_units();
     for (const auto& dir : seqs) {
-      if (g_interrupts != 0) break;
+      if (interrupted()) break;
       const auto gt = tracker::read_mot_file(dir + "/gt/gt.txt");
       std::vector<tracker::MotFrame> frames;
       const auto s = track_dancetrack_sequence(gt, noise, 1920, 1080, noise_seed + static_cast<std::uint64_t>(offset), to, frames);
@@ -197,7 +166,7 @@ int eval_tracker(EpisodeOptions o, const std::string& dancetrack, const NoiseMod
   } else {
     std::printf("DanceTrack: skipped, %s is not a directory (the shared data is absent)\n", dancetrack.c_str());
   }
-  if (g_interrupts != 0) return interrupted_exit();
+  if (interrupted()) return interrupted_exit();
 
   // Simulator sweeps: detector.segment + tracker.ocsort against instance ground truth.
   std::vector<tracker::MotFrame> all;
@@ -356,9 +325,9 @@ int eval_ergcn(const std::string& data, ergcn::Config base, int folds, int seeds
   std::printf("  %-7s %3s %3s %3s %3s |", "model", "MLP", "SG", "L1", "DA");
   for (int s = 1; s <= seeds; ++s) std::printf("  seed %d (paper)  ", s);
   std::printf("\n");
-  g_partial = 1;  // each row and column is printed when done: an interruption keeps the rows so far
+  evaluation::stop_between_units();  // each row and column is printed when done: an interruption keeps the rows so far
   for (const auto& row : kTableII) {
-    if (g_interrupts != 0) return interrupted_exit();
+    if (interrupted()) return interrupted_exit();
     ergcn::Config c = base;
     c.mlp = row.mlp;
     c.subgraphs = row.sg;
@@ -367,7 +336,7 @@ int eval_ergcn(const std::string& data, ergcn::Config base, int folds, int seeds
     std::printf("  %-7s %3s %3s %3s %3s |", row.model, row.mlp ? "x" : "", row.sg ? "x" : "", row.l1 ? "x" : "", row.da ? "x" : "");
     std::fflush(stdout);
     for (int s = 1; s <= seeds; ++s) {
-      if (g_interrupts != 0) {
+      if (interrupted()) {
         std::printf("\n");
         return interrupted_exit();
       }
@@ -383,7 +352,7 @@ int eval_ergcn(const std::string& data, ergcn::Config base, int folds, int seeds
   std::printf("  %-6s %9s %14s %9s\n", "hidden", "accuracy", "MFLOP / graph", "seconds");
   std::string csv = "hidden accuracy gflops\n";
   for (const int h : sizes) {
-    if (g_interrupts != 0) return interrupted_exit();
+    if (interrupted()) return interrupted_exit();
     ergcn::Config c = base;
     c.mlp = h > 0;
     c.hidden = h > 0 ? h : base.hidden;
@@ -562,14 +531,12 @@ std::vector<std::string> family_evaluations() {
 
 int main(int argc, char** argv) {
   if (const int rc = dispatch_to_family(argc, argv); rc >= 0) return rc;
-  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // every finished line is out, should a SIGINT end the run at once
-  struct sigaction action {};
-  action.sa_handler = on_interrupt;
-  sigemptyset(&action.sa_mask);
-  sigaction(SIGINT, &action, nullptr);  // also when started with SIGINT ignored (a script's background job)
+  // Also when started with SIGINT ignored (a script's background job); stdout line-buffered.
+  evaluation::install_interrupt_handler("sgflow eval");
   CLI::App app{"sgflow eval: measure the stage families against the simulator's ground truth and the shared public data, and print the "
-               "figures beside the papers' where they exist. SIGINT stops detector, tracker, sgg2d and ergcn after the current "
-               "step and prints the partial table (exit 130); other commands, or a second SIGINT, stop at once."};
+               "figures beside the papers' where they exist. SIGINT stops detector, tracker, sgg2d, ergcn, replan, failures, "
+               "taskography and the families' evaluations after the current step and prints the partial table (exit 130); other "
+               "commands, or a second SIGINT, stop at once."};
   app.name("sgflow eval");
   app.require_subcommand(1);
   std::string families;

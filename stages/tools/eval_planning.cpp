@@ -1,6 +1,7 @@
 #include "eval_planning.hpp"
 
 #include "common.hpp"
+#include <interrupt.hpp>
 #include <progress.hpp>
 #include "diff.hpp"
 #include "pddl.hpp"
@@ -25,6 +26,8 @@
 
 namespace sgflow::tools {
 
+using evaluation::interrupted;
+using evaluation::interrupted_exit;
 using evaluation::Progress;
 
 namespace {
@@ -44,7 +47,10 @@ double median(std::vector<double> v) {
 // ---------------------------------------------------------------------------------------------------
 // Taskography.
 
+// SIGINT (interrupt.hpp): each evaluation stops between problems or episodes and prints the rows of what
+// it measured, the row under way counting only its finished trials, and returns 130.
 int eval_taskography(const TaskographyOptions& o) {
+  evaluation::stop_between_units();
   Progress progress;
   const std::string dir = o.data.empty() ? project_file("../shared/data/taskography") : o.data;
   if (!std::filesystem::exists(dir)) {
@@ -62,6 +68,7 @@ int eval_taskography(const TaskographyOptions& o) {
   };
   std::vector<Row> rows;
   for (const auto& set : o.sets) {
+    if (interrupted()) break;
     const std::string domain_file = dir + "/taskographyv2" + set + ".pddl";
     Row row;
     row.set = set;
@@ -81,6 +88,7 @@ int eval_taskography(const TaskographyOptions& o) {
     if (o.limit > 0 && static_cast<int>(files.size()) > o.limit) files.resize(static_cast<std::size_t>(o.limit));
     std::printf("\n  %-8s %-10s %6s %6s %8s %9s %9s %9s\n", set.c_str(), "problem", "solved", "valid", "length", "actions", "ground ms", "total ms");
     for (const auto& [k, file] : files) {
+      if (interrupted()) break;
       ++row.problems;
       progress.update(set + ": problem " + std::to_string(k), static_cast<std::size_t>(row.problems - 1), files.size());
       const auto t0 = Clock::now();
@@ -122,7 +130,7 @@ int eval_taskography(const TaskographyOptions& o) {
       "  problems, so lengths are not directly comparable):\n"
       "    tiny1:  FF success 100%%, mean length 16.71; Fast Downward lmcut (optimal) 96.4%%, 15.77; lama-first 55/55, 16.42, median 10.7 s\n"
       "    tiny10: lama-first 52/55, median 13.7 s (up to 189k ground operators)\n");
-  return 0;
+  return interrupted() ? interrupted_exit() : 0;
 }
 
 // ---------------------------------------------------------------------------------------------------
@@ -369,6 +377,7 @@ void write_log(const LoopOptions& o, const std::string& name, const EpisodeRun& 
 }  // namespace
 
 int eval_replan(const LoopOptions& o0) {
+  evaluation::stop_between_units();
   Progress progress;
   LoopOptions o = o0;
   if (o.scenes.empty()) o.scenes = task_scenes();
@@ -380,19 +389,21 @@ int eval_replan(const LoopOptions& o0) {
   std::printf("\n  %-26s %10s %12s %9s %12s %9s\n", "task", "planning", "replanning", "episodes", "mean replans", "errors");
   int total = 0, ok_total = 0;
   for (const auto& scene_file : o.scenes) {
+    if (interrupted()) break;
     const tabletop::Scene scene = tabletop::load_scene(scene_file);
     const std::string name = task_name(scene_file);
-    int plan_ok = 0, errors = 0;
-    for (int t = 0; t < o.trials; ++t) {
+    int plan_ok = 0, plan_n = 0, errors = 0;
+    for (int t = 0; t < o.trials && !interrupted(); ++t) {
       progress.update(name + ": planning trials", static_cast<std::size_t>(t), static_cast<std::size_t>(o.trials));
       const EpisodeRun r = run_episode(episode(o, scene_file, o.seed + static_cast<std::uint64_t>(t), false));
       write_log(o, name + "_plan_" + std::to_string(t), r);
       if (!r.ran) ++errors;
       plan_ok += r.ran && succeeded(r) && !r.truth.empty() && goal_done(scene, r.truth.back());
+      ++plan_n;
     }
     int re_ok = 0, re_n = 0, episodes = 0, replans = 0;
     const int cap = o.max_episodes > 0 ? o.max_episodes : 4 * o.trials;
-    for (int t = 0; re_n < o.trials && t < cap; ++t) {
+    for (int t = 0; re_n < o.trials && t < cap && !interrupted(); ++t) {
       progress.update(name + ": replanning trials (episode " + std::to_string(t + 1) + ")", static_cast<std::size_t>(re_n),
                       static_cast<std::size_t>(o.trials));
       const EpisodeRun r = run_episode(episode(o, scene_file, o.seed + 100000 + static_cast<std::uint64_t>(t), true));
@@ -405,18 +416,19 @@ int eval_replan(const LoopOptions& o0) {
       re_ok += succeeded(r) && !r.truth.empty() && goal_done(scene, r.truth.back());
     }
     progress.clear();
-    std::printf("  %-26s %6d/%-3d %8d/%-3d %9d %12.2f %9d\n", name.c_str(), plan_ok, o.trials, re_ok, re_n, episodes,
+    std::printf("  %-26s %6d/%-3d %8d/%-3d %9d %12.2f %9d\n", name.c_str(), plan_ok, plan_n, re_ok, re_n, episodes,
                 re_n ? static_cast<double>(replans) / re_n : 0.0, errors);
     std::fflush(stdout);
-    total += o.trials + re_n;
+    total += plan_n + re_n;
     ok_total += plan_ok + re_ok;
   }
   std::printf("\n  all: %d/%d (%.1f%%). Paper 000 Table I: planning 85-95%%, replanning 70-95%% per task; target >= 95%% on every task, both phases.\n",
               ok_total, total, total ? 100.0 * ok_total / total : 0.0);
-  return 0;
+  return interrupted() ? interrupted_exit() : 0;
 }
 
 int eval_failures(const LoopOptions& o0) {
+  evaluation::stop_between_units();
   Progress progress;
   LoopOptions o = o0;
   if (o.scenes.empty()) {
@@ -438,13 +450,15 @@ int eval_failures(const LoopOptions& o0) {
               "single-view harsh R 0. Target: D = 100 and R >= 95 on every task, harsh included.\n",
               o.trials, o.p_failure);
   for (const auto& st : settings) {
+    if (interrupted()) break;
     std::printf("\n  %s\n  %-26s %10s %14s %14s %14s %14s %9s\n", st.name.c_str(), "task", "scenarios", "sub-task D", "sub-task R", "final D", "final R",
                 "episodes");
     for (const auto& scene_file : o.scenes) {
+      if (interrupted()) break;
       const std::string name = task_name(scene_file);
       int sub_n = 0, sub_d = 0, sub_r = 0, fin_n = 0, fin_d = 0, fin_r = 0, episodes = 0;
       const int cap = o.max_episodes > 0 ? o.max_episodes : 4 * o.trials;
-      for (int t = 0; sub_n + fin_n < o.trials && t < cap; ++t) {
+      for (int t = 0; sub_n + fin_n < o.trials && t < cap && !interrupted(); ++t) {
         progress.update(st.name + ", " + name + ": scenarios (episode " + std::to_string(t + 1) + ")", static_cast<std::size_t>(sub_n + fin_n),
                         static_cast<std::size_t>(o.trials));
         Episode e = episode(o, scene_file, o.seed + 200000 + static_cast<std::uint64_t>(t), true);
@@ -509,7 +523,7 @@ int eval_failures(const LoopOptions& o0) {
       std::fflush(stdout);
     }
   }
-  return 0;
+  return interrupted() ? interrupted_exit() : 0;
 }
 
 int eval_diff_bench() {

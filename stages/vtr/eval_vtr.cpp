@@ -113,6 +113,7 @@ int eval_vtr_ground(const VtrGroundOptions& o) {
   endpoint.cache_dir = o.cache_dir;
   if (o.no_cache) endpoint.cache = llm::Options::Cache::kOff;
   for (const auto& category : categories) {
+    if (evaluation::interrupted()) break;  // SIGINT (run_main): the categories so far
     const std::string& name = category.name;
     int score = 0, n = 0;
     std::vector<double> us;
@@ -184,6 +185,7 @@ int eval_vtr_repeat(const VtrRepeatOptions& o) {
     const int goal = last != nullptr && !last->keyframes.empty() ? last->keyframes.back() : map.privileged - 1;
     const ForwardRoute r = forward_route(map, 0, {goal});
     for (auto c : repeat) {
+      if (evaluation::interrupted()) return;  // SIGINT (run_main): the repeats so far; the others stay '-'
       RepeatOptions ro;
       ro.condition = c;
       ro.speed = o.speed;
@@ -198,9 +200,10 @@ int eval_vtr_repeat(const VtrRepeatOptions& o) {
   std::vector<std::future<void>> running;
   std::size_t next = 0;
   while (next < jobs.size() || !running.empty()) {
-    while (next < jobs.size() && static_cast<int>(running.size()) < std::max(1, o.threads)) {
+    while (next < jobs.size() && !evaluation::interrupted() && static_cast<int>(running.size()) < std::max(1, o.threads)) {
       running.push_back(std::async(std::launch::async, run_job, jobs[next++]));
     }
+    if (running.empty()) break;
     running.front().get();
     running.erase(running.begin());
   }
