@@ -597,7 +597,7 @@ Model Model::load(const std::string& path) {
 // ---- training ------------------------------------------------------------------------------------
 
 TrainReport train(Model& model, const std::vector<Prepared>& graphs, const std::vector<std::vector<int>>& s, const std::vector<std::vector<int>>& o,
-                  const std::vector<std::vector<int>>& y, bool progress) {
+                  const std::vector<std::vector<int>>& y, bool progress, const std::function<bool()>& stop) {
   TrainReport report;
   const auto t0 = std::chrono::steady_clock::now();
   auto& P = model.parameters();
@@ -627,6 +627,7 @@ TrainReport train(Model& model, const std::vector<Prepared>& graphs, const std::
     }
     report.loss_per_epoch.push_back(loss);
     if (progress && (epoch % 25 == 0 || epoch == 1)) std::fprintf(stderr, "  epoch %4d  loss %.5f\n", epoch, loss);
+    if (stop && epoch < model.config().epochs && stop()) break;
   }
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return report;

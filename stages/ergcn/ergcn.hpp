@@ -20,6 +20,7 @@
 #include <Eigen/Core>
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -147,9 +148,11 @@ struct TrainReport {
   double seconds = 0;
 };
 
-/// Full-batch Adam over the training graphs' labelled pairs.
+/// Full-batch Adam over the training graphs' labelled pairs. `stop`, when given, is asked after every
+/// epoch: true ends the training there (the model is the one after the epochs in loss_per_epoch).
 TrainReport train(Model& model, const std::vector<Prepared>& graphs, const std::vector<std::vector<int>>& s,
-                  const std::vector<std::vector<int>>& o, const std::vector<std::vector<int>>& y, bool progress = false);
+                  const std::vector<std::vector<int>>& o, const std::vector<std::vector<int>>& y, bool progress = false,
+                  const std::function<bool()>& stop = {});
 
 /// The class vocabulary of a dataset, sorted.
 std::vector<std::string> class_vocabulary(const std::vector<Graph>& graphs);

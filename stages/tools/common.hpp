@@ -10,8 +10,11 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <stdexcept>
 #include <string>
 #include <vector>
+
+#include <unistd.h>
 
 namespace sgflow::tools {
 
@@ -46,6 +49,36 @@ inline void add_episode_options(CLI::App* app, EpisodeOptions& o) {
 inline void resolve_defaults(EpisodeOptions& o) {
   if (o.scenes.empty()) o.scenes = task_scenes();
   if (o.palette.empty()) o.palette = project_file("examples/models/tabletop_palette.yaml");
+}
+
+/// Writes `path` whole or not at all: `write(temp)` writes a temporary file beside it (".partial-PID-NAME",
+/// so that its extension still names the format) and returns whether to keep it; kept, it replaces `path`
+/// by a rename, else it is removed and `path` stays as it was. Returns whether `path` was replaced. An
+/// exception from `write` removes the temporary file and goes on.
+template <class F>
+bool write_replacing(const std::string& path, F&& write) {
+  namespace fs = std::filesystem;
+  const fs::path target(path);
+  const fs::path temp = target.parent_path() / (".partial-" + std::to_string(::getpid()) + "-" + target.filename().string());
+  std::error_code ec;
+  bool keep = false;
+  try {
+    keep = write(temp.string());
+  } catch (...) {
+    fs::remove(temp, ec);
+    throw;
+  }
+  if (!keep) {
+    fs::remove(temp, ec);
+    return false;
+  }
+  fs::rename(temp, target, ec);
+  if (ec) {
+    std::error_code ignored;
+    fs::remove(temp, ignored);
+    throw std::runtime_error(path + ": cannot replace it by the file written beside it: " + ec.message());
+  }
+  return true;
 }
 
 }  // namespace sgflow::tools

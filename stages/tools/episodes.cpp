@@ -1,4 +1,5 @@
 #include "episodes.hpp"
+#include <interrupt.hpp>
 #include <progress.hpp>
 
 #include "frame.hpp"
@@ -31,6 +32,7 @@ void run_episodes(const EpisodeOptions& o, const std::function<void(const Sweep&
   std::vector<tabletop::Scene> scenes;
   for (const auto& s : o.scenes) scenes.push_back(tabletop::load_scene(s));
   for (int e = 0; e < o.episodes; ++e) {
+    if (evaluation::interrupted()) break;  // a SIGINT the command waits out (interrupt.hpp): the episodes so far
     const tabletop::Scene& scene = scenes[static_cast<std::size_t>(e) % scenes.size()];
     tabletop::WorldOptions wo;
     wo.width = o.width;

@@ -44,6 +44,8 @@ struct Sweep {
 };
 
 /// Runs the episodes, calling `visit` once per sweep, in order. Progress goes to stderr when `progress`.
+/// After a SIGINT that the command waits out (evaluation::stop_between_units), it returns after the
+/// episode under way.
 void run_episodes(const EpisodeOptions& options, const std::function<void(const Sweep&)>& visit, bool progress = false);
 
 /// The ground-truth relation between two instances ("none" when there is none).

@@ -8,7 +8,8 @@
 
 namespace sgflow::tools {
 
-ergcn::Model fit_ergcn(const ergcn::Config& config, const std::vector<ergcn::Graph>& graphs, bool progress) {
+ergcn::Model fit_ergcn(const ergcn::Config& config, const std::vector<ergcn::Graph>& graphs, bool progress, const std::function<bool()>& stop,
+                       int* epochs) {
   ergcn::Model model(config, ergcn::class_vocabulary(graphs));
   std::vector<ergcn::Prepared> prepared;
   std::vector<std::vector<int>> s, o, y;
@@ -21,7 +22,8 @@ ergcn::Model fit_ergcn(const ergcn::Config& config, const std::vector<ergcn::Gra
     for (const auto& p : g.pairs) labels.push_back(p.y);
     y.push_back(std::move(labels));
   }
-  ergcn::train(model, prepared, s, o, y, progress);
+  const ergcn::TrainReport report = ergcn::train(model, prepared, s, o, y, progress, stop);
+  if (epochs != nullptr) *epochs = static_cast<int>(report.loss_per_epoch.size());
   return model;
 }
 

@@ -5,13 +5,16 @@
 #include "ergcn.hpp"
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
 namespace sgflow::tools {
 
-/// Trains a model on the graphs' labelled pairs.
-ergcn::Model fit_ergcn(const ergcn::Config& config, const std::vector<ergcn::Graph>& graphs, bool progress = false);
+/// Trains a model on the graphs' labelled pairs. `stop` is asked after every epoch (true: stop there);
+/// `epochs`, when given, receives the number of epochs run.
+ergcn::Model fit_ergcn(const ergcn::Config& config, const std::vector<ergcn::Graph>& graphs, bool progress = false,
+                       const std::function<bool()>& stop = {}, int* epochs = nullptr);
 
 struct PairScore {
   int correct = 0, total = 0, true_positive = 0, positives = 0, predicted_positive = 0;

@@ -1,12 +1,14 @@
 // sgflow train: fits the learned stages' models on simulated data, reproducibly from a seed.
 #include "common.hpp"
 
+#include <interrupt.hpp>
 #include <sgflow/exit_codes.hpp>
 #include "episodes.hpp"
 
 #include "ergcn_tools.hpp"
 #include "relations.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <cstdio>
@@ -16,16 +18,24 @@ using namespace sgflow::tools;
 
 namespace {
 
+using evaluation::interrupted;
+
+// SIGINT (stages/evaluation/interrupt.hpp): the first one ends the simulation after the episode under
+// way, or the E-RGCN training after the epoch under way; a model file is only ever replaced whole
+// (written beside it, then renamed). sgg2d then writes nothing (its model is fitted only on the whole
+// data); ergcn writes the model of the epochs run. Both exit 130; a second SIGINT exits 130 at once.
+
 int train_sgg2d(EpisodeOptions o, const std::string& out, const sgg2d::ForestClassifier::TrainOptions& to) {
   resolve_defaults(o);
   std::vector<std::array<float, sgg2d::kFeatures>> x;
   std::vector<int> y;
   std::array<int, sgg2d::kRelations.size()> counts{};
-  int frames = 0;
+  int frames = 0, episodes = 0;
   const auto t0 = std::chrono::steady_clock::now();
   std::fprintf(stderr, "sgflow train sgg2d: simulating %d episodes over %zu scenes (seed %llu)\n", o.episodes, o.scenes.size(),
                static_cast<unsigned long long>(o.seed));
   run_episodes(o, [&](const Sweep& s) {
+    episodes = s.episode + 1;
     frames += static_cast<int>(s.frames.size());
     for (const auto& p : pair_samples(s)) {
       x.push_back(p.features);
@@ -33,6 +43,10 @@ int train_sgg2d(EpisodeOptions o, const std::string& out, const sgg2d::ForestCla
       ++counts[static_cast<std::size_t>(p.label)];
     }
   }, true);
+  if (interrupted()) {
+    std::printf("sgflow train sgg2d: interrupted after %d of %d episodes: nothing written (%s is as it was)\n", episodes, o.episodes, out.c_str());
+    return exit_code::kInterrupted;
+  }
   const double t_data = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::printf("%d frames, %zu ordered pairs:", frames, x.size());
   for (std::size_t k = 0; k < counts.size(); ++k) std::printf(" %s %d", sgg2d::kRelations[k], counts[k]);
@@ -48,7 +62,14 @@ int train_sgg2d(EpisodeOptions o, const std::string& out, const sgg2d::ForestCla
   char provenance[512];
   std::snprintf(provenance, sizeof provenance, "sgflow train sgg2d --episodes %d --actions %d --views %d --width %d --height %d --seed %llu --trees %d --depth %d; %zu pairs from %d frames",
                 o.episodes, o.actions, o.views, o.width, o.height, static_cast<unsigned long long>(o.seed), to.trees, to.max_depth, x.size(), frames);
-  model->save(out, provenance);
+  if (interrupted()) {
+    std::printf("sgflow train sgg2d: interrupted while fitting the trees: nothing written (%s is as it was)\n", out.c_str());
+    return exit_code::kInterrupted;
+  }
+  write_replacing(out, [&](const std::string& temp) {
+    model->save(temp, provenance);
+    return true;
+  });
   std::printf("wrote %s\n", out.c_str());
   return 0;
 }
@@ -74,12 +95,24 @@ int train_ergcn(const std::string& data, const std::string& out, const ergcn::Co
     for (const auto& p : g.pairs) positives += p.y;
   }
   std::printf("%zu graphs, %d candidate pairs (%d positive)\n", graphs.size(), pairs, positives);
+  if (interrupted()) {
+    std::printf("sgflow train ergcn: interrupted before the first epoch: nothing written (%s is as it was)\n", out.c_str());
+    return exit_code::kInterrupted;
+  }
   const auto t0 = std::chrono::steady_clock::now();
-  const ergcn::Model m = fit_ergcn(c, graphs, true);
+  int epochs = 0;
+  const ergcn::Model m = fit_ergcn(c, graphs, true, [] { return interrupted(); }, &epochs);
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const auto sc = score_ergcn(m, graphs);
-  std::printf("trained in %.1f s (%.3f s per epoch); training accuracy %.4f\n", secs, secs / c.epochs, sc.accuracy());
-  m.save(out);
+  std::printf("trained %d epochs in %.1f s (%.3f s per epoch); training accuracy %.4f\n", epochs, secs, secs / std::max(1, epochs), sc.accuracy());
+  write_replacing(out, [&](const std::string& temp) {
+    m.save(temp);
+    return true;
+  });
+  if (interrupted()) {
+    std::printf("sgflow train ergcn: interrupted: kept the model after %d of %d epochs in %s\n", epochs, c.epochs, out.c_str());
+    return exit_code::kInterrupted;
+  }
   std::printf("wrote %s\n", out.c_str());
   return 0;
 }
@@ -106,6 +139,7 @@ int main(int argc, char** argv) {
   erg->add_option("--data", data, "Dataset folder or file")->required();
   erg->add_option("--out,-o", out, "Model file to write")->required();
   add_ergcn_options(erg, ec);
+  evaluation::install_interrupt_handler("sgflow train", "finishing this episode or epoch, then keeping only what is complete");
   state_exit_codes(app);
   if (unknown_command(app, argc, argv, "sgflow train")) return exit_code::kUsage;
   try {
@@ -114,6 +148,7 @@ int main(int argc, char** argv) {
     return usage_exit(app, e);
   }
   try {
+    evaluation::stop_between_units();
     if (*sgg) return train_sgg2d(o, out, to);
     if (*erg) return train_ergcn(data, out, ec);
   } catch (const std::exception& e) {
