@@ -1,15 +1,30 @@
 // Plugin loading: one C entry point per .so, ABI checked before the table is touched, lazy search along
 // an ordered path, libraries closed only after every descriptor copied from them is gone.
+//
+// Lazy within a directory too: a plugin built with SGFLOW_PLUGIN carries its type list as text in an
+// ELF section (.sgflow_types, see plugin.hpp), read here from the file without dlopen. Looking up a type
+// walks the directory's files in name order and dlopens only those whose list names the type, or that
+// have no list this reader trusts (no section, another format, a type not given as a string literal):
+// a test of core.throttle maps libsgflow_core.so, not the OpenCV or Embree plugins. The list only ever
+// skips files; what a loaded file provides is read from its table as before, and every file of an entry
+// ranks by its place in the name order, so the provider of a type is the one a full scan would pick.
 #include "graph_model.hpp"
 
 #include <dlfcn.h>
+#include <elf.h>
 
 #include <algorithm>
+#include <bit>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <mutex>
+#include <optional>
+#include <regex>
 #include <set>
+#include <tuple>
 
 namespace sgflow {
 
@@ -28,11 +43,13 @@ struct Library {
   }
 };
 
+using Rank = std::tuple<int, std::size_t, std::size_t>;  // (tier, order of the entry, file within a directory): lower wins
+
 struct Provider {
   StageDescriptor descriptor;
   std::string origin;
   std::string plugin;
-  std::pair<int, std::size_t> rank;  // (tier, order): lower wins
+  Rank rank;
   std::shared_ptr<Library> library;  // keeps the code of `descriptor` loaded
 };
 
@@ -40,9 +57,88 @@ struct Entry {
   std::string path;
   PluginRegistry::Tier tier;
   std::size_t order;
-  bool loaded = false;
-  std::pair<int, std::size_t> rank() const { return {static_cast<int>(tier), order}; }
+  bool loaded = false;              // every file of it loaded (or refused)
+  bool listed = false;              // a directory: `files` read
+  std::vector<std::string> files;   // a directory's *.so, in name order
+  std::vector<bool> file_done;      // loaded (or refused)
+  Rank rank(std::size_t file = 0) const { return {static_cast<int>(tier), order, file}; }
 };
+
+// The section's text: "sgflow-types 1\n" then the SGFLOW_PLUGIN macro's descriptor arguments as written
+// (#__VA_ARGS__). Trusted only when every argument is sgflow::stage_type<...>("literal"), which makes a
+// descriptor of exactly that type; anything else (a type built at run time, a macro, a helper) gives no
+// list, and the file is loaded.
+std::optional<std::set<std::string>> parse_type_list(const std::string& text) {
+  static const std::string kHeader = "sgflow-types 1\n";
+  if (text.compare(0, kHeader.size(), kHeader) != 0) return std::nullopt;
+  std::vector<std::string> items;
+  std::string item;
+  int depth = 0;
+  bool quoted = false;
+  for (std::size_t k = kHeader.size(); k < text.size(); ++k) {
+    const char c = text[k];
+    if (quoted) {
+      if (c == '\\') return std::nullopt;  // escapes: not a plain type name
+      if (c == '"') quoted = false;
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == '(' || c == '<' || c == '[' || c == '{') {
+      ++depth;
+    } else if (c == ')' || c == '>' || c == ']' || c == '}') {
+      if (--depth < 0) return std::nullopt;
+    } else if (c == ',' && depth == 0) {
+      items.push_back(item);
+      item.clear();
+      continue;
+    }
+    item += c;
+  }
+  if (quoted || depth != 0) return std::nullopt;
+  items.push_back(item);
+  static const std::regex kItem(R"re(^\s*(::\s*)?(sgflow\s*::\s*)?stage_type\s*<[^"]*>\s*\(\s*"([a-z0-9_.]+)"\s*\)\s*$)re");
+  std::set<std::string> types;
+  for (const auto& i : items) {
+    std::smatch m;
+    if (!std::regex_match(i, m, kItem)) return std::nullopt;
+    types.insert(m[3].str());
+  }
+  return types;
+}
+
+// The types a plugin file lists in its .sgflow_types section, read from the file (64-bit ELF of this
+// machine's byte order); nullopt when it has no such list or the file cannot be read as one.
+std::optional<std::set<std::string>> read_type_list(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  Elf64_Ehdr eh{};
+  if (!f.read(reinterpret_cast<char*>(&eh), sizeof eh)) return std::nullopt;
+  if (std::memcmp(eh.e_ident, ELFMAG, SELFMAG) != 0 || eh.e_ident[EI_CLASS] != ELFCLASS64) return std::nullopt;
+  const bool little = eh.e_ident[EI_DATA] == ELFDATA2LSB;
+  if (little != (std::endian::native == std::endian::little)) return std::nullopt;
+  if (eh.e_shentsize != sizeof(Elf64_Shdr) || eh.e_shnum == 0 || eh.e_shstrndx >= eh.e_shnum) return std::nullopt;
+  std::vector<Elf64_Shdr> sections(eh.e_shnum);
+  f.seekg(static_cast<std::streamoff>(eh.e_shoff));
+  if (!f.read(reinterpret_cast<char*>(sections.data()), static_cast<std::streamsize>(sections.size() * sizeof(Elf64_Shdr)))) return std::nullopt;
+  auto read = [&](const Elf64_Shdr& sh, std::size_t limit) -> std::optional<std::string> {
+    if (sh.sh_type == SHT_NOBITS || sh.sh_size > limit) return std::nullopt;
+    std::string bytes(sh.sh_size, '\0');
+    f.seekg(static_cast<std::streamoff>(sh.sh_offset));
+    if (!f.read(bytes.data(), static_cast<std::streamsize>(bytes.size()))) return std::nullopt;
+    return bytes;
+  };
+  const auto names = read(sections[eh.e_shstrndx], 1 << 20);
+  if (!names) return std::nullopt;
+  for (const auto& sh : sections) {
+    if (sh.sh_name >= names->size() || std::strcmp(names->c_str() + sh.sh_name, ".sgflow_types") != 0) continue;
+    auto text = read(sh, 1 << 20);
+    if (!text) return std::nullopt;
+    // One NUL-terminated text: more than one (objects of two SGFLOW_PLUGINs) is not a list to trust.
+    const auto end = text->find('\0');
+    if (end == std::string::npos || text->find_first_not_of('\0', end) != std::string::npos) return std::nullopt;
+    text->resize(end);
+    return parse_type_list(*text);
+  }
+  return std::nullopt;
+}
 
 }  // namespace
 
@@ -54,22 +150,23 @@ struct PluginRegistry::Impl {
   std::vector<Entry> entries;  // kept sorted by rank
   std::vector<std::string> errors;
   std::set<std::string> loaded_files;
+  std::vector<std::string> loaded_paths;  // in the order they were opened
+  std::map<std::string, std::optional<std::set<std::string>>> type_lists;  // by path
   std::size_t next_order = 0;
 
   void add_entry(const std::string& path, Tier tier, bool loaded) {
-    Entry e{path, tier, next_order++, loaded};
+    Entry e{path, tier, next_order++, loaded, false, {}, {}};
     auto at = std::upper_bound(entries.begin(), entries.end(), e, [](const Entry& a, const Entry& b) { return a.rank() < b.rank(); });
     entries.insert(at, e);
   }
 
-  void offer(const StageDescriptor& d, const std::string& origin, const std::string& plugin, std::pair<int, std::size_t> rank,
-             std::shared_ptr<Library> library) {
+  void offer(const StageDescriptor& d, const std::string& origin, const std::string& plugin, Rank rank, std::shared_ptr<Library> library) {
     auto it = providers.find(d.type);
-    if (it != providers.end() && it->second.rank <= rank) return;  // an earlier entry provides it
+    if (it != providers.end() && it->second.rank <= rank) return;  // an earlier entry (or file of it) provides it
     providers.insert_or_assign(d.type, Provider{d, origin, plugin, rank, std::move(library)});
   }
 
-  std::string load_file(const std::string& path, std::pair<int, std::size_t> rank) {
+  std::string load_file(const std::string& path, Rank rank) {
     std::error_code ec;
     const std::string canonical = fs::weakly_canonical(path, ec).string();
     if (!fs::exists(path)) return path + ": plugin file not found";
@@ -97,32 +194,64 @@ struct PluginRegistry::Impl {
     }
     if (info->table == nullptr) return path + ": its plugin table is empty";
     loaded_files.insert(canonical);
+    loaded_paths.push_back(path);
     libraries.push_back(library);
     for (const auto& d : info->table->stages) offer(d, path, info->table->name, rank, library);
     return {};
   }
 
+  void list_files(Entry& e) {
+    if (e.listed) return;
+    e.listed = true;
+    std::error_code ec;
+    for (const auto& f : fs::directory_iterator(e.path, ec)) {
+      if (f.path().extension() == ".so") e.files.push_back(f.path().string());
+    }
+    std::sort(e.files.begin(), e.files.end());
+    e.file_done.assign(e.files.size(), false);
+  }
+
+  void load_entry_file(Entry& e, std::size_t k) {
+    e.file_done[k] = true;
+    if (std::string why = load_file(e.files[k], e.rank(k)); !why.empty()) errors.push_back(why);
+  }
+
   void load_entry(Entry& e) {
+    if (e.loaded) return;
     e.loaded = true;
     if (fs::is_directory(e.path)) {
-      std::vector<std::string> files;
-      std::error_code ec;
-      for (const auto& f : fs::directory_iterator(e.path, ec)) {
-        if (f.path().extension() == ".so") files.push_back(f.path().string());
-      }
-      std::sort(files.begin(), files.end());
-      for (const auto& f : files) {
-        if (std::string why = load_file(f, e.rank()); !why.empty()) errors.push_back(why);
+      list_files(e);
+      for (std::size_t k = 0; k < e.files.size(); ++k) {
+        if (!e.file_done[k]) load_entry_file(e, k);
       }
     } else if (fs::exists(e.path)) {
       if (std::string why = load_file(e.path, e.rank()); !why.empty()) errors.push_back(why);
     }
   }
 
-  void load_all() {
-    for (auto& e : entries) {
-      if (!e.loaded) load_entry(e);
+  // Loads what of entry `e` may provide `type`: a file entry whole; in a directory, the files in name
+  // order up to the first that provides it, skipping those whose type list leaves it out.
+  void load_for(Entry& e, std::string_view type) {
+    if (e.loaded) return;
+    if (!fs::is_directory(e.path)) {
+      load_entry(e);
+      return;
     }
+    list_files(e);
+    for (std::size_t k = 0; k < e.files.size(); ++k) {
+      auto it = providers.find(type);
+      if (it != providers.end() && it->second.rank < e.rank(k)) return;  // an earlier file provides it
+      if (e.file_done[k]) continue;
+      auto list = type_lists.find(e.files[k]);
+      if (list == type_lists.end()) list = type_lists.emplace(e.files[k], read_type_list(e.files[k])).first;
+      if (list->second && list->second->count(std::string(type)) == 0) continue;
+      load_entry_file(e, k);
+    }
+    e.loaded = std::all_of(e.file_done.begin(), e.file_done.end(), [](bool done) { return done; });
+  }
+
+  void load_all() {
+    for (auto& e : entries) load_entry(e);
   }
 };
 
@@ -163,7 +292,7 @@ void PluginRegistry::add_search_path(const std::string& path, Tier tier) {
 
 void PluginRegistry::add_stage(StageDescriptor descriptor) {
   std::lock_guard lock(impl_->mutex);
-  impl_->offer(descriptor, "<builtin>", "<builtin>", {static_cast<int>(Tier::kBuiltin), impl_->next_order++}, nullptr);
+  impl_->offer(descriptor, "<builtin>", "<builtin>", {static_cast<int>(Tier::kBuiltin), impl_->next_order++, 0}, nullptr);
 }
 
 std::string PluginRegistry::load_plugin(const std::string& path, Tier tier) {
@@ -180,15 +309,13 @@ std::string PluginRegistry::load_plugin(const std::string& path, Tier tier) {
 
 const StageDescriptor* PluginRegistry::find(std::string_view type) {
   std::lock_guard lock(impl_->mutex);
-  for (;;) {
+  for (auto& e : impl_->entries) {
     auto it = impl_->providers.find(type);
-    auto next = std::find_if(impl_->entries.begin(), impl_->entries.end(), [](const Entry& e) { return !e.loaded; });
-    if (it != impl_->providers.end() && (next == impl_->entries.end() || it->second.rank < next->rank())) {
-      return &it->second.descriptor;
-    }
-    if (next == impl_->entries.end()) return nullptr;
-    impl_->load_entry(*next);
+    if (it != impl_->providers.end() && it->second.rank < e.rank()) return &it->second.descriptor;  // before this entry
+    impl_->load_for(e, type);
   }
+  auto it = impl_->providers.find(type);
+  return it == impl_->providers.end() ? nullptr : &it->second.descriptor;
 }
 
 std::vector<StageTypeInfo> PluginRegistry::list_all() {
@@ -240,6 +367,11 @@ std::vector<std::string> PluginRegistry::search_path() const {
   std::vector<std::string> out;
   for (const auto& e : impl_->entries) out.push_back(e.path);
   return out;
+}
+
+std::vector<std::string> PluginRegistry::loaded_plugins() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->loaded_paths;
 }
 
 std::vector<std::string> PluginRegistry::load_errors() const {

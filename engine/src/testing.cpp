@@ -215,6 +215,7 @@ const std::vector<Packet>& StageHarness::outputs(std::string_view port) const {
 
 const RunResult& StageHarness::result() const { return impl_->result; }
 const Contract& StageHarness::contract() const { return impl_->contract; }
+const std::shared_ptr<PluginRegistry>& StageHarness::registry() const { return impl_->registry; }
 
 namespace {
 

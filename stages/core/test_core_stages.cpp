@@ -205,3 +205,26 @@ TEST(CoreReal, AnIntegerOutputDoesNotFeedAffineReal) {
   h.feed("in", Int{1});
   EXPECT_THROW(h.run(), sgflow::ValidationError);
 }
+
+// A harness with the default registry loads the plugin of the type it names, not every installed plugin:
+// the build tree's plugin directory also holds the OpenCV (vision, detector) and Embree (sim) plugins.
+TEST(CoreHarness, LoadsOnlyThePluginOfTheStageUnderTest) {
+  StageHarness h("type: core.throttle\nparams: {keep_every: 2}\n");
+  for (int i = 0; i < 4; ++i) h.feed("in", Int{i});
+  ASSERT_EQ(h.run().outcome, RunResult::Outcome::kCompleted);
+  EXPECT_EQ(ints(h, "out").size(), 2u);
+  const auto loaded = h.registry()->loaded_plugins();
+  ASSERT_EQ(loaded.size(), 1u);
+  EXPECT_EQ(std::filesystem::path(loaded[0]).filename(), "libsgflow_core.so");
+  std::ifstream maps("/proc/self/maps");
+  std::stringstream text;
+  text << maps.rdbuf();
+  for (const char* heavy : {"libopencv", "libembree", "libsgflow_vision_stages", "libsgflow_sim_tabletop"}) {
+    EXPECT_EQ(text.str().find(heavy), std::string::npos) << heavy << " is mapped";
+  }
+  // Asking for more: list_all() loads every plugin of the search path.
+  auto all = sgflow::PluginRegistry::with_defaults();
+  const std::size_t types = all->list_all().size();
+  EXPECT_GT(types, 20u);
+  EXPECT_GT(all->loaded_plugins().size(), 1u);
+}

@@ -120,6 +120,53 @@ TEST(Plugins, AMissingOrBrokenGraphPluginIsADiagnosticWithItsPosition) {
   }
 }
 
+// A directory is searched plugin by plugin: a lookup loads only the files whose type list (kept in the
+// file by SGFLOW_PLUGIN) names the type, or that have none, and the provider is the one a full scan picks
+// (the first file in name order).
+TEST(Plugins, ALookupLoadsOnlyThePluginsThatMayProvideTheType) {
+  const auto dir = test::temp_dir("lazy-dir");
+  const std::string core = PluginRegistry::default_plugin_dir() + "/libsgflow_core.so";
+  namespace fs = std::filesystem;
+  fs::copy_file(core, dir / "libb_core.so", fs::copy_options::overwrite_existing);
+  fs::copy_file(kAlt + "/libsgflow_test_alt.so", dir / "libc_alt.so", fs::copy_options::overwrite_existing);
+  fs::copy_file(kBad + "/libsgflow_test_bad_abi.so", dir / "libd_bad.so", fs::copy_options::overwrite_existing);
+  auto names = [](const std::vector<std::string>& paths) {
+    std::vector<std::string> out;
+    for (const auto& p : paths) out.push_back(fs::path(p).filename().string());
+    return out;
+  };
+  {
+    PluginRegistry r;
+    r.add_search_path(dir.string(), PluginRegistry::Tier::kCommandLine);
+    ASSERT_NE(r.find("alt.affine"), nullptr);
+    EXPECT_EQ(names(r.loaded_plugins()), (std::vector<std::string>{"libc_alt.so"}));
+    // Both list core.affine: the first in name order provides it, before and after everything is loaded.
+    ASSERT_NE(r.find("core.affine"), nullptr);
+    EXPECT_EQ(names(r.loaded_plugins()), (std::vector<std::string>{"libc_alt.so", "libb_core.so"}));
+    EXPECT_EQ(fs::path(r.describe("core.affine")->origin).filename(), "libb_core.so");
+    EXPECT_TRUE(r.load_errors().empty());
+    // A type nobody lists: the file without a list (built without SGFLOW_PLUGIN) is loaded, and refused.
+    EXPECT_EQ(r.find("nowhere.stage"), nullptr);
+    EXPECT_EQ(names(r.loaded_plugins()), (std::vector<std::string>{"libc_alt.so", "libb_core.so"}));
+    ASSERT_EQ(r.load_errors().size(), 1u);
+    EXPECT_NE(r.load_errors()[0].find("libd_bad.so: plugin ABI version 999"), std::string::npos) << r.load_errors()[0];
+  }
+  {
+    // The alternative first in name order: its core.affine wins, as in a full scan, whatever is loaded later.
+    fs::rename(dir / "libc_alt.so", dir / "liba_alt.so");
+    PluginRegistry r;
+    r.add_search_path(dir.string(), PluginRegistry::Tier::kCommandLine);
+    ASSERT_NE(r.find("core.counter"), nullptr);
+    EXPECT_EQ(names(r.loaded_plugins()), (std::vector<std::string>{"libb_core.so"}));
+    ASSERT_NE(r.find("core.affine"), nullptr);
+    EXPECT_EQ(fs::path(r.describe("core.affine")->origin).filename(), "liba_alt.so");
+    r.list_all();
+    EXPECT_EQ(fs::path(r.describe("core.affine")->origin).filename(), "liba_alt.so");
+    EXPECT_EQ(fs::path(r.describe("core.counter")->origin).filename(), "libb_core.so");
+  }
+  fs::remove_all(dir);
+}
+
 TEST(Plugins, ListAllDescribesEveryType) {
   auto registry = test::test_registry();
   const auto all = registry->list_all();

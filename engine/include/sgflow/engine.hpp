@@ -50,7 +50,10 @@ struct StageTypeInfo {
 /// Finds stage types along an ordered search path and owns the loaded plugin libraries.
 /// Search order: entries added with Tier::kCommandLine, then kEnvironment (SGFLOW_PLUGIN_PATH), then the
 /// graph file's `plugins:` list, then the build/install plugin directory. Within the path, the first
-/// entry that provides a type wins. Entries are directories (every *.so in them) or .so files.
+/// entry that provides a type wins. Entries are directories (every *.so in them, in name order) or .so
+/// files. Looking up a type loads only what it needs: the entries up to the one that provides it, and of a
+/// directory only the plugins whose type list (kept in the file by SGFLOW_PLUGIN, read without loading
+/// it) names the type, or that carry no list; list_all() and closest() load everything.
 class PluginRegistry {
  public:
   enum class Tier { kBuiltin = 0, kCommandLine = 1, kEnvironment = 2, kGraph = 3, kDefault = 4 };
@@ -86,6 +89,8 @@ class PluginRegistry {
   std::vector<std::string> search_path() const;
   /// Plugins that were refused while scanning (path: why).
   std::vector<std::string> load_errors() const;
+  /// The plugin files this registry has loaded (dlopen'ed), in order.
+  std::vector<std::string> loaded_plugins() const;
 
   struct Impl;
 

@@ -8,6 +8,12 @@
 //
 // The loader checks the ABI version before it touches the table, so a plugin built against another
 // SDK version is refused with its path and both versions. Nothing relies on static initialisers.
+//
+// The macro also keeps its descriptor arguments, as written, in an ELF section (.sgflow_types) that the
+// registry reads from the file without loading it: a search for one type dlopens only the plugins of a
+// directory that list it, or that have no list it can trust (see plugin_registry.cpp). Write each type as
+// a string literal, sgflow::stage_type<S>("family.name"), for the list to count; a type made at run time
+// still works, its plugin is then simply loaded whenever its directory is searched.
 #pragma once
 
 #include <sgflow/stage.hpp>
@@ -58,7 +64,15 @@ struct sgflow_plugin_info {
 
 #define SGFLOW_PLUGIN_ENTRY_SYMBOL "sgflow_plugin_entry"
 
+#if defined(__GNUC__) && defined(__ELF__)
+#define SGFLOW_PLUGIN_TYPE_LIST(...) \
+  [[gnu::used, gnu::section(".sgflow_types")]] static const char sgflow_plugin_type_list[] = "sgflow-types 1\n" #__VA_ARGS__;
+#else
+#define SGFLOW_PLUGIN_TYPE_LIST(...)
+#endif
+
 #define SGFLOW_PLUGIN(plugin_name, ...)                                                   \
+  SGFLOW_PLUGIN_TYPE_LIST(__VA_ARGS__)                                                    \
   extern "C" SGFLOW_EXPORT const sgflow_plugin_info* sgflow_plugin_entry() {              \
     static const sgflow::PluginTable table{plugin_name, {__VA_ARGS__}};                   \
     static const sgflow_plugin_info info{SGFLOW_ABI_VERSION, SGFLOW_VERSION_STRING, &table}; \

@@ -25,7 +25,14 @@ namespace sgflow::testing {
 class StageHarness {
  public:
   /// `stage_yaml` is the stage's entry as it would appear under `stages:` (type, params, sync, ...),
-  /// without `inputs:`. `registry` defaults to PluginRegistry::with_defaults().
+  /// without `inputs:`. `registry` defaults to PluginRegistry::with_defaults(): the command-line-free
+  /// search path (SGFLOW_PLUGIN_PATH, then the installed or build-tree plugin directory), searched for the
+  /// snippet's type only. Only the plugin that provides it is loaded: the registry reads each plugin's
+  /// type list from its file without loading it (SGFLOW_PLUGIN keeps the list there, plugin.hpp), so a
+  /// test of core.throttle maps libsgflow_core.so and none of the OpenCV, Embree or DDS-heavy plugins;
+  /// a plugin without a list (another SDK's, or types made at run time) is loaded whenever its directory
+  /// is searched, as before. A test that needs more passes its own registry: with_defaults() and then
+  /// load_plugin(path) for one more file, or list_all() for every installed plugin.
   explicit StageHarness(std::string_view stage_yaml, std::shared_ptr<PluginRegistry> registry = nullptr);
   ~StageHarness();
   StageHarness(const StageHarness&) = delete;
@@ -62,6 +69,8 @@ class StageHarness {
   const RunResult& result() const;
   /// The contract of the stage under test.
   const Contract& contract() const;
+  /// The registry the stage comes from (registry->loaded_plugins(): what was loaded for it).
+  const std::shared_ptr<PluginRegistry>& registry() const;
 
   static RunOptions deterministic_options();
 
