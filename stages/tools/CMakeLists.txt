@@ -41,14 +41,19 @@ if(SGFLOW_BUILD_TESTS)
   add_test(NAME tools.eval_missing_model_message COMMAND sh -c "$<TARGET_FILE:sgflow_eval_cli> sgg2d --episodes 1 --model /nonexistent/sgg2d.yml.gz 2>&1; true")
   set_tests_properties(tools.eval_missing_model_message PROPERTIES PASS_REGULAR_EXPRESSION "/nonexistent/sgg2d.yml.gz: sgg2d model file not found")
   # SIGINT: the partial table and 130, also when started with SIGINT ignored (a script's background job).
-  add_test(NAME tools.eval_sigint_partial_table COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/test_eval_sigint.sh $<TARGET_FILE:sgflow_eval_cli>)
+  add_test(NAME tools.eval_sigint_partial_table COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/test_eval_sigint.sh "episodes: 1/500"
+           $<TARGET_FILE:sgflow_eval_cli> detector --episodes 500 --actions 1 --views 3)
   set_tests_properties(tools.eval_sigint_partial_table PROPERTIES
     PASS_REGULAR_EXPRESSION "mAP@0.5 [0-9.]+\n\\(interrupted: the figures above cover only the part that ran\\).*SIGINT received.*exit status 130\n$")
   set(multi "--scenes examples/scenes/tabletop/task1_stack_multi.yaml examples/scenes/tabletop/task2_fruit_bowl_multi.yaml --episodes 2 --actions 1 --views 3")
   set(e ${CMAKE_CURRENT_BINARY_DIR}/tiny_ergcn)
   add_test(NAME tools.ergcn_dataset_train_eval COMMAND sh -c "$<TARGET_FILE:sgflow_dataset_cli> ergcn ${multi} --out ${e} && $<TARGET_FILE:sgflow_train_cli> ergcn --data ${e} --out ${e}/model --hidden 8 --epochs 5 && $<TARGET_FILE:sgflow_eval_cli> ergcn --data ${e} --folds 2 --seeds 1 --epochs 3 --hidden 8 --sizes 0 8 --plot ${e}/fig5.png && $<TARGET_FILE:sgflow_eval_cli> ergcn-bench --model ${e}/model --data ${e}")
   set_tests_properties(tools.ergcn_dataset_train_eval PROPERTIES PASS_REGULAR_EXPRESSION "E-RGCN +x +x +x +x .*1000 +[0-9]+ +[0-9]+")
-  set_tests_properties(tools.eval_detector tools.eval_sigint_partial_table tools.eval_tracker tools.ergcn_dataset_train_eval tools.eval_sgg2d tools.eval_latency tools.train_sgg2d tools.eval_missing_model
+  # sgflow dataset and sgflow train interrupted: whole files kept, 130.
+  add_test(NAME tools.train_dataset_sigint_keep_whole_files COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/test_train_sigint.sh
+           $<TARGET_FILE:sgflow_dataset_cli> $<TARGET_FILE:sgflow_train_cli>)
+  set_tests_properties(tools.train_dataset_sigint_keep_whole_files PROPERTIES PASS_REGULAR_EXPRESSION "dataset and train: kept whole files, exit 130")
+  set_tests_properties(tools.eval_detector tools.eval_sigint_partial_table tools.train_dataset_sigint_keep_whole_files tools.eval_tracker tools.ergcn_dataset_train_eval tools.eval_sgg2d tools.eval_latency tools.train_sgg2d tools.eval_missing_model
                        tools.eval_missing_model_message PROPERTIES LABELS "stages;tools" WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} TIMEOUT 300)
 endif()
 
@@ -66,7 +71,18 @@ if(SGFLOW_BUILD_TESTS)
   set_tests_properties(tools.eval_dispatches_to_the_family PROPERTIES PASS_REGULAR_EXPRESSION "Overall T#1-6 \\(Table III\\) +24 ")
   add_test(NAME tools.eval_lists_the_families COMMAND sgflow_eval_cli --help)
   set_tests_properties(tools.eval_lists_the_families PROPERTIES PASS_REGULAR_EXPRESSION "evaluations \\(sgflow eval NAME --help\\): atomic, building, functional, vtr-ground, vtr-repeat")
-  set(tools_planning_tests tools.eval_replan tools.eval_failures tools.eval_diff_bench tools.eval_dispatches_to_the_family tools.eval_lists_the_families)
+  # SIGINT after the first progress line: the rows so far, marked partial, 130; for sgflow eval replan and
+  # for a family's evaluation reached through sgflow eval (sgflow-eval-building, through run_main).
+  set(partial "\\(interrupted: the figures above cover only the part that ran\\).*SIGINT received.*exit status 130\n$")
+  add_test(NAME tools.eval_replan_sigint_partial_table COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/test_eval_sigint.sh "planning trials: 1/100"
+           $<TARGET_FILE:sgflow_eval_cli> replan --trials 100 --scenes examples/scenes/tabletop/task3_microwave.yaml ${small})
+  set_tests_properties(tools.eval_replan_sigint_partial_table PROPERTIES
+    PASS_REGULAR_EXPRESSION "task3_microwave +[0-9]+/[0-9]+ +0/0 .*all: [0-9]+/[0-9]+ .*${partial}")
+  add_test(NAME tools.eval_family_sigint_partial_table COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/test_eval_sigint.sh "tasks: 1/"
+           $<TARGET_FILE:sgflow_eval_cli> building --buildings 200 --taskography none)
+  set_tests_properties(tools.eval_family_sigint_partial_table PROPERTIES
+    PASS_REGULAR_EXPRESSION "symbolic +single-shot, full \\([0-9]+ tasks\\) +[0-9.]+%.*Paper 001 Table 1.*${partial}")
+  set(tools_planning_tests tools.eval_replan_sigint_partial_table tools.eval_family_sigint_partial_table tools.eval_replan tools.eval_failures tools.eval_diff_bench tools.eval_dispatches_to_the_family tools.eval_lists_the_families)
   if(EXISTS ${PROJECT_SOURCE_DIR}/../shared/data/taskography)
     add_test(NAME tools.eval_taskography COMMAND sgflow_eval_cli taskography --sets tiny1 --limit 3)
     set_tests_properties(tools.eval_taskography PROPERTIES PASS_REGULAR_EXPRESSION "tiny1 +3 +100% +100%")
