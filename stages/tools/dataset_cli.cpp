@@ -76,7 +76,8 @@ int dataset_ergcn(EpisodeOptions o, const std::string& out_dir, const std::strin
 
 int main(int argc, char** argv) {
   CLI::App app{"sgflow dataset: write training data for the learned stages from simulated episodes (world -> detector.segment -> "
-               "tracker.ocsort -> sgg2d.learned, with the simulator's identities as labels)."};
+               "tracker.ocsort -> sgg2d.learned, with the simulator's identities as labels). SIGINT stops after the current episode "
+               "and keeps the finished episodes' data, replacing the file whole (exit 130)."};
   app.name("sgflow dataset");
   app.require_subcommand(1);
   EpisodeOptions o;

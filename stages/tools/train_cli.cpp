@@ -120,7 +120,9 @@ int train_ergcn(const std::string& data, const std::string& out, const ergcn::Co
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"sgflow train: fit the learned stages' models on simulated episodes, reproducibly from a seed; evaluate them with `sgflow eval`."};
+  CLI::App app{"sgflow train: fit the learned stages' models on simulated episodes, reproducibly from a seed; evaluate them with `sgflow eval`. "
+               "SIGINT stops after the current episode or epoch (exit 130): ergcn keeps the model of the epochs run, sgg2d writes "
+               "nothing; a model file is only ever replaced whole."};
   app.name("sgflow train");
   app.require_subcommand(1);
   EpisodeOptions o;
