@@ -122,7 +122,7 @@ int eval_functional(const FunctionalEvalOptions& o) {
   for (const auto& split : splits) {
     for (std::size_t c = 0; c < configs.size(); ++c) {
       std::vector<Counts> per_seed;
-      for (int s = 0; s < o.seeds; ++s) {
+      for (int s = 0; s < o.seeds && !evaluation::interrupted(); ++s) {  // SIGINT: the seeds so far (run_main)
         const std::uint64_t seed = o.first_seed + static_cast<std::uint64_t>(s);
         Counts n;
         for (const auto& t : tasks) {

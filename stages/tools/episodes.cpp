@@ -1,4 +1,5 @@
 #include "episodes.hpp"
+#include <interrupt.hpp>
 #include <progress.hpp>
 
 #include "frame.hpp"
@@ -131,6 +132,7 @@ void run_episodes(const EpisodeOptions& o, const std::function<void(const Sweep&
   run.threads = 2;
 
   for (int e = 0; e < o.episodes; ++e) {
+    if (evaluation::interrupted()) break;  // a SIGINT the command waits out (interrupt.hpp): the episodes so far
     std::vector<Sweep> sweeps = simulate_episode(o, scenes[static_cast<std::size_t>(e) % scenes.size()], e);
     for (const auto& s : sweeps) {
       for (const auto& f : s.frames) frames.push("frames", f);
