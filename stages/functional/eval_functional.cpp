@@ -152,7 +152,7 @@ int eval_functional(const FunctionalEvalOptions& o) {
             const bool hard = t.kind == "negation" || t.kind == "opposite" || t.kind == "paraphrase";
             n.hard += hard;
             const auto v = judging::judge_goal(initial, final, t.goal);
-            ok = v.pass;
+            ok = ep.understood && v.pass;  // a refused goal task fails, even where its goal already held
             reason = !ep.understood ? "refused: " + ep.status : v.reason + (ep.reached || v.pass ? "" : " (planner: " + ep.status + ")");
             n.goal_ok += ok;
             const bool held_already = judging::judge_goal(initial, initial, t.goal).pass;
@@ -224,7 +224,7 @@ int eval_functional(const FunctionalEvalOptions& o) {
     }
   }
   const Spread held = spread(held_share);
-  std::printf("\nGoal tasks whose goal already held at the start (what doing nothing scores): %.1f ± %.1f %%; plan steps count every step of "
+  std::printf("\nGoal tasks whose goal already held at the start (a front end that claimed every instruction and did nothing would score this; refused goal tasks count as failures): %.1f ± %.1f %%; plan steps count every step of "
               "the successful goal tasks where acting was needed, tests and their undoing excluded.\n",
               held.mean, held.sd);
   std::printf("\nTests to resolve each ambiguity (planner, halving; H hypotheses; the minimum with yes/no observations is log2 H, ceil(log2 H) "

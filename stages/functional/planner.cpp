@@ -247,7 +247,19 @@ Episode run_goal(Kitchen& k, const std::vector<GoalPredicate>& goal, const Plann
       ep.status = "ok";
       return ep;
     }
-    // No plan over the confirmed edges: resolve the open hypotheses into the goal's nodes, then replan.
+    // No plan over the confirmed edges. If none exists even with every candidate edge assumed, no test
+    // can help: say so without touching the world (testing would change states and leave them changed).
+    {
+      Graph optimistic = planning;
+      for (const auto& h : g.hypotheses)
+        for (const auto& c : h.candidates) optimistic.functional.push_back({c, h.relation, h.to});
+      if (!plan(optimistic, k.state(), goal).found) {
+        ep.infeasible = true;
+        ep.status = "not possible: " + p.reason;
+        return ep;
+      }
+    }
+    // Resolve the open hypotheses into the goal's nodes, then replan.
     const Hypothesis* open = nullptr;
     if (o.probe != Probe::kGuess)
       for (const auto& h : g.hypotheses)

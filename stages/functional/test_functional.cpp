@@ -35,7 +35,7 @@ const std::vector<std::string> kUnitSentences = {
     "please turn the desk lamp off now", "please turn the desk lamp on now", "would you shut the fridge door", "would you open up the fridge door",
     "stop the microwave now",            "start the microwave now",          "frobnicate the zorp lamp",       "kindly power on the wall lamp",
     "put the plant on",                  "switch burner_2 on",               "switch burner_2 off",            "the icebox should not stay closed",
-    "power up the rear left burner",     "turn on the left burner",          "turn on the front right burner now",
+    "power up the rear left burner",     "light the left burner",            "turn on the front right burner now",
     "turn the television on now",        "turn the floor lamp on now",       "turn the desk light on now",     "paint the ceiling",
     "don't start the microwave now"};
 
@@ -173,7 +173,7 @@ TEST(FunctionalLanguage, NegationsOppositesAndSynonyms) {
   EXPECT_FALSE(odd.understood);
   EXPECT_EQ(odd.unknown_words, (std::vector<std::string>{"frobnicate", "zorp"}));
   EXPECT_EQ(odd.refusal, "could not read 'frobnicate', 'zorp'");
-  EXPECT_NE(read_instruction(g, "turn on the left burner").refusal.find("which burner"), std::string::npos);
+  EXPECT_NE(read_instruction(g, "light the left burner").refusal.find("which burner"), std::string::npos);
   EXPECT_NE(read_instruction(g, "don't start the microwave now").refusal.find("nothing to be done"), std::string::npos);
   // The keyword baseline reads the opposite instruction as its keyword's "on" state.
   EXPECT_EQ(keyword_baseline(g, "please turn the desk lamp off now").goal, (std::vector<GoalPredicate>{{"lamp_1", "power", "on"}}));
@@ -358,6 +358,29 @@ TEST(FunctionalTasks, TheEvaluationDataIsLargeVariedSplitAndUnseen) {
   EXPECT_LT(dev, static_cast<int>(tasks.size()));
   for (const auto& s : kUnitSentences) EXPECT_EQ(texts.count(s), 0u) << "a unit-test sentence is in the evaluation data: " << s;
   EXPECT_THROW(load_tasks("/nonexistent/tasks.yaml"), std::runtime_error);
+  // The independent set shares no sentence with the main set or the unit tests.
+  const std::vector<Task> independent = load_tasks(std::string(SGFLOW_SOURCE_DIR) + "/stages/functional/tasks/independent.yaml");
+  ASSERT_GE(independent.size(), 60u);
+  for (const auto& t : independent) {
+    EXPECT_EQ(texts.count(t.text), 0u) << "in both evaluation sets: " << t.text;
+    EXPECT_EQ(std::count(kUnitSentences.begin(), kUnitSentences.end(), t.text), 0) << "a unit-test sentence: " << t.text;
+  }
+}
+
+// A request that no resolution of the hidden wiring could make possible ("open the tv": a TV has no door)
+// is reported not possible before any test is made: testing would change the world and leave it so.
+TEST(FunctionalPlanner, AnImpossibleRequestTouchesNothingEvenWithOpenHypotheses) {
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    KitchenOptions ko;
+    ko.seed = seed;
+    Kitchen k(ko);
+    const auto before = k.state();
+    const Episode ep = run(k, "open the tv", PlannerOptions{});
+    ASSERT_TRUE(ep.understood) << ep.status;
+    EXPECT_TRUE(ep.infeasible) << "seed " << seed << ": " << ep.status;
+    EXPECT_TRUE(ep.steps.empty()) << "seed " << seed << ": first step " << (ep.steps.empty() ? "" : ep.steps.front());
+    EXPECT_EQ(k.state(), before) << "seed " << seed;
+  }
 }
 
 TEST(FunctionalStages, PlannerLearnsTheWiringOnceAndReportsContradictions) {

@@ -1,0 +1,98 @@
+# An independent evaluation set for `sgflow eval functional --tasks stages/functional/tasks/independent.yaml`:
+# written by a reviewer who is not the lexicon's author, from the world's objects and the family README
+# (not the front end's code), to measure how far the front end reads phrasings it was not written for.
+# The lexicon was never tuned on it. Two fixes came from its first run (a refused goal task no longer
+# counts as a success where its goal already held; a request no test could make possible is refused
+# before any test changes the world); they touch scoring and planning, not the reading of words.
+# Same format as instructions.yaml; dev = odd lines, test = even lines (both held out from development).
+tasks:
+  - {text: "could you please turn the desk lamp on", goal: {lamp_1.power: on}, kind: paraphrase}
+  - {text: "lights on at the desk please", goal: {lamp_1.power: on}, kind: paraphrase}
+  - {text: "turn off the light on the desk", goal: {lamp_1.power: off}, kind: opposite}
+  - {text: "I'd like the desk lamp switched off", goal: {lamp_1.power: off}, kind: opposite}
+  - {text: "it's too dark at the desk", goal: {lamp_1.power: on}, kind: paraphrase}
+  - {text: "the desk lamp shouldn't be on", goal: {lamp_1.power: off}, kind: negation}
+  - {text: "never leave the desk lamp on", goal: {lamp_1.power: off}, kind: negation}
+  - {text: "Turn the desk lamp ON.", goal: {lamp_1.power: on}, kind: plain}
+  - {text: "can you get the floor lamp going", goal: {lamp_2.power: on}, kind: paraphrase}
+  - {text: "the floor lamp needs to be off", goal: {lamp_2.power: off}, kind: opposite}
+  - {text: "please make the standing light come on", goal: {lamp_2.power: on}, kind: paraphrase}
+  - {text: "keep the floor lamp off", goal: {lamp_2.power: off}, kind: plain}
+  - {text: "the floor light isn't supposed to be on", goal: {lamp_2.power: off}, kind: negation}
+  - {text: "don't leave the floor lamp off", goal: {lamp_2.power: on}, kind: negation}
+  - {text: "turn both the desk and floor lamps on", goal: {lamp_1.power: on, lamp_2.power: on}, kind: plain}
+  - {text: "turn off the desk lamp and the floor lamp", goal: {lamp_1.power: off, lamp_2.power: off}, kind: opposite}
+  - {text: "put the tv on", goal: {tv_1.power: on}, kind: paraphrase}
+  - {text: "turn the telly off please", goal: {tv_1.power: off}, kind: opposite}
+  - {text: "could you switch off the TV", goal: {tv_1.power: off}, kind: opposite}
+  - {text: "I want to watch television", goal: {tv_1.power: on}, kind: paraphrase}
+  - {text: "shut the tv off", goal: {tv_1.power: off}, kind: opposite}
+  - {text: "the tv must not be left on", goal: {tv_1.power: off}, kind: negation}
+  - {text: "switch on the TV set", goal: {tv_1.power: on}, kind: paraphrase}
+  - {text: "I don't want the telly on anymore", goal: {tv_1.power: off}, kind: negation}
+  - {text: "open up the fridge", goal: {fridge_1.door: open}, kind: paraphrase}
+  - {text: "could you close the fridge door please", goal: {fridge_1.door: closed}, kind: paraphrase}
+  - {text: "shut the fridge", goal: {fridge_1.door: closed}, kind: paraphrase}
+  - {text: "the refrigerator is open, close it", goal: {fridge_1.door: closed}, kind: paraphrase}
+  - {text: "make sure the fridge isn't open", goal: {fridge_1.door: closed}, kind: negation}
+  - {text: "the fridge shouldn't be left open", goal: {fridge_1.door: closed}, kind: negation}
+  - {text: "Please, open the fridge door!", goal: {fridge_1.door: open}, kind: plain}
+  - {text: "pop the fridge open", goal: {fridge_1.door: open}, kind: paraphrase}
+  - {text: "turn the microwave on please", goal: {microwave_1.running: on}, kind: paraphrase}
+  - {text: "switch off the microwave", goal: {microwave_1.running: off}, kind: opposite}
+  - {text: "start up the microwave", goal: {microwave_1.running: on}, kind: paraphrase}
+  - {text: "pause the microwave", goal: {microwave_1.running: off}, kind: paraphrase}
+  - {text: "open the microwave oven", goal: {microwave_1.door: open}, kind: paraphrase}
+  - {text: "shut the microwave door", goal: {microwave_1.door: closed}, kind: paraphrase}
+  - {text: "the microwave shouldn't be running", goal: {microwave_1.running: off}, kind: negation}
+  - {text: "don't let the microwave run", goal: {microwave_1.running: off}, kind: negation}
+  - {text: "make the microwave stop running", goal: {microwave_1.running: off}, kind: paraphrase}
+  - {text: "close the microwave and start it", goal: {microwave_1.door: closed, microwave_1.running: on}, kind: paraphrase}
+  - {text: "turn on the left front burner", goal: {"burner@front_left.power": on}, kind: paraphrase}
+  - {text: "switch the back right burner on", goal: {"burner@back_right.power": on}, kind: plain}
+  - {text: "turn off the rear left hob", goal: {"burner@back_left.power": off}, kind: opposite}
+  - {text: "light the burner at the back on the right", goal: {"burner@back_right.power": on}, kind: paraphrase}
+  - {text: "put out the front right burner", goal: {"burner@front_right.power": off}, kind: paraphrase}
+  - {text: "turn the front left stove burner off", goal: {"burner@front_left.power": off}, kind: opposite}
+  - {text: "turn the front-left burner on", goal: {"burner@front_left.power": on}, kind: paraphrase}
+  - {text: "make sure the front right burner isn't on", goal: {"burner@front_right.power": off}, kind: negation}
+  - {text: "the back left burner should be burning", goal: {"burner@back_left.power": on}, kind: plain}
+  - {text: "turn on the front right ring", goal: {"burner@front_right.power": on}, kind: paraphrase}
+  - {text: "turn off the front left and front right burners", goal: {"burner@front_left.power": off, "burner@front_right.power": off}, kind: opposite}
+  - {text: "switch on the back right burner on the cooker", goal: {"burner@back_right.power": on}, kind: paraphrase}
+  - {text: "turn off the hob at the front left", goal: {"burner@front_left.power": off}, kind: opposite}
+  - {text: "turn off the tv, the desk lamp and the floor lamp", goal: {tv_1.power: off, lamp_1.power: off, lamp_2.power: off}, kind: opposite}
+  - {text: "open the fridge and switch the microwave off", goal: {fridge_1.door: open, microwave_1.running: off}, kind: plain}
+  - {text: "please close both the fridge and the microwave", goal: {fridge_1.door: closed, microwave_1.door: closed}, kind: paraphrase}
+  - {text: "turn on the desk lamp but turn off the tv", goal: {lamp_1.power: on, tv_1.power: off}, kind: opposite}
+  - {text: "switch the microwave on and the floor lamp off", goal: {microwave_1.running: on, lamp_2.power: off}, kind: opposite}
+  - {text: "close the refrigerator and turn off the television", goal: {fridge_1.door: closed, tv_1.power: off}, kind: opposite}
+  - {text: "turn off the wall lamp", goal: {lamp_3.power: off}, kind: plain}
+  - {text: "turn on the light on the wall", goal: {lamp_3.power: on}, kind: infeasible, infeasible: true}
+  - {text: "could you power up the wall light", goal: {lamp_3.power: on}, kind: infeasible, infeasible: true}
+  - {text: "light the wall lamp", goal: {lamp_3.power: on}, kind: infeasible, infeasible: true}
+  - {text: "open the cup", goal: {cup_1.door: open}, kind: infeasible, infeasible: true}
+  - {text: "power up the plant", goal: {plant_1.power: on}, kind: infeasible, infeasible: true}
+  - {text: "start the chair", goal: {chair_1.power: on}, kind: infeasible, infeasible: true}
+  - {text: "turn the mug on", goal: {cup_1.power: on}, kind: infeasible, infeasible: true}
+  - {text: "open the tv", goal: {tv_1.door: open}, kind: infeasible, infeasible: true}
+  - {text: "make me a sandwich", refuse: true}
+  - {text: "turn on the dishwasher", refuse: true}
+  - {text: "open the window", refuse: true}
+  - {text: "switch the lamp off please", refuse: true}
+  - {text: "switch off the hob", refuse: true}
+  - {text: "turn on the middle burner", refuse: true}
+  - {text: "open the fridge and grab the milk", refuse: true}
+  - {text: "turn the tv up", refuse: true}
+  - {text: "turn the desk lamp on and off", refuse: true}
+  - {text: "don't turn off the desk lamp", refuse: true}
+  - {text: "xyzzy", refuse: true}
+  - {text: "turn on the fan", refuse: true}
+  - {text: "close the oven", refuse: true}
+  - {text: "set the microwave for two minutes", refuse: true}
+  - {text: "switch on the back burner", refuse: true}
+  - {text: "turn the fridge colder", refuse: true}
+  - {text: "turn it on", refuse: true}
+  - {text: "play some music on the tv", refuse: true}
+  - {text: "turn on the left burner", refuse: true}
+  - {text: "lock the fridge", refuse: true}
