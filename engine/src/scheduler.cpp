@@ -152,6 +152,7 @@ struct Scheduler::Firing final : Context {
     else it->second += delta;
   }
   bool stop_requested() const override { return scheduler->stop_requested(); }
+  bool deterministic() const override { return scheduler->deterministic(); }
   void fire_again_after(std::chrono::nanoseconds d) override { delay = d; }
   std::function<void()> waker() override { return scheduler->waker_for(*node); }
 };

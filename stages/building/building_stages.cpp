@@ -167,6 +167,7 @@ class BuildingPlannerStage : public Stage {
       if (Status s = load_graph(*ctx.get(kGraph), building_); !s.is_ok()) return s;
     }
     if (ctx.has(kInstruction.name) && ctx.fresh(kInstruction.name)) pending_.push_back(ctx.get(kInstruction)->text);
+    o_.llm.deterministic = ctx.deterministic();  // a cache miss is announced in a --deterministic run
     while (building_ && !pending_.empty()) {
       const std::string instruction = pending_.front();
       pending_.pop_front();

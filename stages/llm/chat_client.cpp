@@ -252,6 +252,11 @@ Reply chat(const Options& o, const std::vector<ChatMessage>& messages, const std
     r.error = where + ": cache miss (key " + key + " in " + o.cache_dir + ") and cache: require forbids a request";
     return r;
   }
+  if (o.deterministic) {
+    std::fprintf(stderr, "[warn] %s: a deterministic run sends a request that %s: its reply may differ between runs "
+                 "(cache_dir and a first run make it reproducible; cache: require refuses such requests)\n",
+                 where.c_str(), caching ? ("misses the cache (key " + key + " in " + o.cache_dir + ")").c_str() : "no cache serves (no cache_dir)");
+  }
   bool with_schema = o.structured && !schema.empty();
   double wait = o.backoff_s;
   for (int attempt = 0;; ++attempt) {

@@ -31,6 +31,9 @@ struct Options {
   bool structured = false;          // send the reply's JSON schema, when the caller has one
   std::string cache_dir;            // reply cache ("" off)
   enum class Cache { kUse, kOff, kRequire } cache = Cache::kUse;  // kRequire: a miss is an error (replays)
+  /// Set by the calling stage from Context::deterministic(): a request that misses the cache (or runs
+  /// with no cache) is then announced on stderr, since its reply may differ between runs.
+  bool deterministic = false;
 };
 
 struct ChatMessage {

@@ -15,6 +15,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 
 namespace fs = std::filesystem;
@@ -258,6 +259,7 @@ class ChatStage : public Stage {
   }
   Status open(const Params& p) override { return llm::options_from(p, o_); }
   Status process(Context& ctx) override {
+    o_.deterministic = ctx.deterministic();
     const llm::Reply r = llm::chat(o_, {{"user", ctx.get(kIn)->text}});
     if (!r.error.empty()) return Status::error(r.error);
     ctx.emit(kOut, msg::Text{r.text});
@@ -302,4 +304,47 @@ TEST(ChatClientParams, AStageReadsTheSharedParametersAndNeverSeesTheKey) {
   sgflow::testing::StageHarness no_ca("type: test.chat\nparams: {ca_file: /nonexistent/ca.pem}\n", registry_with_chat());
   no_ca.feed("in", msg::Text{"x"});
   EXPECT_NE(no_ca.run().error.find("ca_file"), std::string::npos);
+}
+
+// With --deterministic, a request the cache cannot serve is announced (its reply may differ between runs);
+// one the cache serves is silent. Neither the announcement, the trace, the run's log nor its statistics
+// hold the key.
+TEST(ChatClientParams, ADeterministicRunSaysWhenItMissesTheCacheAndNeverShowsTheKey) {
+  LoopbackServer server({{200, completion("hi"), "", 0}});
+  const fs::path cache = scratch("deterministic_cache");
+  fs::remove_all(cache);
+  const fs::path trace = scratch("deterministic_trace") / "trace.json";
+  const std::string stage = "type: test.chat\nparams: {url: \"" + server.url() + "\", api_key_env: SGFLOW_TEST_LLM_KEY, cache_dir: '" +
+                            cache.string() + "'}\n";
+  auto run_once = [&](bool deterministic) {
+    sgflow::testing::StageHarness h(stage, registry_with_chat());
+    h.feed("in", msg::Text{"hello"});
+    RunOptions o = sgflow::testing::StageHarness::deterministic_options();
+    o.deterministic = deterministic;
+    o.trace_path = trace.string();
+    ::testing::internal::CaptureStderr();
+    const RunResult r = h.run(o);
+    const std::string err = ::testing::internal::GetCapturedStderr();
+    EXPECT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+    std::ifstream in(trace);
+    const std::string traced((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_FALSE(traced.empty());
+    EXPECT_EQ(traced.find(kKey), std::string::npos) << "the key is in the trace";
+    EXPECT_EQ(err.find(kKey), std::string::npos) << "the key is on stderr";
+    for (const auto& s : r.stages) {
+      for (const auto& [name, value] : s.counters) EXPECT_EQ(name.find(kKey), std::string::npos);
+    }
+    return err;
+  };
+  const std::string first = run_once(true);  // a miss: announced, naming the cache
+  EXPECT_NE(first.find("a deterministic run sends a request that misses the cache"), std::string::npos) << first;
+  EXPECT_NE(first.find(cache.string()), std::string::npos) << first;
+  EXPECT_EQ(server.count(), 1u);
+  const std::string second = run_once(true);  // served from the cache: nothing to say, nothing sent
+  EXPECT_EQ(second.find("deterministic run"), std::string::npos) << second;
+  EXPECT_EQ(server.count(), 1u);
+  fs::remove_all(cache);
+  const std::string free_run = run_once(false);  // not deterministic: a miss is ordinary
+  EXPECT_EQ(free_run.find("deterministic run"), std::string::npos) << free_run;
+  EXPECT_EQ(server.count(), 2u);
 }

@@ -230,11 +230,13 @@ class LlmPlanner : public PlannerBase {
   }
 
   Plan first_plan(Context& ctx, const std::string& instruction, const std::vector<Object>& objects, const std::vector<Relation>& observed) override {
+    o_.client.deterministic = ctx.deterministic();  // a cache miss is announced in a --deterministic run
     return run(ctx, plan_llm(o_, instruction, objects, observed));
   }
 
   Plan replan(Context& ctx, const std::string& instruction, const std::vector<Object>& objects, const std::vector<Relation>& observed,
               const std::vector<Relation>& wrong, const std::vector<Relation>& fail) override {
+    o_.client.deterministic = ctx.deterministic();
     return run(ctx, plan_llm(o_, instruction, objects, observed, wrong, fail));
   }
 

@@ -202,6 +202,7 @@ class GroundStage : public Stage {
       if (Status s = load_map(*ctx.get(kGraph), map_); !s.is_ok()) return s;
     }
     if (ctx.has(kInstruction.name) && ctx.fresh(kInstruction.name)) pending_.push_back(ctx.get(kInstruction)->text);
+    endpoint_.deterministic = ctx.deterministic();  // a cache miss is announced in a --deterministic run
     while (map_ && !pending_.empty()) {
       const std::string instruction = pending_.front();
       pending_.pop_front();

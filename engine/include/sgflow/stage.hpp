@@ -262,6 +262,10 @@ class Context {
   /// on something outside the graph, so the engine never ends it for lack of work; it ends by
   /// returning Status::stop() (or when the run is stopped). Calls after the run has ended do nothing.
   virtual std::function<void()> waker() = 0;
+  /// True in a --deterministic run (one worker, stable order): a stage whose output depends on something
+  /// outside the graph (a model endpoint, a clock) should say so when it cannot be reproduced. Appended
+  /// last, so plugins built against earlier headers keep their vtable.
+  virtual bool deterministic() const = 0;
 };
 
 /// Base class of every stage. One instance per stage in a graph.
