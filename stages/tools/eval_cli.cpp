@@ -127,46 +127,78 @@ void print_mot(const char* name, const tracker::MotScores& s) {
               s.truth, s.fp, s.fn, s.id_switches);
 }
 
-int eval_tracker(EpisodeOptions o, const std::string& dancetrack, const NoiseModel& noise, std::uint64_t noise_seed) {
+// Mean and sample standard deviation.
+std::pair<double, double> mean_sd(const std::vector<double>& v) {
+  if (v.empty()) return {0, 0};
+  double m = 0;
+  for (double x : v) m += x;
+  m /= static_cast<double>(v.size());
+  double ss = 0;
+  for (double x : v) ss += (x - m) * (x - m);
+  return {m, v.size() > 1 ? std::sqrt(ss / static_cast<double>(v.size() - 1)) : 0.0};
+}
+
+void print_mot_spread(const char* name, const std::vector<tracker::MotScores>& runs) {
+  auto col = [&](double tracker::MotScores::*field) {
+    std::vector<double> v;
+    for (const auto& r : runs) v.push_back(100 * (r.*field));
+    return mean_sd(v);
+  };
+  const auto h = col(&tracker::MotScores::hota), d = col(&tracker::MotScores::deta), a = col(&tracker::MotScores::assa),
+             m = col(&tracker::MotScores::mota), i = col(&tracker::MotScores::idf1);
+  std::printf("  %-22s %5.1f±%-4.1f %5.1f±%-4.1f %5.1f±%-4.1f %5.1f±%-4.1f %5.1f±%-4.1f\n", name, h.first, h.second, d.first, d.second, a.first, a.second,
+              m.first, m.second, i.first, i.second);
+}
+
+int eval_tracker(EpisodeOptions o, const std::string& dancetrack, const NoiseModel& noise, std::uint64_t first_noise_seed, int noise_seeds) {
   resolve_defaults(o);
-  std::printf("%-24s %6s %6s %6s %6s %6s %7s %6s %6s %5s\n", "", "HOTA", "DetA", "AssA", "MOTA", "IDF1", "GT", "FP", "FN", "IDSW");
-  // DanceTrack ground truth with seeded detection noise.
+  // DanceTrack ground truth with seeded detection noise, over several noise seeds (never one chosen seed).
   std::error_code ec;
   if (!dancetrack.empty() && std::filesystem::is_directory(dancetrack, ec)) {
-    std::printf("DanceTrack validation ground truth + noise (miss %.2f, jitter %.2f, false positives %.2f/frame, seed %llu), OC-SORT without appearance:\n",
-                noise.miss, noise.jitter, noise.false_positives, static_cast<unsigned long long>(noise_seed));
+    std::printf("DanceTrack validation ground truth + noise (miss %.2f, jitter %.2f, false positives %.2f/frame), OC-SORT without appearance, "
+                "%d noise seeds (%llu..%llu): mean ± sd over the seeds\n",
+                noise.miss, noise.jitter, noise.false_positives, noise_seeds, static_cast<unsigned long long>(first_noise_seed),
+                static_cast<unsigned long long>(first_noise_seed + static_cast<std::uint64_t>(noise_seeds) - 1));
+    std::printf("  %-22s %-10s %-10s %-10s %-10s %-10s\n", "", "HOTA", "DetA", "AssA", "MOTA", "IDF1");
     tracker::OcSortOptions to;
     to.appearance_weight = 0;
     to.camera_motion = false;
     to.min_hits = 3;
-    std::vector<tracker::MotFrame> all;
-    int offset = 0;
     std::vector<std::string> seqs;
     for (const auto& e : std::filesystem::directory_iterator(dancetrack, ec)) {
       if (std::filesystem::is_regular_file(e.path() / "gt" / "gt.txt", ec)) seqs.push_back(e.path().string());
     }
     std::sort(seqs.begin(), seqs.end());
+    std::vector<decltype(tracker::read_mot_file(std::string()))> truth;
+    for (const auto& dir : seqs) truth.push_back(tracker::read_mot_file(dir + "/gt/gt.txt"));
+    std::vector<std::vector<tracker::MotScores>> per_sequence(seqs.size());
+    std::vector<tracker::MotScores> combined;
     evaluation::stop_between_units();
-    for (const auto& dir : seqs) {
-      if (interrupted()) break;
-      const auto gt = tracker::read_mot_file(dir + "/gt/gt.txt");
-      std::vector<tracker::MotFrame> frames;
-      const auto s = track_dancetrack_sequence(gt, noise, 1920, 1080, noise_seed + static_cast<std::uint64_t>(offset), to, frames);
-      print_mot(std::filesystem::path(dir).filename().string().c_str(), s);
-      // Combined: ids offset per sequence so that they never collide.
-      for (auto& f : frames) {
-        for (auto& b : f.truth) b.id += offset * 100000;
-        for (auto& b : f.tracks) b.id += offset * 100000;
-        all.push_back(f);
+    for (int k = 0; k < noise_seeds && !interrupted(); ++k) {
+      const std::uint64_t noise_seed = first_noise_seed + static_cast<std::uint64_t>(k);
+      std::vector<tracker::MotFrame> all;
+      for (std::size_t q = 0; q < seqs.size(); ++q) {
+        const int offset = static_cast<int>(q);
+        std::vector<tracker::MotFrame> frames;
+        per_sequence[q].push_back(track_dancetrack_sequence(truth[q], noise, 1920, 1080, noise_seed + static_cast<std::uint64_t>(offset), to, frames));
+        // Combined: ids offset per sequence so that they never collide.
+        for (auto& f : frames) {
+          for (auto& b : f.truth) b.id += offset * 100000;
+          for (auto& b : f.tracks) b.id += offset * 100000;
+          all.push_back(f);
+        }
       }
-      ++offset;
+      combined.push_back(tracker::evaluate_mot(all));
     }
-    print_mot("combined", tracker::evaluate_mot(all));
+    for (std::size_t q = 0; q < seqs.size(); ++q) print_mot_spread(std::filesystem::path(seqs[q]).filename().string().c_str(), per_sequence[q]);
+    print_mot_spread("combined", combined);
+    if (combined.size() < static_cast<std::size_t>(noise_seeds)) std::printf("  (interrupted: %zu of %d noise seeds)\n", combined.size(), noise_seeds);
     std::printf("  (published, DanceTrack test with a learned detector: OC-SORT HOTA 55.1 IDF1 54.2 MOTA 89.4; Deep OC-SORT HOTA 61.3 IDF1 61.5 MOTA 92.3)\n");
   } else {
     std::printf("DanceTrack: skipped, %s is not a directory (the shared data is absent)\n", dancetrack.c_str());
   }
   if (interrupted()) return interrupted_exit();
+  std::printf("\n%-24s %6s %6s %6s %6s %6s %7s %6s %6s %5s\n", "", "HOTA", "DetA", "AssA", "MOTA", "IDF1", "GT", "FP", "FN", "IDSW");
 
   // Simulator sweeps: detector.segment + tracker.ocsort against instance ground truth.
   std::vector<tracker::MotFrame> all;
@@ -552,7 +584,8 @@ int main(int argc, char** argv) {
   const std::string dancetrack_default = "../shared/data/dancetrack";
   std::string dancetrack = dancetrack_default;
   NoiseModel noise;
-  std::uint64_t noise_seed = 7;
+  std::uint64_t noise_seed = 1;
+  int noise_seeds = 5;
   auto* trk = app.add_subcommand("tracker", "HOTA, MOTA and IDF1 of tracker.ocsort: DanceTrack ground truth with seeded detection noise, and simulated sweeps");
   add_episode_options(trk, o);
   trk->add_option("--dancetrack", dancetrack, "DanceTrack folder (sequences with gt/gt.txt); relative to the working directory, else to the source tree")
@@ -560,7 +593,8 @@ int main(int argc, char** argv) {
   trk->add_option("--miss", noise.miss, "Noise model: probability that a ground-truth box is missed")->capture_default_str()->check(CLI::Range(0.0, 1.0));
   trk->add_option("--jitter", noise.jitter, "Noise model: box jitter, standard deviation relative to the box size")->capture_default_str()->check(CLI::Range(0.0, 1.0));
   trk->add_option("--false-positives", noise.false_positives, "Noise model: false positives per frame (Poisson mean)")->capture_default_str()->check(CLI::Range(0.0, 100.0));
-  trk->add_option("--noise-seed", noise_seed, "Noise model seed")->capture_default_str();
+  trk->add_option("--noise-seed", noise_seed, "First noise model seed")->capture_default_str();
+  trk->add_option("--noise-seeds", noise_seeds, "Noise model seeds (mean and standard deviation over them)")->capture_default_str()->check(CLI::Range(1, 1000));
 
   const std::string model_default = "examples/models/sgg2d_rtrees.yml.gz";
   std::string model = model_default;
@@ -667,7 +701,7 @@ int main(int argc, char** argv) {
     if (*ebench) return eval_ergcn_bench(ergcn_model, data);
     if (*erg) return eval_ergcn(data, ec, folds, seeds, plot, no_figure ? std::vector<int>{} : sizes, threads);
     if (*det) return eval_detector(o);
-    if (*trk) return eval_tracker(o, dancetrack, noise, noise_seed);
+    if (*trk) return eval_tracker(o, dancetrack, noise, noise_seed, noise_seeds);
     if (*sgg) return eval_sgg2d(o, model);
     if (*lat) return eval_latency(scene, project_file("examples/models/tabletop_palette.yaml"), model, views, width, height);
   } catch (const std::exception& e) {
