@@ -53,7 +53,10 @@ if(SGFLOW_BUILD_TESTS)
   add_test(NAME tools.train_dataset_sigint_keep_whole_files COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/test_train_sigint.sh
            $<TARGET_FILE:sgflow_dataset_cli> $<TARGET_FILE:sgflow_train_cli>)
   set_tests_properties(tools.train_dataset_sigint_keep_whole_files PROPERTIES PASS_REGULAR_EXPRESSION "dataset and train: kept whole files, exit 130")
-  set_tests_properties(tools.eval_detector tools.eval_sigint_partial_table tools.train_dataset_sigint_keep_whole_files tools.eval_tracker tools.ergcn_dataset_train_eval tools.eval_sgg2d tools.eval_latency tools.train_sgg2d tools.eval_missing_model
+  # A user's MOTChallenge files: the shared DanceTrack ground truth against itself scores 100.
+  add_test(NAME tools.eval_mot_dancetrack_self COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/test_eval_mot_self.sh $<TARGET_FILE:sgflow_eval_cli>)
+  set_tests_properties(tools.eval_mot_dancetrack_self PROPERTIES SKIP_RETURN_CODE 77)
+  set_tests_properties(tools.eval_mot_dancetrack_self tools.eval_detector tools.eval_sigint_partial_table tools.train_dataset_sigint_keep_whole_files tools.eval_tracker tools.ergcn_dataset_train_eval tools.eval_sgg2d tools.eval_latency tools.train_sgg2d tools.eval_missing_model
                        tools.eval_missing_model_message PROPERTIES LABELS "stages;tools" WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} TIMEOUT 300)
 endif()
 

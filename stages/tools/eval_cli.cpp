@@ -7,6 +7,7 @@
 
 #include "evaluate.hpp"
 #include "frame.hpp"
+#include "mot_files.hpp"
 #include "mot_metrics.hpp"
 #include "relations.hpp"
 #include "to_msg.hpp"
@@ -148,6 +149,41 @@ void print_mot_spread(const char* name, const std::vector<tracker::MotScores>& r
              m = col(&tracker::MotScores::mota), i = col(&tracker::MotScores::idf1);
   std::printf("  %-22s %5.1f±%-4.1f %5.1f±%-4.1f %5.1f±%-4.1f %5.1f±%-4.1f %5.1f±%-4.1f\n", name, h.first, h.second, d.first, d.second, a.first, a.second,
               m.first, m.second, i.first, i.second);
+}
+
+// sgflow eval mot: a user's MOTChallenge ground truth and tracker results, per sequence and combined.
+int eval_mot(const std::string& gt, const std::string& results, const std::string& preprocessing, bool json) {
+  const auto pre = preprocessing == "mot17" ? tracker::MotPreprocessing::kMot17 : tracker::MotPreprocessing::kPlain;
+  const tracker::MotEvaluation e = tracker::evaluate_mot_folders(gt, results, pre);
+  auto row_json = [](const std::string& name, int length, const tracker::MotScores& m) {
+    char buf[512];
+    std::snprintf(buf, sizeof buf,
+                  "{\"sequence\": \"%s\", \"frames\": %d, \"HOTA\": %.6f, \"DetA\": %.6f, \"AssA\": %.6f, \"LocA\": %.6f, \"MOTA\": %.6f, "
+                  "\"MOTP\": %.6f, \"IDF1\": %.6f, \"IDSW\": %d, \"GT\": %d, \"TP\": %d, \"FP\": %d, \"FN\": %d}",
+                  name.c_str(), length, 100 * m.hota, 100 * m.deta, 100 * m.assa, 100 * m.loca, 100 * m.mota, 100 * m.motp, 100 * m.idf1,
+                  m.id_switches, m.truth, m.tp, m.fp, m.fn);
+    return std::string(buf);
+  };
+  if (json) {
+    std::printf("{\"preprocessing\": \"%s\", \"sequences\": [", preprocessing.c_str());
+    for (std::size_t i = 0; i < e.sequences.size(); ++i) {
+      std::printf("%s%s", i ? ", " : "", row_json(e.sequences[i].name, e.sequences[i].length, e.sequences[i].scores).c_str());
+    }
+    int frames = 0;
+    for (const auto& q : e.sequences) frames += q.length;
+    std::printf("], \"combined\": %s}\n", row_json("COMBINED", frames, e.combined).c_str());
+    return 0;
+  }
+  std::printf("MOT metrics (TrackEval's definitions; preprocessing %s) of %s against %s, %zu sequences\n", preprocessing.c_str(), results.c_str(), gt.c_str(),
+              e.sequences.size());
+  std::printf("  %-22s %6s %6s %6s %6s %6s %6s %6s %7s %6s %6s %5s\n", "", "HOTA", "DetA", "AssA", "LocA", "MOTA", "MOTP", "IDF1", "GT", "FP", "FN", "IDSW");
+  auto row = [](const std::string& name, const tracker::MotScores& m) {
+    std::printf("  %-22s %6.2f %6.2f %6.2f %6.2f %6.2f %6.2f %6.2f %7d %6d %6d %5d\n", name.c_str(), 100 * m.hota, 100 * m.deta, 100 * m.assa, 100 * m.loca,
+                100 * m.mota, 100 * m.motp, 100 * m.idf1, m.truth, m.fp, m.fn, m.id_switches);
+  };
+  for (const auto& q : e.sequences) row(q.name, q.scores);
+  row("COMBINED", e.combined);
+  return 0;
 }
 
 int eval_tracker(EpisodeOptions o, const std::string& dancetrack, const NoiseModel& noise, std::uint64_t first_noise_seed, int noise_seeds) {
@@ -596,6 +632,16 @@ int main(int argc, char** argv) {
   trk->add_option("--noise-seed", noise_seed, "First noise model seed")->capture_default_str();
   trk->add_option("--noise-seeds", noise_seeds, "Noise model seeds (mean and standard deviation over them)")->capture_default_str()->check(CLI::Range(1, 1000));
 
+  std::string mot_gt, mot_results, mot_pre = "plain";
+  bool mot_json = false;
+  auto* mot = app.add_subcommand("mot", "HOTA, DetA, AssA, LocA, MOTA, MOTP, IDF1 and IDSW of a tracker's MOTChallenge results against ground truth, per "
+                                        "sequence and combined (TrackEval's folder layout and definitions)");
+  mot->add_option("--gt", mot_gt, "Ground truth: a folder of sequences SEQ/gt/gt.txt (with SEQ/seqinfo.ini)")->required();
+  mot->add_option("--results", mot_results, "Tracker results: SEQ.txt per sequence (or data/SEQ.txt)")->required();
+  mot->add_option("--preprocessing", mot_pre, "plain (every row with conf != 0 a target) or mot17 (pedestrians only; predictions on distractors removed)")
+      ->capture_default_str()->check(CLI::IsMember({"plain", "mot17"}));
+  mot->add_flag("--json", mot_json, "One JSON object (per-sequence and combined figures, in percent) instead of the table");
+
   const std::string model_default = "examples/models/sgg2d_rtrees.yml.gz";
   std::string model = model_default;
   auto* sgg = app.add_subcommand("sgg2d", "Precision and recall per relation of sgg2d.learned and sgg2d.geometric on held-out simulated scenes");
@@ -701,6 +747,7 @@ int main(int argc, char** argv) {
     if (*ebench) return eval_ergcn_bench(ergcn_model, data);
     if (*erg) return eval_ergcn(data, ec, folds, seeds, plot, no_figure ? std::vector<int>{} : sizes, threads);
     if (*det) return eval_detector(o);
+    if (*mot) return eval_mot(mot_gt, mot_results, mot_pre, mot_json);
     if (*trk) return eval_tracker(o, dancetrack, noise, noise_seed, noise_seeds);
     if (*sgg) return eval_sgg2d(o, model);
     if (*lat) return eval_latency(scene, project_file("examples/models/tabletop_palette.yaml"), model, views, width, height);

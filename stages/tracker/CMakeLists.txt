@@ -1,5 +1,5 @@
 # The tracker family: tracker.ocsort, and the MOT metrics (MOTA, IDF1, HOTA) of `sgflow eval tracker`.
-add_library(sgflow_tracking STATIC ocsort.cpp mot_metrics.cpp)
+add_library(sgflow_tracking STATIC ocsort.cpp mot_metrics.cpp mot_files.cpp)
 target_include_directories(sgflow_tracking PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sgflow_tracking PUBLIC sgflow_vision)
 set_target_properties(sgflow_tracking PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)

@@ -2,6 +2,7 @@
 // TrackEval's definitions, OC-SORT's behaviour (occlusion re-update, class gating, crossing objects),
 // and tracker.ocsort through the stage harness on a rendered tabletop sweep.
 #include "assignment.hpp"
+#include "mot_files.hpp"
 #include "mot_metrics.hpp"
 #include "ocsort.hpp"
 
@@ -14,8 +15,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <set>
+
+#include <unistd.h>
 
 using namespace sgflow;
 using namespace sgflow::tracker;
@@ -213,4 +218,89 @@ TEST(TrackerStage, ANewSweepRestartsTheIdsAsANewTrackerWould) {
     for (const auto& t : out[last_of_sweep].tracks) ids.insert(t.id);
     EXPECT_EQ(ids, (std::set<unsigned>{1, 2})) << "sweep ending at frame " << last_of_sweep;
   }
+}
+
+// sgflow eval mot's reader and scorer on folders the test writes, against figures worked by hand.
+namespace {
+std::filesystem::path mot_dir(const std::string& name) {
+  const auto p = std::filesystem::temp_directory_path() / ("sgflow_test_mot_" + std::to_string(::getpid())) / name;
+  std::filesystem::remove_all(p);
+  std::filesystem::create_directories(p);
+  return p;
+}
+void write_text(const std::filesystem::path& p, const std::string& text) {
+  std::filesystem::create_directories(p.parent_path());
+  std::ofstream(p) << text;
+}
+}  // namespace
+
+TEST(MotFiles, OneIdentitySwitchGivesTheFiguresWorkedByHand) {
+  const auto gt = mot_dir("switch_gt"), res = mot_dir("switch_res");
+  // One person standing still for four frames; the tracker follows it perfectly but changes its id
+  // after frame 2.
+  write_text(gt / "seq" / "gt" / "gt.txt", "1,1,10,10,40,80,1,1,1\n2,1,10,10,40,80,1,1,1\n3,1,10,10,40,80,1,1,1\n4,1,10,10,40,80,1,1,1\n");
+  write_text(gt / "seq" / "seqinfo.ini", "[Sequence]\nname=seq\nseqLength=4\n");
+  write_text(res / "seq.txt", "1,1,10,10,40,80,1,-1,-1,-1\n2,1,10,10,40,80,1,-1,-1,-1\n3,2,10,10,40,80,1,-1,-1,-1\n4,2,10,10,40,80,1,-1,-1,-1\n");
+  const auto e = evaluate_mot_folders(gt.string(), res.string(), MotPreprocessing::kPlain);
+  ASSERT_EQ(e.sequences.size(), 1u);
+  const MotScores& s = e.sequences[0].scores;
+  EXPECT_EQ(e.sequences[0].length, 4);
+  EXPECT_EQ(s.tp, 4);
+  EXPECT_EQ(s.fp, 0);
+  EXPECT_EQ(s.fn, 0);
+  EXPECT_EQ(s.id_switches, 1);
+  EXPECT_DOUBLE_EQ(s.mota, 0.75);       // (4 - 0 - 1) / 4
+  EXPECT_DOUBLE_EQ(s.motp, 1.0);
+  EXPECT_DOUBLE_EQ(s.idf1, 0.5);        // IDTP 2, IDFP 2, IDFN 2: 2*2 / (2*2 + 2 + 2)
+  EXPECT_NEAR(s.deta, 1.0, 1e-12);      // every box matched at every alpha (IoU 1)
+  EXPECT_NEAR(s.assa, 0.5, 1e-12);      // each TP's pair: TPA 2, FNA 2, FPA 0
+  EXPECT_NEAR(s.hota, std::sqrt(0.5), 1e-12);
+  EXPECT_NEAR(s.loca, 1.0, 1e-12);
+  // Against itself: everything perfect.
+  write_text(res / "seq.txt", "1,1,10,10,40,80,1\n2,1,10,10,40,80,1\n3,1,10,10,40,80,1\n4,1,10,10,40,80,1\n");
+  const auto same = evaluate_mot_folders(gt.string(), res.string(), MotPreprocessing::kPlain);
+  EXPECT_NEAR(same.combined.hota, 1.0, 1e-12);
+  EXPECT_DOUBLE_EQ(same.combined.idf1, 1.0);
+}
+
+TEST(MotFiles, Mot17PreprocessingScoresPedestriansAndDropsPredictionsOnDistractors) {
+  const auto gt = mot_dir("mot17_gt"), res = mot_dir("mot17_res");
+  // A pedestrian (class 1) in frames 1-2, a distractor (class 8) in frame 1, a static person (class 7)
+  // in frame 2 and a zero-marked pedestrian row (ignored everywhere); the tracker covers the pedestrian
+  // and, in frame 1, the distractor.
+  write_text(gt / "s" / "gt" / "gt.txt",
+             "1,1,10,10,40,80,1,1,1\n2,1,12,10,40,80,1,1,1\n1,5,200,10,40,80,1,8,1\n2,6,400,10,40,80,1,7,1\n2,7,600,10,40,80,0,1,1\n");
+  write_text(res / "data" / "s.txt", "1,1,10,10,40,80,0.9\n2,1,12,10,40,80,0.8\n1,9,200,10,40,80,0.7\n");
+  const auto mot17 = evaluate_mot_folders(gt.string(), res.string(), MotPreprocessing::kMot17).sequences.at(0).scores;
+  EXPECT_EQ(mot17.truth, 2);
+  EXPECT_EQ(mot17.tp, 2);
+  EXPECT_EQ(mot17.fp, 0);  // the prediction on the distractor is removed, not counted
+  EXPECT_EQ(mot17.fn, 0);  // the static person is not a target
+  EXPECT_DOUBLE_EQ(mot17.mota, 1.0);
+  const auto plain = evaluate_mot_folders(gt.string(), res.string(), MotPreprocessing::kPlain).sequences.at(0).scores;
+  EXPECT_EQ(plain.truth, 4);  // every row with conf != 0
+  EXPECT_EQ(plain.tp, 3);
+  EXPECT_EQ(plain.fn, 1);
+  EXPECT_DOUBLE_EQ(plain.mota, 0.75);
+}
+
+TEST(MotFiles, MissingOrMalformedFilesAreErrorsNamingTheFile) {
+  const auto gt = mot_dir("bad_gt"), res = mot_dir("bad_res");
+  write_text(gt / "a" / "gt" / "gt.txt", "1,1,10,10,40,80,1,1,1\n");
+  write_text(gt / "a" / "seqinfo.ini", "[Sequence]\nseqLength=2\n");
+  auto message = [&] {
+    try {
+      evaluate_mot_folders(gt.string(), res.string(), MotPreprocessing::kPlain);
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message().find("no result file for sequence a"), std::string::npos) << message();
+  write_text(res / "a.txt", "1,1,10,10\n");
+  EXPECT_NE(message().find("a.txt:1: expected frame,id,x,y,w,h"), std::string::npos) << message();
+  write_text(res / "a.txt", "3,1,10,10,40,80,1\n");
+  EXPECT_NE(message().find("past the sequence's 2 frames"), std::string::npos) << message();
+  std::filesystem::remove_all(gt / "a");
+  EXPECT_NE(message().find("no sequence"), std::string::npos) << message();
 }

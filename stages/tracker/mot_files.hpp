@@ -1,0 +1,42 @@
+// A user's MOTChallenge files scored with the MOT metrics (mot_metrics.hpp): ground truth in TrackEval's
+// folder layout (GT/<seq>/gt/gt.txt, GT/<seq>/seqinfo.ini) and tracker results (RESULTS/<seq>.txt, or
+// RESULTS/data/<seq>.txt as TrackEval writes them). `sgflow eval mot` is built on this.
+#pragma once
+
+#include "mot_metrics.hpp"
+
+#include <string>
+#include <vector>
+
+namespace sgflow::tracker {
+
+/// TrackEval's preprocessing of the MOT benchmarks' files.
+///  * kPlain (DanceTrack, and any file with one class): every ground-truth row with conf != 0 is a
+///    target; every result row is a prediction.
+///  * kMot17 (MOT15-20 style): only class 1 (pedestrian) rows with conf != 0 are targets; predictions
+///    matched (IoU >= 0.5, one-to-one, maximising IoU per frame) to a distractor row (classes 2
+///    person_on_vehicle, 7 static_person, 8 distractor, 12 reflection) are removed before scoring;
+///    other classes are ignored.
+enum class MotPreprocessing { kPlain, kMot17 };
+
+struct MotSequenceScore {
+  std::string name;
+  int length = 0;  // frames (seqinfo.ini's seqLength when present)
+  MotScores scores;
+};
+
+struct MotEvaluation {
+  std::vector<MotSequenceScore> sequences;  // in name order
+  MotScores combined;                       // every sequence at once, ids kept apart
+};
+
+/// Scores every sequence of `gt_dir` against its result file in `results_dir`. Throws
+/// std::runtime_error naming the folder or file: no sequence, a sequence without its result file (a
+/// missing result is an error, not a zero), a malformed row (file:line), a result frame past seqLength.
+MotEvaluation evaluate_mot_folders(const std::string& gt_dir, const std::string& results_dir, MotPreprocessing preprocessing);
+
+/// The result rows of a MOTChallenge file (frame,id,x,y,w,h,conf,...), every row kept whatever its
+/// conf: boxes by frame (frame numbers from 1).
+std::vector<std::vector<MotBox>> read_mot_results(const std::string& path);
+
+}  // namespace sgflow::tracker
