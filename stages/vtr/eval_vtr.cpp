@@ -32,6 +32,7 @@ struct VtrGroundOptions {
   std::string cache_dir;     // llm: reply cache (a rerun sends no request)
   bool no_cache = false;     // llm: bypass the cache
   bool verbose = false;      // print every instruction with its answer
+  std::string split = "all"; // dev, test or all (dev and test, each with its own table)
 };
 int eval_vtr_ground(const VtrGroundOptions& o);
 
@@ -71,6 +72,23 @@ std::optional<std::vector<int>> expected_keyframes(const GroundItem& item, const
         out.push_back(map.plants[l->plants[index]].keyframe);
         break;
       }
+      case GroundTarget::Kind::kPlants: {
+        const Line* l = map.line(t.number);
+        if (l == nullptr || l->plants.empty()) throw std::invalid_argument(item.where + ": the evaluation map has no Line " + std::to_string(t.number));
+        const int n = static_cast<int>(l->plants.size());
+        auto index_of = [&](const std::string& p) {
+          const int i = p == "first" ? 0 : p == "last" ? n - 1 : p == "middle" ? (n - 1) / 2 : std::stoi(p);
+          if (i < 0 || i >= n) throw std::invalid_argument(item.where + ": Line " + std::to_string(t.number) + " has no plant " + p);
+          return i;
+        };
+        const int from = index_of(t.plant), to = index_of(t.to);
+        std::vector<int> left_out;
+        for (const auto& e : t.except) left_out.push_back(index_of(e));
+        for (int i = from; i <= to; i += t.step) {
+          if (std::find(left_out.begin(), left_out.end(), i) == left_out.end()) out.push_back(map.plants[l->plants[i]].keyframe);
+        }
+        break;
+      }
       case GroundTarget::Kind::kLine: {
         const Line* l = map.line(t.number);
         if (l == nullptr || l->plants.empty()) throw std::invalid_argument(item.where + ": the evaluation map has no Line " + std::to_string(t.number));
@@ -97,55 +115,93 @@ int eval_vtr_ground(const VtrGroundOptions& o) {
   const auto categories = load_instruction_set(file);  // checked whole before the teach
   const Farm farm;
   const Map map = evaluation_map(farm, {0, 1}, Condition::kSunnyMidday, 1);
-  std::printf("Grounding (paper 004 Table II) on the teach map of rows 0 and 1: %zu plants, %zu lines, %zu rows; backend %s\n\n", map.plants.size(),
+  std::printf("Grounding (paper 004 Table II) on the teach map of rows 0 and 1: %zu plants, %zu lines, %zu rows; backend %s\n", map.plants.size(),
               map.lines.size(), map.rows.size(), o.backend.c_str());
+  std::printf("set: %s; split rule: an item's position in its category, even -> dev, odd -> test\n", file.c_str());
+  std::printf("judge: an answer is correct when the set of keyframes it grounds to equals the set the item's targets mean on this map\n"
+              "       (a refusal item: when it refuses); 'in order' also asks for the instruction's order. Deterministic: the\n"
+              "       teach map (seed 1) and the parser involve no random draw, so one run is the figure (no seeds to average)\n\n");
   // Paper Table II: GPT-4o-mini, Gemini 2 Flash Lite, Gemma 2-2b score (of 10) and time (s).
   const std::map<std::string, std::string> paper = {{"DSGC", "10  0.6 | 10  0.5 | 10 10"}, {"CSGC", "10 1.16 | 10  0.5 |  6 15"},
                                                     {"SNI", "10    1 | 10  0.6 |  4 15"},  {"CR", "10    1 | 10  0.5 |  3 15"},
                                                     {"SR", "10    1 | 10  0.9 |  3 45"},   {"DCWC", "10    1 | 10  0.9 |  0 45"},
                                                     {"FAIL", "10  0.8 | 10  0.5 | 10 45"}};
-  std::printf("%-6s %6s %12s %12s   | paper: GPT-4o-mini | Gemini 2 FL | Gemma 2-2b (score, s)\n", "", "score", "median us", "max us");
-  int total = 0, correct = 0;
-  std::vector<double> all_us;
   LlmEndpoint endpoint;
   endpoint.url = o.url;
   endpoint.model = o.model;
   endpoint.cache_dir = o.cache_dir;
   if (o.no_cache) endpoint.cache = llm::Options::Cache::kOff;
-  for (const auto& category : categories) {
-    if (evaluation::interrupted()) break;  // SIGINT (run_main): the categories so far
-    const std::string& name = category.name;
-    int score = 0, n = 0;
-    std::vector<double> us;
-    for (const auto& item : category.items) {
-      const std::string& text = item.text;
-      const auto expected = expected_keyframes(item, map);
-      const auto t0 = std::chrono::steady_clock::now();
-      const Grounding g = o.backend == "llm" ? ground_llm(text, map, endpoint) : ground(text, map);
-      us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
-      const bool ok = expected ? (g.ok && g.keyframes == *expected) : !g.ok;
-      score += ok;
-      ++n;
-      if (o.verbose || !ok) {
-        std::string got = g.ok ? "" : "refused (" + g.status + ")";
-        for (int k : g.keyframes) got += (got.empty() ? "" : ",") + std::to_string(k);
-        std::string want = expected ? "" : "a refusal";
+  std::vector<Split> splits;
+  if (o.split != "test") splits.push_back(Split::kDev);
+  if (o.split != "dev") splits.push_back(Split::kTest);
+  auto join = [](const std::vector<int>& v) {
+    std::string s;
+    for (int k : v) s += (s.empty() ? "" : ",") + std::to_string(k);
+    return s;
+  };
+  for (const Split split : splits) {
+    const char* sname = split_name(split);
+    std::printf("split %s, judge exact keyframe set:\n", sname);
+    std::printf("%-6s %-5s %7s %9s %10s %10s   | paper (all 10 of a category): GPT-4o-mini | Gemini 2 FL | Gemma 2-2b (score, s)\n", "", "split", "set",
+                "in order", "median us", "max us");
+    int total = 0, correct = 0, ordered = 0;
+    std::vector<double> all_us;
+    std::vector<std::string> rows;
+    for (const auto& category : categories) {
+      if (evaluation::interrupted()) break;  // SIGINT (run_main): the categories so far
+      const std::string& name = category.name;
+      int score = 0, in_order = 0, n = 0;
+      std::vector<double> us;
+      for (const auto& item : category.items) {
+        if (item.split != split) continue;
+        const std::string& text = item.text;
+        const auto expected = expected_keyframes(item, map);
+        const auto t0 = std::chrono::steady_clock::now();
+        const Grounding g = o.backend == "llm" ? ground_llm(text, map, endpoint) : ground(text, map);
+        us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+        bool ok = !g.ok, ok_order = !g.ok;
         if (expected) {
-          for (int k : *expected) want += (want.empty() ? "" : ",") + std::to_string(k);
+          std::vector<int> a = g.keyframes, b = *expected;
+          std::sort(a.begin(), a.end());
+          a.erase(std::unique(a.begin(), a.end()), a.end());
+          std::sort(b.begin(), b.end());
+          b.erase(std::unique(b.begin(), b.end()), b.end());
+          ok = g.ok && a == b;
+          ok_order = g.ok && g.keyframes == *expected;
         }
-        std::printf("  %s %s: '%s' -> %s (expected %s)\n", ok ? "ok  " : "MISS", name.c_str(), text.c_str(), got.c_str(), want.c_str());
+        score += ok;
+        in_order += ok_order;
+        ++n;
+        if (o.verbose || !ok || !ok_order) {
+          const std::string got = g.ok ? join(g.keyframes) : "refused (" + g.status + ")";
+          const std::string want = expected ? join(*expected) : "a refusal";
+          rows.push_back(std::string("  ") + (ok ? (ok_order ? "ok   " : "ORDER") : "MISS ") + " " + sname + " " + name + " " + item.where + ": '" + text +
+                         "' -> " + got + " (expected " + want + ")");
+        }
       }
+      if (n == 0) continue;
+      std::sort(us.begin(), us.end());
+      all_us.insert(all_us.end(), us.begin(), us.end());
+      char set_score[32], order_score[32];
+      std::snprintf(set_score, sizeof set_score, "%d/%d", score, n);
+      std::snprintf(order_score, sizeof order_score, "%d/%d", in_order, n);
+      std::printf("%-6s %-5s %7s %9s %10.1f %10.1f   | %s\n", name.c_str(), sname, set_score, order_score, us[us.size() / 2], us.back(),
+                  paper.count(name) ? paper.at(name).c_str() : "-");
+      total += n;
+      correct += score;
+      ordered += in_order;
     }
-    std::sort(us.begin(), us.end());
-    all_us.insert(all_us.end(), us.begin(), us.end());
-    std::printf("%-6s %3d/%-2d %12.1f %12.1f   | %s\n", name.c_str(), score, n, us.empty() ? 0.0 : us[us.size() / 2], us.empty() ? 0.0 : us.back(),
-                paper.count(name) ? paper.at(name).c_str() : "");
-    total += n;
-    correct += score;
+    std::sort(all_us.begin(), all_us.end());
+    char set_score[32], order_score[32];
+    std::snprintf(set_score, sizeof set_score, "%d/%d", correct, total);
+    std::snprintf(order_score, sizeof order_score, "%d/%d", ordered, total);
+    std::printf("%-6s %-5s %7s %9s %10.1f %10.1f   | 70/70 | 70/70 | 36/70 (all 70 of DSGC..FAIL)\n", "Total", sname, set_score, order_score,
+                all_us.empty() ? 0.0 : all_us[all_us.size() / 2], all_us.empty() ? 0.0 : all_us.back());
+    std::printf("%s rows (MISS: wrong set or refusal; ORDER: right set, another order%s):\n", sname, o.verbose ? "; ok: correct" : "");
+    if (rows.empty()) std::printf("  none\n");
+    for (const auto& r : rows) std::printf("%s\n", r.c_str());
+    std::printf("\n");
   }
-  std::sort(all_us.begin(), all_us.end());
-  std::printf("%-6s %3d/%-2d %12.1f %12.1f   | 70/70 | 70/70 | 36/70\n", "Total", correct, total, all_us.empty() ? 0.0 : all_us[all_us.size() / 2],
-              all_us.empty() ? 0.0 : all_us.back());
   return 0;
 }
 
@@ -265,6 +321,8 @@ int main(int argc, char** argv) {
   vground->add_option("--cache-dir", vg.cache_dir, "llm: reply cache folder; a rerun sends no request (see stages/llm)")->type_name("DIR");
   vground->add_flag("--no-cache", vg.no_cache, "llm: bypass the reply cache");
   vground->add_flag("--verbose", vg.verbose, "Print every instruction with its answer");
+  vground->add_option("--split", vg.split, "dev, test or all (split rule: position in its category, even dev, odd test)")
+      ->capture_default_str()->check(CLI::IsMember({"dev", "test", "all"}));
   VtrRepeatOptions vr;
   auto* vrepeat = app.add_subcommand("repeat", "Table III of paper 004: repeat success and RMSE for every teach x repeat condition, one- and two-row "
                                                    "routes, and with all conditions kept as experiences");

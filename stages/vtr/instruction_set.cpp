@@ -40,8 +40,16 @@ class SetReader {
     return v;
   }
 
+  std::string plant_name(const YAML::Node& n) const {
+    if (!n.IsScalar()) fail(n, "a plant is a number, or first, middle or last");
+    const std::string s = n.Scalar();
+    if (s != "first" && s != "middle" && s != "last" && integer(n, "a plant") < 0) fail(n, "a plant index is not negative");
+    return s;
+  }
+
   GroundTarget target(const YAML::Node& t) const {
-    if (!t.IsMap() || t.size() != 1) fail(t, "a target is {plant: [line, n]}, {line: l} or {row: r}");
+    if (!t.IsMap() || t.size() < 1 || t.size() > 2 || (t.size() == 2 && (!t["plants"] || !t["except"])))
+      fail(t, "a target is {plant: [line, n]}, {plants: [line, from, to(, step)](, except: [n, ...])}, {line: l} or {row: r}");
     GroundTarget g;
     if (const auto p = t["plant"]) {
       if (!p.IsSequence() || p.size() != 2) fail(p, "plant: takes [line, n] (n a number, or first, middle or last)");
@@ -50,6 +58,18 @@ class SetReader {
       if (!p[1].IsScalar()) fail(p[1], "a plant is a number, or first, middle or last");
       g.plant = p[1].Scalar();
       if (g.plant != "first" && g.plant != "middle" && g.plant != "last" && integer(p[1], "a plant") < 0) fail(p[1], "a plant index is not negative");
+    } else if (const auto ps = t["plants"]) {
+      if (!ps.IsSequence() || (ps.size() != 3 && ps.size() != 4)) fail(ps, "plants: takes [line, from, to] or [line, from, to, step]");
+      g.kind = GroundTarget::Kind::kPlants;
+      g.number = integer(ps[0], "a plant's line");
+      g.plant = plant_name(ps[1]);
+      g.to = plant_name(ps[2]);
+      if (ps.size() == 4) g.step = integer(ps[3], "a step");
+      if (g.step < 1) fail(ps[3], "a step is at least 1");
+      if (const auto ex = t["except"]) {
+        if (!ex.IsSequence() || ex.size() == 0) fail(ex, "except: takes a list of plants");
+        for (const auto& e : ex) g.except.push_back(plant_name(e));
+      }
     } else if (const auto l = t["line"]) {
       g.kind = GroundTarget::Kind::kLine;
       g.number = integer(l, "line");
@@ -57,7 +77,7 @@ class SetReader {
       g.kind = GroundTarget::Kind::kRow;
       g.number = integer(r, "row");
     } else {
-      fail(t, "a target is {plant: [line, n]}, {line: l} or {row: r}");
+      fail(t, "a target is {plant: [line, n]}, {plants: [line, from, to(, step)](, except: [n, ...])}, {line: l} or {row: r}");
     }
     return g;
   }
@@ -81,6 +101,7 @@ class SetReader {
         if (!item["text"].IsScalar()) fail(item["text"], "text must be a sentence");
         g.text = item["text"].Scalar();
         g.where = file_ + ":" + std::to_string(item.Mark().line + 1);
+        g.split = split_of(c.items.size());
         const auto expect = item["expect"];
         if (expect.IsScalar() && expect.Scalar() == "fail") {
           g.expect_refusal = true;

@@ -9,17 +9,26 @@
 namespace sgflow::vtr {
 
 struct GroundTarget {
-  enum class Kind { kPlant, kLine, kRow };
+  enum class Kind { kPlant, kLine, kRow, kPlants };
   Kind kind = Kind::kPlant;
-  int number = 0;     // the line (plant, line) or the row (row)
-  std::string plant;  // kPlant: a plant index, or first / middle / last
+  int number = 0;     // the line (plant, plants, line) or the row (row)
+  std::string plant;  // kPlant: a plant index, or first / middle / last; kPlants: the first of the range
+  std::string to;     // kPlants: the last of the range (an index, or first / middle / last)
+  int step = 1;       // kPlants: every step-th plant from `plant`
+  std::vector<std::string> except;  // kPlants: plants left out (indices, or first / middle / last)
 };
+
+enum class Split { kDev, kTest };
+/// The fixed split rule: an item's 0-based position in its category, even -> dev, odd -> test.
+inline Split split_of(std::size_t position_in_category) { return position_in_category % 2 == 0 ? Split::kDev : Split::kTest; }
+inline const char* split_name(Split s) { return s == Split::kDev ? "dev" : "test"; }
 
 struct GroundItem {
   std::string text;
   bool expect_refusal = false;
   std::vector<GroundTarget> targets;
   std::string where;  // FILE:LINE, for messages about this item
+  Split split = Split::kDev;
 };
 
 struct GroundCategory {

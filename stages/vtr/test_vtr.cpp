@@ -15,7 +15,10 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include <algorithm>
+#include <cctype>
 #include <fstream>
+#include <set>
 #include <random>
 #include <regex>
 #include <sstream>
@@ -41,6 +44,52 @@ const Farm& default_farm() {
 }
 
 int keyframe_of(const Map& map, int line, int plant) { return map.plants[map.line(line)->plants[plant]].keyframe; }
+
+// Every sentence these tests ground, in one list (issue 17 item 6): the evaluation set
+// (examples/vtr/instructions.yaml) shares none of them, which Ground.TheEvaluationSetSharesNoSentenceWithTheTests
+// asserts. A test grounds only through S(), which fails a sentence missing from the list.
+const std::vector<std::string> kTestSentences = {
+    "drive over to the third plant in line 1",
+    "examine plant 1 in line 1 and plant 5 in line 3",
+    "inspect plant 1 in line 1 and plant 1 in line 2",
+    "examine the last plant in line 1",
+    "check the middle plant of line two",
+    "examine line 1",
+    "bring the berries to the first plant in line 1",
+    "go to the 2nd plant of the third line",
+    "visit plants 2 and 4 in line 3",
+    "drive row 0 and the 1 rows following it",
+    "jump into the lake",
+    "inspect plant 40 in line 2",
+    "inspect line 9",
+    "inspect row 4",
+    "examine plant 3",
+    "inspect plant 3 in row 1",
+    "inspect the first plant in line 2",
+    "inspect plant 98 in line 1",
+    "Move to Plant 0 in line 1 and then keyframe 40",
+    "x",
+    "jump into the ocean",
+};
+
+std::string S(const std::string& sentence) {
+  if (std::find(kTestSentences.begin(), kTestSentences.end(), sentence) == kTestSentences.end()) {
+    ADD_FAILURE() << "'" << sentence << "' is not in kTestSentences";
+  }
+  return sentence;
+}
+
+// Lower case, letters and digits only, single spaces: "Inspect line 1." and "inspect line 1" are one sentence.
+std::string normalized(const std::string& s) {
+  std::string out;
+  for (char ch : s) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (std::isalnum(c)) out += static_cast<char>(std::tolower(c));
+    else if (!out.empty() && out.back() != ' ') out += ' ';
+  }
+  while (!out.empty() && out.back() == ' ') out.pop_back();
+  return out;
+}
 
 }  // namespace
 
@@ -175,37 +224,37 @@ TEST(Ground, EveryLinguisticCategory) {
   const Map& map = two_row_map();
   const Line* l1 = map.line(1);
   auto keyframes = [&](const std::string& s) {
-    const Grounding g = ground(s, map);
+    const Grounding g = ground(S(s), map);
     EXPECT_TRUE(g.ok) << s << ": " << g.status;
     return g.keyframes;
   };
   using V = std::vector<int>;
-  EXPECT_EQ(keyframes("Inspect the third plant in line 1."), (V{keyframe_of(map, 1, 2)}));                                        // direct
-  EXPECT_EQ(keyframes("Inspect plant 1 in line 1 and plant 5 in line 3"), (V{keyframe_of(map, 1, 1), keyframe_of(map, 3, 5)}));  // combination
+  EXPECT_EQ(keyframes("drive over to the third plant in line 1"), (V{keyframe_of(map, 1, 2)}));                                        // direct
+  EXPECT_EQ(keyframes("examine plant 1 in line 1 and plant 5 in line 3"), (V{keyframe_of(map, 1, 1), keyframe_of(map, 3, 5)}));  // combination
   EXPECT_EQ(keyframes("inspect plant 1 in line 1 and plant 1 in line 2"), (V{keyframe_of(map, 1, 1), keyframe_of(map, 2, 1)}));  // same number
-  EXPECT_EQ(keyframes("Inspect the last plant in line 1"), (V{keyframe_of(map, 1, static_cast<int>(l1->plants.size()) - 1)}));   // co-reference
+  EXPECT_EQ(keyframes("examine the last plant in line 1"), (V{keyframe_of(map, 1, static_cast<int>(l1->plants.size()) - 1)}));   // co-reference
   EXPECT_EQ(keyframes("check the middle plant of line two"), (V{keyframe_of(map, 2, (static_cast<int>(map.line(2)->plants.size()) - 1) / 2)}));
-  EXPECT_EQ(keyframes("Inspect line 1"), (V{keyframe_of(map, 1, 0), keyframe_of(map, 1, static_cast<int>(l1->plants.size()) - 1)}));  // spatial
-  EXPECT_EQ(keyframes("Carry the berries to the first plant in line 1"), (V{keyframe_of(map, 1, 0)}));                          // with context
+  EXPECT_EQ(keyframes("examine line 1"), (V{keyframe_of(map, 1, 0), keyframe_of(map, 1, static_cast<int>(l1->plants.size()) - 1)}));  // spatial
+  EXPECT_EQ(keyframes("bring the berries to the first plant in line 1"), (V{keyframe_of(map, 1, 0)}));                          // with context
   EXPECT_EQ(keyframes("go to the 2nd plant of the third line"), (V{keyframe_of(map, 3, 1)}));
   EXPECT_EQ(keyframes("visit plants 2 and 4 in line 3"), (V{keyframe_of(map, 3, 2), keyframe_of(map, 3, 4)}));
-  EXPECT_EQ(keyframes("inspect row 0 and the 1 rows following it"),
+  EXPECT_EQ(keyframes("drive row 0 and the 1 rows following it"),
             (V{map.row(0)->keyframes.front(), map.row(0)->keyframes.back(), map.row(1)->keyframes.front(), map.row(1)->keyframes.back()}));
 }
 
 TEST(Ground, RefusalsSayWhy) {
   const Map& map = two_row_map();
   auto status = [&](const std::string& s) {
-    const Grounding g = ground(s, map);
+    const Grounding g = ground(S(s), map);
     EXPECT_FALSE(g.ok) << s;
     EXPECT_TRUE(g.keyframes.empty()) << s;
     return g.status;
   };
-  EXPECT_EQ(status("Jump into the sea."), "the instruction names no plant, planting line or row of the farm");
+  EXPECT_EQ(status("jump into the lake"), "the instruction names no plant, planting line or row of the farm");
   EXPECT_EQ(status("inspect plant 40 in line 2"), "Line 2 has no Plant 40 (its plants are 0 to " + std::to_string(map.line(2)->plants.size() - 1) + ")");
   EXPECT_EQ(status("inspect line 9"), "there is no Line 9 (the farm's lines are 1 to 3)");
   EXPECT_EQ(status("inspect row 4"), "there is no Row 4 (the farm's rows are 0 to 1)");
-  EXPECT_EQ(status("inspect plant 3"), "which line? the instruction names a plant but no planting line");
+  EXPECT_EQ(status("examine plant 3"), "which line? the instruction names a plant but no planting line");
   EXPECT_EQ(status("inspect plant 3 in row 1"), "a row has two planting lines: say which line the plant is in");
 }
 
@@ -266,8 +315,8 @@ TEST(VtrStages, TeachGroundThroughTheHarness) {
   EXPECT_EQ(graphs[0].lines.size(), 2u);
 
   sgflow::testing::StageHarness ground_stage("type: vtr.ground\nsync: any\n");
-  ground_stage.feed("instruction", msg::Text{"inspect the first plant in line 2"});
-  ground_stage.feed("instruction", msg::Text{"inspect plant 99 in line 1"});
+  ground_stage.feed("instruction", msg::Text{S("inspect the first plant in line 2")});
+  ground_stage.feed("instruction", msg::Text{S("inspect plant 98 in line 1")});
   ground_stage.feed("graph", graphs[0]);
   ground_stage.run();
   const auto routes = ground_stage.values<msg::Route>("route");
@@ -277,7 +326,7 @@ TEST(VtrStages, TeachGroundThroughTheHarness) {
   EXPECT_EQ(routes[0].keyframes.front(), 0u);
   EXPECT_EQ(routes[0].keyframes.back(), routes[0].targets[0]);
   EXPECT_FALSE(routes[1].found);
-  EXPECT_NE(routes[1].status.find("Line 1 has no Plant 99"), std::string::npos) << routes[1].status;
+  EXPECT_NE(routes[1].status.find("Line 1 has no Plant 98"), std::string::npos) << routes[1].status;
 }
 
 TEST(VtrStages, RepeatRefusesAGraphTaughtInAnotherFarm) {
@@ -306,24 +355,24 @@ TEST(Ground, TheLlmBackendSendsThePromptAndChecksTheAnswer) {
   sgflow::testing::CannedServer server({{200, "Keyframe " + std::to_string(k) + ",40", "", 0}, {200, "Keyframe 9999", "", 0}, {200, "FAIL: there is no sea", "", 0}});
   LlmEndpoint e;
   e.url = server.url();
-  const Grounding g = ground_llm("Move to Plant 0 in line 1 and then keyframe 40", map, e);
+  const Grounding g = ground_llm(S("Move to Plant 0 in line 1 and then keyframe 40"), map, e);
   ASSERT_TRUE(g.ok) << g.status;
   EXPECT_EQ(g.keyframes, (std::vector<int>{k, 40}));
   const auto requests = server.requests();
   ASSERT_EQ(requests.size(), 1u);
   EXPECT_NE(requests[0].find("You are a robot with spatial reasoning within a farm"), std::string::npos);
   EXPECT_NE(requests[0].find("Scene Graph: nodes: \\\"Section 0\\\""), std::string::npos) << requests[0].substr(0, 400);
-  const Grounding bad = ground_llm("x", map, e);
+  const Grounding bad = ground_llm(S("x"), map, e);
   EXPECT_FALSE(bad.ok);
   EXPECT_NE(bad.status.find("names Keyframe 9999, which the map does not have"), std::string::npos) << bad.status;
-  const Grounding refused = ground_llm("jump into the sea", map, e);
+  const Grounding refused = ground_llm(S("jump into the ocean"), map, e);
   EXPECT_FALSE(refused.ok);
   EXPECT_EQ(refused.status, "the model refused: FAIL: there is no sea");
   LlmEndpoint closed;
   closed.url = "http://127.0.0.1:1/v1/chat/completions";
   closed.timeout_s = 2;
   closed.backoff_s = 0.01;  // a refused connection is retried: keep the test short
-  const Grounding down = ground_llm("inspect line 1", map, closed);
+  const Grounding down = ground_llm(S("examine line 1"), map, closed);
   EXPECT_FALSE(down.ok);
   EXPECT_EQ(down.status.rfind("the LLM endpoint failed: ", 0), 0u) << down.status;
 }
@@ -334,7 +383,7 @@ TEST(InstructionSet, TheShippedSetReadsAndMutantsGiveOnlyPositionedErrors) {
   const auto set = sgflow::vtr::load_instruction_set(file);
   std::size_t items = 0;
   for (const auto& c : set) items += c.items.size();
-  EXPECT_EQ(items, 70u);
+  EXPECT_EQ(items, 172u);
   std::ifstream in(file);
   std::stringstream text;
   text << in.rdbuf();
@@ -366,4 +415,24 @@ TEST(InstructionSet, TheShippedSetReadsAndMutantsGiveOnlyPositionedErrors) {
   EXPECT_EQ(message("categories:\n  A:\n    - {text: go}\n"), "i.yaml:3:7: an instruction is {text: \"...\", expect: [targets] or fail}");
   EXPECT_EQ(message("categories:\n  A:\n    - {text: go, expect: [{line: x}]}\n"), "i.yaml:3:34: line must be a whole number");
   EXPECT_EQ(message("categories: ~\n"), "i.yaml:1:13: expected a 'categories' mapping of category name to instruction list");
+}
+
+// Issue 17 item 6: no sentence of these tests is in the evaluation set, so the set measures phrasings the
+// grammar was not written against; and the split rule is the fixed one (position in the category).
+TEST(Ground, TheEvaluationSetSharesNoSentenceWithTheTests) {
+  const auto set = sgflow::vtr::load_instruction_set(std::string(SGFLOW_SOURCE_DIR) + "/examples/vtr/instructions.yaml");
+  std::set<std::string> tests;
+  for (const auto& t : kTestSentences) tests.insert(normalized(t));
+  std::size_t items = 0, dev = 0;
+  for (const auto& c : set) {
+    for (std::size_t i = 0; i < c.items.size(); ++i) {
+      ++items;
+      dev += c.items[i].split == Split::kDev;
+      EXPECT_EQ(c.items[i].split, split_of(i)) << c.items[i].where;
+      EXPECT_EQ(tests.count(normalized(c.items[i].text)), 0u) << c.items[i].where << ": '" << c.items[i].text << "' is a test sentence";
+    }
+  }
+  EXPECT_GE(items, 170u);
+  EXPECT_EQ(dev, items - dev);  // every category has an even count
+  EXPECT_EQ(normalized("Inspect line 1."), "inspect line 1");
 }
