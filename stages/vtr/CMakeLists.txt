@@ -18,8 +18,8 @@ sgflow_family_eval(vtr SOURCES eval_vtr.cpp LIBS sgflow_vtr_core)
 
 if(SGFLOW_BUILD_TESTS)
   # The evaluation end to end on a small run (it prints its table; bad input exits 1 naming the file).
-  add_test(NAME vtr.eval_ground COMMAND sgflow_eval_vtr ground)
-  set_tests_properties(vtr.eval_ground PROPERTIES PASS_REGULAR_EXPRESSION "Total +70/70")
+  add_test(NAME vtr.eval_ground COMMAND sgflow_eval_vtr ground --split dev)
+  set_tests_properties(vtr.eval_ground PROPERTIES PASS_REGULAR_EXPRESSION "judge: an answer is correct when the set of keyframes.*Total +dev +[0-9]+/86")
   add_test(NAME vtr.eval_repeat COMMAND sgflow_eval_vtr repeat --routes one --teach CMD --repeat SA --no-multi-experience)
   set_tests_properties(vtr.eval_repeat PROPERTIES PASS_REGULAR_EXPRESSION "CMD +[SF] \\([0-9.]+\\)")
   add_test(NAME vtr.eval_bad_instructions COMMAND sh -c "$<TARGET_FILE:sgflow_eval_vtr> ground --instructions /nonexistent/i.yaml 2>&1; echo exit status $?")

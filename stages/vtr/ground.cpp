@@ -36,6 +36,7 @@ std::vector<Token> tokenize(const std::string& text) {
     if (std::isalnum(c)) clean += static_cast<char>(std::tolower(c));
     else if (ch == ',' || ch == ';' || ch == '.') clean += " , ";
     else if (ch == '#') clean += " number ";
+    else if (ch == '-' && !clean.empty() && std::isdigit(static_cast<unsigned char>(clean.back()))) clean += " to ";  // "5-8"
     else clean += ' ';
   }
   std::istringstream in(clean);
@@ -168,11 +169,428 @@ std::string plant_label(const Map& map, int plant) {
   return "Plant " + std::to_string(map.plants[plant].number) + " Keyframe " + std::to_string(map.plants[plant].keyframe);
 }
 
+// ---- Sets of plants and lines (issue 17 item 6): conjoined lines ("lines 2 and 3", "plant 4 in both line 1
+// and line 2"), ranges ("plants 3 to 6", "between plant 7 and plant 10", "the first five plants"), steps
+// ("every other", "every third", "alternate"), all ("every plant", "all of line 3") and exclusions ("except",
+// "but", "excluding", "apart from", "other than", "skipping", "without", "but not"). An instruction with none
+// of these goes to the clause grammar above.
+
+bool is_word(const Token& t, std::initializer_list<const char*> words) {
+  return std::any_of(words.begin(), words.end(), [&](const char* w) { return t.word == w; });
+}
+bool is_range_word(const Token& t) { return is_word(t, {"to", "through", "thru", "until", "till"}); }
+bool is_list_joint(const Token& t) { return is_word(t, {"and", ",", "or"}); }
+bool is_plant_noun(const std::vector<Token>& t, std::size_t i) {
+  return noun_of(t[i].word) == Noun::kPlant && !(i + 1 < t.size() && noun_of(t[i + 1].word) == Noun::kLine);
+}
+
+// Where the exclusion starts (tokens.size(): none).
+std::size_t exclusion_at(const std::vector<Token>& t) {
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    if (is_word(t[i], {"except", "excluding", "skipping", "without", "but", "omitting"})) return i;
+    if (t[i].word == "apart" && i + 1 < t.size() && t[i + 1].word == "from") return i;
+    if (t[i].word == "other" && i + 1 < t.size() && t[i + 1].word == "than") return i;
+  }
+  return t.size();
+}
+
+bool uses_sets(const std::vector<Token>& t) {
+  bool plant_seen = false;
+  int lines_after_plant = 0, line_nouns = 0, plant_nouns = 0;
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    line_nouns += noun_of(t[i].word) == Noun::kLine;
+    plant_nouns += is_plant_noun(t, i);
+  }
+  if (line_nouns >= 2 && plant_nouns == 0) return true;  // "line 3 as well as line 1"
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    if (is_word(t[i], {"every", "all", "each", "both", "alternate", "whole", "entire", "between"})) return true;
+    if (exclusion_at(t) < t.size()) return true;
+    if (is_range_word(t[i]) && i > 0 && (t[i - 1].number || (i + 1 < t.size() && t[i + 1].number))) {
+      if (t[i - 1].number) return true;
+    }
+    const Noun n = noun_of(t[i].word);
+    // "lines 2 and 3", "rows 0 and 1": a noun with a list of numbers.
+    if ((n == Noun::kLine || n == Noun::kRow) && i + 3 < t.size() && t[i + 1].number && is_list_joint(t[i + 2]) && t[i + 3].number) return true;
+    // "the first and second lines": ordinals before a plural noun.
+    if ((t[i].word == "lines" || t[i].word == "rows") && i >= 3 && t[i - 1].ordinal && t[i - 2].word == "and") return true;
+    // "the first three plants": a count after first.
+    if (t[i].ordinal && *t[i].ordinal == 1 && i + 2 < t.size() && t[i + 1].number && is_plant_noun(t, i + 2)) return true;
+    // A plant followed by two lines with no plant between: "plant 11 in line 1 and line 2".
+    if (is_plant_noun(t, i)) {
+      plant_seen = true;
+      lines_after_plant = 0;
+    } else if (n == Noun::kLine && plant_seen && ++lines_after_plant >= 2) {
+      return true;
+    }
+  }
+  return false;
+}
+
+// What one group says: lines (by number; a line ordinal resolved), rows, and plant selectors per line.
+struct PlantSelector {
+  enum class Kind { kIndex, kOrdinal, kRange, kAll } kind = Kind::kIndex;
+  int a = 0, b = 0;  // index, ordinal (1-based; -1 last, -2 middle), or range from..to (b = -1: to the last)
+  int step = 1;
+};
+
+struct Group {
+  std::vector<int> lines;  // line numbers
+  std::vector<int> rows;
+  std::vector<PlantSelector> plants;
+  bool plant_noun = false;  // it speaks of plants
+  bool all_lines = false;   // "all lines", "every line", "both lines"
+  bool all_rows = false;
+  bool whole = false;       // "all of line 3", "the whole of line 1": every plant when something is excluded
+  std::vector<int> loose_ordinals;  // an ordinal without its noun ("every line except the first")
+};
+
+int line_number_of_ordinal(const Map& map, int o) {
+  if (map.lines.empty()) return -1000;
+  if (o == -1) return map.lines.back().number;
+  if (o == -2) return map.lines[(map.lines.size() - 1) / 2].number;
+  return map.lines.front().number + o - 1;
+}
+
+// Reads one group's tokens.
+Group read_group(const std::vector<Token>& t, const Map& map) {
+  Group g;
+  std::vector<bool> used(t.size(), false);
+  // Numbers after a noun, as a list or a range: "lines 1, 2 and 3", "plants 3 to 6", "rows 0 and 1".
+  auto number_list = [&](std::size_t from, std::vector<std::pair<int, int>>& out) {
+    std::size_t j = from;
+    while (j < t.size() && is_filler(t[j].word) && !t[j].number && noun_of(t[j].word) == Noun::kNone) ++j;
+    if (j >= t.size() || !t[j].number) return;
+    while (j < t.size() && t[j].number) {
+      used[j] = true;
+      int a = *t[j].number, b = a;
+      std::size_t k = j + 1;
+      if (k < t.size() && noun_of(t[k].word) != Noun::kNone && k + 1 < t.size() && is_range_word(t[k + 1])) ++k;  // "plant 1 plant to"? no
+      if (k < t.size() && is_range_word(t[k])) {
+        std::size_t m = k + 1;
+        if (m < t.size() && noun_of(t[m].word) != Noun::kNone) ++m;  // "plant 1 to plant 4"
+        if (m < t.size() && t[m].number) {
+          b = *t[m].number;
+          used[k] = used[m] = true;
+          if (m > k + 1) used[k + 1] = true;
+          k = m + 1;
+        }
+      }
+      out.push_back({a, b});
+      // continue the list over "and" / "," / "or" when a number follows (not a noun: "and plant 3 in line 2")
+      if (k + 1 < t.size() && is_list_joint(t[k]) && t[k + 1].number) {
+        j = k + 1;
+        continue;
+      }
+      if (k + 2 < t.size() && is_list_joint(t[k]) && t[k + 1].word == "the" && t[k + 2].number) {
+        j = k + 2;
+        continue;
+      }
+      break;
+    }
+  };
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    const Noun n = noun_of(t[i].word);
+    if (n == Noun::kNone || (n == Noun::kPlant && !is_plant_noun(t, i)) || used[i]) continue;  // used: "plant 1 to plant 4"
+    used[i] = true;
+    // "all / every / each / both (three) lines"
+    bool all = false;
+    for (std::size_t j = i; j-- > 0 && j + 3 >= i;) {
+      if (is_word(t[j], {"all", "every", "each", "both"})) {
+        all = !(j + 1 < t.size() && t[j + 1].word == "of" && n != Noun::kPlant && i > j + 2);  // "each of lines 1, 2 and 3" lists them
+        if (t[j].word == "each" && j + 1 < t.size() && t[j + 1].word == "of") all = false;
+        if (t[j].word == "both" && i + 1 < t.size() && (t[i + 1].number || t[i + 1].word == "the")) all = false;  // "both line 1 and line 2"
+        used[j] = true;
+        break;
+      }
+      if (noun_of(t[j].word) != Noun::kNone) break;
+    }
+    std::vector<std::pair<int, int>> numbers;
+    number_list(i + 1, numbers);
+    if (n == Noun::kLine) {
+      for (auto [a, b] : numbers) {
+        for (int k = a; k <= b; ++k) g.lines.push_back(k);
+      }
+      if (numbers.empty()) {
+        // ordinals before: "the first and second lines", "the last line"
+        std::vector<int> ords;
+        for (std::size_t j = i; j-- > 0;) {
+          if (t[j].ordinal && !used[j]) {
+            ords.insert(ords.begin(), *t[j].ordinal);
+            used[j] = true;
+            continue;
+          }
+          if (is_word(t[j], {"and", ",", "the"})) continue;
+          break;
+        }
+        for (int o : ords) g.lines.push_back(line_number_of_ordinal(map, o));
+        if (ords.empty() && all) g.all_lines = true;
+        if (ords.empty() && !all && i >= 2 && is_word(t[i - 1], {"of"}) && is_word(t[i - 2], {"all", "whole", "entire"})) g.whole = true;
+      }
+      if (i >= 2 && t[i - 1].word == "of" && is_word(t[i - 2], {"all", "whole", "entire"})) g.whole = true;
+      if (i >= 1 && is_word(t[i - 1], {"whole", "entire"})) g.whole = true;
+    } else if (n == Noun::kRow) {
+      for (auto [a, b] : numbers) {
+        for (int k = a; k <= b; ++k) g.rows.push_back(k);
+      }
+      if (numbers.empty()) {
+        bool ord = false;
+        for (std::size_t j = i; j-- > 0 && j + 3 >= i;) {
+          if (t[j].ordinal && !used[j]) {
+            const int o = *t[j].ordinal;
+            g.rows.push_back(o == -1 ? (map.rows.empty() ? 0 : map.rows.back().number) : o - 1);
+            used[j] = ord = true;
+            break;
+          }
+        }
+        if (!ord && all) g.all_rows = true;
+      }
+    } else {
+      g.plant_noun = true;
+      for (auto [a, b] : numbers) g.plants.push_back(a == b ? PlantSelector{PlantSelector::Kind::kIndex, a, a, 1} : PlantSelector{PlantSelector::Kind::kRange, a, b, 1});
+      if (all) g.plants.push_back(PlantSelector{PlantSelector::Kind::kAll, 0, -1, 1});
+      // ordinals before the noun: "the third plant", "the first five plants", "the first and last plant"
+      for (std::size_t j = i; j-- > 0 && j + 4 >= i;) {
+        if (t[j].number && !used[j] && j >= 1 && t[j - 1].ordinal && *t[j - 1].ordinal == 1) {  // "the first five plants"
+          g.plants.push_back(PlantSelector{PlantSelector::Kind::kRange, 0, *t[j].number - 1, 1});
+          used[j] = used[j - 1] = true;
+          break;
+        }
+        if (t[j].ordinal && !used[j] && !(j >= 1 && t[j - 1].word == "every")) {
+          g.plants.push_back(PlantSelector{PlantSelector::Kind::kOrdinal, *t[j].ordinal, 0, 1});
+          used[j] = true;
+          continue;
+        }
+        if (noun_of(t[j].word) != Noun::kNone) break;
+      }
+    }
+  }
+  // "between plant 7 and plant 10", "between plants 2 and 10"; "from plant 3", "starting at plant 1"
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    if (t[i].word == "between") {
+      std::vector<int> nums;
+      for (std::size_t j = i + 1; j < t.size() && nums.size() < 2; ++j) {
+        if (t[j].number) nums.push_back(*t[j].number);
+        else if (!is_word(t[j], {"plant", "plants", "and", "the"})) break;
+      }
+      if (nums.size() == 2) {
+        // the list reader took them as two plants: make them one range
+        g.plants.erase(std::remove_if(g.plants.begin(), g.plants.end(), [&](const PlantSelector& p) {
+                         return p.kind == PlantSelector::Kind::kIndex && (p.a == nums[0] || p.a == nums[1]);
+                       }), g.plants.end());
+        g.plants.push_back(PlantSelector{PlantSelector::Kind::kRange, std::min(nums[0], nums[1]), std::max(nums[0], nums[1]), 1});
+      }
+    }
+    if ((t[i].word == "starting" || t[i].word == "from") && i + 1 < t.size()) {
+      std::size_t j = i + 1;
+      while (j < t.size() && is_word(t[j], {"at", "with", "plant", "the"})) ++j;
+      if (j < t.size() && t[j].number) {
+        const int a = *t[j].number;
+        const bool ranged = std::any_of(g.plants.begin(), g.plants.end(), [&](const PlantSelector& p) { return p.kind == PlantSelector::Kind::kRange && p.a == a; });
+        if (!ranged) {
+          g.plants.erase(std::remove_if(g.plants.begin(), g.plants.end(), [&](const PlantSelector& p) {
+                           return (p.kind == PlantSelector::Kind::kIndex && p.a == a) || p.kind == PlantSelector::Kind::kAll;
+                         }), g.plants.end());
+          g.plants.push_back(PlantSelector{PlantSelector::Kind::kRange, a, -1, 1});
+        }
+      }
+    }
+  }
+  // A range or list says which plants: "every other plant among plants 0 to 6" steps over the range.
+  if (std::any_of(g.plants.begin(), g.plants.end(), [](const PlantSelector& p) { return p.kind == PlantSelector::Kind::kRange; })) {
+    g.plants.erase(std::remove_if(g.plants.begin(), g.plants.end(), [](const PlantSelector& p) { return p.kind == PlantSelector::Kind::kAll; }), g.plants.end());
+  }
+  // "every other / second / third / 4th plant", "alternate plants": a step over the plants selected (all when none)
+  int step = 1;
+  for (std::size_t i = 0; i + 1 < t.size(); ++i) {
+    if (t[i].word == "every" && t[i + 1].word == "other") step = 2;
+    else if (t[i].word == "every" && t[i + 1].ordinal && *t[i + 1].ordinal >= 2) step = *t[i + 1].ordinal;
+    else if (t[i].word == "every" && t[i + 1].number && *t[i + 1].number >= 2) step = *t[i + 1].number;
+  }
+  for (const auto& tok : t) {
+    if (tok.word == "alternate" || tok.word == "alternating") step = 2;
+  }
+  if (step > 1) {
+    g.plants.erase(std::remove_if(g.plants.begin(), g.plants.end(), [](const PlantSelector& p) {
+                     return p.kind == PlantSelector::Kind::kOrdinal && p.a >= 2;  // "every third": not the third plant
+                   }), g.plants.end());
+    bool ranged = false;
+    for (auto& p : g.plants) {
+      if (p.kind == PlantSelector::Kind::kRange || p.kind == PlantSelector::Kind::kAll) {
+        p.step = step;
+        ranged = true;
+      }
+    }
+    if (!ranged) {
+      g.plants.clear();  // "every 4th plant": the number is the step
+      g.plants.push_back(PlantSelector{PlantSelector::Kind::kAll, 0, -1, step});
+    }
+  }
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    if (t[i].ordinal && !used[i] && !(i >= 1 && t[i - 1].word == "every")) g.loose_ordinals.push_back(*t[i].ordinal);
+  }
+  return g;
+}
+
+// Splits the main part into groups: a conjunction followed by a plant starts a new group once the
+// current one has a line ("plants 2 to 4 in line 1 and plants 6 to 8 in line 2").
+std::vector<std::vector<Token>> split_groups(const std::vector<Token>& t) {
+  std::vector<std::vector<Token>> out(1);
+  bool has_line = false;
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    if (has_line && is_word(t[i], {"and", ",", "then", "plus", "followed", "after", "afterwards", "next"})) {
+      std::size_t j = i + 1;
+      while (j < t.size() && is_word(t[j], {"the", "a", "then", "by", "also", "and", ","})) ++j;
+      if (j < t.size() && t[j].ordinal && j + 1 < t.size()) ++j;
+      const bool elliptic = t[j - (j > i + 1 && t[j - 1].ordinal ? 1 : 0)].ordinal && j < t.size() && is_word(t[j], {"of", "in", "on"});  // "and the 9th of line 3"
+      if (j < t.size() && (is_plant_noun(t, j) || t[j].word == "every" || elliptic)) {
+        out.emplace_back();
+        has_line = false;
+        continue;
+      }
+    }
+    if (noun_of(t[i].word) == Noun::kLine) has_line = true;
+    out.back().push_back(t[i]);
+  }
+  return out;
+}
+
+std::optional<Grounding> ground_sets(const std::vector<Token>& tokens, const Map& map) {
+  if (!uses_sets(tokens)) return std::nullopt;
+  Grounding g;
+  auto fail = [&](std::string why) {
+    Grounding f;
+    f.status = std::move(why);
+    return f;
+  };
+  const std::size_t x = exclusion_at(tokens);
+  const std::vector<Token> main_part(tokens.begin(), tokens.begin() + static_cast<std::ptrdiff_t>(x));
+  const std::vector<Token> excluded(tokens.begin() + static_cast<std::ptrdiff_t>(std::min(x + 1, tokens.size())), tokens.end());
+  const Group ex = read_group(excluded, map);
+  const auto groups = split_groups(main_part);
+  std::vector<Group> read;
+  for (const auto& part : groups) read.push_back(read_group(part, map));
+  // A group with plants but no line takes the next group's lines, else the previous one's.
+  for (std::size_t i = 0; i < read.size(); ++i) {
+    if (!read[i].plants.empty() && read[i].lines.empty() && !read[i].all_lines) {
+      for (std::size_t j : {i + 1, i - 1}) {
+        if (j < read.size() && (!read[j].lines.empty() || read[j].all_lines)) {
+          read[i].lines = read[j].lines;
+          read[i].all_lines = read[j].all_lines;
+          break;
+        }
+      }
+    }
+  }
+  // "the 4th plant of line 2 and the 9th of line 3": an ordinal without its noun after plants is a plant.
+  for (std::size_t i = 1; i < read.size(); ++i) {
+    if (!read[i].plant_noun && read[i].plants.empty() && !read[i].loose_ordinals.empty() && read[i - 1].plant_noun) {
+      for (int o : read[i].loose_ordinals) read[i].plants.push_back(PlantSelector{PlantSelector::Kind::kOrdinal, o, 0, 1});
+      read[i].loose_ordinals.clear();
+      read[i].plant_noun = true;
+    }
+  }
+  bool any = false;
+  auto line_exists = [&](int ln) -> std::optional<Grounding> {
+    if (map.line(ln) == nullptr) return fail("there is no Line " + std::to_string(ln) + " (the farm's lines are 1 to " + std::to_string(map.lines.size()) + ")");
+    return std::nullopt;
+  };
+  for (auto& grp : read) {
+    std::vector<int> lines = grp.lines;
+    if (grp.all_lines) {
+      lines.clear();
+      for (const auto& l : map.lines) lines.push_back(l.number);
+    }
+    const bool plants_asked = !grp.plants.empty() || (grp.whole && (!ex.plants.empty()));
+    if ((!grp.rows.empty() || grp.all_rows) && (plants_asked || !ex.plants.empty())) return fail("a row has two planting lines: say which line the plant is in");
+    if (plants_asked) {
+      if (lines.empty()) return fail("which line? the instruction names a plant but no planting line");
+      std::vector<PlantSelector> sel = grp.plants;
+      if (sel.empty()) sel.push_back(PlantSelector{PlantSelector::Kind::kAll, 0, -1, 1});
+      for (int ln : lines) {
+        if (auto f = line_exists(ln)) return f;
+        const Line* l = map.line(ln);
+        const int count = static_cast<int>(l->plants.size());
+        auto check = [&](int i) -> std::optional<Grounding> {
+          if (i < 0 || i >= count) return fail("Line " + std::to_string(ln) + " has no Plant " + std::to_string(i) + " (its plants are 0 to " + std::to_string(count - 1) + ")");
+          return std::nullopt;
+        };
+        auto ordinal_index = [&](int o) { return o == -1 ? count - 1 : o == -2 ? (count - 1) / 2 : o - 1; };
+        std::vector<int> left_out;
+        for (const auto& p : ex.plants) {
+          if (p.kind == PlantSelector::Kind::kIndex) left_out.push_back(p.a);
+          if (p.kind == PlantSelector::Kind::kOrdinal) left_out.push_back(ordinal_index(p.a));
+          if (p.kind == PlantSelector::Kind::kRange) {
+            for (int i = p.a; i <= (p.b < 0 ? count - 1 : p.b); ++i) left_out.push_back(i);
+          }
+        }
+        for (int o : ex.loose_ordinals) left_out.push_back(ordinal_index(o));  // "except the first"
+        auto take = [&](int i) {
+          if (std::find(left_out.begin(), left_out.end(), i) != left_out.end()) return;
+          g.keyframes.push_back(map.plants[l->plants[i]].keyframe);
+          g.targets.push_back(plant_label(map, l->plants[i]));
+        };
+        for (const auto& p : sel) {
+          if (p.kind == PlantSelector::Kind::kIndex || p.kind == PlantSelector::Kind::kOrdinal) {
+            const int i = p.kind == PlantSelector::Kind::kIndex ? p.a : ordinal_index(p.a);
+            if (auto f = check(i)) return f;
+            take(i);
+          } else {
+            const int from = p.kind == PlantSelector::Kind::kAll ? 0 : p.a;
+            const int to = p.b < 0 ? count - 1 : p.b;
+            if (auto f = check(from)) return f;
+            if (auto f = check(to)) return f;
+            for (int i = from; i <= to; i += p.step) take(i);
+          }
+        }
+      }
+      any = true;
+      continue;
+    }
+    if (!lines.empty()) {
+      std::vector<int> out_lines = ex.lines;
+      for (int o : ex.loose_ordinals) out_lines.push_back(line_number_of_ordinal(map, o));
+      for (int ln : lines) {
+        if (auto f = line_exists(ln)) return f;
+        if (std::find(out_lines.begin(), out_lines.end(), ln) != out_lines.end()) continue;
+        const Line* l = map.line(ln);
+        if (l->plants.empty()) return fail("Line " + std::to_string(ln) + " has no plants");
+        g.keyframes.push_back(map.plants[l->plants.front()].keyframe);
+        g.targets.push_back("start of Line " + std::to_string(ln));
+        g.keyframes.push_back(map.plants[l->plants.back()].keyframe);
+        g.targets.push_back("end of Line " + std::to_string(ln));
+      }
+      any = true;
+    }
+    std::vector<int> rows = grp.rows;
+    if (grp.all_rows) {
+      rows.clear();
+      for (const auto& r : map.rows) rows.push_back(r.number);
+    }
+    for (int rn : rows) {
+      const Row* r = map.row(rn);
+      if (r == nullptr) return fail("there is no Row " + std::to_string(rn) + " (the farm's rows are 0 to " + std::to_string(map.rows.size() - 1) + ")");
+      if (r->keyframes.empty()) return fail("Row " + std::to_string(rn) + " was never driven: no keyframe lies in it");
+      g.keyframes.push_back(r->keyframes.front());
+      g.targets.push_back("start of Row " + std::to_string(rn));
+      g.keyframes.push_back(r->keyframes.back());
+      g.targets.push_back("end of Row " + std::to_string(rn));
+      any = true;
+    }
+    if (grp.plant_noun && grp.plants.empty() && !grp.whole && lines.empty()) return fail("which line? the instruction names a plant but no planting line");
+  }
+  if (!any) return fail("the instruction names no plant, planting line or row of the farm");
+  if (g.keyframes.empty()) return fail("nothing is left after the exclusion");
+  g.ok = true;
+  return g;
+}
+
 }  // namespace
 
 Grounding ground(const std::string& instruction, const Map& map) {
+  const auto tokens = tokenize(instruction);
+  if (auto sets = ground_sets(tokens, map)) return *sets;
   Grounding g;
-  const auto clauses = parse_clauses(tokenize(instruction));
+  const auto clauses = parse_clauses(tokens);
   auto fail = [&](std::string why) {
     g = Grounding{};
     g.ok = false;

@@ -70,6 +70,13 @@ const std::vector<std::string> kTestSentences = {
     "Move to Plant 0 in line 1 and then keyframe 40",
     "x",
     "jump into the ocean",
+    "examine lines 1 and 3",
+    "examine plant 5 in both line 2 and line 3",
+    "examine plants 2 to 5 of line 3",
+    "examine every other plant of line 2",
+    "examine all of line 1 except plant 3",
+    "examine plants 2 to 5",
+    "examine plants 2 to 90 of line 1",
 };
 
 std::string S(const std::string& sentence) {
@@ -240,6 +247,36 @@ TEST(Ground, EveryLinguisticCategory) {
   EXPECT_EQ(keyframes("visit plants 2 and 4 in line 3"), (V{keyframe_of(map, 3, 2), keyframe_of(map, 3, 4)}));
   EXPECT_EQ(keyframes("drive row 0 and the 1 rows following it"),
             (V{map.row(0)->keyframes.front(), map.row(0)->keyframes.back(), map.row(1)->keyframes.front(), map.row(1)->keyframes.back()}));
+}
+
+// Issue 17 item 6: conjoined lines, a plant in several lines, ranges, steps and exclusions.
+TEST(Ground, SetsOfLinesAndPlants) {
+  const Map& map = two_row_map();
+  auto keyframes = [&](const std::string& s) {
+    const Grounding g = ground(S(s), map);
+    EXPECT_TRUE(g.ok) << s << ": " << g.status;
+    return g.keyframes;
+  };
+  using V = std::vector<int>;
+  auto line = [&](int l) { return V{keyframe_of(map, l, 0), keyframe_of(map, l, static_cast<int>(map.line(l)->plants.size()) - 1)}; };
+  V both_lines = line(1);
+  for (int k : line(3)) both_lines.push_back(k);
+  EXPECT_EQ(keyframes("examine lines 1 and 3"), both_lines);
+  EXPECT_EQ(keyframes("examine plant 5 in both line 2 and line 3"), (V{keyframe_of(map, 2, 5), keyframe_of(map, 3, 5)}));
+  EXPECT_EQ(keyframes("examine plants 2 to 5 of line 3"), (V{keyframe_of(map, 3, 2), keyframe_of(map, 3, 3), keyframe_of(map, 3, 4), keyframe_of(map, 3, 5)}));
+  V every_other, all_but_3;
+  for (int i = 0; i < static_cast<int>(map.line(2)->plants.size()); i += 2) every_other.push_back(keyframe_of(map, 2, i));
+  EXPECT_EQ(keyframes("examine every other plant of line 2"), every_other);
+  for (int i = 0; i < static_cast<int>(map.line(1)->plants.size()); ++i) {
+    if (i != 3) all_but_3.push_back(keyframe_of(map, 1, i));
+  }
+  EXPECT_EQ(keyframes("examine all of line 1 except plant 3"), all_but_3);
+  const Grounding no_line = ground(S("examine plants 2 to 5"), map);
+  EXPECT_FALSE(no_line.ok);
+  EXPECT_EQ(no_line.status, "which line? the instruction names a plant but no planting line");
+  const Grounding too_far = ground(S("examine plants 2 to 90 of line 1"), map);
+  EXPECT_FALSE(too_far.ok);
+  EXPECT_EQ(too_far.status, "Line 1 has no Plant 90 (its plants are 0 to " + std::to_string(map.line(1)->plants.size() - 1) + ")");
 }
 
 TEST(Ground, RefusalsSayWhy) {
