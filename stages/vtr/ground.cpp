@@ -205,9 +205,7 @@ bool uses_sets(const std::vector<Token>& t) {
   for (std::size_t i = 0; i < t.size(); ++i) {
     if (is_word(t[i], {"every", "all", "each", "both", "alternate", "whole", "entire", "between"})) return true;
     if (exclusion_at(t) < t.size()) return true;
-    if (is_range_word(t[i]) && i > 0 && (t[i - 1].number || (i + 1 < t.size() && t[i + 1].number))) {
-      if (t[i - 1].number) return true;
-    }
+    if (is_range_word(t[i]) && i > 0 && t[i - 1].number) return true;  // "plants 3 to 6"
     const Noun n = noun_of(t[i].word);
     // "lines 2 and 3", "rows 0 and 1": a noun with a list of numbers.
     if ((n == Noun::kLine || n == Noun::kRow) && i + 3 < t.size() && t[i + 1].number && is_list_joint(t[i + 2]) && t[i + 3].number) return true;
@@ -264,7 +262,7 @@ Group read_group(const std::vector<Token>& t, const Map& map) {
       used[j] = true;
       int a = *t[j].number, b = a;
       std::size_t k = j + 1;
-      if (k < t.size() && noun_of(t[k].word) != Noun::kNone && k + 1 < t.size() && is_range_word(t[k + 1])) ++k;  // "plant 1 plant to"? no
+      if (k < t.size() && noun_of(t[k].word) != Noun::kNone && k + 1 < t.size() && is_range_word(t[k + 1])) ++k;  // a noun before the range word
       if (k < t.size() && is_range_word(t[k])) {
         std::size_t m = k + 1;
         if (m < t.size() && noun_of(t[m].word) != Noun::kNone) ++m;  // "plant 1 to plant 4"
