@@ -255,7 +255,8 @@ Reply chat(const Options& o, const std::vector<ChatMessage>& messages, const std
   if (o.deterministic) {
     std::fprintf(stderr, "[warn] %s: a deterministic run sends a request that %s: its reply may differ between runs "
                  "(cache_dir and a first run make it reproducible; cache: require refuses such requests)\n",
-                 where.c_str(), caching ? ("misses the cache (key " + key + " in " + o.cache_dir + ")").c_str() : "no cache serves (no cache_dir)");
+                 where.c_str(), caching ? ("misses the cache (key " + key + " in " + o.cache_dir + ")").c_str()
+                         : o.cache_dir.empty() ? "no cache serves (no cache_dir)" : "no cache serves (cache: off)");
   }
   bool with_schema = o.structured && !schema.empty();
   double wait = o.backoff_s;

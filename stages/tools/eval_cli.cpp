@@ -155,14 +155,20 @@ void print_mot_spread(const char* name, const std::vector<tracker::MotScores>& r
 int eval_mot(const std::string& gt, const std::string& results, const std::string& preprocessing, bool json) {
   const auto pre = preprocessing == "mot17" ? tracker::MotPreprocessing::kMot17 : tracker::MotPreprocessing::kPlain;
   const tracker::MotEvaluation e = tracker::evaluate_mot_folders(gt, results, pre);
-  auto row_json = [](const std::string& name, int length, const tracker::MotScores& m) {
-    char buf[512];
-    std::snprintf(buf, sizeof buf,
+  auto row_json = [](const std::string& raw_name, int length, const tracker::MotScores& m) {
+    std::string name;  // a folder name, escaped for JSON
+    for (const char c : raw_name) {
+      if (c == '"' || c == '\\') name += '\\';
+      if (static_cast<unsigned char>(c) < 0x20) continue;
+      name += c;
+    }
+    std::vector<char> buf(name.size() + 512);
+    std::snprintf(buf.data(), buf.size(),
                   "{\"sequence\": \"%s\", \"frames\": %d, \"HOTA\": %.6f, \"DetA\": %.6f, \"AssA\": %.6f, \"LocA\": %.6f, \"MOTA\": %.6f, "
                   "\"MOTP\": %.6f, \"IDF1\": %.6f, \"IDSW\": %d, \"GT\": %d, \"TP\": %d, \"FP\": %d, \"FN\": %d}",
                   name.c_str(), length, 100 * m.hota, 100 * m.deta, 100 * m.assa, 100 * m.loca, 100 * m.mota, 100 * m.motp, 100 * m.idf1,
                   m.id_switches, m.truth, m.tp, m.fp, m.fn);
-    return std::string(buf);
+    return std::string(buf.data());
   };
   if (json) {
     std::printf("{\"preprocessing\": \"%s\", \"sequences\": [", preprocessing.c_str());

@@ -4,6 +4,7 @@
 #include "frame.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -15,6 +16,8 @@ namespace sgflow::tracker {
 namespace fs = std::filesystem;
 
 namespace {
+
+constexpr int kMaxFrames = 10'000'000;  // a sequence longer than this (about 4 days at 30 Hz) is refused
 
 struct Row {
   int frame, id, cls;
@@ -39,6 +42,12 @@ std::vector<Row> read_rows(const std::string& path) {
     if (!(ss >> conf)) conf = 1;
     if (!(ss >> cls)) cls = 1;
     if (frame < 1 || w < 0 || h < 0) throw std::runtime_error(path + ":" + std::to_string(n) + ": frame numbers start at 1 and sizes are not negative");
+    if (frame != std::floor(frame) || frame > kMaxFrames) {
+      throw std::runtime_error(path + ":" + std::to_string(n) + ": the frame number is not a whole number in [1, " + std::to_string(kMaxFrames) + "]");
+    }
+    if (id != std::floor(id) || std::abs(id) > 2147483647.0 || std::abs(cls) > 2147483647.0) {
+      throw std::runtime_error(path + ":" + std::to_string(n) + ": the id (or class) is not a whole number that fits in 32 bits");
+    }
     rows.push_back({static_cast<int>(frame), static_cast<int>(id), static_cast<int>(cls), conf, {x, y, w, h}});
   }
   return rows;
@@ -49,11 +58,16 @@ int sequence_length(const fs::path& seq) {
   std::string line;
   while (std::getline(in, line)) {
     if (line.rfind("seqLength=", 0) == 0) {
+      int n = 0;
       try {
-        return std::stoi(line.substr(10));
+        n = std::stoi(line.substr(10));
       } catch (const std::exception&) {
         throw std::runtime_error((seq / "seqinfo.ini").string() + ": seqLength is not a number");
       }
+      if (n < 1 || n > kMaxFrames) {
+        throw std::runtime_error((seq / "seqinfo.ini").string() + ": seqLength " + std::to_string(n) + " is not in [1, " + std::to_string(kMaxFrames) + "]");
+      }
+      return n;
     }
   }
   return 0;  // absent: the frames the files have
@@ -85,7 +99,7 @@ MotEvaluation evaluate_mot_folders(const std::string& gt_dir, const std::string&
   if (seqs.empty()) throw std::runtime_error(gt_dir + ": no sequence (expected SEQ/gt/gt.txt)");
   MotEvaluation out;
   std::vector<MotFrame> all;
-  int offset = 0;
+  int next_truth_id = 1, next_track_id = 1;
   for (const auto& seq : seqs) {
     const std::string name = seq.filename().string();
     fs::path result = fs::path(results_dir) / (name + ".txt");
@@ -95,7 +109,12 @@ MotEvaluation evaluate_mot_folders(const std::string& gt_dir, const std::string&
     const std::vector<Row> res = read_rows(result.string());
     int length = sequence_length(seq);
     int last = 0;
-    for (const auto& r : gt) last = std::max(last, r.frame);
+    for (const auto& r : gt) {
+      if (length > 0 && r.frame > length) {
+        throw std::runtime_error((seq / "gt" / "gt.txt").string() + ": frame " + std::to_string(r.frame) + " is past the sequence's " + std::to_string(length) + " frames (seqinfo.ini)");
+      }
+      last = std::max(last, r.frame);
+    }
     for (const auto& r : res) {
       if (length > 0 && r.frame > length) {
         throw std::runtime_error(result.string() + ": frame " + std::to_string(r.frame) + " is past the sequence's " + std::to_string(length) + " frames (seqinfo.ini)");
@@ -104,36 +123,32 @@ MotEvaluation evaluate_mot_folders(const std::string& gt_dir, const std::string&
     }
     if (length == 0) length = last;
     std::vector<MotFrame> frames(static_cast<std::size_t>(length));
-    std::vector<std::vector<msg::Box2>> distractors(frames.size());
+    std::vector<std::vector<const Row*>> rows_of(frames.size());  // mot17: every ground-truth row, for the matching
     for (const auto& r : gt) {
-      if (r.conf == 0) continue;  // zero-marked: ignored in every preprocessing
-      if (preprocessing == MotPreprocessing::kMot17 && r.cls != 1) {
-        if (is_distractor(r.cls)) distractors[static_cast<std::size_t>(r.frame) - 1].push_back(r.box);
-        continue;
-      }
+      rows_of[static_cast<std::size_t>(r.frame) - 1].push_back(&r);
+      if (r.conf == 0) continue;  // zero-marked: never a target
+      if (preprocessing == MotPreprocessing::kMot17 && r.cls != 1) continue;
       frames[static_cast<std::size_t>(r.frame) - 1].truth.push_back({r.id, r.box});
     }
     for (const auto& r : res) frames[static_cast<std::size_t>(r.frame) - 1].tracks.push_back({r.id, r.box});
     if (preprocessing == MotPreprocessing::kMot17) {
-      // Predictions on distractors: matched one-to-one to pedestrians and distractors together (IoU >= 0.5,
-      // most overlap first); those whose partner is a distractor are dropped.
+      // Predictions on distractors: matched one-to-one to every ground-truth row of the frame, whatever its
+      // class or mark (IoU >= 0.5, most overlap first); those whose partner is of a distractor class go.
       for (std::size_t f = 0; f < frames.size(); ++f) {
-        if (distractors[f].empty() || frames[f].tracks.empty()) continue;
         auto& tracks = frames[f].tracks;
-        std::vector<msg::Box2> targets;
-        for (const auto& t : frames[f].truth) targets.push_back(t.box);
-        const std::size_t pedestrians = targets.size();
-        targets.insert(targets.end(), distractors[f].begin(), distractors[f].end());
+        const auto& targets = rows_of[f];
+        const bool any_distractor = std::any_of(targets.begin(), targets.end(), [](const Row* r) { return is_distractor(r->cls); });
+        if (!any_distractor || tracks.empty()) continue;
         std::vector<double> benefit(tracks.size() * targets.size());
         for (std::size_t i = 0; i < tracks.size(); ++i)
           for (std::size_t j = 0; j < targets.size(); ++j) {
-            const double v = vision::iou(tracks[i].box, targets[j]);
+            const double v = vision::iou(tracks[i].box, targets[j]->box);
             benefit[i * targets.size() + j] = v >= 0.5 - 1e-12 ? v : 0.0;
           }
         const auto match = vision::max_benefit_matching(benefit, static_cast<int>(tracks.size()), static_cast<int>(targets.size()), 0.0);
         std::vector<MotBox> kept;
         for (std::size_t i = 0; i < tracks.size(); ++i) {
-          if (match[i] >= 0 && static_cast<std::size_t>(match[i]) >= pedestrians) continue;
+          if (match[i] >= 0 && is_distractor(targets[static_cast<std::size_t>(match[i])]->cls)) continue;
           kept.push_back(tracks[i]);
         }
         tracks = std::move(kept);
@@ -144,13 +159,15 @@ MotEvaluation evaluate_mot_folders(const std::string& gt_dir, const std::string&
     s.length = length;
     s.scores = evaluate_mot(frames);
     out.sequences.push_back(s);
-    // Combined: ids offset per sequence so that they never collide.
+    // Combined: each sequence's ids renumbered after the previous sequences', so that none collide.
+    std::map<int, int> truth_ids, track_ids;
     for (auto& f : frames) {
-      for (auto& b : f.truth) b.id += offset * 1000000;
-      for (auto& b : f.tracks) b.id += offset * 1000000;
+      for (auto& b : f.truth) b.id = truth_ids.emplace(b.id, next_truth_id + static_cast<int>(truth_ids.size())).first->second;
+      for (auto& b : f.tracks) b.id = track_ids.emplace(b.id, next_track_id + static_cast<int>(track_ids.size())).first->second;
       all.push_back(std::move(f));
     }
-    ++offset;
+    next_truth_id += static_cast<int>(truth_ids.size());
+    next_track_id += static_cast<int>(track_ids.size());
   }
   out.combined = evaluate_mot(all);
   return out;

@@ -14,9 +14,9 @@ namespace sgflow::tracker {
 ///  * kPlain (DanceTrack, and any file with one class): every ground-truth row with conf != 0 is a
 ///    target; every result row is a prediction.
 ///  * kMot17 (MOT15-20 style): only class 1 (pedestrian) rows with conf != 0 are targets; predictions
-///    matched (IoU >= 0.5, one-to-one, maximising IoU per frame) to a distractor row (classes 2
-///    person_on_vehicle, 7 static_person, 8 distractor, 12 reflection) are removed before scoring;
-///    other classes are ignored.
+///    matched (IoU >= 0.5, one-to-one, maximising IoU per frame) against every ground-truth row of the
+///    frame, zero-marked ones included, are removed when their partner is of a distractor class (2
+///    person_on_vehicle, 7 static_person, 8 distractor, 12 reflection); other classes are ignored.
 enum class MotPreprocessing { kPlain, kMot17 };
 
 struct MotSequenceScore {

@@ -269,19 +269,21 @@ TEST(MotFiles, Mot17PreprocessingScoresPedestriansAndDropsPredictionsOnDistracto
   // in frame 2 and a zero-marked pedestrian row (ignored everywhere); the tracker covers the pedestrian
   // and, in frame 1, the distractor.
   write_text(gt / "s" / "gt" / "gt.txt",
-             "1,1,10,10,40,80,1,1,1\n2,1,12,10,40,80,1,1,1\n1,5,200,10,40,80,1,8,1\n2,6,400,10,40,80,1,7,1\n2,7,600,10,40,80,0,1,1\n");
-  write_text(res / "data" / "s.txt", "1,1,10,10,40,80,0.9\n2,1,12,10,40,80,0.8\n1,9,200,10,40,80,0.7\n");
+             "1,1,10,10,40,80,1,1,1\n2,1,12,10,40,80,1,1,1\n1,5,200,10,40,80,1,8,1\n2,6,400,10,40,80,1,7,1\n2,7,600,10,40,80,0,1,1\n"
+             "3,1,14,10,40,80,1,1,1\n3,8,300,10,40,80,0,8,1\n");  // frame 3: a zero-marked distractor, as MOT17's files mark them
+  write_text(res / "data" / "s.txt", "1,1,10,10,40,80,0.9\n2,1,12,10,40,80,0.8\n1,9,200,10,40,80,0.7\n3,1,14,10,40,80,0.9\n3,9,300,10,40,80,0.6\n");
   const auto mot17 = evaluate_mot_folders(gt.string(), res.string(), MotPreprocessing::kMot17).sequences.at(0).scores;
-  EXPECT_EQ(mot17.truth, 2);
-  EXPECT_EQ(mot17.tp, 2);
-  EXPECT_EQ(mot17.fp, 0);  // the prediction on the distractor is removed, not counted
+  EXPECT_EQ(mot17.truth, 3);
+  EXPECT_EQ(mot17.tp, 3);
+  EXPECT_EQ(mot17.fp, 0);  // the predictions on the distractors (zero-marked or not) are removed, not counted
   EXPECT_EQ(mot17.fn, 0);  // the static person is not a target
   EXPECT_DOUBLE_EQ(mot17.mota, 1.0);
   const auto plain = evaluate_mot_folders(gt.string(), res.string(), MotPreprocessing::kPlain).sequences.at(0).scores;
-  EXPECT_EQ(plain.truth, 4);  // every row with conf != 0
-  EXPECT_EQ(plain.tp, 3);
+  EXPECT_EQ(plain.truth, 5);  // every row with conf != 0
+  EXPECT_EQ(plain.tp, 4);
   EXPECT_EQ(plain.fn, 1);
-  EXPECT_DOUBLE_EQ(plain.mota, 0.75);
+  EXPECT_EQ(plain.fp, 1);     // the prediction on the zero-marked distractor
+  EXPECT_DOUBLE_EQ(plain.mota, 0.6);  // (4 - 1 - 0) / 5
 }
 
 TEST(MotFiles, MissingOrMalformedFilesAreErrorsNamingTheFile) {
@@ -301,6 +303,29 @@ TEST(MotFiles, MissingOrMalformedFilesAreErrorsNamingTheFile) {
   EXPECT_NE(message().find("a.txt:1: expected frame,id,x,y,w,h"), std::string::npos) << message();
   write_text(res / "a.txt", "3,1,10,10,40,80,1\n");
   EXPECT_NE(message().find("past the sequence's 2 frames"), std::string::npos) << message();
+  write_text(res / "a.txt", "3000000000,1,10,10,40,80,1\n");  // no int holds it: refused, never cast
+  EXPECT_NE(message().find("a.txt:1: the frame number is not a whole number in [1, 10000000]"), std::string::npos) << message();
+  write_text(res / "a.txt", "1,1,10,10,40,80,1\n");
+  write_text(gt / "a" / "gt" / "gt.txt", "5,1,10,10,40,80,1,1,1\n");  // ground truth past seqLength
+  EXPECT_NE(message().find("gt.txt: frame 5 is past the sequence's 2 frames"), std::string::npos) << message();
+  write_text(gt / "a" / "seqinfo.ini", "[Sequence]\nseqLength=-5\n");
+  EXPECT_NE(message().find("seqLength -5 is not in [1, 10000000]"), std::string::npos) << message();
   std::filesystem::remove_all(gt / "a");
   EXPECT_NE(message().find("no sequence"), std::string::npos) << message();
+}
+
+// Combined figures keep every sequence's identities apart, whatever ids the files use.
+TEST(MotFiles, CombinedIdsNeverCollideAcrossSequences) {
+  const auto gt = mot_dir("ids_gt"), res = mot_dir("ids_res");
+  // Sequence a's id 1000001 and sequence b's id 1 would meet under an offset of 10^6 per sequence.
+  write_text(gt / "a" / "gt" / "gt.txt", "1,1000001,10,10,40,80,1,1,1\n2,1000001,10,10,40,80,1,1,1\n");
+  write_text(gt / "b" / "gt" / "gt.txt", "1,1,10,10,40,80,1,1,1\n2,1,10,10,40,80,1,1,1\n");
+  // Both tracks are id 7: an offset would give the two people one ground-truth id followed by two
+  // tracker ids (an identity switch, IDF1 0.5); renumbering keeps four identities apart.
+  write_text(res / "a.txt", "1,7,10,10,40,80,1\n2,7,10,10,40,80,1\n");
+  write_text(res / "b.txt", "1,7,10,10,40,80,1\n2,7,10,10,40,80,1\n");
+  const auto e = evaluate_mot_folders(gt.string(), res.string(), MotPreprocessing::kPlain);
+  EXPECT_DOUBLE_EQ(e.combined.idf1, 1.0);
+  EXPECT_NEAR(e.combined.hota, 1.0, 1e-12);
+  EXPECT_EQ(e.combined.id_switches, 0);
 }
