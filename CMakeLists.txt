@@ -31,6 +31,11 @@ if(SGFLOW_WERROR)
 endif()
 if(SGFLOW_SANITIZE)
   add_compile_options(-fsanitize=${SGFLOW_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  # GCC's instrumentation defeats its own flow analysis: under -fsanitize=thread it reports
+  # -Wmaybe-uninitialized inside std::optional<std::variant<...>> moves (the parameter values) that the
+  # normal build, which keeps the warning as an error, proves initialised. The sanitizers check the
+  # real thing at run time.
+  add_compile_options(-Wno-maybe-uninitialized)
   add_link_options(-fsanitize=${SGFLOW_SANITIZE})
 endif()
 
