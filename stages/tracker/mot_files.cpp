@@ -77,6 +77,18 @@ bool is_distractor(int cls) { return cls == 2 || cls == 7 || cls == 8 || cls == 
 
 }  // namespace
 
+// The one reader of MOTChallenge rows (read_rows) serves both: ground truth skips zero-marked rows.
+std::vector<std::vector<MotBox>> read_mot_file(const std::string& path) {
+  std::vector<std::vector<MotBox>> frames;
+  for (const auto& r : read_rows(path)) {
+    if (r.conf == 0) continue;
+    const auto f = static_cast<std::size_t>(r.frame) - 1;
+    if (frames.size() <= f) frames.resize(f + 1);
+    frames[f].push_back({r.id, r.box});
+  }
+  return frames;
+}
+
 std::vector<std::vector<MotBox>> read_mot_results(const std::string& path) {
   std::vector<std::vector<MotBox>> frames;
   for (const auto& r : read_rows(path)) {

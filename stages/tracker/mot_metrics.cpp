@@ -204,27 +204,4 @@ MotScores evaluate_mot(const std::vector<MotFrame>& seq) {
   return s;
 }
 
-std::vector<std::vector<MotBox>> read_mot_file(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot read");
-  std::vector<std::vector<MotBox>> frames;
-  std::string line;
-  int n = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    if (line.empty() || line == "\r") continue;
-    std::replace(line.begin(), line.end(), ',', ' ');
-    std::istringstream ss(line);
-    double frame = 0, id = 0, x = 0, y = 0, w = 0, h = 0, conf = 1;
-    if (!(ss >> frame >> id >> x >> y >> w >> h)) throw std::runtime_error(path + ":" + std::to_string(n) + ": expected frame,id,x,y,w,h,...");
-    ss >> conf;
-    if (frame < 1 || w < 0 || h < 0) throw std::runtime_error(path + ":" + std::to_string(n) + ": frame numbers start at 1 and sizes are not negative");
-    if (conf == 0) continue;
-    const auto f = static_cast<std::size_t>(frame) - 1;
-    if (frames.size() <= f) frames.resize(f + 1);
-    frames[f].push_back({static_cast<int>(id), {x, y, w, h}});
-  }
-  return frames;
-}
-
 }  // namespace sgflow::tracker
