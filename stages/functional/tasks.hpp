@@ -20,7 +20,10 @@ struct Task {
   std::string split;  // "dev" (odd line) or "test" (even line)
 };
 
-/// Loads the tasks; throws std::runtime_error naming FILE:LINE on a malformed item.
+/// Loads the tasks; throws std::runtime_error naming FILE:LINE:COL on anything malformed (no yaml-cpp
+/// exception escapes).
 std::vector<Task> load_tasks(const std::string& path);
+/// The same from text; `name` stands for the file in messages.
+std::vector<Task> parse_tasks(const std::string& yaml, const std::string& name);
 
 }  // namespace sgflow::functional

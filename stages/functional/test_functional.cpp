@@ -16,6 +16,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <regex>
 #include <set>
 #include <sstream>
 
@@ -365,6 +366,51 @@ TEST(FunctionalTasks, TheEvaluationDataIsLargeVariedSplitAndUnseen) {
     EXPECT_EQ(texts.count(t.text), 0u) << "in both evaluation sets: " << t.text;
     EXPECT_EQ(std::count(kUnitSentences.begin(), kUnitSentences.end(), t.text), 0) << "a unit-test sentence: " << t.text;
   }
+}
+
+// Issue 26: every node of the task files replaced by a mapping, a list, a null or a stray scalar, and every
+// key removed: each mutant loads or is refused with FILE:LINE:COL; no yaml-cpp exception escapes.
+TEST(FunctionalTasks, MutatedTaskFilesAreRefusedWithPositionsNeverAnEscapedException) {
+  std::size_t tried = 0, refused = 0;
+  for (const std::string& file : {std::string(kTasks), std::string(SGFLOW_SOURCE_DIR) + "/stages/functional/tasks/independent.yaml"}) {
+    std::ifstream in(file);
+    std::stringstream text;
+    text << in.rdbuf();
+    for (const auto& m : sgflow::testing::yaml_mutations(text.str(), 600)) {
+      ++tried;
+      try {
+        parse_tasks(m.text, "t.yaml");
+      } catch (const std::runtime_error& e) {
+        ++refused;
+        EXPECT_TRUE(std::regex_search(e.what(), std::regex("^t\\.yaml:[0-9]+:[0-9]+: "))) << m.what << ": " << e.what();
+      } catch (const std::exception& e) {
+        ADD_FAILURE() << m.what << ": escaped " << e.what();
+      }
+    }
+  }
+  EXPECT_GT(tried, 800u);
+  EXPECT_GT(refused, tried / 2);  // most mutants are wrong; a reader that accepts them all checks nothing
+  auto message = [](const std::string& yaml) {
+    try {
+      parse_tasks(yaml, "t.yaml");
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(message("tasks:\n  - {text: go, goal: {lamp_1.power: on}}\n"), "");
+  EXPECT_EQ(message("tasks: {text: go}\n"), "t.yaml:1:8: 'tasks' must be a list, not a mapping");
+  EXPECT_EQ(message("- a\n"), "t.yaml:1:1: expected a mapping with a 'tasks' list, got a list");
+  EXPECT_EQ(message("tasks:\n  - go\n"), "t.yaml:2:5: a task must be a mapping {text, goal | refuse | infeasible, kind}, not a text");
+  EXPECT_EQ(message("tasks:\n  - {txt: go, goal: {lamp_1.power: on}}\n"), "t.yaml:2:6: unknown key 'txt' (allowed: text, goal, refuse, infeasible, kind)");
+  EXPECT_EQ(message("tasks:\n  - {text: [go], goal: {lamp_1.power: on}}\n"), "t.yaml:2:12: 'text' must be a text, not a list");
+  EXPECT_EQ(message("tasks:\n  - {text: go, goal: [lamp_1.power]}\n"), "t.yaml:2:22: 'goal' must map node.attribute to a value, not a list");
+  EXPECT_EQ(message("tasks:\n  - {text: go, goal: {lamp_1.power: ~}}\n"), "t.yaml:2:37: goal 'lamp_1.power' must be a text, not empty");
+  EXPECT_EQ(message("tasks:\n  - {text: go, refuse: maybe}\n"), "t.yaml:2:24: 'refuse' must be true or false, not 'maybe'");
+  EXPECT_EQ(message("tasks:\n  - {text: go, goal: {lamp: on}}\n"), "t.yaml:2:23: goal key 'lamp' is not node.attribute");
+  EXPECT_EQ(message("tasks: [\n"), "t.yaml:2:1: malformed YAML: end of sequence flow not found");
+  EXPECT_THROW(load_tasks("/nonexistent/tasks.yaml"), std::runtime_error);
+  EXPECT_THROW(load_tasks(SGFLOW_SOURCE_DIR), std::runtime_error);
 }
 
 // A request that no resolution of the hidden wiring could make possible ("open the tv": a TV has no door)

@@ -24,6 +24,7 @@
 #include <mutex>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 
 namespace sgflow::tools {
 
@@ -186,9 +187,10 @@ struct EpisodeRun {
 
 // The closed loop exactly as graphs/tabletop_replan.yaml wires it, without its file outputs (views,
 // Graphviz, JSON lines) and with collectors on what the evaluation reads.
-std::string loop_yaml() {
-  YAML::Node g = YAML::LoadFile(project_file("graphs/tabletop_replan.yaml"));
+std::string loop_yaml_unguarded(const std::string& path) {
+  YAML::Node g = YAML::LoadFile(path);
   YAML::Node stages = g["stages"];
+  if (!stages.IsMap()) throw std::runtime_error(path + ": no 'stages' mapping");
   std::vector<std::string> outputs;
   for (const auto& kv : stages) {
     const std::string type = kv.second["type"].as<std::string>();
@@ -207,6 +209,17 @@ std::string loop_yaml() {
   YAML::Emitter out;
   out << g;
   return out.c_str();
+}
+
+// The project's own graph: the engine's loader checks the result; this only names the file if it was edited
+// into something this rewrite cannot read.
+std::string loop_yaml() {
+  const std::string path = project_file("graphs/tabletop_replan.yaml");
+  try {
+    return loop_yaml_unguarded(path);
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(path + ":" + std::to_string(e.mark.line + 1) + ":" + std::to_string(e.mark.column + 1) + ": " + e.msg);
+  }
 }
 
 std::vector<std::string> overrides(const Episode& e) {
