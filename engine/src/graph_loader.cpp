@@ -200,6 +200,7 @@ class Loader {
     connect_edges();
     infer_types_and_check();
     check_cycles();
+    check_feedback();
     std::stable_sort(diagnostics_.begin(), diagnostics_.end(), [](const Diagnostic& a, const Diagnostic& b) {
       return std::tie(a.file, a.line, a.column) < std::tie(b.file, b.line, b.column);
     });
@@ -773,6 +774,80 @@ class Loader {
           report(s.position, "stage '" + s.id + "' (" + s.type + "): required input '" + port.name + "' (" + port.type +
                                  ") is not connected");
         }
+      }
+    }
+  }
+
+  // Strongly connected components over every edge, feedback included (Kosaraju, iterative).
+  std::vector<std::size_t> components() const {
+    const std::size_t n = model_.stages.size();
+    std::vector<std::vector<std::size_t>> next(n), prev(n);
+    for (const auto& e : model_.edges) {
+      next[e.from_stage].push_back(e.to_stage);
+      prev[e.to_stage].push_back(e.from_stage);
+    }
+    std::vector<std::size_t> order;
+    std::vector<char> seen(n, 0);
+    for (std::size_t start = 0; start < n; ++start) {
+      if (seen[start]) continue;
+      std::vector<std::pair<std::size_t, std::size_t>> frames{{start, 0}};
+      seen[start] = 1;
+      while (!frames.empty()) {
+        auto& [node, cursor] = frames.back();
+        if (cursor == next[node].size()) {
+          order.push_back(node);
+          frames.pop_back();
+          continue;
+        }
+        const std::size_t to = next[node][cursor++];
+        if (!seen[to]) {
+          seen[to] = 1;
+          frames.push_back({to, 0});
+        }
+      }
+    }
+    constexpr std::size_t kNone = static_cast<std::size_t>(-1);
+    std::vector<std::size_t> component(n, kNone);
+    std::size_t count = 0;
+    for (auto it = order.rbegin(); it != order.rend(); ++it) {
+      if (component[*it] != kNone) continue;
+      std::vector<std::size_t> stack{*it};
+      component[*it] = count;
+      while (!stack.empty()) {
+        const std::size_t node = stack.back();
+        stack.pop_back();
+        for (std::size_t from : prev[node]) {
+          if (component[from] == kNone) {
+            component[from] = count;
+            stack.push_back(from);
+          }
+        }
+      }
+      ++count;
+    }
+    return component;
+  }
+
+  // A feedback edge closes a cycle: its consumer leads back to its producer. One that closes none waits on
+  // nothing a loop sends, and a stage whose every input is a feedback edge fires on its own, as a source,
+  // with nothing on its inputs: a required one would be missing (the run crashed on it, issue 26).
+  void check_feedback() {
+    if (std::none_of(model_.edges.begin(), model_.edges.end(), [](const EdgeModel& e) { return e.feedback; })) return;
+    const std::vector<std::size_t> component = components();
+    std::vector<char> forward(model_.stages.size(), 0);
+    for (const auto& e : model_.edges) forward[e.to_stage] |= e.feedback ? 0 : 1;
+    for (const auto& e : model_.edges) {
+      if (!e.feedback) continue;
+      const StageModel& to = model_.stages[e.to_stage];
+      const StageModel& from = model_.stages[e.from_stage];
+      const PortSpec& port = to.contract.inputs[e.to_port];
+      const std::string owner = "stage '" + to.id + "' input '" + port.name + "'";
+      if (component[e.to_stage] != component[e.from_stage]) {
+        report(spec_of(e).position, owner + " is marked 'feedback: true', but nothing leads from '" + to.id + "' back to '" + from.id +
+                                        "', so it closes no cycle: remove 'feedback: true' (it marks the edge that closes a loop)");
+      } else if (!forward[e.to_stage] && !port.optional) {
+        report(spec_of(e).position, "stage '" + to.id + "' (" + to.type + "): every input is a feedback edge, so it fires on its own, as a source, "
+                                        "with nothing yet on its required input '" + port.name + "'; give it a forward input from outside the loop");
       }
     }
   }

@@ -391,7 +391,8 @@ class Iterate : public Stage {
   static Contract contract() {
     Contract c("Emits start, then every value returned on its feedback input, one at a time, count values in all: "
                "the loop's result is deterministic however its stages are scheduled or distributed.");
-    c.input(kFeedback, "the loop's result for the last value (connect with feedback: true)");
+    c.optional_input(kFeedback, "the loop's result for the last value (connect with feedback: true; absent at the first firing, and without "
+                                "it the stage emits start alone)");
     c.output(kOut, "x_0 = start, x_k+1 = what came back for x_k");
     declare_params(c, &bind);
     return c;
@@ -434,7 +435,7 @@ class Ping : public Stage {
   static Contract contract() {
     Contract c("Round-trip probe: sends a payload of `bytes` bytes, waits for the echo (feedback), `count` times; "
                "reports the round-trip percentiles as counters rtt_p50_ns, rtt_p99_ns, rtt_max_ns.");
-    c.input(kEcho, "what came back (connect with feedback: true)");
+    c.optional_input(kEcho, "what came back (connect with feedback: true; absent at the first firing)");
     c.output(kOut, "the payloads");
     declare_params(c, &bind);
     return c;

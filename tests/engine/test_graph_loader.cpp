@@ -174,6 +174,32 @@ TEST(GraphLoader, CycleWithAFeedbackEdgeIsAccepted) {
   EXPECT_TRUE(problems("stages:\n  n: {type: core.counter}\n  s:\n    type: core.sum\n    inputs:\n      a: n.out\n      b: {from: s.out, feedback: true}\n").empty());
 }
 
+// Issue 26, found by mutating graphs/demo.yaml under `sgflow run`: a feedback edge that closes no cycle made
+// core.tee a source (its one input was a feedback edge) that fired with nothing on it, and the run crashed.
+TEST(GraphLoader, AFeedbackEdgeThatClosesNoCycleIsReported) {
+  expect_problem("stages:\n  n: {type: core.counter}\n  s:\n    type: core.sum\n    inputs:\n      a: n.out\n      b: {from: n.out, feedback: true}\n", 7, 17,
+                 "stage 's' input 'b' is marked 'feedback: true', but nothing leads from 's' back to 'n', so it closes no cycle");
+  expect_problem("stages:\n  n: {type: core.counter}\n  t:\n    type: core.tee\n    inputs: {in: {from: n.out, feedback: true}}\n", 5, 25,
+                 "stage 't' input 'in' is marked 'feedback: true', but nothing leads from 't' back to 'n'");
+  // Through a longer loop, and through a second loop nested in the first, it closes one: accepted.
+  EXPECT_TRUE(problems(R"(stages:
+  n: {type: core.counter}
+  a: {type: core.sum, inputs: {a: n.out, b: {from: c.out, feedback: true}}}
+  b: {type: core.sum, inputs: {a: a.out, b: {from: b.out, feedback: true}}}
+  c: {type: core.affine, inputs: {in: b.out}}
+)").empty());
+}
+
+TEST(GraphLoader, AStageFedOnlyByFeedbackNeedsOptionalInputs) {
+  expect_problem("stages:\n  t: {type: core.tee, inputs: {in: {from: u.out, feedback: true}}}\n  u: {type: core.tee, inputs: {in: t.out}}\n", 2, 43,
+                 "stage 't' (core.tee): every input is a feedback edge, so it fires on its own, as a source, with nothing yet on its "
+                 "required input 'in'");
+  // A source made for loops (its feedback input is optional) is fine.
+  EXPECT_TRUE(problems("stages:\n  it: {type: core.iterate, params: {count: 3}, inputs: {feedback: {from: f.out, feedback: true}}}\n"
+                       "  f: {type: core.affine, inputs: {in: it.out}}\n")
+                  .empty());
+}
+
 TEST(GraphLoader, DuplicateStageIdsAreReported) {
   expect_problem("stages:\n  n: {type: core.counter}\n  n: {type: core.counter}\n", 3, 3, "duplicate stage id 'n' (first defined at line 2)");
 }
