@@ -46,7 +46,7 @@ class PingStage : public Stage {
   static constexpr Output<msg::Int> kOut{"out"};
   static Contract contract() {
     Contract c("test: emits one message per acknowledgement");
-    c.input(kAck, "acknowledgements");
+    c.optional_input(kAck, "acknowledgements (a feedback edge: absent at the first firing)");
     c.output(kOut, "counter");
     c.param<std::int64_t>("count", 10, "messages");
     c.param<bool>("stop", true, "return stop after count (else wait forever)");
