@@ -94,6 +94,7 @@ struct Scheduler::Firing final : Context {
   std::vector<Packet> batch;                 // messages queued behind the trigger's, fired back to back
   std::vector<std::uint64_t> flows_in;       // --trace: the messages the next call consumes
   std::vector<std::uint64_t> batch_flows;    // --trace: one per batched message
+  std::uint64_t ticket = 0;                  // reentrant stages: this firing's place in the output order
 
   // The firing carries the sequence, stamp and episode of the message that triggered it.
   void adopt_trigger_header() {
@@ -533,8 +534,14 @@ Scheduler::CallTally Scheduler::call_stage(Node& n, Firing& f, std::vector<Node*
       f.emitted.clear();
     }
     const std::int64_t middle = start + duration / 2;  // where this slice's flow events bind
-    for (const auto& [port, packet] : f.emitted) deliver(n, port, packet, ready, middle);
     t.emitted += f.emitted.size();
+    if (n.reentrant) {
+      // Never batched (take_batch), so this is the firing's only call.
+      release_in_order(n, f.ticket, std::move(f.emitted), ready, middle);
+      f.emitted.clear();
+    } else {
+      for (const auto& [port, packet] : f.emitted) deliver(n, port, packet, ready, middle);
+    }
     const bool stop = (t.failed && n.model->on_error == OnError::kStop) || (!t.failed && t.status.code() == Status::Code::kStop);
     if (stop || next == f.batch.size()) break;
     if (tracing_ && f.batch_flows[next] != 0) f.flows_in.push_back(f.batch_flows[next]);
@@ -578,6 +585,7 @@ void Scheduler::fire(Node& n, std::unique_lock<SpinLock>& lock, std::vector<std:
   n.wake_pending = false;
   take_inputs(n, f, pokes);
   take_batch(n, f, pokes);
+  if (n.reentrant) f.ticket = n.next_ticket++;
   ++n.inflight;
   // A reentrant stage may start another firing on another worker right away.
   if (n.reentrant && !n.queued && evaluate(n, pokes) == Action::kFire) {
@@ -660,6 +668,41 @@ void Scheduler::deliver(Node& n, std::size_t port, const Packet& packet, std::ve
     }
     poke(pokes);
     if (scheduled) ready.push_back(&c);
+  }
+}
+
+// A reentrant stage's firing ends: its outputs wait until every earlier firing's have left, so consumers
+// see them in sequence order (a `sync: all` join downstream would otherwise drop them). One worker at a
+// time delivers; one that finds another delivering leaves its outputs to it. A failed or skipped firing
+// releases an empty list, so nothing waits on it. Every firing releases before it is accounted, so the
+// stage's end-of-stream (inflight == 0) follows its last output.
+void Scheduler::release_in_order(Node& n, std::uint64_t ticket, std::vector<std::pair<std::size_t, Packet>> emitted,
+                                 std::vector<Node*>& ready, std::int64_t trace_ts) {
+  {
+    std::lock_guard lock(n.mutex);
+    n.held.emplace(ticket, std::move(emitted));
+    n.held_high_water = std::max<std::uint64_t>(n.held_high_water, n.held.size());
+    if (n.releasing) return;
+    n.releasing = true;
+  }
+  std::vector<std::vector<std::pair<std::size_t, Packet>>> due;
+  for (;;) {
+    due.clear();
+    {
+      std::lock_guard lock(n.mutex);
+      while (!n.held.empty() && n.held.begin()->first == n.next_release) {
+        due.push_back(std::move(n.held.begin()->second));
+        n.held.erase(n.held.begin());
+        ++n.next_release;
+      }
+      if (due.empty()) {
+        n.releasing = false;
+        return;
+      }
+    }
+    for (const auto& list : due) {
+      for (const auto& [port, packet] : list) deliver(n, port, packet, ready, trace_ts);
+    }
   }
 }
 

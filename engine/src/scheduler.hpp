@@ -137,6 +137,14 @@ struct Node {
   bool external = false;                  // waits on events from outside the graph
   bool wake_pending = false;              // a waker call arrived during or since the last firing
 
+  // Reentrant stages: outputs leave in the order the firings took their inputs, whatever order the
+  // firings end in (a reorder buffer, at most one entry per firing in flight). Guarded by `mutex`.
+  std::uint64_t next_ticket = 0;   // the next firing's place in that order
+  std::uint64_t next_release = 0;  // the firing whose outputs leave next
+  bool releasing = false;          // a worker is delivering released outputs; others only add theirs
+  std::map<std::uint64_t, std::vector<std::pair<std::size_t, Packet>>> held;  // by ticket: finished early
+  std::uint64_t held_high_water = 0;
+
   // Statistics, guarded by `mutex`.
   std::uint64_t fired = 0;
   std::uint64_t messages_in = 0;
@@ -233,6 +241,8 @@ class Scheduler {
   void poke(const std::vector<std::size_t>& producers);
   Packet pop_input(Node& node, std::size_t input, std::vector<std::size_t>& pokes, std::uint64_t* flow = nullptr);
   void deliver(Node& node, std::size_t port, const Packet& packet, std::vector<Node*>& ready, std::int64_t trace_ts);
+  void release_in_order(Node& node, std::uint64_t ticket, std::vector<std::pair<std::size_t, Packet>> emitted,
+                        std::vector<Node*>& ready, std::int64_t trace_ts);
   void trace_queue(const Node& node, std::size_t input, std::size_t depth);
   void trace_phase(std::string name, const char* category, std::int64_t start_ns);
   void push_global(Node& node);

@@ -385,6 +385,47 @@ stages:
   }
 }
 
+// Issue 21: a reentrant stage's firings end in random order, but its outputs leave in sequence order, so
+// the sync: all join behind it matches every one; on_error: skip and end-of-stream lose nothing. The
+// same graph run deterministically (one worker, the stage not reentrant) is the reference.
+TEST_P(Scheduler, AReentrantStagesOutputsLeaveInSequenceOrder) {
+  for (const int fail_every : {0, 7}) {
+    for (const int seed : {1, 2, 3}) {
+      const std::string yaml = R"(
+stages:
+  n: {type: core.counter, params: {count: 300}}
+  j: {type: test.jitter, on_error: skip, params: {max_us: 300, seed: )" + std::to_string(seed) + ", fail_every: " + std::to_string(fail_every) + R"(}, inputs: {in: n.out}}
+  b: {type: core.affine, params: {offset: 1}, inputs: {in: n.out}}
+  s: {type: core.sum, sync: all, inputs: {a: j.out, b: b.out}}
+  c: {type: test.collect, params: {key: joined}, inputs: {in: s.out}}
+  d: {type: test.collect, params: {key: direct}, inputs: {in: j.out}}
+)";
+      Collector::instance().clear();
+      auto reference = Pipeline::from_string(yaml, "<test>", test::test_registry());
+      RunOptions det = test::options_with(1);
+      det.deterministic = true;
+      const RunResult rr = reference->run(det);
+      ASSERT_EQ(rr.outcome, RunResult::Outcome::kCompleted) << rr.error;
+      const auto want_joined = Collector::instance().ints("joined");
+      const auto want_direct = Collector::instance().ints("direct");
+      const std::size_t skipped = fail_every ? 300 / fail_every : 0;
+      ASSERT_EQ(want_direct.size(), 300 - skipped);
+      ASSERT_EQ(want_joined.size(), 300 - skipped);
+
+      Collector::instance().clear();
+      const RunResult r = run(yaml);
+      ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+      EXPECT_EQ(Collector::instance().ints("direct"), want_direct) << "seed " << seed << " fail_every " << fail_every;
+      EXPECT_EQ(Collector::instance().ints("joined"), want_joined) << "seed " << seed << " fail_every " << fail_every;
+      const auto packets = Collector::instance().get("direct");
+      for (std::size_t i = 1; i < packets.size(); ++i) ASSERT_LT(packets[i - 1].header.sequence, packets[i].header.sequence);
+      EXPECT_EQ(r.stage("j")->errors, skipped);
+      EXPECT_EQ(r.stage("s")->dropped, skipped);  // only b's messages whose a was skipped
+      EXPECT_EQ(r.stage("c")->dropped + r.stage("d")->dropped, 0u);
+    }
+  }
+}
+
 TEST_P(Scheduler, SlowStagesOnParallelBranchesRunConcurrently) {
   test::BusyStage::max_active = 0;
   auto r = run(R"(

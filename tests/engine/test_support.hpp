@@ -99,6 +99,45 @@ class OverlapStage : public Stage {
 using ReentrantStage = OverlapStage<true, 300>;
 using BusyStage = OverlapStage<false, 500>;
 
+/// test.jitter: reentrant; each firing sleeps a pseudo-random 0..max_us (fixed by the sequence and `seed`)
+/// so firings end out of order, then forwards in * 10; with fail_every = k, every k-th message fails.
+class JitterStage : public Stage {
+ public:
+  static constexpr Input<msg::Int> kIn{"in"};
+  static constexpr Output<msg::Int> kOut{"out"};
+  static Contract contract() {
+    Contract c("test: reentrant, random delays, optional failures");
+    c.input(kIn, "in");
+    c.output(kOut, "in * 10");
+    c.param<std::int64_t>("max_us", 400, "longest sleep");
+    c.param<std::int64_t>("seed", 1, "delay seed");
+    c.param<std::int64_t>("fail_every", 0, "fail every k-th message (0: never)");
+    c.set_reentrant(true);
+    return c;
+  }
+  Status open(const Params& p) override {
+    max_us_ = p.get<std::int64_t>("max_us");
+    seed_ = static_cast<std::uint64_t>(p.get<std::int64_t>("seed"));
+    fail_every_ = p.get<std::int64_t>("fail_every");
+    return Status::ok();
+  }
+  Status process(Context& ctx) override {
+    std::uint64_t z = ctx.sequence() * 0x9E3779B97F4A7C15ull + seed_;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    z ^= z >> 31;
+    if (max_us_ > 0) std::this_thread::sleep_for(std::chrono::microseconds(static_cast<std::int64_t>(z % static_cast<std::uint64_t>(max_us_ + 1))));
+    const std::int64_t v = ctx.get(kIn)->value;
+    if (fail_every_ > 0 && v % fail_every_ == fail_every_ - 1) return Status::error("failed on purpose at " + std::to_string(v));
+    ctx.emit(kOut, msg::Int{v * 10});
+    return Status::ok();
+  }
+
+ private:
+  std::int64_t max_us_ = 400, fail_every_ = 0;
+  std::uint64_t seed_ = 1;
+};
+
 /// test.countdown: in - 1 while in > 0 (a loop that ends by itself).
 class CountdownStage : public Stage {
  public:
@@ -170,6 +209,7 @@ inline std::shared_ptr<PluginRegistry> test_registry(const std::vector<std::stri
   r->add_stage(stage_type<ReentrantStage>("test.overlap"));
   r->add_stage(stage_type<BusyStage>("test.busy"));
   r->add_stage(stage_type<CountdownStage>("test.countdown"));
+  r->add_stage(stage_type<JitterStage>("test.jitter"));
   r->add_stage(stage_type<MergeStage>("test.merge"));
   r->add_stage(stage_type<GatedOpenStage>("test.gated_open"));
   return r;

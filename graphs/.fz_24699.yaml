@@ -1,0 +1,58 @@
+name: demo
+description: Sync by sequence, a feedback loop, lossless and lossy queues.
+plugins:
+- sgflow_core
+stages:
+  ticks:
+    type: core.counter
+    params: {}
+  square:
+    type: core.affine
+    params:
+      scale: 3
+    inputs:
+      in: ticks.out
+  offset:
+    type: core.affine
+    params:
+      offset: 100
+    inputs:
+      in: ticks.out
+  join:
+    type: core.sum
+    sync: all
+    inputs:
+      a: square.out
+      b: offset.out
+  total:
+    type: core.sum
+    inputs:
+      a: join.out
+      b:
+        from: total.out
+        feedback: true
+  fan:
+    type: core.tee
+    inputs:
+      in: total.out
+  write:
+    type: core.jsonl_writer
+    params:
+      path: out/demo_all.jsonl
+    inputs:
+      in: fan.out
+  slow:
+    type: core.delay
+    params:
+      sleep_us: 3000
+    inputs:
+      in:
+        from: fan.out
+        policy: drop_oldest
+        depth: 4
+  write_slow:
+    type: core.jsonl_writer
+    params:
+      path: out/demo_slow.jsonl
+    inputs:
+      in: slow.out
