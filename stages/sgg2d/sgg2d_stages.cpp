@@ -55,6 +55,7 @@ class LearnedStage : public Stage {
                "trained on simulator frames by `sgflow train sgg2d`.");
     declare(c);
     declare_params(c, &bind);
+    c.set_reentrant();  // classification is const and keeps no per-call state
     return c;
   }
   static void bind(ParamBinder<ModelSettings>& b) {
@@ -85,6 +86,7 @@ class GeometricStage : public Stage {
                "extents. The baseline sgg2d.learned is measured against.");
     declare(c);
     declare_params(c, &bind);
+    c.set_reentrant();  // classification is const and keeps no per-call state
     return c;
   }
   struct Settings : Common {
