@@ -5,7 +5,7 @@ target_include_directories(sgflow_episodes PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sgflow_episodes PUBLIC sgflow::sdk sgflow_tabletop sgflow_detectors sgflow_tracking sgflow_relations sgflow_ergcn_core sgflow_evaluation Threads::Threads)
 set_target_properties(sgflow_episodes PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 
-add_executable(sgflow_eval_cli eval_cli.cpp eval_planning.cpp)
+add_executable(sgflow_eval_cli eval_cli.cpp eval_planning.cpp eval_throughput.cpp)
 set_target_properties(sgflow_eval_cli PROPERTIES OUTPUT_NAME sgflow-eval)
 target_link_libraries(sgflow_eval_cli PRIVATE sgflow_episodes sgflow_pddl sgflow_planning sgflow_diff_core sgflow::sdk CLI11::CLI11 yaml-cpp)
 # The families' evaluations it dispatches to (sgflow eval building runs sgflow-eval-building).

@@ -1,6 +1,7 @@
 // sgflow eval: measurements of the stage families against the simulator's ground truth (and, for the
 // tracker, the shared DanceTrack annotations), printed as tables.
 #include "common.hpp"
+#include "eval_throughput.hpp"
 #include "episodes.hpp"
 #include "ergcn_tools.hpp"
 #include "eval_planning.hpp"
@@ -664,6 +665,16 @@ int main(int argc, char** argv) {
   lat->add_option("--width", width, "Width")->capture_default_str()->check(CLI::Range(16, 4096));
   lat->add_option("--height", height, "Height")->capture_default_str()->check(CLI::Range(16, 4096));
 
+  ThroughputOptions tp;
+  auto* thr = app.add_subcommand("throughput", "Frames per second of the perception graph (graphs/tabletop_perception.yaml without its file outputs) "
+                                               "with 1 and 2 workers, interleaved rounds in one run");
+  thr->add_option("--graph", tp.graph, "Graph file (default graphs/tabletop_perception.yaml; its world stage must be 'world')")->type_name("FILE");
+  thr->add_option("--views", tp.views, "Frames per run")->capture_default_str()->check(CLI::Range(1, 360));
+  thr->add_option("--width", tp.width, "Width")->capture_default_str()->check(CLI::Range(16, 4096));
+  thr->add_option("--height", tp.height, "Height")->capture_default_str()->check(CLI::Range(16, 4096));
+  thr->add_option("--rounds", tp.rounds, "Runs per worker count")->capture_default_str()->check(CLI::Range(1, 100));
+  thr->add_option("--max-workers", tp.max_workers, "Worker counts 1..N")->capture_default_str()->check(CLI::Range(1, 64));
+
   std::string data = "out/ergcn_data", plot = "out/ergcn_fig5.png";
   ergcn::Config ec;
   ec.hidden = 32;
@@ -756,6 +767,7 @@ int main(int argc, char** argv) {
     if (*mot) return eval_mot(mot_gt, mot_results, mot_pre, mot_json);
     if (*trk) return eval_tracker(o, dancetrack, noise, noise_seed, noise_seeds);
     if (*sgg) return eval_sgg2d(o, model);
+    if (*thr) return eval_throughput(tp);
     if (*lat) return eval_latency(scene, project_file("examples/models/tabletop_palette.yaml"), model, views, width, height);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "sgflow eval: %s\n", e.what());

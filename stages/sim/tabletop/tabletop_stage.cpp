@@ -9,6 +9,7 @@
 #include <sgflow/stage.hpp>
 
 #include <chrono>
+#include <deque>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -102,40 +103,51 @@ class TabletopStage : public Stage {
     return Status::ok();
   }
 
+  // Fed by a feedback edge (the closed loop) or by nothing (a perception graph), the stage is a source and
+  // renders one view per firing: a consumer works on a view while the next is rendered, so a sweep spreads
+  // over the workers. An action that arrives during a sweep waits for the sweep to end. Fed by a forward
+  // edge (a test harness pushing actions), it fires only when an action arrives, so each firing renders
+  // its sweep whole, as before. Which of the two it is shows at the first firing: a source's brings no action.
   Status process(Context& ctx) override {
+    const auto arrived = ctx.get(kActions);
     if (!started_) {
       started_ = true;
+      streaming_ = !arrived;
       const Task& task = world_->scene().task;
       if (!task.instructions.empty()) {
         const std::size_t n = task.instructions.size();
         const std::size_t pick = phrasing_ < 0 ? static_cast<std::size_t>(world_->options().seed % n) : static_cast<std::size_t>(phrasing_) % n;
         emit(ctx, kInstruction, Text{task.instructions[pick]}, 0);
       }
-      capture(ctx);
-      // Nothing more to do until an action arrives; with no `actions` connected the engine ends the
-      // stage once the sweep has drained (nothing can come back).
-      if (!ctx.has(kActions.name)) return Status::wait();
+      begin_sweep();
     }
-    const auto cmd = ctx.get(kActions);
-    if (!cmd) return Status::wait();
-    if (cmd->done) return Status::stop();
+    if (arrived) commands_.push_back(*arrived);
+    if (sweeping()) {
+      advance(ctx);
+      // Without an `actions` input nothing comes back: the engine ends the stage once the sweep drained.
+      if (sweeping()) return Status::ok();
+    }
+    if (commands_.empty()) return Status::wait();
+    const ActionCommand cmd = std::move(commands_.front());
+    commands_.pop_front();
+    if (cmd.done) return Status::stop();
     ActionResult r;
-    r.episode = cmd->episode;
-    r.step = cmd->step;
-    r.action = cmd->action;
+    r.episode = cmd.episode;
+    r.step = cmd.step;
+    r.action = cmd.action;
     if (actions_ >= max_actions_) {
       r.outcome = "refused";
       r.error = "max_actions (" + std::to_string(max_actions_) + ") reached";
-      emit(ctx, kResults, r, cmd->step);
+      emit(ctx, kResults, r, cmd.step);
       return Status::stop();
     }
     ++actions_;
     clock_ns_ += kActionNs;
     const auto t0 = std::chrono::steady_clock::now();
-    std::vector<std::string> args = cmd->arguments;
+    std::vector<std::string> args = cmd.arguments;
     std::string unresolved;
-    if (!cmd->positions.empty()) unresolved = resolve(args, cmd->positions);
-    const ActionReport rep = unresolved.empty() ? world_->execute(cmd->action, args) : refused_report(unresolved);
+    if (!cmd.positions.empty()) unresolved = resolve(args, cmd.positions);
+    const ActionReport rep = unresolved.empty() ? world_->execute(cmd.action, args) : refused_report(unresolved);
     ctx.count("plan_us", std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - t0).count());
     r.executed = rep.executed;
     r.success = rep.success;
@@ -144,9 +156,12 @@ class TabletopStage : public Stage {
     r.blocking_object = rep.blocking;
     r.injected_failure = rep.injected;
     ctx.count(rep.outcome.empty() ? "unknown" : rep.outcome);
-    emit(ctx, kResults, r, cmd->step);
-    if (rep.executed) capture(ctx);
-    return Status::wait();
+    emit(ctx, kResults, r, cmd.step);
+    if (rep.executed) {
+      begin_sweep();
+      advance(ctx);
+    }
+    return sweeping() || !commands_.empty() ? Status::ok() : Status::wait();
   }
 
  private:
@@ -202,17 +217,28 @@ class TabletopStage : public Stage {
     return r;
   }
 
-  void capture(Context& ctx) {
+  void begin_sweep() {
+    cameras_ = world_->cameras();
+    next_view_ = 0;
+  }
+  bool sweeping() const { return next_view_ < cameras_.size(); }
+  // The sweep's next view, or (not streaming) the rest of it.
+  void advance(Context& ctx) {
+    do capture_next(ctx);
+    while (!streaming_ && sweeping());
+  }
+
+  // Renders and emits the sweep's next view; after the last, the ground truth of this state.
+  void capture_next(Context& ctx) {
     const auto t0 = std::chrono::steady_clock::now();
-    const auto views = world_->capture();
+    const View view = world_->render_view(cameras_[next_view_], static_cast<int>(next_view_));
     ctx.count("render_us", std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - t0).count());
-    for (std::size_t i = 0; i < views.size(); ++i) {
-      RgbdFrame f = to_frame(views[i], world_->objects(), world_->step(), static_cast<int>(i), static_cast<int>(views.size()), masks_);
-      f.stamp_ns = clock_ns_;
-      emit(ctx, kFrames, std::move(f), frames_++);
-      clock_ns_ += kViewNs;
-    }
-    ctx.count("views", static_cast<std::int64_t>(views.size()));
+    RgbdFrame f = to_frame(view, world_->objects(), world_->step(), static_cast<int>(next_view_), static_cast<int>(cameras_.size()), masks_);
+    f.stamp_ns = clock_ns_;
+    emit(ctx, kFrames, std::move(f), frames_++);
+    clock_ns_ += kViewNs;
+    ctx.count("views", 1);
+    if (++next_view_ < cameras_.size()) return;
     UnifiedSceneGraph truth = to_truth(*world_);
     truth.stamp_ns = clock_ns_;
     emit(ctx, kTruth, std::move(truth), static_cast<std::uint64_t>(world_->step()));
@@ -233,6 +259,10 @@ class TabletopStage : public Stage {
   std::int64_t max_actions_ = 100;
   std::int64_t actions_ = 0;
   std::uint64_t frames_ = 0;
+  std::vector<world::Camera> cameras_;  // the sweep under way
+  std::size_t next_view_ = 0;
+  std::deque<ActionCommand> commands_;  // actions not yet executed
+  bool streaming_ = false;              // a source: one view per firing
 };
 
 }  // namespace sgflow::tabletop
