@@ -49,6 +49,9 @@ if(SGFLOW_BUILD_TESTS)
   set(e ${CMAKE_CURRENT_BINARY_DIR}/tiny_ergcn)
   add_test(NAME tools.ergcn_dataset_train_eval COMMAND sh -c "$<TARGET_FILE:sgflow_dataset_cli> ergcn ${multi} --out ${e} && $<TARGET_FILE:sgflow_train_cli> ergcn --data ${e} --out ${e}/model --hidden 8 --epochs 5 && $<TARGET_FILE:sgflow_eval_cli> ergcn --data ${e} --folds 2 --seeds 1 --epochs 3 --hidden 8 --sizes 0 8 --plot ${e}/fig5.png && $<TARGET_FILE:sgflow_eval_cli> ergcn-bench --model ${e}/model --data ${e}")
   set_tests_properties(tools.ergcn_dataset_train_eval PROPERTIES PASS_REGULAR_EXPRESSION "E-RGCN +x +x +x +x .*1000 +[0-9]+ +[0-9]+")
+  # The rule baselines beside Table II, on a hand-made dataset worked out by hand.
+  add_test(NAME tools.eval_ergcn_rules COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/test_ergcn_rules.sh $<TARGET_FILE:sgflow_eval_cli>)
+  set_tests_properties(tools.eval_ergcn_rules PROPERTIES PASS_REGULAR_EXPRESSION "the rule baselines match the hand-worked figures")
   # sgflow dataset and sgflow train interrupted: whole files kept, 130.
   add_test(NAME tools.train_dataset_sigint_keep_whole_files COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/test_train_sigint.sh
            $<TARGET_FILE:sgflow_dataset_cli> $<TARGET_FILE:sgflow_train_cli>)
@@ -56,7 +59,7 @@ if(SGFLOW_BUILD_TESTS)
   # A user's MOTChallenge files: the shared DanceTrack ground truth against itself scores 100.
   add_test(NAME tools.eval_mot_dancetrack_self COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/test_eval_mot_self.sh $<TARGET_FILE:sgflow_eval_cli>)
   set_tests_properties(tools.eval_mot_dancetrack_self PROPERTIES SKIP_RETURN_CODE 77)
-  set_tests_properties(tools.eval_mot_dancetrack_self tools.eval_detector tools.eval_sigint_partial_table tools.train_dataset_sigint_keep_whole_files tools.eval_tracker tools.ergcn_dataset_train_eval tools.eval_sgg2d tools.eval_latency tools.train_sgg2d tools.eval_missing_model
+  set_tests_properties(tools.eval_ergcn_rules tools.eval_mot_dancetrack_self tools.eval_detector tools.eval_sigint_partial_table tools.train_dataset_sigint_keep_whole_files tools.eval_tracker tools.ergcn_dataset_train_eval tools.eval_sgg2d tools.eval_latency tools.train_sgg2d tools.eval_missing_model
                        tools.eval_missing_model_message PROPERTIES LABELS "stages;tools" WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} TIMEOUT 300)
 endif()
 

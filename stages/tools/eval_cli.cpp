@@ -386,7 +386,8 @@ constexpr TableRow kTableII[] = {
     {"RGCN", true, true, false, true, {0.9635, 0.9544, 0.9747, 0.9464}},    {"RGCN", true, false, true, true, {0.9218, 0.9453, 0.9663, 0.9365}},
     {"E-RGCN", true, true, true, true, {0.9670, 0.9581, 0.9797, 0.9523}}};
 
-int eval_ergcn(const std::string& data, ergcn::Config base, int folds, int seeds, const std::string& plot, const std::vector<int>& sizes, int threads) {
+int eval_ergcn(const std::string& data, ergcn::Config base, int folds, int seeds, const std::string& plot, const std::vector<int>& sizes, int threads,
+               bool rules_only) {
   const auto graphs = ergcn::read_dataset(std::filesystem::is_directory(data) ? data + "/graphs.jsonl" : data);
   int pairs = 0, positives = 0, usable = 0;
   for (const auto& g : graphs) {
@@ -397,10 +398,43 @@ int eval_ergcn(const std::string& data, ergcn::Config base, int folds, int seeds
   std::printf("E-RGCN ablation (paper 000, Table II): %d-fold cross-validation over the %d graphs with candidate pairs of %s (%d pairs, %d positive), "
               "%d split seeds; hidden %d, %d epochs, lr %g, lambda %g\n",
               folds, usable, data.c_str(), pairs, positives, seeds, base.hidden, base.epochs, base.learning_rate, base.lambda);
+  // The rules first, on the same folds: a learned merge counts only where it beats them.
+  std::printf("Rule baselines on the same folds (accuracy, F1 of 'same object'; thresholds fitted on the training folds, mean over folds):\n");
+  std::printf("  %-34s |", "rule");
+  for (int s = 1; s <= seeds; ++s) std::printf("  seed %d: acc   F1  ", s);
+  std::printf("\n");
+  std::vector<RuleBaselines> rules;
+  for (int s = 1; s <= seeds; ++s) rules.push_back(cross_validate_rules(graphs, folds, static_cast<std::uint64_t>(s)));
+  const std::pair<const char*, PairScore RuleBaselines::*> rule_rows[] = {{"never merge", &RuleBaselines::never},
+                                                                          {"distance < fitted threshold", &RuleBaselines::distance},
+                                                                          {"disjoint intervals", &RuleBaselines::disjoint},
+                                                                          {"disjoint intervals + distance", &RuleBaselines::disjoint_distance}};
+  double best_rule_accuracy = 0, best_rule_f1 = 0;
+  for (const auto& [name, member] : rule_rows) {
+    std::printf("  %-34s |", name);
+    double acc = 0, f1 = 0;
+    for (const auto& r : rules) {
+      std::printf("     %.4f %.3f  ", (r.*member).accuracy(), (r.*member).f1());
+      acc += (r.*member).accuracy() / seeds;
+      f1 += (r.*member).f1() / seeds;
+    }
+    std::printf("\n");
+    best_rule_accuracy = std::max(best_rule_accuracy, acc);
+    best_rule_f1 = std::max(best_rule_f1, f1);
+  }
+  double thr = 0, thr_both = 0;
+  for (const auto& r : rules) {
+    thr += r.distance_threshold / seeds;
+    thr_both += r.disjoint_distance_threshold / seeds;
+  }
+  std::printf("  fitted thresholds (mean): distance %.3f m, disjoint + distance %.3f m\n", thr, thr_both);
+  if (rules_only) return 0;
+
   std::printf("  %-7s %3s %3s %3s %3s |", "model", "MLP", "SG", "L1", "DA");
-  for (int s = 1; s <= seeds; ++s) std::printf("  seed %d (paper)  ", s);
+  for (int s = 1; s <= seeds; ++s) std::printf("  seed %d: acc   F1  (paper) ", s);
   std::printf("\n");
   evaluation::stop_between_units();  // each row and column is printed when done: an interruption keeps the rows so far
+  double ergcn_accuracy = 0, ergcn_f1 = 0;
   for (const auto& row : kTableII) {
     if (interrupted()) return interrupted_exit();
     ergcn::Config c = base;
@@ -416,11 +450,17 @@ int eval_ergcn(const std::string& data, ergcn::Config base, int folds, int seeds
         return interrupted_exit();
       }
       const auto r = cross_validate(c, graphs, folds, static_cast<std::uint64_t>(s), threads);
-      std::printf("  %.4f (%.4f)  ", r.score.accuracy(), s <= 4 ? row.paper[s - 1] : 0.0);
+      std::printf("     %.4f %.3f (%.4f) ", r.score.accuracy(), r.score.f1(), s <= 4 ? row.paper[s - 1] : 0.0);
       std::fflush(stdout);
+      if (&row == &kTableII[std::size(kTableII) - 1]) {
+        ergcn_accuracy += r.score.accuracy() / seeds;
+        ergcn_f1 += r.score.f1() / seeds;
+      }
     }
     std::printf("\n");
   }
+  std::printf("E-RGCN minus the best rule (means over the seeds): accuracy %+.4f, F1 %+.3f%s\n", ergcn_accuracy - best_rule_accuracy,
+              ergcn_f1 - best_rule_f1, ergcn_accuracy - best_rule_accuracy >= 0.03 ? "" : " (issue 18's target: +0.03; not reached on this data)");
   if (sizes.empty()) return 0;
   // Fig. 5: accuracy and GFLOPs against the MLP's hidden size (0 = none: the raw features are decoded).
   std::printf("E-RGCN against the MLP hidden size (paper 000, Fig. 5), %d-fold cross-validation, split seed 1:\n", folds);
@@ -693,6 +733,8 @@ int main(int argc, char** argv) {
   bool no_figure = false;
   erg->add_option("--sizes", sizes, "Fig. 5 hidden sizes (0: no MLP)")->capture_default_str();
   erg->add_flag("--no-figure", no_figure, "Table II only");
+  bool rules_only = false;
+  erg->add_flag("--rules-only", rules_only, "Only the rule baselines (never merge, distance, disjoint intervals, both) on the folds: no training");
   erg->add_option("--plot", plot, "Fig. 5 PNG")->capture_default_str();
   erg->add_option("--threads", threads, "Folds trained at once")->capture_default_str()->check(CLI::Range(1, 64));
 
@@ -762,7 +804,7 @@ int main(int argc, char** argv) {
       return eval_failures(lo_fail);
     }
     if (*ebench) return eval_ergcn_bench(ergcn_model, data);
-    if (*erg) return eval_ergcn(data, ec, folds, seeds, plot, no_figure ? std::vector<int>{} : sizes, threads);
+    if (*erg) return eval_ergcn(data, ec, folds, seeds, plot, no_figure ? std::vector<int>{} : sizes, threads, rules_only);
     if (*det) return eval_detector(o);
     if (*mot) return eval_mot(mot_gt, mot_results, mot_pre, mot_json);
     if (*trk) return eval_tracker(o, dancetrack, noise, noise_seed, noise_seeds);
