@@ -99,3 +99,10 @@ gtest_discover_tests(test_planner_conformance DISCOVERY_TIMEOUT 30 WORKING_DIREC
 # the same script as its own step).
 add_test(NAME install.strip_template COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_check.sh ${PROJECT_BINARY_DIR} ${PROJECT_BINARY_DIR}/install-check)
 set_tests_properties(install.strip_template PROPERTIES LABELS install TIMEOUT 900 RUN_SERIAL TRUE)
+
+# Bounded soaks: graphs run again and again in one process; memory, open files and message counts flat.
+add_executable(test_soak soak/test_soak.cpp)
+target_link_libraries(test_soak PRIVATE sgflow::sdk GTest::gtest_main)
+target_compile_definitions(test_soak PRIVATE SGFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(test_soak sgflow_core)
+gtest_discover_tests(test_soak DISCOVERY_TIMEOUT 30 PROPERTIES LABELS "soak" TIMEOUT 600 RUN_SERIAL TRUE)
