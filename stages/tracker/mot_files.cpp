@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -73,9 +74,126 @@ int sequence_length(const fs::path& seq) {
   return 0;  // absent: the frames the files have
 }
 
+std::string number_text(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
 bool is_distractor(int cls) { return cls == 2 || cls == 7 || cls == 8 || cls == 12; }
 
 }  // namespace
+
+MotSequenceInfo read_seqinfo(const std::string& sequence_dir) {
+  const std::string path = (fs::path(sequence_dir) / "seqinfo.ini").string();
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot read (a MOTChallenge sequence folder has a seqinfo.ini)");
+  MotSequenceInfo info;
+  info.name = fs::path(sequence_dir).lexically_normal().filename().string();
+  if (info.name.empty()) info.name = fs::path(sequence_dir).lexically_normal().parent_path().filename().string();
+  bool have_length = false, have_width = false, have_height = false, have_rate = false;
+  std::string line;
+  int n = 0;
+  auto trim = [](std::string v) {
+    const auto b = v.find_first_not_of(" \t\r");
+    if (b == std::string::npos) return std::string();
+    const auto e = v.find_last_not_of(" \t\r");
+    return v.substr(b, e - b + 1);
+  };
+  while (std::getline(in, line)) {
+    ++n;
+    const std::string t = trim(line);
+    const std::string where = path + ":" + std::to_string(n) + ": ";
+    if (t.empty() || t[0] == ';' || t[0] == '#') continue;
+    if (t.front() == '[') {
+      if (t.back() != ']') throw std::runtime_error(where + "a section header without its closing ]");
+      continue;
+    }
+    const auto eq = t.find('=');
+    if (eq == std::string::npos) throw std::runtime_error(where + "expected key=value");
+    const std::string key = trim(t.substr(0, eq)), value = trim(t.substr(eq + 1));
+    auto positive = [&](double max) {
+      double v = 0;
+      std::size_t used = 0;
+      try {
+        v = std::stod(value, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used == 0 || used != value.size() || !(v > 0) || v > max) {
+        throw std::runtime_error(where + key + " '" + value + "' is not a positive number (at most " + std::to_string(static_cast<long long>(max)) + ")");
+      }
+      return v;
+    };
+    auto whole = [&](double max) {
+      const double v = positive(max);
+      if (v != std::floor(v)) throw std::runtime_error(where + key + " '" + value + "' is not a whole number");
+      return static_cast<int>(v);
+    };
+    if (key == "seqLength") {
+      info.length = whole(kMaxFrames);
+      have_length = true;
+    } else if (key == "imWidth") {
+      info.width = whole(100000);
+      have_width = true;
+    } else if (key == "imHeight") {
+      info.height = whole(100000);
+      have_height = true;
+    } else if (key == "frameRate") {
+      info.frame_rate = positive(100000);
+      have_rate = true;
+    } else if (key == "name" && !value.empty()) {
+      info.name = value;
+    } else if (key == "imDir" && !value.empty()) {
+      info.image_dir = value;
+    } else if (key == "imExt" && !value.empty()) {
+      info.image_ext = value;
+    }
+  }
+  for (const auto& [have, key] : {std::pair{have_length, "seqLength"}, {have_width, "imWidth"}, {have_height, "imHeight"}, {have_rate, "frameRate"}}) {
+    if (!have) throw std::runtime_error(path + ": no " + key + "= line");
+  }
+  return info;
+}
+
+std::vector<std::vector<MotDetection>> read_mot_detections(const std::string& path, int length, double min_conf) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw std::runtime_error(path + ": no such file (public detections are SEQ/det/det.txt)");
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot read");
+  std::vector<std::vector<MotDetection>> frames(static_cast<std::size_t>(std::max(length, 0)));
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (line.empty() || line == "\r") continue;
+    const std::string where = path + ":" + std::to_string(n) + ": ";
+    std::replace(line.begin(), line.end(), ',', ' ');
+    std::istringstream ss(line);
+    double frame = 0, id = 0, x = 0, y = 0, w = 0, h = 0, conf = 1;
+    if (!(ss >> frame >> id >> x >> y >> w >> h)) throw std::runtime_error(where + "expected frame,id,x,y,w,h,conf,...");
+    if (!(ss >> conf)) {
+      if (!ss.eof()) throw std::runtime_error(where + "the confidence (7th column) is not a number");
+      conf = 1;
+    }
+    if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(w) || !std::isfinite(h) || !std::isfinite(conf)) {
+      throw std::runtime_error(where + "a box or confidence that is not a finite number");
+    }
+    if (frame < 1 || frame != std::floor(frame) || frame > length) {
+      throw std::runtime_error(where + "frame " + number_text(frame) + " is not a whole number in [1, " + std::to_string(length) + "] (seqLength)");
+    }
+    if (w <= 0 || h <= 0) throw std::runtime_error(where + "a box without area (width and height must be positive)");
+    if (conf < min_conf) continue;
+    frames[static_cast<std::size_t>(frame) - 1].push_back({{x, y, w, h}, conf});
+  }
+  return frames;
+}
+
+std::string mot_result_line(int frame, long long id, const msg::Box2& box, double conf) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "%d,%lld,%.3f,%.3f,%.3f,%.3f,%.4f,-1,-1,-1\n", frame, id, box.x, box.y, box.width, box.height, conf);
+  return buf;
+}
 
 // The one reader of MOTChallenge rows (read_rows) serves both: ground truth skips zero-marked rows.
 std::vector<std::vector<MotBox>> read_mot_file(const std::string& path) {

@@ -17,6 +17,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <set>
 
@@ -328,4 +329,74 @@ TEST(MotFiles, CombinedIdsNeverCollideAcrossSequences) {
   EXPECT_DOUBLE_EQ(e.combined.idf1, 1.0);
   EXPECT_NEAR(e.combined.hota, 1.0, 1e-12);
   EXPECT_EQ(e.combined.id_switches, 0);
+}
+
+// Public detections: seqinfo.ini and det/det.txt read strictly, errors naming file:line.
+TEST(MotFiles, PublicDetectionsAndSeqinfoAreReadStrictly) {
+  const auto d = mot_dir("public");
+  write_text(d / "s" / "seqinfo.ini", "[Sequence]\nname=s\nframeRate=25\nseqLength=3\nimWidth=64\nimHeight=48\n");
+  write_text(d / "s" / "det" / "det.txt", "1,-1,1,2,3,4,0.9,-1,-1,-1\n3,-1,5,6,7,8,0.3\n\n3,-1,9,9,9,9,0.6\n");
+  const auto info = read_seqinfo((d / "s").string());
+  EXPECT_EQ(info.length, 3);
+  EXPECT_EQ(info.width, 64);
+  EXPECT_EQ(info.height, 48);
+  EXPECT_DOUBLE_EQ(info.frame_rate, 25);
+  EXPECT_EQ(info.image_dir, "img1");
+  const std::string det_file = (d / "s" / "det" / "det.txt").string();
+  const auto all = read_mot_detections(det_file, 3, std::numeric_limits<double>::lowest());
+  ASSERT_EQ(all.size(), 3u);
+  EXPECT_EQ(all[0].size(), 1u);
+  EXPECT_EQ(all[1].size(), 0u);  // frame 2 has none
+  EXPECT_EQ(all[2].size(), 2u);
+  EXPECT_DOUBLE_EQ(all[0][0].box.height, 4);
+  EXPECT_EQ(read_mot_detections(det_file, 3, 0.5)[2].size(), 1u);  // conf 0.3 dropped
+  auto message = [](auto&& f) {
+    try {
+      f();
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(message([&] { read_mot_detections(det_file, 2, 0); }), det_file + ":2: frame 3 is not a whole number in [1, 2] (seqLength)");
+  write_text(d / "s" / "det" / "det.txt", "1,-1,1,2,3,4,0.9\n1,-1,1,2,x\n");
+  EXPECT_EQ(message([&] { read_mot_detections(det_file, 3, 0); }), det_file + ":2: expected frame,id,x,y,w,h,conf,...");
+  write_text(d / "s" / "det" / "det.txt", "1,-1,1,2,0,4,0.9\n");
+  EXPECT_EQ(message([&] { read_mot_detections(det_file, 3, 0); }), det_file + ":1: a box without area (width and height must be positive)");
+  const std::string ini = (d / "s" / "seqinfo.ini").string();
+  write_text(d / "s" / "seqinfo.ini", "[Sequence]\nseqLength=3\nimWidth=64\nimHeight=-48\nframeRate=25\n");
+  EXPECT_EQ(message([&] { read_seqinfo((d / "s").string()); }), ini + ":4: imHeight '-48' is not a positive number (at most 100000)");
+  write_text(d / "s" / "seqinfo.ini", "[Sequence]\nseqLength=3\nimWidth=64\nimHeight=48\n");
+  EXPECT_EQ(message([&] { read_seqinfo((d / "s").string()); }), ini + ": no frameRate= line");
+  write_text(d / "s" / "seqinfo.ini", "[Sequence]\nseqLength 3\n");
+  EXPECT_EQ(message([&] { read_seqinfo((d / "s").string()); }), ini + ":2: expected key=value");
+}
+
+// tracker.mot_detections through the harness: one frame and one detection list per frame 1..seqLength,
+// view = frame - 1, stamps from frameRate, min_conf applied.
+TEST(MotDetectionsStage, EmitsEveryFrameOfTheSequence) {
+  const auto d = mot_dir("stage");
+  write_text(d / "seq" / "seqinfo.ini", "[Sequence]\nframeRate=10\nseqLength=4\nimWidth=64\nimHeight=48\n");
+  write_text(d / "seq" / "det" / "det.txt", "1,-1,1,2,3,4,0.9\n3,-1,5,6,7,8,0.2\n3,-1,5,6,7,8,0.8\n");
+  sgflow::testing::StageHarness h("type: tracker.mot_detections\nparams: {sequence: '" + (d / "seq").string() + "', min_conf: 0.5}\n");
+  h.run();
+  const auto frames = h.values<msg::RgbdFrame>("frames");
+  const auto dets = h.values<msg::Detections>("detections");
+  ASSERT_EQ(frames.size(), 4u);
+  ASSERT_EQ(dets.size(), 4u);
+  EXPECT_EQ(frames[2].view, 2u);
+  EXPECT_EQ(frames[2].views, 4u);
+  EXPECT_EQ(frames[2].stamp_ns, 200'000'000u);
+  EXPECT_EQ(frames[0].intrinsics.width, 64u);
+  EXPECT_TRUE(frames[0].rgb.empty());  // no img1/
+  EXPECT_EQ(dets[0].detections.size(), 1u);
+  EXPECT_EQ(dets[1].detections.size(), 0u);
+  ASSERT_EQ(dets[2].detections.size(), 1u);
+  EXPECT_DOUBLE_EQ(dets[2].detections[0].score, 0.8);
+  // A malformed file fails the run, naming file:line.
+  write_text(d / "seq" / "det" / "det.txt", "1,-1,1,2,3,4,0.9\n2,-1,oops\n");
+  sgflow::testing::StageHarness bad("type: tracker.mot_detections\nparams: {sequence: '" + (d / "seq").string() + "'}\n");
+  const auto& r = bad.run();
+  EXPECT_NE(r.outcome, sgflow::RunResult::Outcome::kCompleted);
+  EXPECT_NE(r.error.find("det.txt:2: expected frame,id,x,y,w,h"), std::string::npos) << r.error;
 }

@@ -1,6 +1,7 @@
 // tracker.ocsort: OC-SORT with Deep OC-SORT's appearance cue and camera-motion compensation from the
 // frames' camera poses; emits, per frame, every track of the current sweep with the feature
 // f_i = [id, class, t_start, t_end, p] of paper 000.
+#include "mot_stages.hpp"
 #include "ocsort.hpp"
 
 #include "frame.hpp"
@@ -94,4 +95,6 @@ class OcSortStage : public Stage {
 
 }  // namespace sgflow::tracker
 
-SGFLOW_PLUGIN("sgflow_tracker", sgflow::stage_type<sgflow::tracker::OcSortStage>("tracker.ocsort"))
+SGFLOW_PLUGIN("sgflow_tracker", sgflow::stage_type<sgflow::tracker::OcSortStage>("tracker.ocsort"),
+              sgflow::stage_type<sgflow::tracker::MotDetectionsSource>("tracker.mot_detections"),
+              sgflow::stage_type<sgflow::tracker::MotResultsWriter>("tracker.mot_results"))
