@@ -7,10 +7,18 @@ set_target_properties(sgflow_episodes PROPERTIES CXX_VISIBILITY_PRESET hidden VI
 
 add_executable(sgflow_eval_cli eval_cli.cpp eval_planning.cpp)
 set_target_properties(sgflow_eval_cli PROPERTIES OUTPUT_NAME sgflow-eval)
-target_link_libraries(sgflow_eval_cli PRIVATE sgflow_episodes sgflow_pddl sgflow_planning sgflow_diff_core sgflow::sdk CLI11::CLI11 yaml-cpp)
+target_link_libraries(sgflow_eval_cli PRIVATE sgflow_episodes sgflow_pddl sgflow_planning sgflow_diff_core sgflow::sdk CLI11::CLI11 yaml-cpp opencv_core opencv_imgcodecs opencv_imgproc)
 # The families' evaluations it dispatches to (sgflow eval building runs sgflow-eval-building).
-add_dependencies(sgflow_eval_cli sgflow_planner sgflow_diff sgflow_eval_building sgflow_eval_functional sgflow_eval_atomic sgflow_eval_vtr)
+add_dependencies(sgflow_eval_cli sgflow_detector sgflow_planner sgflow_diff sgflow_eval_building sgflow_eval_functional sgflow_eval_atomic sgflow_eval_vtr)
 install(TARGETS sgflow_eval_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# sgflow track: tracker.ocsort on MOTChallenge public detections (tracker.mot_detections -> tracker.ocsort ->
+# tracker.mot_results, per sequence, through the engine).
+add_executable(sgflow_track_cli track_cli.cpp)
+set_target_properties(sgflow_track_cli PROPERTIES OUTPUT_NAME sgflow-track)
+target_link_libraries(sgflow_track_cli PRIVATE sgflow_tracking sgflow::sdk CLI11::CLI11)
+add_dependencies(sgflow_track_cli sgflow_tracker)
+install(TARGETS sgflow_track_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 add_executable(sgflow_dataset_cli dataset_cli.cpp)
 set_target_properties(sgflow_dataset_cli PROPERTIES OUTPUT_NAME sgflow-dataset)
@@ -56,7 +64,14 @@ if(SGFLOW_BUILD_TESTS)
   # A user's MOTChallenge files: the shared DanceTrack ground truth against itself scores 100.
   add_test(NAME tools.eval_mot_dancetrack_self COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/test_eval_mot_self.sh $<TARGET_FILE:sgflow_eval_cli>)
   set_tests_properties(tools.eval_mot_dancetrack_self PROPERTIES SKIP_RETURN_CODE 77)
-  set_tests_properties(tools.eval_mot_dancetrack_self tools.eval_detector tools.eval_sigint_partial_table tools.train_dataset_sigint_keep_whole_files tools.eval_tracker tools.ergcn_dataset_train_eval tools.eval_sgg2d tools.eval_latency tools.train_sgg2d tools.eval_missing_model
+  # sgflow track on a tiny sequence the script writes, scored by sgflow eval mot (figures by hand); bad input.
+  add_test(NAME tools.track_public_detections COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/test_track_public_detections.sh $<TARGET_FILE:sgflow_cli>)
+  set_tests_properties(tools.track_public_detections PROPERTIES PASS_REGULAR_EXPRESSION "sgflow track: public detections tracked")
+  # sgflow eval detector --coco on the hand-made set of test_coco_eval (figures by hand), bad input, and
+  # detector.darknet on the shared photos where they are.
+  add_test(NAME tools.eval_detector_coco COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/test_eval_coco.sh $<TARGET_FILE:sgflow_eval_cli>)
+  set_tests_properties(tools.eval_detector_coco PROPERTIES PASS_REGULAR_EXPRESSION "eval detector --coco: hand-computed figures")
+  set_tests_properties(tools.eval_mot_dancetrack_self tools.track_public_detections tools.eval_detector_coco tools.eval_detector tools.eval_sigint_partial_table tools.train_dataset_sigint_keep_whole_files tools.eval_tracker tools.ergcn_dataset_train_eval tools.eval_sgg2d tools.eval_latency tools.train_sgg2d tools.eval_missing_model
                        tools.eval_missing_model_message PROPERTIES LABELS "stages;tools" WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} TIMEOUT 300)
 endif()
 

@@ -5,6 +5,7 @@
 #include "ergcn_tools.hpp"
 #include "eval_planning.hpp"
 
+#include "coco_eval.hpp"
 #include "evaluate.hpp"
 #include "frame.hpp"
 #include "mot_files.hpp"
@@ -14,7 +15,14 @@
 #include "world.hpp"
 
 #include <interrupt.hpp>
+#include <progress.hpp>
+#include <sgflow/engine.hpp>
 #include <sgflow/exit_codes.hpp>
+#include <sgflow/testing.hpp>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cerrno>
@@ -75,9 +83,227 @@ int eval_detector(EpisodeOptions o) {
   return stopped ? interrupted_exit() : 0;
 }
 
+// sgflow eval detector --coco: COCO-style AP of a detector stage on annotated images (coco_eval.hpp), or
+// of a COCO results file (--results).
+struct CocoOptions {
+  std::string annotations, images, results, detector = "detector.segment", classes, write_results;
+  std::vector<std::string> params;
+  bool json = false;
+};
+
+// The --classes file: DETECTOR_CLASS=COCO_CATEGORY per line (# comments).
+std::map<std::string, std::string> read_class_map(const std::string& path) {
+  std::map<std::string, std::string> out;
+  if (path.empty()) return out;
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot read");
+  std::string line;
+  int n = 0;
+  auto trim = [](const std::string& v) {
+    const auto b = v.find_first_not_of(" \t\r");
+    return b == std::string::npos ? std::string() : v.substr(b, v.find_last_not_of(" \t\r") - b + 1);
+  };
+  while (std::getline(in, line)) {
+    ++n;
+    const std::string t = trim(line);
+    if (t.empty() || t[0] == '#') continue;
+    const auto eq = t.find('=');
+    if (eq == std::string::npos || trim(t.substr(0, eq)).empty() || trim(t.substr(eq + 1)).empty()) {
+      throw std::runtime_error(path + ":" + std::to_string(n) + ": expected DETECTOR_CLASS=COCO_CATEGORY");
+    }
+    out[trim(t.substr(0, eq))] = trim(t.substr(eq + 1));
+  }
+  return out;
+}
+
+std::string yaml_quoted(const std::string& v) {
+  std::string out = "'";
+  for (const char c : v) out += c == '\'' ? std::string("''") : std::string(1, c);
+  return out + "'";
+}
+
+// The detector stage's graph: frames from a feeder, detections to a collector. --param values are
+// written as they are (numbers, lists), paths that exist made absolute.
+std::string detector_graph(const CocoOptions& o) {
+  std::map<std::string, std::string> params;
+  if (o.detector == "detector.segment") params["palette"] = project_file("examples/models/tabletop_palette.yaml");
+  for (const auto& kv : o.params) {
+    const auto eq = kv.find('=');
+    if (eq == std::string::npos || eq == 0) throw std::runtime_error("--param " + kv + ": expected NAME=VALUE (a parameter of " + o.detector + ")");
+    const std::string k = kv.substr(0, eq);
+    if (!std::all_of(k.begin(), k.end(), [](char c) { return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_'; })) {
+      throw std::runtime_error("--param " + kv + ": '" + k + "' is not a parameter name");
+    }
+    std::string v = kv.substr(eq + 1);
+    std::error_code ec;
+    if (!v.empty() && v[0] != '[' && std::filesystem::exists(v, ec)) v = std::filesystem::absolute(v).string();
+    if (v.find_first_of("\n\r") != std::string::npos) throw std::runtime_error("--param " + kv + ": a value on one line");
+    params[k] = v.empty() || v[0] == '[' ? v : yaml_quoted(v);
+  }
+  std::string p;
+  for (const auto& [k, v] : params) p += (p.empty() ? "" : ", ") + k + ": " + v;
+  if (o.detector.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_.") != std::string::npos) {
+    throw std::runtime_error("--detector " + o.detector + ": not a stage type name");
+  }
+  return "name: coco\nstages:\n  feed: {type: coco.frames}\n  detect: {type: " + o.detector + ", params: {" + p +
+         "}, inputs: {frames: feed.frames}}\n  keep: {type: coco.collect, params: {key: detections}, inputs: {in: detect.detections}}\n";
+}
+
+// An image file as a frame: RGB8, no depth, a pinhole camera of focal length = width at the origin.
+msg::RgbdFrame image_frame(const std::string& path, std::uint64_t index) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw std::runtime_error(path + ": no such image (file_name is relative to --images)");
+  const cv::Mat bgr = cv::imread(path, cv::IMREAD_COLOR);
+  if (bgr.empty()) throw std::runtime_error(path + ": cannot read the image");
+  cv::Mat rgb;
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  msg::RgbdFrame f;
+  f.stamp_ns = index * 100'000'000ULL;
+  f.view = static_cast<std::uint32_t>(index);
+  f.views = 1;
+  f.intrinsics.width = static_cast<std::uint32_t>(rgb.cols);
+  f.intrinsics.height = static_cast<std::uint32_t>(rgb.rows);
+  f.intrinsics.fx = f.intrinsics.fy = rgb.cols;
+  f.intrinsics.cx = rgb.cols / 2.0;
+  f.intrinsics.cy = rgb.rows / 2.0;
+  f.camera_in_base.parent = "base";
+  f.camera_in_base.child = "camera";
+  f.camera_in_base.orientation.w = 1;
+  f.rgb.assign(rgb.data, rgb.data + rgb.total() * 3);
+  return f;
+}
+
+std::vector<detector::CocoDetection> run_detector_on_coco(const detector::CocoDataset& gt, const CocoOptions& o, int& unmapped,
+                                                          std::set<std::string>& unmapped_names, int& empty_frames) {
+  const auto class_map = read_class_map(o.classes);
+  std::map<std::string, long long> category_of;
+  for (const auto& c : gt.categories) category_of[c.name] = c.id;
+  auto registry = PluginRegistry::with_defaults();
+  testing::Feeder frames;
+  frames.output<msg::RgbdFrame>("frames").install(*registry, "coco.frames");
+  testing::Collector kept;
+  kept.install(*registry, "coco.collect");
+  const std::string yaml = detector_graph(o);
+  RunOptions run;
+  run.quiet = true;
+  run.threads = 2;
+  std::vector<detector::CocoDetection> out;
+  constexpr std::size_t kBatch = 32;  // images decoded at a time
+  evaluation::Progress line;
+  for (std::size_t first = 0; first < gt.images.size() && !interrupted(); first += kBatch) {
+    const std::size_t last = std::min(gt.images.size(), first + kBatch);
+    for (std::size_t i = first; i < last; ++i) {
+      const auto& im = gt.images[i];
+      const std::string file = (std::filesystem::path(o.images) / im.file_name).string();
+      msg::RgbdFrame f = image_frame(file, i);
+      if ((im.width > 0 && static_cast<int>(f.intrinsics.width) != im.width) || (im.height > 0 && static_cast<int>(f.intrinsics.height) != im.height)) {
+        throw std::runtime_error(file + ": " + std::to_string(f.intrinsics.width) + "x" + std::to_string(f.intrinsics.height) + " pixels, the COCO file says " +
+                                 std::to_string(im.width) + "x" + std::to_string(im.height));
+      }
+      frames.push("frames", std::move(f));
+    }
+    kept.clear();
+    const RunResult r = Pipeline::from_string(yaml, "<sgflow eval detector --coco>", registry)->run(run);
+    if (r.outcome != RunResult::Outcome::kCompleted) throw std::runtime_error(o.detector + " failed: " + r.error);
+    const auto dets = kept.take<msg::Detections>("detections");
+    if (dets.size() != last - first) throw std::runtime_error(o.detector + ": " + std::to_string(dets.size()) + " detection lists for " + std::to_string(last - first) + " images");
+    for (std::size_t i = first; i < last; ++i) {
+      const auto& list = dets[i - first].detections;
+      if (list.empty()) ++empty_frames;
+      for (const auto& d : list) {
+        const auto m = class_map.find(d.class_name);
+        const std::string name = m != class_map.end() ? m->second : d.class_name;
+        const auto c = category_of.find(name);
+        if (c == category_of.end()) {
+          ++unmapped;
+          unmapped_names.insert(d.class_name);
+          continue;
+        }
+        out.push_back({gt.images[i].id, c->second, d.box, d.score});
+      }
+    }
+    line.update("  images", last, gt.images.size());
+  }
+  return out;
+}
+
+std::string ap_text(double v) {
+  char buf[32];
+  if (v < 0) return "-";
+  std::snprintf(buf, sizeof buf, "%.3f", v);
+  return buf;
+}
+
+int eval_coco(const CocoOptions& o) {
+  const auto gt = detector::read_coco(o.annotations);
+  if (o.results.empty() == o.images.empty()) throw std::runtime_error("--coco needs --images DIR (run a detector) or --results FILE (score its detections), one of them");
+  std::vector<detector::CocoDetection> dets;
+  int unmapped = 0, empty_frames = 0;
+  std::set<std::string> unmapped_names;
+  std::string what;
+  if (!o.results.empty()) {
+    dets = detector::read_coco_results(o.results);
+    what = o.results;
+  } else {
+    std::error_code ec;
+    if (!std::filesystem::is_directory(o.images, ec)) throw std::runtime_error(o.images + ": not a folder of images");
+    evaluation::stop_between_units();
+    dets = run_detector_on_coco(gt, o, unmapped, unmapped_names, empty_frames);
+    what = o.detector;
+    if (!o.write_results.empty()) {
+      std::ofstream f(o.write_results);
+      if (!f) throw std::runtime_error(o.write_results + ": cannot write");
+      f << "[";
+      for (std::size_t i = 0; i < dets.size(); ++i) {
+        char buf[256];
+        std::snprintf(buf, sizeof buf, "%s{\"image_id\": %lld, \"category_id\": %lld, \"bbox\": [%.2f, %.2f, %.2f, %.2f], \"score\": %.5f}", i ? ",\n " : "",
+                      dets[i].image_id, dets[i].category_id, dets[i].bbox.x, dets[i].bbox.y, dets[i].bbox.width, dets[i].bbox.height, dets[i].score);
+        f << buf;
+      }
+      f << "]\n";
+    }
+  }
+  const auto s = detector::evaluate_coco(gt, dets);
+  if (o.json) {
+    std::printf("{\"AP\": %.6f, \"AP50\": %.6f, \"AP75\": %.6f, \"APs\": %.6f, \"APm\": %.6f, \"APl\": %.6f, \"images\": %d, \"truth\": %d, \"detections\": %d, \"per_class\": [",
+                s.ap, s.ap50, s.ap75, s.ap_small, s.ap_medium, s.ap_large, s.images, s.truth, s.detections);
+    for (std::size_t i = 0; i < s.per_class.size(); ++i) {
+      const auto& c = s.per_class[i];
+      std::string name;
+      for (const char ch : c.name) {
+        if (ch == '"' || ch == '\\') name += '\\';
+        if (static_cast<unsigned char>(ch) >= 0x20) name += ch;
+      }
+      std::printf("%s{\"name\": \"%s\", \"truth\": %d, \"detections\": %d, \"AP\": %.6f, \"AP50\": %.6f, \"AP75\": %.6f}", i ? ", " : "", name.c_str(), c.truth,
+                  c.detections, c.ap, c.ap50, c.ap75);
+    }
+    std::printf("]}\n");
+    return interrupted() ? interrupted_exit() : 0;
+  }
+  std::printf("%s on %d images of %s (%d ground-truth boxes, %d detections; COCO definitions: IoU .50:.05:.95, 101 recall points, maxDets 100; -1 shown as -)\n",
+              what.c_str(), s.images, o.annotations.c_str(), s.truth, s.detections);
+  std::printf("  AP@[.5:.95] %s  AP50 %s  AP75 %s  AP small %s  medium %s  large %s\n", ap_text(s.ap).c_str(), ap_text(s.ap50).c_str(), ap_text(s.ap75).c_str(),
+              ap_text(s.ap_small).c_str(), ap_text(s.ap_medium).c_str(), ap_text(s.ap_large).c_str());
+  std::printf("  %-20s %6s %6s %7s %7s %7s\n", "class", "truth", "dets", "AP", "AP50", "AP75");
+  for (const auto& c : s.per_class) {
+    std::printf("  %-20s %6d %6d %7s %7s %7s\n", c.name.c_str(), c.truth, c.detections, ap_text(c.ap).c_str(), ap_text(c.ap50).c_str(), ap_text(c.ap75).c_str());
+  }
+  if (unmapped > 0) {
+    std::string names;
+    for (const auto& n : unmapped_names) names += (names.empty() ? "" : ", ") + n;
+    std::printf("  left out: %d detections of classes the COCO file does not have (%s; map them with --classes)\n", unmapped, names.c_str());
+  }
+  if (o.results.empty() && o.detector == "detector.segment" && empty_frames == s.images) {
+    std::printf("  (detector.segment found nothing: it needs the simulated worlds' RGB-D frames with depth and camera pose; for photos use "
+                "--detector detector.darknet or detector.onnx)\n");
+  }
+  return interrupted() ? interrupted_exit() : 0;
+}
+
 // A seeded detection-noise model over ground-truth boxes: misses, jitter and false positives.
 struct NoiseModel {
   double miss = 0.1, jitter = 0.03, false_positives = 0.5;  // false positives per frame (Poisson mean)
+  bool shuffle = false;  // hand the tracker each frame's detections in a seeded random order
 };
 
 tracker::MotScores track_dancetrack_sequence(const std::vector<std::vector<tracker::MotBox>>& gt, const NoiseModel& noise, double width,
@@ -111,6 +337,7 @@ tracker::MotScores track_dancetrack_sequence(const std::vector<std::vector<track
       d.score = 0.3 + 0.4 * u(rng);
       dets.push_back(d);
     }
+    if (noise.shuffle) std::shuffle(dets.begin(), dets.end(), rng);
     const auto tracks = t.update(dets, {}, nullptr, static_cast<double>(f) / 20.0);
     tracker::MotFrame mf;
     mf.truth = gt[f];
@@ -213,29 +440,46 @@ int eval_tracker(EpisodeOptions o, const std::string& dancetrack, const NoiseMod
     std::sort(seqs.begin(), seqs.end());
     std::vector<decltype(tracker::read_mot_file(std::string()))> truth;
     for (const auto& dir : seqs) truth.push_back(tracker::read_mot_file(dir + "/gt/gt.txt"));
-    std::vector<std::vector<tracker::MotScores>> per_sequence(seqs.size());
-    std::vector<tracker::MotScores> combined;
     evaluation::stop_between_units();
-    for (int k = 0; k < noise_seeds && !interrupted(); ++k) {
-      const std::uint64_t noise_seed = first_noise_seed + static_cast<std::uint64_t>(k);
-      std::vector<tracker::MotFrame> all;
-      for (std::size_t q = 0; q < seqs.size(); ++q) {
-        const int offset = static_cast<int>(q);
-        std::vector<tracker::MotFrame> frames;
-        per_sequence[q].push_back(track_dancetrack_sequence(truth[q], noise, 1920, 1080, noise_seed + static_cast<std::uint64_t>(offset), to, frames));
-        // Combined: ids offset per sequence so that they never collide.
-        for (auto& f : frames) {
-          for (auto& b : f.truth) b.id += offset * 100000;
-          for (auto& b : f.tracks) b.id += offset * 100000;
-          all.push_back(f);
+    // Every sequence under each seed; per sequence and combined, mean ± sd over the seeds.
+    auto run_seeds = [&](const NoiseModel& model) {
+      std::vector<std::vector<tracker::MotScores>> per_sequence(seqs.size());
+      std::vector<tracker::MotScores> combined;
+      for (int k = 0; k < noise_seeds && !interrupted(); ++k) {
+        const std::uint64_t noise_seed = first_noise_seed + static_cast<std::uint64_t>(k);
+        std::vector<tracker::MotFrame> all;
+        for (std::size_t q = 0; q < seqs.size(); ++q) {
+          const int offset = static_cast<int>(q);
+          std::vector<tracker::MotFrame> frames;
+          per_sequence[q].push_back(track_dancetrack_sequence(truth[q], model, 1920, 1080, noise_seed + static_cast<std::uint64_t>(offset), to, frames));
+          // Combined: ids offset per sequence so that they never collide.
+          for (auto& f : frames) {
+            for (auto& b : f.truth) b.id += offset * 100000;
+            for (auto& b : f.tracks) b.id += offset * 100000;
+            all.push_back(f);
+          }
         }
+        combined.push_back(tracker::evaluate_mot(all));
       }
-      combined.push_back(tracker::evaluate_mot(all));
-    }
-    for (std::size_t q = 0; q < seqs.size(); ++q) print_mot_spread(std::filesystem::path(seqs[q]).filename().string().c_str(), per_sequence[q]);
-    print_mot_spread("combined", combined);
-    if (combined.size() < static_cast<std::size_t>(noise_seeds)) std::printf("  (interrupted: %zu of %d noise seeds)\n", combined.size(), noise_seeds);
+      for (std::size_t q = 0; q < seqs.size(); ++q) print_mot_spread(std::filesystem::path(seqs[q]).filename().string().c_str(), per_sequence[q]);
+      print_mot_spread("combined", combined);
+      if (combined.size() < static_cast<std::size_t>(noise_seeds)) std::printf("  (interrupted: %zu of %d seeds)\n", combined.size(), noise_seeds);
+    };
+    run_seeds(noise);
     std::printf("  (published, DanceTrack test with a learned detector: OC-SORT HOTA 55.1 IDF1 54.2 MOTA 89.4; Deep OC-SORT HOTA 61.3 IDF1 61.5 MOTA 92.3)\n");
+    if (!interrupted()) {
+      // Association only: every ground-truth box exactly (no miss, jitter or false positive), without its
+      // identity, in a seeded random order per frame. What is lost is the tracker's: identities confused
+      // where dancers cross and occlude each other, and the first min_hits - 1 frames of each track.
+      NoiseModel perfect;
+      perfect.miss = perfect.jitter = perfect.false_positives = 0;
+      perfect.shuffle = true;
+      std::printf("\nAssociation only (same tracker): the ground-truth boxes exactly, identities withheld, detection order shuffled per frame; "
+                  "%d seeds (%llu..%llu): mean ± sd\n", noise_seeds, static_cast<unsigned long long>(first_noise_seed),
+                  static_cast<unsigned long long>(first_noise_seed + static_cast<std::uint64_t>(noise_seeds) - 1));
+      std::printf("  %-22s %-10s %-10s %-10s %-10s %-10s\n", "", "HOTA", "DetA", "AssA", "MOTA", "IDF1");
+      run_seeds(perfect);
+    }
   } else {
     std::printf("DanceTrack: skipped, %s is not a directory (the shared data is absent)\n", dancetrack.c_str());
   }
@@ -620,8 +864,18 @@ int main(int argc, char** argv) {
   o.seed = 1000;  // held out: `sgflow train` uses seeds from 1
   o.episodes = 20;
 
-  auto* det = app.add_subcommand("detector", "Precision, recall and mAP@0.5 of detector.segment on simulated sweeps");
+  auto* det = app.add_subcommand("detector", "Precision, recall and mAP@0.5 of detector.segment on simulated sweeps; with --coco, COCO-style AP "
+                                             "(AP@[.5:.95], AP50, AP75, small/medium/large, per class) of a detector stage on annotated images");
   add_episode_options(det, o);
+  CocoOptions coco;
+  det->add_option("--coco", coco.annotations, "COCO annotation file (images, categories, annotations with bbox, area, iscrowd): score on it instead of simulated sweeps");
+  det->add_option("--images", coco.images, "With --coco: the folder of its images (file_name relative to it); each runs through --detector");
+  det->add_option("--results", coco.results, "With --coco: score this COCO results file ([{image_id, category_id, bbox, score}]) instead of running a detector");
+  det->add_option("--detector", coco.detector, "With --images: the detector stage type (detector.segment, detector.darknet, detector.onnx)")->capture_default_str();
+  det->add_option("--param", coco.params, "With --images: a parameter of the detector stage NAME=VALUE (repeatable; e.g. cfg=..., weights=..., classes=...)");
+  det->add_option("--classes", coco.classes, "With --images: a file of DETECTOR_CLASS=COCO_CATEGORY lines (default: classes match categories by name)");
+  det->add_option("--write-results", coco.write_results, "With --images: also write the detections as a COCO results file");
+  det->add_flag("--json", coco.json, "With --coco: one JSON object instead of the table");
 
   const std::string dancetrack_default = "../shared/data/dancetrack";
   std::string dancetrack = dancetrack_default;
@@ -752,6 +1006,8 @@ int main(int argc, char** argv) {
     }
     if (*ebench) return eval_ergcn_bench(ergcn_model, data);
     if (*erg) return eval_ergcn(data, ec, folds, seeds, plot, no_figure ? std::vector<int>{} : sizes, threads);
+    if (*det && !coco.annotations.empty()) return eval_coco(coco);
+    if (*det && (!coco.images.empty() || !coco.results.empty())) throw std::runtime_error("--images and --results go with --coco FILE");
     if (*det) return eval_detector(o);
     if (*mot) return eval_mot(mot_gt, mot_results, mot_pre, mot_json);
     if (*trk) return eval_tracker(o, dancetrack, noise, noise_seed, noise_seeds);
