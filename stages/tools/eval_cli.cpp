@@ -174,7 +174,7 @@ msg::RgbdFrame image_frame(const std::string& path, std::uint64_t index) {
 }
 
 std::vector<detector::CocoDetection> run_detector_on_coco(const detector::CocoDataset& gt, const CocoOptions& o, int& unmapped,
-                                                          std::set<std::string>& unmapped_names, int& empty_frames) {
+                                                          std::set<std::string>& unmapped_names, int& empty_frames, std::size_t& processed) {
   const auto class_map = read_class_map(o.classes);
   std::map<std::string, long long> category_of;
   for (const auto& c : gt.categories) category_of[c.name] = c.id;
@@ -222,6 +222,7 @@ std::vector<detector::CocoDetection> run_detector_on_coco(const detector::CocoDa
         out.push_back({gt.images[i].id, c->second, d.box, d.score});
       }
     }
+    processed = last;
     line.update("  images", last, gt.images.size());
   }
   return out;
@@ -235,7 +236,7 @@ std::string ap_text(double v) {
 }
 
 int eval_coco(const CocoOptions& o) {
-  const auto gt = detector::read_coco(o.annotations);
+  auto gt = detector::read_coco(o.annotations);
   if (o.results.empty() == o.images.empty()) throw std::runtime_error("--coco needs --images DIR (run a detector) or --results FILE (score its detections), one of them");
   std::vector<detector::CocoDetection> dets;
   int unmapped = 0, empty_frames = 0;
@@ -248,7 +249,12 @@ int eval_coco(const CocoOptions& o) {
     std::error_code ec;
     if (!std::filesystem::is_directory(o.images, ec)) throw std::runtime_error(o.images + ": not a folder of images");
     evaluation::stop_between_units();
-    dets = run_detector_on_coco(gt, o, unmapped, unmapped_names, empty_frames);
+    std::size_t processed = 0;
+    dets = run_detector_on_coco(gt, o, unmapped, unmapped_names, empty_frames, processed);
+    if (processed < gt.images.size()) {  // interrupted: score the images that ran
+      std::fprintf(stderr, "sgflow eval: interrupted after %zu of %zu images; scoring those\n", processed, gt.images.size());
+      gt.images.resize(processed);
+    }
     what = o.detector;
     if (!o.write_results.empty()) {
       std::ofstream f(o.write_results);
@@ -293,6 +299,7 @@ int eval_coco(const CocoOptions& o) {
     for (const auto& n : unmapped_names) names += (names.empty() ? "" : ", ") + n;
     std::printf("  left out: %d detections of classes the COCO file does not have (%s; map them with --classes)\n", unmapped, names.c_str());
   }
+  if (interrupted()) std::printf("(interrupted: the figures above cover only the %d images that ran)\n", s.images);
   if (o.results.empty() && o.detector == "detector.segment" && empty_frames == s.images) {
     std::printf("  (detector.segment found nothing: it needs the simulated worlds' RGB-D frames with depth and camera pose; for photos use "
                 "--detector detector.darknet or detector.onnx)\n");

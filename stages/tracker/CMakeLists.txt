@@ -8,5 +8,5 @@ sgflow_add_plugin(sgflow_tracker tracker_stage.cpp)
 target_link_libraries(sgflow_tracker PRIVATE sgflow_tracking opencv_core opencv_imgcodecs opencv_imgproc)
 install(TARGETS sgflow_tracker LIBRARY DESTINATION ${SGFLOW_PLUGIN_INSTALL_DIR})
 
-sgflow_stage_test(test_tracker SOURCES test_tracker.cpp LIBS sgflow_tracking sgflow_tabletop
+sgflow_stage_test(test_tracker SOURCES test_tracker.cpp LIBS sgflow_tracking sgflow_tabletop opencv_core opencv_imgcodecs
                   PLUGINS sgflow_tracker sgflow_detector LABEL tracker)

@@ -14,6 +14,9 @@
 
 #include <gtest/gtest.h>
 
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -399,4 +402,31 @@ TEST(MotDetectionsStage, EmitsEveryFrameOfTheSequence) {
   const auto& r = bad.run();
   EXPECT_NE(r.outcome, sgflow::RunResult::Outcome::kCompleted);
   EXPECT_NE(r.error.find("det.txt:2: expected frame,id,x,y,w,h"), std::string::npos) << r.error;
+}
+
+// With imDir present, each frame carries its image as RGB8; an image of another size than seqinfo.ini's
+// fails the run naming the file.
+TEST(MotDetectionsStage, CarriesTheSequencesImages) {
+  const auto d = mot_dir("images");
+  write_text(d / "seq" / "seqinfo.ini", "[Sequence]\nimDir=img1\nimExt=.png\nframeRate=10\nseqLength=2\nimWidth=64\nimHeight=48\n");
+  write_text(d / "seq" / "det" / "det.txt", "1,-1,1,2,3,4,0.9\n2,-1,1,2,3,4,0.9\n");
+  std::filesystem::create_directories(d / "seq" / "img1");
+  const cv::Mat image(48, 64, CV_8UC3, cv::Scalar(30, 10, 200));  // BGR: red 200, green 10, blue 30
+  ASSERT_TRUE(cv::imwrite((d / "seq" / "img1" / "000001.png").string(), image));
+  ASSERT_TRUE(cv::imwrite((d / "seq" / "img1" / "000002.png").string(), image));
+  const std::string stage = "type: tracker.mot_detections\nparams: {sequence: '" + (d / "seq").string() + "'}\n";
+  sgflow::testing::StageHarness h(stage);
+  ASSERT_EQ(h.run().outcome, sgflow::RunResult::Outcome::kCompleted) << h.result().error;
+  const auto frames = h.values<msg::RgbdFrame>("frames");
+  ASSERT_EQ(frames.size(), 2u);
+  ASSERT_EQ(frames[1].rgb.size(), 64u * 48u * 3u);
+  EXPECT_EQ(frames[1].rgb[0], 200);
+  EXPECT_EQ(frames[1].rgb[1], 10);
+  EXPECT_EQ(frames[1].rgb[2], 30);
+  EXPECT_EQ(vision::check_frame(frames[1], false), "");  // usable by tracker.ocsort's appearance cue
+  ASSERT_TRUE(cv::imwrite((d / "seq" / "img1" / "000002.png").string(), cv::Mat(40, 64, CV_8UC3, cv::Scalar(0, 0, 0))));
+  sgflow::testing::StageHarness bad(stage);
+  const auto& r = bad.run();
+  EXPECT_NE(r.outcome, sgflow::RunResult::Outcome::kCompleted);
+  EXPECT_NE(r.error.find("000002.png: 64x40 pixels, seqinfo.ini says 64x48"), std::string::npos) << r.error;
 }
