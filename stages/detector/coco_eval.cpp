@@ -87,8 +87,10 @@ double overlap(const msg::Box2& d, const msg::Box2& g, bool crowd) {
 
 constexpr int kThresholds = 10;  // .50, .55, ..., .95
 constexpr int kRecallPoints = 101;
-constexpr std::array<double, kThresholds> kIou{0.5, 0.55, 0.6, 0.65, 0.7, 0.75, 0.8, 0.85, 0.9, 0.95};
-double threshold(int t) { return kIou[static_cast<std::size_t>(t)]; }
+// The thresholds and recall points as evenly spaced values are usually computed (i * step + start, the
+// last one the end itself), so that an IoU or a recall that lands exactly on one compares as there.
+double threshold(int t) { return t == kThresholds - 1 ? 0.95 : t * ((0.95 - 0.5) / (kThresholds - 1)) + 0.5; }
+double recall_point(int k) { return k == kRecallPoints - 1 ? 1.0 : k * (1.0 / (kRecallPoints - 1)); }
 
 struct AreaRange {
   double lo, hi;
@@ -172,7 +174,7 @@ Curve evaluate_category(const std::vector<std::vector<const CocoAnnotation*>>& g
     for (std::size_t i = precision.size(); i-- > 1;) precision[i - 1] = std::max(precision[i - 1], precision[i]);
     auto& out = curve.precision[static_cast<std::size_t>(t)];
     for (int k = 0; k < kRecallPoints; ++k) {
-      const double point = static_cast<double>(k) / (kRecallPoints - 1);
+      const double point = recall_point(k);
       const auto it = std::lower_bound(recall.begin(), recall.end(), point);  // first detection reaching the point
       out[static_cast<std::size_t>(k)] = it == recall.end() ? 0.0 : precision[static_cast<std::size_t>(it - recall.begin())];
     }

@@ -180,3 +180,12 @@ TEST(CocoEval, MalformedInputIsNamed) {
   EXPECT_EQ(message([] { parse_coco_results(R"([{"image_id": 1, "category_id": 1, "bbox": [0, 0, 4, 4]}])", "det.json"); }), "det.json: [0]: no \"score\"");
   EXPECT_EQ(message([] { read_coco("/nonexistent/ann.json"); }), "/nonexistent/ann.json: cannot read");
 }
+
+// An IoU exactly on a threshold counts as reaching it: D [0,0,40,30] on G [0,0,40,40] has IoU 1200/1600
+// = .75 exactly: a TP at the six thresholds .50-.75 (AP 1 each), a FP above (AP 0): AP75 = 1, AP = .6.
+TEST(CocoEval, AnIouExactlyOnAThresholdReachesIt) {
+  const auto gt = one_image(R"({"image_id": 1, "category_id": 1, "bbox": [0, 0, 40, 40]})");
+  const auto s = evaluate_coco(gt, dets(R"({"image_id": 1, "category_id": 1, "bbox": [0, 0, 40, 30], "score": 0.9})"));
+  EXPECT_NEAR(s.ap75, 1.0, 1e-12);
+  EXPECT_NEAR(s.ap, 0.6, 1e-12);
+}
