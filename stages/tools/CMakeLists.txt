@@ -64,6 +64,9 @@ if(SGFLOW_BUILD_TESTS)
   # A user's MOTChallenge files: the shared DanceTrack ground truth against itself scores 100.
   add_test(NAME tools.eval_mot_dancetrack_self COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/test_eval_mot_self.sh $<TARGET_FILE:sgflow_eval_cli>)
   set_tests_properties(tools.eval_mot_dancetrack_self PROPERTIES SKIP_RETURN_CODE 77)
+  # sgflow eval tracker's association-only figure (perfect boxes) on the shared DanceTrack ground truth.
+  add_test(NAME tools.eval_tracker_association_only COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/test_eval_association_only.sh $<TARGET_FILE:sgflow_eval_cli>)
+  set_tests_properties(tools.eval_tracker_association_only PROPERTIES SKIP_RETURN_CODE 77)
   # sgflow track on a tiny sequence the script writes, scored by sgflow eval mot (figures by hand); bad input.
   add_test(NAME tools.track_public_detections COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/test_track_public_detections.sh $<TARGET_FILE:sgflow_cli>)
   set_tests_properties(tools.track_public_detections PROPERTIES PASS_REGULAR_EXPRESSION "sgflow track: public detections tracked")
@@ -71,7 +74,7 @@ if(SGFLOW_BUILD_TESTS)
   # detector.darknet on the shared photos where they are.
   add_test(NAME tools.eval_detector_coco COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/test_eval_coco.sh $<TARGET_FILE:sgflow_eval_cli>)
   set_tests_properties(tools.eval_detector_coco PROPERTIES PASS_REGULAR_EXPRESSION "eval detector --coco: hand-computed figures")
-  set_tests_properties(tools.eval_mot_dancetrack_self tools.track_public_detections tools.eval_detector_coco tools.eval_detector tools.eval_sigint_partial_table tools.train_dataset_sigint_keep_whole_files tools.eval_tracker tools.ergcn_dataset_train_eval tools.eval_sgg2d tools.eval_latency tools.train_sgg2d tools.eval_missing_model
+  set_tests_properties(tools.eval_mot_dancetrack_self tools.eval_tracker_association_only tools.track_public_detections tools.eval_detector_coco tools.eval_detector tools.eval_sigint_partial_table tools.train_dataset_sigint_keep_whole_files tools.eval_tracker tools.ergcn_dataset_train_eval tools.eval_sgg2d tools.eval_latency tools.train_sgg2d tools.eval_missing_model
                        tools.eval_missing_model_message PROPERTIES LABELS "stages;tools" WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} TIMEOUT 300)
 endif()
 
