@@ -54,18 +54,8 @@ struct Counts {
 
 double pct(int a, int n) { return n ? 100.0 * a / n : 0.0; }
 
-struct Spread {
-  double mean = 0, sd = 0;
-};
-Spread spread(const std::vector<double>& v) {
-  Spread s;
-  if (v.empty()) return s;
-  for (double x : v) s.mean += x;
-  s.mean /= static_cast<double>(v.size());
-  for (double x : v) s.sd += (x - s.mean) * (x - s.mean);
-  s.sd = v.size() > 1 ? std::sqrt(s.sd / static_cast<double>(v.size() - 1)) : 0.0;
-  return s;
-}
+using evaluation::Spread;
+using evaluation::spread;
 
 KitchenOptions world(std::uint64_t seed) {
   KitchenOptions ko;

@@ -365,13 +365,8 @@ void print_mot(const char* name, const tracker::MotScores& s) {
 
 // Mean and sample standard deviation.
 std::pair<double, double> mean_sd(const std::vector<double>& v) {
-  if (v.empty()) return {0, 0};
-  double m = 0;
-  for (double x : v) m += x;
-  m /= static_cast<double>(v.size());
-  double ss = 0;
-  for (double x : v) ss += (x - m) * (x - m);
-  return {m, v.size() > 1 ? std::sqrt(ss / static_cast<double>(v.size() - 1)) : 0.0};
+  const evaluation::Spread s = evaluation::spread(v);
+  return {s.mean, s.sd};
 }
 
 void print_mot_spread(const char* name, const std::vector<tracker::MotScores>& runs) {

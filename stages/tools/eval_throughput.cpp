@@ -41,20 +41,8 @@ std::string without_file_outputs(const std::string& path, std::vector<std::strin
   return out.c_str();
 }
 
-struct Spread {
-  double mean = 0, sd = 0;
-};
-Spread spread(const std::vector<double>& v) {
-  Spread s;
-  if (v.empty()) return s;
-  for (double x : v) s.mean += x;
-  s.mean /= static_cast<double>(v.size());
-  if (v.size() > 1) {
-    for (double x : v) s.sd += (x - s.mean) * (x - s.mean);
-    s.sd = std::sqrt(s.sd / static_cast<double>(v.size() - 1));
-  }
-  return s;
-}
+using evaluation::Spread;
+using evaluation::spread;
 
 }  // namespace
 
