@@ -7,7 +7,7 @@ set_target_properties(sgflow_episodes PROPERTIES CXX_VISIBILITY_PRESET hidden VI
 
 add_executable(sgflow_eval_cli eval_cli.cpp eval_planning.cpp)
 set_target_properties(sgflow_eval_cli PROPERTIES OUTPUT_NAME sgflow-eval)
-target_link_libraries(sgflow_eval_cli PRIVATE sgflow_episodes sgflow_pddl sgflow_planning sgflow_diff_core sgflow::sdk CLI11::CLI11 yaml-cpp)
+target_link_libraries(sgflow_eval_cli PRIVATE sgflow_episodes sgflow_segment_reference sgflow_pddl sgflow_planning sgflow_diff_core sgflow::sdk CLI11::CLI11 yaml-cpp)
 # The families' evaluations it dispatches to (sgflow eval building runs sgflow-eval-building).
 add_dependencies(sgflow_eval_cli sgflow_planner sgflow_diff sgflow_eval_building sgflow_eval_functional sgflow_eval_atomic sgflow_eval_vtr)
 install(TARGETS sgflow_eval_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
@@ -34,6 +34,8 @@ if(SGFLOW_BUILD_TESTS)
   set_tests_properties(tools.eval_sgg2d PROPERTIES PASS_REGULAR_EXPRESSION "next_to +[0-9]+ \\|")
   add_test(NAME tools.eval_latency COMMAND sgflow_eval_cli latency --views 2 --width 320 --height 240)
   set_tests_properties(tools.eval_latency PROPERTIES PASS_REGULAR_EXPRESSION "detector.segment +[0-9.]+ ms")
+  add_test(NAME tools.eval_segment_bench COMMAND sgflow_eval_cli segment-bench --views 2 --width 320 --height 240 --rounds 1)
+  set_tests_properties(tools.eval_segment_bench PROPERTIES PASS_REGULAR_EXPRESSION "speed-up [0-9.]+x .*outputs identical on 2 of 2 frames")
   add_test(NAME tools.train_sgg2d COMMAND sh -c "$<TARGET_FILE:sgflow_train_cli> sgg2d --episodes 2 --actions 1 --views 3 --trees 5 --out ${CMAKE_CURRENT_BINARY_DIR}/tiny_sgg2d.yml.gz && $<TARGET_FILE:sgflow_eval_cli> sgg2d --episodes 1 --views 3 --model ${CMAKE_CURRENT_BINARY_DIR}/tiny_sgg2d.yml.gz")
   set_tests_properties(tools.train_sgg2d PROPERTIES PASS_REGULAR_EXPRESSION "under +[0-9]+ \\|")
   add_test(NAME tools.eval_missing_model COMMAND sgflow_eval_cli sgg2d --episodes 1 --model /nonexistent/sgg2d.yml.gz)

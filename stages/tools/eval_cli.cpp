@@ -10,6 +10,7 @@
 #include "mot_files.hpp"
 #include "mot_metrics.hpp"
 #include "relations.hpp"
+#include "segment_reference.hpp"
 #include "to_msg.hpp"
 #include "world.hpp"
 
@@ -371,6 +372,73 @@ int eval_latency(const std::string& scene_file, const std::string& palette, cons
   return 0;
 }
 
+// detector.segment against the segmenter it replaced (issue 21; segment_reference.cpp), on the same
+// rendered frames in one run: rounds alternate which goes first, after one untimed pass of each. Also
+// checks that both give the same detections (the full comparison is test_segment_equivalence).
+int eval_segment_bench(const std::string& scene_file, const std::string& palette_file, int views, int width, int height, int rounds) {
+  tabletop::WorldOptions wo;
+  wo.width = width;
+  wo.height = height;
+  wo.views = views;
+  tabletop::TabletopWorld world(tabletop::load_scene(scene_file), wo);
+  const auto rendered = world.capture();
+  std::vector<msg::RgbdFrame> frames;
+  for (std::size_t i = 0; i < rendered.size(); ++i) {
+    frames.push_back(tabletop::to_frame(rendered[i], world.objects(), 0, static_cast<int>(i), static_cast<int>(rendered.size()), false));
+  }
+  const detector::Palette palette = detector::Palette::load(palette_file);
+  const detector::SegmentOptions options;
+  const detector::Segmenter seg(palette, options);
+  std::size_t detections = 0, mismatched = 0;
+  for (const auto& f : frames) {
+    const auto a = seg.segment(f), b = detector::reference::segment(palette, options, f);
+    detections += a.segments.size();
+    bool same = a.segments.size() == b.segments.size() && a.unknown == b.unknown;
+    for (std::size_t k = 0; same && k < a.segments.size(); ++k) {
+      const auto& x = a.segments[k].detection;
+      const auto& y = b.segments[k].detection;
+      same = x.class_name == y.class_name && x.score == y.score && x.box.x == y.box.x && x.box.y == y.box.y && x.box.width == y.box.width &&
+             x.box.height == y.box.height && x.pixels == y.pixels && x.depth == y.depth && x.position_in_base.x == y.position_in_base.x &&
+             x.position_in_base.y == y.position_in_base.y && x.position_in_base.z == y.position_in_base.z && a.segments[k].pixels == b.segments[k].pixels;
+    }
+    mismatched += same ? 0 : 1;
+  }
+  auto time = [&](auto&& run) {
+    const auto t0 = Clock::now();
+    std::size_t segments = 0;
+    for (const auto& f : frames) segments += run(f).segments.size();
+    const double ms = ms_since(t0) / static_cast<double>(frames.size());
+    return segments == detections ? ms : -1.0;
+  };
+  auto reference = [&](const msg::RgbdFrame& f) { return detector::reference::segment(palette, options, f); };
+  auto current = [&](const msg::RgbdFrame& f) { return seg.segment(f); };
+  std::vector<double> old_ms, new_ms;
+  for (int r = 0; r < rounds; ++r) {
+    if (r % 2 == 0) {
+      old_ms.push_back(time(reference));
+      new_ms.push_back(time(current));
+    } else {
+      new_ms.push_back(time(current));
+      old_ms.push_back(time(reference));
+    }
+  }
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+  };
+  std::printf("detector.segment, %s: %dx%d, %zu views x %d rounds (alternating), %.1f detections per frame, one core\n", scene_file.c_str(), width,
+              height, frames.size(), rounds, static_cast<double>(detections) / static_cast<double>(frames.size()));
+  std::printf("  %-28s", "reference (before issue 21)");
+  for (const double v : old_ms) std::printf(" %7.2f", v);
+  std::printf("  ms/frame, median %.2f\n", median(old_ms));
+  std::printf("  %-28s", "detector.segment");
+  for (const double v : new_ms) std::printf(" %7.2f", v);
+  std::printf("  ms/frame, median %.2f\n", median(new_ms));
+  std::printf("  speed-up %.1fx (ratio of the medians); outputs identical on %zu of %zu frames\n", median(old_ms) / median(new_ms), frames.size() - mismatched,
+              frames.size());
+  return mismatched == 0 ? 0 : 1;
+}
+
 struct TableRow {
   const char* model;
   bool mlp, sg, l1, da;
@@ -728,6 +796,15 @@ int main(int argc, char** argv) {
   fail->add_flag("--no-single-view", no_single, "Skip the single-view setting");
   fail->add_flag("--no-ablation", no_ablation, "Skip the setting without E-RGCN");
 
+  int seg_rounds = 5;
+  auto* sbench = app.add_subcommand("segment-bench", "Per-frame time of detector.segment and of the segmenter it replaced (issue 21) on the same "
+                                                     "640x480 frames of a crowded table, one core, and whether their outputs are identical");
+  sbench->add_option("--scene", scene, "Scene")->capture_default_str();
+  sbench->add_option("--views", views, "Views")->capture_default_str()->check(CLI::Range(1, 360));
+  sbench->add_option("--width", width, "Width")->capture_default_str()->check(CLI::Range(16, 4096));
+  sbench->add_option("--height", height, "Height")->capture_default_str()->check(CLI::Range(16, 4096));
+  sbench->add_option("--rounds", seg_rounds, "Timed rounds of each")->capture_default_str()->check(CLI::Range(1, 1000));
+
   auto* dbench = app.add_subcommand("diff-bench", "Time of the diff's validation on scene graphs of 100 to 100 000 nodes");
 
   state_exit_codes(app);
@@ -756,6 +833,7 @@ int main(int argc, char** argv) {
     if (*mot) return eval_mot(mot_gt, mot_results, mot_pre, mot_json);
     if (*trk) return eval_tracker(o, dancetrack, noise, noise_seed, noise_seeds);
     if (*sgg) return eval_sgg2d(o, model);
+    if (*sbench) return eval_segment_bench(scene, project_file("examples/models/tabletop_palette.yaml"), views, width, height, seg_rounds);
     if (*lat) return eval_latency(scene, project_file("examples/models/tabletop_palette.yaml"), model, views, width, height);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "sgflow eval: %s\n", e.what());

@@ -1,0 +1,12 @@
+// The segmenter before issue 21's speed-up, for the tests and the benchmark only (not in the stage
+// library): `Segmenter::segment` must give the same output, and the benchmark prints both times.
+#pragma once
+
+#include "segment.hpp"
+
+namespace sgflow::detector::reference {
+
+/// detector.segment's algorithm as it was: statistics of every region recomputed on each merge pass.
+[[nodiscard]] SegmentResult segment(const Palette& palette, const SegmentOptions& options, const msg::RgbdFrame& frame);
+
+}  // namespace sgflow::detector::reference
