@@ -5,6 +5,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <array>
 #include <cmath>
 #include <fstream>
@@ -119,6 +120,15 @@ Palette Palette::load(const std::string& path) {
 }
 
 // ---- segmentation ------------------------------------------------------------------------------------
+//
+// Issue 21: the same output as before (segment_reference.cpp, kept for the tests and the benchmark), at a
+// fraction of the cost. The old code rebuilt every group's statistics (copies of its pixels, seven
+// selections) on each of up to four merge passes and once more to classify, and again for the union of
+// each candidate pair and each class. Here the per-pixel passes are linear and allocation-free, a
+// group's colour statistics are computed once and again only after a merge changed that group, the
+// union's shape once per pair of groups (kept until one of them changes), and the full statistics once,
+// for the groups that are classified. Every figure is computed from the same values in the same order
+// as before (floating-point sums are not reordered), so the detections are identical, not merely close.
 
 namespace {
 
@@ -132,6 +142,7 @@ struct UnionFind {
     }
     return x;
   }
+  // The root of a set is its lowest member.
   void unite(int a, int b) {
     a = find(a);
     b = find(b);
@@ -139,21 +150,33 @@ struct UnionFind {
   }
 };
 
+// Per-pixel scratch, kept per thread between frames: allocating and faulting in ~10 MB per 640x480
+// frame cost more than the segmentation itself. Only foreground pixels' entries are read, and every
+// pixel's fg and label are written by the foreground pass, so nothing is cleared between frames.
 struct Workspace {
   std::vector<Eigen::Vector3f> point;
   std::vector<Eigen::Vector2f> chroma;
-  std::vector<char> fg;
   std::vector<float> depth;
-  std::vector<int> label;
-  UnionFind uf{0};
+  std::vector<char> fg;
+  std::vector<std::uint8_t> peak;  // max(r, g, b)
+  std::vector<int> label;          // region, -1 off the foreground
+  UnionFind uf{0};                 // over pixels
+  std::vector<std::pair<std::uint64_t, int>> edges;  // border pixel pairs (lower region << 32 | higher region) and a run of them
+  std::vector<int> region_pixels;          // every region's pixels (ascending), region after region
+  std::vector<int> gathered;               // one group's or one pair's pixels
+  std::array<std::vector<float>, 3> axis;  // selection scratch
+  std::vector<float> depths;
+  std::vector<float> selection;
+  std::vector<int> group_pixels;  // the classified groups' pixels, group after group
+  std::vector<double> ray_x, ray_x_abs;  // per column: the base-frame height gained per metre of depth
   void resize(std::size_t n) {
     point.resize(n);
     chroma.resize(n);
-    fg.assign(n, 0);
-    depth.assign(n, 0.0F);
-    label.assign(n, -1);
+    depth.resize(n);
+    fg.resize(n);
+    peak.resize(n);
+    label.resize(n);
     uf.parent.resize(n);
-    std::iota(uf.parent.begin(), uf.parent.end(), 0);
   }
 };
 
@@ -166,15 +189,73 @@ Eigen::Vector2f chroma_of(const Eigen::Vector3f& c) {
 // Saturation-like measure: distance of the chromaticity from grey.
 float colourfulness(const Eigen::Vector2f& ch) { return (ch - Eigen::Vector2f(1.0F / 3, 1.0F / 3)).norm(); }
 
-struct Region {
-  std::vector<int> pixels;
+// A pixel's brightness, max(r, g, b) / 255, by its peak channel value.
+struct BrightnessTable {
+  std::array<float, 256> of{};
+  BrightnessTable() {
+    for (int v = 0; v < 256; ++v) of[static_cast<std::size_t>(v)] = static_cast<float>(static_cast<std::uint8_t>(v)) / 255.0F;
+  }
+};
+const BrightnessTable kBright;
+
+struct Colour {
   Eigen::Vector2f chroma = Eigen::Vector2f::Zero();
   float bright = 0;  // 90th percentile brightness
-  Eigen::Vector3d lo, hi, mean;
+};
+
+struct Shape {
+  Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero(), mean = Eigen::Vector3d::Zero();
   double e1 = 0, e2 = 0, height = 0;  // principal horizontal extents and height
   double depth = 0;
   double top_share = 0;  // share of points within 4 mm of the highest one
+};
+
+struct Region {
+  std::size_t first = 0, count = 0;  // its pixels: Pass::ws_.group_pixels[first, first + count)
+  Colour colour;
+  Shape shape;
   bool covered = false;  // another region rests on it: its top is hidden, its shape cue unreliable
+};
+
+// The values of ranks k1 <= k2 (0-based) of v, exactly those std::nth_element finds: a histogram of
+// 256 buckets over the values' range (a monotone map: a lower bucket holds only smaller values), then a
+// selection within the bucket of each rank. `scratch` holds a bucket's values.
+std::pair<float, float> select_ranks(const std::vector<float>& v, std::size_t k1, std::size_t k2, std::vector<float>& scratch) {
+  float lo = v[0], hi = v[0];
+  for (const float x : v) {
+    lo = std::min(lo, x);
+    hi = std::max(hi, x);
+  }
+  const float scale = 255.0F / (hi - lo);
+  if (!(hi > lo) || !std::isfinite(scale) || !(scale > 0)) {  // all equal, or a range a float cannot scale: plain selection
+    scratch.assign(v.begin(), v.end());
+    std::nth_element(scratch.begin(), scratch.begin() + static_cast<long>(k1), scratch.end());
+    const float a = scratch[k1];
+    std::nth_element(scratch.begin(), scratch.begin() + static_cast<long>(k2), scratch.end());
+    return {a, scratch[k2]};
+  }
+  auto bucket = [&](float x) { return std::min(static_cast<int>((x - lo) * scale), 255); };
+  std::array<std::size_t, 256> histogram{};
+  for (const float x : v) ++histogram[static_cast<std::size_t>(bucket(x))];
+  auto value_of_rank = [&](std::size_t k) {
+    std::size_t before = 0;
+    int b = 0;
+    while (before + histogram[static_cast<std::size_t>(b)] <= k) before += histogram[static_cast<std::size_t>(b++)];
+    scratch.clear();
+    for (const float x : v) {
+      if (bucket(x) == b) scratch.push_back(x);
+    }
+    std::nth_element(scratch.begin(), scratch.begin() + static_cast<long>(k - before), scratch.end());
+    return scratch[k - before];
+  };
+  const float a = value_of_rank(k1);
+  return {a, k2 == k1 ? a : value_of_rank(k2)};
+}
+
+// A multi-coloured class's colours as chromaticities, and whether they tell each other apart.
+struct ClassColours {
+  std::vector<Eigen::Vector2f> chroma;
+  bool distinct = true;
 };
 
 }  // namespace
@@ -208,30 +289,67 @@ class Pass {
   }
 
  private:
-  // 1. Foreground: pixels with valid depth between the plane's cut and the largest height.
+  static std::size_t at(int i) { return static_cast<std::size_t>(i); }
+
+  // 1. Foreground: pixels with valid depth between the plane's cut and the largest height. A pixel's
+  //    height is first bounded cheaply (z linear in the depth along its ray, with a margin far above
+  //    rounding); only those near or inside the band are back-projected exactly as before.
   void foreground() {
-    std::vector<Eigen::Vector3f>& point = ws_.point;
-    std::vector<Eigen::Vector2f>& chroma = ws_.chroma;
-    std::vector<char>& fg = ws_.fg;
-    std::vector<float>& depth = ws_.depth;
-    for (int v = 0; v < h; ++v) {
-      for (int u = 0; u < w; ++u) {
-        const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
-        const float d = f.depth[i];
+    const double cut_lo = options_.plane_z + options_.min_height, cut_hi = options_.plane_z + options_.max_height;
+    const Eigen::Matrix3d rot = cam.camera_in_base.linear();
+    const double tz = cam.camera_in_base.translation().z();
+    std::vector<double>& kx = ws_.ray_x;
+    std::vector<double>& akx = ws_.ray_x_abs;
+    kx.resize(static_cast<std::size_t>(w));
+    akx.resize(static_cast<std::size_t>(w));
+    for (int u = 0; u < w; ++u) {
+      kx[at(u)] = rot(2, 0) * ((u - cam.cx) / cam.fx);
+      akx[at(u)] = std::abs(kx[at(u)]);
+    }
+    // Locals (not members) so that the byte stores into fg do not make the compiler reload them.
+    const int width = w, height = h;
+    const double* ray = kx.data();
+    const double* ray_abs = akx.data();
+    const float* depth_in = f.depth.data();
+    const std::uint8_t* rgb = f.rgb.data();
+    char* fg = ws_.fg.data();
+    int* label = ws_.label.data();
+    float* depth = ws_.depth.data();
+    Eigen::Vector3f* point = ws_.point.data();
+    std::uint8_t* peak = ws_.peak.data();
+    Eigen::Vector2f* chroma = ws_.chroma.data();
+    int invalid = 0, foreground = 0;
+    for (int v = 0; v < height; ++v) {
+      const double ky = rot(2, 1) * ((v - cam.cy) / cam.fy) + rot(2, 2);
+      const double aky = std::abs(rot(2, 1) * ((v - cam.cy) / cam.fy)) + std::abs(rot(2, 2));
+      for (int u = 0; u < width; ++u) {
+        const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(width) + static_cast<std::size_t>(u);
+        fg[i] = 0;
+        label[i] = -1;
+        const float d = depth_in[i];
         if (!std::isfinite(d) || d < 0) {
-          ++result.invalid_depth;
+          ++invalid;
           continue;
         }
         if (d == 0) continue;
+        const double dd = d;
+        const double z = tz + dd * (ray[u] + ky);
+        const double margin = 1e-9 * (std::abs(tz) + dd * (ray_abs[u] + aky)) + 1e-12;
+        if (z + margin <= cut_lo || z - margin > cut_hi) continue;
         const Eigen::Vector3d p = cam.backproject(u, v, d);
-        if (p.z() <= options_.plane_z + options_.min_height || p.z() > options_.plane_z + options_.max_height) continue;
+        if (p.z() <= cut_lo || p.z() > cut_hi) continue;
         fg[i] = 1;
         depth[i] = d;
         point[i] = p.cast<float>();
-        chroma[i] = chroma_of(Eigen::Vector3f(f.rgb[3 * i], f.rgb[3 * i + 1], f.rgb[3 * i + 2]) / 255.0F);
-        ++result.foreground_pixels;
+        const std::uint8_t r = rgb[3 * i], g = rgb[3 * i + 1], b = rgb[3 * i + 2];
+        peak[i] = std::max({r, g, b});
+        // kBright.of[c] is c / 255.0F: the same vector as Eigen::Vector3f(r, g, b) / 255.0F.
+        chroma[i] = chroma_of(Eigen::Vector3f(kBright.of[r], kBright.of[g], kBright.of[b]));
+        ++foreground;
       }
     }
+    result.invalid_depth += invalid;
+    result.foreground_pixels += foreground;
   }
 
   bool continuous(std::size_t a, std::size_t b) const {
@@ -240,61 +358,131 @@ class Pass {
   }
   bool similar(std::size_t a, std::size_t b) const { return (ws_.chroma[a] - ws_.chroma[b]).lpNorm<1>() < options_.chroma_threshold; }
 
-  // 2. Regions: union of 4-neighbours that are depth-continuous and of similar chromaticity.
+  // 2. Regions: union of 4-neighbours that are depth-continuous and of similar chromaticity (both tests
+  //    are symmetric: each pixel looks left and up). A set's root is its lowest pixel, the first of it in
+  //    scan order: regions are numbered in that order.
   void initial_regions() {
-    const std::vector<char>& fg = ws_.fg;
-    UnionFind& uf = ws_.uf;
-    for (int v = 0; v < h; ++v) {
-      for (int u = 0; u < w; ++u) {
-        const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
+    const char* fg = ws_.fg.data();
+    const float* depth = ws_.depth.data();
+    const Eigen::Vector2f* chroma = ws_.chroma.data();
+    int* parent = ws_.uf.parent.data();
+    const double jump = options_.depth_jump, jump_rel = options_.depth_jump_rel, chroma_threshold = options_.chroma_threshold;
+    // continuous() and similar(), on locals.
+    auto joined = [&](std::size_t a, std::size_t b) {
+      const float da = depth[a], db = depth[b];
+      return std::abs(da - db) < jump + jump_rel * std::min(da, db) && (chroma[a] - chroma[b]).lpNorm<1>() < chroma_threshold;
+    };
+    auto find = [parent](int x) {
+      while (parent[x] != x) {
+        parent[x] = parent[parent[x]];
+        x = parent[x];
+      }
+      return x;
+    };
+    const int width = w, height = h;
+    for (int v = 0; v < height; ++v) {
+      for (int u = 0; u < width; ++u) {
+        const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(width) + static_cast<std::size_t>(u);
         if (!fg[i]) continue;
-        if (u + 1 < w && fg[i + 1] && continuous(i, i + 1) && similar(i, i + 1)) uf.unite(static_cast<int>(i), static_cast<int>(i + 1));
-        const std::size_t down = i + static_cast<std::size_t>(w);
-        if (v + 1 < h && fg[down] && continuous(i, down) && similar(i, down)) uf.unite(static_cast<int>(i), static_cast<int>(down));
+        const bool left = u > 0 && fg[i - 1] && joined(i - 1, i);
+        const std::size_t up = i - static_cast<std::size_t>(width);
+        const bool above = v > 0 && fg[up] && joined(up, i);
+        if (left && above) {
+          const int a = find(static_cast<int>(i - 1)), b = find(static_cast<int>(up));
+          parent[i] = std::min(a, b);
+          if (a != b) parent[std::max(a, b)] = std::min(a, b);
+        } else if (left) {
+          parent[i] = find(static_cast<int>(i - 1));
+        } else if (above) {
+          parent[i] = find(static_cast<int>(up));
+        } else {
+          parent[i] = static_cast<int>(i);
+        }
       }
     }
-    std::unordered_map<int, int> region_of_root;
+    UnionFind& uf = ws_.uf;
     std::vector<int>& label = ws_.label;
     for (std::size_t i = 0; i < n; ++i) {
       if (!fg[i]) continue;
       const int r = uf.find(static_cast<int>(i));
-      auto [it, added] = region_of_root.emplace(r, static_cast<int>(region_size.size()));
-      if (added) region_size.push_back(0);
-      label[i] = it->second;
-      ++region_size[static_cast<std::size_t>(it->second)];
+      if (at(r) == i) {
+        label[i] = static_cast<int>(region_size.size());
+        region_size.push_back(0);
+      } else {
+        label[i] = label[at(r)];
+      }
+      ++region_size[at(label[i])];
     }
     regions = static_cast<int>(region_size.size());
   }
 
-  // Boundary lengths between depth-continuous neighbouring regions, each region's whole boundary, and
-  // its neighbours.
+  // Boundary lengths between depth-continuous neighbouring regions (ascending by region pair), each
+  // region's whole boundary, and its neighbours (ascending).
   void borders() {
     const std::vector<int>& label = ws_.label;
+    std::vector<std::pair<std::uint64_t, int>>& edges = ws_.edges;
+    edges.clear();
+    // Runs of one pair (a boundary crossed row after row) are counted before they are listed.
+    std::uint64_t last = 0;
+    int run = 0;
+    auto add = [&](int a, int b) {
+      const std::uint64_t k = static_cast<std::uint64_t>(std::min(a, b)) << 32 | static_cast<std::uint64_t>(std::max(a, b));
+      if (run > 0 && k == last) {
+        ++run;
+        return;
+      }
+      if (run > 0) edges.emplace_back(last, run);
+      last = k;
+      run = 1;
+    };
     for (int v = 0; v < h; ++v) {
       for (int u = 0; u < w; ++u) {
         const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
-        if (label[i] < 0) continue;
-        for (const std::size_t j : {u + 1 < w ? i + 1 : i, v + 1 < h ? i + static_cast<std::size_t>(w) : i}) {
-          if (j == i || label[j] < 0 || label[j] == label[i] || !continuous(i, j)) continue;
-          ++border[{std::min(label[i], label[j]), std::max(label[i], label[j])}];
+        const int li = label[i];
+        if (li < 0) continue;
+        if (u + 1 < w) {
+          const int lj = label[i + 1];
+          if (lj >= 0 && lj != li && continuous(i, i + 1)) add(li, lj);
+        }
+        if (v + 1 < h) {
+          const std::size_t j = i + static_cast<std::size_t>(w);
+          const int lj = label[j];
+          if (lj >= 0 && lj != li && continuous(i, j)) add(li, lj);
         }
       }
     }
+    if (run > 0) edges.emplace_back(last, run);
+    std::sort(edges.begin(), edges.end());
+    for (std::size_t e = 0; e < edges.size();) {
+      int count = 0;
+      std::size_t end = e;
+      for (; end < edges.size() && edges[end].first == edges[e].first; ++end) count += edges[end].second;
+      border.push_back({static_cast<int>(edges[e].first >> 32), static_cast<int>(edges[e].first & 0xffffffffU), count});
+      e = end;
+    }
     // Each region's whole boundary (to any other pixel), for telling islands from slivers.
-    boundary.assign(static_cast<std::size_t>(regions), 0);
+    boundary.assign(at(regions), 0);
     for (int v = 0; v < h; ++v) {
       for (int u = 0; u < w; ++u) {
         const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
         if (label[i] < 0) continue;
         const bool edge = u == 0 || v == 0 || u + 1 == w || v + 1 == h || label[i - 1] != label[i] || label[i + 1] != label[i] ||
                           label[i - static_cast<std::size_t>(w)] != label[i] || label[i + static_cast<std::size_t>(w)] != label[i];
-        boundary[static_cast<std::size_t>(label[i])] += edge ? 1 : 0;
+        boundary[at(label[i])] += edge ? 1 : 0;
       }
     }
-    neighbours.assign(static_cast<std::size_t>(regions), {});
-    for (const auto& [key, count] : border) {
-      neighbours[static_cast<std::size_t>(key.first)].emplace_back(key.second, count);
-      neighbours[static_cast<std::size_t>(key.second)].emplace_back(key.first, count);
+    // Neighbour lists in the order the pairs are listed: each one ascending by neighbour.
+    neighbour_start.assign(at(regions) + 1, 0);
+    for (const Border& b : border) {
+      ++neighbour_start[at(b.a) + 1];
+      ++neighbour_start[at(b.b) + 1];
+    }
+    for (std::size_t r = 0; r < at(regions); ++r) neighbour_start[r + 1] += neighbour_start[r];
+    neighbours.resize(2 * border.size());
+    std::vector<std::size_t> fill(neighbour_start.begin(), neighbour_start.end() - 1);
+    for (const Border& b : border) {
+      neighbours[fill[at(b.a)]++] = {b.b, b.count};
+      neighbours[fill[at(b.b)]++] = {b.a, b.count};
     }
   }
 
@@ -303,111 +491,173 @@ class Pass {
   void absorb_small_regions() {
     const std::vector<int>& label = ws_.label;
     const std::vector<Eigen::Vector2f>& chroma = ws_.chroma;
-    std::vector<Eigen::Vector2f> region_chroma(static_cast<std::size_t>(regions), Eigen::Vector2f::Zero());
+    std::vector<Eigen::Vector2f> region_chroma(at(regions), Eigen::Vector2f::Zero());
     for (std::size_t i = 0; i < n; ++i) {
-      if (label[i] >= 0) region_chroma[static_cast<std::size_t>(label[i])] += chroma[i];
+      if (label[i] >= 0) region_chroma[at(label[i])] += chroma[i];
     }
-    for (int r = 0; r < regions; ++r) region_chroma[static_cast<std::size_t>(r)] /= static_cast<float>(region_size[static_cast<std::size_t>(r)]);
-    merged = UnionFind(static_cast<std::size_t>(regions));
-    std::vector<int> order(static_cast<std::size_t>(regions));
+    for (int r = 0; r < regions; ++r) region_chroma[at(r)] /= static_cast<float>(region_size[at(r)]);
+    merged = UnionFind(at(regions));
+    std::vector<int> order(at(regions));
     std::iota(order.begin(), order.end(), 0);
-    std::sort(order.begin(), order.end(), [&](int a, int b) { return region_size[static_cast<std::size_t>(a)] < region_size[static_cast<std::size_t>(b)]; });
+    std::sort(order.begin(), order.end(), [&](int a, int b) { return region_size[at(a)] < region_size[at(b)]; });
     std::vector<int> grown(region_size);
+    std::vector<std::pair<int, double>> by_root;  // neighbouring group and its weight, in order of first appearance
     for (const int r : order) {
       const int root = merged.find(r);
-      if (grown[static_cast<std::size_t>(root)] >= options_.min_region) continue;
-      std::map<int, double> by_root;
-      for (const auto& [nb, count] : neighbours[static_cast<std::size_t>(r)]) {
+      if (grown[at(root)] >= options_.min_region) continue;
+      by_root.clear();
+      for (std::size_t q = neighbour_start[at(r)]; q < neighbour_start[at(r) + 1]; ++q) {
+        const auto [nb, count] = neighbours[q];
         const int nr = merged.find(nb);
-        const float dc = (region_chroma[static_cast<std::size_t>(r)] - region_chroma[static_cast<std::size_t>(nb)]).lpNorm<1>();
+        const float dc = (region_chroma[at(r)] - region_chroma[at(nb)]).lpNorm<1>();
         // A region of another colour is joined only when it nearly encloses this one (a speckle on a skin),
         // not when they merely touch (the edge-on side of one block against the next).
-        if (dc > 0.15F && count < boundary[static_cast<std::size_t>(r)] / 2) continue;
-        if (nr != root) by_root[nr] += count / (1.0 + dc / 0.05);
+        if (dc > 0.15F && count < boundary[at(r)] / 2) continue;
+        if (nr == root) continue;
+        auto it = std::find_if(by_root.begin(), by_root.end(), [&](const auto& e) { return e.first == nr; });
+        if (it == by_root.end()) by_root.emplace_back(nr, 0.0), it = by_root.end() - 1;
+        it->second += count / (1.0 + dc / 0.05);
       }
       if (by_root.empty()) continue;
-      const int best = std::max_element(by_root.begin(), by_root.end(), [](const auto& a, const auto& b) { return a.second < b.second; })->first;
-      const int total = grown[static_cast<std::size_t>(root)] + grown[static_cast<std::size_t>(best)];
-      merged.unite(root, best);
-      grown[static_cast<std::size_t>(merged.find(root))] = total;
+      // The heaviest; of equal weights, the lowest root (as a max over a map ordered by root).
+      std::pair<int, double> best = by_root.front();
+      for (const auto& e : by_root) {
+        if (e.second > best.second || (e.second == best.second && e.first < best.first)) best = e;
+      }
+      const int total = grown[at(root)] + grown[at(best.first)];
+      merged.unite(root, best.first);
+      grown[at(merged.find(root))] = total;
     }
   }
 
-  // Region statistics over a grouping's pixels.
-  Region build(const std::vector<int>& pixels) const {
-    const std::vector<Eigen::Vector3f>& point = ws_.point;
+  // The pixels of every region, region after region, each region's ascending.
+  void list_region_pixels() {
+    const std::vector<int>& label = ws_.label;
+    region_start.assign(at(regions) + 1, 0);
+    for (int r = 0; r < regions; ++r) region_start[at(r) + 1] = region_start[at(r)] + at(region_size[at(r)]);
+    ws_.region_pixels.resize(region_start.back());
+    std::vector<std::size_t> fill(region_start.begin(), region_start.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (label[i] >= 0) ws_.region_pixels[fill[at(label[i])]++] = static_cast<int>(i);
+    }
+  }
+
+  // The groups of regions by their merged root: roots ascending, each group's regions ascending (the
+  // order in which the old code concatenated a group's pixels).
+  void regroup() {
+    member_start.assign(at(regions) + 1, 0);
+    std::vector<int> root(at(regions));
+    for (int r = 0; r < regions; ++r) {
+      root[at(r)] = merged.find(r);
+      ++member_start[at(root[at(r)]) + 1];
+    }
+    for (std::size_t r = 0; r < at(regions); ++r) member_start[r + 1] += member_start[r];
+    members.resize(at(regions));
+    std::vector<std::size_t> fill(member_start.begin(), member_start.end() - 1);
+    for (int r = 0; r < regions; ++r) members[fill[at(root[at(r)])]++] = r;
+  }
+
+  // Appends a group's pixels in that order.
+  void gather(int root, std::vector<int>& out) const {
+    for (std::size_t m = member_start[at(root)]; m < member_start[at(root) + 1]; ++m) {
+      const int r = members[m];
+      out.insert(out.end(), ws_.region_pixels.begin() + static_cast<long>(region_start[at(r)]),
+                 ws_.region_pixels.begin() + static_cast<long>(region_start[at(r) + 1]));
+    }
+  }
+
+  // Chromaticity (of the lit pixels when there are enough) and 90th percentile brightness, by a
+  // histogram of the peak channel values (brightness takes 256 values).
+  Colour colour(const int* pixels, std::size_t count) const {
     const std::vector<Eigen::Vector2f>& chroma = ws_.chroma;
-    const std::vector<float>& depth = ws_.depth;
-    Region g;
-    g.pixels = pixels;
-    std::vector<float> bright;
-    bright.reserve(pixels.size());
+    std::array<int, 256> histogram{};
     Eigen::Vector2f csum = Eigen::Vector2f::Zero(), call = Eigen::Vector2f::Zero();
     int ccount = 0;
-    g.lo = Eigen::Vector3d::Constant(1e9);
-    g.hi = Eigen::Vector3d::Constant(-1e9);
-    g.mean = Eigen::Vector3d::Zero();
-    std::vector<float> depths;
-    depths.reserve(pixels.size());
-    std::array<std::vector<double>, 3> axis;
-    for (const int pi : pixels) {
-      const std::size_t i = static_cast<std::size_t>(pi);
-      const float b = static_cast<float>(std::max({f.rgb[3 * i], f.rgb[3 * i + 1], f.rgb[3 * i + 2]})) / 255.0F;
-      bright.push_back(b);
+    for (std::size_t q = 0; q < count; ++q) {
+      const std::size_t i = at(pixels[q]);
+      const std::uint8_t peak = ws_.peak[i];
+      ++histogram[peak];
       call += chroma[i];
-      if (b > 0.12F) {
+      if (kBright.of[peak] > 0.12F) {
         csum += chroma[i];
         ++ccount;
       }
-      const Eigen::Vector3d p = point[i].cast<double>();
-      for (int k = 0; k < 3; ++k) axis[k].push_back(p[k]);
-      g.mean += p;
-      depths.push_back(depth[i]);
     }
-    const float count = static_cast<float>(pixels.size());
-    g.chroma = ccount > static_cast<int>(pixels.size()) / 5 ? Eigen::Vector2f(csum / static_cast<float>(ccount)) : Eigen::Vector2f(call / count);
-    std::nth_element(bright.begin(), bright.begin() + static_cast<long>(0.9 * static_cast<double>(bright.size() - 1)), bright.end());
-    g.bright = bright[static_cast<std::size_t>(0.9 * static_cast<double>(bright.size() - 1))];
-    g.mean /= static_cast<double>(pixels.size());
+    Colour c;
+    c.chroma = ccount > static_cast<int>(count) / 5 ? Eigen::Vector2f(csum / static_cast<float>(ccount)) : Eigen::Vector2f(call / static_cast<float>(count));
+    const std::size_t rank = static_cast<std::size_t>(0.9 * static_cast<double>(count - 1));
+    std::size_t below = 0;
+    for (std::size_t v = 0; v < 256; ++v) {
+      below += static_cast<std::size_t>(histogram[v]);
+      if (below > rank) {
+        c.bright = kBright.of[v];
+        break;
+      }
+    }
+    return c;
+  }
+
+  // The 3D statistics of pixels. `full`: also the horizontal bounds, the median depth and the top's
+  // share (what classification needs beyond what `fits` does).
+  Shape shape(const int* pixels, std::size_t count, bool full) const {
+    const std::vector<Eigen::Vector3f>& point = ws_.point;
+    Shape g;
+    g.lo = Eigen::Vector3d::Constant(1e9);
+    g.hi = Eigen::Vector3d::Constant(-1e9);
+    g.mean = Eigen::Vector3d::Zero();
+    std::array<std::vector<float>, 3>& axis = ws_.axis;
+    std::vector<float>& depths = ws_.depths;
+    for (int k = 0; k < 3; ++k) axis[at(k)].resize(count);
+    depths.resize(full ? count : 0);
+    for (std::size_t q = 0; q < count; ++q) {
+      const std::size_t i = at(pixels[q]);
+      const Eigen::Vector3f& pf = point[i];
+      axis[0][q] = pf.x();
+      axis[1][q] = pf.y();
+      axis[2][q] = pf.z();
+      g.mean += pf.cast<double>();
+      if (full) depths[q] = ws_.depth[i];
+    }
+    g.mean /= static_cast<double>(count);
     // Robust bounds: a few stray pixels of a neighbour (joined as a small region) must not stretch them.
-    for (int k = 0; k < 3; ++k) {
-      auto& v = axis[k];
-      const auto lo_at = static_cast<long>(0.015 * static_cast<double>(v.size() - 1)), hi_at = static_cast<long>(0.985 * static_cast<double>(v.size() - 1));
-      std::nth_element(v.begin(), v.begin() + lo_at, v.end());
-      g.lo[k] = v[static_cast<std::size_t>(lo_at)];
-      std::nth_element(v.begin(), v.begin() + hi_at, v.end());
-      g.hi[k] = v[static_cast<std::size_t>(hi_at)];
+    const auto lo_at = static_cast<long>(0.015 * static_cast<double>(count - 1)), hi_at = static_cast<long>(0.985 * static_cast<double>(count - 1));
+    for (int k = full ? 0 : 2; k < 3; ++k) {
+      const auto [lo, hi] = select_ranks(axis[at(k)], static_cast<std::size_t>(lo_at), static_cast<std::size_t>(hi_at), ws_.selection);
+      g.lo[k] = lo;
+      g.hi[k] = hi;
     }
-    std::nth_element(depths.begin(), depths.begin() + static_cast<long>(depths.size() / 2), depths.end());
-    g.depth = depths[depths.size() / 2];
+    if (full) g.depth = select_ranks(depths, count / 2, count / 2, ws_.selection).first;
     // Principal horizontal extents.
     Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
-    for (const int pi : pixels) {
-      const Eigen::Vector2d d = point[static_cast<std::size_t>(pi)].head<2>().cast<double>() - g.mean.head<2>();
+    for (std::size_t q = 0; q < count; ++q) {
+      const Eigen::Vector2d d = point[at(pixels[q])].head<2>().cast<double>() - g.mean.head<2>();
       cov += d * d.transpose();
     }
     const double a = cov(0, 0), b = cov(0, 1), c = cov(1, 1);
     const double angle = 0.5 * std::atan2(2 * b, a - c);
     const Eigen::Vector2d ax(std::cos(angle), std::sin(angle)), ay(-std::sin(angle), std::cos(angle));
     double x0 = 1e9, x1 = -1e9, y0 = 1e9, y1 = -1e9;
-    for (const int pi : pixels) {
-      const Eigen::Vector2d q = point[static_cast<std::size_t>(pi)].head<2>().cast<double>();
-      x0 = std::min(x0, q.dot(ax));
-      x1 = std::max(x1, q.dot(ax));
-      y0 = std::min(y0, q.dot(ay));
-      y1 = std::max(y1, q.dot(ay));
+    for (std::size_t q = 0; q < count; ++q) {
+      const Eigen::Vector2d p = point[at(pixels[q])].head<2>().cast<double>();
+      x0 = std::min(x0, p.dot(ax));
+      x1 = std::max(x1, p.dot(ax));
+      y0 = std::min(y0, p.dot(ay));
+      y1 = std::max(y1, p.dot(ay));
     }
     g.e1 = std::max(x1 - x0, y1 - y0);
     g.e2 = std::min(x1 - x0, y1 - y0);
     // A region that reaches down to the foreground cut stands on the plane.
     g.height = g.hi.z() - (g.lo.z() < options_.plane_z + options_.min_height + 0.004 ? options_.plane_z : g.lo.z());
-    int top = 0;
-    for (const int pi : pixels) top += point[static_cast<std::size_t>(pi)].z() > g.hi.z() - 0.004 ? 1 : 0;
-    g.top_share = static_cast<double>(top) / static_cast<double>(pixels.size());
+    if (full) {
+      int top = 0;
+      for (std::size_t q = 0; q < count; ++q) top += point[at(pixels[q])].z() > g.hi.z() - 0.004 ? 1 : 0;
+      g.top_share = static_cast<double>(top) / static_cast<double>(count);
+    }
     return g;
   }
 
-  double size_cost(const Region& g, const PaletteClass& k) const {
+  double size_cost(const Region& r, const PaletteClass& k) const {
+    const Shape& g = r.shape;
     Eigen::Vector2d s(k.size.x(), k.size.y());
     if (s.x() < s.y()) std::swap(s.x(), s.y());
     const double dh = (g.height - k.size.z()) / k.size.z();
@@ -418,12 +668,12 @@ class Pass {
     c += std::pow(std::max(0.0, g.e2 / s.norm() - 1.1) / 0.15, 2);
     // A flat top puts a large share of the visible points within 4 mm of the highest; a round one
     // (the cap of a ball) about an eighth.
-    if (!g.covered && k.top == PaletteClass::Top::kFlat && g.top_share < 0.3) c += std::pow((0.3 - g.top_share) / 0.07, 2);
-    if (!g.covered && k.top == PaletteClass::Top::kRound && g.top_share > 0.25) c += std::pow((g.top_share - 0.25) / 0.07, 2);
+    if (!r.covered && k.top == PaletteClass::Top::kFlat && g.top_share < 0.3) c += std::pow((0.3 - g.top_share) / 0.07, 2);
+    if (!r.covered && k.top == PaletteClass::Top::kRound && g.top_share > 0.25) c += std::pow((g.top_share - 0.25) / 0.07, 2);
     return c;
   }
 
-  double colour_cost(const Region& g, const Eigen::Vector3f& albedo) const {
+  static double colour_cost(const Colour& g, const Eigen::Vector3f& albedo) {
     const Eigen::Vector2f ca = chroma_of(albedo);
     double c = (g.chroma - ca).norm() / 0.035;
     if (colourfulness(ca) < 0.06F) {
@@ -435,18 +685,18 @@ class Pass {
 
   // A class's colour cost over the region's pixels: each (lit) pixel takes its nearest class colour; the
   // mean chromaticity distance plus, when the class states its mix, how far the shares are from it.
-  double class_colour_cost(const Region& g, const PaletteClass& k) const {
+  double class_colour_cost(const Region& g, const PaletteClass& k, const ClassColours& kc) const {
     const std::vector<Eigen::Vector2f>& chroma = ws_.chroma;
-    if (k.colors.size() == 1) return colour_cost(g, k.colors[0]);
-    std::vector<Eigen::Vector2f> cc;
-    for (const auto& c : k.colors) cc.push_back(chroma_of(c));
-    std::vector<double> share(k.colors.size(), 0.0);
+    if (k.colors.size() == 1) return colour_cost(g.colour, k.colors[0]);
+    const std::vector<Eigen::Vector2f>& cc = kc.chroma;
+    share.assign(k.colors.size(), 0.0);
     double dist = 0;
     int used = 0;
-    const std::size_t stride = std::max<std::size_t>(1, g.pixels.size() / 2000);
-    for (std::size_t q = 0; q < g.pixels.size(); q += stride) {
-      const std::size_t i = static_cast<std::size_t>(g.pixels[q]);
-      if (std::max({f.rgb[3 * i], f.rgb[3 * i + 1], f.rgb[3 * i + 2]}) < 30) continue;
+    const int* pixels = ws_.group_pixels.data() + g.first;
+    const std::size_t stride = std::max<std::size_t>(1, g.count / 2000);
+    for (std::size_t q = 0; q < g.count; q += stride) {
+      const std::size_t i = at(pixels[q]);
+      if (ws_.peak[i] < 30) continue;
       std::size_t best = 0;
       float bd = 1e9F;
       for (std::size_t c = 0; c < cc.size(); ++c) {
@@ -460,111 +710,166 @@ class Pass {
       dist += bd;
       ++used;
     }
-    if (used == 0) return colour_cost(g, k.colors[0]);
+    if (used == 0) return colour_cost(g.colour, k.colors[0]);
     double c = dist / used / 0.035;
     // Shares only tell classes apart when the colours do (a kiwi's two browns have one chromaticity).
-    bool distinct = true;
-    for (std::size_t a = 0; a < cc.size(); ++a) {
-      for (std::size_t b = a + 1; b < cc.size(); ++b) distinct = distinct && (cc[a] - cc[b]).norm() > 0.05F;
-    }
-    if (!k.mix.empty() && distinct) {
+    if (!k.mix.empty() && kc.distinct) {
       // A distant object shows few speckles: the shares say less the fewer pixels there are.
-      const double trust = std::min(1.0, static_cast<double>(g.pixels.size()) / 1500.0);
+      const double trust = std::min(1.0, static_cast<double>(g.count) / 1500.0);
       for (std::size_t m = 0; m < share.size(); ++m) c += trust * std::abs(share[m] / used - k.mix[m]) / 0.08;
     }
     return c;
   }
 
-  bool fits(const Region& g, const PaletteClass& k) const {
+  bool fits(const Shape& g, const PaletteClass& k) const {
     const double big = std::max(k.size.x(), k.size.y()), small = std::min(k.size.x(), k.size.y());
     return g.e1 <= big * options_.size_tolerance && g.e2 <= small * options_.size_tolerance + 0.01 &&
            g.height <= k.size.z() * options_.size_tolerance;
   }
 
-  // The current groups of regions (by their merged root) with their pixels.
-  std::map<int, std::vector<int>> groups() {
-    std::map<int, std::vector<int>> by_root;
-    for (int r = 0; r < regions; ++r) {
-      auto& dst = by_root[merged.find(r)];
-      dst.insert(dst.end(), region_pixels[static_cast<std::size_t>(r)].begin(), region_pixels[static_cast<std::size_t>(r)].end());
+  // A group's colour statistics, computed when first asked for after the group last changed.
+  const Colour& group_colour(int root) {
+    if (!colour_known[at(root)]) {
+      std::vector<int>& px = ws_.gathered;
+      px.clear();
+      gather(root, px);
+      group_colours[at(root)] = colour(px.data(), px.size());
+      colour_known[at(root)] = 1;
     }
-    return by_root;
+    return group_colours[at(root)];
   }
 
-  // 4. Multi-coloured classes: merge adjacent regions that are two colours of one class.
-  void merge_multicoloured() {
-    const std::vector<int>& label = ws_.label;
-    region_pixels.assign(static_cast<std::size_t>(regions), {});
-    for (std::size_t i = 0; i < n; ++i) {
-      if (label[i] >= 0) region_pixels[static_cast<std::size_t>(label[i])].push_back(static_cast<int>(i));
+  // The shape of two groups' union (a's pixels, then b's), kept until one of them changes.
+  const Shape& union_shape(int a, int b) {
+    const auto k = std::make_pair(a, b);
+    auto it = union_shapes.find(k);
+    if (it == union_shapes.end()) {
+      std::vector<int>& px = ws_.gathered;
+      px.clear();
+      gather(a, px);
+      gather(b, px);
+      it = union_shapes.emplace(k, shape(px.data(), px.size(), false)).first;
     }
+    return it->second;
+  }
+
+  // 4. Multi-coloured classes: merge adjacent regions that are two colours of one class, one pair per
+  //    pass, first in the order of the region pairs.
+  void merge_multicoloured() {
+    list_region_pixels();
+    regroup();
+    group_colours.assign(at(regions), Colour{});
+    colour_known.assign(at(regions), 0);
+    bool any = false;
+    for (const PaletteClass& k : palette_.classes) any = any || k.colors.size() >= 2;
+    if (!any) return;
     for (int pass = 0; pass < 4; ++pass) {
-      auto by_root = groups();
-      std::map<int, Region> stats;
-      for (const auto& [root, pixels] : by_root) stats.emplace(root, build(pixels));
       bool changed = false;
-      for (const auto& [key, count] : border) {
-        const int a = merged.find(key.first), b = merged.find(key.second);
-        if (a == b || count < 3) continue;
-        const Region& ra = stats.at(a);
-        const Region& rb = stats.at(b);
+      int kept = -1, gone = -1;
+      for (const Border& e : border) {
+        const int a = merged.find(e.a), b = merged.find(e.b);
+        if (a == b || e.count < 3) continue;
+        const Colour& ra = group_colour(a);
+        const Colour& rb = group_colour(b);
         for (const PaletteClass& k : palette_.classes) {
           if (k.colors.size() < 2) continue;
-          auto colour_of = [&](const Region& g) {
+          auto colour_of = [&](const Colour& g) {
             double best = 1e9;
             for (const auto& col : k.colors) best = std::min(best, colour_cost(g, col));
             return best;
           };
           if (colour_of(ra) > 2.0 || colour_of(rb) > 2.0) continue;
-          std::vector<int> both = ra.pixels;
-          both.insert(both.end(), rb.pixels.begin(), rb.pixels.end());
-          if (!fits(build(both), k)) continue;
+          if (!fits(union_shape(a, b), k)) continue;
           merged.unite(a, b);
+          kept = std::min(a, b);
+          gone = std::max(a, b);
           changed = true;
           break;
         }
-        if (changed) break;  // statistics are stale: recompute
+        if (changed) break;
       }
       if (!changed) break;
+      regroup();
+      colour_known[at(kept)] = 0;
+      for (auto it = union_shapes.begin(); it != union_shapes.end();) {
+        const bool stale = it->first.first == kept || it->first.second == kept || it->first.first == gone || it->first.second == gone;
+        it = stale ? union_shapes.erase(it) : std::next(it);
+      }
     }
   }
 
   // 5. Classify: each group of enough pixels takes the palette class of least colour and size cost.
   void classify() {
     std::vector<Region> final_regions;
-    for (const auto& [root, pixels] : groups()) {
-      if (static_cast<int>(pixels.size()) >= options_.min_pixels) final_regions.push_back(build(pixels));
+    ws_.group_pixels.clear();
+    for (int root = 0; root < regions; ++root) {
+      if (merged.find(root) != root) continue;
+      std::size_t count = 0;
+      for (std::size_t m = member_start[at(root)]; m < member_start[at(root) + 1]; ++m) count += at(region_size[at(members[m])]);
+      if (static_cast<int>(count) < options_.min_pixels) continue;
+      Region g;
+      g.first = ws_.group_pixels.size();
+      g.count = count;
+      gather(root, ws_.group_pixels);
+      final_regions.push_back(g);
+    }
+    for (Region& g : final_regions) {
+      const int* pixels = ws_.group_pixels.data() + g.first;
+      g.colour = colour(pixels, g.count);
+    }
+    for (Region& g : final_regions) {
+      const int* pixels = ws_.group_pixels.data() + g.first;
+      g.shape = shape(pixels, g.count, true);
     }
     for (Region& g : final_regions) {
       for (const Region& other : final_regions) {
         if (&other == &g) continue;
-        const bool above = other.lo.z() > g.hi.z() - 0.015 && other.lo.z() < g.hi.z() + 0.015;
-        const bool overlaps = other.lo.x() < g.hi.x() && other.hi.x() > g.lo.x() && other.lo.y() < g.hi.y() && other.hi.y() > g.lo.y();
+        const Shape& a = g.shape;
+        const Shape& o = other.shape;
+        const bool above = o.lo.z() > a.hi.z() - 0.015 && o.lo.z() < a.hi.z() + 0.015;
+        const bool overlaps = o.lo.x() < a.hi.x() && o.hi.x() > a.lo.x() && o.lo.y() < a.hi.y() && o.hi.y() > a.lo.y();
         g.covered = g.covered || (above && overlaps);
       }
     }
+    std::vector<ClassColours> class_colours(palette_.classes.size());
+    for (std::size_t c = 0; c < palette_.classes.size(); ++c) {
+      const PaletteClass& k = palette_.classes[c];
+      if (k.colors.size() < 2) continue;
+      ClassColours& kc = class_colours[c];
+      for (const auto& col : k.colors) kc.chroma.push_back(chroma_of(col));
+      for (std::size_t a = 0; a < kc.chroma.size(); ++a) {
+        for (std::size_t b = a + 1; b < kc.chroma.size(); ++b) kc.distinct = kc.distinct && (kc.chroma[a] - kc.chroma[b]).norm() > 0.05F;
+      }
+    }
+    std::vector<std::pair<std::uint16_t, int>> votes;
     for (const Region& g : final_regions) {
-      const std::vector<int>& pixels = g.pixels;
+      const Shape& shp = g.shape;
       double best = 1e18;
       const PaletteClass* cls = nullptr;
-      for (const PaletteClass& k : palette_.classes) {
-        const double total = class_colour_cost(g, k) + size_cost(g, k);
+      for (std::size_t c = 0; c < palette_.classes.size(); ++c) {
+        const PaletteClass& k = palette_.classes[c];
+        const double total = class_colour_cost(g, k, class_colours[c]) + size_cost(g, k);
         if (total < best) {
           best = total;
           cls = &k;
         }
       }
-      if (!cls || best > options_.max_cost || g.e2 < 0.004) {  // nothing fits, or a sliver (an edge-on surface)
+      if (!cls || best > options_.max_cost || shp.e2 < 0.004) {  // nothing fits, or a sliver (an edge-on surface)
         ++result.unknown;
         continue;
       }
       Segment s;
       s.cost = best;
-      s.pixels = pixels;
+      s.pixels.assign(ws_.group_pixels.begin() + static_cast<long>(g.first), ws_.group_pixels.begin() + static_cast<long>(g.first + g.count));
       msg::Detection& d = s.detection;
       int u0 = w, v0 = h, u1 = -1, v1 = -1;
-      for (const int pi : pixels) {
-        const int u = pi % w, v = pi / w;
+      const double inv_w = 1.0 / w;
+      for (const int pi : s.pixels) {
+        // pi / w and pi % w without a division per pixel: the estimate is off by one at most.
+        int v = static_cast<int>(pi * inv_w);
+        if (v * w > pi) --v;
+        else if ((v + 1) * w <= pi) ++v;
+        const int u = pi - v * w;
         u0 = std::min(u0, u);
         u1 = std::max(u1, u);
         v0 = std::min(v0, v);
@@ -573,21 +878,34 @@ class Pass {
       d.box = {static_cast<double>(u0), static_cast<double>(v0), static_cast<double>(u1 - u0 + 1), static_cast<double>(v1 - v0 + 1)};
       d.class_name = cls->name;
       d.score = std::exp(-best / 4.0);
-      d.position_in_base = vision::to_msg(g.mean);
+      d.position_in_base = vision::to_msg(shp.mean);
       d.has_position = true;
-      d.extent_min = vision::to_msg(g.lo);
-      d.extent_max = vision::to_msg(g.hi);
-      d.depth = g.depth;
-      d.pixels = static_cast<std::uint32_t>(pixels.size());
+      d.extent_min = vision::to_msg(shp.lo);
+      d.extent_max = vision::to_msg(shp.hi);
+      d.depth = shp.depth;
+      d.pixels = static_cast<std::uint32_t>(s.pixels.size());
       if (!f.instance_mask.empty()) {
-        std::map<std::uint16_t, int> votes;
-        for (const int pi : pixels) ++votes[f.instance_mask[static_cast<std::size_t>(pi)]];
-        const auto top = std::max_element(votes.begin(), votes.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
-        if (top->first > 0 && top->first <= f.instance_names.size()) d.truth = f.instance_names[top->first - 1U];
+        // The instance most of it shows; of equal counts, the lowest id.
+        votes.clear();
+        for (const int pi : s.pixels) {
+          const std::uint16_t id = f.instance_mask[at(pi)];
+          auto it = std::find_if(votes.begin(), votes.end(), [&](const auto& e) { return e.first == id; });
+          if (it == votes.end()) votes.emplace_back(id, 1);
+          else ++it->second;
+        }
+        std::pair<std::uint16_t, int> top = votes.front();
+        for (const auto& e : votes) {
+          if (e.second > top.second || (e.second == top.second && e.first < top.first)) top = e;
+        }
+        if (top.first > 0 && top.first <= f.instance_names.size()) d.truth = f.instance_names[top.first - 1U];
       }
       result.segments.push_back(std::move(s));
     }
   }
+
+  struct Border {
+    int a, b, count;  // regions a < b, boundary pixel pairs
+  };
 
   const msg::RgbdFrame& f;
   const Palette& palette_;
@@ -599,18 +917,23 @@ class Pass {
   SegmentResult result;
   int regions = 0;
   std::vector<int> region_size;
-  std::map<std::pair<int, int>, int> border;
+  std::vector<Border> border;
   std::vector<int> boundary;
-  std::vector<std::vector<std::pair<int, int>>> neighbours;
-  UnionFind merged{0};
-  std::vector<std::vector<int>> region_pixels;
+  std::vector<std::size_t> neighbour_start;
+  std::vector<std::pair<int, int>> neighbours;  // neighbour region, boundary pixel pairs
+  UnionFind merged{0};                          // over regions
+  std::vector<std::size_t> region_start;        // region r's pixels: ws_.region_pixels[region_start[r], region_start[r + 1])
+  std::vector<std::size_t> member_start;        // group (by root) g's regions: members[member_start[g], member_start[g + 1])
+  std::vector<int> members;
+  std::vector<Colour> group_colours;
+  std::vector<char> colour_known;
+  std::map<std::pair<int, int>, Shape> union_shapes;
+  mutable std::vector<double> share;
 };
 
 }  // namespace
 
 SegmentResult Segmenter::segment(const msg::RgbdFrame& f) const {
-  // Per-pixel scratch, kept per thread between frames: allocating and faulting in ~10 MB per 640x480
-  // frame cost more than the segmentation itself.
   thread_local Workspace ws;
   return Pass(f, palette_, options_, ws).run();
 }
