@@ -9,6 +9,7 @@
 #include <array>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <sstream>
@@ -150,6 +151,12 @@ struct UnionFind {
   }
 };
 
+// Scratch of select_ranks.
+struct Selection {
+  std::vector<std::uint8_t> bucket;
+  std::vector<float> first, second;
+};
+
 // Per-pixel scratch, kept per thread between frames: allocating and faulting in ~10 MB per 640x480
 // frame cost more than the segmentation itself. Only foreground pixels' entries are read, and every
 // pixel's fg and label are written by the foreground pass, so nothing is cleared between frames.
@@ -163,10 +170,11 @@ struct Workspace {
   UnionFind uf{0};                 // over pixels
   std::vector<std::pair<std::uint64_t, int>> edges;  // border pixel pairs (lower region << 32 | higher region) and a run of them
   std::vector<int> region_pixels;          // every region's pixels (ascending), region after region
+  std::vector<int> fg_pixels;              // the foreground pixels, ascending
   std::vector<int> gathered;               // one group's or one pair's pixels
   std::array<std::vector<float>, 3> axis;  // selection scratch
   std::vector<float> depths;
-  std::vector<float> selection;
+  Selection selection;
   std::vector<int> group_pixels;  // the classified groups' pixels, group after group
   std::vector<double> ray_x, ray_x_abs;  // per column: the base-frame height gained per metre of depth
   void resize(std::size_t n) {
@@ -177,6 +185,7 @@ struct Workspace {
     peak.resize(n);
     label.resize(n);
     uf.parent.resize(n);
+    fg_pixels.resize(n);
   }
 };
 
@@ -217,39 +226,52 @@ struct Region {
   bool covered = false;  // another region rests on it: its top is hidden, its shape cue unreliable
 };
 
-// The values of ranks k1 <= k2 (0-based) of v, exactly those std::nth_element finds: a histogram of
-// 256 buckets over the values' range (a monotone map: a lower bucket holds only smaller values), then a
-// selection within the bucket of each rank. `scratch` holds a bucket's values.
-std::pair<float, float> select_ranks(const std::vector<float>& v, std::size_t k1, std::size_t k2, std::vector<float>& scratch) {
-  float lo = v[0], hi = v[0];
-  for (const float x : v) {
-    lo = std::min(lo, x);
-    hi = std::max(hi, x);
-  }
+// The values of ranks k1 <= k2 (0-based) of v[0, n), whose least and greatest values are lo and hi:
+// exactly what std::nth_element finds. A histogram of 256 buckets over [lo, hi] (a monotone map: a lower
+// bucket holds only smaller values), then a selection within the bucket of each rank.
+std::pair<float, float> select_ranks(const float* v, std::size_t n, float lo, float hi, std::size_t k1, std::size_t k2, Selection& s) {
   const float scale = 255.0F / (hi - lo);
   if (!(hi > lo) || !std::isfinite(scale) || !(scale > 0)) {  // all equal, or a range a float cannot scale: plain selection
-    scratch.assign(v.begin(), v.end());
-    std::nth_element(scratch.begin(), scratch.begin() + static_cast<long>(k1), scratch.end());
-    const float a = scratch[k1];
-    std::nth_element(scratch.begin(), scratch.begin() + static_cast<long>(k2), scratch.end());
-    return {a, scratch[k2]};
+    s.first.assign(v, v + n);
+    std::nth_element(s.first.begin(), s.first.begin() + static_cast<long>(k1), s.first.end());
+    const float a = s.first[k1];
+    std::nth_element(s.first.begin(), s.first.begin() + static_cast<long>(k2), s.first.end());
+    return {a, s.first[k2]};
   }
-  auto bucket = [&](float x) { return std::min(static_cast<int>((x - lo) * scale), 255); };
-  std::array<std::size_t, 256> histogram{};
-  for (const float x : v) ++histogram[static_cast<std::size_t>(bucket(x))];
-  auto value_of_rank = [&](std::size_t k) {
-    std::size_t before = 0;
-    int b = 0;
-    while (before + histogram[static_cast<std::size_t>(b)] <= k) before += histogram[static_cast<std::size_t>(b++)];
-    scratch.clear();
-    for (const float x : v) {
-      if (bucket(x) == b) scratch.push_back(x);
+  s.bucket.resize(n);
+  std::uint8_t* bucket = s.bucket.data();
+  // Two histograms, alternately, so that runs of one bucket do not wait on their own increments.
+  std::array<std::array<std::size_t, 256>, 2> histogram{};
+  for (std::size_t q = 0; q < n; ++q) {
+    const auto b = static_cast<std::uint8_t>(std::min(static_cast<int>((v[q] - lo) * scale), 255));
+    bucket[q] = b;
+    ++histogram[q & 1U][b];
+  }
+  auto locate = [&](std::size_t k, std::size_t& before) {
+    before = 0;
+    std::size_t b = 0;
+    while (before + histogram[0][b] + histogram[1][b] <= k) {
+      before += histogram[0][b] + histogram[1][b];
+      ++b;
     }
-    std::nth_element(scratch.begin(), scratch.begin() + static_cast<long>(k - before), scratch.end());
-    return scratch[k - before];
+    return static_cast<std::uint8_t>(b);
   };
-  const float a = value_of_rank(k1);
-  return {a, k2 == k1 ? a : value_of_rank(k2)};
+  std::size_t before1 = 0, before2 = 0;
+  const std::uint8_t b1 = locate(k1, before1), b2 = locate(k2, before2);
+  s.first.clear();
+  s.second.clear();
+  for (std::size_t q = 0; q < n; ++q) {
+    if (bucket[q] == b1) s.first.push_back(v[q]);
+    else if (bucket[q] == b2) s.second.push_back(v[q]);
+  }
+  std::nth_element(s.first.begin(), s.first.begin() + static_cast<long>(k1 - before1), s.first.end());
+  const float a = s.first[k1 - before1];
+  if (b2 == b1) {
+    std::nth_element(s.first.begin(), s.first.begin() + static_cast<long>(k2 - before1), s.first.end());
+    return {a, s.first[k2 - before1]};
+  }
+  std::nth_element(s.second.begin(), s.second.begin() + static_cast<long>(k2 - before2), s.second.end());
+  return {a, s.second[k2 - before2]};
 }
 
 // A multi-coloured class's colours as chromaticities, and whether they tell each other apart.
@@ -318,7 +340,9 @@ class Pass {
     Eigen::Vector3f* point = ws_.point.data();
     std::uint8_t* peak = ws_.peak.data();
     Eigen::Vector2f* chroma = ws_.chroma.data();
+    int* listed = ws_.fg_pixels.data();
     int invalid = 0, foreground = 0;
+    int u_lo = width, u_hi = -1, v_lo = height, v_hi = -1;
     for (int v = 0; v < height; ++v) {
       const double ky = rot(2, 1) * ((v - cam.cy) / cam.fy) + rot(2, 2);
       const double aky = std::abs(rot(2, 1) * ((v - cam.cy) / cam.fy)) + std::abs(rot(2, 2));
@@ -345,11 +369,17 @@ class Pass {
         peak[i] = std::max({r, g, b});
         // kBright.of[c] is c / 255.0F: the same vector as Eigen::Vector3f(r, g, b) / 255.0F.
         chroma[i] = chroma_of(Eigen::Vector3f(kBright.of[r], kBright.of[g], kBright.of[b]));
-        ++foreground;
+        listed[foreground++] = static_cast<int>(i);
+        u_lo = std::min(u_lo, u);
+        u_hi = std::max(u_hi, u);
+        v_lo = std::min(v_lo, v);
+        v_hi = std::max(v_hi, v);
       }
     }
     result.invalid_depth += invalid;
     result.foreground_pixels += foreground;
+    fg_count = static_cast<std::size_t>(foreground);
+    box = {u_lo, u_hi + 1, v_lo, v_hi + 1};
   }
 
   bool continuous(std::size_t a, std::size_t b) const {
@@ -379,9 +409,9 @@ class Pass {
       }
       return x;
     };
-    const int width = w, height = h;
-    for (int v = 0; v < height; ++v) {
-      for (int u = 0; u < width; ++u) {
+    const int width = w;
+    for (int v = box.v0; v < box.v1; ++v) {
+      for (int u = box.u0; u < box.u1; ++u) {
         const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(width) + static_cast<std::size_t>(u);
         if (!fg[i]) continue;
         const bool left = u > 0 && fg[i - 1] && joined(i - 1, i);
@@ -400,18 +430,21 @@ class Pass {
         }
       }
     }
-    UnionFind& uf = ws_.uf;
-    std::vector<int>& label = ws_.label;
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!fg[i]) continue;
-      const int r = uf.find(static_cast<int>(i));
-      if (at(r) == i) {
+    // Labels, sizes and chromaticity sums (in pixel order, as before) over the foreground, ascending.
+    int* label = ws_.label.data();
+    const int* listed = ws_.fg_pixels.data();
+    for (std::size_t q = 0; q < fg_count; ++q) {
+      const int i = listed[q];
+      const int r = find(i);
+      if (r == i) {
         label[i] = static_cast<int>(region_size.size());
         region_size.push_back(0);
+        region_chroma.emplace_back(Eigen::Vector2f::Zero());
       } else {
-        label[i] = label[at(r)];
+        label[i] = label[r];
       }
       ++region_size[at(label[i])];
+      region_chroma[at(label[i])] += chroma[i];
     }
     regions = static_cast<int>(region_size.size());
   }
@@ -435,20 +468,21 @@ class Pass {
       last = k;
       run = 1;
     };
-    for (int v = 0; v < h; ++v) {
-      for (int u = 0; u < w; ++u) {
-        const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
-        const int li = label[i];
+    // One pass: the depth-continuous pairs to the right and below, and whether the pixel is on its
+    // region's boundary (to any other pixel), for telling islands from slivers.
+    boundary.assign(at(regions), 0);
+    const int* lab = label.data();
+    const std::size_t row = static_cast<std::size_t>(w);
+    for (int v = box.v0; v < box.v1; ++v) {
+      for (int u = box.u0; u < box.u1; ++u) {
+        const std::size_t i = static_cast<std::size_t>(v) * row + static_cast<std::size_t>(u);
+        const int li = lab[i];
         if (li < 0) continue;
-        if (u + 1 < w) {
-          const int lj = label[i + 1];
-          if (lj >= 0 && lj != li && continuous(i, i + 1)) add(li, lj);
-        }
-        if (v + 1 < h) {
-          const std::size_t j = i + static_cast<std::size_t>(w);
-          const int lj = label[j];
-          if (lj >= 0 && lj != li && continuous(i, j)) add(li, lj);
-        }
+        const int right = u + 1 < w ? lab[i + 1] : -1, below = v + 1 < h ? lab[i + row] : -1;
+        if (right >= 0 && right != li && continuous(i, i + 1)) add(li, right);
+        if (below >= 0 && below != li && continuous(i, i + row)) add(li, below);
+        const bool edge = u == 0 || v == 0 || u + 1 == w || v + 1 == h || lab[i - 1] != li || right != li || lab[i - row] != li || below != li;
+        boundary[at(li)] += edge ? 1 : 0;
       }
     }
     if (run > 0) edges.emplace_back(last, run);
@@ -459,17 +493,6 @@ class Pass {
       for (; end < edges.size() && edges[end].first == edges[e].first; ++end) count += edges[end].second;
       border.push_back({static_cast<int>(edges[e].first >> 32), static_cast<int>(edges[e].first & 0xffffffffU), count});
       e = end;
-    }
-    // Each region's whole boundary (to any other pixel), for telling islands from slivers.
-    boundary.assign(at(regions), 0);
-    for (int v = 0; v < h; ++v) {
-      for (int u = 0; u < w; ++u) {
-        const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
-        if (label[i] < 0) continue;
-        const bool edge = u == 0 || v == 0 || u + 1 == w || v + 1 == h || label[i - 1] != label[i] || label[i + 1] != label[i] ||
-                          label[i - static_cast<std::size_t>(w)] != label[i] || label[i + static_cast<std::size_t>(w)] != label[i];
-        boundary[at(label[i])] += edge ? 1 : 0;
-      }
     }
     // Neighbour lists in the order the pairs are listed: each one ascending by neighbour.
     neighbour_start.assign(at(regions) + 1, 0);
@@ -489,12 +512,6 @@ class Pass {
   // 3. Small regions join their best-connected neighbour of the closest colour (smallest first): a fruit's
   //    speckles join its skin, a sliver of one block's face joins that block rather than the next.
   void absorb_small_regions() {
-    const std::vector<int>& label = ws_.label;
-    const std::vector<Eigen::Vector2f>& chroma = ws_.chroma;
-    std::vector<Eigen::Vector2f> region_chroma(at(regions), Eigen::Vector2f::Zero());
-    for (std::size_t i = 0; i < n; ++i) {
-      if (label[i] >= 0) region_chroma[at(label[i])] += chroma[i];
-    }
     for (int r = 0; r < regions; ++r) region_chroma[at(r)] /= static_cast<float>(region_size[at(r)]);
     merged = UnionFind(at(regions));
     std::vector<int> order(at(regions));
@@ -537,8 +554,9 @@ class Pass {
     for (int r = 0; r < regions; ++r) region_start[at(r) + 1] = region_start[at(r)] + at(region_size[at(r)]);
     ws_.region_pixels.resize(region_start.back());
     std::vector<std::size_t> fill(region_start.begin(), region_start.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) {
-      if (label[i] >= 0) ws_.region_pixels[fill[at(label[i])]++] = static_cast<int>(i);
+    for (std::size_t q = 0; q < fg_count; ++q) {
+      const int i = ws_.fg_pixels[q];
+      ws_.region_pixels[fill[at(label[at(i)])]++] = i;
     }
   }
 
@@ -609,24 +627,37 @@ class Pass {
     std::vector<float>& depths = ws_.depths;
     for (int k = 0; k < 3; ++k) axis[at(k)].resize(count);
     depths.resize(full ? count : 0);
+    float* xs = axis[0].data();
+    float* ys = axis[1].data();
+    float* zs = axis[2].data();
+    float* dep = depths.data();
+    const float* depth = ws_.depth.data();
+    Eigen::Vector3f least = point[at(pixels[0])], most = least;
+    float dlo = full ? depth[at(pixels[0])] : 0.0F, dhi = dlo;
     for (std::size_t q = 0; q < count; ++q) {
       const std::size_t i = at(pixels[q]);
       const Eigen::Vector3f& pf = point[i];
-      axis[0][q] = pf.x();
-      axis[1][q] = pf.y();
-      axis[2][q] = pf.z();
+      xs[q] = pf.x();
+      ys[q] = pf.y();
+      zs[q] = pf.z();
+      least = least.cwiseMin(pf);
+      most = most.cwiseMax(pf);
       g.mean += pf.cast<double>();
-      if (full) depths[q] = ws_.depth[i];
+      if (full) {
+        dep[q] = depth[i];
+        dlo = std::min(dlo, depth[i]);
+        dhi = std::max(dhi, depth[i]);
+      }
     }
     g.mean /= static_cast<double>(count);
     // Robust bounds: a few stray pixels of a neighbour (joined as a small region) must not stretch them.
-    const auto lo_at = static_cast<long>(0.015 * static_cast<double>(count - 1)), hi_at = static_cast<long>(0.985 * static_cast<double>(count - 1));
+    const auto lo_at = static_cast<std::size_t>(0.015 * static_cast<double>(count - 1)), hi_at = static_cast<std::size_t>(0.985 * static_cast<double>(count - 1));
     for (int k = full ? 0 : 2; k < 3; ++k) {
-      const auto [lo, hi] = select_ranks(axis[at(k)], static_cast<std::size_t>(lo_at), static_cast<std::size_t>(hi_at), ws_.selection);
+      const auto [lo, hi] = select_ranks(axis[at(k)].data(), count, least[k], most[k], lo_at, hi_at, ws_.selection);
       g.lo[k] = lo;
       g.hi[k] = hi;
     }
-    if (full) g.depth = select_ranks(depths, count / 2, count / 2, ws_.selection).first;
+    if (full) g.depth = select_ranks(dep, count, dlo, dhi, count / 2, count / 2, ws_.selection).first;
     // Principal horizontal extents.
     Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
     for (std::size_t q = 0; q < count; ++q) {
@@ -683,34 +714,46 @@ class Pass {
     return c;
   }
 
-  // A class's colour cost over the region's pixels: each (lit) pixel takes its nearest class colour; the
-  // mean chromaticity distance plus, when the class states its mix, how far the shares are from it.
-  double class_colour_cost(const Region& g, const PaletteClass& k, const ClassColours& kc) const {
-    const std::vector<Eigen::Vector2f>& chroma = ws_.chroma;
-    if (k.colors.size() == 1) return colour_cost(g.colour, k.colors[0]);
-    const std::vector<Eigen::Vector2f>& cc = kc.chroma;
-    share.assign(k.colors.size(), 0.0);
-    double dist = 0;
-    int used = 0;
+  // The pixels class_colour_cost looks at: every stride-th of the region's, of those the lit ones.
+  void colour_samples(const Region& g, std::vector<Eigen::Vector2f>& out) const {
+    out.clear();
     const int* pixels = ws_.group_pixels.data() + g.first;
     const std::size_t stride = std::max<std::size_t>(1, g.count / 2000);
     for (std::size_t q = 0; q < g.count; q += stride) {
       const std::size_t i = at(pixels[q]);
-      if (ws_.peak[i] < 30) continue;
-      std::size_t best = 0;
-      float bd = 1e9F;
+      if (ws_.peak[i] >= 30) out.push_back(ws_.chroma[i]);
+    }
+  }
+
+  // A class's colour cost over the region's pixels: each (lit) pixel takes its nearest class colour; the
+  // mean chromaticity distance plus, when the class states its mix, how far the shares are from it.
+  double class_colour_cost(const Region& g, const PaletteClass& k, const ClassColours& kc, const std::vector<Eigen::Vector2f>& samples) const {
+    if (k.colors.size() == 1) return colour_cost(g.colour, k.colors[0]);
+    if (samples.empty()) return colour_cost(g.colour, k.colors[0]);
+    const std::vector<Eigen::Vector2f>& cc = kc.chroma;
+    share.assign(k.colors.size(), 0.0);
+    squared.resize(cc.size());
+    double dist = 0;
+    for (const Eigen::Vector2f& ch : samples) {
+      float least = std::numeric_limits<float>::infinity();
       for (std::size_t c = 0; c < cc.size(); ++c) {
-        const float d = (chroma[i] - cc[c]).norm();
-        if (d < bd) {
-          bd = d;
+        squared[c] = (ch - cc[c]).squaredNorm();
+        least = std::min(least, squared[c]);
+      }
+      // The nearest colour as comparing the distances themselves finds it: the first whose distance
+      // (the root, norm()) equals the least; roots that round alike come from squares within 1e-6.
+      const float bd = std::sqrt(least);
+      std::size_t best = 0;
+      for (std::size_t c = 0; c < cc.size(); ++c) {
+        if (squared[c] == least || (squared[c] <= least * 1.000001F && std::sqrt(squared[c]) == bd)) {
           best = c;
+          break;
         }
       }
       share[best] += 1;
       dist += bd;
-      ++used;
     }
-    if (used == 0) return colour_cost(g.colour, k.colors[0]);
+    const int used = static_cast<int>(samples.size());
     double c = dist / used / 0.035;
     // Shares only tell classes apart when the colours do (a kiwi's two browns have one chromaticity).
     if (!k.mix.empty() && kc.distinct) {
@@ -816,9 +859,6 @@ class Pass {
     for (Region& g : final_regions) {
       const int* pixels = ws_.group_pixels.data() + g.first;
       g.colour = colour(pixels, g.count);
-    }
-    for (Region& g : final_regions) {
-      const int* pixels = ws_.group_pixels.data() + g.first;
       g.shape = shape(pixels, g.count, true);
     }
     for (Region& g : final_regions) {
@@ -842,13 +882,15 @@ class Pass {
       }
     }
     std::vector<std::pair<std::uint16_t, int>> votes;
+    std::vector<Eigen::Vector2f> samples;
     for (const Region& g : final_regions) {
       const Shape& shp = g.shape;
+      colour_samples(g, samples);
       double best = 1e18;
       const PaletteClass* cls = nullptr;
       for (std::size_t c = 0; c < palette_.classes.size(); ++c) {
         const PaletteClass& k = palette_.classes[c];
-        const double total = class_colour_cost(g, k, class_colours[c]) + size_cost(g, k);
+        const double total = class_colour_cost(g, k, class_colours[c], samples) + size_cost(g, k);
         if (total < best) {
           best = total;
           cls = &k;
@@ -917,6 +959,11 @@ class Pass {
   SegmentResult result;
   int regions = 0;
   std::vector<int> region_size;
+  std::vector<Eigen::Vector2f> region_chroma;  // summed, then the mean
+  std::size_t fg_count = 0;                     // foreground pixels: ws_.fg_pixels[0, fg_count), ascending
+  struct Box {
+    int u0, u1, v0, v1;  // columns [u0, u1) and rows [v0, v1) hold every foreground pixel
+  } box{0, 0, 0, 0};
   std::vector<Border> border;
   std::vector<int> boundary;
   std::vector<std::size_t> neighbour_start;
@@ -929,6 +976,7 @@ class Pass {
   std::vector<char> colour_known;
   std::map<std::pair<int, int>, Shape> union_shapes;
   mutable std::vector<double> share;
+  mutable std::vector<float> squared;
 };
 
 }  // namespace
