@@ -176,7 +176,7 @@ struct Workspace {
   std::vector<float> depths;
   Selection selection;
   std::vector<int> group_pixels;  // the classified groups' pixels, group after group
-  std::vector<double> ray_x, ray_x_abs;  // per column: the base-frame height gained per metre of depth
+  std::vector<double> ray_steep, ray_shallow;  // per column: the most and least height gained per metre of depth
   void resize(std::size_t n) {
     point.resize(n);
     chroma.resize(n);
@@ -314,19 +314,23 @@ class Pass {
   static std::size_t at(int i) { return static_cast<std::size_t>(i); }
 
   // 1. Foreground: pixels with valid depth between the plane's cut and the largest height. A pixel's
-  //    height is first bounded cheaply (z linear in the depth along its ray, with a margin far above
-  //    rounding); only those near or inside the band are back-projected exactly as before.
+  //    height is first bounded cheaply: z = tz + d * (slope of its column + slope of its row) along its
+  //    ray, with the slopes widened by 1e-9 of their magnitude and the cuts by 1e-9 of tz's (rounding is
+  //    below 1e-15 of them). Only pixels the bounds cannot decide are back-projected, exactly as before.
   void foreground() {
     const double cut_lo = options_.plane_z + options_.min_height, cut_hi = options_.plane_z + options_.max_height;
     const Eigen::Matrix3d rot = cam.camera_in_base.linear();
     const double tz = cam.camera_in_base.translation().z();
-    std::vector<double>& kx = ws_.ray_x;
-    std::vector<double>& akx = ws_.ray_x_abs;
+    constexpr double kWiden = 1e-9;
+    const double below = cut_lo - tz - kWiden * std::abs(tz) - 1e-12, above = cut_hi - tz + kWiden * std::abs(tz) + 1e-12;
+    std::vector<double>& kx = ws_.ray_steep;
+    std::vector<double>& akx = ws_.ray_shallow;
     kx.resize(static_cast<std::size_t>(w));
     akx.resize(static_cast<std::size_t>(w));
     for (int u = 0; u < w; ++u) {
-      kx[at(u)] = rot(2, 0) * ((u - cam.cx) / cam.fx);
-      akx[at(u)] = std::abs(kx[at(u)]);
+      const double k = rot(2, 0) * ((u - cam.cx) / cam.fx);
+      kx[at(u)] = k + kWiden * std::abs(k);  // steepest
+      akx[at(u)] = k - kWiden * std::abs(k);  // shallowest
     }
     // Locals (not members) so that the byte stores into fg do not make the compiler reload them.
     const int width = w, height = h;
@@ -344,22 +348,20 @@ class Pass {
     int invalid = 0, foreground = 0;
     int u_lo = width, u_hi = -1, v_lo = height, v_hi = -1;
     for (int v = 0; v < height; ++v) {
-      const double ky = rot(2, 1) * ((v - cam.cy) / cam.fy) + rot(2, 2);
-      const double aky = std::abs(rot(2, 1) * ((v - cam.cy) / cam.fy)) + std::abs(rot(2, 2));
+      const double ky = rot(2, 1) * ((v - cam.cy) / cam.fy), kz = rot(2, 2);
+      const double steep = ky + kz + kWiden * (std::abs(ky) + std::abs(kz)), shallow = ky + kz - kWiden * (std::abs(ky) + std::abs(kz));
       for (int u = 0; u < width; ++u) {
         const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(width) + static_cast<std::size_t>(u);
         fg[i] = 0;
         label[i] = -1;
         const float d = depth_in[i];
-        if (!std::isfinite(d) || d < 0) {
+        if (!(d >= 0.0F) || d == std::numeric_limits<float>::infinity()) {  // NaN, infinite or negative
           ++invalid;
           continue;
         }
         if (d == 0) continue;
         const double dd = d;
-        const double z = tz + dd * (ray[u] + ky);
-        const double margin = 1e-9 * (std::abs(tz) + dd * (ray_abs[u] + aky)) + 1e-12;
-        if (z + margin <= cut_lo || z - margin > cut_hi) continue;
+        if (dd * (ray[u] + steep) <= below || dd * (ray_abs[u] + shallow) > above) continue;  // surely under or over the band
         const Eigen::Vector3d p = cam.backproject(u, v, d);
         if (p.z() <= cut_lo || p.z() > cut_hi) continue;
         fg[i] = 1;
@@ -433,18 +435,37 @@ class Pass {
     // Labels, sizes and chromaticity sums (in pixel order, as before) over the foreground, ascending.
     int* label = ws_.label.data();
     const int* listed = ws_.fg_pixels.data();
+    // The sums of the region of the last pixel stay in registers until the region changes: the same
+    // additions in the same order, without a round trip through memory per pixel.
+    int current = -1, size = 0;
+    Eigen::Vector2f sum = Eigen::Vector2f::Zero();
     for (std::size_t q = 0; q < fg_count; ++q) {
       const int i = listed[q];
       const int r = find(i);
+      int l = 0;
       if (r == i) {
-        label[i] = static_cast<int>(region_size.size());
+        l = static_cast<int>(region_size.size());
         region_size.push_back(0);
         region_chroma.emplace_back(Eigen::Vector2f::Zero());
       } else {
-        label[i] = label[r];
+        l = label[r];
       }
-      ++region_size[at(label[i])];
-      region_chroma[at(label[i])] += chroma[i];
+      label[i] = l;
+      if (l != current) {
+        if (current >= 0) {
+          region_size[at(current)] = size;
+          region_chroma[at(current)] = sum;
+        }
+        current = l;
+        size = region_size[at(l)];
+        sum = region_chroma[at(l)];
+      }
+      ++size;
+      sum += chroma[i];
+    }
+    if (current >= 0) {
+      region_size[at(current)] = size;
+      region_chroma[at(current)] = sum;
     }
     regions = static_cast<int>(region_size.size());
   }
@@ -731,8 +752,10 @@ class Pass {
     if (k.colors.size() == 1) return colour_cost(g.colour, k.colors[0]);
     if (samples.empty()) return colour_cost(g.colour, k.colors[0]);
     const std::vector<Eigen::Vector2f>& cc = kc.chroma;
-    share.assign(k.colors.size(), 0.0);
+    // Counts of the nearest colour, even and odd samples apart (two chains of increments, not one).
+    counts.assign(2 * k.colors.size(), 0);
     squared.resize(cc.size());
+    std::size_t parity = 0;
     double dist = 0;
     for (const Eigen::Vector2f& ch : samples) {
       float least = std::numeric_limits<float>::infinity();
@@ -750,9 +773,12 @@ class Pass {
           break;
         }
       }
-      share[best] += 1;
+      ++counts[2 * best + parity];
+      parity ^= 1U;
       dist += bd;
     }
+    share.resize(k.colors.size());
+    for (std::size_t m = 0; m < share.size(); ++m) share[m] = static_cast<double>(counts[2 * m] + counts[2 * m + 1]);
     const int used = static_cast<int>(samples.size());
     double c = dist / used / 0.035;
     // Shares only tell classes apart when the colours do (a kiwi's two browns have one chromaticity).
@@ -977,6 +1003,7 @@ class Pass {
   std::map<std::pair<int, int>, Shape> union_shapes;
   mutable std::vector<double> share;
   mutable std::vector<float> squared;
+  mutable std::vector<int> counts;
 };
 
 }  // namespace

@@ -21,6 +21,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <cstdlib>
 #include <cmath>
@@ -403,23 +404,35 @@ int eval_segment_bench(const std::string& scene_file, const std::string& palette
     }
     mismatched += same ? 0 : 1;
   }
-  auto time = [&](auto&& run) {
+  // Wall time, and this thread's CPU time (which other processes on a busy machine do not inflate by
+  // preempting it, though they still share its caches).
+  auto cpu_ms = [] {
+    timespec t{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
+  };
+  struct Timing {
+    std::vector<double> wall, cpu;
+  };
+  auto time = [&](auto&& run, Timing& into) {
     const auto t0 = Clock::now();
+    const double c0 = cpu_ms();
     std::size_t segments = 0;
     for (const auto& f : frames) segments += run(f).segments.size();
-    const double ms = ms_since(t0) / static_cast<double>(frames.size());
-    return segments == detections ? ms : -1.0;
+    into.cpu.push_back((cpu_ms() - c0) / static_cast<double>(frames.size()));
+    into.wall.push_back(ms_since(t0) / static_cast<double>(frames.size()));
+    if (segments != detections) throw std::runtime_error("segment-bench: a run gave a different number of segments");
   };
   auto reference = [&](const msg::RgbdFrame& f) { return detector::reference::segment(palette, options, f); };
   auto current = [&](const msg::RgbdFrame& f) { return seg.segment(f); };
-  std::vector<double> old_ms, new_ms;
+  Timing old_t, new_t;
   for (int r = 0; r < rounds; ++r) {
     if (r % 2 == 0) {
-      old_ms.push_back(time(reference));
-      new_ms.push_back(time(current));
+      time(reference, old_t);
+      time(current, new_t);
     } else {
-      new_ms.push_back(time(current));
-      old_ms.push_back(time(reference));
+      time(current, new_t);
+      time(reference, old_t);
     }
   }
   auto median = [](std::vector<double> v) {
@@ -428,14 +441,17 @@ int eval_segment_bench(const std::string& scene_file, const std::string& palette
   };
   std::printf("detector.segment, %s: %dx%d, %zu views x %d rounds (alternating), %.1f detections per frame, one core\n", scene_file.c_str(), width,
               height, frames.size(), rounds, static_cast<double>(detections) / static_cast<double>(frames.size()));
-  std::printf("  %-28s", "reference (before issue 21)");
-  for (const double v : old_ms) std::printf(" %7.2f", v);
-  std::printf("  ms/frame, median %.2f\n", median(old_ms));
-  std::printf("  %-28s", "detector.segment");
-  for (const double v : new_ms) std::printf(" %7.2f", v);
-  std::printf("  ms/frame, median %.2f\n", median(new_ms));
-  std::printf("  speed-up %.1fx (ratio of the medians); outputs identical on %zu of %zu frames\n", median(old_ms) / median(new_ms), frames.size() - mismatched,
-              frames.size());
+  auto row = [&](const char* name, const char* clock, const std::vector<double>& v) {
+    std::printf("  %-28s %-4s", name, clock);
+    for (const double x : v) std::printf(" %7.2f", x);
+    std::printf("  ms/frame, median %.2f\n", median(v));
+  };
+  row("reference (before issue 21)", "wall", old_t.wall);
+  row("detector.segment", "wall", new_t.wall);
+  row("reference (before issue 21)", "cpu", old_t.cpu);
+  row("detector.segment", "cpu", new_t.cpu);
+  std::printf("  speed-up %.1fx wall, %.1fx cpu (ratios of the medians); outputs identical on %zu of %zu frames\n", median(old_t.wall) / median(new_t.wall),
+              median(old_t.cpu) / median(new_t.cpu), frames.size() - mismatched, frames.size());
   return mismatched == 0 ? 0 : 1;
 }
 
