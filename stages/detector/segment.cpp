@@ -345,8 +345,21 @@ class Pass {
     std::uint8_t* peak = ws_.peak.data();
     Eigen::Vector2f* chroma = ws_.chroma.data();
     int* listed = ws_.fg_pixels.data();
+    int* parent = ws_.uf.parent.data();
+    const double jump = options_.depth_jump, jump_rel = options_.depth_jump_rel, chroma_threshold = options_.chroma_threshold;
+    // The depth-continuity and chromaticity tests, on locals.
+    auto joined = [&](std::size_t a, std::size_t b) {
+      const float da = depth[a], db = depth[b];
+      return std::abs(da - db) < jump + jump_rel * std::min(da, db) && (chroma[a] - chroma[b]).lpNorm<1>() < chroma_threshold;
+    };
+    auto find = [parent](int x) {
+      while (parent[x] != x) {
+        parent[x] = parent[parent[x]];
+        x = parent[x];
+      }
+      return x;
+    };
     int invalid = 0, foreground = 0;
-    int u_lo = width, u_hi = -1, v_lo = height, v_hi = -1;
     for (int v = 0; v < height; ++v) {
       const double ky = rot(2, 1) * ((v - cam.cy) / cam.fy), kz = rot(2, 2);
       const double steep = ky + kz + kWiden * (std::abs(ky) + std::abs(kz)), shallow = ky + kz - kWiden * (std::abs(ky) + std::abs(kz));
@@ -372,38 +385,39 @@ class Pass {
         // kBright.of[c] is c / 255.0F: the same vector as Eigen::Vector3f(r, g, b) / 255.0F.
         chroma[i] = chroma_of(Eigen::Vector3f(kBright.of[r], kBright.of[g], kBright.of[b]));
         listed[foreground++] = static_cast<int>(i);
-        u_lo = std::min(u_lo, u);
-        u_hi = std::max(u_hi, u);
-        v_lo = std::min(v_lo, v);
-        v_hi = std::max(v_hi, v);
+        // 2. (below) joined to its left and upper neighbours.
+        const bool left = u > 0 && fg[i - 1] && joined(i - 1, i);
+        const std::size_t up = i - static_cast<std::size_t>(width);
+        const bool upper = v > 0 && fg[up] && joined(up, i);
+        if (left && upper) {
+          const int a = find(static_cast<int>(i - 1)), c = find(static_cast<int>(up));
+          parent[i] = std::min(a, c);
+          if (a != c) parent[std::max(a, c)] = std::min(a, c);
+        } else if (left) {
+          parent[i] = find(static_cast<int>(i - 1));
+        } else if (upper) {
+          parent[i] = find(static_cast<int>(up));
+        } else {
+          parent[i] = static_cast<int>(i);
+        }
       }
     }
     result.invalid_depth += invalid;
     result.foreground_pixels += foreground;
     fg_count = static_cast<std::size_t>(foreground);
-    box = {u_lo, u_hi + 1, v_lo, v_hi + 1};
   }
 
   bool continuous(std::size_t a, std::size_t b) const {
     const float da = ws_.depth[a], db = ws_.depth[b];
     return std::abs(da - db) < options_.depth_jump + options_.depth_jump_rel * std::min(da, db);
   }
-  bool similar(std::size_t a, std::size_t b) const { return (ws_.chroma[a] - ws_.chroma[b]).lpNorm<1>() < options_.chroma_threshold; }
 
-  // 2. Regions: union of 4-neighbours that are depth-continuous and of similar chromaticity (both tests
-  //    are symmetric: each pixel looks left and up). A set's root is its lowest pixel, the first of it in
-  //    scan order: regions are numbered in that order.
+  // 2. Regions: union of 4-neighbours that are depth-continuous and of similar chromaticity, done by the
+  //    foreground pass (each pixel looks left and up; both tests are symmetric). A set's root is its lowest
+  //    pixel, the first of it in scan order: regions are numbered in that order.
   void initial_regions() {
-    const char* fg = ws_.fg.data();
-    const float* depth = ws_.depth.data();
     const Eigen::Vector2f* chroma = ws_.chroma.data();
     int* parent = ws_.uf.parent.data();
-    const double jump = options_.depth_jump, jump_rel = options_.depth_jump_rel, chroma_threshold = options_.chroma_threshold;
-    // continuous() and similar(), on locals.
-    auto joined = [&](std::size_t a, std::size_t b) {
-      const float da = depth[a], db = depth[b];
-      return std::abs(da - db) < jump + jump_rel * std::min(da, db) && (chroma[a] - chroma[b]).lpNorm<1>() < chroma_threshold;
-    };
     auto find = [parent](int x) {
       while (parent[x] != x) {
         parent[x] = parent[parent[x]];
@@ -411,27 +425,6 @@ class Pass {
       }
       return x;
     };
-    const int width = w;
-    for (int v = box.v0; v < box.v1; ++v) {
-      for (int u = box.u0; u < box.u1; ++u) {
-        const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(width) + static_cast<std::size_t>(u);
-        if (!fg[i]) continue;
-        const bool left = u > 0 && fg[i - 1] && joined(i - 1, i);
-        const std::size_t up = i - static_cast<std::size_t>(width);
-        const bool above = v > 0 && fg[up] && joined(up, i);
-        if (left && above) {
-          const int a = find(static_cast<int>(i - 1)), b = find(static_cast<int>(up));
-          parent[i] = std::min(a, b);
-          if (a != b) parent[std::max(a, b)] = std::min(a, b);
-        } else if (left) {
-          parent[i] = find(static_cast<int>(i - 1));
-        } else if (above) {
-          parent[i] = find(static_cast<int>(up));
-        } else {
-          parent[i] = static_cast<int>(i);
-        }
-      }
-    }
     // Labels, sizes and chromaticity sums (in pixel order, as before) over the foreground, ascending.
     int* label = ws_.label.data();
     const int* listed = ws_.fg_pixels.data();
@@ -494,17 +487,22 @@ class Pass {
     boundary.assign(at(regions), 0);
     const int* lab = label.data();
     const std::size_t row = static_cast<std::size_t>(w);
-    for (int v = box.v0; v < box.v1; ++v) {
-      for (int u = box.u0; u < box.u1; ++u) {
-        const std::size_t i = static_cast<std::size_t>(v) * row + static_cast<std::size_t>(u);
-        const int li = lab[i];
-        if (li < 0) continue;
-        const int right = u + 1 < w ? lab[i + 1] : -1, below = v + 1 < h ? lab[i + row] : -1;
-        if (right >= 0 && right != li && continuous(i, i + 1)) add(li, right);
-        if (below >= 0 && below != li && continuous(i, i + row)) add(li, below);
-        const bool edge = u == 0 || v == 0 || u + 1 == w || v + 1 == h || lab[i - 1] != li || right != li || lab[i - row] != li || below != li;
-        boundary[at(li)] += edge ? 1 : 0;
+    // Over the foreground list (ascending): the row advances as the index passes its end.
+    int v = 0;
+    std::size_t row_end = row;
+    for (std::size_t q = 0; q < fg_count; ++q) {
+      const std::size_t i = static_cast<std::size_t>(ws_.fg_pixels[q]);
+      while (i >= row_end) {
+        ++v;
+        row_end += row;
       }
+      const int u = static_cast<int>(i - (row_end - row));
+      const int li = lab[i];
+      const int right = u + 1 < w ? lab[i + 1] : -1, below = v + 1 < h ? lab[i + row] : -1;
+      if (right >= 0 && right != li && continuous(i, i + 1)) add(li, right);
+      if (below >= 0 && below != li && continuous(i, i + row)) add(li, below);
+      const bool edge = u == 0 || v == 0 || u + 1 == w || v + 1 == h || lab[i - 1] != li || right != li || lab[i - row] != li || below != li;
+      boundary[at(li)] += edge ? 1 : 0;
     }
     if (run > 0) edges.emplace_back(last, run);
     std::sort(edges.begin(), edges.end());
@@ -987,9 +985,6 @@ class Pass {
   std::vector<int> region_size;
   std::vector<Eigen::Vector2f> region_chroma;  // summed, then the mean
   std::size_t fg_count = 0;                     // foreground pixels: ws_.fg_pixels[0, fg_count), ascending
-  struct Box {
-    int u0, u1, v0, v1;  // columns [u0, u1) and rows [v0, v1) hold every foreground pixel
-  } box{0, 0, 0, 0};
   std::vector<Border> border;
   std::vector<int> boundary;
   std::vector<std::size_t> neighbour_start;
