@@ -909,16 +909,34 @@ class Pass {
     std::vector<Eigen::Vector2f> samples;
     for (const Region& g : final_regions) {
       const Shape& shp = g.shape;
-      colour_samples(g, samples);
+      bool sampled = false;
+      // The class of least cost, the first in palette order of equal ones. Single-coloured classes
+      // first (cheap); then a multi-coloured class's colour cost (a pass over the samples) only when its
+      // size cost alone, a lower bound of its total (colour costs are not negative), leaves it a chance:
+      // neither above the best so far (nor equal to it from a later class) nor above max_cost (a region
+      // whose best class costs more is dropped whichever class that is).
       double best = 1e18;
       const PaletteClass* cls = nullptr;
+      std::size_t cls_index = 0;
+      auto offer = [&](std::size_t c, double total) {
+        if (total < best || (cls != nullptr && total == best && c < cls_index)) {
+          best = total;
+          cls = &palette_.classes[c];
+          cls_index = c;
+        }
+      };
       for (std::size_t c = 0; c < palette_.classes.size(); ++c) {
         const PaletteClass& k = palette_.classes[c];
-        const double total = class_colour_cost(g, k, class_colours[c], samples) + size_cost(g, k);
-        if (total < best) {
-          best = total;
-          cls = &k;
-        }
+        if (k.colors.size() == 1) offer(c, class_colour_cost(g, k, class_colours[c], samples) + size_cost(g, k));
+      }
+      for (std::size_t c = 0; c < palette_.classes.size(); ++c) {
+        const PaletteClass& k = palette_.classes[c];
+        if (k.colors.size() == 1) continue;
+        const double size = size_cost(g, k);
+        if (size > options_.max_cost || size > best || (cls != nullptr && size == best && c > cls_index)) continue;
+        if (!sampled) colour_samples(g, samples);
+        sampled = true;
+        offer(c, class_colour_cost(g, k, class_colours[c], samples) + size);
       }
       if (!cls || best > options_.max_cost || shp.e2 < 0.004) {  // nothing fits, or a sliver (an edge-on surface)
         ++result.unknown;
