@@ -158,15 +158,15 @@ struct Selection {
 };
 
 // Per-pixel scratch, kept per thread between frames: allocating and faulting in ~10 MB per 640x480
-// frame cost more than the segmentation itself. Only foreground pixels' entries are read, and every
-// pixel's fg and label are written by the foreground pass, so nothing is cleared between frames.
+// frame cost more than the segmentation itself. Every pixel's fg is written by the foreground pass;
+// the other entries are read only where fg is set (written this frame), so nothing is cleared.
 struct Workspace {
   std::vector<Eigen::Vector3f> point;
   std::vector<Eigen::Vector2f> chroma;
   std::vector<float> depth;
   std::vector<char> fg;
   std::vector<std::uint8_t> peak;  // max(r, g, b)
-  std::vector<int> label;          // region, -1 off the foreground
+  std::vector<int> label;          // region (foreground pixels only)
   UnionFind uf{0};                 // over pixels
   std::vector<std::pair<std::uint64_t, int>> edges;  // border pixel pairs (lower region << 32 | higher region) and a run of them
   std::vector<int> region_pixels;          // every region's pixels (ascending), region after region
@@ -339,7 +339,6 @@ class Pass {
     const float* depth_in = f.depth.data();
     const std::uint8_t* rgb = f.rgb.data();
     char* fg = ws_.fg.data();
-    int* label = ws_.label.data();
     float* depth = ws_.depth.data();
     Eigen::Vector3f* point = ws_.point.data();
     std::uint8_t* peak = ws_.peak.data();
@@ -366,7 +365,6 @@ class Pass {
       for (int u = 0; u < width; ++u) {
         const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(width) + static_cast<std::size_t>(u);
         fg[i] = 0;
-        label[i] = -1;
         const float d = depth_in[i];
         if (!(d >= 0.0F) || d == std::numeric_limits<float>::infinity()) {  // NaN, infinite or negative
           ++invalid;
@@ -486,6 +484,7 @@ class Pass {
     // region's boundary (to any other pixel), for telling islands from slivers.
     boundary.assign(at(regions), 0);
     const int* lab = label.data();
+    const char* fg = ws_.fg.data();
     const std::size_t row = static_cast<std::size_t>(w);
     // Over the foreground list (ascending): the row advances as the index passes its end.
     int v = 0;
@@ -498,10 +497,12 @@ class Pass {
       }
       const int u = static_cast<int>(i - (row_end - row));
       const int li = lab[i];
-      const int right = u + 1 < w ? lab[i + 1] : -1, below = v + 1 < h ? lab[i + row] : -1;
+      // Off the foreground a label is stale (not cleared between frames): -1 there.
+      const int right = u + 1 < w && fg[i + 1] ? lab[i + 1] : -1, below = v + 1 < h && fg[i + row] ? lab[i + row] : -1;
       if (right >= 0 && right != li && continuous(i, i + 1)) add(li, right);
       if (below >= 0 && below != li && continuous(i, i + row)) add(li, below);
-      const bool edge = u == 0 || v == 0 || u + 1 == w || v + 1 == h || lab[i - 1] != li || right != li || lab[i - row] != li || below != li;
+      const bool edge = u == 0 || v == 0 || u + 1 == w || v + 1 == h || !fg[i - 1] || lab[i - 1] != li || right != li || !fg[i - row] ||
+                        lab[i - row] != li || below != li;
       boundary[at(li)] += edge ? 1 : 0;
     }
     if (run > 0) edges.emplace_back(last, run);
