@@ -948,17 +948,23 @@ class Pass {
       s.pixels.assign(ws_.group_pixels.begin() + static_cast<long>(g.first), ws_.group_pixels.begin() + static_cast<long>(g.first + g.count));
       msg::Detection& d = s.detection;
       int u0 = w, v0 = h, u1 = -1, v1 = -1;
-      const double inv_w = 1.0 / w;
+      // pi / w and pi % w without a division per pixel: the list ascends within each region, so the
+      // row mostly advances; a step back (the next region of the group) starts it afresh.
+      int row = s.pixels.front() / w, row_start = row * w;
       for (const int pi : s.pixels) {
-        // pi / w and pi % w without a division per pixel: the estimate is off by one at most.
-        int v = static_cast<int>(pi * inv_w);
-        if (v * w > pi) --v;
-        else if ((v + 1) * w <= pi) ++v;
-        const int u = pi - v * w;
+        if (pi < row_start) {
+          row = pi / w;
+          row_start = row * w;
+        }
+        while (pi >= row_start + w) {
+          ++row;
+          row_start += w;
+        }
+        const int u = pi - row_start;
         u0 = std::min(u0, u);
         u1 = std::max(u1, u);
-        v0 = std::min(v0, v);
-        v1 = std::max(v1, v);
+        v0 = std::min(v0, row);
+        v1 = std::max(v1, row);
       }
       d.box = {static_cast<double>(u0), static_cast<double>(v0), static_cast<double>(u1 - u0 + 1), static_cast<double>(v1 - v0 + 1)};
       d.class_name = cls->name;
