@@ -323,19 +323,19 @@ class Pass {
     const double tz = cam.camera_in_base.translation().z();
     constexpr double kWiden = 1e-9;
     const double below = cut_lo - tz - kWiden * std::abs(tz) - 1e-12, above = cut_hi - tz + kWiden * std::abs(tz) + 1e-12;
-    std::vector<double>& kx = ws_.ray_steep;
-    std::vector<double>& akx = ws_.ray_shallow;
-    kx.resize(static_cast<std::size_t>(w));
-    akx.resize(static_cast<std::size_t>(w));
+    std::vector<double>& steepest = ws_.ray_steep;
+    std::vector<double>& shallowest = ws_.ray_shallow;
+    steepest.resize(static_cast<std::size_t>(w));
+    shallowest.resize(static_cast<std::size_t>(w));
     for (int u = 0; u < w; ++u) {
       const double k = rot(2, 0) * ((u - cam.cx) / cam.fx);
-      kx[at(u)] = k + kWiden * std::abs(k);  // steepest
-      akx[at(u)] = k - kWiden * std::abs(k);  // shallowest
+      steepest[at(u)] = k + kWiden * std::abs(k);
+      shallowest[at(u)] = k - kWiden * std::abs(k);
     }
     // Locals (not members) so that the byte stores into fg do not make the compiler reload them.
     const int width = w, height = h;
-    const double* ray = kx.data();
-    const double* ray_abs = akx.data();
+    const double* steep_x = steepest.data();
+    const double* shallow_x = shallowest.data();
     const float* depth_in = f.depth.data();
     const std::uint8_t* rgb = f.rgb.data();
     char* fg = ws_.fg.data();
@@ -372,7 +372,7 @@ class Pass {
         }
         if (d == 0) continue;
         const double dd = d;
-        if (dd * (ray[u] + steep) <= below || dd * (ray_abs[u] + shallow) > above) continue;  // surely under or over the band
+        if (dd * (steep_x[u] + steep) <= below || dd * (shallow_x[u] + shallow) > above) continue;  // surely under or over the band
         const Eigen::Vector3d p = cam.backproject(u, v, d);
         if (p.z() <= cut_lo || p.z() > cut_hi) continue;
         fg[i] = 1;
