@@ -72,6 +72,7 @@ class SegmentStage : public Stage {
         "(colour and 3D size).");
     declare_ports(c);
     declare_params(c, &bind);
+    c.set_reentrant();  // Segmenter::segment is const with a per-thread workspace
     return c;
   }
 
