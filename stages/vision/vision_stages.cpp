@@ -17,7 +17,6 @@
 #include <map>
 #include <numbers>
 #include <optional>
-#include <set>
 
 namespace sgflow::vision {
 
