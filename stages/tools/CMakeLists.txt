@@ -41,6 +41,8 @@ if(SGFLOW_BUILD_TESTS)
   add_test(NAME tools.eval_sgg2d COMMAND sgflow_eval_cli sgg2d ${tiny})
   set_tests_properties(tools.eval_sgg2d PROPERTIES PASS_REGULAR_EXPRESSION "next_to +[0-9]+ \\|")
   add_test(NAME tools.eval_latency COMMAND sgflow_eval_cli latency --views 2 --width 320 --height 240)
+  add_test(NAME tools.eval_throughput COMMAND sgflow_eval_cli throughput --views 4 --width 320 --height 240 --rounds 1)
+  set_tests_properties(tools.eval_throughput PROPERTIES PASS_REGULAR_EXPRESSION "vs 1 worker.*\n +2 +[0-9.]+ [^ ]+ [0-9.]+ +[0-9.]+x")
   set_tests_properties(tools.eval_latency PROPERTIES PASS_REGULAR_EXPRESSION "detector.segment +[0-9.]+ ms")
   add_test(NAME tools.eval_segment_bench COMMAND sgflow_eval_cli segment-bench --views 2 --width 320 --height 240 --rounds 1)
   set_tests_properties(tools.eval_segment_bench PROPERTIES PASS_REGULAR_EXPRESSION "speed-up [0-9.]+x .*outputs identical on 2 of 2 frames")
@@ -79,7 +81,7 @@ if(SGFLOW_BUILD_TESTS)
   # detector.darknet on the shared photos where they are.
   add_test(NAME tools.eval_detector_coco COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/test_eval_coco.sh $<TARGET_FILE:sgflow_eval_cli>)
   set_tests_properties(tools.eval_detector_coco PROPERTIES PASS_REGULAR_EXPRESSION "eval detector --coco: hand-computed figures")
-  set_tests_properties(tools.eval_ergcn_rules tools.eval_mot_dancetrack_self tools.eval_tracker_association_only tools.track_public_detections tools.eval_detector_coco tools.eval_detector tools.eval_sigint_partial_table tools.train_dataset_sigint_keep_whole_files tools.eval_tracker tools.ergcn_dataset_train_eval tools.eval_sgg2d tools.eval_latency tools.train_sgg2d tools.eval_missing_model
+  set_tests_properties(tools.eval_throughput tools.eval_ergcn_rules tools.eval_mot_dancetrack_self tools.eval_tracker_association_only tools.track_public_detections tools.eval_detector_coco tools.eval_detector tools.eval_sigint_partial_table tools.train_dataset_sigint_keep_whole_files tools.eval_tracker tools.ergcn_dataset_train_eval tools.eval_sgg2d tools.eval_latency tools.train_sgg2d tools.eval_missing_model
                        tools.eval_missing_model_message PROPERTIES LABELS "stages;tools" WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} TIMEOUT 300)
 endif()
 
