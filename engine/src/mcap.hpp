@@ -1,0 +1,142 @@
+// Internal: MCAP files (https://mcap.dev/spec), written from the specification: a writer that puts every
+// message in chunks (zstd or uncompressed), each followed by its message indexes, and at close a
+// summary (schemas, channels, statistics, chunk indexes) with summary offsets; and a reader that scans a
+// file from the start, so a file whose writer was killed reads up to its last complete chunk.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace sgflow::detail {
+
+inline constexpr char kMcapMagic[8] = {'\x89', 'M', 'C', 'A', 'P', '0', '\r', '\n'};
+
+/// CRC-32 (ISO-HDLC, as zlib): what MCAP's CRC fields hold.
+std::uint32_t crc32(const void* data, std::size_t size, std::uint32_t crc = 0);
+
+/// FNV-1a 64 of `text`, as 16 lower-case hex digits.
+std::string fnv1a64_hex(std::string_view text);
+std::string hex64(std::uint64_t value);
+
+class McapWriter {
+ public:
+  enum class Compression { kNone, kZstd };
+  McapWriter() = default;
+  ~McapWriter();
+  McapWriter(const McapWriter&) = delete;
+  McapWriter& operator=(const McapWriter&) = delete;
+
+  /// Creates (truncates) `path` and writes the magic and the Header. Throws std::runtime_error.
+  void open(const std::string& path, std::string_view profile, std::string_view library, Compression compression,
+            std::size_t chunk_bytes);
+  /// Schemas and channels are written into the chunk of their channel's first message (and the summary).
+  std::uint16_t add_schema(std::string name, std::string encoding, std::string data);
+  std::uint16_t add_channel(std::uint16_t schema_id, std::string topic, std::string message_encoding,
+                            std::map<std::string, std::string> metadata);
+  void add_message(std::uint16_t channel_id, std::uint32_t sequence, std::uint64_t log_time, std::uint64_t publish_time,
+                   const void* data, std::size_t size);
+  /// Writes the open chunk (if any) and its message indexes to the file.
+  void flush_chunk();
+  /// Flushes, then writes DataEnd, the summary, the summary offsets, the Footer and the magic.
+  void close();
+  bool is_open() const { return fd_ >= 0; }
+
+  std::uint64_t messages() const { return message_count_; }
+  std::uint64_t chunks() const { return chunk_count_; }
+  std::uint64_t file_bytes() const { return offset_; }
+
+ private:
+  struct Schema {
+    std::uint16_t id;
+    std::string name, encoding, data;
+  };
+  struct Channel {
+    std::uint16_t id, schema_id;
+    std::string topic, encoding;
+    std::map<std::string, std::string> metadata;
+    bool written = false;  // its Schema and Channel records are in the file (or the open chunk)
+    std::uint64_t count = 0;
+  };
+  struct ChunkIndex {
+    std::uint64_t start_time, end_time, offset, length;
+    std::map<std::uint16_t, std::uint64_t> index_offsets;
+    std::uint64_t index_length, compressed, uncompressed;
+  };
+  void write_all(const std::string& bytes);
+  std::string schema_record(const Schema& s) const;
+  std::string channel_record(const Channel& c) const;
+
+  int fd_ = -1;
+  std::string path_;
+  Compression compression_ = Compression::kZstd;
+  std::size_t chunk_bytes_ = 1u << 20;
+  std::uint64_t offset_ = 0;
+  std::vector<Schema> schemas_;
+  std::vector<Channel> channels_;
+  std::vector<bool> schema_written_;
+  // The open chunk.
+  std::string chunk_;
+  std::uint64_t chunk_start_ = 0, chunk_end_ = 0;
+  std::map<std::uint16_t, std::vector<std::pair<std::uint64_t, std::uint64_t>>> chunk_index_;  // channel: (log time, offset)
+  std::vector<ChunkIndex> chunk_indexes_;
+  std::string compressed_;
+  std::uint64_t message_count_ = 0, chunk_count_ = 0;
+  std::uint64_t start_time_ = 0, end_time_ = 0;
+};
+
+/// A file that is not a readable MCAP file: the message names the offset (or the channel).
+class McapError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct McapSchemaInfo {
+  std::uint16_t id = 0;
+  std::string name, encoding, data;
+};
+struct McapChannelInfo {
+  std::uint16_t id = 0, schema_id = 0;
+  std::string topic, message_encoding;
+  std::map<std::string, std::string> metadata;
+  // Found by the scan:
+  std::uint64_t messages = 0, bytes = 0;  // bytes: message data
+  std::uint64_t start_time = 0, end_time = 0;
+};
+struct McapMessageView {
+  const McapChannelInfo* channel;
+  std::uint32_t sequence;
+  std::uint64_t log_time, publish_time;
+  std::string_view data;
+};
+
+struct McapScan {
+  std::string profile, library;
+  std::map<std::uint16_t, McapSchemaInfo> schemas;
+  std::map<std::uint16_t, McapChannelInfo> channels;
+  std::uint64_t chunks = 0;              // complete chunks read
+  std::uint64_t compressed_bytes = 0;    // of the chunks' records
+  std::uint64_t uncompressed_bytes = 0;
+  std::map<std::string, std::uint64_t> compressions;  // chunks by compression ("" = none)
+  std::uint64_t file_bytes = 0;
+  bool data_end = false;
+  bool summary = false;       // a summary section and footer were found: the file was closed
+  bool statistics = false;    // a Statistics record was found
+  std::uint64_t statistics_messages = 0;
+  std::string incomplete;     // when the file ends early: what was left at which offset
+  std::uint64_t skipped_records = 0;  // unknown opcodes, skipped as the specification says
+};
+
+/// Reads `path` from the start. Each channel is passed to `on_channel` when first defined (throw
+/// McapError to refuse it) and each message to `on_message` (return false to stop). A file cut short
+/// (no footer) is not an error: McapScan::summary is false and McapScan::incomplete says where it
+/// ends. Throws McapError for bad magic, corrupt records, bad CRCs and unsupported compressions.
+McapScan scan_mcap(const std::string& path, const std::function<void(const McapChannelInfo&, const McapSchemaInfo*)>& on_channel,
+                   const std::function<bool(const McapMessageView&)>& on_message);
+
+}  // namespace sgflow::detail
