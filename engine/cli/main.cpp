@@ -2,6 +2,8 @@
 #include <sgflow/engine.hpp>
 #include <sgflow/exit_codes.hpp>
 
+#include "record.hpp"
+
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
@@ -576,6 +578,30 @@ int run_command(int argc, char** argv) {
                   "Names this run in the DDS topics; every partition of one run needs the same id (--all-partitions picks one)")
       ->capture_default_str();
 
+  std::string record_edges;
+  run->add_option("--record", options.record_path, "Record the run's messages to this MCAP file (see README: Recording and replaying)");
+  run->add_option("--record-edges", record_edges,
+                  "Comma-separated stage.port outputs to record (default: every output port that has a consumer)");
+  run->add_option("--record-compression", options.record_compression, "Chunk compression: zstd or none")
+      ->capture_default_str()->check(CLI::IsMember({"zstd", "none"}));
+  run->add_option("--record-policy", options.record_policy,
+                  "When the recorder's queue is full: block (the emitting stage waits; lossless) or drop (counted)")
+      ->capture_default_str()->check(CLI::IsMember({"block", "drop"}));
+  run->add_option("--record-queue", options.record_queue, "Messages the recorder's queue holds")->capture_default_str()->check(CLI::PositiveNumber);
+  run->add_option("--record-chunk-bytes", options.record_chunk_bytes, "Uncompressed bytes per chunk (a killed run keeps its complete chunks)")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+
+  std::string record_file, record_channel;
+  long long record_limit = -1;
+  auto* record = app.add_subcommand("record", "Read recordings made with sgflow run --record");
+  record->require_subcommand(1);
+  auto* record_info = record->add_subcommand("info", "Channels, types, message counts, time ranges, bytes and compression of a recording");
+  record_info->add_option("file", record_file, "MCAP file")->required();
+  auto* record_cat = record->add_subcommand("cat", "Print a channel's messages as JSON lines (header, then the message; long arrays summarised)");
+  record_cat->add_option("file", record_file, "MCAP file")->required();
+  record_cat->add_option("--channel", record_channel, "Topic: stage.port")->required();
+  record_cat->add_option("--limit", record_limit, "At most this many messages (default: all)");
+
   std::vector<std::string> files;
   bool quiet_validate = false;
   auto* validate = app.add_subcommand("validate", "Check graph files without running them: exit 0 when valid, else list every problem as FILE:LINE:COL");
@@ -611,8 +637,21 @@ int run_command(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return sgflow::usage_exit(app, e);
   }
+  if (*record) {
+    if (*record_info) return sgflow::cli::record_info(record_file);
+    return sgflow::cli::record_cat(record_file, record_channel, record_limit);
+  }
   if (*run) {
+    for (std::size_t at = 0; !record_edges.empty() && at <= record_edges.size();) {
+      const std::size_t comma = std::min(record_edges.find(',', at), record_edges.size());
+      if (comma > at) options.record_edges.push_back(record_edges.substr(at, comma - at));
+      at = comma + 1;
+    }
     options.progress_period = std::chrono::milliseconds(static_cast<long>(progress_s * 1000));
+    if (all_partitions && !options.record_path.empty()) {
+      std::fprintf(stderr, "sgflow: error: --record records one process: use it with --partition (one file per partition), not --all-partitions\n");
+      return sgflow::exit_code::kUsage;
+    }
     if (all_partitions) {
       std::vector<std::string> passthrough;
       for (const auto& p : common.plugin_paths) passthrough.insert(passthrough.end(), {"--plugin-path", p});

@@ -227,6 +227,10 @@ std::string RunResult::format_table() const {
   for (const auto& s : stages) {
     for (const auto& [name, value] : s.counters) out += "  " + s.id + "." + name + " = " + std::to_string(value) + "\n";
   }
+  if (!record_path.empty()) {
+    out += "recorded " + std::to_string(record_messages) + " messages (" + std::to_string(record_bytes) + " bytes) to " + record_path;
+    out += record_dropped > 0 ? ", " + std::to_string(record_dropped) + " not recorded (--record-policy drop)\n" : "\n";
+  }
   std::snprintf(buffer, sizeof buffer, "%.3f", wall_seconds);
   out += std::string(outcome == Outcome::kCompleted ? "completed" : outcome == Outcome::kInterrupted ? "interrupted" : "failed") +
          " in " + buffer + " s on " + std::to_string(threads) + " worker" + (threads == 1 ? "" : "s") + "\n";

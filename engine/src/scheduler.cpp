@@ -636,6 +636,9 @@ void Scheduler::wake(Node& n) {
 }
 
 void Scheduler::deliver(Node& n, std::size_t port, const Packet& packet, std::vector<Node*>& ready, std::int64_t trace_ts) {
+  if (recorder_) {
+    if (const int channel = recorder_->channels()[n.index][port]; channel >= 0) recorder_->record(channel, packet);
+  }
   for (const OutEdge& e : n.outputs[port]) {
     Node& c = *nodes_[e.consumer];
     std::vector<std::size_t> pokes;
@@ -936,6 +939,32 @@ bool Scheduler::open_all(std::string& error) {
 
 RunResult Scheduler::run() {
   start_ = Clock::now();
+  if (!options_.record_path.empty()) {
+    try {
+      recorder_ = std::make_unique<Recorder>(model_, options_);
+    } catch (const std::exception& e) {
+      RunResult r = collect(RunResult::Outcome::kFailed, 0);
+      r.error = e.what();
+      return r;
+    }
+  }
+  RunResult r = run_graph();
+  if (recorder_) {
+    const std::string error = recorder_->close();
+    r.record_path = recorder_->path();
+    r.record_messages = recorder_->written();
+    r.record_dropped = recorder_->dropped();
+    r.record_bytes = recorder_->file_bytes();
+    if (!error.empty() && r.outcome == RunResult::Outcome::kCompleted) {
+      r.outcome = RunResult::Outcome::kFailed;
+      r.error = error;
+    }
+    recorder_.reset();
+  }
+  return r;
+}
+
+RunResult Scheduler::run_graph() {
   std::string open_error;
   const std::int64_t open_start = now_ns();
   const bool opened = open_all(open_error);

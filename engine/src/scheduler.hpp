@@ -8,6 +8,7 @@
 #pragma once
 
 #include "graph_model.hpp"
+#include "recorder.hpp"
 
 #include <array>
 #include <atomic>
@@ -192,6 +193,7 @@ class Scheduler {
   Scheduler(const GraphModel& model, RunOptions options);
   ~Scheduler();
   RunResult run();
+  RunResult run_graph();  // run() without the recorder's set-up and close
   void request_stop();
 
   /// From any thread: fire `node` again (see Context::waker).
@@ -285,6 +287,8 @@ class Scheduler {
   std::mutex trace_mutex_;                    // records made outside the workers
   std::vector<TraceCounter> shared_counters_;
   std::vector<TracePhase> shared_phases_;
+
+  std::unique_ptr<Recorder> recorder_;  // --record
 };
 
 }  // namespace sgflow::detail

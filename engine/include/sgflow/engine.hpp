@@ -9,6 +9,7 @@
 #include <sgflow/plugin.hpp>
 
 #include <chrono>
+#include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -121,6 +122,16 @@ struct RunOptions {
   /// DDS domain of a partition run; -1: the graph's dds.domain (default 0). `--all-partitions` picks
   /// a free one per run when the graph sets none, so runs on one host stay apart.
   int dds_domain = -1;
+  /// Record to this MCAP file (empty: no recording); see README.md "Recording and replaying".
+  std::string record_path;
+  /// Ports to record, "stage.port"; empty: every output port that has a consumer.
+  std::vector<std::string> record_edges;
+  std::string record_compression = "zstd";  ///< chunk compression: "zstd" or "none"
+  /// "block": an emitting worker waits while the writer's queue is full (lossless); "drop": the
+  /// message is not recorded and counted.
+  std::string record_policy = "block";
+  std::size_t record_queue = 4096;             ///< messages the writer's queue holds
+  std::size_t record_chunk_bytes = 1u << 20;   ///< a chunk is written once its records reach this size
 };
 
 struct StageStats {
@@ -149,6 +160,12 @@ struct RunResult {
   int threads = 0;
   /// Partition runs: the DDS locators the peer partitions announced (diagnostics; "SHM:..." by default).
   std::vector<std::string> peer_locators;
+  /// Recording (RunOptions::record_path): messages written to the file and messages the `drop`
+  /// policy did not record; the file's path (empty: no recording).
+  std::string record_path;
+  std::uint64_t record_messages = 0;
+  std::uint64_t record_dropped = 0;
+  std::uint64_t record_bytes = 0;  ///< size of the file when it was closed
 
   /// 0 completed, 1 failed, 130 interrupted.
   int exit_code() const;

@@ -1,0 +1,227 @@
+#include "recorder.hpp"
+
+#include "idl_schemas.hpp"
+
+#include <fastcdr/Cdr.h>
+#include <fastcdr/FastBuffer.h>
+#include <fastcdr/exceptions/Exception.h>
+
+#include <cstdio>
+#include <set>
+#include <stdexcept>
+
+namespace sgflow::detail {
+
+using eprosima::fastcdr::Cdr;
+using eprosima::fastcdr::FastBuffer;
+
+namespace {
+constexpr std::size_t kEnvelopeBytes = 4 + 40;  // encapsulation, then the envelope (as dds_transport.cpp)
+}
+
+Recorder::Recorder(const GraphModel& model, const RunOptions& options)
+    : model_(model), path_(options.record_path), graph_name_(model.name), run_id_(options.run_id), log_(options.log), quiet_(options.quiet) {
+  if (options.record_policy == "drop") drop_ = true;
+  else if (options.record_policy != "block") throw std::runtime_error("--record-policy must be block or drop, not '" + options.record_policy + "'");
+  McapWriter::Compression compression = McapWriter::Compression::kZstd;
+  if (options.record_compression == "none") compression = McapWriter::Compression::kNone;
+  else if (options.record_compression != "zstd") {
+    throw std::runtime_error("--record-compression must be zstd or none, not '" + options.record_compression + "'");
+  }
+  capacity_ = std::max<std::size_t>(1, options.record_queue);
+
+  port_channel_.resize(model.stages.size());
+  for (std::size_t s = 0; s < model.stages.size(); ++s) port_channel_[s].assign(model.stages[s].contract.outputs.size(), -1);
+  auto add = [&](std::size_t s, std::size_t p, bool named) {
+    if (port_channel_[s][p] >= 0) return;
+    const StageModel& st = model.stages[s];
+    const PortSpec& spec = st.contract.outputs[p];
+    const std::string topic = st.id + "." + spec.name;
+    if (spec.info != nullptr && (spec.info->wire_write == nullptr || find_idl_schema(spec.info->name) == nullptr)) {
+      if (named) throw std::runtime_error("--record-edges: " + topic + " carries " + std::string(spec.info->name) +
+                                          ", which has no schema in schemas/idl: it cannot be recorded");
+      return;  // every edge by default: the ones that can be
+    }
+    port_channel_[s][p] = static_cast<int>(channels_.size());
+    channels_.push_back(Channel{topic, spec.info});
+  };
+  if (options.record_edges.empty()) {
+    std::set<std::pair<std::size_t, std::size_t>> consumed;
+    for (const auto& e : model.edges) consumed.emplace(e.from_stage, e.from_port);
+    for (const auto& [s, p] : consumed) add(s, p, false);
+  } else {
+    for (const std::string& name : options.record_edges) {
+      const auto dot = name.rfind('.');
+      const std::size_t s = dot == std::string::npos ? std::string::npos : model.stage_index(name.substr(0, dot));
+      if (s == std::string::npos) {
+        throw std::runtime_error("--record-edges: '" + name + "' names no stage of the graph (expected stage.port)");
+      }
+      const auto& outs = model.stages[s].contract.outputs;
+      std::size_t p = 0;
+      while (p < outs.size() && outs[p].name != name.substr(dot + 1)) ++p;
+      if (p == outs.size()) {
+        std::string known;
+        for (const auto& o : outs) known += (known.empty() ? "" : ", ") + o.name;
+        throw std::runtime_error("--record-edges: stage '" + model.stages[s].id + "' has no output '" + name.substr(dot + 1) +
+                                 "' (its outputs: " + (known.empty() ? "none" : known) + ")");
+      }
+      add(s, p, true);
+    }
+  }
+  writer_.open(path_, "sgflow", "sgflow " SGFLOW_VERSION_STRING, compression, options.record_chunk_bytes);
+  for (auto& ch : channels_) {
+    if (ch.type != nullptr) define(ch, ch.type);
+  }
+  thread_ = std::thread([this] { writer_main(); });
+}
+
+Recorder::~Recorder() {
+  if (thread_.joinable()) close();
+}
+
+bool Recorder::define(Channel& ch, const TypeInfo* type) {
+  const IdlSchema* schema = find_idl_schema(type->name);
+  if (type->wire_write == nullptr || schema == nullptr || schema->hash != type->hash) {
+    ch.unrecordable = true;
+    if (!quiet_) {
+      const std::string line = "[warn] recording: " + ch.topic + " carries " + std::string(type->name) +
+                               (schema != nullptr && type->wire_write != nullptr ? ", whose definition differs from this build's schemas/idl"
+                                                                                 : ", which has no schema in schemas/idl") +
+                               ": not recorded";
+      if (log_) log_(line);
+      else std::fprintf(stderr, "%s\n", line.c_str());
+    }
+    return false;
+  }
+  ch.type = type;
+  auto it = schema_ids_.find(std::string(type->name));
+  if (it == schema_ids_.end()) {
+    it = schema_ids_.emplace(std::string(type->name), writer_.add_schema(std::string(schema->schema_name), "omgidl", std::string(schema->text))).first;
+  }
+  ch.mcap_id = writer_.add_channel(it->second, ch.topic, "cdr",
+                                   {{"sgflow.type", std::string(type->name)},
+                                    {"sgflow.idl_hash", hex64(type->hash)},
+                                    {"sgflow.graph", graph_name_},
+                                    {"sgflow.run_id", run_id_}});
+  return true;
+}
+
+void Recorder::record(int channel, const Packet& packet) {
+  std::unique_lock lock(mutex_);
+  if (closing_) return;
+  if (queue_.size() >= capacity_) {
+    if (drop_) {
+      dropped_.fetch_add(1, std::memory_order_relaxed);
+      return;
+    }
+    not_full_.wait(lock, [&] { return queue_.size() < capacity_ || closing_; });
+    if (closing_) return;
+  }
+  queue_.push_back(Item{channel, packet});
+  if (queue_.size() == 1) not_empty_.notify_one();
+}
+
+void Recorder::writer_main() {
+  std::deque<Item> batch;
+  for (;;) {
+    {
+      std::unique_lock lock(mutex_);
+      not_empty_.wait(lock, [&] { return !queue_.empty() || closing_; });
+      if (queue_.empty() && closing_) break;
+      batch.swap(queue_);
+      not_full_.notify_all();
+    }
+    for (Item& item : batch) {
+      try {
+        write(item);
+      } catch (const std::exception& e) {
+        std::lock_guard lock(mutex_);
+        if (error_.empty()) error_ = std::string("recording to ") + path_ + ": " + e.what();
+      }
+    }
+    batch.clear();
+  }
+}
+
+void Recorder::write(Item& item) {
+  {
+    std::lock_guard lock(mutex_);
+    if (!error_.empty()) return;  // the file is unusable after a write error
+  }
+  Channel& ch = channels_[static_cast<std::size_t>(item.channel)];
+  if (ch.unrecordable || item.packet.type == nullptr || item.packet.payload == nullptr) return;
+  if (ch.mcap_id == 0 && !define(ch, item.packet.type)) return;
+  const TypeInfo& type = *item.packet.type;
+  if (type.name != ch.type->name) return;  // an "any" port that changes type: only its first type is recorded
+  buffer_.resize(kEnvelopeBytes + type.wire_size(item.packet.payload.get()));
+  FastBuffer fb(buffer_.data(), buffer_.size());
+  Cdr cdr(fb, Cdr::DEFAULT_ENDIAN, Cdr::DDS_CDR);
+  const Header& h = item.packet.header;
+  cdr.serialize_encapsulation();
+  cdr << ch.edge_sequence++ << h.sequence << h.stamp_ns << h.episode << h.origin << std::uint32_t{0};
+  type.wire_write(item.packet.payload.get(), cdr);
+  const auto stamp = static_cast<std::uint64_t>(std::max<std::int64_t>(h.stamp_ns, 0));
+  writer_.add_message(ch.mcap_id, static_cast<std::uint32_t>(h.sequence), stamp, stamp, buffer_.data(), cdr.getSerializedDataLength());
+  ++written_;
+}
+
+std::string Recorder::close() {
+  {
+    std::lock_guard lock(mutex_);
+    closing_ = true;
+  }
+  not_empty_.notify_all();
+  not_full_.notify_all();
+  if (thread_.joinable()) thread_.join();
+  std::lock_guard lock(mutex_);
+  try {
+    writer_.close();
+  } catch (const std::exception& e) {
+    if (error_.empty()) error_ = std::string("recording to ") + path_ + ": " + e.what();
+  }
+  file_bytes_ = writer_.file_bytes();
+  return error_;
+}
+
+void check_recorded_channel(const McapChannelInfo& ch, const McapSchemaInfo* schema) {
+  const std::string what = "channel '" + ch.topic + "' (id " + std::to_string(ch.id) + ")";
+  if (ch.message_encoding != "cdr") throw McapError(what + ": message encoding '" + ch.message_encoding + "', sgflow reads cdr");
+  if (schema == nullptr) throw McapError(what + ": has no schema");
+  if (schema->encoding != "omgidl") throw McapError(what + ": unknown schema encoding '" + schema->encoding + "' (sgflow reads omgidl)");
+  const auto type = ch.metadata.find("sgflow.type");
+  if (type == ch.metadata.end()) throw McapError(what + ": no sgflow.type in its metadata (not recorded by sgflow)");
+  const IdlSchema* known = find_idl_schema(type->second);
+  if (known == nullptr) throw McapError(what + ": type " + type->second + " is not defined in this build's schemas/idl");
+  const auto hash = ch.metadata.find("sgflow.idl_hash");
+  const std::string ours = hex64(known->hash);
+  if (hash == ch.metadata.end() || hash->second != ours) {
+    throw McapError(what + ": IDL hash " + (hash == ch.metadata.end() ? std::string("(none)") : hash->second) + " of " + type->second +
+                    " differs from this build's " + ours + " (recorded with other schemas/idl)");
+  }
+}
+
+RecordedMessage decode_recorded(const McapMessageView& m, const TypeInfo& type) {
+  std::vector<char> bytes(m.data.begin(), m.data.end());
+  FastBuffer fb(bytes.data(), bytes.size());
+  Cdr cdr(fb, Cdr::DEFAULT_ENDIAN, Cdr::DDS_CDR);
+  RecordedMessage r;
+  Header& h = r.packet.header;
+  std::uint32_t eos = 0;
+  try {
+    cdr.read_encapsulation();
+    cdr >> r.edge_sequence >> h.sequence >> h.stamp_ns >> h.episode >> h.origin >> eos;
+    if (type.wire_read == nullptr) throw std::runtime_error("the type has no wire format");
+    r.packet.payload = type.wire_read(cdr);
+    r.packet.type = &type;
+  } catch (const std::exception& e) {
+    throw McapError("channel '" + m.channel->topic + "': the message with log time " + std::to_string(m.log_time) +
+                    " does not decode as " + std::string(type.name) + ": " + e.what());
+  }
+  if (eos != 0 || cdr.getSerializedDataLength() != bytes.size()) {
+    throw McapError("channel '" + m.channel->topic + "': the message with log time " + std::to_string(m.log_time) + " has " +
+                    std::to_string(bytes.size() - cdr.getSerializedDataLength()) + " bytes after its " + std::string(type.name));
+  }
+  return r;
+}
+
+}  // namespace sgflow::detail

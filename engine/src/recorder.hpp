@@ -1,0 +1,97 @@
+// Internal: `sgflow run --record`: the scheduler hands every message emitted on a recorded port to the
+// Recorder, whose own thread serializes it (the bytes a DDS edge carries: CDR encapsulation, the sgflow
+// envelope with the header, then the message) and writes it to an MCAP file. Between them a bounded
+// queue: policy block makes the emitting worker wait while it is full, drop counts what it refuses.
+#pragma once
+
+#include "graph_model.hpp"
+#include "mcap.hpp"
+
+#include <sgflow/engine.hpp>
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace sgflow::detail {
+
+class Recorder {
+ public:
+  /// Opens the file and decides the recorded ports; throws std::runtime_error (a bad edge name, a type
+  /// that cannot be serialized, a file that cannot be created).
+  Recorder(const GraphModel& model, const RunOptions& options);
+  ~Recorder();
+  Recorder(const Recorder&) = delete;
+  Recorder& operator=(const Recorder&) = delete;
+
+  /// Per stage of the model, per output port: the channel of that port, or -1 when it is not recorded.
+  const std::vector<std::vector<int>>& channels() const { return port_channel_; }
+  /// From a worker: records `packet` on `channel` (blocks while the queue is full under policy block).
+  void record(int channel, const Packet& packet);
+  /// Drains the queue, writes the summary and closes the file; the first error of the writer thread, if
+  /// any, is returned (and ends recording early; the run itself goes on).
+  std::string close();
+
+  std::uint64_t written() const { return written_; }
+  std::uint64_t dropped() const { return dropped_.load(); }
+  std::uint64_t file_bytes() const { return file_bytes_; }
+  const std::string& path() const { return path_; }
+
+ private:
+  struct Channel {
+    std::string topic;
+    const TypeInfo* type = nullptr;  // null until the first message on an "any" port
+    std::uint16_t mcap_id = 0;       // 0 until defined in the writer
+    std::uint64_t edge_sequence = 0;
+    bool unrecordable = false;
+  };
+  struct Item {
+    int channel;
+    Packet packet;
+  };
+  void writer_main();
+  void write(Item& item);
+  bool define(Channel& ch, const TypeInfo* type);
+
+  const GraphModel& model_;
+  std::string path_, graph_name_, run_id_;
+  bool drop_ = false;
+  std::size_t capacity_ = 0;
+  std::vector<std::vector<int>> port_channel_;
+  std::vector<Channel> channels_;
+  std::map<std::string, std::uint16_t> schema_ids_;
+  McapWriter writer_;
+
+  std::mutex mutex_;
+  std::condition_variable not_empty_, not_full_;
+  std::deque<Item> queue_;
+  bool closing_ = false;
+  std::thread thread_;
+  std::atomic<std::uint64_t> dropped_{0};
+  std::uint64_t written_ = 0;
+  std::uint64_t file_bytes_ = 0;
+  std::string error_;  // guarded by mutex_
+  std::vector<char> buffer_;
+  std::function<void(std::string_view)> log_;
+  bool quiet_ = false;
+};
+
+/// Reading a recording back. Throws McapError naming the channel when a channel was not written by a
+/// compatible sgflow: message encoding not cdr, no schema, a schema encoding other than omgidl, a type
+/// this build does not define, or an IDL hash that differs from this build's (other schemas/idl).
+void check_recorded_channel(const McapChannelInfo& channel, const McapSchemaInfo* schema);
+
+/// One recorded message decoded: its sgflow header, its edge sequence and the payload as `type`
+/// (through TypeInfo::wire_read). Throws McapError naming the channel when the bytes do not decode.
+struct RecordedMessage {
+  Packet packet;
+  std::uint64_t edge_sequence = 0;
+};
+RecordedMessage decode_recorded(const McapMessageView& message, const TypeInfo& type);
+
+}  // namespace sgflow::detail
