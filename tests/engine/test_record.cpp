@@ -1,0 +1,368 @@
+// Recording (issue 19 items 1 and 4): sgflow run --record writes MCAP; the reader, `sgflow record info`
+// and `sgflow record cat` read it back; cut, corrupt and foreign files are clear errors or, when a
+// writer was killed, readable up to the last complete chunk.
+#include "test_support.hpp"
+
+#include "mcap.hpp"
+#include "recorder.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+#include <sstream>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+using namespace sgflow;
+using sgflow::test::Collector;
+
+namespace {
+
+const std::filesystem::path kTmp = sgflow::test::temp_dir("record");
+
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void spit(const std::filesystem::path& p, std::string_view bytes) {
+  std::ofstream out(p, std::ios::binary | std::ios::trunc);
+  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+}
+
+struct Cli {
+  int code = -1;
+  std::string out, err;
+};
+
+Cli sgflow_cli(const std::string& args) {
+  static int n = 0;
+  const auto out = kTmp / ("out" + std::to_string(++n));
+  const auto err = kTmp / ("err" + std::to_string(n));
+  const std::string command = "cd '" + kTmp.string() + "' && '" SGFLOW_BINARY "' " + args + " >'" + out.string() + "' 2>'" + err.string() + "' </dev/null";
+  const int status = std::system(command.c_str());
+  return Cli{WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
+}
+
+constexpr const char* kGraph = R"(
+name: record_test
+stages:
+  n: {type: core.counter, params: {count: 300, episode: 4}}
+  x: {type: core.affine, params: {scale: 3, offset: 1}, inputs: {in: n.out}}
+  c: {type: test.collect, params: {key: rec}, inputs: {in: x.out}}
+)";
+
+struct ReadBack {
+  detail::McapScan scan;
+  std::map<std::string, std::vector<detail::RecordedMessage>> by_topic;
+  std::map<std::string, std::vector<std::pair<std::uint64_t, std::uint32_t>>> times;  // log time, sequence
+};
+
+ReadBack read_back(const std::filesystem::path& path) {
+  ReadBack r;
+  r.scan = detail::scan_mcap(path.string(), detail::check_recorded_channel, [&](const detail::McapMessageView& m) {
+    r.by_topic[m.channel->topic].push_back(detail::decode_recorded(m, type_info<msg::Int>()));
+    r.times[m.channel->topic].emplace_back(m.log_time, m.sequence);
+    return true;
+  });
+  return r;
+}
+
+// Top-level records of a file: (offset, opcode, total length).
+std::vector<std::tuple<std::size_t, int, std::size_t>> top_records(const std::string& bytes) {
+  std::vector<std::tuple<std::size_t, int, std::size_t>> out;
+  std::size_t at = 8;
+  while (at + 9 <= bytes.size()) {
+    std::uint64_t len = 0;
+    std::memcpy(&len, bytes.data() + at + 1, 8);
+    out.emplace_back(at, static_cast<unsigned char>(bytes[at]), 9 + len);
+    at += 9 + len;
+  }
+  return out;
+}
+
+class Record : public ::testing::TestWithParam<std::string> {
+ protected:
+  void SetUp() override { Collector::instance().clear(); }
+};
+
+}  // namespace
+
+TEST_P(Record, RoundTripKeepsEveryHeaderAndValue) {
+  const auto path = kTmp / ("round_" + GetParam() + ".mcap");
+  auto p = Pipeline::from_string(kGraph, "<test>", test::test_registry());
+  RunOptions o = test::options_with(3);
+  o.record_path = path.string();
+  o.record_compression = GetParam();
+  o.record_chunk_bytes = 2000;  // several chunks
+  o.run_id = "r42";
+  const RunResult r = p->run(o);
+  ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  EXPECT_EQ(r.record_messages, 600u);
+  EXPECT_EQ(r.record_dropped, 0u);
+  EXPECT_NE(r.format_table().find("recorded 600 messages"), std::string::npos) << r.format_table();
+
+  const ReadBack b = read_back(path);
+  EXPECT_TRUE(b.scan.summary);
+  EXPECT_TRUE(b.scan.statistics);
+  EXPECT_EQ(b.scan.statistics_messages, 600u);
+  EXPECT_GT(b.scan.chunks, 2u);
+  EXPECT_EQ(b.scan.compressions.count(GetParam() == "zstd" ? "zstd" : ""), 1u);
+  EXPECT_EQ(b.scan.library, "sgflow " SGFLOW_VERSION_STRING);
+  ASSERT_EQ(b.scan.channels.size(), 2u);
+  for (const auto& [id, ch] : b.scan.channels) {
+    EXPECT_EQ(ch.message_encoding, "cdr");
+    EXPECT_EQ(ch.metadata.at("sgflow.type"), "sgflow.msg.Int");
+    EXPECT_EQ(ch.metadata.at("sgflow.idl_hash"), detail::hex64(type_info<msg::Int>().hash));
+    EXPECT_EQ(ch.metadata.at("sgflow.graph"), "record_test");
+    EXPECT_EQ(ch.metadata.at("sgflow.run_id"), "r42");
+    const auto& schema = b.scan.schemas.at(ch.schema_id);
+    EXPECT_EQ(schema.encoding, "omgidl");
+    EXPECT_EQ(schema.name, "sgflow::edge::msg_Int");
+    EXPECT_NE(schema.data.find("struct Int { long long value; };"), std::string::npos);
+    EXPECT_EQ(schema.data.find("#include"), std::string::npos);
+  }
+  // Every message the collector saw, header and value, is the recorded x.out.
+  const auto seen = Collector::instance().get("rec");
+  const auto& recorded = b.by_topic.at("x.out");
+  ASSERT_EQ(recorded.size(), seen.size());
+  ASSERT_EQ(seen.size(), 300u);
+  for (std::size_t i = 0; i < seen.size(); ++i) {
+    const auto& got = recorded[i].packet;
+    EXPECT_EQ(got.header.sequence, seen[i].header.sequence);
+    EXPECT_EQ(got.header.stamp_ns, seen[i].header.stamp_ns);
+    EXPECT_EQ(got.header.episode, seen[i].header.episode);
+    EXPECT_EQ(got.header.origin, seen[i].header.origin);
+    EXPECT_EQ(got.as<msg::Int>()->value, seen[i].as<msg::Int>()->value);
+    EXPECT_EQ(recorded[i].edge_sequence, i);
+    EXPECT_EQ(b.times.at("x.out")[i].first, static_cast<std::uint64_t>(seen[i].header.stamp_ns));
+    EXPECT_EQ(b.times.at("x.out")[i].second, static_cast<std::uint32_t>(seen[i].header.sequence));
+  }
+  const auto& counted = b.by_topic.at("n.out");
+  ASSERT_EQ(counted.size(), 300u);
+  for (std::size_t i = 0; i < counted.size(); ++i) {
+    EXPECT_EQ(counted[i].packet.as<msg::Int>()->value, static_cast<std::int64_t>(i));
+    EXPECT_EQ(counted[i].packet.header.episode, 4u);
+  }
+
+  // The same through the command line.
+  const Cli info = sgflow_cli("record info '" + path.string() + "'");
+  EXPECT_EQ(info.code, 0) << info.err;
+  EXPECT_NE(info.out.find("x.out"), std::string::npos) << info.out;
+  EXPECT_NE(info.out.find("sgflow.msg.Int"), std::string::npos) << info.out;
+  EXPECT_NE(info.out.find("600 messages on 2 channels"), std::string::npos) << info.out;
+  EXPECT_EQ(info.out.find("summary missing"), std::string::npos) << info.out;
+  const Cli cat = sgflow_cli("record cat '" + path.string() + "' --channel x.out --limit 3");
+  ASSERT_EQ(cat.code, 0) << cat.err;
+  std::istringstream lines(cat.out);
+  std::string line;
+  int n = 0;
+  while (std::getline(lines, line)) {
+    const auto j = nlohmann::json::parse(line);
+    EXPECT_EQ(j["sequence"].get<std::uint64_t>(), static_cast<std::uint64_t>(n));
+    EXPECT_EQ(j["message"]["value"].get<std::int64_t>(), 3 * n + 1);
+    EXPECT_EQ(j["header"]["episode"].get<std::uint64_t>(), 4u);
+    EXPECT_EQ(j["log_time"].get<std::uint64_t>(), static_cast<std::uint64_t>(seen[static_cast<std::size_t>(n)].header.stamp_ns));
+    ++n;
+  }
+  EXPECT_EQ(n, 3);
+  const Cli missing = sgflow_cli("record cat '" + path.string() + "' --channel nope.out");
+  EXPECT_EQ(missing.code, 1);
+  EXPECT_NE(missing.err.find("no channel 'nope.out'"), std::string::npos) << missing.err;
+}
+
+INSTANTIATE_TEST_SUITE_P(Compression, Record, ::testing::Values("zstd", "none"));
+
+TEST(RecordPolicy, BlockLosesNothingEvenWithATinyQueue) {
+  Collector::instance().clear();
+  const auto path = kTmp / "block.mcap";
+  auto p = Pipeline::from_string(kGraph, "<test>", test::test_registry());
+  RunOptions o = test::options_with(2);
+  o.record_path = path.string();
+  o.record_queue = 1;
+  o.record_chunk_bytes = 64;  // a write(2) per message: a slow writer
+  const RunResult r = p->run(o);
+  ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  EXPECT_EQ(r.record_dropped, 0u);
+  EXPECT_EQ(r.record_messages, r.stage("n")->messages_out + r.stage("x")->messages_out);
+  EXPECT_EQ(read_back(path).by_topic.at("x.out").size(), 300u);
+}
+
+TEST(RecordPolicy, DropCountsWhatItDidNotRecord) {
+  Collector::instance().clear();
+  const auto path = kTmp / "drop.mcap";
+  auto p = Pipeline::from_string(R"(
+stages:
+  n: {type: core.counter, params: {count: 20000}}
+  c: {type: test.collect, params: {key: drop}, inputs: {in: n.out}}
+)",
+                                 "<test>", test::test_registry());
+  RunOptions o = test::options_with(2);
+  o.record_path = path.string();
+  o.record_policy = "drop";
+  o.record_queue = 1;
+  o.record_chunk_bytes = 64;
+  const RunResult r = p->run(o);
+  ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  EXPECT_EQ(Collector::instance().get("drop").size(), 20000u);  // the graph itself loses nothing
+  EXPECT_GT(r.record_dropped, 0u);
+  EXPECT_EQ(r.record_messages + r.record_dropped, r.stage("n")->messages_out);
+  EXPECT_EQ(read_back(path).by_topic.at("n.out").size(), r.record_messages);
+  EXPECT_NE(r.format_table().find("not recorded (--record-policy drop)"), std::string::npos) << r.format_table();
+}
+
+TEST(RecordEdges, NamedPortsOnlyAndBadNamesAreClearErrors) {
+  Collector::instance().clear();
+  const auto path = kTmp / "named.mcap";
+  auto p = Pipeline::from_string(kGraph, "<test>", test::test_registry());
+  RunOptions o = test::options_with(2);
+  o.record_path = path.string();
+  o.record_edges = {"x.out"};
+  RunResult r = p->run(o);
+  ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  const ReadBack b = read_back(path);
+  ASSERT_EQ(b.by_topic.size(), 1u);
+  EXPECT_EQ(b.by_topic.begin()->first, "x.out");
+  o.record_edges = {"x.nope"};
+  r = p->run(o);
+  EXPECT_EQ(r.outcome, RunResult::Outcome::kFailed);
+  EXPECT_NE(r.error.find("stage 'x' has no output 'nope'"), std::string::npos) << r.error;
+  o.record_edges = {"y.out"};
+  r = p->run(o);
+  EXPECT_NE(r.error.find("'y.out' names no stage"), std::string::npos) << r.error;
+}
+
+TEST(RecordFiles, CutFilesReadUpToTheirLastCompleteChunk) {
+  const auto path = kTmp / "cut_source.mcap";
+  std::ofstream(kTmp / "cut.yaml") << "stages:\n  n: {type: core.counter, params: {count: 200}}\n"
+                                      "  x: {type: core.affine, params: {scale: 2}, inputs: {in: n.out}}\n"
+                                      "  w: {type: core.jsonl_writer, params: {path: cut.jsonl}, inputs: {in: x.out}}\n";
+  const Cli run = sgflow_cli("run cut.yaml --quiet --no-stats --record '" + path.string() +
+                             "' --record-compression none --record-chunk-bytes 400");
+  ASSERT_EQ(run.code, 0) << run.err;
+  const std::string bytes = slurp(path);
+  const auto records = top_records(bytes);
+  std::vector<std::size_t> chunks;
+  std::size_t first_chunk_end = 0;  // after its message indexes
+  for (std::size_t i = 0; i < records.size(); ++i) {
+    const auto [at, op, len] = records[i];
+    if (op == 0x06) chunks.push_back(at);
+    if (chunks.size() == 1 && (op == 0x06 || op == 0x07)) first_chunk_end = at + len;
+  }
+  ASSERT_GE(chunks.size(), 3u) << "the graph should fill several 400-byte chunks";
+  struct Cut {
+    std::size_t at;
+    std::uint64_t complete;
+  };
+  const std::size_t second = chunks[1];
+  const std::size_t second_len = std::get<2>(*std::find_if(records.begin(), records.end(), [&](const auto& r) { return std::get<0>(r) == second; }));
+  for (const Cut cut : {Cut{first_chunk_end, 1}, Cut{second + 5, 1}, Cut{second + second_len / 2, 1}, Cut{second + second_len, 2}}) {
+    const auto cut_path = kTmp / ("cut_" + std::to_string(cut.at) + ".mcap");
+    spit(cut_path, std::string_view(bytes).substr(0, cut.at));
+    const Cli info = sgflow_cli("record info '" + cut_path.string() + "'");
+    EXPECT_EQ(info.code, 0) << "cut at " << cut.at << ": " << info.err;
+    EXPECT_NE(info.out.find("summary missing: file was not closed (read " + std::to_string(cut.complete) + " complete chunks"), std::string::npos)
+        << "cut at " << cut.at << ":\n" << info.out;
+    const Cli cat = sgflow_cli("record cat '" + cut_path.string() + "' --channel n.out");
+    EXPECT_EQ(cat.code, 0) << cat.err;
+  }
+  // A flipped byte in the first chunk's records: its CRC names the chunk's offset.
+  std::string corrupt = bytes;
+  const auto [at0, op0, len0] = *std::find_if(records.begin(), records.end(), [&](const auto& r) { return std::get<0>(r) == chunks[0]; });
+  corrupt[at0 + len0 - 3] ^= 0x40;
+  spit(kTmp / "corrupt.mcap", corrupt);
+  const Cli bad = sgflow_cli("record info corrupt.mcap");
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.err.find("the chunk at byte " + std::to_string(chunks[0])), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("CRC-32"), std::string::npos) << bad.err;
+  // Not MCAP at all; empty.
+  spit(kTmp / "garbage.mcap", "this is not a recording, just text\n");
+  const Cli garbage = sgflow_cli("record info garbage.mcap");
+  EXPECT_EQ(garbage.code, 1);
+  EXPECT_NE(garbage.err.find("not an MCAP file"), std::string::npos) << garbage.err;
+  spit(kTmp / "empty.mcap", "");
+  EXPECT_EQ(sgflow_cli("record info empty.mcap").code, 1);
+  EXPECT_EQ(sgflow_cli("record info no_such_file.mcap").code, 1);
+  // A record whose length runs past its chunk's records: an error with the offset, not a crash.
+  // An unknown (private) opcode in the data section is skipped, as the specification says.
+  const std::size_t after_header = std::get<0>(records[0]) + std::get<2>(records[0]);
+  std::string with_private = bytes.substr(0, after_header);
+  with_private += std::string("\x80\x03\x00\x00\x00\x00\x00\x00\x00xyz", 12);
+  with_private += bytes.substr(after_header);
+  spit(kTmp / "private.mcap", with_private);
+  const Cli priv = sgflow_cli("record info private.mcap");
+  EXPECT_EQ(priv.code, 0) << priv.err;
+  // Every truncation of the first kilobytes is handled (no crash, exit 0 or 1).
+  for (std::size_t at = 0; at < std::min<std::size_t>(bytes.size(), 600); at += 37) {
+    spit(kTmp / "prefix.mcap", std::string_view(bytes).substr(0, at));
+    const Cli c = sgflow_cli("record info prefix.mcap");
+    EXPECT_TRUE(c.code == 0 || c.code == 1) << at << ": " << c.code << " " << c.err;
+  }
+}
+
+TEST(RecordFiles, ForeignChannelsAreClearErrorsNamingTheChannel) {
+  auto write = [](const std::filesystem::path& path, const std::string& encoding, const std::string& hash) {
+    detail::McapWriter w;
+    w.open(path.string(), "", "test", detail::McapWriter::Compression::kNone, 1 << 20);
+    const auto s = w.add_schema("sgflow::edge::msg_Int", encoding, "struct X {};");
+    const auto c = w.add_channel(s, "a.out", "cdr", {{"sgflow.type", "sgflow.msg.Int"}, {"sgflow.idl_hash", hash}});
+    const char data[8] = {};
+    w.add_message(c, 0, 1, 1, data, sizeof data);
+    w.close();
+  };
+  const std::string ours = detail::hex64(type_info<msg::Int>().hash);
+  write(kTmp / "ros.mcap", "ros2msg", ours);
+  Cli c = sgflow_cli("record info ros.mcap");
+  EXPECT_EQ(c.code, 1);
+  EXPECT_NE(c.err.find("channel 'a.out'"), std::string::npos) << c.err;
+  EXPECT_NE(c.err.find("unknown schema encoding 'ros2msg'"), std::string::npos) << c.err;
+  write(kTmp / "other_idl.mcap", "omgidl", "0123456789abcdef");
+  c = sgflow_cli("record info other_idl.mcap");
+  EXPECT_EQ(c.code, 1);
+  EXPECT_NE(c.err.find("channel 'a.out'"), std::string::npos) << c.err;
+  EXPECT_NE(c.err.find("IDL hash 0123456789abcdef"), std::string::npos) << c.err;
+  // The right schema but bytes that are not an envelope: cat says which channel and message.
+  write(kTmp / "short.mcap", "omgidl", ours);
+  c = sgflow_cli("record cat short.mcap --channel a.out");
+  EXPECT_EQ(c.code, 1);
+  EXPECT_NE(c.err.find("channel 'a.out'"), std::string::npos) << c.err;
+}
+
+TEST(RecordFiles, AKilledRunLeavesAFileReadableUpToItsLastCompleteChunk) {
+  const auto g = kTmp / "forever.yaml";
+  std::ofstream(g) << "stages:\n  n: {type: core.counter, params: {count: 0, rate_hz: 20000}}\n"
+                      "  x: {type: core.affine, params: {scale: 2}, inputs: {in: n.out}}\n"
+                      "  w: {type: core.jsonl_writer, params: {path: killed.jsonl}, inputs: {in: x.out}}\n";
+  const auto path = kTmp / "killed.mcap";
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    if (chdir(kTmp.c_str()) != 0) _exit(99);
+    FILE* e = std::freopen((kTmp / "killed.err").c_str(), "w", stderr);
+    (void)e;
+    execl(SGFLOW_BINARY, "sgflow", "run", g.c_str(), "--record", path.c_str(), "--record-chunk-bytes", "4096", static_cast<char*>(nullptr));
+    _exit(98);
+  }
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (std::filesystem::exists(path) ? std::filesystem::file_size(path) < 8000 : true) {
+    if (std::chrono::steady_clock::now() > deadline) break;
+    usleep(10'000);
+  }
+  ASSERT_EQ(kill(pid, SIGKILL), 0);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status)) << slurp(kTmp / "killed.err");
+  const Cli info = sgflow_cli("record info killed.mcap");
+  EXPECT_EQ(info.code, 0) << info.err;
+  EXPECT_NE(info.out.find("summary missing: file was not closed"), std::string::npos) << info.out;
+  const ReadBack b = read_back(path);
+  EXPECT_FALSE(b.scan.summary);
+  EXPECT_GE(b.scan.chunks, 1u);
+  ASSERT_TRUE(b.by_topic.count("x.out"));
+  const auto& x = b.by_topic.at("x.out");
+  for (std::size_t i = 0; i < x.size(); ++i) ASSERT_EQ(x[i].packet.as<msg::Int>()->value, 2 * static_cast<std::int64_t>(i));
+}
