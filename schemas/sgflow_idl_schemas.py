@@ -20,7 +20,7 @@ ENVELOPE = """
 module sgflow {{ module edge {{
 struct {name} {{
   unsigned long long edge_sequence;   // per channel, from 0
-  unsigned long long sequence;        // sgflow header: source firing number
+  unsigned long long source_sequence; // sgflow header: sequence (source firing number; "sequence" is an IDL keyword)
   long long stamp_ns;                 // sgflow header: steady-clock stamp (ns)
   unsigned long long episode;         // sgflow header: episode
   unsigned long origin;               // sgflow header: graph index of the emitting stage

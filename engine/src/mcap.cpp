@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <new>
 #include <sstream>
 
 #include <fcntl.h>
@@ -526,7 +527,11 @@ struct Scanner {
       plain = records;
     } else if (compression == "zstd") {
       if (uncompressed_size > (std::uint64_t{1} << 34)) r.fail("an implausible uncompressed_size " + std::to_string(uncompressed_size));
-      buffer.resize(uncompressed_size);
+      try {
+        buffer.resize(uncompressed_size);
+      } catch (const std::bad_alloc&) {
+        r.fail("no memory for its uncompressed_size of " + std::to_string(uncompressed_size) + " bytes");
+      }
       const std::size_t n = ZSTD_decompress(buffer.data(), buffer.size(), records.data(), records.size());
       if (ZSTD_isError(n)) throw McapError(where + ": zstd cannot decompress its records: " + ZSTD_getErrorName(n));
       if (n != uncompressed_size) throw McapError(where + ": its records decompress to " + std::to_string(n) + " bytes, not " + std::to_string(uncompressed_size));

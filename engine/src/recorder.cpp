@@ -153,15 +153,10 @@ void Recorder::write(Item& item) {
   if (ch.mcap_id == 0 && !define(ch, item.packet.type)) return;
   const TypeInfo& type = *item.packet.type;
   if (type.name != ch.type->name) return;  // an "any" port that changes type: only its first type is recorded
-  buffer_.resize(kEnvelopeBytes + type.wire_size(item.packet.payload.get()));
-  FastBuffer fb(buffer_.data(), buffer_.size());
-  Cdr cdr(fb, Cdr::DEFAULT_ENDIAN, Cdr::DDS_CDR);
+  const std::size_t size = serialize_recorded(item.packet, ch.edge_sequence++, buffer_);
   const Header& h = item.packet.header;
-  cdr.serialize_encapsulation();
-  cdr << ch.edge_sequence++ << h.sequence << h.stamp_ns << h.episode << h.origin << std::uint32_t{0};
-  type.wire_write(item.packet.payload.get(), cdr);
   const auto stamp = static_cast<std::uint64_t>(std::max<std::int64_t>(h.stamp_ns, 0));
-  writer_.add_message(ch.mcap_id, static_cast<std::uint32_t>(h.sequence), stamp, stamp, buffer_.data(), cdr.getSerializedDataLength());
+  writer_.add_message(ch.mcap_id, static_cast<std::uint32_t>(h.sequence), stamp, stamp, buffer_.data(), size);
   ++written_;
 }
 
@@ -181,6 +176,18 @@ std::string Recorder::close() {
   }
   file_bytes_ = writer_.file_bytes();
   return error_;
+}
+
+std::size_t serialize_recorded(const Packet& packet, std::uint64_t edge_sequence, std::vector<char>& buffer) {
+  const TypeInfo& type = *packet.type;
+  buffer.resize(kEnvelopeBytes + type.wire_size(packet.payload.get()));
+  FastBuffer fb(buffer.data(), buffer.size());
+  Cdr cdr(fb, Cdr::DEFAULT_ENDIAN, Cdr::DDS_CDR);
+  const Header& h = packet.header;
+  cdr.serialize_encapsulation();
+  cdr << edge_sequence << h.sequence << h.stamp_ns << h.episode << h.origin << std::uint32_t{0};
+  type.wire_write(packet.payload.get(), cdr);
+  return cdr.getSerializedDataLength();
 }
 
 void check_recorded_channel(const McapChannelInfo& ch, const McapSchemaInfo* schema) {

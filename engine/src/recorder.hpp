@@ -81,6 +81,11 @@ class Recorder {
   bool quiet_ = false;
 };
 
+/// The bytes a recorded message (and a DDS edge sample) is: CDR encapsulation, the envelope with
+/// `edge_sequence` and the header, then the payload through TypeInfo::wire_write. Fills `buffer` and
+/// returns the size used. The packet's type must have a wire format.
+std::size_t serialize_recorded(const Packet& packet, std::uint64_t edge_sequence, std::vector<char>& buffer);
+
 /// Reading a recording back. Throws McapError naming the channel when a channel was not written by a
 /// compatible sgflow: message encoding not cdr, no schema, a schema encoding other than omgidl, a type
 /// this build does not define, or an IDL hash that differs from this build's (other schemas/idl).

@@ -125,6 +125,8 @@ TEST_P(Record, RoundTripKeepsEveryHeaderAndValue) {
     EXPECT_EQ(schema.name, "sgflow::edge::msg_Int");
     EXPECT_NE(schema.data.find("struct Int { long long value; };"), std::string::npos);
     EXPECT_EQ(schema.data.find("#include"), std::string::npos);
+    EXPECT_NE(schema.data.find("struct msg_Int {"), std::string::npos);
+    EXPECT_EQ(schema.data.find(" sequence;"), std::string::npos) << "sequence is an IDL keyword, not a field name";
   }
   // Every message the collector saw, header and value, is the recorded x.out.
   const auto seen = Collector::instance().get("rec");

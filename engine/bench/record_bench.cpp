@@ -1,0 +1,89 @@
+// Recording benchmark (`sgflow bench --benchmark_filter=Frames`): 1 MiB frames (msg::Blob of
+// pseudo-random bytes) serialized as a recording stores them and written with the MCAP writer, beside
+// plain write(2) of the same number of 1 MiB buffers to a file in the same directory ($TMPDIR or /tmp).
+// Both close the file (no fsync): page-cache throughput, what a recording costs the pipeline.
+#include <sgflow/messages.hpp>
+
+#include "mcap.hpp"
+#include "recorder.hpp"
+
+#include <benchmark/benchmark.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <random>
+#include <stdexcept>
+#include <string>
+
+#include <fcntl.h>
+#include <unistd.h>
+
+namespace {
+
+constexpr std::size_t kFrameBytes = std::size_t{1} << 20;
+constexpr int kFrames = 64;
+
+std::string bench_file(const char* name) {
+  const char* dir = std::getenv("TMPDIR");
+  return (std::filesystem::path(dir != nullptr && *dir != '\0' ? dir : "/tmp") / (std::string("sgflow-bench-") + std::to_string(::getpid()) + name)).string();
+}
+
+sgflow::Packet frame() {
+  sgflow::msg::Blob blob;
+  blob.bytes.resize(kFrameBytes);
+  std::mt19937_64 rng(7);
+  for (std::size_t i = 0; i < kFrameBytes; i += 8) {
+    const std::uint64_t v = rng();
+    std::memcpy(blob.bytes.data() + i, &v, 8);
+  }
+  return sgflow::make_packet(std::move(blob));
+}
+
+void BM_Record_Frames(benchmark::State& state) {
+  const sgflow::Packet packet = frame();
+  const auto compression = state.range(0) == 0 ? sgflow::detail::McapWriter::Compression::kNone : sgflow::detail::McapWriter::Compression::kZstd;
+  const std::string path = bench_file(".mcap");
+  std::vector<char> buffer;
+  for (auto _ : state) {
+    sgflow::detail::McapWriter w;
+    w.open(path, "sgflow", "bench", compression, std::size_t{4} << 20);
+    const auto schema = w.add_schema("sgflow::edge::msg_Blob", "omgidl", "");
+    const auto channel = w.add_channel(schema, "p.out", "cdr", {});
+    for (int i = 0; i < kFrames; ++i) {
+      const std::size_t n = sgflow::detail::serialize_recorded(packet, static_cast<std::uint64_t>(i), buffer);
+      w.add_message(channel, static_cast<std::uint32_t>(i), static_cast<std::uint64_t>(i), static_cast<std::uint64_t>(i), buffer.data(), n);
+    }
+    w.close();
+  }
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations()) * kFrames * static_cast<std::int64_t>(kFrameBytes));
+  std::filesystem::remove(path);
+}
+
+void BM_Baseline_WriteFrames(benchmark::State& state) {
+  const sgflow::Packet packet = frame();
+  const auto& bytes = packet.as<sgflow::msg::Blob>()->bytes;
+  const std::string path = bench_file(".raw");
+  for (auto _ : state) {
+    const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (fd < 0) throw std::runtime_error("cannot create " + path);
+    for (int i = 0; i < kFrames; ++i) {
+      std::size_t done = 0;
+      while (done < bytes.size()) {
+        const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+        if (n < 0 && errno == EINTR) continue;
+        if (n < 0) throw std::runtime_error("write failed");
+        done += static_cast<std::size_t>(n);
+      }
+    }
+    ::close(fd);
+  }
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations()) * kFrames * static_cast<std::int64_t>(kFrameBytes));
+  std::filesystem::remove(path);
+}
+
+}  // namespace
+
+BENCHMARK(BM_Record_Frames)->Arg(0)->Arg(1)->ArgName("zstd")->Iterations(5)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Baseline_WriteFrames)->Iterations(5)->Unit(benchmark::kMillisecond);
