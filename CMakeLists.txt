@@ -48,6 +48,7 @@ find_package(fastcdr REQUIRED)
 find_package(fastrtps 2.9 REQUIRED)
 # Recordings (MCAP chunks): Debian's libzstd-dev ships a CMake config.
 find_package(zstd 1.4 REQUIRED)
+find_package(ZLIB REQUIRED)  # its crc32 for MCAP's CRC fields
 # The stage families' own dependencies (never included by the public engine headers).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(embree 3.13 REQUIRED)

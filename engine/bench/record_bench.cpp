@@ -85,5 +85,5 @@ void BM_Baseline_WriteFrames(benchmark::State& state) {
 
 }  // namespace
 
-BENCHMARK(BM_Record_Frames)->Arg(0)->Arg(1)->ArgName("zstd")->Iterations(5)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Baseline_WriteFrames)->Iterations(5)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Record_Frames)->Arg(0)->Arg(1)->ArgName("zstd")->Iterations(5)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Baseline_WriteFrames)->Iterations(5)->UseRealTime()->Unit(benchmark::kMillisecond);

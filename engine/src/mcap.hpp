@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <initializer_list>
 #include <map>
 #include <stdexcept>
 #include <string>
@@ -69,6 +70,7 @@ class McapWriter {
     std::uint64_t index_length, compressed, uncompressed;
   };
   void write_all(const std::string& bytes);
+  void write_all(std::initializer_list<std::string_view> pieces);
   std::string schema_record(const Schema& s) const;
   std::string channel_record(const Channel& c) const;
 
