@@ -20,7 +20,7 @@ constexpr std::size_t kEnvelopeBytes = 4 + 40;  // encapsulation, then the envel
 }
 
 Recorder::Recorder(const GraphModel& model, const RunOptions& options)
-    : model_(model), path_(options.record_path), graph_name_(model.name), run_id_(options.run_id), log_(options.log), quiet_(options.quiet) {
+    : path_(options.record_path), graph_name_(model.name), run_id_(options.run_id), log_(options.log), quiet_(options.quiet) {
   if (options.record_policy == "drop") drop_ = true;
   else if (options.record_policy != "block") throw std::runtime_error("--record-policy must be block or drop, not '" + options.record_policy + "'");
   McapWriter::Compression compression = McapWriter::Compression::kZstd;

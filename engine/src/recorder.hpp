@@ -58,7 +58,6 @@ class Recorder {
   void write(Item& item);
   bool define(Channel& ch, const TypeInfo* type);
 
-  const GraphModel& model_;
   std::string path_, graph_name_, run_id_;
   bool drop_ = false;
   std::size_t capacity_ = 0;
