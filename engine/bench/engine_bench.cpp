@@ -44,7 +44,7 @@ class Ping : public sgflow::Stage {
   static constexpr Output<Blob> kOut{"out"};
   static Contract contract() {
     Contract c("benchmark: emits one message, then waits for its acknowledgement");
-    c.input(kAck, "acknowledgements (feedback)");
+    c.optional_input(kAck, "acknowledgements (feedback: absent at the first firing)");
     c.output(kOut, "payloads");
     return c;
   }

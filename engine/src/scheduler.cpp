@@ -635,7 +635,8 @@ void Scheduler::wake(Node& n) {
   if (scheduled) dispatch(n);
 }
 
-void Scheduler::deliver(Node& n, std::size_t port, const Packet& packet, std::vector<Node*>& ready, std::int64_t trace_ts) {
+void Scheduler::deliver(Node& n, std::size_t port, const Packet& packet, std::vector<Node*>& ready, std::int64_t trace_ts,
+                        std::uint32_t trace_worker) {
   if (recorder_) {
     if (const int channel = recorder_->channels()[n.index][port]; channel >= 0) recorder_->record(channel, packet);
   }
@@ -660,7 +661,8 @@ void Scheduler::deliver(Node& n, std::size_t port, const Packet& packet, std::ve
       std::uint64_t flow = 0;
       if (tracing_ && t_worker != nullptr && t_worker->flows.size() < kMaxTraceEvents) {
         flow = ++next_flow_;
-        t_worker->flows.push_back({flow, trace_ts, static_cast<std::uint32_t>(t_worker->index), static_cast<std::uint32_t>(e.consumer),
+        t_worker->flows.push_back({flow, trace_ts, trace_worker == kThisWorker ? static_cast<std::uint32_t>(t_worker->index) : trace_worker,
+                                   static_cast<std::uint32_t>(e.consumer),
                                    static_cast<std::uint32_t>(e.input), true});
       }
       in.queue.push_back(Queued{packet, c.arrivals++, flow});
@@ -683,18 +685,22 @@ void Scheduler::release_in_order(Node& n, std::uint64_t ticket, std::vector<std:
                                  std::vector<Node*>& ready, std::int64_t trace_ts) {
   {
     std::lock_guard lock(n.mutex);
-    n.held.emplace(ticket, std::move(emitted));
-    n.held_high_water = std::max<std::uint64_t>(n.held_high_water, n.held.size());
+    Node::Held h;
+    h.emitted = std::move(emitted);
+    h.trace_ts = trace_ts;
+    h.worker = t_worker != nullptr ? static_cast<std::uint32_t>(t_worker->index) : 0;
+    n.held.emplace(ticket, std::move(h));
     if (n.releasing) return;
     n.releasing = true;
   }
-  std::vector<std::vector<std::pair<std::size_t, Packet>>> due;
+  std::vector<std::pair<std::uint64_t, Node::Held>> due;
+  std::vector<Node*> made_ready;
   for (;;) {
     due.clear();
     {
       std::lock_guard lock(n.mutex);
       while (!n.held.empty() && n.held.begin()->first == n.next_release) {
-        due.push_back(std::move(n.held.begin()->second));
+        due.emplace_back(n.held.begin()->first, std::move(n.held.begin()->second));
         n.held.erase(n.held.begin());
         ++n.next_release;
       }
@@ -703,8 +709,13 @@ void Scheduler::release_in_order(Node& n, std::uint64_t ticket, std::vector<std:
         return;
       }
     }
-    for (const auto& list : due) {
-      for (const auto& [port, packet] : list) deliver(n, port, packet, ready, trace_ts);
+    for (const auto& [t, h] : due) {
+      // This firing's consumers run next on this worker, as for any stage. Those that other firings'
+      // outputs made ready go to the pool at once: this worker may go on delivering for a while.
+      std::vector<Node*>& into = t == ticket ? ready : made_ready;
+      for (const auto& [port, packet] : h.emitted) deliver(n, port, packet, into, h.trace_ts, h.worker);
+      for (Node* c : made_ready) push_global(*c);
+      made_ready.clear();
     }
   }
 }

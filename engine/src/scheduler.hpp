@@ -143,8 +143,12 @@ struct Node {
   std::uint64_t next_ticket = 0;   // the next firing's place in that order
   std::uint64_t next_release = 0;  // the firing whose outputs leave next
   bool releasing = false;          // a worker is delivering released outputs; others only add theirs
-  std::map<std::uint64_t, std::vector<std::pair<std::size_t, Packet>>> held;  // by ticket: finished early
-  std::uint64_t held_high_water = 0;
+  struct Held {
+    std::vector<std::pair<std::size_t, Packet>> emitted;
+    std::int64_t trace_ts = 0;   // --trace: where the firing's flow arrows start (its slice and worker)
+    std::uint32_t worker = 0;
+  };
+  std::map<std::uint64_t, Held> held;  // by ticket: firings that finished before an earlier one
 
   // Statistics, guarded by `mutex`.
   std::uint64_t fired = 0;
@@ -242,7 +246,10 @@ class Scheduler {
   void dispatch(Node& node);
   void poke(const std::vector<std::size_t>& producers);
   Packet pop_input(Node& node, std::size_t input, std::vector<std::size_t>& pokes, std::uint64_t* flow = nullptr);
-  void deliver(Node& node, std::size_t port, const Packet& packet, std::vector<Node*>& ready, std::int64_t trace_ts);
+  static constexpr std::uint32_t kThisWorker = static_cast<std::uint32_t>(-1);
+  // `trace_worker`: the worker whose firing emitted the packet, for its --trace flow arrow (default: this one).
+  void deliver(Node& node, std::size_t port, const Packet& packet, std::vector<Node*>& ready, std::int64_t trace_ts,
+               std::uint32_t trace_worker = kThisWorker);
   void release_in_order(Node& node, std::uint64_t ticket, std::vector<std::pair<std::size_t, Packet>> emitted,
                         std::vector<Node*>& ready, std::int64_t trace_ts);
   void trace_queue(const Node& node, std::size_t input, std::size_t depth);
