@@ -789,7 +789,7 @@ int eval_ergcn(const std::string& data, ergcn::Config base, int folds, int seeds
     }
     std::printf("\n");
   }
-  std::printf("E-RGCN minus the best rule (means over the seeds): accuracy %+.4f, F1 %+.3f%s\n", ergcn_accuracy - best_rule_accuracy,
+  std::printf("E-RGCN minus the best rule (means over the seeds; the best accuracy and the best F1 of any rule): accuracy %+.4f, F1 %+.3f%s\n", ergcn_accuracy - best_rule_accuracy,
               ergcn_f1 - best_rule_f1, ergcn_accuracy - best_rule_accuracy >= 0.03 ? "" : " (issue 18's target: +0.03; not reached on this data)");
   if (sizes.empty()) return 0;
   // Fig. 5: accuracy and GFLOPs against the MLP's hidden size (0 = none: the raw features are decoded).
