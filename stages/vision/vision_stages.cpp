@@ -279,7 +279,9 @@ class RgbdFolderStage : public RgbdSourceBase {
       const std::string stem = e.path().stem().string();
       const auto [it, fresh] = by_stem.emplace(stem, e.path());
       if (!fresh) {
-        const auto& [a, b] = std::minmax(it->second.string(), e.path().string());
+        // std::minmax returns references: to named strings, not to temporaries that end with the statement.
+        const std::string first = it->second.string(), second = e.path().string();
+        const auto& [a, b] = std::minmax(first, second);
         return Status::error(a + " and " + b + ": two colour images with the stem '" + stem + "'");
       }
     }
