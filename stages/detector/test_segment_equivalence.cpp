@@ -126,6 +126,14 @@ TEST(SegmentEquivalence, TheEvaluationFramesGiveTheReferenceOutput) {
   o.palette = kPalette;
   o.seed = 1000;  // sgflow eval's defaults (stages/tools/eval_cli.cpp)
   o.episodes = 20;
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  // Instrumented and unoptimised, the 20 episodes take 12 minutes on two cores (CI's ASan stage): there
+  // the first 7, one per scene (episodes take the scenes in turn); the normal build checks all 20.
+  o.episodes = 7;
+  constexpr int kFrames = -1;
+#else
+  constexpr int kFrames = 472;  // the frame count `sgflow eval detector` reports
+#endif
   ASSERT_EQ(o.scenes.size(), 7U);
   const Palette palette = Palette::load(kPalette);
   const Segmenter seg(palette, SegmentOptions{});
@@ -146,8 +154,12 @@ TEST(SegmentEquivalence, TheEvaluationFramesGiveTheReferenceOutput) {
   });
   std::printf("evaluation frames: %d frames, %d segments (%d emitted by the stage), %d unknown, all as the reference\n", t.frames, t.segments,
               stage_detections, t.unknown);
-  EXPECT_EQ(t.frames, 472);  // the frame count `sgflow eval detector` reports
-  EXPECT_GT(t.segments, 2000);
+  if (kFrames > 0) {
+    EXPECT_EQ(t.frames, kFrames);
+    EXPECT_GT(t.segments, 2000);
+  } else {
+    EXPECT_GT(t.frames, 100);
+  }
 }
 
 // The benchmark's frames (640x480, 16 objects) and rougher ones: RGB and depth noise break the regions
