@@ -60,9 +60,10 @@ endforeach()
 
 # The template plugin project, configured and built out of tree against this build tree's package,
 # then its own harness test, then a graph that swaps a core stage for the template's stage.
-# The in-process engine benchmarks run (their graphs load and complete); the figures are not checked.
+# The in-process engine benchmarks run (their graphs load and complete); the figures are not checked. Label
+# `bench`, not `engine`: the sanitizer builds leave it out (90 s under ASan, measuring nothing).
 add_test(NAME engine.bench_runs COMMAND sgflow_cli bench --benchmark_filter=BM_Sgflow_)
-set_tests_properties(engine.bench_runs PROPERTIES LABELS engine TIMEOUT 300 RUN_SERIAL TRUE
+set_tests_properties(engine.bench_runs PROPERTIES LABELS bench TIMEOUT 300 RUN_SERIAL TRUE
                      PASS_REGULAR_EXPRESSION "BM_Sgflow_HopLatency/stages:10/bytes:4194304[^\n]*hop_p50_us=.*BM_Sgflow_LoadValidate200")
 
 add_test(NAME plugin_template.build_and_run
