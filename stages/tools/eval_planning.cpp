@@ -1,6 +1,7 @@
 #include "eval_planning.hpp"
 
 #include "common.hpp"
+#include "eval_throughput.hpp"
 #include <interrupt.hpp>
 #include <progress.hpp>
 #include "diff.hpp"
@@ -188,15 +189,8 @@ struct EpisodeRun {
 // The closed loop exactly as graphs/tabletop_replan.yaml wires it, without its file outputs (views,
 // Graphviz, JSON lines) and with collectors on what the evaluation reads.
 std::string loop_yaml_unguarded(const std::string& path) {
-  YAML::Node g = YAML::LoadFile(path);
+  YAML::Node g = YAML::Load(without_file_outputs(path));
   YAML::Node stages = g["stages"];
-  if (!stages.IsMap()) throw std::runtime_error(path + ": no 'stages' mapping");
-  std::vector<std::string> outputs;
-  for (const auto& kv : stages) {
-    const std::string type = kv.second["type"].as<std::string>();
-    if (type == "core.jsonl_writer" || type == "vision.annotate" || type == "report.scene_graph") outputs.push_back(kv.first.as<std::string>());
-  }
-  for (const auto& id : outputs) stages.remove(id);
   for (const char* k : {"sequencer.outcome", "sequencer.log", "planner.plan", "sequencer.expected", "diff.report", "world.results", "world.truth"}) {
     std::string id = std::string("c_") + k;
     std::replace(id.begin(), id.end(), '.', '_');

@@ -18,10 +18,7 @@
 
 namespace sgflow::tools {
 
-namespace {
-
-// The graph without what only writes files: what is measured is perception, not PNG encoding or disk.
-std::string without_file_outputs(const std::string& path, std::vector<std::string>& removed) {
+std::string without_file_outputs(const std::string& path, std::vector<std::string>* removed) {
   YAML::Node g;
   try {
     g = YAML::LoadFile(path);
@@ -30,16 +27,20 @@ std::string without_file_outputs(const std::string& path, std::vector<std::strin
   }
   YAML::Node stages = g["stages"];
   if (!stages.IsMap()) throw std::runtime_error(path + ": no 'stages' mapping");
+  std::vector<std::string> ids;
   for (auto it = stages.begin(); it != stages.end(); ++it) {
     const YAML::Node type = it->second.IsMap() ? it->second["type"] : YAML::Node();
     const std::string t = type.IsScalar() ? type.Scalar() : "";
-    if (t == "core.jsonl_writer" || t == "vision.annotate" || t == "report.scene_graph") removed.push_back(it->first.Scalar());
+    if (t == "core.jsonl_writer" || t == "vision.annotate" || t == "report.scene_graph") ids.push_back(it->first.Scalar());
   }
-  for (const auto& id : removed) stages.remove(id);
+  for (const auto& id : ids) stages.remove(id);
+  if (removed != nullptr) *removed = std::move(ids);
   YAML::Emitter out;
   out << g;
   return out.c_str();
 }
+
+namespace {
 
 using evaluation::Spread;
 using evaluation::spread;
@@ -49,7 +50,7 @@ using evaluation::spread;
 int eval_throughput(const ThroughputOptions& o) {
   const std::string graph = o.graph.empty() ? evaluation::project_file("graphs/tabletop_perception.yaml") : o.graph;
   std::vector<std::string> removed;
-  const std::string yaml = without_file_outputs(graph, removed);
+  const std::string yaml = without_file_outputs(graph, &removed);
   const std::vector<std::string> overrides = {"world.views=" + std::to_string(o.views), "world.width=" + std::to_string(o.width),
                                               "world.height=" + std::to_string(o.height)};
   auto registry = PluginRegistry::with_defaults();
@@ -76,9 +77,7 @@ int eval_throughput(const ThroughputOptions& o) {
         std::fprintf(stderr, "sgflow eval throughput: the run with %d worker(s) did not complete: %s\n", workers, r.error.c_str());
         return 1;
       }
-      const StageStats* world = r.stage("world");
-      const double frames = world ? static_cast<double>(world->messages_out) : 0.0;
-      fps[workers].push_back(frames > 0 ? static_cast<double>(o.views) / seconds : 0.0);
+      fps[workers].push_back(static_cast<double>(o.views) / seconds);
       for (const auto& s : r.stages) {
         p50[workers][s.id] = s.p50_us;
         if (round == 0 && workers == 1) order.push_back(s.id);

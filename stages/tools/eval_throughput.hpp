@@ -2,6 +2,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 namespace sgflow::tools {
 
@@ -12,6 +13,10 @@ struct ThroughputOptions {
   int rounds = 3;     // runs per worker count, interleaved (1, 2, 1, 2, ...)
   int max_workers = 2;
 };
+
+/// The graph file's text without the stages that only write files (JSON-lines writers, drawn views, Graphviz
+/// reports); `removed`, when given, receives their ids. Throws std::runtime_error naming the file.
+std::string without_file_outputs(const std::string& path, std::vector<std::string>* removed = nullptr);
 
 /// Runs the graph without its file outputs (JSON-lines writers, drawn views), prints the table; 0, or 1
 /// when a run fails.
