@@ -53,6 +53,10 @@ const std::vector<std::string>& operations();
 // ---------------------------------------------------------------------------------------------------
 // The simulated tabletop.
 
+/// The catalogue's classes that things go into, and the fruits.
+extern const std::set<std::string> kContainers;
+extern const std::set<std::string> kFruits;
+
 struct Thing {
   std::string id;          // also its class: one object per class, as in the paper's scenes
   std::string color;

@@ -1,5 +1,7 @@
 // sgflow eval atomic: paper 003's Tables III and IV for the atomic-action planner, beside the paper's.
 #include "atomic.hpp"
+#include "dt_alita.hpp"
+#include "dt_alita_judge.hpp"
 
 #include <evaluation.hpp>
 
@@ -20,6 +22,9 @@ namespace sgflow::atomic {
 struct AtomicEvalOptions {
   int samples = 100;             // per task and setting (clean scenes, interference mid-sequence)
   std::uint64_t seed = 1;
+  std::string dataset;           // DT-Alita's Task_Re-Planning/Dataset (or one task folder of it)
+  std::string goals = "stages/atomic/judge/data/dt_alita_goals.json";
+  int show_failures = 0;         // print this many failing samples (plan, annotation, why)
 };
 
 namespace {
@@ -29,8 +34,99 @@ double pct(int a, int n) { return n ? 100.0 * a / n : 0.0; }
 
 }  // namespace
 
+
+// Paper 003 on its own dataset: the protocol's sequences against the annotations (exact sequence), and
+// the judge's verdict on the protocol's plan and, as a check of the judge, on the annotation itself.
+int eval_dt_alita(const AtomicEvalOptions& o) {
+  using namespace sgflow::atomic::dt_alita;
+  std::vector<SceneRecord> scenes;
+  GoalSet goals;
+  try {
+    scenes = read_dataset(o.dataset);
+    goals = load_goals(evaluation::project_file(o.goals));
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "sgflow eval atomic: %s\n", e.what());
+    return 1;
+  }
+  std::printf("DT-Alita (paper 003's dataset) in %s: %zu scenes. Split by scene number: even = dev (the protocol's rules were written on "
+              "these), odd = test.\nSolver: the annotation protocol as rules (stages/atomic/dt_alita_protocol.cpp, reads the semantic network). "
+              "Judge: stages/atomic/dt_alita_judge.cpp, a simulator of the dataset's operations on the recorded scene, with the goal predicates "
+              "of %s; it shares no code with the solver.\nexact seq. = every <operation, object> equal to the annotation, start and stop "
+              "included; goal = the plan executed by the judge's simulator meets every goal predicate.\n\n",
+              o.dataset.c_str(), scenes.size(), o.goals.c_str());
+  struct Row {
+    int n = 0, exact = 0, goal = 0, ann_goal = 0, baseline_exact = 0, refused = 0;
+    double steps = 0, ann_steps = 0, us = 0, max_us = 0;
+  };
+  std::map<std::string, Row> rows;  // split -> row
+  struct Miss {
+    std::string scene, split, planned, annotated, first;
+  };
+  std::vector<Miss> misses;
+  std::vector<std::string> annotation_failures;
+  std::map<std::string, int> difference_kinds;
+  for (const SceneRecord& s : scenes) {
+    if (evaluation::interrupted()) break;
+    const std::string split = s.number >= 0 && s.number % 2 == 0 ? "dev (even)" : "test (odd)";
+    const AtomicPlan p = plan_protocol(s.network, s.instruction);
+    const Verdict v = p.ok ? judge(s, p.actions, goals) : Verdict{};
+    const Verdict va = judge(s, s.annotation, goals);
+    const std::vector<Action> nothing = {{"start", "start"}, {"stop", "stop"}};
+    for (const std::string& k : {split, std::string("all")}) {
+      Row& r = rows[k];
+      ++r.n;
+      r.exact += p.ok && p.actions == s.annotation;
+      r.goal += v.goal;
+      r.ann_goal += va.goal;
+      r.baseline_exact += s.annotation == nothing;
+      r.refused += !p.ok;
+      r.steps += static_cast<double>(p.actions.size());
+      r.ann_steps += static_cast<double>(s.annotation.size());
+      r.us += p.us;
+      r.max_us = std::max(r.max_us, p.us);
+    }
+    if (!va.goal) annotation_failures.push_back(s.task + "/" + s.id + ": " + (va.feasible ? (va.unmet.empty() ? "?" : va.unmet.front()) : va.why));
+    if (!p.ok || p.actions != s.annotation) {
+      Miss m{s.task + "/" + s.id, split, p.ok ? text(p.actions) : "refused: " + p.status, text(s.annotation), ""};
+      std::size_t k = 0;
+      while (p.ok && k < p.actions.size() && k < s.annotation.size() && p.actions[k] == s.annotation[k]) ++k;
+      if (p.ok) {
+        const std::string got = k < p.actions.size() ? text(p.actions[k]) : "(end)";
+        const std::string want = k < s.annotation.size() ? text(s.annotation[k]) : "(end)";
+        m.first = "step " + std::to_string(k + 1) + ": planned " + got + ", annotated " + want;
+        ++difference_kinds["planned " + (k < p.actions.size() ? p.actions[k].operation : std::string("(end)")) + " where the annotation has " +
+                           (k < s.annotation.size() ? s.annotation[k].operation : std::string("(end)"))];
+      }
+      misses.push_back(std::move(m));
+    }
+  }
+  std::printf("%-11s %7s %11s %9s %17s %9s %11s %14s %10s\n", "split", "scenes", "exact seq.", "goal", "annotation goal", "steps", "annotated", "start-stop only", "mean time");
+  for (const char* k : {"dev (even)", "test (odd)", "all"}) {
+    const auto it = rows.find(k);
+    if (it == rows.end()) continue;
+    const Row& r = it->second;
+    std::printf("%-11s %7d %10.1f%% %8.1f%% %16.1f%% %9.2f %11.2f %13.1f%% %7.1f us\n", k, r.n, pct(r.exact, r.n), pct(r.goal, r.n), pct(r.ann_goal, r.n),
+                r.n ? r.steps / r.n : 0.0, r.n ? r.ann_steps / r.n : 0.0, pct(r.baseline_exact, r.n), r.n ? r.us / r.n : 0.0);
+  }
+  std::printf("\n\"start-stop only\" is the trivial baseline (a plan of <start, start>, <stop, stop>); \"annotation goal\" is the judge on the "
+              "dataset's own sequences.\n");
+  if (!misses.empty()) {
+    std::printf("\nScenes where the plan differs from the annotation (%zu):\n", misses.size());
+    for (const auto& m : misses) std::printf("  %s [%s] %s\n    planned:   %s\n    annotated: %s\n", m.scene.c_str(), m.split.c_str(), m.first.c_str(), m.planned.c_str(), m.annotated.c_str());
+    std::printf("First differences by kind:\n");
+    for (const auto& [kind, n] : difference_kinds) std::printf("  %3d  %s\n", n, kind.c_str());
+  }
+  if (!annotation_failures.empty()) {
+    std::printf("\nAnnotations the judge does not accept (%zu):\n", annotation_failures.size());
+    for (const auto& f : annotation_failures) std::printf("  %s\n", f.c_str());
+  }
+  std::printf("\nPaper 003 Table III, task #1 (GNs-LSTM on its full dataset): 90.5 %% exact sequence; overall 93.5 %%.\n");
+  return 0;  // run_main marks an interrupted run
+}
+
 int eval_atomic(const AtomicEvalOptions& o) {
   using namespace sgflow::atomic;
+  if (!o.dataset.empty()) return eval_dt_alita(o);
   std::printf("Atomic-action replanning (paper 003): %d generated scenes per task and setting; exact-sequence accuracy = every step's operation "
               "and object equal to the annotation; goal = the planned sequence executed in the simulator reaches the task's goal\n\n",
               o.samples);
@@ -43,6 +139,7 @@ int eval_atomic(const AtomicEvalOptions& o) {
   std::map<std::string, Total> by_interference;
   // SIGINT (run_main): the tasks finished so far; the ablations only after all eight.
   int tasks_done = 0;
+  int shown = 0;
   for (int task = 1; task <= 8 && !evaluation::interrupted(); ++task, ++tasks_done) {
     Total t;
     long steps = 0;
@@ -51,6 +148,28 @@ int eval_atomic(const AtomicEvalOptions& o) {
         const AtomicPlan p = plan(network_of(smp.scene), smp.instruction);
         const bool goal = p.ok && reaches_goal(smp.scene, smp.instruction, p.actions);
         const bool exact = p.ok && p.actions == smp.expected;
+        if ((!exact || !goal) && shown < o.show_failures) {
+          ++shown;
+          std::string unmet;
+          if (p.ok && !goal) {
+            Scene end = smp.scene;
+            for (const auto& a : p.actions) {
+              const std::string why = apply(end, a);
+              if (!why.empty()) {
+                unmet = text(a) + " infeasible: " + why;
+                break;
+              }
+            }
+            if (unmet.empty()) {
+              std::string e;
+              const auto asked = parse_task(smp.instruction, e);
+              unmet = asked ? goal_unmet(end, *asked) : e;
+            }
+          }
+          std::printf("  failure: T#%d '%s'%s%s\n    network:   %s\n    planned:   %s\n    annotated: %s%s%s\n", smp.task, smp.instruction.c_str(),
+                      smp.interference.empty() ? "" : " after ", smp.interference.c_str(), to_json(network_of(smp.scene)).c_str(),
+                      p.ok ? text(p.actions).c_str() : ("no plan: " + p.status).c_str(), text(smp.expected).c_str(), unmet.empty() ? "" : "\n    goal:      ", unmet.c_str());
+        }
         ++t.n;
         t.exact += exact;
         t.goal += goal;
@@ -130,6 +249,12 @@ int main(int argc, char** argv) {
   app.name("sgflow eval atomic");
   app.add_option("--samples", ae.samples, "Scenes per task and setting")->capture_default_str()->check(CLI::Range(1, 1000000));
   app.add_option("--seed", ae.seed, "Dataset seed")->capture_default_str();
+  app.add_option("--dataset", ae.dataset,
+                 "DT-Alita's Task_Re-Planning/Dataset folder (or one task folder with raw_data/ and task_action/): score the annotation "
+                 "protocol against its annotations instead of the generated scenes");
+  app.add_option("--show-failures", ae.show_failures, "Print this many failing samples of the generated set (network, plan, annotation, why)")
+      ->capture_default_str();
+  app.add_option("--goals", ae.goals, "Goal predicates the judge checks on DT-Alita's scenes")->capture_default_str();
 
   return sgflow::evaluation::run_main(app, argc, argv, [&] { return eval_atomic(ae); });
 }
