@@ -5,9 +5,9 @@ target_include_directories(sgflow_atomic_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
 target_link_libraries(sgflow_atomic_core PUBLIC sgflow::msgs PRIVATE nlohmann_json::nlohmann_json)
 set_target_properties(sgflow_atomic_core PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 
-# The judge of DT-Alita's scenes, in a folder and library of its own: it shares no code with the protocol
-# (it uses the importer's data types only).
-add_library(sgflow_atomic_judge STATIC judge/dt_alita_judge.cpp)
+# The judges, in a folder and library of their own: DT-Alita's (it uses the importer's data types only,
+# none of the protocol's code) and the generated samples' (the standard library and the JSON reader only).
+add_library(sgflow_atomic_judge STATIC judge/dt_alita_judge.cpp judge/atomic_judge.cpp)
 target_include_directories(sgflow_atomic_judge PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/judge ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sgflow_atomic_judge PUBLIC sgflow::msgs PRIVATE nlohmann_json::nlohmann_json)
 set_target_properties(sgflow_atomic_judge PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
@@ -16,7 +16,7 @@ sgflow_add_plugin(sgflow_atomic atomic_stages.cpp)
 target_link_libraries(sgflow_atomic PRIVATE sgflow_atomic_core)
 install(TARGETS sgflow_atomic LIBRARY DESTINATION ${SGFLOW_PLUGIN_INSTALL_DIR})
 
-sgflow_stage_test(test_atomic SOURCES test_atomic.cpp test_dt_alita.cpp LIBS sgflow_atomic_core sgflow_atomic_judge sgflow::sdk PLUGINS sgflow_atomic LABEL atomic)
+sgflow_stage_test(test_atomic SOURCES test_atomic.cpp test_dt_alita.cpp test_atomic_judge.cpp LIBS sgflow_atomic_core sgflow_atomic_judge sgflow::sdk PLUGINS sgflow_atomic LABEL atomic)
 
 # sgflow eval atomic (sgflow-eval-atomic): this family's evaluation.
 sgflow_family_eval(atomic SOURCES eval_atomic.cpp LIBS sgflow_atomic_core sgflow_atomic_judge)

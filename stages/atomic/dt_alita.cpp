@@ -3,6 +3,7 @@
 #include "dt_alita.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -54,11 +55,12 @@ double number(const std::string& file, int line, const std::string& text, const 
 }
 
 int code(const std::string& file, int line, const std::string& text, std::size_t vocabulary, const char* what) {
-  const double v = number(file, line, text, what);
-  if (v != std::floor(v) || v < 0 || v >= static_cast<double>(vocabulary)) {
+  const bool digits = !text.empty() && text.size() <= 4 && std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; });
+  const int v = digits ? std::stoi(text) : -1;
+  if (v < 0 || v >= static_cast<int>(vocabulary)) {
     fail(file, line, std::string(what) + " '" + text + "' is not a code of the vocabulary (0-" + std::to_string(vocabulary - 1) + ")");
   }
-  return static_cast<int>(v);
+  return v;
 }
 
 std::string category_of(const std::string& name) {
@@ -70,7 +72,7 @@ std::string category_of(const std::string& name) {
 
 std::string metres(double v) {
   char b[32];
-  std::snprintf(b, sizeof b, "%.3g", v);
+  std::snprintf(b, sizeof b, "%.6g", v);
   return b;
 }
 
@@ -81,13 +83,10 @@ SceneRecord read_scene(const std::string& raw_file, const std::string& action_fi
   s.raw_file = raw_file;
   s.action_file = action_file;
   s.id = std::filesystem::path(raw_file).stem().string();
-  try {
-    std::size_t used = 0;
-    s.number = std::stoi(s.id, &used);
-    if (used != s.id.size()) s.number = -1;
-  } catch (const std::exception&) {
-    s.number = -1;
+  if (s.id.empty() || s.id.size() > 9 || !std::all_of(s.id.begin(), s.id.end(), [](char c) { return c >= '0' && c <= '9'; })) {
+    throw std::runtime_error(raw_file + ": a scene file is named by its number (N.txt): the dev/test split is by its parity");
   }
+  s.number = std::stoi(s.id);
   std::ifstream raw(raw_file);
   if (!raw) throw std::runtime_error(raw_file + ": cannot be read");
   std::vector<std::vector<std::string>> rows;
@@ -119,12 +118,18 @@ SceneRecord read_scene(const std::string& raw_file, const std::string& action_fi
     o.has_position = !(o.position[0] == -1 && o.position[1] == 1 && o.position[2] == 1);
     s.objects.push_back(o);
   }
+  int held_at = 0;  // the line of the first "hold"
   for (std::size_t i = 0; i < rows.size(); ++i) {
     for (std::size_t k = 0; k < rows.size(); ++k) {
       const int c = code(raw_file, lines[i], rows[i][8 + k], predicate_names().size(), "relation code");
       if (c == 0) continue;
       if (k == i) fail(raw_file, lines[i], rows[i][0] + " is related to itself (code " + rows[i][8 + k] + ")");
-      s.relations.push_back({rows[i][0], predicate_names()[static_cast<std::size_t>(c)], rows[k][0]});
+      const std::string& p = predicate_names()[static_cast<std::size_t>(c)];
+      if (p == "hold" && (rows[i][0] == "manipulator" || rows[k][0] == "manipulator")) {
+        if (held_at != 0) fail(raw_file, lines[i], "a second object held by the manipulator (the first on line " + std::to_string(held_at) + ")");
+        held_at = lines[i];
+      }
+      s.relations.push_back({rows[i][0], p, rows[k][0]});
     }
   }
 
@@ -139,6 +144,9 @@ SceneRecord read_scene(const std::string& raw_file, const std::string& action_fi
     if (s.instruction.empty()) {
       const auto b = line.find_first_not_of(" \t"), e = line.find_last_not_of(" \t");
       s.instruction = line.substr(b, e - b + 1);
+      if (std::none_of(s.instruction.begin(), s.instruction.end(), [](unsigned char c) { return std::isalpha(c); })) {
+        fail(action_file, ln, "the first line is the instruction, not codes ('" + s.instruction + "')");
+      }
       continue;
     }
     if (f.size() != 2) fail(action_file, ln, "expected two codes (operation object), got " + std::to_string(f.size()) + " fields");
@@ -147,6 +155,9 @@ SceneRecord read_scene(const std::string& raw_file, const std::string& action_fi
     s.annotation.push_back({operation_names()[static_cast<std::size_t>(op)], action_object_names()[static_cast<std::size_t>(ob)]});
   }
   if (s.instruction.empty()) throw std::runtime_error(action_file + ": no instruction (its first line)");
+  if (s.annotation.size() < 2 || !(s.annotation.front() == Action{"start", "start"}) || !(s.annotation.back() == Action{"stop", "stop"})) {
+    throw std::runtime_error(action_file + ": the annotated actions must open with 0 0 (start start) and close with 1 1 (stop stop)");
+  }
   s.network = import_network(s);
   return s;
 }

@@ -4,7 +4,7 @@
 //
 // The rules, written from the dataset's even-numbered scenes (the odd ones are the test split):
 //   - "clean up the desktop" (and its paraphrases below): every fruit goes into the bowl, the cup onto the
-//     plate; an object whose goal relation already holds is left where it is.
+//     plate; an object whose goal relation already holds is not moved (a held one is let go in place).
 //   - The sequence opens with <start, start> and ends with <stop, stop>.
 //   - First the held object: onto its goal when the goal is free (the bowl always, the plate when nothing
 //     stands on it) as <movetogether, X>, <approach, goal>, <place, X>, or <place, X> alone when X already
@@ -12,7 +12,8 @@
 //     <movetogether, X>, <place, X>.
 //   - Then every fruit not yet in the bowl, left to right (x ascending; objects without a position after
 //     the others, in file order): <grasp, F>, <approach, bowl>, <place, F>.
-//   - Then the cup, if it is not on the plate: <grasp, cup>, <approach, plate>, <place, cup>.
+//   - Then the cup, if it is not on the plate and nothing but fruits bound for the bowl stands there:
+//     <grasp, cup>, <approach, plate>, <place, cup>.
 #include "dt_alita.hpp"
 
 #include <algorithm>
@@ -97,8 +98,7 @@ AtomicPlan plan_protocol(const SemanticNetwork& n, const std::string& instructio
   const std::string held = n.object_of("gripper", "holding");
   std::set<std::string> moved;  // handled by an earlier rule
   p.actions.push_back({"start", "start"});
-  const bool held_done = !held.empty() && !goal_of(held).empty() && done(held);  // an object with no goal is put down
-  if (!held.empty() && !held_done) {
+  if (!held.empty()) {
     const std::string g = goal_of(held);
     bool free = !g.empty();
     if (g == "plate") {
@@ -117,8 +117,6 @@ AtomicPlan plan_protocol(const SemanticNetwork& n, const std::string& instructio
       p.actions.push_back({"place", held});
     }
     if (free) moved.insert(held);
-  } else if (!held.empty()) {
-    moved.insert(held);  // its goal holds: left as it is
   }
   // The fruits, left to right.
   std::vector<std::pair<std::string, double>> fruits;
@@ -136,7 +134,12 @@ AtomicPlan plan_protocol(const SemanticNetwork& n, const std::string& instructio
     p.actions.push_back({"approach", "bowl"});
     p.actions.push_back({"place", f});
   }
-  if (present("cup") && !moved.count("cup") && !done("cup")) {
+  // The plate is free for the cup when what stands on it has been moved to the bowl.
+  bool plate_free = true;
+  for (const auto& e : all) {
+    if (e != "cup" && resting_on(n, e, "plate") && !(category(e) == "fruit" && present("bowl"))) plate_free = false;
+  }
+  if (present("cup") && !moved.count("cup") && !done("cup") && plate_free) {
     p.actions.push_back({"grasp", "cup"});
     p.actions.push_back({"approach", "plate"});
     p.actions.push_back({"place", "cup"});

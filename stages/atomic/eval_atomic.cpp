@@ -1,6 +1,7 @@
 // sgflow eval atomic: paper 003's Tables III and IV for the atomic-action planner, beside the paper's.
 #include "atomic.hpp"
 #include "dt_alita.hpp"
+#include "judge_glue.hpp"
 #include "dt_alita_judge.hpp"
 
 #include <evaluation.hpp>
@@ -24,12 +25,19 @@ struct AtomicEvalOptions {
   std::uint64_t seed = 1;
   std::string dataset;           // DT-Alita's Task_Re-Planning/Dataset (or one task folder of it)
   std::string goals = "stages/atomic/judge/data/dt_alita_goals.json";
+  std::string generated_goals = "stages/atomic/judge/data/atomic_goals.json";
   int show_failures = 0;         // print this many failing samples (plan, annotation, why)
 };
 
 namespace {
 
 double pct(int a, int n) { return n ? 100.0 * a / n : 0.0; }
+
+// The generated samples' judge: the plan executed in the simulator, its final state described to the
+// judge (judge/atomic_judge.cpp), which checks the task's goal predicates from its data file.
+bool judged(const generated_judge::Goals& goals, const Sample& smp, const AtomicPlan& p) {
+  return p.ok && judge_plan(goals, smp.task, smp.scene, p.actions).empty();
+}
 
 
 }  // namespace
@@ -50,8 +58,8 @@ int eval_dt_alita(const AtomicEvalOptions& o) {
   }
   std::printf("DT-Alita (paper 003's dataset) in %s: %zu scenes. Split by scene number: even = dev (the protocol's rules were written on "
               "these), odd = test.\nSolver: the annotation protocol as rules (stages/atomic/dt_alita_protocol.cpp, reads the semantic network). "
-              "Judge: stages/atomic/dt_alita_judge.cpp, a simulator of the dataset's operations on the recorded scene, with the goal predicates "
-              "of %s; it shares no code with the solver.\nexact seq. = every <operation, object> equal to the annotation, start and stop "
+              "Judge: stages/atomic/judge/dt_alita_judge.cpp, a simulator of the dataset's operations on the recorded scene, with the goal predicates "
+              "of %s; it shares no code with the solver (both read the scenes through the importer, dt_alita.cpp).\nexact seq. = every <operation, object> equal to the annotation, start and stop "
               "included; goal = the plan executed by the judge's simulator meets every goal predicate.\n\n",
               o.dataset.c_str(), scenes.size(), o.goals.c_str());
   struct Row {
@@ -127,9 +135,18 @@ int eval_dt_alita(const AtomicEvalOptions& o) {
 int eval_atomic(const AtomicEvalOptions& o) {
   using namespace sgflow::atomic;
   if (!o.dataset.empty()) return eval_dt_alita(o);
+  generated_judge::Goals judge_goals;
+  try {
+    judge_goals = generated_judge::load(evaluation::project_file(o.generated_goals));
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "sgflow eval atomic: %s\n", e.what());
+    return 1;
+  }
+  int judge_disagrees = 0;  // the judge against the simulator's own goal check (atomic.cpp goal_unmet)
   std::printf("Atomic-action replanning (paper 003): %d generated scenes per task and setting; exact-sequence accuracy = every step's operation "
-              "and object equal to the annotation; goal = the planned sequence executed in the simulator reaches the task's goal\n\n",
-              o.samples);
+              "and object equal to the annotation (annotator.cpp); goal = the planned sequence executed in the simulator, its final state judged "
+              "by judge/atomic_judge.cpp against the task's predicates in %s. No split: the samples are generated, none used in development.\n\n",
+              o.samples, o.generated_goals.c_str());
   std::printf("%-34s %10s %14s %10s %8s %12s %10s\n", "task", "samples", "exact seq.", "goal", "steps", "mean time", "max time");
   struct Total {
     int n = 0, exact = 0, goal = 0;
@@ -146,7 +163,8 @@ int eval_atomic(const AtomicEvalOptions& o) {
     for (bool interference : {false, true}) {
       for (const Sample& smp : generate_samples(task, o.samples, o.seed, interference)) {
         const AtomicPlan p = plan(network_of(smp.scene), smp.instruction);
-        const bool goal = p.ok && reaches_goal(smp.scene, smp.instruction, p.actions);
+        const bool goal = judged(judge_goals, smp, p);
+        judge_disagrees += goal != (p.ok && reaches_goal(smp.scene, smp.instruction, p.actions));
         const bool exact = p.ok && p.actions == smp.expected;
         if ((!exact || !goal) && shown < o.show_failures) {
           ++shown;
@@ -223,7 +241,7 @@ int eval_atomic(const AtomicEvalOptions& o) {
           const AtomicPlan p = plan(net, smp.instruction);
           ++n;
           exact += p.ok && p.actions == smp.expected;
-          goal += p.ok && reaches_goal(smp.scene, smp.instruction, p.actions);
+          goal += judged(judge_goals, smp, p);
         }
       }
     }
@@ -234,7 +252,9 @@ int eval_atomic(const AtomicEvalOptions& o) {
   std::printf(
       "\nPaper 003 Table III (GNs-LSTM, its dataset of 1,062 sequences): T#1 90.5, T#2 93.8, T#3 95.1, T#4 91.8, T#5 93.5, T#6 95.7, overall 93.5 %%, "
       "inference 70 ms;\nablations overall: no class 82.9, no rel. 83.2, no attr. 86.7 %%; Table IV (unseen tasks): T#7 85.5, T#8 88.3 %%.\n"
-      "The annotations here come from this project's protocol (stages/atomic/README.md), not from the paper's dataset.\n");
+      "The annotations here come from this project's protocol (stages/atomic/annotator.cpp), not from the paper's dataset; "
+      "sgflow eval atomic --dataset DIR scores against it.\n");
+  std::printf("The judge and the simulator's own goal check (atomic.cpp) disagree on %d of the samples planned above.\n", judge_disagrees);
   return 0;
 }
 
@@ -255,6 +275,7 @@ int main(int argc, char** argv) {
   app.add_option("--show-failures", ae.show_failures, "Print this many failing samples of the generated set (network, plan, annotation, why)")
       ->capture_default_str();
   app.add_option("--goals", ae.goals, "Goal predicates the judge checks on DT-Alita's scenes")->capture_default_str();
+  app.add_option("--generated-goals", ae.generated_goals, "Goal predicates the judge checks on the generated samples")->capture_default_str();
 
   return sgflow::evaluation::run_main(app, argc, argv, [&] { return eval_atomic(ae); });
 }

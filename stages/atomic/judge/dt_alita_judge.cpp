@@ -17,11 +17,12 @@ namespace sgflow::atomic::dt_alita {
 
 namespace {
 
+// Lower case, punctuation as space, spaces collapsed.
 std::string normal(const std::string& s) {
   std::string out;
   bool space = false;
   for (const char c : s) {
-    if (std::isspace(static_cast<unsigned char>(c))) {
+    if (!std::isalnum(static_cast<unsigned char>(c))) {
       space = !out.empty();
       continue;
     }
@@ -174,10 +175,16 @@ Verdict judge(const SceneRecord& scene, const std::vector<Action>& actions, cons
       approached.clear();
     } else if (a.operation == "approach") {
       if (w.hand == a.object) return fail(k, a.object + " is in the hand");
+      if (!w.hand.empty() && (w.where[a.object] == "in " + w.hand || w.where[a.object] == "on " + w.hand)) {
+        return fail(k, a.object + " is " + w.where[a.object] + ", which the hand holds");
+      }
       approached = a.object;
       moved = true;
     } else if (a.operation == "grasp") {
       if (!w.hand.empty()) return fail(k, "the hand already holds " + w.hand);
+      for (const auto& [other, where] : w.where) {
+        if (where == "in " + a.object || where == "on " + a.object) return fail(k, other + " is " + where + ": an object that holds or carries another is not grasped");
+      }
       w.hand = a.object;
       w.where[a.object] = "hand";
       approached.clear();
