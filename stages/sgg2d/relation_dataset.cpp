@@ -369,9 +369,10 @@ std::string format_table(const RelationDataset& data, const PredicateMapping& ma
     annotated += ev.support[r];
     per += (per.empty() ? "" : ", ") + std::string(kRelations[r]) + " " + std::to_string(ev.support[r]);
   }
-  std::snprintf(line, sizeof line, "sgg2d on %s: %d images, %d objects, %ld ordered pairs; %ld annotated relations (%s) on %ld pairs\n", data.source.c_str(),
-                st.images, st.objects, st.pairs, annotated, per.c_str(), st.annotated_pairs);
-  out += line;
+  auto count = [](long n, const char* one, const char* many) { return std::to_string(n) + " " + (n == 1 ? one : many); };
+  out += "sgg2d on " + data.source + ": " + count(st.images, "image", "images") + ", " + count(st.objects, "object", "objects") + ", " +
+         count(st.pairs, "ordered pair", "ordered pairs") + "; " + count(annotated, "annotated relation", "annotated relations") + " (" + per + ") on " +
+         count(st.annotated_pairs, "pair", "pairs") + "\n";
   out += "  predicates: " + (mapping.source.empty() ? std::string("the stages' relation names (no --mapping)") : "mapped by " + mapping.source);
   std::snprintf(line, sizeof line, "; %d triples, %d mapped to ignore", st.triples, st.ignored_by_mapping);
   out += line;
@@ -379,7 +380,8 @@ std::string format_table(const RelationDataset& data, const PredicateMapping& ma
   if (st.repeated > 0) out += "; " + std::to_string(st.repeated) + " repeat a relation already on their pair (counted once)";
   out += "\n";
   if (st.pairs_with_several > 0) {
-    std::snprintf(line, sizeof line, "  %ld pairs carry several relations: a classifier gives one, so at most one of them is recalled\n", st.pairs_with_several);
+    std::snprintf(line, sizeof line, "  pairs with several relations: %ld (a classifier gives each pair one verdict, so at most one of them is recalled)\n",
+                  st.pairs_with_several);
     out += line;
   }
   std::snprintf(line, sizeof line, "  3D: centroid on %d of %d objects, extent on %d, depth on %d", st.objects_with_centroid, st.objects, st.objects_with_extent,

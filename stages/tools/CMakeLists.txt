@@ -7,7 +7,7 @@ set_target_properties(sgflow_episodes PROPERTIES CXX_VISIBILITY_PRESET hidden VI
 
 add_executable(sgflow_eval_cli eval_cli.cpp eval_planning.cpp eval_throughput.cpp)
 set_target_properties(sgflow_eval_cli PROPERTIES OUTPUT_NAME sgflow-eval)
-target_link_libraries(sgflow_eval_cli PRIVATE sgflow_episodes sgflow_segment_reference sgflow_pddl sgflow_planning sgflow_diff_core sgflow::sdk CLI11::CLI11 yaml-cpp opencv_core opencv_imgcodecs opencv_imgproc)
+target_link_libraries(sgflow_eval_cli PRIVATE sgflow_episodes sgflow_relation_dataset sgflow_segment_reference sgflow_pddl sgflow_planning sgflow_diff_core sgflow::sdk CLI11::CLI11 yaml-cpp opencv_core opencv_imgcodecs opencv_imgproc)
 # The families' evaluations it dispatches to (sgflow eval building runs sgflow-eval-building).
 add_dependencies(sgflow_eval_cli sgflow_detector sgflow_planner sgflow_diff sgflow_eval_building sgflow_eval_functional sgflow_eval_atomic sgflow_eval_vtr)
 install(TARGETS sgflow_eval_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
@@ -81,7 +81,10 @@ if(SGFLOW_BUILD_TESTS)
   # detector.darknet on the shared photos where they are.
   add_test(NAME tools.eval_detector_coco COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/test_eval_coco.sh $<TARGET_FILE:sgflow_eval_cli>)
   set_tests_properties(tools.eval_detector_coco PROPERTIES PASS_REGULAR_EXPRESSION "eval detector --coco: hand-computed figures")
-  set_tests_properties(tools.eval_throughput tools.eval_ergcn_rules tools.eval_mot_dancetrack_self tools.eval_tracker_association_only tools.track_public_detections tools.eval_detector_coco tools.eval_detector tools.eval_sigint_partial_table tools.train_dataset_sigint_keep_whole_files tools.eval_tracker tools.ergcn_dataset_train_eval tools.eval_sgg2d tools.eval_latency tools.train_sgg2d tools.eval_missing_model
+  # sgflow eval sgg2d --relations on the hand-made set of test_relation_dataset (figures by hand), bad input.
+  add_test(NAME tools.eval_sgg2d_relations COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/test_eval_relations.sh $<TARGET_FILE:sgflow_eval_cli>)
+  set_tests_properties(tools.eval_sgg2d_relations PROPERTIES PASS_REGULAR_EXPRESSION "eval sgg2d --relations: hand-computed figures")
+  set_tests_properties(tools.eval_sgg2d_relations tools.eval_throughput tools.eval_ergcn_rules tools.eval_mot_dancetrack_self tools.eval_tracker_association_only tools.track_public_detections tools.eval_detector_coco tools.eval_detector tools.eval_sigint_partial_table tools.train_dataset_sigint_keep_whole_files tools.eval_tracker tools.ergcn_dataset_train_eval tools.eval_sgg2d tools.eval_latency tools.train_sgg2d tools.eval_missing_model
                        tools.eval_missing_model_message PROPERTIES LABELS "stages;tools" WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} TIMEOUT 300)
 endif()
 

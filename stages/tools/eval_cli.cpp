@@ -11,6 +11,7 @@
 #include "frame.hpp"
 #include "mot_files.hpp"
 #include "mot_metrics.hpp"
+#include "relation_dataset.hpp"
 #include "relations.hpp"
 #include "segment_reference.hpp"
 #include "to_msg.hpp"
@@ -37,6 +38,7 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <random>
 #include <set>
 
@@ -570,6 +572,60 @@ int eval_sgg2d(EpisodeOptions o, const std::string& model_file) {
   return stopped ? interrupted_exit() : 0;
 }
 
+// sgflow eval sgg2d --relations: the stages' pair classifiers on a user's relation dataset
+// (stages/sgg2d/relation_dataset.hpp; the JSON form is in stages/sgg2d/README.md).
+struct RelationsOptions {
+  std::string file, mapping, unmapped = "error", onnx_model;
+  std::vector<std::string> stages;  // geometric, learned, onnx; empty: geometric and learned (and onnx with --onnx-model)
+  double min_confidence = 0.0;
+  bool json = false;
+};
+
+std::vector<std::string> relation_stages(const RelationsOptions& o) {
+  std::vector<std::string> out;
+  for (const auto& s : o.stages) {
+    if (std::find(out.begin(), out.end(), s) == out.end()) out.push_back(s);
+  }
+  if (out.empty()) {
+    out = {"geometric", "learned"};
+    if (!o.onnx_model.empty()) out.emplace_back("onnx");
+  }
+  return out;
+}
+
+int eval_relations(const RelationsOptions& o, const std::string& model_file) {
+  const auto data = sgg2d::read_relation_dataset(o.file);
+  const auto mapping = o.mapping.empty() ? sgg2d::PredicateMapping::identity() : sgg2d::read_predicate_mapping(o.mapping);
+  sgg2d::GeometricClassifier geometric;
+  std::unique_ptr<sgg2d::ForestClassifier> forest;
+  std::unique_ptr<sgg2d::OnnxClassifier> onnx;
+  std::vector<sgg2d::NamedClassifier> classifiers;
+  std::string models;
+  for (const auto& s : relation_stages(o)) {
+    if (s == "geometric") {
+      classifiers.push_back({"sgg2d.geometric", &geometric});
+    } else if (s == "learned") {
+      forest = sgg2d::ForestClassifier::load(model_file);
+      classifiers.push_back({"sgg2d.learned", forest.get()});
+      models += (models.empty() ? "" : ", ") + ("sgg2d.learned " + model_file);
+    } else {
+      onnx = std::make_unique<sgg2d::OnnxClassifier>(o.onnx_model);
+      classifiers.push_back({"sgg2d.onnx", onnx.get()});
+      models += (models.empty() ? "" : ", ") + ("sgg2d.onnx " + o.onnx_model);
+    }
+  }
+  const auto unmapped = o.unmapped == "ignore" ? sgg2d::Unmapped::kIgnore : sgg2d::Unmapped::kError;
+  const auto ev = sgg2d::evaluate(data, mapping, unmapped, classifiers, o.min_confidence);
+  if (o.json) {
+    std::fputs(sgg2d::format_json(data, mapping, ev).c_str(), stdout);
+    return 0;
+  }
+  std::fputs(sgg2d::format_table(data, mapping, ev).c_str(), stdout);
+  if (!models.empty()) std::printf("  models: %s\n", models.c_str());
+  if (o.min_confidence > 0) std::printf("  verdicts below confidence %.3f count as none\n", o.min_confidence);
+  return 0;
+}
+
 int eval_latency(const std::string& scene_file, const std::string& palette, const std::string& model_file, int views, int width, int height) {
   tabletop::WorldOptions wo;
   wo.width = width;
@@ -1031,9 +1087,31 @@ int main(int argc, char** argv) {
 
   const std::string model_default = "examples/models/sgg2d_rtrees.yml.gz";
   std::string model = model_default;
-  auto* sgg = app.add_subcommand("sgg2d", "Precision and recall per relation of sgg2d.learned and sgg2d.geometric on held-out simulated scenes");
+  auto* sgg = app.add_subcommand("sgg2d", "Precision and recall per relation of sgg2d.learned and sgg2d.geometric on held-out simulated scenes; "
+                                         "with --relations, precision, recall and F1 per relation of sgg2d.geometric, sgg2d.learned and "
+                                         "sgg2d.onnx on a relation dataset");
   add_episode_options(sgg, o);
   sgg->add_option("--model", model, "sgg2d model")->capture_default_str();
+  RelationsOptions rel;
+  auto* rel_file = sgg->add_option("--relations", rel.file, "Score on this relation dataset (JSON: images with object boxes, classes, optional 3D "
+                                                       "centroids, extents and depths, and subject-predicate-object triples; stages/sgg2d/README.md) "
+                                                       "instead of simulated scenes")->type_name("FILE");
+  std::vector<CLI::Option*> with_relations{
+      sgg->add_option("--mapping", rel.mapping, "With --relations: a YAML or JSON map from the dataset's predicate names to on, next_to, in, under "
+                                                "or ignore (default: the predicates are those names)")->type_name("FILE"),
+      sgg->add_option("--unmapped", rel.unmapped, "With --relations: a predicate the mapping does not name is an error, or ignore it (its "
+                                                  "triples left out and counted)")->capture_default_str()->check(CLI::IsMember({"error", "ignore"})),
+      sgg->add_option("--stage", rel.stages, "With --relations: the classifiers to score, repeatable: geometric, learned, onnx (default: "
+                                             "geometric and learned, and onnx with --onnx-model)")->check(CLI::IsMember({"geometric", "learned", "onnx"})),
+      sgg->add_option("--onnx-model", rel.onnx_model, "With --relations: the ONNX relation model of sgg2d.onnx (input [pairs, 26] features, output "
+                                                      "[pairs, 5] scores)")->type_name("FILE"),
+      sgg->add_option("--min-confidence", rel.min_confidence, "With --relations: verdicts below this confidence count as none (the stages' "
+                                                              "min_confidence)")->capture_default_str()->check(CLI::Range(0.0, 1.0)),
+      sgg->add_flag("--json", rel.json, "With --relations: one JSON object instead of the table")};
+  for (auto* opt : with_relations) opt->needs(rel_file);
+  for (const char* name : {"--scenes", "--palette", "--episodes", "--actions", "--views", "--width", "--height", "--seed", "--rgb-noise", "--depth-noise"}) {
+    rel_file->excludes(sgg->get_option(name));
+  }
 
   const std::string scene_default = "examples/scenes/tabletop/crowded.yaml";
   std::string scene = scene_default;
@@ -1159,6 +1237,15 @@ int main(int argc, char** argv) {
     if (*det) return eval_detector(o);
     if (*mot) return eval_mot(mot_gt, mot_results, mot_pre, mot_json);
     if (*trk) return eval_tracker(o, dancetrack, noise, noise_seed, noise_seeds);
+    if (*sgg && !rel.file.empty()) {
+      const auto stages = relation_stages(rel);
+      const bool with_onnx = std::find(stages.begin(), stages.end(), "onnx") != stages.end();
+      if (with_onnx != !rel.onnx_model.empty()) {
+        std::fprintf(stderr, "sgflow eval sgg2d: %s\n", with_onnx ? "--stage onnx needs --onnx-model FILE" : "--onnx-model goes with --stage onnx");
+        return exit_code::kUsage;
+      }
+      return eval_relations(rel, model);
+    }
     if (*sgg) return eval_sgg2d(o, model);
     if (*thr) return eval_throughput(tp);
     if (*sbench) return eval_segment_bench(scene, project_file("examples/models/tabletop_palette.yaml"), views, width, height, seg_rounds);
