@@ -80,7 +80,7 @@ DatasetObject read_object(const Reader& r, const json& o, const std::string& whe
   if (const json* c = r.find(o, "centroid")) {
     const auto p = r.numbers(*c, where + ".centroid", 3, "3 numbers [x, y, z] (metres, z up)");
     t.position = t.position_now = {p[0], p[1], p[2]};
-    t.extent_min = t.extent_max = t.position_now;  // a point, as detector.dnn gives with depth and no extent
+    t.extent_min = t.extent_max = t.position_now;  // a point, as detector.darknet and detector.onnx give with depth
     d.has_centroid = true;
   }
   if (const json* e = r.find(o, "extent")) {

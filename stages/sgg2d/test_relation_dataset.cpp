@@ -99,7 +99,7 @@ TEST(RelationDataset, ReadsObjectsAsTheTracksTheStagesWouldSee) {
   EXPECT_EQ(cup.track.position_now.z, 0.0);
   EXPECT_EQ(cup.track.extent_max.x, 0.0);
   EXPECT_EQ(cup.track.depth, 0.0);
-  // A centroid without an extent: a point there (as detector.dnn gives with depth).
+  // A centroid without an extent: a point there (as detector.darknet and detector.onnx give with depth).
   const auto p = parse_relation_dataset(R"({"images": [{"objects": [{"id": 1, "class": "a", "box": [0, 0, 1, 1], "centroid": [1, 2, 3]}]}]})", "p.json");
   EXPECT_EQ(p.images[0].objects[0].track.extent_min.y, 2.0);
   EXPECT_EQ(p.images[0].objects[0].track.extent_max.z, 3.0);
