@@ -18,6 +18,7 @@ add_library(sgflow_sdk SHARED
   ${SGFLOW_IDL_SCHEMAS_CPP}
   src/mcap.cpp
   src/recorder.cpp
+  src/replay.cpp
   src/core_types.cpp
   src/dds_transport.cpp
   src/graph_loader.cpp
@@ -35,7 +36,7 @@ target_compile_definitions(sgflow_sdk PUBLIC SGFLOW_VERSION_STRING="${PROJECT_VE
 set_source_files_properties(${SGFLOW_IDL_SCHEMAS_CPP} PROPERTIES INCLUDE_DIRECTORIES ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(sgflow_sdk PUBLIC Threads::Threads PRIVATE yaml-cpp fastrtps fastcdr zstd::libzstd_shared ZLIB::ZLIB ${CMAKE_DL_LIBS})
 
-add_executable(sgflow_cli cli/main.cpp cli/record.cpp ${SGFLOW_MSG_TYPES_CPP} bench/engine_bench.cpp bench/dds_bench.cpp bench/record_bench.cpp)
+add_executable(sgflow_cli cli/main.cpp cli/record.cpp cli/replay.cpp ${SGFLOW_MSG_TYPES_CPP} bench/engine_bench.cpp bench/dds_bench.cpp bench/record_bench.cpp)
 target_include_directories(sgflow_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 set_target_properties(sgflow_cli PROPERTIES OUTPUT_NAME sgflow)
 target_link_libraries(sgflow_cli PRIVATE sgflow_sdk sgflow_msgs CLI11::CLI11 nlohmann_json::nlohmann_json benchmark::benchmark yaml-cpp

@@ -3,6 +3,7 @@
 #include <sgflow/exit_codes.hpp>
 
 #include "record.hpp"
+#include "replay.hpp"
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -591,6 +592,31 @@ int run_command(int argc, char** argv) {
   run->add_option("--record-chunk-bytes", options.record_chunk_bytes, "Uncompressed bytes per chunk (a killed run keeps its complete chunks)")
       ->capture_default_str()->check(CLI::PositiveNumber);
 
+  std::string replay_from;
+  auto* replay_opt = run->add_option("--replay", options.replay_path,
+                                     "Replay this recording into the stages --from names (and those downstream of them) instead of "
+                                     "running the stages upstream of them (see README: Recording and replaying)");
+  run->add_option("--from", replay_from,
+                  "With --replay: comma-separated stages where the replay enters (default: every stage that consumes a recorded edge)")
+      ->needs(replay_opt);
+  run->add_option("--replay-rate", options.replay_rate, "With --replay: recorded (the recorded pace), max, or a factor of the recorded pace")
+      ->capture_default_str()
+      ->needs(replay_opt);
+
+  std::string check_file, check_graph, check_keep, check_from;
+  bool check_deterministic = false, check_quiet = false;
+  int check_threads = 0;
+  auto* replay = app.add_subcommand("replay", "Regression check: replay a recording into a graph's cut and compare every recorded edge downstream of it");
+  replay->add_option("--check", check_file, "The recording (made with sgflow run G --record FILE)")->required();
+  replay->add_option("graph", check_graph, "Graph file (YAML)")->required();
+  replay->add_option("--from", check_from, "Comma-separated stages where the replay enters (default: every stage that consumes a recorded edge)");
+  replay->add_flag("--deterministic", check_deterministic,
+                   "One worker, stable order: compare message by message and byte for byte (else matched by sequence, by value)");
+  replay->add_option("--threads,-j", check_threads, "Worker threads (default: the number of cores)")->check(CLI::NonNegativeNumber);
+  replay->add_option("--keep", check_keep, "Keep the replay's own recording in this file");
+  replay->add_flag("--quiet,-q", check_quiet, "No log lines from the stages");
+  add_common(replay, common, true);
+
   std::string record_file, record_channel;
   long long record_limit = -1;
   auto* record = app.add_subcommand("record", "Read recordings made with sgflow run --record");
@@ -637,6 +663,25 @@ int run_command(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return sgflow::usage_exit(app, e);
   }
+  auto split_commas = [](const std::string& text) {
+    std::vector<std::string> parts;
+    for (std::size_t at = 0; !text.empty() && at <= text.size();) {
+      const std::size_t comma = std::min(text.find(',', at), text.size());
+      if (comma > at) parts.push_back(text.substr(at, comma - at));
+      at = comma + 1;
+    }
+    return parts;
+  };
+  if (*replay) {
+    auto pipeline = load(check_graph, common);
+    if (!pipeline) return sgflow::exit_code::kFailed;
+    sgflow::RunOptions check;
+    check.replay_from = split_commas(check_from);
+    check.deterministic = check_deterministic;
+    check.threads = check_threads;
+    check.quiet = check_quiet;
+    return sgflow::cli::replay_check(*pipeline, check_graph, common.plugin_paths, common.overrides, check_file, check, check_keep);
+  }
   if (*record) {
     if (*record_info) return sgflow::cli::record_info(record_file);
     return sgflow::cli::record_cat(record_file, record_channel, record_limit);
@@ -647,7 +692,12 @@ int run_command(int argc, char** argv) {
       if (comma > at) options.record_edges.push_back(record_edges.substr(at, comma - at));
       at = comma + 1;
     }
+    options.replay_from = split_commas(replay_from);
     options.progress_period = std::chrono::milliseconds(static_cast<long>(progress_s * 1000));
+    if (!options.replay_path.empty() && (all_partitions || !options.partition.empty())) {
+      std::fprintf(stderr, "sgflow: error: --replay runs the graph in one process: not with --partition or --all-partitions\n");
+      return sgflow::exit_code::kUsage;
+    }
     if (all_partitions && !options.record_path.empty()) {
       std::fprintf(stderr, "sgflow: error: --record records one process: use it with --partition (one file per partition), not --all-partitions\n");
       return sgflow::exit_code::kUsage;
@@ -673,7 +723,13 @@ int run_command(int argc, char** argv) {
 
 }  // namespace
 
+namespace sgflow::detail {
+const TypeInfo* find_message_type(std::string_view name);  // generated: msg_types.cpp
+}
+
 int main(int argc, char** argv) {
+  // core.replay types its ports by the recording: every schema type, by name.
+  sgflow::detail::set_message_type_lookup(&sgflow::detail::find_message_type);
   // Every command reports its own errors; this is the net under them: an exception that still escapes
   // is a bug, reported with exit 1 rather than std::terminate's abort.
   try {

@@ -1,6 +1,7 @@
 // Graph file loading and validation: every problem is collected and reported at once as
 // FILE:LINE:COL: message, before anything is constructed or run.
 #include "graph_model.hpp"
+#include "replay.hpp"
 
 #include <yaml-cpp/depthguard.h>  // YAML::DeepRecursion
 #include <yaml-cpp/yaml.h>
@@ -199,6 +200,10 @@ class Loader {
     // Every check runs, so one pass reports everything; checks skip what earlier problems left unknown.
     connect_edges();
     infer_types_and_check();
+    for (std::size_t i = 0; i < model_.stages.size(); ++i) {
+      if (model_.stages[i].descriptor == nullptr || model_.stages[i].type != kReplayType) continue;
+      if (std::string problem = complete_replay_stage(model_, i); !problem.empty()) report(model_.stages[i].type_position, std::move(problem));
+    }
     check_cycles();
     check_feedback();
     std::stable_sort(diagnostics_.begin(), diagnostics_.end(), [](const Diagnostic& a, const Diagnostic& b) {
@@ -433,6 +438,10 @@ class Loader {
     }
     if (auto inputs = node["inputs"]) parse_inputs(inputs, stage);
     parse_params(node["params"], stage);
+    // core.replay's outputs are the channels it is given, typed as its recording says.
+    if (stage.descriptor != nullptr && stage.type == kReplayType) {
+      if (std::string problem = add_replay_ports(stage); !problem.empty()) report(stage.type_position, std::move(problem));
+    }
   }
 
   void parse_inputs(const YAML::Node& inputs, StageModel& stage) {
@@ -755,7 +764,11 @@ class Loader {
       const std::string& carried = from.output_types[e.from_port];
       const PortSpec& port = to.contract.inputs[e.to_port];
       e.type = carried;
-      if (port.type != kAnyType && carried != kAnyType && carried != port.type) {
+      if (port.type != kAnyType && carried != kAnyType && carried != port.type && from.type == kReplayType && from.descriptor != nullptr) {
+        const PortSpec& out = from.contract.outputs[e.from_port];
+        report(spec_of(e).position, "stage '" + to.id + "': input '" + port.name + "' expects " + port.type + " but core.replay stage '" +
+                                        from.id + "' maps its port '" + out.name + "' to a recorded " + out.doc + " that carries " + carried);
+      } else if (port.type != kAnyType && carried != kAnyType && carried != port.type) {
         report(spec_of(e).position, "stage '" + to.id + "': input '" + port.name + "' expects " + port.type + " but '" + from.id +
                                         "." + from.contract.outputs[e.from_port].name + "' carries " + carried);
       }

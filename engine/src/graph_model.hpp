@@ -7,6 +7,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -91,6 +92,9 @@ struct GraphModel {
   std::vector<EdgeModel> edges;
   std::vector<std::string> graph_stage_ids;  // every stage id of the whole graph, by graph_index
   DdsSettings dds;
+  /// Descriptors made for single stages of this model (core.replay's, typed by its recording); stages
+  /// point into them, copies of the model share them.
+  std::vector<std::shared_ptr<const StageDescriptor>> owned_descriptors;
   std::size_t stage_index(std::string_view id) const;  // npos when absent
 };
 

@@ -1,6 +1,7 @@
 // Pipeline: a loaded, validated graph that can be run, rendered and inspected.
 #include "graph_model.hpp"
 #include "dds_transport.hpp"
+#include "replay.hpp"
 #include "scheduler.hpp"
 
 #include <atomic>
@@ -85,6 +86,24 @@ RunResult Pipeline::run(const RunOptions& options) {
   // this run; they are cleared when it ends, so a later run starts afresh.
   const detail::GraphModel* model = &impl_->model;
   detail::PartitionPlan plan;  // declared before the scheduler: its DDS session outlives the proxies
+  detail::GraphModel replayed;
+  if (!options.replay_path.empty()) {
+    RunResult failed;
+    failed.outcome = RunResult::Outcome::kFailed;
+    if (!options.partition.empty()) {
+      failed.error = "--replay runs the whole graph in one process: not with --partition";
+      return failed;
+    }
+    try {
+      replayed = detail::plan_replay(impl_->model, options.replay_path, options.replay_from, options.replay_rate);
+    } catch (const std::exception& e) {
+      failed.error = e.what();
+      std::lock_guard lock(impl_->mutex);
+      impl_->stops_before_start = 0;
+      return failed;
+    }
+    model = &replayed;
+  }
   if (!options.partition.empty()) {
     try {
       plan = detail::plan_partition(impl_->model, options.partition, options.run_id, options.dds_domain,

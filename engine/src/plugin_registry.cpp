@@ -9,6 +9,7 @@
 // skips files; what a loaded file provides is read from its table as before, and every file of an entry
 // ranks by its place in the name order, so the provider of a type is the one a full scan would pick.
 #include "graph_model.hpp"
+#include "replay.hpp"
 
 #include <dlfcn.h>
 #include <elf.h>
@@ -266,6 +267,7 @@ std::string PluginRegistry::default_plugin_dir() {
 
 std::shared_ptr<PluginRegistry> PluginRegistry::with_defaults(const std::vector<std::string>& extra_paths) {
   auto registry = std::make_shared<PluginRegistry>();
+  registry->add_stage(detail::replay_stage_type());  // engine builtin: it needs the engine's MCAP reader (replay.hpp)
   for (const auto& p : extra_paths) registry->add_search_path(p, Tier::kCommandLine);
   if (const char* env = std::getenv("SGFLOW_PLUGIN_PATH")) {
     std::string all(env);

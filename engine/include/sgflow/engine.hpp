@@ -132,6 +132,15 @@ struct RunOptions {
   std::string record_policy = "block";
   std::size_t record_queue = 4096;             ///< messages the writer's queue holds
   std::size_t record_chunk_bytes = 1u << 20;   ///< a chunk is written once its records reach this size
+  /// Replay (README.md "Recording and replaying"): run only the stages `replay_from` names and those
+  /// downstream of them, fed on the edges that enter them by the messages this MCAP file recorded
+  /// there, headers included. Empty: no replay.
+  std::string replay_path;
+  /// The cut; empty: every stage that consumes a recorded edge.
+  std::vector<std::string> replay_from;
+  /// "recorded" (the recording's pace, from log-time deltas), "max" (as fast as backpressure allows) or
+  /// a factor of the recorded pace ("2": twice as fast).
+  std::string replay_rate = "max";
 };
 
 struct StageStats {

@@ -1,0 +1,386 @@
+// Replay (issue 19 items 2 and 3): core.replay emits recorded messages with their recorded headers;
+// `run --replay FILE --from STAGES` replaces the stages upstream of the cut by the recording; `replay
+// --check` compares what the cut emits again with what was recorded; bad files and bad cuts are clear
+// errors (exit 1).
+#include "test_support.hpp"
+
+#include "mcap.hpp"
+#include "recorder.hpp"
+#include "replay.hpp"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include <sys/wait.h>
+
+using namespace sgflow;
+using sgflow::test::Collector;
+
+namespace {
+
+const std::filesystem::path kTmp = sgflow::test::temp_dir("replay");
+
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void spit(const std::filesystem::path& p, std::string_view bytes) {
+  std::ofstream out(p, std::ios::binary | std::ios::trunc);
+  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+}
+
+struct Cli {
+  int code = -1;
+  std::string out, err;
+};
+
+Cli sgflow_cli(const std::string& args) {
+  static int n = 0;
+  const auto out = kTmp / ("out" + std::to_string(++n));
+  const auto err = kTmp / ("err" + std::to_string(n));
+  const std::string command = "cd '" + kTmp.string() + "' && '" SGFLOW_BINARY "' " + args + " >'" + out.string() + "' 2>'" + err.string() + "' </dev/null";
+  const int status = std::system(command.c_str());
+  return Cli{WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
+}
+
+// n --> x --> c (collects under `key`)
+std::string chain(const std::string& key, const std::string& counter = "count: 120, episode: 7") {
+  return "name: replay_test\nstages:\n"
+         "  n: {type: core.counter, params: {" + counter + "}}\n"
+         "  x: {type: core.affine, params: {scale: 3, offset: 1}, inputs: {in: n.out}}\n"
+         "  c: {type: test.collect, params: {key: " + key + "}, inputs: {in: x.out}}\n";
+}
+
+std::filesystem::path record_chain(const std::string& name, const std::string& counter = "count: 120, episode: 7") {
+  const auto path = kTmp / (name + ".mcap");
+  auto p = Pipeline::from_string(chain(name + "_live", counter), "<test>", test::test_registry());
+  RunOptions o = test::options_with(2);
+  o.record_path = path.string();
+  const RunResult r = p->run(o);
+  EXPECT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  return path;
+}
+
+void expect_same_packets(const std::vector<Packet>& a, const std::vector<Packet>& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].header.sequence, b[i].header.sequence) << i;
+    EXPECT_EQ(a[i].header.stamp_ns, b[i].header.stamp_ns) << i;
+    EXPECT_EQ(a[i].header.episode, b[i].header.episode) << i;
+    EXPECT_EQ(a[i].header.origin, b[i].header.origin) << i;
+    EXPECT_EQ(a[i].as<msg::Int>()->value, b[i].as<msg::Int>()->value) << i;
+  }
+}
+
+// What the sgflow command installs from its generated table; here the one type these tests replay
+// into ports of type "any".
+const TypeInfo* int_only(std::string_view name) { return name == "sgflow.msg.Int" ? &type_info<msg::Int>() : nullptr; }
+
+}  // namespace
+
+TEST(CoreReplay, EmitsTheRecordedMessagesWithTheirHeaders) {
+  Collector::instance().clear();
+  detail::set_message_type_lookup(&int_only);
+  const auto path = record_chain("headers");
+  const std::string graph = "stages:\n"
+                            "  r: {type: core.replay, params: {path: '" + path.string() + "', channels: [x.out, counted=n.out], rate: max}}\n"
+                            "  c: {type: test.collect, params: {key: headers_x}, inputs: {in: r.x_out}}\n"
+                            "  d: {type: test.collect, params: {key: headers_n}, inputs: {in: r.counted}}\n";
+  auto p = Pipeline::from_string(graph, "<test>", test::test_registry());
+  const RunResult r = p->run(test::options_with(3));
+  ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  const auto live = Collector::instance().get("headers_live");
+  ASSERT_EQ(live.size(), 120u);
+  expect_same_packets(live, Collector::instance().get("headers_x"));
+  const auto counted = Collector::instance().get("headers_n");
+  ASSERT_EQ(counted.size(), 120u);
+  for (std::size_t i = 0; i < counted.size(); ++i) {
+    EXPECT_EQ(counted[i].as<msg::Int>()->value, static_cast<std::int64_t>(i));
+    EXPECT_EQ(counted[i].header.episode, 7u);
+    EXPECT_EQ(counted[i].header.origin, 0u) << "origin: n, stage 0 of the recorded graph";
+    EXPECT_EQ(counted[i].header.stamp_ns, live[i].header.stamp_ns) << "x takes n's stamp";
+  }
+  EXPECT_EQ(r.stage("r")->counters.at("replayed"), 240);
+}
+
+TEST(CoreReplay, WindowLoopAndRate) {
+  Collector::instance().clear();
+  detail::set_message_type_lookup(&int_only);
+  // 40 messages at 400 Hz: about 0.1 s of log time.
+  const auto path = record_chain("paced", "count: 40, rate_hz: 400");
+  const auto live = Collector::instance().get("paced_live");
+  ASSERT_EQ(live.size(), 40u);
+  const double span = static_cast<double>(live.back().header.stamp_ns - live.front().header.stamp_ns) * 1e-9;
+  auto replay = [&](const std::string& key, const std::string& params, RunOptions o = test::options_with(2)) {
+    const std::string graph = "stages:\n  r: {type: core.replay, params: {path: '" + path.string() + "', channels: [in=x.out], " + params +
+                              "}}\n  c: {type: test.collect, params: {key: " + key + "}, inputs: {in: r.in}}\n";
+    auto p = Pipeline::from_string(graph, "<test>", test::test_registry());
+    const auto t0 = std::chrono::steady_clock::now();
+    const RunResult r = p->run(o);
+    EXPECT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  const double recorded = replay("paced_recorded", "rate: recorded");
+  EXPECT_GE(recorded, 0.8 * span) << "rate: recorded keeps the recorded gaps";
+  expect_same_packets(live, Collector::instance().get("paced_recorded"));
+  const double quarter = replay("paced_quarter", "rate: 0.25");
+  EXPECT_GE(quarter, 3.2 * span) << "rate 0.25: four times the recorded pace's time";
+  // The window: log time 40% .. 60% of the way through (the first message is at 0).
+  const double first = static_cast<double>(live.front().header.stamp_ns) * 1e-9;
+  replay("paced_window", "rate: max, start: " + std::to_string(0.4 * span) + ", end: " + std::to_string(0.6 * span));
+  const auto window = Collector::instance().get("paced_window");
+  ASSERT_FALSE(window.empty());
+  std::size_t expected = 0;
+  for (const auto& m : live) {
+    const double t = static_cast<double>(m.header.stamp_ns) * 1e-9 - first;
+    if (t >= 0.4 * span - 1e-6 && t <= 0.6 * span + 1e-6) ++expected;
+  }
+  EXPECT_NEAR(static_cast<double>(window.size()), static_cast<double>(expected), 1.0);
+  EXPECT_LT(window.size(), 30u);
+  for (const auto& m : window) EXPECT_GE(static_cast<double>(m.header.stamp_ns) * 1e-9 - first, 0.4 * span - 1e-3);
+
+  // loop: runs until stopped; pass k shifts sequences by k * 40 and stamps by k * (stamp span + 1 ns).
+  const std::string graph = "stages:\n  r: {type: core.replay, params: {path: '" + path.string() +
+                            "', channels: [in=x.out], rate: max, loop: true}}\n  c: {type: test.collect, params: {key: paced_loop}, inputs: {in: r.in}}\n";
+  auto p = Pipeline::from_string(graph, "<test>", test::test_registry());
+  std::thread stopper([&] {
+    while (Collector::instance().get("paced_loop").size() < 130) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    p->request_stop();
+  });
+  const RunResult r = p->run(test::options_with(2));
+  stopper.join();
+  EXPECT_EQ(r.outcome, RunResult::Outcome::kInterrupted) << r.error;
+  const auto looped = Collector::instance().get("paced_loop");
+  ASSERT_GE(looped.size(), 130u);
+  const std::int64_t stamp_span = live.back().header.stamp_ns - live.front().header.stamp_ns + 1;
+  for (std::size_t i = 0; i < 120; ++i) {
+    const std::size_t k = i / 40;
+    EXPECT_EQ(looped[i].header.sequence, live[i % 40].header.sequence + 40 * k) << i;
+    EXPECT_EQ(looped[i].header.stamp_ns, live[i % 40].header.stamp_ns + static_cast<std::int64_t>(k) * stamp_span) << i;
+    EXPECT_EQ(looped[i].as<msg::Int>()->value, live[i % 40].as<msg::Int>()->value) << i;
+  }
+}
+
+TEST(RunReplay, TheCutRunsOnTheRecordedMessages) {
+  Collector::instance().clear();
+  const auto path = record_chain("cut");
+  for (const std::vector<std::string>& from : {std::vector<std::string>{"x"}, std::vector<std::string>{}}) {
+    Collector::instance().clear();
+    auto p = Pipeline::from_string(chain("cut_replayed"), "<test>", test::test_registry());
+    RunOptions o = test::options_with(3);
+    o.replay_path = path.string();
+    o.replay_from = from;
+    const RunResult r = p->run(o);
+    ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+    EXPECT_EQ(r.stage("n"), nullptr) << "n is upstream of the cut: not run";
+    ASSERT_NE(r.stage("x"), nullptr);
+    EXPECT_EQ(r.stage("x")->messages_in, 120u);
+    ASSERT_NE(r.stage("replay"), nullptr);
+    EXPECT_EQ(r.stage("replay")->type, "core.replay");
+    const auto got = Collector::instance().get("cut_replayed");
+    ASSERT_EQ(got.size(), 120u);
+    for (std::size_t i = 0; i < got.size(); ++i) {
+      EXPECT_EQ(got[i].as<msg::Int>()->value, 3 * static_cast<std::int64_t>(i) + 1);
+      EXPECT_EQ(got[i].header.sequence, i);
+      EXPECT_EQ(got[i].header.episode, 7u);
+    }
+  }
+  // The command line: an unknown stage, a cut the recording does not cover.
+  std::ofstream(kTmp / "chain.yaml") << "stages:\n  n: {type: core.counter, params: {count: 50}}\n"
+                                        "  x: {type: core.affine, params: {scale: 2}, inputs: {in: n.out}}\n"
+                                        "  w: {type: core.jsonl_writer, params: {path: chain.jsonl}, inputs: {in: x.out}}\n";
+  ASSERT_EQ(sgflow_cli("run chain.yaml -q --no-stats --record only_x.mcap --record-edges x.out").code, 0);
+  Cli c = sgflow_cli("run chain.yaml -q --no-stats --replay only_x.mcap --from x");
+  EXPECT_EQ(c.code, 1);
+  EXPECT_NE(c.err.find("edge 'n.out -> x.in' enters the replayed stages and only_x.mcap did not record 'n.out'"), std::string::npos) << c.err;
+  c = sgflow_cli("run chain.yaml -q --no-stats --replay only_x.mcap --from y");
+  EXPECT_EQ(c.code, 1);
+  EXPECT_NE(c.err.find("--from: the graph has no stage 'y'"), std::string::npos) << c.err;
+  c = sgflow_cli("run chain.yaml -q --no-stats --replay only_x.mcap --from w");
+  EXPECT_EQ(c.code, 0) << c.err;
+  const std::string lines = slurp(kTmp / "chain.jsonl");
+  EXPECT_EQ(std::count(lines.begin(), lines.end(), '\n'), 50);
+}
+
+TEST(RunReplay, AFeedbackEdgeAcrossTheCutIsRefusedUnlessRecorded) {
+  // p sends, x answers on a feedback edge: a cut at x leaves p's acknowledgements nowhere to go.
+  std::ofstream(kTmp / "loop.yaml") << "stages:\n  p: {type: core.ping, params: {count: 20, bytes: 8}, inputs: {echo: {from: x.out, feedback: true}}}\n"
+                                       "  x: {type: core.tee, inputs: {in: p.out}}\n";
+  const Cli plugins = sgflow_cli("plugins core.ping");
+  ASSERT_EQ(plugins.code, 0) << plugins.err;
+  Cli c = sgflow_cli("run loop.yaml -q --no-stats --record ping_only.mcap --record-edges p.out");
+  ASSERT_EQ(c.code, 0) << c.err;
+  c = sgflow_cli("run loop.yaml -q --no-stats --replay ping_only.mcap --from x");
+  EXPECT_EQ(c.code, 1);
+  EXPECT_NE(c.err.find("the feedback edge 'x.out -> p.echo' crosses the cut"), std::string::npos) << c.err;
+  EXPECT_NE(c.err.find("did not record it"), std::string::npos) << c.err;
+  c = sgflow_cli("run loop.yaml -q --no-stats --record both.mcap");
+  ASSERT_EQ(c.code, 0) << c.err;
+  c = sgflow_cli("run loop.yaml -q --no-stats --replay both.mcap --from x");
+  EXPECT_EQ(c.code, 0) << c.err;
+  // ... and then the check can compare what x sends back with what it sent live.
+  c = sgflow_cli("replay --check both.mcap loop.yaml --from x --deterministic");
+  EXPECT_EQ(c.code, 0) << c.out << c.err;
+  EXPECT_NE(c.out.find("same  x.out"), std::string::npos) << c.out;
+}
+
+TEST(ReplayFiles, BadFilesAreClearErrorsNamingTheOffsetOrChannel) {
+  std::ofstream(kTmp / "bad.yaml") << "stages:\n  n: {type: core.counter, params: {count: 200}}\n"
+                                      "  x: {type: core.affine, params: {scale: 2}, inputs: {in: n.out}}\n"
+                                      "  w: {type: core.jsonl_writer, params: {path: bad.jsonl}, inputs: {in: x.out}}\n";
+  ASSERT_EQ(sgflow_cli("run bad.yaml -q --no-stats --record plain.mcap --record-compression none --record-chunk-bytes 600").code, 0);
+  const std::string bytes = slurp(kTmp / "plain.mcap");
+  auto replay = [&](const std::string& file) { return sgflow_cli("run bad.yaml -q --no-stats --replay " + file + " --from x"); };
+  ASSERT_EQ(replay("plain.mcap").code, 0);
+  // Truncated: the offset where it ends.
+  spit(kTmp / "truncated.mcap", std::string_view(bytes).substr(0, bytes.size() / 2));
+  Cli c = replay("truncated.mcap");
+  EXPECT_EQ(c.code, 1);
+  EXPECT_NE(c.err.find("truncated.mcap: the recording is truncated ("), std::string::npos) << c.err;
+  EXPECT_NE(c.err.find("at byte "), std::string::npos) << c.err;
+  // A flipped byte in the first chunk: its CRC, at the chunk's offset.
+  std::size_t chunk = 8;
+  while (chunk < bytes.size() && bytes[chunk] != 0x06) {
+    std::uint64_t len = 0;
+    std::memcpy(&len, bytes.data() + chunk + 1, 8);
+    chunk += 9 + len;
+  }
+  ASSERT_LT(chunk, bytes.size());
+  std::uint64_t chunk_len = 0;
+  std::memcpy(&chunk_len, bytes.data() + chunk + 1, 8);
+  std::string corrupt = bytes;
+  corrupt[chunk + 9 + chunk_len - 3] ^= 0x20;
+  spit(kTmp / "crc.mcap", corrupt);
+  c = replay("crc.mcap");
+  EXPECT_EQ(c.code, 1);
+  EXPECT_NE(c.err.find("the chunk at byte " + std::to_string(chunk) + ": CRC-32 of its records is"), std::string::npos) << c.err;
+  // Channels that are not this build's: schema encoding, IDL hash, type.
+  auto write = [](const std::filesystem::path& path, const std::string& encoding, const std::string& type, const std::string& hash) {
+    detail::McapWriter w;
+    w.open(path.string(), "sgflow", "test", detail::McapWriter::Compression::kNone, 1 << 20);
+    const auto s = w.add_schema("sgflow::edge::msg", encoding, "struct X {};");
+    const auto ch = w.add_channel(s, "n.out", "cdr", {{"sgflow.type", type}, {"sgflow.idl_hash", hash}});
+    std::vector<char> buffer;
+    const Packet packet = type == "sgflow.msg.Real" ? make_packet(msg::Real{1.5}) : make_packet(msg::Int{3});
+    const std::size_t size = detail::serialize_recorded(packet, 0, buffer);
+    w.add_message(ch, 0, 1, 1, buffer.data(), size);
+    w.close();
+  };
+  const std::string int_hash = detail::hex64(type_info<msg::Int>().hash);
+  write(kTmp / "encoding.mcap", "ros2msg", "sgflow.msg.Int", int_hash);
+  c = replay("encoding.mcap");
+  EXPECT_EQ(c.code, 1);
+  EXPECT_NE(c.err.find("channel 'n.out' (id 1): unknown schema encoding 'ros2msg' (sgflow reads omgidl)"), std::string::npos) << c.err;
+  write(kTmp / "hash.mcap", "omgidl", "sgflow.msg.Int", "0123456789abcdef");
+  c = replay("hash.mcap");
+  EXPECT_EQ(c.code, 1);
+  EXPECT_NE(c.err.find("channel 'n.out' (id 1): IDL hash 0123456789abcdef of sgflow.msg.Int differs from this build's " + int_hash),
+            std::string::npos)
+      << c.err;
+  write(kTmp / "real.mcap", "omgidl", "sgflow.msg.Real", detail::hex64(type_info<msg::Real>().hash));
+  c = replay("real.mcap");
+  EXPECT_EQ(c.code, 1);
+  EXPECT_NE(c.err.find("channel 'n.out' (id 1) carries sgflow.msg.Real but is mapped to edge 'n.out -> x.in', which carries sgflow.msg.Int"),
+            std::string::npos)
+      << c.err;
+  // core.replay in a graph file: the same checks when the graph is loaded, naming the stage and port.
+  std::ofstream(kTmp / "replay_real.yaml") << "stages:\n  r: {type: core.replay, params: {path: real.mcap, channels: [v=n.out]}}\n"
+                                              "  x: {type: core.affine, inputs: {in: r.v}}\n";
+  c = sgflow_cli("validate replay_real.yaml");
+  EXPECT_EQ(c.code, 1);
+  EXPECT_NE(c.err.find("stage 'x': input 'in' expects sgflow.msg.Int but core.replay stage 'r' maps its port 'v' to a recorded channel n.out"),
+            std::string::npos)
+      << c.err;
+  EXPECT_NE(c.err.find("that carries sgflow.msg.Real"), std::string::npos) << c.err;
+  std::ofstream(kTmp / "replay_hash.yaml") << "stages:\n  r: {type: core.replay, params: {path: hash.mcap, channels: [v=n.out]}}\n"
+                                              "  x: {type: core.affine, inputs: {in: r.v}}\n";
+  c = sgflow_cli("run replay_hash.yaml -q");
+  EXPECT_EQ(c.code, 1);
+  EXPECT_NE(c.err.find("stage 'r' (core.replay): channel 'n.out' (id 1): IDL hash 0123456789abcdef"), std::string::npos) << c.err;
+  std::ofstream(kTmp / "replay_missing.yaml") << "stages:\n  r: {type: core.replay, params: {path: plain.mcap, channels: [v=q.out]}}\n"
+                                                 "  x: {type: core.affine, inputs: {in: r.v}}\n";
+  c = sgflow_cli("run replay_missing.yaml -q");
+  EXPECT_EQ(c.code, 1);
+  EXPECT_NE(c.err.find("has no channel 'q.out' (its channels: n.out, x.out)"), std::string::npos) << c.err;
+  std::ofstream(kTmp / "replay_cut.yaml") << "stages:\n  r: {type: core.replay, params: {path: truncated.mcap, channels: [v=n.out]}}\n"
+                                             "  x: {type: core.affine, inputs: {in: r.v}}\n";
+  c = sgflow_cli("run replay_cut.yaml -q");
+  EXPECT_EQ(c.code, 1);
+  EXPECT_NE(c.err.find("the recording is truncated"), std::string::npos) << c.err;
+  // Every truncation is an error, never a crash.
+  for (std::size_t at = 0; at < bytes.size(); at += bytes.size() / 23 + 1) {
+    spit(kTmp / "prefix.mcap", std::string_view(bytes).substr(0, at));
+    EXPECT_EQ(replay("prefix.mcap").code, 1) << at;
+  }
+}
+
+TEST(ReplayCheck, PassesOnItsOwnRecordingAndNamesTheFirstDifference) {
+  std::ofstream(kTmp / "check.yaml") << "stages:\n  n: {type: core.counter, params: {count: 60, episode: 2}}\n"
+                                        "  x: {type: core.affine, params: {scale: 3, offset: 1}, inputs: {in: n.out}}\n"
+                                        "  y: {type: core.affine, params: {scale: 1, offset: 0}, inputs: {in: x.out}}\n"
+                                        "  w: {type: core.jsonl_writer, params: {path: check.jsonl}, inputs: {in: y.out}}\n";
+  ASSERT_EQ(sgflow_cli("run check.yaml -q --no-stats --deterministic --record check.mcap --record-compression none").code, 0);
+  Cli c = sgflow_cli("replay --check check.mcap check.yaml --from x --deterministic");
+  EXPECT_EQ(c.code, 0) << c.out << c.err;
+  EXPECT_NE(c.out.find("same  x.out"), std::string::npos) << c.out;
+  EXPECT_NE(c.out.find("same  y.out"), std::string::npos) << c.out;
+  EXPECT_NE(c.out.find("replayed into the cut: n.out"), std::string::npos) << c.out;
+  EXPECT_NE(c.out.find("replay --check: 2 edges, 120 messages: identical to check.mcap (byte for byte)"), std::string::npos) << c.out;
+  c = sgflow_cli("replay --check check.mcap check.yaml -j 4");  // default cut: every consumer of a recorded edge
+  EXPECT_EQ(c.code, 0) << c.out << c.err;
+  // A changed stage: the first message that differs, by edge, sequence and field.
+  c = sgflow_cli("replay --check check.mcap check.yaml --from x --deterministic --set x.scale=4");
+  EXPECT_EQ(c.code, 1) << c.out << c.err;
+  EXPECT_NE(c.out.find("DIFF  edge x.out, message 1 (sequence 1): field value: recorded 4, replayed 5 (first differing payload byte 0"),
+            std::string::npos)
+      << c.out;
+  EXPECT_NE(c.out.find("replay --check: 2 of 2 edges differ"), std::string::npos) << c.out;
+  c = sgflow_cli("replay --check check.mcap check.yaml --from x --set x.scale=4");
+  EXPECT_EQ(c.code, 1) << c.out << c.err;
+  EXPECT_NE(c.out.find("DIFF  edge x.out, message 1 (sequence 1): field value: recorded 4, replayed 5"), std::string::npos) << c.out;
+  // A recording altered after the fact: one stamp of y.out. Byte for byte, the header field is named.
+  const std::string bytes = slurp(kTmp / "check.mcap");
+  std::vector<std::tuple<std::uint16_t, std::uint32_t, std::uint64_t, std::string>> messages;
+  std::map<std::uint16_t, detail::McapChannelInfo> channels;
+  std::map<std::uint16_t, detail::McapSchemaInfo> schemas;
+  detail::scan_mcap(
+      (kTmp / "check.mcap").string(),
+      [&](const detail::McapChannelInfo& ch, const detail::McapSchemaInfo* s) {
+        channels[ch.id] = ch;
+        schemas[s->id] = *s;
+      },
+      [&](const detail::McapMessageView& m) {
+        messages.emplace_back(m.channel->id, m.sequence, m.log_time, std::string(m.data));
+        return true;
+      });
+  detail::McapWriter w;
+  w.open((kTmp / "altered.mcap").string(), "sgflow", "test", detail::McapWriter::Compression::kZstd, 1 << 20);
+  for (const auto& [id, s] : schemas) w.add_schema(s.name, s.encoding, s.data);
+  for (const auto& [id, ch] : channels) w.add_channel(ch.schema_id, ch.topic, ch.message_encoding, ch.metadata);
+  int seen = 0;
+  for (auto& [id, seq, t, data] : messages) {
+    if (channels.at(id).topic == "y.out" && seen++ == 7) data[4 + 16] ^= 0x01;  // the stamp: after edge sequence and sequence
+    w.add_message(id, seq, t, t, data.data(), data.size());
+  }
+  w.close();
+  c = sgflow_cli("replay --check altered.mcap check.yaml --from x --deterministic");
+  EXPECT_EQ(c.code, 1) << c.out << c.err;
+  EXPECT_NE(c.out.find("same  x.out"), std::string::npos) << c.out;
+  EXPECT_NE(c.out.find("DIFF  edge y.out, message 7 (sequence 7): header.stamp_ns: recorded "), std::string::npos) << c.out;
+  // ... matched by value, the stamp is not compared.
+  c = sgflow_cli("replay --check altered.mcap check.yaml --from x");
+  EXPECT_EQ(c.code, 0) << c.out << c.err;
+  // A cut below every recorded edge: nothing to compare is a failure, not a pass.
+  ASSERT_EQ(sgflow_cli("run check.yaml -q --no-stats --record x_only.mcap --record-edges x.out").code, 0);
+  c = sgflow_cli("replay --check x_only.mcap check.yaml");
+  EXPECT_EQ(c.code, 1) << c.out << c.err;
+  EXPECT_NE(c.err.find("recorded no edge downstream of the cut: nothing to compare"), std::string::npos) << c.err;
+}
