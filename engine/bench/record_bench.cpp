@@ -2,7 +2,13 @@
 // pseudo-random bytes) serialized as a recording stores them and written with the MCAP writer, beside
 // plain write(2) of the same number of 1 MiB buffers to a file in the same directory ($TMPDIR or /tmp).
 // Both close the file (no fsync): page-cache throughput, what a recording costs the pipeline.
+//
+// Replay (`--benchmark_filter=Replay`): a recording of 20000 small messages (msg::Int) replayed by
+// core.replay at rate: max into a stage that drops them, beside the same graph fed by an in-memory
+// source emitting the same messages: what reading, decoding and restoring headers costs per message.
+#include <sgflow/engine.hpp>
 #include <sgflow/messages.hpp>
+#include <sgflow/stage.hpp>
 
 #include "mcap.hpp"
 #include "recorder.hpp"
@@ -83,7 +89,83 @@ void BM_Baseline_WriteFrames(benchmark::State& state) {
   std::filesystem::remove(path);
 }
 
+constexpr std::int64_t kReplayMessages = 20000;
+
+class MemorySource : public sgflow::Stage {
+ public:
+  static constexpr sgflow::Output<sgflow::msg::Int> kOut{"out"};
+  static sgflow::Contract contract() {
+    sgflow::Contract c("bench: emits 0, 1, ... kReplayMessages - 1");
+    c.output(kOut, "integers");
+    return c;
+  }
+  sgflow::Status process(sgflow::Context& ctx) override {
+    if (next_ == kReplayMessages) return sgflow::Status::stop();
+    ctx.emit(kOut, sgflow::msg::Int{next_++});
+    return sgflow::Status::ok();
+  }
+
+ private:
+  std::int64_t next_ = 0;
+};
+
+class Drop : public sgflow::Stage {
+ public:
+  static constexpr sgflow::Input<sgflow::AnyMessage> kIn{"in"};
+  static sgflow::Contract contract() {
+    sgflow::Contract c("bench: takes every message, does nothing");
+    c.input(kIn, "anything");
+    return c;
+  }
+  sgflow::Status process(sgflow::Context&) override { return sgflow::Status::ok(); }
+};
+
+std::shared_ptr<sgflow::PluginRegistry> replay_registry() {
+  auto r = sgflow::PluginRegistry::with_defaults();
+  r->add_stage(sgflow::stage_type<MemorySource>("bench.memory_source"));
+  r->add_stage(sgflow::stage_type<Drop>("bench.drop"));
+  return r;
+}
+
+const char* kMemoryGraph = "name: replay_bench\nstages:\n  src: {type: bench.memory_source}\n  d: {type: bench.drop, inputs: {in: src.out}}\n";
+
+void run_or_throw(sgflow::Pipeline& p, const sgflow::RunOptions& o) {
+  const sgflow::RunResult r = p.run(o);
+  if (r.outcome != sgflow::RunResult::Outcome::kCompleted) throw std::runtime_error("bench run failed: " + r.error);
+}
+
+sgflow::RunOptions bench_options() {
+  sgflow::RunOptions o;
+  o.threads = 2;
+  o.quiet = true;
+  return o;
+}
+
+void BM_Replay_Max(benchmark::State& state) {
+  const std::string path = bench_file("-replay.mcap");
+  {
+    auto live = sgflow::Pipeline::from_string(kMemoryGraph, "<bench>", replay_registry());
+    sgflow::RunOptions o = bench_options();
+    o.record_path = path;
+    run_or_throw(*live, o);
+  }
+  auto replay = sgflow::Pipeline::from_string("name: replay_bench\nstages:\n  r: {type: core.replay, params: {path: '" + path +
+                                                  "', channels: [out=src.out], rate: max}}\n  d: {type: bench.drop, inputs: {in: r.out}}\n",
+                                              "<bench>", replay_registry());
+  for (auto _ : state) run_or_throw(*replay, bench_options());
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) * kReplayMessages);
+  std::filesystem::remove(path);
+}
+
+void BM_Baseline_MemorySource(benchmark::State& state) {
+  auto p = sgflow::Pipeline::from_string(kMemoryGraph, "<bench>", replay_registry());
+  for (auto _ : state) run_or_throw(*p, bench_options());
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) * kReplayMessages);
+}
+
 }  // namespace
 
+BENCHMARK(BM_Replay_Max)->Iterations(5)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Baseline_MemorySource)->Iterations(5)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Record_Frames)->Arg(0)->Arg(1)->ArgName("zstd")->Iterations(5)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Baseline_WriteFrames)->Iterations(5)->UseRealTime()->Unit(benchmark::kMillisecond);

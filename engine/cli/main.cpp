@@ -535,7 +535,8 @@ int run_command(int argc, char** argv) {
             "Engine benchmarks (Google Benchmark): hop latency p50/p99 through chains of 2 and 10 stages for 8 B and\n"
             "4 MiB payloads, small-message throughput through a 2-stage chain, load+validate of a generated\n"
             "200-stage graph; each beside a hand-written std::thread + mutex/condition-variable baseline doing the\n"
-            "same work. Every Google Benchmark flag is accepted; see --benchmark_list_tests.\n\n%s\n",
+            "same work. Recording (Frames: MCAP writes beside write(2)); replay (Replay: core.replay at rate max\n"
+            "beside an in-memory source). Every Google Benchmark flag is accepted; see --benchmark_list_tests.\n\n%s\n",
             sgflow::exit_code::kHelpFooter);
         return 0;
       }
