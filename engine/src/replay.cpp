@@ -84,7 +84,9 @@ class ReplaySource : public Stage {
   Status open(const Params&) override {
     if (settings_ == nullptr) return Status::error("core.replay runs only in a graph the loader completed (see graph_loader.cpp)");
     const ReplaySettings& s = *settings_;
-    std::map<std::uint16_t, std::size_t> output_of;  // channel id -> output
+    std::map<std::uint16_t, std::size_t> output_of, gate_of;  // channel id -> output, gate
+    gate_total_.assign(s.gates.size(), 0);
+    gate_seen_.assign(s.gates.size(), 0);
     channels_.resize(s.outputs.size());
     std::uint64_t first = std::numeric_limits<std::uint64_t>::max();
     try {
@@ -102,11 +104,18 @@ class ReplaySource : public Stage {
               channels_[o] = ch;
               output_of[ch.id] = o;
             }
+            for (std::size_t g = 0; g < s.gates.size(); ++g) {
+              if (s.gates[g] == ch.topic) gate_of[ch.id] = g;
+            }
           },
           [&](const McapMessageView& m) {
             first = std::min(first, m.log_time);
+            if (const auto gate = gate_of.find(m.channel->id); gate != gate_of.end()) ++gate_total_[gate->second];
             const auto it = output_of.find(m.channel->id);
-            if (it != output_of.end()) messages_.push_back(Message{it->second, m.log_time, std::string(m.data)});
+            if (it != output_of.end()) {
+              messages_.push_back(Message{it->second, m.log_time, std::string(m.data)});
+              needs_.insert(needs_.end(), gate_total_.begin(), gate_total_.end());
+            }
             return true;
           });
       if (!scan.summary) {
@@ -124,8 +133,16 @@ class ReplaySource : public Stage {
     if (!messages_.empty() && (s.start_s > 0 || s.end_s >= 0)) {
       const auto lo = first + static_cast<std::uint64_t>(std::llround(s.start_s * 1e9));
       const auto hi = s.end_s < 0 ? std::numeric_limits<std::uint64_t>::max() : first + static_cast<std::uint64_t>(std::llround(s.end_s * 1e9));
-      messages_.erase(std::remove_if(messages_.begin(), messages_.end(), [&](const Message& m) { return m.log_time < lo || m.log_time > hi; }),
-                      messages_.end());
+      std::vector<Message> in_window;
+      std::vector<std::uint64_t> needs;
+      for (std::size_t i = 0; i < messages_.size(); ++i) {
+        if (messages_[i].log_time < lo || messages_[i].log_time > hi) continue;
+        in_window.push_back(std::move(messages_[i]));
+        needs.insert(needs.end(), needs_.begin() + static_cast<std::ptrdiff_t>(i * s.gates.size()),
+                     needs_.begin() + static_cast<std::ptrdiff_t>((i + 1) * s.gates.size()));
+      }
+      messages_ = std::move(in_window);
+      needs_ = std::move(needs);
     }
     if (s.loop && !messages_.empty()) {
       // Spans of the headers, for the passes after the first.
@@ -146,10 +163,17 @@ class ReplaySource : public Stage {
 
   Status process(Context& ctx) override {
     const ReplaySettings& s = *settings_;
+    for (std::size_t g = 0; g < s.gates.size(); ++g) {
+      if (ctx.has(s.gates[g])) ++gate_seen_[g];
+    }
     if (next_ == messages_.size()) {
       if (!s.loop || messages_.empty() || ctx.stop_requested()) return Status::stop();
       next_ = 0;
       ++pass_;
+    }
+    for (std::size_t g = 0; g < s.gates.size(); ++g) {
+      // Not before the kept stages have answered as often as they had when this message was recorded.
+      if (gate_seen_[g] < needs_[next_ * s.gates.size() + g] + pass_ * gate_total_[g]) return Status::wait();
     }
     const Message& m = messages_[next_++];
     RecordedMessage r;
@@ -183,6 +207,8 @@ class ReplaySource : public Stage {
   std::shared_ptr<const ReplaySettings> settings_;
   std::vector<McapChannelInfo> channels_;  // per output
   std::vector<Message> messages_;          // in file order (the order the recorder received them)
+  std::vector<std::uint64_t> needs_;       // per message, per gate: gate messages recorded before it
+  std::vector<std::uint64_t> gate_total_, gate_seen_;
   std::size_t next_ = 0;
   std::uint64_t pass_ = 0, sequence_span_ = 0;
   std::int64_t stamp_span_ = 0;
@@ -327,7 +353,7 @@ GraphModel plan_replay(const GraphModel& graph, const std::string& path, const s
     }
   }
   std::string missing;
-  std::vector<const EdgeModel*> entering;
+  std::vector<const EdgeModel*> entering, gating;
   for (const auto& e : graph.edges) {
     const bool in_from = kept[e.from_stage] != 0, in_to = kept[e.to_stage] != 0;
     if (in_from == in_to) continue;
@@ -336,7 +362,9 @@ GraphModel plan_replay(const GraphModel& graph, const std::string& path, const s
       if (recorded(topic)) entering.push_back(&e);
       else if (e.feedback) missing += (missing.empty() ? "" : "; ") + std::string("the feedback edge '") + label(e) + "' crosses the cut and " + path + " did not record it";
       else missing += (missing.empty() ? "" : "; ") + std::string("edge '") + label(e) + "' enters the replayed stages and " + path + " did not record '" + topic + "'";
-    } else if (!recorded(topic)) {
+    } else if (recorded(topic)) {
+      gating.push_back(&e);
+    } else {
       // Only a feedback edge leads from a kept stage to one that is left out.
       missing += (missing.empty() ? "" : "; ") + std::string("the feedback edge '") + label(e) + "' crosses the cut (its messages would answer stage '" +
                  graph.stages[e.to_stage].id + "', which is not replayed) and " + path + " did not record it";
@@ -396,6 +424,31 @@ GraphModel plan_replay(const GraphModel& graph, const std::string& path, const s
     copy.from_port = port;
     copy.to_stage = local[e->to_stage];
     copy.type = settings->outputs[port].type;
+    m.edges.push_back(copy);
+  }
+  // Each recorded feedback edge across the cut also feeds the replay stage (a feedback edge), which
+  // counts what the kept stages send there (ReplaySettings::gates).
+  for (const EdgeModel* e : gating) {
+    const std::string topic = topic_of(e->from_stage, e->from_port);
+    if (std::find(settings->gates.begin(), settings->gates.end(), topic) != settings->gates.end()) continue;
+    replay_channel(scan, topic, e->type, "feedback edge '" + label(*e) + "'");
+    settings->gates.push_back(topic);
+    const StageModel& producer = graph.stages[e->from_stage];
+    replay.contract.inputs.push_back(PortSpec{topic, e->type, "feedback from " + topic + " (paces the replay)", true, {}, producer.contract.outputs[e->from_port].info});
+    InputSpec spec;
+    spec.port = topic;
+    spec.from_stage = producer.id;
+    spec.from_port = producer.contract.outputs[e->from_port].name;
+    spec.policy = e->policy;
+    spec.depth = e->depth;
+    spec.feedback = true;
+    replay.inputs.push_back(std::move(spec));
+    replay.listed_inputs.push_back(topic);
+    EdgeModel copy = *e;
+    copy.from_stage = local[e->from_stage];
+    copy.to_stage = replay_index;
+    copy.to_port = replay.contract.inputs.size() - 1;
+    copy.feedback = true;
     m.edges.push_back(copy);
   }
   auto descriptor = std::make_shared<StageDescriptor>();

@@ -47,6 +47,11 @@ struct ReplaySettings {
   /// span) to every stamp, so sequences and stamps keep increasing (spans over the replayed messages:
   /// largest - smallest + 1).
   bool loop = false;
+  /// Recorded channels that kept stages emit again on feedback edges the cut crosses, each an input
+  /// (a feedback edge) of the replay stage named by its topic: a recorded message waits until the kept
+  /// stages have emitted as many messages there as the recording holds before it, so what answered a
+  /// feedback message live (world.results after sequencer.actions) does not come before it.
+  std::vector<std::string> gates;
 };
 
 /// Every channel (and schema) `path` defines, read through to the end. Throws McapError for a file that
