@@ -180,7 +180,9 @@ std::string Recorder::close() {
 
 std::size_t serialize_recorded(const Packet& packet, std::uint64_t edge_sequence, std::vector<char>& buffer) {
   const TypeInfo& type = *packet.type;
-  buffer.resize(kEnvelopeBytes + type.wire_size(packet.payload.get()));
+  // Zeroed, not only resized: Fast CDR skips alignment padding without writing it, and a reused
+  // buffer would leave the previous message's bytes there (recordings of one run would then differ).
+  buffer.assign(kEnvelopeBytes + type.wire_size(packet.payload.get()), 0);
   FastBuffer fb(buffer.data(), buffer.size());
   Cdr cdr(fb, Cdr::DEFAULT_ENDIAN, Cdr::DDS_CDR);
   const Header& h = packet.header;
