@@ -135,6 +135,9 @@ class PlannerBase : public Stage {
   }
 
   void emit(Context& ctx, msg::TaskPlan tp) {
+    // The planning time is a measurement of this machine, not an output: a --deterministic run reports
+    // 0 so its plans (and the sequencer's log of them) are identical run after run and on replay.
+    if (ctx.deterministic()) tp.planning_ms = 0;
     Header h = ctx.default_header();
     h.sequence = tp.revision;
     ctx.emit_packet(kPlan.name, make_packet<msg::TaskPlan>(std::move(tp), h));
