@@ -283,7 +283,7 @@ int replay_check(Pipeline& pipeline, const std::string& graph_file, const std::v
       std::printf("DIFF  %s\n", difference.c_str());
     }
   }
-  std::printf("replayed into the cut: %s\n", inputs.empty() ? "nothing" : inputs.c_str());
+  std::printf("not compared (upstream of the cut): %s\n", inputs.empty() ? "nothing" : inputs.c_str());
   if (edges == 0) {
     std::fprintf(stderr, "sgflow: error: %s recorded no edge downstream of the cut: nothing to compare\n", recording.c_str());
     return exit_code::kFailed;

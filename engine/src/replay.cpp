@@ -424,6 +424,10 @@ GraphModel plan_replay(const GraphModel& graph, const std::string& path, const s
     copy.from_port = port;
     copy.to_stage = local[e->to_stage];
     copy.type = settings->outputs[port].type;
+    // One message in flight on each replayed edge: the replay stage (one source for what live were
+    // several, each far upstream) fires again only once the consumer has taken the last one, so a stage
+    // that fires on any input sees them one at a time, in the recorded order, as it did live.
+    if (copy.policy == QueuePolicy::kBlock) copy.depth = 1;
     m.edges.push_back(copy);
   }
   // Each recorded feedback edge across the cut also feeds the replay stage (a feedback edge), which

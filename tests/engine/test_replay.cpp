@@ -152,7 +152,10 @@ TEST(CoreReplay, WindowLoopAndRate) {
                             "', channels: [in=x.out], rate: max, loop: true}}\n  c: {type: test.collect, params: {key: paced_loop}, inputs: {in: r.in}}\n";
   auto p = Pipeline::from_string(graph, "<test>", test::test_registry());
   std::thread stopper([&] {
-    while (Collector::instance().get("paced_loop").size() < 130) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);  // a broken loop fails, not hangs
+    while (Collector::instance().get("paced_loop").size() < 130 && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
     p->request_stop();
   });
   const RunResult r = p->run(test::options_with(2));
@@ -226,6 +229,16 @@ TEST(RunReplay, AFeedbackEdgeAcrossTheCutIsRefusedUnlessRecorded) {
   ASSERT_EQ(c.code, 0) << c.err;
   c = sgflow_cli("run loop.yaml -q --no-stats --replay both.mcap --from x");
   EXPECT_EQ(c.code, 0) << c.err;
+  // One message in flight on each replayed edge (and p.out message k waits for x's k-th answer, the
+  // recorded x.out): x never has more than one message queued, as live.
+  auto p = Pipeline::from_file((kTmp / "loop.yaml").string(), test::test_registry());
+  RunOptions o = test::options_with(2);
+  o.replay_path = (kTmp / "both.mcap").string();
+  o.replay_from = {"x"};
+  const RunResult r = p->run(o);
+  ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  EXPECT_EQ(r.stage("x")->messages_in, 30u);
+  EXPECT_EQ(r.stage("x")->queue_high_water, 1u);
   // ... and then the check can compare what x sends back with what it sent live.
   c = sgflow_cli("replay --check both.mcap loop.yaml --from x --deterministic");
   EXPECT_EQ(c.code, 0) << c.out << c.err;
@@ -332,7 +345,7 @@ TEST(ReplayCheck, PassesOnItsOwnRecordingAndNamesTheFirstDifference) {
   EXPECT_EQ(c.code, 0) << c.out << c.err;
   EXPECT_NE(c.out.find("same  x.out"), std::string::npos) << c.out;
   EXPECT_NE(c.out.find("same  y.out"), std::string::npos) << c.out;
-  EXPECT_NE(c.out.find("replayed into the cut: n.out"), std::string::npos) << c.out;
+  EXPECT_NE(c.out.find("not compared (upstream of the cut): n.out"), std::string::npos) << c.out;
   EXPECT_NE(c.out.find("replay --check: 2 edges, 120 messages: identical to check.mcap (byte for byte)"), std::string::npos) << c.out;
   c = sgflow_cli("replay --check check.mcap check.yaml -j 4");  // default cut: every consumer of a recorded edge
   EXPECT_EQ(c.code, 0) << c.out << c.err;
