@@ -59,6 +59,12 @@ foreach(graph ${SGFLOW_GRAPHS})
   endif()
 endforeach()
 
+# The golden recording of the main job (tests/data/tabletop_replan_gstar.mcap) replayed into diff and the
+# planner: identical byte for byte, and a changed planner must fail the check.
+add_test(NAME replay.golden_tabletop COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/replay_golden_test.sh $<TARGET_FILE:sgflow_cli> ${PROJECT_SOURCE_DIR}
+         WORKING_DIRECTORY ${SGFLOW_GRAPH_RUN_DIR})
+set_tests_properties(replay.golden_tabletop PROPERTIES LABELS "graphs;replay" TIMEOUT 300)
+
 # The template plugin project, configured and built out of tree against this build tree's package,
 # then its own harness test, then a graph that swaps a core stage for the template's stage.
 # The in-process engine benchmarks run (their graphs load and complete); the figures are not checked. Label
