@@ -404,6 +404,13 @@ GraphModel plan_replay(const GraphModel& graph, const std::string& path, const s
   replay.type = std::string(kReplayType);
   replay.contract.doc = "replays " + path;
   const std::size_t replay_index = m.stages.size();
+  auto check_entering = [&](const EdgeModel& e) { replay_channel(scan, topic_of(e.from_stage, e.from_port), e.type, "edge '" + label(e) + "'"); };
+  try {
+    for (const EdgeModel* e : entering) check_entering(*e);
+    for (const EdgeModel* e : gating) replay_channel(scan, topic_of(e->from_stage, e->from_port), e->type, "feedback edge '" + label(*e) + "'");
+  } catch (const McapError& e) {
+    throw McapError(path + ": " + e.what());  // the channel, in this file
+  }
   for (const EdgeModel* e : entering) {
     const std::string topic = topic_of(e->from_stage, e->from_port);
     std::size_t port = 0;
