@@ -9,7 +9,8 @@
 //
 // `sgflow run G --replay FILE --from STAGE,...` rewrites the graph (plan_replay): the named stages and
 // everything downstream of them stay; every other stage goes, and one core.replay source feeds the
-// edges that entered the kept stages from outside with what FILE recorded on them.
+// edges that entered the kept stages from outside with what FILE recorded on them, one message in
+// flight per edge (depth 1), paced by the recorded feedback edges that cross the cut (ReplaySettings::gates).
 #pragma once
 
 #include "graph_model.hpp"
