@@ -18,9 +18,10 @@ add_executable(test_engine
   engine/test_plugins.cpp
   engine/test_params.cpp
   engine/test_cli.cpp
-  engine/test_record.cpp)
-# The recording tests read files with the engine's own (private) MCAP reader.
-set_source_files_properties(engine/test_record.cpp PROPERTIES INCLUDE_DIRECTORIES ${PROJECT_SOURCE_DIR}/engine/src)
+  engine/test_record.cpp
+  engine/test_replay.cpp)
+# The recording and replay tests read files with the engine's own (private) MCAP reader.
+set_source_files_properties(engine/test_record.cpp engine/test_replay.cpp PROPERTIES INCLUDE_DIRECTORIES ${PROJECT_SOURCE_DIR}/engine/src)
 target_link_libraries(test_engine PRIVATE sgflow::sdk sgflow::msgs GTest::gtest_main nlohmann_json::nlohmann_json)
 target_compile_definitions(test_engine PRIVATE
   SGFLOW_TEST_PLUGIN_DIR="${SGFLOW_TEST_PLUGIN_DIR}"
@@ -57,6 +58,12 @@ foreach(graph ${SGFLOW_GRAPHS})
     set_tests_properties(graph.run_split.${name} PROPERTIES LABELS "graphs;dds" TIMEOUT 300 RUN_SERIAL TRUE)
   endif()
 endforeach()
+
+# The golden recording of the main job (tests/data/tabletop_replan_gstar.mcap) replayed into diff and the
+# planner: identical byte for byte, and a changed planner must fail the check.
+add_test(NAME replay.golden_tabletop COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/replay_golden_test.sh $<TARGET_FILE:sgflow_cli> ${PROJECT_SOURCE_DIR}
+         WORKING_DIRECTORY ${SGFLOW_GRAPH_RUN_DIR})
+set_tests_properties(replay.golden_tabletop PROPERTIES LABELS "graphs;replay" TIMEOUT 300)
 
 # The template plugin project, configured and built out of tree against this build tree's package,
 # then its own harness test, then a graph that swaps a core stage for the template's stage.
