@@ -32,13 +32,13 @@ std::vector<Action> seq(std::initializer_list<std::pair<const char*, const char*
 
 struct TempScene {
   std::filesystem::path dir;
-  explicit TempScene(const std::string& raw, const std::string& actions = "clean up the desktop\n0 0\n1 1\n") {
+  explicit TempScene(const std::string& raw, const std::string& actions = "clean up the desktop\n0 0\n1 1\n", const std::string& stem = "3") {
     dir = std::filesystem::temp_directory_path() / ("sgflow_dt_alita_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "_" +
                                                    ::testing::UnitTest::GetInstance()->current_test_info()->name());
     std::filesystem::create_directories(dir / "raw_data");
     std::filesystem::create_directories(dir / "task_action");
-    std::ofstream(dir / "raw_data" / "3.txt") << raw;
-    if (!actions.empty()) std::ofstream(dir / "task_action" / "3.txt") << actions;
+    std::ofstream(dir / "raw_data" / (stem + ".txt")) << raw;
+    if (!actions.empty()) std::ofstream(dir / "task_action" / (stem + ".txt")) << actions;
   }
   ~TempScene() { std::filesystem::remove_all(dir); }
   [[nodiscard]] std::string error() const {
@@ -192,7 +192,39 @@ TEST(DtAlita, MalformedFilesAreRefusedWithFileAndLine) {
     TempScene t("manipulator 1 2 3 4 0 0 0 0 11\ncup 1 2 3 4 0 0 0 0 0\n", "");
     EXPECT_NE(t.error().find("task_action/3.txt: cannot be read (the task_action file of"), std::string::npos) << t.error();
   }
+  {
+    TempScene t("manipulator 1 2 3 4 0 0 0 0 0xb\ncup 1 2 3 4 0 0 0 0 0\n");
+    EXPECT_NE(t.error().find("raw_data/3.txt:1: relation code '0xb' is not a code"), std::string::npos) << t.error();
+  }
+  {
+    TempScene t("manipulator 1 2 3 4 0 0 0 0 11 11\ncup 1 2 3 4 0 0 0 0 0 0\napple 1 2 3 4 0 0 0 0 0 0\n");
+    EXPECT_NE(t.error().find("raw_data/3.txt:1: a second object held by the manipulator (the first on line 1)"), std::string::npos) << t.error();
+  }
+  {
+    TempScene t("manipulator 1 2 3 4 0 0 0 0 11\ncup 1 2 3 4 0 0 0 0 0\n", "clean up the desktop\n0 0\n1 1\n", "a12");
+    EXPECT_NE(t.error().find("raw_data/a12.txt: a scene file is named by its number"), std::string::npos) << t.error();
+  }
+  {
+    TempScene t("manipulator 1 2 3 4 0 0 0 0 11\ncup 1 2 3 4 0 0 0 0 0\n", "0 0\n1 1\n");
+    EXPECT_NE(t.error().find("task_action/3.txt:1: the first line is the instruction, not codes ('0 0')"), std::string::npos) << t.error();
+  }
+  {
+    TempScene t("manipulator 1 2 3 4 0 0 0 0 11\ncup 1 2 3 4 0 0 0 0 0\n", "clean up the desktop\n");
+    EXPECT_NE(t.error().find("task_action/3.txt: the annotated actions must open with 0 0 (start start) and close with 1 1"), std::string::npos) << t.error();
+  }
   EXPECT_THROW((void)read_dataset("/nonexistent/dt_alita"), std::runtime_error);
+}
+
+TEST(DtAlita, TheJudgeRefusesGraspingWhatCarriesAnotherAndApproachingWhatIsInTheHand) {
+  // Scene 4 of the fixture: the apple stands on the plate; the banana is held.
+  const auto scenes = read_dataset(kFixture);
+  const GoalSet goals = load_goals(kGoals);
+  const auto plate = judge(scenes[0], seq({{"start", "start"}, {"movetogether", "banana"}, {"approach", "bowl"}, {"place", "banana"}, {"grasp", "plate"}, {"stop", "stop"}}), goals);
+  EXPECT_FALSE(plate.feasible);
+  EXPECT_EQ(plate.why, "<grasp, plate> (step 5): apple is on plate: an object that holds or carries another is not grasped");
+  const auto loop = judge(scenes[0], seq({{"start", "start"}, {"movetogether", "banana"}, {"approach", "bowl"}, {"place", "banana"}, {"grasp", "bowl"}, {"approach", "banana"}, {"stop", "stop"}}), goals);
+  EXPECT_FALSE(loop.feasible);
+  EXPECT_NE(loop.why.find("banana is in bowl"), std::string::npos) << loop.why;
 }
 
 TEST(DtAlita, AGoalFileWithAnUnknownRelationIsRefusedWithItsPath) {

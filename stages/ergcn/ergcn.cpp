@@ -2,9 +2,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cblas.h>
+
 #include <Eigen/Dense>
 
 #include <algorithm>
+#include <mutex>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -27,6 +30,21 @@ constexpr int kVersion = 1;
 double sigmoid(double x) { return x >= 0 ? 1.0 / (1.0 + std::exp(-x)) : std::exp(x) / (1.0 + std::exp(x)); }
 
 Eigen::MatrixXd relu(const Eigen::MatrixXd& m) { return m.cwiseMax(0.0); }
+
+// a * b (or a * b^T) through OpenBLAS, for inference: its kernels are chosen for the CPU at run time
+// (AVX2/FMA where there is one), about 3x Eigen's in this build, which targets generic x86-64. One
+// thread: the scheduler owns the cores. Training and the reference path keep Eigen's products.
+Eigen::MatrixXd gemm(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, bool transpose_b = false) {
+  static std::once_flag once;
+  std::call_once(once, [] { openblas_set_num_threads(1); });
+  const long k = a.cols(), m = a.rows(), n = transpose_b ? b.rows() : b.cols();
+  Eigen::MatrixXd c = Eigen::MatrixXd::Zero(m, n);
+  if (m == 0 || n == 0 || k == 0) return c;
+  if ((transpose_b ? b.cols() : b.rows()) != k) throw std::logic_error("ergcn: inner dimensions of a product differ");
+  cblas_dgemm(CblasColMajor, CblasNoTrans, transpose_b ? CblasTrans : CblasNoTrans, static_cast<blasint>(m), static_cast<blasint>(n), static_cast<blasint>(k), 1.0,
+              a.data(), static_cast<blasint>(m), b.data(), static_cast<blasint>(b.rows()), 0.0, c.data(), static_cast<blasint>(m));
+  return c;
+}
 
 }  // namespace
 
@@ -54,8 +72,9 @@ std::vector<Pair> candidate_pairs(const std::vector<Node>& nodes) {
 
 // ---- preparation -----------------------------------------------------------------------------------
 
-Prepared prepare(const Graph& g, const std::vector<std::string>& classes, bool subgraphs) {
+Prepared prepare(const Graph& g, const std::vector<std::string>& classes, bool subgraphs, bool members) {
   Prepared p;
+  p.members = members;
   const int n = static_cast<int>(g.nodes.size());
   std::map<unsigned, int> index;
   for (int i = 0; i < n; ++i) {
@@ -116,7 +135,9 @@ Prepared prepare(const Graph& g, const std::vector<std::string>& classes, bool s
       const auto first = static_cast<std::size_t>(std::lower_bound(ends.begin(), ends.end(), nd.t_start) - ends.begin());
       const auto end = static_cast<std::size_t>(std::lower_bound(ends.begin(), ends.end(), nd.t_end) - ends.begin());
       covered[static_cast<std::size_t>(i)] = {first, std::max(first, end)};
-      for (std::size_t k = first; k < end; ++k) p.subs[k].members.push_back(i);  // ascending: i grows
+      if (members) {
+        for (std::size_t k = first; k < end; ++k) p.subs[k].members.push_back(i);  // ascending: i grows
+      }
     }
   }
   // Edges: into every sub-graph whose interval holds the observation and both nodes; forward relation r
@@ -165,22 +186,28 @@ Prepared prepare(const Graph& g, const std::vector<std::string>& classes, bool s
       q = end;
     }
   }
-  // alpha^k = softmax of the durations (eq. 5), renormalised over the sub-graphs each node is in.
-  p.member.assign(static_cast<std::size_t>(n), {});
+  // alpha^k = softmax of the durations (eq. 5), renormalised over the sub-graphs each node is in: one
+  // exponential per sub-graph, each node's normaliser summed over its range in ascending order (the
+  // member lists below divide by the same sums, so both paths see the same alphas).
   const double dmax = *std::max_element(durations.begin(), durations.end());
-  for (std::size_t k = 0; k < p.subs.size(); ++k) {
-    for (const int i : p.subs[k].members) p.member[static_cast<std::size_t>(i)].emplace_back(static_cast<int>(k), std::exp(durations[k] - dmax));
+  p.span_weight.resize(p.subs.size());
+  for (std::size_t k = 0; k < p.subs.size(); ++k) p.span_weight[k] = std::exp(durations[k] - dmax);
+  p.covered = covered;
+  p.norm.assign(static_cast<std::size_t>(n), 0.0);
+  for (std::size_t i = 0; i < static_cast<std::size_t>(n); ++i) {
+    for (std::size_t k = covered[i].first; k < covered[i].second; ++k) p.norm[i] += p.span_weight[k];
   }
-  for (auto& m : p.member) {
-    double z = 0;
-    for (const auto& [k, a] : m) z += a;
-    for (auto& [k, a] : m) a /= z;
-  }
-  for (auto& s : p.subs) s.alpha.assign(s.members.size(), 0.0);
-  for (int i = 0; i < n; ++i) {
-    for (const auto& [k, a] : p.member[static_cast<std::size_t>(i)]) {
-      auto& s = p.subs[static_cast<std::size_t>(k)];
-      s.alpha[static_cast<std::size_t>(std::lower_bound(s.members.begin(), s.members.end(), i) - s.members.begin())] = a;
+  if (members) {
+    p.member.assign(static_cast<std::size_t>(n), {});
+    for (std::size_t k = 0; k < p.subs.size(); ++k) {
+      for (const int i : p.subs[k].members) p.member[static_cast<std::size_t>(i)].emplace_back(static_cast<int>(k), p.span_weight[k] / p.norm[static_cast<std::size_t>(i)]);
+    }
+    for (auto& s : p.subs) s.alpha.assign(s.members.size(), 0.0);
+    for (int i = 0; i < n; ++i) {
+      for (const auto& [k, a] : p.member[static_cast<std::size_t>(i)]) {
+        auto& s = p.subs[static_cast<std::size_t>(k)];
+        s.alpha[static_cast<std::size_t>(std::lower_bound(s.members.begin(), s.members.end(), i) - s.members.begin())] = a;
+      }
     }
   }
   for (const auto& pr : g.pairs) {
@@ -260,15 +287,14 @@ struct Cache {
 Eigen::MatrixXd aggregate_sparse(const Prepared& p, const LayerCache& lc, const Eigen::MatrixXd& a, bool relu_layer) {
   const long n = lc.self.rows(), d = lc.self.cols();
   Eigen::MatrixXd out = relu_layer ? Eigen::MatrixXd(lc.self.cwiseMax(0.0)) : lc.self;
-  std::vector<int> local(static_cast<std::size_t>(n), -1);
   std::vector<int> row_of(static_cast<std::size_t>(n), -1);  // a receiver's row in `msg` for this sub-graph
   std::vector<int> touched;
   Eigen::MatrixXd msg;  // msg_k: one row per receiver of this sub-graph's links
-  for (const auto& s : p.subs) {
+  for (std::size_t k = 0; k < p.subs.size(); ++k) {
+    const auto& s = p.subs[k];
     std::size_t links = 0;
     for (const auto& per_relation : s.links) links += per_relation.size();
     if (links == 0) continue;  // every member keeps f(self)
-    for (std::size_t q = 0; q < s.members.size(); ++q) local[static_cast<std::size_t>(s.members[q])] = static_cast<int>(q);
     touched.clear();
     for (const auto& per_relation : s.links) {
       for (const auto& lk : per_relation) {
@@ -287,7 +313,7 @@ Eigen::MatrixXd aggregate_sparse(const Prepared& p, const LayerCache& lc, const 
     }
     for (std::size_t t = 0; t < touched.size(); ++t) {
       const int i = touched[t];
-      const double alpha = s.alpha[static_cast<std::size_t>(local[static_cast<std::size_t>(i)])];
+      const double alpha = p.span_weight[k] / p.norm[static_cast<std::size_t>(i)];
       const auto m = msg.row(static_cast<long>(t));
       if (relu_layer) out.row(i) += alpha * ((lc.self.row(i) + m).cwiseMax(0.0) - lc.self.row(i).cwiseMax(0.0));
       else out.row(i) += alpha * m;
@@ -316,13 +342,22 @@ Eigen::MatrixXd forward(const Model& m, const Prepared& p, Cache* cache, bool re
     LayerCache lc;
     lc.in = h;
     const Eigen::MatrixXd& a = P["a" + L];
-    for (int b = 0; b < c.bases; ++b) lc.hv.push_back(h * P["V" + L + "_" + std::to_string(b)]);
-    lc.self = h * P["W0_" + L];
-    lc.self.rowwise() += P["bias" + L].row(0);
     if (cache == nullptr && !reference) {
+      // The bases and the self term in one product: h [V_0 .. V_B-1 W0].
+      Eigen::MatrixXd w(h.cols(), static_cast<long>(c.bases + 1) * d);
+      for (int b = 0; b < c.bases; ++b) w.middleCols(static_cast<long>(b) * d, d) = P["V" + L + "_" + std::to_string(b)];
+      w.rightCols(d) = P["W0_" + L];
+      const Eigen::MatrixXd all = gemm(h, w);
+      for (int b = 0; b < c.bases; ++b) lc.hv.push_back(all.middleCols(static_cast<long>(b) * d, d));
+      lc.self = all.rightCols(d);
+      lc.self.rowwise() += P["bias" + L].row(0);
       h = aggregate_sparse(p, lc, a, l == 0);
       continue;
     }
+    if (!p.members) throw std::logic_error("ergcn: training and the reference path need a graph prepared with its member lists");
+    for (int b = 0; b < c.bases; ++b) lc.hv.push_back(h * P["V" + L + "_" + std::to_string(b)]);
+    lc.self = h * P["W0_" + L];
+    lc.self.rowwise() += P["bias" + L].row(0);
     for (int r = 0; r < kRelations; ++r) {
       Eigen::MatrixXd w = Eigen::MatrixXd::Zero(n, d);
       for (int b = 0; b < c.bases; ++b) w += a(r, b) * lc.hv[static_cast<std::size_t>(b)];
@@ -438,9 +473,10 @@ double Model::probability(const Eigen::MatrixXd& e, int s, int o) const {
 
 std::vector<double> Model::probabilities(const Eigen::MatrixXd& e, const std::vector<int>& s, const std::vector<int>& o) const {
   // e_s^T M e_o = (e M^T)_o . e_s: one matrix product for all pairs.
-  const Eigen::MatrixXd right = e * params_["M"].transpose();
+  // Transposed, so that each node's vector is contiguous (a row of a column-major matrix is strided).
+  const Eigen::MatrixXd left = e.transpose(), right = gemm(e, params_["M"], true).transpose();
   std::vector<double> out(s.size());
-  for (std::size_t k = 0; k < s.size(); ++k) out[k] = sigmoid(e.row(s[k]).dot(right.row(o[k])));
+  for (std::size_t k = 0; k < s.size(); ++k) out[k] = sigmoid(left.col(s[k]).dot(right.col(o[k])));
   return out;
 }
 
@@ -503,8 +539,8 @@ double Model::flops(const Prepared& p) const {
     f += 2 * n * d * d * config_.bases + 2 * kRelations * config_.bases * n * d + 2 * n * d * d;  // bases, mixing, self
     for (const auto& s : p.subs) {
       for (const auto& links : s.links) f += 2 * static_cast<double>(links.size()) * d;
-      f += static_cast<double>(s.members.size()) * d * 2;
     }
+    for (const auto& [first, end] : p.covered) f += static_cast<double>(end - first) * d * 2;  // the sum of the sub-graph sizes
   }
   f += static_cast<double>(p.index_of_pair_s.size()) * (2 * d * d + 2 * d);
   return f;

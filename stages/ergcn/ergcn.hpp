@@ -90,13 +90,20 @@ struct Prepared {
   };
   Eigen::MatrixXd x;                                        // N x kInput
   std::vector<SubGraph> subs;
-  std::vector<std::vector<std::pair<int, double>>> member;  // per node: (sub-graph, alpha renormalised)
+  std::vector<std::vector<std::pair<int, double>>> member;  // per node: (sub-graph, alpha renormalised); empty without members
   std::vector<int> index_of_pair_s, index_of_pair_o;        // node indices of the graph's pairs
+  // What inference needs instead of the member lists: node i is in the sub-graphs [covered[i].first,
+  // covered[i].second); sub-graph k's weight exp(duration_k - max duration); alpha_k(i) = weight[k] / norm[i].
+  std::vector<std::pair<std::size_t, std::size_t>> covered;
+  std::vector<double> span_weight, norm;
+  bool members = true;  // subs[k].members, subs[k].alpha and member are filled
 };
 
 /// Builds the features and sub-graphs. `classes` is the model's class vocabulary (unknown classes take
 /// index classes.size()). Throws std::invalid_argument for a pair or edge naming an id that is not a node.
-Prepared prepare(const Graph& g, const std::vector<std::string>& classes, bool subgraphs);
+/// With `members` false the per-sub-graph member lists (which training and the reference path need; their
+/// size is the sum of the sub-graph sizes) are left out: Model::embed needs only the links and `covered`.
+Prepared prepare(const Graph& g, const std::vector<std::string>& classes, bool subgraphs, bool members = true);
 
 /// The parameters as named matrices (order fixed by the configuration).
 struct Parameters {

@@ -473,6 +473,17 @@ TEST(ErgcnInference, TheFastPathEqualsTheReferenceLoop) {
     worst = std::max(worst, std::abs(batched[k] - m.probability(reference, p.index_of_pair_s[k], p.index_of_pair_o[k])));
   }
   EXPECT_LT(worst, 1e-9);
+  // Prepared without the member lists (what the stage does): the same embeddings and probabilities; the
+  // reference path, which needs the lists, refuses it.
+  const Prepared light = prepare(g, m.classes(), true, /*members=*/false);
+  EXPECT_FALSE(light.members);
+  EXPECT_TRUE(light.member.empty());
+  for (const auto& sub : light.subs) EXPECT_TRUE(sub.members.empty());
+  const Eigen::MatrixXd from_light = m.embed(light);
+  EXPECT_LT((from_light - reference).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_EQ(m.probabilities(from_light, light.index_of_pair_s, light.index_of_pair_o), batched);
+  EXPECT_DOUBLE_EQ(m.flops(light), m.flops(p));
+  EXPECT_THROW((void)m.embed_reference(light), std::logic_error);
   // The trained shipped model too (its weights make the ReLU of layer 1 cut).
   const Model shipped = Model::load(std::string(SGFLOW_SOURCE_DIR) + "/examples/models/ergcn.model");
   Graph sg = train_set[0];

@@ -49,7 +49,7 @@ Graph redundant_graph(const msg::Tracks& last, const std::vector<msg::LocalScene
 
 std::vector<double> link_probabilities(const Model& model, const Graph& g) {
   if (g.pairs.empty()) return {};
-  const Prepared p = prepare(g, model.classes(), model.config().subgraphs);
+  const Prepared p = prepare(g, model.classes(), model.config().subgraphs, /*members=*/false);
   const Eigen::MatrixXd e = model.embed(p);
   return model.probabilities(e, p.index_of_pair_s, p.index_of_pair_o);
 }

@@ -924,7 +924,7 @@ int eval_ergcn_bench(const std::string& model_file, const std::string& data) {
       const auto t0 = Clock::now();
       int reps = 0;
       do {
-        const ergcn::Prepared p = ergcn::prepare(g, m.classes(), m.config().subgraphs);
+        const ergcn::Prepared p = ergcn::prepare(g, m.classes(), m.config().subgraphs, /*members=*/!batched);
         const Eigen::MatrixXd e = batched ? m.embed(p) : m.embed_reference(p);
         if (batched) {
           probs = m.probabilities(e, p.index_of_pair_s, p.index_of_pair_o);
@@ -949,7 +949,7 @@ int eval_ergcn_bench(const std::string& model_file, const std::string& data) {
       const int reps = 5;
       for (int r = 0; r < reps; ++r) {
         auto t = Clock::now();
-        const ergcn::Prepared q = ergcn::prepare(g, m.classes(), m.config().subgraphs);
+        const ergcn::Prepared q = ergcn::prepare(g, m.classes(), m.config().subgraphs, /*members=*/false);
         t_prepare += ms_since(t);
         t = Clock::now();
         const Eigen::MatrixXd e = m.embed(q);
@@ -1169,6 +1169,7 @@ int main(int argc, char** argv) {
   tgc->add_option("--sets", tg.sets, "Problem sets")->capture_default_str();
   tgc->add_option("--time-limit", tg.time_limit, "Seconds per problem")->capture_default_str()->check(CLI::Range(0.01, 3600.0));
   tgc->add_option("--limit", tg.limit, "Problems per set (0: all)")->capture_default_str()->check(CLI::NonNegativeNumber);
+  tgc->add_flag("!--no-process", tg.process, "Do not also time `sgflow plan` as its own process per problem");
   LoopOptions lo_replan, lo_fail;
   lo_fail.p_failure = 0.6;  // Table III wants failures in most episodes
   auto add_loop = [&](CLI::App* c, LoopOptions& lo, bool failures) {

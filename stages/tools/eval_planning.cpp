@@ -16,6 +16,12 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <spawn.h>
+#include <cerrno>
+#include <sys/wait.h>
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -52,6 +58,34 @@ double median(std::vector<double> v) {
 
 // SIGINT (interrupt.hpp): each evaluation stops between problems or episodes and prints the rows of what
 // it measured, the row under way counting only its finished trials, and returns 130.
+namespace {
+
+// Milliseconds of one `sgflow plan -d D -p P` run as a child process (its output discarded), start-up and
+// exit included; negative when it could not be started or did not exit 0.
+double process_ms(const std::string& sgflow, const std::string& domain, const std::string& problem, double time_limit) {
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0);
+  const std::string limit = std::to_string(time_limit);
+  std::vector<std::string> args = {sgflow, "plan", "-d", domain, "-p", problem, "--time-limit", limit};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const auto t0 = Clock::now();
+  pid_t pid = 0;
+  const int rc = posix_spawn(&pid, sgflow.c_str(), &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  if (rc != 0) return -1;
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  const double ms = ms_since(t0);
+  return WIFEXITED(status) && WEXITSTATUS(status) == 0 ? ms : -1;
+}
+
+}  // namespace
+
 int eval_taskography(const TaskographyOptions& o) {
   evaluation::stop_between_units();
   Progress progress;
@@ -62,11 +96,14 @@ int eval_taskography(const TaskographyOptions& o) {
   }
   std::printf("sgflow plan on the Taskography v2 problems in %s (%.0f s limit per problem, one core; each plan simulated on the lifted task)\n",
               dir.c_str(), o.time_limit);
+  std::error_code self_ec;
+  const std::string sgflow = (std::filesystem::read_symlink("/proc/self/exe", self_ec).parent_path() / "sgflow").string();
   struct Row {
     std::string set;
     int problems = 0, solved = 0, valid = 0;
     double length = 0;
-    std::vector<double> ms, ground_ms;
+    std::vector<double> ms, ground_ms, parse_ms, search_ms, process_ms;
+    int process_failed = 0;
     std::size_t max_actions = 0;
   };
   std::vector<Row> rows;
@@ -89,7 +126,8 @@ int eval_taskography(const TaskographyOptions& o) {
     }
     std::sort(files.begin(), files.end());
     if (o.limit > 0 && static_cast<int>(files.size()) > o.limit) files.resize(static_cast<std::size_t>(o.limit));
-    std::printf("\n  %-8s %-10s %6s %6s %8s %9s %9s %9s\n", set.c_str(), "problem", "solved", "valid", "length", "actions", "ground ms", "total ms");
+    std::printf("\n  %-8s %-10s %6s %6s %8s %9s %9s %9s %9s %9s %11s\n", set.c_str(), "problem", "solved", "valid", "length", "actions", "parse ms", "ground ms",
+                "search ms", "total ms", "process ms");
     for (const auto& [k, file] : files) {
       if (interrupted()) break;
       ++row.problems;
@@ -105,8 +143,10 @@ int eval_taskography(const TaskographyOptions& o) {
       }
       pddl::SearchOptions so;
       so.time_limit_s = o.time_limit;
+      const double parse = ms_since(t0);
       const pddl::PlanOutcome r = pddl::plan(d, p, so);
       const double ms = ms_since(t0);
+      const double whole = o.process ? process_ms(sgflow, domain_file, file, o.time_limit) : 0.0;
       const bool solved = r.status == pddl::SearchStatus::kSolved;
       const bool valid = solved && pddl::validate_plan(d, p, r.plan).empty();
       row.solved += solved;
@@ -114,19 +154,33 @@ int eval_taskography(const TaskographyOptions& o) {
       if (valid) row.length += static_cast<double>(r.plan.size());
       row.ms.push_back(ms);
       row.ground_ms.push_back(r.ground_ms);
+      row.parse_ms.push_back(parse);
+      row.search_ms.push_back(r.stats.search_ms);
+      if (o.process) {
+        if (whole >= 0) row.process_ms.push_back(whole);
+        else ++row.process_failed;
+      }
       row.max_actions = std::max(row.max_actions, r.actions);
-      std::printf("  %-8s %-10d %6s %6s %8zu %9zu %9.0f %9.0f\n", "", k, solved ? "yes" : "no", valid ? "yes" : "no", r.plan.size(), r.actions, r.ground_ms, ms);
+      std::printf("  %-8s %-10d %6s %6s %8zu %9zu %9.1f %9.1f %9.1f %9.1f %11s\n", "", k, solved ? "yes" : "no", valid ? "yes" : "no", r.plan.size(), r.actions, parse,
+                  r.ground_ms, r.stats.search_ms, ms, !o.process ? "-" : whole < 0 ? "failed" : std::to_string(static_cast<int>(whole + 0.5)).c_str());
       std::fflush(stdout);
     }
     progress.clear();
     rows.push_back(std::move(row));
   }
-  std::printf("\n  %-8s %9s %7s %12s %11s %11s %11s %13s\n", "set", "problems", "solved", "valid/exec.", "mean len.", "median ms", "max ms",
-              "ground (med.)");
+  std::printf("\n  %-8s %9s %7s %12s %11s %11s %11s %13s %13s %13s %15s\n", "set", "problems", "solved", "valid/exec.", "mean len.", "median ms", "max ms",
+              "parse (med.)", "ground (med.)", "search (med.)", "process (med.)");
   for (const auto& r : rows) {
-    std::printf("  %-8s %9d %6.0f%% %11.0f%% %11.2f %11.0f %11.0f %10.0f ms\n", r.set.c_str(), r.problems, 100.0 * r.solved / std::max(1, r.problems),
+    char process[48] = "-";
+    if (o.process && !r.process_ms.empty()) std::snprintf(process, sizeof process, "%.0f ms%s", median(r.process_ms), r.process_failed ? " *" : "");
+    std::printf("  %-8s %9d %6.0f%% %11.0f%% %11.2f %11.1f %11.0f %10.1f ms %10.1f ms %10.1f ms %15s\n", r.set.c_str(), r.problems, 100.0 * r.solved / std::max(1, r.problems),
                 100.0 * r.valid / std::max(1, r.problems), r.valid ? r.length / r.valid : 0.0, median(r.ms),
-                r.ms.empty() ? 0.0 : *std::max_element(r.ms.begin(), r.ms.end()), median(r.ground_ms));
+                r.ms.empty() ? 0.0 : *std::max_element(r.ms.begin(), r.ms.end()), median(r.parse_ms), median(r.ground_ms), median(r.search_ms), process);
+    if (r.process_failed) std::printf("  * %d runs of sgflow plan did not exit 0 (left out of the median)\n", r.process_failed);
+  }
+  if (o.process) {
+    std::printf("\n  process = `%s plan -d D -p P` as its own process, from spawn to exit (start-up, parse, ground, search, printing), "
+                "one after the in-process run of the same problem\n", sgflow.c_str());
   }
   std::printf(
       "\n  Published (Taskography paper and ../shared/design/EVALUATION.md), on the 55-problem *test* splits (these are the 40 training\n"

@@ -14,6 +14,7 @@ struct TaskographyOptions {
   std::vector<std::string> sets = {"tiny1", "tiny10"};
   double time_limit = 60;    // seconds per problem
   int limit = 0;             // problems per set (0: all)
+  bool process = true;       // also time `sgflow plan` as its own process per problem (start-up, parse, ground, search, exit)
 };
 int eval_taskography(const TaskographyOptions& o);
 
