@@ -289,6 +289,7 @@ std::string phrase_goal(const Building& b, const Goal& g) {
   const Asset* s = b.asset(g.asset);
   const std::string room = s ? " in " + s->room : "";
   if (g.switch_to) return std::string("turn ") + (*g.switch_to ? "on " : "off ") + g.asset + room;
+  if (g.open_to) return std::string(*g.open_to ? "open " : "close ") + g.asset + room;
   const std::string prep = s && s->affordance == Affordance::kOpenable ? " in " : " on ";
   const std::string what = g.item.empty() ? std::string(article(g.item_class)) + " " + words(g.item_class) : g.item;
   return what + prep + g.asset + room;
@@ -298,8 +299,8 @@ std::string phrase_task(const Building& b, const std::vector<Goal>& goals, int v
   static const char* verbs[] = {"Please move", "Please bring", "Put", "Please place"};
   std::string s;
   for (std::size_t k = 0; k < goals.size(); ++k) {
-    if (k == 0) s += goals[k].switch_to ? "Please " : std::string(verbs[verb % 4]) + " ";
-    else s += goals[k].switch_to ? ", and then " : ", and ";
+    if (k == 0) s += goals[k].state_goal() ? "Please " : std::string(verbs[verb % 4]) + " ";
+    else s += goals[k].state_goal() ? ", and then " : ", and ";
     s += phrase_goal(b, goals[k]);
   }
   return s + ".";
@@ -395,9 +396,10 @@ Imported import_taskography(const std::string& domain_path, const std::string& p
   std::vector<Goal> goals;
   for (const auto& g : p.goal) {
     if (g.negated || d.predicates[g.atom.predicate].name != "inreceptacle") continue;
-    goals.push_back(Goal{name(g.atom.args[0]), "", name(g.atom.args[1]), std::nullopt});
+    goals.push_back(Goal{name(g.atom.args[0]), "", name(g.atom.args[1]), std::nullopt, std::nullopt});
   }
   if (!goals.empty()) out.instruction = phrase_task(b, goals, 0);
+  out.goals = goals;
   return out;
 }
 
@@ -667,10 +669,10 @@ std::vector<Goal> parse_instruction(const Building& b, const std::string& instru
         error = target + " cannot be switched (it is " + affordance_name(s->affordance) + ")";
         return {};
       }
-      goals.push_back(Goal{"", "", target, on});
+      goals.push_back(Goal{"", "", target, on, std::nullopt});
       continue;
     }
-    for (const auto& id : ids) goals.push_back(Goal{id, "", target, std::nullopt});
+    for (const auto& id : ids) goals.push_back(Goal{id, "", target, std::nullopt, std::nullopt});
     // "a book", "an apple", "one potted plant", "any cup": the longest class after the article.
     for (std::size_t k = 0; k < w.size(); ++k) {
       if (w[k] != "a" && w[k] != "an" && w[k] != "one" && w[k] != "any") continue;
@@ -686,7 +688,7 @@ std::vector<Goal> parse_instruction(const Building& b, const std::string& instru
         error = "no object of class '" + word + "' in the scene graph";
         return {};
       }
-      goals.push_back(Goal{"", best, target, std::nullopt});
+      goals.push_back(Goal{"", best, target, std::nullopt, std::nullopt});
     }
     if (goals.empty() || goals.back().asset != target) {
       error = "'" + clause + "' names no object to move (an object id, or 'a CLASS')";
@@ -704,6 +706,9 @@ std::string check_goals(const Building& b, const std::vector<Goal>& goals) {
     if (g.switch_to) {
       const Asset* s = b.asset(g.asset);
       if (!s || s->on != *g.switch_to) return g.asset + " is not " + (*g.switch_to ? "on" : "off") + ", replan!";
+    } else if (g.open_to) {
+      const Asset* s = b.asset(g.asset);
+      if (!s || s->open != *g.open_to) return g.asset + " is not " + (*g.open_to ? "open" : "closed") + ", replan!";
     } else if (!g.item.empty()) {
       const Item* i = b.item(g.item);
       if (!i || i->at != g.asset) return g.item + " is not at " + g.asset + ", replan!";
@@ -753,8 +758,8 @@ std::vector<Task> generate_tasks(const Building& b, const TaskOptions& o) {
       const Asset* s = targets[pick(targets.size())];
       if (items.count(i.id) || i.at == s->id || b.room_of_item(i) == s->room) continue;
       items.insert(i.id);
-      if (chance(o.open_fraction)) goals.push_back(Goal{"", node_class(i.id), s->id, std::nullopt});
-      else goals.push_back(Goal{i.id, "", s->id, std::nullopt});
+      if (chance(o.open_fraction)) goals.push_back(Goal{"", node_class(i.id), s->id, std::nullopt, std::nullopt});
+      else goals.push_back(Goal{i.id, "", s->id, std::nullopt, std::nullopt});
     }
     if (static_cast<int>(goals.size()) != n || check_goals(b, goals).empty()) continue;
     tasks.push_back(Task{phrase_task(b, goals, static_cast<int>(pick(4))), goals});
@@ -870,7 +875,7 @@ std::string pddl_problem(const Building& b, const std::vector<Goal>& goals) {
   if (!b.items.empty()) o << " - item";
   int slots = 0;
   for (const auto& g : goals)
-    if (!g.switch_to && g.item.empty()) o << " slot_" << ++slots;
+    if (!g.state_goal() && g.item.empty()) o << " slot_" << ++slots;
   if (slots) o << " - slot";
   for (const auto& c : classes) o << " class_of_" << c;
   if (!classes.empty()) o << " - cls";
@@ -896,7 +901,7 @@ std::string pddl_problem(const Building& b, const std::vector<Goal>& goals) {
   }
   slots = 0;
   for (const auto& g : goals)
-    if (!g.switch_to && g.item.empty()) {
+    if (!g.state_goal() && g.item.empty()) {
       ++slots;
       o << " (slot-open slot_" << slots << ") (slot-asset slot_" << slots << ' ' << g.asset << ") (slot-class slot_" << slots << " class_of_" << g.item_class << ')';
     }
@@ -904,6 +909,7 @@ std::string pddl_problem(const Building& b, const std::vector<Goal>& goals) {
   slots = 0;
   for (const auto& g : goals) {
     if (g.switch_to) o << (*g.switch_to ? " (on " : " (not (on ") << g.asset << (*g.switch_to ? ")" : "))");
+    else if (g.open_to) o << (*g.open_to ? " (opened " : " (not (opened ") << g.asset << (*g.open_to ? ")" : "))");
     else if (!g.item.empty()) o << " (item-at " << g.item << ' ' << g.asset << ')';
     else o << " (filled slot_" << ++slots << ')';
   }
@@ -1128,6 +1134,8 @@ PlanResult plan_llm_rounds(const Building& planned, const Building& full, const 
 
 int optimal_plan_length(const Building& b, const std::vector<Goal>& goals) {
   if (!b.agent.holding.empty() || goals.size() > 4 || goals.empty()) return -1;
+  for (const auto& g : goals)
+    if (g.open_to) return -1;
   // Room distances, one breadth-first search per room the legs start from.
   const Adjacency adj = adjacency(b);
   std::map<std::string, Reached> from;
@@ -1243,13 +1251,24 @@ std::string unreachable(const Building& b, const std::vector<Goal>& goals) {
 }
 
 PlanResult plan(const Building& b, const std::string& instruction, const PlanOptions& o) {
-  const auto t0 = Clock::now();
   std::string error;
   const std::vector<Goal> goals = parse_instruction(b, instruction, error);
+  if (o.backend == Backend::kSymbolic && !error.empty()) {
+    PlanResult r;
+    r.graph_nodes = r.planned_nodes = b.node_count();
+    r.status = "cannot read the instruction: " + error;
+    r.code = msg::PlanStatus::kBadInput;
+    return r;
+  }
+  return plan_goals(b, goals, instruction, o);
+}
+
+PlanResult plan_goals(const Building& b, const std::vector<Goal>& goals, const std::string& instruction, const PlanOptions& o) {
+  const auto t0 = Clock::now();
   PlanResult r;
   r.graph_nodes = r.planned_nodes = b.node_count();
-  if (o.backend == Backend::kSymbolic && !error.empty()) {
-    r.status = "cannot read the instruction: " + error;
+  if (o.backend == Backend::kSymbolic && goals.empty()) {
+    r.status = "cannot read the instruction: the instruction names no task";
     r.code = msg::PlanStatus::kBadInput;
     return r;
   }
@@ -1266,8 +1285,12 @@ PlanResult plan(const Building& b, const std::string& instruction, const PlanOpt
     r.code = msg::PlanStatus::kUnsolvable;
     return r;
   }
+  // Pruning searches the instruction and the goals' nodes and classes (a front end may have grounded
+  // "the table upstairs" to table_27, which the words alone do not name).
+  std::string search = instruction;
+  for (const auto& g : goals) search += " " + g.item + " " + g.item_class + " " + g.asset;
   std::optional<Pruned> pruned;
-  if (o.pruned) pruned = prune(b, instruction);
+  if (o.pruned) pruned = prune(b, search);
   const Building& planned = pruned ? pruned->building : b;
   if (o.backend == Backend::kSymbolic) {
     r = plan_symbolic(planned, goals, o.time_limit_s, o.improve_s);

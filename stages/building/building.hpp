@@ -94,6 +94,16 @@ Building from_json(const std::string& text, const std::string& source);
 msg::BuildingGraph graph_message(const Building& b);
 Building load(const std::string& path);
 
+struct Goal {
+  std::string item;       // concrete: this item ...
+  std::string item_class; // open: ... or any item of this class
+  std::string asset;      // ... at this asset; or, with switch_to / open_to set, this asset's state
+  std::optional<bool> switch_to;  // turn the asset on (true) or off (false)
+  std::optional<bool> open_to;    // open (true) or close (false) the openable asset
+  /// A goal on the asset's state (switch or door), not a placement.
+  [[nodiscard]] bool state_goal() const { return switch_to.has_value() || open_to.has_value(); }
+};
+
 /// A Taskography problem (taskographyv2 domains: rooms, places, locations, receptacles, items) as a
 /// building graph: rooms and receptacles renamed to natural-language ids (room20_kitchen -> kitchen_20,
 /// receptacle58_refrigerator -> refrigerator_58, item59_book_smallitem -> book_59), locations and places
@@ -102,6 +112,7 @@ Building load(const std::string& path);
 struct Imported {
   Building building;
   std::string instruction;  // "" when the goal has no inreceptacle atoms
+  std::vector<Goal> goals;  // the inreceptacle atoms themselves (what the instruction says)
 };
 Imported import_taskography(const std::string& domain_path, const std::string& problem_path);
 
@@ -139,12 +150,6 @@ Execution execute(const Building& b, const std::vector<Step>& plan);
 // ---------------------------------------------------------------------------------------------------
 // Tasks.
 
-struct Goal {
-  std::string item;       // concrete: this item ...
-  std::string item_class; // open: ... or any item of this class
-  std::string asset;      // ... at this asset; or, with switch_to set, this switchable asset
-  std::optional<bool> switch_to;  // turn the asset on (true) or off (false)
-};
 struct Task {
   std::string instruction;
   std::vector<Goal> goals;
@@ -208,6 +213,9 @@ struct PlanResult {
 };
 
 PlanResult plan(const Building& b, const std::string& instruction, const PlanOptions& o);
+/// The same from goals already read (by language.hpp's front end): `instruction` only feeds pruning's
+/// semantic search and the LLM's prompt.
+PlanResult plan_goals(const Building& b, const std::vector<Goal>& goals, const std::string& instruction, const PlanOptions& o);
 
 /// The length of a shortest plan, computed apart from the planners: each placement is a leg (shortest
 /// room path to the object, access and open its asset if needed, pickup, shortest path to the target,
