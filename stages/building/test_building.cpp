@@ -2,6 +2,9 @@
 // symbolic and LLM backends (the LLM against a loopback server), pruning, Taskography import, bad input,
 // and the stages through the harness.
 #include "building.hpp"
+#include "judge.hpp"
+#include "language.hpp"
+#include "tasks.hpp"
 #include "testing/canned_llm_server.hpp"
 
 #include <sgflow/messages.hpp>
@@ -10,6 +13,9 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
 
 using namespace sgflow;
 using namespace sgflow::building;
@@ -410,4 +416,252 @@ TEST(Building, AnLlmEvaluationRerunWithACacheSendsNoRequest) {
   EXPECT_EQ(server.requests().size(), sent);
   EXPECT_EQ(first, second);
   std::filesystem::remove_all(o.llm.cache_dir);
+}
+
+// ---------------------------------------------------------------------------------------------------
+// The instruction front end (language.cpp), the judge (judge/judge.cpp) and the instruction set.
+// None of the sentences below is in tasks/instructions.yaml (a test checks it).
+
+namespace {
+
+const std::string kTower = std::string(SGFLOW_SOURCE_DIR) + "/stages/building/tasks/tower.json";
+const std::string kInstructions = std::string(SGFLOW_SOURCE_DIR) + "/stages/building/tasks/instructions.yaml";
+
+judging::State plain_state(const Building& b) {
+  judging::State s;
+  for (const auto& i : b.items) s.where[i.id] = i.at;
+  for (const auto& a : b.assets)
+    s.assets[a.id] = a.affordance == Affordance::kOpenable ? (a.open ? "open" : "closed") : a.affordance == Affordance::kSwitchable ? (a.on ? "on" : "off") : "";
+  s.holding = b.agent.holding;
+  return s;
+}
+
+judging::Predicate at(const std::string& object, const std::string& place) {
+  judging::Predicate p;
+  p.objects = {object};
+  p.places = {place};
+  return p;
+}
+judging::Predicate state(const std::string& asset, const std::string& value) {
+  judging::Predicate p;
+  p.placement = false;
+  p.asset = asset;
+  p.value = value;
+  return p;
+}
+
+// Reads, plans (symbolic, full graph), executes; the final building.
+Building run_instruction(const Building& b, const std::string& text, Reading* reading_out = nullptr) {
+  const Reading reading = read_instruction(b, text);
+  if (reading_out) *reading_out = reading;
+  if (!reading.ok()) return b;
+  const PlanResult r = plan_goals(b, reading.goals, text, PlanOptions{});
+  EXPECT_TRUE(r.found) << text << ": " << r.status;
+  const Execution ex = execute(b, r.steps);
+  EXPECT_TRUE(ex.executable) << ex.reason;
+  return ex.final;
+}
+
+}  // namespace
+
+TEST(BuildingLanguage, OppositeSwitchEndsInTheAskedStateAndTheJudgeAgrees) {
+  Building b = load(kHouse);
+  b.asset("sink_22")->on = true;  // the bathroom sink starts on, so "off" needs acting
+  for (const auto& [text, asked] : std::vector<std::pair<std::string, std::string>>{{"switch the bathroom sink off", "off"}, {"switch the bathroom sink on", "on"},
+                                                                                    {"please turn off the tap in the bathroom", "off"}}) {
+    const Building final = run_instruction(b, text);
+    EXPECT_EQ(final.asset("sink_22")->on, asked == "on") << text;
+    const auto v = judging::judge_goal(plain_state(b), plain_state(final), {state("sink_22", asked)});
+    EXPECT_TRUE(v.pass) << text << ": " << v.reason;
+    const auto wrong = judging::judge_goal(plain_state(b), plain_state(final), {state("sink_22", asked == "on" ? "off" : "on")});
+    EXPECT_FALSE(wrong.pass) << text;
+  }
+  // A negated state asks for the other state; a negated action is refused, never silently flipped.
+  Reading r = read_instruction(b, "please ensure the bathroom sink is not on");
+  ASSERT_TRUE(r.ok()) << r.reason;
+  ASSERT_EQ(r.goals.size(), 1U);
+  EXPECT_EQ(r.goals[0].asset, "sink_22");
+  EXPECT_FALSE(*r.goals[0].switch_to);
+  r = read_instruction(b, "never switch off the bathroom sink");
+  EXPECT_EQ(r.outcome, Reading::Outcome::kRefused);
+  EXPECT_NE(r.reason.find("nothing to be done"), std::string::npos) << r.reason;
+}
+
+TEST(BuildingLanguage, UnreadableInstructionIsRefusedNamingTheWords) {
+  const Building b = load(kHouse);
+  Reading r;
+  const Building final = run_instruction(b, "please zorble the wibbly sink", &r);
+  EXPECT_EQ(r.outcome, Reading::Outcome::kRefused);
+  EXPECT_NE(r.reason.find("'zorble'"), std::string::npos) << r.reason;
+  EXPECT_NE(r.reason.find("'wibbly'"), std::string::npos) << r.reason;
+  EXPECT_EQ(r.unread, (std::vector<std::string>{"zorble", "wibbly"}));
+  EXPECT_TRUE(judging::judge_untouched(plain_state(b), plain_state(final)).pass);
+  // An unknown noun is named too, not matched by its neighbours.
+  r = read_instruction(b, "carry the apple onto the gramophone");
+  EXPECT_EQ(r.outcome, Reading::Outcome::kRefused);
+  EXPECT_NE(r.reason.find("'gramophone'"), std::string::npos) << r.reason;
+}
+
+TEST(BuildingLanguage, ReferencesSynonymsAmbiguityAndImpossibility) {
+  const Building t = load(kTower);
+  // Relational: the mug at the sink; the fridge upstairs; the chairs on the second floor.
+  Reading r = read_instruction(t, "carry the mug beside the sink onto the upstairs kitchen table");
+  ASSERT_TRUE(r.ok()) << r.reason;
+  ASSERT_EQ(r.goals.size(), 1U);
+  EXPECT_EQ(r.goals[0].item, "mug_41");
+  EXPECT_EQ(r.goals[0].asset, "table_27");
+  r = read_instruction(t, "place the laptop on a chair on the second floor");
+  ASSERT_TRUE(r.ok()) << r.reason;
+  EXPECT_EQ(r.goals[0].item, "laptop_50");
+  EXPECT_TRUE(std::set<std::string>({"chair_29", "chair_34", "chair_38"}).count(r.goals[0].asset)) << r.goals[0].asset;
+  // Ambiguous definite references are refused naming the candidates.
+  r = read_instruction(t, "place the apple in the microwave");
+  EXPECT_EQ(r.outcome, Reading::Outcome::kRefused);
+  for (const char* id : {"apple_44", "apple_45", "apple_46"}) EXPECT_NE(r.reason.find(id), std::string::npos) << r.reason;
+  // Synonyms and doors.
+  r = read_instruction(t, "shut the icebox upstairs");
+  ASSERT_TRUE(r.ok()) << r.reason;
+  EXPECT_EQ(r.goals[0].asset, "fridge_25");
+  EXPECT_FALSE(*r.goals[0].open_to);
+  // Read and grounded, but not possible.
+  EXPECT_EQ(read_instruction(t, "switch on the bed").outcome, Reading::Outcome::kImpossible);
+  EXPECT_EQ(read_instruction(t, "carry the wardrobe to the lobby couch").outcome, Reading::Outcome::kRefused);  // no couch in the lobby
+  EXPECT_EQ(read_instruction(t, "carry the wardrobe to the couch").outcome, Reading::Outcome::kImpossible);
+  // The template sentences still read back to their goals.
+  for (std::uint64_t seed : {3U, 4U}) {
+    GenerateOptions g;
+    g.seed = seed;
+    const Building gb = generate(g);
+    TaskOptions o;
+    o.seed = seed;
+    o.count = 8;
+    for (const auto& task : generate_tasks(gb, o)) {
+      const Reading back = read_instruction(gb, task.instruction);
+      ASSERT_TRUE(back.ok()) << task.instruction << ": " << back.reason;
+      ASSERT_EQ(back.goals.size(), task.goals.size()) << task.instruction;
+      for (std::size_t k = 0; k < back.goals.size(); ++k) {
+        EXPECT_EQ(back.goals[k].item, task.goals[k].item) << task.instruction;
+        EXPECT_EQ(back.goals[k].item_class, task.goals[k].item_class) << task.instruction;
+        EXPECT_EQ(back.goals[k].asset, task.goals[k].asset) << task.instruction;
+      }
+    }
+  }
+}
+
+TEST(BuildingJudge, WrongPlansFail) {
+  const Building b = load(kHouse);
+  const judging::State before = plain_state(b);
+  // The right plan for "apple_25 at table_2 and sink_18 on".
+  const std::vector<judging::Predicate> goal{at("apple_25", "table_2"), state("sink_18", "on")};
+  const auto right = steps({"goto(corridor_6)", "goto(staircase_14)", "goto(corridor_7)", "goto(dining_room_9)", "goto(kitchen_11)", "access(fridge_16)", "open(fridge_16)",
+                            "pickup(apple_25)", "access(table_2)", "release(apple_25)", "access(sink_18)", "turn_on(sink_18)"});
+  const Execution ok = execute(b, right);
+  ASSERT_TRUE(ok.executable) << ok.reason;
+  EXPECT_TRUE(judging::judge_goal(before, plain_state(ok.final), goal).pass);
+  // A swapped step: pickup before open stops the simulator there; the judge sees the state it reached.
+  auto swapped = right;
+  std::swap(swapped[6], swapped[7]);
+  const Execution sw = execute(b, swapped);
+  EXPECT_FALSE(sw.executable);
+  EXPECT_FALSE(judging::judge_goal(before, plain_state(sw.final), goal).pass);
+  // The opposite action.
+  auto opposite = right;
+  opposite.back() = steps({"turn_off(sink_18)"})[0];
+  const Execution op = execute(b, opposite);
+  const auto v_op = judging::judge_goal(before, plain_state(op.final), goal);
+  EXPECT_FALSE(v_op.pass);
+  // A missing step: no release.
+  auto missing = right;
+  missing.erase(missing.begin() + 9);
+  const Execution mi = execute(b, missing);
+  EXPECT_FALSE(judging::judge_goal(before, plain_state(mi.final), goal).pass);
+  // A side effect: the right goal, and the bathroom sink switched on besides.
+  judging::State extra = plain_state(ok.final);
+  extra.assets["sink_22"] = "on";
+  const auto v_extra = judging::judge_goal(before, extra, goal);
+  EXPECT_FALSE(v_extra.pass);
+  EXPECT_NE(v_extra.reason.find("sink_22"), std::string::npos) << v_extra.reason;
+  // Open goals need distinct objects.
+  judging::Predicate some_book;
+  some_book.object_class = "book";
+  some_book.places = {"shelf_21"};
+  EXPECT_TRUE(judging::judge_goal(before, before, {some_book}).pass);
+  EXPECT_FALSE(judging::judge_goal(before, before, {some_book, some_book}).pass);
+  // Refusals: the world untouched.
+  EXPECT_TRUE(judging::judge_untouched(before, before).pass);
+  EXPECT_FALSE(judging::judge_untouched(before, plain_state(ok.final)).pass);
+}
+
+TEST(BuildingJudge, SharesNoCodeWithTheSolver) {
+  for (const std::string file : {"judge/judge.cpp", "judge/tasks.cpp", "judge/judge.hpp", "judge/tasks.hpp"}) {
+    std::ifstream in(std::string(SGFLOW_SOURCE_DIR) + "/stages/building/" + file);
+    ASSERT_TRUE(in) << file;
+    std::string line;
+    while (std::getline(in, line)) {
+      if (line.rfind("#include", 0) != 0) continue;
+      const bool ok = line == "#include \"judge.hpp\"" || line == "#include \"tasks.hpp\"" || line == "#include <yaml-cpp/yaml.h>" ||
+                      (line.find('<') != std::string::npos && line.find(".h") == std::string::npos);
+      EXPECT_TRUE(ok) << file << ": " << line;
+    }
+  }
+}
+
+TEST(BuildingTasks, TheInstructionSet) {
+  const judging::TaskSet set = judging::load_tasks(kInstructions);
+  ASSERT_GE(set.tasks.size(), 100U);
+  int hard = 0, refuse = 0, infeasible = 0, relational = 0, multi = 0;
+  std::set<std::string> splits;
+  for (const auto& t : set.tasks) {
+    hard += t.kind == "paraphrase" || t.kind == "negation" || t.kind == "opposite";
+    refuse += t.refuse;
+    infeasible += t.infeasible;
+    relational += t.kind == "relational";
+    multi += t.kind == "multi";
+    EXPECT_EQ(t.split, t.line % 2 ? "dev" : "test");
+    splits.insert(t.split);
+    // The data names nodes of its building.
+    const Building b = load(std::string(SGFLOW_SOURCE_DIR) + "/" + set.buildings.at(t.building));
+    for (const auto& p : t.goal) {
+      if (!p.placement) {
+        EXPECT_TRUE(b.asset(p.asset)) << t.line << ": " << p.asset;
+      }
+      for (const auto& o : p.objects) EXPECT_TRUE(b.item(o)) << t.line << ": " << o;
+      for (const auto& a : p.places) EXPECT_TRUE(b.asset(a)) << t.line << ": " << a;
+    }
+  }
+  EXPECT_GE(3 * hard, static_cast<int>(set.tasks.size()));
+  EXPECT_GE(refuse, 10);
+  EXPECT_GE(infeasible, 5);
+  EXPECT_GE(relational, 10);
+  EXPECT_GE(multi, 5);
+  EXPECT_EQ(splits.size(), 2U);
+  // No sentence of the file is in a unit test source.
+  std::ifstream in(std::string(SGFLOW_SOURCE_DIR) + "/stages/building/test_building.cpp");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string source = ss.str();
+  ASSERT_GT(source.size(), 1000U);
+  for (const auto& t : set.tasks) EXPECT_EQ(source.find("\"" + t.text + "\""), std::string::npos) << "line " << t.line << ": " << t.text;
+}
+
+TEST(BuildingTasks, ReaderErrorsNameFileLineAndColumn) {
+  const std::string head = "buildings: {house: examples/buildings/house.json}\ntasks:\n";
+  auto error = [&](const std::string& body) {
+    try {
+      judging::parse_tasks(head + body, "t.yaml");
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(judging::parse_tasks(head + "  - {text: \"x\", building: house, goal: [{at: [a_1, b_2]}], kind: plain}\n", "t.yaml").tasks.size(), 1U);
+  EXPECT_EQ(error("  - {text: \"x\", building: house, gaol: [{at: [a_1, b_2]}], kind: plain}\n").rfind("t.yaml:3:", 0), 0U)
+      << error("  - {text: \"x\", building: house, gaol: [{at: [a_1, b_2]}], kind: plain}\n");
+  EXPECT_NE(error("  - {text: \"x\", building: house, gaol: [], kind: plain}\n").find("unknown key 'gaol'"), std::string::npos);
+  EXPECT_EQ(error("  - {text: \"x\", building: house, refuse: true, kind: refuse}\n  - {text: \"y\", building: castle, refuse: true, kind: refuse}\n").rfind("t.yaml:4:", 0), 0U);
+  EXPECT_NE(error("  - {text: \"x\", building: house, goal: [{state: [sink_18, lukewarm]}], kind: plain}\n").find("lukewarm"), std::string::npos);
+  EXPECT_NE(error("  - {text: \"x\", building: house, goal: [{at: [a_1]}], kind: plain}\n").find("[OBJECT, PLACE]"), std::string::npos);
+  EXPECT_NE(error("  - {text: \"x\", building: house, refuse: true, goal: [{at: [a_1, b_2]}], kind: refuse}\n").find("exactly one"), std::string::npos);
+  EXPECT_EQ(error("  - {text: \"x\", building: house, goal: [{at: [a_1, b_2]}], kind: plain\n").rfind("t.yaml:", 0), 0U);  // malformed YAML
+  EXPECT_THROW(judging::load_tasks("/nonexistent/tasks.yaml"), std::runtime_error);
 }

@@ -1,0 +1,127 @@
+# Instruction set of `sgflow eval building` (paper 001 beyond templates). One task per line: the sentence,
+# the building it runs on, and the goal predicates the judge (judge/judge.cpp) checks on the simulator's
+# final state: {at: [OBJECT, PLACE]}, {some: CLASS, at: PLACE}, {one_of: [OBJECTS], at: PLACE | [PLACES]},
+# {state: [ASSET, on|off|open|closed]}; or refuse: true (it cannot be read or grounded, `unread` the words
+# the refusal must name) or infeasible: true (read and grounded, but nothing can do it: "not possible" is
+# right). kind: plain, paraphrase, negation, opposite, relational, multi, refuse, infeasible. Split by a
+# fixed rule: a task on an odd line of this file is dev, on an even line test. Written by hand for this
+# project; no sentence of this file is used in a unit test (a test checks it).
+buildings: {house: examples/buildings/house.json, tower: stages/building/tasks/tower.json}
+tasks:
+  - {text: "put apple_25 on table_2", building: house, goal: [{at: [apple_25, table_2]}], kind: plain}
+  - {text: "place the apple on the kitchen table", building: house, goal: [{at: [apple_25, table_2]}], kind: paraphrase}
+  - {text: "carry the bowl to the dining table", building: house, goal: [{at: [bowl_27, dining_table_19]}], kind: paraphrase}
+  - {text: "please bring bowl_27 to dining_table_19", building: house, goal: [{at: [bowl_27, dining_table_19]}], kind: plain}
+  - {text: "turn on the kitchen sink", building: house, goal: [{state: [sink_18, on]}], kind: plain}
+  - {text: "turn the kitchen sink off", building: house, goal: [{state: [sink_18, off]}], kind: opposite}
+  - {text: "switch on the tap in the kitchen", building: house, goal: [{state: [sink_18, on]}], kind: paraphrase}
+  - {text: "power on the bathroom sink", building: house, goal: [{state: [sink_22, on]}], kind: paraphrase}
+  - {text: "make sure the bathroom sink is not off", building: house, goal: [{state: [sink_22, on]}], kind: negation}
+  - {text: "the toilet should not be off", building: house, goal: [{state: [toilet_23, on]}], kind: negation}
+  - {text: "open the fridge", building: house, goal: [{state: [fridge_16, open]}], kind: plain}
+  - {text: "please open the refrigerator", building: house, goal: [{state: [fridge_16, open]}], kind: paraphrase}
+  - {text: "close the fridge", building: house, goal: [{state: [fridge_16, closed]}], kind: opposite}
+  - {text: "don't leave the refrigerator closed", building: house, goal: [{state: [fridge_16, open]}], kind: negation}
+  - {text: "open the wardrobe", building: house, goal: [{state: [wardrobe_24, open]}], kind: plain}
+  - {text: "shut the wardrobe", building: house, goal: [{state: [wardrobe_24, closed]}], kind: opposite}
+  - {text: "move the book on the bed to the shelf", building: house, goal: [{at: [book_31, shelf_21]}], kind: relational}
+  - {text: "put the book from the shelf on the bed", building: house, goal: [{at: [book_30, bed_4]}], kind: relational}
+  - {text: "bring the book in the bedroom to the couch", building: house, goal: [{at: [book_31, couch_28]}], kind: relational}
+  - {text: "move the book in the living room onto the couch", building: house, goal: [{at: [book_30, couch_28]}], kind: relational}
+  - {text: "put the book on the couch", building: house, refuse: true, kind: refuse}
+  - {text: "move the book to the bed", building: house, refuse: true, kind: refuse}
+  - {text: "put the apple on the table and turn on the kitchen sink", building: house, goal: [{at: [apple_25, table_2]}, {state: [sink_18, on]}], kind: multi}
+  - {text: "bring the bottle to the dining table, then switch on the bathroom sink", building: house, goal: [{at: [bottle_26, dining_table_19]}, {state: [sink_22, on]}], kind: multi}
+  - {text: "put an apple on the dining table", building: house, goal: [{some: apple, at: dining_table_19}], kind: plain}
+  - {text: "place any bottle on the kitchen table", building: house, goal: [{some: bottle, at: table_2}], kind: paraphrase}
+  - {text: "turn on the fridge", building: house, infeasible: true, kind: infeasible}
+  - {text: "open the sink in the bathroom", building: house, infeasible: true, kind: infeasible}
+  - {text: "put the bed on the couch", building: house, infeasible: true, kind: infeasible}
+  - {text: "move the couch onto the bed", building: house, infeasible: true, kind: infeasible}
+  - {text: "put the apple on the blorf", building: house, refuse: true, unread: [blorf], kind: refuse}
+  - {text: "frobnicate the kitchen sink", building: house, refuse: true, unread: [frobnicate], kind: refuse}
+  - {text: "turn on the lamp", building: house, refuse: true, unread: [lamp], kind: refuse}
+  - {text: "do not turn on the kitchen sink", building: house, refuse: true, kind: refuse}
+  - {text: "I don't want the bathroom sink on", building: house, goal: [{state: [sink_22, off]}], kind: negation}
+  - {text: "make sure the toilet is not on", building: house, goal: [{state: [toilet_23, off]}], kind: negation}
+  - {text: "put teddy_bear_32 on bed_4", building: house, goal: [{at: [teddy_bear_32, bed_4]}], kind: plain}
+  - {text: "take the teddy bear to the bed", building: house, goal: [{at: [teddy_bear_32, bed_4]}], kind: paraphrase}
+  - {text: "move the teddy to the couch", building: house, goal: [{at: [teddy_bear_32, couch_28]}], kind: paraphrase}
+  - {text: "put the cup in the fridge", building: house, goal: [{at: [cup_29, fridge_16]}], kind: plain}
+  - {text: "put the mug in the refrigerator", building: house, goal: [{at: [cup_29, fridge_16]}], kind: paraphrase}
+  - {text: "bring the tv to the couch", building: house, goal: [{at: [tv_39, couch_28]}], kind: plain}
+  - {text: "carry the television to the living room couch", building: house, goal: [{at: [tv_39, couch_28]}], kind: paraphrase}
+  - {text: "put the book from the bed on the shelf and put the bowl in the microwave", building: house, goal: [{at: [book_31, shelf_21]}, {at: [bowl_27, microwave_17]}], kind: multi}
+  - {text: "open the wardrobe and put the teddy bear on the bed, then close the wardrobe", building: house, goal: [{at: [teddy_bear_32, bed_4]}, {state: [wardrobe_24, closed]}], kind: multi}
+  - {text: "put the cup on any chair on the second floor", building: house, goal: [{at: [cup_29, chair_20]}], kind: relational}
+  - {text: "move the book upstairs onto the couch", building: house, goal: [{at: [book_30, couch_28]}], kind: relational}
+  - {text: "put the book downstairs on the shelf", building: house, goal: [{at: [book_31, shelf_21]}], kind: relational}
+  - {text: "put the apple in the kitchen", building: house, refuse: true, kind: refuse}
+  - {text: "bring me the bottle", building: house, refuse: true, kind: refuse}
+  - {text: "sing a song", building: house, refuse: true, unread: [sing, song], kind: refuse}
+  - {text: "put two apples on the table", building: house, infeasible: true, kind: infeasible}
+  - {text: "never leave the kitchen tap off", building: house, goal: [{state: [sink_18, on]}], kind: negation}
+  - {text: "switch off the toilet", building: house, goal: [{state: [toilet_23, off]}], kind: opposite}
+  - {text: "put the mug next to the sink on the dining table", building: tower, goal: [{at: [mug_41, dining_table_19]}], kind: relational}
+  - {text: "move the mug in the office to the kitchen table on the first floor", building: tower, goal: [{at: [mug_42, table_16]}], kind: relational}
+  - {text: "bring the mug on the second floor to the desk in the office downstairs", building: tower, goal: [{at: [mug_43, desk_22]}], kind: relational}
+  - {text: "put the mug on the couch", building: tower, refuse: true, kind: refuse}
+  - {text: "move the mug in the kitchen to the couch", building: tower, refuse: true, kind: refuse}
+  - {text: "put any mug from the kitchen upstairs on the couch", building: tower, goal: [{at: [mug_43, couch_28]}], kind: relational}
+  - {text: "put a mug from the first floor on the couch", building: tower, goal: [{one_of: [mug_40, mug_41, mug_42], at: couch_28}], kind: relational}
+  - {text: "put the book from the office on any chair on the second floor", building: tower, goal: [{one_of: [book_47], at: [chair_29, chair_34, chair_38]}], kind: relational}
+  - {text: "put the pillow on a chair downstairs", building: tower, goal: [{one_of: [pillow_53], at: [chair_20, chair_21, chair_23]}], kind: relational}
+  - {text: "turn off the sink in the kitchen on the second floor", building: tower, goal: [{state: [sink_26, off]}], kind: plain}
+  - {text: "turn on the sink in the kitchen on the second floor", building: tower, goal: [{state: [sink_26, on]}], kind: opposite}
+  - {text: "switch the upstairs kitchen tap off", building: tower, goal: [{state: [sink_26, off]}], kind: opposite}
+  - {text: "make sure the upstairs kitchen sink is not running", building: tower, goal: [{state: [sink_26, off]}], kind: negation}
+  - {text: "the kitchen sink upstairs should not be on", building: tower, goal: [{state: [sink_26, off]}], kind: negation}
+  - {text: "turn on the sink downstairs", building: tower, goal: [{state: [sink_15, on]}], kind: plain}
+  - {text: "turn on the sink", building: tower, refuse: true, kind: refuse}
+  - {text: "turn on the kitchen sink", building: tower, refuse: true, kind: refuse}
+  - {text: "power on the bathroom tap", building: tower, goal: [{state: [sink_35, on]}], kind: paraphrase}
+  - {text: "close the cabinet", building: tower, goal: [{state: [cabinet_18, closed]}], kind: plain}
+  - {text: "open the cabinet", building: tower, goal: [{state: [cabinet_18, open]}], kind: opposite}
+  - {text: "don't leave the cabinet open", building: tower, goal: [{state: [cabinet_18, closed]}], kind: negation}
+  - {text: "open the fridge on the second floor", building: tower, goal: [{state: [fridge_25, open]}], kind: plain}
+  - {text: "open the upstairs refrigerator", building: tower, goal: [{state: [fridge_25, open]}], kind: paraphrase}
+  - {text: "open the fridge", building: tower, refuse: true, kind: refuse}
+  - {text: "put the apple from the fridge downstairs on the dining table and close the fridge downstairs", building: tower, goal: [{at: [apple_44, dining_table_19]}, {state: [fridge_14, closed]}], kind: multi}
+  - {text: "take the bottle out of the upstairs fridge to the couch, then turn off the kitchen sink upstairs", building: tower, goal: [{at: [bottle_51, couch_28]}, {state: [sink_26, off]}], kind: multi}
+  - {text: "put the laptop on the desk downstairs and put the plate on the bed", building: tower, goal: [{at: [laptop_50, desk_22]}, {at: [plate_52, bed_32]}], kind: multi}
+  - {text: "move the pillow and the teddy bear to the bed", building: tower, goal: [{at: [pillow_53, bed_32]}, {at: [teddy_bear_55, bed_32]}], kind: multi}
+  - {text: "put all the apples on the dining table", building: tower, goal: [{at: [apple_44, dining_table_19]}, {at: [apple_45, dining_table_19]}, {at: [apple_46, dining_table_19]}], kind: multi}
+  - {text: "put two books on the bed", building: tower, goal: [{some: book, at: bed_32}, {some: book, at: bed_32}], kind: multi}
+  - {text: "bring the drill to the desk in the office downstairs", building: tower, infeasible: true, kind: infeasible}
+  - {text: "put the pillow on the workbench", building: tower, infeasible: true, kind: infeasible}
+  - {text: "turn on the couch", building: tower, infeasible: true, kind: infeasible}
+  - {text: "put the desk in the wardrobe", building: tower, infeasible: true, kind: infeasible}
+  - {text: "put three pillows on the bed", building: tower, infeasible: true, kind: infeasible}
+  - {text: "put the mug on the flurb table", building: tower, refuse: true, unread: [flurb], kind: refuse}
+  - {text: "water the plants", building: tower, refuse: true, unread: [water, plants], kind: refuse}
+  - {text: "turn on the lights upstairs", building: tower, refuse: true, unread: [lights], kind: refuse}
+  - {text: "don't open the wardrobe", building: tower, refuse: true, kind: refuse}
+  - {text: "the wardrobe should not be closed", building: tower, goal: [{state: [wardrobe_33, open]}], kind: negation}
+  - {text: "make sure the wardrobe is not open", building: tower, goal: [{state: [wardrobe_33, closed]}], kind: negation}
+  - {text: "shut off the tap in the bathroom", building: tower, goal: [{state: [sink_35, off]}], kind: paraphrase}
+  - {text: "put the apple in the upstairs fridge on the kitchen table upstairs", building: tower, goal: [{at: [apple_46, table_27]}], kind: relational}
+  - {text: "move the book on the couch to the shelf in the office", building: tower, goal: [{at: [book_49, shelf_24]}], kind: relational}
+  - {text: "put the book in the bedroom on the shelf in the living room", building: tower, goal: [{at: [book_48, shelf_31]}], kind: relational}
+  - {text: "carry the plate to the kitchen table downstairs", building: tower, goal: [{at: [plate_52, table_16]}], kind: paraphrase}
+  - {text: "place the towel on the toilet", building: tower, goal: [{at: [towel_56, toilet_36]}], kind: paraphrase}
+  - {text: "bring the laptop to the office desk downstairs", building: tower, goal: [{at: [laptop_50, desk_22]}], kind: paraphrase}
+  - {text: "put laptop_50 on desk_22", building: tower, goal: [{at: [laptop_50, desk_22]}], kind: plain}
+  - {text: "turn off sink_26", building: tower, goal: [{state: [sink_26, off]}], kind: plain}
+  - {text: "turn sink_26 on", building: tower, goal: [{state: [sink_26, on]}], kind: opposite}
+  - {text: "put the mug on the desk on the first floor in the microwave", building: tower, goal: [{at: [mug_42, microwave_17]}], kind: relational}
+  - {text: "bring the apple on the kitchen table to the fridge upstairs", building: tower, goal: [{at: [apple_45, fridge_25]}], kind: relational}
+  - {text: "open the wardrobe, put the teddy bear on the couch and close the wardrobe", building: tower, goal: [{at: [teddy_bear_55, couch_28]}, {state: [wardrobe_33, closed]}], kind: multi}
+  - {text: "put the mug in the garage", building: tower, refuse: true, kind: refuse}
+  - {text: "never leave the bathroom tap on", building: tower, goal: [{state: [sink_35, off]}], kind: negation}
+  - {text: "I don't want the toilet off", building: tower, goal: [{state: [toilet_36, on]}], kind: negation}
+  - {text: "switch on the loo", building: tower, goal: [{state: [toilet_36, on]}], kind: paraphrase}
+  - {text: "stop the tap in the kitchen upstairs", building: tower, goal: [{state: [sink_26, off]}], kind: opposite}
+  - {text: "start the sink in the bathroom", building: tower, goal: [{state: [sink_35, on]}], kind: opposite}
+  - {text: "put the apple on the table", building: tower, refuse: true, kind: refuse}
+  - {text: "put the mug by the sink in the microwave", building: tower, goal: [{at: [mug_41, microwave_17]}], kind: relational}
+  - {text: "bring the mug in the kitchen next to the sink to the shelf in the living room", building: tower, goal: [{at: [mug_41, shelf_31]}], kind: relational}
