@@ -23,8 +23,10 @@ sgflow_stage_test(test_building SOURCES test_building.cpp LIBS sgflow_building_c
 sgflow_family_eval(building SOURCES eval_building.cpp LIBS sgflow_building_core sgflow_building_judge sgflow_pddl sgflow_llm)
 
 if(SGFLOW_BUILD_TESTS)
-  # The evaluation end to end on a small run (it prints its table; bad input exits 1 naming the file).
-  add_test(NAME building.eval COMMAND sgflow_eval_building --buildings 2 --tasks 4 --taskography-limit 2 --backends symbolic llm)
-  set_tests_properties(building.eval PROPERTIES PASS_REGULAR_EXPRESSION "symbolic +iterative, pruned +100.0%.*llm +\\(all four\\) +not run: no --url")
+  # The evaluation end to end on a small run (the instruction set's dev split with the judge named, then the
+  # table per source; bad input exits 1 naming the file).
+  add_test(NAME building.eval COMMAND sgflow_eval_building --buildings 2 --tasks 4 --taskography-limit 2 --split dev --backends symbolic llm)
+  set_tests_properties(building.eval PROPERTIES PASS_REGULAR_EXPRESSION
+                       "dev +language, iterative, pruned .*judge/judge.cpp.*symbolic +iterative, pruned +generated +all +100.0%.*judge/judge.cpp.*llm +\\(all four\\) +not run: no --url")
   set_tests_properties(building.eval PROPERTIES LABELS "stages;stages-building;eval" WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} TIMEOUT 300)
 endif()

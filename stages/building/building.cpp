@@ -1,4 +1,5 @@
 #include "building.hpp"
+#include "language.hpp"
 
 #include "pddl.hpp"
 #include "search.hpp"
@@ -1251,16 +1252,18 @@ std::string unreachable(const Building& b, const std::vector<Goal>& goals) {
 }
 
 PlanResult plan(const Building& b, const std::string& instruction, const PlanOptions& o) {
-  std::string error;
-  const std::vector<Goal> goals = parse_instruction(b, instruction, error);
-  if (o.backend == Backend::kSymbolic && !error.empty()) {
+  // The instruction front end (language.cpp); the symbolic backend needs its goals, the LLM reads the
+  // instruction itself and is validated against them when there are some.
+  const Reading reading = read_instruction(b, instruction);
+  if (o.backend == Backend::kSymbolic && !reading.ok()) {
     PlanResult r;
     r.graph_nodes = r.planned_nodes = b.node_count();
-    r.status = "cannot read the instruction: " + error;
-    r.code = msg::PlanStatus::kBadInput;
+    const bool refused = reading.outcome == Reading::Outcome::kRefused;
+    r.status = (refused ? "cannot read the instruction: " : "not possible: ") + reading.reason;
+    r.code = refused ? msg::PlanStatus::kBadInput : msg::PlanStatus::kUnsolvable;
     return r;
   }
-  return plan_goals(b, goals, instruction, o);
+  return plan_goals(b, reading.goals, instruction, o);
 }
 
 PlanResult plan_goals(const Building& b, const std::vector<Goal>& goals, const std::string& instruction, const PlanOptions& o) {

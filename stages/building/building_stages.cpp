@@ -2,6 +2,7 @@
 // building and its tasks), planner.building (symbolic or LLM; single-shot or iterative; full or pruned
 // graph) and building.execute (the scene-graph simulator and the goal validator).
 #include "building.hpp"
+#include "language.hpp"
 
 #include <sgflow/messages.hpp>
 #include <sgflow/plugin.hpp>
@@ -229,8 +230,9 @@ class ExecuteStage : public Stage {
       msg::StepOutcome o;
       o.instruction = p->instruction;
       o.length = static_cast<std::uint32_t>(p->steps.size());
-      std::string error;
-      const std::vector<Goal> goals = parse_instruction(*building_, p->instruction, error);
+      const Reading reading = read_instruction(*building_, p->instruction);
+      std::string error = reading.ok() ? "" : reading.reason;
+      const std::vector<Goal>& goals = reading.goals;
       if (!p->found) {
         o.reason = "no plan: " + p->status;
       } else {

@@ -30,7 +30,7 @@ struct BuildingEvalOptions {
   int tasks = 10;                // generated tasks per building (and per Taskography problem)
   std::uint64_t seed = 1;
   std::string taskography;       // folder of taskographyv2tiny1 / tiny10 (default ../shared/data/taskography); "none": skip
-  std::vector<std::string> taskography_sets = {"tiny1", "tiny10"};
+  std::vector<std::string> taskography_sets = {"tiny1"};  // tiny10 by --taskography-sets (its own goals are slow: see README)
   std::string instructions;      // the instruction set (default stages/building/tasks/instructions.yaml); "none": skip
   std::string split = "both";    // dev, test or both
   int taskography_limit = 0;     // problems (0: all)

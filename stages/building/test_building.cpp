@@ -333,7 +333,7 @@ TEST(BuildingStages, WorldPlannerExecuteThroughTheHarness) {
   EXPECT_EQ(plans[0].code, msg::PlanStatus::kPlanOk);
   EXPECT_FALSE(plans[1].found);
   EXPECT_EQ(plans[1].code, msg::PlanStatus::kBadInput);
-  EXPECT_EQ(plans[1].status, "cannot read the instruction: no object of class 'unicorn' in the scene graph");
+  EXPECT_EQ(plans[1].status, "cannot read the instruction: could not read 'unicorn'");
 
   sgflow::testing::StageHarness exec("type: building.execute\nsync: any\n");
   exec.feed("graph", graph[0]);
