@@ -407,7 +407,7 @@ int eval_building(const BuildingEvalOptions& o) {
       "          Single, Pruned         38.53%%       0.88%%     53.82%%    8.23%%     0.95 s               13.67\n"
       "          Iterative, Full        62.94%%       4.41%%     32.06%%    2.05%%     3.87 s               15.76\n"
       "          Iterative, Pruned      55.29%%       1.18%%     40.29%%    4.71%%    10.45 s               15.07\n"
-      "Valid: executable and the goals hold (this table); executable: every step feasible; parseable: a plan came back in the "
+      "Valid: executable and the judge (judge/judge.cpp) passes on the simulator's final state against the generator's or the problem's goals; executable: every step feasible; parseable: a plan came back in the "
       "expected form; timeout: a round over --time-limit; shortest: valid plans as short as the shortest plan. Split: these tasks are generated, "
       "not split (all); the instruction set above is.\n");
   return 0;
