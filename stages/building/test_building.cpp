@@ -635,13 +635,15 @@ TEST(BuildingTasks, TheInstructionSet) {
   EXPECT_GE(relational, 10);
   EXPECT_GE(multi, 5);
   EXPECT_EQ(splits.size(), 2U);
-  // No sentence of the file is in a unit test source.
-  std::ifstream in(std::string(SGFLOW_SOURCE_DIR) + "/stages/building/test_building.cpp");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string source = ss.str();
-  ASSERT_GT(source.size(), 1000U);
-  for (const auto& t : set.tasks) EXPECT_EQ(source.find("\"" + t.text + "\""), std::string::npos) << "line " << t.line << ": " << t.text;
+  // No sentence of the file is in a unit test source (this family's, and the cross-family conformance test).
+  for (const std::string file : {"/stages/building/test_building.cpp", "/tests/planners/test_conformance.cpp"}) {
+    std::ifstream in(std::string(SGFLOW_SOURCE_DIR) + file);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    const std::string source = ss.str();
+    ASSERT_GT(source.size(), 1000U) << file;
+    for (const auto& t : set.tasks) EXPECT_EQ(source.find("\"" + t.text + "\""), std::string::npos) << file << ", line " << t.line << ": " << t.text;
+  }
 }
 
 TEST(BuildingTasks, ReaderErrorsNameFileLineAndColumn) {

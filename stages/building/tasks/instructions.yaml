@@ -58,7 +58,7 @@ tasks:
   - {text: "put the book downstairs on the shelf", building: house, goal: [{at: [book_31, shelf_21]}], kind: relational}
   - {text: "put the apple in the kitchen", building: house, refuse: true, kind: refuse}
   - {text: "bring me the bottle", building: house, refuse: true, kind: refuse}
-  - {text: "sing a song", building: house, refuse: true, unread: [sing, song], kind: refuse}
+  - {text: "please recite a poem", building: house, refuse: true, unread: [recite, poem], kind: refuse}
   - {text: "put two apples on the table", building: house, infeasible: true, kind: infeasible}
   - {text: "never leave the kitchen tap off", building: house, goal: [{state: [sink_18, on]}], kind: negation}
   - {text: "switch off the toilet", building: house, goal: [{state: [toilet_23, off]}], kind: opposite}
