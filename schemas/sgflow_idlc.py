@@ -287,10 +287,14 @@ def emit_read(t, expr, ind):
         # first, then copies). Elements of up to 4 bytes need no padding after the length.
         return [f"{ind}read_array(cdr, {expr});"]
     if el.kind in ("primitive", "string"):
-        return [f"{ind}cdr >> {expr};"]
+        # The length a sample claims is checked against the bytes it has before anything is allocated.
+        per = 4 if el.kind == "string" else max(1, el.size)
+        return [f"{ind}check_room(cdr, {per});",
+                f"{ind}cdr >> {expr};"]
     return [f"{ind}{{",
             f"{ind}  std::uint32_t n = 0;",
             f"{ind}  cdr >> n;",
+            f"{ind}  require_bytes(cdr, n);  // every element takes at least one byte",
             f"{ind}  {expr}.resize(n);",
             f"{ind}  for (auto& e : {expr}) {{"] + emit_read(el, "e", ind + "    ") + [f"{ind}  }}", f"{ind}}}"]
 
@@ -375,11 +379,29 @@ def generate(idl_path, out_dir, types, order, includes):
     c.append("#include <cstring>\n")
     c.append("using eprosima::fastcdr::Cdr;\n")
     c.append("namespace {")
+    c.append("// Throws unless `bytes` more bytes follow (the stream's position is kept): a length read from a sample")
+    c.append("// is checked before it sizes an allocation.")
+    c.append("[[maybe_unused]] void require_bytes(Cdr& cdr, std::uint64_t bytes) {")
+    c.append("  Cdr::state before = cdr.getState();")
+    c.append("  const bool room = bytes <= 0xffffffffull && cdr.jump(static_cast<std::size_t>(bytes));")
+    c.append("  cdr.setState(before);")
+    c.append("  if (!room) throw eprosima::fastcdr::exception::NotEnoughMemoryException(\"a sequence is longer than the sample\");")
+    c.append("}")
+    c.append("// The next sequence's length (read ahead, the position kept) times `per` bytes must follow it.")
+    c.append("[[maybe_unused]] void check_room(Cdr& cdr, std::uint64_t per) {")
+    c.append("  Cdr::state before = cdr.getState();")
+    c.append("  std::uint32_t n = 0;")
+    c.append("  cdr >> n;")
+    c.append("  const bool room = static_cast<std::uint64_t>(n) * per <= 0xffffffffull && cdr.jump(static_cast<std::size_t>(n * per));")
+    c.append("  cdr.setState(before);")
+    c.append("  if (!room) throw eprosima::fastcdr::exception::NotEnoughMemoryException(\"a sequence is longer than the sample\");")
+    c.append("}")
     c.append("template <class T>")
     c.append("[[maybe_unused]] void read_array(Cdr& cdr, std::vector<T>& out) {")
     c.append("  std::uint32_t n = 0;")
     c.append("  cdr >> n;")
     c.append("  if (cdr.endianness() != Cdr::DEFAULT_ENDIAN && sizeof(T) > 1) {")
+    c.append("    require_bytes(cdr, static_cast<std::uint64_t>(n) * sizeof(T));")
     c.append("    out.resize(n);")
     c.append("    if (n > 0) cdr.deserializeArray(out.data(), n);")
     c.append("    return;")

@@ -539,6 +539,16 @@ struct Scanner {
       plain = records;
     } else if (compression == "zstd") {
       if (uncompressed_size > (std::uint64_t{1} << 34)) r.fail("an implausible uncompressed_size " + std::to_string(uncompressed_size));
+      // Nothing is allocated on the chunk's word alone: a frame that declares its content size must
+      // declare this one, and one that does not is held to 1 GiB.
+      const unsigned long long declared = ZSTD_getFrameContentSize(records.data(), records.size());
+      if (declared == ZSTD_CONTENTSIZE_ERROR) r.fail("its records are not a zstd frame");
+      if (declared != ZSTD_CONTENTSIZE_UNKNOWN && declared != uncompressed_size) {
+        r.fail("uncompressed_size " + std::to_string(uncompressed_size) + " differs from the " + std::to_string(declared) + " bytes its zstd frame declares");
+      }
+      if (declared == ZSTD_CONTENTSIZE_UNKNOWN && uncompressed_size > (std::uint64_t{1} << 30)) {
+        r.fail("uncompressed_size " + std::to_string(uncompressed_size) + " for a zstd frame that does not declare its size (at most 1 GiB is read that way)");
+      }
       try {
         buffer.resize(uncompressed_size);
       } catch (const std::bad_alloc&) {

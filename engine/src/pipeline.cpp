@@ -135,6 +135,22 @@ RunResult Pipeline::run(const RunOptions& options) {
       impl_->stops_before_start = 0;
     }
   }
+  // A replay the engine had to stop (nothing downstream could take its next message) did not replay its
+  // file: a failure, not a run that completed with fewer messages.
+  if (result.outcome == RunResult::Outcome::kCompleted) {
+    for (const auto& st : result.stages) {
+      if (st.type != detail::kReplayType) continue;
+      const auto planned = st.counters.find("in_file"), sent = st.counters.find("replayed");
+      const std::int64_t n = sent == st.counters.end() ? 0 : sent->second;
+      if (planned != st.counters.end() && n < planned->second) {
+        result.outcome = RunResult::Outcome::kFailed;
+        result.error = "stage '" + st.id + "' (core.replay): the replay stalled after " + std::to_string(n) + " of " + std::to_string(planned->second) +
+                       " messages: nothing downstream could take the next one (a stage waiting for a message the file holds later, or a "
+                       "recorded feedback edge that the kept stages did not answer)";
+        break;
+      }
+    }
+  }
   if (plan.session) {
     // The DDS side may know why a proxy failed (peer lost, schema mismatch) better than the stage did.
     result.peer_locators = detail::dds_session_locators(*plan.session);

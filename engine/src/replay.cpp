@@ -163,6 +163,10 @@ class ReplaySource : public Stage {
 
   Status process(Context& ctx) override {
     const ReplaySettings& s = *settings_;
+    if (!counted_) {  // what one pass replays: the run fails when fewer leave (see Pipeline::run)
+      ctx.count("in_file", static_cast<std::int64_t>(messages_.size()));
+      counted_ = true;
+    }
     for (std::size_t g = 0; g < s.gates.size(); ++g) {
       if (ctx.has(s.gates[g])) ++gate_seen_[g];
     }
@@ -194,6 +198,7 @@ class ReplaySource : public Stage {
   }
 
  private:
+  bool counted_ = false;
   struct Message {
     std::size_t output;
     std::uint64_t log_time;
@@ -431,10 +436,23 @@ GraphModel plan_replay(const GraphModel& graph, const std::string& path, const s
     copy.from_port = port;
     copy.to_stage = local[e->to_stage];
     copy.type = settings->outputs[port].type;
-    // One message in flight on each replayed edge: the replay stage (one source for what live were
-    // several, each far upstream) fires again only once the consumer has taken the last one, so a stage
-    // that fires on any input sees them one at a time, in the recorded order, as it did live.
-    if (copy.policy == QueuePolicy::kBlock) copy.depth = 1;
+    // Replayed edges are lossless (block), whatever the live edge's policy: a replay at `max` would
+    // otherwise flood a drop_oldest edge. Into a stage that fires on any input, one message in flight:
+    // the replay stage (one source for what live were several, each far upstream) fires again only once
+    // the consumer has taken the last one, so the stage sees them one at a time, in the recorded order,
+    // as it did live. Into a join (sync: all or latest), which holds a message on one input while it
+    // waits for the others, a queue as deep as the channel's recorded messages: with depth 1 the replay
+    // would wait on the held input while the message the join needs is next in the file.
+    copy.policy = QueuePolicy::kBlock;
+    if (m.stages[copy.to_stage].sync == SyncPolicy::kAny) {
+      copy.depth = 1;
+    } else {
+      std::size_t on_channel = 0;
+      for (const auto& [id, ch] : scan.channels) {
+        if (ch.topic == topic) on_channel += ch.messages;
+      }
+      copy.depth = std::max<std::size_t>({copy.depth, on_channel, 1});
+    }
     m.edges.push_back(copy);
   }
   // Each recorded feedback edge across the cut also feeds the replay stage (a feedback edge), which

@@ -112,7 +112,7 @@ if(SGFLOW_BUILD_TESTS)
   add_test(NAME tools.eval_family_sigint_partial_table COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/test_eval_sigint.sh "tasks: 1/"
            $<TARGET_FILE:sgflow_eval_cli> building --buildings 200 --taskography none)
   set_tests_properties(tools.eval_family_sigint_partial_table PROPERTIES
-    PASS_REGULAR_EXPRESSION "symbolic +single-shot, full \\([0-9]+ tasks\\) +[0-9.]+%.*Paper 001 Table 1.*${partial}")
+    PASS_REGULAR_EXPRESSION "symbolic +single-shot, full +generated +all +[0-9.]+%.*Paper 001 Table 1.*${partial}")
   set(tools_planning_tests tools.eval_replan_sigint_partial_table tools.eval_family_sigint_partial_table tools.eval_replan tools.eval_failures tools.eval_diff_bench tools.eval_dispatches_to_the_family tools.eval_lists_the_families)
   if(EXISTS ${PROJECT_SOURCE_DIR}/../shared/data/taskography)
     add_test(NAME tools.eval_taskography COMMAND sgflow_eval_cli taskography --sets tiny1 --limit 3)

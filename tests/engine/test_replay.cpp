@@ -213,6 +213,37 @@ TEST(RunReplay, TheCutRunsOnTheRecordedMessages) {
   EXPECT_EQ(std::count(lines.begin(), lines.end(), '\n'), 50);
 }
 
+TEST(RunReplay, AJoinFedByTwoReplayedEdgesPairsThemAsLive) {
+  // n feeds a and b, which feed s (sync: all), which feeds c: the replay carries a.out and b.out interleaved in one file; a join
+  // holds a's message while it waits for b's, so the replayed edges into it must not be one deep.
+  const std::string graph = "name: join_test\nstages:\n"
+                            "  n: {type: core.counter, params: {count: 60, episode: 3}}\n"
+                            "  a: {type: core.affine, params: {scale: 2}, inputs: {in: n.out}}\n"
+                            "  b: {type: core.affine, params: {offset: 1000}, inputs: {in: n.out}}\n"
+                            "  s: {type: core.sum, inputs: {a: a.out, b: b.out}}\n"
+                            "  c: {type: test.collect, params: {key: KEY}, inputs: {in: s.out}}\n";
+  auto with_key = [&](const std::string& key) { return std::string(graph).replace(graph.find("KEY"), 3, key); };
+  Collector::instance().clear();
+  const auto path = kTmp / "join.mcap";
+  {
+    auto p = Pipeline::from_string(with_key("join_live"), "<test>", test::test_registry());
+    RunOptions o = test::options_with(2);
+    o.record_path = path.string();
+    const RunResult r = p->run(o);
+    ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  }
+  auto p = Pipeline::from_string(with_key("join_replayed"), "<test>", test::test_registry());
+  RunOptions o = test::options_with(2);
+  o.replay_path = path.string();
+  o.replay_from = {"s"};
+  const RunResult r = p->run(o);
+  ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  ASSERT_NE(r.stage("replay"), nullptr);
+  EXPECT_EQ(r.stage("replay")->counters.at("replayed"), 120);
+  expect_same_packets(Collector::instance().get("join_live"), Collector::instance().get("join_replayed"));
+  EXPECT_EQ(Collector::instance().get("join_replayed").size(), 60u);
+}
+
 TEST(RunReplay, AFeedbackEdgeAcrossTheCutIsRefusedUnlessRecorded) {
   // p sends, x answers on a feedback edge: a cut at x leaves p's acknowledgements nowhere to go.
   std::ofstream(kTmp / "loop.yaml") << "stages:\n  p: {type: core.ping, params: {count: 20, bytes: 8}, inputs: {echo: {from: x.out, feedback: true}}}\n"

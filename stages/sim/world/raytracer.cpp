@@ -325,6 +325,17 @@ RgbdImage render(const RayScene& scene, const Camera& camera, const Lighting& li
 
       for (int k = 0; k < 16; ++k) {
         shadow_valid[k] = 0;
+        // Every lane holds a well-formed ray, the ones masked off too: Embree's AVX2 path (a CPU without
+        // AVX-512 splits the 16-wide packet) checked the rays of masked-off lanes and aborted on the
+        // garbage left there (an assertion of Debian's build), on an AMD EPYC.
+        shadow.org_x[k] = shadow.org_y[k] = shadow.org_z[k] = 0.0F;
+        shadow.dir_x[k] = shadow.dir_y[k] = 0.0F;
+        shadow.dir_z[k] = 1.0F;
+        shadow.tnear[k] = 0.0F;
+        shadow.tfar[k] = 0.0F;
+        shadow.mask[k] = 0;
+        shadow.time[k] = 0.0F;
+        shadow.flags[k] = 0;
         if (valid[k] == 0 || rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) continue;
         const unsigned g = rh.hit.geomID[k];
         const Eigen::Vector3f d(rh.ray.dir_x[k], rh.ray.dir_y[k], rh.ray.dir_z[k]);
@@ -350,7 +361,8 @@ RgbdImage render(const RayScene& scene, const Camera& camera, const Lighting& li
           shadow_valid[k] = -1;
         }
       }
-      if (options.shadows) rtcOccluded16(shadow_valid, impl.scene, &shadow_ctx, &shadow);
+      const bool any_shadow = std::any_of(std::begin(shadow_valid), std::end(shadow_valid), [](int v) { return v != 0; });
+      if (options.shadows && any_shadow) rtcOccluded16(shadow_valid, impl.scene, &shadow_ctx, &shadow);
 
       for (int k = 0; k < 16; ++k) {
         if (valid[k] == 0) continue;
