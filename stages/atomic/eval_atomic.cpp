@@ -168,21 +168,10 @@ int eval_atomic(const AtomicEvalOptions& o) {
         const bool exact = p.ok && p.actions == smp.expected;
         if ((!exact || !goal) && shown < o.show_failures) {
           ++shown;
+          // Why, in the judge's words (the same judge_plan as the goal column).
           std::string unmet;
           if (p.ok && !goal) {
-            Scene end = smp.scene;
-            for (const auto& a : p.actions) {
-              const std::string why = apply(end, a);
-              if (!why.empty()) {
-                unmet = text(a) + " infeasible: " + why;
-                break;
-              }
-            }
-            if (unmet.empty()) {
-              std::string e;
-              const auto asked = parse_task(smp.instruction, e);
-              unmet = asked ? goal_unmet(end, *asked) : e;
-            }
+            for (const auto& why : judge_plan(judge_goals, smp.task, smp.scene, p.actions)) unmet += (unmet.empty() ? "" : "; ") + why;
           }
           std::printf("  failure: T#%d '%s'%s%s\n    network:   %s\n    planned:   %s\n    annotated: %s%s%s\n", smp.task, smp.instruction.c_str(),
                       smp.interference.empty() ? "" : " after ", smp.interference.c_str(), to_json(network_of(smp.scene)).c_str(),
