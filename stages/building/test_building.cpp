@@ -592,6 +592,23 @@ TEST(BuildingJudge, WrongPlansFail) {
   EXPECT_FALSE(judging::judge_untouched(before, plain_state(ok.final)).pass);
 }
 
+TEST(BuildingJudge, AnOpenableLeftOpenFailsUnlessSomethingWasTakenFromOrPutInIt) {
+  judging::State before;
+  before.where = {{"apple_1", "fridge_1"}, {"cup_1", "table_1"}};
+  before.assets = {{"fridge_1", "closed"}, {"wardrobe_1", "closed"}, {"table_1", ""}};
+  // The apple taken out of the fridge: opening the fridge is a means.
+  judging::State after = before;
+  after.where["apple_1"] = "table_1";
+  after.assets["fridge_1"] = "open";
+  const std::vector<judging::Predicate> goal{at("apple_1", "table_1")};
+  EXPECT_TRUE(judging::judge_goal(before, after, goal).pass);
+  // The wardrobe opened too, with nothing taken from or put in it.
+  after.assets["wardrobe_1"] = "open";
+  auto v = judging::judge_goal(before, after, goal);
+  EXPECT_FALSE(v.pass);
+  EXPECT_EQ(v.reason, "wardrobe_1 was left open (not asked, and nothing was taken from or put in it)");
+}
+
 TEST(BuildingJudge, SharesNoCodeWithTheSolver) {
   for (const std::string file : {"judge/judge.cpp", "judge/tasks.cpp", "judge/judge.hpp", "judge/tasks.hpp"}) {
     std::ifstream in(std::string(SGFLOW_SOURCE_DIR) + "/stages/building/" + file);

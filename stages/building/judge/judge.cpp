@@ -95,10 +95,20 @@ Verdict judge_goal(const State& initial, const State& final, const std::vector<P
     for (const Predicate* p : placements) usable = usable || may_use(*p, object);
     if (!usable) return {false, object + " was moved from " + at + " to " + (now.empty() ? "the agent's hand" : now) + " (not asked)"};
   }
-  for (const auto& [asset, state] : initial.assets) {
-    if (named_assets.count(asset) || (state != "on" && state != "off")) continue;
-    if (value_of(final.assets, asset) != state) return {false, asset + " was switched " + value_of(final.assets, asset) + " (not asked)"};
+  // An openable asset may be opened or closed on the way only where a moved object was taken from or put.
+  std::set<std::string> passed_through;
+  for (const auto& [object, at] : initial.where) {
+    const std::string now = value_of(final.where, object);
+    if (now == at) continue;
+    passed_through.insert(at);
+    passed_through.insert(now);
   }
+  for (const auto& [asset, state] : initial.assets) {
+    if (named_assets.count(asset) || state.empty() || value_of(final.assets, asset) == state) continue;
+    if (state == "on" || state == "off") return {false, asset + " was switched " + value_of(final.assets, asset) + " (not asked)"};
+    if (!passed_through.count(asset)) return {false, asset + " was left " + value_of(final.assets, asset) + " (not asked, and nothing was taken from or put in it)"};
+  }
+  if (!final.holding.empty()) return {false, "the agent still holds " + final.holding};
   return {true, "ok"};
 }
 
