@@ -53,9 +53,12 @@ const std::vector<std::string>& operations();
 // ---------------------------------------------------------------------------------------------------
 // The simulated tabletop.
 
-/// The catalogue's classes that things go into, and the fruits.
+/// The catalogue's classes that things go into, the fruits, and the surfaces things stand on.
 extern const std::set<std::string> kContainers;
 extern const std::set<std::string> kFruits;
+extern const std::set<std::string> kSurfaces;
+/// container, fruit, surface, lid or tool.
+std::string category(const std::string& id);
 
 struct Thing {
   std::string id;          // also its class: one object per class, as in the paper's scenes
@@ -82,22 +85,55 @@ struct Scene {
 /// The network the twin shows for a scene.
 SemanticNetwork network_of(const Scene& s);
 
-/// Applies one atomic action: "" when it was feasible, else why not.
+/// The scene a network describes (the planner's model of the twin); throws std::runtime_error on an
+/// attribute that is not a number.
+Scene scene_of(const SemanticNetwork& n);
+/// Applies one atomic action: "" when it was feasible, else why not. Pouring into the basin empties the
+/// held container.
 std::string apply(Scene& s, const Action& a);
+/// The fruits of the scene (or its green ones) from left to right.
+std::vector<std::string> fruits_by_x(const Scene& s, bool green_only);
 
-enum class TaskKind { kOrganize, kPut, kGetWater, kPour, kWash };
+// ---------------------------------------------------------------------------------------------------
+// Tasks, and the language front end that reads them (language.cpp).
+
+enum class TaskKind {
+  kOrganize,  // every fruit (but `except`) onto `target` (the plate unless named)
+  kPut,       // `object` onto or into `target`
+  kGetWater,  // water into the cup
+  kPour,      // water from `object` ("": a container with water) into `target`
+  kWash,      // `object`, or every (green) fruit but `except`
+  kEmpty,     // the water of `object` into the basin
+  kKeepOff,   // `object` not on or in `target` (taken to the table if it is there)
+  kNothing,   // a negated request on its own: nothing to do
+};
 struct Task {
   TaskKind kind = TaskKind::kPut;
-  std::string object;   // put: what; pour: the source ("" for "pour water into Y": the other container with water); wash: what
-  std::string target;   // put, pour: where
-  bool green_fruits = false;  // wash the green fruits
+  std::string object;
+  std::string target;
+  bool green_fruits = false;     // wash: the green fruits
+  bool all_fruits = false;       // wash: every fruit
+  std::set<std::string> except;  // organize, wash the fruits: left as they are
+  std::string color;             // organize, wash the fruits: only the fruits of this colour ("" any)
+  bool operator==(const Task&) const = default;
 };
-/// Reads "organize the desktop", "put banana onto plate", "put orange into bowl", "get a cup of water",
-/// "pour water from cup into bowl", "pour water into kettle", "wash the bowl", "wash the green fruits"
-/// (and other objects in the same phrasings). nullopt with `error` otherwise.
+/// The language front end: an instruction into the tasks it asks for, in order. Reads synonyms (mug,
+/// dish, desk, sink, place/set/move, rinse/scrub, tidy/organize/clear), negation and opposites (take
+/// off/out of, keep off, do not put, empty vs fill, "should not be dirty"), state sentences ("the cup
+/// should be full"), exclusions ("every fruit but the lime", "leave the apple where it is"), several
+/// objects and several clauses ("and", "then", "it", "them"). nullopt with `error` naming the words it
+/// cannot read, or the clause it cannot make into a task.
+std::optional<std::vector<Task>> read_instruction(const std::string& instruction, std::string& error);
+/// The one task of an instruction (nullopt with `error` when it is unreadable or asks for several).
 std::optional<Task> parse_task(const std::string& instruction, std::string& error);
+/// The template grammar of the first version (organize the desktop; put X onto/into Y; get a cup of
+/// water; pour water [from X] into Y; wash X; wash the green fruits), kept as the instruction set's
+/// baseline.
+std::optional<Task> parse_template(const std::string& instruction, std::string& error);
+
 /// Empty when the task's goal holds in `s` (and the hand is empty), else what does not.
 std::string goal_unmet(const Scene& s, const Task& t);
+std::string goal_unmet(const Scene& s, const std::vector<Task>& tasks);
 /// Executes `actions` from `s` in the simulator: true when every one is feasible and the instruction's
 /// goal holds at the end.
 bool reaches_goal(const Scene& s, const std::string& instruction, const std::vector<Action>& actions);
@@ -112,8 +148,10 @@ struct AtomicPlan {
   bool bad_input = false;  // the instruction or the network could not be read (else: the task cannot be done here)
   double us = 0;       // inference time
 };
-/// The remaining atomic actions for the instruction from the state the network shows.
+/// The remaining atomic actions for the instruction from the state the network shows (planner.cpp).
 AtomicPlan plan(const SemanticNetwork& n, const std::string& instruction);
+/// The same for tasks already read (by read_instruction or another front end).
+AtomicPlan plan_tasks(const SemanticNetwork& n, const std::vector<Task>& tasks);
 
 // ---------------------------------------------------------------------------------------------------
 // The dataset.

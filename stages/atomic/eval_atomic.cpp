@@ -3,6 +3,7 @@
 #include "dt_alita.hpp"
 #include "judge_glue.hpp"
 #include "dt_alita_judge.hpp"
+#include "eval_instructions.hpp"
 
 #include <evaluation.hpp>
 
@@ -27,6 +28,9 @@ struct AtomicEvalOptions {
   std::string goals = "stages/atomic/judge/data/dt_alita_goals.json";
   std::string generated_goals = "stages/atomic/judge/data/atomic_goals.json";
   int show_failures = 0;         // print this many failing samples (plan, annotation, why)
+  std::vector<std::string> instructions = {"stages/atomic/tasks/instructions.yaml", "stages/atomic/tasks/independent.yaml"};
+  bool instructions_only = false;  // --instructions given: only the instruction sets
+  std::string scenes = "stages/atomic/tasks/scenes.yaml";
 };
 
 namespace {
@@ -135,6 +139,7 @@ int eval_dt_alita(const AtomicEvalOptions& o) {
 int eval_atomic(const AtomicEvalOptions& o) {
   using namespace sgflow::atomic;
   if (!o.dataset.empty()) return eval_dt_alita(o);
+  if (o.instructions_only) return eval_instruction_sets(o.instructions, o.scenes, o.show_failures);
   generated_judge::Goals judge_goals;
   try {
     judge_goals = generated_judge::load(evaluation::project_file(o.generated_goals));
@@ -142,7 +147,7 @@ int eval_atomic(const AtomicEvalOptions& o) {
     std::fprintf(stderr, "sgflow eval atomic: %s\n", e.what());
     return 1;
   }
-  int judge_disagrees = 0;  // the judge against the simulator's own goal check (atomic.cpp goal_unmet)
+  int judge_disagrees = 0;  // the judge against the simulator's own goal check (planner.cpp goal_unmet)
   std::printf("Atomic-action replanning (paper 003): %d generated scenes per task and setting; exact-sequence accuracy = every step's operation "
               "and object equal to the annotation (annotator.cpp); goal = the planned sequence executed in the simulator, its final state judged "
               "by judge/atomic_judge.cpp against the task's predicates in %s. No split: the samples are generated, none used in development.\n\n",
@@ -243,8 +248,9 @@ int eval_atomic(const AtomicEvalOptions& o) {
       "inference 70 ms;\nablations overall: no class 82.9, no rel. 83.2, no attr. 86.7 %%; Table IV (unseen tasks): T#7 85.5, T#8 88.3 %%.\n"
       "The annotations here come from this project's protocol (stages/atomic/annotator.cpp), not from the paper's dataset; "
       "sgflow eval atomic --dataset DIR scores against it.\n");
-  std::printf("The judge and the simulator's own goal check (atomic.cpp) disagree on %d of the samples planned above.\n", judge_disagrees);
-  return 0;
+  std::printf("The judge and the simulator's own goal check (planner.cpp goal_unmet) disagree on %d of the samples planned above.\n", judge_disagrees);
+  if (evaluation::interrupted()) return 0;
+  return eval_instruction_sets(o.instructions, o.scenes, o.show_failures);
 }
 
 }  // namespace sgflow::atomic
@@ -263,6 +269,11 @@ int main(int argc, char** argv) {
                  "protocol against its annotations instead of the generated scenes");
   app.add_option("--show-failures", ae.show_failures, "Print this many failing samples of the generated set (network, plan, annotation, why)")
       ->capture_default_str();
+  app.add_option("--instructions", ae.instructions,
+                 "Instruction sets (YAML: text, goal predicates or refuse, kind, scenes) to plan, execute and judge; given, only these run "
+                 "(by default both shipped sets run after the generated tables)")
+      ->each([&](const std::string&) { ae.instructions_only = true; });
+  app.add_option("--scenes", ae.scenes, "The scenes the instruction sets are planned from")->capture_default_str();
   app.add_option("--goals", ae.goals, "Goal predicates the judge checks on DT-Alita's scenes")->capture_default_str();
   app.add_option("--generated-goals", ae.generated_goals, "Goal predicates the judge checks on the generated samples")->capture_default_str();
 

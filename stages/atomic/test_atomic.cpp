@@ -71,7 +71,7 @@ TEST(Atomic, TheTasksPhrasingsParse) {
   EXPECT_EQ(t->object, "");
   EXPECT_TRUE(parse_task("wash the green fruits", error)->green_fruits);
   EXPECT_FALSE(parse_task("juggle the kettle", error));
-  EXPECT_NE(error.find("is not a task this planner reads"), std::string::npos);
+  EXPECT_NE(error.find("cannot read 'juggle'"), std::string::npos) << error;
 }
 
 TEST(Atomic, GetACupOfWaterIsThePapersSequence) {

@@ -1,0 +1,132 @@
+# The atomic planner's instruction set, for `sgflow eval atomic --instructions` (the default run reads
+# it). Each task is planned from every scene of tasks/scenes.yaml it names (all three when it names
+# none), the plan is executed in the simulator and the final state is judged by judge/atomic_judge.cpp
+# against `goal` (the judge's predicate sentences; "hand empty" is added to every goal). `refuse:
+# unreadable` expects a refusal as bad input that names every word of `words`; `refuse: impossible` a
+# refusal of a readable request the world cannot satisfy, with nothing done. Written by the front end's
+# author after the front end (so the split is held out by rule, not by authorship; see
+# independent.yaml for a set written by someone else). dev = odd lines, test = even lines.
+tasks:
+  - {text: "organize the desktop", goal: ["every fruit on plate"], kind: plain}
+  - {text: "get a cup of water", goal: ["cup content water"], kind: plain}
+  - {text: "wash the bowl", goal: ["bowl clean"], kind: plain}
+  - {text: "put banana onto plate", goal: ["banana on plate"], kind: plain}
+  - {text: "pour water from cup into bowl", goal: ["bowl content water"], kind: plain, scenes: [b, c]}
+  - {text: "wash the green fruits", goal: ["every green fruit clean"], kind: plain}
+  - {text: "put orange into bowl", goal: ["orange on bowl"], kind: plain}
+  - {text: "pour water into kettle", goal: ["kettle content water"], kind: plain}
+  - {text: "put the pear in the cup", goal: ["pear on cup"], kind: plain}
+  - {text: "wash the cup", goal: ["cup clean"], kind: plain}
+  - {text: "put the lid on the kettle", goal: ["lid on kettle"], kind: plain}
+  - {text: "wash the apple", goal: ["apple clean"], kind: plain}
+  - {text: "fill the kettle", goal: ["kettle content water"], kind: plain}
+  - {text: "empty the cup", goal: ["cup content empty"], kind: plain}
+  - {text: "put the sponge in the bowl", goal: ["sponge on bowl"], kind: plain}
+  - {text: "place the banana on the dish", goal: ["banana on plate"], kind: synonym}
+  - {text: "set the mug on the plate", goal: ["cup on plate"], kind: synonym}
+  - {text: "rinse the lime", goal: ["lime clean"], kind: synonym}
+  - {text: "scrub the bowl", goal: ["bowl clean"], kind: synonym}
+  - {text: "tidy up the desk", goal: ["every fruit on plate"], kind: synonym}
+  - {text: "clean up the table", goal: ["every fruit on plate"], kind: synonym}
+  - {text: "move the pear into the bowl", goal: ["pear on bowl"], kind: synonym}
+  - {text: "put the apple in the mug", goal: ["apple on cup"], kind: synonym}
+  - {text: "fill up the kettle with water", goal: ["kettle content water"], kind: synonym}
+  - {text: "drop the lime onto the plate", goal: ["lime on plate"], kind: synonym}
+  - {text: "clear the desktop", goal: ["every fruit on plate"], kind: synonym}
+  - {text: "pour the mug into the bowl", goal: ["bowl content water", "cup content empty"], kind: synonym, scenes: [b, c]}
+  - {text: "empty the mug into the sink", goal: ["cup content empty"], kind: synonym}
+  - {text: "rinse the green fruit", goal: ["every green fruit clean"], kind: synonym}
+  - {text: "organise the desk", goal: ["every fruit on plate"], kind: synonym}
+  - {text: "could you please put the orange in the bowl", goal: ["orange on bowl"], kind: paraphrase}
+  - {text: "I'd like a cup of water", goal: ["cup content water"], kind: paraphrase}
+  - {text: "bring me a cup of water please", goal: ["cup content water"], kind: paraphrase}
+  - {text: "the bowl needs washing", goal: ["bowl clean"], kind: paraphrase}
+  - {text: "I want the banana on the plate", goal: ["banana on plate"], kind: paraphrase}
+  - {text: "make sure the kettle has water", goal: ["kettle content water"], kind: paraphrase}
+  - {text: "the cup should be full", goal: ["cup content water"], kind: paraphrase}
+  - {text: "make the bowl clean", goal: ["bowl clean"], kind: paraphrase}
+  - {text: "the pear should go in the bowl", goal: ["pear on bowl"], kind: paraphrase}
+  - {text: "water in the bowl please", goal: ["bowl content water"], kind: paraphrase}
+  - {text: "the lime should be on the plate", goal: ["lime on plate"], kind: paraphrase}
+  - {text: "get the banana onto the plate", goal: ["banana on plate"], kind: paraphrase}
+  - {text: "kindly fill the cup with water", goal: ["cup content water"], kind: paraphrase}
+  - {text: "make sure the cup is full", goal: ["cup content water"], kind: paraphrase}
+  - {text: "the kettle must have water", goal: ["kettle content water"], kind: paraphrase}
+  - {text: "don't put the banana on the plate", goal: ["banana not on plate"], kind: negation}
+  - {text: "the lime shouldn't be in the bowl", goal: ["lime not on bowl"], kind: negation}
+  - {text: "the banana should not be in the bowl", goal: ["banana not on bowl"], kind: negation}
+  - {text: "don't wash the bowl, wash the cup", goal: ["cup clean", "bowl unchanged"], kind: negation}
+  - {text: "the bowl shouldn't be dirty", goal: ["bowl clean"], kind: negation}
+  - {text: "the cup should not be empty", goal: ["cup content water"], kind: negation}
+  - {text: "the cup should not hold water", goal: ["cup content empty"], kind: negation}
+  - {text: "don't touch the lime", goal: ["lime unchanged"], kind: negation}
+  - {text: "never leave the orange on the plate", goal: ["orange not on plate"], kind: negation}
+  - {text: "do not put the pear in the bowl, put it on the plate", goal: ["pear on plate"], kind: negation}
+  - {text: "the apple must not stay on the plate", goal: ["apple not on plate"], kind: negation}
+  - {text: "I don't want the lid on the kettle", goal: ["lid not on kettle"], kind: negation}
+  - {text: "don't leave the cup empty", goal: ["cup content water"], kind: negation}
+  - {text: "no water in the cup", goal: ["cup content empty"], kind: negation}
+  - {text: "the kettle shouldn't be empty", goal: ["kettle content water"], kind: negation}
+  - {text: "don't wash the apple, just put it in the bowl", goal: ["apple on bowl", "apple dirty"], kind: negation}
+  - {text: "the orange shouldn't be on the plate", goal: ["orange not on plate"], kind: negation}
+  - {text: "the pear must not be on the plate", goal: ["pear not on plate"], kind: negation}
+  - {text: "don't leave the apple on the plate", goal: ["apple not on plate"], kind: negation}
+  - {text: "I don't want the banana in the bowl", goal: ["banana not on bowl"], kind: negation}
+  - {text: "keep the cup full", goal: ["cup content water"], kind: negation}
+  - {text: "do not pour water into the bowl", goal: ["bowl content empty"], kind: negation}
+  - {text: "don't empty the kettle", goal: ["kettle unchanged"], kind: negation}
+  - {text: "don't fill the cup", goal: ["cup unchanged"], kind: negation}
+  - {text: "take the lime out of the bowl", goal: ["lime not on bowl"], kind: opposite}
+  - {text: "take the banana out of the bowl", goal: ["banana not on bowl"], kind: opposite}
+  - {text: "take the lid off the kettle", goal: ["lid not on kettle"], kind: opposite}
+  - {text: "remove the apple from the plate", goal: ["apple not on plate"], kind: opposite}
+  - {text: "empty the kettle", goal: ["kettle content empty"], kind: opposite}
+  - {text: "pour the water out of the cup", goal: ["cup content empty"], kind: opposite}
+  - {text: "drain the cup", goal: ["cup content empty"], kind: opposite}
+  - {text: "lift the pear off the plate", goal: ["pear not on plate"], kind: opposite}
+  - {text: "get the orange off the plate", goal: ["orange not on plate"], kind: opposite}
+  - {text: "keep the banana off the plate", goal: ["banana not on plate"], kind: opposite}
+  - {text: "take the orange out of the bowl", goal: ["orange not on bowl"], kind: opposite}
+  - {text: "put the banana down", goal: ["banana on table"], kind: opposite}
+  - {text: "put down the orange", goal: ["orange on table"], kind: opposite}
+  - {text: "the kettle should be empty", goal: ["kettle content empty"], kind: opposite}
+  - {text: "the cup shouldn't be full", goal: ["cup content empty"], kind: opposite}
+  - {text: "put the banana on the plate and the orange in the bowl", goal: ["banana on plate", "orange on bowl"], kind: multi}
+  - {text: "take the lime out of the bowl and put it on the plate", goal: ["lime on plate"], kind: multi}
+  - {text: "wash the bowl and then fill it with water", goal: ["bowl clean", "bowl content water"], kind: multi}
+  - {text: "empty the cup and wash it", goal: ["cup content empty", "cup clean"], kind: multi}
+  - {text: "put the pear in the bowl, then wash the cup", goal: ["pear on bowl", "cup clean"], kind: multi}
+  - {text: "get a cup of water and wash the apple", goal: ["cup content water", "apple clean"], kind: multi}
+  - {text: "fill the kettle, then put the lid on it", goal: ["kettle content water", "lid on kettle"], kind: multi}
+  - {text: "put the apple and the pear into the bowl", goal: ["apple on bowl", "pear on bowl"], kind: multi}
+  - {text: "wash the lime and the pear", goal: ["lime clean", "pear clean"], kind: multi}
+  - {text: "put the banana in the bowl and wash the cup", goal: ["banana on bowl", "cup clean"], kind: multi}
+  - {text: "tidy up the desk and wash the bowl", goal: ["every fruit on plate", "bowl clean"], kind: multi}
+  - {text: "take the lid off the kettle and fill the kettle", goal: ["lid not on kettle", "kettle content water"], kind: multi}
+  - {text: "put the orange on the plate and the lime on the plate", goal: ["orange on plate", "lime on plate"], kind: multi}
+  - {text: "put every fruit except the lime on the plate", goal: ["every fruit on plate except lime", "lime not on plate"], kind: exclusion}
+  - {text: "tidy the desk but leave the apple where it is", goal: ["every fruit on plate except apple", "apple unchanged"], kind: exclusion}
+  - {text: "wash all the fruit except the banana", goal: ["every fruit clean except banana", "banana dirty"], kind: exclusion}
+  - {text: "put all the fruit in the bowl except the orange", goal: ["every fruit on bowl except orange", "orange not on bowl"], kind: exclusion}
+  - {text: "wash every fruit but the banana", goal: ["every fruit clean except banana", "banana dirty"], kind: exclusion}
+  - {text: "organize the desktop except the pear", goal: ["every fruit on plate except pear", "pear unchanged"], kind: exclusion}
+  - {text: "put every green fruit on the plate", goal: ["every green fruit on plate"], kind: exclusion}
+  - {text: "wash the fruit but leave the lime alone", goal: ["every fruit clean except lime", "lime unchanged"], kind: exclusion}
+  - {text: "put the fruits on the plate but not the banana", goal: ["every fruit on plate except banana", "banana not on plate"], kind: exclusion}
+  - {text: "juggle the apples", refuse: unreadable, words: [juggle], kind: refusal}
+  - {text: "put the banana on the ceiling", refuse: unreadable, words: [ceiling], kind: refusal}
+  - {text: "paint the bowl red", refuse: unreadable, words: [paint], kind: refusal}
+  - {text: "slice the apple", refuse: unreadable, words: [slice], kind: refusal}
+  - {text: "heat the water in the kettle", refuse: unreadable, words: [heat], kind: refusal}
+  - {text: "put the pineapple in the bowl", refuse: unreadable, words: [pineapple], kind: refusal}
+  - {text: "throw the cup away", refuse: unreadable, words: [throw], kind: refusal}
+  - {text: "dance", refuse: unreadable, words: [dance], kind: refusal}
+  - {text: "fold the towel", refuse: unreadable, words: [fold, towel], kind: refusal}
+  - {text: "put the apple under the bowl", refuse: unreadable, words: [under], kind: refusal}
+  - {text: "pour water into the plate", refuse: impossible, kind: impossible}
+  - {text: "wash the table", refuse: impossible, kind: impossible}
+  - {text: "put the plate on the plate", refuse: impossible, kind: impossible}
+  - {text: "fill the plate with water", refuse: impossible, kind: impossible}
+  - {text: "wash the sponge", refuse: impossible, kind: impossible}
+  - {text: "put the table on the plate", refuse: impossible, kind: impossible}
+  - {text: "pour water from the plate into the bowl", refuse: impossible, kind: impossible}
