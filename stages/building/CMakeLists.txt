@@ -1,7 +1,7 @@
 # Buildings (paper 001): the 3D scene graph, Taskography import, the generator, the simulator, the instruction
 # grammar, pruning and the symbolic and LLM planners (sgflow_building_core); plugin sgflow_building:
 # building.world, planner.building, building.execute.
-add_library(sgflow_building_core STATIC building.cpp language.cpp)
+add_library(sgflow_building_core STATIC world.cpp tasks.cpp planner.cpp language.cpp)
 target_include_directories(sgflow_building_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sgflow_building_core PUBLIC sgflow::msgs sgflow_llm PRIVATE sgflow_pddl nlohmann_json::nlohmann_json)
 set_target_properties(sgflow_building_core PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)

@@ -1,5 +1,5 @@
 // The building planners' instruction front end (language.hpp). Separate from the grammar of
-// building.cpp's parse_instruction (kept for the generated templates) and from the judge.
+// tasks.cpp's parse_instruction (kept for the generated templates) and from the judge.
 #include "language.hpp"
 
 #include <algorithm>
