@@ -27,8 +27,8 @@ sgflow_family_eval(atomic SOURCES eval_atomic.cpp LIBS sgflow_atomic_core sgflow
 
 if(SGFLOW_BUILD_TESTS)
   # The evaluation end to end on a small run (it prints its table; bad input exits 1 naming the file).
-  add_test(NAME atomic.eval COMMAND sgflow_eval_atomic --samples 20)
-  set_tests_properties(atomic.eval PROPERTIES PASS_REGULAR_EXPRESSION "Overall T#1-6 \\(Table III\\) +240 +99.6% +100.0%")
+  add_test(NAME atomic.eval COMMAND sgflow_eval_atomic --samples 20 --seeds 1)
+  set_tests_properties(atomic.eval PROPERTIES PASS_REGULAR_EXPRESSION "Overall T#1-6 \\(Table III\\) +240 +99.6% \\+- 0.0 +100.0% \\+- 0.0")
   set_tests_properties(atomic.eval PROPERTIES LABELS "stages;stages-atomic;eval" WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} TIMEOUT 300)
 
   # paper 003 on a two-scene dataset in DT-Alita's layout (testdata/dt_alita, written for the test): the

@@ -23,7 +23,8 @@ namespace sgflow::atomic {
 
 struct AtomicEvalOptions {
   int samples = 100;             // per task and setting (clean scenes, interference mid-sequence)
-  std::uint64_t seed = 1;
+  std::uint64_t seed = 1;         // the first dataset seed
+  int seeds = 5;                 // dataset seeds: figures are their mean and standard deviation
   std::string dataset;           // DT-Alita's Task_Re-Planning/Dataset (or one task folder of it)
   std::string goals = "stages/atomic/judge/data/dt_alita_goals.json";
   std::string generated_goals = "stages/atomic/judge/data/atomic_goals.json";
@@ -148,15 +149,30 @@ int eval_atomic(const AtomicEvalOptions& o) {
     return 1;
   }
   int judge_disagrees = 0;  // the judge against the simulator's own goal check (planner.cpp goal_unmet)
-  std::printf("Atomic-action replanning (paper 003): %d generated scenes per task and setting; exact-sequence accuracy = every step's operation "
+  std::printf("Atomic-action replanning (paper 003): %d generated scenes per task, setting and seed, %d dataset seeds from %llu (per cell: mean "
+              "and standard deviation over the seeds); exact-sequence accuracy = every step's operation "
               "and object equal to the annotation (annotator.cpp); goal = the planned sequence executed in the simulator, its final state judged "
               "by judge/atomic_judge.cpp against the task's predicates in %s. No split: the samples are generated, none used in development.\n\n",
-              o.samples, o.generated_goals.c_str());
-  std::printf("%-34s %10s %14s %10s %8s %12s %10s\n", "task", "samples", "exact seq.", "goal", "steps", "mean time", "max time");
+              o.samples, o.seeds, static_cast<unsigned long long>(o.seed), o.generated_goals.c_str());
+  std::printf("%-34s %10s %16s %16s %8s %12s %10s\n", "task", "samples", "exact seq.", "goal", "steps", "mean time", "max time");
   struct Total {
     int n = 0, exact = 0, goal = 0;
     double us = 0, max_us = 0;
+    std::vector<double> exact_pct, goal_pct;  // per seed
+    std::vector<int> seed_n, seed_exact, seed_goal;
   };
+  auto mean_sd = [](const std::vector<double>& v) {
+    double m = 0, s = 0;
+    for (double x : v) m += x;
+    m /= static_cast<double>(std::max<std::size_t>(1, v.size()));
+    for (double x : v) s += (x - m) * (x - m);
+    s = v.size() > 1 ? std::sqrt(s / static_cast<double>(v.size() - 1)) : 0.0;
+    char b[40];
+    std::snprintf(b, sizeof b, "%5.1f%% +- %3.1f", m, s);
+    return std::string(b);
+  };
+  std::vector<std::uint64_t> seed_list;
+  for (int k = 0; k < o.seeds; ++k) seed_list.push_back(o.seed + static_cast<std::uint64_t>(k));
   Total seen, unseen;
   std::map<std::string, Total> by_interference;
   // SIGINT (run_main): the tasks finished so far; the ablations only after all eight.
@@ -165,8 +181,10 @@ int eval_atomic(const AtomicEvalOptions& o) {
   for (int task = 1; task <= 8 && !evaluation::interrupted(); ++task, ++tasks_done) {
     Total t;
     long steps = 0;
+    for (const std::uint64_t seed : seed_list) {
+    const int n0 = t.n, exact0 = t.exact, goal0 = t.goal;
     for (bool interference : {false, true}) {
-      for (const Sample& smp : generate_samples(task, o.samples, o.seed, interference)) {
+      for (const Sample& smp : generate_samples(task, o.samples, seed, interference)) {
         const AtomicPlan p = plan(network_of(smp.scene), smp.instruction);
         const bool goal = judged(judge_goals, smp, p);
         judge_disagrees += goal != (p.ok && reaches_goal(smp.scene, smp.instruction, p.actions));
@@ -199,32 +217,52 @@ int eval_atomic(const AtomicEvalOptions& o) {
         }
       }
     }
+    t.exact_pct.push_back(pct(t.exact - exact0, t.n - n0));
+    t.goal_pct.push_back(pct(t.goal - goal0, t.n - n0));
+    t.seed_n.push_back(t.n - n0);
+    t.seed_exact.push_back(t.exact - exact0);
+    t.seed_goal.push_back(t.goal - goal0);
+    }
     Total& sum = task <= 6 ? seen : unseen;
+    // The overall rows: per seed, over the samples of the row's tasks.
+    sum.seed_n.resize(seed_list.size());
+    sum.seed_exact.resize(seed_list.size());
+    sum.seed_goal.resize(seed_list.size());
+    sum.exact_pct.resize(seed_list.size());
+    sum.goal_pct.resize(seed_list.size());
+    for (std::size_t k = 0; k < seed_list.size(); ++k) {
+      sum.seed_n[k] += t.seed_n[k];
+      sum.seed_exact[k] += t.seed_exact[k];
+      sum.seed_goal[k] += t.seed_goal[k];
+      sum.exact_pct[k] = pct(sum.seed_exact[k], sum.seed_n[k]);
+      sum.goal_pct[k] = pct(sum.seed_goal[k], sum.seed_n[k]);
+    }
     sum.n += t.n;
     sum.exact += t.exact;
     sum.goal += t.goal;
     sum.us += t.us;
     sum.max_us = std::max(sum.max_us, t.max_us);
     const std::string name = "T#" + std::to_string(task) + " " + task_instructions().at(task);
-    std::printf("%-34s %10d %13.1f%% %9.1f%% %8.1f %9.1f us %7.1f us\n", name.c_str(), t.n, pct(t.exact, t.n), pct(t.goal, t.n), t.n ? static_cast<double>(steps) / t.n : 0.0,
-                t.n ? t.us / t.n : 0.0, t.max_us);
+    std::printf("%-34s %10d %16s %16s %8.1f %9.1f us %7.1f us\n", name.c_str(), t.n, mean_sd(t.exact_pct).c_str(), mean_sd(t.goal_pct).c_str(),
+                t.n ? static_cast<double>(steps) / t.n : 0.0, t.n ? t.us / t.n : 0.0, t.max_us);
   }
-  std::printf("%-34s %10d %13.1f%% %9.1f%% %8s %9.1f us %7.1f us\n", "Overall T#1-6 (Table III)", seen.n, pct(seen.exact, seen.n), pct(seen.goal, seen.n), "",
+  std::printf("%-34s %10d %16s %16s %8s %9.1f us %7.1f us\n", "Overall T#1-6 (Table III)", seen.n, mean_sd(seen.exact_pct).c_str(), mean_sd(seen.goal_pct).c_str(), "",
               seen.n ? seen.us / seen.n : 0.0, seen.max_us);
-  std::printf("%-34s %10d %13.1f%% %9.1f%% %8s %9.1f us %7.1f us\n", "Unseen T#7-8 (Table IV)", unseen.n, pct(unseen.exact, unseen.n), pct(unseen.goal, unseen.n), "",
+  std::printf("%-34s %10d %16s %16s %8s %9.1f us %7.1f us\n", "Unseen T#7-8 (Table IV)", unseen.n, mean_sd(unseen.exact_pct).c_str(), mean_sd(unseen.goal_pct).c_str(), "",
               unseen.n ? unseen.us / unseen.n : 0.0, unseen.max_us);
   // Ablations in the manner of Table III's "no rel." and "no attr." rows: the same samples planned from a
   // network without the relations between objects (the gripper's own state kept), or without the
   // attributes other than class and category.
   if (tasks_done == 8 && !evaluation::interrupted()) {
-    std::printf("\nAblations (all %d samples of T#1-8; annotation and goal as above):\n", seen.n + unseen.n);
+    std::printf("\nAblations (all %d samples of T#1-8, every seed pooled; annotation and goal as above):\n", seen.n + unseen.n);
   }
   for (const char* ablation : {"no relations", "no attributes"}) {
     if (tasks_done < 8 || evaluation::interrupted()) break;
     int n = 0, exact = 0, goal = 0;
     for (int task = 1; task <= 8 && !evaluation::interrupted(); ++task) {
+      for (const std::uint64_t seed : seed_list)
       for (bool interference : {false, true}) {
-        for (const Sample& smp : generate_samples(task, o.samples, o.seed, interference)) {
+        for (const Sample& smp : generate_samples(task, o.samples, seed, interference)) {
           if (evaluation::interrupted()) break;
           SemanticNetwork net = network_of(smp.scene);
           if (std::string(ablation) == "no relations") {
@@ -241,7 +279,7 @@ int eval_atomic(const AtomicEvalOptions& o) {
     }
     std::printf("  %-16s exact %5.1f%%  goal %5.1f%%\n", ablation, pct(exact, n), pct(goal, n));
   }
-  std::printf("\nInterference cases (mid-sequence, Fig. 11):\n");
+  std::printf("\nInterference cases (mid-sequence, Fig. 11; every seed pooled):\n");
   for (const auto& [kind, t] : by_interference) std::printf("  %-34s %6d samples  exact %5.1f%%  goal %5.1f%%\n", kind.c_str(), t.n, pct(t.exact, t.n), pct(t.goal, t.n));
   std::printf(
       "\nPaper 003 Table III (GNs-LSTM, its dataset of 1,062 sequences): T#1 90.5, T#2 93.8, T#3 95.1, T#4 91.8, T#5 93.5, T#6 95.7, overall 93.5 %%, "
@@ -263,7 +301,8 @@ int main(int argc, char** argv) {
                                           "generated scenes of the six tasks and the two unseen ones, clean and after interference mid-sequence"};
   app.name("sgflow eval atomic");
   app.add_option("--samples", ae.samples, "Scenes per task and setting")->capture_default_str()->check(CLI::Range(1, 1000000));
-  app.add_option("--seed", ae.seed, "Dataset seed")->capture_default_str();
+  app.add_option("--seed", ae.seed, "First dataset seed")->capture_default_str();
+  app.add_option("--seeds", ae.seeds, "Dataset seeds (the figures are their mean and standard deviation)")->capture_default_str()->check(CLI::Range(1, 1000));
   app.add_option("--dataset", ae.dataset,
                  "DT-Alita's Task_Re-Planning/Dataset folder (or one task folder with raw_data/ and task_action/): score the annotation "
                  "protocol against its annotations instead of the generated scenes");

@@ -123,14 +123,21 @@ class Expander {
     return out_.size() < 200;
   }
   // Approach X, pushing aside what stands in front of it first.
-  bool reach(const std::string& x) {
+  bool reach(const std::string& x) { return clear_front(x, 0) && emit("approach", x) && emit("grasp", x); }
+  // Pushes aside what stands in front of x, and first what stands in front of that (a chain of
+  // obstacles; a cycle is refused by the depth bound).
+  bool clear_front(const std::string& x, int depth) {
+    if (depth > 16) {
+      if (error_.empty()) error_ = "the objects in front of " + x + " block each other";
+      return false;
+    }
     std::vector<std::string> obstacles;
     for (const auto& [o, t] : s_.in_front)
       if (t == x) obstacles.push_back(o);
     std::sort(obstacles.begin(), obstacles.end(), [&](const auto& a, const auto& b) { return s_.thing(a)->x < s_.thing(b)->x; });
     for (const auto& o : obstacles)
-      if (!emit("approach", o) || !emit("push", o)) return false;
-    return emit("approach", x) && emit("grasp", x);
+      if (!clear_front(o, depth + 1) || !emit("approach", o) || !emit("push", o)) return false;
+    return true;
   }
   // Whatever the hand holds that the next macro does not use goes down: where it was moved to when that
   // is a surface, else on the table.

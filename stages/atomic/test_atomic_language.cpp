@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
@@ -214,4 +215,24 @@ TEST(AtomicLanguage, BadSetFilesNameFileLineAndColumn) {
   }
   for (const char* bad : {"", "banana", "banana on", "every", "banana content milk", "banana on plate except lime", "hand full"})
     EXPECT_THROW(generated_judge::parse_predicate(bad), std::invalid_argument) << bad;
+}
+
+TEST(AtomicPlanner, PushesAsideAChainOfObstacles) {
+  // The cup stands in front of the kettle, the kettle in front of the sponge: washing the bowl pushes the
+  // cup, then the kettle, then takes the sponge (a generated sample the planner once failed).
+  Scene s = scenes().at("a");
+  s.in_front.insert({"kettle", "sponge"});
+  AtomicPlan p;
+  const Scene end = executed(s, "wash the bowl", &p);
+  EXPECT_TRUE(end.thing("bowl")->clean);
+  auto at = [&](const Action& a) { return std::find(p.actions.begin(), p.actions.end(), a) - p.actions.begin(); };
+  const auto n = static_cast<std::ptrdiff_t>(p.actions.size());
+  ASSERT_LT(at({"grasp", "sponge"}), n) << text(p.actions);
+  EXPECT_LT(at({"push", "cup"}), at({"push", "kettle"})) << text(p.actions);
+  EXPECT_LT(at({"push", "kettle"}), at({"grasp", "sponge"})) << text(p.actions);
+  // A cycle is refused, not looped.
+  s.in_front.insert({"sponge", "cup"});
+  const AtomicPlan q = plan(network_of(s), "wash the bowl");
+  EXPECT_FALSE(q.ok);
+  EXPECT_NE(q.status.find("block each other"), std::string::npos) << q.status;
 }
