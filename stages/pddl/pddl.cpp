@@ -615,12 +615,68 @@ Step GroundTask::step(const Domain& d, const Problem& p, const GroundAction& a) 
 
 namespace {
 
-struct VecHash {
-  std::size_t operator()(const std::vector<int>& v) const noexcept {
-    std::size_t h = 1469598103934665603ULL;
-    for (int x : v) h = (h ^ static_cast<std::size_t>(static_cast<unsigned>(x))) * 1099511628211ULL;
-    return h;
+// Tuples of ints ([predicate, args...] atoms, [schema, binding...] actions) interned in one arena with an
+// open-addressing table: an id per tuple and no allocation per tuple (a profile of the grounder with one
+// std::vector<int> per key in std::unordered_map/set spent about 30 % of its time in malloc and free).
+class TupleSet {
+ public:
+  static constexpr std::size_t kNone = SIZE_MAX;
+  // The tuple's id, and whether it was new. `p` must not point into this set's own storage.
+  std::pair<std::size_t, bool> insert(const int* p, std::size_t n) {
+    if ((start_.size() + 1) * 2 > slots_.size()) grow();
+    const std::uint64_t h = hash(p, n);
+    const std::size_t mask = slots_.size() - 1;
+    for (std::size_t i = static_cast<std::size_t>(h) & mask;; i = (i + 1) & mask) {
+      const std::size_t s = slots_[i];
+      if (s == 0) {
+        const std::size_t id = start_.size();
+        start_.push_back(arena_.size());
+        arena_.insert(arena_.end(), p, p + n);
+        end_.push_back(arena_.size());
+        hash_.push_back(h);
+        slots_[i] = id + 1;
+        return {id, true};
+      }
+      if (hash_[s - 1] == h && same(s - 1, p, n)) return {s - 1, false};
+    }
   }
+  [[nodiscard]] std::size_t find(const int* p, std::size_t n) const {
+    if (slots_.empty()) return kNone;
+    const std::uint64_t h = hash(p, n);
+    const std::size_t mask = slots_.size() - 1;
+    for (std::size_t i = static_cast<std::size_t>(h) & mask;; i = (i + 1) & mask) {
+      const std::size_t s = slots_[i];
+      if (s == 0) return kNone;
+      if (hash_[s - 1] == h && same(s - 1, p, n)) return s - 1;
+    }
+  }
+  [[nodiscard]] const int* data(std::size_t id) const { return arena_.data() + start_[id]; }
+  [[nodiscard]] std::size_t length(std::size_t id) const { return end_[id] - start_[id]; }
+  [[nodiscard]] std::size_t size() const { return start_.size(); }
+
+ private:
+  static std::uint64_t hash(const int* p, std::size_t n) {
+    std::uint64_t h = 1469598103934665603ULL ^ n;
+    for (std::size_t k = 0; k < n; ++k) h = (h ^ static_cast<std::uint32_t>(p[k])) * 1099511628211ULL;
+    return h ^ (h >> 29);
+  }
+  [[nodiscard]] bool same(std::size_t id, const int* p, std::size_t n) const {
+    return end_[id] - start_[id] == n && std::equal(p, p + n, arena_.begin() + static_cast<std::ptrdiff_t>(start_[id]));
+  }
+  void grow() {
+    std::vector<std::size_t> slots(std::max<std::size_t>(64, slots_.size() * 2), 0);
+    const std::size_t mask = slots.size() - 1;
+    for (std::size_t id = 0; id < start_.size(); ++id) {
+      std::size_t i = static_cast<std::size_t>(hash_[id]) & mask;
+      while (slots[i] != 0) i = (i + 1) & mask;
+      slots[i] = id + 1;
+    }
+    slots_ = std::move(slots);
+  }
+  std::vector<int> arena_;
+  std::vector<std::size_t> start_, end_;
+  std::vector<std::uint64_t> hash_;
+  std::vector<std::size_t> slots_;  // id + 1, or 0 for an empty slot
 };
 
 // Atoms are keyed as [predicate, args...].
@@ -641,7 +697,11 @@ class Grounder {
     }
     by_pred_.resize(d.predicates.size());
     index_.resize(d.predicates.size());
-    for (std::size_t i = 0; i < d.predicates.size(); ++i) index_[i].resize(d.predicates[i].types.size());
+    for (std::size_t i = 0; i < d.predicates.size(); ++i) {
+      if (d.predicates[i].types.size() > static_cast<std::size_t>(kMaxArity))
+        throw PddlError(d.file, 1, 1, "predicate '" + d.predicates[i].name + "' has more than " + std::to_string(kMaxArity) + " arguments");
+      index_[i].resize(d.predicates[i].types.size());
+    }
     // Objects by type (with subtypes).
     of_type_.resize(d.types.size());
     for (std::size_t o = 0; o < p.objects.size(); ++o) {
@@ -676,9 +736,10 @@ class Grounder {
       }
     }
     std::vector<int> binding;
+    int key[kMaxArity + 1];  // a copy: the join interns atoms, which may move the arena
     while (head_ < queue_.size()) {
       const std::size_t id = queue_[head_++];
-      const std::vector<int> key = atoms_[id];
+      std::copy(atoms_.data(id), atoms_.data(id) + atoms_.length(id), key);
       for (const auto& [s, j] : triggers_[static_cast<std::size_t>(key[0])]) {
         const auto& act = d_.actions[static_cast<std::size_t>(s)];
         const auto& l = act.precondition[static_cast<std::size_t>(j)];
@@ -701,7 +762,7 @@ class Grounder {
 
   // Binds the literal's variables to the atom's arguments; the variables it bound are listed in `bound`
   // (undone by the caller). False: they do not match (the partial bindings are undone here).
-  bool unify(const Literal& l, const std::vector<int>& key, std::vector<int>& binding, const Action& act, int* bound, int& nb) const {
+  bool unify(const Literal& l, const int* key, std::vector<int>& binding, const Action& act, int* bound, int& nb) const {
     nb = 0;
     for (std::size_t i = 0; i < l.args.size(); ++i) {
       const int o = key[i + 1];
@@ -749,16 +810,16 @@ class Grounder {
           all_bound = false;
           continue;
         }
-        const auto it = index_[pred][i].find(o);
-        if (it == index_[pred][i].end()) return;
-        if (it->second.size() < list->size()) list = &it->second;
+        const auto& by_object = index_[pred][i];
+        if (static_cast<std::size_t>(o) >= by_object.size() || by_object[static_cast<std::size_t>(o)].empty()) return;
+        if (by_object[static_cast<std::size_t>(o)].size() < list->size()) list = &by_object[static_cast<std::size_t>(o)];
       }
       if (all_bound) {
         scratch_.clear();
         scratch_.push_back(l.predicate);
         for (const Term& t : l.args) scratch_.push_back(t.variable ? binding[static_cast<std::size_t>(t.index)] : t.index);
-        const auto it = atom_ids_.find(scratch_);
-        if (it == atom_ids_.end() || !reached_[it->second] || order_[it->second] > limit_) return;
+        const std::size_t found = atoms_.find(scratch_.data(), scratch_.size());
+        if (found == TupleSet::kNone || !reached_[found] || order_[found] > limit_) return;
         done |= 1ULL << j;
         continue;
       }
@@ -775,7 +836,9 @@ class Grounder {
         if (order_[id] > limit_) break;  // lists are in reach order
         int bound[kMaxArity];
         int nb = 0;
-        if (!unify(l, atoms_[id], binding, act, bound, nb)) continue;
+        int atom[kMaxArity + 1];  // a copy: the join below interns atoms, which may move the arena
+        std::copy(atoms_.data(id), atoms_.data(id) + atoms_.length(id), atom);
+        if (!unify(l, atom, binding, act, bound, nb)) continue;
         join(s, binding, next);
         for (int k = 0; k < nb; ++k) binding[static_cast<std::size_t>(bound[k])] = -1;
       }
@@ -803,13 +866,12 @@ class Grounder {
 
   // The id of an atom given as [predicate, args...], interned (not reached) when new.
   std::size_t intern(const std::vector<int>& key) {
-    const auto [it, fresh] = atom_ids_.try_emplace(key, atoms_.size());
+    const auto [id, fresh] = atoms_.insert(key.data(), key.size());
     if (fresh) {
-      atoms_.push_back(key);
       reached_.push_back(0);
       order_.push_back(SIZE_MAX);
     }
-    return it->second;
+    return id;
   }
 
   std::size_t intern_literal(const Literal& l, const std::vector<int>& binding) {
@@ -821,11 +883,10 @@ class Grounder {
 
   void emit(int s, const std::vector<int>& binding) {
     const auto& act = d_.actions[static_cast<std::size_t>(s)];
-    std::vector<int> key;
-    key.reserve(binding.size() + 1);
-    key.push_back(s);
-    key.insert(key.end(), binding.begin(), binding.end());
-    if (!seen_actions_.insert(std::move(key)).second) return;
+    action_key_.clear();
+    action_key_.push_back(s);
+    action_key_.insert(action_key_.end(), binding.begin(), binding.end());
+    if (!seen_actions_.insert(action_key_.data(), action_key_.size()).second) return;
     // Equalities and static negative preconditions are decided now.
     for (const auto& l : act.precondition) {
       if (l.equality) {
@@ -836,23 +897,33 @@ class Grounder {
         if (reached_[intern_literal(l, binding)]) return;
       }
     }
+    // The action's atoms go into one flat list, in the order pre, pre_not, add, del (no allocation per action).
     Pending pa;
     pa.schema = s;
-    pa.args = binding;
-    for (const auto& l : act.precondition) {
-      if (l.equality || !fluent_[static_cast<std::size_t>(l.predicate)]) continue;
-      (l.negated ? pa.pre_not : pa.pre).push_back(intern_literal(l, binding));
-    }
-    for (const auto& l : act.effect) {
-      const std::size_t id = intern_literal(l, binding);
-      if (l.negated) {
-        pa.del.push_back(id);
-      } else {
-        pa.add.push_back(id);
-        deferred_.push_back(id);  // reached after the join: it may not grow the lists the join walks
+    pa.args_begin = pending_args_.size();
+    pending_args_.insert(pending_args_.end(), binding.begin(), binding.end());
+    pa.begin = pending_atoms_.size();
+    for (const bool negated : {false, true}) {
+      for (const auto& l : act.precondition) {
+        if (l.equality || !fluent_[static_cast<std::size_t>(l.predicate)] || l.negated != negated) continue;
+        pending_atoms_.push_back(intern_literal(l, binding));
+        ++(negated ? pa.n_pre_not : pa.n_pre);
       }
     }
-    pending_.push_back(std::move(pa));
+    for (const bool negated : {false, true}) {
+      for (const auto& l : act.effect) {
+        if (l.negated != negated) continue;
+        const std::size_t id = intern_literal(l, binding);
+        pending_atoms_.push_back(id);
+        if (negated) {
+          ++pa.n_del;
+        } else {
+          ++pa.n_add;
+          deferred_.push_back(id);  // reached after the join: it may not grow the lists the join walks
+        }
+      }
+    }
+    pending_.push_back(pa);
   }
 
   void flush() {
@@ -866,10 +937,15 @@ class Grounder {
     if (reached_[id]) return;
     reached_[id] = 1;
     order_[id] = queue_.size();
-    const std::vector<int>& key = atoms_[id];
+    const int* key = atoms_.data(id);
     const auto pred = static_cast<std::size_t>(key[0]);
     by_pred_[pred].push_back(id);
-    for (std::size_t i = 1; i < key.size(); ++i) index_[pred][i - 1][key[i]].push_back(id);
+    for (std::size_t i = 1; i < atoms_.length(id); ++i) {
+      auto& by_object = index_[pred][i - 1];
+      const auto o = static_cast<std::size_t>(key[i]);
+      if (o >= by_object.size()) by_object.resize(std::max(o + 1, p_.objects.size()));
+      by_object[o].push_back(id);
+    }
     queue_.push_back(id);
   }
 
@@ -878,44 +954,53 @@ class Grounder {
     std::vector<int> fact_of(atoms_.size(), -1);
     for (std::size_t i = 0; i < atoms_.size(); ++i) {
       if (!reached_[i]) continue;
-      if (!fluent_[static_cast<std::size_t>(atoms_[i][0])]) {
+      const int* key = atoms_.data(i);
+      if (!fluent_[static_cast<std::size_t>(key[0])]) {
         ++t.static_facts;
         continue;
       }
       fact_of[i] = static_cast<int>(t.facts.size());
       Atom a;
-      a.predicate = atoms_[i][0];
-      a.args.assign(atoms_[i].begin() + 1, atoms_[i].end());
+      a.predicate = key[0];
+      a.args.assign(key + 1, key + atoms_.length(i));
       t.facts.push_back(std::move(a));
     }
     t.actions.reserve(pending_.size());
-    for (auto& pa : pending_) {
+    const std::size_t nargs_total = pending_args_.size();
+    for (std::size_t q = 0; q < pending_.size(); ++q) {
+      const Pending& pa = pending_[q];
       GroundAction g;
       g.schema = pa.schema;
-      g.args = std::move(pa.args);
-      for (const std::size_t k : pa.pre) g.pre.push_back(fact_of[k]);  // reached: every positive precondition was
-      for (const std::size_t k : pa.pre_not) {
-        if (const int f = fact_of[k]; f >= 0) g.pre_not.push_back(f);
+      const std::size_t args_end = q + 1 < pending_.size() ? pending_[q + 1].args_begin : nargs_total;
+      g.args.assign(pending_args_.begin() + static_cast<std::ptrdiff_t>(pa.args_begin), pending_args_.begin() + static_cast<std::ptrdiff_t>(args_end));
+      const std::size_t* k = pending_atoms_.data() + pa.begin;
+      g.pre.reserve(pa.n_pre);
+      for (std::size_t i = 0; i < pa.n_pre; ++i) g.pre.push_back(fact_of[*k++]);  // reached: every positive precondition was
+      for (std::size_t i = 0; i < pa.n_pre_not; ++i) {
+        if (const int f = fact_of[*k++]; f >= 0) g.pre_not.push_back(f);
       }
-      for (const std::size_t k : pa.add) g.add.push_back(fact_of[k]);
-      for (const std::size_t k : pa.del) {
-        if (const int f = fact_of[k]; f >= 0) g.del.push_back(f);
+      g.add.reserve(pa.n_add);
+      for (std::size_t i = 0; i < pa.n_add; ++i) g.add.push_back(fact_of[*k++]);
+      g.del.reserve(pa.n_del);
+      for (std::size_t i = 0; i < pa.n_del; ++i) {
+        if (const int f = fact_of[*k++]; f >= 0) g.del.push_back(f);
       }
       for (auto* v : {&g.pre, &g.pre_not, &g.add, &g.del}) {
         std::sort(v->begin(), v->end());
         v->erase(std::unique(v->begin(), v->end()), v->end());
       }
       // PDDL semantics: deletes first, then adds; an atom both added and deleted stays true.
-      std::vector<int> del;
-      std::set_difference(g.del.begin(), g.del.end(), g.add.begin(), g.add.end(), std::back_inserter(del));
-      g.del = std::move(del);
+      g.del.erase(std::remove_if(g.del.begin(), g.del.end(), [&](int f) { return std::binary_search(g.add.begin(), g.add.end(), f); }), g.del.end());
       t.actions.push_back(std::move(g));
     }
     pending_.clear();
+    pending_args_.clear();
+    pending_atoms_.clear();
     complement_negative_preconditions(t, fact_of);
     auto fact = [&](const Atom& a) {
-      const auto it = atom_ids_.find(key_of(a));
-      return it == atom_ids_.end() || !reached_[it->second] ? -1 : fact_of[it->second];
+      const std::vector<int> k = key_of(a);
+      const std::size_t id = atoms_.find(k.data(), k.size());
+      return id == TupleSet::kNone || !reached_[id] ? -1 : fact_of[id];
     };
     for (const auto& a : p_.init) {
       if (const int f = fact(a); f >= 0) t.init.push_back(f);
@@ -977,9 +1062,10 @@ class Grounder {
     }
     for (const auto& g : p_.goal) {
       if (!g.negated) continue;
-      const auto it = atom_ids_.find(key_of(g.atom));
-      if (it == atom_ids_.end() || !reached_[it->second] || !fluent_[static_cast<std::size_t>(g.atom.predicate)]) continue;
-      if (const int f = fact_of[it->second]; f >= 0) need[static_cast<std::size_t>(f)] = 1;
+      const std::vector<int> k = key_of(g.atom);
+      const std::size_t id = atoms_.find(k.data(), k.size());
+      if (id == TupleSet::kNone || !reached_[id] || !fluent_[static_cast<std::size_t>(g.atom.predicate)]) continue;
+      if (const int f = fact_of[id]; f >= 0) need[static_cast<std::size_t>(f)] = 1;
     }
     complement_.assign(nf, -1);
     for (std::size_t f = 0; f < nf; ++f) {
@@ -989,7 +1075,11 @@ class Grounder {
       c.predicate = -1 - c.predicate;  // "not p": a negative predicate index
       t.facts.push_back(std::move(c));
     }
+    if (t.facts.size() == nf) return;  // no complements: nothing to change
     for (auto& a : t.actions) {
+      const bool touched = !a.pre_not.empty() || std::any_of(a.add.begin(), a.add.end(), [&](int f) { return complement_[static_cast<std::size_t>(f)] >= 0; }) ||
+                           std::any_of(a.del.begin(), a.del.end(), [&](int f) { return complement_[static_cast<std::size_t>(f)] >= 0; });
+      if (!touched) continue;  // already sorted and unique
       std::vector<int> add = a.add, del = a.del;
       for (int f : a.add) {
         if (const int c = complement_[static_cast<std::size_t>(f)]; c >= 0) del.push_back(c);
@@ -1008,23 +1098,27 @@ class Grounder {
     }
   }
 
+  // A ground action before the facts are numbered: its arguments in pending_args_ from args_begin, its
+  // atoms in pending_atoms_ from begin (pre, pre_not, add, del).
   struct Pending {
     int schema = 0;
-    std::vector<int> args;
-    std::vector<std::size_t> pre, pre_not, add, del;
+    std::size_t args_begin = 0, begin = 0;
+    std::uint32_t n_pre = 0, n_pre_not = 0, n_add = 0, n_del = 0;
   };
 
   const Domain& d_;
   const Problem& p_;
   std::vector<bool> fluent_;
-  std::vector<std::vector<int>> atoms_;
-  std::unordered_map<std::vector<int>, std::size_t, VecHash> atom_ids_;
+  TupleSet atoms_;  // [predicate, args...] by atom id
   std::vector<std::vector<std::size_t>> by_pred_;
-  std::vector<std::vector<std::unordered_map<int, std::vector<std::size_t>>>> index_;
+  std::vector<std::vector<std::vector<std::vector<std::size_t>>>> index_;  // [predicate][argument][object] -> atom ids
   std::vector<std::vector<int>> of_type_;
   std::vector<std::vector<std::pair<int, int>>> triggers_;
-  std::unordered_set<std::vector<int>, VecHash> seen_actions_;
+  TupleSet seen_actions_;  // [schema, binding...]
+  std::vector<int> action_key_;
   std::vector<Pending> pending_;
+  std::vector<int> pending_args_;
+  std::vector<std::size_t> pending_atoms_;
   std::vector<std::size_t> deferred_;
   std::vector<char> reached_;
   std::vector<std::size_t> order_;  // position in queue_ (reach order)

@@ -144,3 +144,24 @@ TEST(Pddl, AnActionWhoseOnlyPreconditionIsNegativeIsFoundByBothHeuristicViews) {
   EXPECT_EQ(r.plan.size(), 2u);
   EXPECT_EQ(r.plan[0].action, "open");
 }
+
+TEST(Pddl, GroundingRefusesAPredicateWiderThanItsBindingBuffers) {
+  // The grounder unifies through fixed buffers of 32 arguments: a wider predicate is refused by name, not
+  // written past them.
+  std::string params, args;
+  for (int k = 0; k < 33; ++k) {
+    params += " ?v" + std::to_string(k) + " - t";
+    args += " o";
+  }
+  const std::string domain = "(define (domain wide) (:requirements :typing) (:types t) (:predicates (p" + params + ") (q))\n"
+                             "  (:action a :parameters (?x - t) :precondition (q) :effect (q)))";
+  const std::string problem = "(define (problem w) (:domain wide) (:objects o - t) (:init (q)) (:goal (q)))";
+  const Domain d = parse_domain(domain, "wide.pddl");
+  const Problem p = parse_problem(d, problem, "w.pddl");
+  try {
+    ground(d, p);
+    FAIL() << "grounded";
+  } catch (const PddlError& e) {
+    EXPECT_NE(std::string(e.what()).find("predicate 'p' has more than 32 arguments"), std::string::npos) << e.what();
+  }
+}
