@@ -98,7 +98,7 @@ if(SGFLOW_BUILD_TESTS)
   add_test(NAME tools.eval_diff_bench COMMAND sgflow_eval_cli diff-bench)
   set_tests_properties(tools.eval_diff_bench PROPERTIES PASS_REGULAR_EXPRESSION "10000 +12498 +200 +200 +100 +[0-9.]+")
   # sgflow eval dispatches a family's evaluation to its own command (sgflow eval atomic runs sgflow-eval-atomic).
-  add_test(NAME tools.eval_dispatches_to_the_family COMMAND sgflow_eval_cli atomic --samples 2)
+  add_test(NAME tools.eval_dispatches_to_the_family COMMAND sgflow_eval_cli atomic --samples 2 --seeds 1)
   set_tests_properties(tools.eval_dispatches_to_the_family PROPERTIES PASS_REGULAR_EXPRESSION "Overall T#1-6 \\(Table III\\) +24 ")
   add_test(NAME tools.eval_lists_the_families COMMAND sgflow_eval_cli --help)
   set_tests_properties(tools.eval_lists_the_families PROPERTIES PASS_REGULAR_EXPRESSION "evaluations \\(sgflow eval NAME --help\\): atomic, building, functional, vtr-ground, vtr-repeat")
