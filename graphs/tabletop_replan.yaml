@@ -25,6 +25,7 @@ stages:
       height: 360
       seed: 4
       p_misplace: 0.5
+      profile: clean      # sensing profile (stages/sim/README.md): --set world.profile=realistic --set world.views=0
     inputs:
       actions: {from: sequencer.actions, feedback: true}
   detect:

@@ -38,6 +38,7 @@ struct RenderArgs {
   double rgb_noise = 0.0;
   double depth_noise = 0.0;
   bool no_shadows = false;
+  std::string profile = "clean";
 };
 
 void add_render_options(CLI::App* app, RenderArgs& a) {
@@ -51,6 +52,9 @@ void add_render_options(CLI::App* app, RenderArgs& a) {
   app->add_option("--rgb-noise", a.rgb_noise, "RGB noise (8-bit levels, standard deviation)")->check(CLI::Range(0.0, 64.0));
   app->add_option("--depth-noise", a.depth_noise, "Depth noise at 1 m (metres, standard deviation)")->check(CLI::Range(0.0, 0.1));
   app->add_flag("--no-shadows", a.no_shadows, "No shadow rays");
+  app->add_option("--profile", a.profile, "Sensing profile: clean or realistic (stages/sim/README.md)")
+      ->capture_default_str()
+      ->check(CLI::IsMember(sensing_profile_names()));
 }
 
 WorldOptions options_of(const RenderArgs& a) {
@@ -65,6 +69,7 @@ WorldOptions options_of(const RenderArgs& a) {
   o.rgb_noise = static_cast<float>(a.rgb_noise);
   o.depth_noise = static_cast<float>(a.depth_noise);
   o.shadows = !a.no_shadows;
+  o.profile = a.profile;
   return o;
 }
 

@@ -46,7 +46,7 @@ class TabletopStage : public Stage {
   static void bind(ParamBinder<Settings>& b) {
     b.required_input_path("scene", &Settings::scene,
                           "scene file (YAML, see examples/scenes/); a relative path is looked up beside the graph file, then in the working directory");
-    b.param("views", &Settings::views, "views per sweep (0: the scene's camera.views)").range(0, 360);
+    b.param("views", &Settings::views, "views per sweep (0: the profile's, 5 for realistic, else the scene's camera.views)").range(0, 360);
     b.param("width", &Settings::width, "image width in pixels").range(16, 4096);
     b.param("height", &Settings::height, "image height in pixels").range(16, 4096);
     b.param("hfov_deg", &Settings::hfov_deg, "horizontal field of view").range(10.0, 150.0);
@@ -56,6 +56,10 @@ class TabletopStage : public Stage {
     b.param("randomize", &Settings::randomize, "start from a seeded random configuration of the scene instead of its poses");
     b.param("rgb_noise", &Settings::rgb_noise, "RGB noise, standard deviation in 8-bit levels").range(0.0, 64.0);
     b.param("depth_noise", &Settings::depth_noise, "depth noise, standard deviation in metres at 1 m (grows with range squared)").range(0.0, 0.1);
+    b.param("profile", &Settings::profile,
+            "sensing profile: clean (exact depth and pose) or realistic (RGB-D camera error model, camera pose error, sparser sweep; "
+            "stages/sim/README.md); a non-zero rgb_noise or depth_noise replaces the profile's")
+        .one_of(sensing_profile_names());
     b.param("shadows", &Settings::shadows, "cast shadow rays");
     b.param("masks", &Settings::masks, "evaluation only: include instance masks, names and ground-truth boxes in the frames");
     b.group(&Settings::failures, bind_failures);

@@ -212,6 +212,182 @@ TEST(TabletopRender, IdenticalSeedsGiveIdenticalFramesAndNoiseDependsOnTheSeed) 
   }
 }
 
+// ---- sensing profiles ----------------------------------------------------------------------------------
+
+TEST(TabletopSensing, CleanProfileRendersExactlyWhatTheRendererAloneDoes) {
+  const Scene s = load_scene(kScenes + "task3_microwave.yaml");
+  WorldOptions o = small(3);
+  TabletopWorld plain(s, o);
+  o.profile = "clean";
+  TabletopWorld clean(s, o);
+  EXPECT_EQ(clean.sensing().name, "clean");
+  EXPECT_EQ(clean.options().views, 3);
+  const auto cams = clean.cameras();
+  ASSERT_EQ(cams.size(), 3u);
+  sgflow::world::RenderOptions ro;  // the renderer's defaults: no noise, no dropout, exposure 1
+  for (int i = 0; i < 3; ++i) {
+    const auto a = plain.render_view(cams[static_cast<std::size_t>(i)], i);
+    const auto b = clean.render_view(cams[static_cast<std::size_t>(i)], i);
+    const auto direct = sgflow::world::render(clean.ray_scene(), cams[static_cast<std::size_t>(i)], sgflow::world::Lighting{}, ro,
+                                              static_cast<std::uint16_t>(clean.objects().size()));
+    EXPECT_EQ(a.image.rgb, direct.rgb);
+    EXPECT_EQ(a.image.depth, direct.depth);
+    EXPECT_EQ(b.image.rgb, direct.rgb);
+    EXPECT_EQ(b.image.depth, direct.depth);
+    EXPECT_TRUE(b.true_pose.isApprox(cams[static_cast<std::size_t>(i)].pose, 0.0));
+  }
+  EXPECT_THROW(sensing_profile("foggy"), std::invalid_argument);
+}
+
+TEST(TabletopSensing, DepthNoiseAndQuantisationHaveTheDocumentedSpread) {
+  // The table plane seen straight down from 0.8 m: depth is quantised to disparity steps (values
+  // 1 / (k * step)) and its spread is the noise (sd depth_noise * z^2) with the step's (step * z^2 / sqrt 12).
+  TabletopWorld w(scene_of("objects:\n  - {class: block, at: [0.25, 0.5]}\n"), small());
+  const auto cam = sgflow::world::Camera::look_at({0.55, 0.0, 0.8}, {0.55, 0.0, 0.0}, 160, 120, 40.0, Eigen::Vector3d::UnitX());
+  const SensingProfile p = sensing_profile("realistic");
+  sgflow::world::RenderOptions ro;
+  ro.shadows = false;
+  ro.depth_noise = p.depth_noise;
+  ro.depth_step = p.depth_step;
+  ro.noise_seed = 11;
+  const auto img = sgflow::world::render(w.ray_scene(), cam, sgflow::world::Lighting{}, ro, 1);
+  double sum = 0, sum2 = 0;
+  int n = 0;
+  for (const float z : img.depth) {
+    ASSERT_GT(z, 0.0F);
+    const double k = 1.0 / (p.depth_step * z);
+    EXPECT_NEAR(k, std::round(k), 1e-2) << z;
+    sum += z;
+    sum2 += static_cast<double>(z) * z;
+    ++n;
+  }
+  const double mean = sum / n, sd = std::sqrt(sum2 / n - mean * mean);
+  const double z2 = 0.8 * 0.8;
+  const double expected = std::sqrt(std::pow(p.depth_noise * z2, 2) + std::pow(p.depth_step * z2, 2) / 12.0);
+  EXPECT_NEAR(mean, 0.8, 0.0005);
+  EXPECT_NEAR(sd, expected, 0.2 * expected) << "measured " << sd << " expected " << expected;
+}
+
+TEST(TabletopSensing, DepthIsMissingBesideEdgesAndOnDarkSurfacesOnly) {
+  // A white and a black block seen from above at 0.6 m. The second imager's shadow: a band of no depth
+  // on the table left of each block, as wide as the disparity difference f * b * (1/z_top - 1/z_table).
+  // The white block stands left in the image (+y), so that its left image edge is its top's edge.
+  TabletopWorld w(scene_of("objects:\n  - {class: block, color: white, at: [0.55, 0.06]}\n  - {class: block, color: black, at: [0.55, -0.08]}\n"), small());
+  const auto cam = sgflow::world::Camera::look_at({0.55, 0.0, 0.6}, {0.55, 0.0, 0.0}, 320, 240, 40.0, Eigen::Vector3d::UnitX());
+  const SensingProfile p = sensing_profile("realistic");
+  sgflow::world::RenderOptions exact;
+  exact.shadows = false;
+  sgflow::world::RenderOptions ro = exact;
+  ro.stereo_baseline = p.stereo_baseline;
+  ro.edge_dropout = p.edge_dropout;
+  ro.edge_jump = p.edge_jump;
+  ro.dark_albedo = p.dark_albedo;
+  ro.dark_dropout = p.dark_dropout;
+  ro.grazing_deg = p.grazing_deg;
+  ro.noise_seed = 5;
+  const auto truth = sgflow::world::render(w.ray_scene(), cam, sgflow::world::Lighting{}, exact, 2);
+  const auto img = sgflow::world::render(w.ray_scene(), cam, sgflow::world::Lighting{}, ro, 2);
+  const int width = 320, height = 240;
+  const int reach = static_cast<int>(cam.fx * p.stereo_baseline * (1.0 / 0.55 - 1.0 / 0.6)) + 1;  // the widest shadow
+  int lost_white = 0, white = 0, lost_black = 0, black = 0, lost_far = 0;
+  for (int y = 0; y < height; ++y) {
+    for (int x = 0; x < width; ++x) {
+      const std::size_t i = static_cast<std::size_t>(y * width + x);
+      ASSERT_GT(truth.depth[i], 0.0F);
+      const bool lost = img.depth[i] == 0.0F;
+      if (!lost) {
+        EXPECT_EQ(img.depth[i], truth.depth[i]);  // no noise asked for: what is kept is exact
+      }
+      // Near a discontinuity: some pixel within `reach` columns (or one row) jumps by more than edge_jump.
+      bool near_edge = false;
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= reach; ++dx) {
+          const int xx = x + dx, yy = y + dy;
+          if (xx < 0 || yy < 0 || xx >= width || yy >= height) continue;
+          near_edge |= std::abs(truth.depth[static_cast<std::size_t>(yy * width + xx)] - truth.depth[i]) > p.edge_jump;
+        }
+      }
+      // Surfaces facing the camera (the blocks' tops, the table); a block's side faces are seen at a
+      // grazing angle and may lose their depth.
+      const std::uint16_t inst = truth.mask[i];
+      const bool top = std::abs(truth.depth[i] - 0.55F) < 1e-3F, table = std::abs(truth.depth[i] - 0.6F) < 1e-3F;
+      if (!(top || table)) continue;
+      if (inst == 1 && !near_edge) {
+        ++white;
+        lost_white += lost;
+      } else if (inst == 2 && !near_edge) {
+        ++black;
+        lost_black += lost;
+      } else if (inst == 0 && !near_edge) {
+        lost_far += lost;
+      }
+    }
+  }
+  EXPECT_GT(white, 50);
+  EXPECT_GT(black, 50);
+  EXPECT_EQ(lost_white, 0);   // a bright flat top keeps its depth
+  EXPECT_EQ(lost_far, 0);     // so does the table away from the edges
+  EXPECT_NEAR(static_cast<double>(lost_black) / black, p.dark_dropout, 0.12);
+  // The shadow band left of the white block, on its middle row.
+  const auto c = cam.project({0.55, 0.06, 0.05});
+  ASSERT_TRUE(c);
+  const int row = static_cast<int>(std::lround(c->y()));
+  int first = -1;
+  for (int x = 0; x < width; ++x) {
+    if (truth.mask[static_cast<std::size_t>(row * width + x)] == 1) {
+      first = x;
+      break;
+    }
+  }
+  ASSERT_GT(first, 0);
+  int band = 0;
+  for (int x = first - 1; x >= 0 && img.depth[static_cast<std::size_t>(row * width + x)] == 0.0F; --x) ++band;
+  const double expected = cam.fx * p.stereo_baseline * (1.0 / 0.55 - 1.0 / 0.6);
+  EXPECT_NEAR(band, expected, 1.5) << "band " << band << " px, expected " << expected;
+}
+
+TEST(TabletopSensing, RealisticProfileRendersFromAPerturbedPoseAndReportsTheCommandedOne) {
+  const Scene s = load_scene(kScenes + "task2_fruit_bowl.yaml");
+  WorldOptions o = small(0);
+  o.width = 32;
+  o.height = 24;
+  o.profile = "realistic";
+  TabletopWorld w(s, o);
+  const SensingProfile& p = w.sensing();
+  EXPECT_EQ(w.options().views, p.views);  // the profile's sparser sweep
+  // Views aim alternately to either side of look_at.
+  const auto cams = w.cameras();
+  ASSERT_EQ(static_cast<int>(cams.size()), p.views);
+  std::vector<double> dt;
+  std::vector<double> angles;
+  for (int round = 0; round < 60; ++round) {
+    o.seed = static_cast<std::uint64_t>(round + 1);
+    TabletopWorld wr(s, o);
+    for (int i = 0; i < p.views; ++i) {
+      const auto v = wr.render_view(cams[static_cast<std::size_t>(i)], i);
+      EXPECT_TRUE(v.camera.pose.isApprox(cams[static_cast<std::size_t>(i)].pose));  // what perception is told
+      const Eigen::Isometry3d e = cams[static_cast<std::size_t>(i)].pose.inverse() * v.true_pose;
+      for (int k = 0; k < 3; ++k) dt.push_back(e.translation()[k]);
+      angles.push_back(Eigen::AngleAxisd(e.linear()).angle() * 180.0 / 3.14159265358979);
+    }
+  }
+  double s2 = 0;
+  for (const double d : dt) s2 += d * d;
+  const double sd_m = std::sqrt(s2 / static_cast<double>(dt.size()));
+  double a2 = 0;
+  for (const double a : angles) a2 += a * a;
+  const double rms_deg = std::sqrt(a2 / static_cast<double>(angles.size()));
+  EXPECT_NEAR(sd_m, p.pose_sd_m, 0.15 * p.pose_sd_m);
+  EXPECT_NEAR(rms_deg, p.pose_sd_deg, 0.15 * p.pose_sd_deg);
+  // The views look alternately left and right of look_at by the profile's scan.
+  for (std::size_t i = 0; i + 1 < cams.size(); ++i) {
+    const Eigen::Vector3d a = cams[i].pose.linear().col(2), b = cams[i + 1].pose.linear().col(2);
+    const Eigen::Vector3d to_a = s.camera.look_at - cams[i].pose.translation(), to_b = s.camera.look_at - cams[i + 1].pose.translation();
+    const double side_a = a.cross(to_a.normalized()).z(), side_b = b.cross(to_b.normalized()).z();
+    EXPECT_LT(side_a * side_b, 0.0) << i;
+  }
+}
+
 TEST(TabletopRender, ShadowsDarkenTheTableBesideAnObject) {
   const std::string scene = "objects:\n  - {class: cereal_box, at: [0.55, 0.0]}\n";
   WorldOptions lit = small();

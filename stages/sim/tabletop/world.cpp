@@ -111,12 +111,41 @@ std::vector<std::pair<Mesh, Material>> object_meshes(const Object& o) {
   return out;
 }
 
-TabletopWorld::TabletopWorld(Scene scene, WorldOptions options) : scene_(std::move(scene)), options_(options) {
+// The realistic profile's figures and their sources are in stages/sim/README.md ("Sensing profiles").
+SensingProfile sensing_profile(const std::string& name) {
+  SensingProfile p;
+  p.name = name;
+  if (name == "clean") return p;
+  if (name != "realistic") throw std::invalid_argument("unknown sensing profile '" + name + "' (clean or realistic)");
+  p.rgb_noise = 3.0F;
+  p.depth_noise = 0.003F;
+  p.depth_step = 0.0028F;
+  p.stereo_baseline = 0.05F;
+  p.edge_dropout = 0.5F;
+  p.edge_jump = 0.02F;
+  p.dark_albedo = 0.12F;
+  p.dark_dropout = 0.7F;
+  p.grazing_deg = 78.0F;
+  p.exposure_sd = 0.12;
+  p.pose_sd_m = 0.004;
+  p.pose_sd_deg = 1.0;
+  p.views = 5;
+  p.scan = 0.14;
+  return p;
+}
+
+const std::vector<std::string>& sensing_profile_names() {
+  static const std::vector<std::string> names{"clean", "realistic"};
+  return names;
+}
+
+TabletopWorld::TabletopWorld(Scene scene, WorldOptions options)
+    : scene_(std::move(scene)), options_(options), sensing_(sensing_profile(options_.profile)) {
   objects_ = options_.randomize ? random_configuration(scene_, options_.seed) : scene_.objects;
   if (options_.single_view) {
     for (const auto& o : scene_.single_view.occluders) objects_.push_back(o);
   }
-  if (options_.views <= 0) options_.views = scene_.camera.views;
+  if (options_.views <= 0) options_.views = sensing_.views > 0 ? sensing_.views : scene_.camera.views;
   home_ = {scene_.table.center.x() - 0.25, 0.0, 0.45};
   gripper_ = home_;
 }
@@ -179,7 +208,15 @@ std::vector<world::Camera> TabletopWorld::cameras() const {
   CameraPath path = scene_.camera;
   path.views = options_.views;
   for (int v = 0; v < path.views; ++v) {
-    cams.push_back(world::Camera::look_at(camera_eye(path, v), path.look_at, options_.width, options_.height, options_.hfov_deg));
+    const Eigen::Vector3d eye = camera_eye(path, v);
+    Eigen::Vector3d target = path.look_at;
+    if (sensing_.scan > 0) {
+      // Alternate views aim to either side of look_at: objects near the table's sides leave the view
+      // and come back.
+      const Eigen::Vector3d ahead = Eigen::Vector3d(target.x() - eye.x(), target.y() - eye.y(), 0.0).normalized();
+      target += (v % 2 == 0 ? 1.0 : -1.0) * sensing_.scan * Eigen::Vector3d(-ahead.y(), ahead.x(), 0.0);
+    }
+    cams.push_back(world::Camera::look_at(eye, target, options_.width, options_.height, options_.hfov_deg));
   }
   return cams;
 }
@@ -191,9 +228,36 @@ View TabletopWorld::render_view(const world::Camera& camera, int view_index) {
   ro.rgb_noise = options_.rgb_noise;
   ro.depth_noise = options_.depth_noise;
   ro.noise_seed = mix(mix(options_.seed, static_cast<std::uint64_t>(step_)), static_cast<std::uint64_t>(view_index));
+  if (ro.rgb_noise <= 0) ro.rgb_noise = sensing_.rgb_noise;
+  if (ro.depth_noise <= 0) ro.depth_noise = sensing_.depth_noise;
+  ro.depth_step = sensing_.depth_step;
+  ro.stereo_baseline = sensing_.stereo_baseline;
+  ro.edge_dropout = sensing_.edge_dropout;
+  ro.edge_jump = sensing_.edge_jump;
+  ro.dark_albedo = sensing_.dark_albedo;
+  ro.dark_dropout = sensing_.dark_dropout;
+  ro.grazing_deg = sensing_.grazing_deg;
   View v;
   v.camera = camera;
-  v.image = world::render(ray_scene(), camera, world::Lighting{}, ro, static_cast<std::uint16_t>(objects_.size()));
+  world::Camera rendered = camera;
+  if (sensing_.pose_sd_m > 0 || sensing_.pose_sd_deg > 0 || sensing_.exposure_sd > 0) {
+    // The arm's kinematic error: the camera is not quite where it was commanded to be. Seeded per
+    // episode, step and view, apart from the image noise.
+    std::mt19937_64 rng(mix(ro.noise_seed, 0x706F7365ULL));
+    std::normal_distribution<double> normal(0.0, 1.0);
+    const Eigen::Vector3d dt(normal(rng), normal(rng), normal(rng));
+    Eigen::Vector3d axis(normal(rng), normal(rng), normal(rng));
+    const double angle = sensing_.pose_sd_deg * std::numbers::pi / 180.0 * normal(rng);
+    const double gain = std::exp(sensing_.exposure_sd * normal(rng));
+    if (axis.norm() < 1e-12) axis = Eigen::Vector3d::UnitZ();
+    Eigen::Isometry3d error = Eigen::Isometry3d::Identity();
+    error.translate(sensing_.pose_sd_m * dt);
+    error.rotate(Eigen::AngleAxisd(angle, axis.normalized()));
+    rendered.pose = camera.pose * error;  // in the camera frame: a shift of the optical centre and a turn about it
+    ro.exposure = static_cast<float>(gain);
+  }
+  v.true_pose = rendered.pose;
+  v.image = world::render(ray_scene(), rendered, world::Lighting{}, ro, static_cast<std::uint16_t>(objects_.size()));
   return v;
 }
 

@@ -22,6 +22,30 @@ struct FailureRates {
   double blocked = 0;     // something gets in the way: nothing moves, the result names it
 };
 
+/// A sensing profile (stages/sim/README.md "Sensing profiles"): the depth camera's error model, the RGB
+/// camera's noise and exposure, the arm's camera pose error and the pattern of the sweep. `clean` is the
+/// exact sensor of the original world; `realistic` a structured-light / stereo RGB-D camera on an arm.
+struct SensingProfile {
+  std::string name = "clean";
+  float rgb_noise = 0;         // 8-bit levels
+  float depth_noise = 0;       // metres at 1 m (grows with range squared)
+  float depth_step = 0;        // depth quantisation step at 1 m (grows with range squared)
+  float stereo_baseline = 0;   // metres: occlusion of the projector / second imager at object edges
+  float edge_dropout = 0;      // probability of no depth at a depth discontinuity
+  float edge_jump = 0.02F;     // metres: a discontinuity
+  float dark_albedo = 0;       // albedo luminance below which ...
+  float dark_dropout = 0;      // ... a pixel gives no depth with this probability
+  float grazing_deg = 0;       // no depth beyond this angle of incidence (0: off)
+  double exposure_sd = 0;      // per view: the RGB gain is exp(N(0, exposure_sd))
+  double pose_sd_m = 0;        // per view and axis: the rendered camera's position error, metres
+  double pose_sd_deg = 0;      // per view: the rendered camera's rotation error (about a random axis), degrees
+  int views = 0;               // views per sweep when neither the stage nor the caller says (0: the scene's)
+  double scan = 0;             // metres: view v aims at look_at moved sideways by (-1)^v * scan
+};
+/// The profile of that name: clean or realistic. Throws std::invalid_argument for another name.
+SensingProfile sensing_profile(const std::string& name);
+const std::vector<std::string>& sensing_profile_names();
+
 struct WorldOptions {
   int width = 640;
   int height = 480;
@@ -32,6 +56,7 @@ struct WorldOptions {
   bool masks = true;
   float rgb_noise = 0.0F;     // 8-bit levels
   float depth_noise = 0.0F;   // metres at 1 m range (grows with range squared)
+  std::string profile = "clean";  // sensing_profile(); a non-zero rgb_noise / depth_noise above replaces the profile's
   bool randomize = false;     // start from a seeded random configuration of the scene
   std::uint64_t seed = 1;
   FailureRates failures;
@@ -39,8 +64,9 @@ struct WorldOptions {
 };
 
 struct View {
-  world::Camera camera;
+  world::Camera camera;                  // the commanded camera (its pose is what the frame carries)
   world::RgbdImage image;
+  Eigen::Isometry3d true_pose = Eigen::Isometry3d::Identity();  // where the camera really was (evaluation only)
 };
 
 /// What an action did. `outcome` is one of success, grasp_miss, dropped, misplaced, blocked, refused.
@@ -67,9 +93,13 @@ class TabletopWorld {
   [[nodiscard]] const std::vector<Object>& objects() const { return objects_; }
   [[nodiscard]] std::vector<Object>& mutable_objects();
   [[nodiscard]] int step() const { return step_; }
+  [[nodiscard]] const SensingProfile& sensing() const { return sensing_; }
+  /// The commanded cameras of the sweep (what perception is told).
   [[nodiscard]] std::vector<world::Camera> cameras() const;
   /// Renders every view of the current state.
   [[nodiscard]] std::vector<View> capture();
+  /// Renders one view: `camera` is the commanded pose and is what the view carries; the image is
+  /// rendered from it moved by the profile's pose error (the true pose, `View::true_pose`).
   [[nodiscard]] View render_view(const world::Camera& camera, int view_index);
   [[nodiscard]] std::vector<Relation> truth() const { return relations(objects_); }
 
@@ -85,6 +115,7 @@ class TabletopWorld {
 
   Scene scene_;
   WorldOptions options_;
+  SensingProfile sensing_;
   std::vector<Object> objects_;
   int step_ = 0;
   Eigen::Vector3d home_;

@@ -242,6 +242,7 @@ class NoiseSource {
     for (int i = 0; i < 4; ++i) sum += static_cast<float>(next() >> 8) * (1.0F / 16777216.0F);
     return (sum - 2.0F) * 1.7320508F;  // variance of the sum is 4/12
   }
+  float uniform() { return static_cast<float>(next() >> 8) * (1.0F / 16777216.0F); }  // in [0, 1)
 
  private:
   std::uint32_t next() {
@@ -295,6 +296,13 @@ RgbdImage render(const RayScene& scene, const Camera& camera, const Lighting& li
   alignas(64) int shadow_valid[16];
   float dir_dot[16];
   int px[16], py[16];
+  // The realistic model's per-pixel surface facts (reflectance, angle of incidence), kept only when used.
+  const bool surface_dropout = options.dark_dropout > 0 || options.grazing_deg > 0;
+  std::vector<float> luminance, incidence;
+  if (surface_dropout) {
+    luminance.assign(n, 1.0F);
+    incidence.assign(n, 1.0F);
+  }
   Eigen::Vector3f normal[16], point[16], albedo[16];
 
   for (int ty = 0; ty < camera.height; ty += 4) {
@@ -377,6 +385,10 @@ RgbdImage render(const RayScene& scene, const Camera& camera, const Lighting& li
           c = albedo[k].cwiseProduct(light.light_color * (lit ? lambert * (1.0F - light.ambient) : 0.0F) +
                                      Eigen::Vector3f::Constant(sky));
           img.depth[idx] = rh.ray.tfar[k] * dir_dot[k];
+          if (surface_dropout) {
+            luminance[idx] = 0.2126F * albedo[k].x() + 0.7152F * albedo[k].y() + 0.0722F * albedo[k].z();
+            incidence[idx] = -normal[k].dot(Eigen::Vector3f(rh.ray.dir_x[k], rh.ray.dir_y[k], rh.ray.dir_z[k]));
+          }
           if (options.masks) {
             const std::uint16_t inst = impl.instances[rh.hit.geomID[k]];
             img.mask[idx] = inst;
@@ -402,6 +414,50 @@ RgbdImage render(const RayScene& scene, const Camera& camera, const Lighting& li
     }
   }
 
+  if (options.exposure != 1.0F) {
+    for (auto& c : img.rgb) c = to_byte(options.exposure * static_cast<float>(c));
+  }
+  const bool realistic_depth = options.depth_step > 0 || options.stereo_baseline > 0 || options.edge_dropout > 0 || surface_dropout;
+  if (realistic_depth) {
+    // Dropouts are decided on the exact depth, before noise and quantisation, with their own generator
+    // (the noise below draws the same numbers as without them).
+    NoiseSource drop(options.noise_seed ^ 0x5DEECE66DULL);
+    auto uniform = [&drop] { return drop.uniform(); };
+    const std::vector<float> exact = img.depth;
+    const int w = camera.width, h = camera.height;
+    const float fb = static_cast<float>(camera.fx) * options.stereo_baseline;  // disparity (px) = fb / z
+    const float cos_grazing = options.grazing_deg > 0 ? std::cos(options.grazing_deg * 3.14159265F / 180.0F) : -1.0F;
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        const std::size_t i = static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x);
+        const float z = exact[i];
+        if (z <= 0) continue;
+        bool lost = false;
+        // Occlusion of the second viewpoint (displaced by the baseline along +x): a surface point is
+        // hidden when a nearer surface within the disparity difference to its right covers it.
+        if (fb > 0) {
+          const int reach = std::min(w - 1 - x, static_cast<int>(fb / z) + 1);
+          for (int d = 1; d <= reach && !lost; ++d) {
+            const float zq = exact[i + static_cast<std::size_t>(d)];
+            lost = zq > 0 && zq < z && fb * (1.0F / zq - 1.0F / z) >= static_cast<float>(d);
+          }
+        }
+        if (!lost && options.edge_dropout > 0) {
+          bool edge = false;
+          if (x > 0) edge |= std::abs(exact[i - 1] - z) > options.edge_jump;
+          if (x + 1 < w) edge |= std::abs(exact[i + 1] - z) > options.edge_jump;
+          if (y > 0) edge |= std::abs(exact[i - static_cast<std::size_t>(w)] - z) > options.edge_jump;
+          if (y + 1 < h) edge |= std::abs(exact[i + static_cast<std::size_t>(w)] - z) > options.edge_jump;
+          if (edge) lost = uniform() < options.edge_dropout;
+        }
+        if (!lost && surface_dropout) {
+          if (options.dark_dropout > 0 && luminance[i] < options.dark_albedo) lost = uniform() < options.dark_dropout;
+          if (incidence[i] < cos_grazing) lost = true;
+        }
+        if (lost) img.depth[i] = 0.0F;
+      }
+    }
+  }
   if (options.rgb_noise > 0 || options.depth_noise > 0) {
     NoiseSource noise(options.noise_seed);
     for (std::size_t i = 0; i < n; ++i) {
@@ -414,6 +470,13 @@ RgbdImage render(const RayScene& scene, const Camera& camera, const Lighting& li
         const float z = img.depth[i];
         img.depth[i] = std::max(0.0F, z + options.depth_noise * z * z * noise.gaussian());
       }
+    }
+  }
+  if (options.depth_step > 0) {
+    // Disparity is measured in steps: depth takes the values 1 / (k * step) for whole k, about
+    // depth_step * z^2 apart at range z.
+    for (auto& z : img.depth) {
+      if (z > 0) z = 1.0F / (options.depth_step * std::max(1.0F, std::round(1.0F / (options.depth_step * z))));
     }
   }
   return img;

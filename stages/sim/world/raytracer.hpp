@@ -93,6 +93,17 @@ struct RenderOptions {
   float depth_noise = 0.0F;   // standard deviation at 1 m, growing with the square of the range (structured light)
   std::uint64_t noise_seed = 0;
   float max_range = 10.0F;    // metres; farther surfaces give depth 0 (no return)
+  // The realistic sensor model (stages/sim/README.md "Sensing profiles"); every one off by default, and
+  // with all of them off the image is bit-identical to the renderer without them.
+  float depth_step = 0.0F;        // depth quantisation: the step at 1 m in metres, growing with range squared (disparity steps)
+  float stereo_baseline = 0.0F;   // metres between the depth camera and its projector / second imager (along the image x axis):
+                                  // surfaces the second one cannot see (left of a nearer edge) give no depth
+  float edge_dropout = 0.0F;      // probability that a pixel at a depth discontinuity (a 4-neighbour more than edge_jump away) gives no depth
+  float edge_jump = 0.02F;        // metres: what counts as a discontinuity
+  float dark_albedo = 0.0F;       // surfaces with an albedo luminance below it return too little light ...
+  float dark_dropout = 0.0F;      // ... and give no depth with this probability
+  float grazing_deg = 0.0F;       // surfaces seen more obliquely than this angle of incidence give no depth (0: off)
+  float exposure = 1.0F;          // gain on the 8-bit RGB values (auto-exposure of this view)
 };
 
 struct InstanceBox {
