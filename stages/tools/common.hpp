@@ -3,6 +3,7 @@
 #pragma once
 
 #include "episodes.hpp"
+#include "world.hpp"
 
 #include <evaluation.hpp>
 
@@ -33,12 +34,29 @@ inline std::vector<std::string> task_scenes() {
   return out;
 }
 
+/// The scenes where identity is hard (several same-class instances close together, look-alike classes,
+/// objects at the table's sides): examples/scenes/tabletop/identity_*.yaml.
+inline std::vector<std::string> identity_scenes() {
+  std::vector<std::string> out;
+  const std::string dir = project_file("examples/scenes/tabletop");
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("identity", 0) == 0 && e.path().extension() == ".yaml") out.push_back(e.path().string());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
 inline void add_episode_options(CLI::App* app, EpisodeOptions& o) {
   app->add_option("--scenes", o.scenes, "Scene files (default: the five tasks' scenes under examples/scenes/tabletop)");
   app->add_option("--palette", o.palette, "Detector palette (default: examples/models/tabletop_palette.yaml)");
   app->add_option("--episodes", o.episodes, "Episodes to simulate")->capture_default_str()->check(CLI::Range(1, 1000000));
   app->add_option("--actions", o.actions, "Random pick_and_place actions per episode (a capture sweep after each)")->capture_default_str()->check(CLI::Range(0, 100));
-  app->add_option("--views", o.views, "Views per sweep")->capture_default_str()->check(CLI::Range(1, 360));
+  app->add_option("--views", o.views, "Views per sweep (0: the profile's, clean 8 and realistic 5)")->capture_default_str()->check(CLI::Range(0, 360));
+  app->add_option("--profile", o.profile, "Sensing profile of the world: clean or realistic (stages/sim/README.md)")
+      ->capture_default_str()
+      ->check(CLI::IsMember(tabletop::sensing_profile_names()));
   app->add_option("--width", o.width, "Image width")->capture_default_str()->check(CLI::Range(16, 4096));
   app->add_option("--height", o.height, "Image height")->capture_default_str()->check(CLI::Range(16, 4096));
   app->add_option("--seed", o.seed, "Seed of the configurations and actions")->capture_default_str();
@@ -49,6 +67,10 @@ inline void add_episode_options(CLI::App* app, EpisodeOptions& o) {
 inline void resolve_defaults(EpisodeOptions& o) {
   if (o.scenes.empty()) o.scenes = task_scenes();
   if (o.palette.empty()) o.palette = project_file("examples/models/tabletop_palette.yaml");
+  if (o.views <= 0) {
+    const int profile_views = tabletop::sensing_profile(o.profile).views;
+    o.views = profile_views > 0 ? profile_views : 8;
+  }
 }
 
 /// Writes `path` whole or not at all: `write(temp)` writes a temporary file beside it (".partial-PID-NAME",

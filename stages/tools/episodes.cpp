@@ -63,6 +63,7 @@ std::vector<Sweep> simulate_episode(const EpisodeOptions& o, const tabletop::Sce
   wo.width = o.width;
   wo.height = o.height;
   wo.views = o.views;
+  wo.profile = o.profile;
   wo.randomize = o.randomize;
   wo.seed = o.seed * 1000003ULL + static_cast<std::uint64_t>(e);
   wo.rgb_noise = static_cast<float>(o.rgb_noise);

@@ -24,7 +24,8 @@ struct EpisodeOptions {
   std::string palette;               // detector palette
   int episodes = 10;
   int actions = 2;                   // random pick_and_place actions per episode (a sweep after each)
-  int views = 8;
+  int views = 0;                     // 0: the sensing profile's (resolve_defaults: clean 8, realistic 5)
+  std::string profile = "clean";     // sensing profile of the world (tabletop::sensing_profile)
   int width = 320, height = 240;
   std::uint64_t seed = 1;
   bool randomize = true;             // start each episode from a seeded random configuration

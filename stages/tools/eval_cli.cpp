@@ -495,10 +495,11 @@ int eval_tracker(EpisodeOptions o, const std::string& dancetrack, const NoiseMod
 
   // Simulator sweeps: detector.segment + tracker.ocsort against instance ground truth.
   std::vector<tracker::MotFrame> all;
-  int sweeps = 0, objects = 0, duplicated = 0;
+  int sweeps = 0;
+  tracker::Fragmentation fragments;
   const bool stopped = interruptible([&] {
    run_episodes(o, [&](const Sweep& s) {
-    std::map<std::string, std::set<unsigned>> ids_of;
+    std::vector<std::pair<std::string, std::uint32_t>> observed;
     for (std::size_t i = 0; i < s.frames.size(); ++i) {
       tracker::MotFrame mf;
       for (const auto& g : detector::truth_boxes(s.frames[i], 150)) {
@@ -511,14 +512,11 @@ int eval_tracker(EpisodeOptions o, const std::string& dancetrack, const NoiseMod
       for (const auto& t : s.tracks[i].tracks) {
         if (!t.visible) continue;
         mf.tracks.push_back({sweeps * 100000 + static_cast<int>(t.id), t.box});
-        if (!t.truth.empty()) ids_of[t.truth].insert(t.id);
+        observed.emplace_back(t.truth, t.id);
       }
       all.push_back(mf);
     }
-    for (const auto& [name, ids] : ids_of) {
-      ++objects;
-      duplicated += ids.size() > 1 ? 1 : 0;
-    }
+    fragments += tracker::sweep_fragmentation(observed);
     ++sweeps;
     check_interrupt();
    }, true);
@@ -526,9 +524,79 @@ int eval_tracker(EpisodeOptions o, const std::string& dancetrack, const NoiseMod
   std::printf("Simulator: %d sweeps of %d views (%zu scenes, %d episodes, seed %llu), detector.segment + tracker.ocsort:\n", sweeps, o.views, o.scenes.size(),
               o.episodes, static_cast<unsigned long long>(o.seed));
   print_mot("tabletop sweeps", tracker::evaluate_mot(all));
-  std::printf("  objects tracked under more than one id within a sweep: %d of %d (%.1f %%; E-RGCN merges these)\n", duplicated, objects,
-              objects ? 100.0 * duplicated / objects : 0.0);
+  std::printf("  objects tracked under more than one id within a sweep: %d of %d (%.1f %%; E-RGCN merges these)\n", fragments.fragmented, fragments.objects,
+              100.0 * fragments.rate());
   return stopped ? interrupted_exit() : 0;
+}
+
+// sgflow eval fragmentation: per sensing profile and seed, the share of ground-truth objects that
+// tracker.ocsort covers with two or more ids within a sweep (what E-RGCN has to merge), and the
+// detector's precision and recall on the same frames; mean and sample standard deviation over the seeds.
+int eval_fragmentation(EpisodeOptions o, const std::vector<std::string>& profiles, int seeds) {
+  if (o.scenes.empty()) {
+    o.scenes = task_scenes();
+    for (const auto& f : identity_scenes()) o.scenes.push_back(f);
+  }
+  const int views_given = o.views;
+  const std::uint64_t first_seed = o.seed;
+  std::printf("Fragmentation: ground-truth objects covered by two or more track ids within one sweep (detector.segment + tracker.ocsort), "
+              "%zu scenes, %d episodes of %d actions per seed, seeds %llu..%llu, %dx%d\n",
+              o.scenes.size(), o.episodes, o.actions, static_cast<unsigned long long>(first_seed),
+              static_cast<unsigned long long>(first_seed + static_cast<std::uint64_t>(seeds) - 1), o.width, o.height);
+  evaluation::stop_between_units();
+  bool stopped = false;
+  for (const auto& profile : profiles) {
+    if (interrupted()) break;
+    o.profile = profile;
+    o.views = views_given;
+    resolve_defaults(o);
+    std::printf("\nprofile %s, %d views per sweep\n", profile.c_str(), o.views);
+    std::printf("  %-6s %7s %8s %10s %13s %9s %7s\n", "seed", "sweeps", "objects", "fragmented", "fragmentation", "precision", "recall");
+    std::vector<double> rates, precisions, recalls;
+    std::map<std::string, tracker::Fragmentation> per_scene;
+    for (int k = 0; k < seeds && !interrupted(); ++k) {
+      EpisodeOptions run = o;
+      run.seed = first_seed + static_cast<std::uint64_t>(k);
+      tracker::Fragmentation total;
+      detector::DetectionEvaluator ev;
+      int sweeps = 0;
+      stopped = interruptible([&] {
+        run_episodes(run, [&](const Sweep& s) {
+          std::vector<std::pair<std::string, std::uint32_t>> observed;
+          for (std::size_t i = 0; i < s.frames.size(); ++i) {
+            ev.add(s.detections[i].detections, detector::truth_boxes(s.frames[i], 150));
+            for (const auto& t : s.tracks[i].tracks) {
+              if (t.visible) observed.emplace_back(t.truth, t.id);
+            }
+          }
+          const tracker::Fragmentation f = tracker::sweep_fragmentation(observed);
+          total += f;
+          per_scene[std::filesystem::path(s.scene).stem().string()] += f;
+          ++sweeps;
+          check_interrupt();
+        });
+      }) || stopped;
+      if (stopped) break;
+      const auto d = ev.score();
+      rates.push_back(100.0 * total.rate());
+      precisions.push_back(d.precision);
+      recalls.push_back(d.recall);
+      std::printf("  %-6llu %7d %8d %10d %12.1f%% %9.3f %7.3f\n", static_cast<unsigned long long>(run.seed), sweeps, total.objects, total.fragmented,
+                  100.0 * total.rate(), d.precision, d.recall);
+    }
+    if (rates.empty()) break;
+    const auto r = mean_sd(rates), p = mean_sd(precisions), c = mean_sd(recalls);
+    std::printf("  %-6s %7s %8s %10s %6.1f ± %4.1f%% %4.3f±%.3f %4.3f±%.3f   (mean ± sd over %zu seeds)\n", "all", "", "", "", r.first, r.second, p.first,
+                p.second, c.first, c.second, rates.size());
+    std::printf("  per scene (all seeds): ");
+    bool first = true;
+    for (const auto& [scene, f] : per_scene) {
+      std::printf("%s%s %d/%d (%.0f%%)", first ? "" : ", ", scene.c_str(), f.fragmented, f.objects, 100.0 * f.rate());
+      first = false;
+    }
+    std::printf("\n");
+  }
+  return stopped || interrupted() ? interrupted_exit() : 0;
 }
 
 int eval_sgg2d(EpisodeOptions o, const std::string& model_file) {
@@ -1113,6 +1181,20 @@ int main(int argc, char** argv) {
     rel_file->excludes(sgg->get_option(name));
   }
 
+  EpisodeOptions frag;
+  frag.seed = 1000;
+  frag.episodes = 18;  // two per default scene
+  std::vector<std::string> frag_profiles = tabletop::sensing_profile_names();
+  int frag_seeds = 5;
+  auto* fra = app.add_subcommand("fragmentation", "Per sensing profile: the share of objects tracked under two or more ids within a sweep, and the detector's "
+                                                  "precision and recall, per seed and as mean ± sd (default scenes: the tasks' and the identity scenes)");
+  add_episode_options(fra, frag);
+  fra->remove_option(fra->get_option("--profile"));
+  fra->add_option("--profile", frag_profiles, "Sensing profiles to measure (clean, realistic)")
+      ->capture_default_str()
+      ->check(CLI::IsMember(tabletop::sensing_profile_names()));
+  fra->add_option("--seeds", frag_seeds, "Seeds from --seed (mean and standard deviation over them)")->capture_default_str()->check(CLI::Range(1, 1000));
+
   const std::string scene_default = "examples/scenes/tabletop/crowded.yaml";
   std::string scene = scene_default;
   int views = 8, width = 640, height = 480;
@@ -1238,6 +1320,7 @@ int main(int argc, char** argv) {
     if (*det) return eval_detector(o);
     if (*mot) return eval_mot(mot_gt, mot_results, mot_pre, mot_json);
     if (*trk) return eval_tracker(o, dancetrack, noise, noise_seed, noise_seeds);
+    if (*fra) return eval_fragmentation(frag, frag_profiles, frag_seeds);
     if (*sgg && !rel.file.empty()) {
       const auto stages = relation_stages(rel);
       const bool with_onnx = std::find(stages.begin(), stages.end(), "onnx") != stages.end();

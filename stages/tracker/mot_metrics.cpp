@@ -7,6 +7,7 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 
@@ -202,6 +203,19 @@ MotScores evaluate_mot(const std::vector<MotFrame>& seq) {
     }
   }
   return s;
+}
+
+Fragmentation sweep_fragmentation(const std::vector<std::pair<std::string, std::uint32_t>>& observations) {
+  std::map<std::string, std::set<std::uint32_t>> ids;
+  for (const auto& [object, id] : observations) {
+    if (!object.empty()) ids[object].insert(id);
+  }
+  Fragmentation f;
+  for (const auto& entry : ids) {
+    ++f.objects;
+    if (entry.second.size() > 1) ++f.fragmented;
+  }
+  return f;
 }
 
 }  // namespace sgflow::tracker

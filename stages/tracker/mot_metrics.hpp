@@ -11,7 +11,9 @@
 
 #include <sgflow/msg/geometry.hpp>
 
+#include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace sgflow::tracker {
@@ -39,6 +41,21 @@ struct MotScores {
 };
 
 MotScores evaluate_mot(const std::vector<MotFrame>& sequence);
+
+/// Identity fragmentation of one sweep (paper 000's problem): of the ground-truth objects some track
+/// covered, those covered by two or more distinct track ids. `observations` holds one (object, track id)
+/// pair per visible track per frame of the sweep; an empty object name (a track on no object) is skipped.
+struct Fragmentation {
+  int objects = 0;     // ground-truth objects covered by at least one track
+  int fragmented = 0;  // of them, covered by two or more track ids
+  [[nodiscard]] double rate() const { return objects > 0 ? static_cast<double>(fragmented) / objects : 0.0; }
+  Fragmentation& operator+=(const Fragmentation& o) {
+    objects += o.objects;
+    fragmented += o.fragmented;
+    return *this;
+  }
+};
+Fragmentation sweep_fragmentation(const std::vector<std::pair<std::string, std::uint32_t>>& observations);
 
 /// A MOTChallenge text file (frame,id,x,y,w,h,conf,class,visibility...): boxes grouped by frame (1-based
 /// frame numbers become indices frame - 1). Rows with conf == 0 are skipped (ignored regions). Throws

@@ -69,6 +69,31 @@ TEST(MotMetrics, PerfectTrackingScoresOne) {
   EXPECT_EQ(s.id_switches, 0);
 }
 
+TEST(Fragmentation, CountsObjectsWithTwoOrMoreIdsInASweep) {
+  // Five frames of one sweep: apple_1 keeps id 3; apple_2 is lost after frame 2 and comes back as id 8;
+  // block_1 is covered by ids 4 and 5 in the same frame (a split region); lemon_1 once by id 6; one
+  // track covers no object. Two of four objects are fragmented.
+  const std::vector<std::pair<std::string, std::uint32_t>> obs = {
+      {"apple_1", 3}, {"apple_2", 7}, {"block_1", 4}, {"block_1", 5}, {"", 9},
+      {"apple_1", 3}, {"apple_2", 7}, {"block_1", 4},
+      {"apple_1", 3}, {"lemon_1", 6},
+      {"apple_1", 3}, {"apple_2", 8}, {"block_1", 4},
+      {"apple_1", 3}, {"apple_2", 8}, {"", 10}};
+  const Fragmentation f = sweep_fragmentation(obs);
+  EXPECT_EQ(f.objects, 4);
+  EXPECT_EQ(f.fragmented, 2);
+  EXPECT_DOUBLE_EQ(f.rate(), 0.5);
+  // Sweeps add up object by object; an empty sweep counts nothing and its rate is 0.
+  Fragmentation total = sweep_fragmentation({});
+  EXPECT_EQ(total.objects, 0);
+  EXPECT_DOUBLE_EQ(total.rate(), 0.0);
+  total += f;
+  total += sweep_fragmentation({{"apple_1", 1}, {"apple_1", 1}});
+  EXPECT_EQ(total.objects, 5);
+  EXPECT_EQ(total.fragmented, 2);
+  EXPECT_DOUBLE_EQ(total.rate(), 0.4);
+}
+
 TEST(MotMetrics, AMissedFrameHalvesDetectionAndAssociation) {
   // Ground truth in two frames, the tracker in the first only: DetA = 1/2; the one TP's id pair has
   // association IoU 1 / (2 + 1 - 1) = 1/2; HOTA = 1/2 at every alpha; LocA = 1; MOTA = 1/2.
