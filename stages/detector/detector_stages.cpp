@@ -49,6 +49,7 @@ class SegmentStage : public Stage {
   struct Settings : SegmentOptions {
     std::string palette;
     double min_score = 0.0;
+    bool denoise = false;
   };
   static void bind(ParamBinder<Settings>& b) {
     b.required_input_path("palette", &Settings::palette,
@@ -63,6 +64,8 @@ class SegmentStage : public Stage {
     b.param("min_pixels", &Settings::min_pixels, "segments with fewer pixels are not reported").at_least(1);
     b.param("max_cost", &Settings::max_cost, "segments whose best class costs more are dropped as unknown (counted)").at_least(0.0);
     b.param("min_score", &Settings::min_score, "detections with a lower score are dropped").range(0.0, 1.0);
+    b.param("denoise", &Settings::denoise,
+            "clean up a real depth camera's frame first: 3x3 median of each colour channel, 5x5 median of the valid depths (fills small holes)");
   }
 
   static Contract contract() {
@@ -79,6 +82,7 @@ class SegmentStage : public Stage {
   Status open(const Params& p) override {
     const Settings s = read_params(p, &bind);
     min_score_ = s.min_score;
+    denoise_ = s.denoise;
     try {
       segmenter_ = std::make_unique<Segmenter>(Palette::load(s.palette), s);
     } catch (const std::exception& e) {
@@ -91,7 +95,12 @@ class SegmentStage : public Stage {
     const auto frame = ctx.get(kFrames);
     Detections out;
     if (usable(ctx, *frame, out, true)) {
-      const SegmentResult r = segmenter_->segment(*frame);
+      msg::RgbdFrame cleaned;
+      if (denoise_) {
+        cleaned = *frame;  // the evaluation masks too (they name each detection's object)
+        denoise_frame(*frame, cleaned);
+      }
+      const SegmentResult r = segmenter_->segment(denoise_ ? cleaned : *frame);
       if (r.invalid_depth > 0) ctx.count("invalid_depth_pixels", r.invalid_depth);
       ctx.count("unknown_segments", r.unknown);
       for (const auto& s : r.segments) {
@@ -106,6 +115,7 @@ class SegmentStage : public Stage {
  private:
   std::unique_ptr<Segmenter> segmenter_;
   double min_score_ = 0;
+  bool denoise_ = false;
 };
 
 // Darknet YOLO and YOLOv8-style ONNX share everything but the network loader and the output decoder.

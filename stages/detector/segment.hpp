@@ -66,6 +66,14 @@ struct SegmentResult {
   int invalid_depth = 0;          // NaN, infinite or negative depth values (treated as no return)
 };
 
+/// The sensor clean-up before segmentation (detector.segment's `denoise`), for real depth cameras: each
+/// colour channel through a 3x3 median (edge-preserving: RGB noise no longer breaks the chromaticity
+/// test inside dark regions) and each depth pixel replaced by the median of the valid (positive, finite)
+/// depths of its 5x5 window when at least `kMinValid` of them are valid, else no return. This fills
+/// small holes (dropouts on dark surfaces, flying pixels at edges) and keeps depth steps sharp. Writes
+/// into `out`'s rgb and depth (the rest of `out` is not touched).
+void denoise_frame(const msg::RgbdFrame& in, msg::RgbdFrame& out);
+
 class Segmenter {
  public:
   Segmenter(Palette palette, SegmentOptions options);

@@ -84,6 +84,36 @@ TEST(Segment, FindsTheObjectsOfEveryTaskWithTheirClasses) {
   }
 }
 
+TEST(Denoise, FillsSmallDepthHolesKeepsDepthStepsAndRemovesColourSpeckles) {
+  // A 20x10 frame: depth 0.5 m left of column 10 and 0.7 m from it, with two single-pixel holes and a
+  // 5x5 hole far from valid depth on the right; grey RGB with one speckle.
+  msg::RgbdFrame f;
+  f.intrinsics = {20, 10, 100, 100, 9.5, 4.5};
+  f.rgb.assign(20 * 10 * 3, 100);
+  f.depth.resize(200);
+  for (int y = 0; y < 10; ++y) {
+    for (int x = 0; x < 20; ++x) f.depth[static_cast<std::size_t>(y * 20 + x)] = x < 10 ? 0.5F : 0.7F;
+  }
+  f.depth[3 * 20 + 3] = 0.0F;
+  f.depth[6 * 20 + 12] = 0.0F;
+  for (int y = 0; y < 10; ++y) {
+    for (int x = 15; x < 20; ++x) f.depth[static_cast<std::size_t>(y * 20 + x)] = y >= 2 && y < 8 ? 0.0F : 0.7F;
+  }
+  f.rgb[3 * (5 * 20 + 5)] = 255;
+  msg::RgbdFrame g;
+  denoise_frame(f, g);
+  ASSERT_EQ(g.depth.size(), 200u);
+  ASSERT_EQ(g.rgb.size(), 600u);
+  EXPECT_FLOAT_EQ(g.depth[3 * 20 + 3], 0.5F);   // filled from its neighbours
+  EXPECT_FLOAT_EQ(g.depth[6 * 20 + 12], 0.7F);
+  for (int y = 0; y < 10; ++y) {
+    EXPECT_FLOAT_EQ(g.depth[static_cast<std::size_t>(y * 20 + 9)], 0.5F) << y;  // the step stays where it was
+    EXPECT_FLOAT_EQ(g.depth[static_cast<std::size_t>(y * 20 + 10)], 0.7F) << y;
+  }
+  EXPECT_EQ(g.depth[5 * 20 + 19], 0.0F);  // too few valid depths around: still no return
+  EXPECT_EQ(g.rgb[3 * (5 * 20 + 5)], 100);  // the speckle is gone
+}
+
 TEST(Segment, SplitsAStackOfTouchingBlocksAndAKiwiInABowl) {
   const auto frames = sweep("task2_fruit_bowl.yaml", 2, 320, 240);  // fruit beside a bowl
   tabletop::WorldOptions o;

@@ -57,6 +57,7 @@ inline void add_episode_options(CLI::App* app, EpisodeOptions& o) {
   app->add_option("--profile", o.profile, "Sensing profile of the world: clean or realistic (stages/sim/README.md)")
       ->capture_default_str()
       ->check(CLI::IsMember(tabletop::sensing_profile_names()));
+  app->add_flag("--denoise", o.denoise, "detector.segment with denoise: true (median filters of colour and depth before segmentation)");
   app->add_option("--width", o.width, "Image width")->capture_default_str()->check(CLI::Range(16, 4096));
   app->add_option("--height", o.height, "Image height")->capture_default_str()->check(CLI::Range(16, 4096));
   app->add_option("--seed", o.seed, "Seed of the configurations and actions")->capture_default_str();

@@ -26,6 +26,7 @@ struct EpisodeOptions {
   int actions = 2;                   // random pick_and_place actions per episode (a sweep after each)
   int views = 0;                     // 0: the sensing profile's (resolve_defaults: clean 8, realistic 5)
   std::string profile = "clean";     // sensing profile of the world (tabletop::sensing_profile)
+  bool denoise = false;              // detector.segment's denoise (median filters before segmentation)
   int width = 320, height = 240;
   std::uint64_t seed = 1;
   bool randomize = true;             // start each episode from a seeded random configuration
