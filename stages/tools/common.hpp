@@ -21,32 +21,25 @@ namespace sgflow::tools {
 
 using evaluation::project_file;
 
-/// The five tasks' scenes (single- and multi-instance variants).
-inline std::vector<std::string> task_scenes() {
+/// The scene files of examples/scenes/tabletop whose names start with `prefix`, in name order.
+inline std::vector<std::string> scenes_named(const std::string& prefix) {
   std::vector<std::string> out;
   const std::string dir = project_file("examples/scenes/tabletop");
   std::error_code ec;
   for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
     const std::string name = e.path().filename().string();
-    if (name.rfind("task", 0) == 0 && e.path().extension() == ".yaml") out.push_back(e.path().string());
+    if (name.rfind(prefix, 0) == 0 && e.path().extension() == ".yaml") out.push_back(e.path().string());
   }
   std::sort(out.begin(), out.end());
   return out;
 }
 
+/// The five tasks' scenes (single- and multi-instance variants).
+inline std::vector<std::string> task_scenes() { return scenes_named("task"); }
+
 /// The scenes where identity is hard (several same-class instances close together, look-alike classes,
 /// objects at the table's sides): examples/scenes/tabletop/identity_*.yaml.
-inline std::vector<std::string> identity_scenes() {
-  std::vector<std::string> out;
-  const std::string dir = project_file("examples/scenes/tabletop");
-  std::error_code ec;
-  for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
-    const std::string name = e.path().filename().string();
-    if (name.rfind("identity", 0) == 0 && e.path().extension() == ".yaml") out.push_back(e.path().string());
-  }
-  std::sort(out.begin(), out.end());
-  return out;
-}
+inline std::vector<std::string> identity_scenes() { return scenes_named("identity"); }
 
 inline void add_episode_options(CLI::App* app, EpisodeOptions& o) {
   app->add_option("--scenes", o.scenes, "Scene files (default: the five tasks' scenes under examples/scenes/tabletop)");

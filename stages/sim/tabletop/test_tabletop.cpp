@@ -277,13 +277,9 @@ TEST(TabletopSensing, DepthIsMissingBesideEdgesAndOnDarkSurfacesOnly) {
   const SensingProfile p = sensing_profile("realistic");
   sgflow::world::RenderOptions exact;
   exact.shadows = false;
-  sgflow::world::RenderOptions ro = exact;
-  ro.stereo_baseline = p.stereo_baseline;
-  ro.edge_dropout = p.edge_dropout;
-  ro.edge_jump = p.edge_jump;
-  ro.dark_albedo = p.dark_albedo;
-  ro.dark_dropout = p.dark_dropout;
-  ro.grazing_deg = p.grazing_deg;
+  sgflow::world::RenderOptions ro = sensor_options(p);  // the dropouts alone: no noise, no quantisation
+  ro.shadows = false;
+  ro.rgb_noise = ro.depth_noise = ro.depth_step = 0.0F;
   ro.noise_seed = 5;
   const auto truth = sgflow::world::render(w.ray_scene(), cam, sgflow::world::Lighting{}, exact, 2);
   const auto img = sgflow::world::render(w.ray_scene(), cam, sgflow::world::Lighting{}, ro, 2);

@@ -134,6 +134,20 @@ SensingProfile sensing_profile(const std::string& name) {
   return p;
 }
 
+world::RenderOptions sensor_options(const SensingProfile& p) {
+  world::RenderOptions ro;
+  ro.rgb_noise = p.rgb_noise;
+  ro.depth_noise = p.depth_noise;
+  ro.depth_step = p.depth_step;
+  ro.stereo_baseline = p.stereo_baseline;
+  ro.edge_dropout = p.edge_dropout;
+  ro.edge_jump = p.edge_jump;
+  ro.dark_albedo = p.dark_albedo;
+  ro.dark_dropout = p.dark_dropout;
+  ro.grazing_deg = p.grazing_deg;
+  return ro;
+}
+
 const std::vector<std::string>& sensing_profile_names() {
   static const std::vector<std::string> names{"clean", "realistic"};
   return names;
@@ -222,21 +236,12 @@ std::vector<world::Camera> TabletopWorld::cameras() const {
 }
 
 View TabletopWorld::render_view(const world::Camera& camera, int view_index) {
-  world::RenderOptions ro;
+  world::RenderOptions ro = sensor_options(sensing_);
   ro.shadows = options_.shadows;
   ro.masks = options_.masks;
-  ro.rgb_noise = options_.rgb_noise;
-  ro.depth_noise = options_.depth_noise;
+  if (options_.rgb_noise > 0) ro.rgb_noise = options_.rgb_noise;
+  if (options_.depth_noise > 0) ro.depth_noise = options_.depth_noise;
   ro.noise_seed = mix(mix(options_.seed, static_cast<std::uint64_t>(step_)), static_cast<std::uint64_t>(view_index));
-  if (ro.rgb_noise <= 0) ro.rgb_noise = sensing_.rgb_noise;
-  if (ro.depth_noise <= 0) ro.depth_noise = sensing_.depth_noise;
-  ro.depth_step = sensing_.depth_step;
-  ro.stereo_baseline = sensing_.stereo_baseline;
-  ro.edge_dropout = sensing_.edge_dropout;
-  ro.edge_jump = sensing_.edge_jump;
-  ro.dark_albedo = sensing_.dark_albedo;
-  ro.dark_dropout = sensing_.dark_dropout;
-  ro.grazing_deg = sensing_.grazing_deg;
   View v;
   v.camera = camera;
   world::Camera rendered = camera;

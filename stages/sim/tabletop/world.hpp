@@ -45,6 +45,9 @@ struct SensingProfile {
 /// The profile of that name: clean or realistic. Throws std::invalid_argument for another name.
 SensingProfile sensing_profile(const std::string& name);
 const std::vector<std::string>& sensing_profile_names();
+/// The renderer's options that carry a profile's sensor model (noise, quantisation, dropouts); shadows,
+/// masks, the seed and the per-view exposure are the caller's.
+world::RenderOptions sensor_options(const SensingProfile& profile);
 
 struct WorldOptions {
   int width = 640;
