@@ -50,6 +50,7 @@ class SegmentStage : public Stage {
     std::string palette;
     double min_score = 0.0;
     bool denoise = false;
+    bool fit_plane = false;
   };
   static void bind(ParamBinder<Settings>& b) {
     b.required_input_path("palette", &Settings::palette,
@@ -66,6 +67,8 @@ class SegmentStage : public Stage {
     b.param("min_score", &Settings::min_score, "detections with a lower score are dropped").range(0.0, 1.0);
     b.param("denoise", &Settings::denoise,
             "clean up a real depth camera's frame first: 3x3 median of each colour channel, 5x5 median of the valid depths (fills small holes)");
+    b.param("fit_plane", &Settings::fit_plane,
+            "level the camera pose on the support plane fitted to the depth near plane_z (a reported pose off by mm and a degree)");
   }
 
   static Contract contract() {
@@ -83,6 +86,8 @@ class SegmentStage : public Stage {
     const Settings s = read_params(p, &bind);
     min_score_ = s.min_score;
     denoise_ = s.denoise;
+    fit_plane_ = s.fit_plane;
+    plane_z_ = s.plane_z;
     try {
       segmenter_ = std::make_unique<Segmenter>(Palette::load(s.palette), s);
     } catch (const std::exception& e) {
@@ -96,11 +101,10 @@ class SegmentStage : public Stage {
     Detections out;
     if (usable(ctx, *frame, out, true)) {
       msg::RgbdFrame cleaned;
-      if (denoise_) {
-        cleaned = *frame;  // the evaluation masks too (they name each detection's object)
-        denoise_frame(*frame, cleaned);
-      }
-      const SegmentResult r = segmenter_->segment(denoise_ ? cleaned : *frame);
+      if (denoise_ || fit_plane_) cleaned = *frame;  // the evaluation masks too (they name each detection's object)
+      if (denoise_) denoise_frame(*frame, cleaned);
+      if (fit_plane_ && !level_on_support_plane(cleaned, plane_z_)) ctx.count("plane_not_fitted");
+      const SegmentResult r = segmenter_->segment(denoise_ || fit_plane_ ? cleaned : *frame);
       if (r.invalid_depth > 0) ctx.count("invalid_depth_pixels", r.invalid_depth);
       ctx.count("unknown_segments", r.unknown);
       for (const auto& s : r.segments) {
@@ -116,6 +120,8 @@ class SegmentStage : public Stage {
   std::unique_ptr<Segmenter> segmenter_;
   double min_score_ = 0;
   bool denoise_ = false;
+  bool fit_plane_ = false;
+  double plane_z_ = 0;
 };
 
 // Darknet YOLO and YOLOv8-style ONNX share everything but the network loader and the output decoder.

@@ -1074,4 +1074,48 @@ void denoise_frame(const msg::RgbdFrame& in, msg::RgbdFrame& out) {
   }
 }
 
+bool level_on_support_plane(msg::RgbdFrame& frame, double plane_z) {
+  const vision::CameraModel cam = vision::CameraModel::of(frame);
+  constexpr int kStride = 4;
+  std::vector<Eigen::Vector3d> points;
+  for (int v = 0; v < cam.height; v += kStride) {
+    for (int u = 0; u < cam.width; u += kStride) {
+      const float d = frame.depth[static_cast<std::size_t>(v) * static_cast<std::size_t>(cam.width) + static_cast<std::size_t>(u)];
+      if (!(d > 0) || d == std::numeric_limits<float>::infinity()) continue;
+      const Eigen::Vector3d p = cam.backproject(u, v, d);
+      if (std::abs(p.z() - plane_z) < 0.03) points.push_back(p);
+    }
+  }
+  // z = a x + b y + c, refitted on the points within a shrinking band of the last fit.
+  Eigen::Vector3d abc(0.0, 0.0, plane_z);
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+  std::size_t inliers = 0;
+  for (const double band : {0.03, 0.012, 0.006}) {
+    Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d atb = Eigen::Vector3d::Zero();
+    Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+    inliers = 0;
+    for (const auto& p : points) {
+      if (std::abs(p.z() - (abc.x() * p.x() + abc.y() * p.y() + abc.z())) >= band) continue;
+      const Eigen::Vector3d row(p.x(), p.y(), 1.0);
+      ata += row * row.transpose();
+      atb += row * p.z();
+      sum += p.head<2>();
+      ++inliers;
+    }
+    if (inliers < 200) return false;
+    abc = ata.ldlt().solve(atb);
+    centre = sum / static_cast<double>(inliers);
+  }
+  const Eigen::Vector3d normal = Eigen::Vector3d(-abc.x(), -abc.y(), 1.0).normalized();
+  if (normal.z() < std::cos(5.0 * 3.14159265358979 / 180.0)) return false;
+  const Eigen::Vector3d q(centre.x(), centre.y(), abc.x() * centre.x() + abc.y() * centre.y() + abc.z());
+  Eigen::Isometry3d level = Eigen::Isometry3d::Identity();
+  level.translate(Eigen::Vector3d(q.x(), q.y(), plane_z));
+  level.rotate(Eigen::Quaterniond::FromTwoVectors(normal, Eigen::Vector3d::UnitZ()));
+  level.translate(-q);
+  frame.camera_in_base = vision::to_pose(level * cam.camera_in_base, frame.camera_in_base.parent, frame.camera_in_base.child);
+  return true;
+}
+
 }  // namespace sgflow::detector

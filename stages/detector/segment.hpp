@@ -74,6 +74,13 @@ struct SegmentResult {
 /// into `out`'s rgb and depth (the rest of `out` is not touched).
 void denoise_frame(const msg::RgbdFrame& in, msg::RgbdFrame& out);
 
+/// Levels the frame's camera pose on the support plane (detector.segment's `fit_plane`), for a camera
+/// whose reported pose is off by a few millimetres and a degree: the plane near height `plane_z` is fitted
+/// to the depth (least squares on a grid of pixels, three rounds with a shrinking band: 3 cm, 12 mm,
+/// 6 mm), and the pose is moved by the rigid motion that takes the fitted plane onto z = plane_z about
+/// the inliers' centre. Left as it is (returns false) with fewer than 200 inliers or a tilt over 5°.
+bool level_on_support_plane(msg::RgbdFrame& frame, double plane_z);
+
 class Segmenter {
  public:
   Segmenter(Palette palette, SegmentOptions options);

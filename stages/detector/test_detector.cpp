@@ -114,6 +114,40 @@ TEST(Denoise, FillsSmallDepthHolesKeepsDepthStepsAndRemovesColourSpeckles) {
   EXPECT_EQ(g.rgb[3 * (5 * 20 + 5)], 100);  // the speckle is gone
 }
 
+TEST(FitPlane, LevelsAReportedPoseThatIsOffByADegreeOnTheTable) {
+  // A frame rendered from the true pose, reported with a pose turned by 1.2 degrees and shifted 5 mm:
+  // the table seen through the reported pose is off by more than the 6 mm foreground cut somewhere,
+  // and within 2 mm everywhere once levelled.
+  auto frames = sweep("task2_fruit_bowl.yaml", 3);
+  msg::RgbdFrame f = frames[1];
+  Eigen::Isometry3d error = Eigen::Isometry3d::Identity();
+  error.translate(Eigen::Vector3d(0.003, -0.002, 0.005));
+  error.rotate(Eigen::AngleAxisd(1.2 * 3.14159265358979 / 180.0, Eigen::Vector3d(1.0, 0.5, 0.0).normalized()));
+  f.camera_in_base = vision::to_pose(vision::to_isometry(f.camera_in_base) * error, f.camera_in_base.parent, f.camera_in_base.child);
+  auto worst_table_height = [](const msg::RgbdFrame& frame) {
+    const vision::CameraModel cam = vision::CameraModel::of(frame);
+    double worst = 0;
+    for (int v = 0; v < cam.height; v += 3) {
+      for (int u = 0; u < cam.width; u += 3) {
+        const std::size_t i = static_cast<std::size_t>(v * cam.width + u);
+        if (frame.instance_mask[i] != 0 || frame.depth[i] <= 0) continue;
+        const Eigen::Vector3d p = cam.backproject(u, v, frame.depth[i]);
+        if (std::abs(p.x() - 0.55) > 0.38 || std::abs(p.y()) > 0.58 || std::abs(p.z()) > 0.1) continue;  // the table top only
+        worst = std::max(worst, std::abs(p.z()));
+      }
+    }
+    return worst;
+  };
+  EXPECT_LT(worst_table_height(frames[1]), 1e-3);
+  EXPECT_GT(worst_table_height(f), 0.006);
+  ASSERT_TRUE(level_on_support_plane(f, 0.0));
+  EXPECT_LT(worst_table_height(f), 0.002);
+  // A frame with no table in view is left as it was.
+  msg::RgbdFrame empty = frames[1];
+  std::fill(empty.depth.begin(), empty.depth.end(), 0.0F);
+  EXPECT_FALSE(level_on_support_plane(empty, 0.0));
+}
+
 TEST(Segment, SplitsAStackOfTouchingBlocksAndAKiwiInABowl) {
   const auto frames = sweep("task2_fruit_bowl.yaml", 2, 320, 240);  // fruit beside a bowl
   tabletop::WorldOptions o;

@@ -51,6 +51,7 @@ inline void add_episode_options(CLI::App* app, EpisodeOptions& o) {
       ->capture_default_str()
       ->check(CLI::IsMember(tabletop::sensing_profile_names()));
   app->add_flag("--denoise", o.denoise, "detector.segment with denoise: true (median filters of colour and depth before segmentation)");
+  app->add_flag("--fit-plane", o.fit_plane, "detector.segment with fit_plane: true (the camera pose levelled on the table fitted to the depth)");
   app->add_option("--width", o.width, "Image width")->capture_default_str()->check(CLI::Range(16, 4096));
   app->add_option("--height", o.height, "Image height")->capture_default_str()->check(CLI::Range(16, 4096));
   app->add_option("--seed", o.seed, "Seed of the configurations and actions")->capture_default_str();

@@ -45,7 +45,7 @@ std::string perception_yaml(const EpisodeOptions& o) {
   const std::string palette = std::filesystem::absolute(o.palette).string();
   return "name: episodes\nstages:\n"
          "  feed: {type: episodes.frames}\n"
-         "  detect: {type: detector.segment, params: {palette: '" + palette + "'" + (o.denoise ? ", denoise: true" : "") +
+         "  detect: {type: detector.segment, params: {palette: '" + palette + "'" + (o.denoise ? ", denoise: true" : "") + (o.fit_plane ? ", fit_plane: true" : "") +
          "}, inputs: {frames: feed.frames}}\n"
          "  track:\n    type: tracker.ocsort\n"
          "    params: {iou_threshold: " + number(t.iou_threshold) + ", max_age: " + std::to_string(t.max_age) +

@@ -27,6 +27,7 @@ struct EpisodeOptions {
   int views = 0;                     // 0: the sensing profile's (resolve_defaults: clean 8, realistic 5)
   std::string profile = "clean";     // sensing profile of the world (tabletop::sensing_profile)
   bool denoise = false;              // detector.segment's denoise (median filters before segmentation)
+  bool fit_plane = false;            // detector.segment's fit_plane (the camera pose levelled on the table)
   int width = 320, height = 240;
   std::uint64_t seed = 1;
   bool randomize = true;             // start each episode from a seeded random configuration

@@ -540,9 +540,10 @@ int eval_fragmentation(EpisodeOptions o, const std::vector<std::string>& profile
   const int views_given = o.views;
   const std::uint64_t first_seed = o.seed;
   std::printf("Fragmentation: ground-truth objects covered by two or more track ids within one sweep (detector.segment + tracker.ocsort), "
-              "%zu scenes, %d episodes of %d actions per seed, seeds %llu..%llu, %dx%d, detector denoise %s\n",
+              "%zu scenes, %d episodes of %d actions per seed, seeds %llu..%llu, %dx%d, detector denoise %s, fit_plane %s\n",
               o.scenes.size(), o.episodes, o.actions, static_cast<unsigned long long>(first_seed),
-              static_cast<unsigned long long>(first_seed + static_cast<std::uint64_t>(seeds) - 1), o.width, o.height, o.denoise ? "on" : "off");
+              static_cast<unsigned long long>(first_seed + static_cast<std::uint64_t>(seeds) - 1), o.width, o.height, o.denoise ? "on" : "off",
+              o.fit_plane ? "on" : "off");
   evaluation::stop_between_units();
   bool stopped = false;
   for (const auto& profile : profiles) {
