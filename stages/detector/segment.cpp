@@ -1033,4 +1033,89 @@ SegmentResult Segmenter::segment(const msg::RgbdFrame& f) const {
   return Pass(f, palette_, options_, ws).run();
 }
 
+void denoise_frame(const msg::RgbdFrame& in, msg::RgbdFrame& out) {
+  constexpr int kMinValid = 6;  // of the 25 depths of the window
+  const int w = static_cast<int>(in.intrinsics.width), h = static_cast<int>(in.intrinsics.height);
+  const auto at = [w](int x, int y) { return static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x); };
+  out.rgb.resize(in.rgb.size());
+  out.depth.resize(in.depth.size());
+  std::array<std::uint8_t, 9> c{};
+  std::array<float, 25> d{};
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      for (int ch = 0; ch < 3; ++ch) {
+        int k = 0;
+        for (int dy = -1; dy <= 1; ++dy) {
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int xx = std::clamp(x + dx, 0, w - 1), yy = std::clamp(y + dy, 0, h - 1);
+            c[static_cast<std::size_t>(k++)] = in.rgb[3 * at(xx, yy) + static_cast<std::size_t>(ch)];
+          }
+        }
+        std::nth_element(c.begin(), c.begin() + 4, c.end());
+        out.rgb[3 * at(x, y) + static_cast<std::size_t>(ch)] = c[4];
+      }
+      int valid = 0;
+      for (int dy = -2; dy <= 2; ++dy) {
+        for (int dx = -2; dx <= 2; ++dx) {
+          const int xx = x + dx, yy = y + dy;
+          if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
+          const float v = in.depth[at(xx, yy)];
+          if (v > 0 && v < std::numeric_limits<float>::infinity()) d[static_cast<std::size_t>(valid++)] = v;
+        }
+      }
+      if (valid < kMinValid) {
+        out.depth[at(x, y)] = 0.0F;
+        continue;
+      }
+      const auto mid = d.begin() + valid / 2;
+      std::nth_element(d.begin(), mid, d.begin() + valid);
+      out.depth[at(x, y)] = *mid;
+    }
+  }
+}
+
+bool level_on_support_plane(msg::RgbdFrame& frame, double plane_z) {
+  const vision::CameraModel cam = vision::CameraModel::of(frame);
+  constexpr int kStride = 4;
+  std::vector<Eigen::Vector3d> points;
+  for (int v = 0; v < cam.height; v += kStride) {
+    for (int u = 0; u < cam.width; u += kStride) {
+      const float d = frame.depth[static_cast<std::size_t>(v) * static_cast<std::size_t>(cam.width) + static_cast<std::size_t>(u)];
+      if (!(d > 0) || d == std::numeric_limits<float>::infinity()) continue;
+      const Eigen::Vector3d p = cam.backproject(u, v, d);
+      if (std::abs(p.z() - plane_z) < 0.03) points.push_back(p);
+    }
+  }
+  // z = a x + b y + c, refitted on the points within a shrinking band of the last fit.
+  Eigen::Vector3d abc(0.0, 0.0, plane_z);
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+  std::size_t inliers = 0;
+  for (const double band : {0.03, 0.012, 0.006}) {
+    Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d atb = Eigen::Vector3d::Zero();
+    Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+    inliers = 0;
+    for (const auto& p : points) {
+      if (std::abs(p.z() - (abc.x() * p.x() + abc.y() * p.y() + abc.z())) >= band) continue;
+      const Eigen::Vector3d row(p.x(), p.y(), 1.0);
+      ata += row * row.transpose();
+      atb += row * p.z();
+      sum += p.head<2>();
+      ++inliers;
+    }
+    if (inliers < 200) return false;
+    abc = ata.ldlt().solve(atb);
+    centre = sum / static_cast<double>(inliers);
+  }
+  const Eigen::Vector3d normal = Eigen::Vector3d(-abc.x(), -abc.y(), 1.0).normalized();
+  if (normal.z() < std::cos(5.0 * 3.14159265358979 / 180.0)) return false;
+  const Eigen::Vector3d q(centre.x(), centre.y(), abc.x() * centre.x() + abc.y() * centre.y() + abc.z());
+  Eigen::Isometry3d level = Eigen::Isometry3d::Identity();
+  level.translate(Eigen::Vector3d(q.x(), q.y(), plane_z));
+  level.rotate(Eigen::Quaterniond::FromTwoVectors(normal, Eigen::Vector3d::UnitZ()));
+  level.translate(-q);
+  frame.camera_in_base = vision::to_pose(level * cam.camera_in_base, frame.camera_in_base.parent, frame.camera_in_base.child);
+  return true;
+}
+
 }  // namespace sgflow::detector

@@ -66,6 +66,21 @@ struct SegmentResult {
   int invalid_depth = 0;          // NaN, infinite or negative depth values (treated as no return)
 };
 
+/// The sensor clean-up before segmentation (detector.segment's `denoise`), for real depth cameras: each
+/// colour channel through a 3x3 median (edge-preserving: RGB noise no longer breaks the chromaticity
+/// test inside dark regions) and each depth pixel replaced by the median of the valid (positive, finite)
+/// depths of its 5x5 window when at least `kMinValid` of them are valid, else no return. This fills
+/// small holes (dropouts on dark surfaces, flying pixels at edges) and keeps depth steps sharp. Writes
+/// into `out`'s rgb and depth (the rest of `out` is not touched).
+void denoise_frame(const msg::RgbdFrame& in, msg::RgbdFrame& out);
+
+/// Levels the frame's camera pose on the support plane (detector.segment's `fit_plane`), for a camera
+/// whose reported pose is off by a few millimetres and a degree: the plane near height `plane_z` is fitted
+/// to the depth (least squares on a grid of pixels, three rounds with a shrinking band: 3 cm, 12 mm,
+/// 6 mm), and the pose is moved by the rigid motion that takes the fitted plane onto z = plane_z about
+/// the inliers' centre. Left as it is (returns false) with fewer than 200 inliers or a tilt over 5°.
+bool level_on_support_plane(msg::RgbdFrame& frame, double plane_z);
+
 class Segmenter {
  public:
   Segmenter(Palette palette, SegmentOptions options);
