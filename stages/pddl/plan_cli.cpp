@@ -6,14 +6,48 @@
 
 #include <CLI/CLI.hpp>
 
+#include <malloc.h>
+#include <sys/mman.h>
+#include <unistd.h>
+
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 
 using namespace sgflow::pddl;
 
+namespace {
+
+// A fresh process touches tens of megabytes once (43 000 ground actions on a tiny1 problem): on the
+// development machine's virtual machine the 4 KiB page faults took most of the process's time (7 500
+// minor faults, 0.11 s). The heap is grown in one step of 512 MiB of address space (only pages touched
+// are backed), large blocks come from it too, and the kernel is asked to back it with 2 MiB pages where
+// transparent huge pages are enabled for madvise (about 500 faults, 0.06 s).
+// Only this program does this; the library leaves the allocator alone. SGFLOW_PLAN_SMALL_PAGES=1 turns it off.
+void prefer_huge_pages() {
+  if (const char* off = std::getenv("SGFLOW_PLAN_SMALL_PAGES"); off && *off && *off != '0') return;
+  constexpr std::size_t kPad = 512UL << 20;
+  mallopt(M_MMAP_THRESHOLD, 1 << 30);
+  mallopt(M_TOP_PAD, static_cast<int>(kPad));
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  // The C++ runtime has already made the heap: a block larger than its free top makes malloc grow it by
+  // the block and the pad, and the new part is advised.
+  void* probe = std::malloc(1 << 20);
+  const std::uintptr_t huge = 2UL << 20;
+  const std::uintptr_t from = (reinterpret_cast<std::uintptr_t>(probe) + huge - 1) & ~(huge - 1);
+  const std::uintptr_t to = reinterpret_cast<std::uintptr_t>(sbrk(0)) & ~(huge - 1);
+  // Only when the block came from the brk heap just grown (not, say, from a sanitizer's allocator).
+  if (to > from && to - from <= kPad + (2UL << 20)) madvise(reinterpret_cast<void*>(from), to - from, MADV_HUGEPAGE);  // advice: failure changes nothing
+  std::free(probe);
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  prefer_huge_pages();
   CLI::App app{
       "sgflow plan: find a plan for a PDDL problem (typed STRIPS with negative preconditions and '=') by grounding with\n"
       "relaxed reachability and greedy best-first search with the FF heuristic and preferred operators, then shorten it\n"
