@@ -13,6 +13,9 @@ endif()
 option(SGFLOW_WERROR "Treat warnings as errors" OFF)
 option(SGFLOW_BUILD_TESTS "Build the tests" ON)
 set(SGFLOW_SANITIZE "" CACHE STRING "Sanitizers for the whole build: '', 'address,undefined' or 'thread'")
+# libFuzzer harnesses of the parsers of outside input (tests/fuzz, README "Reliability"): clang only; the
+# whole build is instrumented for coverage and ASan+UBSan, and only the harnesses' targets need building.
+option(SGFLOW_FUZZ "Build the libFuzzer harnesses (clang)" OFF)
 
 include(GNUInstallDirs)
 # The build tree mirrors the install layout: bin/sgflow, lib/libsgflow.so, lib/sgflow/plugins/*.so,
@@ -26,6 +29,9 @@ set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")  # bin/ -> <libdir
 set(SGFLOW_PLUGIN_INSTALL_RPATH "$ORIGIN/../..")
 
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow=local -Wnon-virtual-dtor)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  add_compile_options(-Wno-unknown-warning-option)  # -Wshadow=local is GCC's spelling
+endif()
 if(SGFLOW_WERROR)
   add_compile_options(-Werror)
 endif()
@@ -37,6 +43,14 @@ if(SGFLOW_SANITIZE)
   # real thing at run time.
   add_compile_options(-Wno-maybe-uninitialized)
   add_link_options(-fsanitize=${SGFLOW_SANITIZE})
+endif()
+
+if(SGFLOW_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "SGFLOW_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  add_compile_options(-fsanitize=address,undefined,fuzzer-no-link -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
 endif()
 
 find_package(Threads REQUIRED)
@@ -78,3 +92,6 @@ if(SGFLOW_BUILD_TESTS)
 endif()
 
 add_subdirectory(plugins)
+if(SGFLOW_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()

@@ -42,6 +42,23 @@ using eprosima::fastcdr::Cdr;
 using eprosima::fastcdr::FastBuffer;
 using Clock = std::chrono::steady_clock;
 
+void decode_dds_sample(const TypeInfo& type, char* data, std::size_t size, DdsSample& out) {
+  FastBuffer buffer(data, size);
+  Cdr cdr(buffer, Cdr::DEFAULT_ENDIAN, Cdr::DDS_CDR);
+  cdr.read_encapsulation();
+  std::uint32_t eos = 0;
+  Header& h = out.packet.header;
+  cdr >> out.edge_sequence >> h.sequence >> h.stamp_ns >> h.episode >> h.origin >> eos;
+  if (eos > 1) throw eprosima::fastcdr::exception::BadParamException("bad end-of-stream flag");
+  out.end_of_stream = eos == 1;
+  out.packet.type = &type;
+  if (!out.end_of_stream && type.wire_read == nullptr) throw std::runtime_error("the type has no wire format");
+  out.packet.payload = out.end_of_stream ? nullptr : type.wire_read(cdr);
+  if (!out.end_of_stream && cdr.getSerializedDataLength() != size) {
+    throw eprosima::fastcdr::exception::BadParamException("trailing bytes after the message");
+  }
+}
+
 namespace {
 
 std::string hex64(std::uint64_t v) {
@@ -53,11 +70,7 @@ std::string hex64(std::uint64_t v) {
 // ---------------------------------------------------------------------------------------------------
 // The sample and its type support
 
-struct Sample {
-  std::uint64_t edge_sequence = 0;
-  bool end_of_stream = false;
-  Packet packet;
-};
+using Sample = DdsSample;
 
 constexpr std::uint32_t kEnvelopeBytes = 40;  // keeps the message 8-byte aligned after it
 
@@ -90,21 +103,8 @@ class PacketType : public dds::TopicDataType {
   }
 
   bool deserialize(rtps::SerializedPayload_t* payload, void* data) override {
-    auto* s = static_cast<Sample*>(data);
-    FastBuffer buffer(reinterpret_cast<char*>(payload->data), payload->length);
-    Cdr cdr(buffer, Cdr::DEFAULT_ENDIAN, Cdr::DDS_CDR);
     try {
-      cdr.read_encapsulation();
-      std::uint32_t eos = 0;
-      Header& h = s->packet.header;
-      cdr >> s->edge_sequence >> h.sequence >> h.stamp_ns >> h.episode >> h.origin >> eos;
-      if (eos > 1) throw eprosima::fastcdr::exception::BadParamException("bad end-of-stream flag");
-      s->end_of_stream = eos == 1;
-      s->packet.type = type_;
-      s->packet.payload = s->end_of_stream ? nullptr : type_->wire_read(cdr);
-      if (!s->end_of_stream && cdr.getSerializedDataLength() != payload->length) {
-        throw eprosima::fastcdr::exception::BadParamException("trailing bytes after the message");
-      }
+      decode_dds_sample(*type_, reinterpret_cast<char*>(payload->data), payload->length, *static_cast<Sample*>(data));
     } catch (const std::exception& e) {
       // Fast DDS drops a sample whose deserialize fails; remember it so the reader reports it.
       std::lock_guard lock(mutex_);

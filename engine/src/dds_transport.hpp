@@ -34,6 +34,19 @@ struct PartitionPlan {
 PartitionPlan plan_partition(const GraphModel& graph, const std::string& partition, const std::string& run_id, int domain,
                              const std::function<bool()>& interrupted);
 
+/// One sample of a crossing edge as its reader decodes it.
+struct DdsSample {
+  std::uint64_t edge_sequence = 0;
+  bool end_of_stream = false;
+  Packet packet;
+};
+
+/// Decodes a sample's `size` bytes at `data` (the encapsulation, the envelope, then the message of `type`
+/// unless it is the end of stream) into `out`. Throws std::exception (Fast CDR's exceptions) for a sample
+/// cut short, a length longer than the sample, a bad end-of-stream flag or trailing bytes: the reader
+/// counts such a sample as corrupt and drops it.
+void decode_dds_sample(const TypeInfo& type, char* data, std::size_t size, DdsSample& out);
+
 /// Errors the DDS side saw during the run (peer lost, corrupt samples, gaps), empty when none.
 std::string dds_session_error(const DdsSession& session);
 

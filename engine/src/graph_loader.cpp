@@ -641,9 +641,10 @@ class Loader {
     for (const auto& spec : stage.contract.params) names.push_back(spec.name);
     for (const auto& [key, entry] : given) {
       const auto& [node, where] = entry;
-      auto emit = [&](const std::string& text) {
-        if (where.line == -1) diagnostics_.push_back({"--set", 0, 0, "--set " + stage.id + "." + key + ": " + text});
-        else report(where, text);
+      // Captured through plain references: clang 14 (the fuzz build) cannot capture structured bindings.
+      auto emit = [&, &name = key, &at = where](const std::string& text) {
+        if (at.line == -1) diagnostics_.push_back({"--set", 0, 0, "--set " + stage.id + "." + name + ": " + text});
+        else report(at, text);
       };
       const ParamSpec* spec = stage.contract.find_param(key);
       if (spec == nullptr) {
