@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <memory>
 #include <new>
 #include <sstream>
 
@@ -522,6 +523,37 @@ struct Scanner {
     return b;
   }
 
+  // Decompresses every zstd frame of `records` into `out` as output arrives (in steps of at most 1 MiB),
+  // failing once it passes `limit` bytes; returns the bytes produced.
+  static std::size_t zstd_decompress_bounded(std::string_view records, std::uint64_t limit, std::string& out, const std::string& where) {
+    std::unique_ptr<ZSTD_DCtx, std::size_t (*)(ZSTD_DCtx*)> ctx(ZSTD_createDCtx(), &ZSTD_freeDCtx);
+    if (!ctx) throw McapError(where + ": no memory for a zstd context");
+    constexpr std::size_t kStep = std::size_t{1} << 20;
+    ZSTD_inBuffer in{records.data(), records.size(), 0};
+    std::size_t produced = 0;
+    std::size_t pending = 1;  // ZSTD_decompressStream's hint: 0 once a frame is complete
+    try {
+      while (in.pos < in.size || pending != 0) {
+        if (produced == out.size()) {
+          if (produced > limit) break;
+          out.resize(produced + static_cast<std::size_t>(std::min<std::uint64_t>(kStep, limit - produced + 1)));
+        }
+        ZSTD_outBuffer o{out.data(), out.size(), produced};
+        const std::size_t before_in = in.pos;
+        pending = ZSTD_decompressStream(ctx.get(), &o, &in);
+        if (ZSTD_isError(pending)) throw McapError(where + ": zstd cannot decompress its records: " + ZSTD_getErrorName(pending));
+        const bool progress = o.pos != produced || in.pos != before_in;
+        produced = o.pos;
+        if (!progress && o.pos < o.size) throw McapError(where + ": zstd cannot decompress its records: the frame ends early");
+      }
+    } catch (const std::bad_alloc&) {
+      throw McapError(where + ": no memory for its records after " + std::to_string(produced) + " decompressed bytes");
+    }
+    if (produced > limit) throw McapError(where + ": its records decompress to more than its uncompressed_size of " + std::to_string(limit) + " bytes");
+    out.resize(produced);
+    return produced;
+  }
+
   void chunk(Cursor r, std::uint64_t offset) {
     const std::string where = r.where + ": the chunk at byte " + std::to_string(offset);
     r.where = where;
@@ -549,13 +581,9 @@ struct Scanner {
       if (declared == ZSTD_CONTENTSIZE_UNKNOWN && uncompressed_size > (std::uint64_t{1} << 30)) {
         r.fail("uncompressed_size " + std::to_string(uncompressed_size) + " for a zstd frame that does not declare its size (at most 1 GiB is read that way)");
       }
-      try {
-        buffer.resize(uncompressed_size);
-      } catch (const std::bad_alloc&) {
-        r.fail("no memory for its uncompressed_size of " + std::to_string(uncompressed_size) + " bytes");
-      }
-      const std::size_t n = ZSTD_decompress(buffer.data(), buffer.size(), records.data(), records.size());
-      if (ZSTD_isError(n)) throw McapError(where + ": zstd cannot decompress its records: " + ZSTD_getErrorName(n));
+      // The buffer grows with what the frames really produce, never with what the chunk or the frame
+      // header claims: a 94-byte file claiming 15 GiB allocated all of it before decompressing (fuzz_mcap).
+      const std::size_t n = zstd_decompress_bounded(records, uncompressed_size, buffer, where);
       if (n != uncompressed_size) throw McapError(where + ": its records decompress to " + std::to_string(n) + " bytes, not " + std::to_string(uncompressed_size));
       plain = buffer;
     } else {

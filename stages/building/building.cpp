@@ -318,6 +318,18 @@ Imported import_taskography(const std::string& domain_path, const std::string& p
   } catch (const std::exception& e) {
     throw BuildingError(e.what());
   }
+  // The predicates read below and how many of their arguments are read: a domain that declares one with
+  // fewer is not a Taskography domain (fuzz_taskography: the import read past the atom's arguments).
+  static const std::map<std::string, std::size_t> kArguments = {
+      {"placeinroom", 2}, {"locationinplace", 2}, {"receptacleatlocation", 2}, {"itematlocation", 2}, {"roomsconnected", 2},
+      {"receptacleopeningtype", 1}, {"receptacleopened", 1}, {"inreceptacle", 2}, {"inroom", 2}, {"holds", 2}};
+  for (const auto& predicate : d.predicates) {
+    const auto need = kArguments.find(predicate.name);
+    if (need != kArguments.end() && predicate.types.size() < need->second) {
+      throw BuildingError(domain_path + ": predicate " + predicate.name + " takes " + std::to_string(predicate.types.size()) +
+                          " arguments; a Taskography domain gives it " + std::to_string(need->second));
+    }
+  }
   static const std::regex room_re("room([0-9]+)_(.+)"), rec_re("receptacle([0-9]+)_(.+)"), item_re("item([0-9]+)_(.+?)_(small|medium|large)item"),
       floor_re(".*_room([0-9]+)_floor([A-Za-z0-9]+)");
   std::map<std::string, std::string> rename;

@@ -17,6 +17,8 @@
 #include <set>
 #include <sstream>
 
+#include <unistd.h>
+
 using namespace sgflow;
 using namespace sgflow::building;
 
@@ -307,6 +309,39 @@ TEST(Building, TaskographyProblemsImportWithNaturalLanguageIds) {
   const PlanResult r = plan(b, im.instruction, {});
   ASSERT_TRUE(r.found) << r.status;
   EXPECT_EQ(validate(b, im.instruction, r.steps), "");
+}
+
+// A Taskography-style domain and problem of this repository (stages/building/testdata), then the input
+// fuzz_taskography found: a domain declaring placeinroom with one parameter made the import read past
+// the atom's arguments (a heap overflow under ASan); now it is a BuildingError naming the predicate.
+TEST(Building, TaskographyImportChecksThePredicatesItReads) {
+  const std::string dir = std::string(SGFLOW_SOURCE_DIR) + "/stages/building/testdata/";
+  const Imported im = import_taskography(dir + "taskography_tiny_domain.pddl", dir + "taskography_tiny_problem.pddl");
+  EXPECT_NE(im.building.room("kitchen_1"), nullptr);
+  ASSERT_NE(im.building.asset("fridge_5"), nullptr);
+  EXPECT_EQ(im.building.asset("fridge_5")->affordance, Affordance::kOpenable);
+  ASSERT_EQ(im.goals.size(), 1u);
+  EXPECT_EQ(im.goals[0].item, "apple_7");
+
+  std::ifstream in(dir + "taskography_tiny_domain.pddl");
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string domain = text.str();
+  const std::string binary = "(placeinroom ?p - place ?r - room)";
+  ASSERT_NE(domain.find(binary), std::string::npos);
+  domain.replace(domain.find(binary), binary.size(), "(placeinroom ?p - place)");
+  const auto tmp = std::filesystem::temp_directory_path() / ("sgflow_taskography_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(tmp);
+  std::ofstream(tmp / "domain.pddl") << domain;
+  std::ofstream(tmp / "problem.pddl") << "(define (problem p) (:domain tiny_building) (:objects place1 - place room1_kitchen - room)\n"
+                                         "  (:init (placeinroom place1)) (:goal (and)))\n";
+  try {
+    (void)import_taskography((tmp / "domain.pddl").string(), (tmp / "problem.pddl").string());
+    ADD_FAILURE() << "a domain whose placeinroom takes one argument was imported";
+  } catch (const BuildingError& e) {
+    EXPECT_NE(std::string(e.what()).find("predicate placeinroom takes 1 arguments; a Taskography domain gives it 2"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove_all(tmp);
 }
 
 TEST(BuildingStages, WorldPlannerExecuteThroughTheHarness) {

@@ -12,6 +12,7 @@
 #include <fstream>
 #include <sstream>
 
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -304,6 +305,50 @@ TEST(RecordFiles, CutFilesReadUpToTheirLastCompleteChunk) {
     const Cli c = sgflow_cli("record info prefix.mcap");
     EXPECT_TRUE(c.code == 0 || c.code == 1) << at << ": " << c.code << " " << c.err;
   }
+}
+
+// Found by fuzz_mcap (tests/fuzz): a chunk and its zstd frame header that both claim 2 GiB, with a frame
+// that holds nothing. The reader allocated and zeroed the whole claim before decompressing (a 94-byte file
+// took 15 GiB); now its buffer grows only with what the frame produces, and the file is a clear error.
+TEST(RecordFiles, AChunkClaimingGigabytesAllocatesOnlyWhatItsFrameHolds) {
+  auto le = [](std::string& out, std::uint64_t v, int bytes) {
+    for (int i = 0; i < bytes; ++i) out += static_cast<char>((v >> (8 * i)) & 0xff);
+  };
+  auto record = [&](std::uint8_t op, const std::string& body) {
+    std::string r(1, static_cast<char>(op));
+    le(r, body.size(), 8);
+    return r + body;
+  };
+  const std::uint64_t claim = std::uint64_t{2} << 30;
+  std::string frame("\x28\xb5\x2f\xfd\xe0", 5);  // zstd magic; single segment, 8-byte content size
+  le(frame, claim, 8);
+  frame += std::string("\x01\x00\x00", 3);  // the last block: raw, empty
+  std::string chunk;
+  le(chunk, 0, 8);
+  le(chunk, 0, 8);
+  le(chunk, claim, 8);  // uncompressed_size
+  le(chunk, 0, 4);      // no CRC
+  le(chunk, 4, 4);
+  chunk += "zstd";
+  le(chunk, frame.size(), 8);
+  chunk += frame;
+  const std::string header = record(0x01, std::string(8, '\0'));
+  const std::string file = std::string("\x89MCAP0\r\n", 8) + header + record(0x06, chunk);
+  spit(kTmp / "claims_2gib.mcap", file);
+  rusage before{};
+  getrusage(RUSAGE_SELF, &before);
+  try {
+    (void)detail::scan_mcap((kTmp / "claims_2gib.mcap").string(), [](const detail::McapChannelInfo&, const detail::McapSchemaInfo*) {},
+                            [](const detail::McapMessageView&) { return true; });
+    ADD_FAILURE() << "a chunk whose frame holds nothing was read";
+  } catch (const detail::McapError& e) {
+    EXPECT_NE(std::string(e.what()).find("the chunk at byte " + std::to_string(8 + header.size())), std::string::npos) << e.what();
+  }
+  rusage after{};
+  getrusage(RUSAGE_SELF, &after);
+  EXPECT_LT(after.ru_maxrss - before.ru_maxrss, 256 * 1024) << "kB of peak RSS for a " << file.size() << "-byte file";
+  const Cli info = sgflow_cli("record info claims_2gib.mcap");
+  EXPECT_EQ(info.code, 1) << info.err;
 }
 
 TEST(RecordFiles, ForeignChannelsAreClearErrorsNamingTheChannel) {

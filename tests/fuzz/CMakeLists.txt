@@ -31,5 +31,6 @@ foreach(h fuzz_dds_sample fuzz_mcap)
 endforeach()
 sgflow_fuzz_harness(fuzz_scene_json SOURCES fuzz_scene_json.cpp
   LIBS sgflow_building_core sgflow_functional_core sgflow_atomic_core)
+sgflow_fuzz_harness(fuzz_taskography SOURCES fuzz_taskography.cpp LIBS sgflow_building_core)
 
 add_custom_target(sgflow_fuzz DEPENDS ${SGFLOW_FUZZ_HARNESSES})

@@ -17,7 +17,7 @@ const TypeInfo* find_message_type(std::string_view name);  // generated (msg_typ
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace sgflow::detail;
-  const std::string& path = sgflow::fuzz::write_input(data, size, ".mcap");
+  const std::string path = sgflow::fuzz::write_input(sgflow::fuzz::text(data, size), ".mcap");
   std::map<std::uint16_t, const sgflow::TypeInfo*> types;
   try {
     (void)scan_mcap(

@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <string>
 #include <string_view>
+#include <utility>
 
 #include <unistd.h>
 
@@ -19,12 +20,13 @@ inline std::string text(const std::uint8_t* data, std::size_t size) {
   return std::string(reinterpret_cast<const char*>(data), size);
 }
 
-/// Writes the input to a file of this process (for parsers that read a path) and returns the path.
-inline const std::string& write_input(const std::uint8_t* data, std::size_t size, const char* suffix) {
-  static const std::string path = "/tmp/sgflow-fuzz-" + std::to_string(::getpid()) + suffix;
+/// Writes `bytes` to this process's file /tmp/sgflow-fuzz-PID<suffix> (for parsers that read a path)
+/// and returns its path.
+inline std::string write_input(std::string_view bytes, const char* suffix) {
+  const std::string path = "/tmp/sgflow-fuzz-" + std::to_string(::getpid()) + suffix;
   std::FILE* f = std::fopen(path.c_str(), "wb");
   if (f == nullptr) __builtin_trap();
-  if (size > 0 && std::fwrite(data, 1, size, f) != size) __builtin_trap();
+  if (!bytes.empty() && std::fwrite(bytes.data(), 1, bytes.size(), f) != bytes.size()) __builtin_trap();
   std::fclose(f);
   return path;
 }

@@ -1,0 +1,135 @@
+#!/usr/bin/env bash
+# Two hosts on one machine (issue 23 item 2; README "Reliability"): two network namespaces joined by a
+# veth pair with private addresses (10.231.0.1 robot, 10.231.0.2 server), each running one partition of
+# graphs/split_robot_server.yaml over UDP (`transport: udp`, the namespace's address as interface and
+# the other's as initial peer). Nothing is created outside the namespaces (the veth pair is made inside
+# them), so no traffic reaches a real interface, and discovery's multicast stays on the veth.
+#   1. a clean link: the robot's output is byte-identical to a single-process run;
+#   2. netem on both ends (5 % loss, 20 ms +- 5 ms delay, 10 % reordering): the block edges lose
+#      nothing and end correctly (identical output again), the best_effort edge (a monitor added to the
+#      graph) counts its losses; per edge: sent, received, lost.
+# Exit 77 (ctest SKIP_RETURN_CODE) with a message where namespaces cannot be made (not root, no ip).
+#   bash tests/netns/two_hosts.sh BUILD_DIR/bin/sgflow
+set -uo pipefail
+sgflow=$(readlink -f "${1:?usage: two_hosts.sh SGFLOW_BINARY}")
+src=$(cd "$(dirname "$0")/../.." && pwd)
+skip() { echo "SKIP netns: $*"; exit 77; }
+[[ $(id -u) -eq 0 ]] || skip "needs root (ip netns add)"
+command -v ip >/dev/null || skip "no 'ip' program (iproute2)"
+command -v tc >/dev/null || skip "no 'tc' program (iproute2)"
+
+ns_r=sgflow-robot-$$
+ns_s=sgflow-server-$$
+work=$(mktemp -d /tmp/sgflow-netns.XXXXXX)
+pids=()
+cleanup() {
+  for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done
+  ip netns del "$ns_r" 2>/dev/null
+  ip netns del "$ns_s" 2>/dev/null
+  rm -rf "$work"
+}
+trap cleanup EXIT
+trap 'exit 130' INT TERM
+
+ip netns add "$ns_r" 2>"$work/err" || skip "cannot create a network namespace: $(cat "$work/err")"
+ip netns add "$ns_s" || skip "cannot create a second network namespace"
+# The pair is created inside the robot's namespace, its peer moved straight into the server's.
+ip -n "$ns_r" link add veth-r type veth peer name veth-s netns "$ns_s" || skip "cannot create a veth pair"
+ip -n "$ns_r" addr add 10.231.0.1/24 dev veth-r
+ip -n "$ns_s" addr add 10.231.0.2/24 dev veth-s
+for ns in "$ns_r" "$ns_s"; do
+  ip -n "$ns" link set lo up
+done
+ip -n "$ns_r" link set veth-r up
+ip -n "$ns_s" link set veth-s up
+ip netns exec "$ns_r" ping -c 1 -W 2 10.231.0.2 >/dev/null || { echo "FAIL: the veth link does not carry traffic"; exit 1; }
+
+# The graph for each host: UDP over its own address, the other's as initial peer; a best_effort
+# monitor of sense.out on the server (an edge that may lose messages and must count them).
+graph_for() {  # interface peer monitor(0/1) > file
+  python3 - "$src/graphs/split_robot_server.yaml" "$1" "$2" "$3" <<'PY'
+import sys, yaml
+g = yaml.safe_load(open(sys.argv[1]))
+g["dds"].update({"transport": "udp", "interfaces": [sys.argv[2]], "initial_peers": [sys.argv[3]], "peer_timeout_s": 20})
+if sys.argv[4] == "1":
+    g["stages"]["monitor"] = {"type": "core.jsonl_writer", "partition": "server", "params": {"path": "out/monitor.jsonl"},
+                              "inputs": {"in": {"from": "sense.out", "policy": "drop_oldest", "depth": 64, "reliability": "best_effort"}}}
+print(yaml.safe_dump(g, sort_keys=False))
+PY
+}
+
+# Per edge, from each partition's statistics table: what its dds.writer sent and its dds.reader
+# received (and, best_effort, counted as lost).
+edge_report() {  # robot.err server.err
+  python3 - "$@" <<'PY'
+import re, sys
+rows = {}
+for path in sys.argv[1:]:
+    for line in open(path, errors="replace"):
+        f = line.split()
+        if len(f) > 4 and f[1].startswith("dds."):
+            rows[f[0]] = (f[1], f, line.rstrip())
+for name, (kind, f, line) in sorted(rows.items()):
+    print("   ", line)
+PY
+}
+
+run_pair() {  # label monitor(0/1)
+  local label=$1 monitor=$2 d=$work/$1
+  mkdir -p "$d/robot/out" "$d/server/out"
+  graph_for 10.231.0.1 10.231.0.2 "$monitor" > "$d/robot/graph.yaml"
+  graph_for 10.231.0.2 10.231.0.1 "$monitor" > "$d/server/graph.yaml"
+  local t0=$(date +%s.%N)
+  (cd "$d/server" && exec ip netns exec "$ns_s" timeout 300 "$sgflow" run graph.yaml --partition server --run-id "$label" > out.txt 2> err.txt) &
+  local ps=$!
+  (cd "$d/robot" && exec ip netns exec "$ns_r" timeout 300 "$sgflow" run graph.yaml --partition robot --run-id "$label" > out.txt 2> err.txt) &
+  local pr=$!
+  pids=("$ps" "$pr")
+  wait "$pr"; local rc_r=$?
+  wait "$ps"; local rc_s=$?
+  pids=()
+  local t1=$(date +%s.%N)
+  printf '%s: robot exit %d, server exit %d, %.1f s\n' "$label" "$rc_r" "$rc_s" "$(echo "$t1 - $t0" | bc)"
+  edge_report "$d/robot/err.txt" "$d/server/err.txt"
+  if ((rc_r != 0 || rc_s != 0)); then
+    echo "--- robot stderr"; tail -20 "$d/robot/err.txt"; echo "--- server stderr"; tail -20 "$d/server/err.txt"
+    return 1
+  fi
+}
+
+failed=0
+# The reference: one process, in-process edges.
+mkdir -p "$work/single/out"
+(cd "$work/single" && "$sgflow" run "$src/graphs/split_robot_server.yaml" --quiet --no-stats) || { echo "FAIL: the single-process run"; exit 1; }
+reference=$work/single/out/split_robot_server.jsonl
+echo "single process: $(wc -l < "$reference") lines of act's output"
+
+if run_pair clean 0; then
+  if cmp -s "$reference" "$work/clean/robot/out/split_robot_server.jsonl"; then
+    echo "clean link: act's output byte-identical to the single-process run"
+  else
+    echo "FAIL clean link: act's output differs"; diff "$reference" "$work/clean/robot/out/split_robot_server.jsonl" | head; failed=1
+  fi
+else
+  echo "FAIL clean link: a partition failed"; failed=1
+fi
+
+netem=(loss 5% delay 20ms 5ms reorder 10%)
+ip netns exec "$ns_r" tc qdisc add dev veth-r root netem "${netem[@]}"
+ip netns exec "$ns_s" tc qdisc add dev veth-s root netem "${netem[@]}"
+echo "netem on both ends: ${netem[*]}"
+if run_pair netem 1; then
+  if cmp -s "$reference" "$work/netem/robot/out/split_robot_server.jsonl"; then
+    echo "netem: block edges lost nothing (act's output byte-identical to the single-process run)"
+  else
+    echo "FAIL netem: act's output differs"; diff "$reference" "$work/netem/robot/out/split_robot_server.jsonl" | head; failed=1
+  fi
+  got=$(wc -l < "$work/netem/server/out/monitor.jsonl")
+  echo "netem: the best_effort monitor received $got of 100 messages"
+else
+  echo "FAIL netem: a partition failed"; failed=1
+fi
+ip netns exec "$ns_r" tc -s qdisc show dev veth-r | sed 's/^/    robot  /' | head -3
+ip netns exec "$ns_s" tc -s qdisc show dev veth-s | sed 's/^/    server /' | head -3
+((failed == 0)) && echo "netns two hosts: passed" || echo "netns two hosts: FAILED"
+exit "$failed"
