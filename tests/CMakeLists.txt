@@ -59,6 +59,12 @@ foreach(graph ${SGFLOW_GRAPHS})
   endif()
 endforeach()
 
+# Two hosts over a veth pair between two network namespaces (tests/netns/two_hosts.sh, README
+# "Reliability"): the split graph over UDP, byte-identical to one process, then over a lossy link. Skipped
+# (exit 77) where namespaces cannot be created; label netns (ctest -L netns, or -LE netns to leave it out).
+add_test(NAME netns.two_hosts COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/netns/two_hosts.sh $<TARGET_FILE:sgflow_cli>)
+set_tests_properties(netns.two_hosts PROPERTIES LABELS "netns;dds" TIMEOUT 600 RUN_SERIAL TRUE SKIP_RETURN_CODE 77)
+
 # The golden recording of the main job (tests/data/tabletop_replan_gstar.mcap) replayed into diff and the
 # planner: identical byte for byte, and a changed planner must fail the check.
 add_test(NAME replay.golden_tabletop COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/replay_golden_test.sh $<TARGET_FILE:sgflow_cli> ${PROJECT_SOURCE_DIR}

@@ -334,6 +334,12 @@ Imported import_taskography(const std::string& domain_path, const std::string& p
       floor_re(".*_room([0-9]+)_floor([A-Za-z0-9]+)");
   std::map<std::string, std::string> rename;
   std::smatch m;
+  // std::regex recurses once per character: a 30 000-character object name overflowed the stack
+  // (fuzz_taskography). Taskography's names are short; a longer one keeps its name as it is.
+  constexpr std::size_t kLongestMatchedName = 256;
+  const auto matches = [&m](const std::string& name, const std::regex& re) {
+    return name.size() <= kLongestMatchedName && std::regex_match(name, m, re);
+  };
   Imported out;
   Building& b = out.building;
   b.name = p.name;
@@ -342,10 +348,10 @@ Imported import_taskography(const std::string& domain_path, const std::string& p
   for (std::size_t k = 0; k < p.objects.size(); ++k) {
     const std::string& o = p.objects[k];
     const std::string t = type_of(static_cast<int>(k));
-    if (t == "room" && std::regex_match(o, m, room_re)) rename[o] = m[2].str() + "_" + m[1].str();
-    else if (t == "receptacle" && std::regex_match(o, m, rec_re)) rename[o] = m[2].str() + "_" + m[1].str();
-    else if (t == "item" && std::regex_match(o, m, item_re)) rename[o] = m[2].str() + "_" + m[1].str();
-    else if (t == "location" && std::regex_match(o, m, floor_re)) floor_of_room[m[1].str()] = "floor_" + m[2].str();
+    if (t == "room" && matches(o, room_re)) rename[o] = m[2].str() + "_" + m[1].str();
+    else if (t == "receptacle" && matches(o, rec_re)) rename[o] = m[2].str() + "_" + m[1].str();
+    else if (t == "item" && matches(o, item_re)) rename[o] = m[2].str() + "_" + m[1].str();
+    else if (t == "location" && matches(o, floor_re)) floor_of_room[m[1].str()] = "floor_" + m[2].str();
     else rename[o] = o;
   }
   auto name = [&](int obj) { return rename.count(p.objects[obj]) ? rename[p.objects[obj]] : p.objects[obj]; };
@@ -381,7 +387,7 @@ Imported import_taskography(const std::string& domain_path, const std::string& p
     const std::string t = type_of(static_cast<int>(k));
     if (t == "room") {
       std::string floor;
-      if (std::regex_match(o, m, room_re) && floor_of_room.count(m[1].str())) floor = floor_of_room[m[1].str()];
+      if (matches(o, room_re) && floor_of_room.count(m[1].str())) floor = floor_of_room[m[1].str()];
       if (!floor.empty()) floors.insert(floor);
       b.rooms.push_back(Room{rename[o], floor});
     } else if (t == "receptacle") {

@@ -341,6 +341,17 @@ TEST(Building, TaskographyImportChecksThePredicatesItReads) {
   } catch (const BuildingError& e) {
     EXPECT_NE(std::string(e.what()).find("predicate placeinroom takes 1 arguments; a Taskography domain gives it 2"), std::string::npos) << e.what();
   }
+  // Also found by fuzz_taskography: std::regex recursed once per character of an object name and a long
+  // one overflowed the stack; a name longer than Taskography's keeps its name.
+  std::ifstream pin(dir + "taskography_tiny_problem.pddl");
+  std::stringstream ptext;
+  ptext << pin.rdbuf();
+  std::string problem = ptext.str();
+  const std::string long_name = "receptacle9_" + std::string(200000, 'x');
+  for (std::size_t at; (at = problem.find("receptacle6_desk")) != std::string::npos;) problem.replace(at, 16, long_name);
+  std::ofstream(tmp / "problem.pddl") << problem;
+  const Imported long_im = import_taskography(dir + "taskography_tiny_domain.pddl", (tmp / "problem.pddl").string());
+  EXPECT_NE(long_im.building.asset(long_name), nullptr);
   std::filesystem::remove_all(tmp);
 }
 

@@ -75,6 +75,10 @@ class Reader {
     const char c = text_[pos_];
     if (c == ')') fail(line_, col_, "unexpected ')'");
     if (c == '(') {
+      // Reading (and every pass over the tree after it) recurses once per level: 20 000 nested '('
+      // overflowed the stack (fuzz_pddl). Real domains nest about ten deep.
+      if (depth_ >= kMaxPddlNesting) fail(line_, col_, "lists nested deeper than " + std::to_string(kMaxPddlNesting));
+      ++depth_;
       n.is_list = true;
       advance();
       for (;;) {
@@ -86,6 +90,7 @@ class Reader {
         }
         n.list.push_back(read());
       }
+      --depth_;
       return n;
     }
     while (pos_ < text_.size()) {
@@ -102,6 +107,7 @@ class Reader {
   std::string file_;
   std::size_t pos_ = 0;
   int line_ = 1, col_ = 1;
+  int depth_ = 0;
 };
 
 std::string read_file(const std::string& path) {

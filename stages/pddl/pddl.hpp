@@ -94,6 +94,9 @@ struct Problem {
   [[nodiscard]] std::string atom_text(const Domain& d, const Atom& a) const;
 };
 
+/// Lists nested deeper than this are refused with a PddlError (the reader recurses once per level).
+constexpr int kMaxPddlNesting = 256;
+
 Domain parse_domain(const std::string& text, const std::string& file);
 Domain load_domain(const std::string& path);
 Problem parse_problem(const Domain& domain, const std::string& text, const std::string& file);

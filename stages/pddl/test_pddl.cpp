@@ -103,6 +103,12 @@ TEST(Pddl, MalformedFilesAreRefusedWithFileLineAndColumn) {
   EXPECT_NE(error_of("(define (domain d)\n  (:predicates (p ?x)").find("bad.pddl:2:3: '(' is never closed"), std::string::npos);
   EXPECT_NE(error_of("(define (domain d) (:requirements :fluents))").find("bad.pddl:1:35: requirement :fluents is not supported"), std::string::npos);
   EXPECT_NE(error_of("").find("bad.pddl:1:1: empty file"), std::string::npos);
+  // Found by fuzz_pddl: 100 000 nested '(' overflowed the stack of the recursive reader; lists nested
+  // deeper than kMaxPddlNesting are an error at the first one too deep, while 200 levels still read.
+  EXPECT_EQ(error_of(std::string(100000, '(')), "bad.pddl:1:257: lists nested deeper than 256");
+  const std::string allowed = error_of("(define (domain d) (:predicates (p)) (:action a :parameters () :precondition " +
+                                       std::string(200, '(') + "and" + std::string(200, ')') + " :effect (p)))");
+  EXPECT_EQ(allowed.find("nested deeper"), std::string::npos) << allowed;
   const Domain d = parse_domain(kBlocks, "blocks.pddl");
   try {
     parse_problem(d, "(define (problem p) (:domain other) (:objects a - block) (:init) (:goal (clear a)))", "p.pddl");

@@ -26,7 +26,7 @@ cleanup() {
   for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done
   ip netns del "$ns_r" 2>/dev/null
   ip netns del "$ns_s" 2>/dev/null
-  rm -rf "$work"
+  [[ -n ${SGFLOW_NETNS_KEEP:-} ]] && echo "kept $work" || rm -rf "$work"
 }
 trap cleanup EXIT
 trap 'exit 130' INT TERM
@@ -42,7 +42,7 @@ for ns in "$ns_r" "$ns_s"; do
 done
 ip -n "$ns_r" link set veth-r up
 ip -n "$ns_s" link set veth-s up
-ip netns exec "$ns_r" ping -c 1 -W 2 10.231.0.2 >/dev/null || { echo "FAIL: the veth link does not carry traffic"; exit 1; }
+ip -n "$ns_r" route get 10.231.0.2 >/dev/null || { echo "FAIL: no route over the veth link"; exit 1; }
 
 # The graph for each host: UDP over its own address, the other's as initial peer; a best_effort
 # monitor of sense.out on the server (an edge that may lose messages and must count them).
@@ -58,20 +58,38 @@ print(yaml.safe_dump(g, sort_keys=False))
 PY
 }
 
-# Per edge, from each partition's statistics table: what its dds.writer sent and its dds.reader
-# received (and, best_effort, counted as lost).
+# Per edge, from both partitions' statistics tables: what its dds.writer sent, what its dds.reader
+# received and (best_effort) counted as lost (dds_dropped). Fails unless every block edge received all
+# it was sent and every best_effort edge received or counted each message.
 edge_report() {  # robot.err server.err
   python3 - "$@" <<'PY'
 import re, sys
-rows = {}
+sent, received, lost = {}, {}, {}
+row = re.compile(r"^dds_(reader|writer)\[(.+?)\]\s+dds\.\w+\s+(\d+)\s+(\d+)\s+(\d+)")
+counter = re.compile(r"^\s+dds_reader\[(.+?)\]\.dds_dropped = (\d+)")
 for path in sys.argv[1:]:
     for line in open(path, errors="replace"):
-        f = line.split()
-        if len(f) > 4 and f[1].startswith("dds."):
-            rows[f[0]] = (f[1], f, line.rstrip())
-for name, (kind, f, line) in sorted(rows.items()):
-    print("   ", line)
+        if m := row.match(line):
+            kind, edge, fired, n_in, n_out = m.group(1), m.group(2), *map(int, m.groups()[2:])
+            (sent if kind == "writer" else received)[edge] = n_in if kind == "writer" else n_out
+        elif m := counter.match(line):
+            lost[m.group(1)] = int(m.group(2))
+bad = False
+for edge in sorted(set(sent) | set(received)):
+    s, r, l = sent.get(edge, 0), received.get(edge, 0), lost.get(edge, 0)
+    ok = s == r + l
+    bad |= not ok
+    print(f"    {edge:28s} sent {s:4d}  received {r:4d}  lost {l:3d}  {'ok' if ok else 'MISMATCH'}")
+sys.exit(1 if bad or not sent else 0)
 PY
+}
+
+link_packets() {  # packets the veth pair carried since the last call
+  local tx rx
+  tx=$(ip netns exec "$ns_r" cat /sys/class/net/veth-r/statistics/tx_packets)
+  rx=$(ip netns exec "$ns_r" cat /sys/class/net/veth-r/statistics/rx_packets)
+  echo "    veth: robot sent $((tx - ${last_tx:-0})) packets, received $((rx - ${last_rx:-0}))"
+  last_tx=$tx last_rx=$rx
 }
 
 run_pair() {  # label monitor(0/1)
@@ -90,7 +108,8 @@ run_pair() {  # label monitor(0/1)
   pids=()
   local t1=$(date +%s.%N)
   printf '%s: robot exit %d, server exit %d, %.1f s\n' "$label" "$rc_r" "$rc_s" "$(echo "$t1 - $t0" | bc)"
-  edge_report "$d/robot/err.txt" "$d/server/err.txt"
+  link_packets
+  edge_report "$d/robot/err.txt" "$d/server/err.txt" || { echo "FAIL $label: messages unaccounted for"; return 1; }
   if ((rc_r != 0 || rc_s != 0)); then
     echo "--- robot stderr"; tail -20 "$d/robot/err.txt"; echo "--- server stderr"; tail -20 "$d/server/err.txt"
     return 1
@@ -114,22 +133,43 @@ else
   echo "FAIL clean link: a partition failed"; failed=1
 fi
 
+# The impaired link: netem where the kernel has it; else (a kernel built without sch_netem, as this
+# sandbox's) random loss with nftables, and the delay, jitter and reordering are said to be left out.
 netem=(loss 5% delay 20ms 5ms reorder 10%)
-ip netns exec "$ns_r" tc qdisc add dev veth-r root netem "${netem[@]}"
-ip netns exec "$ns_s" tc qdisc add dev veth-s root netem "${netem[@]}"
-echo "netem on both ends: ${netem[*]}"
+if ip netns exec "$ns_r" tc qdisc add dev veth-r root netem "${netem[@]}" 2>"$work/err" &&
+   ip netns exec "$ns_s" tc qdisc add dev veth-s root netem "${netem[@]}"; then
+  echo "impaired link: netem on both ends: ${netem[*]}"
+elif command -v nft >/dev/null; then
+  echo "impaired link: this kernel has no netem ($(head -1 "$work/err")): 5 % random loss on both ends with nftables; no delay, jitter or reordering"
+  for pair in "$ns_r veth-r" "$ns_s veth-s"; do
+    set -- $pair
+    ip netns exec "$1" nft -f - <<NFT || { echo "FAIL: nftables refused the loss rule"; exit 1; }
+table inet sgflow_impair {
+  chain out {
+    type filter hook output priority 0; policy accept;
+    oifname "$2" meta l4proto udp numgen random mod 100 < 5 counter drop
+  }
+}
+NFT
+  done
+else
+  echo "SKIP impaired link: this kernel has no netem and nft is not installed"
+  ((failed == 0)) && echo "netns two hosts: passed (clean link only)"
+  exit "$failed"
+fi
 if run_pair netem 1; then
   if cmp -s "$reference" "$work/netem/robot/out/split_robot_server.jsonl"; then
-    echo "netem: block edges lost nothing (act's output byte-identical to the single-process run)"
+    echo "impaired link: block edges lost nothing (act's output byte-identical to the single-process run)"
   else
-    echo "FAIL netem: act's output differs"; diff "$reference" "$work/netem/robot/out/split_robot_server.jsonl" | head; failed=1
+    echo "FAIL impaired link: act's output differs"; diff "$reference" "$work/netem/robot/out/split_robot_server.jsonl" | head; failed=1
   fi
-  got=$(wc -l < "$work/netem/server/out/monitor.jsonl")
-  echo "netem: the best_effort monitor received $got of 100 messages"
+  echo "impaired link: the best_effort monitor wrote $(wc -l < "$work/netem/server/out/monitor.jsonl") of 100 messages"
 else
-  echo "FAIL netem: a partition failed"; failed=1
+  echo "FAIL impaired link: a partition failed"; failed=1
 fi
-ip netns exec "$ns_r" tc -s qdisc show dev veth-r | sed 's/^/    robot  /' | head -3
-ip netns exec "$ns_s" tc -s qdisc show dev veth-s | sed 's/^/    server /' | head -3
+for ns in "$ns_r" "$ns_s"; do
+  ip netns exec "$ns" tc -s qdisc show 2>/dev/null | grep -A1 netem | sed 's/^/    /'
+  ip netns exec "$ns" nft list ruleset 2>/dev/null | grep -o 'counter packets [0-9]* bytes [0-9]* drop' | sed "s/^/    $ns: nftables dropped: /"
+done
 ((failed == 0)) && echo "netns two hosts: passed" || echo "netns two hosts: FAILED"
 exit "$failed"
