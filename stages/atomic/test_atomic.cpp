@@ -136,6 +136,7 @@ TEST(Atomic, BadInputIsAStatus) {
   n.relations.push_back({"gripper", "holding", "unicorn"});
   EXPECT_EQ(plan(n, "wash the bowl").status, "the gripper holds unicorn, which is not in the network");
   EXPECT_THROW(network_from_json("{\"attributes\": [[\"a\", \"b\"]], \"relations\": []}", "n.json"), std::runtime_error);
+  EXPECT_THROW(network_from_json("{\"attributes\": [[\"a\", \"b\", 1e400]], \"relations\": []}", "n.json"), std::runtime_error);  // fuzz_scene_json
 }
 
 TEST(Atomic, GeneratedSamplesAgreeWithTheAnnotationAndReachTheGoal) {

@@ -199,7 +199,7 @@ Building from_json(const std::string& text, const std::string& source) {
   json j;
   try {
     j = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for a number too large (fuzz_scene_json)
     throw BuildingError(source + ": not JSON: " + e.what());
   }
   Building b;
@@ -1074,7 +1074,7 @@ std::optional<std::vector<Step>> parse_llm_plan(const std::string& reply, std::s
   json j;
   try {
     j = json::parse(reply.substr(open, close - open + 1));
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for a number too large
     error = std::string("the reply's list is not JSON: ") + e.what();
     return std::nullopt;
   }

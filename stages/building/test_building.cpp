@@ -80,6 +80,12 @@ TEST(Building, InconsistentGraphsAreErrorsNamingTheNode) {
   EXPECT_EQ(error_of(t), "g.json: room_connections names 'attic_1', which is not a room");
   EXPECT_NE(error_of("{\"rooms\": [}").find("g.json: not JSON"), std::string::npos);
   EXPECT_EQ(error_of("{\"rooms\": [], \"room_connections\": []}"), "g.json: no 'agent'");
+  // Found by fuzz_scene_json: a number too large for a double is nlohmann's out_of_range, not a
+  // parse_error, and escaped the importer (as it did parse_llm_plan).
+  EXPECT_NE(error_of("{\"floors\": 1e400}").find("g.json: not JSON"), std::string::npos);
+  std::string why;
+  EXPECT_FALSE(parse_llm_plan("Here is the plan: [1e400]", why).has_value());
+  EXPECT_NE(why.find("not JSON"), std::string::npos) << why;
   EXPECT_THROW(load("/nonexistent/b.json"), BuildingError);
 }
 

@@ -63,7 +63,7 @@ Graph graph_from_json(const std::string& text, const std::string& source) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for a number too large (fuzz_scene_json)
     throw std::runtime_error(source + ": not JSON: " + e.what());
   }
   if (!j.is_object() || !j.contains("nodes") || !j["nodes"].is_array()) throw std::runtime_error(source + ": no 'nodes' list");

@@ -89,6 +89,7 @@ TEST(Functional, TheKitchenIsAmbiguousUntilObserved) {
   // The JSON form round-trips.
   EXPECT_EQ(to_json(graph_from_json(to_json(g), "g")), to_json(g));
   EXPECT_THROW(graph_from_json("{\"nodes\": [], \"functional\": [[\"a\", \"adjust\", \"b\"]]}", "g.json"), std::runtime_error);
+  EXPECT_THROW(graph_from_json("{\"nodes\": [1e400]}", "g.json"), std::runtime_error);  // out_of_range while parsing (fuzz_scene_json)
 }
 
 TEST(Functional, TheUpdatePrunesHypothesesAndPropagatesOneToOne) {
