@@ -157,13 +157,13 @@ else
   ((failed == 0)) && echo "netns two hosts: passed (clean link only)"
   exit "$failed"
 fi
-if run_pair netem 1; then
-  if cmp -s "$reference" "$work/netem/robot/out/split_robot_server.jsonl"; then
+if run_pair impaired 1; then
+  if cmp -s "$reference" "$work/impaired/robot/out/split_robot_server.jsonl"; then
     echo "impaired link: block edges lost nothing (act's output byte-identical to the single-process run)"
   else
-    echo "FAIL impaired link: act's output differs"; diff "$reference" "$work/netem/robot/out/split_robot_server.jsonl" | head; failed=1
+    echo "FAIL impaired link: act's output differs"; diff "$reference" "$work/impaired/robot/out/split_robot_server.jsonl" | head; failed=1
   fi
-  echo "impaired link: the best_effort monitor wrote $(wc -l < "$work/netem/server/out/monitor.jsonl") of 100 messages"
+  echo "impaired link: the best_effort monitor wrote $(wc -l < "$work/impaired/server/out/monitor.jsonl") of 100 messages"
 else
   echo "FAIL impaired link: a partition failed"; failed=1
 fi
