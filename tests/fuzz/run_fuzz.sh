@@ -52,7 +52,7 @@ for h in "${harnesses[@]}"; do
     if ! "$exe" "${limits[@]}" -max_len=$max_len -max_total_time="$per" -print_final_stats=1 \
          -artifact_prefix="$crashes/" "$work" "$corpus" > "$log" 2>&1; then
       result=crash
-      grep -E 'ERROR|SUMMARY|==[0-9]+==|Test unit written|#0 |#1 |#2 |#3 |#4 ' "$log" | head -30
+      grep -E 'ERROR|SUMMARY|==[0-9]+==|Test unit written|#0 |#1 |#2 |#3 |#4 ' "$log" | head -30 || true
     fi
   fi
   execs=$(grep -oE 'stat::number_of_executed_units: *[0-9]+' "$log" 2>/dev/null | grep -oE '[0-9]+$' || true)
