@@ -213,6 +213,9 @@ TEST(AtomicLanguage, BadSetFilesNameFileLineAndColumn) {
       EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
     }
   }
+  // The judges' goal files: a number no double holds is an error naming the file, not an escaped exception.
+  const std::string goals = write("sgflow_atomic_goals_bad.json", "{\"tasks\": {\"1\": [{\"subject\": \"cup\", \"property\": \"on\", \"value\": \"plate\", \"x\": 1e400}]}}");
+  EXPECT_THROW(generated_judge::load(goals), std::runtime_error);
   for (const char* bad : {"", "banana", "banana on", "every", "banana content milk", "banana on plate except lime", "hand full"})
     EXPECT_THROW(generated_judge::parse_predicate(bad), std::invalid_argument) << bad;
 }

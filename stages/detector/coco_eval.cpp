@@ -21,7 +21,7 @@ using nlohmann::json;
 json parse_text(const std::string& text, const std::string& source) {
   try {
     return json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for a number no double holds
     throw std::runtime_error(source + ": not JSON (" + std::string(e.what()) + ")");
   }
 }

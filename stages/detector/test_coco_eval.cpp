@@ -172,6 +172,7 @@ TEST(CocoEval, MalformedInputIsNamed) {
     return std::string("no error");
   };
   EXPECT_EQ(message([] { parse_coco("{", "ann.json"); }).rfind("ann.json: not JSON", 0), 0u);
+  EXPECT_EQ(message([] { parse_coco("{\"images\": [], \"x\": 1e400}", "ann.json"); }).rfind("ann.json: not JSON", 0), 0u);  // a number no double holds
   EXPECT_EQ(message([] { parse_coco(R"({"images": [], "categories": []})", "ann.json"); }), "ann.json: no \"annotations\" array");
   EXPECT_EQ(message([] { one_image(R"({"image_id": 1, "category_id": 1, "bbox": [0, 0, 40]})"); }),
             "<test>: annotations[0].bbox: expected [x, y, width, height]");

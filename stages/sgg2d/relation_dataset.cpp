@@ -161,7 +161,7 @@ RelationDataset parse_relation_dataset(const std::string& text, const std::strin
   json root;
   try {
     root = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for a number no double holds
     throw std::runtime_error(source + ": not JSON (" + std::string(e.what()) + ")");
   }
   const Reader r{source};

@@ -262,6 +262,7 @@ TEST(RelationDataset, BadDatasetsAreNamedWithTheJsonPath) {
   EXPECT_EQ(err(R"({"pictures": []})"), "d.json: no \"images\" array");
   EXPECT_EQ(err("[1, 2]"), "d.json: expected a relation dataset object {\"images\": [...]}");
   EXPECT_EQ(err("{\"images\": [").rfind("d.json: not JSON (", 0), 0u);
+  EXPECT_EQ(err("{\"images\": [], \"x\": 1e400}").rfind("d.json: not JSON (", 0), 0u);  // a number no double holds
   EXPECT_EQ(error_of([] { (void)read_relation_dataset("/nonexistent/d.json"); }), "/nonexistent/d.json: cannot read");
 }
 

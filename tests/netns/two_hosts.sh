@@ -143,7 +143,8 @@ elif command -v nft >/dev/null; then
   echo "impaired link: this kernel has no netem ($(head -1 "$work/err")): 5 % random loss on both ends with nftables; no delay, jitter or reordering"
   for pair in "$ns_r veth-r" "$ns_s veth-s"; do
     set -- $pair
-    ip netns exec "$1" nft -f - <<NFT || { echo "FAIL: nftables refused the loss rule"; exit 1; }
+    # A kernel without nf_tables refuses the rule: the impaired link is then skipped, said, not failed.
+    ip netns exec "$1" nft -f - <<NFT || { echo "SKIP impaired link: nftables refused the loss rule (a kernel without nf_tables?)"; ((failed == 0)) && echo "netns two hosts: passed (clean link only)"; exit "$failed"; }
 table inet sgflow_impair {
   chain out {
     type filter hook output priority 0; policy accept;

@@ -55,7 +55,7 @@ Goals load(const std::string& path) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for a number no double holds
     throw std::runtime_error(path + ": not JSON: " + e.what());
   }
   if (!j.is_object() || !j.contains("tasks") || !j["tasks"].is_object()) throw std::runtime_error(path + ": tasks: expected an object of task numbers");

@@ -95,7 +95,7 @@ GoalSet load_goals(const std::string& path) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for a number no double holds
     throw std::runtime_error(path + ": not JSON: " + e.what());
   }
   auto bad = [&](const std::string& where, const std::string& what) { return std::runtime_error(path + ": " + where + ": " + what); };
