@@ -173,6 +173,7 @@ std::string judge_instruction(const InstructionItem& it, const Scene& start, con
 AtomicPlan plan_with(const std::string& system, const Scene& s, const std::string& instruction) {
   if (system == "language") return plan(network_of(s), instruction);
   AtomicPlan r;
+  if (system == "do nothing") return plan_tasks(network_of(s), {Task{TaskKind::kNothing, "", "", false, false, {}, ""}});  // puts down what it holds
   if (system == "refuse all") {
     r.bad_input = true;
     r.status = "refused";
@@ -203,14 +204,15 @@ int eval_instruction_sets(const std::vector<std::string>& files, const std::stri
     std::printf("\nInstruction set %s (%zu instructions; scenes %s): an instruction succeeds when, from every scene it names, the plan executed "
                 "in the simulator ends in a state where judge/atomic_judge.cpp finds every goal predicate of the file (and the hand empty), or, for a "
                 "request to refuse, the planner refuses it as the file says (naming the unreadable words; touching nothing). dev = odd lines, "
-                "test = even lines.\n",
+                "test = even lines. Baselines: the template grammar the front end replaced; doing nothing but putting down what the gripper holds (what a "
+                "goal already met in every scene lets pass); refusing everything as unreadable.\n",
                 file.c_str(), items.size(), scenes_file.c_str());
     std::printf("%-5s %-18s", "split", "front end");
     for (const auto& k : kinds) std::printf(" %12s", k.c_str());
     std::printf(" %14s  judge\n", "overall");
     std::vector<std::string> failures;
     for (const char* split : {"dev", "test"}) {
-      for (const char* system : {"language", "template grammar", "refuse all"}) {
+      for (const char* system : {"language", "template grammar", "do nothing", "refuse all"}) {
         std::map<std::string, std::pair<int, int>> by_kind;  // ok, n
         int ok = 0, n = 0;
         for (const auto& it : items) {

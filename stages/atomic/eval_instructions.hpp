@@ -27,7 +27,8 @@ std::vector<InstructionItem> load_instruction_set(const std::string& path, const
 /// "" when the plan (or refusal) `p` for `it` from `start` is what the file asks, else why not.
 std::string judge_instruction(const InstructionItem& it, const Scene& start, const AtomicPlan& p);
 
-/// The plan of one front end: "language" (read_instruction), "template grammar" (parse_template), "refuse all".
+/// The plan of one front end: "language" (read_instruction), "template grammar" (parse_template), "do
+/// nothing" (an empty plan but for putting down what the gripper holds), "refuse all".
 AtomicPlan plan_with(const std::string& system, const Scene& s, const std::string& instruction);
 
 /// Prints the table of each set; 1 on a file that cannot be read.

@@ -61,13 +61,15 @@ const std::map<std::string, std::string>& synonyms() {
 
 // Courtesy and filler words: read, and dropped.
 const std::set<std::string>& fillers() {
+  // Only words that change nothing: "next", "one", "some", "other", "that", "there", "any", "right" and
+  // the like are not here, because they would (next to, one fruit, the other fruit): an instruction with
+  // them is refused, naming them.
   static const std::set<std::string> f = {"the", "a", "an", "please", "kindly", "could", "can", "would", "will", "you", "me",
-                                          "i", "we", "us", "let", "lets", "just", "now", "for", "some", "that", "this", "those",
-                                          "these", "my", "your", "our", "there", "over", "here", "thanks", "thank", "okay", "ok",
-                                          "first", "again", "too", "also", "up", "back", "right", "time",
-                                          "robot", "hey", "ahead", "anymore", "good", "quick", "thorough", "afterwards", "finally", "next", "so", "any", "more",
-                                          "bit", "little", "one", "anything", "else", "which", "still", "currently",
-                                          "already", "yet", "other", "than", "apart", "top", "done", "see", "getting", "properly", "nice", "nicely", "quickly", "carefully", "gently", "well"};
+                                          "i", "we", "us", "let", "lets", "just", "now", "for", "my", "your", "our", "here",
+                                          "thanks", "thank", "okay", "ok", "first", "again", "too", "also", "up", "back",
+                                          "robot", "hey", "ahead", "anymore", "good", "quick", "thorough", "afterwards", "finally",
+                                          "so", "still", "currently", "already", "yet", "done", "see", "getting", "properly", "nice",
+                                          "nicely", "quickly", "carefully", "gently", "well"};
   return f;
 }
 
@@ -136,6 +138,7 @@ struct Reader {
     bool all_fruit = false;
     std::string color;
     std::set<std::string> except;
+    std::map<std::string, std::string> colors;  // "the green apple": the colour the planner must find
   };
   bool objects(const std::vector<std::string>& w, std::size_t& k, Objects& o) {
     const std::size_t start = k;
@@ -160,6 +163,7 @@ struct Reader {
           k = q + 1;
         } else if (!color.empty() && q < w.size() && kFruits.count(w[q])) {  // "the green apple"
           o.ids.push_back(w[q]);
+          o.colors[w[q]] = color;
           k = q + 1;
         } else if (!all && color.empty() && q < w.size() && is_object(w[q]) && w[q] != "water") {
           o.ids.push_back(w[q]);
@@ -245,6 +249,10 @@ struct Reader {
   }
 
   void add(Task t) { tasks.push_back(std::move(t)); }
+  static std::string colour_of(const Objects& o, const std::string& id) {
+    const auto it = o.colors.find(id);
+    return it == o.colors.end() ? std::string() : it->second;
+  }
   void put_all(const Objects& o, const std::string& dest) {
     if (o.all_fruit) {
       Task t;
@@ -259,6 +267,7 @@ struct Reader {
       t.kind = TaskKind::kPut;
       t.object = id;
       t.target = dest;
+      t.color = colour_of(o, id);
       add(t);
     }
   }
@@ -268,6 +277,7 @@ struct Reader {
       t.kind = TaskKind::kKeepOff;
       t.object = id;
       t.target = src;
+      t.color = colour_of(o, id);
       add(t);
     }
   }
@@ -285,6 +295,7 @@ struct Reader {
       Task t;
       t.kind = TaskKind::kWash;
       t.object = id;
+      t.color = colour_of(o, id);
       add(t);
     }
   }
@@ -627,7 +638,7 @@ struct Reader {
     bool have = false;
     while (k < w.size() && (w[k] == "modal" || w[k] == "be" || w[k] == "is" || w[k] == "to" || w[k] == "not" || w[k] == "have" || w[k] == "do")) {
       if (w[k] == "modal") requested = true;
-      if (w[k] == "is") statement = true;
+      if (w[k] == "is") statement = !(k + 1 < w.size() && w[k + 1] == "to");  // "the banana is to go in the bowl" asks
       if (w[k] == "not") negated = !negated;
       if (w[k] == "have") have = true;
       ++k;
@@ -772,7 +783,7 @@ std::optional<std::vector<Task>> read_instruction(const std::string& instruction
   }
   // What is to be left alone is left out of every "every fruit" task, and may not be asked for too.
   for (auto& t : r.tasks) {
-    const bool every_fruit = t.kind == TaskKind::kWash && (t.all_fruits || t.green_fruits || !t.color.empty());
+    const bool every_fruit = t.kind == TaskKind::kWash && t.object.empty();
     if (t.kind == TaskKind::kOrganize || every_fruit) {
       t.except.insert(r.leave_alone.begin(), r.leave_alone.end());
       if (every_fruit) t.except.insert(r.no_wash.begin(), r.no_wash.end());
@@ -782,6 +793,7 @@ std::optional<std::vector<Task>> read_instruction(const std::string& instruction
       error = "'" + instruction + "' asks both to wash " + t.object + " and not to";
       return std::nullopt;
     }
+    if ((t.kind == TaskKind::kPour || t.kind == TaskKind::kGetWater) && t.object.empty()) t.except = r.leave_alone;  // not a source of water
     if (r.leave_alone.count(t.object) || (t.kind != TaskKind::kKeepOff && r.leave_alone.count(t.target) && t.kind != TaskKind::kPut)) {
       error = "'" + instruction + "' asks both to leave " + (r.leave_alone.count(t.object) ? t.object : t.target) + " as it is and to change it";
       return std::nullopt;

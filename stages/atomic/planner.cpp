@@ -20,10 +20,10 @@ std::vector<std::string> fruits_by_x(const Scene& s, bool green_only) {
 
 namespace {
 
-std::string water_source(const Scene& s, const std::string& target) {
+std::string water_source(const Scene& s, const std::string& target, const std::set<std::string>& avoid = {}) {
   std::vector<const Thing*> v;
   for (const auto& t : s.things)
-    if (t.container && t.content == "water" && t.id != target) v.push_back(&t);
+    if (t.container && t.content == "water" && t.id != target && !avoid.count(t.id)) v.push_back(&t);
   std::sort(v.begin(), v.end(), [](const Thing* a, const Thing* b) { return (a->id == "kettle") > (b->id == "kettle") || ((a->id == "kettle") == (b->id == "kettle") && a->x < b->x); });
   return v.empty() ? "" : v.front()->id;
 }
@@ -66,9 +66,10 @@ std::string task_unmet(const Scene& s, const Task& t) {
       break;
     case TaskKind::kEmpty:
       if (!s.thing(t.object) || !s.thing(t.object)->content.empty()) return t.object + " still holds water";
+      if (!s.inside(t.object).empty()) return t.object + " still holds " + s.inside(t.object).front();
       break;
     case TaskKind::kWash:
-      if (t.green_fruits || t.all_fruits || !t.color.empty()) {
+      if (t.object.empty()) {
         for (const auto& f : fruits_of(s, fruit_color(t)))
           if (!t.except.count(f) && (!s.thing(f)->clean || support_of(s, f).empty())) return f + " is not washed and put down";
       } else if (!s.thing(t.object) || !s.thing(t.object)->clean) {
@@ -176,8 +177,9 @@ class Expander {
     if (s_.thing(y)->content != "water" && !emit("pour_into", y)) return false;
     return emit("move_together", "table") && emit("place", h);
   }
-  // Pours what `h` holds down the basin.
+  // Takes out what is in `h` (onto the table), then pours its water down the basin.
   bool empty(const std::string& h) {
+    if (!s_.inside(h).empty() && (!free_hand("") || !clear(h, false))) return false;
     if (s_.thing(h)->content.empty()) return free_hand("");
     if (!free_hand(h)) return false;
     if (s_.holding != h && !reach(h)) return false;
@@ -260,9 +262,13 @@ AtomicPlan plan_tasks(const SemanticNetwork& n, const std::vector<Task>& tasks) 
   // Every task is checked against the scene before anything is planned, so a request that cannot be
   // done is refused whole.
   for (const auto& t : tasks) {
+    // "the green apple" where the apple is red: not the object asked for.
+    if (!t.object.empty() && !t.color.empty() && scene.thing(t.object) && scene.thing(t.object)->color != t.color)
+      return done(false, "the " + t.object + " is " + scene.thing(t.object)->color + ", not " + t.color);
     switch (t.kind) {
       case TaskKind::kOrganize:
         if (!need(t.target.empty() ? "plate" : t.target)) return done(false, error);
+        if (!t.color.empty() && fruits_of(scene, t.color).empty()) return done(false, "there is no " + t.color + " fruit in the scene");
         if (!t.target.empty() && !kSurfaces.count(t.target) && !container(t.target))
           return done(false, t.target + " is not a place to put fruit");
         break;
@@ -292,8 +298,8 @@ AtomicPlan plan_tasks(const SemanticNetwork& n, const std::vector<Task>& tasks) 
         if (!container(t.object)) return done(false, t.object + " is not a container to empty");
         break;
       case TaskKind::kWash:
-        if (!fruit_color(t).empty() && fruits_of(scene, fruit_color(t)).empty()) return done(false, "there is no " + fruit_color(t) + " fruit in the scene");
-        if (t.green_fruits || t.all_fruits || !t.color.empty()) break;
+        if (t.object.empty() && !fruit_color(t).empty() && fruits_of(scene, fruit_color(t)).empty()) return done(false, "there is no " + fruit_color(t) + " fruit in the scene");
+        if (t.object.empty()) break;
         if (!need(t.object)) return done(false, error);
         if (!kFruits.count(t.object) && !container(t.object)) return done(false, t.object + " is neither a container nor a fruit to wash");
         if (!kFruits.count(t.object) && !need("sponge")) return done(false, error);
@@ -323,8 +329,8 @@ AtomicPlan plan_tasks(const SemanticNetwork& n, const std::vector<Task>& tasks) 
         if (target->content == "water") break;  // done but for the hand
         std::string source = t.object;
         const Thing* held = e.s_.thing(e.s_.holding);
-        if (source.empty()) source = held && held->content == "water" && held->id != t.target ? e.s_.holding : water_source(e.s_, t.target);
-        if (source.empty()) return done(false, "no container with water to pour into " + t.target);
+        if (source.empty()) source = held && held->content == "water" && held->id != t.target && !t.except.count(held->id) ? e.s_.holding : water_source(e.s_, t.target, t.except);
+        if (source.empty()) return done(false, "no container with water to pour into " + t.target + (t.except.empty() ? "" : " but what is to be left alone"));
         if (e.s_.thing(source)->content != "water") return done(false, source + " holds no water");
         ok = e.pour(source, t.target);
         break;
@@ -333,7 +339,7 @@ AtomicPlan plan_tasks(const SemanticNetwork& n, const std::vector<Task>& tasks) 
         ok = e.empty(t.object);
         break;
       case TaskKind::kWash:
-        if (t.green_fruits || t.all_fruits || !t.color.empty()) {
+        if (t.object.empty()) {
           for (const auto& f : fruits_of(e.s_, fruit_color(t)))
             if (!t.except.count(f)) ok = ok && e.wash_fruit(f);
         } else if (kFruits.count(t.object)) {

@@ -239,3 +239,29 @@ TEST(AtomicPlanner, PushesAsideAChainOfObstacles) {
   EXPECT_FALSE(q.ok);
   EXPECT_NE(q.status.find("block each other"), std::string::npos) << q.status;
 }
+
+TEST(AtomicLanguage, WordsThatChangeTheMeaningAreNotDroppedAndWhatIsLeftAloneIsNotUsed) {
+  // Cases a reviewer found acting wrongly: "next to" was read as "on", "one fruit" as every fruit, the
+  // colour of a named fruit was dropped, the kettle to be left alone was poured from, "empty the bowl"
+  // left the lime in it, "is to" was read as a description.
+  const Scene& a = scenes().at("a");  // the kettle holds the only water; the lime is in the bowl
+  const Scene& b = scenes().at("b");  // the apple is red
+  for (const auto& [s, word] : std::vector<std::pair<std::string, std::string>>{{"put the cup next to the kettle", "next"}, {"put one fruit on the plate", "one"}, {"put the other fruit on the plate", "other"}}) {
+    const AtomicPlan p = plan(network_of(a), s);
+    EXPECT_TRUE(p.bad_input) << s;
+    EXPECT_NE(p.status.find("'" + word + "'"), std::string::npos) << s << ": " << p.status;
+  }
+  const AtomicPlan green = plan(network_of(b), "put the green apple on the plate");
+  EXPECT_FALSE(green.ok);
+  EXPECT_NE(green.status.find("the apple is red, not green"), std::string::npos) << green.status;
+  EXPECT_TRUE(plan(network_of(scenes().at("c")), "put the green apple on the plate").ok);
+  const AtomicPlan alone = plan(network_of(a), "leave the kettle alone and fill the cup");
+  EXPECT_FALSE(alone.ok);
+  EXPECT_TRUE(alone.actions.empty());
+  const Scene emptied = executed(a, "empty the bowl");
+  EXPECT_TRUE(emptied.inside("bowl").empty());
+  EXPECT_EQ(executed(a, "the banana is to go in the bowl").support.at("banana"), "bowl");
+  EXPECT_FALSE(plan(network_of(a), "put the red fruit in the bowl").ok);  // scene a has no red fruit
+  // A goal over nothing is not met.
+  EXPECT_FALSE(generated_judge::unmet({generated_judge::parse_predicate("every grene fruit clean")}, describe(a), describe(a)).empty());
+}

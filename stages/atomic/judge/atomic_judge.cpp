@@ -94,6 +94,10 @@ void check(const Predicate& p, const FinalState& start, const FinalState& s, std
     for (const auto& [id, t] : s.things) {
       if (matches(t, p.every) && !p.except.count(id)) subjects.push_back(id);
     }
+    if (subjects.empty()) {  // a goal over nothing is not met: "every grene fruit" must not pass by typo
+      out.push_back("no " + p.every + " in the scene for '" + p.every + "' to be about");
+      return;
+    }
   }
   for (const auto& id : subjects) {
     const auto t = s.things.find(id);

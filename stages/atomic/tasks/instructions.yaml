@@ -104,15 +104,15 @@ tasks:
   - {text: "tidy up the desk and wash the bowl", goal: ["every fruit on plate", "bowl clean"], kind: multi}
   - {text: "take the lid off the kettle and fill the kettle", goal: ["lid not on kettle", "kettle content water"], kind: multi}
   - {text: "put the orange on the plate and the lime on the plate", goal: ["orange on plate", "lime on plate"], kind: multi}
-  - {text: "put every fruit except the lime on the plate", goal: ["every fruit on plate except lime", "lime not on plate"], kind: exclusion}
+  - {text: "put every fruit except the lime on the plate", goal: ["every fruit on plate except lime", "lime unchanged"], kind: exclusion}
   - {text: "tidy the desk but leave the apple where it is", goal: ["every fruit on plate except apple", "apple unchanged"], kind: exclusion}
-  - {text: "wash all the fruit except the banana", goal: ["every fruit clean except banana", "banana dirty"], kind: exclusion}
-  - {text: "put all the fruit in the bowl except the orange", goal: ["every fruit on bowl except orange", "orange not on bowl"], kind: exclusion}
-  - {text: "wash every fruit but the banana", goal: ["every fruit clean except banana", "banana dirty"], kind: exclusion}
+  - {text: "wash all the fruit except the banana", goal: ["every fruit clean except banana", "banana unchanged"], kind: exclusion}
+  - {text: "put all the fruit in the bowl except the orange", goal: ["every fruit on bowl except orange", "orange unchanged"], kind: exclusion, scenes: [a, b]}
+  - {text: "wash every fruit but the banana", goal: ["every fruit clean except banana", "banana unchanged"], kind: exclusion}
   - {text: "organize the desktop except the pear", goal: ["every fruit on plate except pear", "pear unchanged"], kind: exclusion}
   - {text: "put every green fruit on the plate", goal: ["every green fruit on plate"], kind: exclusion}
   - {text: "wash the fruit but leave the lime alone", goal: ["every fruit clean except lime", "lime unchanged"], kind: exclusion}
-  - {text: "put the fruits on the plate but not the banana", goal: ["every fruit on plate except banana", "banana not on plate"], kind: exclusion}
+  - {text: "put the fruits on the plate but not the banana", goal: ["every fruit on plate except banana", "banana unchanged"], kind: exclusion}
   - {text: "juggle the apples", refuse: unreadable, words: [juggle], kind: refusal}
   - {text: "put the banana on the ceiling", refuse: unreadable, words: [ceiling], kind: refusal}
   - {text: "paint the bowl red", refuse: unreadable, words: [paint], kind: refusal}
