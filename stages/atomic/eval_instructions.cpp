@@ -160,11 +160,8 @@ std::string judge_instruction(const InstructionItem& it, const Scene& start, con
     return "";
   }
   if (!p.ok) return "no plan: " + p.status;
-  Scene end = start;
-  for (std::size_t k = 0; k < p.actions.size(); ++k) {
-    const std::string why = apply(end, p.actions[k]);
-    if (!why.empty()) return "step " + std::to_string(k + 1) + " " + text(p.actions[k]) + ": " + why;
-  }
+  Scene end;
+  if (std::string why = execute(start, p.actions, end); !why.empty()) return why;
   std::string out;
   for (const auto& u : generated_judge::unmet(it.goal, describe(start), describe(end))) out += (out.empty() ? "" : "; ") + u;
   return out;

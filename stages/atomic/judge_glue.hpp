@@ -25,14 +25,22 @@ inline generated_judge::FinalState describe(const Scene& s) {
   return f;
 }
 
-/// The plan executed from `start` in the simulator, and the judge's unmet predicates of `task` on its
-/// final state; an infeasible step is the one entry, "step N <op, obj>: why".
-inline std::vector<std::string> judge_plan(const generated_judge::Goals& goals, int task, const Scene& start, const std::vector<Action>& plan) {
-  Scene end = start;
+/// The plan executed from `start` in the simulator into `end`: "" when every step was feasible, else
+/// "step N <op, obj>: why" of the first that was not.
+inline std::string execute(const Scene& start, const std::vector<Action>& plan, Scene& end) {
+  end = start;
   for (std::size_t k = 0; k < plan.size(); ++k) {
     const std::string why = apply(end, plan[k]);
-    if (!why.empty()) return {"step " + std::to_string(k + 1) + " " + text(plan[k]) + ": " + why};
+    if (!why.empty()) return "step " + std::to_string(k + 1) + " " + text(plan[k]) + ": " + why;
   }
+  return "";
+}
+
+/// The plan executed from `start` in the simulator, and the judge's unmet predicates of `task` on its
+/// final state; an infeasible step is the one entry.
+inline std::vector<std::string> judge_plan(const generated_judge::Goals& goals, int task, const Scene& start, const std::vector<Action>& plan) {
+  Scene end;
+  if (std::string why = execute(start, plan, end); !why.empty()) return {why};
   return generated_judge::unmet(goals, task, describe(end));
 }
 

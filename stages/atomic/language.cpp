@@ -174,14 +174,10 @@ struct Reader {
       }
       // "and" or "," followed by another object continues the list.
       if (k + 1 < w.size() && (w[k] == "and" || w[k] == ",") && (is_object(w[k + 1]) || w[k + 1] == "all" || w[k + 1] == "green" || w[k + 1] == "red" || w[k + 1] == "yellow")) {
-        std::size_t q = k + 1;
-        Objects probe;
-        std::vector<std::string> saved = last;
-        if (objects_one(w, q, probe)) {
+        if (starts_object(w, k + 1)) {
           ++k;
           continue;
         }
-        last = saved;
       }
       break;
     }
@@ -197,12 +193,11 @@ struct Reader {
     }
     return k > start;
   }
-  bool objects_one(const std::vector<std::string>& w, std::size_t k, Objects& o) {
-    std::size_t q = k;
-    if (q < w.size() && w[q] == "all") ++q;
-    if (q < w.size() && (w[q] == "green" || w[q] == "red" || w[q] == "yellow")) ++q;
-    (void)o;
-    return q < w.size() && (is_object(w[q]) || w[q] == "fruit") && w[q] != "water";
+  // Whether an object phrase ("all", a colour, then an object or "fruit") starts at w[k].
+  static bool starts_object(const std::vector<std::string>& w, std::size_t k) {
+    if (k < w.size() && w[k] == "all") ++k;
+    if (k < w.size() && (w[k] == "green" || w[k] == "red" || w[k] == "yellow")) ++k;
+    return k < w.size() && (is_object(w[k]) || w[k] == "fruit") && w[k] != "water";
   }
 
   // "on|in|to PLACE" at w[k]; "down" is the table.
