@@ -48,16 +48,31 @@ set(SGFLOW_GRAPH_RUN_DIR ${PROJECT_BINARY_DIR}/graph-runs)
 file(MAKE_DIRECTORY ${SGFLOW_GRAPH_RUN_DIR})
 foreach(graph ${SGFLOW_GRAPHS})
   get_filename_component(name ${graph} NAME_WE)
+  file(READ ${graph} text)
+  if(text MATCHES "py:" AND NOT SGFLOW_PYTHON_BUILT)
+    continue()  # a graph with Python stages, in a build without the Python plugin
+  endif()
   add_test(NAME graph.validate.${name} COMMAND sgflow_cli validate ${graph})
   add_test(NAME graph.run.${name} COMMAND sgflow_cli run ${graph} --quiet WORKING_DIRECTORY ${SGFLOW_GRAPH_RUN_DIR})
   set_tests_properties(graph.validate.${name} graph.run.${name} PROPERTIES LABELS graphs TIMEOUT 300)
-  file(READ ${graph} text)
   if(text MATCHES "partition:")
     # A split graph also runs as one process per partition, over DDS (shared memory only).
     add_test(NAME graph.run_split.${name} COMMAND sgflow_cli run ${graph} --all-partitions --quiet WORKING_DIRECTORY ${SGFLOW_GRAPH_RUN_DIR})
     set_tests_properties(graph.run_split.${name} PROPERTIES LABELS "graphs;dds" TIMEOUT 300 RUN_SERIAL TRUE)
   endif()
 endforeach()
+
+# Python stages (plugins/python, README "Writing a stage in Python"): pytest through the engine, the
+# Python package of the build tree on PYTHONPATH. Not under the sanitizers: Debian's python3 does not load
+# an instrumented extension.
+if(SGFLOW_PYTHON_BUILT AND NOT SGFLOW_SANITIZE)
+  foreach(suite tests/python examples/python)
+    string(REPLACE "/" "_" suite_name ${suite})
+    add_test(NAME python.${suite_name} COMMAND ${SGFLOW_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/${suite})
+    set_tests_properties(python.${suite_name} PROPERTIES LABELS python TIMEOUT 300
+      ENVIRONMENT "PYTHONPATH=${SGFLOW_PYTHON_DIR};SGFLOW_BIN=$<TARGET_FILE:sgflow_cli>;PYTHONDONTWRITEBYTECODE=1")
+  endforeach()
+endif()
 
 # Two hosts over a veth pair between two network namespaces (tests/netns/two_hosts.sh, README
 # "Reliability"): the split graph over UDP, byte-identical to one process, then over a lossy link. Skipped

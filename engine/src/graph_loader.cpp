@@ -251,6 +251,17 @@ class Loader {
         continue;
       }
       const std::string text = entry.Scalar();
+      if (text.starts_with("py:")) {
+        // A file of Python stages, beside the graph file (README "Writing a stage in Python").
+        const std::string file = text.substr(3);
+        const std::string resolved = file.empty() || fs::path(file).is_absolute() ? file : (fs::path(base_dir_) / file).lexically_normal().string();
+        if (file.empty() || !fs::is_regular_file(resolved)) {
+          report(position_of(entry), "Python stage file '" + file + "' not found (resolved to " + resolved + ")");
+        } else if (std::string why = registry_.load_source("py:" + resolved, PluginRegistry::Tier::kGraph); !why.empty()) {
+          report(position_of(entry), "in " + text + ": " + why);
+        }
+        continue;
+      }
       std::string path;
       const bool is_path = text.find('/') != std::string::npos || text.ends_with(".so");
       if (is_path) {

@@ -141,7 +141,66 @@ std::optional<std::set<std::string>> read_type_list(const std::string& path) {
   return std::nullopt;
 }
 
+// Loaders of `scheme:path` entries (register_source_loader), process-wide like the loaded libraries.
+struct SourceLoaders {
+  std::mutex mutex;
+  std::map<std::string, SourceLoader, std::less<>> by_scheme;
+};
+SourceLoaders& source_loaders() {
+  static SourceLoaders* loaders = new SourceLoaders;  // never destroyed: loaders may run during exit
+  return *loaders;
+}
+
+// "py:stages/x.py" -> {"py", "stages/x.py"}; an entry with no scheme (a path or a directory) -> nullopt.
+// A scheme is two or more lowercase letters, so "C:/..." style paths and plain names never match.
+std::optional<std::pair<std::string, std::string>> split_scheme(const std::string& entry) {
+  const auto colon = entry.find(':');
+  if (colon == std::string::npos || colon < 2) return std::nullopt;
+  for (std::size_t k = 0; k < colon; ++k) {
+    if (entry[k] < 'a' || entry[k] > 'z') return std::nullopt;
+  }
+  return std::make_pair(entry.substr(0, colon), entry.substr(colon + 1));
+}
+
+std::optional<SourceLoader> find_source_loader(const std::string& scheme) {
+  auto& l = source_loaders();
+  std::lock_guard lock(l.mutex);
+  auto it = l.by_scheme.find(scheme);
+  if (it == l.by_scheme.end()) return std::nullopt;
+  return it->second;
+}
+
+// The engine's own provider of a scheme: a library beside the plugin directory that registers the
+// loader when its install function is called. Opened RTLD_GLOBAL: the Python runtime it links must be
+// visible to the extension modules Python itself loads (numpy, cv2), which do not link it.
+std::string load_scheme_provider(const std::string& scheme) {
+  if (scheme != "py") return "no loader for '" + scheme + ":' entries (known: py)";
+  const auto dir = fs::path(PluginRegistry::default_plugin_dir()).parent_path() / "python";
+  const std::string lib = (dir / "libsgflow_python.so").string();
+  if (!fs::exists(lib)) {
+    return "Python stages need the Python plugin, which this build does not have (" + lib +
+           " is missing: install pybind11-dev and python3-dev and rebuild; see README \"Writing a stage in Python\")";
+  }
+  dlerror();
+  void* handle = dlopen(lib.c_str(), RTLD_NOW | RTLD_GLOBAL | RTLD_NODELETE);
+  if (handle == nullptr) {
+    const char* why = dlerror();
+    return lib + ": cannot be loaded: " + (why ? why : "unknown error");
+  }
+  using Install = const char* (*)(const char* package_dir);
+  auto install = reinterpret_cast<Install>(dlsym(handle, "sgflow_python_install"));
+  if (install == nullptr) return lib + ": exports no sgflow_python_install";
+  if (const char* why = install(dir.string().c_str()); why != nullptr && *why != '\0') return lib + ": " + why;
+  return {};
+}
+
 }  // namespace
+
+void register_source_loader(const std::string& scheme, SourceLoader loader) {
+  auto& l = source_loaders();
+  std::lock_guard lock(l.mutex);
+  l.by_scheme.insert_or_assign(scheme, std::move(loader));
+}
 
 struct PluginRegistry::Impl {
   std::recursive_mutex mutex;
@@ -201,6 +260,36 @@ struct PluginRegistry::Impl {
     return {};
   }
 
+  // A `scheme:path` entry: the scheme's loader reads the file (the Python plugin imports it) and
+  // returns its stage types, offered like a plugin's.
+  std::string load_source(const std::string& entry, Rank rank) {
+    const auto parts = split_scheme(entry);
+    if (!parts) return entry + ": not a scheme:path entry";
+    const auto& [scheme, file] = *parts;
+    if (!fs::exists(file)) return entry + ": file not found";
+    std::error_code ec;
+    const std::string canonical = entry + "#" + fs::weakly_canonical(file, ec).string();
+    auto loader = find_source_loader(scheme);
+    if (!loader) {
+      if (std::string why = load_scheme_provider(scheme); !why.empty()) return entry + ": " + why;
+      loader = find_source_loader(scheme);
+      if (!loader) return entry + ": the provider of '" + scheme + ":' entries registered no loader";
+    }
+    SourceStages got;
+    try {
+      got = (*loader)(file);
+    } catch (const std::exception& e) {
+      return entry + ": " + e.what();
+    }
+    if (!got.error.empty()) return got.error;
+    if (!loaded_files.count(canonical)) {
+      loaded_files.insert(canonical);
+      loaded_paths.push_back(entry);
+    }
+    for (const auto& d : got.stages) offer(d, file, got.plugin, rank, nullptr);
+    return {};
+  }
+
   void list_files(Entry& e) {
     if (e.listed) return;
     e.listed = true;
@@ -220,7 +309,9 @@ struct PluginRegistry::Impl {
   void load_entry(Entry& e) {
     if (e.loaded) return;
     e.loaded = true;
-    if (fs::is_directory(e.path)) {
+    if (split_scheme(e.path)) {
+      if (std::string why = load_source(e.path, e.rank()); !why.empty()) errors.push_back(why);
+    } else if (fs::is_directory(e.path)) {
       list_files(e);
       for (std::size_t k = 0; k < e.files.size(); ++k) {
         if (!e.file_done[k]) load_entry_file(e, k);
@@ -234,7 +325,7 @@ struct PluginRegistry::Impl {
   // order up to the first that provides it, skipping those whose type list leaves it out.
   void load_for(Entry& e, std::string_view type) {
     if (e.loaded) return;
-    if (!fs::is_directory(e.path)) {
+    if (split_scheme(e.path) || !fs::is_directory(e.path)) {
       load_entry(e);
       return;
     }
@@ -307,6 +398,16 @@ std::string PluginRegistry::load_plugin(const std::string& path, Tier tier) {
     it = std::find_if(impl_->entries.begin(), impl_->entries.end(), [&](const Entry& e) { return e.path == path && e.loaded; });
   }
   return impl_->load_file(path, it->rank());
+}
+
+std::string PluginRegistry::load_source(const std::string& entry, Tier tier) {
+  std::lock_guard lock(impl_->mutex);
+  auto it = std::find_if(impl_->entries.begin(), impl_->entries.end(), [&](const Entry& e) { return e.path == entry && e.loaded; });
+  if (it == impl_->entries.end()) {
+    impl_->add_entry(entry, tier, true);
+    it = std::find_if(impl_->entries.begin(), impl_->entries.end(), [&](const Entry& e) { return e.path == entry && e.loaded; });
+  }
+  return impl_->load_source(entry, it->rank());
 }
 
 const StageDescriptor* PluginRegistry::find(std::string_view type) {

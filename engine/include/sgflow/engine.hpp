@@ -76,6 +76,10 @@ class PluginRegistry {
   /// Loads one plugin file now, as an entry of `tier`. Returns an empty string on success, else why it
   /// was refused (not found, not a plugin, ABI mismatch).
   std::string load_plugin(const std::string& path, Tier tier = Tier::kCommandLine);
+  /// Loads a `scheme:path` entry now (`py:stages/x.py`: a file of Python stages; see
+  /// register_source_loader in plugin.hpp). Returns an empty string on success, else why, starting
+  /// "FILE:LINE: " when the problem is in the file. add_search_path takes such entries too.
+  std::string load_source(const std::string& entry, Tier tier = Tier::kCommandLine);
 
   /// The descriptor of `type`, loading search-path entries lazily; nullptr when no entry provides it.
   const StageDescriptor* find(std::string_view type);

@@ -51,6 +51,20 @@ struct PluginTable {
   std::vector<StageDescriptor> stages;
 };
 
+/// What a loader of stage source files returns (see register_source_loader).
+struct SourceStages {
+  std::string error;   ///< empty on success, else why, starting "FILE:LINE: " where the problem has a line
+  std::string plugin;  ///< the plugin name `sgflow plugins` shows ("python")
+  std::vector<StageDescriptor> stages;
+};
+using SourceLoader = std::function<SourceStages(const std::string& path)>;
+
+/// Registers, for this process, the loader of search-path and `plugins:` entries written
+/// `<scheme>:<path>` (the Python plugin registers "py": `plugins: [py:my_stages.py]`). When an entry's
+/// scheme has no loader yet, the registry loads the engine's own provider of it first (for "py",
+/// <libdir>/sgflow/python/libsgflow_python.so, which embeds Python). Thread-safe.
+SGFLOW_EXPORT void register_source_loader(const std::string& scheme, SourceLoader loader);
+
 }  // namespace sgflow
 
 extern "C" {
