@@ -58,3 +58,19 @@ if [[ $lines != 20 || $first != *'"value":0}'* || $last != *'"value":9}'* ]]; th
   exit 1
 fi
 echo "graph: $lines clamped values through the installed sgflow and the template plugin"
+
+# Python stages through the installed sgflow (when the build has them): a py: entry beside a graph, run
+# by the installed CLI, and the installed package imported by Debian's python3.
+pydir=$(find "$prefix/lib" -type d -path '*/sgflow/python' | head -n 1)
+if [[ -n $pydir ]]; then
+  mkdir -p "$work/pylab"
+  printf '%s\n' 'import sgflow' 'from sgflow import msg' '' 'class Twice(sgflow.Stage):' '    type = "lab.twice"' \
+    '    inputs = {"in": sgflow.Input(msg.Int)}' '    outputs = {"out": sgflow.Output(msg.Int)}' '' \
+    '    def process(self, ctx):' '        ctx.emit("out", msg.Int(value=2 * ctx.get("in").value))' >"$work/pylab/twice.py"
+  printf '%s\n' 'name: pylab' 'plugins: [sgflow_core, py:twice.py]' 'stages:' '  n: {type: core.counter, params: {count: 3}}' \
+    '  t: {type: lab.twice, inputs: {in: n.out}}' '  w: {type: core.jsonl_writer, params: {path: out.jsonl}, inputs: {in: t.out}}' >"$work/pylab/graph.yaml"
+  (cd "$work/pylab" && env -u SGFLOW_PLUGIN_PATH "$prefix/bin/sgflow" run graph.yaml --quiet --no-stats)
+  grep -q '"value":4' "$work/pylab/out.jsonl" || { echo "the installed sgflow did not run the Python stage"; exit 1; }
+  (cd "$work/pylab" && env -u SGFLOW_PLUGIN_PATH PYTHONPATH="$pydir" /usr/bin/python3 -c \
+    'import sgflow; r = sgflow.run("graph.yaml"); assert r.ok, r.error; print("python: sgflow.run through the installed package:", r.stage("t")["fired"], "firings")')
+fi

@@ -4,6 +4,9 @@
 //   hop latency:  ping --> relay x (N-2) --> pong --ack (feedback)--> ping     one message in flight
 //   throughput:   count --> drain                                           as fast as it goes
 //   validation:   a generated 200-stage graph, parsed and validated (baseline: yaml-cpp parse alone)
+//   Python hop:   ping --> relay --> pong with the relay a C++ stage, a Python pass-through, or a Python
+//                 stage that reads the payload as a numpy array (8 B and 4 MiB: a copy would show as a
+//                 latency growing with the payload)
 #include <sgflow/engine.hpp>
 #include <sgflow/messages.hpp>
 
@@ -15,8 +18,12 @@
 #include <chrono>
 #include <condition_variable>
 #include <deque>
+#include <filesystem>
+#include <fstream>
 #include <mutex>
 #include <thread>
+
+#include <unistd.h>
 
 namespace {
 
@@ -145,11 +152,11 @@ std::shared_ptr<sgflow::PluginRegistry> bench_registry() {
   return registry;
 }
 
-std::string chain_yaml(int stages) {
+std::string chain_yaml(int stages, const std::string& relay = "bench.relay") {
   std::string y = "name: ping_chain\nstages:\n  s0:\n    type: bench.ping\n    inputs:\n      ack: {from: s" + std::to_string(stages - 1) +
                   ".ack, feedback: true}\n";
   for (int i = 1; i < stages - 1; ++i) {
-    y += "  s" + std::to_string(i) + ":\n    type: bench.relay\n    inputs: {in: s" + std::to_string(i - 1) + ".out}\n";
+    y += "  s" + std::to_string(i) + ":\n    type: " + relay + "\n    inputs: {in: s" + std::to_string(i - 1) + ".out}\n";
   }
   y += "  s" + std::to_string(stages - 1) + ":\n    type: bench.pong\n    inputs: {in: s" + std::to_string(stages - 2) + ".out}\n";
   return y;
@@ -266,6 +273,75 @@ void BM_Baseline_HopLatency(benchmark::State& state) {
   report_latency(state, all, stages - 1);
 }
 
+// The Python relays of BM_Python_HopLatency, written to a scratch file and loaded as a py: entry.
+constexpr const char* kPythonRelays = R"(import sgflow
+
+class Relay(sgflow.Stage):
+    type = "bench.py_relay"
+    inputs = {"in": sgflow.Input(sgflow.ANY)}
+    outputs = {"out": sgflow.Output(sgflow.ANY, like="in")}
+
+    def process(self, ctx):
+        ctx.emit("out", ctx.get("in"))
+
+class Touch(sgflow.Stage):
+    type = "bench.py_numpy"
+    inputs = {"in": sgflow.Input(sgflow.ANY)}
+    outputs = {"out": sgflow.Output(sgflow.ANY, like="in")}
+
+    def process(self, ctx):
+        m = ctx.get("in")
+        a = m.bytes  # a numpy view of the payload
+        if int(a[-1]) + int(a[0]) != 2:
+            raise ValueError("payload")
+        ctx.emit("out", m)
+)";
+
+std::shared_ptr<sgflow::PluginRegistry> python_bench_registry(std::string& error) {
+  static std::string why;
+  static auto registry = [] {
+    auto r = sgflow::PluginRegistry::with_defaults();
+    r->add_stage(sgflow::stage_type<Ping>("bench.ping"));
+    r->add_stage(sgflow::stage_type<Relay>("bench.relay"));
+    r->add_stage(sgflow::stage_type<Pong>("bench.pong"));
+    const auto file = std::filesystem::temp_directory_path() / ("sgflow_bench_relays_" + std::to_string(::getpid()) + ".py");
+    std::ofstream(file) << kPythonRelays;
+    why = r->load_source("py:" + file.string());
+    std::error_code ec;
+    std::filesystem::remove(file, ec);
+    return r;
+  }();
+  error = why;
+  return registry;
+}
+
+// args: relay (0 C++, 1 Python pass-through, 2 Python numpy view), payload bytes
+void BM_Python_HopLatency(benchmark::State& state) {
+  static const char* kRelays[] = {"bench.relay", "bench.py_relay", "bench.py_numpy"};
+  std::string error;
+  auto registry = python_bench_registry(error);
+  if (!error.empty()) {
+    state.SkipWithError(("Python stages unavailable: " + error).c_str());
+    return;
+  }
+  g_state.bytes = static_cast<std::size_t>(state.range(1));
+  g_state.messages = kLatencyMessages;
+  auto pipeline = sgflow::Pipeline::from_string(chain_yaml(3, kRelays[state.range(0)]), "<bench>", registry);
+  std::vector<std::int64_t> all;
+  for (auto _ : state) {
+    g_state.latencies_ns.clear();
+    g_state.latencies_ns.reserve(kLatencyMessages);
+    sgflow::RunOptions o;
+    o.threads = 2;
+    o.quiet = true;
+    auto r = pipeline->run(o);
+    if (r.outcome != sgflow::RunResult::Outcome::kCompleted) state.SkipWithError(r.error.c_str());
+    all.insert(all.end(), g_state.latencies_ns.begin(), g_state.latencies_ns.end());
+  }
+  report_latency(state, all, 2);
+  state.SetLabel(kRelays[state.range(0)]);
+}
+
 constexpr std::int64_t kThroughputMessages = 2'000'000;
 
 void BM_Sgflow_Throughput(benchmark::State& state) {
@@ -344,6 +420,7 @@ void BM_Baseline_YamlParse200(benchmark::State& state) {
 
 BENCHMARK(BM_Sgflow_HopLatency)->ArgsProduct({{2, 10}, {8, 4 << 20}})->ArgNames({"stages", "bytes"})->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Baseline_HopLatency)->ArgsProduct({{2, 10}, {8, 4 << 20}})->ArgNames({"stages", "bytes"})->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Python_HopLatency)->ArgsProduct({{0, 1, 2}, {8, 4 << 20}})->ArgNames({"relay", "bytes"})->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Sgflow_Throughput)->Arg(1)->Arg(2)->ArgName("threads")->Iterations(3)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Baseline_Throughput)->Iterations(3)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Sgflow_LoadValidate200)->Unit(benchmark::kMillisecond);

@@ -71,3 +71,15 @@ foreach(f ${py_files})
 endforeach()
 add_custom_target(sgflow_python_package ALL DEPENDS ${py_outputs})
 add_custom_target(sgflow_python ALL DEPENDS sgflow_pyext sgflow_python_embed sgflow_python_package)
+
+# Installed as in the build tree: <libdir>/libsgflow_pycore.so, <libdir>/sgflow/python/{libsgflow_python.so,sgflow/}.
+# A Python process imports the package with PYTHONPATH=<libdir>/sgflow/python.
+set(py_install_dir ${CMAKE_INSTALL_LIBDIR}/sgflow/python)
+set_target_properties(sgflow_pycore PROPERTIES INSTALL_RPATH "$ORIGIN")
+set_target_properties(sgflow_python_embed PROPERTIES INSTALL_RPATH "$ORIGIN/../..")
+set_target_properties(sgflow_pyext PROPERTIES INSTALL_RPATH "$ORIGIN/../../..")
+install(TARGETS sgflow_pycore LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS sgflow_python_embed LIBRARY DESTINATION ${py_install_dir})
+install(TARGETS sgflow_pyext LIBRARY DESTINATION ${py_install_dir}/sgflow)
+list(TRANSFORM py_files PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/sgflow/)
+install(FILES ${py_files} DESTINATION ${py_install_dir}/sgflow)

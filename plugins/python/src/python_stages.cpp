@@ -48,6 +48,42 @@ struct GilObjectDeleter {
     }
   }
 };
+// The GIL for one call from an engine worker. A thread's first call gives it a Python thread state it
+// keeps until it exits (PyGILState_Ensure without a matching Release), so each later call only takes
+// and gives back the GIL: creating and deleting a thread state per call cost about 25 us a firing.
+class WorkerGil {
+ public:
+  WorkerGil() {
+    thread_state();
+    state_ = PyGILState_Ensure();
+  }
+  ~WorkerGil() { PyGILState_Release(state_); }
+  WorkerGil(const WorkerGil&) = delete;
+  WorkerGil& operator=(const WorkerGil&) = delete;
+
+ private:
+  struct Kept {
+    bool made = false;
+    Kept() {
+      if (PyGILState_GetThisThreadState() == nullptr) {
+        PyGILState_Ensure();  // a thread state for this thread, kept: no Release here
+        PyEval_SaveThread();
+        made = true;
+      }
+    }
+    ~Kept() {
+      if (!made || !python_alive()) return;
+      if (PyThreadState* t = PyGILState_GetThisThreadState()) {  // the thread ends: its thread state goes with it
+        PyEval_RestoreThread(t);
+        PyThreadState_Clear(t);
+        PyThreadState_DeleteCurrent();
+      }
+    }
+  };
+  static void thread_state() { thread_local Kept kept; }
+  PyGILState_STATE state_;
+};
+
 using SharedObject = std::shared_ptr<py::object>;
 SharedObject share(py::object o) { return SharedObject(new py::object(std::move(o)), GilObjectDeleter{}); }
 
@@ -167,7 +203,7 @@ class PyStage : public Stage {
   ~PyStage() override {
     if (!instance_) return;
     if (python_alive()) {
-      py::gil_scoped_acquire gil;
+      WorkerGil gil;
       process_ = py::object();
       instance_ = py::object();
     } else {
@@ -177,7 +213,7 @@ class PyStage : public Stage {
   }
 
   Status open(const Params& params) override {
-    py::gil_scoped_acquire gil;
+    WorkerGil gil;
     try {
       instance_ = (*cls_)();
       process_ = instance_.attr("process");
@@ -191,7 +227,7 @@ class PyStage : public Stage {
   }
 
   Status process(Context& ctx) override {
-    py::gil_scoped_acquire gil;
+    WorkerGil gil;
     auto pc = std::make_shared<PyContext>(PyContext{&ctx, contract_.get()});
     try {
       py::object result = process_(pc);
@@ -208,7 +244,7 @@ class PyStage : public Stage {
 
   void close() override {
     if (!instance_) return;
-    py::gil_scoped_acquire gil;
+    WorkerGil gil;
     try {
       if (py::hasattr(instance_, "close")) instance_.attr("close")();
     } catch (py::error_already_set& e) {
