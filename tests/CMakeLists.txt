@@ -30,6 +30,15 @@ target_compile_definitions(test_engine PRIVATE
 add_dependencies(test_engine sgflow_core sgflow_cli sgflow_test_bad_abi sgflow_test_not_a_plugin sgflow_test_alt)
 gtest_discover_tests(test_engine DISCOVERY_TIMEOUT 30 PROPERTIES LABELS engine TIMEOUT 120)
 
+# Python stages in a C++ process: the embedded interpreter across repeated loads and runs (under ASan
+# too: label engine). Needs Debian's python3-numpy at run time.
+if(SGFLOW_PYTHON_BUILT)
+  add_executable(test_python_embed engine/test_python_embed.cpp)
+  target_link_libraries(test_python_embed PRIVATE sgflow::sdk sgflow::msgs GTest::gtest_main)
+  add_dependencies(test_python_embed sgflow_core sgflow_python)
+  gtest_discover_tests(test_python_embed DISCOVERY_TIMEOUT 30 PROPERTIES LABELS "engine;python" TIMEOUT 300)
+endif()
+
 # The exit-code scheme across sgflow and every sgflow-NAME tool (built first), and the README's table.
 add_executable(test_exit_codes engine/test_exit_codes.cpp)
 target_link_libraries(test_exit_codes PRIVATE sgflow::sdk GTest::gtest_main)
