@@ -36,7 +36,11 @@ if(SGFLOW_PYTHON_BUILT)
   add_executable(test_python_embed engine/test_python_embed.cpp)
   target_link_libraries(test_python_embed PRIVATE sgflow::sdk sgflow::msgs GTest::gtest_main)
   add_dependencies(test_python_embed sgflow_core sgflow_python)
-  gtest_discover_tests(test_python_embed DISCOVERY_TIMEOUT 30 PROPERTIES LABELS "engine;python" TIMEOUT 300)
+  set(embed_env "")
+  if(SGFLOW_SANITIZE MATCHES "address")
+    set(embed_env ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1:fast_unwind_on_malloc=0;LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan_python.supp")
+  endif()
+  gtest_discover_tests(test_python_embed DISCOVERY_TIMEOUT 30 PROPERTIES LABELS "engine;python" TIMEOUT 300 ${embed_env})
 endif()
 
 # The exit-code scheme across sgflow and every sgflow-NAME tool (built first), and the README's table.

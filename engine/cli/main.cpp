@@ -40,7 +40,7 @@ struct Common {
 
 void add_common(CLI::App* app, Common& c, bool with_set) {
   app->add_option("--plugin-path", c.plugin_paths,
-                  "Directory or .so searched for stage types before SGFLOW_PLUGIN_PATH, the graph's plugins: list and "
+                  "Directory, .so, or py:FILE.py (Python stages) searched for stage types before SGFLOW_PLUGIN_PATH, the graph's plugins: list and "
                   "the installed plugin directory (repeatable)")
       ->allow_extra_args(false)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);

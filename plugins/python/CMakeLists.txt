@@ -57,6 +57,7 @@ set_target_properties(sgflow_pyext PROPERTIES PREFIX "" OUTPUT_NAME _sgflow SUFF
 add_library(sgflow_python_embed SHARED src/embed.cpp)
 target_include_directories(sgflow_python_embed SYSTEM PRIVATE ${py_include})
 target_link_libraries(sgflow_python_embed PRIVATE sgflow_sdk sgflow_pycore ${py_libpython})
+target_compile_definitions(sgflow_python_embed PRIVATE SGFLOW_PYTHON_EXECUTABLE="${SGFLOW_PYTHON_EXECUTABLE}")
 set_target_properties(sgflow_python_embed PROPERTIES OUTPUT_NAME sgflow_python LIBRARY_OUTPUT_DIRECTORY ${SGFLOW_PYTHON_DIR}
   CXX_VISIBILITY_PRESET hidden)
 

@@ -76,6 +76,31 @@ TEST(PythonEmbed, GraphsWithAPythonStageLoadRunAndUnloadRepeatedly) {
   fs::remove_all(dir);
 }
 
+// The same without numpy: under ASan this one needs no suppression at all.
+TEST(PythonEmbed, APurePythonStageRunsRepeatedly) {
+  const auto dir = scratch();
+  std::ofstream(dir / "plain.py") << "import sgflow\nfrom sgflow import msg\n\n"
+                                     "class Add(sgflow.Stage):\n"
+                                     "    type = \"embed.add\"\n"
+                                     "    inputs = {\"in\": sgflow.Input(msg.Int)}\n"
+                                     "    outputs = {\"out\": sgflow.Output(msg.Int)}\n\n"
+                                     "    def process(self, ctx):\n"
+                                     "        ctx.emit(\"out\", msg.Int(value=ctx.get(\"in\").value + 1))\n";
+  std::ofstream(dir / "graph.yaml") << "name: plain\nplugins: [sgflow_core, py:plain.py]\nstages:\n"
+                                       "  numbers: {type: core.counter, params: {count: 100}}\n"
+                                       "  add: {type: embed.add, inputs: {in: numbers.out}}\n";
+  for (int round = 0; round < 3; ++round) {
+    auto pipeline = sgflow::Pipeline::from_file((dir / "graph.yaml").string(), sgflow::PluginRegistry::with_defaults());
+    sgflow::RunOptions o;
+    o.threads = 2;
+    o.quiet = true;
+    const auto r = pipeline->run(o);
+    ASSERT_EQ(r.outcome, sgflow::RunResult::Outcome::kCompleted) << r.error;
+    EXPECT_EQ(r.stage("add")->messages_out, 100u);
+  }
+  fs::remove_all(dir);
+}
+
 TEST(PythonEmbed, ThePythonStageRunsInTheCppHarness) {
   const auto dir = scratch();
   std::ofstream(dir / "stages.py") << kStages;

@@ -346,3 +346,64 @@ def test_a_python_stage_is_reentrant_when_it_says_so(tmp_path):
         """)
     r = sgflow.run(str(graph(tmp_path, f, gain_params="{}", count=16)), threads=4)
     assert r.ok and max(m.value for m in r.outputs["scaled"]) >= 2
+
+
+def test_a_python_source_ends_its_stream_with_stop(tmp_path):
+    f = write(tmp_path, "source.py", """\
+        import sys
+        import sgflow
+        from sgflow import msg
+
+        class Countdown(sgflow.Stage):
+            \"\"\"Emits start, start-1, ..., 1, then ends.\"\"\"
+            type = "py.countdown"
+            outputs = {"out": sgflow.Output(msg.Int, "values")}
+            params = {"start": sgflow.Param(int, "first value (required)")}
+
+            def open(self, params):
+                self.next = params["start"]
+
+            def process(self, ctx):
+                ctx.emit("out", msg.Int(value=self.next))
+                self.next -= 1
+                return sgflow.STOP if self.next == 0 else None
+        """)
+    g = write(tmp_path, "src.yaml", """\
+        name: src
+        plugins: [py:source.py]
+        stages:
+          count: {type: py.countdown, params: {start: 3}}
+          keep: {type: python.collect, inputs: {in: count.out}}
+        """)
+    assert [m.value for m in sgflow.run(str(g)).outputs["keep"]] == [3, 2, 1]
+    write(tmp_path, "src.yaml", "name: src\nplugins: [py:source.py]\nstages:\n  count: {type: py.countdown}\n")
+    with pytest.raises(sgflow.ValidationError, match="required parameter 'start'|'start'"):
+        sgflow.run(str(g))
+
+
+def test_the_embedded_interpreter_is_debians(tmp_path):
+    write(tmp_path, "where.py", """\
+        import sys
+        import sgflow
+        from sgflow import msg
+
+        class Where(sgflow.Stage):
+            type = "py.where"
+            outputs = {"out": sgflow.Output(msg.Text)}
+
+            def process(self, ctx):
+                import numpy
+                ctx.emit("out", msg.Text(text=sys.executable + " " + numpy.__file__))
+                return sgflow.STOP
+        """)
+    g = write(tmp_path, "w.yaml", """\
+        name: w
+        plugins: [sgflow_core, py:where.py]
+        stages:
+          w: {type: py.where}
+          log: {type: core.jsonl_writer, params: {path: where.jsonl}, inputs: {in: w.out}}
+        """)
+    r = subprocess.run([SGFLOW, "run", str(g), "--quiet", "--no-stats"], capture_output=True, text=True, timeout=60, cwd=tmp_path,
+                       env={k: v for k, v in os.environ.items() if k != "PYTHONPATH"})
+    assert r.returncode == 0, r.stderr
+    assert "/usr/bin/python3 /usr/lib/python3/dist-packages/numpy" in (tmp_path / "where.jsonl").read_text()

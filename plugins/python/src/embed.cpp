@@ -62,11 +62,26 @@ extern "C" SGFLOW_EXPORT const char* sgflow_python_install(const char* package_d
       PyGILState_Release(state);
       return;
     }
+#if defined(__SANITIZE_ADDRESS__)
+    // Under AddressSanitizer, Python allocates with malloc: its small-object allocator keeps objects in
+    // mmap'ed arenas LeakSanitizer does not scan, which makes every object reachable only from Python
+    // look leaked (README "Reliability").
+    PyPreConfig pre;
+    PyPreConfig_InitPythonConfig(&pre);
+    pre.allocator = PYMEM_ALLOCATOR_MALLOC;
+    if (PyStatus pre_status = Py_PreInitialize(&pre); PyStatus_Exception(pre_status) != 0) {
+      g_error = std::string("Python did not start: ") + (pre_status.err_msg ? pre_status.err_msg : "unknown error");
+      return;
+    }
+#endif
     PyConfig config;
     PyConfig_InitPythonConfig(&config);
     config.install_signal_handlers = 0;
     config.parse_argv = 0;
-    PyStatus status = Py_InitializeFromConfig(&config);
+    // The interpreter the build found (Debian's /usr/bin/python3): its prefix, standard library and
+    // dist-packages (numpy, cv2), whatever python3 comes first on PATH; also sys.executable.
+    PyStatus status = PyConfig_SetBytesString(&config, &config.program_name, SGFLOW_PYTHON_EXECUTABLE);
+    if (PyStatus_Exception(status) == 0) status = Py_InitializeFromConfig(&config);
     PyConfig_Clear(&config);
     if (PyStatus_Exception(status) != 0) {
       g_error = std::string("Python did not start: ") + (status.err_msg ? status.err_msg : "unknown error");
