@@ -36,11 +36,17 @@ if(SGFLOW_PYTHON_BUILT)
   add_executable(test_python_embed engine/test_python_embed.cpp)
   target_link_libraries(test_python_embed PRIVATE sgflow::sdk sgflow::msgs GTest::gtest_main)
   add_dependencies(test_python_embed sgflow_core sgflow_python)
-  set(embed_env "")
+  # Under ASan, the tests that import numpy run without leak detection: numpy's import leaves about
+  # 5.7 KB in 76 objects that the never-finalised interpreter still holds at exit from memory
+  # LeakSanitizer does not see (numpy.random's Cython modules, and pure-Python parts of numpy whose
+  # allocations carry only interpreter frames, so no suppression could single them out). The same
+  # graph without numpy, run three times, runs with leak detection and no suppression.
+  set(numpy_env "")
   if(SGFLOW_SANITIZE MATCHES "address")
-    set(embed_env ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1:fast_unwind_on_malloc=0;LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan_python.supp")
+    set(numpy_env ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
   endif()
-  gtest_discover_tests(test_python_embed DISCOVERY_TIMEOUT 30 PROPERTIES LABELS "engine;python" TIMEOUT 300 ${embed_env})
+  gtest_discover_tests(test_python_embed TEST_FILTER "*Numpy*" DISCOVERY_TIMEOUT 30 PROPERTIES LABELS "engine;python" TIMEOUT 300 ${numpy_env})
+  gtest_discover_tests(test_python_embed TEST_FILTER "-*Numpy*" DISCOVERY_TIMEOUT 30 PROPERTIES LABELS "engine;python" TIMEOUT 300)
 endif()
 
 # The exit-code scheme across sgflow and every sgflow-NAME tool (built first), and the README's table.

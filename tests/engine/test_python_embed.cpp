@@ -1,7 +1,7 @@
 // Python stages inside a C++ process (plugins/python, README "Writing a stage in Python"): the registry
 // loads the embedding library for the first py: entry; graphs with a Python stage load, run and unload
-// several times in one process, with several workers; the ASan stage of CI runs this test with leak
-// detection on.
+// several times in one process, with several workers. The ASan stage of CI runs them all; those without
+// numpy with leak detection too (tests/CMakeLists.txt says why the numpy ones run without it).
 #include <sgflow/engine.hpp>
 #include <sgflow/testing.hpp>
 #include <sgflow/messages.hpp>
@@ -51,7 +51,7 @@ std::string graph_text(const fs::path& dir) {
          "  log: {type: core.jsonl_writer, params: {path: " + (dir / "out.jsonl").string() + "}, inputs: {in: scale.out}}\n";
 }
 
-TEST(PythonEmbed, GraphsWithAPythonStageLoadRunAndUnloadRepeatedly) {
+TEST(PythonEmbed, GraphsWithANumpyStageLoadRunAndUnloadRepeatedly) {
   const auto dir = scratch();
   std::ofstream(dir / "stages.py") << kStages;
   std::ofstream(dir / "graph.yaml") << graph_text(dir);
@@ -76,7 +76,7 @@ TEST(PythonEmbed, GraphsWithAPythonStageLoadRunAndUnloadRepeatedly) {
   fs::remove_all(dir);
 }
 
-// The same without numpy: under ASan this one needs no suppression at all.
+// The same without numpy: under ASan it runs with leak detection and no suppression.
 TEST(PythonEmbed, APurePythonStageRunsRepeatedly) {
   const auto dir = scratch();
   std::ofstream(dir / "plain.py") << "import sgflow\nfrom sgflow import msg\n\n"
@@ -101,7 +101,7 @@ TEST(PythonEmbed, APurePythonStageRunsRepeatedly) {
   fs::remove_all(dir);
 }
 
-TEST(PythonEmbed, ThePythonStageRunsInTheCppHarness) {
+TEST(PythonEmbed, TheNumpyStageRunsInTheCppHarness) {
   const auto dir = scratch();
   std::ofstream(dir / "stages.py") << kStages;
   auto registry = sgflow::PluginRegistry::with_defaults();
