@@ -45,8 +45,8 @@ if(SGFLOW_PYTHON_BUILT)
   if(SGFLOW_SANITIZE MATCHES "address")
     set(numpy_env ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
   endif()
-  gtest_discover_tests(test_python_embed TEST_FILTER "*Numpy*" DISCOVERY_TIMEOUT 30 PROPERTIES LABELS "engine;python" TIMEOUT 300 ${numpy_env})
-  gtest_discover_tests(test_python_embed TEST_FILTER "-*Numpy*" DISCOVERY_TIMEOUT 30 PROPERTIES LABELS "engine;python" TIMEOUT 300)
+  gtest_discover_tests(test_python_embed TEST_FILTER "*Numpy*" DISCOVERY_TIMEOUT 30 PROPERTIES LABELS engine TIMEOUT 300 ${numpy_env})
+  gtest_discover_tests(test_python_embed TEST_FILTER "-*Numpy*" DISCOVERY_TIMEOUT 30 PROPERTIES LABELS engine TIMEOUT 300)
 endif()
 
 # The exit-code scheme across sgflow and every sgflow-NAME tool (built first), and the README's table.
