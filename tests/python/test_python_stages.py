@@ -297,9 +297,14 @@ def test_messages_built_in_python():
     assert f.intrinsics.width == 2 and f.view == 3 and f.depth.dtype == np.float32
     assert list(f.depth) == [0.5, 1.5]
     d = msg.Detections(detections=[msg.Detection(class_name="kiwi", score=0.5)])
-    d.detections[0].score = 0.75  # an element of a sequence of structs is a view too
-    assert d.detections[0].score == 0.75
-    assert d == d.copy() and d != msg.Detections()
+    kept = d.detections            # elements of a writable message are copies: change them, assign back
+    kept[0].score = 0.75
+    assert d.detections[0].score == 0.5
+    d.detections = kept + [msg.Detection(class_name="lime")]
+    assert [x.score for x in d.detections] == [0.75, 0.0]
+    d.detections = []              # the copies taken before stay valid
+    assert kept[0].class_name == "kiwi"
+    assert d == d.copy() and d != msg.Detections(view=1)
     assert '"class_name":"kiwi"' in d.to_json()
     with pytest.raises(TypeError, match="has no field 'colour'"):
         msg.Detection(colour="red")

@@ -8,8 +8,9 @@
 //  * A message made in Python (msg.Real(value=2)) or copied (m.copy()) is writable until it is emitted.
 //    Setting a numeric sequence from a numpy array copies it once; reading one back gives a copy, since a
 //    later assignment would move the buffer under a view.
-//  * A nested struct, or an element of a sequence of structs, is a view into its parent with the
-//    parent's flag: writing to it writes the parent.
+//  * A nested struct is a view into its parent with the parent's flag: writing to it writes the parent.
+//    The elements of a sequence of structs are views of a frozen message, and copies of a writable one
+//    (assigning the field frees the old elements): change them and assign the list back.
 #pragma once
 
 #include <sgflow/message.hpp>
@@ -103,10 +104,12 @@ void numeric_set(std::vector<E>& out, py::handle v, std::string_view field) {
   out.assign(data, data + a.size());
 }
 
+/// A sequence of structs: views of the elements of a frozen message (nothing can move them), else
+/// writable copies, since assigning the field would free elements a view still pointed to.
 template <class Sub, class T>
 py::list structs_get(const Msg<T>& self, const std::vector<Sub>& v) {
   py::list out;
-  for (const Sub& e : v) out.append(py::cast(member_view<Sub>(self, e)));
+  for (const Sub& e : v) out.append(py::cast(*self.frozen ? member_view<Sub>(self, e) : Msg<Sub>{std::make_shared<Sub>(e), std::make_shared<bool>(false)}));
   return out;
 }
 
