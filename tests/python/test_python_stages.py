@@ -305,7 +305,7 @@ def test_messages_built_in_python():
     d.detections = []              # the copies taken before stay valid
     assert kept[0].class_name == "kiwi"
     assert d == d.copy() and d != msg.Detections(view=1)
-    assert '"class_name":"kiwi"' in d.to_json()
+    assert '"class_name":"kiwi"' in msg.Detections(detections=kept).to_json()
     with pytest.raises(TypeError, match="has no field 'colour'"):
         msg.Detection(colour="red")
     with pytest.raises(TypeError, match="Detections.detections takes a sgflow.msg.Detection"):
