@@ -179,12 +179,8 @@ void report_latency(benchmark::State& state, std::vector<std::int64_t>& lat, int
 
 constexpr std::int64_t kLatencyMessages = 20000;
 
-// args: stages, payload bytes
-void BM_Sgflow_HopLatency(benchmark::State& state) {
-  const int stages = static_cast<int>(state.range(0));
-  g_state.bytes = static_cast<std::size_t>(state.range(1));
-  g_state.messages = kLatencyMessages;
-  auto pipeline = sgflow::Pipeline::from_string(chain_yaml(stages), "<bench>", bench_registry());
+// Runs a ping chain once per benchmark iteration on 2 workers and reports its latency per hop.
+void run_ping_chain(benchmark::State& state, sgflow::Pipeline& pipeline, int hops) {
   std::vector<std::int64_t> all;
   for (auto _ : state) {
     g_state.latencies_ns.clear();
@@ -192,11 +188,19 @@ void BM_Sgflow_HopLatency(benchmark::State& state) {
     sgflow::RunOptions o;
     o.threads = 2;
     o.quiet = true;
-    auto r = pipeline->run(o);
+    auto r = pipeline.run(o);
     if (r.outcome != sgflow::RunResult::Outcome::kCompleted) state.SkipWithError(r.error.c_str());
     all.insert(all.end(), g_state.latencies_ns.begin(), g_state.latencies_ns.end());
   }
-  report_latency(state, all, stages - 1);
+  report_latency(state, all, hops);
+}
+
+// args: stages, payload bytes
+void BM_Sgflow_HopLatency(benchmark::State& state) {
+  const int stages = static_cast<int>(state.range(0));
+  g_state.bytes = static_cast<std::size_t>(state.range(1));
+  g_state.messages = kLatencyMessages;
+  run_ping_chain(state, *sgflow::Pipeline::from_string(chain_yaml(stages), "<bench>", bench_registry()), stages - 1);
 }
 
 // The baseline: one thread per stage, std::mutex + std::condition_variable queues, same ping-pong.
@@ -326,19 +330,7 @@ void BM_Python_HopLatency(benchmark::State& state) {
   }
   g_state.bytes = static_cast<std::size_t>(state.range(1));
   g_state.messages = kLatencyMessages;
-  auto pipeline = sgflow::Pipeline::from_string(chain_yaml(3, kRelays[state.range(0)]), "<bench>", registry);
-  std::vector<std::int64_t> all;
-  for (auto _ : state) {
-    g_state.latencies_ns.clear();
-    g_state.latencies_ns.reserve(kLatencyMessages);
-    sgflow::RunOptions o;
-    o.threads = 2;
-    o.quiet = true;
-    auto r = pipeline->run(o);
-    if (r.outcome != sgflow::RunResult::Outcome::kCompleted) state.SkipWithError(r.error.c_str());
-    all.insert(all.end(), g_state.latencies_ns.begin(), g_state.latencies_ns.end());
-  }
-  report_latency(state, all, 2);
+  run_ping_chain(state, *sgflow::Pipeline::from_string(chain_yaml(3, kRelays[state.range(0)]), "<bench>", registry), 2);
   state.SetLabel(kRelays[state.range(0)]);
 }
 

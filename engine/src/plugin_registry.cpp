@@ -290,6 +290,19 @@ struct PluginRegistry::Impl {
     return {};
   }
 
+  // The entry of a file loaded now (load_plugin, load_source). A graph that names a plugin already
+  // loaded (the same graph loaded again, in a test or an evaluation) adds no second entry: the search
+  // path would grow with every load.
+  const Entry& loaded_entry(const std::string& path, Tier tier) {
+    auto named = [&](const Entry& e) { return e.path == path && e.loaded; };
+    auto it = std::find_if(entries.begin(), entries.end(), named);
+    if (it == entries.end()) {
+      add_entry(path, tier, true);
+      it = std::find_if(entries.begin(), entries.end(), named);
+    }
+    return *it;
+  }
+
   void list_files(Entry& e) {
     if (e.listed) return;
     e.listed = true;
@@ -390,24 +403,12 @@ void PluginRegistry::add_stage(StageDescriptor descriptor) {
 
 std::string PluginRegistry::load_plugin(const std::string& path, Tier tier) {
   std::lock_guard lock(impl_->mutex);
-  // A graph that names a plugin already loaded (the same graph loaded again, in a test or an evaluation)
-  // adds no second entry: the search path would grow with every load.
-  auto it = std::find_if(impl_->entries.begin(), impl_->entries.end(), [&](const Entry& e) { return e.path == path && e.loaded; });
-  if (it == impl_->entries.end()) {
-    impl_->add_entry(path, tier, true);
-    it = std::find_if(impl_->entries.begin(), impl_->entries.end(), [&](const Entry& e) { return e.path == path && e.loaded; });
-  }
-  return impl_->load_file(path, it->rank());
+  return impl_->load_file(path, impl_->loaded_entry(path, tier).rank());
 }
 
 std::string PluginRegistry::load_source(const std::string& entry, Tier tier) {
   std::lock_guard lock(impl_->mutex);
-  auto it = std::find_if(impl_->entries.begin(), impl_->entries.end(), [&](const Entry& e) { return e.path == entry && e.loaded; });
-  if (it == impl_->entries.end()) {
-    impl_->add_entry(entry, tier, true);
-    it = std::find_if(impl_->entries.begin(), impl_->entries.end(), [&](const Entry& e) { return e.path == entry && e.loaded; });
-  }
-  return impl_->load_source(entry, it->rank());
+  return impl_->load_source(entry, impl_->loaded_entry(entry, tier).rank());
 }
 
 const StageDescriptor* PluginRegistry::find(std::string_view type) {
