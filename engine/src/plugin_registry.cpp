@@ -378,10 +378,17 @@ std::shared_ptr<PluginRegistry> PluginRegistry::with_defaults(const std::vector<
     std::size_t start = 0;
     while (start <= all.size()) {
       const std::size_t colon = all.find(':', start);
-      const std::string part = all.substr(start, colon == std::string::npos ? std::string::npos : colon - start);
+      std::string part = all.substr(start, colon == std::string::npos ? std::string::npos : colon - start);
+      std::size_t next = colon == std::string::npos ? std::string::npos : colon + 1;
+      if (part == "py" && next != std::string::npos) {
+        // py:FILE (Python stages): the colon after the scheme is not a separator.
+        const std::size_t end = all.find(':', next);
+        part += ":" + all.substr(next, end == std::string::npos ? std::string::npos : end - next);
+        next = end == std::string::npos ? std::string::npos : end + 1;
+      }
       if (!part.empty()) registry->add_search_path(part, Tier::kEnvironment);
-      if (colon == std::string::npos) break;
-      start = colon + 1;
+      if (next == std::string::npos) break;
+      start = next;
     }
   }
   if (const std::string dir = default_plugin_dir(); !dir.empty()) registry->add_search_path(dir, Tier::kDefault);

@@ -124,6 +124,9 @@ def test_sgflow_plugins_lists_python_stages(tmp_path):
     r = subprocess.run([SGFLOW, "plugins", "py.gain", "--plugin-path", "py:" + str(f)], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
     assert "Multiplies every value" in r.stdout and "gain" in r.stdout and "sgflow.msg.Real" in r.stdout
+    env = dict(os.environ, SGFLOW_PLUGIN_PATH=f"/nonexistent:py:{f}:/nonexistent2")
+    r = subprocess.run([SGFLOW, "plugins", "py.gain"], capture_output=True, text=True, timeout=60, env=env)
+    assert r.returncode == 0 and "Multiplies every value" in r.stdout, r.stderr
     listed = {s["type"]: s for s in sgflow.plugins(["py:" + str(f)])}
     assert listed["py.gain"]["plugin"] == "python" and listed["py.gain"]["inputs"] == [("in", "sgflow.msg.Int")]
 
