@@ -129,10 +129,11 @@ class ReplaySource : public Stage {
     } catch (const McapError& e) {
       return Status::error(e.what());
     }
-    // The window, on log time after the recording's first message.
+    // The window, on log time after the recording's first message (which may be at 0); bounds past the
+    // end of the log-time range saturate.
     if (!messages_.empty() && (s.start_s > 0 || s.end_s >= 0)) {
-      const auto lo = first + static_cast<std::uint64_t>(std::llround(s.start_s * 1e9));
-      const auto hi = s.end_s < 0 ? std::numeric_limits<std::uint64_t>::max() : first + static_cast<std::uint64_t>(std::llround(s.end_s * 1e9));
+      const auto lo = window_bound(first, s.start_s);
+      const auto hi = s.end_s < 0 ? std::numeric_limits<std::uint64_t>::max() : window_bound(first, s.end_s);
       std::vector<Message> in_window;
       std::vector<std::uint64_t> needs;
       for (std::size_t i = 0; i < messages_.size(); ++i) {
@@ -146,17 +147,18 @@ class ReplaySource : public Stage {
     }
     if (s.loop && !messages_.empty()) {
       // Spans of the headers, for the passes after the first.
-      std::uint64_t seq_lo = std::numeric_limits<std::uint64_t>::max(), seq_hi = 0;
-      std::int64_t stamp_lo = std::numeric_limits<std::int64_t>::max(), stamp_hi = std::numeric_limits<std::int64_t>::min();
       for (const Message& m : messages_) {
         const Header h = decode(m).packet.header;
-        seq_lo = std::min(seq_lo, h.sequence);
-        seq_hi = std::max(seq_hi, h.sequence);
-        stamp_lo = std::min(stamp_lo, h.stamp_ns);
-        stamp_hi = std::max(stamp_hi, h.stamp_ns);
+        seq_lo_ = std::min(seq_lo_, h.sequence);
+        seq_hi_ = std::max(seq_hi_, h.sequence);
+        stamp_lo_ = std::min(stamp_lo_, h.stamp_ns);
+        stamp_hi_ = std::max(stamp_hi_, h.stamp_ns);
       }
-      sequence_span_ = seq_hi - seq_lo + 1;
-      stamp_span_ = stamp_hi - stamp_lo + 1;
+      // Unsigned: from INT64_MIN to INT64_MAX the difference is 2^64 - 1, and + 1 wraps to 0 (flagged).
+      stamp_span_ = static_cast<std::uint64_t>(stamp_hi_) - static_cast<std::uint64_t>(stamp_lo_) + 1;
+      sequence_span_ = seq_hi_ - seq_lo_ + 1;
+      stamp_span_fits_ = stamp_span_ != 0;
+      sequence_span_fits_ = sequence_span_ != 0;
     }
     return Status::ok();
   }
@@ -172,8 +174,8 @@ class ReplaySource : public Stage {
     }
     if (next_ == messages_.size()) {
       if (!s.loop || messages_.empty() || ctx.stop_requested()) return Status::stop();
+      if (const std::string refused = next_pass(); !refused.empty()) return Status::error(refused);
       next_ = 0;
-      ++pass_;
     }
     for (std::size_t g = 0; g < s.gates.size(); ++g) {
       // Not before the kept stages have answered as often as they had when this message was recorded.
@@ -186,18 +188,57 @@ class ReplaySource : public Stage {
     } catch (const McapError& e) {
       return Status::error(e.what());
     }
-    r.packet.header.sequence += pass_ * sequence_span_;
-    r.packet.header.stamp_ns += static_cast<std::int64_t>(pass_) * stamp_span_;
+    // next_pass() checked that these stay in range: header + shift <= the pass's largest value.
+    r.packet.header.sequence += sequence_shift_;
+    r.packet.header.stamp_ns = static_cast<std::int64_t>(static_cast<std::uint64_t>(r.packet.header.stamp_ns) + stamp_shift_);
     ctx.emit_packet(s.outputs[m.output].port, std::move(r.packet));
     ctx.count("replayed");
     if (s.rate.kind != ReplayRate::Kind::kMax && next_ < messages_.size() && messages_[next_].log_time > m.log_time) {
+      // Log times span up to 2^63 ns and the factor may be small: the sleep saturates at INT64_MAX ns.
       const double gap = static_cast<double>(messages_[next_].log_time - m.log_time) / s.rate.factor;
-      ctx.fire_again_after(std::chrono::nanoseconds(static_cast<std::int64_t>(gap)));
+      constexpr double kLongest = 9.2e18;  // below INT64_MAX (9.22e18), exactly representable as a double
+      ctx.fire_again_after(std::chrono::nanoseconds(gap < kLongest ? static_cast<std::int64_t>(gap) : static_cast<std::int64_t>(kLongest)));
     }
     return Status::ok();
   }
 
  private:
+  /// `first` + `seconds` (>= 0) in nanoseconds of log time, saturating at the top of the range.
+  static std::uint64_t window_bound(std::uint64_t first, double seconds) {
+    const double ns = std::round(seconds * 1e9);
+    const std::uint64_t room = std::numeric_limits<std::uint64_t>::max() - first;
+    // 2^64 as a double: any offset at least that large is past the end of the range.
+    if (!(ns < 18446744073709551616.0)) return std::numeric_limits<std::uint64_t>::max();
+    const auto offset = static_cast<std::uint64_t>(ns);
+    return offset > room ? std::numeric_limits<std::uint64_t>::max() : first + offset;
+  }
+
+  /// Moves to the next pass of a loop: pass k adds k x (sequence span) to every header sequence and
+  /// k x (stamp span) to every stamp. Empty when it can; else why not (the shifted headers would run
+  /// past UINT64_MAX or INT64_MAX, or the span itself does not fit in 64 bits), and the pass is not made.
+  std::string next_pass() {
+    const std::uint64_t pass = pass_ + 1;
+    std::uint64_t sequence_shift = 0, stamp_shift = 0, top = 0;
+    if (!sequence_span_fits_ || __builtin_mul_overflow(pass, sequence_span_, &sequence_shift) ||
+        __builtin_add_overflow(seq_hi_, sequence_shift, &top)) {
+      return "loop: pass " + std::to_string(pass) + " would take the header sequences past UINT64_MAX (recorded sequences " +
+             std::to_string(seq_lo_) + " to " + std::to_string(seq_hi_) + ", " +
+             (sequence_span_fits_ ? std::to_string(sequence_span_) : std::string("2^64")) + " a pass); the loop stops here";
+    }
+    // The stamps as offsets from INT64_MIN (unsigned): the largest shifted one must stay <= INT64_MAX.
+    const std::uint64_t hi_offset = static_cast<std::uint64_t>(stamp_hi_) ^ (std::uint64_t{1} << 63);
+    if (!stamp_span_fits_ || __builtin_mul_overflow(pass, stamp_span_, &stamp_shift) ||
+        __builtin_add_overflow(hi_offset, stamp_shift, &top)) {
+      return "loop: pass " + std::to_string(pass) + " would take the header stamps past INT64_MAX (recorded stamps " +
+             std::to_string(stamp_lo_) + " to " + std::to_string(stamp_hi_) + ", " +
+             (stamp_span_fits_ ? std::to_string(stamp_span_) : std::string("2^64")) + " ns a pass); the loop stops here";
+    }
+    pass_ = pass;
+    sequence_shift_ = sequence_shift;
+    stamp_shift_ = stamp_shift;
+    return {};
+  }
+
   bool counted_ = false;
   struct Message {
     std::size_t output;
@@ -215,8 +256,13 @@ class ReplaySource : public Stage {
   std::vector<std::uint64_t> needs_;       // per message, per gate: gate messages recorded before it
   std::vector<std::uint64_t> gate_total_, gate_seen_;
   std::size_t next_ = 0;
-  std::uint64_t pass_ = 0, sequence_span_ = 0;
-  std::int64_t stamp_span_ = 0;
+  std::uint64_t pass_ = 0;
+  // loop: the headers' ranges over the replayed messages, their spans (largest - smallest + 1; 0 with
+  // *_fits_ false: 2^64, wider than 64 bits) and the current pass's shifts (pass x span).
+  std::uint64_t seq_lo_ = std::numeric_limits<std::uint64_t>::max(), seq_hi_ = 0;
+  std::int64_t stamp_lo_ = std::numeric_limits<std::int64_t>::max(), stamp_hi_ = std::numeric_limits<std::int64_t>::min();
+  std::uint64_t sequence_span_ = 0, stamp_span_ = 0, sequence_shift_ = 0, stamp_shift_ = 0;
+  bool sequence_span_fits_ = true, stamp_span_fits_ = true;
 };
 
 Contract replay_contract() {

@@ -10,13 +10,19 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
+#include <csignal>
 #include <cstring>
 #include <fstream>
+#include <limits>
+#include <map>
 #include <sstream>
 #include <thread>
+#include <tuple>
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 using namespace sgflow;
 using sgflow::test::Collector;
@@ -428,3 +434,148 @@ TEST(ReplayCheck, PassesOnItsOwnRecordingAndNamesTheFirstDifference) {
   EXPECT_EQ(c.code, 1) << c.out << c.err;
   EXPECT_NE(c.err.find("recorded no edge downstream of the cut: nothing to compare"), std::string::npos) << c.err;
 }
+
+namespace {
+
+struct Stamped {
+  std::uint64_t sequence;
+  std::int64_t stamp_ns;
+  std::int64_t value;
+};
+
+// A recording of channel n.out (sgflow.msg.Int) with exactly these headers, log time as the recorder
+// sets it (the stamp, 0 for a negative one).
+std::filesystem::path write_ints(const std::string& name, const std::vector<Stamped>& messages) {
+  const auto path = kTmp / (name + ".mcap");
+  detail::McapWriter w;
+  w.open(path.string(), "sgflow", "test", detail::McapWriter::Compression::kNone, 1 << 20);
+  const auto s = w.add_schema("sgflow::edge::msg_Int", "omgidl", "struct X {};");
+  const auto ch = w.add_channel(s, "n.out", "cdr", {{"sgflow.type", "sgflow.msg.Int"}, {"sgflow.idl_hash", detail::hex64(type_info<msg::Int>().hash)}});
+  std::vector<char> buffer;
+  for (std::size_t i = 0; i < messages.size(); ++i) {
+    Header h;
+    h.sequence = messages[i].sequence;
+    h.stamp_ns = messages[i].stamp_ns;
+    h.episode = 3;
+    const std::size_t size = detail::serialize_recorded(make_packet(msg::Int{messages[i].value}, h), i, buffer);
+    const auto log_time = static_cast<std::uint64_t>(std::max<std::int64_t>(h.stamp_ns, 0));
+    w.add_message(ch, static_cast<std::uint32_t>(h.sequence), log_time, log_time, buffer.data(), size);
+  }
+  w.close();
+  return path;
+}
+
+// Runs `r: core.replay` of `path` (channel n.out as port in) into `c: test.collect` under `key`; a run
+// that is still going once more than `stop_after` messages arrived (or after 30 s) is stopped.
+RunResult replay_into(const std::filesystem::path& path, const std::string& key, const std::string& params, std::size_t stop_after,
+                      RunOptions options = test::options_with(2)) {
+  const std::string graph = "stages:\n  r: {type: core.replay, params: {path: '" + path.string() + "', channels: [in=n.out], " + params +
+                            "}}\n  c: {type: test.collect, params: {key: " + key + "}, inputs: {in: r.in}}\n";
+  auto p = Pipeline::from_string(graph, "<test>", test::test_registry());
+  std::atomic<bool> done{false};
+  std::thread stopper([&] {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    while (!done.load() && Collector::instance().get(key).size() <= stop_after && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    if (!done.load()) p->request_stop();
+  });
+  RunResult r = p->run(options);
+  done.store(true);
+  stopper.join();
+  return r;
+}
+
+}  // namespace
+
+TEST(CoreReplay, ExtremeStampsReplayExactlyAndALoopThatWouldOverflowThemFails) {
+  Collector::instance().clear();
+  detail::set_message_type_lookup(&int_only);
+  constexpr std::int64_t kMin = std::numeric_limits<std::int64_t>::min(), kMax = std::numeric_limits<std::int64_t>::max();
+  const auto wide = write_ints("extreme_wide", {{0, kMin, 10}, {1, 0, 11}, {2, kMax, 12}});
+  // Played once, every header exactly as recorded (also at a factor of the recorded pace: a gap of
+  // 2^63 ns, slept under --deterministic as no time).
+  RunOptions deterministic = test::options_with(1);
+  deterministic.deterministic = true;
+  for (const std::string rate : {"max", "0.5"}) {
+    const std::string key = "extreme_once_" + std::string(rate == "max" ? "max" : "half");
+    const RunResult r = replay_into(wide, key, "rate: " + rate, 3, deterministic);
+    ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+    const auto got = Collector::instance().get(key);
+    ASSERT_EQ(got.size(), 3u);
+    EXPECT_EQ(got[0].header.stamp_ns, kMin);
+    EXPECT_EQ(got[1].header.stamp_ns, 0);
+    EXPECT_EQ(got[2].header.stamp_ns, kMax);
+    for (std::size_t i = 0; i < 3; ++i) EXPECT_EQ(got[i].header.sequence, i);
+  }
+  // loop: pass k adds k x (stamp span) to every stamp. From INT64_MIN to INT64_MAX the span is 2^64 ns:
+  // no second pass can be stamped, so the first pass plays and the run fails, saying why.
+  RunResult r = replay_into(wide, "extreme_loop_wide", "rate: max, loop: true", 3);
+  EXPECT_EQ(r.outcome, RunResult::Outcome::kFailed) << r.error;
+  EXPECT_NE(r.error.find("stage 'r' (core.replay) at firing 3: loop: pass 1 would take the header stamps past INT64_MAX (recorded stamps " +
+                         std::to_string(kMin) + " to " + std::to_string(kMax) + ", 2^64 ns a pass)"),
+            std::string::npos)
+      << r.error;
+  // (What the failed run still had queued is abandoned: the collector holds at most the first pass.)
+  EXPECT_LE(Collector::instance().get("extreme_loop_wide").size(), 3u);
+  // Near INT64_MAX a narrow span (21 ns) leaves no room for a second pass either.
+  const auto near = write_ints("extreme_near", {{5, kMax - 20, 1}, {6, kMax - 10, 2}, {7, kMax, 3}});
+  r = replay_into(near, "extreme_loop_near", "rate: max, loop: true", 3);
+  EXPECT_EQ(r.outcome, RunResult::Outcome::kFailed) << r.error;
+  EXPECT_NE(r.error.find("loop: pass 1 would take the header stamps past INT64_MAX (recorded stamps " + std::to_string(kMax - 20) + " to " +
+                         std::to_string(kMax) + ", 21 ns a pass)"),
+            std::string::npos)
+      << r.error;
+  EXPECT_LE(Collector::instance().get("extreme_loop_near").size(), 3u);
+  // ... and sequences near UINT64_MAX the same: they would wrap around instead of increasing.
+  constexpr std::uint64_t kSeqMax = std::numeric_limits<std::uint64_t>::max();
+  const auto sequences = write_ints("extreme_sequences", {{kSeqMax - 1, 100, 1}, {kSeqMax, 200, 2}});
+  r = replay_into(sequences, "extreme_loop_sequences", "rate: max, loop: true", 2);
+  EXPECT_EQ(r.outcome, RunResult::Outcome::kFailed) << r.error;
+  EXPECT_NE(r.error.find("loop: pass 1 would take the header sequences past UINT64_MAX"), std::string::npos) << r.error;
+  EXPECT_LE(Collector::instance().get("extreme_loop_sequences").size(), 2u);
+  // A span that fits loops as before: pass k adds k x 21 ns.
+  const auto fits = write_ints("extreme_fits", {{5, kMax - 100, 1}, {6, kMax - 90, 2}, {7, kMax - 80, 3}});
+  r = replay_into(fits, "extreme_loop_fits", "rate: max, loop: true", 100);
+  const auto looped = Collector::instance().get("extreme_loop_fits");
+  EXPECT_EQ(r.outcome, RunResult::Outcome::kFailed) << r.error;  // pass 4 would be past INT64_MAX - 80 + 4 x 21
+  EXPECT_NE(r.error.find("loop: pass 4 would take"), std::string::npos) << r.error;
+  EXPECT_LE(looped.size(), 12u);
+  for (std::size_t i = 0; i < looped.size(); ++i) {
+    EXPECT_EQ(looped[i].header.stamp_ns, kMax - 100 + static_cast<std::int64_t>(i % 3) * 10 + static_cast<std::int64_t>(i / 3) * 21) << i;
+    EXPECT_EQ(looped[i].header.sequence, 5 + i % 3 + (i / 3) * 3) << i;
+  }
+}
+
+TEST(CoreReplay, TheWindowIsMeasuredFromAFirstStampOf0) {
+  Collector::instance().clear();
+  detail::set_message_type_lookup(&int_only);
+  // Stamps 0, 10 ms, ..., 390 ms: the window's origin is the first message, at log time 0.
+  std::vector<Stamped> messages;
+  for (std::int64_t i = 0; i < 40; ++i) messages.push_back({static_cast<std::uint64_t>(i), i * 10'000'000, i});
+  const auto path = write_ints("window_zero", messages);
+  auto values = [](const std::string& key) { return Collector::instance().ints(key); };
+  auto window = [&](const std::string& key, const std::string& params) {
+    const RunResult r = replay_into(path, key, "rate: max, " + params, 40);
+    EXPECT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+    return values(key);
+  };
+  std::vector<std::int64_t> expected = {0, 1, 2, 3, 4, 5};
+  EXPECT_EQ(window("window_zero_head", "start: 0, end: 0.05"), expected) << "the message at stamp 0 is in the window";
+  expected = {0};
+  EXPECT_EQ(window("window_zero_first", "start: 0, end: 0"), expected) << "end: 0 is the first message's instant, not 'unset'";
+  expected = {10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20};
+  EXPECT_EQ(window("window_zero_middle", "start: 0.1, end: 0.2"), expected);
+  expected = {35, 36, 37, 38, 39};
+  EXPECT_EQ(window("window_zero_tail", "start: 0.35"), expected);
+  EXPECT_EQ(window("window_zero_all", "start: 0, end: 1e12").size(), 40u) << "an end past INT64_MAX ns: to the end";
+  EXPECT_TRUE(window("window_zero_none", "start: 1e12").empty()) << "a start past INT64_MAX ns: nothing";
+  // Log times near the top of the range: the bounds saturate instead of wrapping around.
+  constexpr std::int64_t kMax = std::numeric_limits<std::int64_t>::max();
+  const auto top = write_ints("window_top", {{0, kMax - 2'000'000'000, 1}, {1, kMax - 1'000'000'000, 2}, {2, kMax, 3}});
+  const RunResult r = replay_into(top, "window_top", "rate: max, start: 0.5, end: 1e12", 3);
+  EXPECT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  expected = {2, 3};
+  EXPECT_EQ(values("window_top"), expected);
+}
+
