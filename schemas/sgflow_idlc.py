@@ -340,8 +340,9 @@ def emit_json(t, expr, ind):
     el = t.element
     lines = []
     if el.kind == "primitive":
-        # Large numeric sequences (images, depth) are summarised, not dumped.
-        lines += [f"{ind}if ({expr}.size() > 64) {{",
+        # Large numeric sequences (images, depth) are summarised, not dumped (beyond the engine's limit:
+        # 64 elements, unlimited where `sgflow replay --check` looks for the first differing element).
+        lines += [f"{ind}if ({expr}.size() > ::sgflow::detail::json_array_summary_limit()) {{",
                   f'{ind}  out += "{{\\"size\\":" + std::to_string({expr}.size()) + "}}";',
                   f"{ind}}} else {{"]
         inner = ind + "  "
@@ -378,6 +379,10 @@ def generate(idl_path, out_dir, types, order, includes):
     c.append("#include <fastcdr/exceptions/NotEnoughMemoryException.h>\n")
     c.append("#include <cstring>\n")
     c.append("using eprosima::fastcdr::Cdr;\n")
+    c.append("namespace sgflow::detail {")
+    c.append("// Engine (core_types.cpp): numeric sequences longer than this are written to JSON as {\"size\": N}.")
+    c.append("std::size_t json_array_summary_limit() noexcept;")
+    c.append("}  // namespace sgflow::detail\n")
     c.append("namespace {")
     c.append("// Throws unless `bytes` more bytes follow (the stream's position is kept): a length read from a sample")
     c.append("// is checked before it sizes an allocation.")

@@ -6,6 +6,7 @@
 #include "recorder.hpp"
 #include "replay.hpp"
 #include "graph_model.hpp"
+#include "json_arrays.hpp"
 
 #include <sgflow/exit_codes.hpp>
 
@@ -118,17 +119,16 @@ bool json_difference(const nlohmann::json& a, const nlohmann::json& b, const std
 
 struct Decoded {
   detail::RecordedMessage message;
-  nlohmann::json json;
 };
 
 Decoded decode(const std::string& topic, const std::string& bytes, std::uint64_t log_time, const TypeInfo& type) {
   detail::McapChannelInfo info;
   info.topic = topic;
   const detail::McapMessageView view{&info, 0, log_time, log_time, bytes};
-  Decoded d{detail::decode_recorded(view, type), {}};
-  d.json = nlohmann::json::parse(d.message.packet.to_json(), nullptr, false);
-  return d;
+  return Decoded{detail::decode_recorded(view, type)};
 }
+
+nlohmann::json json_of(const Decoded& d) { return nlohmann::json::parse(d.message.packet.to_json(), nullptr, false); }
 
 // The first difference between a recorded and a replayed message, "" when none. `exact`: every header
 // field and every byte; else the header's sequence, episode and origin and the payload's value.
@@ -150,12 +150,19 @@ std::string compare(const std::string& topic, const Channel& rec, std::size_t i,
   }
   const std::string& x = rec.data[i];
   const std::string& y = rep.data[j];
-  std::string where, left, right;
-  const bool value_differs = json_difference(a.json, b.json, "", where, left, right);
-  if (!exact && !value_differs) return {};
   std::size_t k = kEnvelopeBytes;
   while (k < x.size() && k < y.size() && x[k] == y[k]) ++k;
-  if (k == x.size() && k == y.size()) return {};
+  if (k == x.size() && k == y.size()) return {};  // the same payload bytes: the same value
+  std::string where, left, right;
+  bool value_differs = json_difference(json_of(a), json_of(b), "", where, left, right);
+  if (!value_differs) {
+    // The JSON writers summarise numeric sequences longer than 64 elements ({"size": N}: an image's
+    // bytes, a depth map), so a difference inside one prints alike: again with every element, which
+    // names the first differing one by its index (rgb[1234]).
+    const detail::JsonFullArrays full;
+    value_differs = json_difference(json_of(a), json_of(b), "", where, left, right);
+  }
+  if (!exact && !value_differs) return {};
   const std::string offset = "payload byte " + std::to_string(k - kEnvelopeBytes) + " (message byte " + std::to_string(k) + ")";
   if (value_differs) return at + "field " + where + ": recorded " + left + ", replayed " + right + " (first differing " + offset + ")";
   return at + "the payloads differ at " + offset + " though their values print alike (" + std::to_string(x.size()) + " and " +

@@ -1,14 +1,26 @@
 // Small definitions behind the public headers: JSON text of messages, parameter checks, contracts.
 #include <sgflow/engine.hpp>
 
+#include "json_arrays.hpp"
+
 #include <charconv>
 #include <filesystem>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 namespace sgflow {
 
 namespace detail {
+namespace {
+thread_local std::size_t t_json_array_summary_limit = kJsonArraySummaryLimit;
+}
+std::size_t json_array_summary_limit() noexcept { return t_json_array_summary_limit; }
+JsonFullArrays::JsonFullArrays() noexcept : previous_(t_json_array_summary_limit) {
+  t_json_array_summary_limit = std::numeric_limits<std::size_t>::max();
+}
+JsonFullArrays::~JsonFullArrays() { t_json_array_summary_limit = previous_; }
+
 void append_json_string(std::string& out, std::string_view text) {
   out += '"';
   for (const char c : text) {

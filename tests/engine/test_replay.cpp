@@ -579,3 +579,56 @@ TEST(CoreReplay, TheWindowIsMeasuredFromAFirstStampOf0) {
   EXPECT_EQ(values("window_top"), expected);
 }
 
+TEST(ReplayCheck, ADifferenceDeepInALargeArrayIsNamedByItsIndex) {
+  // 100000-byte blobs through two tees: the JSON of a message summarises its bytes as {"size": 100000}
+  // (what record cat prints), which must not hide a difference inside them from the check.
+  std::ofstream(kTmp / "blobs.yaml") << "stages:\n  p: {type: core.payload, params: {count: 5, bytes: 100000}}\n"
+                                        "  t: {type: core.tee, inputs: {in: p.out}}\n"
+                                        "  u: {type: core.tee, inputs: {in: t.out}}\n"
+                                        "  w: {type: core.jsonl_writer, params: {path: blobs.jsonl}, inputs: {in: u.out}}\n";
+  ASSERT_EQ(sgflow_cli("run blobs.yaml -q --no-stats --deterministic --record blobs.mcap").code, 0);
+  Cli c = sgflow_cli("replay --check blobs.mcap blobs.yaml --from t --deterministic");
+  ASSERT_EQ(c.code, 0) << c.out << c.err;
+  // The recording altered after the fact: byte 70000 of the blob of u.out's message 3.
+  std::vector<std::tuple<std::uint16_t, std::uint32_t, std::uint64_t, std::string>> messages;
+  std::map<std::uint16_t, detail::McapChannelInfo> channels;
+  std::map<std::uint16_t, detail::McapSchemaInfo> schemas;
+  detail::scan_mcap(
+      (kTmp / "blobs.mcap").string(),
+      [&](const detail::McapChannelInfo& ch, const detail::McapSchemaInfo* s) {
+        channels[ch.id] = ch;
+        schemas[s->id] = *s;
+      },
+      [&](const detail::McapMessageView& m) {
+        messages.emplace_back(m.channel->id, m.sequence, m.log_time, std::string(m.data));
+        return true;
+      });
+  detail::McapWriter w;
+  w.open((kTmp / "blobs_altered.mcap").string(), "sgflow", "test", detail::McapWriter::Compression::kZstd, 1 << 20);
+  for (const auto& [id, s] : schemas) w.add_schema(s.name, s.encoding, s.data);
+  for (const auto& [id, ch] : channels) w.add_channel(ch.schema_id, ch.topic, ch.message_encoding, ch.metadata);
+  int seen = 0;
+  for (auto& [id, seq, t, data] : messages) {
+    if (channels.at(id).topic == "u.out" && seen++ == 3) {
+      ASSERT_EQ(data.size(), 4u + 40u + 4u + 100000u);  // encapsulation, envelope, the sequence's length, its bytes
+      ASSERT_EQ(static_cast<unsigned char>(data[48 + 70000]), 0xA5u);  // core.payload's filler
+      data[48 + 70000] = static_cast<char>(0xA6);
+    }
+    w.add_message(id, seq, t, t, data.data(), data.size());
+  }
+  w.close();
+  const std::string expected = "DIFF  edge u.out, message 3 (sequence 3): field bytes[70000]: recorded 166, replayed 165";
+  c = sgflow_cli("replay --check blobs_altered.mcap blobs.yaml --from t --deterministic");
+  EXPECT_EQ(c.code, 1) << c.out << c.err;
+  EXPECT_NE(c.out.find("same  t.out"), std::string::npos) << c.out;
+  EXPECT_NE(c.out.find(expected + " (first differing payload byte 70004 (message byte 70048))"), std::string::npos) << c.out;
+  // Matched by value (no --deterministic) too: the value differs.
+  c = sgflow_cli("replay --check blobs_altered.mcap blobs.yaml --from t");
+  EXPECT_EQ(c.code, 1) << c.out << c.err;
+  EXPECT_NE(c.out.find(expected), std::string::npos) << c.out;
+  // record cat still summarises the blob.
+  c = sgflow_cli("record cat blobs_altered.mcap --channel u.out --limit 1");
+  EXPECT_EQ(c.code, 0) << c.err;
+  EXPECT_NE(c.out.find("\"bytes\":{\"size\":100000}"), std::string::npos) << c.out;
+}
+
