@@ -76,7 +76,10 @@ void ignore_signal(int) {}
 
 class SignalWatcher {
  public:
-  explicit SignalWatcher(sgflow::Pipeline& pipeline) : pipeline_(pipeline) {
+  /// `abandon_at_once`: the first signal also abandons queued messages (what a second does otherwise):
+  /// for `replay --check`, which compares nothing after an interruption, so draining would only delay
+  /// the exit (a replayed edge into a join is as deep as its recorded channel).
+  explicit SignalWatcher(sgflow::Pipeline& pipeline, bool abandon_at_once = false) : pipeline_(pipeline), abandon_at_once_(abandon_at_once) {
     sigemptyset(&set_);
     sigaddset(&set_, SIGINT);
     sigaddset(&set_, SIGTERM);
@@ -93,8 +96,11 @@ class SignalWatcher {
         if (sig == SIGINT || sig == SIGTERM) {
           const int n = ++count_;
           std::fprintf(stderr, "\nsgflow: %s received: %s\n", sig == SIGINT ? "SIGINT" : "SIGTERM",
-                       n == 1 ? "stopping the sources and draining (again to abandon queued messages)" : "abandoning queued messages");
+                       abandon_at_once_ ? (n == 1 ? "stopping the replay (queued messages abandoned)" : "already stopping")
+                       : n == 1         ? "stopping the sources and draining (again to abandon queued messages)"
+                                        : "abandoning queued messages");
           pipeline_.request_stop();
+          if (abandon_at_once_ && n == 1) pipeline_.request_stop();
         }
       }
     });
@@ -114,6 +120,7 @@ class SignalWatcher {
 
  private:
   sgflow::Pipeline& pipeline_;
+  const bool abandon_at_once_;
   sigset_t set_{};
   struct sigaction old_int_ {};
   struct sigaction old_term_ {};
@@ -681,7 +688,11 @@ int run_command(int argc, char** argv) {
     check.deterministic = check_deterministic;
     check.threads = check_threads;
     check.quiet = check_quiet;
-    return sgflow::cli::replay_check(*pipeline, check_graph, common.plugin_paths, common.overrides, check_file, check, check_keep);
+    // SIGINT/SIGTERM stop the replay at once (queued messages abandoned, see SignalWatcher) and the
+    // check reports the interruption (exit 130) instead of comparing a partial replay.
+    SignalWatcher watcher(*pipeline, true);
+    return sgflow::cli::replay_check(*pipeline, check_graph, common.plugin_paths, common.overrides, check_file, check, check_keep,
+                                     [&watcher] { return watcher.count() > 0; });
   }
   if (*record) {
     if (*record_info) return sgflow::cli::record_info(record_file);

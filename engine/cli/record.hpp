@@ -3,6 +3,7 @@
 
 #include <sgflow/engine.hpp>
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -12,6 +13,9 @@ int record_info(const std::string& path);
 int record_cat(const std::string& path, const std::string& channel, long long limit);
 /// `sgflow replay --check FILE G` (engine/cli/replay.cpp): `options` carries the cut (replay_from),
 /// threads and --deterministic; `keep`: where to leave the replay's own recording ("" : removed).
+/// `interrupted`: true once SIGINT/SIGTERM came (the caller's watcher also stops the pipeline): the
+/// check then compares nothing more and returns exit_code::kInterrupted.
 int replay_check(Pipeline& pipeline, const std::string& graph_file, const std::vector<std::string>& plugin_paths,
-                 const std::vector<std::string>& overrides, const std::string& recording, RunOptions options, const std::string& keep);
+                 const std::vector<std::string>& overrides, const std::string& recording, RunOptions options, const std::string& keep,
+                 const std::function<bool()>& interrupted);
 }  // namespace sgflow::cli

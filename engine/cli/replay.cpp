@@ -14,6 +14,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -172,7 +173,8 @@ std::string compare(const std::string& topic, const Channel& rec, std::size_t i,
 }  // namespace
 
 int replay_check(Pipeline& pipeline, const std::string& graph_file, const std::vector<std::string>& plugin_paths,
-                 const std::vector<std::string>& overrides, const std::string& recording, RunOptions options, const std::string& keep) {
+                 const std::vector<std::string>& overrides, const std::string& recording, RunOptions options, const std::string& keep,
+                 const std::function<bool()>& interrupted) {
   Channels recorded;
   std::vector<std::string> order;
   std::set<std::string> kept;
@@ -218,9 +220,14 @@ int replay_check(Pipeline& pipeline, const std::string& graph_file, const std::v
       if (!keep) std::filesystem::remove(path, ec);
     }
   } cleanup{out, !keep.empty()};
+  if (result.outcome == RunResult::Outcome::kInterrupted || (result.outcome == RunResult::Outcome::kCompleted && interrupted())) {
+    // A replay stopped early emitted fewer messages than FILE recorded: comparing them would report
+    // differences that are only the interruption.
+    std::fprintf(stderr, "sgflow: replay --check interrupted: nothing compared\n");
+    return exit_code::kInterrupted;
+  }
   if (result.outcome != RunResult::Outcome::kCompleted) {
-    std::fprintf(stderr, "sgflow: error: the replay %s: %s\n", result.outcome == RunResult::Outcome::kFailed ? "failed" : "was interrupted",
-                 result.error.c_str());
+    std::fprintf(stderr, "sgflow: error: the replay failed: %s\n", result.error.c_str());
     return result.exit_code();
   }
   Channels replayed;
@@ -234,6 +241,10 @@ int replay_check(Pipeline& pipeline, const std::string& graph_file, const std::v
   std::size_t edges = 0, differing = 0, messages = 0;
   std::string inputs;
   for (const std::string& topic : order) {
+    if (interrupted()) {
+      std::fprintf(stderr, "sgflow: replay --check interrupted after comparing %zu edges (%zu differ)\n", edges, differing);
+      return exit_code::kInterrupted;
+    }
     const std::string stage = topic.substr(0, topic.rfind('.'));
     if (!kept.count(stage)) {
       inputs += (inputs.empty() ? "" : ", ") + topic;

@@ -632,3 +632,53 @@ TEST(ReplayCheck, ADifferenceDeepInALargeArrayIsNamedByItsIndex) {
   EXPECT_NE(c.out.find("\"bytes\":{\"size\":100000}"), std::string::npos) << c.out;
 }
 
+TEST(ReplayCheck, SigintStopsALongCheckWithExit130) {
+  // 300 messages through a stage that the check slows to 50 ms each: about 15 s, interrupted early.
+  std::ofstream(kTmp / "slow.yaml") << "stages:\n  n: {type: core.counter, params: {count: 300}}\n"
+                                       "  d: {type: core.delay, params: {sleep_us: 0}, inputs: {in: n.out}}\n"
+                                       "  y: {type: core.affine, inputs: {in: d.out}}\n";
+  ASSERT_EQ(sgflow_cli("run slow.yaml -q --no-stats --record slow.mcap").code, 0);
+  const auto tmp = kTmp / "sigint-tmp";
+  std::filesystem::create_directories(tmp);
+  const auto out = kTmp / "sigint.out", err = kTmp / "sigint.err";
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    // As from a terminal: SIGINT delivered, its default action in place.
+    sigset_t none;
+    sigemptyset(&none);
+    sigprocmask(SIG_SETMASK, &none, nullptr);
+    std::signal(SIGINT, SIG_DFL);
+    ::setenv("TMPDIR", tmp.c_str(), 1);
+    if (::chdir(kTmp.c_str()) != 0) ::_exit(97);
+    if (!std::freopen(out.c_str(), "w", stdout) || !std::freopen(err.c_str(), "w", stderr)) ::_exit(98);
+    ::execl(SGFLOW_BINARY, SGFLOW_BINARY, "replay", "--check", "slow.mcap", "slow.yaml", "--from", "d", "--set", "d.sleep_us=50000", "-q",
+            static_cast<char*>(nullptr));
+    ::_exit(99);
+  }
+  // The check's own recording appears once the replay runs: then SIGINT.
+  const auto own = tmp / ("sgflow-replay-check-" + std::to_string(pid) + ".mcap");
+  auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (!std::filesystem::exists(own) && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  EXPECT_TRUE(std::filesystem::exists(own));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  ::kill(pid, SIGINT);
+  int status = 0;
+  pid_t done = 0;
+  deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while ((done = ::waitpid(pid, &status, WNOHANG)) == 0 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  if (done == 0) {  // hung: fail, not hang the test
+    ::kill(pid, SIGKILL);
+    ::waitpid(pid, &status, 0);
+    FAIL() << "replay --check did not stop within 10 s of SIGINT";
+  }
+  ASSERT_TRUE(WIFEXITED(status)) << "killed by signal " << (WIFSIGNALED(status) ? WTERMSIG(status) : 0) << "; stderr: " << slurp(err);
+  EXPECT_EQ(WEXITSTATUS(status), 130) << slurp(err);
+  const std::string text = slurp(err);
+  EXPECT_NE(text.find("SIGINT received"), std::string::npos) << text;
+  EXPECT_NE(text.find("sgflow: replay --check interrupted: nothing compared"), std::string::npos) << text;
+  EXPECT_EQ(slurp(out).find("same "), std::string::npos) << "an interrupted check compares nothing: " << slurp(out);
+  EXPECT_FALSE(std::filesystem::exists(own)) << "the check's own recording is removed";
+}
