@@ -591,8 +591,8 @@ int run_command(int argc, char** argv) {
   run->add_option("--record", options.record_path, "Record the run's messages to this MCAP file (see README: Recording and replaying)");
   run->add_option("--record-edges", record_edges,
                   "Comma-separated stage.port outputs to record (default: every output port that has a consumer)");
-  run->add_option("--record-compression", options.record_compression, "Chunk compression: zstd or none")
-      ->capture_default_str()->check(CLI::IsMember({"zstd", "none"}));
+  run->add_option("--record-compression", options.record_compression, "Chunk compression: zstd, lz4 or none")
+      ->capture_default_str()->check(CLI::IsMember({"zstd", "lz4", "none"}));
   run->add_option("--record-policy", options.record_policy,
                   "When the recorder's queue is full: block (the emitting stage waits; lossless) or drop (counted)")
       ->capture_default_str()->check(CLI::IsMember({"block", "drop"}));

@@ -1,6 +1,7 @@
 #include "mcap.hpp"
 
 #include <zlib.h>
+#include <lz4frame.h>
 #include <zstd.h>
 
 #include <algorithm>
@@ -54,7 +55,14 @@ void put_record(std::string& out, std::uint8_t op, std::string_view content) {
   out.append(content);
 }
 
-std::string_view compression_name(McapWriter::Compression c) { return c == McapWriter::Compression::kZstd ? "zstd" : ""; }
+std::string_view compression_name(McapWriter::Compression c) {
+  switch (c) {
+    case McapWriter::Compression::kZstd: return "zstd";
+    case McapWriter::Compression::kLz4: return "lz4";
+    case McapWriter::Compression::kNone: break;
+  }
+  return "";
+}
 
 }  // namespace
 
@@ -231,6 +239,15 @@ void McapWriter::flush_chunk() {
     compressed_.resize(ZSTD_compressBound(chunk_.size()));
     const std::size_t n = ZSTD_compress(compressed_.data(), compressed_.size(), chunk_.data(), chunk_.size(), 1);
     if (ZSTD_isError(n)) throw std::runtime_error(std::string("zstd: ") + ZSTD_getErrorName(n));
+    compressed_.resize(n);
+    records = compressed_;
+  } else if (compression_ == Compression::kLz4) {
+    // The LZ4 frame format (what MCAP's "lz4" is), declaring its content size.
+    LZ4F_preferences_t prefs{};
+    prefs.frameInfo.contentSize = chunk_.size();
+    compressed_.resize(LZ4F_compressFrameBound(chunk_.size(), &prefs));
+    const std::size_t n = LZ4F_compressFrame(compressed_.data(), compressed_.size(), chunk_.data(), chunk_.size(), &prefs);
+    if (LZ4F_isError(n)) throw std::runtime_error(std::string("lz4: ") + LZ4F_getErrorName(n));
     compressed_.resize(n);
     records = compressed_;
   }
@@ -554,6 +571,35 @@ struct Scanner {
     return produced;
   }
 
+  // The same for the LZ4 frames of `records` (one or more, one after the other).
+  static std::size_t lz4_decompress_bounded(std::string_view records, std::uint64_t limit, std::string& out, const std::string& where) {
+    LZ4F_dctx* raw = nullptr;
+    if (LZ4F_isError(LZ4F_createDecompressionContext(&raw, LZ4F_VERSION))) throw McapError(where + ": no memory for an lz4 context");
+    std::unique_ptr<LZ4F_dctx, LZ4F_errorCode_t (*)(LZ4F_dctx*)> ctx(raw, &LZ4F_freeDecompressionContext);
+    constexpr std::size_t kStep = std::size_t{1} << 20;
+    std::size_t consumed = 0, produced = 0;
+    std::size_t pending = 1;  // LZ4F_decompress's hint: 0 once a frame is complete
+    try {
+      while (consumed < records.size() || pending != 0) {
+        if (produced == out.size()) {
+          if (produced > limit) break;
+          out.resize(produced + static_cast<std::size_t>(std::min<std::uint64_t>(kStep, limit - produced + 1)));
+        }
+        std::size_t room = out.size() - produced, available = records.size() - consumed;
+        pending = LZ4F_decompress(ctx.get(), out.data() + produced, &room, records.data() + consumed, &available, nullptr);
+        if (LZ4F_isError(pending)) throw McapError(where + ": lz4 cannot decompress its records: " + LZ4F_getErrorName(pending));
+        consumed += available;
+        produced += room;
+        if (room == 0 && available == 0) throw McapError(where + ": lz4 cannot decompress its records: the frame ends early");
+      }
+    } catch (const std::bad_alloc&) {
+      throw McapError(where + ": no memory for its records after " + std::to_string(produced) + " decompressed bytes");
+    }
+    if (produced > limit) throw McapError(where + ": its records decompress to more than its uncompressed_size of " + std::to_string(limit) + " bytes");
+    out.resize(produced);
+    return produced;
+  }
+
   void chunk(Cursor r, std::uint64_t offset) {
     const std::string where = r.where + ": the chunk at byte " + std::to_string(offset);
     r.where = where;
@@ -586,8 +632,14 @@ struct Scanner {
       const std::size_t n = zstd_decompress_bounded(records, uncompressed_size, buffer, where);
       if (n != uncompressed_size) throw McapError(where + ": its records decompress to " + std::to_string(n) + " bytes, not " + std::to_string(uncompressed_size));
       plain = buffer;
+    } else if (compression == "lz4") {
+      if (uncompressed_size > (std::uint64_t{1} << 34)) r.fail("an implausible uncompressed_size " + std::to_string(uncompressed_size));
+      // As for zstd, the buffer grows with what the frames produce, not with the size they claim.
+      const std::size_t n = lz4_decompress_bounded(records, uncompressed_size, buffer, where);
+      if (n != uncompressed_size) throw McapError(where + ": its records decompress to " + std::to_string(n) + " bytes, not " + std::to_string(uncompressed_size));
+      plain = buffer;
     } else {
-      throw McapError(where + ": unsupported compression '" + compression + "' (this reader has zstd and none)");
+      throw McapError(where + ": unsupported compression '" + compression + "' (this reader has zstd, lz4 and none)");
     }
     if (crc != 0) {
       const std::uint32_t actual = crc32(plain.data(), plain.size());

@@ -27,7 +27,7 @@ std::string hex64(std::uint64_t value);
 
 class McapWriter {
  public:
-  enum class Compression { kNone, kZstd };
+  enum class Compression { kNone, kZstd, kLz4 };
   McapWriter() = default;
   ~McapWriter();
   McapWriter(const McapWriter&) = delete;

@@ -25,8 +25,9 @@ Recorder::Recorder(const GraphModel& model, const RunOptions& options)
   else if (options.record_policy != "block") throw std::runtime_error("--record-policy must be block or drop, not '" + options.record_policy + "'");
   McapWriter::Compression compression = McapWriter::Compression::kZstd;
   if (options.record_compression == "none") compression = McapWriter::Compression::kNone;
+  else if (options.record_compression == "lz4") compression = McapWriter::Compression::kLz4;
   else if (options.record_compression != "zstd") {
-    throw std::runtime_error("--record-compression must be zstd or none, not '" + options.record_compression + "'");
+    throw std::runtime_error("--record-compression must be zstd, lz4 or none, not '" + options.record_compression + "'");
   }
   capacity_ = std::max<std::size_t>(1, options.record_queue);
 

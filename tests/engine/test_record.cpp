@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <cstring>
 #include <fstream>
 #include <sstream>
 
@@ -112,7 +113,7 @@ TEST_P(Record, RoundTripKeepsEveryHeaderAndValue) {
   EXPECT_TRUE(b.scan.statistics);
   EXPECT_EQ(b.scan.statistics_messages, 600u);
   EXPECT_GT(b.scan.chunks, 2u);
-  EXPECT_EQ(b.scan.compressions.count(GetParam() == "zstd" ? "zstd" : ""), 1u);
+  EXPECT_EQ(b.scan.compressions.count(GetParam() == "none" ? "" : GetParam()), 1u);
   EXPECT_EQ(b.scan.library, "sgflow " SGFLOW_VERSION_STRING);
   ASSERT_EQ(b.scan.channels.size(), 2u);
   for (const auto& [id, ch] : b.scan.channels) {
@@ -178,7 +179,92 @@ TEST_P(Record, RoundTripKeepsEveryHeaderAndValue) {
   EXPECT_NE(missing.err.find("no channel 'nope.out'"), std::string::npos) << missing.err;
 }
 
-INSTANTIATE_TEST_SUITE_P(Compression, Record, ::testing::Values("zstd", "none"));
+INSTANTIATE_TEST_SUITE_P(Compression, Record, ::testing::Values("zstd", "lz4", "none"));
+
+// A chunk compressed by another lz4 implementation than sgflow's writer: the records of an
+// uncompressed recording's chunk through the lz4 command-line tool (its default frame: no content size,
+// a content checksum), in a file closed without a summary. Then a corrupt and a cut frame.
+TEST(RecordFiles, ReadsLz4ChunksMadeByTheLz4Tool) {
+  if (std::system("lz4 --version >/dev/null 2>&1") != 0) GTEST_SKIP() << "no lz4 command (Debian package lz4, see .ci/setup)";
+  Collector::instance().clear();
+  const auto plain_path = kTmp / "lz4_source.mcap";
+  auto p = Pipeline::from_string(kGraph, "<test>", test::test_registry());
+  RunOptions o = test::options_with(2);
+  o.record_path = plain_path.string();
+  o.record_compression = "none";
+  o.record_chunk_bytes = 1 << 24;  // one chunk
+  ASSERT_EQ(p->run(o).outcome, RunResult::Outcome::kCompleted);
+  const std::string bytes = slurp(plain_path);
+  std::size_t chunk_at = 0, data_end_at = 0;
+  for (const auto& [at, op, length] : top_records(bytes)) {
+    if (op == 0x06) chunk_at = at;
+    if (op == 0x0F) data_end_at = at;
+  }
+  ASSERT_GT(chunk_at, 0u);
+  ASSERT_GT(data_end_at, chunk_at);
+  auto le64 = [&](std::size_t at) {
+    std::uint64_t v = 0;
+    std::memcpy(&v, bytes.data() + at, 8);
+    return v;
+  };
+  auto put = [](std::string& out, std::uint64_t v, int n) {
+    for (int i = 0; i < n; ++i) out += static_cast<char>((v >> (8 * i)) & 0xff);
+  };
+  // Chunk: start, end, uncompressed_size, crc, compression (u32 length + text), records (u64 length + bytes).
+  const std::size_t body = chunk_at + 9;
+  ASSERT_EQ(bytes.substr(body + 28, 4), std::string(4, '\0')) << "compression '' (none)";
+  const std::uint64_t records_size = le64(body + 32);
+  ASSERT_EQ(records_size, le64(body + 16));
+  spit(kTmp / "lz4_records.bin", std::string_view(bytes).substr(body + 40, records_size));
+  ASSERT_EQ(std::system(("lz4 -q -f -c '" + (kTmp / "lz4_records.bin").string() + "' > '" + (kTmp / "lz4_records.lz4").string() + "'").c_str()), 0);
+  const std::string frame = slurp(kTmp / "lz4_records.lz4");
+  ASSERT_EQ(frame.substr(0, 4), std::string("\x04\x22\x4d\x18", 4)) << "the LZ4 frame magic";
+  auto file_with = [&](const std::string& records) {
+    std::string chunk = bytes.substr(body, 28);  // start, end, uncompressed_size, crc: unchanged
+    put(chunk, 3, 4);
+    chunk += "lz4";
+    put(chunk, records.size(), 8);
+    chunk += records;
+    std::string out = bytes.substr(0, chunk_at);
+    out += static_cast<char>(0x06);
+    put(out, chunk.size(), 8);
+    out += chunk;
+    out += bytes.substr(chunk_at + 9 + le64(chunk_at + 1), data_end_at - (chunk_at + 9 + le64(chunk_at + 1)));  // its message indexes
+    out += std::string("\x0f\x04\0\0\0\0\0\0\0", 9) + std::string(4, '\0');                                  // DataEnd, no CRC
+    out += std::string("\x02\x14\0\0\0\0\0\0\0", 9) + std::string(20, '\0');                                 // Footer: no summary
+    out += std::string("\x89MCAP0\r\n", 8);
+    return out;
+  };
+  spit(kTmp / "lz4_tool.mcap", file_with(frame));
+  const ReadBack plain = read_back(plain_path);
+  const ReadBack lz4 = read_back(kTmp / "lz4_tool.mcap");
+  EXPECT_EQ(lz4.scan.compressions.count("lz4"), 1u);
+  EXPECT_EQ(lz4.scan.chunks, 1u);
+  ASSERT_EQ(lz4.by_topic.size(), 2u);
+  for (const auto& [topic, messages] : plain.by_topic) {
+    const auto& got = lz4.by_topic.at(topic);
+    ASSERT_EQ(got.size(), messages.size()) << topic;
+    for (std::size_t i = 0; i < got.size(); ++i) {
+      EXPECT_EQ(got[i].packet.header.sequence, messages[i].packet.header.sequence);
+      EXPECT_EQ(got[i].packet.header.stamp_ns, messages[i].packet.header.stamp_ns);
+      EXPECT_EQ(got[i].packet.as<msg::Int>()->value, messages[i].packet.as<msg::Int>()->value);
+    }
+  }
+  Cli c = sgflow_cli("record info lz4_tool.mcap");
+  EXPECT_EQ(c.code, 0) << c.err;
+  EXPECT_NE(c.out.find("chunks: 1 (lz4 1)"), std::string::npos) << c.out;
+  EXPECT_NE(c.out.find("600 messages on 2 channels"), std::string::npos) << c.out;
+  // A flipped byte inside the frame, and the frame cut short: errors naming the chunk, exit 1.
+  std::string corrupt = frame;
+  corrupt[corrupt.size() / 2] = static_cast<char>(corrupt[corrupt.size() / 2] ^ 0x40);
+  spit(kTmp / "lz4_corrupt.mcap", file_with(corrupt));
+  spit(kTmp / "lz4_cut.mcap", file_with(frame.substr(0, frame.size() - 12)));
+  for (const std::string name : {"lz4_corrupt.mcap", "lz4_cut.mcap"}) {
+    c = sgflow_cli("record info " + name);
+    EXPECT_EQ(c.code, 1) << name << ": " << c.out << c.err;
+    EXPECT_NE(c.err.find("the chunk at byte " + std::to_string(chunk_at)), std::string::npos) << name << ": " << c.err;
+  }
+}
 
 TEST(RecordPolicy, BlockLosesNothingEvenWithATinyQueue) {
   Collector::instance().clear();
