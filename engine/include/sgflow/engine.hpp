@@ -126,7 +126,7 @@ struct RunOptions {
   std::string record_path;
   /// Ports to record, "stage.port"; empty: every output port that has a consumer.
   std::vector<std::string> record_edges;
-  std::string record_compression = "zstd";  ///< chunk compression: "zstd" or "none"
+  std::string record_compression = "zstd";  ///< chunk compression: "zstd", "lz4" or "none"
   /// "block": an emitting worker waits while the writer's queue is full (lossless); "drop": the
   /// message is not recorded and counted.
   std::string record_policy = "block";
