@@ -196,7 +196,7 @@ class ReplaySource : public Stage {
     if (s.rate.kind != ReplayRate::Kind::kMax && next_ < messages_.size() && messages_[next_].log_time > m.log_time) {
       // Log times span up to 2^63 ns and the factor may be small: the sleep saturates at INT64_MAX ns.
       const double gap = static_cast<double>(messages_[next_].log_time - m.log_time) / s.rate.factor;
-      constexpr double kLongest = 9.2e18;  // below INT64_MAX (9.22e18), exactly representable as a double
+      constexpr double kLongest = 9.2e18;  // below INT64_MAX (9.22e18): its conversion is defined
       ctx.fire_again_after(std::chrono::nanoseconds(gap < kLongest ? static_cast<std::int64_t>(gap) : static_cast<std::int64_t>(kLongest)));
     }
     return Status::ok();
