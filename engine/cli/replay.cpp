@@ -6,6 +6,7 @@
 #include "recorder.hpp"
 #include "replay.hpp"
 #include "graph_model.hpp"
+#include "json_arrays.hpp"
 
 #include <sgflow/exit_codes.hpp>
 
@@ -13,6 +14,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -118,17 +120,16 @@ bool json_difference(const nlohmann::json& a, const nlohmann::json& b, const std
 
 struct Decoded {
   detail::RecordedMessage message;
-  nlohmann::json json;
 };
 
 Decoded decode(const std::string& topic, const std::string& bytes, std::uint64_t log_time, const TypeInfo& type) {
   detail::McapChannelInfo info;
   info.topic = topic;
   const detail::McapMessageView view{&info, 0, log_time, log_time, bytes};
-  Decoded d{detail::decode_recorded(view, type), {}};
-  d.json = nlohmann::json::parse(d.message.packet.to_json(), nullptr, false);
-  return d;
+  return Decoded{detail::decode_recorded(view, type)};
 }
+
+nlohmann::json json_of(const Decoded& d) { return nlohmann::json::parse(d.message.packet.to_json(), nullptr, false); }
 
 // The first difference between a recorded and a replayed message, "" when none. `exact`: every header
 // field and every byte; else the header's sequence, episode and origin and the payload's value.
@@ -150,12 +151,19 @@ std::string compare(const std::string& topic, const Channel& rec, std::size_t i,
   }
   const std::string& x = rec.data[i];
   const std::string& y = rep.data[j];
-  std::string where, left, right;
-  const bool value_differs = json_difference(a.json, b.json, "", where, left, right);
-  if (!exact && !value_differs) return {};
   std::size_t k = kEnvelopeBytes;
   while (k < x.size() && k < y.size() && x[k] == y[k]) ++k;
-  if (k == x.size() && k == y.size()) return {};
+  if (k == x.size() && k == y.size()) return {};  // the same payload bytes: the same value
+  std::string where, left, right;
+  bool value_differs = json_difference(json_of(a), json_of(b), "", where, left, right);
+  if (!value_differs) {
+    // The JSON writers summarise numeric sequences longer than 64 elements ({"size": N}: an image's
+    // bytes, a depth map), so a difference inside one prints alike: again with every element, which
+    // names the first differing one by its index (rgb[1234]).
+    const detail::JsonFullArrays full;
+    value_differs = json_difference(json_of(a), json_of(b), "", where, left, right);
+  }
+  if (!exact && !value_differs) return {};
   const std::string offset = "payload byte " + std::to_string(k - kEnvelopeBytes) + " (message byte " + std::to_string(k) + ")";
   if (value_differs) return at + "field " + where + ": recorded " + left + ", replayed " + right + " (first differing " + offset + ")";
   return at + "the payloads differ at " + offset + " though their values print alike (" + std::to_string(x.size()) + " and " +
@@ -165,7 +173,8 @@ std::string compare(const std::string& topic, const Channel& rec, std::size_t i,
 }  // namespace
 
 int replay_check(Pipeline& pipeline, const std::string& graph_file, const std::vector<std::string>& plugin_paths,
-                 const std::vector<std::string>& overrides, const std::string& recording, RunOptions options, const std::string& keep) {
+                 const std::vector<std::string>& overrides, const std::string& recording, RunOptions options, const std::string& keep,
+                 const std::function<bool()>& interrupted) {
   Channels recorded;
   std::vector<std::string> order;
   std::set<std::string> kept;
@@ -211,9 +220,14 @@ int replay_check(Pipeline& pipeline, const std::string& graph_file, const std::v
       if (!keep) std::filesystem::remove(path, ec);
     }
   } cleanup{out, !keep.empty()};
+  if (result.outcome == RunResult::Outcome::kInterrupted || (result.outcome == RunResult::Outcome::kCompleted && interrupted())) {
+    // A replay stopped early emitted fewer messages than FILE recorded: comparing them would report
+    // differences that are only the interruption.
+    std::fprintf(stderr, "sgflow: replay --check interrupted: nothing compared\n");
+    return exit_code::kInterrupted;
+  }
   if (result.outcome != RunResult::Outcome::kCompleted) {
-    std::fprintf(stderr, "sgflow: error: the replay %s: %s\n", result.outcome == RunResult::Outcome::kFailed ? "failed" : "was interrupted",
-                 result.error.c_str());
+    std::fprintf(stderr, "sgflow: error: the replay failed: %s\n", result.error.c_str());
     return result.exit_code();
   }
   Channels replayed;
@@ -227,6 +241,10 @@ int replay_check(Pipeline& pipeline, const std::string& graph_file, const std::v
   std::size_t edges = 0, differing = 0, messages = 0;
   std::string inputs;
   for (const std::string& topic : order) {
+    if (interrupted()) {
+      std::fprintf(stderr, "sgflow: replay --check interrupted after comparing %zu edges (%zu differ)\n", edges, differing);
+      return exit_code::kInterrupted;
+    }
     const std::string stage = topic.substr(0, topic.rfind('.'));
     if (!kept.count(stage)) {
       inputs += (inputs.empty() ? "" : ", ") + topic;

@@ -10,13 +10,19 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
+#include <csignal>
 #include <cstring>
 #include <fstream>
+#include <limits>
+#include <map>
 #include <sstream>
 #include <thread>
+#include <tuple>
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 using namespace sgflow;
 using sgflow::test::Collector;
@@ -427,4 +433,252 @@ TEST(ReplayCheck, PassesOnItsOwnRecordingAndNamesTheFirstDifference) {
   c = sgflow_cli("replay --check x_only.mcap check.yaml");
   EXPECT_EQ(c.code, 1) << c.out << c.err;
   EXPECT_NE(c.err.find("recorded no edge downstream of the cut: nothing to compare"), std::string::npos) << c.err;
+}
+
+namespace {
+
+struct Stamped {
+  std::uint64_t sequence;
+  std::int64_t stamp_ns;
+  std::int64_t value;
+};
+
+// A recording of channel n.out (sgflow.msg.Int) with exactly these headers, log time as the recorder
+// sets it (the stamp, 0 for a negative one).
+std::filesystem::path write_ints(const std::string& name, const std::vector<Stamped>& messages) {
+  const auto path = kTmp / (name + ".mcap");
+  detail::McapWriter w;
+  w.open(path.string(), "sgflow", "test", detail::McapWriter::Compression::kNone, 1 << 20);
+  const auto s = w.add_schema("sgflow::edge::msg_Int", "omgidl", "struct X {};");
+  const auto ch = w.add_channel(s, "n.out", "cdr", {{"sgflow.type", "sgflow.msg.Int"}, {"sgflow.idl_hash", detail::hex64(type_info<msg::Int>().hash)}});
+  std::vector<char> buffer;
+  for (std::size_t i = 0; i < messages.size(); ++i) {
+    Header h;
+    h.sequence = messages[i].sequence;
+    h.stamp_ns = messages[i].stamp_ns;
+    h.episode = 3;
+    const std::size_t size = detail::serialize_recorded(make_packet(msg::Int{messages[i].value}, h), i, buffer);
+    const auto log_time = static_cast<std::uint64_t>(std::max<std::int64_t>(h.stamp_ns, 0));
+    w.add_message(ch, static_cast<std::uint32_t>(h.sequence), log_time, log_time, buffer.data(), size);
+  }
+  w.close();
+  return path;
+}
+
+// Runs `r: core.replay` of `path` (channel n.out as port in) into `c: test.collect` under `key`; a run
+// that is still going once more than `stop_after` messages arrived (or after 30 s) is stopped.
+RunResult replay_into(const std::filesystem::path& path, const std::string& key, const std::string& params, std::size_t stop_after,
+                      RunOptions options = test::options_with(2)) {
+  const std::string graph = "stages:\n  r: {type: core.replay, params: {path: '" + path.string() + "', channels: [in=n.out], " + params +
+                            "}}\n  c: {type: test.collect, params: {key: " + key + "}, inputs: {in: r.in}}\n";
+  auto p = Pipeline::from_string(graph, "<test>", test::test_registry());
+  std::atomic<bool> done{false};
+  std::thread stopper([&] {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    while (!done.load() && Collector::instance().get(key).size() <= stop_after && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    if (!done.load()) p->request_stop();
+  });
+  RunResult r = p->run(options);
+  done.store(true);
+  stopper.join();
+  return r;
+}
+
+}  // namespace
+
+TEST(CoreReplay, ExtremeStampsReplayExactlyAndALoopThatWouldOverflowThemFails) {
+  Collector::instance().clear();
+  detail::set_message_type_lookup(&int_only);
+  constexpr std::int64_t kMin = std::numeric_limits<std::int64_t>::min(), kMax = std::numeric_limits<std::int64_t>::max();
+  const auto wide = write_ints("extreme_wide", {{0, kMin, 10}, {1, 0, 11}, {2, kMax, 12}});
+  // Played once, every header exactly as recorded (also at a factor of the recorded pace: a gap of
+  // 2^63 ns, slept under --deterministic as no time).
+  RunOptions deterministic = test::options_with(1);
+  deterministic.deterministic = true;
+  for (const std::string rate : {"max", "0.5"}) {
+    const std::string key = "extreme_once_" + std::string(rate == "max" ? "max" : "half");
+    const RunResult r = replay_into(wide, key, "rate: " + rate, 3, deterministic);
+    ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+    const auto got = Collector::instance().get(key);
+    ASSERT_EQ(got.size(), 3u);
+    EXPECT_EQ(got[0].header.stamp_ns, kMin);
+    EXPECT_EQ(got[1].header.stamp_ns, 0);
+    EXPECT_EQ(got[2].header.stamp_ns, kMax);
+    for (std::size_t i = 0; i < 3; ++i) EXPECT_EQ(got[i].header.sequence, i);
+  }
+  // loop: pass k adds k x (stamp span) to every stamp. From INT64_MIN to INT64_MAX the span is 2^64 ns:
+  // no second pass can be stamped, so the first pass plays and the run fails, saying why.
+  RunResult r = replay_into(wide, "extreme_loop_wide", "rate: max, loop: true", 3);
+  EXPECT_EQ(r.outcome, RunResult::Outcome::kFailed) << r.error;
+  EXPECT_NE(r.error.find("stage 'r' (core.replay) at firing 3: loop: pass 1 would take the header stamps past INT64_MAX (recorded stamps " +
+                         std::to_string(kMin) + " to " + std::to_string(kMax) + ", 2^64 ns a pass)"),
+            std::string::npos)
+      << r.error;
+  // (What the failed run still had queued is abandoned: the collector holds at most the first pass.)
+  EXPECT_LE(Collector::instance().get("extreme_loop_wide").size(), 3u);
+  // Near INT64_MAX a narrow span (21 ns) leaves no room for a second pass either.
+  const auto near = write_ints("extreme_near", {{5, kMax - 20, 1}, {6, kMax - 10, 2}, {7, kMax, 3}});
+  r = replay_into(near, "extreme_loop_near", "rate: max, loop: true", 3);
+  EXPECT_EQ(r.outcome, RunResult::Outcome::kFailed) << r.error;
+  EXPECT_NE(r.error.find("loop: pass 1 would take the header stamps past INT64_MAX (recorded stamps " + std::to_string(kMax - 20) + " to " +
+                         std::to_string(kMax) + ", 21 ns a pass)"),
+            std::string::npos)
+      << r.error;
+  EXPECT_LE(Collector::instance().get("extreme_loop_near").size(), 3u);
+  // ... and sequences near UINT64_MAX the same: they would wrap around instead of increasing.
+  constexpr std::uint64_t kSeqMax = std::numeric_limits<std::uint64_t>::max();
+  const auto sequences = write_ints("extreme_sequences", {{kSeqMax - 1, 100, 1}, {kSeqMax, 200, 2}});
+  r = replay_into(sequences, "extreme_loop_sequences", "rate: max, loop: true", 2);
+  EXPECT_EQ(r.outcome, RunResult::Outcome::kFailed) << r.error;
+  EXPECT_NE(r.error.find("loop: pass 1 would take the header sequences past UINT64_MAX"), std::string::npos) << r.error;
+  EXPECT_LE(Collector::instance().get("extreme_loop_sequences").size(), 2u);
+  // A span that fits loops as before: pass k adds k x 21 ns.
+  const auto fits = write_ints("extreme_fits", {{5, kMax - 100, 1}, {6, kMax - 90, 2}, {7, kMax - 80, 3}});
+  r = replay_into(fits, "extreme_loop_fits", "rate: max, loop: true", 100);
+  const auto looped = Collector::instance().get("extreme_loop_fits");
+  EXPECT_EQ(r.outcome, RunResult::Outcome::kFailed) << r.error;  // pass 4 would be past INT64_MAX - 80 + 4 x 21
+  EXPECT_NE(r.error.find("loop: pass 4 would take"), std::string::npos) << r.error;
+  EXPECT_LE(looped.size(), 12u);
+  for (std::size_t i = 0; i < looped.size(); ++i) {
+    EXPECT_EQ(looped[i].header.stamp_ns, kMax - 100 + static_cast<std::int64_t>(i % 3) * 10 + static_cast<std::int64_t>(i / 3) * 21) << i;
+    EXPECT_EQ(looped[i].header.sequence, 5 + i % 3 + (i / 3) * 3) << i;
+  }
+}
+
+TEST(CoreReplay, TheWindowIsMeasuredFromAFirstStampOf0) {
+  Collector::instance().clear();
+  detail::set_message_type_lookup(&int_only);
+  // Stamps 0, 10 ms, ..., 390 ms: the window's origin is the first message, at log time 0.
+  std::vector<Stamped> messages;
+  for (std::int64_t i = 0; i < 40; ++i) messages.push_back({static_cast<std::uint64_t>(i), i * 10'000'000, i});
+  const auto path = write_ints("window_zero", messages);
+  auto values = [](const std::string& key) { return Collector::instance().ints(key); };
+  auto window = [&](const std::string& key, const std::string& params) {
+    const RunResult r = replay_into(path, key, "rate: max, " + params, 40);
+    EXPECT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+    return values(key);
+  };
+  std::vector<std::int64_t> expected = {0, 1, 2, 3, 4, 5};
+  EXPECT_EQ(window("window_zero_head", "start: 0, end: 0.05"), expected) << "the message at stamp 0 is in the window";
+  expected = {0};
+  EXPECT_EQ(window("window_zero_first", "start: 0, end: 0"), expected) << "end: 0 is the first message's instant, not 'unset'";
+  expected = {10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20};
+  EXPECT_EQ(window("window_zero_middle", "start: 0.1, end: 0.2"), expected);
+  expected = {35, 36, 37, 38, 39};
+  EXPECT_EQ(window("window_zero_tail", "start: 0.35"), expected);
+  EXPECT_EQ(window("window_zero_all", "start: 0, end: 1e12").size(), 40u) << "an end past INT64_MAX ns: to the end";
+  EXPECT_TRUE(window("window_zero_none", "start: 1e12").empty()) << "a start past INT64_MAX ns: nothing";
+  // Log times near the top of the range: the bounds saturate instead of wrapping around.
+  constexpr std::int64_t kMax = std::numeric_limits<std::int64_t>::max();
+  const auto top = write_ints("window_top", {{0, kMax - 2'000'000'000, 1}, {1, kMax - 1'000'000'000, 2}, {2, kMax, 3}});
+  const RunResult r = replay_into(top, "window_top", "rate: max, start: 0.5, end: 1e12", 3);
+  EXPECT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  expected = {2, 3};
+  EXPECT_EQ(values("window_top"), expected);
+}
+
+TEST(ReplayCheck, ADifferenceDeepInALargeArrayIsNamedByItsIndex) {
+  // 100000-byte blobs through two tees: the JSON of a message summarises its bytes as {"size": 100000}
+  // (what record cat prints), which must not hide a difference inside them from the check.
+  std::ofstream(kTmp / "blobs.yaml") << "stages:\n  p: {type: core.payload, params: {count: 5, bytes: 100000}}\n"
+                                        "  t: {type: core.tee, inputs: {in: p.out}}\n"
+                                        "  u: {type: core.tee, inputs: {in: t.out}}\n"
+                                        "  w: {type: core.jsonl_writer, params: {path: blobs.jsonl}, inputs: {in: u.out}}\n";
+  ASSERT_EQ(sgflow_cli("run blobs.yaml -q --no-stats --deterministic --record blobs.mcap").code, 0);
+  Cli c = sgflow_cli("replay --check blobs.mcap blobs.yaml --from t --deterministic");
+  ASSERT_EQ(c.code, 0) << c.out << c.err;
+  // The recording altered after the fact: byte 70000 of the blob of u.out's message 3.
+  std::vector<std::tuple<std::uint16_t, std::uint32_t, std::uint64_t, std::string>> messages;
+  std::map<std::uint16_t, detail::McapChannelInfo> channels;
+  std::map<std::uint16_t, detail::McapSchemaInfo> schemas;
+  detail::scan_mcap(
+      (kTmp / "blobs.mcap").string(),
+      [&](const detail::McapChannelInfo& ch, const detail::McapSchemaInfo* s) {
+        channels[ch.id] = ch;
+        schemas[s->id] = *s;
+      },
+      [&](const detail::McapMessageView& m) {
+        messages.emplace_back(m.channel->id, m.sequence, m.log_time, std::string(m.data));
+        return true;
+      });
+  detail::McapWriter w;
+  w.open((kTmp / "blobs_altered.mcap").string(), "sgflow", "test", detail::McapWriter::Compression::kZstd, 1 << 20);
+  for (const auto& [id, s] : schemas) w.add_schema(s.name, s.encoding, s.data);
+  for (const auto& [id, ch] : channels) w.add_channel(ch.schema_id, ch.topic, ch.message_encoding, ch.metadata);
+  int seen = 0;
+  for (auto& [id, seq, t, data] : messages) {
+    if (channels.at(id).topic == "u.out" && seen++ == 3) {
+      ASSERT_EQ(data.size(), 4u + 40u + 4u + 100000u);  // encapsulation, envelope, the sequence's length, its bytes
+      ASSERT_EQ(static_cast<unsigned char>(data[48 + 70000]), 0xA5u);  // core.payload's filler
+      data[48 + 70000] = static_cast<char>(0xA6);
+    }
+    w.add_message(id, seq, t, t, data.data(), data.size());
+  }
+  w.close();
+  const std::string expected = "DIFF  edge u.out, message 3 (sequence 3): field bytes[70000]: recorded 166, replayed 165";
+  c = sgflow_cli("replay --check blobs_altered.mcap blobs.yaml --from t --deterministic");
+  EXPECT_EQ(c.code, 1) << c.out << c.err;
+  EXPECT_NE(c.out.find("same  t.out"), std::string::npos) << c.out;
+  EXPECT_NE(c.out.find(expected + " (first differing payload byte 70004 (message byte 70048))"), std::string::npos) << c.out;
+  // Matched by value (no --deterministic) too: the value differs.
+  c = sgflow_cli("replay --check blobs_altered.mcap blobs.yaml --from t");
+  EXPECT_EQ(c.code, 1) << c.out << c.err;
+  EXPECT_NE(c.out.find(expected), std::string::npos) << c.out;
+  // record cat still summarises the blob.
+  c = sgflow_cli("record cat blobs_altered.mcap --channel u.out --limit 1");
+  EXPECT_EQ(c.code, 0) << c.err;
+  EXPECT_NE(c.out.find("\"bytes\":{\"size\":100000}"), std::string::npos) << c.out;
+}
+
+TEST(ReplayCheck, SigintStopsALongCheckWithExit130) {
+  // 300 messages through a stage that the check slows to 50 ms each: about 15 s, interrupted early.
+  std::ofstream(kTmp / "slow.yaml") << "stages:\n  n: {type: core.counter, params: {count: 300}}\n"
+                                       "  d: {type: core.delay, params: {sleep_us: 0}, inputs: {in: n.out}}\n"
+                                       "  y: {type: core.affine, inputs: {in: d.out}}\n";
+  ASSERT_EQ(sgflow_cli("run slow.yaml -q --no-stats --record slow.mcap").code, 0);
+  const auto tmp = kTmp / "sigint-tmp";
+  std::filesystem::create_directories(tmp);
+  const auto out = kTmp / "sigint.out", err = kTmp / "sigint.err";
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    // As from a terminal: SIGINT delivered, its default action in place.
+    sigset_t none;
+    sigemptyset(&none);
+    sigprocmask(SIG_SETMASK, &none, nullptr);
+    std::signal(SIGINT, SIG_DFL);
+    ::setenv("TMPDIR", tmp.c_str(), 1);
+    if (::chdir(kTmp.c_str()) != 0) ::_exit(97);
+    if (!std::freopen(out.c_str(), "w", stdout) || !std::freopen(err.c_str(), "w", stderr)) ::_exit(98);
+    ::execl(SGFLOW_BINARY, SGFLOW_BINARY, "replay", "--check", "slow.mcap", "slow.yaml", "--from", "d", "--set", "d.sleep_us=50000", "-q",
+            static_cast<char*>(nullptr));
+    ::_exit(99);
+  }
+  // The check's own recording appears once the replay runs: then SIGINT.
+  const auto own = tmp / ("sgflow-replay-check-" + std::to_string(pid) + ".mcap");
+  auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (!std::filesystem::exists(own) && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  EXPECT_TRUE(std::filesystem::exists(own));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  ::kill(pid, SIGINT);
+  int status = 0;
+  pid_t done = 0;
+  deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while ((done = ::waitpid(pid, &status, WNOHANG)) == 0 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  if (done == 0) {  // hung: fail, not hang the test
+    ::kill(pid, SIGKILL);
+    ::waitpid(pid, &status, 0);
+    FAIL() << "replay --check did not stop within 10 s of SIGINT";
+  }
+  ASSERT_TRUE(WIFEXITED(status)) << "killed by signal " << (WIFSIGNALED(status) ? WTERMSIG(status) : 0) << "; stderr: " << slurp(err);
+  EXPECT_EQ(WEXITSTATUS(status), 130) << slurp(err);
+  const std::string text = slurp(err);
+  EXPECT_NE(text.find("SIGINT received"), std::string::npos) << text;
+  EXPECT_NE(text.find("sgflow: replay --check interrupted: nothing compared"), std::string::npos) << text;
+  EXPECT_EQ(slurp(out).find("same "), std::string::npos) << "an interrupted check compares nothing: " << slurp(out);
+  EXPECT_FALSE(std::filesystem::exists(own)) << "the check's own recording is removed";
 }
