@@ -533,7 +533,7 @@ def generate_python(types, parsed, out_path):
                 field = f'"{d.name}.{mem.name}"'
                 if k == "value":
                     c += [f"{get} {{ return py::cast(s.get().{mem.name}); }}",
-                          f"{sett} {{ s.mut().{mem.name} = v.cast<{ct}>(); }}"]
+                          f"{sett} {{ s.mut().{mem.name} = value_of<{ct}>(v, {field}, \"{mem.type.canonical(types).split('#')[0]}\"); }}"]
                 elif k == "struct":
                     c += [f"{get} {{ return py::cast(member_view<{ct}>(s, s.get().{mem.name})); }}",
                           f"{sett} {{ s.mut().{mem.name} = as_msg<{ct}>(v, {field}).get(); }}"]
@@ -547,7 +547,7 @@ def generate_python(types, parsed, out_path):
                           f"{sett} {{ structs_set<{e}>(s.mut().{mem.name}, v, {field}); }}"]
                 else:
                     c += [f"{get} {{ return py::cast(s.get().{mem.name}); }}",
-                          f"{sett} {{ s.mut().{mem.name} = v.cast<{ct}>(); }}"]
+                          f"{sett} {{ s.mut().{mem.name} = value_of<{ct}>(v, {field}, \"{mem.type.canonical(types).split('#')[0]}\"); }}"]
             names = ", ".join(m.name for m in d.members)
             c.append(f"Msg<{T}> make_{fn}(const py::kwargs& kw) {{")
             c.append(f"  auto s = Msg<{T}>::make();")

@@ -113,6 +113,13 @@ add_test(NAME engine.bench_runs COMMAND sgflow_cli bench --benchmark_filter=BM_S
 set_tests_properties(engine.bench_runs PROPERTIES LABELS bench TIMEOUT 300 RUN_SERIAL TRUE
                      PASS_REGULAR_EXPRESSION "BM_Sgflow_HopLatency/stages:10/bytes:4194304[^\n]*hop_p50_us=.*BM_Sgflow_LoadValidate200")
 
+if(SGFLOW_PYTHON_BUILT AND NOT SGFLOW_SANITIZE)
+  add_test(NAME python.bench_runs COMMAND sgflow_cli bench --benchmark_filter=BM_Python_)
+  set_tests_properties(python.bench_runs PROPERTIES LABELS bench TIMEOUT 300 RUN_SERIAL TRUE
+                       PASS_REGULAR_EXPRESSION "relay:2/bytes:4194304[^\n]*hop_p50_us=[^\n]*bench.py_numpy.*ImageThroughput/relay:1[^\n]*bench.py_image"
+                       FAIL_REGULAR_EXPRESSION "ERROR OCCURRED")
+endif()
+
 add_test(NAME plugin_template.build_and_run
   COMMAND ${CMAKE_COMMAND}
     -DSOURCE_DIR=${PROJECT_SOURCE_DIR}/plugins/template

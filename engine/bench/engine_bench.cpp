@@ -7,6 +7,8 @@
 //   Python hop:   ping --> relay --> pong with the relay a C++ stage, a Python pass-through, or a Python
 //                 stage that reads the payload as a numpy array (8 B and 4 MiB: a copy would show as a
 //                 latency growing with the payload)
+//   Python image: 4 MiB images through a C++ relay or a Python stage that samples them as a numpy view,
+//                 images per second
 #include <sgflow/engine.hpp>
 #include <sgflow/messages.hpp>
 
@@ -279,6 +281,7 @@ void BM_Baseline_HopLatency(benchmark::State& state) {
 
 // The Python relays of BM_Python_HopLatency, written to a scratch file and loaded as a py: entry.
 constexpr const char* kPythonRelays = R"(import sgflow
+from sgflow import msg
 
 class Relay(sgflow.Stage):
     type = "bench.py_relay"
@@ -287,6 +290,18 @@ class Relay(sgflow.Stage):
 
     def process(self, ctx):
         ctx.emit("out", ctx.get("in"))
+
+class Brightness(sgflow.Stage):
+    type = "bench.py_image"
+    inputs = {"in": sgflow.Input(msg.Blob)}
+    outputs = {"out": sgflow.Output(msg.Blob)}
+
+    def process(self, ctx):
+        m = ctx.get("in")
+        a = m.bytes.reshape(-1, 4096)  # a 4 MiB image as 1024 rows, a view
+        if int(a[::64, ::64].sum()) != a[::64, ::64].size:  # samples every 64th pixel of every 64th row
+            raise ValueError("payload")
+        ctx.emit("out", m)
 
 class Touch(sgflow.Stage):
     type = "bench.py_numpy"
@@ -301,6 +316,48 @@ class Touch(sgflow.Stage):
         ctx.emit("out", m)
 )";
 
+// The image stream of BM_Python_ImageThroughput: one 4 MiB payload emitted g_state.messages times as
+// fast as the relay takes it, and a sink that counts.
+class ImageSource : public sgflow::Stage {
+ public:
+  static constexpr Output<Blob> kOut{"out"};
+  static Contract contract() {
+    Contract c("benchmark: emits one payload of g_state.bytes, g_state.messages times");
+    c.output(kOut, "payloads");
+    return c;
+  }
+  Status open(const sgflow::Params&) override {
+    auto b = std::make_shared<Blob>();
+    b->bytes.assign(g_state.bytes, 1);
+    blob_ = std::move(b);
+    return Status::ok();
+  }
+  Status process(sgflow::Context& ctx) override {
+    ctx.emit(kOut, blob_);
+    return ++sent_ >= g_state.messages ? Status::stop() : Status::ok();
+  }
+
+ private:
+  std::shared_ptr<const Blob> blob_;
+  std::int64_t sent_ = 0;
+};
+
+std::atomic<std::int64_t> g_images{0};
+class ImageSink : public sgflow::Stage {
+ public:
+  static constexpr Input<Blob> kIn{"in"};
+  static Contract contract() {
+    Contract c("benchmark: counts payloads");
+    c.input(kIn, "payloads");
+    return c;
+  }
+  Status process(sgflow::Context& ctx) override {
+    benchmark::DoNotOptimize(ctx.get(kIn)->bytes.size());
+    g_images.fetch_add(1, std::memory_order_relaxed);
+    return Status::ok();
+  }
+};
+
 std::shared_ptr<sgflow::PluginRegistry> python_bench_registry(std::string& error) {
   static std::string why;
   static auto registry = [] {
@@ -308,6 +365,8 @@ std::shared_ptr<sgflow::PluginRegistry> python_bench_registry(std::string& error
     r->add_stage(sgflow::stage_type<Ping>("bench.ping"));
     r->add_stage(sgflow::stage_type<Relay>("bench.relay"));
     r->add_stage(sgflow::stage_type<Pong>("bench.pong"));
+    r->add_stage(sgflow::stage_type<ImageSource>("bench.images"));
+    r->add_stage(sgflow::stage_type<ImageSink>("bench.image_sink"));
     const auto file = std::filesystem::temp_directory_path() / ("sgflow_bench_relays_" + std::to_string(::getpid()) + ".py");
     std::ofstream(file) << kPythonRelays;
     why = r->load_source("py:" + file.string());
@@ -331,6 +390,37 @@ void BM_Python_HopLatency(benchmark::State& state) {
   g_state.bytes = static_cast<std::size_t>(state.range(1));
   g_state.messages = kLatencyMessages;
   run_ping_chain(state, *sgflow::Pipeline::from_string(chain_yaml(3, kRelays[state.range(0)]), "<bench>", registry), 2);
+  state.SetLabel(kRelays[state.range(0)]);
+}
+
+// args: relay (0 C++, 1 Python sampling the image through numpy). 4 MiB images, 2 workers.
+void BM_Python_ImageThroughput(benchmark::State& state) {
+  static const char* kRelays[] = {"bench.relay", "bench.py_image"};
+  constexpr std::int64_t kImages = 5000;
+  std::string error;
+  auto registry = python_bench_registry(error);
+  if (!error.empty()) {
+    state.SkipWithError(("Python stages unavailable: " + error).c_str());
+    return;
+  }
+  g_state.bytes = std::size_t{4} << 20;
+  g_state.messages = kImages;
+  auto pipeline = sgflow::Pipeline::from_string(std::string("name: images\nstages:\n  src: {type: bench.images}\n  relay: {type: ") +
+                                                    kRelays[state.range(0)] + ", inputs: {in: src.out}}\n  sink: {type: bench.image_sink, inputs: {in: relay.out}}\n",
+                                                "<bench>", registry);
+  for (auto _ : state) {
+    g_images = 0;
+    sgflow::RunOptions o;
+    o.threads = 2;
+    o.quiet = true;
+    const auto t0 = Clock::now();
+    auto r = pipeline->run(o);
+    state.SetIterationTime(std::chrono::duration<double>(Clock::now() - t0).count());
+    if (r.outcome != sgflow::RunResult::Outcome::kCompleted) state.SkipWithError(r.error.c_str());
+    if (g_images.load() != kImages) state.SkipWithError("images lost");
+  }
+  state.SetItemsProcessed(state.iterations() * kImages);
+  state.SetBytesProcessed(state.iterations() * kImages * static_cast<std::int64_t>(g_state.bytes));
   state.SetLabel(kRelays[state.range(0)]);
 }
 
@@ -413,6 +503,7 @@ void BM_Baseline_YamlParse200(benchmark::State& state) {
 BENCHMARK(BM_Sgflow_HopLatency)->ArgsProduct({{2, 10}, {8, 4 << 20}})->ArgNames({"stages", "bytes"})->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Baseline_HopLatency)->ArgsProduct({{2, 10}, {8, 4 << 20}})->ArgNames({"stages", "bytes"})->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Python_HopLatency)->ArgsProduct({{0, 1, 2}, {8, 4 << 20}})->ArgNames({"relay", "bytes"})->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Python_ImageThroughput)->Arg(0)->Arg(1)->ArgName("relay")->Iterations(3)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Sgflow_Throughput)->Arg(1)->Arg(2)->ArgName("threads")->Iterations(3)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Baseline_Throughput)->Iterations(3)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Sgflow_LoadValidate200)->Unit(benchmark::kMillisecond);

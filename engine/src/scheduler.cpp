@@ -949,6 +949,16 @@ bool Scheduler::open_all(std::string& error) {
 }
 
 RunResult Scheduler::run() {
+  // A run started from inside a stage (a stage that runs a pipeline of its own) is on a worker of
+  // another scheduler: its thread's worker is not ours, and what this run makes ready must not go to
+  // that worker's local queue, which nothing drains while it waits here. Restored when the run ends.
+  struct OuterWorker {
+    Worker* saved = t_worker;
+    OuterWorker() { t_worker = nullptr; }
+    ~OuterWorker() { t_worker = saved; }
+    OuterWorker(const OuterWorker&) = delete;
+    OuterWorker& operator=(const OuterWorker&) = delete;
+  } outer;
   start_ = Clock::now();
   if (!options_.record_path.empty()) {
     try {

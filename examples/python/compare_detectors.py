@@ -6,7 +6,8 @@ instance masks. Run from the repository root with the build's package on PYTHONP
 
 Each scene of the tabletop world is rendered from a seeded random configuration (sim.tabletop
 randomize: true) per seed. A detection is correct when its class is the class of the instance that
-covers most of its pixels; recall counts the instances with at least min_pixels visible pixels in a view.
+covers most of its pixels and no earlier detection of the view was matched to that instance (one to
+one: the other fragments of an object are false positives); recall counts the instances with at least min_pixels visible pixels in a view.
 Neither detector was tuned on these episodes (the Python one was written once, against the palette file).
 """
 import argparse
@@ -48,7 +49,9 @@ def score(frames, detections, min_pixels=60):
         hits = set()
         for d in dets.detections:
             total += 1
-            if d.truth and classes.get(d.truth) == d.class_name:
+            # One-to-one: the first correct detection of an instance counts; its other fragments are
+            # false positives.
+            if d.truth and classes.get(d.truth) == d.class_name and d.truth not in hits:
                 correct += 1
                 hits.add(d.truth)
         visible += len(seen)

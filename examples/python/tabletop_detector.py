@@ -42,7 +42,7 @@ class PaletteSegment(sgflow.Stage):
     inputs = {"frames": sgflow.Input(msg.RgbdFrame, "RGB-D frames (RGB8, depth in metres, intrinsics, camera pose in the base frame)")}
     outputs = {"detections": sgflow.Output(msg.Detections, "one list per frame: class, score, box, 3D position and extent")}
     params = {
-        "palette": sgflow.Param(str, "palette file (classes with colours and sizes, as detector.segment reads)", path=True),
+        "palette": sgflow.Param(str, "palette file (classes with colours and sizes, as detector.segment reads), beside the graph file"),
         "plane_z": sgflow.Param(0.0, "height of the table top in the base frame, metres"),
         "min_height": sgflow.Param(0.006, "foreground starts this far above the plane, metres", range=(0.0, 0.5)),
         "min_pixels": sgflow.Param(60, "segments with fewer pixels are not reported", at_least=1),

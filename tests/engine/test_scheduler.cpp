@@ -497,3 +497,50 @@ stages:
   EXPECT_EQ(events, r.stage("n")->fired + r.stage("c")->fired);
   std::filesystem::remove_all(dir);
 }
+
+// A stage that runs a pipeline of its own in process(): the inner run's stages must not be queued on
+// the outer run's worker (a thread-local of the outer scheduler), which waits in process() meanwhile.
+class NestedRunStage : public Stage {
+ public:
+  static constexpr Input<msg::Int> kIn{"in"};
+  static constexpr Output<msg::Int> kOut{"out"};
+  static Contract contract() {
+    Contract c("test: runs an inner counter pipeline per message and emits how many it counted");
+    c.input(kIn, "triggers");
+    c.output(kOut, "messages the inner run's sink received");
+    return c;
+  }
+  Status process(Context& ctx) override {
+    auto registry = PluginRegistry::with_defaults();
+    sgflow::testing::Collector inner;
+    inner.install(*registry, "inner.collect");
+    const std::int64_t n = 5 + ctx.get(kIn)->value;
+    auto p = Pipeline::from_string("stages:\n  a: {type: core.counter, params: {count: " + std::to_string(n) +
+                                       "}}\n  b: {type: core.affine, inputs: {in: a.out}}\n  c: {type: inner.collect, params: {key: k}, inputs: {in: b.out}}\n",
+                                   "<inner>", registry);
+    RunOptions o;
+    o.threads = 2;
+    o.quiet = true;
+    const auto r = p->run(o);
+    if (r.outcome != RunResult::Outcome::kCompleted) return Status::error(r.error);
+    ctx.emit(kOut, msg::Int{static_cast<std::int64_t>(inner.size("k"))});
+    return Status::ok();
+  }
+};
+
+TEST(SchedulerNesting, APipelineRunFromInsideAStageCompletes) {
+  for (int threads : {1, 2, 4}) {
+    Collector::instance().clear();
+    auto registry = test::test_registry();
+    registry->add_stage(stage_type<NestedRunStage>("test.nested"));
+    auto p = Pipeline::from_string(R"(
+stages:
+  n: {type: core.counter, params: {count: 4}}
+  run: {type: test.nested, inputs: {in: n.out}}
+  c: {type: test.collect, params: {key: counts}, inputs: {in: run.out}}
+)", "<test>", registry);
+    const auto r = p->run(test::options_with(threads));
+    ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+    EXPECT_EQ(Collector::instance().ints("counts"), (std::vector<std::int64_t>{5, 6, 7, 8})) << threads << " workers";
+  }
+}

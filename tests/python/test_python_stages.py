@@ -3,8 +3,11 @@ errors with tracebacks, the harness for Python and C++ stages, and sgflow.run() 
 
 Run by ctest (python.pytest) with the build's package on PYTHONPATH and SGFLOW_BIN naming the CLI."""
 import os
+import signal
 import subprocess
+import sys
 import textwrap
+import time
 
 import numpy as np
 import pytest
@@ -415,3 +418,98 @@ def test_the_embedded_interpreter_is_debians(tmp_path):
                        env={k: v for k, v in os.environ.items() if k != "PYTHONPATH"})
     assert r.returncode == 0, r.stderr
     assert "/usr/bin/python3 /usr/lib/python3/dist-packages/numpy" in (tmp_path / "where.jsonl").read_text()
+
+
+def test_values_a_field_cannot_hold_are_refused_not_converted():
+    with pytest.raises(TypeError, match="RgbdFrame.rgb takes integers, not an array of dtype float64"):
+        msg.RgbdFrame(rgb=np.array([0.2, 0.9]))
+    with pytest.raises(ValueError, match=r"RgbdFrame.rgb takes values in \[0, 255\]; this array holds -1 to 300"):
+        msg.RgbdFrame(rgb=[300, -1])
+    with pytest.raises(TypeError, match="RgbdFrame.depth takes real numbers"):
+        msg.RgbdFrame(depth=None)
+    with pytest.raises(TypeError, match="RgbdFrame.depth takes real numbers"):
+        msg.RgbdFrame(depth=np.array([1j]))
+    with pytest.raises(TypeError, match="RgbdFrame.view takes unsigned long, not int|RgbdFrame.view takes unsigned long"):
+        msg.RgbdFrame(view=-1)
+    with pytest.raises(TypeError, match="Detection.score takes double, not str"):
+        msg.Detection(score="high")
+    assert list(msg.RgbdFrame(rgb=np.array([True, False]), depth=[1, 2]).rgb) == [1, 0]
+
+
+def test_a_default_outside_its_range_or_choices_is_a_load_error(tmp_path):
+    f = write(tmp_path, "stages.py", """\
+        import sgflow
+        from sgflow import msg
+
+        class Gain(sgflow.Stage):
+            type = "py.gain"
+            inputs = {"in": sgflow.Input(msg.Int)}
+            params = {"gain": sgflow.Param(5.0, "factor", range=(0, 1))}
+
+            def process(self, ctx):
+                pass
+        """)
+    rc, text = validate(graph(tmp_path, f, gain_params="{}", cli=True))
+    assert rc == 1 and "parameter 'gain': its default 5.0 is outside its range [0.0, 1.0]" in text
+
+
+def test_ctrl_c_stops_a_python_stage_that_never_returns(tmp_path):
+    write(tmp_path, "spin.py", """\
+        import sgflow
+        from sgflow import msg
+
+        class Spin(sgflow.Stage):
+            type = "py.gain"
+            inputs = {"in": sgflow.Input(msg.Int)}
+            outputs = {"out": sgflow.Output(msg.Real)}
+            params = {"gain": sgflow.Param(1.0)}
+
+            def process(self, ctx):
+                while True:
+                    pass
+        """)
+    g = graph(tmp_path, tmp_path / "spin.py", count=3, cli=True)
+    p = subprocess.Popen([SGFLOW, "run", str(g)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
+    time.sleep(1.5)
+    p.send_signal(signal.SIGINT)
+    try:
+        _, err = p.communicate(timeout=20)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        pytest.fail("sgflow run did not stop within 20 s of SIGINT")
+    assert p.returncode in (1, 130) and "KeyboardInterrupt" in err, err
+
+
+def test_ctrl_c_interrupts_sgflow_run_from_python(tmp_path):
+    write(tmp_path, "slow.py", """\
+        import time
+        import sgflow
+        from sgflow import msg
+
+        class Slow(sgflow.Stage):
+            type = "py.gain"
+            inputs = {"in": sgflow.Input(msg.Int)}
+            outputs = {"out": sgflow.Output(msg.Real)}
+            params = {"gain": sgflow.Param(1.0)}
+
+            def process(self, ctx):
+                time.sleep(0.01)
+                ctx.emit("out", msg.Real(value=1))
+        """)
+    g = graph(tmp_path, tmp_path / "slow.py", count=100000)
+    script = write(tmp_path, "drive.py", f"""\
+        import sgflow
+        r = sgflow.run({str(g)!r})
+        print("outcome", r.outcome, r.exit_code, len(r.outputs.get("scaled", [])))
+        """)
+    p = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
+    time.sleep(2.5)
+    p.send_signal(signal.SIGINT)
+    try:
+        out, err = p.communicate(timeout=30)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        pytest.fail("sgflow.run did not stop within 30 s of SIGINT")
+    assert p.returncode == 0, err
+    words = out.split()
+    assert words[:3] == ["outcome", "interrupted", "130"] and 0 < int(words[3]) < 100000, out

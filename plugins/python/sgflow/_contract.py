@@ -67,11 +67,12 @@ _SCALARS = {bool: "bool", int: "int", float: "real", str: "string"}
 class Param:
     """A parameter. `default` is its value, or one of the types bool, int, float, str for a parameter
     the graph must set. An empty list default names its element type with `of` (int, float or str).
-    `path=True` marks a file to read: Params.input_path() resolves it beside the graph file."""
+    A default must lie in its range and among its choices. For a str parameter naming a file to read,
+    Params.input_path(name) resolves it beside the graph file."""
 
-    def __init__(self, default, doc="", range=None, at_least=None, choices=None, of=None, path=False):  # noqa: A002
+    def __init__(self, default, doc="", range=None, at_least=None, choices=None, of=None):  # noqa: A002
         self.default, self.doc, self.range, self.at_least = default, doc, range, at_least
-        self.choices, self.of, self.path = choices, of, path
+        self.choices, self.of = choices, of
 
 
 def _where(cls):
@@ -130,8 +131,17 @@ def _param_spec(where, cls_name, name, p):
     choices = [str(c) for c in p.choices] if p.choices is not None else []
     if choices and ptype != "string":
         raise LoadError(f"{where}: {owner}: choices are for str parameters")
+    if (lo is not None or hi is not None) and ptype not in ("int", "real", "int[]", "real[]"):
+        raise LoadError(f"{where}: {owner}: range and at_least are for numbers, not a {ptype} parameter")
+    if default is not None:
+        values = default if isinstance(default, list) else [default]
+        for x in values:
+            if isinstance(x, (int, float)) and not isinstance(x, bool) and ((lo is not None and x < lo) or (hi is not None and x > hi)):
+                raise LoadError(f"{where}: {owner}: its default {default!r} is outside its range [{lo}, {hi}]")
+        if choices and default not in choices:
+            raise LoadError(f"{where}: {owner}: its default {default!r} is not one of its choices {choices}")
     return {"name": name, "type": ptype, "default": default, "min": lo, "max": hi, "choices": choices,
-            "doc": p.doc, "path": bool(p.path)}
+            "doc": p.doc}
 
 
 def _method(where, cls, name, arity, required):
@@ -148,8 +158,9 @@ def _method(where, cls, name, arity, required):
     except (TypeError, ValueError):
         return
     positional = [q for q in sig.parameters.values() if q.kind in (q.POSITIONAL_ONLY, q.POSITIONAL_OR_KEYWORD)]
+    required = [q for q in positional if q.default is q.empty]
     varargs = any(q.kind == q.VAR_POSITIONAL for q in sig.parameters.values())
-    if not varargs and len(positional) != arity:
+    if len(required) > arity or (not varargs and len(positional) < arity):
         want = {"process": "process(self, ctx)", "open": "open(self, params)", "close": "close(self)"}[name]
         raise LoadError(f"{where}: class {cls.__name__}: {name} takes {len(positional)} argument(s); it is {want}")
 
@@ -215,7 +226,7 @@ def load_file(path):
     name = f"sgflow_stages_{stem}_{hashlib.sha1(path.encode()).hexdigest()[:8]}"
     folder = os.path.dirname(path)
     if folder not in sys.path:
-        sys.path.insert(0, folder)  # the file may import its neighbours
+        sys.path.append(folder)  # the file may import its neighbours; last, so none shadows a module elsewhere
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module

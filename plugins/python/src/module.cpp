@@ -5,7 +5,9 @@
 #include <sgflow/engine.hpp>
 #include <sgflow/testing.hpp>
 
+#include <chrono>
 #include <filesystem>
+#include <future>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -115,6 +117,26 @@ RunOptions run_options(bool deterministic, int threads, bool quiet) {
   return o;
 }
 
+// Runs on another thread while this one, the Python caller's, looks for Ctrl-C every 100 ms (Python
+// runs its signal handlers on its main thread only, between bytecodes): the first stops the sources and
+// lets the graph drain, a second abandons what is queued, as in `sgflow run`; the run's result says
+// "interrupted". Called with the GIL held; gives it back while it waits.
+RunResult run_interruptibly(Pipeline& pipeline, const RunOptions& options) {
+  auto done = std::async(std::launch::async, [&] { return pipeline.run(options); });
+  for (;;) {
+    {
+      py::gil_scoped_release release;
+      if (done.wait_for(std::chrono::milliseconds(100)) == std::future_status::ready) break;
+    }
+    if (PyErr_CheckSignals() != 0) {
+      PyErr_Clear();
+      pipeline.request_stop();
+    }
+  }
+  py::gil_scoped_release release;  // the run's thread may still need the GIL on its way out
+  return done.get();
+}
+
 struct PyHarness {
   std::unique_ptr<testing::StageHarness> harness;
 };
@@ -165,17 +187,22 @@ void init_module(py::module_& m) {
       load.overrides.push_back(key + "=" + text);
     }
     PyRunResult out;
+    std::unique_ptr<Pipeline> pipeline;
     {
       py::gil_scoped_release release;
-      auto pipeline = Pipeline::from_file(graph, registry, load);
-      out.result = pipeline->run(run_options(deterministic, threads, quiet));
+      pipeline = Pipeline::from_file(graph, registry, load);
+    }
+    out.result = run_interruptibly(*pipeline, run_options(deterministic, threads, quiet));
+    {
+      py::gil_scoped_release release;  // closing stages may take the GIL
+      pipeline.reset();
     }
     std::lock_guard lock(store->mutex);
     for (const auto& [key, packets] : store->by_key) out.outputs[py::str(key)] = packets_to_python(packets);
     return out;
   }, py::arg("graph"), py::arg("set") = std::map<std::string, py::object>{}, py::arg("threads") = 0, py::arg("deterministic") = false,
      py::arg("quiet") = true, py::arg("plugins") = std::vector<std::string>{},
-     "Loads, validates and runs a graph file. `set` overrides parameters ({'world.views': 4} as --set world.views=4); "
+     "Loads, validates and runs a graph file (Ctrl-C stops it as in `sgflow run`: the result is then 'interrupted'). `set` overrides parameters ({'world.views': 4} as --set world.views=4); "
      "`plugins` adds .so files or py:FILE entries. Stages of type python.collect hand what they receive back in "
      "RunResult.outputs. Raises sgflow.ValidationError with every problem of the graph.");
 

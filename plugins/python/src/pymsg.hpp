@@ -21,6 +21,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -72,6 +73,18 @@ const Msg<Sub>& as_msg(py::handle v, std::string_view field) {
   }
 }
 
+/// A field's value from Python, or TypeError naming the field and its IDL type (`Detection.view takes
+/// unsigned long, not float`): pybind11's own message names neither.
+template <class V>
+V value_of(py::handle v, std::string_view field, std::string_view idl_type) {
+  try {
+    return v.cast<V>();
+  } catch (const py::cast_error&) {
+    throw py::type_error(std::string(field) + " takes " + std::string(idl_type) + ", not " +
+                         std::string(py::str(py::type::of(v).attr("__name__"))));
+  }
+}
+
 /// A numeric sequence: a read-only view of a frozen message's buffer, else a copy.
 template <class E, class T>
 py::array numeric_get(const Msg<T>& self, const std::vector<E>& v) {
@@ -83,7 +96,10 @@ py::array numeric_get(const Msg<T>& self, const std::vector<E>& v) {
   return out;
 }
 
-/// Fills a numeric sequence from anything numpy can read as a 1-D (or flattened) array of E: one copy.
+/// Fills a numeric sequence from anything numpy reads as an array of numbers: one copy. Nothing is
+/// converted silently: an integer field takes integers (or booleans) that fit it, so a float image in
+/// [0, 1] assigned to `rgb` is refused instead of becoming black; a real field takes integers and reals,
+/// not complex numbers, None or strings.
 template <class E>
 void numeric_set(std::vector<E>& out, py::handle v, std::string_view field) {
   if constexpr (sizeof(E) == 1) {
@@ -93,13 +109,36 @@ void numeric_set(std::vector<E>& out, py::handle v, std::string_view field) {
       return;
     }
   }
-  py::array_t<E, py::array::c_style | py::array::forcecast> a;
+  const std::string name(field);
+  py::array any;
   try {
-    a = py::array_t<E, py::array::c_style | py::array::forcecast>::ensure(v);
+    any = py::module_::import("numpy").attr("asarray")(v);
   } catch (const py::error_already_set&) {
-    a = {};
+    throw py::type_error(name + " takes a sequence of numbers");
   }
-  if (!a) throw py::type_error(std::string(field) + " takes a sequence of numbers");
+  const char kind = any.dtype().kind();
+  const bool integral = kind == 'i' || kind == 'u' || kind == 'b';
+  if constexpr (std::is_integral_v<E>) {
+    if (!integral && !(kind == 'f' && any.size() == 0)) {
+      throw py::type_error(name + " takes integers, not an array of dtype " + std::string(py::str(any.dtype())) +
+                           " (convert it first, e.g. (a * 255).round().astype(numpy.uint8))");
+    }
+    if (any.size() > 0 && kind != 'b') {
+      const auto lo = any.attr("min")().cast<long double>();
+      const auto hi = any.attr("max")().cast<long double>();
+      if (lo < static_cast<long double>(std::numeric_limits<E>::min()) || hi > static_cast<long double>(std::numeric_limits<E>::max())) {
+        throw py::value_error(name + " takes values in [" + std::to_string(std::numeric_limits<E>::min()) + ", " +
+                              std::to_string(std::numeric_limits<E>::max()) + "]; this array holds " +
+                              std::string(py::str(any.attr("min")())) + " to " + std::string(py::str(any.attr("max")())));
+      }
+    }
+  } else {
+    if (!integral && kind != 'f') {
+      throw py::type_error(name + " takes real numbers, not an array of dtype " + std::string(py::str(any.dtype())));
+    }
+  }
+  auto a = py::array_t<E, py::array::c_style | py::array::forcecast>::ensure(any);
+  if (!a) throw py::type_error(name + " takes a sequence of numbers");
   const E* data = a.data();
   out.assign(data, data + a.size());
 }

@@ -10,9 +10,13 @@
 
 #include <sgflow/engine.hpp>
 
+#include <algorithm>
+#include <chrono>
+#include <list>
 #include <map>
 #include <memory>
 #include <mutex>
+#include <thread>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -82,6 +86,72 @@ class WorkerGil {
   };
   static void thread_state() { thread_local Kept kept; }
   PyGILState_STATE state_;
+};
+
+// Python calls in progress, watched so that a stop reaches a call that never returns (a loop that does
+// not look at ctx.stop_requested()): once the run has been asked to stop, a call still running 2 s later
+// gets KeyboardInterrupt raised in its thread (PyThreadState_SetAsyncExc; Python delivers signals to
+// its main thread only, and the engine's workers are not it). The call then fails with the traceback.
+class CallWatch {
+ public:
+  struct Call {
+    const Context* ctx;
+    unsigned long thread;
+    std::chrono::steady_clock::time_point stop_seen{};
+    bool interrupted = false;
+  };
+  static CallWatch& instance() {
+    static CallWatch* watch = new CallWatch;  // never destroyed: its thread may outlive static destruction
+    return *watch;
+  }
+  std::list<Call>::iterator enter(const Context* ctx) {
+    std::lock_guard lock(mutex_);
+    if (!started_) {
+      started_ = true;
+      std::thread([this] { loop(); }).detach();
+    }
+    return calls_.insert(calls_.end(), Call{ctx, PyThread_get_thread_ident()});
+  }
+  void leave(std::list<Call>::iterator it) {
+    std::lock_guard lock(mutex_);
+    calls_.erase(it);
+  }
+
+ private:
+  void loop() {
+    for (;;) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+      std::vector<unsigned long> to_interrupt;
+      {
+        std::lock_guard lock(mutex_);
+        const auto now = std::chrono::steady_clock::now();
+        for (auto& c : calls_) {
+          if (c.interrupted || !c.ctx->stop_requested()) continue;
+          if (c.stop_seen == std::chrono::steady_clock::time_point{}) c.stop_seen = now;
+          if (now - c.stop_seen >= std::chrono::seconds(2)) {
+            c.interrupted = true;
+            to_interrupt.push_back(c.thread);
+          }
+        }
+      }
+      if (to_interrupt.empty() || !python_alive()) continue;
+      PyGILState_STATE state = PyGILState_Ensure();
+      {
+        // With the GIL held no watched call can return, and one that returned before left the list
+        // (it leaves before it gives the GIL back): raise only in calls still running.
+        std::lock_guard lock(mutex_);
+        for (const auto& c : calls_) {
+          if (c.interrupted && std::find(to_interrupt.begin(), to_interrupt.end(), c.thread) != to_interrupt.end()) {
+            PyThreadState_SetAsyncExc(c.thread, PyExc_KeyboardInterrupt);
+          }
+        }
+      }
+      PyGILState_Release(state);
+    }
+  }
+  std::mutex mutex_;
+  std::list<Call> calls_;
+  bool started_ = false;
 };
 
 using SharedObject = std::shared_ptr<py::object>;
@@ -216,6 +286,10 @@ class PyStage : public Stage {
     WorkerGil gil;
     try {
       instance_ = (*cls_)();
+    } catch (py::error_already_set& e) {
+      return Status::error(python_error_text(e, "the constructor, __init__"));
+    }
+    try {
       process_ = instance_.attr("process");
       stop_ = py::module_::import("sgflow").attr("STOP");
       wait_ = py::module_::import("sgflow").attr("WAIT");
@@ -229,6 +303,13 @@ class PyStage : public Stage {
   Status process(Context& ctx) override {
     WorkerGil gil;
     auto pc = std::make_shared<PyContext>(PyContext{&ctx, contract_.get()});
+    struct Watched {
+      std::list<CallWatch::Call>::iterator it;
+      explicit Watched(const Context* c) : it(CallWatch::instance().enter(c)) {}
+      ~Watched() { CallWatch::instance().leave(it); }
+      Watched(const Watched&) = delete;
+      Watched& operator=(const Watched&) = delete;
+    } watched(&ctx);
     try {
       py::object result = process_(pc);
       pc->ctx = nullptr;
