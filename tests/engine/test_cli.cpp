@@ -73,6 +73,10 @@ TEST(Cli, HelpExplainsEveryCommand) {
 TEST(Cli, ValidateExitsZeroForEveryShippedGraph) {
   for (const auto& entry : std::filesystem::directory_iterator(std::string(SGFLOW_SOURCE_DIR) + "/graphs")) {
     if (entry.path().extension() != ".yaml") continue;
+    std::ifstream in(entry.path());
+    std::stringstream text;
+    text << in.rdbuf();
+    if (!test::python_graph_skip(text.str()).empty()) continue;
     auto r = sgflow_cli("validate '" + entry.path().string() + "'");
     EXPECT_EQ(r.code, 0) << entry.path() << "\n" << r.err;
     EXPECT_NE(r.out.find("valid"), std::string::npos);

@@ -215,6 +215,20 @@ inline std::shared_ptr<PluginRegistry> test_registry(const std::vector<std::stri
   return r;
 }
 
+/// Why a test that loads every shipped graph leaves out one with Python stages (`py:` entries), or ""
+/// to keep it: a build without the Python plugin cannot load it, and under AddressSanitizer its
+/// example detector's `import numpy` leaves objects the never-finalised interpreter holds
+/// (test_python_embed covers Python stages under ASan; README "Reliability").
+inline std::string python_graph_skip(const std::string& graph_text) {
+  if (graph_text.find("py:") == std::string::npos) return {};
+#if defined(__SANITIZE_ADDRESS__)
+  return "a graph with Python stages, in an AddressSanitizer build (numpy's import)";
+#else
+  const auto embed = std::filesystem::path(PluginRegistry::default_plugin_dir()).parent_path() / "python" / "libsgflow_python.so";
+  return std::filesystem::exists(embed) ? std::string() : "a graph with Python stages, in a build without the Python plugin";
+#endif
+}
+
 inline RunOptions options_with(int threads) {
   RunOptions o;
   o.threads = threads;
