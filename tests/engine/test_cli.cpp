@@ -76,7 +76,7 @@ TEST(Cli, ValidateExitsZeroForEveryShippedGraph) {
     std::ifstream in(entry.path());
     std::stringstream text;
     text << in.rdbuf();
-    if (!test::python_graph_skip(text.str()).empty()) continue;
+    if (!sgflow::test::python_graph_skip(text.str()).empty()) continue;
     auto r = sgflow_cli("validate '" + entry.path().string() + "'");
     EXPECT_EQ(r.code, 0) << entry.path() << "\n" << r.err;
     EXPECT_NE(r.out.find("valid"), std::string::npos);

@@ -356,7 +356,7 @@ TEST(GraphLoader, MutatedShippedGraphsNeverThrowAnythingButDiagnostics) {
     std::ifstream in(entry.path());
     std::stringstream text;
     text << in.rdbuf();
-    if (!test::python_graph_skip(text.str()).empty()) continue;
+    if (!sgflow::test::python_graph_skip(text.str()).empty()) continue;
     for (const auto& m : sgflow::testing::yaml_mutations(text.str(), 300)) {
       ++tried;
       try {
