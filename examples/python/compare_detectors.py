@@ -6,7 +6,8 @@ instance masks. Run from the repository root with the build's package on PYTHONP
 
 Each scene of the tabletop world is rendered from a seeded random configuration (sim.tabletop
 randomize: true) per seed. A detection is correct when its class is the class of the instance that
-covers most of its pixels and no earlier detection of the view was matched to that instance (one to
+covers most of its box in the simulator's instance mask (the judge reads the mask itself, never the
+detector's own `truth` field) and no earlier detection of the view was matched to that instance (one to
 one: the other fragments of an object are false positives); recall counts the instances with at least min_pixels visible pixels in a view.
 Neither detector was tuned on these episodes (the Python one was written once, against the palette file).
 """
@@ -14,6 +15,8 @@ import argparse
 import os
 import statistics
 import tempfile
+
+import numpy as np
 
 import sgflow
 
@@ -41,6 +44,17 @@ stages:
 """
 
 
+def instance_under(frame, box):
+    """The simulator instance covering most pixels of `box`, read from the frame's own instance mask
+    (not from the detection's `truth` field, which the detector under test fills in), or None."""
+    k = frame.intrinsics
+    mask = frame.instance_mask.reshape(k.height, k.width)
+    x0, y0 = max(int(box.x), 0), max(int(box.y), 0)
+    ids = mask[y0:int(box.y + box.height), x0:int(box.x + box.width)].ravel()
+    ids = ids[ids > 0]
+    return frame.instance_names[int(np.bincount(ids).argmax()) - 1] if ids.size else None
+
+
 def score(frames, detections, min_pixels=60):
     correct = total = found = visible = 0
     for frame, dets in zip(frames, detections):
@@ -49,11 +63,12 @@ def score(frames, detections, min_pixels=60):
         hits = set()
         for d in dets.detections:
             total += 1
+            truth = instance_under(frame, d.box)
             # One-to-one: the first correct detection of an instance counts; its other fragments are
             # false positives.
-            if d.truth and classes.get(d.truth) == d.class_name and d.truth not in hits:
+            if truth and classes.get(truth) == d.class_name and truth not in hits:
                 correct += 1
-                hits.add(d.truth)
+                hits.add(truth)
         visible += len(seen)
         found += len(hits & seen)
     return correct, total, found, visible
