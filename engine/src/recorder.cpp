@@ -6,6 +6,8 @@
 #include <fastcdr/FastBuffer.h>
 #include <fastcdr/exceptions/Exception.h>
 
+#include <algorithm>
+#include <array>
 #include <cstdio>
 #include <set>
 #include <stdexcept>
@@ -232,6 +234,28 @@ RecordedMessage decode_recorded(const McapMessageView& m, const TypeInfo& type) 
                     std::to_string(bytes.size() - cdr.getSerializedDataLength()) + " bytes after its " + std::string(type.name));
   }
   return r;
+}
+
+std::int64_t recorded_stamp(const McapMessageView& m) {
+  if (m.data.size() < kEnvelopeBytes) {
+    throw McapError("channel '" + m.channel->topic + "': the message with log time " + std::to_string(m.log_time) + " has " +
+                    std::to_string(m.data.size()) + " bytes, fewer than the " + std::to_string(kEnvelopeBytes) +
+                    " of the encapsulation and the sgflow envelope");
+  }
+  std::array<char, kEnvelopeBytes> bytes{};
+  std::copy_n(m.data.data(), kEnvelopeBytes, bytes.data());
+  FastBuffer fb(bytes.data(), bytes.size());
+  Cdr cdr(fb, Cdr::DEFAULT_ENDIAN, Cdr::DDS_CDR);
+  std::uint64_t edge_sequence = 0, sequence = 0;
+  std::int64_t stamp = 0;
+  try {
+    cdr.read_encapsulation();
+    cdr >> edge_sequence >> sequence >> stamp;
+  } catch (const std::exception& e) {
+    throw McapError("channel '" + m.channel->topic + "': the message with log time " + std::to_string(m.log_time) +
+                    " has no readable sgflow envelope: " + e.what());
+  }
+  return stamp;
 }
 
 }  // namespace sgflow::detail

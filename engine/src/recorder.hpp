@@ -98,4 +98,9 @@ struct RecordedMessage {
 };
 RecordedMessage decode_recorded(const McapMessageView& message, const TypeInfo& type);
 
+/// The header stamp of a recorded message, read from its envelope alone (the log time is that stamp
+/// clamped at 0, since MCAP's log times are unsigned). Throws McapError naming the channel when the
+/// message is too short for an envelope.
+std::int64_t recorded_stamp(const McapMessageView& message);
+
 }  // namespace sgflow::detail

@@ -88,7 +88,7 @@ class ReplaySource : public Stage {
     gate_total_.assign(s.gates.size(), 0);
     gate_seen_.assign(s.gates.size(), 0);
     channels_.resize(s.outputs.size());
-    std::uint64_t first = std::numeric_limits<std::uint64_t>::max();
+    std::uint64_t first = std::numeric_limits<std::uint64_t>::max();  // the smallest message time (see Message::time)
     try {
       const McapScan scan = scan_mcap(
           s.path,
@@ -109,11 +109,12 @@ class ReplaySource : public Stage {
             }
           },
           [&](const McapMessageView& m) {
-            first = std::min(first, m.log_time);
             if (const auto gate = gate_of.find(m.channel->id); gate != gate_of.end()) ++gate_total_[gate->second];
             const auto it = output_of.find(m.channel->id);
             if (it != output_of.end()) {
-              messages_.push_back(Message{it->second, m.log_time, std::string(m.data)});
+              const std::uint64_t time = time_of(recorded_stamp(m));
+              first = std::min(first, time);
+              messages_.push_back(Message{it->second, time, m.log_time, std::string(m.data)});
               needs_.insert(needs_.end(), gate_total_.begin(), gate_total_.end());
             }
             return true;
@@ -129,15 +130,15 @@ class ReplaySource : public Stage {
     } catch (const McapError& e) {
       return Status::error(e.what());
     }
-    // The window, on log time after the recording's first message (which may be at 0); bounds past the
-    // end of the log-time range saturate.
+    // The window, on header stamps after the first replayed message's (negative stamps included: the
+    // log times clamp them at 0); bounds past the end of the stamp range saturate.
     if (!messages_.empty() && (s.start_s > 0 || s.end_s >= 0)) {
       const auto lo = window_bound(first, s.start_s);
       const auto hi = s.end_s < 0 ? std::numeric_limits<std::uint64_t>::max() : window_bound(first, s.end_s);
       std::vector<Message> in_window;
       std::vector<std::uint64_t> needs;
       for (std::size_t i = 0; i < messages_.size(); ++i) {
-        if (messages_[i].log_time < lo || messages_[i].log_time > hi) continue;
+        if (messages_[i].time < lo || messages_[i].time > hi) continue;
         in_window.push_back(std::move(messages_[i]));
         needs.insert(needs.end(), needs_.begin() + static_cast<std::ptrdiff_t>(i * s.gates.size()),
                      needs_.begin() + static_cast<std::ptrdiff_t>((i + 1) * s.gates.size()));
@@ -193,9 +194,9 @@ class ReplaySource : public Stage {
     r.packet.header.stamp_ns = static_cast<std::int64_t>(static_cast<std::uint64_t>(r.packet.header.stamp_ns) + stamp_shift_);
     ctx.emit_packet(s.outputs[m.output].port, std::move(r.packet));
     ctx.count("replayed");
-    if (s.rate.kind != ReplayRate::Kind::kMax && next_ < messages_.size() && messages_[next_].log_time > m.log_time) {
-      // Log times span up to 2^63 ns and the factor may be small: the sleep saturates at INT64_MAX ns.
-      const double gap = static_cast<double>(messages_[next_].log_time - m.log_time) / s.rate.factor;
+    if (s.rate.kind != ReplayRate::Kind::kMax && next_ < messages_.size() && messages_[next_].time > m.time) {
+      // Stamps span up to 2^64 ns and the factor may be small: the sleep saturates at INT64_MAX ns.
+      const double gap = static_cast<double>(messages_[next_].time - m.time) / s.rate.factor;
       constexpr double kLongest = 9.2e18;  // below INT64_MAX (9.22e18): its conversion is defined
       ctx.fire_again_after(std::chrono::nanoseconds(gap < kLongest ? static_cast<std::int64_t>(gap) : static_cast<std::int64_t>(kLongest)));
     }
@@ -203,7 +204,10 @@ class ReplaySource : public Stage {
   }
 
  private:
-  /// `first` + `seconds` (>= 0) in nanoseconds of log time, saturating at the top of the range.
+  /// A header stamp as an unsigned time that keeps its order: its offset from INT64_MIN.
+  static std::uint64_t time_of(std::int64_t stamp) { return static_cast<std::uint64_t>(stamp) ^ (std::uint64_t{1} << 63); }
+
+  /// `first` + `seconds` (>= 0) in nanoseconds of message time, saturating at the top of the range.
   static std::uint64_t window_bound(std::uint64_t first, double seconds) {
     const double ns = std::round(seconds * 1e9);
     const std::uint64_t room = std::numeric_limits<std::uint64_t>::max() - first;
@@ -242,7 +246,8 @@ class ReplaySource : public Stage {
   bool counted_ = false;
   struct Message {
     std::size_t output;
-    std::uint64_t log_time;
+    std::uint64_t time;      // time_of(the header stamp): windows and the recorded pace
+    std::uint64_t log_time;  // the file's (the stamp clamped at 0), for messages naming it
     std::string data;
   };
   RecordedMessage decode(const Message& m) const {

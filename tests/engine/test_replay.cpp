@@ -579,6 +579,38 @@ TEST(CoreReplay, TheWindowIsMeasuredFromAFirstStampOf0) {
   EXPECT_EQ(values("window_top"), expected);
 }
 
+TEST(CoreReplay, WindowsAndThePaceUseNegativeStampsAsRecorded) {
+  // MCAP log times are unsigned, so the file logs a negative stamp at 0; the envelope keeps the stamp,
+  // and the window and the recorded pace are measured on it: stamps -300 ms, -200 ms, ..., 90 ms.
+  Collector::instance().clear();
+  detail::set_message_type_lookup(&int_only);
+  std::vector<Stamped> messages;
+  for (std::int64_t i = 0; i < 40; ++i) messages.push_back({static_cast<std::uint64_t>(i), (i - 30) * 10'000'000, i});
+  const auto path = write_ints("window_negative", messages);
+  auto window = [&](const std::string& key, const std::string& params) {
+    const RunResult r = replay_into(path, key, "rate: max, " + params, 40);
+    EXPECT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+    return Collector::instance().ints(key);
+  };
+  std::vector<std::int64_t> expected = {0, 1, 2, 3, 4, 5};
+  EXPECT_EQ(window("window_negative_head", "start: 0, end: 0.05"), expected) << "from the first stamp (-300 ms), not from log time 0";
+  expected = {10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20};
+  EXPECT_EQ(window("window_negative_middle", "start: 0.1, end: 0.2"), expected) << "stamps -200 ms to -100 ms, all logged at 0";
+  expected = {35, 36, 37, 38, 39};
+  EXPECT_EQ(window("window_negative_tail", "start: 0.35"), expected);
+  const auto got = Collector::instance().get("window_negative_middle");
+  ASSERT_EQ(got.size(), 11u);
+  EXPECT_EQ(got.front().header.stamp_ns, -200'000'000) << "the header keeps its negative stamp";
+  // The recorded pace: 10 messages 10 ms apart among negative stamps take about 90 ms, not 0 (the log
+  // times of all of them are 0).
+  const auto t0 = std::chrono::steady_clock::now();
+  const RunResult r = replay_into(path, "window_negative_paced", "rate: recorded, start: 0, end: 0.09", 40);
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  EXPECT_EQ(Collector::instance().ints("window_negative_paced").size(), 10u);
+  EXPECT_GE(ms, 80.0) << "the gaps between negative stamps are slept";
+}
+
 TEST(ReplayCheck, ADifferenceDeepInALargeArrayIsNamedByItsIndex) {
   // 100000-byte blobs through two tees: the JSON of a message summarises its bytes as {"size": 100000}
   // (what record cat prints), which must not hide a difference inside them from the check.
