@@ -105,6 +105,14 @@ add_test(NAME replay.golden_tabletop COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/repl
          WORKING_DIRECTORY ${SGFLOW_GRAPH_RUN_DIR})
 set_tests_properties(replay.golden_tabletop PROPERTIES LABELS "graphs;replay" TIMEOUT 300)
 
+# Recordings read by the reference TypeScript MCAP reader and Foxglove's OMG IDL/CDR decoder, and a file
+# written by @mcap/core read back by sgflow (tests/oracle/mcap/README.md). Skipped (77) without Node.js
+# or its npm packages, which .ci/setup installs.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME oracle.mcap COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/oracle/mcap/mcap_oracle_test.py
+         $<TARGET_FILE:sgflow_cli> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/oracle_mcap)
+set_tests_properties(oracle.mcap PROPERTIES LABELS "oracle;replay" TIMEOUT 300 SKIP_RETURN_CODE 77)
+
 # The template plugin project, configured and built out of tree against this build tree's package,
 # then its own harness test, then a graph that swaps a core stage for the template's stage.
 # The in-process engine benchmarks run (their graphs load and complete); the figures are not checked. Label

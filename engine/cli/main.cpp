@@ -627,6 +627,7 @@ int run_command(int argc, char** argv) {
 
   std::string record_file, record_channel;
   long long record_limit = -1;
+  bool record_full = false;
   auto* record = app.add_subcommand("record", "Read recordings made with sgflow run --record");
   record->require_subcommand(1);
   auto* record_info = record->add_subcommand("info", "Channels, types, message counts, time ranges, bytes and compression of a recording");
@@ -635,6 +636,7 @@ int run_command(int argc, char** argv) {
   record_cat->add_option("file", record_file, "MCAP file")->required();
   record_cat->add_option("--channel", record_channel, "Topic: stage.port")->required();
   record_cat->add_option("--limit", record_limit, "At most this many messages (default: all)");
+  record_cat->add_flag("--full", record_full, "Every element of every array (default: arrays longer than 64 elements as {\"size\": N})");
 
   std::vector<std::string> files;
   bool quiet_validate = false;
@@ -696,7 +698,7 @@ int run_command(int argc, char** argv) {
   }
   if (*record) {
     if (*record_info) return sgflow::cli::record_info(record_file);
-    return sgflow::cli::record_cat(record_file, record_channel, record_limit);
+    return sgflow::cli::record_cat(record_file, record_channel, record_limit, record_full);
   }
   if (*run) {
     for (std::size_t at = 0; !record_edges.empty() && at <= record_edges.size();) {

@@ -1,6 +1,7 @@
 // `sgflow record info FILE` and `sgflow record cat FILE --channel TOPIC`: reading recordings back.
 #include "record.hpp"
 
+#include "json_arrays.hpp"
 #include "mcap.hpp"
 #include "recorder.hpp"
 
@@ -9,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cstdio>
+#include <optional>
 #include <string>
 
 namespace sgflow::detail {
@@ -88,7 +90,7 @@ int record_info(const std::string& path) {
   return exit_code::kOk;
 }
 
-int record_cat(const std::string& path, const std::string& channel, long long limit) {
+int record_cat(const std::string& path, const std::string& channel, long long limit, bool full) {
   long long printed = 0;
   bool found = false, limited = false;
   std::string topics;
@@ -110,8 +112,10 @@ int record_cat(const std::string& path, const std::string& channel, long long li
           const TypeInfo* type = detail::find_message_type(type_of(*m.channel));
           if (type == nullptr) throw detail::McapError("channel '" + channel + "': type " + type_of(*m.channel) + " is unknown to this build");
           const auto r = detail::decode_recorded(m, *type);
+          std::optional<detail::JsonFullArrays> every_element;
+          if (full) every_element.emplace();
           nlohmann::ordered_json message = nlohmann::ordered_json::parse(r.packet.to_json(), nullptr, false);
-          summarise(message);
+          if (!full) summarise(message);
           const Header& h = r.packet.header;
           nlohmann::ordered_json line{{"log_time", m.log_time},
                               {"sequence", h.sequence},

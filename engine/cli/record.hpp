@@ -10,7 +10,7 @@
 namespace sgflow::cli {
 int record_info(const std::string& path);
 /// limit < 0: every message.
-int record_cat(const std::string& path, const std::string& channel, long long limit);
+int record_cat(const std::string& path, const std::string& channel, long long limit, bool full = false);
 /// `sgflow replay --check FILE G` (engine/cli/replay.cpp): `options` carries the cut (replay_from),
 /// threads and --deterministic; `keep`: where to leave the replay's own recording ("" : removed).
 /// `interrupted`: true once SIGINT/SIGTERM came (the caller's watcher also stops the pipeline): the

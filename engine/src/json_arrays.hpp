@@ -13,7 +13,7 @@ std::size_t json_array_summary_limit() noexcept;
 
 /// While alive, this thread's JSON writers write every element of every sequence (an image's bytes
 /// too): what `sgflow replay --check` compares, so a difference deep in a large array is found and
-/// named by its index. Not for printing (`record cat` summarises, see engine/cli/record.cpp).
+/// named by its index, and `record cat --full`.
 class JsonFullArrays {
  public:
   JsonFullArrays() noexcept;
