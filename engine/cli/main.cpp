@@ -135,9 +135,30 @@ std::string join_names(const std::vector<std::string>& names) {
   return out;
 }
 
-int cmd_run(const std::string& file, const Common& common, sgflow::RunOptions options, bool print_stats) {
+/// Which recording options the command line gave: they override the graph file's `record:` section
+/// one by one (the others keep the section's values).
+struct RecordFlags {
+  bool path = false, edges = false, compression = false, policy = false, queue = false, chunk_bytes = false;
+  bool no_record = false;
+};
+
+int cmd_run(const std::string& file, const Common& common, sgflow::RunOptions options, bool print_stats, const RecordFlags& flags = {}) {
   auto pipeline = load(file, common);
   if (!pipeline) return sgflow::exit_code::kFailed;
+  if (flags.no_record) {
+    options.record_from_graph = false;
+  } else if (options.partition.empty()) {
+    sgflow::RunOptions section = options;
+    if (pipeline->apply_record_section(section)) {
+      if (flags.path) section.record_path = options.record_path;
+      if (flags.edges) section.record_edges = options.record_edges;
+      if (flags.compression) section.record_compression = options.record_compression;
+      if (flags.policy) section.record_policy = options.record_policy;
+      if (flags.queue) section.record_queue = options.record_queue;
+      if (flags.chunk_bytes) section.record_chunk_bytes = options.record_chunk_bytes;
+      options = std::move(section);
+    }
+  }
   if (!options.partition.empty()) {
     // Before anything is announced or waited for: a partition the graph does not have.
     const auto partitions = pipeline->partitions();
@@ -599,6 +620,8 @@ int run_command(int argc, char** argv) {
   run->add_option("--record-queue", options.record_queue, "Messages the recorder's queue holds")->capture_default_str()->check(CLI::PositiveNumber);
   run->add_option("--record-chunk-bytes", options.record_chunk_bytes, "Uncompressed bytes per chunk (a killed run keeps its complete chunks)")
       ->capture_default_str()->check(CLI::PositiveNumber);
+  bool no_record = false;
+  run->add_flag("--no-record", no_record, "Do not record, whatever the graph file's record: section says")->excludes("--record");
 
   std::string replay_from;
   auto* replay_opt = run->add_option("--replay", options.replay_path,
@@ -724,10 +747,19 @@ int run_command(int argc, char** argv) {
       if (options.deterministic) passthrough.push_back("--deterministic");
       if (options.quiet) passthrough.push_back("--quiet");
       if (no_stats) passthrough.push_back("--no-stats");
+      if (no_record) passthrough.push_back("--no-record");
       passthrough.insert(passthrough.end(), {"--progress", std::to_string(progress_s)});
       return cmd_run_all_partitions(file, common, options, passthrough);
     }
-    return cmd_run(file, common, options, !no_stats);
+    RecordFlags given;
+    given.path = run->count("--record") > 0;
+    given.edges = run->count("--record-edges") > 0;
+    given.compression = run->count("--record-compression") > 0;
+    given.policy = run->count("--record-policy") > 0;
+    given.queue = run->count("--record-queue") > 0;
+    given.chunk_bytes = run->count("--record-chunk-bytes") > 0;
+    given.no_record = no_record;
+    return cmd_run(file, common, options, !no_stats, given);
   }
   if (*validate) return cmd_validate(files, common, quiet_validate);
   if (*graph) return cmd_graph(file, common, format, output);

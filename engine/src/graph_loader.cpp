@@ -172,8 +172,9 @@ class Loader {
              "a graph file is a mapping with the keys name, plugins and stages");
       return std::move(model_);
     }
-    check_keys(root, {"name", "description", "plugins", "stages", "dds"}, "the graph");
+    check_keys(root, {"name", "description", "plugins", "stages", "dds", "record"}, "the graph");
     if (auto dds = root["dds"]) parse_dds(dds);
+    if (auto record = root["record"]) parse_record(record);
     if (auto name = root["name"]) {
       if (name.IsScalar()) model_.name = name.Scalar();
       else report(position_of(name), "'name' must be a string");
@@ -197,6 +198,7 @@ class Loader {
       model_.stages[i].graph_index = i;
       model_.graph_stage_ids.push_back(model_.stages[i].id);
     }
+    check_record_edges();
     // Every check runs, so one pass reports everything; checks skip what earlier problems left unknown.
     connect_edges();
     infer_types_and_check();
@@ -361,6 +363,87 @@ class Loader {
       auto n = parse_int(*v);
       if (!n || *n < 1024 || *n > (1LL << 31)) report(position_of(dds["max_message_bytes"]), "dds: invalid 'max_message_bytes': '" + *v + "' (must be in [1024, 2147483648])");
       else d.max_message_bytes = static_cast<std::uint64_t>(*n);
+    }
+  }
+
+  void parse_record(const YAML::Node& record) {
+    static const std::vector<std::string> keys{"path", "edges", "compression", "policy", "queue", "chunk_bytes"};
+    if (!record.IsMap()) {
+      report(position_of(record), "'record' must be a mapping (" + join(keys) + ")");
+      return;
+    }
+    check_keys(record, keys, "record");
+    RecordSettings& r = model_.record;
+    r.position = position_of(record);
+    auto scalar = [&](const char* key) -> std::optional<std::string> {
+      YAML::Node n = record[key];
+      if (!n) return std::nullopt;
+      if (!n.IsScalar()) {
+        report(position_of(n), std::string("record: '") + key + "' must be a single value");
+        return std::nullopt;
+      }
+      return n.Scalar();
+    };
+    if (auto v = scalar("path"); v && !v->empty()) {
+      r.path = *v;
+      r.present = true;
+    } else {
+      report(record["path"] ? position_of(record["path"]) : position_of(record), "record: 'path' (the MCAP file to write) is required");
+    }
+    if (YAML::Node edges = record["edges"]) {
+      if (!edges.IsSequence()) {
+        report(position_of(edges), "record: 'edges' must be a list of stage.port outputs");
+      } else {
+        for (const auto& e : edges) {
+          if (!e.IsScalar() || e.Scalar().find('.') == std::string::npos) {
+            report(position_of(e), "record: an 'edges' entry must be stage.port");
+            continue;
+          }
+          r.edges.push_back(e.Scalar());
+          record_edge_positions_.push_back(position_of(e));
+        }
+      }
+    }
+    if (auto v = scalar("compression")) {
+      if (*v == "zstd" || *v == "lz4" || *v == "none") r.compression = *v;
+      else report(position_of(record["compression"]), "record: invalid 'compression': '" + *v + "' (must be zstd, lz4 or none)");
+    }
+    if (auto v = scalar("policy")) {
+      if (*v == "block" || *v == "drop") r.policy = *v;
+      else report(position_of(record["policy"]), "record: invalid 'policy': '" + *v + "' (must be block or drop)");
+    }
+    if (auto v = scalar("queue")) {
+      auto n = parse_int(*v);
+      if (!n || *n < 1 || *n > (1LL << 24)) report(position_of(record["queue"]), "record: invalid 'queue': '" + *v + "' (must be an integer in [1, 16777216])");
+      else r.queue = static_cast<std::size_t>(*n);
+    }
+    if (auto v = scalar("chunk_bytes")) {
+      auto n = parse_int(*v);
+      if (!n || *n < 1 || *n > (1LL << 31)) report(position_of(record["chunk_bytes"]), "record: invalid 'chunk_bytes': '" + *v + "' (must be an integer in [1, 2147483648])");
+      else r.chunk_bytes = static_cast<std::size_t>(*n);
+    }
+  }
+
+  // record.edges name outputs of the graph's stages (checked once the stages are known).
+  void check_record_edges() {
+    const RecordSettings& r = model_.record;
+    for (std::size_t i = 0; i < r.edges.size(); ++i) {
+      const std::string& name = r.edges[i];
+      const auto dot = name.rfind('.');
+      const std::string stage = name.substr(0, dot), port = name.substr(dot + 1);
+      const std::size_t s = model_.stage_index(stage);
+      if (s == std::string::npos) {
+        report(record_edge_positions_[i], "record: edge '" + name + "': unknown stage '" + stage + "'" + did_you_mean(stage, stage_ids()));
+        continue;
+      }
+      const StageModel& st = model_.stages[s];
+      if (st.descriptor == nullptr) continue;  // its type is unknown: reported already
+      std::vector<std::string> outputs;
+      for (const auto& o : st.contract.outputs) outputs.push_back(o.name);
+      if (std::find(outputs.begin(), outputs.end(), port) == outputs.end()) {
+        report(record_edge_positions_[i], "record: edge '" + name + "': stage '" + stage + "' (" + st.type + ") has no output '" + port + "'" +
+                                              did_you_mean(port, outputs) + " (its outputs: " + (outputs.empty() ? std::string("none") : join(outputs)) + ")");
+      }
     }
   }
 
@@ -934,6 +1017,7 @@ class Loader {
   const LoadOptions& options_;
   std::vector<Diagnostic>& diagnostics_;
   std::vector<Override> overrides_;
+  std::vector<Position> record_edge_positions_;  // of each record.edges entry kept
   GraphModel model_;
   Position context_{1, 1};  // where the stage being read starts, for diagnostics without a mark
 };

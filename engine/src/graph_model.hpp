@@ -54,6 +54,18 @@ struct DdsSettings {
   std::uint64_t max_message_bytes = 8u << 20;
 };
 
+/// The graph file's `record:` section (README "Recording and replaying"); RunOptions' record fields.
+struct RecordSettings {
+  bool present = false;
+  Position position;  // of the `record` key
+  std::string path;
+  std::vector<std::string> edges;
+  std::string compression = "zstd";
+  std::string policy = "block";
+  std::size_t queue = 4096;
+  std::size_t chunk_bytes = 1u << 20;
+};
+
 struct StageModel {
   std::string id;
   std::size_t graph_index = 0;  // index in the whole graph (what Header::origin holds)
@@ -92,6 +104,7 @@ struct GraphModel {
   std::vector<EdgeModel> edges;
   std::vector<std::string> graph_stage_ids;  // every stage id of the whole graph, by graph_index
   DdsSettings dds;
+  RecordSettings record;
   /// Descriptors made for single stages of this model (core.replay's, typed by its recording); stages
   /// point into them, copies of the model share them.
   std::vector<std::shared_ptr<const StageDescriptor>> owned_descriptors;

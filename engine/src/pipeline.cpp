@@ -81,7 +81,40 @@ std::vector<std::string> Pipeline::partitions() const {
   return {names.begin(), names.end()};
 }
 
-RunResult Pipeline::run(const RunOptions& options) {
+bool Pipeline::apply_record_section(RunOptions& options) const {
+  const detail::RecordSettings& r = impl_->model.record;
+  if (!r.present) return false;
+  options.record_path = r.path;
+  options.record_edges = r.edges;
+  options.record_compression = r.compression;
+  options.record_policy = r.policy;
+  options.record_queue = r.queue;
+  options.record_chunk_bytes = r.chunk_bytes;
+  return true;
+}
+
+RunResult Pipeline::run(const RunOptions& given) {
+  RunOptions from_graph;
+  // A partition run leaves the section out: every partition would write the same file (--record FILE
+  // records one partition's process).
+  const bool graph_records = given.record_path.empty() && given.record_from_graph && impl_->model.record.present && given.partition.empty();
+  if (graph_records) {
+    from_graph = given;
+    apply_record_section(from_graph);
+  }
+  const RunOptions& options = graph_records ? from_graph : given;
+  if (!options.record_path.empty() && !options.replay_path.empty()) {
+    std::error_code ec;
+    if (std::filesystem::weakly_canonical(options.record_path, ec) == std::filesystem::weakly_canonical(options.replay_path, ec)) {
+      RunResult failed;
+      failed.outcome = RunResult::Outcome::kFailed;
+      failed.error = "the recording " + options.record_path + (graph_records ? " (the graph's record: section)" : "") +
+                     " would overwrite the file being replayed: record to another file (--record) or not at all (--no-record)";
+      std::lock_guard lock(impl_->mutex);
+      impl_->stops_before_start = 0;
+      return failed;
+    }
+  }
   // Stops requested before this call (between loading and running, as a SIGINT may come) count for
   // this run; they are cleared when it ends, so a later run starts afresh.
   const detail::GraphModel* model = &impl_->model;

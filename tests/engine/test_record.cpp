@@ -325,6 +325,107 @@ TEST(RecordEdges, NamedPortsOnlyAndBadNamesAreClearErrors) {
   EXPECT_NE(r.error.find("'y.out' names no stage"), std::string::npos) << r.error;
 }
 
+TEST(RecordSection, TheGraphFileRecordsItsRunsAndTheCommandLineOverridesItKeyByKey) {
+  Collector::instance().clear();
+  const auto path = kTmp / "section.mcap";
+  std::filesystem::remove(path);
+  const std::string graph = std::string(kGraph) + "record: {path: '" + path.string() + "', edges: [x.out], compression: lz4, queue: 8, chunk_bytes: 512}\n";
+  auto p = Pipeline::from_string(graph, "<test>", test::test_registry());
+  RunResult r = p->run(test::options_with(2));
+  ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  EXPECT_EQ(r.record_path, path.string());
+  EXPECT_EQ(r.record_messages, 300u);
+  ReadBack b = read_back(path);
+  ASSERT_EQ(b.by_topic.size(), 1u) << "only the edges the section lists";
+  EXPECT_EQ(b.by_topic.begin()->first, "x.out");
+  ASSERT_EQ(b.scan.compressions.size(), 1u);
+  EXPECT_EQ(b.scan.compressions.begin()->first, "lz4");
+  EXPECT_GT(b.scan.chunks, 20u) << "512-byte chunks";
+  // record_from_graph = false (--no-record): no file.
+  std::filesystem::remove(path);
+  RunOptions off = test::options_with(2);
+  off.record_from_graph = false;
+  r = p->run(off);
+  ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  EXPECT_TRUE(r.record_path.empty());
+  EXPECT_FALSE(std::filesystem::exists(path));
+  // A path given to run() replaces the whole section (the CLI merges key by key, below).
+  const auto other = kTmp / "section_other.mcap";
+  RunOptions given = test::options_with(2);
+  given.record_path = other.string();
+  r = p->run(given);
+  ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  EXPECT_FALSE(std::filesystem::exists(path));
+  EXPECT_EQ(read_back(other).by_topic.size(), 2u) << "every consumed edge: the section's edges were not applied";
+  // apply_record_section fills the options from the file.
+  RunOptions filled;
+  ASSERT_TRUE(p->apply_record_section(filled));
+  EXPECT_EQ(filled.record_path, path.string());
+  EXPECT_EQ(filled.record_edges, std::vector<std::string>{"x.out"});
+  EXPECT_EQ(filled.record_compression, "lz4");
+  EXPECT_EQ(filled.record_policy, "block");
+  EXPECT_EQ(filled.record_queue, 8u);
+  EXPECT_EQ(filled.record_chunk_bytes, 512u);
+  RunOptions none;
+  EXPECT_FALSE(Pipeline::from_string(kGraph, "<test>", test::test_registry())->apply_record_section(none));
+
+  // The command line: --record-compression overrides that key alone; --no-record turns it off.
+  std::ofstream(kTmp / "section.yaml") << "plugins: [sgflow_core]\nstages:\n  n: {type: core.counter, params: {count: 50}}\n"
+                                          "  x: {type: core.affine, params: {scale: 3}, inputs: {in: n.out}}\n"
+                                          "  s: {type: core.jsonl_writer, params: {path: section_out.jsonl}, inputs: {in: x.out}}\n"
+                                          "record: {path: section_cli.mcap, edges: [n.out], compression: lz4}\n";
+  const auto cli_file = kTmp / "section_cli.mcap";
+  std::filesystem::remove(cli_file);
+  Cli c = sgflow_cli("run section.yaml --quiet --no-stats --record-compression none");
+  ASSERT_EQ(c.code, 0) << c.err;
+  b = read_back(cli_file);
+  ASSERT_EQ(b.by_topic.size(), 1u);
+  EXPECT_EQ(b.by_topic.begin()->first, "n.out") << "the section's edges";
+  EXPECT_EQ(b.scan.compressions.begin()->first, "") << "the command line's compression (none)";
+  c = sgflow_cli("run section.yaml --quiet --no-stats --record section_flag.mcap");
+  ASSERT_EQ(c.code, 0) << c.err;
+  b = read_back(kTmp / "section_flag.mcap");
+  ASSERT_EQ(b.by_topic.size(), 1u);
+  EXPECT_EQ(b.scan.compressions.begin()->first, "lz4") << "the section's compression, the command line's path";
+  std::filesystem::remove(cli_file);
+  c = sgflow_cli("run section.yaml --quiet --no-stats --no-record");
+  ASSERT_EQ(c.code, 0) << c.err;
+  EXPECT_FALSE(std::filesystem::exists(cli_file));
+  c = sgflow_cli("run section.yaml --no-record --record x.mcap");
+  EXPECT_EQ(c.code, 2) << "--no-record excludes --record";
+  // Replaying a recording into the graph that made it: the section would overwrite the file replayed.
+  c = sgflow_cli("run section.yaml --quiet --record section_cli.mcap");
+  ASSERT_EQ(c.code, 0) << c.err;
+  c = sgflow_cli("run section.yaml --quiet --replay section_cli.mcap --from x");
+  EXPECT_EQ(c.code, 1);
+  EXPECT_NE(c.err.find("would overwrite the file being replayed"), std::string::npos) << c.err;
+  EXPECT_EQ(read_back(cli_file).by_topic.at("n.out").size(), 50u) << "the recording is intact";
+  c = sgflow_cli("run section.yaml --quiet --no-stats --replay section_cli.mcap --from x --no-record");
+  EXPECT_EQ(c.code, 0) << c.err;
+}
+
+TEST(RecordSection, MistakesAreReportedWithTheirLine) {
+  auto errors = [](const std::string& section) {
+    try {
+      Pipeline::from_string(std::string(kGraph) + section, "g.yaml", test::test_registry());
+    } catch (const ValidationError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(loaded)");
+  };
+  EXPECT_NE(errors("record: {path: a.mcap, compresion: lz4}\n").find("g.yaml:7:24: record: unknown key 'compresion'; did you mean 'compression'?"),
+            std::string::npos)
+      << errors("record: {path: a.mcap, compresion: lz4}\n");
+  EXPECT_NE(errors("record: {path: a.mcap, edges: [x.outt]}\n").find("g.yaml:7:32: record: edge 'x.outt': stage 'x' (core.affine) has no output 'outt'; did you mean 'out'? (its outputs: out)"),
+            std::string::npos)
+      << errors("record: {path: a.mcap, edges: [x.outt]}\n");
+  EXPECT_NE(errors("record: {path: a.mcap, edges: [y.out]}\n").find("record: edge 'y.out': unknown stage 'y'"), std::string::npos);
+  EXPECT_NE(errors("record: {edges: [x.out]}\n").find("record: 'path' (the MCAP file to write) is required"), std::string::npos);
+  EXPECT_NE(errors("record: {path: a.mcap, policy: sometimes}\n").find("record: invalid 'policy': 'sometimes' (must be block or drop)"), std::string::npos);
+  EXPECT_NE(errors("record: {path: a.mcap, queue: 0}\n").find("record: invalid 'queue': '0'"), std::string::npos);
+  EXPECT_NE(errors("record: a.mcap\n").find("'record' must be a mapping"), std::string::npos);
+}
+
 TEST(RecordFiles, CutFilesReadUpToTheirLastCompleteChunk) {
   const auto path = kTmp / "cut_source.mcap";
   std::ofstream(kTmp / "cut.yaml") << "stages:\n  n: {type: core.counter, params: {count: 200}}\n"

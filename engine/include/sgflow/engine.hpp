@@ -126,8 +126,12 @@ struct RunOptions {
   /// DDS domain of a partition run; -1: the graph's dds.domain (default 0). `--all-partitions` picks
   /// a free one per run when the graph sets none, so runs on one host stay apart.
   int dds_domain = -1;
-  /// Record to this MCAP file (empty: no recording); see README.md "Recording and replaying".
+  /// Record to this MCAP file (empty: no recording, unless the graph file has a `record:` section);
+  /// see README.md "Recording and replaying".
   std::string record_path;
+  /// With record_path empty, the graph file's `record:` section (if any) records the run; false: no
+  /// recording whatever the file says (`sgflow run --no-record`).
+  bool record_from_graph = true;
   /// Ports to record, "stage.port"; empty: every output port that has a consumer.
   std::vector<std::string> record_edges;
   std::string record_compression = "zstd";  ///< chunk compression: "zstd", "lz4" or "none"
@@ -215,6 +219,10 @@ class Pipeline {
 
   /// Runs to completion (or until request_stop / an error). May be called again for a fresh run.
   RunResult run(const RunOptions& options = {});
+  /// Sets every record_* field of `options` from the graph file's `record:` section (path, edges,
+  /// compression, policy, queue, chunk_bytes; the defaults for keys it leaves out). False, and
+  /// `options` untouched, when the file has no such section.
+  bool apply_record_section(RunOptions& options) const;
   /// Thread-safe: stops the sources; the graph drains and run() returns kInterrupted. A second call
   /// abandons queued messages.
   void request_stop();
