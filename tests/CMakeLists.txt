@@ -105,6 +105,11 @@ add_test(NAME replay.golden_tabletop COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/repl
          WORKING_DIRECTORY ${SGFLOW_GRAPH_RUN_DIR})
 set_tests_properties(replay.golden_tabletop PROPERTIES LABELS "graphs;replay" TIMEOUT 300)
 
+# The Foxglove view of a recording: foxglove::CompressedImage channels beside the image edges.
+add_test(NAME record.foxglove_view COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/record_viewer_test.sh $<TARGET_FILE:sgflow_cli> ${PROJECT_SOURCE_DIR}
+         WORKING_DIRECTORY ${SGFLOW_GRAPH_RUN_DIR})
+set_tests_properties(record.foxglove_view PROPERTIES LABELS "graphs;replay" TIMEOUT 300)
+
 # Recordings read by the reference TypeScript MCAP reader and Foxglove's OMG IDL/CDR decoder, and a file
 # written by @mcap/core read back by sgflow (tests/oracle/mcap/README.md). Skipped (77) without Node.js
 # or its npm packages, which .ci/setup installs.

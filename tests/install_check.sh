@@ -59,6 +59,14 @@ if [[ $lines != 20 || $first != *'"value":0}'* || $last != *'"value":9}'* ]]; th
 fi
 echo "graph: $lines clamped values through the installed sgflow and the template plugin"
 
+# The recorder's Foxglove view through the installed sgflow: it finds lib/sgflow/viewers/ of the install.
+src=$(cd "$(dirname "$0")/.." && pwd)
+(cd "$work" && env -u SGFLOW_PLUGIN_PATH "$prefix/bin/sgflow" run "$src/graphs/tabletop_perception.yaml" --quiet --no-stats \
+  --set world.views=1 --record view.mcap --record-edges world.frames --record-viewer foxglove)
+"$prefix/bin/sgflow" record info "$work/view.mcap" | grep -q "world.frames/image *foxglove::CompressedImage *1 " ||
+  { echo "the installed sgflow wrote no Foxglove view"; "$prefix/bin/sgflow" record info "$work/view.mcap"; exit 1; }
+echo "record: a Foxglove image channel through the installed sgflow and its viewers/ library"
+
 # Python stages through the installed sgflow (when the build has them): a py: entry beside a graph, run
 # by the installed CLI, and the installed package imported by Debian's python3.
 pydir=$(find "$prefix/lib" -type d -path '*/sgflow/python' | head -n 1)

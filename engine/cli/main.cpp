@@ -138,7 +138,7 @@ std::string join_names(const std::vector<std::string>& names) {
 /// Which recording options the command line gave: they override the graph file's `record:` section
 /// one by one (the others keep the section's values).
 struct RecordFlags {
-  bool path = false, edges = false, compression = false, policy = false, queue = false, chunk_bytes = false;
+  bool path = false, edges = false, compression = false, policy = false, queue = false, chunk_bytes = false, viewer = false;
   bool no_record = false;
 };
 
@@ -156,6 +156,7 @@ int cmd_run(const std::string& file, const Common& common, sgflow::RunOptions op
       if (flags.policy) section.record_policy = options.record_policy;
       if (flags.queue) section.record_queue = options.record_queue;
       if (flags.chunk_bytes) section.record_chunk_bytes = options.record_chunk_bytes;
+      if (flags.viewer) section.record_viewer = options.record_viewer;
       options = std::move(section);
     }
   }
@@ -620,6 +621,9 @@ int run_command(int argc, char** argv) {
   run->add_option("--record-queue", options.record_queue, "Messages the recorder's queue holds")->capture_default_str()->check(CLI::PositiveNumber);
   run->add_option("--record-chunk-bytes", options.record_chunk_bytes, "Uncompressed bytes per chunk (a killed run keeps its complete chunks)")
       ->capture_default_str()->check(CLI::PositiveNumber);
+  run->add_option("--record-viewer", options.record_viewer,
+                  "foxglove: image edges also as foxglove::CompressedImage channels (JPEG), which Foxglove shows")
+      ->check(CLI::IsMember({"foxglove", ""}));
   bool no_record = false;
   run->add_flag("--no-record", no_record, "Do not record, whatever the graph file's record: section says")->excludes("--record");
 
@@ -758,6 +762,7 @@ int run_command(int argc, char** argv) {
     given.policy = run->count("--record-policy") > 0;
     given.queue = run->count("--record-queue") > 0;
     given.chunk_bytes = run->count("--record-chunk-bytes") > 0;
+    given.viewer = run->count("--record-viewer") > 0;
     given.no_record = no_record;
     return cmd_run(file, common, options, !no_stats, given);
   }

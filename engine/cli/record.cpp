@@ -31,6 +31,7 @@ std::string seconds(std::uint64_t ns) {
 }
 
 std::string type_of(const McapChannelInfo& ch) {
+  if (detail::is_view_channel(ch)) return ch.metadata.at("sgflow.view");
   const auto it = ch.metadata.find("sgflow.type");
   return it == ch.metadata.end() ? std::string("?") : it->second;
 }
@@ -56,7 +57,12 @@ void summarise(nlohmann::ordered_json& j) {
 int record_info(const std::string& path) {
   detail::McapScan scan;
   try {
-    scan = detail::scan_mcap(path, detail::check_recorded_channel, [](const detail::McapMessageView&) { return true; });
+    scan = detail::scan_mcap(
+        path,
+        [](const McapChannelInfo& ch, const McapSchemaInfo* schema) {
+          if (!detail::is_view_channel(ch)) detail::check_recorded_channel(ch, schema);
+        },
+        [](const detail::McapMessageView&) { return true; });
   } catch (const detail::McapError& e) {
     std::fprintf(stderr, "sgflow: error: %s\n", e.what());
     return exit_code::kFailed;
@@ -100,7 +106,7 @@ int record_cat(const std::string& path, const std::string& channel, long long li
         [&](const McapChannelInfo& ch, const McapSchemaInfo* schema) {
           topics += (topics.empty() ? "" : ", ") + ch.topic;
           if (ch.topic != channel) return;
-          detail::check_recorded_channel(ch, schema);
+          if (!detail::is_view_channel(ch)) detail::check_recorded_channel(ch, schema);
           found = true;
         },
         [&](const detail::McapMessageView& m) {
@@ -108,6 +114,19 @@ int record_cat(const std::string& path, const std::string& channel, long long li
           if (limit >= 0 && printed >= limit) {
             limited = true;
             return false;
+          }
+          if (detail::is_view_channel(*m.channel)) {  // a foxglove::CompressedImage of the viewer
+            const detail::CompressedImage image = detail::decode_compressed_image(m);
+            nlohmann::ordered_json data = full ? nlohmann::ordered_json(image.data) : nlohmann::ordered_json{{"size", image.data.size()}};
+            nlohmann::ordered_json line{{"log_time", m.log_time},
+                                        {"sequence", m.sequence},
+                                        {"message", {{"timestamp", {{"sec", image.sec}, {"nsec", image.nsec}}},
+                                                     {"frame_id", image.frame_id},
+                                                     {"data", std::move(data)},
+                                                     {"format", image.format}}}};
+            std::printf("%s\n", line.dump().c_str());
+            ++printed;
+            return true;
           }
           const TypeInfo* type = detail::find_message_type(type_of(*m.channel));
           if (type == nullptr) throw detail::McapError("channel '" + channel + "': type " + type_of(*m.channel) + " is unknown to this build");

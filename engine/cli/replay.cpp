@@ -47,11 +47,13 @@ Channels read_channels(const std::string& path, std::vector<std::string>* order)
   const auto scan = detail::scan_mcap(
       path,
       [&](const detail::McapChannelInfo& ch, const detail::McapSchemaInfo* schema) {
+        if (detail::is_view_channel(ch)) return;  // a viewer's channel (foxglove images): not an edge
         detail::check_recorded_channel(ch, schema);
         out[ch.topic].type = ch.metadata.at("sgflow.type");
         if (order != nullptr) order->push_back(ch.topic);
       },
       [&](const detail::McapMessageView& m) {
+        if (detail::is_view_channel(*m.channel)) return true;
         Channel& c = out[m.channel->topic];
         c.data.emplace_back(m.data);
         c.log_times.push_back(m.log_time);

@@ -367,7 +367,7 @@ class Loader {
   }
 
   void parse_record(const YAML::Node& record) {
-    static const std::vector<std::string> keys{"path", "edges", "compression", "policy", "queue", "chunk_bytes"};
+    static const std::vector<std::string> keys{"path", "edges", "compression", "policy", "queue", "chunk_bytes", "viewer"};
     if (!record.IsMap()) {
       report(position_of(record), "'record' must be a mapping (" + join(keys) + ")");
       return;
@@ -407,6 +407,10 @@ class Loader {
     if (auto v = scalar("compression")) {
       if (*v == "zstd" || *v == "lz4" || *v == "none") r.compression = *v;
       else report(position_of(record["compression"]), "record: invalid 'compression': '" + *v + "' (must be zstd, lz4 or none)");
+    }
+    if (auto v = scalar("viewer")) {
+      if (*v == "foxglove" || *v == "none") r.viewer = *v == "none" ? "" : *v;
+      else report(position_of(record["viewer"]), "record: invalid 'viewer': '" + *v + "' (must be foxglove or none)");
     }
     if (auto v = scalar("policy")) {
       if (*v == "block" || *v == "drop") r.policy = *v;

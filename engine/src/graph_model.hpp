@@ -64,6 +64,7 @@ struct RecordSettings {
   std::string policy = "block";
   std::size_t queue = 4096;
   std::size_t chunk_bytes = 1u << 20;
+  std::string viewer;  // "" or "foxglove"
 };
 
 struct StageModel {

@@ -90,6 +90,7 @@ bool Pipeline::apply_record_section(RunOptions& options) const {
   options.record_policy = r.policy;
   options.record_queue = r.queue;
   options.record_chunk_bytes = r.chunk_bytes;
+  options.record_viewer = r.viewer;
   return true;
 }
 

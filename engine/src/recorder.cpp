@@ -9,8 +9,11 @@
 #include <algorithm>
 #include <array>
 #include <cstdio>
+#include <filesystem>
 #include <set>
 #include <stdexcept>
+
+#include <dlfcn.h>
 
 namespace sgflow::detail {
 
@@ -19,7 +22,30 @@ using eprosima::fastcdr::FastBuffer;
 
 namespace {
 constexpr std::size_t kEnvelopeBytes = 4 + 40;  // encapsulation, then the envelope (as dds_transport.cpp)
+constexpr int kViewJpegQuality = 85;
+
+// foxglove::CompressedImage in OMG IDL, with the Time it uses: the field names, types and order of the
+// public Foxglove schema (docs.foxglove.dev, "CompressedImage"; @foxglove/schemas), self-contained as
+// an MCAP omgidl schema must be.
+constexpr const char* kFoxgloveImageIdl = R"(module foxglove {
+struct Time {
+  uint32 sec;
+  uint32 nsec;
+};
+// A compressed image
+struct CompressedImage {
+  Time timestamp;       // sgflow: the header stamp (steady clock)
+  string frame_id;      // sgflow: the camera frame of the RgbdFrame (camera_in_base.child)
+  sequence<uint8> data; // the JPEG bytes
+  string format;        // "jpeg"
+};
+};
+)";
+
+std::filesystem::path viewer_library() {
+  return std::filesystem::path(PluginRegistry::default_plugin_dir()).parent_path() / "viewers" / "libsgflow_foxglove.so";
 }
+}  // namespace
 
 Recorder::Recorder(const GraphModel& model, const RunOptions& options)
     : path_(options.record_path), graph_name_(model.name), run_id_(options.run_id), log_(options.log), quiet_(options.quiet) {
@@ -32,6 +58,31 @@ Recorder::Recorder(const GraphModel& model, const RunOptions& options)
     throw std::runtime_error("--record-compression must be zstd, lz4 or none, not '" + options.record_compression + "'");
   }
   capacity_ = std::max<std::size_t>(1, options.record_queue);
+  if (options.record_viewer == "foxglove") {
+    const std::string lib = viewer_library().string();
+    if (!std::filesystem::exists(lib)) {
+      throw std::runtime_error("record viewer foxglove needs " + lib + ", which this build or install does not have");
+    }
+    dlerror();
+    void* handle = dlopen(lib.c_str(), RTLD_NOW | RTLD_LOCAL | RTLD_NODELETE);
+    if (handle == nullptr) {
+      const char* why = dlerror();
+      throw std::runtime_error(lib + ": cannot be loaded: " + (why ? why : "unknown error"));
+    }
+    using Types = const char* (*)();
+    auto types = reinterpret_cast<Types>(dlsym(handle, "sgflow_foxglove_view_types"));
+    view_ = std::make_unique<View>();
+    view_->jpeg = reinterpret_cast<decltype(View::jpeg)>(dlsym(handle, "sgflow_foxglove_view_jpeg"));
+    if (types == nullptr || view_->jpeg == nullptr) throw std::runtime_error(lib + ": exports no sgflow_foxglove_view_types / _jpeg");
+    std::string list = types();
+    for (std::size_t at = 0; at <= list.size();) {
+      const std::size_t comma = std::min(list.find(',', at), list.size());
+      if (comma > at) view_->types.push_back(list.substr(at, comma - at));
+      at = comma + 1;
+    }
+  } else if (!options.record_viewer.empty()) {
+    throw std::runtime_error("--record-viewer must be foxglove (or empty: none), not '" + options.record_viewer + "'");
+  }
 
   port_channel_.resize(model.stages.size());
   for (std::size_t s = 0; s < model.stages.size(); ++s) port_channel_[s].assign(model.stages[s].contract.outputs.size(), -1);
@@ -106,7 +157,39 @@ bool Recorder::define(Channel& ch, const TypeInfo* type) {
                                     {"sgflow.idl_hash", hex64(type->hash)},
                                     {"sgflow.graph", graph_name_},
                                     {"sgflow.run_id", run_id_}});
+  if (view_ != nullptr && std::find(view_->types.begin(), view_->types.end(), std::string(type->name)) != view_->types.end()) {
+    if (view_->schema_id == 0) view_->schema_id = writer_.add_schema(kFoxgloveImageSchema, "omgidl", kFoxgloveImageIdl);
+    ch.view_id = writer_.add_channel(view_->schema_id, ch.topic + "/image", "cdr",
+                                     {{"sgflow.view", kFoxgloveImageSchema}, {"sgflow.view_of", ch.topic}, {"sgflow.graph", graph_name_},
+                                      {"sgflow.run_id", run_id_}});
+  }
   return true;
+}
+
+// The foxglove::CompressedImage of a recorded image: the JPEG from the view library, serialized here.
+void Recorder::write_view(Channel& ch, const Packet& packet, std::uint64_t log_time) {
+  if (ch.view_failed) return;
+  if (const char* why = view_->jpeg(packet, kViewJpegQuality, view_->jpeg_buffer, view_->frame_id); why != nullptr) {
+    ch.view_failed = true;
+    if (!quiet_) {
+      const std::string line = "[warn] recording: " + ch.topic + "/image (foxglove view): " + why + "; its images are left out";
+      if (log_) log_(line);
+      else std::fprintf(stderr, "%s\n", line.c_str());
+    }
+    return;
+  }
+  const std::string format = "jpeg";
+  buffer_.assign(4 + 8 + 4 + view_->frame_id.size() + 1 + 3 + 4 + view_->jpeg_buffer.size() + 3 + 4 + format.size() + 1, 0);
+  FastBuffer fb(buffer_.data(), buffer_.size());
+  Cdr cdr(fb, Cdr::DEFAULT_ENDIAN, Cdr::DDS_CDR);
+  cdr.serialize_encapsulation();
+  const std::uint64_t ns = log_time;
+  cdr << static_cast<std::uint32_t>(ns / 1'000'000'000u) << static_cast<std::uint32_t>(ns % 1'000'000'000u) << view_->frame_id;
+  cdr << static_cast<std::uint32_t>(view_->jpeg_buffer.size());
+  cdr.serializeArray(view_->jpeg_buffer.data(), view_->jpeg_buffer.size());
+  cdr << format;
+  writer_.add_message(ch.view_id, static_cast<std::uint32_t>(packet.header.sequence), log_time, log_time, buffer_.data(),
+                      cdr.getSerializedDataLength());
 }
 
 void Recorder::record(int channel, const Packet& packet) {
@@ -161,6 +244,7 @@ void Recorder::write(Item& item) {
   const auto stamp = static_cast<std::uint64_t>(std::max<std::int64_t>(h.stamp_ns, 0));
   writer_.add_message(ch.mcap_id, static_cast<std::uint32_t>(h.sequence), stamp, stamp, buffer_.data(), size);
   ++written_;
+  if (ch.view_id != 0) write_view(ch, item.packet, stamp);
 }
 
 std::string Recorder::close() {
@@ -234,6 +318,28 @@ RecordedMessage decode_recorded(const McapMessageView& m, const TypeInfo& type) 
                     std::to_string(bytes.size() - cdr.getSerializedDataLength()) + " bytes after its " + std::string(type.name));
   }
   return r;
+}
+
+bool is_view_channel(const McapChannelInfo& ch) { return ch.metadata.count("sgflow.view") > 0; }
+
+CompressedImage decode_compressed_image(const McapMessageView& m) {
+  std::vector<char> bytes(m.data.begin(), m.data.end());
+  FastBuffer fb(bytes.data(), bytes.size());
+  Cdr cdr(fb, Cdr::DEFAULT_ENDIAN, Cdr::DDS_CDR);
+  CompressedImage image;
+  try {
+    cdr.read_encapsulation();
+    std::uint32_t size = 0;
+    cdr >> image.sec >> image.nsec >> image.frame_id >> size;
+    if (size > bytes.size()) throw std::runtime_error("data claims " + std::to_string(size) + " bytes");
+    image.data.resize(size);
+    cdr.deserializeArray(image.data.data(), size);
+    cdr >> image.format;
+  } catch (const std::exception& e) {
+    throw McapError("channel '" + m.channel->topic + "': the message with log time " + std::to_string(m.log_time) +
+                    " does not decode as " + kFoxgloveImageSchema + ": " + e.what());
+  }
+  return image;
 }
 
 std::int64_t recorded_stamp(const McapMessageView& m) {

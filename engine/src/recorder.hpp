@@ -13,6 +13,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -47,9 +48,20 @@ class Recorder {
     std::string topic;
     const TypeInfo* type = nullptr;  // null until the first message on an "any" port
     std::uint16_t mcap_id = 0;       // 0 until defined in the writer
+    std::uint16_t view_id = 0;       // its foxglove::CompressedImage channel (record viewer foxglove), or 0
     std::uint64_t edge_sequence = 0;
     bool unrecordable = false;
+    bool view_failed = false;        // warned once: its images are not in the view
   };
+  /// The Foxglove view library (lib/sgflow/viewers/libsgflow_foxglove.so), when a run asks for it.
+  struct View {
+    std::vector<std::string> types;
+    const char* (*jpeg)(const Packet&, int, std::vector<unsigned char>&, std::string&) = nullptr;
+    std::uint16_t schema_id = 0;
+    std::vector<unsigned char> jpeg_buffer;
+    std::string frame_id;
+  };
+  void write_view(Channel& ch, const Packet& packet, std::uint64_t log_time);
   struct Item {
     int channel;
     Packet packet;
@@ -76,6 +88,7 @@ class Recorder {
   std::uint64_t file_bytes_ = 0;
   std::string error_;  // guarded by mutex_
   std::vector<char> buffer_;
+  std::unique_ptr<View> view_;
   std::function<void(std::string_view)> log_;
   bool quiet_ = false;
 };
@@ -97,6 +110,19 @@ struct RecordedMessage {
   std::uint64_t edge_sequence = 0;
 };
 RecordedMessage decode_recorded(const McapMessageView& message, const TypeInfo& type);
+
+/// Channels the recorder adds for viewers (`record viewer foxglove`): metadata `sgflow.view` names the
+/// view's schema, `sgflow.view_of` the recorded channel they show. Replays and checks leave them out.
+bool is_view_channel(const McapChannelInfo& channel);
+inline constexpr const char* kFoxgloveImageSchema = "foxglove::CompressedImage";
+
+/// A foxglove::CompressedImage message of a view channel, decoded (`record cat`).
+struct CompressedImage {
+  std::uint32_t sec = 0, nsec = 0;
+  std::string frame_id, format;
+  std::vector<std::uint8_t> data;
+};
+CompressedImage decode_compressed_image(const McapMessageView& message);
 
 /// The header stamp of a recorded message, read from its envelope alone (the log time is that stamp
 /// clamped at 0, since MCAP's log times are unsigned). Throws McapError naming the channel when the

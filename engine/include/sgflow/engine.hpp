@@ -140,6 +140,9 @@ struct RunOptions {
   std::string record_policy = "block";
   std::size_t record_queue = 4096;             ///< messages the writer's queue holds
   std::size_t record_chunk_bytes = 1u << 20;   ///< a chunk is written once its records reach this size
+  /// "foxglove": image edges (sgflow.msg.RgbdFrame) also get a foxglove::CompressedImage channel (JPEG)
+  /// that Foxglove shows; "": none.
+  std::string record_viewer;
   /// Replay (README.md "Recording and replaying"): run only the stages `replay_from` names and those
   /// downstream of them, fed on the edges that enter them by the messages this MCAP file recorded
   /// there, headers included. Empty: no replay.

@@ -107,6 +107,9 @@ def compare_with_oracle(sgflow, path):
     total = 0
     for topic, (type_name, n) in counts.items():
         ch = summary["channels"][topic]
+        if type_name == "foxglove::CompressedImage":
+            total += compare_view(sgflow, path, topic, ch, n, summary, messages)
+            continue
         if ch["metadata"].get("sgflow.type") != type_name or ch["encoding"] != "cdr":
             fail(f"{path}: channel {topic}: oracle sees type {ch['metadata'].get('sgflow.type')} ({ch['encoding']}), sgflow {type_name}")
         if ch["schema"] != "sgflow::edge::" + type_name.split(".", 1)[1].replace(".", "_"):
@@ -131,6 +134,49 @@ def compare_with_oracle(sgflow, path):
     print(f"same  {os.path.basename(path)}: {len(counts)} channels, {total} messages, {summary['chunks']} chunks "
           f"({', '.join(summary['compressions'])}), every field as sgflow decodes it")
     return total
+
+
+def compare_view(sgflow, path, topic, ch, n, summary, messages):
+    """A Foxglove view channel: a foxglove::CompressedImage per recorded frame, as @foxglove/schemas
+    defines it, whose JPEG shows the frame's RGB."""
+    source = ch["metadata"].get("sgflow.view_of")
+    if ch["schema"] != "foxglove::CompressedImage" or ch["encoding"] != "cdr" or source is None or topic != source + "/image":
+        fail(f"{path}: view channel {topic}: schema {ch['schema']}, encoding {ch['encoding']}, view of {source}")
+    ours = cat(sgflow, path, topic)
+    theirs = [m for m in messages if m["topic"] == topic]
+    frames = cat(sgflow, path, source)
+    if not (len(ours) == len(theirs) == len(frames) == n == summary["counts"].get(topic, 0)):
+        fail(f"{path}: view channel {topic}: record cat {len(ours)}, oracle {len(theirs)}, frames {len(frames)}, info {n}")
+    try:
+        import cv2
+        import numpy
+    except ImportError:
+        cv2 = None
+        print("note: python3-opencv is missing: the JPEG images are not compared with the frames")
+    for i, (a, b, frame) in enumerate(zip(ours, theirs, frames)):
+        d = (same(a["message"], b["value"], "message") or same(a["message"], b["official"], "message (official schema)")
+             or same(a["log_time"], b["log_time"], "log_time") or same(a["log_time"], frame["log_time"], "log_time of the frame"))
+        if d:
+            fail(f"{path}: view channel {topic}, message {i}: {d}")
+        m = a["message"]
+        stamp = int(frame["header"]["stamp_ns"])
+        if m["format"] != "jpeg" or m["timestamp"] != {"sec": stamp // 10**9, "nsec": stamp % 10**9}:
+            fail(f"{path}: view channel {topic}, message {i}: format {m['format']}, timestamp {m['timestamp']} for stamp {stamp}")
+        if m["frame_id"] != frame["message"]["camera_in_base"]["child"]:
+            fail(f"{path}: view channel {topic}, message {i}: frame_id {m['frame_id']}")
+        if cv2 is not None:
+            f = frame["message"]
+            w, h = f["intrinsics"]["width"], f["intrinsics"]["height"]
+            bgr = cv2.imdecode(numpy.array(m["data"], dtype=numpy.uint8), cv2.IMREAD_COLOR)
+            if bgr is None or bgr.shape != (h, w, 3):
+                fail(f"{path}: view channel {topic}, message {i}: the data is not a {w}x{h} JPEG")
+            rgb = numpy.array(f["rgb"], dtype=numpy.int16).reshape(h, w, 3)
+            error = float(numpy.abs(bgr[:, :, ::-1].astype(numpy.int16) - rgb).mean())
+            if error > 3.0:
+                fail(f"{path}: view channel {topic}, message {i}: the JPEG differs from the frame's RGB by {error:.2f} levels on average")
+            print(f"same  {os.path.basename(path)}: {topic} message {i}: {len(m['data'])}-byte JPEG of the {w}x{h} frame, "
+                  f"mean error {error:.2f} levels")
+    return n
 
 
 def main():
@@ -163,6 +209,11 @@ def main():
             fail(f"the comparison does not see a changed {path}")
     for f in files:
         compare_with_oracle(sgflow, f)
+    # The Foxglove view: foxglove::CompressedImage channels beside the frames.
+    view = os.path.join(work, "perception_foxglove.mcap")
+    run([sgflow, "run", os.path.join(repo, "graphs/tabletop_perception.yaml"), "--quiet", "--set", "world.views=2",
+         "--record", view, "--record-viewer", "foxglove"], cwd=work)
+    compare_with_oracle(sgflow, view)
 
     # The converse: files written by @mcap/core, read by sgflow.
     for template in (files[0], files[1]):

@@ -7,7 +7,8 @@
 // stream with every CRC checked (McapStreamReader); both must give the same messages. Every message is
 // decoded from the schema embedded in the file (its omgidl text, root type = the schema's name) and
 // printed as one JSON line: {"topic", "log_time", "schema", "value"}, with typed arrays as plain arrays
-// and 64-bit integers as decimal strings. The last line is {"summary": {...}} with the per-topic counts
+// and 64-bit integers as decimal strings; a foxglove::CompressedImage message (the recorder's Foxglove
+// view) also as "official", decoded with the definition from @foxglove/schemas. The last line is {"summary": {...}} with the per-topic counts
 // and the statistics record. Exit 1 with a message on any error.
 "use strict";
 
@@ -16,6 +17,19 @@ const { McapIndexedReader, McapStreamReader } = require("@mcap/core");
 const { loadDecompressHandlers } = require("@mcap/support");
 const { parseIDL } = require("@foxglove/omgidl-parser");
 const { MessageReader } = require("@foxglove/omgidl-serialization");
+const { foxgloveMessageSchemas } = require("@foxglove/schemas/internal");
+const { generateOmgIdl } = require("@foxglove/schemas/dist/internal/generateOmgIdl");
+
+// foxglove::CompressedImage as @foxglove/schemas generates it, with the Time it includes inlined
+// (Foxglove's omgidl Time: uint32 sec, uint32 nsec). Messages of a channel with that schema name are
+// also decoded with this official definition, not only with the one the file embeds.
+const officialImageReader = new MessageReader(
+  "foxglove::CompressedImage",
+  parseIDL(
+    "module foxglove { struct Time { uint32 sec; uint32 nsec; }; };\n" +
+      generateOmgIdl(foxgloveMessageSchemas.CompressedImage).replace(/^#include .*$/m, ""),
+  ),
+);
 
 function plain(value) {
   if (typeof value === "bigint") return value.toString();
@@ -95,9 +109,9 @@ async function main() {
     const e = list.shift();
     const value = plain(readerOf(e.schema).readMessage(s.data));
     counts[e.channel.topic] = (counts[e.channel.topic] || 0) + 1;
-    process.stdout.write(
-      JSON.stringify({ topic: e.channel.topic, log_time: s.logTime.toString(), schema: e.schema.name, value }) + "\n",
-    );
+    const line = { topic: e.channel.topic, log_time: s.logTime.toString(), schema: e.schema.name, value };
+    if (e.schema.name === "foxglove::CompressedImage") line.official = plain(officialImageReader.readMessage(s.data));
+    process.stdout.write(JSON.stringify(line) + "\n");
   }
   const channels = {};
   for (const ch of indexed.channelsById.values()) {
