@@ -65,7 +65,7 @@ find_package(zstd 1.4 REQUIRED)
 # ... and lz4 (the LZ4 frame format): Debian's liblz4-dev ships a pkg-config file, no CMake config.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4>=1.9)
-find_package(ZLIB REQUIRED)  # its crc32 for MCAP's CRC fields
+pkg_check_modules(ISAL REQUIRED IMPORTED_TARGET libisal>=2.30)  # Intel ISA-L: the CRC-32 of MCAP's chunks
 # The stage families' own dependencies (never included by the public engine headers).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(embree 3.13 REQUIRED)

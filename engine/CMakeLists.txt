@@ -34,7 +34,7 @@ target_include_directories(sgflow_sdk PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_definitions(sgflow_sdk PUBLIC SGFLOW_VERSION_STRING="${PROJECT_VERSION}")
 set_source_files_properties(${SGFLOW_IDL_SCHEMAS_CPP} PROPERTIES INCLUDE_DIRECTORIES ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(sgflow_sdk PUBLIC Threads::Threads PRIVATE yaml-cpp fastrtps fastcdr zstd::libzstd_shared PkgConfig::LZ4 ZLIB::ZLIB ${CMAKE_DL_LIBS})
+target_link_libraries(sgflow_sdk PUBLIC Threads::Threads PRIVATE yaml-cpp fastrtps fastcdr zstd::libzstd_shared PkgConfig::LZ4 PkgConfig::ISAL ${CMAKE_DL_LIBS})
 
 add_executable(sgflow_cli cli/main.cpp cli/record.cpp cli/replay.cpp ${SGFLOW_MSG_TYPES_CPP} bench/engine_bench.cpp bench/dds_bench.cpp bench/record_bench.cpp)
 target_include_directories(sgflow_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -15,7 +15,9 @@
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -51,20 +53,61 @@ void BM_Record_Frames(benchmark::State& state) {
   const sgflow::Packet packet = frame();
   const auto compression = state.range(0) == 0 ? sgflow::detail::McapWriter::Compression::kNone : sgflow::detail::McapWriter::Compression::kZstd;
   const std::string path = bench_file(".mcap");
-  std::vector<char> buffer;
   for (auto _ : state) {
     sgflow::detail::McapWriter w;
-    w.open(path, "sgflow", "bench", compression, std::size_t{4} << 20);
+    w.open(path, "sgflow", "bench", compression, std::size_t{4} << 20, state.range(1) != 0);
     const auto schema = w.add_schema("sgflow::edge::msg_Blob", "omgidl", "");
     const auto channel = w.add_channel(schema, "p.out", "cdr", {});
-    for (int i = 0; i < kFrames; ++i) {
-      const std::size_t n = sgflow::detail::serialize_recorded(packet, static_cast<std::uint64_t>(i), buffer);
-      w.add_message(channel, static_cast<std::uint32_t>(i), static_cast<std::uint64_t>(i), static_cast<std::uint64_t>(i), buffer.data(), n);
-    }
+    for (int i = 0; i < kFrames; ++i) sgflow::detail::write_recorded(w, channel, packet, static_cast<std::uint64_t>(i));
     w.close();
   }
   state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations()) * kFrames * static_cast<std::int64_t>(kFrameBytes));
   std::filesystem::remove(path);
+}
+
+// Recording against write(2) interleaved (record, write, record, write, ...), so both see the same
+// machine: per round the 64 frames recorded (no compression, chunks written in the background, as the
+// recorder does), then the same bytes written plainly; the counters are the medians and their ratio.
+void BM_Record_VsWrite_Interleaved(benchmark::State& state) {
+  const sgflow::Packet packet = frame();
+  const auto& bytes = packet.as<sgflow::msg::Blob>()->bytes;
+  const std::string mcap = bench_file(".i.mcap"), raw = bench_file(".i.raw");
+  std::vector<double> record_s, write_s;
+  for (auto _ : state) {
+    auto t0 = std::chrono::steady_clock::now();
+    {
+      sgflow::detail::McapWriter w;
+      w.open(mcap, "sgflow", "bench", sgflow::detail::McapWriter::Compression::kNone, std::size_t{4} << 20, true);
+      const auto channel = w.add_channel(w.add_schema("sgflow::edge::msg_Blob", "omgidl", ""), "p.out", "cdr", {});
+      for (int i = 0; i < kFrames; ++i) sgflow::detail::write_recorded(w, channel, packet, static_cast<std::uint64_t>(i));
+      w.close();
+    }
+    auto t1 = std::chrono::steady_clock::now();
+    const int fd = ::open(raw.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (fd < 0) throw std::runtime_error("cannot create " + raw);
+    for (int i = 0; i < kFrames; ++i) {
+      for (std::size_t done = 0; done < bytes.size();) {
+        const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+        if (n < 0 && errno == EINTR) continue;
+        if (n < 0) throw std::runtime_error("write failed");
+        done += static_cast<std::size_t>(n);
+      }
+    }
+    ::close(fd);
+    auto t2 = std::chrono::steady_clock::now();
+    record_s.push_back(std::chrono::duration<double>(t1 - t0).count());
+    write_s.push_back(std::chrono::duration<double>(t2 - t1).count());
+  }
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  const double gb = static_cast<double>(kFrames) * static_cast<double>(kFrameBytes) / 1e9;
+  state.counters["record_GBps"] = gb / median(record_s);
+  state.counters["write_GBps"] = gb / median(write_s);
+  state.counters["record_vs_write"] = median(write_s) / median(record_s);
+  std::filesystem::remove(mcap);
+  std::filesystem::remove(raw);
 }
 
 void BM_Baseline_WriteFrames(benchmark::State& state) {
@@ -167,5 +210,6 @@ void BM_Baseline_MemorySource(benchmark::State& state) {
 
 BENCHMARK(BM_Replay_Max)->Iterations(5)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Baseline_MemorySource)->Iterations(5)->UseRealTime()->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Record_Frames)->Arg(0)->Arg(1)->ArgName("zstd")->Iterations(5)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Record_Frames)->ArgsProduct({{0, 1}, {0, 1}})->ArgNames({"zstd", "background"})->Iterations(5)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Baseline_WriteFrames)->Iterations(5)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Record_VsWrite_Interleaved)->Iterations(21)->UseRealTime()->Unit(benchmark::kMillisecond);

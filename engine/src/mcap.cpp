@@ -1,6 +1,6 @@
 #include "mcap.hpp"
 
-#include <zlib.h>
+#include <isa-l/crc.h>
 #include <lz4frame.h>
 #include <zstd.h>
 
@@ -67,16 +67,9 @@ std::string_view compression_name(McapWriter::Compression c) {
 }  // namespace
 
 std::uint32_t crc32(const void* data, std::size_t size, std::uint32_t crc) {
-  // zlib's: the same CRC-32, about 2.5x faster here than a slicing-by-8 table (5.6 GB/s against 2.1).
-  const auto* p = static_cast<const Bytef*>(data);
-  uLong c = crc;
-  while (size > 0) {
-    const auto n = static_cast<uInt>(std::min<std::size_t>(size, std::size_t{1} << 30));
-    c = ::crc32(c, p, n);
-    p += n;
-    size -= n;
-  }
-  return static_cast<std::uint32_t>(c);
+  // Intel ISA-L's (libisal): the reflected IEEE CRC-32 of zlib and gzip, which MCAP specifies, with
+  // carry-less multiplication; 2.2 ms per 64 MiB here against 11 ms for zlib's crc32.
+  return crc32_gzip_refl(crc, static_cast<const unsigned char*>(data), size);
 }
 
 std::string hex64(std::uint64_t v) {
@@ -104,7 +97,35 @@ McapWriter::~McapWriter() {
     } catch (...) {
     }
   }
+  if (flusher_.joinable()) {  // close() threw before it stopped the flusher
+    {
+      std::lock_guard lock(flush_mutex_);
+      flusher_stop_ = true;
+    }
+    flush_cv_.notify_all();
+    flusher_.join();
+  }
 }
+
+void McapWriter::flusher_main() {
+  for (;;) {
+    std::unique_lock lock(flush_mutex_);
+    flush_cv_.wait(lock, [&] { return job_.has_value() || flusher_stop_; });
+    if (!job_) return;
+    lock.unlock();
+    try {
+      if (!flush_error_) write_chunk(*job_);
+    } catch (...) {
+      flush_error_ = std::current_exception();
+    }
+    lock.lock();
+    spare_.swap(job_->records);
+    job_.reset();
+    lock.unlock();
+    flush_cv_.notify_all();
+  }
+}
+
 
 void McapWriter::write_all(std::initializer_list<std::string_view> pieces) {
   std::vector<iovec> iov;
@@ -145,7 +166,7 @@ void McapWriter::write_all(const std::string& bytes) {
 }
 
 void McapWriter::open(const std::string& path, std::string_view profile, std::string_view library, Compression compression,
-                      std::size_t chunk_bytes) {
+                      std::size_t chunk_bytes, bool background) {
   path_ = path;
   compression_ = compression;
   chunk_bytes_ = chunk_bytes == 0 ? 1 : chunk_bytes;
@@ -158,6 +179,11 @@ void McapWriter::open(const std::string& path, std::string_view profile, std::st
   put_string(header, library);
   put_record(out, kHeader, header);
   write_all(out);
+  if (background) {
+    flusher_stop_ = false;
+    flush_error_ = nullptr;
+    flusher_ = std::thread([this] { flusher_main(); });
+  }
 }
 
 std::uint16_t McapWriter::add_schema(std::string name, std::string encoding, std::string data) {
@@ -204,6 +230,14 @@ std::string McapWriter::channel_record(const Channel& ch) const {
 
 void McapWriter::add_message(std::uint16_t channel_id, std::uint32_t sequence, std::uint64_t log_time, std::uint64_t publish_time,
                              const void* data, std::size_t size) {
+  char* at = begin_message(channel_id, sequence, log_time, publish_time, size);
+  if (size > 0) std::memcpy(at, data, size);
+  end_message(size);
+}
+
+char* McapWriter::begin_message(std::uint16_t channel_id, std::uint32_t sequence, std::uint64_t log_time, std::uint64_t publish_time,
+                                std::size_t capacity) {
+  if (pending_ != 0) throw std::logic_error("McapWriter: begin_message before the previous message's end_message");
   Channel& ch = channels_.at(channel_id - 1);
   if (!ch.written) {
     if (ch.schema_id != 0 && !schema_written_[ch.schema_id - 1]) {
@@ -218,56 +252,103 @@ void McapWriter::add_message(std::uint16_t channel_id, std::uint32_t sequence, s
   chunk_end_ = std::max(chunk_end_, log_time);
   chunk_index_[channel_id].emplace_back(log_time, chunk_.size());
   put8(chunk_, kMessage);
-  put64(chunk_, 2 + 4 + 8 + 8 + size);
+  put64(chunk_, 2 + 4 + 8 + 8 + capacity);  // set again by end_message
   put16(chunk_, channel_id);
   put32(chunk_, sequence);
   put64(chunk_, log_time);
   put64(chunk_, publish_time);
-  chunk_.append(static_cast<const char*>(data), size);
+  pending_ = chunk_.size();
+  pending_channel_ = channel_id;
+  pending_time_ = log_time;
+  chunk_.resize(pending_ + capacity);  // zeroed: a serializer that skips padding leaves zeros there
+  return chunk_.data() + pending_;
+}
+
+void McapWriter::end_message(std::size_t size) {
+  if (pending_ == 0 || pending_ + size > chunk_.size()) throw std::logic_error("McapWriter: end_message without begin_message, or past its capacity");
+  chunk_.resize(pending_ + size);
+  const std::uint64_t length = 2 + 4 + 8 + 8 + size;
+  for (int b = 0; b < 8; ++b) chunk_[pending_ - 30 + static_cast<std::size_t>(b)] = static_cast<char>((length >> (8 * b)) & 0xFF);
+  const std::uint64_t log_time = pending_time_;
   if (message_count_ == 0) start_time_ = end_time_ = log_time;
   start_time_ = std::min(start_time_, log_time);
   end_time_ = std::max(end_time_, log_time);
   ++message_count_;
-  ++ch.count;
+  ++channels_.at(pending_channel_ - 1).count;
+  pending_ = 0;
+  chunk_crc_ = crc32(chunk_.data() + crc_upto_, chunk_.size() - crc_upto_, chunk_crc_);
+  crc_upto_ = chunk_.size();
   if (chunk_.size() >= chunk_bytes_) flush_chunk();
 }
 
 void McapWriter::flush_chunk() {
   if (chunk_.empty()) return;
-  std::string_view records = chunk_;
+  Job job;
+  job.crc = crc32(chunk_.data() + crc_upto_, chunk_.size() - crc_upto_, chunk_crc_);
+  chunk_crc_ = 0;
+  crc_upto_ = 0;
+  job.records.swap(chunk_);
+  job.index.swap(chunk_index_);
+  job.start = chunk_start_;
+  job.end = chunk_end_;
+  chunk_index_.clear();
+  if (!flusher_.joinable()) {
+    write_chunk(job);
+    chunk_.swap(job.records);  // keeps its capacity
+    chunk_.clear();
+    return;
+  }
+  {
+    std::unique_lock lock(flush_mutex_);
+    flush_cv_.wait(lock, [&] { return !job_.has_value(); });
+    if (flush_error_) std::rethrow_exception(flush_error_);
+    job_ = std::move(job);
+    chunk_.swap(spare_);
+  }
+  flush_cv_.notify_all();
+  chunk_.clear();
+  if (chunk_.capacity() < std::min<std::size_t>(chunk_bytes_, std::size_t{64} << 20)) {
+    chunk_.reserve(std::min<std::size_t>(chunk_bytes_, std::size_t{64} << 20) + 4096);
+  }
+}
+
+void McapWriter::write_chunk(Job& job) {
+  const std::string& chunk = job.records;
+  std::string_view records = chunk;
   if (compression_ == Compression::kZstd) {
-    compressed_.resize(ZSTD_compressBound(chunk_.size()));
-    const std::size_t n = ZSTD_compress(compressed_.data(), compressed_.size(), chunk_.data(), chunk_.size(), 1);
+    compressed_.resize(ZSTD_compressBound(chunk.size()));
+    const std::size_t n = ZSTD_compress(compressed_.data(), compressed_.size(), chunk.data(), chunk.size(), 1);
     if (ZSTD_isError(n)) throw std::runtime_error(std::string("zstd: ") + ZSTD_getErrorName(n));
     compressed_.resize(n);
     records = compressed_;
   } else if (compression_ == Compression::kLz4) {
     // The LZ4 frame format (what MCAP's "lz4" is), declaring its content size.
     LZ4F_preferences_t prefs{};
-    prefs.frameInfo.contentSize = chunk_.size();
-    compressed_.resize(LZ4F_compressFrameBound(chunk_.size(), &prefs));
-    const std::size_t n = LZ4F_compressFrame(compressed_.data(), compressed_.size(), chunk_.data(), chunk_.size(), &prefs);
+    prefs.frameInfo.contentSize = chunk.size();
+    compressed_.resize(LZ4F_compressFrameBound(chunk.size(), &prefs));
+    const std::size_t n = LZ4F_compressFrame(compressed_.data(), compressed_.size(), chunk.data(), chunk.size(), &prefs);
     if (LZ4F_isError(n)) throw std::runtime_error(std::string("lz4: ") + LZ4F_getErrorName(n));
     compressed_.resize(n);
     records = compressed_;
   }
-  const bool any_message = !chunk_index_.empty();
+  const bool any_message = !job.index.empty();
+  const std::uint64_t chunk_start = job.start, chunk_end = job.end;
   std::string head;
   put8(head, kChunk);
   const std::uint64_t content = 8 + 8 + 8 + 4 + 4 + compression_name(compression_).size() + 8 + records.size();
   put64(head, content);
-  put64(head, any_message ? chunk_start_ : 0);
-  put64(head, any_message ? chunk_end_ : 0);
-  put64(head, chunk_.size());
-  put32(head, crc32(chunk_.data(), chunk_.size()));
+  put64(head, any_message ? chunk_start : 0);
+  put64(head, any_message ? chunk_end : 0);
+  put64(head, chunk.size());
+  put32(head, job.crc);
   put_string(head, compression_name(compression_));
   put64(head, records.size());
   const std::uint64_t chunk_length = head.size() + records.size();
-  ChunkIndex index{any_message ? chunk_start_ : 0, any_message ? chunk_end_ : 0, offset_, chunk_length, {}, 0, records.size(),
-                   chunk_.size()};
+  ChunkIndex index{any_message ? chunk_start : 0, any_message ? chunk_end : 0, offset_, chunk_length, {}, 0, records.size(),
+                   chunk.size()};
   // The message indexes follow the chunk, one per channel that has messages in it.
   std::string tail;
-  for (const auto& [channel, entries] : chunk_index_) {
+  for (const auto& [channel, entries] : job.index) {
     index.index_offsets[channel] = offset_ + chunk_length + tail.size();
     std::string c;
     put16(c, channel);
@@ -284,13 +365,27 @@ void McapWriter::flush_chunk() {
   write_all({std::string_view(head), records, std::string_view(tail)});
   chunk_indexes_.push_back(std::move(index));
   ++chunk_count_;
-  chunk_.clear();
-  chunk_index_.clear();
 }
 
 void McapWriter::close() {
   if (fd_ < 0) return;
   flush_chunk();
+  if (flusher_.joinable()) {
+    {
+      std::unique_lock lock(flush_mutex_);
+      flush_cv_.wait(lock, [&] { return !job_.has_value(); });
+      flusher_stop_ = true;
+    }
+    flush_cv_.notify_all();
+    flusher_.join();
+    if (flush_error_) {
+      const std::exception_ptr error = flush_error_;
+      flush_error_ = nullptr;
+      ::close(fd_);
+      fd_ = -1;
+      std::rethrow_exception(error);
+    }
+  }
   std::string out;
   std::string data_end;
   put32(data_end, 0);  // data_section_crc: not computed

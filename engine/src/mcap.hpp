@@ -4,14 +4,19 @@
 // file from the start, so a file whose writer was killed reads up to its last complete chunk.
 #pragma once
 
+#include <condition_variable>
 #include <cstddef>
 #include <cstdint>
+#include <exception>
 #include <functional>
 #include <initializer_list>
 #include <map>
+#include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <thread>
 #include <vector>
 
 namespace sgflow::detail {
@@ -34,14 +39,23 @@ class McapWriter {
   McapWriter& operator=(const McapWriter&) = delete;
 
   /// Creates (truncates) `path` and writes the magic and the Header. Throws std::runtime_error.
+  /// `background`: a full chunk is compressed, checksummed and written by a thread of the writer while
+  /// the caller fills the next one (at most one chunk waits; a write error is thrown by the next
+  /// flush_chunk or close); else by the caller.
   void open(const std::string& path, std::string_view profile, std::string_view library, Compression compression,
-            std::size_t chunk_bytes);
+            std::size_t chunk_bytes, bool background = false);
   /// Schemas and channels are written into the chunk of their channel's first message (and the summary).
   std::uint16_t add_schema(std::string name, std::string encoding, std::string data);
   std::uint16_t add_channel(std::uint16_t schema_id, std::string topic, std::string message_encoding,
                             std::map<std::string, std::string> metadata);
   void add_message(std::uint16_t channel_id, std::uint32_t sequence, std::uint64_t log_time, std::uint64_t publish_time,
                    const void* data, std::size_t size);
+  /// A message serialized in place (no copy through a buffer): begin_message reserves `capacity` zeroed
+  /// bytes for its data at the end of the open chunk and returns them (valid until the next call on the
+  /// writer); end_message(size), size <= capacity, completes the record and may write the chunk.
+  char* begin_message(std::uint16_t channel_id, std::uint32_t sequence, std::uint64_t log_time, std::uint64_t publish_time,
+                      std::size_t capacity);
+  void end_message(std::size_t size);
   /// Writes the open chunk (if any) and its message indexes to the file.
   void flush_chunk();
   /// Flushes, then writes DataEnd, the summary, the summary offsets, the Footer and the magic.
@@ -53,6 +67,9 @@ class McapWriter {
   std::uint64_t file_bytes() const { return offset_; }
 
  private:
+  std::size_t pending_ = 0;  // begin_message: offset of its data in chunk_ (0: none pending)
+  std::uint16_t pending_channel_ = 0;
+  std::uint64_t pending_time_ = 0;
   struct Schema {
     std::uint16_t id;
     std::string name, encoding, data;
@@ -69,6 +86,15 @@ class McapWriter {
     std::map<std::uint16_t, std::uint64_t> index_offsets;
     std::uint64_t index_length, compressed, uncompressed;
   };
+  /// A full chunk on its way to the file.
+  struct Job {
+    std::string records;
+    std::map<std::uint16_t, std::vector<std::pair<std::uint64_t, std::uint64_t>>> index;
+    std::uint64_t start = 0, end = 0;
+    std::uint32_t crc = 0;  // of `records`
+  };
+  void write_chunk(Job& job);
+  void flusher_main();
   void write_all(const std::string& bytes);
   void write_all(std::initializer_list<std::string_view> pieces);
   std::string schema_record(const Schema& s) const;
@@ -85,11 +111,24 @@ class McapWriter {
   // The open chunk.
   std::string chunk_;
   std::uint64_t chunk_start_ = 0, chunk_end_ = 0;
+  // The CRC-32 of chunk_'s first crc_upto_ bytes: computed as each message ends, while its bytes are
+  // in the cache (and on the caller's thread, off the flusher's).
+  std::uint32_t chunk_crc_ = 0;
+  std::size_t crc_upto_ = 0;
   std::map<std::uint16_t, std::vector<std::pair<std::uint64_t, std::uint64_t>>> chunk_index_;  // channel: (log time, offset)
   std::vector<ChunkIndex> chunk_indexes_;
   std::string compressed_;
   std::uint64_t message_count_ = 0, chunk_count_ = 0;
   std::uint64_t start_time_ = 0, end_time_ = 0;
+  // background: the flusher thread and the chunk it writes (offset_, chunk_indexes_, chunk_count_ and
+  // compressed_ are the flusher's while it runs; the caller reads them once it has joined it, in close).
+  std::thread flusher_;
+  std::mutex flush_mutex_;
+  std::condition_variable flush_cv_;
+  std::optional<Job> job_;
+  std::string spare_;  // a written chunk's buffer, reused for the next one
+  bool flusher_stop_ = false;
+  std::exception_ptr flush_error_;
 };
 
 /// A file that is not a readable MCAP file: the message names the offset (or the channel).

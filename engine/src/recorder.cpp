@@ -122,7 +122,9 @@ Recorder::Recorder(const GraphModel& model, const RunOptions& options)
       add(s, p, true);
     }
   }
-  writer_.open(path_, "sgflow", "sgflow " SGFLOW_VERSION_STRING, compression, options.record_chunk_bytes);
+  // Chunks are compressed, checksummed and written by the writer's own thread while this recorder's
+  // thread serializes the next one's messages.
+  writer_.open(path_, "sgflow", "sgflow " SGFLOW_VERSION_STRING, compression, options.record_chunk_bytes, true);
   for (auto& ch : channels_) {
     if (ch.type != nullptr) define(ch, ch.type);
   }
@@ -239,12 +241,9 @@ void Recorder::write(Item& item) {
   if (ch.mcap_id == 0 && !define(ch, item.packet.type)) return;
   const TypeInfo& type = *item.packet.type;
   if (type.name != ch.type->name) return;  // an "any" port that changes type: only its first type is recorded
-  const std::size_t size = serialize_recorded(item.packet, ch.edge_sequence++, buffer_);
-  const Header& h = item.packet.header;
-  const auto stamp = static_cast<std::uint64_t>(std::max<std::int64_t>(h.stamp_ns, 0));
-  writer_.add_message(ch.mcap_id, static_cast<std::uint32_t>(h.sequence), stamp, stamp, buffer_.data(), size);
+  write_recorded(writer_, ch.mcap_id, item.packet, ch.edge_sequence++);
   ++written_;
-  if (ch.view_id != 0) write_view(ch, item.packet, stamp);
+  if (ch.view_id != 0) write_view(ch, item.packet, static_cast<std::uint64_t>(std::max<std::int64_t>(item.packet.header.stamp_ns, 0)));
 }
 
 std::string Recorder::close() {
@@ -265,18 +264,37 @@ std::string Recorder::close() {
   return error_;
 }
 
-std::size_t serialize_recorded(const Packet& packet, std::uint64_t edge_sequence, std::vector<char>& buffer) {
-  const TypeInfo& type = *packet.type;
-  // Zeroed, not only resized: Fast CDR skips alignment padding without writing it, and a reused
-  // buffer would leave the previous message's bytes there (recordings of one run would then differ).
-  buffer.assign(kEnvelopeBytes + type.wire_size(packet.payload.get()), 0);
-  FastBuffer fb(buffer.data(), buffer.size());
+namespace {
+// Into `out`, `capacity` zeroed bytes (Fast CDR skips alignment padding without writing it: bytes left
+// from an earlier message there would make recordings of one run differ).
+std::size_t serialize_recorded_into(const Packet& packet, std::uint64_t edge_sequence, char* out, std::size_t capacity) {
+  FastBuffer fb(out, capacity);
   Cdr cdr(fb, Cdr::DEFAULT_ENDIAN, Cdr::DDS_CDR);
   const Header& h = packet.header;
   cdr.serialize_encapsulation();
   cdr << edge_sequence << h.sequence << h.stamp_ns << h.episode << h.origin << std::uint32_t{0};
-  type.wire_write(packet.payload.get(), cdr);
+  packet.type->wire_write(packet.payload.get(), cdr);
   return cdr.getSerializedDataLength();
+}
+}  // namespace
+
+std::size_t serialize_recorded(const Packet& packet, std::uint64_t edge_sequence, std::vector<char>& buffer) {
+  buffer.assign(kEnvelopeBytes + packet.type->wire_size(packet.payload.get()), 0);
+  return serialize_recorded_into(packet, edge_sequence, buffer.data(), buffer.size());
+}
+
+void write_recorded(McapWriter& writer, std::uint16_t channel_id, const Packet& packet, std::uint64_t edge_sequence) {
+  const std::size_t capacity = kEnvelopeBytes + packet.type->wire_size(packet.payload.get());
+  const auto stamp = static_cast<std::uint64_t>(std::max<std::int64_t>(packet.header.stamp_ns, 0));
+  char* at = writer.begin_message(channel_id, static_cast<std::uint32_t>(packet.header.sequence), stamp, stamp, capacity);
+  std::size_t size = 0;
+  try {
+    size = serialize_recorded_into(packet, edge_sequence, at, capacity);
+  } catch (...) {
+    writer.end_message(0);  // an empty message rather than a half-written record
+    throw;
+  }
+  writer.end_message(size);
 }
 
 void check_recorded_channel(const McapChannelInfo& ch, const McapSchemaInfo* schema) {

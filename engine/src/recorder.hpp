@@ -97,6 +97,10 @@ class Recorder {
 /// `edge_sequence` and the header, then the payload through TypeInfo::wire_write. Fills `buffer` and
 /// returns the size used. The packet's type must have a wire format.
 std::size_t serialize_recorded(const Packet& packet, std::uint64_t edge_sequence, std::vector<char>& buffer);
+/// The same bytes serialized in place into `writer`'s open chunk as a message of `channel_id` (log time
+/// = publish time = the header stamp, 0 when negative; MCAP sequence = the header's low 32 bits): what
+/// the recorder does for every message, without a copy through a buffer.
+void write_recorded(McapWriter& writer, std::uint16_t channel_id, const Packet& packet, std::uint64_t edge_sequence);
 
 /// Reading a recording back. Throws McapError naming the channel when a channel was not written by a
 /// compatible sgflow: message encoding not cdr, no schema, a schema encoding other than omgidl, a type

@@ -325,6 +325,38 @@ TEST(RecordEdges, NamedPortsOnlyAndBadNamesAreClearErrors) {
   EXPECT_NE(r.error.find("'y.out' names no stage"), std::string::npos) << r.error;
 }
 
+TEST(RecordFiles, TheChunkCrcIsTheIeeeCrc32OfMcap) {
+  // The CRC-32 MCAP specifies (reflected IEEE, as zlib and gzip): its check value, and a bitwise
+  // reference over random bytes of many lengths and alignments, whole and in two pieces.
+  EXPECT_EQ(detail::crc32("123456789", 9), 0xCBF43926u);
+  EXPECT_EQ(detail::crc32("", 0), 0u);
+  auto reference = [](const unsigned char* p, std::size_t n, std::uint32_t crc) {
+    crc = ~crc;
+    for (std::size_t i = 0; i < n; ++i) {
+      crc ^= p[i];
+      for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xEDB88320u & (0u - (crc & 1u)));
+    }
+    return ~crc;
+  };
+  std::vector<unsigned char> bytes(70000);
+  std::uint64_t x = 88172645463325252ull;
+  for (auto& b : bytes) {
+    x ^= x << 13;
+    x ^= x >> 7;
+    x ^= x << 17;
+    b = static_cast<unsigned char>(x);
+  }
+  for (std::size_t n : {1u, 3u, 15u, 16u, 17u, 63u, 64u, 65u, 255u, 256u, 1000u, 4097u, 69990u}) {
+    for (std::size_t offset : {0u, 1u, 7u}) {
+      const unsigned char* p = bytes.data() + offset;
+      const std::uint32_t whole = detail::crc32(p, n);
+      EXPECT_EQ(whole, reference(p, n, 0)) << n << " bytes at offset " << offset;
+      const std::size_t cut = n / 3;
+      EXPECT_EQ(detail::crc32(p + cut, n - cut, detail::crc32(p, cut)), whole) << "in two pieces: " << n;
+    }
+  }
+}
+
 TEST(RecordSection, TheGraphFileRecordsItsRunsAndTheCommandLineOverridesItKeyByKey) {
   Collector::instance().clear();
   const auto path = kTmp / "section.mcap";
