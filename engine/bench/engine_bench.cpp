@@ -18,6 +18,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdlib>
 #include <condition_variable>
 #include <deque>
 #include <filesystem>
@@ -181,8 +182,16 @@ void report_latency(benchmark::State& state, std::vector<std::int64_t>& lat, int
 
 constexpr std::int64_t kLatencyMessages = 20000;
 
-// Runs a ping chain once per benchmark iteration on 2 workers and reports its latency per hop.
-void run_ping_chain(benchmark::State& state, sgflow::Pipeline& pipeline, int hops) {
+std::string bench_record_file(const char* name) {
+  const char* dir = std::getenv("TMPDIR");
+  return (std::filesystem::path(dir != nullptr && *dir != '\0' ? dir : "/tmp") /
+          (std::string("sgflow-bench-") + std::to_string(::getpid()) + name))
+      .string();
+}
+
+// Runs a ping chain once per benchmark iteration on 2 workers and reports its latency per hop;
+// `record`: every edge recorded (uncompressed) to a file.
+void run_ping_chain(benchmark::State& state, sgflow::Pipeline& pipeline, int hops, bool record = false) {
   std::vector<std::int64_t> all;
   for (auto _ : state) {
     g_state.latencies_ns.clear();
@@ -190,7 +199,12 @@ void run_ping_chain(benchmark::State& state, sgflow::Pipeline& pipeline, int hop
     sgflow::RunOptions o;
     o.threads = 2;
     o.quiet = true;
+    if (record) {
+      o.record_path = bench_record_file(".hop.mcap");
+      o.record_compression = "none";
+    }
     auto r = pipeline.run(o);
+    if (record) std::filesystem::remove(o.record_path);
     if (r.outcome != sgflow::RunResult::Outcome::kCompleted) state.SkipWithError(r.error.c_str());
     all.insert(all.end(), g_state.latencies_ns.begin(), g_state.latencies_ns.end());
   }
@@ -203,6 +217,14 @@ void BM_Sgflow_HopLatency(benchmark::State& state) {
   g_state.bytes = static_cast<std::size_t>(state.range(1));
   g_state.messages = kLatencyMessages;
   run_ping_chain(state, *sgflow::Pipeline::from_string(chain_yaml(stages), "<bench>", bench_registry()), stages - 1);
+}
+
+// The same chain with every edge recorded (issue 19: hop latency with recording on against off).
+void BM_Sgflow_HopLatencyRecorded(benchmark::State& state) {
+  const int stages = static_cast<int>(state.range(0));
+  g_state.bytes = static_cast<std::size_t>(state.range(1));
+  g_state.messages = kLatencyMessages;
+  run_ping_chain(state, *sgflow::Pipeline::from_string(chain_yaml(stages), "<bench>", bench_registry()), stages - 1, true);
 }
 
 // The baseline: one thread per stage, std::mutex + std::condition_variable queues, same ping-pong.
@@ -446,6 +468,35 @@ void BM_Sgflow_Throughput(benchmark::State& state) {
   state.counters["msgs_per_s"] = static_cast<double>(state.iterations() * kThroughputMessages) / seconds;
 }
 
+// The same source -> sink of msg::Int with its edge recorded (uncompressed): small messages recorded
+// per second through the whole recorder (queue, its thread, serialization, chunks written in the
+// background); every message must reach the file.
+void BM_Sgflow_ThroughputRecorded(benchmark::State& state) {
+  g_state.messages = kThroughputMessages;
+  auto pipeline = sgflow::Pipeline::from_string("name: tp\nstages:\n  count: {type: bench.count}\n  drain: {type: bench.drain, inputs: {in: count.out}}\n",
+                                                "<bench>", bench_registry());
+  double seconds = 0;
+  for (auto _ : state) {
+    g_drained = 0;
+    sgflow::RunOptions o;
+    o.threads = static_cast<int>(state.range(0));
+    o.quiet = true;
+    o.record_path = bench_record_file(".tp.mcap");
+    o.record_compression = "none";
+    const auto t0 = Clock::now();
+    auto r = pipeline->run(o);
+    const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+    seconds += s;
+    std::filesystem::remove(o.record_path);
+    if (g_drained.load() != kThroughputMessages || r.record_messages != static_cast<std::uint64_t>(kThroughputMessages)) {
+      state.SkipWithError("messages lost or not recorded");
+    }
+    state.SetIterationTime(s);
+  }
+  state.SetItemsProcessed(state.iterations() * kThroughputMessages);
+  state.counters["msgs_per_s"] = static_cast<double>(state.iterations() * kThroughputMessages) / seconds;
+}
+
 void BM_Baseline_Throughput(benchmark::State& state) {
   double seconds = 0;
   for (auto _ : state) {
@@ -501,10 +552,12 @@ void BM_Baseline_YamlParse200(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_Sgflow_HopLatency)->ArgsProduct({{2, 10}, {8, 4 << 20}})->ArgNames({"stages", "bytes"})->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Sgflow_HopLatencyRecorded)->ArgsProduct({{2, 10}, {8, 65536}})->ArgNames({"stages", "bytes"})->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Baseline_HopLatency)->ArgsProduct({{2, 10}, {8, 4 << 20}})->ArgNames({"stages", "bytes"})->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Python_HopLatency)->ArgsProduct({{0, 1, 2}, {8, 4 << 20}})->ArgNames({"relay", "bytes"})->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Python_ImageThroughput)->Arg(0)->Arg(1)->ArgName("relay")->Iterations(3)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Sgflow_Throughput)->Arg(1)->Arg(2)->ArgName("threads")->Iterations(3)->UseManualTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Sgflow_ThroughputRecorded)->Arg(1)->Arg(2)->ArgName("threads")->Iterations(3)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Baseline_Throughput)->Iterations(3)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Sgflow_LoadValidate200)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Baseline_YamlParse200)->Unit(benchmark::kMillisecond);

@@ -110,6 +110,24 @@ void BM_Record_VsWrite_Interleaved(benchmark::State& state) {
   std::filesystem::remove(raw);
 }
 
+// Small messages (msg::Int) serialized and written by the MCAP writer as the recorder does (in place,
+// uncompressed, chunks of 1 MiB written in the background): messages per second, the writer's share
+// of recording a fast edge (BM_Sgflow_ThroughputRecorded measures the whole recorder in a graph).
+void BM_Record_SmallMessages(benchmark::State& state) {
+  constexpr int kMessages = 1'000'000;
+  const sgflow::Packet packet = sgflow::make_packet(sgflow::msg::Int{42});
+  const std::string path = bench_file(".small.mcap");
+  for (auto _ : state) {
+    sgflow::detail::McapWriter w;
+    w.open(path, "sgflow", "bench", sgflow::detail::McapWriter::Compression::kNone, std::size_t{1} << 20, true);
+    const auto channel = w.add_channel(w.add_schema("sgflow::edge::msg_Int", "omgidl", ""), "p.out", "cdr", {});
+    for (int i = 0; i < kMessages; ++i) sgflow::detail::write_recorded(w, channel, packet, static_cast<std::uint64_t>(i));
+    w.close();
+  }
+  state.SetItemsProcessed(state.iterations() * kMessages);
+  std::filesystem::remove(path);
+}
+
 void BM_Baseline_WriteFrames(benchmark::State& state) {
   const sgflow::Packet packet = frame();
   const auto& bytes = packet.as<sgflow::msg::Blob>()->bytes;
@@ -212,4 +230,5 @@ BENCHMARK(BM_Replay_Max)->Iterations(5)->UseRealTime()->Unit(benchmark::kMillise
 BENCHMARK(BM_Baseline_MemorySource)->Iterations(5)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Record_Frames)->ArgsProduct({{0, 1}, {0, 1}})->ArgNames({"zstd", "background"})->Iterations(5)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Baseline_WriteFrames)->Iterations(5)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Record_SmallMessages)->Iterations(3)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Record_VsWrite_Interleaved)->Iterations(21)->UseRealTime()->Unit(benchmark::kMillisecond);

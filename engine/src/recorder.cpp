@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <set>
@@ -23,6 +24,9 @@ using eprosima::fastcdr::FastBuffer;
 namespace {
 constexpr std::size_t kEnvelopeBytes = 4 + 40;  // encapsulation, then the envelope (as dds_transport.cpp)
 constexpr int kViewJpegQuality = 85;
+// The writer thread takes the queue once this many messages wait, or every kLinger.
+constexpr std::size_t kWakeBatch = 256;
+constexpr std::chrono::milliseconds kLinger{2};
 
 // foxglove::CompressedImage in OMG IDL, with the Time it uses: the field names, types and order of the
 // public Foxglove schema (docs.foxglove.dev, "CompressedImage"; @foxglove/schemas), self-contained as
@@ -206,7 +210,9 @@ void Recorder::record(int channel, const Packet& packet) {
     if (closing_) return;
   }
   queue_.push_back(Item{channel, packet});
-  if (queue_.size() == 1) not_empty_.notify_one();
+  // The writer thread is woken once a batch is waiting (or the queue is full), not per message: a wake-up
+  // per message cost a futex call and a context switch on every hop. Else it comes by every kLinger.
+  if (queue_.size() == std::min(capacity_, kWakeBatch)) not_empty_.notify_one();
 }
 
 void Recorder::writer_main() {
@@ -214,8 +220,11 @@ void Recorder::writer_main() {
   for (;;) {
     {
       std::unique_lock lock(mutex_);
-      not_empty_.wait(lock, [&] { return !queue_.empty() || closing_; });
-      if (queue_.empty() && closing_) break;
+      not_empty_.wait_for(lock, kLinger, [&] { return queue_.size() >= std::min(capacity_, kWakeBatch) || closing_; });
+      if (queue_.empty()) {
+        if (closing_) break;
+        continue;
+      }
       batch.swap(queue_);
       not_full_.notify_all();
     }
