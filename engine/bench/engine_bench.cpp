@@ -448,8 +448,12 @@ void BM_Python_ImageThroughput(benchmark::State& state) {
 
 constexpr std::int64_t kThroughputMessages = 2'000'000;
 
+// A source -> sink of msg::Int; args: threads, record (1: its edge recorded, uncompressed: small
+// messages recorded per second through the whole recorder: queue, its thread, serialization, chunks;
+// every message must reach the file).
 void BM_Sgflow_Throughput(benchmark::State& state) {
   g_state.messages = kThroughputMessages;
+  const bool record = state.range(1) != 0;
   auto pipeline = sgflow::Pipeline::from_string("name: tp\nstages:\n  count: {type: bench.count}\n  drain: {type: bench.drain, inputs: {in: count.out}}\n",
                                                 "<bench>", bench_registry());
   double seconds = 0;
@@ -458,39 +462,17 @@ void BM_Sgflow_Throughput(benchmark::State& state) {
     sgflow::RunOptions o;
     o.threads = static_cast<int>(state.range(0));
     o.quiet = true;
-    const auto t0 = Clock::now();
-    auto r = pipeline->run(o);
-    seconds += std::chrono::duration<double>(Clock::now() - t0).count();
-    if (g_drained.load() != kThroughputMessages) state.SkipWithError("messages lost");
-    state.SetIterationTime(std::chrono::duration<double>(Clock::now() - t0).count());
-  }
-  state.SetItemsProcessed(state.iterations() * kThroughputMessages);
-  state.counters["msgs_per_s"] = static_cast<double>(state.iterations() * kThroughputMessages) / seconds;
-}
-
-// The same source -> sink of msg::Int with its edge recorded (uncompressed): small messages recorded
-// per second through the whole recorder (queue, its thread, serialization, chunks written in the
-// background); every message must reach the file.
-void BM_Sgflow_ThroughputRecorded(benchmark::State& state) {
-  g_state.messages = kThroughputMessages;
-  auto pipeline = sgflow::Pipeline::from_string("name: tp\nstages:\n  count: {type: bench.count}\n  drain: {type: bench.drain, inputs: {in: count.out}}\n",
-                                                "<bench>", bench_registry());
-  double seconds = 0;
-  for (auto _ : state) {
-    g_drained = 0;
-    sgflow::RunOptions o;
-    o.threads = static_cast<int>(state.range(0));
-    o.quiet = true;
-    o.record_path = bench_record_file(".tp.mcap");
-    o.record_compression = "none";
+    if (record) {
+      o.record_path = bench_record_file(".tp.mcap");
+      o.record_compression = "none";
+    }
     const auto t0 = Clock::now();
     auto r = pipeline->run(o);
     const double s = std::chrono::duration<double>(Clock::now() - t0).count();
     seconds += s;
-    std::filesystem::remove(o.record_path);
-    if (g_drained.load() != kThroughputMessages || r.record_messages != static_cast<std::uint64_t>(kThroughputMessages)) {
-      state.SkipWithError("messages lost or not recorded");
-    }
+    if (record) std::filesystem::remove(o.record_path);
+    if (g_drained.load() != kThroughputMessages) state.SkipWithError("messages lost");
+    if (record && r.record_messages != static_cast<std::uint64_t>(kThroughputMessages)) state.SkipWithError("messages not recorded");
     state.SetIterationTime(s);
   }
   state.SetItemsProcessed(state.iterations() * kThroughputMessages);
@@ -552,12 +534,11 @@ void BM_Baseline_YamlParse200(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_Sgflow_HopLatency)->ArgsProduct({{2, 10}, {8, 4 << 20}})->ArgNames({"stages", "bytes"})->Iterations(1)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Sgflow_HopLatencyRecorded)->ArgsProduct({{2, 10}, {8, 65536}})->ArgNames({"stages", "bytes"})->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Sgflow_HopLatencyRecorded)->ArgsProduct({{2, 10}, {8}})->ArgNames({"stages", "bytes"})->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Baseline_HopLatency)->ArgsProduct({{2, 10}, {8, 4 << 20}})->ArgNames({"stages", "bytes"})->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Python_HopLatency)->ArgsProduct({{0, 1, 2}, {8, 4 << 20}})->ArgNames({"relay", "bytes"})->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Python_ImageThroughput)->Arg(0)->Arg(1)->ArgName("relay")->Iterations(3)->UseManualTime()->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Sgflow_Throughput)->Arg(1)->Arg(2)->ArgName("threads")->Iterations(3)->UseManualTime()->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Sgflow_ThroughputRecorded)->Arg(1)->Arg(2)->ArgName("threads")->Iterations(3)->UseManualTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Sgflow_Throughput)->ArgsProduct({{1, 2}, {0, 1}})->ArgNames({"threads", "record"})->Iterations(3)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Baseline_Throughput)->Iterations(3)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Sgflow_LoadValidate200)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Baseline_YamlParse200)->Unit(benchmark::kMillisecond);
