@@ -95,6 +95,7 @@ struct Scheduler::Firing final : Context {
   std::vector<std::uint64_t> flows_in;       // --trace: the messages the next call consumes
   std::vector<std::uint64_t> batch_flows;    // --trace: one per batched message
   std::uint64_t ticket = 0;                  // reentrant stages: this firing's place in the output order
+  std::uint64_t call = 0;                    // the current call's Context::firing()
 
   // The firing carries the sequence, stamp and episode of the message that triggered it.
   void adopt_trigger_header() {
@@ -154,6 +155,7 @@ struct Scheduler::Firing final : Context {
   }
   bool stop_requested() const override { return scheduler->stop_requested(); }
   bool deterministic() const override { return scheduler->deterministic(); }
+  std::uint64_t firing() const override { return call; }
   void fire_again_after(std::chrono::nanoseconds d) override { delay = d; }
   std::function<void()> waker() override { return scheduler->waker_for(*node); }
 };
@@ -546,6 +548,7 @@ Scheduler::CallTally Scheduler::call_stage(Node& n, Firing& f, std::vector<Node*
     if (stop || next == f.batch.size()) break;
     if (tracing_ && f.batch_flows[next] != 0) f.flows_in.push_back(f.batch_flows[next]);
     f.slots[f.trigger] = std::move(f.batch[next++]);
+    ++f.call;
     f.emitted.clear();
     f.adopt_trigger_header();
     t.failed = false;
@@ -569,7 +572,10 @@ void Scheduler::account(Node& n, const Firing& f, const CallTally& t) {
   if (t.calls < f.batch.size() + 1) n.inputs[f.trigger]->dropped += f.batch.size() + 1 - t.calls;  // after a stop or an error
   if (!t.failed) {
     if (t.status.code() == Status::Code::kStop) n.self_stop = true;
-    if (t.status.code() == Status::Code::kWait && n.source) n.waiting = !n.wake_pending;
+    // A reentrant source's wait stands only from its latest firing: a later one took its inputs after
+    // this one's and reports the stage's state after it (it may have taken the feedback this one lacked).
+    const bool latest = !n.reentrant || f.ticket + 1 == n.next_ticket;
+    if (t.status.code() == Status::Code::kWait && n.source && latest) n.waiting = !n.wake_pending;
   }
   if (f.delay.count() >= 0) n.not_before = Clock::now() + f.delay;
 }
@@ -586,6 +592,8 @@ void Scheduler::fire(Node& n, std::unique_lock<SpinLock>& lock, std::vector<std:
   take_inputs(n, f, pokes);
   take_batch(n, f, pokes);
   if (n.reentrant) f.ticket = n.next_ticket++;
+  f.call = n.next_call;
+  n.next_call += f.batch.size() + 1;
   ++n.inflight;
   // A reentrant stage may start another firing on another worker right away.
   if (n.reentrant && !n.queued && evaluate(n, pokes) == Action::kFire) {

@@ -133,6 +133,7 @@ struct Node {
   bool timer_armed = false;
   Clock::time_point not_before{};
   std::uint64_t next_sequence = 0;
+  std::uint64_t next_call = 0;  // Context::firing() of the next call
   std::uint64_t arrivals = 0;
   std::shared_ptr<WakeState> wake_state;  // set once the stage asked for a waker
   bool external = false;                  // waits on events from outside the graph

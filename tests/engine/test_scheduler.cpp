@@ -426,6 +426,45 @@ stages:
   }
 }
 
+// Issue 21: a reentrant source (sim.tabletop) keeps its state in the order of Context::firing(), which is
+// the order its outputs leave in: with any number of workers it emits 0, 1, 2, ... with its calls
+// overlapping and loses nothing at its stop. In a loop, a call that found nothing to do and waits must not
+// stall the source when a later call took the feedback and goes on (only the latest call's wait stands).
+TEST_P(Scheduler, AReentrantSourcesCallsTakeTurnsAndItsOutputsLeaveInOrder) {
+  test::TurnSource::max_active = 0;
+  auto r = run(R"(
+stages:
+  t: {type: test.turns, params: {count: 400, max_us: 200}}
+  c: {type: test.collect, params: {key: out}, inputs: {in: t.out}}
+)");
+  ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  std::vector<std::int64_t> want(400);
+  for (std::size_t i = 0; i < want.size(); ++i) want[i] = static_cast<std::int64_t>(i);
+  EXPECT_EQ(Collector::instance().ints("out"), want);
+  if (GetParam() >= 2) {
+    EXPECT_GT(test::TurnSource::max_active.load(), 1);
+  }
+  if (GetParam() == 1) {
+    EXPECT_EQ(test::TurnSource::max_active.load(), 1);
+  }
+}
+
+TEST_P(Scheduler, AReentrantFeedbackDrivenSourceRunsItsLoopToTheEnd) {
+  for (int round = 0; round < 5; ++round) {
+    Collector::instance().clear();
+    auto r = run(R"(
+stages:
+  t: {type: test.turns, params: {count: 200, max_us: 50, ping: true, burst: 4}, inputs: {ack: {from: pong.out, feedback: true}}}
+  pong: {type: core.affine, inputs: {in: t.last}}
+  c: {type: test.collect, params: {key: out}, inputs: {in: t.out}}
+)");
+    ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+    std::vector<std::int64_t> want(200);
+    for (std::size_t i = 0; i < want.size(); ++i) want[i] = static_cast<std::int64_t>(i);
+    ASSERT_EQ(Collector::instance().ints("out"), want) << "round " << round;
+  }
+}
+
 TEST_P(Scheduler, SlowStagesOnParallelBranchesRunConcurrently) {
   test::BusyStage::max_active = 0;
   auto r = run(R"(

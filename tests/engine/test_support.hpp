@@ -8,6 +8,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <csignal>
 #include <optional>
 #include <filesystem>
@@ -138,6 +139,75 @@ class JitterStage : public Stage {
   std::uint64_t seed_ = 1;
 };
 
+/// test.turns: a reentrant source that keeps state, as sim.tabletop does. Each call takes its turn
+/// (Context::firing()) and claims the next value in it; it then sleeps a pseudo-random 0..max_us outside
+/// its lock, so calls end out of order, and emits the value. With `ping` it emits bursts of `burst`
+/// values, one per call, the last of each also on `last`, and then waits for that one to come back on its
+/// feedback input `ack` (as sim.tabletop emits a sweep and waits for the next action); a call that finds
+/// nothing to do waits.
+class TurnSource : public Stage {
+ public:
+  static constexpr Input<msg::Int> kAck{"ack"};
+  static constexpr Output<msg::Int> kOut{"out"};
+  static constexpr Output<msg::Int> kLast{"last"};
+  static inline std::atomic<int> active{0};
+  static inline std::atomic<int> max_active{0};
+  static Contract contract() {
+    Contract c("test: a reentrant source whose calls take turns");
+    c.optional_input(kAck, "the last value of each burst, back (feedback), with ping");
+    c.output(kOut, "0, 1, 2, ...");
+    c.output(kLast, "with ping: the last value of each burst");
+    c.param<std::int64_t>("count", 100, "values");
+    c.param<std::int64_t>("max_us", 300, "longest sleep");
+    c.param<bool>("ping", false, "bursts, each after the last one's last value came back");
+    c.param<std::int64_t>("burst", 4, "values per burst");
+    c.set_reentrant(true);
+    return c;
+  }
+  Status open(const Params& p) override {
+    count_ = p.get<std::int64_t>("count");
+    max_us_ = p.get<std::int64_t>("max_us");
+    ping_ = p.get<bool>("ping");
+    burst_ = ping_ ? p.get<std::int64_t>("burst") : count_;
+    return Status::ok();
+  }
+  Status process(Context& ctx) override {
+    std::int64_t value = -1;
+    Status status = Status::ok();
+    {
+      std::unique_lock lock(mutex_);
+      turns_.wait(lock, [&] { return turn_ == ctx.firing(); });
+      if (ctx.has(kAck.name)) ++acks_;
+      const auto allowed = [&] { return next_ < count_ && (!ping_ || next_ < (acks_ + 1) * burst_); };
+      if (allowed()) value = next_++;
+      // After the last value: stop. Else go on while this burst has more, and wait for the feedback after it.
+      status = next_ >= count_ ? Status::stop() : value >= 0 && allowed() ? Status::ok() : Status::wait();
+      ++turn_;
+    }
+    turns_.notify_all();
+    if (value < 0) return status;
+    const int now = ++active;
+    int prev = max_active.load();
+    while (now > prev && !max_active.compare_exchange_weak(prev, now)) {
+    }
+    std::uint64_t z = static_cast<std::uint64_t>(value) * 0x9E3779B97F4A7C15ull;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z ^= z >> 31;
+    if (max_us_ > 0) std::this_thread::sleep_for(std::chrono::microseconds(static_cast<std::int64_t>(z % static_cast<std::uint64_t>(max_us_ + 1))));
+    --active;
+    ctx.emit(kOut, msg::Int{value});
+    if (ping_ && (value + 1) % burst_ == 0) ctx.emit(kLast, msg::Int{value});
+    return status;
+  }
+
+ private:
+  std::int64_t count_ = 0, max_us_ = 0, next_ = 0, acks_ = 0, burst_ = 1;
+  bool ping_ = false;
+  std::mutex mutex_;
+  std::condition_variable turns_;
+  std::uint64_t turn_ = 0;
+};
+
 /// test.countdown: in - 1 while in > 0 (a loop that ends by itself).
 class CountdownStage : public Stage {
  public:
@@ -210,6 +280,7 @@ inline std::shared_ptr<PluginRegistry> test_registry(const std::vector<std::stri
   r->add_stage(stage_type<BusyStage>("test.busy"));
   r->add_stage(stage_type<CountdownStage>("test.countdown"));
   r->add_stage(stage_type<JitterStage>("test.jitter"));
+  r->add_stage(stage_type<TurnSource>("test.turns"));
   r->add_stage(stage_type<MergeStage>("test.merge"));
   r->add_stage(stage_type<GatedOpenStage>("test.gated_open"));
   return r;

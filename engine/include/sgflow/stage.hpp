@@ -266,6 +266,11 @@ class Context {
   /// outside the graph (a model endpoint, a clock) should say so when it cannot be reproduced. Appended
   /// last, so plugins built against earlier headers keep their vtable.
   virtual bool deterministic() const = 0;
+  /// This call's place among the stage's process() calls: 0, 1, 2, ... in the order the calls took their
+  /// inputs, which is the order a reentrant stage's outputs leave in. A reentrant stage that keeps state
+  /// (a simulator stepping its world) advances it in this order, whatever order its calls run in.
+  /// Appended last, as deterministic() was.
+  virtual std::uint64_t firing() const = 0;
 };
 
 /// Base class of every stage. One instance per stage in a graph.
