@@ -14,4 +14,6 @@ set_target_properties(sgflow_sim_cli PROPERTIES OUTPUT_NAME sgflow-sim)
 target_link_libraries(sgflow_sim_cli PRIVATE sgflow_tabletop yaml-cpp CLI11::CLI11 nlohmann_json::nlohmann_json ${OpenCV_LIBS})
 install(TARGETS sgflow_sim_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
-sgflow_stage_test(test_tabletop SOURCES test_tabletop.cpp LIBS sgflow_tabletop PLUGINS sgflow_sim_tabletop LABEL sim)
+# The concurrency tests run the perception and the closed-loop graphs' plugins and compare messages' wire bytes.
+sgflow_stage_test(test_tabletop SOURCES test_tabletop.cpp LIBS sgflow_tabletop yaml-cpp fastcdr
+                  PLUGINS sgflow_sim_tabletop sgflow_core sgflow_detector sgflow_tracker sgflow_sgg2d sgflow_ergcn sgflow_diff sgflow_planner LABEL sim)

@@ -9,10 +9,13 @@
 #include <sgflow/stage.hpp>
 
 #include <chrono>
+#include <condition_variable>
 #include <deque>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <memory>
+#include <mutex>
 
 namespace sgflow::tabletop {
 
@@ -81,6 +84,8 @@ class TabletopStage : public Stage {
     c.output(kTruth, "ground truth (evaluation only): every object with its class and centre, the relations among them");
     c.output(kInstruction, "the task's instruction (phrasing chosen by `phrasing`), once at start");
     declare_params(c, &bind);
+    // Firings overlap (process() below): views render concurrently, their outputs leave in firing order.
+    c.set_reentrant();
     return c;
   }
 
@@ -112,7 +117,46 @@ class TabletopStage : public Stage {
   // over the workers. An action that arrives during a sweep waits for the sweep to end. Fed by a forward
   // edge (a test harness pushing actions), it fires only when an action arrives, so each firing renders
   // its sweep whole, as before. Which of the two it is shows at the first firing: a source's brings no action.
+  //
+  // The stage is reentrant: several firings may run at once, and what they render is independent. Each
+  // firing first takes its turn (Context::firing(), the order in which the firings took their inputs,
+  // which is the order the engine releases their outputs in) and, holding the stage's lock, advances the
+  // episode: it takes an action, executes it, decides which views it renders and with which sequence
+  // numbers and stamps, and captures the state they show (the committed ray scene, the objects, the
+  // step). Only then, without the lock, does it render and emit, while the next firing takes its turn and
+  // renders the next view on another worker. So every firing emits what the same firing would emit in a
+  // one-worker run, and the sensor noise depends on (seed, step, view) only. A --deterministic run is not
+  // reentrant: its firings take their turns one after another.
   Status process(Context& ctx) override {
+    std::vector<std::function<void(Context&)>> emits;  // this firing's outputs, in order
+    Status status = Status::ok();
+    {
+      std::unique_lock lock(mutex_);
+      const std::uint64_t mine = ctx.firing();
+      turn_cv_.wait(lock, [&] { return turn_ == mine; });
+      // The next firing's turn comes however this one leaves (an exception from the world included).
+      struct PassTurn {
+        TabletopStage* self;
+        std::unique_lock<std::mutex>& lock;
+        ~PassTurn() {
+          ++self->turn_;
+          lock.unlock();
+          self->turn_cv_.notify_all();
+        }
+      } pass{this, lock};
+      status = advance_episode(ctx, emits);
+    }
+    for (auto& e : emits) e(ctx);
+    return status;
+  }
+
+ private:
+  using Emits = std::vector<std::function<void(Context&)>>;
+
+  // The episode's state machine, under the lock and in firing order: what was process() when one firing
+  // ran at a time, with each output queued on `emits` instead of emitted (views still to be rendered).
+  Status advance_episode(Context& ctx, Emits& emits) {
+    if (stopped_) return Status::stop();  // a firing that had started when an earlier one ended the episode
     const auto arrived = ctx.get(kActions);
     if (!started_) {
       started_ = true;
@@ -121,20 +165,23 @@ class TabletopStage : public Stage {
       if (!task.instructions.empty()) {
         const std::size_t n = task.instructions.size();
         const std::size_t pick = phrasing_ < 0 ? static_cast<std::size_t>(world_->options().seed % n) : static_cast<std::size_t>(phrasing_) % n;
-        emit(ctx, kInstruction, Text{task.instructions[pick]}, 0);
+        queue(emits, kInstruction, Text{task.instructions[pick]}, 0);
       }
       begin_sweep();
     }
     if (arrived) commands_.push_back(*arrived);
     if (sweeping()) {
-      advance(ctx);
+      advance(emits);
       // Without an `actions` input nothing comes back: the engine ends the stage once the sweep drained.
       if (sweeping()) return Status::ok();
     }
     if (commands_.empty()) return Status::wait();
     const ActionCommand cmd = std::move(commands_.front());
     commands_.pop_front();
-    if (cmd.done) return Status::stop();
+    if (cmd.done) {
+      stopped_ = true;
+      return Status::stop();
+    }
     ActionResult r;
     r.episode = cmd.episode;
     r.step = cmd.step;
@@ -142,7 +189,8 @@ class TabletopStage : public Stage {
     if (actions_ >= max_actions_) {
       r.outcome = "refused";
       r.error = "max_actions (" + std::to_string(max_actions_) + ") reached";
-      emit(ctx, kResults, r, cmd.step);
+      queue(emits, kResults, std::move(r), cmd.step);
+      stopped_ = true;
       return Status::stop();
     }
     ++actions_;
@@ -160,21 +208,25 @@ class TabletopStage : public Stage {
     r.blocking_object = rep.blocking;
     r.injected_failure = rep.injected;
     ctx.count(rep.outcome.empty() ? "unknown" : rep.outcome);
-    emit(ctx, kResults, r, cmd.step);
+    queue(emits, kResults, std::move(r), cmd.step);
     if (rep.executed) {
       begin_sweep();
-      advance(ctx);
+      advance(emits);
     }
     return sweeping() || !commands_.empty() ? Status::ok() : Status::wait();
   }
 
- private:
   template <class T>
-  void emit(Context& ctx, const Output<T>& port, T value, std::uint64_t sequence) {
+  void emit(Context& ctx, const Output<T>& port, T value, std::uint64_t sequence) const {
     Header h = ctx.default_header();
     h.sequence = sequence;
     h.episode = episode_;
     ctx.emit_packet(port.name, make_packet<T>(std::move(value), h));
+  }
+  // A message that is ready now, emitted in its place among the firing's outputs.
+  template <class T>
+  void queue(Emits& emits, const Output<T>& port, T value, std::uint64_t sequence) {
+    emits.emplace_back([this, &port, value = std::move(value), sequence](Context& ctx) mutable { emit(ctx, port, std::move(value), sequence); });
   }
 
   // Perceived names (class_k, as the planner calls objects) resolved to the world's objects by class and
@@ -221,31 +273,47 @@ class TabletopStage : public Stage {
     return r;
   }
 
+  // What a sweep's views show, captured when it begins: the world may have moved on (a later firing's
+  // action) by the time a view is rendered.
+  struct Sweep {
+    std::vector<world::Camera> cameras;
+    TabletopWorld::RenderState state;  // the committed ray scene and the step
+    std::vector<Object> objects;
+  };
+
   void begin_sweep() {
-    cameras_ = world_->cameras();
+    auto s = std::make_shared<Sweep>();
+    s->cameras = world_->cameras();
+    s->state = world_->render_state();  // builds and commits the ray scene here, in firing order
+    s->objects = world_->objects();
+    sweep_ = std::move(s);
     next_view_ = 0;
   }
-  bool sweeping() const { return next_view_ < cameras_.size(); }
+  bool sweeping() const { return sweep_ && next_view_ < sweep_->cameras.size(); }
   // The sweep's next view, or (not streaming) the rest of it.
-  void advance(Context& ctx) {
-    do capture_next(ctx);
+  void advance(Emits& emits) {
+    do capture_next(emits);
     while (!streaming_ && sweeping());
   }
 
-  // Renders and emits the sweep's next view; after the last, the ground truth of this state.
-  void capture_next(Context& ctx) {
-    const auto t0 = std::chrono::steady_clock::now();
-    const View view = world_->render_view(cameras_[next_view_], static_cast<int>(next_view_));
-    ctx.count("render_us", std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - t0).count());
-    RgbdFrame f = to_frame(view, world_->objects(), world_->step(), static_cast<int>(next_view_), static_cast<int>(cameras_.size()), masks_);
-    f.stamp_ns = clock_ns_;
-    emit(ctx, kFrames, std::move(f), frames_++);
+  // Queues the sweep's next view (rendered when emitted, outside the lock); after the last, the ground
+  // truth of this state.
+  void capture_next(Emits& emits) {
+    const auto view = static_cast<int>(next_view_);
+    emits.emplace_back([this, sweep = sweep_, view, stamp = clock_ns_, sequence = frames_++](Context& ctx) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const View v = world_->render_view(sweep->cameras[static_cast<std::size_t>(view)], view, sweep->state);
+      ctx.count("render_us", std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - t0).count());
+      RgbdFrame f = to_frame(v, sweep->objects, sweep->state.step, view, static_cast<int>(sweep->cameras.size()), masks_);
+      f.stamp_ns = stamp;
+      emit(ctx, kFrames, std::move(f), sequence);
+      ctx.count("views", 1);
+    });
     clock_ns_ += kViewNs;
-    ctx.count("views", 1);
-    if (++next_view_ < cameras_.size()) return;
+    if (++next_view_ < sweep_->cameras.size()) return;
     UnifiedSceneGraph truth = to_truth(*world_);
     truth.stamp_ns = clock_ns_;
-    emit(ctx, kTruth, std::move(truth), static_cast<std::uint64_t>(world_->step()));
+    queue(emits, kTruth, std::move(truth), static_cast<std::uint64_t>(world_->step()));
   }
 
   // Simulated time, stamped on frames (RgbdFrame.stamp_ns): the arm takes 0.5 s from one view of the sweep
@@ -263,10 +331,16 @@ class TabletopStage : public Stage {
   std::int64_t max_actions_ = 100;
   std::int64_t actions_ = 0;
   std::uint64_t frames_ = 0;
-  std::vector<world::Camera> cameras_;  // the sweep under way
+  std::shared_ptr<const Sweep> sweep_;  // the sweep under way
   std::size_t next_view_ = 0;
   std::deque<ActionCommand> commands_;  // actions not yet executed
   bool streaming_ = false;              // a source: one view per firing
+  bool stopped_ = false;                // the episode ended (done, or max_actions)
+  // Firings take their turns in order (process()). The members above change only under `mutex_`, in a
+  // firing's turn; the world's settings and the captured sweeps are read without it.
+  std::mutex mutex_;
+  std::condition_variable turn_cv_;
+  std::uint64_t turn_ = 0;
 };
 
 }  // namespace sgflow::tabletop

@@ -3,13 +3,18 @@
 #include "motion.hpp"
 #include "world.hpp"
 
+#include <sgflow/engine.hpp>
 #include <sgflow/messages.hpp>
 #include <sgflow/testing.hpp>
 
+#include <fastcdr/Cdr.h>
+#include <fastcdr/FastBuffer.h>
 #include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <regex>
@@ -668,4 +673,149 @@ TEST(SceneFile, WrongKindsAreNamed) {
             std::string::npos);
   EXPECT_NE(problems_of("objects:\n  - {class: apple, at: [0.5, 0]}\nrandomize: {fixed: apple_1}\n").find("randomize.fixed must be a list"), std::string::npos);
   EXPECT_NE(problems_of("objects:\n  - {class: apple, at: [0.5, 0]}\nsingle_view: {occluders: {class: box}}\n").find("single_view.occluders must be a list"), std::string::npos);
+}
+
+// ---- concurrent views (issue 21) ---------------------------------------------------------------------
+//
+// sim.tabletop is reentrant: with several workers its firings overlap and views render concurrently. What
+// it emits must not change: every message, in order, with the same sequence numbers, episodes and
+// payload bytes (the wire form, with the simulated stamps) as a --deterministic one-worker run. The
+// header's stamp_ns of a source's message is the wall clock at emission and differs between any two runs;
+// it is not compared.
+
+namespace {
+
+struct Emitted {
+  std::string type;
+  std::uint64_t sequence = 0, episode = 0;
+  std::uint32_t origin = 0;
+  std::vector<char> bytes;  // the payload, CDR as on the wire
+  std::string json;         // small payloads: what a failure shows
+};
+
+std::vector<char> wire_bytes(const sgflow::Packet& p) {
+  std::vector<char> buffer(p.type->wire_size(p.payload.get()) + 16, 0);
+  eprosima::fastcdr::FastBuffer fb(buffer.data(), buffer.size());
+  eprosima::fastcdr::Cdr cdr(fb, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN, eprosima::fastcdr::Cdr::DDS_CDR);
+  p.type->wire_write(p.payload.get(), cdr);
+  buffer.resize(cdr.getSerializedDataLength());
+  return buffer;
+}
+
+std::vector<Emitted> emitted(const std::vector<sgflow::Packet>& packets) {
+  std::vector<Emitted> out;
+  for (const auto& p : packets) {
+    auto bytes = wire_bytes(p);
+    std::string json = bytes.size() < 4096 ? p.to_json() : std::string();
+    out.push_back({std::string(p.type_name()), p.header.sequence, p.header.episode, p.header.origin, std::move(bytes), std::move(json)});
+  }
+  return out;
+}
+
+// A run with `threads` workers (0: one worker, --deterministic) of `yaml`; what each collector got.
+std::map<std::string, std::vector<Emitted>> run_collected(const std::string& yaml, const std::string& file, const std::vector<std::string>& keys,
+                                                          int threads, const std::vector<std::string>& overrides = {}) {
+  auto registry = sgflow::PluginRegistry::with_defaults();
+  sgflow::testing::Collector collect;
+  collect.install(*registry, "test.collect");
+  sgflow::LoadOptions lo;
+  lo.overrides = overrides;
+  auto p = sgflow::Pipeline::from_string(yaml, file, registry, lo, std::filesystem::path(file).parent_path().string());
+  sgflow::RunOptions o;
+  o.threads = threads == 0 ? 1 : threads;
+  o.deterministic = threads == 0;
+  o.quiet = true;
+  const sgflow::RunResult r = p->run(o);
+  EXPECT_EQ(r.outcome, sgflow::RunResult::Outcome::kCompleted) << threads << " workers: " << r.error;
+  std::map<std::string, std::vector<Emitted>> out;
+  for (const auto& k : keys) out[k] = emitted(collect.packets(k));
+  return out;
+}
+
+void expect_same(const std::map<std::string, std::vector<Emitted>>& want, const std::map<std::string, std::vector<Emitted>>& got, int threads) {
+  for (const auto& [key, messages] : want) {
+    const auto& g = got.at(key);
+    ASSERT_EQ(g.size(), messages.size()) << key << " with " << threads << " workers";
+    for (std::size_t i = 0; i < messages.size(); ++i) {
+      EXPECT_EQ(g[i].type, messages[i].type) << key << " #" << i << " with " << threads << " workers";
+      EXPECT_EQ(g[i].sequence, messages[i].sequence) << key << " #" << i << " with " << threads << " workers";
+      EXPECT_EQ(g[i].episode, messages[i].episode) << key << " #" << i << " with " << threads << " workers";
+      EXPECT_EQ(g[i].origin, messages[i].origin) << key << " #" << i << " with " << threads << " workers";
+      EXPECT_TRUE(g[i].bytes == messages[i].bytes) << key << " #" << i << " (sequence " << messages[i].sequence << ") differs with " << threads
+                                                   << " workers:\n  " << messages[i].json << "\n  " << g[i].json;
+    }
+  }
+}
+
+}  // namespace
+
+TEST(TabletopStage, ViewsRenderedConcurrentlyAreTheOneWorkerRunsByteForByte) {
+  // The realistic profile: sensor noise and camera pose error, seeded per (seed, step, view).
+  const std::string yaml = "stages:\n"
+                           "  world: {type: sim.tabletop, params: {scene: " + kScenes + "task3_microwave.yaml, views: 16, width: 160, height: 120, "
+                           "profile: realistic, episode: 3}}\n"
+                           "  frames: {type: test.collect, params: {key: frames}, inputs: {in: world.frames}}\n"
+                           "  truth: {type: test.collect, params: {key: truth}, inputs: {in: world.truth}}\n"
+                           "  instruction: {type: test.collect, params: {key: instruction}, inputs: {in: world.instruction}}\n";
+  const std::vector<std::string> keys = {"frames", "truth", "instruction"};
+  const auto want = run_collected(yaml, kScenes + "test.yaml", keys, 0);
+  ASSERT_EQ(want.at("frames").size(), 16u);
+  ASSERT_EQ(want.at("truth").size(), 1u);
+  for (const int threads : {1, 2, 4}) expect_same(want, run_collected(yaml, kScenes + "test.yaml", keys, threads), threads);
+}
+
+TEST(TabletopStage, ActionsFedForwardGiveTheSameOutputsWithSeveralWorkers) {
+  // Each firing executes an action and renders its sweep; with several workers the next action's firing
+  // overlaps the rendering of this one's sweep, which shows the state after this action.
+  auto run = [](int threads) {
+    sgflow::testing::StageHarness h("type: sim.tabletop\nparams: {scene: " + kScenes +
+                                    "task3_microwave.yaml, views: 3, width: 64, height: 48, profile: realistic, p_misplace: 0.5}\n");
+    auto cmd = [](std::uint32_t step, std::string action, std::vector<std::string> args) {
+      sgflow::msg::ActionCommand c;
+      c.step = step;
+      c.action = std::move(action);
+      c.arguments = std::move(args);
+      return c;
+    };
+    h.feed("actions", cmd(1, "open", {"microwave_1"}));
+    h.feed("actions", cmd(2, "pick_and_place", {"kiwi_1", "microwave_1"}));
+    h.feed("actions", cmd(3, "close", {"microwave_1"}));
+    h.feed("actions", cmd(4, "open", {"microwave_1"}));
+    h.feed("actions", cmd(5, "pick_and_place", {"kiwi_1", "table"}));
+    sgflow::RunOptions o = sgflow::testing::StageHarness::deterministic_options();
+    if (threads > 0) {
+      o.deterministic = false;
+      o.threads = threads;
+    }
+    EXPECT_EQ(h.run(o).outcome, sgflow::RunResult::Outcome::kCompleted) << h.result().error;
+    std::map<std::string, std::vector<Emitted>> out;
+    for (const char* port : {"frames", "results", "truth", "instruction"}) out[port] = emitted(h.outputs(port));
+    return out;
+  };
+  const auto want = run(0);
+  ASSERT_EQ(want.at("results").size(), 5u);
+  ASSERT_GT(want.at("frames").size(), 3u * 2u);  // the first sweep and those after executed actions
+  for (const int threads : {2, 4}) expect_same(want, run(threads), threads);
+}
+
+TEST(TabletopStage, TheMainJobsClosedLoopGivesTheSameWorldOutputsWithSeveralWorkers) {
+  // graphs/tabletop_replan.yaml as it is (the world fed back by the sequencer), without its file outputs.
+  const std::string file = std::string(SGFLOW_SOURCE_DIR) + "/graphs/tabletop_replan.yaml";
+  YAML::Node g = YAML::LoadFile(file);
+  for (const char* id : {"log", "reports", "draw", "graphs"}) ASSERT_TRUE(g["stages"].remove(id)) << id;
+  for (const char* port : {"frames", "results", "truth", "instruction"}) {
+    YAML::Node c;
+    c["type"] = "test.collect";
+    c["params"]["key"] = port;
+    c["inputs"]["in"] = std::string("world.") + port;
+    g["stages"][std::string("collect_") + port] = c;
+  }
+  YAML::Emitter e;
+  e << g;
+  // The world's results are the loop's course (the sequencer's log is not compared: it gives the planner's
+  // time in milliseconds).
+  const std::vector<std::string> keys = {"frames", "results", "truth", "instruction"};
+  const auto want = run_collected(e.c_str(), file, keys, 0);
+  ASSERT_GT(want.at("results").size(), 1u);
+  for (const int threads : {2, 4}) expect_same(want, run_collected(e.c_str(), file, keys, threads), threads);
 }

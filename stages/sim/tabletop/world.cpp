@@ -203,14 +203,20 @@ void add_static_geometry(world::RayScene& rays, const Table& table) {
 
 const world::RayScene& TabletopWorld::ray_scene() {
   if (!rays_) {
-    rays_ = std::make_unique<world::RayScene>();
-    add_static_geometry(*rays_, scene_.table);
+    auto rays = std::make_shared<world::RayScene>();
+    add_static_geometry(*rays, scene_.table);
     for (std::size_t i = 0; i < objects_.size(); ++i) {
-      for (const auto& [mesh, mat] : object_meshes(objects_[i])) rays_->add(mesh, mat, static_cast<std::uint16_t>(i + 1));
+      for (const auto& [mesh, mat] : object_meshes(objects_[i])) rays->add(mesh, mat, static_cast<std::uint16_t>(i + 1));
     }
-    rays_->commit();
+    rays->commit();
+    rays_ = std::move(rays);
   }
   return *rays_;
+}
+
+TabletopWorld::RenderState TabletopWorld::render_state() {
+  (void)ray_scene();
+  return RenderState{rays_, step_, objects_.size()};
 }
 
 std::vector<world::Camera> TabletopWorld::cameras() const {
@@ -235,13 +241,15 @@ std::vector<world::Camera> TabletopWorld::cameras() const {
   return cams;
 }
 
-View TabletopWorld::render_view(const world::Camera& camera, int view_index) {
+View TabletopWorld::render_view(const world::Camera& camera, int view_index) { return render_view(camera, view_index, render_state()); }
+
+View TabletopWorld::render_view(const world::Camera& camera, int view_index, const RenderState& state) const {
   world::RenderOptions ro = sensor_options(sensing_);
   ro.shadows = options_.shadows;
   ro.masks = options_.masks;
   if (options_.rgb_noise > 0) ro.rgb_noise = options_.rgb_noise;
   if (options_.depth_noise > 0) ro.depth_noise = options_.depth_noise;
-  ro.noise_seed = mix(mix(options_.seed, static_cast<std::uint64_t>(step_)), static_cast<std::uint64_t>(view_index));
+  ro.noise_seed = mix(mix(options_.seed, static_cast<std::uint64_t>(state.step)), static_cast<std::uint64_t>(view_index));
   View v;
   v.camera = camera;
   world::Camera rendered = camera;
@@ -262,7 +270,7 @@ View TabletopWorld::render_view(const world::Camera& camera, int view_index) {
     ro.exposure = static_cast<float>(gain);
   }
   v.true_pose = rendered.pose;
-  v.image = world::render(ray_scene(), rendered, world::Lighting{}, ro, static_cast<std::uint16_t>(objects_.size()));
+  v.image = world::render(*state.rays, rendered, world::Lighting{}, ro, static_cast<std::uint16_t>(state.objects));
   return v;
 }
 

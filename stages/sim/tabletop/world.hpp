@@ -104,6 +104,19 @@ class TabletopWorld {
   /// Renders one view: `camera` is the commanded pose and is what the view carries; the image is
   /// rendered from it moved by the profile's pose error (the true pose, `View::true_pose`).
   [[nodiscard]] View render_view(const world::Camera& camera, int view_index);
+  /// What a view of the current state is rendered from, kept apart from the world: the committed ray
+  /// scene (shared, so it outlives the world's next change) and the step.
+  struct RenderState {
+    std::shared_ptr<const world::RayScene> rays;
+    int step = 0;
+    std::size_t objects = 0;
+  };
+  /// Builds the ray scene of the current state if it is not built yet.
+  [[nodiscard]] RenderState render_state();
+  /// render_view of a state captured earlier. Reads only the world's options (fixed at construction) and
+  /// `state`, so several may run at once, on any threads, while the world moves on (Embree's queries are
+  /// thread-safe once the scene is committed).
+  [[nodiscard]] View render_view(const world::Camera& camera, int view_index, const RenderState& state) const;
   [[nodiscard]] std::vector<Relation> truth() const { return relations(objects_); }
 
   /// pick_and_place(A, B) with B an object or "table", open(A), close(A). Advances the step unless refused.
@@ -123,7 +136,7 @@ class TabletopWorld {
   int step_ = 0;
   Eigen::Vector3d home_;
   Eigen::Vector3d gripper_;
-  std::unique_ptr<world::RayScene> rays_;
+  std::shared_ptr<const world::RayScene> rays_;
 };
 
 /// The meshes and materials an object is rendered with, in the base frame.
