@@ -128,7 +128,7 @@ class TabletopStage : public Stage {
   // one-worker run, and the sensor noise depends on (seed, step, view) only. A --deterministic run is not
   // reentrant: its firings take their turns one after another.
   Status process(Context& ctx) override {
-    std::vector<std::function<void(Context&)>> emits;  // this firing's outputs, in order
+    Emits emits;  // this firing's outputs, in order
     Status status = Status::ok();
     {
       std::unique_lock lock(mutex_);
