@@ -1,6 +1,6 @@
-// Recording benchmark (`sgflow bench --benchmark_filter=Frames`): 1 MiB frames (msg::Blob of
-// pseudo-random bytes) serialized as a recording stores them and written with the MCAP writer, beside
-// plain write(2) of the same number of 1 MiB buffers to a file in the same directory ($TMPDIR or /tmp).
+// Recording benchmark (`sgflow bench --benchmark_filter=Frames`): 64 distinct 1 MiB frames (msg::Blob
+// of pseudo-random bytes) serialized as a recording stores them and written with the MCAP writer,
+// beside plain write(2) of the same frames to a file in the same directory ($TMPDIR or /tmp).
 // Both close the file (no fsync): page-cache throughput, what a recording costs the pipeline.
 //
 // Replay (`--benchmark_filter=Replay`): a recording of 20000 small messages (msg::Int) replayed by
@@ -38,63 +38,73 @@ std::string bench_file(const char* name) {
   return (std::filesystem::path(dir != nullptr && *dir != '\0' ? dir : "/tmp") / (std::string("sgflow-bench-") + std::to_string(::getpid()) + name)).string();
 }
 
-sgflow::Packet frame() {
-  sgflow::msg::Blob blob;
-  blob.bytes.resize(kFrameBytes);
-  std::mt19937_64 rng(7);
-  for (std::size_t i = 0; i < kFrameBytes; i += 8) {
-    const std::uint64_t v = rng();
-    std::memcpy(blob.bytes.data() + i, &v, 8);
+// 64 distinct frames (64 MiB: not in the cache, as the frames of a run are not), for the recording
+// and for the plain writes alike.
+const std::vector<sgflow::Packet>& frames() {
+  static const std::vector<sgflow::Packet> all = [] {
+    std::vector<sgflow::Packet> out;
+    std::mt19937_64 rng(7);
+    for (int f = 0; f < kFrames; ++f) {
+      sgflow::msg::Blob blob;
+      blob.bytes.resize(kFrameBytes);
+      for (std::size_t i = 0; i < kFrameBytes; i += 8) {
+        const std::uint64_t v = rng();
+        std::memcpy(blob.bytes.data() + i, &v, 8);
+      }
+      out.push_back(sgflow::make_packet(std::move(blob)));
+    }
+    return out;
+  }();
+  return all;
+}
+
+void write_frames_plainly(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw std::runtime_error("cannot create " + path);
+  for (const sgflow::Packet& p : frames()) {
+    const auto& bytes = p.as<sgflow::msg::Blob>()->bytes;
+    for (std::size_t done = 0; done < bytes.size();) {
+      const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+      if (n < 0 && errno == EINTR) continue;
+      if (n < 0) throw std::runtime_error("write failed");
+      done += static_cast<std::size_t>(n);
+    }
   }
-  return sgflow::make_packet(std::move(blob));
+  ::close(fd);
+}
+
+void record_frames(const std::string& path, sgflow::detail::McapWriter::Compression compression, bool background) {
+  sgflow::detail::McapWriter w;
+  w.open(path, "sgflow", "bench", compression, std::size_t{4} << 20, background);
+  const auto channel = w.add_channel(w.add_schema("sgflow::edge::msg_Blob", "omgidl", ""), "p.out", "cdr", {});
+  for (int i = 0; i < kFrames; ++i) sgflow::detail::write_recorded(w, channel, frames()[static_cast<std::size_t>(i)], static_cast<std::uint64_t>(i));
+  w.close();
 }
 
 void BM_Record_Frames(benchmark::State& state) {
-  const sgflow::Packet packet = frame();
   const auto compression = state.range(0) == 0 ? sgflow::detail::McapWriter::Compression::kNone : sgflow::detail::McapWriter::Compression::kZstd;
   const std::string path = bench_file(".mcap");
-  for (auto _ : state) {
-    sgflow::detail::McapWriter w;
-    w.open(path, "sgflow", "bench", compression, std::size_t{4} << 20, state.range(1) != 0);
-    const auto schema = w.add_schema("sgflow::edge::msg_Blob", "omgidl", "");
-    const auto channel = w.add_channel(schema, "p.out", "cdr", {});
-    for (int i = 0; i < kFrames; ++i) sgflow::detail::write_recorded(w, channel, packet, static_cast<std::uint64_t>(i));
-    w.close();
-  }
+  frames();
+  for (auto _ : state) record_frames(path, compression, state.range(1) != 0);
   state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations()) * kFrames * static_cast<std::int64_t>(kFrameBytes));
   std::filesystem::remove(path);
 }
 
 // Recording against write(2) interleaved (record, write, record, write, ...), so both see the same
 // machine: per round the 64 frames recorded (no compression, chunks written in the background, as the
-// recorder does), then the same bytes written plainly; the counters are the medians and their ratio.
+// recorder does with background 1), then the same frames written plainly; the counters are the medians
+// and their ratio.
 void BM_Record_VsWrite_Interleaved(benchmark::State& state) {
-  const sgflow::Packet packet = frame();
-  const auto& bytes = packet.as<sgflow::msg::Blob>()->bytes;
   const std::string mcap = bench_file(".i.mcap"), raw = bench_file(".i.raw");
+  const bool background = state.range(0) != 0;
+  frames();
   std::vector<double> record_s, write_s;
   for (auto _ : state) {
-    auto t0 = std::chrono::steady_clock::now();
-    {
-      sgflow::detail::McapWriter w;
-      w.open(mcap, "sgflow", "bench", sgflow::detail::McapWriter::Compression::kNone, std::size_t{4} << 20, true);
-      const auto channel = w.add_channel(w.add_schema("sgflow::edge::msg_Blob", "omgidl", ""), "p.out", "cdr", {});
-      for (int i = 0; i < kFrames; ++i) sgflow::detail::write_recorded(w, channel, packet, static_cast<std::uint64_t>(i));
-      w.close();
-    }
-    auto t1 = std::chrono::steady_clock::now();
-    const int fd = ::open(raw.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    if (fd < 0) throw std::runtime_error("cannot create " + raw);
-    for (int i = 0; i < kFrames; ++i) {
-      for (std::size_t done = 0; done < bytes.size();) {
-        const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
-        if (n < 0 && errno == EINTR) continue;
-        if (n < 0) throw std::runtime_error("write failed");
-        done += static_cast<std::size_t>(n);
-      }
-    }
-    ::close(fd);
-    auto t2 = std::chrono::steady_clock::now();
+    const auto t0 = std::chrono::steady_clock::now();
+    record_frames(mcap, sgflow::detail::McapWriter::Compression::kNone, background);
+    const auto t1 = std::chrono::steady_clock::now();
+    write_frames_plainly(raw);
+    const auto t2 = std::chrono::steady_clock::now();
     record_s.push_back(std::chrono::duration<double>(t1 - t0).count());
     write_s.push_back(std::chrono::duration<double>(t2 - t1).count());
   }
@@ -129,23 +139,9 @@ void BM_Record_SmallMessages(benchmark::State& state) {
 }
 
 void BM_Baseline_WriteFrames(benchmark::State& state) {
-  const sgflow::Packet packet = frame();
-  const auto& bytes = packet.as<sgflow::msg::Blob>()->bytes;
   const std::string path = bench_file(".raw");
-  for (auto _ : state) {
-    const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    if (fd < 0) throw std::runtime_error("cannot create " + path);
-    for (int i = 0; i < kFrames; ++i) {
-      std::size_t done = 0;
-      while (done < bytes.size()) {
-        const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
-        if (n < 0 && errno == EINTR) continue;
-        if (n < 0) throw std::runtime_error("write failed");
-        done += static_cast<std::size_t>(n);
-      }
-    }
-    ::close(fd);
-  }
+  frames();
+  for (auto _ : state) write_frames_plainly(path);
   state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations()) * kFrames * static_cast<std::int64_t>(kFrameBytes));
   std::filesystem::remove(path);
 }
@@ -231,4 +227,4 @@ BENCHMARK(BM_Baseline_MemorySource)->Iterations(5)->UseRealTime()->Unit(benchmar
 BENCHMARK(BM_Record_Frames)->ArgsProduct({{0, 1}, {0, 1}})->ArgNames({"zstd", "background"})->Iterations(5)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Baseline_WriteFrames)->Iterations(5)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Record_SmallMessages)->Iterations(3)->UseRealTime()->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Record_VsWrite_Interleaved)->Iterations(21)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Record_VsWrite_Interleaved)->Arg(0)->Arg(1)->ArgName("background")->Iterations(21)->UseRealTime()->Unit(benchmark::kMillisecond);
