@@ -74,6 +74,16 @@ std::unique_ptr<sgflow::Pipeline> load(const std::string& file, const Common& co
 // started with SIGINT ignored (a background job of a script) must still be interruptible.
 void ignore_signal(int) {}
 
+// SIGINT / SIGTERM taken by a thread that does not block them: the watcher blocks them in the threads
+// it knows, but a library may have started threads before (OpenBLAS starts its pool when a plugin
+// that links it is loaded), and the kernel may deliver the signal to one of those. Its handler counts
+// it here for the watcher, instead of the signal being lost (lock-free atomics: async-signal-safe).
+std::atomic<int> g_caught_int{0}, g_caught_term{0};
+void note_signal(int sig) {
+  if (sig == SIGINT) g_caught_int.fetch_add(1, std::memory_order_relaxed);
+  else if (sig == SIGTERM) g_caught_term.fetch_add(1, std::memory_order_relaxed);
+}
+
 class SignalWatcher {
  public:
   /// `abandon_at_once`: the first signal also abandons queued messages (what a second does otherwise):
@@ -85,14 +95,25 @@ class SignalWatcher {
     sigaddset(&set_, SIGTERM);
     pthread_sigmask(SIG_BLOCK, &set_, nullptr);
     struct sigaction action {};
-    action.sa_handler = ignore_signal;
+    action.sa_handler = note_signal;
     sigemptyset(&action.sa_mask);
+    g_caught_int.store(0);
+    g_caught_term.store(0);
     sigaction(SIGINT, &action, &old_int_);
     sigaction(SIGTERM, &action, &old_term_);
     thread_ = std::thread([this] {
       const timespec timeout{0, 50'000'000};
       while (!done_.load()) {
-        const int sig = sigtimedwait(&set_, nullptr, &timeout);
+        int sig = sigtimedwait(&set_, nullptr, &timeout);
+        if (sig <= 0) {  // none pending for the process: one a handler took on another thread?
+          if (g_caught_int.load() > 0) {
+            g_caught_int.fetch_sub(1);
+            sig = SIGINT;
+          } else if (g_caught_term.load() > 0) {
+            g_caught_term.fetch_sub(1);
+            sig = SIGTERM;
+          }
+        }
         if (sig == SIGINT || sig == SIGTERM) {
           const int n = ++count_;
           std::fprintf(stderr, "\nsgflow: %s received: %s\n", sig == SIGINT ? "SIGINT" : "SIGTERM",
