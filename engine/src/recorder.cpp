@@ -126,9 +126,11 @@ Recorder::Recorder(const GraphModel& model, const RunOptions& options)
       add(s, p, true);
     }
   }
-  // Chunks are compressed, checksummed and written by the writer's own thread while this recorder's
-  // thread serializes the next one's messages.
-  writer_.open(path_, "sgflow", "sgflow " SGFLOW_VERSION_STRING, compression, options.record_chunk_bytes, true);
+  // Compressed chunks are compressed and written by the writer's own thread while this recorder's
+  // thread fills the next one; uncompressed ones by this thread (handing them to another core cost
+  // more than the write: 0.45x against 0.83x of plain write(2) on the 2-core machine, README).
+  writer_.open(path_, "sgflow", "sgflow " SGFLOW_VERSION_STRING, compression, options.record_chunk_bytes,
+               compression != McapWriter::Compression::kNone);
   for (auto& ch : channels_) {
     if (ch.type != nullptr) define(ch, ch.type);
   }
