@@ -140,6 +140,7 @@ void McapWriter::write_all(std::initializer_list<std::string_view> pieces) {
     const ssize_t n = ::writev(fd_, iov.data() + first, static_cast<int>(std::min<std::size_t>(iov.size() - first, IOV_MAX)));
     if (n < 0) {
       if (errno == EINTR) continue;
+      failed_ = true;
       throw std::runtime_error("cannot write " + path_ + ": " + std::strerror(errno));
     }
     auto left = static_cast<std::size_t>(n);
@@ -158,6 +159,7 @@ void McapWriter::write_all(const std::string& bytes) {
     const ssize_t n = ::write(fd_, bytes.data() + done, bytes.size() - done);
     if (n < 0) {
       if (errno == EINTR) continue;
+      failed_ = true;
       throw std::runtime_error("cannot write " + path_ + ": " + std::strerror(errno));
     }
     done += static_cast<std::size_t>(n);
@@ -247,21 +249,46 @@ char* McapWriter::begin_message(std::uint16_t channel_id, std::uint32_t sequence
     chunk_ += channel_record(ch);
     ch.written = true;
   }
-  if (chunk_index_.empty()) chunk_start_ = chunk_end_ = log_time;
-  chunk_start_ = std::min(chunk_start_, log_time);
-  chunk_end_ = std::max(chunk_end_, log_time);
-  chunk_index_[channel_id].emplace_back(log_time, chunk_.size());
-  put8(chunk_, kMessage);
-  put64(chunk_, 2 + 4 + 8 + 8 + capacity);  // set again by end_message
-  put16(chunk_, channel_id);
-  put32(chunk_, sequence);
-  put64(chunk_, log_time);
-  put64(chunk_, publish_time);
-  pending_ = chunk_.size();
+  saved_start_ = chunk_start_;
+  saved_end_ = chunk_end_;
+  const bool first_in_chunk = chunk_index_.empty();
+  pending_record_ = chunk_.size();
   pending_channel_ = channel_id;
   pending_time_ = log_time;
-  chunk_.resize(pending_ + capacity);  // zeroed: a serializer that skips padding leaves zeros there
+  chunk_index_[channel_id].emplace_back(log_time, pending_record_);
+  try {
+    put8(chunk_, kMessage);
+    put64(chunk_, 2 + 4 + 8 + 8 + capacity);  // set again by end_message
+    put16(chunk_, channel_id);
+    put32(chunk_, sequence);
+    put64(chunk_, log_time);
+    put64(chunk_, publish_time);
+    chunk_.resize(chunk_.size() + capacity);  // zeroed: a serializer that skips padding leaves zeros there
+  } catch (...) {  // no memory for it: the chunk stays as it was
+    take_back_pending();
+    throw;
+  }
+  if (first_in_chunk) chunk_start_ = chunk_end_ = log_time;
+  chunk_start_ = std::min(chunk_start_, log_time);
+  chunk_end_ = std::max(chunk_end_, log_time);
+  pending_ = pending_record_ + 31;  // opcode, length, channel, sequence, log and publish time
   return chunk_.data() + pending_;
+}
+
+void McapWriter::abort_message() {
+  if (pending_ != 0) take_back_pending();
+}
+
+void McapWriter::take_back_pending() {
+  chunk_.resize(pending_record_);
+  auto it = chunk_index_.find(pending_channel_);
+  if (it != chunk_index_.end()) {
+    it->second.pop_back();
+    if (it->second.empty()) chunk_index_.erase(it);
+  }
+  chunk_start_ = saved_start_;
+  chunk_end_ = saved_end_;
+  pending_ = 0;
 }
 
 void McapWriter::end_message(std::size_t size) {
@@ -369,7 +396,14 @@ void McapWriter::write_chunk(Job& job) {
 
 void McapWriter::close() {
   if (fd_ < 0) return;
-  flush_chunk();
+  abort_message();  // a message begun and never ended is not in the file
+  if (!failed_) {
+    try {
+      flush_chunk();
+    } catch (...) {
+      failed_ = true;
+    }
+  }
   if (flusher_.joinable()) {
     {
       std::unique_lock lock(flush_mutex_);
@@ -385,6 +419,11 @@ void McapWriter::close() {
       fd_ = -1;
       std::rethrow_exception(error);
     }
+  }
+  if (failed_) {  // after a failed write the offsets are unknown: no summary, the file ends at its last complete chunk
+    ::close(fd_);
+    fd_ = -1;
+    throw std::runtime_error("cannot finish " + path_ + ": a write failed; the file ends at its last complete chunk, without a summary");
   }
   std::string out;
   std::string data_end;

@@ -56,6 +56,8 @@ class McapWriter {
   char* begin_message(std::uint16_t channel_id, std::uint32_t sequence, std::uint64_t log_time, std::uint64_t publish_time,
                       std::size_t capacity);
   void end_message(std::size_t size);
+  /// Takes back the message begin_message started (its serializer failed): the chunk is as before it.
+  void abort_message();
   /// Writes the open chunk (if any) and its message indexes to the file.
   void flush_chunk();
   /// Flushes, then writes DataEnd, the summary, the summary offsets, the Footer and the magic.
@@ -68,8 +70,10 @@ class McapWriter {
 
  private:
   std::size_t pending_ = 0;  // begin_message: offset of its data in chunk_ (0: none pending)
+  std::size_t pending_record_ = 0;  // ... and of its record (before the Schema/Channel records it added)
+  bool failed_ = false;  // a write failed: the file ends at its last complete chunk, close() adds no summary
   std::uint16_t pending_channel_ = 0;
-  std::uint64_t pending_time_ = 0;
+  std::uint64_t pending_time_ = 0, saved_start_ = 0, saved_end_ = 0;
   struct Schema {
     std::uint16_t id;
     std::string name, encoding, data;
@@ -94,6 +98,7 @@ class McapWriter {
     std::uint32_t crc = 0;  // of `records`
   };
   void write_chunk(Job& job);
+  void take_back_pending();  // the chunk as before the last begin_message
   void flusher_main();
   void write_all(const std::string& bytes);
   void write_all(std::initializer_list<std::string_view> pieces);

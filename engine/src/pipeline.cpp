@@ -81,6 +81,18 @@ std::vector<std::string> Pipeline::partitions() const {
   return {names.begin(), names.end()};
 }
 
+namespace {
+// Whether two paths name one file: the same inode when both exist, else the same normalized path.
+bool same_file(const std::string& a, const std::string& b) {
+  namespace fs = std::filesystem;
+  std::error_code ea, eb;
+  if (fs::exists(a, ea) && fs::exists(b, eb)) return fs::equivalent(a, b, ea) && !ea;
+  const fs::path ca = fs::weakly_canonical(a, ea), cb = fs::weakly_canonical(b, eb);
+  if (ea || eb) return fs::path(a).lexically_normal() == fs::path(b).lexically_normal();
+  return ca == cb;
+}
+}  // namespace
+
 bool Pipeline::apply_record_section(RunOptions& options) const {
   const detail::RecordSettings& r = impl_->model.record;
   if (!r.present) return false;
@@ -104,13 +116,21 @@ RunResult Pipeline::run(const RunOptions& given) {
     apply_record_section(from_graph);
   }
   const RunOptions& options = graph_records ? from_graph : given;
-  if (!options.record_path.empty() && !options.replay_path.empty()) {
-    std::error_code ec;
-    if (std::filesystem::weakly_canonical(options.record_path, ec) == std::filesystem::weakly_canonical(options.replay_path, ec)) {
+  if (!options.record_path.empty()) {
+    // The recorder truncates its file before any replay reads: never the file a replay reads, whether
+    // --replay's or a core.replay stage's (the same file through another name or a hard link too).
+    std::vector<std::pair<std::string, std::string>> replayed_files;  // path, what reads it
+    if (!options.replay_path.empty()) replayed_files.emplace_back(options.replay_path, "--replay");
+    for (const auto& s : impl_->model.stages) {
+      if (s.type == "core.replay") replayed_files.emplace_back(s.params.input_path("path"), "stage '" + s.id + "' (core.replay)");
+    }
+    for (const auto& [path, reader] : replayed_files) {
+      if (!same_file(options.record_path, path)) continue;
       RunResult failed;
       failed.outcome = RunResult::Outcome::kFailed;
       failed.error = "the recording " + options.record_path + (graph_records ? " (the graph's record: section)" : "") +
-                     " would overwrite the file being replayed: record to another file (--record) or not at all (--no-record)";
+                     " would overwrite the file being replayed by " + reader +
+                     ": record to another file (--record) or not at all (--no-record)";
       std::lock_guard lock(impl_->mutex);
       impl_->stops_before_start = 0;
       return failed;

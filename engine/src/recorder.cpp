@@ -302,7 +302,7 @@ void write_recorded(McapWriter& writer, std::uint16_t channel_id, const Packet& 
   try {
     size = serialize_recorded_into(packet, edge_sequence, at, capacity);
   } catch (...) {
-    writer.end_message(0);  // an empty message rather than a half-written record
+    writer.abort_message();  // the message is not in the file (not an empty or half-written record)
     throw;
   }
   writer.end_message(size);

@@ -277,7 +277,7 @@ Contract replay_contract() {
   c.required_param<std::vector<std::string>>(
       "channels", "recorded channels, each 'PORT=STAGE.PORT' or 'STAGE.PORT' (the output port is then named with '_' for '.')");
   c.param<std::string>("rate", "recorded", "recorded (the recorded pace), max (as fast as backpressure allows) or a factor (2: twice as fast)");
-  c.param<double>("start", 0.0, "replay from this many seconds after the recording's first message").at_least(0);
+  c.param<double>("start", 0.0, "replay from this many seconds of header stamp after the first replayed message's").at_least(0);
   c.param<double>("end", -1.0, "... up to this many seconds after it (negative: to the end)");
   c.param<bool>("loop", false, "start again at the end (sequences and stamps go on increasing), until the run is stopped");
   return c;

@@ -42,7 +42,7 @@ struct ReplaySettings {
   std::string path;
   std::vector<ReplayOutput> outputs;
   ReplayRate rate;
-  /// Window on log time, in seconds after the recording's first message; end < 0: to the end.
+  /// Window on the header stamps, in seconds after the first replayed message's; end < 0: to the end.
   double start_s = 0, end_s = -1;
   /// Start again at the end; pass k adds k * (sequence span) to every header sequence and k * (stamp
   /// span) to every stamp, so sequences and stamps keep increasing (spans over the replayed messages:

@@ -436,6 +436,83 @@ TEST(RecordSection, TheGraphFileRecordsItsRunsAndTheCommandLineOverridesItKeyByK
   EXPECT_EQ(c.code, 0) << c.err;
 }
 
+TEST(RecordSection, NeverRecordsOverTheFileACoreReplayStageReads) {
+  // A graph whose core.replay stage reads X and records to X (by the section, or by another name of
+  // the same file): refused before the recorder truncates X.
+  std::ofstream(kTmp / "self.yaml") << "plugins: [sgflow_core]\nstages:\n  n: {type: core.counter, params: {count: 5}}\n"
+                                       "  s: {type: core.jsonl_writer, params: {path: self_out.jsonl}, inputs: {in: n.out}}\n";
+  Cli c = sgflow_cli("run self.yaml --quiet --no-stats --record self.mcap");
+  ASSERT_EQ(c.code, 0) << c.err;
+  const std::string before = slurp(kTmp / "self.mcap");
+  std::filesystem::remove(kTmp / "self_link.mcap");
+  std::filesystem::create_hard_link(kTmp / "self.mcap", kTmp / "self_link.mcap");
+  std::ofstream(kTmp / "self_replay.yaml") << "stages:\n  r: {type: core.replay, params: {path: self.mcap, channels: [v=n.out], rate: max}}\n"
+                                              "  s: {type: core.jsonl_writer, params: {path: self_replayed.jsonl}, inputs: {in: r.v}}\n"
+                                              "record: {path: self.mcap}\n";
+  for (const std::string args : {"run self_replay.yaml --quiet", "run self_replay.yaml --quiet --record self_link.mcap",
+                                 "run self_replay.yaml --quiet --record ./sub/../self.mcap"}) {
+    std::filesystem::create_directories(kTmp / "sub");
+    c = sgflow_cli(args);
+    EXPECT_EQ(c.code, 1) << args;
+    EXPECT_NE(c.err.find("would overwrite the file being replayed by stage 'r' (core.replay)"), std::string::npos) << args << ": " << c.err;
+    EXPECT_EQ(slurp(kTmp / "self.mcap"), before) << args << ": the recording was touched";
+  }
+  c = sgflow_cli("run self_replay.yaml --quiet --no-stats --record self_again.mcap");
+  EXPECT_EQ(c.code, 0) << c.err;
+}
+
+TEST(RecordFiles, AMessageTakenBackLeavesAFileThatReadsWhole) {
+  const auto path = kTmp / "taken_back.mcap";
+  detail::McapWriter w;
+  w.open(path.string(), "sgflow", "test", detail::McapWriter::Compression::kNone, 256);
+  const auto ch = w.add_channel(w.add_schema("sgflow::edge::msg_Int", "omgidl", "struct X {};"), "n.out", "cdr",
+                                {{"sgflow.type", "sgflow.msg.Int"}, {"sgflow.idl_hash", detail::hex64(type_info<msg::Int>().hash)}});
+  for (std::int64_t i = 0; i < 20; ++i) {
+    Header h;
+    h.sequence = static_cast<std::uint64_t>(i);
+    h.stamp_ns = 1000 + i;
+    const Packet p = make_packet(msg::Int{i}, h);
+    if (i % 3 == 1) {  // a serializer that failed half-way: taken back
+      char* at = w.begin_message(ch, static_cast<std::uint32_t>(i), 1000, 1000, 64);
+      std::memset(at, 0x5A, 10);
+      w.abort_message();
+      continue;
+    }
+    detail::write_recorded(w, ch, p, static_cast<std::uint64_t>(i));
+  }
+  w.close();
+  const ReadBack b = read_back(path);
+  ASSERT_TRUE(b.scan.summary);
+  const auto& got = b.by_topic.at("n.out");
+  ASSERT_EQ(got.size(), 13u);
+  std::size_t k = 0;
+  for (std::int64_t i = 0; i < 20; ++i) {
+    if (i % 3 == 1) continue;
+    EXPECT_EQ(got[k].packet.as<msg::Int>()->value, i);
+    EXPECT_EQ(got[k++].packet.header.stamp_ns, 1000 + i);
+  }
+  EXPECT_EQ(b.scan.statistics_messages, 13u);
+}
+
+TEST(RecordFiles, AFailedWriteLeavesNoSummaryWithWrongOffsets) {
+  // /dev/full refuses every write (ENOSPC): the writer says so, and close() writes no summary.
+  if (!std::filesystem::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
+  detail::McapWriter w;
+  try {
+    w.open("/dev/full", "sgflow", "test", detail::McapWriter::Compression::kNone, 64);
+    FAIL() << "the header's write to /dev/full did not fail";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot write /dev/full"), std::string::npos) << e.what();
+  }
+  try {
+    w.close();
+    FAIL() << "close() after a failed write succeeded";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("without a summary"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(w.is_open());
+}
+
 TEST(RecordSection, MistakesAreReportedWithTheirLine) {
   auto errors = [](const std::string& section) {
     try {

@@ -18,6 +18,7 @@ Exit 0 when everything matches, 77 (ctest: skipped) when Node.js or the npm pack
 """
 import json
 import os
+import re
 import shutil
 import struct
 import subprocess
@@ -52,15 +53,20 @@ def as_float32(x):
     return struct.unpack("<f", struct.pack("<f", x))[0]
 
 
-def same(a, b, path):
-    """a: sgflow's JSON value, b: the oracle's. Returns None or the first difference."""
+def same(a, b, path, floats=frozenset()):
+    """a: sgflow's JSON value, b: the oracle's. Returns None or the first difference. Integers compare
+    exactly (the oracle gives 64-bit ones as decimal strings); numbers exactly as doubles, except at
+    the paths of float32 fields (`floats`, from the schema, array indices left out), where sgflow prints
+    the float's shortest form: equal when both are the same float32."""
     if isinstance(b, str) and isinstance(a, int) and not isinstance(a, bool):
-        b = int(b) if b.lstrip("-").isdigit() else b  # 64-bit integers come as decimal strings
+        if not b.lstrip("-").isdigit():
+            return f"{path}: {short(a)} vs {short(b)}"
+        b = int(b)
     if isinstance(a, dict) and isinstance(b, dict):
         if list(a.keys()) != list(b.keys()):
             return f"{path}: fields {list(a.keys())} vs {list(b.keys())}"
         for k in a:
-            d = same(a[k], b[k], f"{path}.{k}")
+            d = same(a[k], b[k], f"{path}.{k}", floats)
             if d:
                 return d
         return None
@@ -68,16 +74,19 @@ def same(a, b, path):
         if len(a) != len(b):
             return f"{path}: {len(a)} elements vs {len(b)}"
         for i, (x, y) in enumerate(zip(a, b)):
-            d = same(x, y, f"{path}[{i}]")
+            d = same(x, y, f"{path}[{i}]", floats)
             if d:
                 return d
         return None
     if isinstance(a, bool) or isinstance(b, bool):
         return None if a is b else f"{path}: {short(a)} vs {short(b)}"
+    if isinstance(a, int) and isinstance(b, int):
+        return None if a == b else f"{path}: {a} vs {b}"
     if isinstance(a, (int, float)) and isinstance(b, (int, float)):
-        # sgflow prints a float32 field in its shortest float form; the oracle gives the float's exact
-        # double. Equal as doubles, or as the same float32 when the oracle's value is one.
-        if a == b or (float(b) == as_float32(b) and as_float32(a) == b):
+        if float(a) == float(b):
+            return None
+        field = re.sub(r"\[\d+\]", "", path)
+        if field in floats and float(b) == as_float32(b) and as_float32(a) == float(b):
             return None
         return f"{path}: {short(a)} vs {short(b)}"
     return None if a == b else f"{path}: {short(a)} vs {short(b)}"
@@ -97,11 +106,14 @@ def cat(sgflow, path, topic):
     return [json.loads(l) for l in run([sgflow, "record", "cat", path, "--channel", topic, "--full"]).splitlines() if l.strip()]
 
 
-def compare_with_oracle(sgflow, path):
+def compare_with_oracle(sgflow, path, expected_counts=None):
     lines = [json.loads(l) for l in run(["node", os.path.join(HERE, "read_recording.js"), path]).splitlines() if l.strip()]
     summary = lines[-1]["summary"]
     messages = lines[:-1]
     info, counts = record_info_counts(sgflow, path)
+    for topic, n in (expected_counts or {}).items():
+        if summary["counts"].get(topic, 0) != n:
+            fail(f"{path}: channel {topic}: {summary['counts'].get(topic, 0)} messages, the run emitted {n}")
     if set(summary["channels"]) != set(counts):
         fail(f"{path}: channels: oracle {sorted(summary['channels'])}, sgflow {sorted(counts)}")
     total = 0
@@ -114,6 +126,8 @@ def compare_with_oracle(sgflow, path):
             fail(f"{path}: channel {topic}: oracle sees type {ch['metadata'].get('sgflow.type')} ({ch['encoding']}), sgflow {type_name}")
         if ch["schema"] != "sgflow::edge::" + type_name.split(".", 1)[1].replace(".", "_"):
             fail(f"{path}: channel {topic}: schema {ch['schema']} for {type_name}")
+        if summary["channel_counts"] is None or int(summary["channel_counts"].get(topic, -1)) != n:
+            fail(f"{path}: channel {topic}: the statistics record counts {summary['channel_counts']}, sgflow {n}")
         if summary["counts"].get(topic, 0) != n:
             fail(f"{path}: channel {topic}: the oracle decoded {summary['counts'].get(topic, 0)} messages, sgflow counts {n}")
         ours = cat(sgflow, path, topic)
@@ -124,8 +138,11 @@ def compare_with_oracle(sgflow, path):
             v = b["value"]
             header = {"sequence": v["source_sequence"], "stamp_ns": v["stamp_ns"], "episode": v["episode"], "origin": v["origin"],
                       "edge_sequence": v["edge_sequence"]}
+            floats = frozenset(summary["float_fields"].get(ch["schema"], []))
             d = (same(a["header"], header, "header") or same(a["log_time"], b["log_time"], "log_time")
-                 or same(a["message"], v["message"], "message") or (None if v["end_of_stream"] == 0 else "end_of_stream set"))
+                 or same(a["message"], v["message"], "message", floats) or (None if v["end_of_stream"] == 0 else "end_of_stream set")
+                 or (None if int(b["publish_time"]) == int(b["log_time"]) else f"publish_time {b['publish_time']} != log_time")
+                 or (None if b["sequence"] == int(v["source_sequence"]) % 2**32 else f"MCAP sequence {b['sequence']} for header sequence {v['source_sequence']}"))
             if d:
                 fail(f"{path}: channel {topic}, message {i}: {d}")
         total += n
@@ -207,8 +224,17 @@ def main():
         change(changed)
         if same(frame, changed, "message") is None:
             fail(f"the comparison does not see a changed {path}")
+    # ... and integers exactly, doubles as doubles (float32 rounding only where the schema says float).
+    for a, b, floats in ((33000001, "33000000", frozenset()), (16777217, 16777216, frozenset()),
+                         (1.0000000001, 1.0, frozenset()), (0.1 + 2**-30, as_float32(0.1 + 2**-30), frozenset())):
+        if same(a, b, "x", floats) is None:
+            fail(f"the comparison takes {a!r} for {b!r}")
+    if same(0.1, as_float32(0.1), "x", frozenset({"x"})) is not None:
+        fail("the comparison does not take a float32 field's shortest form for its value")
     for f in files:
-        compare_with_oracle(sgflow, f)
+        expected = ({"numbers.out": 600, "double.out": 600, "every_third.out": 200} if "counter_chain" in f
+                    else {"world.frames": 3, "detect.detections": 3, "unify.unified": 1})
+        compare_with_oracle(sgflow, f, expected)
     # The Foxglove view: foxglove::CompressedImage channels beside the frames.
     view = os.path.join(work, "perception_foxglove.mcap")
     run([sgflow, "run", os.path.join(repo, "graphs/tabletop_perception.yaml"), "--quiet", "--set", "world.views=2",

@@ -56,13 +56,28 @@ async function main() {
   const indexed = await McapIndexedReader.Initialize({ readable, decompressHandlers });
 
   const readers = new Map(); // schema id -> MessageReader
+  const floatFields = {}; // schema name -> paths of its float32 fields ("message.depth"), from the IDL
   const readerOf = (schema) => {
     let r = readers.get(schema.id);
     if (r === undefined) {
       if (schema.encoding !== "omgidl") throw new Error(`schema ${schema.name}: encoding ${schema.encoding}, expected omgidl`);
       const text = new TextDecoder().decode(schema.data);
-      r = new MessageReader(schema.name, parseIDL(text));
+      const definitions = parseIDL(text);
+      r = new MessageReader(schema.name, definitions);
       readers.set(schema.id, r);
+      const byName = new Map(definitions.map((d) => [d.name, d]));
+      const paths = [];
+      const walk = (typeName, prefix, depth) => {
+        const d = byName.get(typeName);
+        if (!d || depth > 32) return;
+        for (const f of d.definitions || []) {
+          const path = prefix ? `${prefix}.${f.name}` : f.name;
+          if (f.isComplex) walk(f.type, path, depth + 1);
+          else if (f.type === "float32") paths.push(path);
+        }
+      };
+      walk(schema.name, "", 0);
+      floatFields[schema.name] = paths;
     }
     return r;
   };
@@ -109,7 +124,14 @@ async function main() {
     const e = list.shift();
     const value = plain(readerOf(e.schema).readMessage(s.data));
     counts[e.channel.topic] = (counts[e.channel.topic] || 0) + 1;
-    const line = { topic: e.channel.topic, log_time: s.logTime.toString(), schema: e.schema.name, value };
+    const line = {
+      topic: e.channel.topic,
+      log_time: s.logTime.toString(),
+      publish_time: s.publishTime.toString(),
+      sequence: s.sequence,
+      schema: e.schema.name,
+      value,
+    };
     if (e.schema.name === "foxglove::CompressedImage") line.official = plain(officialImageReader.readMessage(s.data));
     process.stdout.write(JSON.stringify(line) + "\n");
   }
@@ -123,6 +145,8 @@ async function main() {
         counts,
         channels,
         statistics_messages: statistics ? statistics.messageCount.toString() : null,
+        float_fields: floatFields,
+        channel_counts: statistics ? Object.fromEntries([...statistics.channelMessageCounts].map(([id, n]) => [indexed.channelsById.get(id).topic, n.toString()])) : null,
         chunks: indexed.chunkIndexes.length,
         compressions: [...new Set(indexed.chunkIndexes.map((c) => c.compression || "none"))].sort(),
       },
