@@ -232,32 +232,6 @@ TEST(Cli, SigintStopsTheSourcesDrainsAndPrintsStatistics) {
   EXPECT_EQ(lines.back(), '\n');
 }
 
-// The perception graph loads plugins linking OpenBLAS, whose thread pool starts when the library
-// loads, before the run blocks SIGINT: the kernel delivers the signal to one of those threads, and
-// until the handler passed it on to the watcher it was lost (the run went on to its end).
-TEST(Cli, SigintStopsARunWhoseLibrariesStartedThreadsOfTheirOwn) {
-  const auto err = kTmp / "sigint_threads.err";
-  const pid_t pid = fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    if (chdir(kTmp.c_str()) != 0) _exit(99);
-    FILE* e = std::freopen(err.c_str(), "w", stderr);
-    (void)e;
-    const std::string graph = std::string(SGFLOW_SOURCE_DIR) + "/graphs/tabletop_perception.yaml";
-    execl(SGFLOW_BINARY, "sgflow", "run", graph.c_str(), "--set", "world.views=360", "--progress", "0.1", static_cast<char*>(nullptr));
-    _exit(98);
-  }
-  // Running once the progress line shows firings (the plugins, OpenBLAS among them, are loaded).
-  for (int i = 0; i < 3000 && slurp(err).find(" firings, ") == std::string::npos; ++i) usleep(10'000);
-  ASSERT_NE(slurp(err).find(" firings, "), std::string::npos) << slurp(err);
-  ASSERT_EQ(kill(pid, SIGINT), 0);
-  const auto code = sgflow::test::wait_for_exit(pid, 60);
-  ASSERT_TRUE(code.has_value()) << "sgflow did not stop within 60 s of SIGINT";
-  const std::string text = slurp(err);
-  EXPECT_EQ(*code, 130) << text;
-  EXPECT_NE(text.find("SIGINT received"), std::string::npos) << text;
-}
-
 namespace {
 
 // Starts `sgflow ARGS...` in kTmp with stderr into `err`; returns its pid.
@@ -288,6 +262,26 @@ bool eventually(F predicate, double seconds = 30) {
 }
 
 }  // namespace
+
+// The perception graph loads plugins linking OpenBLAS, whose thread pool starts when the library
+// loads, before the run blocks SIGINT: the kernel delivers the signal to one of those threads, and
+// until the handler passed it on to the watcher it was lost (the run went on to its end).
+TEST(Cli, SigintStopsARunWhoseLibrariesStartedThreadsOfTheirOwn) {
+  const auto err = kTmp / "sigint_threads.err";
+  const pid_t pid = start_sgflow({"run", std::string(SGFLOW_SOURCE_DIR) + "/graphs/tabletop_perception.yaml", "--set", "world.views=360",
+                                  "--progress", "0.1"},
+                                 err);
+  ASSERT_GE(pid, 0);
+  // Running once a progress line is out (the plugins, OpenBLAS among them, are loaded).
+  ASSERT_TRUE(eventually([&] { return slurp(err).find(" firings, ") != std::string::npos; })) << slurp(err);
+  ASSERT_EQ(kill(pid, SIGINT), 0);
+  const auto code = sgflow::test::wait_for_exit(pid, 60);
+  ASSERT_TRUE(code.has_value()) << "sgflow did not stop within 60 s of SIGINT";
+  const std::string text = slurp(err);
+  EXPECT_EQ(*code, 130) << text;
+  EXPECT_NE(text.find("SIGINT received"), std::string::npos) << text;
+}
+
 
 // Issue 20: SIGINT while the stages are being opened (about 0.3 s into tabletop_replan.yaml) printed
 // "stopping the sources and draining", then ran the whole graph and exited 0.

@@ -27,6 +27,14 @@ namespace {
 
 const std::string kScenes = std::string(SGFLOW_SOURCE_DIR) + "/examples/scenes/tabletop/";
 
+sgflow::msg::ActionCommand cmd(std::uint32_t step, std::string action, std::vector<std::string> args) {
+  sgflow::msg::ActionCommand c;
+  c.step = step;
+  c.action = std::move(action);
+  c.arguments = std::move(args);
+  return c;
+}
+
 Scene scene_of(const std::string& body) { return parse_scene("world: tabletop\n" + body, "test.yaml"); }
 
 bool has(const std::vector<Relation>& rels, const std::string& s, const std::string& r, const std::string& o) {
@@ -601,13 +609,6 @@ TEST(TabletopStage, OneSweepWithTruthAndInstructionWithoutActions) {
 
 TEST(TabletopStage, ExecutesActionsAndReportsResults) {
   sgflow::testing::StageHarness h("type: sim.tabletop\nparams: {scene: " + kScenes + "task3_microwave.yaml, views: 2, width: 48, height: 32}\n");
-  auto cmd = [](std::uint32_t step, std::string action, std::vector<std::string> args) {
-    sgflow::msg::ActionCommand c;
-    c.step = step;
-    c.action = std::move(action);
-    c.arguments = std::move(args);
-    return c;
-  };
   h.feed("actions", cmd(1, "pick_and_place", {"kiwi_1", "microwave_1"}));
   h.feed("actions", cmd(2, "open", {"microwave_1"}));
   h.feed("actions", cmd(3, "pick_and_place", {"kiwi_1", "microwave_1"}));
@@ -770,13 +771,6 @@ TEST(TabletopStage, ActionsFedForwardGiveTheSameOutputsWithSeveralWorkers) {
   auto run = [](int threads) {
     sgflow::testing::StageHarness h("type: sim.tabletop\nparams: {scene: " + kScenes +
                                     "task3_microwave.yaml, views: 3, width: 64, height: 48, profile: realistic, p_misplace: 0.5}\n");
-    auto cmd = [](std::uint32_t step, std::string action, std::vector<std::string> args) {
-      sgflow::msg::ActionCommand c;
-      c.step = step;
-      c.action = std::move(action);
-      c.arguments = std::move(args);
-      return c;
-    };
     h.feed("actions", cmd(1, "open", {"microwave_1"}));
     h.feed("actions", cmd(2, "pick_and_place", {"kiwi_1", "microwave_1"}));
     h.feed("actions", cmd(3, "close", {"microwave_1"}));
