@@ -1,5 +1,5 @@
 # The detector family: detector.segment (simulated worlds), detector.darknet and detector.onnx (OpenCV DNN).
-add_library(sgflow_detectors STATIC segment.cpp dnn.cpp evaluate.cpp coco_eval.cpp)
+add_library(sgflow_detectors STATIC segment.cpp parts.cpp dnn.cpp evaluate.cpp coco_eval.cpp)
 target_include_directories(sgflow_detectors PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sgflow_detectors PUBLIC sgflow_vision PRIVATE yaml-cpp nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_dnn)
 set_target_properties(sgflow_detectors PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)

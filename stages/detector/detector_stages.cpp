@@ -2,6 +2,7 @@
 // backends as stage types. detector.segment for the simulated worlds; detector.darknet and detector.onnx
 // through OpenCV DNN for real images.
 #include "dnn.hpp"
+#include "parts.hpp"
 #include "segment.hpp"
 
 #include "frame.hpp"
@@ -75,7 +76,9 @@ class SegmentStage : public Stage {
     Contract c(
         "Detector for the simulated worlds: segments the RGB-D frame by colour and depth (objects above the support plane; touching "
         "instances split at depth discontinuities and colour edges) and names each segment with the closest class of a palette file "
-        "(colour and 3D size).");
+        "(colour and 3D size). A class's articulated parts (palette `parts`, a microwave's door) stay in its detection: a part seen "
+        "alone is not reported, a part joined to the body is cut off its bounds, and either gives the detection the part's state "
+        "(`attributes`, e.g. open).");
     declare_ports(c);
     declare_params(c, &bind);
     c.set_reentrant();  // Segmenter::segment is const with a per-thread workspace
@@ -104,7 +107,12 @@ class SegmentStage : public Stage {
       if (denoise_ || fit_plane_) cleaned = *frame;  // the evaluation masks too (they name each detection's object)
       if (denoise_) denoise_frame(*frame, cleaned);
       if (fit_plane_ && !level_on_support_plane(cleaned, plane_z_)) ctx.count("plane_not_fitted");
-      const SegmentResult r = segmenter_->segment(denoise_ || fit_plane_ ? cleaned : *frame);
+      const msg::RgbdFrame& segmented = denoise_ || fit_plane_ ? cleaned : *frame;
+      SegmentResult r = segmenter_->segment(segmented);
+      const PartsReport parts = resolve_parts(segmented, segmenter_->palette(), r);
+      if (parts.detached > 0) ctx.count("parts_detached", parts.detached);
+      if (parts.split > 0) ctx.count("parts_split", parts.split);
+      if (parts.orphans > 0) ctx.count("parts_orphaned", parts.orphans);
       if (r.invalid_depth > 0) ctx.count("invalid_depth_pixels", r.invalid_depth);
       ctx.count("unknown_segments", r.unknown);
       for (const auto& s : r.segments) {

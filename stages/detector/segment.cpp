@@ -101,6 +101,23 @@ Palette parse_palette(const YAML::Node& root, const std::string& file_name, int&
     }
     k.size = vec3(c["size"], "class '" + k.name + "': size");
     if (k.size.minCoeff() <= 0) throw std::runtime_error(where(c["size"]) + "class '" + k.name + "': size must be positive");
+    if (const auto parts = c["parts"]) {
+      if (!parts.IsSequence()) throw std::runtime_error(where(parts) + "class '" + k.name + "': parts must be a list");
+      for (const auto& q : parts) {
+        if (!q.IsMap() || !q["name"] || !q["size"] || !q["state"]) {
+          throw std::runtime_error(where(q) + "class '" + k.name + "': a part needs name, size and state");
+        }
+        PaletteClass::Part part;
+        part.name = text(q["name"], "class '" + k.name + "': a part's name");
+        part.size = vec3(q["size"], "class '" + k.name + "': part '" + part.name + "': size");
+        part.state = text(q["state"], "class '" + k.name + "': part '" + part.name + "': state");
+        if (part.size.minCoeff() <= 0) throw std::runtime_error(where(q["size"]) + "class '" + k.name + "': part '" + part.name + "': size must be positive");
+        if (part.size.y() > part.size.x()) {
+          throw std::runtime_error(where(q["size"]) + "class '" + k.name + "': part '" + part.name + "': size is [width, thickness, height], width first");
+        }
+        k.parts.push_back(std::move(part));
+      }
+    }
     for (const auto& other : p.classes) {
       if (other.name == k.name) throw std::runtime_error(where(c) + "class '" + k.name + "' is listed twice");
     }

@@ -28,13 +28,22 @@ struct PaletteClass {
   std::vector<double> mix;              // expected share of the surface in each colour (empty: any)
   Eigen::Vector3d size;                 // nominal full extents x, y, z (metres)
   Top top = Top::kAny;                  // flat top (boxes, cylinders) or round (balls, fruit)
+  /// An articulated part (a door): full extents along its width, thickness and height, and the state
+  /// the object is in when the part stands out of the body's footprint (resolve_parts, parts.hpp).
+  struct Part {
+    std::string name;
+    Eigen::Vector3d size;
+    std::string state;
+  };
+  std::vector<Part> parts;
 };
 
 struct Palette {
   std::string file;
   std::vector<PaletteClass> classes;
   /// Reads a palette file (YAML: `classes: [{name, colors: [[r,g,b], ...], mix: [share, ...], size: [x,y,z],
-  /// top: flat|round}]`, mix and top optional). Throws
+  /// top: flat|round, parts: [{name, size: [width, thickness, height], state}]}]`, mix, top and parts
+  /// optional). Throws
   /// std::runtime_error naming the file, line and entry.
   static Palette load(const std::string& path);
   static Palette parse(const std::string& yaml, const std::string& file_name);

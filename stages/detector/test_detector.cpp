@@ -222,6 +222,84 @@ TEST(SegmentStage, EmitsOneDetectionListPerFrameAndEmptyOnesForBadFrames) {
   EXPECT_GT(counters.at("invalid_depth_pixels"), 1000);
 }
 
+// Issue 18, item 5: an open microwave door is part of the microwave. Alone in a view it once made a
+// second microwave; joined to the body it stretched the body's bounds over the table in front, where a
+// kiwi put down beside the microwave then looked "in" it.
+TEST(SegmentStage, AnOpenDoorStaysInItsMicrowaveAndGivesItsState) {
+  auto frames_of = [](const std::string& door) {
+    tabletop::WorldOptions o;
+    o.width = 320;
+    o.height = 240;
+    o.views = 8;
+    tabletop::TabletopWorld world(tabletop::parse_scene("world: tabletop\nobjects:\n"
+                                                        "  - {class: microwave, at: [0.78, -0.20], door: " + door + "}\n"
+                                                        "  - {class: kiwi, at: [0.45, -0.22]}\n"
+                                                        "  - {class: lemon, at: [0.52, 0.36]}\n",
+                                                        "door.yaml"),
+                                  o);
+    std::vector<msg::RgbdFrame> frames;
+    const auto views = world.capture();
+    for (std::size_t i = 0; i < views.size(); ++i) frames.push_back(tabletop::to_frame(views[i], world.objects(), 0, static_cast<int>(i), 8, true));
+    return frames;
+  };
+  for (const std::string door : {"open", "closed"}) {
+    SCOPED_TRACE("door " + door);
+    sgflow::testing::StageHarness h("type: detector.segment\nparams: {palette: " + kPalette + "}\n");
+    const auto frames = frames_of(door);
+    for (const auto& f : frames) h.feed("frames", f);
+    h.run();
+    const auto out = h.values<msg::Detections>("detections");
+    ASSERT_EQ(out.size(), frames.size());
+    int microwaves = 0, open = 0;
+    for (const auto& ds : out) {
+      int here = 0;
+      for (const auto& d : ds.detections) {
+        if (d.truth != "microwave_1") {
+          EXPECT_TRUE(d.attributes.empty()) << d.class_name << " in view " << ds.view;
+          continue;
+        }
+        ++here;
+        EXPECT_EQ(d.class_name, "microwave") << "view " << ds.view;
+        // The body spans x 0.62..0.94 and y -0.40..0.00; the open door stands out to x = 0.32.
+        EXPECT_GE(d.extent_min.x, 0.58) << "view " << ds.view << ": the door is in the body's bounds";
+        EXPECT_GE(d.extent_min.y, -0.44) << "view " << ds.view;
+        open += d.attributes == std::vector<std::string>{"open"} ? 1 : 0;
+        if (door == "closed") {
+          EXPECT_TRUE(d.attributes.empty()) << "view " << ds.view;
+        }
+      }
+      EXPECT_LE(here, 1) << "view " << ds.view << ": a second microwave";
+      microwaves += here;
+    }
+    EXPECT_GE(microwaves, 4);
+    const auto& counters = h.result().stage("stage")->counters;
+    const auto count = [&](const char* k) { return counters.count(k) ? counters.at(k) : 0; };
+    if (door == "open") {
+      EXPECT_GE(open, 3) << "the open door was seen in few views";
+      EXPECT_GT(count("parts_detached") + count("parts_split"), 0);
+    } else {
+      EXPECT_EQ(count("parts_detached") + count("parts_split"), 0);
+    }
+  }
+}
+
+TEST(Palette, PartsNeedANameASizeWidthFirstAndAState) {
+  const auto bad = [](const std::string& parts) {
+    try {
+      (void)Palette::parse("classes:\n  - {name: oven, colors: [[0.5, 0.5, 0.5]], size: [0.4, 0.4, 0.3], parts: " + parts + "}\n", "p.yaml");
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(bad("[{name: door, size: [0.3, 0.02, 0.25]}]").find("p.yaml:2:"), std::string::npos);
+  EXPECT_NE(bad("[{name: door, size: [0.02, 0.3, 0.25], state: open}]").find("width first"), std::string::npos);
+  EXPECT_NE(bad("door").find("parts must be a list"), std::string::npos);
+  const Palette ok = Palette::parse("classes:\n  - {name: oven, colors: [[0.5, 0.5, 0.5]], size: [0.4, 0.4, 0.3], parts: [{name: door, size: [0.3, 0.02, 0.25], state: open}]}\n", "p.yaml");
+  ASSERT_EQ(ok.classes.at(0).parts.size(), 1u);
+  EXPECT_EQ(ok.classes.at(0).parts[0].state, "open");
+}
+
 TEST(SegmentStage, AMissingOrBrokenPaletteFailsAtOpenNamingTheFile) {
   sgflow::testing::StageHarness missing("type: detector.segment\nparams: {palette: /nonexistent/palette.yaml}\n");
   missing.feed("frames", msg::RgbdFrame{});

@@ -4,6 +4,7 @@
 // Frames: every frame `sgflow eval detector` scores with its defaults (20 episodes from seed 1000 over the
 // five tasks' scenes, 320x240, the episodes run through the stages as there), the 640x480 crowded table
 // of `sgflow eval latency` and `sgflow eval segment-bench`, and noisy frames that fragment the regions.
+#include "parts.hpp"
 #include "segment.hpp"
 #include "segment_reference.hpp"
 
@@ -144,8 +145,10 @@ TEST(SegmentEquivalence, TheEvaluationFramesGiveTheReferenceOutput) {
     for (std::size_t i = 0; i < s.frames.size(); ++i) {
       const std::string what = s.scene + " episode " + std::to_string(s.episode) + " step " + std::to_string(s.step) + " view " + std::to_string(i);
       expect_same(seg, palette, s.frames[i], what, t);
-      // The stage (min_score 0 by default) emits every segment's detection, in order.
-      const SegmentResult want = reference::segment(palette, SegmentOptions{}, s.frames[i]);
+      // The stage (min_score 0 by default) emits every segment's detection, in order, after the step that
+      // keeps articulated parts in their object (parts.hpp).
+      SegmentResult want = reference::segment(palette, SegmentOptions{}, s.frames[i]);
+      (void)resolve_parts(s.frames[i], palette, want);
       const auto& emitted = s.detections[i].detections;
       ASSERT_EQ(emitted.size(), want.segments.size()) << what;
       for (std::size_t k = 0; k < emitted.size(); ++k) EXPECT_EQ(difference(emitted[k], want.segments[k].detection), "") << what << " detection " << k;

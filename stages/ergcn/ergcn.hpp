@@ -37,6 +37,7 @@ struct Node {
   double t_start = 0, t_end = 0;
   Eigen::Vector3d position = Eigen::Vector3d::Zero();
   std::string truth;  // evaluation only
+  std::vector<std::string> attributes;  // states its observations showed (an open door), sorted
 };
 
 struct Edge {

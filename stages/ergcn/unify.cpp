@@ -17,6 +17,7 @@ Graph redundant_graph(const msg::Tracks& last, const std::vector<msg::LocalScene
     n.t_end = t.t_end;
     n.position = {t.position.x, t.position.y, t.position.z};
     n.truth = t.truth;
+    n.attributes = t.attributes;
     g.nodes.push_back(n);
   }
   std::map<unsigned, bool> known;
@@ -121,7 +122,11 @@ msg::UnifiedSceneGraph unify(const Graph& g, const std::vector<double>& prob, do
       p += g.nodes[i].position;
       me.track_ids.push_back(g.nodes[i].id);
       name_of[i] = sn.name;
+      sn.attributes.insert(sn.attributes.end(), g.nodes[i].attributes.begin(), g.nodes[i].attributes.end());
     }
+    // One node per object: the states of all its tracks, once each.
+    std::sort(sn.attributes.begin(), sn.attributes.end());
+    sn.attributes.erase(std::unique(sn.attributes.begin(), sn.attributes.end()), sn.attributes.end());
     p /= static_cast<double>(members.size());
     sn.position = {p.x(), p.y(), p.z()};
     std::sort(me.track_ids.begin(), me.track_ids.end());

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <set>
 #include <numbers>
 
 namespace sgflow::tracker {
@@ -87,6 +88,8 @@ struct TrackState {
   double t_start = 0, t_end = 0;
   msg::Detection latest;       // the detection it was last matched to
   std::map<std::string, int> truth_votes;
+  std::set<std::string> attributes;  // every state its observations showed
+  std::map<std::string, double> class_score;  // summed detection score per class (relabel_distance)
 };
 
 double cosine(const std::vector<float>& a, const std::vector<float>& b) {
@@ -216,6 +219,11 @@ struct OcSort::Impl {
     t.t_end = time;
     t.latest = d;
     if (!d.truth.empty()) ++t.truth_votes[d.truth];
+    t.attributes.insert(d.attributes.begin(), d.attributes.end());
+    // The class of most summed score; the current one keeps a tie.
+    double& mine = t.class_score[d.class_name];
+    mine += d.score;
+    if (d.class_name != t.cls && mine > t.class_score[t.cls]) t.cls = d.class_name;
   }
 
   TrackState create(const msg::Detection& d, const std::vector<float>& emb, double time) {
@@ -246,6 +254,7 @@ struct OcSort::Impl {
       m.depth = t.latest.depth;
     }
     m.observations = static_cast<std::uint32_t>(t.hits);
+    m.attributes.assign(t.attributes.begin(), t.attributes.end());
     int best = 0;
     for (const auto& [name, votes] : t.truth_votes) {
       if (votes > best) {
@@ -368,6 +377,30 @@ std::vector<msg::Track> OcSort::update(const std::vector<msg::Detection>& dets, 
       if (b < 0) continue;
       det_track[static_cast<std::size_t>(ld[static_cast<std::size_t>(b)])] = lt[a];
       track_used[static_cast<std::size_t>(lt[a])] = 1;
+    }
+  }
+
+  // Third round: one object taken for another class in this view. A detection still left over joins the
+  // nearest left-over track of another class whose 3D position lies within relabel_distance of it (and
+  // whose box it overlaps), so the object keeps one track instead of gaining one per class.
+  if (o.class_gated && o.relabel_distance > 0) {
+    for (int j = 0; j < nd; ++j) {
+      const msg::Detection& d = dets[static_cast<std::size_t>(j)];
+      if (det_track[static_cast<std::size_t>(j)] >= 0 || !d.has_position) continue;
+      int best = -1;
+      double nearest = o.relabel_distance;
+      for (int i = 0; i < nt; ++i) {
+        const TrackState& t = m.tracks[static_cast<std::size_t>(i)];
+        if (track_used[static_cast<std::size_t>(i)] || t.cls == d.class_name || t.positions == 0) continue;
+        const double dist = (t.position_sum / t.positions - vision::to_eigen(d.position_in_base)).norm();
+        if (dist <= nearest && vision::iou(t.last.box, d.box) >= o.iou_threshold) {
+          nearest = dist;
+          best = i;
+        }
+      }
+      if (best < 0) continue;
+      det_track[static_cast<std::size_t>(j)] = best;
+      track_used[static_cast<std::size_t>(best)] = 1;
     }
   }
 

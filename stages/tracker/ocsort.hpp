@@ -41,7 +41,11 @@ struct OcSortOptions {
   double appearance_weight = 0.5;  // weight of the appearance similarity (0: off)
   double alpha_fixed = 0.95;       // Deep OC-SORT's embedding EMA factor at full confidence
   double score_floor = 0.5;        // detections scoring below this do not update the embedding as much
-  bool class_gated = true;         // never associate a detection with a track of another class
+  bool class_gated = true;         // never associate a detection with a track of another class...
+  double relabel_distance = 0.03;  // ...except, in a last round, a detection left over whose 3D position lies
+                                   // within this many metres of a left-over track's (one object taken for
+                                   // another class in a view); a track's class is then the one of most
+                                   // summed detection score (0: off)
   bool camera_motion = true;       // compensate camera motion from poses (when frames come with them)
 };
 

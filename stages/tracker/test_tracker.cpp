@@ -154,6 +154,31 @@ TEST(OcSort, NeverAssociatesAcrossClassesWhenGated) {
   EXPECT_NE(tracks[0].class_name, tracks[1].class_name);
 }
 
+// One object taken for another class in one view (a lemon seen as a yellow block at the image's edge)
+// keeps one track, whose class is the one of most summed score; a different object of another class at
+// another place still gets its own track.
+TEST(OcSort, AnObjectSeenAsAnotherClassInOneViewKeepsOneTrack) {
+  auto at = [](msg::Detection d, double x, double y, double z) {
+    d.has_position = true;
+    d.position_in_base = {x, y, z};
+    return d;
+  };
+  OcSort t;
+  (void)t.update({at(det(10, 10, 40, 40, "yellow_block", 0.5), 0.5, 0.3, 0.03)}, {}, nullptr, 0.0);
+  (void)t.update({at(det(11, 10, 40, 40, "lemon", 0.7), 0.51, 0.3, 0.03), at(det(200, 10, 40, 40, "red_block"), 0.9, 0.3, 0.03)}, {}, nullptr, 0.1);
+  const auto tracks = t.update({at(det(12, 10, 40, 40, "lemon", 0.8), 0.5, 0.31, 0.03)}, {}, nullptr, 0.2);
+  ASSERT_EQ(tracks.size(), 2u);
+  EXPECT_EQ(tracks[0].class_name, "lemon");
+  EXPECT_EQ(tracks[0].observations, 3u);
+  EXPECT_EQ(tracks[1].class_name, "red_block");
+  // Off, each class keeps its own track.
+  OcSortOptions off;
+  off.relabel_distance = 0;
+  OcSort u(off);
+  (void)u.update({at(det(10, 10, 40, 40, "yellow_block", 0.5), 0.5, 0.3, 0.03)}, {}, nullptr, 0.0);
+  EXPECT_EQ(u.update({at(det(11, 10, 40, 40, "lemon", 0.7), 0.51, 0.3, 0.03)}, {}, nullptr, 0.1).size(), 2u);
+}
+
 TEST(OcSort, FollowsTwoObjectsThatCross) {
   OcSortOptions o;
   o.appearance_weight = 0;

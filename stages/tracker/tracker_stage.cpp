@@ -30,6 +30,10 @@ class OcSortStage : public Stage {
     b.param("inertia", &Settings::inertia, "weight of the observation-centric momentum term").range(0.0, 10.0);
     b.param("appearance_weight", &Settings::appearance_weight, "weight of the appearance similarity (0: plain OC-SORT)").range(0.0, 10.0);
     b.param("class_gated", &Settings::class_gated, "never associate a detection with a track of another class");
+    b.param("relabel_distance", &Settings::relabel_distance,
+            "metres: a detection no same-class track took joins a left-over track of another class whose 3D position lies this close (one "
+            "object seen as another class in a view); the track's class is the one of most summed detection score (0: off)")
+        .range(0.0, 1.0);
     b.param("camera_motion", &Settings::camera_motion, "compensate camera motion from the frames' poses");
     b.param("reset_each_sweep", &Settings::reset_each_sweep,
             "start afresh when a new capture sweep begins (frame step changes): the world may have changed");

@@ -24,6 +24,13 @@ const std::vector<Kind>& catalog() {
   return kinds;
 }
 
+const std::vector<Part>& parts() {
+  // The door of tabletop/world.cpp: as wide as the microwave's front less its control block (0.40 - 0.10),
+  // 2 cm thick (its handle stands 2 cm further out) and 8 mm less high than the body.
+  static const std::vector<Part> list = {{"microwave", "door", {0.30, 0.02, 0.252}, "open"}};
+  return list;
+}
+
 const Kind* find_kind(const std::string& name) {
   for (const auto& k : catalog()) {
     if (k.name == name) return &k;

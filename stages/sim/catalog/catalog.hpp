@@ -28,6 +28,18 @@ struct Kind {
   bool container;                 // objects can be `in` it
 };
 const std::vector<Kind>& catalog();
+
+/// An articulated part of a kind (the microwave's door): full extents along its width, thickness and
+/// height, and the state its kind is in when the part stands out of the body's footprint. The detector's
+/// palette lists it under its kind, so perception keeps the part in its appliance's node (with that
+/// state) instead of taking it for a second instance.
+struct Part {
+  std::string kind;
+  std::string name;
+  Eigen::Vector3d size;
+  std::string state;
+};
+const std::vector<Part>& parts();
 const Kind* find_kind(const std::string& name);
 /// The named colours a colored kind may take.
 const std::vector<std::pair<std::string, Eigen::Vector3f>>& palette();

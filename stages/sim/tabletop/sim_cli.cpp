@@ -255,8 +255,16 @@ int main(int argc, char** argv) {
       for (const auto& c : colours) cs += (cs.empty() ? "" : ", ") + colour(c);
       const char* top = k.shape == Shape::kSphere || k.shape == Shape::kEllipsoid ? "round"
                         : k.shape == Shape::kBox || k.shape == Shape::kCylinder || k.shape == Shape::kMicrowave ? "flat" : "any";
-      std::snprintf(line, sizeof line, "  - {name: %s, colors: [%s], %ssize: [%.3f, %.3f, %.3f], top: %s}\n", name.c_str(), cs.c_str(),
-                    mix.empty() ? "" : ("mix: [" + mix + "], ").c_str(), k.size.x(), k.size.y(), k.size.z(), top);
+      std::string part_list;
+      for (const Part& p : parts()) {
+        if (p.kind != k.name) continue;
+        std::snprintf(line, sizeof line, "%s{name: %s, size: [%.3f, %.3f, %.3f], state: %s}", part_list.empty() ? "" : ", ", p.name.c_str(), p.size.x(),
+                      p.size.y(), p.size.z(), p.state.c_str());
+        part_list += line;
+      }
+      std::snprintf(line, sizeof line, "  - {name: %s, colors: [%s], %ssize: [%.3f, %.3f, %.3f], top: %s%s}\n", name.c_str(), cs.c_str(),
+                    mix.empty() ? "" : ("mix: [" + mix + "], ").c_str(), k.size.x(), k.size.y(), k.size.z(), top,
+                    part_list.empty() ? "" : (", parts: [" + part_list + "]").c_str());
       text += line;
     };
     for (const Kind& k : catalog()) {

@@ -813,3 +813,46 @@ TEST(TabletopStage, TheMainJobsClosedLoopGivesTheSameWorldOutputsWithSeveralWork
   ASSERT_GT(want.at("results").size(), 1u);
   for (const int threads : {2, 4}) expect_same(want, run_collected(e.c_str(), file, keys, threads), threads);
 }
+
+// Issue 18: no phantom instance in any G* of the main job's run, as the README runs it (its graph and
+// seed): every G* holds at most as many nodes of a class as the world has objects of it. Before, the open
+// microwave door became microwave_2 after the first step, and a lemon seen as a yellow block in one view
+// became yellow_block_1; the door's state reaches G* as the microwave's attribute.
+TEST(TabletopStage, TheMainJobsSceneGraphsHoldNoPhantomInstance) {
+  const std::string file = std::string(SGFLOW_SOURCE_DIR) + "/graphs/tabletop_replan.yaml";
+  YAML::Node g = YAML::LoadFile(file);
+  for (const char* id : {"log", "reports", "draw", "graphs"}) ASSERT_TRUE(g["stages"].remove(id)) << id;
+  YAML::Node c;
+  c["type"] = "test.collect";
+  c["params"]["key"] = "gstar";
+  c["inputs"]["in"] = "unify.unified";
+  g["stages"]["collect_gstar"] = c;
+  YAML::Emitter e;
+  e << g;
+  auto registry = sgflow::PluginRegistry::with_defaults();
+  sgflow::testing::Collector collect;
+  collect.install(*registry, "test.collect");
+  auto p = sgflow::Pipeline::from_string(e.c_str(), file, registry, sgflow::LoadOptions{}, std::filesystem::path(file).parent_path().string());
+  sgflow::RunOptions o;
+  o.deterministic = true;
+  o.quiet = true;
+  const sgflow::RunResult r = p->run(o);
+  ASSERT_EQ(r.outcome, sgflow::RunResult::Outcome::kCompleted) << r.error;
+  std::map<std::string, int> in_world;
+  const TabletopWorld world(load_scene(kScenes + "task3_microwave.yaml"), WorldOptions{});
+  for (const auto& obj : world.objects()) {
+    ++in_world[obj.name.substr(0, obj.name.rfind('_'))];
+  }
+  const auto graphs = collect.values<sgflow::msg::UnifiedSceneGraph>("gstar");
+  ASSERT_GE(graphs.size(), 3u);
+  bool open_seen = false;
+  for (std::size_t k = 0; k < graphs.size(); ++k) {
+    std::map<std::string, int> in_graph;
+    for (const auto& n : graphs[k].nodes) {
+      ++in_graph[n.class_name];
+      open_seen = open_seen || (n.class_name == "microwave" && n.attributes == std::vector<std::string>{"open"});
+    }
+    for (const auto& [cls, n] : in_graph) EXPECT_LE(n, in_world[cls]) << "G* #" << k << ": " << n << " nodes of class " << cls;
+  }
+  EXPECT_TRUE(open_seen) << "no G* knew the microwave's door was open";
+}
