@@ -16,6 +16,10 @@
 #include <stdexcept>
 #include <unordered_map>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace sgflow::detector {
 
 // ---- palette -----------------------------------------------------------------------------------------
@@ -151,10 +155,13 @@ struct UnionFind {
   }
 };
 
-// Scratch of select_ranks.
+// Scratch of select_ranks: each value's bucket, the values of the buckets of the two ranks, and those of
+// a bucket refined again, one list per level.
+constexpr int kRefinements = 2;
 struct Selection {
   std::vector<std::uint8_t> bucket;
   std::vector<float> first, second;
+  std::array<std::vector<float>, kRefinements> inner;
 };
 
 // Per-pixel scratch, kept per thread between frames: allocating and faulting in ~10 MB per 640x480
@@ -226,9 +233,93 @@ struct Region {
   bool covered = false;  // another region rests on it: its top is hidden, its shape cue unreliable
 };
 
+// Buckets of v[0, n) over [lo, lo + 255 / scale]: bucket[q] = min((v[q] - lo) * scale, 255), truncated,
+// a monotone map (a lower bucket holds only smaller values); and how many values each bucket holds.
+void bucket_values(const float* v, std::size_t n, float lo, float scale, std::uint8_t* bucket, std::array<std::uint32_t, 256>& histogram) {
+  std::size_t q = 0;
+#if defined(__SSE2__)
+  // Sixteen at a time: min before the conversion is the same as after it (the values are not negative).
+  const __m128 lo4 = _mm_set1_ps(lo), scale4 = _mm_set1_ps(scale), top = _mm_set1_ps(255.0F);
+  auto four = [&](std::size_t at) { return _mm_cvttps_epi32(_mm_min_ps(_mm_mul_ps(_mm_sub_ps(_mm_loadu_ps(v + at), lo4), scale4), top)); };
+  for (; q + 16 <= n; q += 16) {
+    const __m128i low = _mm_packs_epi32(four(q), four(q + 4)), high = _mm_packs_epi32(four(q + 8), four(q + 12));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(bucket + q), _mm_packus_epi16(low, high));
+  }
+#endif
+  for (; q < n; ++q) bucket[q] = static_cast<std::uint8_t>(std::min(static_cast<int>((v[q] - lo) * scale), 255));
+  // Four histograms, in turn, so that runs of one bucket do not wait on their own increments.
+  std::array<std::array<std::uint32_t, 256>, 4> part{};
+  q = 0;
+  for (; q + 4 <= n; q += 4) {
+    ++part[0][bucket[q]];
+    ++part[1][bucket[q + 1]];
+    ++part[2][bucket[q + 2]];
+    ++part[3][bucket[q + 3]];
+  }
+  for (; q < n; ++q) ++part[0][bucket[q]];
+  for (std::size_t b = 0; b < 256; ++b) histogram[b] = part[0][b] + part[1][b] + part[2][b] + part[3][b];
+}
+
+// The bucket of the value of rank k, and how many values lie in lower buckets.
+std::uint8_t locate(const std::array<std::uint32_t, 256>& histogram, std::size_t k, std::size_t& before) {
+  before = 0;
+  std::size_t b = 0;
+  while (before + histogram[b] <= k) before += histogram[b++];
+  return static_cast<std::uint8_t>(b);
+}
+
+// The values of v[0, n) in bucket b1 into out1 and, when b2 differs, those in b2 into out2 (their counts
+// are known: the lists are sized already). The order within a bucket does not matter.
+void gather_buckets(const float* v, const std::uint8_t* bucket, std::size_t n, std::uint8_t b1, std::uint8_t b2, float* out1, float* out2) {
+  std::size_t q = 0;
+#if defined(__SSE2__)
+  const __m128i m1 = _mm_set1_epi8(static_cast<char>(b1)), m2 = _mm_set1_epi8(static_cast<char>(b2));
+  for (; q + 16 <= n; q += 16) {
+    const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(bucket + q));
+    auto first = static_cast<unsigned>(_mm_movemask_epi8(_mm_cmpeq_epi8(b, m1)));
+    auto second = b2 == b1 ? 0U : static_cast<unsigned>(_mm_movemask_epi8(_mm_cmpeq_epi8(b, m2)));
+    for (; first != 0; first &= first - 1) *out1++ = v[q + static_cast<std::size_t>(__builtin_ctz(first))];
+    for (; second != 0; second &= second - 1) *out2++ = v[q + static_cast<std::size_t>(__builtin_ctz(second))];
+  }
+#endif
+  for (; q < n; ++q) {
+    if (bucket[q] == b1) *out1++ = v[q];
+    else if (bucket[q] == b2) *out2++ = v[q];
+  }
+}
+
+// The value of rank k of a[0, m) (reordered): a bucket too large for a plain selection is refined by
+// a histogram over its own least and greatest values, up to kRefinements times.
+float select_within(float* a, std::size_t m, std::size_t k, Selection& s, int level) {
+  constexpr std::size_t kPlain = 64;  // values: std::nth_element
+  if (m > kPlain && level < kRefinements) {
+    float lo = a[0], hi = a[0];
+    for (std::size_t q = 1; q < m; ++q) {
+      lo = std::min(lo, a[q]);
+      hi = std::max(hi, a[q]);
+    }
+    if (!(hi > lo)) return a[k];  // all equal
+    const float scale = 255.0F / (hi - lo);
+    if (std::isfinite(scale) && scale > 0) {
+      s.bucket.resize(m);
+      std::array<std::uint32_t, 256> histogram{};
+      bucket_values(a, m, lo, scale, s.bucket.data(), histogram);
+      std::size_t before = 0;
+      const std::uint8_t b = locate(histogram, k, before);
+      std::vector<float>& inner = s.inner[static_cast<std::size_t>(level)];
+      inner.resize(histogram[b]);
+      gather_buckets(a, s.bucket.data(), m, b, b, inner.data(), nullptr);
+      return select_within(inner.data(), inner.size(), k - before, s, level + 1);
+    }
+  }
+  std::nth_element(a, a + static_cast<long>(k), a + static_cast<long>(m));
+  return a[k];
+}
+
 // The values of ranks k1 <= k2 (0-based) of v[0, n), whose least and greatest values are lo and hi:
-// exactly what std::nth_element finds. A histogram of 256 buckets over [lo, hi] (a monotone map: a lower
-// bucket holds only smaller values), then a selection within the bucket of each rank.
+// exactly what std::nth_element finds (the value of a rank does not depend on how it is found). A
+// histogram of 256 buckets over [lo, hi] (a monotone map: a lower bucket holds only smaller values),
+// then a selection within the bucket of each rank.
 std::pair<float, float> select_ranks(const float* v, std::size_t n, float lo, float hi, std::size_t k1, std::size_t k2, Selection& s) {
   const float scale = 255.0F / (hi - lo);
   if (!(hi > lo) || !std::isfinite(scale) || !(scale > 0)) {  // all equal, or a range a float cannot scale: plain selection
@@ -239,39 +330,16 @@ std::pair<float, float> select_ranks(const float* v, std::size_t n, float lo, fl
     return {a, s.first[k2]};
   }
   s.bucket.resize(n);
-  std::uint8_t* bucket = s.bucket.data();
-  // Two histograms, alternately, so that runs of one bucket do not wait on their own increments.
-  std::array<std::array<std::size_t, 256>, 2> histogram{};
-  for (std::size_t q = 0; q < n; ++q) {
-    const auto b = static_cast<std::uint8_t>(std::min(static_cast<int>((v[q] - lo) * scale), 255));
-    bucket[q] = b;
-    ++histogram[q & 1U][b];
-  }
-  auto locate = [&](std::size_t k, std::size_t& before) {
-    before = 0;
-    std::size_t b = 0;
-    while (before + histogram[0][b] + histogram[1][b] <= k) {
-      before += histogram[0][b] + histogram[1][b];
-      ++b;
-    }
-    return static_cast<std::uint8_t>(b);
-  };
+  std::array<std::uint32_t, 256> histogram{};
+  bucket_values(v, n, lo, scale, s.bucket.data(), histogram);
   std::size_t before1 = 0, before2 = 0;
-  const std::uint8_t b1 = locate(k1, before1), b2 = locate(k2, before2);
-  s.first.clear();
-  s.second.clear();
-  for (std::size_t q = 0; q < n; ++q) {
-    if (bucket[q] == b1) s.first.push_back(v[q]);
-    else if (bucket[q] == b2) s.second.push_back(v[q]);
-  }
-  std::nth_element(s.first.begin(), s.first.begin() + static_cast<long>(k1 - before1), s.first.end());
-  const float a = s.first[k1 - before1];
-  if (b2 == b1) {
-    std::nth_element(s.first.begin(), s.first.begin() + static_cast<long>(k2 - before1), s.first.end());
-    return {a, s.first[k2 - before1]};
-  }
-  std::nth_element(s.second.begin(), s.second.begin() + static_cast<long>(k2 - before2), s.second.end());
-  return {a, s.second[k2 - before2]};
+  const std::uint8_t b1 = locate(histogram, k1, before1), b2 = locate(histogram, k2, before2);
+  s.first.resize(histogram[b1]);
+  s.second.resize(b2 == b1 ? 0 : histogram[b2]);
+  gather_buckets(v, s.bucket.data(), n, b1, b2, s.first.data(), s.second.data());
+  const float a = select_within(s.first.data(), s.first.size(), k1 - before1, s, 0);
+  if (b2 == b1) return {a, select_within(s.first.data(), s.first.size(), k2 - before1, s, 0)};
+  return {a, select_within(s.second.data(), s.second.size(), k2 - before2, s, 0)};
 }
 
 // A multi-coloured class's colours as chromaticities, and whether they tell each other apart.
