@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <limits>
 #include <map>
@@ -183,7 +184,8 @@ struct Workspace {
   std::vector<float> depths;
   Selection selection;
   std::vector<int> group_pixels;  // the classified groups' pixels, group after group
-  std::vector<double> ray_steep, ray_shallow;  // per column: the most and least height gained per metre of depth
+  std::vector<float> ray_steep, ray_shallow;  // per column: the most and least height gained per metre of depth (widened)
+  std::vector<int> candidates;                // one row's undecided pixels
   void resize(std::size_t n) {
     point.resize(n);
     chroma.resize(n);
@@ -382,28 +384,36 @@ class Pass {
   static std::size_t at(int i) { return static_cast<std::size_t>(i); }
 
   // 1. Foreground: pixels with valid depth between the plane's cut and the largest height. A pixel's
-  //    height is first bounded cheaply: z = tz + d * (slope of its column + slope of its row) along its
-  //    ray, with the slopes widened by 1e-9 of their magnitude and the cuts by 1e-9 of tz's (rounding is
-  //    below 1e-15 of them). Only pixels the bounds cannot decide are back-projected, exactly as before.
+  //    height is first bounded cheaply, four pixels at a time in float: z = tz + d * (slope of its
+  //    column + slope of its row) along its ray, with the slopes widened by 1e-6 of their magnitudes
+  //    (float rounding of the slopes, their sum and the product is below 2.5e-7 of them; the exact
+  //    computation's below 1e-15) and the cuts by 1e-9 of their and tz's magnitude, then rounded
+  //    outwards to float. Only the pixels the bounds cannot decide are back-projected, exactly as before.
   void foreground() {
     const double cut_lo = options_.plane_z + options_.min_height, cut_hi = options_.plane_z + options_.max_height;
     const Eigen::Matrix3d rot = cam.camera_in_base.linear();
     const double tz = cam.camera_in_base.translation().z();
-    constexpr double kWiden = 1e-9;
-    const double below = cut_lo - tz - kWiden * std::abs(tz) - 1e-12, above = cut_hi - tz + kWiden * std::abs(tz) + 1e-12;
-    std::vector<double>& steepest = ws_.ray_steep;
-    std::vector<double>& shallowest = ws_.ray_shallow;
+    constexpr double kWiden = 1e-6, kCutWiden = 1e-9;
+    // The cuts relative to the camera's height, widened, then rounded outwards to float.
+    const double below = cut_lo - tz - kCutWiden * (std::abs(tz) + std::abs(cut_lo)) - 1e-12;
+    const double above = cut_hi - tz + kCutWiden * (std::abs(tz) + std::abs(cut_hi)) + 1e-12;
+    float below_f = static_cast<float>(below), above_f = static_cast<float>(above);
+    if (static_cast<double>(below_f) > below) below_f = std::nextafter(below_f, -std::numeric_limits<float>::infinity());
+    if (static_cast<double>(above_f) < above) above_f = std::nextafter(above_f, std::numeric_limits<float>::infinity());
+    std::vector<float>& steepest = ws_.ray_steep;
+    std::vector<float>& shallowest = ws_.ray_shallow;
     steepest.resize(static_cast<std::size_t>(w));
     shallowest.resize(static_cast<std::size_t>(w));
+    ws_.candidates.resize(static_cast<std::size_t>(w));
     for (int u = 0; u < w; ++u) {
       const double k = rot(2, 0) * ((u - cam.cx) / cam.fx);
-      steepest[at(u)] = k + kWiden * std::abs(k);
-      shallowest[at(u)] = k - kWiden * std::abs(k);
+      steepest[at(u)] = static_cast<float>(k + kWiden * std::abs(k));
+      shallowest[at(u)] = static_cast<float>(k - kWiden * std::abs(k));
     }
     // Locals (not members) so that the byte stores into fg do not make the compiler reload them.
     const int width = w, height = h;
-    const double* steep_x = steepest.data();
-    const double* shallow_x = shallowest.data();
+    const float* steep_x = steepest.data();
+    const float* shallow_x = shallowest.data();
     const float* depth_in = f.depth.data();
     const std::uint8_t* rgb = f.rgb.data();
     char* fg = ws_.fg.data();
@@ -413,6 +423,7 @@ class Pass {
     Eigen::Vector2f* chroma = ws_.chroma.data();
     int* listed = ws_.fg_pixels.data();
     int* parent = ws_.uf.parent.data();
+    int* candidates = ws_.candidates.data();
     const double jump = options_.depth_jump, jump_rel = options_.depth_jump_rel, chroma_threshold = options_.chroma_threshold;
     // The depth-continuity and chromaticity tests, on locals.
     auto joined = [&](std::size_t a, std::size_t b) {
@@ -429,19 +440,41 @@ class Pass {
     int invalid = 0, foreground = 0;
     for (int v = 0; v < height; ++v) {
       const double ky = rot(2, 1) * ((v - cam.cy) / cam.fy), kz = rot(2, 2);
-      const double steep = ky + kz + kWiden * (std::abs(ky) + std::abs(kz)), shallow = ky + kz - kWiden * (std::abs(ky) + std::abs(kz));
-      for (int u = 0; u < width; ++u) {
-        const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(width) + static_cast<std::size_t>(u);
-        fg[i] = 0;
-        const float d = depth_in[i];
+      const float steep = static_cast<float>(ky + kz + kWiden * (std::abs(ky) + std::abs(kz)));
+      const float shallow = static_cast<float>(ky + kz - kWiden * (std::abs(ky) + std::abs(kz)));
+      const std::size_t row = static_cast<std::size_t>(v) * static_cast<std::size_t>(width);
+      const float* d_row = depth_in + row;
+      std::memset(fg + row, 0, static_cast<std::size_t>(width));
+      // The row's undecided pixels (valid, not zero, not surely under or over the band), ascending.
+      int undecided = 0, u = 0;
+#if defined(__SSE2__)
+      const __m128 zero = _mm_setzero_ps(), inf = _mm_set1_ps(std::numeric_limits<float>::infinity());
+      const __m128 below4 = _mm_set1_ps(below_f), above4 = _mm_set1_ps(above_f), steep4 = _mm_set1_ps(steep), shallow4 = _mm_set1_ps(shallow);
+      for (; u + 4 <= width; u += 4) {
+        const __m128 d = _mm_loadu_ps(d_row + u);
+        // NaN fails every ordered comparison: valid is d >= 0 and not infinite.
+        const __m128 valid = _mm_and_ps(_mm_cmpge_ps(d, zero), _mm_cmplt_ps(d, inf));
+        invalid += 4 - __builtin_popcount(static_cast<unsigned>(_mm_movemask_ps(valid)));
+        const __m128 under = _mm_cmple_ps(_mm_mul_ps(d, _mm_add_ps(_mm_loadu_ps(steep_x + u), steep4)), below4);
+        const __m128 over = _mm_cmpgt_ps(_mm_mul_ps(d, _mm_add_ps(_mm_loadu_ps(shallow_x + u), shallow4)), above4);
+        const __m128 open = _mm_andnot_ps(_mm_or_ps(under, over), _mm_and_ps(valid, _mm_cmpneq_ps(d, zero)));
+        for (auto bits = static_cast<unsigned>(_mm_movemask_ps(open)); bits != 0; bits &= bits - 1) candidates[undecided++] = u + __builtin_ctz(bits);
+      }
+#endif
+      for (; u < width; ++u) {
+        const float d = d_row[u];
         if (!(d >= 0.0F) || d == std::numeric_limits<float>::infinity()) {  // NaN, infinite or negative
           ++invalid;
           continue;
         }
-        if (d == 0) continue;
-        const double dd = d;
-        if (dd * (steep_x[u] + steep) <= below || dd * (shallow_x[u] + shallow) > above) continue;  // surely under or over the band
-        const Eigen::Vector3d p = cam.backproject(u, v, d);
+        if (d == 0 || d * (steep_x[u] + steep) <= below_f || d * (shallow_x[u] + shallow) > above_f) continue;  // surely under or over the band
+        candidates[undecided++] = u;
+      }
+      for (int c = 0; c < undecided; ++c) {
+        const int x = candidates[c];
+        const std::size_t i = row + static_cast<std::size_t>(x);
+        const float d = d_row[x];
+        const Eigen::Vector3d p = cam.backproject(x, v, d);
         if (p.z() <= cut_lo || p.z() > cut_hi) continue;
         fg[i] = 1;
         depth[i] = d;
@@ -452,13 +485,13 @@ class Pass {
         chroma[i] = chroma_of(Eigen::Vector3f(kBright.of[r], kBright.of[g], kBright.of[b]));
         listed[foreground++] = static_cast<int>(i);
         // 2. (below) joined to its left and upper neighbours.
-        const bool left = u > 0 && fg[i - 1] && joined(i - 1, i);
+        const bool left = x > 0 && fg[i - 1] && joined(i - 1, i);
         const std::size_t up = i - static_cast<std::size_t>(width);
         const bool upper = v > 0 && fg[up] && joined(up, i);
         if (left && upper) {
-          const int a = find(static_cast<int>(i - 1)), c = find(static_cast<int>(up));
-          parent[i] = std::min(a, c);
-          if (a != c) parent[std::max(a, c)] = std::min(a, c);
+          const int a = find(static_cast<int>(i - 1)), e = find(static_cast<int>(up));
+          parent[i] = std::min(a, e);
+          if (a != e) parent[std::max(a, e)] = std::min(a, e);
         } else if (left) {
           parent[i] = find(static_cast<int>(i - 1));
         } else if (upper) {
