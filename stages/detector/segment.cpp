@@ -781,8 +781,9 @@ class Pass {
     if (full) g.depth = select_ranks(dep, count, dlo, dhi, count / 2, count / 2, ws_.selection).first;
     // Principal horizontal extents.
     Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+    // These passes read the copies (xs[q], ys[q], zs[q] are point[pixels[q]]: the same values, in order).
     for (std::size_t q = 0; q < count; ++q) {
-      const Eigen::Vector2d d = point[at(pixels[q])].head<2>().cast<double>() - g.mean.head<2>();
+      const Eigen::Vector2d d = Eigen::Vector2f(xs[q], ys[q]).cast<double>() - g.mean.head<2>();
       cov += d * d.transpose();
     }
     const double a = cov(0, 0), b = cov(0, 1), c = cov(1, 1);
@@ -790,7 +791,7 @@ class Pass {
     const Eigen::Vector2d ax(std::cos(angle), std::sin(angle)), ay(-std::sin(angle), std::cos(angle));
     double x0 = 1e9, x1 = -1e9, y0 = 1e9, y1 = -1e9;
     for (std::size_t q = 0; q < count; ++q) {
-      const Eigen::Vector2d p = point[at(pixels[q])].head<2>().cast<double>();
+      const Eigen::Vector2d p = Eigen::Vector2f(xs[q], ys[q]).cast<double>();
       x0 = std::min(x0, p.dot(ax));
       x1 = std::max(x1, p.dot(ax));
       y0 = std::min(y0, p.dot(ay));
@@ -802,7 +803,7 @@ class Pass {
     g.height = g.hi.z() - (g.lo.z() < options_.plane_z + options_.min_height + 0.004 ? options_.plane_z : g.lo.z());
     if (full) {
       int top = 0;
-      for (std::size_t q = 0; q < count; ++q) top += point[at(pixels[q])].z() > g.hi.z() - 0.004 ? 1 : 0;
+      for (std::size_t q = 0; q < count; ++q) top += zs[q] > g.hi.z() - 0.004 ? 1 : 0;
       g.top_share = static_cast<double>(top) / static_cast<double>(count);
     }
     return g;
