@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <limits>
 #include <map>
@@ -15,6 +16,10 @@
 #include <sstream>
 #include <stdexcept>
 #include <unordered_map>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace sgflow::detector {
 
@@ -168,10 +173,13 @@ struct UnionFind {
   }
 };
 
-// Scratch of select_ranks.
+// Scratch of select_ranks: each value's bucket, the values of the buckets of the two ranks, and those of
+// a bucket refined again, one list per level.
+constexpr int kRefinements = 2;
 struct Selection {
   std::vector<std::uint8_t> bucket;
   std::vector<float> first, second;
+  std::array<std::vector<float>, kRefinements> inner;
 };
 
 // Per-pixel scratch, kept per thread between frames: allocating and faulting in ~10 MB per 640x480
@@ -193,7 +201,8 @@ struct Workspace {
   std::vector<float> depths;
   Selection selection;
   std::vector<int> group_pixels;  // the classified groups' pixels, group after group
-  std::vector<double> ray_steep, ray_shallow;  // per column: the most and least height gained per metre of depth
+  std::vector<float> ray_steep, ray_shallow;  // per column: the most and least height gained per metre of depth (widened)
+  std::vector<int> candidates;                // one row's undecided pixels
   void resize(std::size_t n) {
     point.resize(n);
     chroma.resize(n);
@@ -243,9 +252,93 @@ struct Region {
   bool covered = false;  // another region rests on it: its top is hidden, its shape cue unreliable
 };
 
+// Buckets of v[0, n) over [lo, lo + 255 / scale]: bucket[q] = min((v[q] - lo) * scale, 255), truncated,
+// a monotone map (a lower bucket holds only smaller values); and how many values each bucket holds.
+void bucket_values(const float* v, std::size_t n, float lo, float scale, std::uint8_t* bucket, std::array<std::uint32_t, 256>& histogram) {
+  std::size_t q = 0;
+#if defined(__SSE2__)
+  // Sixteen at a time: min before the conversion is the same as after it (the values are not negative).
+  const __m128 lo4 = _mm_set1_ps(lo), scale4 = _mm_set1_ps(scale), top = _mm_set1_ps(255.0F);
+  auto four = [&](std::size_t at) { return _mm_cvttps_epi32(_mm_min_ps(_mm_mul_ps(_mm_sub_ps(_mm_loadu_ps(v + at), lo4), scale4), top)); };
+  for (; q + 16 <= n; q += 16) {
+    const __m128i low = _mm_packs_epi32(four(q), four(q + 4)), high = _mm_packs_epi32(four(q + 8), four(q + 12));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(bucket + q), _mm_packus_epi16(low, high));
+  }
+#endif
+  for (; q < n; ++q) bucket[q] = static_cast<std::uint8_t>(std::min(static_cast<int>((v[q] - lo) * scale), 255));
+  // Four histograms, in turn, so that runs of one bucket do not wait on their own increments.
+  std::array<std::array<std::uint32_t, 256>, 4> part{};
+  q = 0;
+  for (; q + 4 <= n; q += 4) {
+    ++part[0][bucket[q]];
+    ++part[1][bucket[q + 1]];
+    ++part[2][bucket[q + 2]];
+    ++part[3][bucket[q + 3]];
+  }
+  for (; q < n; ++q) ++part[0][bucket[q]];
+  for (std::size_t b = 0; b < 256; ++b) histogram[b] = part[0][b] + part[1][b] + part[2][b] + part[3][b];
+}
+
+// The bucket of the value of rank k, and how many values lie in lower buckets.
+std::uint8_t locate(const std::array<std::uint32_t, 256>& histogram, std::size_t k, std::size_t& before) {
+  before = 0;
+  std::size_t b = 0;
+  while (before + histogram[b] <= k) before += histogram[b++];
+  return static_cast<std::uint8_t>(b);
+}
+
+// The values of v[0, n) in bucket b1 into out1 and, when b2 differs, those in b2 into out2 (their counts
+// are known: the lists are sized already). The order within a bucket does not matter.
+void gather_buckets(const float* v, const std::uint8_t* bucket, std::size_t n, std::uint8_t b1, std::uint8_t b2, float* out1, float* out2) {
+  std::size_t q = 0;
+#if defined(__SSE2__)
+  const __m128i m1 = _mm_set1_epi8(static_cast<char>(b1)), m2 = _mm_set1_epi8(static_cast<char>(b2));
+  for (; q + 16 <= n; q += 16) {
+    const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(bucket + q));
+    auto first = static_cast<unsigned>(_mm_movemask_epi8(_mm_cmpeq_epi8(b, m1)));
+    auto second = b2 == b1 ? 0U : static_cast<unsigned>(_mm_movemask_epi8(_mm_cmpeq_epi8(b, m2)));
+    for (; first != 0; first &= first - 1) *out1++ = v[q + static_cast<std::size_t>(__builtin_ctz(first))];
+    for (; second != 0; second &= second - 1) *out2++ = v[q + static_cast<std::size_t>(__builtin_ctz(second))];
+  }
+#endif
+  for (; q < n; ++q) {
+    if (bucket[q] == b1) *out1++ = v[q];
+    else if (bucket[q] == b2) *out2++ = v[q];
+  }
+}
+
+// The value of rank k of a[0, m) (reordered): a bucket too large for a plain selection is refined by
+// a histogram over its own least and greatest values, up to kRefinements times.
+float select_within(float* a, std::size_t m, std::size_t k, Selection& s, int level) {
+  constexpr std::size_t kPlain = 64;  // values: std::nth_element
+  if (m > kPlain && level < kRefinements) {
+    float lo = a[0], hi = a[0];
+    for (std::size_t q = 1; q < m; ++q) {
+      lo = std::min(lo, a[q]);
+      hi = std::max(hi, a[q]);
+    }
+    if (!(hi > lo)) return a[k];  // all equal
+    const float scale = 255.0F / (hi - lo);
+    if (std::isfinite(scale) && scale > 0) {
+      s.bucket.resize(m);
+      std::array<std::uint32_t, 256> histogram{};
+      bucket_values(a, m, lo, scale, s.bucket.data(), histogram);
+      std::size_t before = 0;
+      const std::uint8_t b = locate(histogram, k, before);
+      std::vector<float>& inner = s.inner[static_cast<std::size_t>(level)];
+      inner.resize(histogram[b]);
+      gather_buckets(a, s.bucket.data(), m, b, b, inner.data(), nullptr);
+      return select_within(inner.data(), inner.size(), k - before, s, level + 1);
+    }
+  }
+  std::nth_element(a, a + static_cast<long>(k), a + static_cast<long>(m));
+  return a[k];
+}
+
 // The values of ranks k1 <= k2 (0-based) of v[0, n), whose least and greatest values are lo and hi:
-// exactly what std::nth_element finds. A histogram of 256 buckets over [lo, hi] (a monotone map: a lower
-// bucket holds only smaller values), then a selection within the bucket of each rank.
+// exactly what std::nth_element finds (the value of a rank does not depend on how it is found). A
+// histogram of 256 buckets over [lo, hi] (a monotone map: a lower bucket holds only smaller values),
+// then a selection within the bucket of each rank.
 std::pair<float, float> select_ranks(const float* v, std::size_t n, float lo, float hi, std::size_t k1, std::size_t k2, Selection& s) {
   const float scale = 255.0F / (hi - lo);
   if (!(hi > lo) || !std::isfinite(scale) || !(scale > 0)) {  // all equal, or a range a float cannot scale: plain selection
@@ -256,39 +349,16 @@ std::pair<float, float> select_ranks(const float* v, std::size_t n, float lo, fl
     return {a, s.first[k2]};
   }
   s.bucket.resize(n);
-  std::uint8_t* bucket = s.bucket.data();
-  // Two histograms, alternately, so that runs of one bucket do not wait on their own increments.
-  std::array<std::array<std::size_t, 256>, 2> histogram{};
-  for (std::size_t q = 0; q < n; ++q) {
-    const auto b = static_cast<std::uint8_t>(std::min(static_cast<int>((v[q] - lo) * scale), 255));
-    bucket[q] = b;
-    ++histogram[q & 1U][b];
-  }
-  auto locate = [&](std::size_t k, std::size_t& before) {
-    before = 0;
-    std::size_t b = 0;
-    while (before + histogram[0][b] + histogram[1][b] <= k) {
-      before += histogram[0][b] + histogram[1][b];
-      ++b;
-    }
-    return static_cast<std::uint8_t>(b);
-  };
+  std::array<std::uint32_t, 256> histogram{};
+  bucket_values(v, n, lo, scale, s.bucket.data(), histogram);
   std::size_t before1 = 0, before2 = 0;
-  const std::uint8_t b1 = locate(k1, before1), b2 = locate(k2, before2);
-  s.first.clear();
-  s.second.clear();
-  for (std::size_t q = 0; q < n; ++q) {
-    if (bucket[q] == b1) s.first.push_back(v[q]);
-    else if (bucket[q] == b2) s.second.push_back(v[q]);
-  }
-  std::nth_element(s.first.begin(), s.first.begin() + static_cast<long>(k1 - before1), s.first.end());
-  const float a = s.first[k1 - before1];
-  if (b2 == b1) {
-    std::nth_element(s.first.begin(), s.first.begin() + static_cast<long>(k2 - before1), s.first.end());
-    return {a, s.first[k2 - before1]};
-  }
-  std::nth_element(s.second.begin(), s.second.begin() + static_cast<long>(k2 - before2), s.second.end());
-  return {a, s.second[k2 - before2]};
+  const std::uint8_t b1 = locate(histogram, k1, before1), b2 = locate(histogram, k2, before2);
+  s.first.resize(histogram[b1]);
+  s.second.resize(b2 == b1 ? 0 : histogram[b2]);
+  gather_buckets(v, s.bucket.data(), n, b1, b2, s.first.data(), s.second.data());
+  const float a = select_within(s.first.data(), s.first.size(), k1 - before1, s, 0);
+  if (b2 == b1) return {a, select_within(s.first.data(), s.first.size(), k2 - before1, s, 0)};
+  return {a, select_within(s.second.data(), s.second.size(), k2 - before2, s, 0)};
 }
 
 // A multi-coloured class's colours as chromaticities, and whether they tell each other apart.
@@ -331,28 +401,36 @@ class Pass {
   static std::size_t at(int i) { return static_cast<std::size_t>(i); }
 
   // 1. Foreground: pixels with valid depth between the plane's cut and the largest height. A pixel's
-  //    height is first bounded cheaply: z = tz + d * (slope of its column + slope of its row) along its
-  //    ray, with the slopes widened by 1e-9 of their magnitude and the cuts by 1e-9 of tz's (rounding is
-  //    below 1e-15 of them). Only pixels the bounds cannot decide are back-projected, exactly as before.
+  //    height is first bounded cheaply, four pixels at a time in float: z = tz + d * (slope of its
+  //    column + slope of its row) along its ray, with the slopes widened by 1e-6 of their magnitudes
+  //    (float rounding of the slopes, their sum and the product is below 2.5e-7 of them; the exact
+  //    computation's below 1e-15) and the cuts by 1e-9 of their and tz's magnitude, then rounded
+  //    outwards to float. Only the pixels the bounds cannot decide are back-projected, exactly as before.
   void foreground() {
     const double cut_lo = options_.plane_z + options_.min_height, cut_hi = options_.plane_z + options_.max_height;
     const Eigen::Matrix3d rot = cam.camera_in_base.linear();
     const double tz = cam.camera_in_base.translation().z();
-    constexpr double kWiden = 1e-9;
-    const double below = cut_lo - tz - kWiden * std::abs(tz) - 1e-12, above = cut_hi - tz + kWiden * std::abs(tz) + 1e-12;
-    std::vector<double>& steepest = ws_.ray_steep;
-    std::vector<double>& shallowest = ws_.ray_shallow;
+    constexpr double kWiden = 1e-6, kCutWiden = 1e-9;
+    // The cuts relative to the camera's height, widened, then rounded outwards to float.
+    const double below = cut_lo - tz - kCutWiden * (std::abs(tz) + std::abs(cut_lo)) - 1e-12;
+    const double above = cut_hi - tz + kCutWiden * (std::abs(tz) + std::abs(cut_hi)) + 1e-12;
+    float below_f = static_cast<float>(below), above_f = static_cast<float>(above);
+    if (static_cast<double>(below_f) > below) below_f = std::nextafter(below_f, -std::numeric_limits<float>::infinity());
+    if (static_cast<double>(above_f) < above) above_f = std::nextafter(above_f, std::numeric_limits<float>::infinity());
+    std::vector<float>& steepest = ws_.ray_steep;
+    std::vector<float>& shallowest = ws_.ray_shallow;
     steepest.resize(static_cast<std::size_t>(w));
     shallowest.resize(static_cast<std::size_t>(w));
+    ws_.candidates.resize(static_cast<std::size_t>(w));
     for (int u = 0; u < w; ++u) {
       const double k = rot(2, 0) * ((u - cam.cx) / cam.fx);
-      steepest[at(u)] = k + kWiden * std::abs(k);
-      shallowest[at(u)] = k - kWiden * std::abs(k);
+      steepest[at(u)] = static_cast<float>(k + kWiden * std::abs(k));
+      shallowest[at(u)] = static_cast<float>(k - kWiden * std::abs(k));
     }
     // Locals (not members) so that the byte stores into fg do not make the compiler reload them.
     const int width = w, height = h;
-    const double* steep_x = steepest.data();
-    const double* shallow_x = shallowest.data();
+    const float* steep_x = steepest.data();
+    const float* shallow_x = shallowest.data();
     const float* depth_in = f.depth.data();
     const std::uint8_t* rgb = f.rgb.data();
     char* fg = ws_.fg.data();
@@ -362,6 +440,7 @@ class Pass {
     Eigen::Vector2f* chroma = ws_.chroma.data();
     int* listed = ws_.fg_pixels.data();
     int* parent = ws_.uf.parent.data();
+    int* candidates = ws_.candidates.data();
     const double jump = options_.depth_jump, jump_rel = options_.depth_jump_rel, chroma_threshold = options_.chroma_threshold;
     // The depth-continuity and chromaticity tests, on locals.
     auto joined = [&](std::size_t a, std::size_t b) {
@@ -378,19 +457,41 @@ class Pass {
     int invalid = 0, foreground = 0;
     for (int v = 0; v < height; ++v) {
       const double ky = rot(2, 1) * ((v - cam.cy) / cam.fy), kz = rot(2, 2);
-      const double steep = ky + kz + kWiden * (std::abs(ky) + std::abs(kz)), shallow = ky + kz - kWiden * (std::abs(ky) + std::abs(kz));
-      for (int u = 0; u < width; ++u) {
-        const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(width) + static_cast<std::size_t>(u);
-        fg[i] = 0;
-        const float d = depth_in[i];
+      const float steep = static_cast<float>(ky + kz + kWiden * (std::abs(ky) + std::abs(kz)));
+      const float shallow = static_cast<float>(ky + kz - kWiden * (std::abs(ky) + std::abs(kz)));
+      const std::size_t row = static_cast<std::size_t>(v) * static_cast<std::size_t>(width);
+      const float* d_row = depth_in + row;
+      std::memset(fg + row, 0, static_cast<std::size_t>(width));
+      // The row's undecided pixels (valid, not zero, not surely under or over the band), ascending.
+      int undecided = 0, u = 0;
+#if defined(__SSE2__)
+      const __m128 zero = _mm_setzero_ps(), inf = _mm_set1_ps(std::numeric_limits<float>::infinity());
+      const __m128 below4 = _mm_set1_ps(below_f), above4 = _mm_set1_ps(above_f), steep4 = _mm_set1_ps(steep), shallow4 = _mm_set1_ps(shallow);
+      for (; u + 4 <= width; u += 4) {
+        const __m128 d = _mm_loadu_ps(d_row + u);
+        // NaN fails every ordered comparison: valid is d >= 0 and not infinite.
+        const __m128 valid = _mm_and_ps(_mm_cmpge_ps(d, zero), _mm_cmplt_ps(d, inf));
+        invalid += 4 - __builtin_popcount(static_cast<unsigned>(_mm_movemask_ps(valid)));
+        const __m128 under = _mm_cmple_ps(_mm_mul_ps(d, _mm_add_ps(_mm_loadu_ps(steep_x + u), steep4)), below4);
+        const __m128 over = _mm_cmpgt_ps(_mm_mul_ps(d, _mm_add_ps(_mm_loadu_ps(shallow_x + u), shallow4)), above4);
+        const __m128 open = _mm_andnot_ps(_mm_or_ps(under, over), _mm_and_ps(valid, _mm_cmpneq_ps(d, zero)));
+        for (auto bits = static_cast<unsigned>(_mm_movemask_ps(open)); bits != 0; bits &= bits - 1) candidates[undecided++] = u + __builtin_ctz(bits);
+      }
+#endif
+      for (; u < width; ++u) {
+        const float d = d_row[u];
         if (!(d >= 0.0F) || d == std::numeric_limits<float>::infinity()) {  // NaN, infinite or negative
           ++invalid;
           continue;
         }
-        if (d == 0) continue;
-        const double dd = d;
-        if (dd * (steep_x[u] + steep) <= below || dd * (shallow_x[u] + shallow) > above) continue;  // surely under or over the band
-        const Eigen::Vector3d p = cam.backproject(u, v, d);
+        if (d == 0 || d * (steep_x[u] + steep) <= below_f || d * (shallow_x[u] + shallow) > above_f) continue;  // surely under or over the band
+        candidates[undecided++] = u;
+      }
+      for (int c = 0; c < undecided; ++c) {
+        const int x = candidates[c];
+        const std::size_t i = row + static_cast<std::size_t>(x);
+        const float d = d_row[x];
+        const Eigen::Vector3d p = cam.backproject(x, v, d);
         if (p.z() <= cut_lo || p.z() > cut_hi) continue;
         fg[i] = 1;
         depth[i] = d;
@@ -401,13 +502,13 @@ class Pass {
         chroma[i] = chroma_of(Eigen::Vector3f(kBright.of[r], kBright.of[g], kBright.of[b]));
         listed[foreground++] = static_cast<int>(i);
         // 2. (below) joined to its left and upper neighbours.
-        const bool left = u > 0 && fg[i - 1] && joined(i - 1, i);
+        const bool left = x > 0 && fg[i - 1] && joined(i - 1, i);
         const std::size_t up = i - static_cast<std::size_t>(width);
         const bool upper = v > 0 && fg[up] && joined(up, i);
         if (left && upper) {
-          const int a = find(static_cast<int>(i - 1)), c = find(static_cast<int>(up));
-          parent[i] = std::min(a, c);
-          if (a != c) parent[std::max(a, c)] = std::min(a, c);
+          const int a = find(static_cast<int>(i - 1)), e = find(static_cast<int>(up));
+          parent[i] = std::min(a, e);
+          if (a != e) parent[std::max(a, e)] = std::min(a, e);
         } else if (left) {
           parent[i] = find(static_cast<int>(i - 1));
         } else if (upper) {
@@ -697,8 +798,9 @@ class Pass {
     if (full) g.depth = select_ranks(dep, count, dlo, dhi, count / 2, count / 2, ws_.selection).first;
     // Principal horizontal extents.
     Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+    // These passes read the copies (xs[q], ys[q], zs[q] are point[pixels[q]]: the same values, in order).
     for (std::size_t q = 0; q < count; ++q) {
-      const Eigen::Vector2d d = point[at(pixels[q])].head<2>().cast<double>() - g.mean.head<2>();
+      const Eigen::Vector2d d = Eigen::Vector2f(xs[q], ys[q]).cast<double>() - g.mean.head<2>();
       cov += d * d.transpose();
     }
     const double a = cov(0, 0), b = cov(0, 1), c = cov(1, 1);
@@ -706,7 +808,7 @@ class Pass {
     const Eigen::Vector2d ax(std::cos(angle), std::sin(angle)), ay(-std::sin(angle), std::cos(angle));
     double x0 = 1e9, x1 = -1e9, y0 = 1e9, y1 = -1e9;
     for (std::size_t q = 0; q < count; ++q) {
-      const Eigen::Vector2d p = point[at(pixels[q])].head<2>().cast<double>();
+      const Eigen::Vector2d p = Eigen::Vector2f(xs[q], ys[q]).cast<double>();
       x0 = std::min(x0, p.dot(ax));
       x1 = std::max(x1, p.dot(ax));
       y0 = std::min(y0, p.dot(ay));
@@ -718,7 +820,7 @@ class Pass {
     g.height = g.hi.z() - (g.lo.z() < options_.plane_z + options_.min_height + 0.004 ? options_.plane_z : g.lo.z());
     if (full) {
       int top = 0;
-      for (std::size_t q = 0; q < count; ++q) top += point[at(pixels[q])].z() > g.hi.z() - 0.004 ? 1 : 0;
+      for (std::size_t q = 0; q < count; ++q) top += zs[q] > g.hi.z() - 0.004 ? 1 : 0;
       g.top_share = static_cast<double>(top) / static_cast<double>(count);
     }
     return g;
