@@ -393,7 +393,12 @@ std::vector<msg::Track> OcSort::update(const std::vector<msg::Detection>& dets, 
         const TrackState& t = m.tracks[static_cast<std::size_t>(i)];
         if (track_used[static_cast<std::size_t>(i)] || t.cls == d.class_name || t.positions == 0) continue;
         const double dist = (t.position_sum / t.positions - vision::to_eigen(d.position_in_base)).norm();
-        if (dist <= nearest && vision::iou(t.last.box, d.box) >= o.iou_threshold) {
+        // Of one size too: a kiwi in a bowl has the bowl's centre, not its extent.
+        const auto span = [](const msg::Detection& x) {
+          return std::max({x.extent_max.x - x.extent_min.x, x.extent_max.y - x.extent_min.y, x.extent_max.z - x.extent_min.z, 1e-3});
+        };
+        const double ratio = span(d) / span(t.latest);
+        if (dist <= nearest && ratio <= 1.5 && ratio >= 1 / 1.5 && vision::iou(t.last.box, d.box) >= 0.5) {
           nearest = dist;
           best = i;
         }
