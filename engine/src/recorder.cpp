@@ -24,9 +24,15 @@ using eprosima::fastcdr::FastBuffer;
 namespace {
 constexpr std::size_t kEnvelopeBytes = 4 + 40;  // encapsulation, then the envelope (as dds_transport.cpp)
 constexpr int kViewJpegQuality = 85;
-// The writer thread takes the queue once this many messages wait, or every kLinger.
+// The writer thread is woken once this many messages wait in a worker's queue, or every kLinger.
 constexpr std::size_t kWakeBatch = 256;
 constexpr std::chrono::milliseconds kLinger{2};
+
+bool drop_policy(const std::string& policy) {
+  if (policy == "drop") return true;
+  if (policy != "block") throw std::runtime_error("--record-policy must be block or drop, not '" + policy + "'");
+  return false;
+}
 
 // foxglove::CompressedImage in OMG IDL, with the Time it uses: the field names, types and order of the
 // public Foxglove schema (docs.foxglove.dev, "CompressedImage"; @foxglove/schemas), self-contained as
@@ -51,17 +57,19 @@ std::filesystem::path viewer_library() {
 }
 }  // namespace
 
-Recorder::Recorder(const GraphModel& model, const RunOptions& options)
-    : path_(options.record_path), graph_name_(model.name), run_id_(options.run_id), log_(options.log), quiet_(options.quiet) {
-  if (options.record_policy == "drop") drop_ = true;
-  else if (options.record_policy != "block") throw std::runtime_error("--record-policy must be block or drop, not '" + options.record_policy + "'");
+Recorder::Recorder(const GraphModel& model, const RunOptions& options, std::size_t producers)
+    : path_(options.record_path),
+      graph_name_(model.name),
+      run_id_(options.run_id),
+      queue_(producers, options.record_queue, drop_policy(options.record_policy), kWakeBatch, kLinger),
+      log_(options.log),
+      quiet_(options.quiet) {
   McapWriter::Compression compression = McapWriter::Compression::kZstd;
   if (options.record_compression == "none") compression = McapWriter::Compression::kNone;
   else if (options.record_compression == "lz4") compression = McapWriter::Compression::kLz4;
   else if (options.record_compression != "zstd") {
     throw std::runtime_error("--record-compression must be zstd, lz4 or none, not '" + options.record_compression + "'");
   }
-  capacity_ = std::max<std::size_t>(1, options.record_queue);
   if (options.record_viewer == "foxglove") {
     const std::string lib = viewer_library().string();
     if (!std::filesystem::exists(lib)) {
@@ -200,41 +208,14 @@ void Recorder::write_view(Channel& ch, const Packet& packet, std::uint64_t log_t
                       cdr.getSerializedDataLength());
 }
 
-void Recorder::record(int channel, const Packet& packet) {
-  std::unique_lock lock(mutex_);
-  if (closing_) return;
-  if (queue_.size() >= capacity_) {
-    if (drop_) {
-      dropped_.fetch_add(1, std::memory_order_relaxed);
-      return;
-    }
-    not_full_.wait(lock, [&] { return queue_.size() < capacity_ || closing_; });
-    if (closing_) return;
-  }
-  queue_.push_back(Item{channel, packet});
-  // The writer thread is woken once a batch is waiting (or the queue is full), not per message: a wake-up
-  // per message cost a futex call and a context switch on every hop. Else it comes by every kLinger.
-  if (queue_.size() == std::min(capacity_, kWakeBatch)) not_empty_.notify_one();
-}
-
 void Recorder::writer_main() {
-  std::deque<Item> batch;
-  for (;;) {
-    {
-      std::unique_lock lock(mutex_);
-      not_empty_.wait_for(lock, kLinger, [&] { return queue_.size() >= std::min(capacity_, kWakeBatch) || closing_; });
-      if (queue_.empty()) {
-        if (closing_) break;
-        continue;
-      }
-      batch.swap(queue_);
-      not_full_.notify_all();
-    }
+  std::vector<Item> batch;
+  // Each round takes what the workers' queues hold, in the order it was emitted.
+  while (queue_.pop(batch)) {
     for (Item& item : batch) {
       try {
         write(item);
       } catch (const std::exception& e) {
-        std::lock_guard lock(mutex_);
         if (error_.empty()) error_ = std::string("recording to ") + path_ + ": " + e.what();
       }
     }
@@ -243,10 +224,7 @@ void Recorder::writer_main() {
 }
 
 void Recorder::write(Item& item) {
-  {
-    std::lock_guard lock(mutex_);
-    if (!error_.empty()) return;  // the file is unusable after a write error
-  }
+  if (!error_.empty()) return;  // the file is unusable after a write error
   Channel& ch = channels_[static_cast<std::size_t>(item.channel)];
   if (ch.unrecordable || item.packet.type == nullptr || item.packet.payload == nullptr) return;
   if (ch.mcap_id == 0 && !define(ch, item.packet.type)) return;
@@ -258,14 +236,8 @@ void Recorder::write(Item& item) {
 }
 
 std::string Recorder::close() {
-  {
-    std::lock_guard lock(mutex_);
-    closing_ = true;
-  }
-  not_empty_.notify_all();
-  not_full_.notify_all();
+  queue_.close();
   if (thread_.joinable()) thread_.join();
-  std::lock_guard lock(mutex_);
   try {
     writer_.close();
   } catch (const std::exception& e) {

@@ -1,20 +1,19 @@
 // Internal: `sgflow run --record`: the scheduler hands every message emitted on a recorded port to the
 // Recorder, whose own thread serializes it (the bytes a DDS edge carries: CDR encapsulation, the sgflow
 // envelope with the header, then the message) and writes it to an MCAP file. Between them a bounded
-// queue: policy block makes the emitting worker wait while it is full, drop counts what it refuses.
+// lock-free queue per worker (record_queue.hpp): policy block makes the emitting worker wait while its
+// queue is full, drop counts what it refuses. Messages are written in the order they were emitted.
 #pragma once
 
 #include "graph_model.hpp"
 #include "mcap.hpp"
+#include "record_queue.hpp"
 
 #include <sgflow/engine.hpp>
 
 #include <atomic>
-#include <condition_variable>
 #include <cstdint>
-#include <deque>
 #include <memory>
-#include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -24,22 +23,28 @@ namespace sgflow::detail {
 class Recorder {
  public:
   /// Opens the file and decides the recorded ports; throws std::runtime_error (a bad edge name, a type
-  /// that cannot be serialized, a file that cannot be created).
-  Recorder(const GraphModel& model, const RunOptions& options);
+  /// that cannot be serialized, a file that cannot be created). `producers`: the workers that call
+  /// record() (each gets its own queue of options.record_queue messages).
+  Recorder(const GraphModel& model, const RunOptions& options, std::size_t producers);
   ~Recorder();
   Recorder(const Recorder&) = delete;
   Recorder& operator=(const Recorder&) = delete;
 
   /// Per stage of the model, per output port: the channel of that port, or -1 when it is not recorded.
   const std::vector<std::vector<int>>& channels() const { return port_channel_; }
-  /// From a worker: records `packet` on `channel` (blocks while the queue is full under policy block).
-  void record(int channel, const Packet& packet);
-  /// Drains the queue, writes the summary and closes the file; the first error of the writer thread, if
-  /// any, is returned (and ends recording early; the run itself goes on).
+  /// From worker `producer` (< producers, one thread each; any other value: a thread that is not a
+  /// worker, through a shared queue behind a mutex): records `packet` on `channel` (blocks while that
+  /// queue is full under policy block).
+  void record(std::size_t producer, int channel, const Packet& packet) {
+    queue_.push(producer, Item{channel, packet});
+  }
+  /// Once no thread calls record() any more: drains the queues, writes the summary and closes the file;
+  /// the first error of the writer thread, if any, is returned (and ends recording early; the run
+  /// itself goes on).
   std::string close();
 
   std::uint64_t written() const { return written_; }
-  std::uint64_t dropped() const { return dropped_.load(); }
+  std::uint64_t dropped() const { return queue_.dropped(); }
   std::uint64_t file_bytes() const { return file_bytes_; }
   const std::string& path() const { return path_; }
 
@@ -63,7 +68,7 @@ class Recorder {
   };
   void write_view(Channel& ch, const Packet& packet, std::uint64_t log_time);
   struct Item {
-    int channel;
+    int channel = -1;
     Packet packet;
   };
   void writer_main();
@@ -71,22 +76,16 @@ class Recorder {
   bool define(Channel& ch, const TypeInfo* type);
 
   std::string path_, graph_name_, run_id_;
-  bool drop_ = false;
-  std::size_t capacity_ = 0;
   std::vector<std::vector<int>> port_channel_;
   std::vector<Channel> channels_;
   std::map<std::string, std::uint16_t> schema_ids_;
   McapWriter writer_;
 
-  std::mutex mutex_;
-  std::condition_variable not_empty_, not_full_;
-  std::deque<Item> queue_;
-  bool closing_ = false;
+  RecordQueue<Item> queue_;
   std::thread thread_;
-  std::atomic<std::uint64_t> dropped_{0};
   std::uint64_t written_ = 0;
   std::uint64_t file_bytes_ = 0;
-  std::string error_;  // guarded by mutex_
+  std::string error_;  // the writer thread's until close() has joined it
   std::vector<char> buffer_;
   std::unique_ptr<View> view_;
   std::function<void(std::string_view)> log_;

@@ -646,7 +646,13 @@ void Scheduler::wake(Node& n) {
 void Scheduler::deliver(Node& n, std::size_t port, const Packet& packet, std::vector<Node*>& ready, std::int64_t trace_ts,
                         std::uint32_t trace_worker) {
   if (recorder_) {
-    if (const int channel = recorder_->channels()[n.index][port]; channel >= 0) recorder_->record(channel, packet);
+    if (const int channel = recorder_->channels()[n.index][port]; channel >= 0) {
+      // Each worker has its own queue to the recorder; a thread that is not one of ours uses the shared one.
+      const std::size_t lane = t_worker != nullptr && t_worker->index < workers_.size() && workers_[t_worker->index].get() == t_worker
+                                   ? t_worker->index
+                                   : workers_.size();
+      recorder_->record(lane, channel, packet);
+    }
   }
   for (const OutEdge& e : n.outputs[port]) {
     Node& c = *nodes_[e.consumer];
@@ -956,6 +962,11 @@ bool Scheduler::open_all(std::string& error) {
   return true;
 }
 
+std::size_t Scheduler::worker_count() const {
+  const int threads = options_.deterministic ? 1 : options_.threads;
+  return threads > 0 ? static_cast<std::size_t>(threads) : std::max(1u, std::thread::hardware_concurrency());
+}
+
 RunResult Scheduler::run() {
   // A run started from inside a stage (a stage that runs a pipeline of its own) is on a worker of
   // another scheduler: its thread's worker is not ours, and what this run makes ready must not go to
@@ -970,7 +981,7 @@ RunResult Scheduler::run() {
   start_ = Clock::now();
   if (!options_.record_path.empty()) {
     try {
-      recorder_ = std::make_unique<Recorder>(model_, options_);
+      recorder_ = std::make_unique<Recorder>(model_, options_, worker_count());
     } catch (const std::exception& e) {
       RunResult r = collect(RunResult::Outcome::kFailed, 0);
       r.error = e.what();
@@ -1014,16 +1025,15 @@ RunResult Scheduler::run_graph() {
   }
   const std::int64_t run_start = now_ns();
 
-  int threads = options_.deterministic ? 1 : options_.threads;
-  if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const std::size_t threads = worker_count();
   pending_.fetch_add(1);  // held by this thread until the sources are queued (before running_: see request_stop)
   running_.store(true);
   for (auto& n : nodes_) {
     if (n->source) try_schedule(*n);
   }
-  for (int i = 0; i < threads; ++i) {
+  for (std::size_t i = 0; i < threads; ++i) {
     auto w = std::make_unique<Worker>();
-    w->index = static_cast<std::size_t>(i);
+    w->index = i;
     workers_.push_back(std::move(w));
   }
   for (std::size_t i = 0; i < workers_.size(); ++i) workers_[i]->thread = std::thread([this, i] { worker_main(i); });
@@ -1077,7 +1087,7 @@ RunResult Scheduler::run_graph() {
   RunResult r = collect(outcome, seconds);
   r.error = error;
   r.abandoned = outcome == RunResult::Outcome::kInterrupted && abort_.load();
-  r.threads = threads;
+  r.threads = static_cast<int>(threads);
   return r;
 }
 

@@ -220,6 +220,7 @@ class Scheduler {
   void build();
   bool open_all(std::string& error);
   void worker_main(std::size_t index);
+  std::size_t worker_count() const;  // the workers a run starts (options threads, deterministic)
   Node* next_job(Worker& worker);
   void run_job(Node& node);
   void fire(Node& node, std::unique_lock<SpinLock>& lock, std::vector<std::size_t>& pokes, std::vector<Node*>& ready);
