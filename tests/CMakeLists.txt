@@ -19,9 +19,10 @@ add_executable(test_engine
   engine/test_params.cpp
   engine/test_cli.cpp
   engine/test_record.cpp
+  engine/test_record_queue.cpp
   engine/test_replay.cpp)
 # The recording and replay tests read files with the engine's own (private) MCAP reader.
-set_source_files_properties(engine/test_record.cpp engine/test_replay.cpp PROPERTIES INCLUDE_DIRECTORIES ${PROJECT_SOURCE_DIR}/engine/src)
+set_source_files_properties(engine/test_record.cpp engine/test_record_queue.cpp engine/test_replay.cpp PROPERTIES INCLUDE_DIRECTORIES ${PROJECT_SOURCE_DIR}/engine/src)
 target_link_libraries(test_engine PRIVATE sgflow::sdk sgflow::msgs GTest::gtest_main nlohmann_json::nlohmann_json)
 target_compile_definitions(test_engine PRIVATE
   SGFLOW_TEST_PLUGIN_DIR="${SGFLOW_TEST_PLUGIN_DIR}"

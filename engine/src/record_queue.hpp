@@ -13,7 +13,8 @@
 //
 // Policies: block makes a producer whose lane is full wait (on a condition variable) until the
 // consumer frees a slot; drop counts the item and returns. The consumer sleeps until a lane holds
-// `wake_batch` items, a producer waits for room, close() is called, or `linger` passes.
+// `wake_batch` items, a producer waits for room, close() is called, or `linger` passes; a producer
+// looks whether to wake it once per `wake_batch` pushes, so a push costs no system call.
 //
 // close() may be called only once nothing will push any more (the scheduler calls it after joining
 // its workers); a producer that waits for room when it is called returns kClosed.
@@ -80,7 +81,11 @@ class RecordQueue {
       std::unique_lock lock(mutex_);
       if (!wake_requested_ && !closed_.load(std::memory_order_relaxed)) {
         sleeping_.store(true, std::memory_order_relaxed);
-        consumer_cv_.wait_for(lock, linger_, [&] { return wake_requested_ || closed_.load(std::memory_order_relaxed); });
+        // Against push_to's wake check: either that push sees sleeping_, or this sees its item.
+        std::atomic_thread_fence(std::memory_order_seq_cst);
+        if (!batch_waiting()) {
+          consumer_cv_.wait_for(lock, linger_, [&] { return wake_requested_ || closed_.load(std::memory_order_relaxed); });
+        }
         sleeping_.store(false, std::memory_order_relaxed);
       }
       wake_requested_ = false;
@@ -149,11 +154,20 @@ class RecordQueue {
     // The slot is raw storage (the consumer destroyed what was there): constructing reads nothing of it.
     ::new (static_cast<void*>(l.slots[h & l.mask].bytes)) Entry{seq, std::move(item)};
     l.head.store(h + 1, std::memory_order_release);
-    if (h + 1 - l.last_wake >= wake_batch_) {
+    if (h + 1 - l.last_wake >= wake_batch_) {  // once per wake_batch pushes
       l.last_wake = h + 1;
+      std::atomic_thread_fence(std::memory_order_seq_cst);
       if (sleeping_.load(std::memory_order_relaxed)) wake_consumer();
     }
     return Pushed::kQueued;
+  }
+
+  // The consumer's: a lane holds wake_batch items.
+  bool batch_waiting() const {
+    for (const Lane& l : lanes_) {
+      if (l.head.load(std::memory_order_relaxed) - l.c_tail >= wake_batch_) return true;
+    }
+    return false;
   }
 
   void wake_consumer() {
