@@ -50,7 +50,7 @@ class RecordQueue {
         lanes_(lanes + 1) {
     const std::size_t slots = std::bit_ceil(capacity_);
     for (Lane& l : lanes_) {
-      l.slots = std::make_unique<Slot[]>(slots);
+      l.slots = std::make_unique_for_overwrite<Slot[]>(slots);  // raw storage: not zeroed, pages touched as used
       l.mask = slots - 1;
     }
   }
