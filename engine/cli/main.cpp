@@ -637,9 +637,9 @@ int run_command(int argc, char** argv) {
   run->add_option("--record-compression", options.record_compression, "Chunk compression: zstd, lz4 or none")
       ->capture_default_str()->check(CLI::IsMember({"zstd", "lz4", "none"}));
   run->add_option("--record-policy", options.record_policy,
-                  "When the recorder's queue is full: block (the emitting stage waits; lossless) or drop (counted)")
+                  "When a worker's queue to the recorder is full: block (the emitting stage waits; lossless) or drop (counted)")
       ->capture_default_str()->check(CLI::IsMember({"block", "drop"}));
-  run->add_option("--record-queue", options.record_queue, "Messages the recorder's queue holds")->capture_default_str()->check(CLI::PositiveNumber);
+  run->add_option("--record-queue", options.record_queue, "Messages each worker's queue to the recorder holds")->capture_default_str()->check(CLI::PositiveNumber);
   run->add_option("--record-chunk-bytes", options.record_chunk_bytes, "Uncompressed bytes per chunk (a killed run keeps its complete chunks)")
       ->capture_default_str()->check(CLI::PositiveNumber);
   run->add_option("--record-viewer", options.record_viewer,
