@@ -135,10 +135,10 @@ struct RunOptions {
   /// Ports to record, "stage.port"; empty: every output port that has a consumer.
   std::vector<std::string> record_edges;
   std::string record_compression = "zstd";  ///< chunk compression: "zstd", "lz4" or "none"
-  /// "block": an emitting worker waits while the writer's queue is full (lossless); "drop": the
+  /// "block": an emitting worker waits while its queue to the writer is full (lossless); "drop": the
   /// message is not recorded and counted.
   std::string record_policy = "block";
-  std::size_t record_queue = 4096;             ///< messages the writer's queue holds
+  std::size_t record_queue = 4096;             ///< messages each worker's queue to the writer holds (one ring per worker and one shared by other threads)
   std::size_t record_chunk_bytes = 1u << 20;   ///< a chunk is written once its records reach this size
   /// "foxglove": image edges (sgflow.msg.RgbdFrame) also get a foxglove::CompressedImage channel (JPEG)
   /// that Foxglove shows; "": none.
