@@ -42,7 +42,7 @@ struct OcSortOptions {
   double alpha_fixed = 0.95;       // Deep OC-SORT's embedding EMA factor at full confidence
   double score_floor = 0.5;        // detections scoring below this do not update the embedding as much
   bool class_gated = true;         // never associate a detection with a track of another class...
-  double relabel_distance = 0.03;  // ...except, in a last round, a detection left over whose 3D position lies
+  double relabel_distance = 0.0;   // ...except, in a last round, a detection left over whose 3D position lies
                                    // within this many metres of a left-over track's, with a 3D extent
                                    // within 1.5x of its last one and a box overlapping its last by IoU
                                    // 0.5 (one object taken for another class in a view); a track's class

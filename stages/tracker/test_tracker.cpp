@@ -163,7 +163,9 @@ TEST(OcSort, AnObjectSeenAsAnotherClassInOneViewKeepsOneTrack) {
     d.position_in_base = {x, y, z};
     return d;
   };
-  OcSort t;
+  OcSortOptions on;
+  on.relabel_distance = 0.03;
+  OcSort t(on);
   (void)t.update({at(det(10, 10, 40, 40, "yellow_block", 0.5), 0.5, 0.3, 0.03)}, {}, nullptr, 0.0);
   (void)t.update({at(det(11, 10, 40, 40, "lemon", 0.7), 0.51, 0.3, 0.03), at(det(200, 10, 40, 40, "red_block"), 0.9, 0.3, 0.03)}, {}, nullptr, 0.1);
   const auto tracks = t.update({at(det(12, 10, 40, 40, "lemon", 0.8), 0.5, 0.31, 0.03)}, {}, nullptr, 0.2);
@@ -171,10 +173,8 @@ TEST(OcSort, AnObjectSeenAsAnotherClassInOneViewKeepsOneTrack) {
   EXPECT_EQ(tracks[0].class_name, "lemon");
   EXPECT_EQ(tracks[0].observations, 3u);
   EXPECT_EQ(tracks[1].class_name, "red_block");
-  // Off, each class keeps its own track.
-  OcSortOptions off;
-  off.relabel_distance = 0;
-  OcSort u(off);
+  // Off (the default), each class keeps its own track.
+  OcSort u;
   (void)u.update({at(det(10, 10, 40, 40, "yellow_block", 0.5), 0.5, 0.3, 0.03)}, {}, nullptr, 0.0);
   EXPECT_EQ(u.update({at(det(11, 10, 40, 40, "lemon", 0.7), 0.51, 0.3, 0.03)}, {}, nullptr, 0.1).size(), 2u);
 }
