@@ -8,6 +8,7 @@
 #include <sgflow/stage.hpp>
 
 #include <limits>
+#include <map>
 #include <memory>
 
 namespace sgflow::ergcn {
@@ -23,6 +24,8 @@ class ErgcnStage : public Stage {
     std::string model;
     double threshold = 0.5;
     double max_merge_distance = 0.15;
+    std::string merge = "ergcn";
+    double rule_distance = 0.111;
   };
   static void bind(ParamBinder<Settings>& b) {
     b.required_input_path("model", &Settings::model, "E-RGCN weights written by `sgflow train ergcn` (examples/models/ergcn.model)");
@@ -30,6 +33,14 @@ class ErgcnStage : public Stage {
     b.param("max_merge_distance", &Settings::max_merge_distance,
             "metres: tracks farther apart than this are never merged, however likely the chain of pairs between them (complete linkage; 0: no limit)")
         .range(0.0, 100.0);
+    b.param("merge", &Settings::merge,
+            "what decides the merges: ergcn (the model), distance (the rule baseline: same-class tracks whose mean positions lie closer than "
+            "rule_distance), none (every track its own node)")
+        .one_of({"ergcn", "distance", "none"});
+    b.param("rule_distance", &Settings::rule_distance,
+            "metres, for merge: distance (0.111: the threshold `sgflow eval ergcn --rules-only` fits on the realistic profile's folds; "
+            "0.055 on the clean profile's)")
+        .range(0.0, 10.0);
   }
 
   static Contract contract() {
@@ -47,6 +58,8 @@ class ErgcnStage : public Stage {
     const Settings s = read_params(p, &bind);
     threshold_ = s.threshold;
     max_merge_distance_ = s.max_merge_distance;
+    merge_ = s.merge;
+    rule_distance_ = s.rule_distance;
     if (max_merge_distance_ <= 0) max_merge_distance_ = std::numeric_limits<double>::infinity();
     try {
       model_ = std::make_unique<Model>(Model::load(s.model));
@@ -78,11 +91,18 @@ class ErgcnStage : public Stage {
     const Graph g = redundant_graph(last_, frames_, times_, &unknown);
     if (unknown > 0) ctx.count("triplets_without_track", unknown);
     std::vector<double> prob;
-    try {
-      prob = link_probabilities(*model_, g);
-    } catch (const std::exception& e) {
-      ctx.log_warn(std::string("E-RGCN: ") + e.what() + "; no merges for this sweep");
-    }
+    if (merge_ == "ergcn") {
+      try {
+        prob = link_probabilities(*model_, g);
+      } catch (const std::exception& e) {
+        ctx.log_warn(std::string("E-RGCN: ") + e.what() + "; no merges for this sweep");
+      }
+    } else if (merge_ == "distance") {
+      // The rule baseline: a pair is one object when the tracks' mean positions lie within rule_distance.
+      std::map<unsigned, const Node*> by_id;
+      for (const auto& n : g.nodes) by_id[n.id] = &n;
+      for (const auto& pr : g.pairs) prob.push_back((by_id.at(pr.s)->position - by_id.at(pr.o)->position).norm() < rule_distance_ ? 1.0 : 0.0);
+    }  // none: no probabilities, no merges
     msg::UnifiedSceneGraph u = unify(g, prob, threshold_, max_merge_distance_);
     u.step = step_;
     u.stamp_ns = static_cast<std::uint64_t>(times_.empty() ? 0 : times_.back() * 1e9);
@@ -98,6 +118,8 @@ class ErgcnStage : public Stage {
   std::unique_ptr<Model> model_;
   double threshold_ = 0.5;
   double max_merge_distance_ = 0.15;
+  std::string merge_ = "ergcn";
+  double rule_distance_ = 0.111;
   std::uint32_t step_ = 0;
   std::vector<msg::LocalSceneGraph> frames_;
   std::vector<double> times_;

@@ -13,6 +13,7 @@
 #include "mot_metrics.hpp"
 #include "relation_dataset.hpp"
 #include "relations.hpp"
+#include "parts.hpp"
 #include "segment_reference.hpp"
 #include "to_msg.hpp"
 #include "world.hpp"
@@ -695,53 +696,70 @@ int eval_relations(const RelationsOptions& o, const std::string& model_file) {
   return 0;
 }
 
-int eval_latency(const std::string& scene_file, const std::string& palette, const std::string& model_file, int views, int width, int height) {
-  tabletop::WorldOptions wo;
-  wo.width = width;
-  wo.height = height;
-  wo.views = views;
-  tabletop::TabletopWorld world(tabletop::load_scene(scene_file), wo);
-  const detector::Segmenter seg(detector::Palette::load(palette), {});
+int eval_latency(const std::string& scene_file, const std::string& palette_file, const std::string& model_file, int views, int width, int height,
+                 const std::vector<std::string>& profiles) {
+  const detector::Palette palette = detector::Palette::load(palette_file);
+  const detector::Segmenter seg(palette, {});
   auto forest = sgg2d::ForestClassifier::load(model_file);
   sgg2d::GeometricClassifier geometric;
-  tracker::OcSort tracker;
-  const auto rendered = world.capture();
-  double t_seg = 0, t_track = 0, t_learned = 0, t_geometric = 0;
-  std::size_t dets = 0, visible = 0;
-  const int rounds = 5;
-  for (int round = 0; round < rounds; ++round) {
-    tracker.reset();
-    for (std::size_t i = 0; i < rendered.size(); ++i) {
-      msg::RgbdFrame f = tabletop::to_frame(rendered[i], world.objects(), 0, static_cast<int>(i), static_cast<int>(rendered.size()), false);
-      f.stamp_ns = i * 500'000'000ULL;
-      auto t0 = Clock::now();
-      msg::Detections d;
-      for (const auto& s : seg.segment(f).segments) d.detections.push_back(s.detection);
-      t_seg += ms_since(t0);
-      t0 = Clock::now();
-      std::vector<std::vector<float>> emb;
-      for (const auto& det : d.detections) emb.push_back(tracker::colour_embedding(f, det.box));
-      const auto cam = vision::CameraModel::of(f);
-      msg::Tracks tr;
-      tr.tracks = tracker.update(d.detections, emb, &cam, static_cast<double>(f.stamp_ns) * 1e-9);
-      t_track += ms_since(t0);
-      t0 = Clock::now();
-      const auto gl = sgg2d::local_graph(tr, *forest, 0.0);
-      t_learned += ms_since(t0);
-      t0 = Clock::now();
-      const auto gg = sgg2d::local_graph(tr, geometric, 0.0);
-      t_geometric += ms_since(t0);
-      dets += d.detections.size();
-      visible += gl.track_ids.size();
+  for (const std::string& profile : profiles) {
+    tabletop::WorldOptions wo;
+    wo.width = width;
+    wo.height = height;
+    wo.views = views;
+    wo.profile = profile;
+    tabletop::TabletopWorld world(tabletop::load_scene(scene_file), wo);
+    tracker::OcSort tracker;
+    const auto rendered = world.capture();
+    double t_clean = 0, t_seg = 0, t_track = 0, t_learned = 0, t_geometric = 0;
+    std::size_t dets = 0, visible = 0;
+    const int rounds = 5;
+    for (int round = 0; round < rounds; ++round) {
+      tracker.reset();
+      for (std::size_t i = 0; i < rendered.size(); ++i) {
+        msg::RgbdFrame f = tabletop::to_frame(rendered[i], world.objects(), 0, static_cast<int>(i), static_cast<int>(rendered.size()), false);
+        f.stamp_ns = i * 500'000'000ULL;
+        // The clean-up a real camera's frames want (detector.segment's denoise and fit_plane), timed on
+        // its own; the pipeline below runs on the frame as rendered, as the stages do by default.
+        auto t0 = Clock::now();
+        msg::RgbdFrame cleaned = f;
+        detector::denoise_frame(f, cleaned);
+        (void)detector::level_on_support_plane(cleaned, 0.0);
+        t_clean += ms_since(t0);
+        t0 = Clock::now();
+        msg::Detections d;
+        detector::SegmentResult r = seg.segment(f);
+        (void)detector::resolve_parts(f, palette, r);  // as the stage does
+        for (const auto& s : r.segments) d.detections.push_back(s.detection);
+        t_seg += ms_since(t0);
+        t0 = Clock::now();
+        std::vector<std::vector<float>> emb;
+        for (const auto& det : d.detections) emb.push_back(tracker::colour_embedding(f, det.box));
+        const auto cam = vision::CameraModel::of(f);
+        msg::Tracks tr;
+        tr.tracks = tracker.update(d.detections, emb, &cam, static_cast<double>(f.stamp_ns) * 1e-9);
+        t_track += ms_since(t0);
+        t0 = Clock::now();
+        const auto gl = sgg2d::local_graph(tr, *forest, 0.0);
+        t_learned += ms_since(t0);
+        t0 = Clock::now();
+        const auto gg = sgg2d::local_graph(tr, geometric, 0.0);
+        t_geometric += ms_since(t0);
+        dets += d.detections.size();
+        visible += gl.track_ids.size();
+      }
     }
+    const double n = static_cast<double>(rounds) * static_cast<double>(rendered.size());
+    std::printf("per-frame latency, profile %s, %s: %dx%d, %zu views x %d rounds, %zu objects in the scene, %.1f detections and %.1f visible tracks "
+                "per frame (one core)\n",
+                profile.c_str(), scene_file.c_str(), width, height, rendered.size(), rounds, world.objects().size(), static_cast<double>(dets) / n,
+                static_cast<double>(visible) / n);
+    std::printf("  detector.segment (+ parts)  %8.2f ms\n", t_seg / n);
+    std::printf("  denoise + fit_plane         %8.2f ms   (off by default; for a real camera's frames)\n", t_clean / n);
+    std::printf("  tracker.ocsort (+ embedding) %7.2f ms\n", t_track / n);
+    std::printf("  sgg2d.learned               %8.3f ms\n", t_learned / n);
+    std::printf("  sgg2d.geometric             %8.3f ms\n", t_geometric / n);
   }
-  const double n = static_cast<double>(rounds) * static_cast<double>(rendered.size());
-  std::printf("per-frame latency, %s: %dx%d, %zu views x %d rounds, %zu objects in the scene, %.1f detections and %.1f visible tracks per frame (one core)\n",
-              scene_file.c_str(), width, height, rendered.size(), rounds, world.objects().size(), static_cast<double>(dets) / n, static_cast<double>(visible) / n);
-  std::printf("  detector.segment            %8.2f ms\n", t_seg / n);
-  std::printf("  tracker.ocsort (+ embedding) %7.2f ms\n", t_track / n);
-  std::printf("  sgg2d.learned               %8.3f ms\n", t_learned / n);
-  std::printf("  sgg2d.geometric             %8.3f ms\n", t_geometric / n);
   return 0;
 }
 
@@ -1205,6 +1223,10 @@ int main(int argc, char** argv) {
   lat->add_option("--views", views, "Views")->capture_default_str()->check(CLI::Range(1, 360));
   lat->add_option("--width", width, "Width")->capture_default_str()->check(CLI::Range(16, 4096));
   lat->add_option("--height", height, "Height")->capture_default_str()->check(CLI::Range(16, 4096));
+  std::vector<std::string> lat_profiles = tabletop::sensing_profile_names();
+  lat->add_option("--profile", lat_profiles, "Sensing profiles to measure, one table each (clean, realistic)")
+      ->capture_default_str()
+      ->check(CLI::IsMember(tabletop::sensing_profile_names()));
 
   ThroughputOptions tp;
   auto* thr = app.add_subcommand("throughput", "Frames per second of the perception graph (graphs/tabletop_perception.yaml without its file outputs) "
@@ -1273,6 +1295,13 @@ int main(int argc, char** argv) {
                            : "Replanning phase: episodes per task at most while looking for episodes with a failure (0: 4 x trials)")
         ->capture_default_str()->check(CLI::NonNegativeNumber);
     c->add_option("--logs", lo.log_dir, "Write every episode's log into this folder");
+    c->add_option("--profile", lo.profile, "Sensing profile of the world (clean, realistic; stages/sim/README.md)")
+        ->capture_default_str()
+        ->check(CLI::IsMember(tabletop::sensing_profile_names()));
+    c->add_option("--merge", lo.merge, "What merges duplicate track ids in G*: ergcn (the model), distance (the rule baseline), none")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"ergcn", "distance", "none"}));
+    c->add_option("--set", lo.sets, "STAGE.PARAM=VALUE override of graphs/tabletop_replan.yaml, applied last (repeatable; e.g. detect.denoise=true)");
   };
   auto* rep = app.add_subcommand("replan", "Table I of paper 000: planning and replanning success of the closed loop per task, beside the paper");
   add_loop(rep, lo_replan, false);
@@ -1334,7 +1363,7 @@ int main(int argc, char** argv) {
     if (*sgg) return eval_sgg2d(o, model);
     if (*thr) return eval_throughput(tp);
     if (*sbench) return eval_segment_bench(scene, project_file("examples/models/tabletop_palette.yaml"), views, width, height, seg_rounds);
-    if (*lat) return eval_latency(scene, project_file("examples/models/tabletop_palette.yaml"), model, views, width, height);
+    if (*lat) return eval_latency(scene, project_file("examples/models/tabletop_palette.yaml"), model, views, width, height, lat_profiles);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "sgflow eval: %s\n", e.what());
     return 1;

@@ -209,6 +209,7 @@ struct Episode {
   bool single_view = false;
   bool merge = true;  // E-RGCN merges duplicate track ids (false: the ablation)
   int views = 8, width = 480, height = 360;
+  std::vector<std::string> extra;  // the profile, the merge method and the user's overrides
 };
 
 // An episode of the loop options' size, seeded; `failures`: the per-action failure probability split
@@ -225,6 +226,8 @@ Episode episode(const LoopOptions& o, const std::string& scene, std::uint64_t se
   e.views = o.views;
   e.width = o.width;
   e.height = o.height;
+  e.extra = {"world.profile=" + o.profile, "unify.merge=" + o.merge};
+  e.extra.insert(e.extra.end(), o.sets.begin(), o.sets.end());
   return e;
 }
 
@@ -276,7 +279,7 @@ std::vector<std::string> overrides(const Episode& e) {
     s << v;
     return s.str();
   };
-  return {"world.scene=" + e.scene,
+  std::vector<std::string> out = {"world.scene=" + e.scene,
           "world.views=" + std::to_string(e.views),
           "world.width=" + std::to_string(e.width),
           "world.height=" + std::to_string(e.height),
@@ -289,6 +292,8 @@ std::vector<std::string> overrides(const Episode& e) {
           "world.phrasing=-1",
           "world.max_actions=30",
           std::string("unify.threshold=") + (e.merge ? "0.5" : "1.0")};
+  out.insert(out.end(), e.extra.begin(), e.extra.end());
+  return out;
 }
 
 EpisodeRun run_episode(const Episode& e) {
@@ -399,6 +404,7 @@ int eval_replan(const LoopOptions& o0) {
               "injected at least one failure (per action: misplace %.2f, grasp miss %.2f, drop %.2f). Success: the goal holds in the world's\n"
               "ground truth at the end (up to renaming same-class objects).\n",
               o.trials, static_cast<unsigned long long>(o.seed), o.views, o.width, o.height, o.p_failure / 2, o.p_failure / 4, o.p_failure / 4);
+  std::printf("Sensing profile %s; duplicate track ids merged by %s.\n", o.profile.c_str(), o.merge.c_str());
   std::printf("\n  %-26s %10s %12s %9s %12s %9s\n", "task", "planning", "replanning", "episodes", "mean replans", "errors");
   int total = 0, ok_total = 0;
   for (const auto& scene_file : o.scenes) {
@@ -462,6 +468,7 @@ int eval_failures(const LoopOptions& o0) {
               "expectation, each world state counted once). Paper (multi-view): sub-task D 100 on every task, R 95/100/100/100/75; final D 100, R 95/100/100/100/70;\n"
               "single-view harsh R 0. Target: D = 100 and R >= 95 on every task, harsh included.\n",
               o.trials, o.p_failure);
+  std::printf("Sensing profile %s; duplicate track ids merged by %s (the \"no E-RGCN\" setting merges none).\n", o.profile.c_str(), o.merge.c_str());
   for (const auto& st : settings) {
     if (interrupted()) break;
     std::printf("\n  %s\n  %-26s %10s %14s %14s %14s %14s %9s\n", st.name.c_str(), "task", "scenarios", "sub-task D", "sub-task R", "final D", "final R",

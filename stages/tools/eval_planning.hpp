@@ -29,6 +29,9 @@ struct LoopOptions {
   bool single_view = true;           // Table III: also the harsh single-view setting
   bool ablation = true;              // Table III: also without E-RGCN (duplicate ids left unmerged)
   std::string log_dir;               // write each episode's log here when not empty
+  std::string profile = "clean";     // the world's sensing profile (world.profile)
+  std::string merge = "ergcn";       // what merges duplicate track ids in G* (unify.merge: ergcn, distance, none)
+  std::vector<std::string> sets;     // more STAGE.PARAM=VALUE overrides of the graph, applied last
 };
 int eval_replan(const LoopOptions& o);
 int eval_failures(const LoopOptions& o);
