@@ -50,6 +50,7 @@ const makers = {
       depth: 0.5 + i / 7,
       pixels: 100 * k + i,
       truth: k === 0 ? "" : `obj_${i}_${k}`,
+      attributes: k === 2 ? ["open"] : [],
     })),
   }),
 };
