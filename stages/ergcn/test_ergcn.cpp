@@ -382,6 +382,49 @@ TEST(ErgcnStage, EmitsOneUnifiedSceneGraphPerSweepFromATrainedModel) {
   EXPECT_NE(r.error.find("/nonexistent/ergcn.model"), std::string::npos) << r.error;
 }
 
+// The closed loop's merge settings (issue 18, item 4): the distance rule merges the two ids of kiwi 1
+// (2 mm apart) and not kiwi 2 (40 cm away), none merges nothing; the states of merged tracks are one
+// node's attributes.
+TEST(ErgcnStage, TheDistanceRuleAndNoMergeSettingsAndTheNodesStates) {
+  const Model m = trained(synthetic(20, 3), 8, 10);
+  const std::string model = ::testing::TempDir() + "/ergcn_rule.model";
+  m.save(model);
+  for (const std::string merge : {"distance", "none"}) {
+    SCOPED_TRACE(merge);
+    sgflow::testing::StageHarness h("type: ergcn.unify\nparams: {model: " + model + ", merge: " + merge + "}\n");
+    for (std::uint32_t view = 0; view < 2; ++view) {
+      sgflow::msg::RgbdFrame f;
+      f.view = view;
+      f.views = 2;
+      f.stamp_ns = view * 1'000'000'000ULL;
+      sgflow::msg::Tracks t;
+      t.tracks = {track(1, "kiwi", 0.0, 0.5, {0.5, 0.1, 0.03}, ""), track(2, "kiwi", 0.0, 1.0, {0.5, -0.3, 0.03}, ""),
+                  track(3, "kiwi", 1.0, 1.0, {0.502, 0.1, 0.03}, "")};
+      t.tracks[2].attributes = {"open"};
+      h.feed("frames", f);
+      h.feed("tracks", t);
+      h.feed("graph", sgflow::msg::LocalSceneGraph{});
+    }
+    h.run();
+    const auto out = h.values<sgflow::msg::UnifiedSceneGraph>("unified");
+    ASSERT_EQ(out.size(), 1u);
+    if (merge == "distance") {
+      ASSERT_EQ(out[0].nodes.size(), 2u);
+      EXPECT_EQ(out[0].nodes[0].attributes, std::vector<std::string>{"open"}) << "kiwi 1's node lost its merged track's state";
+      EXPECT_TRUE(out[0].nodes[1].attributes.empty());
+    } else {
+      EXPECT_EQ(out[0].nodes.size(), 3u);
+    }
+  }
+  sgflow::testing::StageHarness bad("type: ergcn.unify\nparams: {model: " + model + ", merge: rules}\n");
+  try {
+    (void)bad.run();
+    ADD_FAILURE() << "merge: rules was accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("must be one of ergcn, distance, none"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Unify, AChainOfLikelyPairsNeverFusesDistantObjects) {
   // Three red blocks in a row, 10 cm apart; every pair predicted "the same object".
   Graph g;
