@@ -83,12 +83,13 @@ bool fits_part(const Slab& s, const PaletteClass::Part& q) {
 }
 
 // Which points lie inside the body's footprint (size x by y, plus the margin). The guides are the points
-// of the body's top face (within 3 mm of the segment's top; a door's upper edge stands 4 mm lower) when it
-// shows enough of them: the top covers the footprint and nothing else does, while all the points together
+// of the body's top face (within `band` of the segment's top: 3/8 of the height the class stands above its
+// parts, 3 mm for the microwave, whose door's upper edge is 4 mm below its top) when it shows enough of
+// them: the top covers the footprint and nothing else does, while all the points together
 // favour the surfaces facing the camera (an open door) over a top seen at a grazing angle. Per yaw (5
 // degree steps) the footprint goes where it holds the most guides; of the yaws whose placement holds at
 // least 97 % of the most any holds, the one holding the most of all the points wins (the body's walls).
-std::vector<char> inside_body(const std::vector<Eigen::Vector3d>& all, const Eigen::Vector3d& size) {
+std::vector<char> inside_body(const std::vector<Eigen::Vector3d>& all, const Eigen::Vector3d& size, double band) {
   const double A = size.x() + 2 * kMargin, B = size.y() + 2 * kMargin;
   std::vector<double> z;
   z.reserve(all.size());
@@ -96,7 +97,7 @@ std::vector<char> inside_body(const std::vector<Eigen::Vector3d>& all, const Eig
   const double top = rank_of(z, 0.985);
   std::vector<Eigen::Vector3d> p;
   for (const auto& q : all) {
-    if (q.z() >= top - 0.003) p.push_back(q);
+    if (q.z() >= top - band) p.push_back(q);
   }
   if (p.size() < 200) p = all;
   struct Placement {
@@ -116,8 +117,8 @@ std::vector<char> inside_body(const std::vector<Eigen::Vector3d>& all, const Eig
       bmin = std::min(bmin, b);
       bmax = std::max(bmax, b);
     }
+    if (!(amax - amin <= 4.0) || !(bmax - bmin <= 4.0)) continue;  // over 4 m (or not finite): not one object
     const int na = static_cast<int>((amax - amin) / kCell) + 1, nb = static_cast<int>((bmax - bmin) / kCell) + 1;
-    if (na > 400 || nb > 400) continue;  // over 4 m: not one object
     // Prefix sums of the counts per cell: grid[(ia + 1) * (nb + 1) + ib + 1] = guides in cells [0, ia] x [0, ib].
     grid.assign(static_cast<std::size_t>((na + 1) * (nb + 1)), 0);
     for (std::size_t i = 0; i < p.size(); i += stride) {
@@ -233,7 +234,9 @@ PartsReport resolve_parts(const msg::RgbdFrame& frame, const Palette& palette, S
       alone.push_back({k, part_alone, whole.centre});
       continue;
     }
-    const std::vector<char> in = inside_body(pts.p, cls->size);
+    double gap = cls->size.z();
+    for (const auto& q : cls->parts) gap = std::min(gap, cls->size.z() - q.size.z());
+    const std::vector<char> in = inside_body(pts.p, cls->size, std::max(0.001, 0.375 * gap));
     std::vector<std::size_t> out;
     for (std::size_t i = 0; i < in.size(); ++i) {
       if (!in[i]) out.push_back(i);
@@ -265,9 +268,15 @@ PartsReport resolve_parts(const msg::RgbdFrame& frame, const Palette& palette, S
         owner = &d;
       }
     }
-    if (owner) add_state(*owner, a.part->state);
-    else ++report.orphans;
-    ++report.detached;
+    if (owner) {
+      add_state(*owner, a.part->state);
+      ++report.detached;
+    } else {
+      // No body of its class near it: perhaps not a part at all (a side face seen without its top, a body
+      // cut by the image's edge or an occluder), so it stays the object it was classified as.
+      drop[a.segment] = 0;
+      ++report.orphans;
+    }
   }
   std::size_t kept = 0;
   for (std::size_t k = 0; k < result.segments.size(); ++k) {

@@ -6,8 +6,9 @@
 // or joins it to the body (the body's bounds then reach over the table in front of it, and an object put
 // down there looks "in" the appliance). Per segment of such a class, in the base frame:
 //  - a segment whose points form a slab of the part's size (principal horizontal extents within the
-//    part's thickness and width, height within the part's) is the part alone: it is not reported; its
-//    state goes to the detection of its class whose footprint lies within the part's width of it;
+//    part's thickness and width, height within the part's) next to a detection of its class (footprint
+//    within the part's width) is the part alone: it is not reported and its state goes to that detection.
+//    With no such detection near it, it stays what it was classified as (counted as an orphan);
 //  - otherwise the body's footprint (the class size, plus a margin for a closed door and sensor noise) is
 //    placed where it holds the most points, over yaws in 5 degree steps; when the points left outside
 //    form the part's slab, the detection is recomputed from the points inside (position, bounds, depth,
@@ -20,9 +21,9 @@
 namespace sgflow::detector {
 
 struct PartsReport {
-  int detached = 0;  // part-only segments removed (their state given to their object, when found)
+  int detached = 0;  // part-only segments removed, their state given to their object
   int split = 0;     // segments whose part was cut off the body
-  int orphans = 0;   // part-only segments with no detection of their class near them
+  int orphans = 0;   // part-shaped segments with no detection of their class near them (kept as they were)
 };
 
 /// Applies the rule above to `result`'s segments (in place; segments keep their order).

@@ -39,7 +39,7 @@ class ErgcnStage : public Stage {
         .one_of({"ergcn", "distance", "none"});
     b.param("rule_distance", &Settings::rule_distance,
             "metres, for merge: distance (0.111: the threshold `sgflow eval ergcn --rules-only` fits on the realistic profile's folds; "
-            "0.055 on the clean profile's)")
+            "0.055-0.061 on the clean profile's)")
         .range(0.0, 10.0);
   }
 
@@ -101,7 +101,11 @@ class ErgcnStage : public Stage {
       // The rule baseline: a pair is one object when the tracks' mean positions lie within rule_distance.
       std::map<unsigned, const Node*> by_id;
       for (const auto& n : g.nodes) by_id[n.id] = &n;
-      for (const auto& pr : g.pairs) prob.push_back((by_id.at(pr.s)->position - by_id.at(pr.o)->position).norm() < rule_distance_ ? 1.0 : 0.0);
+      // A closer pair scores higher (0.5 at the threshold, 1 at no distance), so the merges go nearest first.
+      for (const auto& pr : g.pairs) {
+        const double d = (by_id.at(pr.s)->position - by_id.at(pr.o)->position).norm();
+        prob.push_back(d < rule_distance_ ? 0.5 + 0.5 * (1.0 - d / rule_distance_) : 0.0);
+      }
     }  // none: no probabilities, no merges
     msg::UnifiedSceneGraph u = unify(g, prob, threshold_, max_merge_distance_);
     u.step = step_;

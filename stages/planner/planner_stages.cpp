@@ -443,7 +443,8 @@ class Sequencer : public Stage {
 
   void on_report(Context& ctx, const msg::ValidationReport& rep) {
     if (!plan_) return;
-    // Keep the door states the sequencer knows about (G* has none).
+    // Keep the door states the sequencer knows about from its own actions: G* reports a door only when it
+    // sees it open (the detector cannot tell a shut door from the body), and the diff copies G*'s states.
     std::map<std::string, std::vector<std::string>> doors;
     for (const auto& o : objects_) {
       if (!o.attributes.empty()) doors[o.name] = o.attributes;

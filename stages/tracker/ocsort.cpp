@@ -220,10 +220,13 @@ struct OcSort::Impl {
     t.latest = d;
     if (!d.truth.empty()) ++t.truth_votes[d.truth];
     t.attributes.insert(d.attributes.begin(), d.attributes.end());
-    // The class of most summed score; the current one keeps a tie.
-    double& mine = t.class_score[d.class_name];
-    mine += d.score;
-    if (d.class_name != t.cls && mine > t.class_score[t.cls]) t.cls = d.class_name;
+    // With the relabel round on: the class of most summed score (the current one keeps a tie). Off, a
+    // track keeps the class it started with, as before.
+    if (o.relabel_distance > 0) {
+      double& mine = t.class_score[d.class_name];
+      mine += d.score;
+      if (d.class_name != t.cls && mine > t.class_score[t.cls]) t.cls = d.class_name;
+    }
   }
 
   TrackState create(const msg::Detection& d, const std::vector<float>& emb, double time) {

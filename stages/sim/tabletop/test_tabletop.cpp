@@ -818,7 +818,7 @@ TEST(TabletopStage, TheMainJobsClosedLoopGivesTheSameWorldOutputsWithSeveralWork
 // and seed). Before, the open door became microwave_2 after the first step; now its state reaches G* as
 // the microwave's attribute. (A lemon seen as a yellow block in one view still becomes yellow_block_1:
 // printed, not asserted.)
-TEST(TabletopStage, TheMainJobsSceneGraphsHoldNoPhantomInstance) {
+TEST(TabletopStage, TheMainJobsSceneGraphsHoldOneMicrowaveWithItsDoorState) {
   const std::string file = std::string(SGFLOW_SOURCE_DIR) + "/graphs/tabletop_replan.yaml";
   YAML::Node g = YAML::LoadFile(file);
   for (const char* id : {"log", "reports", "draw", "graphs"}) ASSERT_TRUE(g["stages"].remove(id)) << id;
