@@ -81,8 +81,10 @@ class RecordQueue {
       std::unique_lock lock(mutex_);
       if (!wake_requested_ && !closed_.load(std::memory_order_relaxed)) {
         sleeping_.store(true, std::memory_order_relaxed);
-        // Against push_to's wake check: either that push sees sleeping_, or this sees its item.
-        std::atomic_thread_fence(std::memory_order_seq_cst);
+        // Against push_to's wake check: either that push sees sleeping_, or this sees its item. Both sides
+        // do a read-modify-write of handshake_, which orders them (a fence would do, but ThreadSanitizer
+        // does not model fences and GCC refuses them under it).
+        handshake_.fetch_add(1, std::memory_order_seq_cst);
         if (!batch_waiting()) {
           consumer_cv_.wait_for(lock, linger_, [&] { return wake_requested_ || closed_.load(std::memory_order_relaxed); });
         }
@@ -156,7 +158,7 @@ class RecordQueue {
     l.head.store(h + 1, std::memory_order_release);
     if (h + 1 - l.last_wake >= wake_batch_) {  // once per wake_batch pushes
       l.last_wake = h + 1;
-      std::atomic_thread_fence(std::memory_order_seq_cst);
+      handshake_.fetch_add(1, std::memory_order_seq_cst);
       if (sleeping_.load(std::memory_order_relaxed)) wake_consumer();
     }
     return Pushed::kQueued;
@@ -224,9 +226,9 @@ class RecordQueue {
     }
     if (!freed) return;
     // Against wait_for_room: either it sees the new tail, or this sees it waiting (and notifies under
-    // the mutex it checks the tail under).
-    std::atomic_thread_fence(std::memory_order_seq_cst);
-    if (waiting_.load(std::memory_order_seq_cst) > 0) {
+    // the mutex it checks the tail under). The read-modify-write of waiting_ is ordered with the waiter's
+    // increment of it, as a fence would be.
+    if (waiting_.fetch_add(0, std::memory_order_seq_cst) > 0) {
       { std::lock_guard lock(mutex_); }
       space_cv_.notify_all();
     }
@@ -242,6 +244,7 @@ class RecordQueue {
   alignas(64) std::uint64_t next_ = 0;                  // consumer's: the number it takes next
   alignas(64) std::atomic<bool> sleeping_{false};       // the consumer waits on consumer_cv_ (a hint: it also wakes every linger)
   std::atomic<int> waiting_{0};                         // producers in wait_for_room
+  alignas(64) std::atomic<std::uint64_t> handshake_{0}; // orders the consumer's sleep with the producers' wake checks
   std::mutex mutex_;                                    // the consumer's sleep and the producers' waits
   bool wake_requested_ = false;        // guarded by mutex_
   std::condition_variable consumer_cv_, space_cv_;
