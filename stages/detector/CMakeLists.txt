@@ -14,7 +14,7 @@ sgflow_add_plugin(sgflow_detector detector_stages.cpp)
 target_link_libraries(sgflow_detector PRIVATE sgflow_detectors)
 install(TARGETS sgflow_detector LIBRARY DESTINATION ${SGFLOW_PLUGIN_INSTALL_DIR})
 
-sgflow_stage_test(test_detector SOURCES test_detector.cpp LIBS sgflow_detectors sgflow_tabletop opencv_core opencv_imgcodecs
+sgflow_stage_test(test_detector SOURCES test_detector.cpp LIBS sgflow_detectors sgflow_segment_reference sgflow_tabletop opencv_core opencv_imgcodecs
                   PLUGINS sgflow_detector sgflow_vision_stages LABEL detector)
 sgflow_stage_test(test_coco_eval SOURCES test_coco_eval.cpp LIBS sgflow_detectors LABEL detector)
 # The segmenter against its reference on the frames `sgflow eval detector` scores (the episodes run

@@ -2,6 +2,8 @@
 
 #include "frame.hpp"
 
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -1156,39 +1158,74 @@ void denoise_frame(const msg::RgbdFrame& in, msg::RgbdFrame& out) {
   constexpr int kMinValid = 6;  // of the 25 depths of the window
   const int w = static_cast<int>(in.intrinsics.width), h = static_cast<int>(in.intrinsics.height);
   const auto at = [w](int x, int y) { return static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x); };
+  const std::size_t pixels = static_cast<std::size_t>(std::max(w, 0)) * static_cast<std::size_t>(std::max(h, 0));
+  if (in.rgb.size() != 3 * pixels || in.depth.size() != pixels) {
+    throw std::invalid_argument("denoise_frame: a " + std::to_string(w) + "x" + std::to_string(h) + " frame with " + std::to_string(in.rgb.size()) +
+                                " colour bytes and " + std::to_string(in.depth.size()) + " depths");
+  }
   out.rgb.resize(in.rgb.size());
   out.depth.resize(in.depth.size());
-  std::array<std::uint8_t, 9> c{};
-  std::array<float, 25> d{};
+  if (pixels == 0) return;
+  // Colour: OpenCV's 3x3 median, per channel, with the edge pixels repeated outside the image (what a
+  // per-pixel median over the clamped window gives).
+  const cv::Mat src(h, w, CV_8UC3, const_cast<std::uint8_t*>(in.rgb.data()));
+  cv::Mat dst(h, w, CV_8UC3, out.rgb.data());
+  cv::medianBlur(src, dst, 3);
+  if (dst.data != out.rgb.data()) throw std::logic_error("denoise_frame: medianBlur wrote elsewhere");
+
+  // Depth: the median (the element at valid / 2 in ascending order) of the valid depths of the 5x5
+  // window, outside the image counting as invalid. Each column's 5 depths of the window are sorted once
+  // per row and shared by the five windows that hold them; a window's median is then a merge of five
+  // sorted columns up to its middle element (at most 13 steps of 5 comparisons, where a selection over
+  // the gathered 25 depths did about 3 x 25 comparisons and the gathering per pixel).
+  constexpr float kNone = std::numeric_limits<float>::infinity();
+  const auto valid = [](float v) { return v > 0 && v < std::numeric_limits<float>::infinity(); };
+  const int W = w + 4;  // two invalid columns either side
+  std::vector<std::array<float, 6>> col(static_cast<std::size_t>(W));  // 5 depths, ascending, then +inf
+  std::vector<int> count(static_cast<std::size_t>(W));
   for (int y = 0; y < h; ++y) {
-    for (int x = 0; x < w; ++x) {
-      for (int ch = 0; ch < 3; ++ch) {
-        int k = 0;
-        for (int dy = -1; dy <= 1; ++dy) {
-          for (int dx = -1; dx <= 1; ++dx) {
-            const int xx = std::clamp(x + dx, 0, w - 1), yy = std::clamp(y + dy, 0, h - 1);
-            c[static_cast<std::size_t>(k++)] = in.rgb[3 * at(xx, yy) + static_cast<std::size_t>(ch)];
+    for (int cx = 0; cx < W; ++cx) {
+      const int x = cx - 2;
+      auto& c = col[static_cast<std::size_t>(cx)];
+      int k = 0;
+      if (x >= 0 && x < w) {
+        for (int yy = std::max(0, y - 2); yy <= std::min(h - 1, y + 2); ++yy) {
+          const float v = in.depth[at(x, yy)];
+          if (!valid(v)) continue;
+          int j = k++;  // insertion into the sorted prefix
+          while (j > 0 && c[static_cast<std::size_t>(j - 1)] > v) {
+            c[static_cast<std::size_t>(j)] = c[static_cast<std::size_t>(j - 1)];
+            --j;
           }
-        }
-        std::nth_element(c.begin(), c.begin() + 4, c.end());
-        out.rgb[3 * at(x, y) + static_cast<std::size_t>(ch)] = c[4];
-      }
-      int valid = 0;
-      for (int dy = -2; dy <= 2; ++dy) {
-        for (int dx = -2; dx <= 2; ++dx) {
-          const int xx = x + dx, yy = y + dy;
-          if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
-          const float v = in.depth[at(xx, yy)];
-          if (v > 0 && v < std::numeric_limits<float>::infinity()) d[static_cast<std::size_t>(valid++)] = v;
+          c[static_cast<std::size_t>(j)] = v;
         }
       }
-      if (valid < kMinValid) {
+      for (int j = k; j < 6; ++j) c[static_cast<std::size_t>(j)] = kNone;
+      count[static_cast<std::size_t>(cx)] = k;
+    }
+    for (int x = 0; x < w; ++x) {
+      int total = 0;
+      for (int j = 0; j < 5; ++j) total += count[static_cast<std::size_t>(x + j)];
+      if (total < kMinValid) {
         out.depth[at(x, y)] = 0.0F;
         continue;
       }
-      const auto mid = d.begin() + valid / 2;
-      std::nth_element(d.begin(), mid, d.begin() + valid);
-      out.depth[at(x, y)] = *mid;
+      const std::array<float, 6>* c = &col[static_cast<std::size_t>(x)];
+      int head[5] = {0, 0, 0, 0, 0};
+      float v = kNone;
+      for (int step = 0; step <= total / 2; ++step) {  // the (total/2)-th smallest, 0-based
+        int best = 0;
+        v = c[0][static_cast<std::size_t>(head[0])];
+        for (int j = 1; j < 5; ++j) {
+          const float u = c[j][static_cast<std::size_t>(head[j])];
+          if (u < v) {
+            v = u;
+            best = j;
+          }
+        }
+        ++head[best];  // at most 5: slot 5 holds the sentinel, never the minimum while values remain
+      }
+      out.depth[at(x, y)] = v;
     }
   }
 }

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <unordered_map>
@@ -504,6 +505,45 @@ class Pass {
 SegmentResult segment(const Palette& palette, const SegmentOptions& options, const msg::RgbdFrame& f) {
   thread_local Workspace ws;
   return Pass(f, palette, options, ws).run();
+}
+
+// denoise_frame as first written (before its speed-up): a selection over each gathered window.
+void denoise_frame(const msg::RgbdFrame& in, msg::RgbdFrame& out) {
+  const int w = static_cast<int>(in.intrinsics.width), h = static_cast<int>(in.intrinsics.height);
+  const auto at = [w](int x, int y) { return static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x); };
+  out.rgb.resize(in.rgb.size());
+  out.depth.resize(in.depth.size());
+  std::array<std::uint8_t, 9> c{};
+  std::array<float, 25> d{};
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      for (int ch = 0; ch < 3; ++ch) {
+        int k = 0;
+        for (int dy = -1; dy <= 1; ++dy) {
+          for (int dx = -1; dx <= 1; ++dx) {
+            c[static_cast<std::size_t>(k++)] = in.rgb[3 * at(std::clamp(x + dx, 0, w - 1), std::clamp(y + dy, 0, h - 1)) + static_cast<std::size_t>(ch)];
+          }
+        }
+        std::nth_element(c.begin(), c.begin() + 4, c.end());
+        out.rgb[3 * at(x, y) + static_cast<std::size_t>(ch)] = c[4];
+      }
+      int valid = 0;
+      for (int dy = -2; dy <= 2; ++dy) {
+        for (int dx = -2; dx <= 2; ++dx) {
+          const int xx = x + dx, yy = y + dy;
+          if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
+          const float v = in.depth[at(xx, yy)];
+          if (v > 0 && v < std::numeric_limits<float>::infinity()) d[static_cast<std::size_t>(valid++)] = v;
+        }
+      }
+      if (valid < 6) {
+        out.depth[at(x, y)] = 0.0F;
+        continue;
+      }
+      std::nth_element(d.begin(), d.begin() + valid / 2, d.begin() + valid);
+      out.depth[at(x, y)] = d[static_cast<std::size_t>(valid / 2)];
+    }
+  }
 }
 
 }  // namespace sgflow::detector::reference

@@ -4,6 +4,7 @@
 #include "dnn.hpp"
 #include "evaluate.hpp"
 #include "segment.hpp"
+#include "segment_reference.hpp"
 
 #include "frame.hpp"
 #include "testing/onnx_builder.hpp"
@@ -16,11 +17,14 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <limits>
 #include <map>
+#include <random>
 #include <regex>
 #include <sstream>
 
@@ -112,6 +116,50 @@ TEST(Denoise, FillsSmallDepthHolesKeepsDepthStepsAndRemovesColourSpeckles) {
   }
   EXPECT_EQ(g.depth[5 * 20 + 19], 0.0F);  // too few valid depths around: still no return
   EXPECT_EQ(g.rgb[3 * (5 * 20 + 5)], 100);  // the speckle is gone
+}
+
+TEST(Denoise, EqualsTheReferenceFilterOnRealisticFramesAndOnRandomOnesOfEverySmallSize) {
+  std::vector<msg::RgbdFrame> frames;
+  {
+    tabletop::WorldOptions wo;
+    wo.width = 160;
+    wo.height = 120;
+    wo.views = 3;
+    wo.profile = "realistic";
+    tabletop::TabletopWorld world(tabletop::load_scene(std::string(SGFLOW_SOURCE_DIR) + "/examples/scenes/tabletop/identity_fruit.yaml"), wo);
+    const auto rendered = world.capture();
+    for (std::size_t i = 0; i < rendered.size(); ++i) {
+      frames.push_back(tabletop::to_frame(rendered[i], world.objects(), 0, static_cast<int>(i), static_cast<int>(rendered.size()), false));
+    }
+  }
+  // Random frames: depths with holes, NaN, infinities and negative values, ties, and every size to 7x7.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(0.0F, 1.0F);
+  for (int w = 1; w <= 7; ++w) {
+    for (int h = 1; h <= 7; ++h) {
+      msg::RgbdFrame f;
+      f.intrinsics = {static_cast<std::uint32_t>(w), static_cast<std::uint32_t>(h), 100, 100, 0.5 * w, 0.5 * h};
+      for (int i = 0; i < 3 * w * h; ++i) f.rgb.push_back(static_cast<std::uint8_t>(rng() % 256));
+      for (int i = 0; i < w * h; ++i) {
+        const float r = u(rng);
+        f.depth.push_back(r < 0.1F ? 0.0F : r < 0.13F ? std::numeric_limits<float>::quiet_NaN() : r < 0.16F ? std::numeric_limits<float>::infinity()
+                                     : r < 0.18F ? -0.5F : r < 0.4F ? 0.75F : 0.3F + u(rng));
+      }
+      frames.push_back(std::move(f));
+    }
+  }
+  ASSERT_GT(frames.size(), 49u);
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    msg::RgbdFrame a, b;
+    denoise_frame(frames[k], a);
+    reference::denoise_frame(frames[k], b);
+    EXPECT_EQ(a.rgb, b.rgb) << "frame " << k;
+    ASSERT_EQ(a.depth.size(), b.depth.size());
+    for (std::size_t i = 0; i < a.depth.size(); ++i) ASSERT_EQ(a.depth[i], b.depth[i]) << "frame " << k << " pixel " << i;  // never NaN
+  }
+  msg::RgbdFrame bad = frames.back(), out;
+  bad.depth.pop_back();
+  EXPECT_THROW(denoise_frame(bad, out), std::invalid_argument);
 }
 
 TEST(FitPlane, LevelsAReportedPoseThatIsOffByADegreeOnTheTable) {
