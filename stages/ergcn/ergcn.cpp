@@ -258,6 +258,26 @@ Model::Model(Config config, std::vector<std::string> classes) : config_(config),
     add("bias" + L, Eigen::MatrixXd::Zero(1, d));
   }
   add("M", glorot(d, d));
+  if (config_.pair_distance) {
+    add("w_pair", Eigen::MatrixXd::Zero(1, 2));
+    add("b_pair", Eigen::MatrixXd::Zero(1, 1));
+  }
+}
+
+namespace {
+// The pair's distance features: metres over 0.1 m and their square.
+Eigen::Vector2d pair_features(const Prepared& p, int s, int o) {
+  const double d = (p.x.row(s).segment<3>(4) - p.x.row(o).segment<3>(4)).norm() / 0.1;
+  return {d, d * d};
+}
+}  // namespace
+
+double Model::pair_term(const Prepared* p, int s, int o) const {
+  if (!config_.pair_distance) return 0.0;
+  if (p == nullptr) throw std::invalid_argument("E-RGCN with pair_distance: the prepared graph is needed for the pair's distance");
+  const Eigen::Vector2d f = pair_features(*p, s, o);
+  const Eigen::MatrixXd& w = params_["w_pair"];
+  return w(0, 0) * f(0) + w(0, 1) * f(1) + params_["b_pair"](0, 0);
 }
 
 namespace {
@@ -467,16 +487,16 @@ Eigen::MatrixXd Model::embed(const Prepared& p) const { return forward(*this, p,
 
 Eigen::MatrixXd Model::embed_reference(const Prepared& p) const { return forward(*this, p, nullptr, true); }
 
-double Model::probability(const Eigen::MatrixXd& e, int s, int o) const {
-  return sigmoid(e.row(s).dot(params_["M"] * e.row(o).transpose()));
+double Model::probability(const Eigen::MatrixXd& e, int s, int o, const Prepared* p) const {
+  return sigmoid(e.row(s).dot(params_["M"] * e.row(o).transpose()) + pair_term(p, s, o));
 }
 
-std::vector<double> Model::probabilities(const Eigen::MatrixXd& e, const std::vector<int>& s, const std::vector<int>& o) const {
+std::vector<double> Model::probabilities(const Eigen::MatrixXd& e, const std::vector<int>& s, const std::vector<int>& o, const Prepared* p) const {
   // e_s^T M e_o = (e M^T)_o . e_s: one matrix product for all pairs.
   // Transposed, so that each node's vector is contiguous (a row of a column-major matrix is strided).
   const Eigen::MatrixXd left = e.transpose(), right = gemm(e, params_["M"], true).transpose();
   std::vector<double> out(s.size());
-  for (std::size_t k = 0; k < s.size(); ++k) out[k] = sigmoid(left.col(s[k]).dot(right.col(o[k])));
+  for (std::size_t k = 0; k < s.size(); ++k) out[k] = sigmoid(left.col(s[k]).dot(right.col(o[k])) + pair_term(p, s[k], o[k]));
   return out;
 }
 
@@ -494,16 +514,21 @@ double Model::loss(const Prepared& p, const std::vector<int>& ps, const std::vec
   const double lambda = config_.l1 ? config_.lambda : 1.0;
   Eigen::MatrixXd de = Eigen::MatrixXd::Zero(e.rows(), e.cols());
   Eigen::MatrixXd dM = Eigen::MatrixXd::Zero(M.rows(), M.cols());
+  Eigen::MatrixXd dw_pair = Eigen::MatrixXd::Zero(1, 2), db_pair = Eigen::MatrixXd::Zero(1, 1);
   auto add_dD = [&](int s, int o, double g) {  // d/dD(s, o) = g
     de.row(s) += g * (M * e.row(o).transpose()).transpose();
     de.row(o) += g * (M.transpose() * e.row(s).transpose()).transpose();
     dM += g * e.row(s).transpose() * e.row(o);
+    if (config_.pair_distance) {
+      dw_pair += g * pair_features(p, s, o).transpose();
+      db_pair(0, 0) += g;
+    }
   };
+  auto D_of = [&](int s, int o) { return e.row(s).dot(M * e.row(o).transpose()) + pair_term(&p, s, o); };
   double bce = 0;
   const double nb = static_cast<double>(samples.size());
   for (const auto& [s, o, yy] : samples) {
-    const double D = e.row(s).dot(M * e.row(o).transpose());
-    const double pr = sigmoid(D);
+    const double pr = sigmoid(D_of(s, o));
     bce -= (yy ? std::log(std::max(pr, 1e-12)) : std::log(std::max(1.0 - pr, 1e-12))) / nb;
     if (grad) add_dD(s, o, lambda * (pr - yy) / nb);
   }
@@ -514,7 +539,7 @@ double Model::loss(const Prepared& p, const std::vector<int>& ps, const std::vec
     for (std::size_t k = 0; k < ps.size() && positives > 0; ++k) {
       if (y[k] != 1) continue;
       const int s = ps[k], o = po[k];
-      const double a = sigmoid(e.row(s).dot(M * e.row(o).transpose())), b = sigmoid(e.row(o).dot(M * e.row(s).transpose()));
+      const double a = sigmoid(D_of(s, o)), b = sigmoid(D_of(o, s));
       l1 += std::abs(a - b) / positives;
       if (grad) {
         const double sg = a > b ? 1.0 : (a < b ? -1.0 : 0.0);
@@ -526,6 +551,8 @@ double Model::loss(const Prepared& p, const std::vector<int>& ps, const std::vec
   if (grad) {
     for (std::size_t k = 0; k < params_.names.size(); ++k) {
       if (params_.names[k] == "M") (*grad)[k] += weight * dM;
+      if (params_.names[k] == "w_pair") (*grad)[k] += weight * dw_pair;
+      if (params_.names[k] == "b_pair") (*grad)[k] += weight * db_pair;
     }
     backward(*this, p, cache, weight * de, *grad, 1.0);
   }
@@ -552,6 +579,7 @@ void Model::save(const std::string& path) const {
   out << kFormat << " " << kVersion << "\n";
   out << "mlp " << config_.mlp << "\nhidden " << config_.hidden << "\nsubgraphs " << config_.subgraphs << "\nl1 " << config_.l1 << "\naugment "
       << config_.augment << "\nbases " << config_.bases << "\nlambda " << config_.lambda << "\nseed " << config_.seed << "\n";
+  if (config_.pair_distance) out << "pair_distance 1\n";  // only then, so that files of the paper's model stay as they were
   out << "classes " << classes_.size();
   for (const auto& c : classes_) out << " " << c;
   out << "\n";
@@ -604,7 +632,12 @@ Model Model::load(const std::string& path) {
   in >> c.lambda;
   expect("seed");
   in >> c.seed;
-  expect("classes");
+  in >> key;
+  if (key == "pair_distance") {
+    in >> c.pair_distance;
+    in >> key;
+  }
+  if (key != "classes") throw std::runtime_error(path + ": expected 'classes', found '" + key + "'");
   std::size_t nc = 0;
   in >> nc;
   if (!in || nc > 100000 || c.hidden < 1 || c.hidden > 4096 || c.bases < 1 || c.bases > 64) throw std::runtime_error(path + ": malformed header");

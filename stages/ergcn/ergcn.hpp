@@ -9,6 +9,9 @@
 //           W_r = sum_b a_rb V_b (basis decomposition); R = on, next_to, in, under and their inverses
 //   alpha^k = softmax_k(t_k+1 - t_k); h^l+1_i = sum_k alpha^k h^l+1_i,g_k                         (eq. 5, 6)
 //   D(s, o) = e_s^T M e_o, M full                                                              (eq. 7)
+//           [+ w . (d/0.1, (d/0.1)^2) + b with pair_distance: d = |p_s - p_o| in metres; not in the
+//            paper, the diagnostic of issue 18 item 3: the bilinear decoder of absolute positions
+//            cannot form their distance, which the rule baseline decides by]
 //   L = lambda * BCE + (1 - lambda) * mean_{positives} |sigma(D(s,o)) - sigma(D(o,s))|           (eq. 8-10)
 //
 // Two layers (ReLU, then linear: the embedding e). Where the paper's eq. 6 sums over all K sub-graphs,
@@ -75,6 +78,7 @@ struct Config {
   double learning_rate = 0.005;
   int epochs = 150;
   std::uint64_t seed = 1;
+  bool pair_distance = false;  // the decoder also sees the pair's distance (not in the paper; see above)
   [[nodiscard]] int dim() const { return mlp ? hidden : kInput; }
 };
 
@@ -127,11 +131,13 @@ class Model {
   /// The same through the per-sub-graph loop that training runs (the baseline embed() is checked and
   /// timed against).
   [[nodiscard]] Eigen::MatrixXd embed_reference(const Prepared& p) const;
-  /// sigma(D(s, o)) for node indices.
-  [[nodiscard]] double probability(const Eigen::MatrixXd& e, int s, int o) const;
+  /// sigma(D(s, o)) for node indices. `p` is the prepared graph e was embedded from; a model with
+  /// pair_distance needs it (std::invalid_argument without it).
+  [[nodiscard]] double probability(const Eigen::MatrixXd& e, int s, int o, const Prepared* p = nullptr) const;
   /// sigma(D(s_k, o_k)) for every pair k at once: e M is formed once (N x dim x dim), then each pair is a
   /// dot product, instead of one dim x dim product per pair.
-  [[nodiscard]] std::vector<double> probabilities(const Eigen::MatrixXd& e, const std::vector<int>& s, const std::vector<int>& o) const;
+  [[nodiscard]] std::vector<double> probabilities(const Eigen::MatrixXd& e, const std::vector<int>& s, const std::vector<int>& o,
+                                                  const Prepared* p = nullptr) const;
 
   /// The loss over the graph's pairs (with swapped copies when augment) and, when `grad` is given, its
   /// gradient added into `grad` scaled by `weight`.
@@ -146,6 +152,8 @@ class Model {
   static Model load(const std::string& path);
 
  private:
+  // The pair_distance term of D(s, o) (0 without it) and its features.
+  [[nodiscard]] double pair_term(const Prepared* p, int s, int o) const;
   Config config_;
   std::vector<std::string> classes_;
   Parameters params_;

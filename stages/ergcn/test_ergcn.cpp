@@ -97,6 +97,7 @@ TEST_P(ErgcnGradient, MatchesCentralDifferencesForEveryParameter) {
   c.subgraphs = (variant & 2) != 0;
   c.l1 = (variant & 4) != 0;
   c.augment = (variant & 8) != 0;
+  c.pair_distance = (variant & 16) != 0;
   c.hidden = 5;
   c.bases = 2;
   c.seed = 11 + static_cast<std::uint64_t>(variant);
@@ -136,7 +137,7 @@ TEST_P(ErgcnGradient, MatchesCentralDifferencesForEveryParameter) {
   EXPECT_GT(checked, 100);
 }
 
-INSTANTIATE_TEST_SUITE_P(AllTableIIComponents, ErgcnGradient, ::testing::Range(0, 16));
+INSTANTIATE_TEST_SUITE_P(AllTableIIComponents, ErgcnGradient, ::testing::Range(0, 32));  // bit 16: pair_distance
 
 namespace {
 
@@ -174,7 +175,7 @@ double accuracy(const Model& m, const std::vector<Graph>& graphs) {
     const Prepared p = prepare(g, m.classes(), m.config().subgraphs);
     const Eigen::MatrixXd e = m.embed(p);
     for (std::size_t k = 0; k < g.pairs.size(); ++k) {
-      right += (m.probability(e, p.index_of_pair_s[k], p.index_of_pair_o[k]) > 0.5) == (g.pairs[k].y == 1) ? 1 : 0;
+      right += (m.probability(e, p.index_of_pair_s[k], p.index_of_pair_o[k], &p) > 0.5) == (g.pairs[k].y == 1) ? 1 : 0;
       ++total;
     }
   }
@@ -248,6 +249,36 @@ TEST(Ergcn, TheWeightsFileRoundTripsAndRefusesOtherVersionsAndShapes) {
   const std::string junk = ::testing::TempDir() + "/ergcn_junk.model";
   std::ofstream(junk) << "hello\n";
   EXPECT_THROW(Model::load(junk), std::runtime_error);
+}
+
+TEST(Ergcn, ThePairDistanceVariantIsSavedOnlyWhenOnAndNeedsThePreparedGraph) {
+  const Graph g = small_graph();
+  Config c;
+  c.hidden = 6;
+  const std::string paper = ::testing::TempDir() + "/ergcn_paper.model", with_d = ::testing::TempDir() + "/ergcn_d.model";
+  Model(c, class_vocabulary({g})).save(paper);
+  std::stringstream text;
+  text << std::ifstream(paper).rdbuf();
+  EXPECT_EQ(text.str().find("pair_distance"), std::string::npos) << "the paper's model file changed";
+  EXPECT_FALSE(Model::load(paper).config().pair_distance);
+
+  c.pair_distance = true;
+  Model m(c, class_vocabulary({g}));
+  m.parameters()["w_pair"] << -2.0, 0.5;
+  m.parameters()["b_pair"] << 1.0;
+  m.save(with_d);
+  const Model back = Model::load(with_d);
+  ASSERT_TRUE(back.config().pair_distance);
+  const Prepared p = prepare(g, m.classes(), true);
+  const Eigen::MatrixXd e = m.embed(p);
+  ASSERT_FALSE(p.index_of_pair_s.empty());
+  const int s = p.index_of_pair_s[0], o = p.index_of_pair_o[0];
+  // D = e_s^T M e_o - 2 (d / 0.1) + 0.5 (d / 0.1)^2 + 1, worked out here from the positions.
+  const double d = (g.nodes[static_cast<std::size_t>(s)].position - g.nodes[static_cast<std::size_t>(o)].position).norm() / 0.1;
+  const double D = e.row(s).dot(m.parameters()["M"] * e.row(o).transpose()) - 2.0 * d + 0.5 * d * d + 1.0;
+  EXPECT_NEAR(m.probability(e, s, o, &p), 1.0 / (1.0 + std::exp(-D)), 1e-12);
+  EXPECT_NEAR(back.probabilities(back.embed(p), p.index_of_pair_s, p.index_of_pair_o, &p)[0], 1.0 / (1.0 + std::exp(-D)), 1e-12);
+  EXPECT_THROW((void)m.probability(e, s, o), std::invalid_argument);
 }
 
 TEST(Ergcn, TheDatasetFormatRoundTripsAndNamesTheLineOfABadRecord) {

@@ -52,7 +52,7 @@ std::vector<double> link_probabilities(const Model& model, const Graph& g) {
   if (g.pairs.empty()) return {};
   const Prepared p = prepare(g, model.classes(), model.config().subgraphs, /*members=*/false);
   const Eigen::MatrixXd e = model.embed(p);
-  return model.probabilities(e, p.index_of_pair_s, p.index_of_pair_o);
+  return model.probabilities(e, p.index_of_pair_s, p.index_of_pair_o, &p);
 }
 
 msg::UnifiedSceneGraph unify(const Graph& g, const std::vector<double>& prob, double threshold, double max_distance) {

@@ -138,7 +138,7 @@ PairScore score_ergcn(const ergcn::Model& model, const std::vector<ergcn::Graph>
     if (g.pairs.empty()) continue;
     const ergcn::Prepared p = ergcn::prepare(g, model.classes(), model.config().subgraphs);
     const Eigen::MatrixXd e = model.embed(p);
-    const std::vector<double> prob = model.probabilities(e, p.index_of_pair_s, p.index_of_pair_o);
+    const std::vector<double> prob = model.probabilities(e, p.index_of_pair_s, p.index_of_pair_o, &p);
     for (std::size_t k = 0; k < g.pairs.size(); ++k) sc.add(prob[k] > 0.5, g.pairs[k].y == 1);
   }
   return sc;

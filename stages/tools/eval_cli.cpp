@@ -702,6 +702,7 @@ int eval_latency(const std::string& scene_file, const std::string& palette_file,
   const detector::Segmenter seg(palette, {});
   auto forest = sgg2d::ForestClassifier::load(model_file);
   sgg2d::GeometricClassifier geometric;
+  bool different = false;  // the faster denoise gave other outputs than the reference
   for (const std::string& profile : profiles) {
     tabletop::WorldOptions wo;
     wo.width = width;
@@ -711,7 +712,8 @@ int eval_latency(const std::string& scene_file, const std::string& palette_file,
     tabletop::TabletopWorld world(tabletop::load_scene(scene_file), wo);
     tracker::OcSort tracker;
     const auto rendered = world.capture();
-    double t_clean = 0, t_seg = 0, t_track = 0, t_learned = 0, t_geometric = 0;
+    double t_clean = 0, t_denoise = 0, t_denoise_reference = 0, t_seg = 0, t_track = 0, t_learned = 0, t_geometric = 0;
+    bool denoise_same = true;
     std::size_t dets = 0, visible = 0;
     const int rounds = 5;
     for (int round = 0; round < rounds; ++round) {
@@ -721,9 +723,21 @@ int eval_latency(const std::string& scene_file, const std::string& palette_file,
         f.stamp_ns = i * 500'000'000ULL;
         // The clean-up a real camera's frames want (detector.segment's denoise and fit_plane), timed on
         // its own; the pipeline below runs on the frame as rendered, as the stages do by default.
+        // The filter before its speed-up times itself beside it, alternating which goes first.
+        msg::RgbdFrame cleaned = f, reference = f;
         auto t0 = Clock::now();
-        msg::RgbdFrame cleaned = f;
+        const auto time_reference = [&] {
+          const auto t = Clock::now();
+          detector::reference::denoise_frame(f, reference);
+          t_denoise_reference += ms_since(t);
+        };
+        if ((round + static_cast<int>(i)) % 2 == 0) time_reference();
+        t0 = Clock::now();
         detector::denoise_frame(f, cleaned);
+        t_denoise += ms_since(t0);
+        if ((round + static_cast<int>(i)) % 2 == 1) time_reference();
+        denoise_same = denoise_same && cleaned.rgb == reference.rgb && cleaned.depth == reference.depth;
+        t0 = Clock::now();
         (void)detector::level_on_support_plane(cleaned, 0.0);
         t_clean += ms_since(t0);
         t0 = Clock::now();
@@ -755,12 +769,16 @@ int eval_latency(const std::string& scene_file, const std::string& palette_file,
                 profile.c_str(), scene_file.c_str(), width, height, rendered.size(), rounds, world.objects().size(), static_cast<double>(dets) / n,
                 static_cast<double>(visible) / n);
     std::printf("  detector.segment (+ parts)  %8.2f ms\n", t_seg / n);
-    std::printf("  denoise + fit_plane         %8.2f ms   (off by default; for a real camera's frames)\n", t_clean / n);
+    std::printf("  denoise                     %8.2f ms   (off by default, as fit_plane; for a real camera's frames; before its speed-up %.2f ms, "
+                "%.1fx; outputs %s)\n",
+                t_denoise / n, t_denoise_reference / n, t_denoise_reference / std::max(t_denoise, 1e-9), denoise_same ? "identical" : "DIFFERENT");
+    std::printf("  fit_plane                   %8.2f ms\n", t_clean / n);
     std::printf("  tracker.ocsort (+ embedding) %7.2f ms\n", t_track / n);
     std::printf("  sgg2d.learned               %8.3f ms\n", t_learned / n);
     std::printf("  sgg2d.geometric             %8.3f ms\n", t_geometric / n);
+    if (!denoise_same) different = true;
   }
-  return 0;
+  return different ? 1 : 0;
 }
 
 // detector.segment against the segmenter it replaced (issue 21; segment_reference.cpp), on the same
@@ -848,7 +866,8 @@ int eval_segment_bench(const std::string& scene_file, const std::string& palette
 struct TableRow {
   const char* model;
   bool mlp, sg, l1, da;
-  double paper[4];
+  double paper[4];  // negative: not in the paper
+  bool pair_distance = false;
 };
 
 // Paper 000, Table II (accuracy per split seed).
@@ -857,10 +876,12 @@ constexpr TableRow kTableII[] = {
     {"RGCN", true, true, false, false, {0.9496, 0.9508, 0.9629, 0.9305}},   {"RGCN", true, false, true, false, {0.9270, 0.9435, 0.9696, 0.9345}},
     {"RGCN", true, false, false, true, {0.9357, 0.9289, 0.9595, 0.9285}},   {"RGCN", true, true, true, false, {0.9548, 0.9526, 0.9764, 0.9384}},
     {"RGCN", true, true, false, true, {0.9635, 0.9544, 0.9747, 0.9464}},    {"RGCN", true, false, true, true, {0.9218, 0.9453, 0.9663, 0.9365}},
-    {"E-RGCN", true, true, true, true, {0.9670, 0.9581, 0.9797, 0.9523}}};
+    {"E-RGCN", true, true, true, true, {0.9670, 0.9581, 0.9797, 0.9523}},
+    // Not in the paper: E-RGCN whose decoder also sees the pair's distance (issue 18 item 3's diagnostic).
+    {"E-RGCN+d", true, true, true, true, {-1, -1, -1, -1}, true}};
 
 int eval_ergcn(const std::string& data, ergcn::Config base, int folds, int seeds, const std::string& plot, const std::vector<int>& sizes, int threads,
-               bool rules_only) {
+               bool rules_only, const std::vector<int>& rows) {
   const auto graphs = ergcn::read_dataset(std::filesystem::is_directory(data) ? data + "/graphs.jsonl" : data);
   int pairs = 0, positives = 0, usable = 0;
   for (const auto& g : graphs) {
@@ -903,19 +924,22 @@ int eval_ergcn(const std::string& data, ergcn::Config base, int folds, int seeds
   std::printf("  fitted thresholds (mean): distance %.3f m, disjoint + distance %.3f m\n", thr, thr_both);
   if (rules_only) return 0;
 
-  std::printf("  %-7s %3s %3s %3s %3s |", "model", "MLP", "SG", "L1", "DA");
+  std::printf("  %-8s %3s %3s %3s %3s |", "model", "MLP", "SG", "L1", "DA");
   for (int s = 1; s <= seeds; ++s) std::printf("  seed %d: acc   F1  (paper) ", s);
   std::printf("\n");
   evaluation::stop_between_units();  // each row and column is printed when done: an interruption keeps the rows so far
-  double ergcn_accuracy = 0, ergcn_f1 = 0;
+  double ergcn_accuracy = 0, ergcn_f1 = 0, ergcn_d_accuracy = 0, ergcn_d_f1 = 0;
   for (const auto& row : kTableII) {
     if (interrupted()) return interrupted_exit();
+    const int index = static_cast<int>(&row - kTableII) + 1;
+    if (!rows.empty() && std::find(rows.begin(), rows.end(), index) == rows.end()) continue;
     ergcn::Config c = base;
     c.mlp = row.mlp;
     c.subgraphs = row.sg;
     c.l1 = row.l1;
     c.augment = row.da;
-    std::printf("  %-7s %3s %3s %3s %3s |", row.model, row.mlp ? "x" : "", row.sg ? "x" : "", row.l1 ? "x" : "", row.da ? "x" : "");
+    c.pair_distance = row.pair_distance;
+    std::printf("  %-8s %3s %3s %3s %3s |", row.model, row.mlp ? "x" : "", row.sg ? "x" : "", row.l1 ? "x" : "", row.da ? "x" : "");
     std::fflush(stdout);
     for (int s = 1; s <= seeds; ++s) {
       if (interrupted()) {
@@ -923,17 +947,26 @@ int eval_ergcn(const std::string& data, ergcn::Config base, int folds, int seeds
         return interrupted_exit();
       }
       const auto r = cross_validate(c, graphs, folds, static_cast<std::uint64_t>(s), threads);
-      std::printf("     %.4f %.3f (%.4f) ", r.score.accuracy(), r.score.f1(), s <= 4 ? row.paper[s - 1] : 0.0);
+      if (s <= 4 && row.paper[s - 1] >= 0) std::printf("     %.4f %.3f (%.4f) ", r.score.accuracy(), r.score.f1(), row.paper[s - 1]);
+      else std::printf("     %.4f %.3f (  -   ) ", r.score.accuracy(), r.score.f1());
       std::fflush(stdout);
-      if (&row == &kTableII[std::size(kTableII) - 1]) {
+      if (&row == &kTableII[8]) {
         ergcn_accuracy += r.score.accuracy() / seeds;
         ergcn_f1 += r.score.f1() / seeds;
+      }
+      if (row.pair_distance) {
+        ergcn_d_accuracy += r.score.accuracy() / seeds;
+        ergcn_d_f1 += r.score.f1() / seeds;
       }
     }
     std::printf("\n");
   }
-  std::printf("E-RGCN minus the best rule (means over the seeds; the best accuracy and the best F1 of any rule): accuracy %+.4f, F1 %+.3f%s\n", ergcn_accuracy - best_rule_accuracy,
+  if (rows.empty() || std::find(rows.begin(), rows.end(), 9) != rows.end())
+    std::printf("E-RGCN minus the best rule (means over the seeds; the best accuracy and the best F1 of any rule): accuracy %+.4f, F1 %+.3f%s\n", ergcn_accuracy - best_rule_accuracy,
               ergcn_f1 - best_rule_f1, ergcn_accuracy - best_rule_accuracy >= 0.03 ? "" : " (issue 18's target: +0.03; not reached on this data)");
+  if (rows.empty() || std::find(rows.begin(), rows.end(), 10) != rows.end())
+    std::printf("E-RGCN+d (not in the paper: the decoder also sees the pair's distance) minus the best rule: accuracy %+.4f, F1 %+.3f\n",
+                ergcn_d_accuracy - best_rule_accuracy, ergcn_d_f1 - best_rule_f1);
   if (sizes.empty()) return 0;
   // Fig. 5: accuracy and GFLOPs against the MLP's hidden size (0 = none: the raw features are decoded).
   std::printf("E-RGCN against the MLP hidden size (paper 000, Fig. 5), %d-fold cross-validation, split seed 1:\n", folds);
@@ -1014,10 +1047,10 @@ int eval_ergcn_bench(const std::string& model_file, const std::string& data) {
         const ergcn::Prepared p = ergcn::prepare(g, m.classes(), m.config().subgraphs, /*members=*/!batched);
         const Eigen::MatrixXd e = batched ? m.embed(p) : m.embed_reference(p);
         if (batched) {
-          probs = m.probabilities(e, p.index_of_pair_s, p.index_of_pair_o);
+          probs = m.probabilities(e, p.index_of_pair_s, p.index_of_pair_o, &p);
         } else {
           probs.assign(g.pairs.size(), 0.0);
-          for (std::size_t k = 0; k < g.pairs.size(); ++k) probs[k] = m.probability(e, p.index_of_pair_s[k], p.index_of_pair_o[k]);
+          for (std::size_t k = 0; k < g.pairs.size(); ++k) probs[k] = m.probability(e, p.index_of_pair_s[k], p.index_of_pair_o[k], &p);
         }
         sink = probs.empty() ? 0.0 : probs.back();  // keeps the decoder from being optimised away
         ++reps;
@@ -1042,7 +1075,7 @@ int eval_ergcn_bench(const std::string& model_file, const std::string& data) {
         const Eigen::MatrixXd e = m.embed(q);
         t_embed += ms_since(t);
         t = Clock::now();
-        sink = m.probabilities(e, q.index_of_pair_s, q.index_of_pair_o).back();
+        sink = m.probabilities(e, q.index_of_pair_s, q.index_of_pair_o, &q).back();
         t_decode += ms_since(t);
       }
       std::printf("  at 1000 nodes: prepare %.1f ms, embed %.1f ms, decode %.1f ms\n", t_prepare / reps, t_embed / reps, t_decode / reps);
@@ -1260,6 +1293,10 @@ int main(int argc, char** argv) {
   erg->add_flag("--rules-only", rules_only, "Only the rule baselines (never merge, distance, disjoint intervals, both) on the folds: no training");
   erg->add_option("--plot", plot, "Fig. 5 PNG")->capture_default_str();
   erg->add_option("--threads", threads, "Folds trained at once")->capture_default_str()->check(CLI::Range(1, 64));
+  std::vector<int> table_rows;
+  erg->add_option("--rows", table_rows, 
+                  "Only these rows of Table II (1 = plain RGCN ... 9 = E-RGCN, 10 = E-RGCN+d, not in the paper: its decoder also sees the pair's distance; default: all)")
+      ->check(CLI::Range(1, 10));
 
   const std::string ergcn_model_default = "examples/models/ergcn.model";
   std::string ergcn_model = ergcn_model_default;
@@ -1344,7 +1381,7 @@ int main(int argc, char** argv) {
       return eval_failures(lo_fail);
     }
     if (*ebench) return eval_ergcn_bench(ergcn_model, data);
-    if (*erg) return eval_ergcn(data, ec, folds, seeds, plot, no_figure ? std::vector<int>{} : sizes, threads, rules_only);
+    if (*erg) return eval_ergcn(data, ec, folds, seeds, plot, no_figure ? std::vector<int>{} : sizes, threads, rules_only, table_rows);
     if (*det && !coco.annotations.empty()) return eval_coco(coco);
     if (*det && (!coco.images.empty() || !coco.results.empty())) throw std::runtime_error("--images and --results go with --coco FILE");
     if (*det) return eval_detector(o);

@@ -85,6 +85,7 @@ void add_ergcn_options(CLI::App* app, ergcn::Config& c) {
   app->add_flag("!--no-subgraphs", c.subgraphs, "Without temporal sub-graphs (one graph)");
   app->add_flag("!--no-l1", c.l1, "Without the L1 symmetry loss");
   app->add_flag("!--no-augment", c.augment, "Without swapped training pairs");
+  app->add_flag("--pair-distance", c.pair_distance, "The decoder also sees the pair's distance (not in paper 000: the diagnostic of issue 18 item 3)");
 }
 
 int train_ergcn(const std::string& data, const std::string& out, const ergcn::Config& c) {
