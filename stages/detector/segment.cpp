@@ -1154,10 +1154,131 @@ SegmentResult Segmenter::segment(const msg::RgbdFrame& f) const {
   return Pass(f, palette_, options_, ws).run();
 }
 
+namespace {
+
+// The depth half of denoise_frame: out[x, y] = the element at valid / 2 in ascending order of the valid
+// depths (finite, > 0) of the 5x5 window around (x, y), outside the image counting as invalid; 0 when
+// fewer than 6 of the 25 are valid.
+constexpr int kMinValidDepths = 6;
+
+// Batcher's odd-even merge sort network for 32 inputs, less every comparator that touches an input of
+// index 25 or more: with those inputs +inf they would not move anything, so what is left sorts 25.
+std::vector<std::pair<int, int>> sort25_network() {
+  std::vector<std::pair<int, int>> net;
+  constexpr int n = 32;
+  for (int p = 1; p < n; p <<= 1) {
+    for (int k = p; k >= 1; k >>= 1) {
+      for (int j = k % p; j + k < n; j += 2 * k) {
+        for (int i = 0; i < k && i + j + k < n; ++i) {
+          if ((i + j) / (2 * p) == (i + j + k) / (2 * p) && i + j + k < 25) net.emplace_back(i + j, i + j + k);
+        }
+      }
+    }
+  }
+  return net;
+}
+
+const std::vector<std::pair<int, int>>& network() {
+  static const std::vector<std::pair<int, int>> net = sort25_network();
+  return net;
+}
+
+// One pixel at a time, the same network.
+void depth_median_scalar(const std::vector<float>& padded, int pw, std::vector<float>& out, int w, int h) {
+  const auto& net = network();
+  constexpr float kNone = std::numeric_limits<float>::infinity();
+  std::array<float, 25> v{};
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      int k = 0, valid = 0;
+      for (int dy = 0; dy < 5; ++dy) {
+        for (int dx = 0; dx < 5; ++dx) {
+          const float d = padded[static_cast<std::size_t>(y + dy) * static_cast<std::size_t>(pw) + static_cast<std::size_t>(x + dx)];
+          valid += d < kNone ? 1 : 0;
+          v[static_cast<std::size_t>(k++)] = d;
+        }
+      }
+      for (const auto& [i, j] : net) {
+        const float lo = std::min(v[static_cast<std::size_t>(i)], v[static_cast<std::size_t>(j)]);
+        v[static_cast<std::size_t>(j)] = std::max(v[static_cast<std::size_t>(i)], v[static_cast<std::size_t>(j)]);
+        v[static_cast<std::size_t>(i)] = lo;
+      }
+      out[static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x)] =
+          valid < kMinValidDepths ? 0.0F : v[static_cast<std::size_t>(valid / 2)];
+    }
+  }
+}
+
+#if defined(__SSE2__)
+// Four pixels at a time: the window's 25 depths of each (invalid ones +inf) sorted by the network in
+// SSE lanes, then each lane takes the element at its count of valid depths / 2.
+void depth_median_sse(const std::vector<float>& padded, int pw, std::vector<float>& out, int w, int h) {
+  const auto& net = network();
+  constexpr float kNone = std::numeric_limits<float>::infinity();
+  const __m128 inf4 = _mm_set1_ps(kNone);
+  alignas(16) float sorted[25][4];
+  alignas(16) std::int32_t counts[4];
+  __m128 v[25];
+  for (int y = 0; y < h; ++y) {
+    for (int x0 = 0; x0 < w; x0 += 4) {
+      __m128i valid = _mm_setzero_si128();
+      int k = 0;
+      for (int dy = 0; dy < 5; ++dy) {
+        const float* row = &padded[static_cast<std::size_t>(y + dy) * static_cast<std::size_t>(pw) + static_cast<std::size_t>(x0)];
+        for (int dx = 0; dx < 5; ++dx, ++k) {
+          v[k] = _mm_loadu_ps(row + dx);
+          valid = _mm_sub_epi32(valid, _mm_castps_si128(_mm_cmplt_ps(v[k], inf4)));  // a true lane is -1
+        }
+      }
+      for (const auto& [i, j] : net) {
+        const __m128 lo = _mm_min_ps(v[i], v[j]);
+        v[j] = _mm_max_ps(v[i], v[j]);
+        v[i] = lo;
+      }
+      for (int i = 0; i < 25; ++i) _mm_store_ps(sorted[i], v[i]);
+      _mm_store_si128(reinterpret_cast<__m128i*>(counts), valid);
+      for (int lane = 0; lane < 4 && x0 + lane < w; ++lane) {
+        const int c = counts[lane];
+        out[static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x0 + lane)] =
+            c < kMinValidDepths ? 0.0F : sorted[c / 2][lane];
+      }
+    }
+  }
+}
+#endif
+
+}  // namespace
+
+namespace detail {
+
+void median5x5_depth(const std::vector<float>& in, std::vector<float>& out, int w, int h, bool vectorised) {
+  out.resize(in.size());
+  if (w <= 0 || h <= 0) return;
+  constexpr float kNone = std::numeric_limits<float>::infinity();
+  const int pw = (w + 3) / 4 * 4 + 4;  // the image at (x + 2, y + 2), +inf around and room for a last four
+  std::vector<float> padded(static_cast<std::size_t>(pw) * static_cast<std::size_t>(h + 4), kNone);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const float v = in[static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x)];
+      padded[static_cast<std::size_t>(y + 2) * static_cast<std::size_t>(pw) + static_cast<std::size_t>(x + 2)] =
+          v > 0 && v < std::numeric_limits<float>::infinity() ? v : kNone;  // NaN too
+    }
+  }
+#if defined(__SSE2__)
+  if (vectorised) {
+    depth_median_sse(padded, pw, out, w, h);
+    return;
+  }
+#else
+  (void)vectorised;
+#endif
+  depth_median_scalar(padded, pw, out, w, h);
+}
+
+}  // namespace detail
+
 void denoise_frame(const msg::RgbdFrame& in, msg::RgbdFrame& out) {
-  constexpr int kMinValid = 6;  // of the 25 depths of the window
   const int w = static_cast<int>(in.intrinsics.width), h = static_cast<int>(in.intrinsics.height);
-  const auto at = [w](int x, int y) { return static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x); };
   const std::size_t pixels = static_cast<std::size_t>(std::max(w, 0)) * static_cast<std::size_t>(std::max(h, 0));
   if (in.rgb.size() != 3 * pixels || in.depth.size() != pixels) {
     throw std::invalid_argument("denoise_frame: a " + std::to_string(w) + "x" + std::to_string(h) + " frame with " + std::to_string(in.rgb.size()) +
@@ -1173,61 +1294,9 @@ void denoise_frame(const msg::RgbdFrame& in, msg::RgbdFrame& out) {
   cv::medianBlur(src, dst, 3);
   if (dst.data != out.rgb.data()) throw std::logic_error("denoise_frame: medianBlur wrote elsewhere");
 
-  // Depth: the median (the element at valid / 2 in ascending order) of the valid depths of the 5x5
-  // window, outside the image counting as invalid. Each column's 5 depths of the window are sorted once
-  // per row and shared by the five windows that hold them; a window's median is then a merge of five
-  // sorted columns up to its middle element (at most 13 steps of 5 comparisons, where a selection over
-  // the gathered 25 depths did about 3 x 25 comparisons and the gathering per pixel).
-  constexpr float kNone = std::numeric_limits<float>::infinity();
-  const auto valid = [](float v) { return v > 0 && v < std::numeric_limits<float>::infinity(); };
-  const int W = w + 4;  // two invalid columns either side
-  std::vector<std::array<float, 6>> col(static_cast<std::size_t>(W));  // 5 depths, ascending, then +inf
-  std::vector<int> count(static_cast<std::size_t>(W));
-  for (int y = 0; y < h; ++y) {
-    for (int cx = 0; cx < W; ++cx) {
-      const int x = cx - 2;
-      auto& c = col[static_cast<std::size_t>(cx)];
-      int k = 0;
-      if (x >= 0 && x < w) {
-        for (int yy = std::max(0, y - 2); yy <= std::min(h - 1, y + 2); ++yy) {
-          const float v = in.depth[at(x, yy)];
-          if (!valid(v)) continue;
-          int j = k++;  // insertion into the sorted prefix
-          while (j > 0 && c[static_cast<std::size_t>(j - 1)] > v) {
-            c[static_cast<std::size_t>(j)] = c[static_cast<std::size_t>(j - 1)];
-            --j;
-          }
-          c[static_cast<std::size_t>(j)] = v;
-        }
-      }
-      for (int j = k; j < 6; ++j) c[static_cast<std::size_t>(j)] = kNone;
-      count[static_cast<std::size_t>(cx)] = k;
-    }
-    for (int x = 0; x < w; ++x) {
-      int total = 0;
-      for (int j = 0; j < 5; ++j) total += count[static_cast<std::size_t>(x + j)];
-      if (total < kMinValid) {
-        out.depth[at(x, y)] = 0.0F;
-        continue;
-      }
-      const std::array<float, 6>* c = &col[static_cast<std::size_t>(x)];
-      int head[5] = {0, 0, 0, 0, 0};
-      float v = kNone;
-      for (int step = 0; step <= total / 2; ++step) {  // the (total/2)-th smallest, 0-based
-        int best = 0;
-        v = c[0][static_cast<std::size_t>(head[0])];
-        for (int j = 1; j < 5; ++j) {
-          const float u = c[j][static_cast<std::size_t>(head[j])];
-          if (u < v) {
-            v = u;
-            best = j;
-          }
-        }
-        ++head[best];  // at most 5: slot 5 holds the sentinel, never the minimum while values remain
-      }
-      out.depth[at(x, y)] = v;
-    }
-  }
+  // Depth: a sorting network over each window, four pixels at a time where SSE2 is there (x86-64
+  // always).
+  detail::median5x5_depth(in.depth, out.depth, w, h, true);
 }
 
 bool level_on_support_plane(msg::RgbdFrame& frame, double plane_z) {

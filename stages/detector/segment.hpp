@@ -83,6 +83,12 @@ struct SegmentResult {
 /// into `out`'s rgb and depth (the rest of `out` is not touched).
 void denoise_frame(const msg::RgbdFrame& in, msg::RgbdFrame& out);
 
+namespace detail {
+/// denoise_frame's depth filter on a w x h image: `vectorised` picks the SSE2 path (four pixels at a
+/// time) or the scalar one; both must give the same output (the tests compare them).
+void median5x5_depth(const std::vector<float>& in, std::vector<float>& out, int w, int h, bool vectorised);
+}  // namespace detail
+
 /// Levels the frame's camera pose on the support plane (detector.segment's `fit_plane`), for a camera
 /// whose reported pose is off by a few millimetres and a degree: the plane near height `plane_z` is fitted
 /// to the depth (least squares on a grid of pixels, three rounds with a shrinking band: 3 cm, 12 mm,

@@ -156,6 +156,9 @@ TEST(Denoise, EqualsTheReferenceFilterOnRealisticFramesAndOnRandomOnesOfEverySma
     EXPECT_EQ(a.rgb, b.rgb) << "frame " << k;
     ASSERT_EQ(a.depth.size(), b.depth.size());
     for (std::size_t i = 0; i < a.depth.size(); ++i) ASSERT_EQ(a.depth[i], b.depth[i]) << "frame " << k << " pixel " << i;  // never NaN
+    std::vector<float> scalar;  // the path a machine without SSE2 takes
+    sgflow::detector::detail::median5x5_depth(frames[k].depth, scalar, static_cast<int>(frames[k].intrinsics.width), static_cast<int>(frames[k].intrinsics.height), false);
+    EXPECT_EQ(scalar, b.depth) << "frame " << k;
   }
   msg::RgbdFrame bad = frames.back(), out;
   bad.depth.pop_back();
