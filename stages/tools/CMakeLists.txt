@@ -1,6 +1,6 @@
 # Tools that cross stage families: simulated perception episodes (world + detector + tracker with ground
 # truth), `sgflow eval` and `sgflow train`.
-add_library(sgflow_episodes STATIC episodes.cpp ergcn_tools.cpp)
+add_library(sgflow_episodes STATIC episodes.cpp ergcn_tools.cpp palette_calibration.cpp)
 target_include_directories(sgflow_episodes PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sgflow_episodes PUBLIC sgflow::sdk sgflow_tabletop sgflow_detectors sgflow_tracking sgflow_relations sgflow_ergcn_core sgflow_evaluation Threads::Threads)
 set_target_properties(sgflow_episodes PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
@@ -31,6 +31,7 @@ target_link_libraries(sgflow_train_cli PRIVATE sgflow_episodes CLI11::CLI11)
 install(TARGETS sgflow_train_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 if(SGFLOW_BUILD_TESTS)
+  sgflow_stage_test(test_palette_calibration SOURCES test_palette_calibration.cpp LIBS sgflow_episodes LABEL tools)
   # The commands end to end on small runs: they exit 0 and print their tables; bad input exits 1 with
   # a message naming the file.
   set(tiny --episodes 1 --actions 1 --views 3)
@@ -61,6 +62,10 @@ if(SGFLOW_BUILD_TESTS)
   set(e ${CMAKE_CURRENT_BINARY_DIR}/tiny_ergcn)
   add_test(NAME tools.ergcn_dataset_train_eval COMMAND sh -c "$<TARGET_FILE:sgflow_dataset_cli> ergcn ${multi} --out ${e} && $<TARGET_FILE:sgflow_train_cli> ergcn --data ${e} --out ${e}/model --hidden 8 --epochs 5 && $<TARGET_FILE:sgflow_eval_cli> ergcn --data ${e} --folds 2 --seeds 1 --epochs 3 --hidden 8 --sizes 0 8 --plot ${e}/fig5.png && $<TARGET_FILE:sgflow_eval_cli> ergcn-bench --model ${e}/model --data ${e}")
   set_tests_properties(tools.ergcn_dataset_train_eval PROPERTIES PASS_REGULAR_EXPRESSION "E-RGCN +x +x +x +x .*1000 +[0-9]+ +[0-9]+")
+  # sgflow train palette end to end: a palette calibrated on two episodes is read by sgflow eval detector.
+  set(pal ${CMAKE_CURRENT_BINARY_DIR}/tiny_palette.yaml)
+  add_test(NAME tools.train_palette_eval COMMAND sh -c "$<TARGET_FILE:sgflow_train_cli> palette --episodes 2 --actions 1 --views 3 --out ${pal} && $<TARGET_FILE:sgflow_eval_cli> detector --episodes 1 --actions 1 --views 3 --palette ${pal}")
+  set_tests_properties(tools.train_palette_eval PROPERTIES PASS_REGULAR_EXPRESSION "classes calibrated.*all +[0-9]+ +[0-9]+ +[0-9]+ +[01]\\.[0-9]+")
   # The rule baselines beside Table II, on a hand-made dataset worked out by hand.
   add_test(NAME tools.eval_ergcn_rules COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/test_ergcn_rules.sh $<TARGET_FILE:sgflow_eval_cli>)
   set_tests_properties(tools.eval_ergcn_rules PROPERTIES PASS_REGULAR_EXPRESSION "the rule baselines match the hand-worked figures")

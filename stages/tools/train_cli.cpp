@@ -6,11 +6,14 @@
 #include "episodes.hpp"
 
 #include "ergcn_tools.hpp"
+#include "palette_calibration.hpp"
 #include "relations.hpp"
 
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <fstream>
+#include <map>
 #include <cstdio>
 
 using namespace sgflow;
@@ -118,6 +121,74 @@ int train_ergcn(const std::string& data, const std::string& out, const ergcn::Co
   return 0;
 }
 
+
+// A detector palette from rendered training episodes (issue 18, item 6): colours and sizes measured on the
+// labelled instances; the class list gives only names, top kinds, parts and colour counts.
+int train_palette(EpisodeOptions o, const std::string& classes_file, const std::string& out, int argc, char** argv) {
+  resolve_defaults(o);
+  const detector::Palette classes = detector::Palette::load(classes_file.empty() ? project_file("examples/models/tabletop_palette.yaml") : classes_file);
+  const PaletteCalibration options;
+  std::map<std::string, ClassObservations> seen;
+  int frames = 0, episodes = 0;
+  std::fprintf(stderr, "sgflow train palette: simulating %d episodes over %zu scenes (seed %llu, profile %s)\n", o.episodes, o.scenes.size(),
+               static_cast<unsigned long long>(o.seed), o.profile.c_str());
+  run_episodes(o, [&](const Sweep& s) {
+    episodes = s.episode + 1;
+    std::map<std::string, std::string> label_of;
+    std::map<std::string, bool> at_rest;
+    for (const auto& obj : s.objects) {
+      label_of[obj.name] = obj.label;
+      at_rest[obj.name] = obj.door < 0.05;
+    }
+    SweepPoints points;
+    for (const auto& raw : s.frames) {
+      msg::RgbdFrame f = raw;
+      if (o.denoise) detector::denoise_frame(raw, f);  // what detector.segment would see
+      if (o.fit_plane) (void)detector::level_on_support_plane(f, 0.0);
+      observe_frame(f, label_of, at_rest, options, seen, points);
+      ++frames;
+    }
+    finish_sweep(points, seen);
+  }, true);
+  if (interrupted()) {
+    std::printf("sgflow train palette: interrupted after %d of %d episodes: nothing written (%s is as it was)\n", episodes, o.episodes, out.c_str());
+    return exit_code::kInterrupted;
+  }
+  std::vector<std::string> left_out;
+  const detector::Palette p = calibrate_palette(classes, seen, options, o.seed, &left_out);
+  std::string command = "sgflow train";
+  for (int i = 1; i < argc; ++i) command += std::string(" ") + argv[i];
+  std::string header = "# detector.segment classes calibrated from rendered training episodes (" + std::to_string(frames) + " frames):\n# " + command +
+                       "\n# colours and sizes measured on the labelled instances; names, top kinds, parts and colour counts from " +
+                       (classes_file.empty() ? std::string("examples/models/tabletop_palette.yaml") : classes_file) + "\n";
+  if (!left_out.empty()) {
+    header += "# left out (seen in fewer than " + std::to_string(options.min_views) + " frames, or never whole):";
+    for (const auto& n : left_out) header += " " + n;
+    header += "\n";
+  }
+  std::printf("%d frames; %zu classes calibrated, %zu left out (seen in fewer than %d frames or never whole)%s\n", frames, p.classes.size(), left_out.size(), options.min_views, left_out.empty() ? "" : ":");
+  for (const auto& n : left_out) {
+    const auto it = seen.find(n);
+    if (it == seen.end()) std::printf("  %-16s never seen\n", n.c_str());
+    else std::printf("  %-16s %d views, %zu sizes (sweeps at rest)\n", n.c_str(), it->second.views, it->second.heights.size());
+  }
+  std::printf("  %-16s %6s %9s  %-24s %s\n", "class", "views", "samples", "size (m)", "colours (linear)");
+  for (const auto& k : p.classes) {
+    const auto& obs = seen.at(k.name);
+    std::printf("  %-16s %6d %9zu  %.3f %.3f %.3f        ", k.name.c_str(), obs.views, obs.colours.size(), k.size.x(), k.size.y(), k.size.z());
+    for (const auto& c : k.colors) std::printf(" [%.2f %.2f %.2f]", static_cast<double>(c.x()), static_cast<double>(c.y()), static_cast<double>(c.z()));
+    std::printf("\n");
+  }
+  const std::string text = palette_yaml(p, header);
+  (void)detector::Palette::parse(text, out);  // what is written must read back
+  write_replacing(out, [&](const std::string& temp) {
+    std::ofstream f(temp);
+    f << text;
+    return static_cast<bool>(f);
+  });
+  std::printf("wrote %s\n", out.c_str());
+  return 0;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -142,7 +213,17 @@ int main(int argc, char** argv) {
   erg->add_option("--data", data, "Dataset folder or file")->required();
   erg->add_option("--out,-o", out, "Model file to write")->required();
   add_ergcn_options(erg, ec);
-  evaluation::install_interrupt_handler("sgflow train", "finishing this episode or epoch, then keeping only what is complete");
+  EpisodeOptions po;
+  po.episodes = 40;
+  po.seed = 20000;
+  std::string classes_file;
+  auto* pal = app.add_subcommand("palette", "Calibrate detector.segment's palette from rendered training episodes: each class's colours, colour shares and "
+                                            "size measured on its labelled instances (the simulator's albedos and sizes are not read)");
+  add_episode_options(pal, po);
+  pal->add_option("--classes", classes_file, "The class list: names, top kinds, parts and colour counts are read from it, nothing else "
+                                             "(default: examples/models/tabletop_palette.yaml)");
+  pal->add_option("--out,-o", out, "Palette file to write (.yaml)")->required();
+    evaluation::install_interrupt_handler("sgflow train", "finishing this episode or epoch, then keeping only what is complete");
   state_exit_codes(app);
   if (unknown_command(app, argc, argv, "sgflow train")) return exit_code::kUsage;
   try {
@@ -154,6 +235,7 @@ int main(int argc, char** argv) {
     evaluation::stop_between_units();
     if (*sgg) return train_sgg2d(o, out, to);
     if (*erg) return train_ergcn(data, out, ec);
+    if (*pal) return train_palette(po, classes_file, out, argc, argv);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "sgflow train: %s\n", e.what());
     return 1;
