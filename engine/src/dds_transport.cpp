@@ -214,6 +214,7 @@ struct CrossingEdge {
   int matched = 0;
   bool ever_matched = false;
   bool peer_lost = false;
+  Clock::time_point lost_since;  // when peer_lost was set
   bool end_of_stream = false;  // reader: received; writer: sent
   std::optional<std::uint64_t> control_eos;  // best-effort reader: the writer's last sequence, from the control topic
   std::function<void()> waker;
@@ -344,7 +345,11 @@ class WriterListener : public dds::DataWriterListener {
       edge_.matched = status.current_count;
       if (status.current_count > 0) edge_.ever_matched = true;
       lost = status.current_count_change < 0 && status.current_count == 0 && !edge_.end_of_stream;
-      if (lost) edge_.peer_lost = true;
+      if (lost) {
+        edge_.peer_lost = true;
+        edge_.lost_since = Clock::now();
+      }
+      if (status.current_count > 0) edge_.peer_lost = false;  // back (on_peer_lost: wait)
     }
     if (lost && !session_.settings.wait_for_lost_peer) {
       session_.fail("edge '" + edge_.label + "': the reader in partition '" + edge_.peer_partition +
@@ -368,7 +373,10 @@ class ReaderListener : public dds::DataReaderListener {
       edge_.matched = status.current_count;
       if (status.current_count > 0) edge_.ever_matched = true;
       lost = status.current_count_change < 0 && status.current_count == 0 && !edge_.end_of_stream;
-      if (lost) edge_.peer_lost = true;
+      if (lost) {
+        edge_.peer_lost = true;
+        edge_.lost_since = Clock::now();
+      }
       waker = edge_.waker;
     }
     // The writer may have gone after its end-of-stream reached our history but before the proxy took
@@ -417,10 +425,30 @@ std::uint64_t edge_bytes(const CrossingEdge& c, const DdsSettings& d) {
 // ---------------------------------------------------------------------------------------------------
 // Proxy stages
 
+std::string seconds_text(double seconds) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%g", seconds);
+  return buffer;
+}
+
 /// dds.writer: forwards every message of its input to the edge's DataWriter; end-of-stream at close.
+///
+/// A block edge with on_peer_lost: wait keeps every message its reader may not have: its writer is
+/// TRANSIENT_LOCAL with a KEEP_ALL history of depth + 1, so a reader that comes back (after a link
+/// outage longer than the participant lease, or a restarted partition) gets the history again, and the
+/// reader drops what it already had by the edge sequence. Two rules keep the history from losing a
+/// message the reader has not acknowledged: nothing is written while the reader is lost (up to
+/// peer_timeout_s, then the run fails naming the edge), and once depth + 1 messages have been written
+/// since the reader last acknowledged everything, the next write waits until it has (a full KEEP_ALL
+/// history makes room by removing its oldest sample, which Fast DDS does as soon as no matched reader
+/// still needs it: at a reader's loss, also an unacknowledged one).
 class WriterProxy : public Stage {
  public:
-  WriterProxy(std::shared_ptr<DdsSession> session, CrossingEdge* edge) : session_(std::move(session)), edge_(edge) {}
+  WriterProxy(std::shared_ptr<DdsSession> session, CrossingEdge* edge)
+      : session_(std::move(session)),
+        edge_(edge),
+        keep_unacknowledged_(edge_->edge->policy == QueuePolicy::kBlock && session_->settings.wait_for_lost_peer),
+        capacity_(edge_->edge->depth + 1) {}
 
   Status process(Context& ctx) override {
     const Packet* p = ctx.packet("in");
@@ -439,7 +467,7 @@ class WriterProxy : public Stage {
   void close() override {
     Sample eos{next_++, true, Packet{}};
     eos.packet.type = edge_->type;
-    {
+    if (!keep_unacknowledged_) {
       std::lock_guard lock(edge_->mutex);
       edge_->end_of_stream = true;  // a reader leaving after this is no loss
     }
@@ -449,31 +477,83 @@ class WriterProxy : public Stage {
       // control topic, with the last sequence, and stays until the reader has it.
       session_->send_control("eos " + edge_->topic + " " + std::to_string(eos.edge_sequence));
       session_->control_writer->wait_for_acknowledgments(duration_of(session_->settings.peer_timeout_s));
-    } else {
+    } else if (!keep_unacknowledged_) {
       edge_->writer->wait_for_acknowledgments(duration_of(session_->settings.peer_timeout_s));
+    } else {
+      // A reader acknowledges nothing while it is lost (wait_for_acknowledgments then says all is
+      // acknowledged): wait for one that has everything, the end of stream included.
+      const auto deadline = Clock::now() + std::chrono::duration<double>(session_->settings.peer_timeout_s);
+      while (Clock::now() < deadline && session_->first_error().empty()) {
+        if (!wait_for_reader().is_ok()) break;
+        if (edge_->writer->wait_for_acknowledgments(duration_of(0.1)) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK &&
+            matched_now() > 0) {
+          break;
+        }
+      }
+      std::lock_guard lock(edge_->mutex);
+      edge_->end_of_stream = true;
     }
   }
 
  private:
+  int matched_now() const {
+    dds::PublicationMatchedStatus status;
+    edge_->writer->get_publication_matched_status(status);
+    return status.current_count;
+  }
+
+  // on_peer_lost: wait: returns once the reader is matched again, or fails after peer_timeout_s.
+  Status wait_for_reader() {
+    for (;;) {
+      if (const std::string error = session_->first_error(); !error.empty()) return Status::error(error);
+      Clock::time_point since;
+      {
+        std::lock_guard lock(edge_->mutex);
+        if (!edge_->peer_lost) return Status::ok();
+        since = edge_->lost_since;
+      }
+      if (Clock::now() - since > std::chrono::duration<double>(session_->settings.peer_timeout_s)) {
+        return Status::error("edge '" + edge_->label + "': the reader in partition '" + edge_->peer_partition +
+                             "' went away and did not come back within " + seconds_text(session_->settings.peer_timeout_s) +
+                             " s (dds.peer_timeout_s)");
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  }
+
   Status write(Sample sample) {
     const auto deadline = Clock::now() + std::chrono::duration<double>(session_->settings.peer_timeout_s);
     for (;;) {
       const std::string error = session_->first_error();
       if (!error.empty()) return Status::error(error);
+      bool may_write = true;
+      if (keep_unacknowledged_) {
+        if (Status s = wait_for_reader(); !s.is_ok()) return s;
+        if (unconfirmed_ >= capacity_) {
+          // The history may hold nothing the reader has acknowledged: writing would push one out.
+          may_write = edge_->writer->wait_for_acknowledgments(duration_of(0.1)) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK &&
+                      matched_now() > 0;
+          if (may_write) unconfirmed_ = 0;
+        }
+      }
       // write() returns false when the history stayed full for max_blocking_time: the reader is full,
       // which is backpressure. Give up only if it accepted nothing for a whole peer timeout.
-      if (edge_->writer->write(&sample)) return Status::ok();
+      if (may_write && edge_->writer->write(&sample)) {
+        ++unconfirmed_;
+        return Status::ok();
+      }
       if (Clock::now() > deadline) {
-        char seconds[32];
-        std::snprintf(seconds, sizeof seconds, "%g", session_->settings.peer_timeout_s);
-        return Status::error("edge '" + edge_->label + "': the reader in partition '" + edge_->peer_partition +
-                             "' accepted nothing for " + seconds + " s (dds.peer_timeout_s)");
+        return Status::error("edge '" + edge_->label + "': the reader in partition '" + edge_->peer_partition + "' accepted nothing for " +
+                             seconds_text(session_->settings.peer_timeout_s) + " s (dds.peer_timeout_s)");
       }
     }
   }
 
   std::shared_ptr<DdsSession> session_;
   CrossingEdge* edge_;
+  const bool keep_unacknowledged_;  // block edge with on_peer_lost: wait
+  const std::size_t capacity_;      // the writer's history: depth + 1
+  std::size_t unconfirmed_ = 0;     // written since the reader last acknowledged everything
   std::uint64_t next_ = 0;
   bool warned_ = false;
 };
@@ -504,9 +584,26 @@ class ReaderProxy : public Stage {
     while (edge_->reader->take_next_sample(&sample, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
       if (auto bad = corrupt()) return *bad;
       if (!info.valid_data) continue;
+      const bool block = edge_->edge->policy == QueuePolicy::kBlock;
+      if (!writer_ || *writer_ != info.publication_handle) {
+        // The first sample, or one of another writer: the peer partition was started again (its
+        // edge sequence starts again). With on_peer_lost: wait a reader may also join an edge late, as
+        // a restarted partition does: what came before went to the partition's earlier run.
+        const bool first = !writer_;
+        writer_ = info.publication_handle;
+        if (!first || (sample.edge_sequence != 0 && session_->settings.wait_for_lost_peer)) {
+          ctx.count("dds_rejoins");
+          ctx.log_warn("edge '" + edge_->label + "': " + (first ? "joined" : "a restarted writer in partition '" + edge_->peer_partition + "' rejoined") +
+                       " at message " + std::to_string(sample.edge_sequence));
+          expected_ = sample.edge_sequence;
+        }
+      } else if (block && sample.edge_sequence < expected_) {
+        // The writer's history sent again to a reader that came back (TRANSIENT_LOCAL): already passed on.
+        ctx.count("dds_duplicates");
+        continue;
+      }
       if (sample.edge_sequence != expected_) {
-        const bool lossless = edge_->edge->policy == QueuePolicy::kBlock;
-        if (lossless || sample.edge_sequence < expected_) {
+        if (block || sample.edge_sequence < expected_) {
           return Status::error("edge '" + edge_->label + "': messages " + std::to_string(expected_) + " to " +
                                std::to_string(sample.edge_sequence) + " from partition '" + edge_->peer_partition +
                                "' were lost on a reliable edge");
@@ -548,8 +645,17 @@ class ReaderProxy : public Stage {
         return Status::error("edge '" + edge_->label + "': the writer in partition '" + edge_->peer_partition +
                              "' went away before end of stream");
       }
-      // Waiting for a lost peer (on_peer_lost: wait) ends when the run is stopped.
+      // Waiting for a lost peer (on_peer_lost: wait) ends when the run is stopped, or after peer_timeout_s.
       if (edge_->peer_lost && ctx.stop_requested()) return Status::stop();
+      if (edge_->peer_lost) {
+        if (Clock::now() - edge_->lost_since > std::chrono::duration<double>(session_->settings.peer_timeout_s)) {
+          return Status::error("edge '" + edge_->label + "': the writer in partition '" + edge_->peer_partition +
+                               "' went away and did not come back within " + seconds_text(session_->settings.peer_timeout_s) +
+                               " s (dds.peer_timeout_s)");
+        }
+        ctx.fire_again_after(std::chrono::milliseconds(100));
+        return Status::ok();
+      }
     }
     return Status::wait();
   }
@@ -558,6 +664,7 @@ class ReaderProxy : public Stage {
   std::shared_ptr<DdsSession> session_;
   CrossingEdge* edge_;
   std::uint64_t expected_ = 0;
+  std::optional<dds::InstanceHandle_t> writer_;  // the writer of the samples so far
   bool registered_ = false;
   std::optional<Clock::time_point> eos_announced_;
 };
@@ -750,7 +857,8 @@ dds::DataWriterQos edge_writer_qos(const EdgeModel& edge) {
   dds::DataWriterQos q = dds::DATAWRITER_QOS_DEFAULT;
   q.reliability().kind = best_effort ? dds::BEST_EFFORT_RELIABILITY_QOS : dds::RELIABLE_RELIABILITY_QOS;
   q.reliability().max_blocking_time = duration_of(0.1);
-  q.durability().kind = dds::VOLATILE_DURABILITY_QOS;
+  // A block edge's reader that comes back (or a restarted one) gets again what the history holds.
+  q.durability().kind = block ? dds::TRANSIENT_LOCAL_DURABILITY_QOS : dds::VOLATILE_DURABILITY_QOS;
   q.history().kind = block ? dds::KEEP_ALL_HISTORY_QOS : dds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = depth + 1;  // room for the end-of-stream sample behind the newest message
   q.resource_limits().max_samples = depth + 1;  // + the end-of-stream sample
@@ -769,7 +877,7 @@ dds::DataReaderQos edge_reader_qos(const EdgeModel& edge) {
   const auto depth = static_cast<std::int32_t>(edge.depth);
   dds::DataReaderQos q = dds::DATAREADER_QOS_DEFAULT;
   q.reliability().kind = best_effort ? dds::BEST_EFFORT_RELIABILITY_QOS : dds::RELIABLE_RELIABILITY_QOS;
-  q.durability().kind = dds::VOLATILE_DURABILITY_QOS;
+  q.durability().kind = block ? dds::TRANSIENT_LOCAL_DURABILITY_QOS : dds::VOLATILE_DURABILITY_QOS;
   q.history().kind = block ? dds::KEEP_ALL_HISTORY_QOS : dds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = depth + 1;  // room for the end-of-stream sample behind the newest message
   q.resource_limits().max_samples = depth + 1;

@@ -527,6 +527,7 @@ RunResult run_against_raw_writer(const std::vector<std::vector<char>>& samples, 
   dds::DataWriterQos wq = dds::DATAWRITER_QOS_DEFAULT;
   wq.reliability().kind = best_effort_writer ? dds::BEST_EFFORT_RELIABILITY_QOS : dds::RELIABLE_RELIABILITY_QOS;
   wq.history().kind = dds::KEEP_ALL_HISTORY_QOS;
+  wq.durability().kind = dds::TRANSIENT_LOCAL_DURABILITY_QOS;  // as a block edge's writer offers
   auto* writer = publisher->create_datawriter(topic, wq);
   dds::PublicationMatchedStatus status;
   for (int i = 0; i < 500 && (writer->get_publication_matched_status(status), status.current_count == 0); ++i) usleep(10'000);
