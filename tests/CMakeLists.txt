@@ -99,6 +99,10 @@ endif()
 # (exit 77) where namespaces cannot be created; label netns (ctest -L netns, or -LE netns to leave it out).
 add_test(NAME netns.two_hosts COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/netns/two_hosts.sh $<TARGET_FILE:sgflow_cli>)
 set_tests_properties(netns.two_hosts PROPERTIES LABELS "netns;dds" TIMEOUT 600 RUN_SERIAL TRUE SKIP_RETURN_CODE 77)
+# A 10 s outage of that link mid-run (tests/netns/link_outage.sh): tolerated with on_peer_lost: wait, and
+# reported by edge when it outlasts peer_timeout_s or with on_peer_lost: stop. About 40 s.
+add_test(NAME netns.link_outage COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/netns/link_outage.sh $<TARGET_FILE:sgflow_cli>)
+set_tests_properties(netns.link_outage PROPERTIES LABELS "netns;dds" TIMEOUT 120 RUN_SERIAL TRUE SKIP_RETURN_CODE 77)
 
 # The golden recording of the main job (tests/data/tabletop_replan_gstar.mcap) replayed into diff and the
 # planner: identical byte for byte, and a changed planner must fail the check.
