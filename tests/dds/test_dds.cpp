@@ -422,6 +422,113 @@ TEST(Dds, WithOnPeerLostWaitTheSurvivorWaitsUntilStopped) {
 }
 
 namespace {
+// The values a core.jsonl_writer wrote, in order.
+std::vector<std::int64_t> written_values(const std::filesystem::path& p) {
+  std::vector<std::int64_t> values;
+  std::istringstream in(slurp(p));
+  for (std::string line; std::getline(in, line);) {
+    const auto at = line.find("\"value\":");
+    if (at != std::string::npos) values.push_back(std::stoll(line.substr(at + 8)));
+  }
+  return values;
+}
+
+// `sgflow run` of one partition in `dir`, stderr to `err`.
+pid_t start_partition(const std::filesystem::path& graph, const char* partition, const std::string& run_id, const std::string& domain,
+                      const std::filesystem::path& dir, const std::filesystem::path& err) {
+  std::filesystem::create_directories(dir);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    if (chdir(dir.c_str()) != 0) _exit(99);
+    if (!std::freopen(err.c_str(), "w", stderr)) _exit(99);
+    execl(SGFLOW_BINARY, "sgflow", "run", graph.c_str(), "--partition", partition, "--run-id", run_id.c_str(), "--dds-domain", domain.c_str(),
+          static_cast<char*>(nullptr));
+    _exit(98);
+  }
+  return pid;
+}
+
+// n (partition a, 300 values at 200 Hz) -> w (partition b); on_peer_lost: wait.
+std::filesystem::path restart_graph() {
+  return write_file("restart.yaml",
+                    "dds: {peer_timeout_s: 10, on_peer_lost: wait}\nstages:\n"
+                    "  n: {type: core.counter, partition: a, params: {count: 300, start: 1, rate_hz: 200}}\n"
+                    "  w: {type: core.jsonl_writer, partition: b, params: {path: restart.jsonl, flush_every: 1}, inputs: {in: n.out}}\n");
+}
+}  // namespace
+
+// Issue 23 item 3: the reading partition is killed (SIGKILL) and started again with the same run id.
+// The writer keeps what was not acknowledged and resends its history (TRANSIENT_LOCAL, KEEP_ALL of depth
+// + 1) to the new reader: the second run's output continues the first's with nothing missing; it may
+// repeat what the first had written (the new reader cannot know what its predecessor processed).
+TEST(Dds, ARestartedReaderRejoinsWithOnPeerLostWaitAndNothingIsLost) {
+  const auto g = restart_graph();
+  const std::string run_id = unique_run_id();
+  const std::string domain = std::to_string(unique_domain());
+  const auto first = kTmp / "restart_b1", second = kTmp / "restart_b2";
+  std::filesystem::remove_all(first);
+  std::filesystem::remove_all(second);
+  const pid_t writer = start_partition(g, "a", run_id, domain, kTmp / "restart_a", kTmp / "restart_a.err");
+  const pid_t reader1 = start_partition(g, "b", run_id, domain, first, kTmp / "restart_b1.err");
+  for (int i = 0; i < 1000 && written_values(first / "restart.jsonl").size() < 60; ++i) usleep(10'000);
+  kill(reader1, SIGKILL);
+  waitpid(reader1, nullptr, 0);
+  sleep(3);  // longer than the participant lease: the writer has noticed, and waits
+  const pid_t reader2 = start_partition(g, "b", run_id, domain, second, kTmp / "restart_b2.err");
+  const auto reader_code = test::wait_for_exit(reader2, 30);
+  const auto writer_code = test::wait_for_exit(writer, 10);
+  if (!reader_code) kill(reader2, SIGKILL), waitpid(reader2, nullptr, 0);
+  if (!writer_code) kill(writer, SIGKILL), waitpid(writer, nullptr, 0);
+  ASSERT_TRUE(reader_code.has_value()) << "the restarted reader did not finish: " << slurp(kTmp / "restart_b2.err");
+  ASSERT_TRUE(writer_code.has_value()) << "the writer did not finish: " << slurp(kTmp / "restart_a.err");
+  EXPECT_EQ(*reader_code, 0) << slurp(kTmp / "restart_b2.err");
+  EXPECT_EQ(*writer_code, 0) << slurp(kTmp / "restart_a.err");
+  const auto before = written_values(first / "restart.jsonl"), after = written_values(second / "restart.jsonl");
+  ASSERT_FALSE(before.empty());
+  ASSERT_FALSE(after.empty());
+  for (std::size_t i = 0; i < before.size(); ++i) ASSERT_EQ(before[i], static_cast<std::int64_t>(i + 1));
+  for (std::size_t i = 1; i < after.size(); ++i) ASSERT_EQ(after[i], after[i - 1] + 1) << "a gap in the restarted reader's output";
+  EXPECT_EQ(after.back(), 300);
+  EXPECT_LE(after.front(), before.back() + 1) << "messages " << before.back() + 1 << " to " << after.front() - 1 << " were lost";
+  EXPECT_NE(slurp(kTmp / "restart_b2.err").find("edge 'n.out -> w.in': joined at message "), std::string::npos);
+  std::printf("restarted reader: the first run wrote 1..%lld, the second %lld..%lld (%lld written twice, none lost)\n",
+              static_cast<long long>(before.back()), static_cast<long long>(after.front()), static_cast<long long>(after.back()),
+              static_cast<long long>(before.back() + 1 - after.front()));
+}
+
+// The writing partition is killed and started again: its stream starts again from its first message,
+// and the reader, which sees another writer on the edge, takes it whole; the run completes.
+TEST(Dds, ARestartedWriterRejoinsWithOnPeerLostWait) {
+  const auto g = restart_graph();
+  const std::string run_id = unique_run_id();
+  const std::string domain = std::to_string(unique_domain());
+  const auto dir = kTmp / "restart_w";
+  std::filesystem::remove_all(dir);
+  const pid_t writer1 = start_partition(g, "a", run_id, domain, kTmp / "restart_w_a1", kTmp / "restart_w_a1.err");
+  const pid_t reader = start_partition(g, "b", run_id, domain, dir, kTmp / "restart_w_b.err");
+  for (int i = 0; i < 1000 && written_values(dir / "restart.jsonl").size() < 60; ++i) usleep(10'000);
+  kill(writer1, SIGKILL);
+  waitpid(writer1, nullptr, 0);
+  sleep(3);
+  const pid_t writer2 = start_partition(g, "a", run_id, domain, kTmp / "restart_w_a2", kTmp / "restart_w_a2.err");
+  const auto reader_code = test::wait_for_exit(reader, 30);
+  const auto writer_code = test::wait_for_exit(writer2, 10);
+  if (!reader_code) kill(reader, SIGKILL), waitpid(reader, nullptr, 0);
+  if (!writer_code) kill(writer2, SIGKILL), waitpid(writer2, nullptr, 0);
+  ASSERT_TRUE(reader_code.has_value()) << "the reader did not finish: " << slurp(kTmp / "restart_w_b.err");
+  ASSERT_TRUE(writer_code.has_value()) << "the restarted writer did not finish: " << slurp(kTmp / "restart_w_a2.err");
+  EXPECT_EQ(*reader_code, 0) << slurp(kTmp / "restart_w_b.err");
+  EXPECT_EQ(*writer_code, 0) << slurp(kTmp / "restart_w_a2.err");
+  const auto values = written_values(dir / "restart.jsonl");
+  ASSERT_GT(values.size(), 300u);
+  const std::size_t k = values.size() - 300;  // what the first writer delivered
+  for (std::size_t i = 0; i < k; ++i) ASSERT_EQ(values[i], static_cast<std::int64_t>(i + 1));
+  for (std::size_t i = 0; i < 300; ++i) ASSERT_EQ(values[k + i], static_cast<std::int64_t>(i + 1));
+  EXPECT_NE(slurp(kTmp / "restart_w_b.err").find("a restarted writer in partition 'a' rejoined at message 0"), std::string::npos);
+  std::printf("restarted writer: the reader wrote 1..%zu from the first run, then 1..300 from the second\n", k);
+}
+
+namespace {
 // A raw DDS writer on an edge's topic, writing hand-made envelopes: for corrupt samples and gaps.
 class RawBytes : public eprosima::fastdds::dds::TopicDataType {
  public:
