@@ -850,15 +850,16 @@ void create_participant(const GraphModel& graph, DdsSession& session) {
 }
 
 // Reliability, history and resource limits of an edge's endpoints, from its queue policy and depth.
-dds::DataWriterQos edge_writer_qos(const EdgeModel& edge) {
+dds::DataWriterQos edge_writer_qos(const EdgeModel& edge, bool keep_for_lost_peer) {
   const bool block = edge.policy == QueuePolicy::kBlock;
   const bool best_effort = edge.best_effort;  // never with block (the loader refuses it)
   const auto depth = static_cast<std::int32_t>(edge.depth);
   dds::DataWriterQos q = dds::DATAWRITER_QOS_DEFAULT;
   q.reliability().kind = best_effort ? dds::BEST_EFFORT_RELIABILITY_QOS : dds::RELIABLE_RELIABILITY_QOS;
   q.reliability().max_blocking_time = duration_of(0.1);
-  // A block edge's reader that comes back (or a restarted one) gets again what the history holds.
-  q.durability().kind = block ? dds::TRANSIENT_LOCAL_DURABILITY_QOS : dds::VOLATILE_DURABILITY_QOS;
+  // With on_peer_lost: wait, a block edge's reader that comes back (or a restarted one) gets again what
+  // the history holds. Only then: TRANSIENT_LOCAL halves a block edge's rate of small messages.
+  q.durability().kind = block && keep_for_lost_peer ? dds::TRANSIENT_LOCAL_DURABILITY_QOS : dds::VOLATILE_DURABILITY_QOS;
   q.history().kind = block ? dds::KEEP_ALL_HISTORY_QOS : dds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = depth + 1;  // room for the end-of-stream sample behind the newest message
   q.resource_limits().max_samples = depth + 1;  // + the end-of-stream sample
@@ -871,13 +872,13 @@ dds::DataWriterQos edge_writer_qos(const EdgeModel& edge) {
   return q;
 }
 
-dds::DataReaderQos edge_reader_qos(const EdgeModel& edge) {
+dds::DataReaderQos edge_reader_qos(const EdgeModel& edge, bool keep_for_lost_peer) {
   const bool block = edge.policy == QueuePolicy::kBlock;
   const bool best_effort = edge.best_effort;
   const auto depth = static_cast<std::int32_t>(edge.depth);
   dds::DataReaderQos q = dds::DATAREADER_QOS_DEFAULT;
   q.reliability().kind = best_effort ? dds::BEST_EFFORT_RELIABILITY_QOS : dds::RELIABLE_RELIABILITY_QOS;
-  q.durability().kind = block ? dds::TRANSIENT_LOCAL_DURABILITY_QOS : dds::VOLATILE_DURABILITY_QOS;
+  q.durability().kind = block && keep_for_lost_peer ? dds::TRANSIENT_LOCAL_DURABILITY_QOS : dds::VOLATILE_DURABILITY_QOS;
   q.history().kind = block ? dds::KEEP_ALL_HISTORY_QOS : dds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = depth + 1;  // room for the end-of-stream sample behind the newest message
   q.resource_limits().max_samples = depth + 1;
@@ -903,11 +904,11 @@ void create_edge_endpoints(DdsSession& session) {
     c->topic_entity = session.participant->create_topic(c->topic, c->dds_type, dds::TOPIC_QOS_DEFAULT);
     if (c->outgoing) {
       c->writer_listener = std::make_unique<WriterListener>(session, *c);
-      c->writer = session.publisher->create_datawriter(c->topic_entity, edge_writer_qos(*c->edge), c->writer_listener.get());
+      c->writer = session.publisher->create_datawriter(c->topic_entity, edge_writer_qos(*c->edge, session.settings.wait_for_lost_peer), c->writer_listener.get());
       if (c->writer == nullptr) throw std::runtime_error("dds: cannot create the writer of edge '" + c->label + "'");
     } else {
       c->reader_listener = std::make_unique<ReaderListener>(session, *c);
-      c->reader = session.subscriber->create_datareader(c->topic_entity, edge_reader_qos(*c->edge), c->reader_listener.get());
+      c->reader = session.subscriber->create_datareader(c->topic_entity, edge_reader_qos(*c->edge, session.settings.wait_for_lost_peer), c->reader_listener.get());
       if (c->reader == nullptr) throw std::runtime_error("dds: cannot create the reader of edge '" + c->label + "'");
     }
   }

@@ -7,7 +7,8 @@
 // never match; the participant listener sees such an endpoint and the run is refused naming both hashes.
 // A sample is a 40-byte envelope (edge sequence, the sgflow header, an end-of-stream flag) followed by
 // the message in Fast CDR. Queue policies map onto QoS: block -> RELIABLE + KEEP_ALL bounded to the
-// edge's depth, so a full reader holds the writer back across the process boundary; drop_oldest and
+// edge's depth, so a full reader holds the writer back across the process boundary (and TRANSIENT_LOCAL
+// with on_peer_lost: wait, so a reader that comes back gets what it may have missed); drop_oldest and
 // latest -> RELIABLE + KEEP_LAST(depth). Participants use shared memory only unless the graph's `dds:`
 // section says otherwise; UDP is whitelisted to the configured interfaces (default 127.0.0.1).
 #pragma once
