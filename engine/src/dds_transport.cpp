@@ -67,6 +67,17 @@ std::string hex64(std::uint64_t v) {
   return buffer;
 }
 
+// An endpoint's instance handle (its GUID) in hex: acknowledgements name the writer they answer.
+std::string handle_text(const dds::InstanceHandle_t& handle) {
+  std::string text;
+  char buffer[3];
+  for (int i = 0; i < 16; ++i) {
+    std::snprintf(buffer, sizeof buffer, "%02x", static_cast<unsigned>(handle.value[i]));
+    text += buffer;
+  }
+  return text;
+}
+
 // ---------------------------------------------------------------------------------------------------
 // The sample and its type support
 
@@ -218,6 +229,20 @@ struct CrossingEdge {
   bool end_of_stream = false;  // reader: received; writer: sent
   std::optional<std::uint64_t> control_eos;  // best-effort reader: the writer's last sequence, from the control topic
   std::function<void()> waker;
+
+  // A block edge with on_peer_lost: wait keeps what its reader has not taken. The reader reports on the
+  // edge's acknowledgement topic (<topic>/_ack, RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1) how far it has
+  // taken the stream of which writer; the writer never writes a message that would push one the reader
+  // has not taken out of its history. Fast DDS's own acknowledgements cannot tell it that: a reader
+  // removed at the end of its lease counts as having acknowledged everything.
+  bool keep = false;
+  dds::Topic* ack_topic = nullptr;
+  dds::DataWriter* ack_writer = nullptr;  // reader side
+  dds::DataReader* ack_reader = nullptr;  // writer side
+  std::unique_ptr<dds::DataReaderListener> ack_listener;
+  std::string writer_handle;  // writer side: this writer's instance handle, as acknowledgements name it
+  std::uint64_t taken = 0;    // writer side: the reader has taken every message below this (guarded by mutex)
+  std::condition_variable taken_changed;
 };
 
 class DdsSession : public dds::DomainParticipantListener {
@@ -326,6 +351,10 @@ class DdsSession : public dds::DomainParticipantListener {
 
   void shutdown() {
     if (participant == nullptr) return;
+    // A kept edge's last acknowledgement (its end of stream taken) lets the writing partition end.
+    for (auto& e : edges) {
+      if (e->ack_writer != nullptr) e->ack_writer->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(1, 0));
+    }
     participant->delete_contained_entities();  // type supports are owned (shared) by the participant
     dds::DomainParticipantFactory::get_instance()->delete_participant(participant);
     participant = nullptr;
@@ -412,6 +441,31 @@ class ControlListener : public dds::DataReaderListener {
   DdsSession& session_;
 };
 
+// Writer side of a kept edge's acknowledgement topic: "<writer handle> <n>" says the reader has taken
+// every message below n from that writer (a reader may still report on a writer of an earlier run).
+class AckListener : public dds::DataReaderListener {
+ public:
+  explicit AckListener(CrossingEdge& edge) : edge_(edge) {}
+  void on_data_available(dds::DataReader* reader) override {
+    ControlMessage m;
+    dds::SampleInfo info;
+    while (reader->take_next_sample(&m, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      std::istringstream in(m.text);
+      std::string handle;
+      std::uint64_t taken = 0;
+      if (!(in >> handle >> taken)) continue;
+      std::lock_guard lock(edge_.mutex);
+      if (handle != edge_.writer_handle || taken <= edge_.taken) continue;
+      edge_.taken = taken;
+      edge_.taken_changed.notify_all();
+    }
+  }
+
+ private:
+  CrossingEdge& edge_;
+};
+
 eprosima::fastrtps::Duration_t duration_of(double seconds) {
   const auto s = static_cast<std::int32_t>(seconds);
   return eprosima::fastrtps::Duration_t(s, static_cast<std::uint32_t>((seconds - s) * 1e9));
@@ -434,21 +488,26 @@ std::string seconds_text(double seconds) {
 /// dds.writer: forwards every message of its input to the edge's DataWriter; end-of-stream at close.
 ///
 /// A block edge with on_peer_lost: wait keeps every message its reader may not have: its writer is
-/// TRANSIENT_LOCAL with a KEEP_ALL history of depth + 1, so a reader that comes back (after a link
-/// outage longer than the participant lease, or a restarted partition) gets the history again, and the
-/// reader drops what it already had by the edge sequence. Two rules keep the history from losing a
-/// message the reader has not acknowledged: nothing is written while the reader is lost (up to
-/// peer_timeout_s, then the run fails naming the edge), and once depth + 1 messages have been written
-/// since the reader last acknowledged everything, the next write waits until it has (a full KEEP_ALL
-/// history makes room by removing its oldest sample, which Fast DDS does as soon as no matched reader
-/// still needs it: at a reader's loss, also an unacknowledged one).
+/// TRANSIENT_LOCAL with a KEEP_ALL history of 2 * (depth + 1), so a reader that comes back (after a
+/// link outage longer than the participant lease, or a restarted partition) gets the history again,
+/// and the reader drops what it already had by the edge sequence. A full KEEP_ALL history makes room
+/// by removing its oldest sample, which Fast DDS does as soon as no matched reader still needs it:
+/// once the lease of a lost reader has run out, also one it never received. So message n is written
+/// only when the reader has reported (acknowledgement topic, CrossingEdge::keep) that it took every
+/// message below n - depth: the history then still holds the depth + 1 messages before the reader's
+/// position (a restarted reader gets again what its predecessor took but may not have processed), and
+/// nothing it has not taken. Nothing is written while the reader is lost (up to peer_timeout_s, then
+/// the run fails naming the edge). Fast DDS's wait_for_acknowledgments cannot stand in for the
+/// report: at a reader's removal it returns "all acknowledged" before the matched count drops, and a
+/// writer that trusted it removed messages the reader never had (issue 23: "messages 27 to 49 ... lost
+/// on a reliable edge" after a 10 s outage on a loaded machine).
 class WriterProxy : public Stage {
  public:
   WriterProxy(std::shared_ptr<DdsSession> session, CrossingEdge* edge)
       : session_(std::move(session)),
         edge_(edge),
-        keep_unacknowledged_(edge_->edge->policy == QueuePolicy::kBlock && session_->settings.wait_for_lost_peer),
-        capacity_(edge_->edge->depth + 1) {}
+        keep_unacknowledged_(edge_->keep),
+        window_(edge_->edge->depth + 1) {}
 
   Status process(Context& ctx) override {
     const Packet* p = ctx.packet("in");
@@ -480,30 +539,28 @@ class WriterProxy : public Stage {
     } else if (!keep_unacknowledged_) {
       edge_->writer->wait_for_acknowledgments(duration_of(session_->settings.peer_timeout_s));
     } else {
-      // A reader acknowledges nothing while it is lost (wait_for_acknowledgments then says all is
-      // acknowledged): wait for one that has everything, the end of stream included.
-      const auto deadline = Clock::now() + std::chrono::duration<double>(session_->settings.peer_timeout_s);
-      while (Clock::now() < deadline && session_->first_error().empty()) {
-        if (!wait_for_reader().is_ok()) break;
-        if (edge_->writer->wait_for_acknowledgments(duration_of(0.1)) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK &&
-            matched_now() > 0) {
-          break;
+      // Done when the reader reports that it took the end of stream (a lost reader that comes back
+      // within peer_timeout_s gets it from the history).
+      auto deadline = Clock::now() + std::chrono::duration<double>(session_->settings.peer_timeout_s);
+      std::unique_lock lock(edge_->mutex);
+      while (edge_->taken <= eos.edge_sequence && Clock::now() < deadline && session_->first_error().empty()) {
+        if (edge_->peer_lost) {
+          lock.unlock();
+          const bool back = wait_for_reader().is_ok();
+          lock.lock();
+          if (!back) break;
+          deadline = Clock::now() + std::chrono::duration<double>(session_->settings.peer_timeout_s);
         }
+        edge_->taken_changed.wait_for(lock, std::chrono::milliseconds(10));
       }
-      std::lock_guard lock(edge_->mutex);
       edge_->end_of_stream = true;
     }
   }
 
  private:
-  int matched_now() const {
-    dds::PublicationMatchedStatus status;
-    edge_->writer->get_publication_matched_status(status);
-    return status.current_count;
-  }
-
   // on_peer_lost: wait: returns once the reader is matched again, or fails after peer_timeout_s.
-  Status wait_for_reader() {
+  // `waited` says whether the reader was lost meanwhile.
+  Status wait_for_reader(bool* waited = nullptr) {
     for (;;) {
       if (const std::string error = session_->first_error(); !error.empty()) return Status::error(error);
       Clock::time_point since;
@@ -512,6 +569,7 @@ class WriterProxy : public Stage {
         if (!edge_->peer_lost) return Status::ok();
         since = edge_->lost_since;
       }
+      if (waited) *waited = true;
       if (Clock::now() - since > std::chrono::duration<double>(session_->settings.peer_timeout_s)) {
         return Status::error("edge '" + edge_->label + "': the reader in partition '" + edge_->peer_partition +
                              "' went away and did not come back within " + seconds_text(session_->settings.peer_timeout_s) +
@@ -522,26 +580,25 @@ class WriterProxy : public Stage {
   }
 
   Status write(Sample sample) {
-    const auto deadline = Clock::now() + std::chrono::duration<double>(session_->settings.peer_timeout_s);
+    auto deadline = Clock::now() + std::chrono::duration<double>(session_->settings.peer_timeout_s);
     for (;;) {
       const std::string error = session_->first_error();
       if (!error.empty()) return Status::error(error);
       bool may_write = true;
       if (keep_unacknowledged_) {
-        if (Status s = wait_for_reader(); !s.is_ok()) return s;
-        if (unconfirmed_ >= capacity_) {
-          // The history may hold nothing the reader has acknowledged: writing would push one out.
-          may_write = edge_->writer->wait_for_acknowledgments(duration_of(0.1)) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK &&
-                      matched_now() > 0;
-          if (may_write) unconfirmed_ = 0;
-        }
+        bool waited = false;
+        if (Status s = wait_for_reader(&waited); !s.is_ok()) return s;
+        if (waited) deadline = Clock::now() + std::chrono::duration<double>(session_->settings.peer_timeout_s);
+        // At most window_ messages beyond what the reader took: the history (2 * window_) then still
+        // holds the window_ messages before it, which a restarted reader may not have processed.
+        std::unique_lock lock(edge_->mutex);
+        const auto ahead = [&] { return sample.edge_sequence < edge_->taken + window_; };
+        if (!ahead()) edge_->taken_changed.wait_for(lock, std::chrono::milliseconds(10), [&] { return ahead() || edge_->peer_lost; });
+        may_write = ahead() && !edge_->peer_lost;
       }
       // write() returns false when the history stayed full for max_blocking_time: the reader is full,
       // which is backpressure. Give up only if it accepted nothing for a whole peer timeout.
-      if (may_write && edge_->writer->write(&sample)) {
-        ++unconfirmed_;
-        return Status::ok();
-      }
+      if (may_write && edge_->writer->write(&sample)) return Status::ok();
       if (Clock::now() > deadline) {
         return Status::error("edge '" + edge_->label + "': the reader in partition '" + edge_->peer_partition + "' accepted nothing for " +
                              seconds_text(session_->settings.peer_timeout_s) + " s (dds.peer_timeout_s)");
@@ -552,8 +609,7 @@ class WriterProxy : public Stage {
   std::shared_ptr<DdsSession> session_;
   CrossingEdge* edge_;
   const bool keep_unacknowledged_;  // block edge with on_peer_lost: wait
-  const std::size_t capacity_;      // the writer's history: depth + 1
-  std::size_t unconfirmed_ = 0;     // written since the reader last acknowledged everything
+  const std::uint64_t window_;      // depth + 1; the writer's history is twice that
   std::uint64_t next_ = 0;
   bool warned_ = false;
 };
@@ -561,7 +617,8 @@ class WriterProxy : public Stage {
 /// dds.reader: a source fed by the edge's DataReader; ends at the peer's end-of-stream.
 class ReaderProxy : public Stage {
  public:
-  ReaderProxy(std::shared_ptr<DdsSession> session, CrossingEdge* edge) : session_(std::move(session)), edge_(edge) {}
+  ReaderProxy(std::shared_ptr<DdsSession> session, CrossingEdge* edge)
+      : session_(std::move(session)), edge_(edge), ack_step_(std::max<std::uint64_t>(1, (edge_->edge->depth + 1) / 2)) {}
 
   Status process(Context& ctx) override {
     if (!registered_) {
@@ -611,6 +668,7 @@ class ReaderProxy : public Stage {
         ctx.count("dds_dropped", static_cast<std::int64_t>(sample.edge_sequence - expected_));
       }
       expected_ = sample.edge_sequence + 1;
+      acknowledge(sample.end_of_stream);
       if (sample.end_of_stream) {
         std::lock_guard lock(edge_->mutex);
         edge_->end_of_stream = true;
@@ -620,6 +678,7 @@ class ReaderProxy : public Stage {
       return Status::ok();  // one message per firing: the engine applies backpressure between firings
     }
     if (auto bad = corrupt()) return *bad;
+    acknowledge(true);  // all taken: tell the writer, which may be waiting for it
     std::optional<std::uint64_t> control_eos;
     {
       std::lock_guard lock(edge_->mutex);
@@ -664,7 +723,23 @@ class ReaderProxy : public Stage {
   std::shared_ptr<DdsSession> session_;
   CrossingEdge* edge_;
   std::uint64_t expected_ = 0;
+  // A kept edge (CrossingEdge::keep): reports on the acknowledgement topic that every message below
+  // expected_ was taken, every ack_step_ messages, at the end of stream and whenever the history is
+  // empty (the writer may be waiting for it).
+  void acknowledge(bool now) {
+    if (!edge_->keep || !writer_) return;
+    const bool other_writer = !acked_writer_ || *acked_writer_ != *writer_;
+    if (!other_writer && (now ? expected_ == acked_ : expected_ < acked_ + ack_step_)) return;
+    ControlMessage m{handle_text(*writer_) + " " + std::to_string(expected_)};
+    edge_->ack_writer->write(&m);
+    acked_writer_ = writer_;
+    acked_ = expected_;
+  }
+
   std::optional<dds::InstanceHandle_t> writer_;  // the writer of the samples so far
+  const std::uint64_t ack_step_;
+  std::optional<dds::InstanceHandle_t> acked_writer_;  // the last acknowledgement: its writer and position
+  std::uint64_t acked_ = 0;
   bool registered_ = false;
   std::optional<Clock::time_point> eos_announced_;
 };
@@ -861,10 +936,13 @@ dds::DataWriterQos edge_writer_qos(const EdgeModel& edge, bool keep_for_lost_pee
   // the history holds. Only then: TRANSIENT_LOCAL halves a block edge's rate of small messages.
   q.durability().kind = block && keep_for_lost_peer ? dds::TRANSIENT_LOCAL_DURABILITY_QOS : dds::VOLATILE_DURABILITY_QOS;
   q.history().kind = block ? dds::KEEP_ALL_HISTORY_QOS : dds::KEEP_LAST_HISTORY_QOS;
-  q.history().depth = depth + 1;  // room for the end-of-stream sample behind the newest message
-  q.resource_limits().max_samples = depth + 1;  // + the end-of-stream sample
+  // Room for the end-of-stream sample behind the newest message; a kept edge's writer also holds the
+  // depth + 1 messages before the reader's position (WriterProxy).
+  const std::int32_t samples = (depth + 1) * (block && keep_for_lost_peer ? 2 : 1);
+  q.history().depth = samples;
+  q.resource_limits().max_samples = samples;
   q.resource_limits().max_instances = 1;
-  q.resource_limits().max_samples_per_instance = depth + 1;
+  q.resource_limits().max_samples_per_instance = samples;
   q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
   q.reliable_writer_qos().times.heartbeatPeriod = duration_of(0.02);
   q.reliable_writer_qos().times.nackResponseDelay = duration_of(0);
@@ -893,6 +971,7 @@ dds::DataReaderQos edge_reader_qos(const EdgeModel& edge, bool keep_for_lost_pee
 // One topic, type and endpoint (a writer for an outgoing edge, a reader for an incoming one) per crossing edge.
 void create_edge_endpoints(DdsSession& session) {
   std::map<std::string, dds::TypeSupport> registered;
+  bool control_type = false;
   for (auto& c : session.edges) {
     if (!registered.count(c->dds_type)) {
       auto* support = new PacketType(c->type, c->dds_type);
@@ -910,6 +989,41 @@ void create_edge_endpoints(DdsSession& session) {
       c->reader_listener = std::make_unique<ReaderListener>(session, *c);
       c->reader = session.subscriber->create_datareader(c->topic_entity, edge_reader_qos(*c->edge, session.settings.wait_for_lost_peer), c->reader_listener.get());
       if (c->reader == nullptr) throw std::runtime_error("dds: cannot create the reader of edge '" + c->label + "'");
+    }
+    c->keep = c->edge->policy == QueuePolicy::kBlock && session.settings.wait_for_lost_peer;
+    if (!c->keep) continue;
+    // The acknowledgement topic: the reader's latest report, to a writer that (re)matches too.
+    if (!control_type) {
+      dds::TypeSupport ts(new ControlType());
+      ts.register_type(session.participant);
+      control_type = true;
+    }
+    c->ack_topic = session.participant->create_topic(c->topic + "/_ack", "sgflow:control", dds::TOPIC_QOS_DEFAULT);
+    if (c->ack_topic == nullptr) throw std::runtime_error("dds: cannot create the acknowledgement topic of edge '" + c->label + "'");
+    if (c->outgoing) {
+      c->writer_handle = handle_text(c->writer->get_instance_handle());
+      dds::DataReaderQos rq = dds::DATAREADER_QOS_DEFAULT;
+      rq.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
+      rq.durability().kind = dds::TRANSIENT_LOCAL_DURABILITY_QOS;
+      rq.history().kind = dds::KEEP_LAST_HISTORY_QOS;
+      rq.history().depth = 1;
+      rq.reliable_reader_qos().times.heartbeatResponseDelay = duration_of(0);
+      rq.data_sharing().off();
+      c->ack_listener = std::make_unique<AckListener>(*c);
+      c->ack_reader = session.subscriber->create_datareader(c->ack_topic, rq, c->ack_listener.get());
+    } else {
+      dds::DataWriterQos wq = dds::DATAWRITER_QOS_DEFAULT;
+      wq.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
+      wq.durability().kind = dds::TRANSIENT_LOCAL_DURABILITY_QOS;
+      wq.history().kind = dds::KEEP_LAST_HISTORY_QOS;
+      wq.history().depth = 1;
+      wq.reliable_writer_qos().times.heartbeatPeriod = duration_of(0.02);
+      wq.reliable_writer_qos().times.nackResponseDelay = duration_of(0);
+      wq.data_sharing().off();
+      c->ack_writer = session.publisher->create_datawriter(c->ack_topic, wq);
+    }
+    if (c->ack_reader == nullptr && c->ack_writer == nullptr) {
+      throw std::runtime_error("dds: cannot create the acknowledgement endpoint of edge '" + c->label + "'");
     }
   }
 }
