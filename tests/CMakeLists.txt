@@ -103,6 +103,14 @@ set_tests_properties(netns.two_hosts PROPERTIES LABELS "netns;dds" TIMEOUT 600 R
 # reported by edge when it outlasts peer_timeout_s or with on_peer_lost: stop. About 40 s.
 add_test(NAME netns.link_outage COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/netns/link_outage.sh $<TARGET_FILE:sgflow_cli>)
 set_tests_properties(netns.link_outage PROPERTIES LABELS "netns;dds" TIMEOUT 120 RUN_SERIAL TRUE SKIP_RETURN_CODE 77)
+# The tolerated outage again with the robot's Fast DDS holding each writer's matched-status update 300 ms
+# after a reader's removal (tests/netns/hold_matched_status.cpp, LD_PRELOAD): the window in which a writer
+# that trusted wait_for_acknowledgments dropped messages its reader never had (issue 23). About 20 s.
+add_library(sgflow_hold_matched_status MODULE netns/hold_matched_status.cpp)
+target_link_libraries(sgflow_hold_matched_status PRIVATE ${CMAKE_DL_LIBS})
+add_test(NAME netns.link_outage_held_status
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/netns/link_outage.sh $<TARGET_FILE:sgflow_cli> --hold-matched-status $<TARGET_FILE:sgflow_hold_matched_status>)
+set_tests_properties(netns.link_outage_held_status PROPERTIES LABELS "netns;dds" TIMEOUT 120 RUN_SERIAL TRUE SKIP_RETURN_CODE 77)
 
 # The golden recording of the main job (tests/data/tabletop_replan_gstar.mcap) replayed into diff and the
 # planner: identical byte for byte, and a changed planner must fail the check.

@@ -13,8 +13,14 @@
 # Per edge it prints sent, received, lost and duplicates dropped; and the outage's measured length.
 # Exit 77 (ctest SKIP_RETURN_CODE) with a message where namespaces or nftables cannot be used.
 #   bash tests/netns/link_outage.sh BUILD_DIR/bin/sgflow
+#   bash tests/netns/link_outage.sh BUILD_DIR/bin/sgflow --hold-matched-status BUILD_DIR/tests/libsgflow_hold_matched_status.so
+# The second form runs only the tolerated outage, with the robot's Fast DDS holding each writer's
+# matched-status update 300 ms after a reader's removal (tests/netns/hold_matched_status.cpp): what a
+# loaded machine does now and then, every time.
 set -uo pipefail
-sgflow=$(readlink -f "${1:?usage: link_outage.sh SGFLOW_BINARY}")
+sgflow=$(readlink -f "${1:?usage: link_outage.sh SGFLOW_BINARY [--hold-matched-status PRELOAD_LIBRARY]}")
+hold=
+if [[ ${2:-} == --hold-matched-status ]]; then hold=$(readlink -f "${3:?--hold-matched-status needs the library}"); fi
 src=$(cd "$(dirname "$0")/../.." && pwd)
 outage_s=${SGFLOW_OUTAGE_S:-10}
 skip() { echo "SKIP netns link outage: $*"; exit 77; }
@@ -116,7 +122,7 @@ run_pair() {  # label on_peer_lost peer_timeout_s
   local t0=$(date +%s.%N)
   (cd "$d/server" && exec ip netns exec "$ns_s" timeout -k 5 45 "$sgflow" run graph.yaml --partition server --run-id "$label" > out.txt 2> err.txt) &
   local ps=$!
-  (cd "$d/robot" && exec ip netns exec "$ns_r" timeout -k 5 45 "$sgflow" run graph.yaml --partition robot --run-id "$label" > out.txt 2> err.txt) &
+  (cd "$d/robot" && exec ip netns exec "$ns_r" env ${hold:+LD_PRELOAD=$hold} timeout -k 5 45 "$sgflow" run graph.yaml --partition robot --run-id "$label" > out.txt 2> err.txt) &
   local pr=$!
   pids=("$ps" "$pr")
   sleep 1.5
@@ -155,6 +161,16 @@ if [[ -n $lost && $lost -gt 0 ]]; then
   echo "tolerated: the best_effort monitor wrote $(wc -l < "$work/tolerated/server/out/monitor.jsonl") of 100 messages and counted $lost lost"
 else
   echo "FAIL tolerated: the best_effort edge counted no loss over a ${outage_s} s outage"; failed=1
+fi
+if [[ -n $hold ]]; then
+  held=$(grep -c '^hold_matched_status: holding' "$work/tolerated/robot/err.txt")
+  if ((held == 0)); then
+    ((failed == 0)) && skip "the matched-status update was never held (not Fast DDS 2.9's DataWriterImpl?)"
+  else
+    echo "tolerated: the robot's matched-status updates were held $held times"
+  fi
+  ((failed == 0)) && echo "netns link outage, matched status held: passed" || echo "netns link outage, matched status held: FAILED"
+  exit "$failed"
 fi
 
 # 2. and 3. Not tolerated: each partition fails naming the edge it lost.
