@@ -458,9 +458,11 @@ std::filesystem::path restart_graph() {
 }  // namespace
 
 // Issue 23 item 3: the reading partition is killed (SIGKILL) and started again with the same run id.
-// The writer keeps what was not acknowledged and resends its history (TRANSIENT_LOCAL, KEEP_ALL of depth
-// + 1) to the new reader: the second run's output continues the first's with nothing missing; it may
-// repeat what the first had written (the new reader cannot know what its predecessor processed).
+// The writer never gets more than depth + 1 messages ahead of what the reader reported taking, and its
+// history (TRANSIENT_LOCAL, KEEP_ALL of 2 * (depth + 1)) also keeps the depth + 1 before that, which it
+// resends to the new reader: the second run's output continues the first's with nothing missing; it
+// repeats up to about depth + 1 of what the first had written (the new reader cannot know what its
+// predecessor processed).
 TEST(Dds, ARestartedReaderRejoinsWithOnPeerLostWaitAndNothingIsLost) {
   const auto g = restart_graph();
   const std::string run_id = unique_run_id();
