@@ -716,6 +716,14 @@ class ReaderProxy : public Stage {
         return Status::ok();
       }
     }
+    if (edge_->keep && writer_) {
+      // A kept edge's writer may be waiting for this reader's report. One that did not reach it (seen
+      // once in 29 restarts: a restarted writer heard nothing of the 17 messages its reader took) is
+      // repeated every 500 ms while the reader has nothing to take.
+      if (Clock::now() - acked_at_ >= kAckRepeat) acknowledge(true, /*again=*/true);
+      ctx.fire_again_after(kAckRepeat);
+      return Status::ok();
+    }
     return Status::wait();
   }
 
@@ -726,15 +734,18 @@ class ReaderProxy : public Stage {
   // A kept edge (CrossingEdge::keep): reports on the acknowledgement topic that every message below
   // expected_ was taken, every ack_step_ messages, at the end of stream and whenever the history is
   // empty (the writer may be waiting for it).
-  void acknowledge(bool now) {
+  void acknowledge(bool now, bool again = false) {
     if (!edge_->keep || !writer_) return;
     const bool other_writer = !acked_writer_ || *acked_writer_ != *writer_;
-    if (!other_writer && (now ? expected_ == acked_ : expected_ < acked_ + ack_step_)) return;
+    if (!again && !other_writer && (now ? expected_ == acked_ : expected_ < acked_ + ack_step_)) return;
     ControlMessage m{handle_text(*writer_) + " " + std::to_string(expected_)};
     edge_->ack_writer->write(&m);
     acked_writer_ = writer_;
     acked_ = expected_;
+    acked_at_ = Clock::now();
   }
+  static constexpr std::chrono::milliseconds kAckRepeat{500};
+  Clock::time_point acked_at_{};
 
   std::optional<dds::InstanceHandle_t> writer_;  // the writer of the samples so far
   const std::uint64_t ack_step_;

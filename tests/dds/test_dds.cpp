@@ -451,7 +451,7 @@ pid_t start_partition(const std::filesystem::path& graph, const char* partition,
 // n (partition a, 300 values at 200 Hz) -> w (partition b); on_peer_lost: wait.
 std::filesystem::path restart_graph() {
   return write_file("restart.yaml",
-                    "dds: {peer_timeout_s: 10, on_peer_lost: wait}\nstages:\n"
+                    "dds: {peer_timeout_s: 10, on_peer_lost: wait, transport: udp}\nstages:\n"
                     "  n: {type: core.counter, partition: a, params: {count: 300, start: 1, rate_hz: 200}}\n"
                     "  w: {type: core.jsonl_writer, partition: b, params: {path: restart.jsonl, flush_every: 1}, inputs: {in: n.out}}\n");
 }
