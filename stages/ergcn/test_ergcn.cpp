@@ -137,7 +137,7 @@ TEST_P(ErgcnGradient, MatchesCentralDifferencesForEveryParameter) {
   EXPECT_GT(checked, 100);
 }
 
-INSTANTIATE_TEST_SUITE_P(AllTableIIComponents, ErgcnGradient, ::testing::Range(0, 32));  // bit 16: pair_distance
+INSTANTIATE_TEST_SUITE_P(AllTableIIComponents, ErgcnGradient, ::testing::Range(0, 32));  // value 16 (bit 4): pair_distance
 
 namespace {
 

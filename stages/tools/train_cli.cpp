@@ -218,7 +218,7 @@ int main(int argc, char** argv) {
   po.seed = 20000;
   std::string classes_file;
   auto* pal = app.add_subcommand("palette", "Calibrate detector.segment's palette from rendered training episodes: each class's colours, colour shares and "
-                                            "size measured on its labelled instances (the simulator's albedos and sizes are not read)");
+                                            "size measured on its labelled instances (the simulator's albedos and body sizes are not read; parts are copied from the class list)");
   add_episode_options(pal, po);
   pal->add_option("--classes", classes_file, "The class list: names, top kinds, parts and colour counts are read from it, nothing else "
                                              "(default: examples/models/tabletop_palette.yaml)");
