@@ -426,45 +426,35 @@ class ReaderListener : public dds::DataReaderListener {
   CrossingEdge& edge_;
 };
 
-class ControlListener : public dds::DataReaderListener {
+// A reader of a text topic (the control topic, a kept edge's acknowledgement topic): every valid
+// sample's text goes to `on_text`.
+class TextListener : public dds::DataReaderListener {
  public:
-  explicit ControlListener(DdsSession& session) : session_(session) {}
+  explicit TextListener(std::function<void(const std::string&)> on_text) : on_text_(std::move(on_text)) {}
   void on_data_available(dds::DataReader* reader) override {
     ControlMessage m;
     dds::SampleInfo info;
     while (reader->take_next_sample(&m, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
-      if (info.valid_data) session_.on_control(m.text);
+      if (info.valid_data) on_text_(m.text);
     }
   }
 
  private:
-  DdsSession& session_;
+  std::function<void(const std::string&)> on_text_;
 };
 
 // Writer side of a kept edge's acknowledgement topic: "<writer handle> <n>" says the reader has taken
 // every message below n from that writer (a reader may still report on a writer of an earlier run).
-class AckListener : public dds::DataReaderListener {
- public:
-  explicit AckListener(CrossingEdge& edge) : edge_(edge) {}
-  void on_data_available(dds::DataReader* reader) override {
-    ControlMessage m;
-    dds::SampleInfo info;
-    while (reader->take_next_sample(&m, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
-      if (!info.valid_data) continue;
-      std::istringstream in(m.text);
-      std::string handle;
-      std::uint64_t taken = 0;
-      if (!(in >> handle >> taken)) continue;
-      std::lock_guard lock(edge_.mutex);
-      if (handle != edge_.writer_handle || taken <= edge_.taken) continue;
-      edge_.taken = taken;
-      edge_.taken_changed.notify_all();
-    }
-  }
-
- private:
-  CrossingEdge& edge_;
-};
+void on_acknowledgement(CrossingEdge& edge, const std::string& text) {
+  std::istringstream in(text);
+  std::string handle;
+  std::uint64_t taken = 0;
+  if (!(in >> handle >> taken)) return;
+  std::lock_guard lock(edge.mutex);
+  if (handle != edge.writer_handle || taken <= edge.taken) return;
+  edge.taken = taken;
+  edge.taken_changed.notify_all();
+}
 
 eprosima::fastrtps::Duration_t duration_of(double seconds) {
   const auto s = static_cast<std::int32_t>(seconds);
@@ -1020,7 +1010,7 @@ void create_edge_endpoints(DdsSession& session) {
       rq.history().depth = 1;
       rq.reliable_reader_qos().times.heartbeatResponseDelay = duration_of(0);
       rq.data_sharing().off();
-      c->ack_listener = std::make_unique<AckListener>(*c);
+      c->ack_listener = std::make_unique<TextListener>([edge = c.get()](const std::string& text) { on_acknowledgement(*edge, text); });
       c->ack_reader = session.subscriber->create_datareader(c->ack_topic, rq, c->ack_listener.get());
     } else {
       dds::DataWriterQos wq = dds::DATAWRITER_QOS_DEFAULT;
@@ -1059,7 +1049,7 @@ void create_control_topic(DdsSession& session, const std::string& prefix) {
   rq.history().kind = dds::KEEP_ALL_HISTORY_QOS;
   rq.reliable_reader_qos().times.heartbeatResponseDelay = duration_of(0);
   rq.data_sharing().off();
-  session.control_listener = std::make_unique<ControlListener>(session);
+  session.control_listener = std::make_unique<TextListener>([&session](const std::string& text) { session.on_control(text); });
   session.control_reader = session.subscriber->create_datareader(session.control_topic, rq, session.control_listener.get());
   if (session.control_writer == nullptr || session.control_reader == nullptr) throw std::runtime_error("dds: cannot create the control topic's endpoints");
 }

@@ -725,14 +725,13 @@ int eval_latency(const std::string& scene_file, const std::string& palette_file,
         // its own; the pipeline below runs on the frame as rendered, as the stages do by default.
         // The filter before its speed-up times itself beside it, alternating which goes first.
         msg::RgbdFrame cleaned = f, reference = f;
-        auto t0 = Clock::now();
         const auto time_reference = [&] {
           const auto t = Clock::now();
           detector::reference::denoise_frame(f, reference);
           t_denoise_reference += ms_since(t);
         };
         if ((round + static_cast<int>(i)) % 2 == 0) time_reference();
-        t0 = Clock::now();
+        auto t0 = Clock::now();
         detector::denoise_frame(f, cleaned);
         t_denoise += ms_since(t0);
         if ((round + static_cast<int>(i)) % 2 == 1) time_reference();

@@ -28,28 +28,9 @@ skip() { echo "SKIP netns link outage: $*"; exit 77; }
 command -v ip >/dev/null || skip "no 'ip' program (iproute2)"
 command -v nft >/dev/null || skip "no 'nft' program (nftables cuts the link)"
 
-ns_r=sgflow-out-robot-$$
-ns_s=sgflow-out-server-$$
-work=$(mktemp -d /tmp/sgflow-outage.XXXXXX)
-pids=()
-cleanup() {
-  for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done
-  ip netns del "$ns_r" 2>/dev/null
-  ip netns del "$ns_s" 2>/dev/null
-  [[ -n ${SGFLOW_NETNS_KEEP:-} ]] && echo "kept $work" || rm -rf "$work"
-}
-trap cleanup EXIT
-trap 'exit 130' INT TERM
-
-ip netns add "$ns_r" 2>"$work/err" || skip "cannot create a network namespace: $(cat "$work/err")"
-ip netns add "$ns_s" || skip "cannot create a second network namespace"
-ip -n "$ns_r" link add veth-r type veth peer name veth-s netns "$ns_s" || skip "cannot create a veth pair"
-ip -n "$ns_r" addr add 10.231.1.1/24 dev veth-r
-ip -n "$ns_s" addr add 10.231.1.2/24 dev veth-s
-for ns in "$ns_r" "$ns_s"; do ip -n "$ns" link set lo up; done
-ip -n "$ns_r" link set veth-r up
-ip -n "$ns_s" link set veth-s up
-ip -n "$ns_r" route get 10.231.1.2 >/dev/null || { echo "FAIL: no route over the veth link"; exit 1; }
+# shellcheck source=common.sh
+source "$src/tests/netns/common.sh"
+netns_pair outage 10.231.1
 # A table that accepts everything proves nftables works here before anything depends on it.
 ip netns exec "$ns_r" nft add table inet sgflow_probe 2>"$work/err" || skip "nftables refused a table (a kernel without nf_tables?): $(cat "$work/err")"
 ip netns exec "$ns_r" nft delete table inet sgflow_probe

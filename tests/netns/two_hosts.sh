@@ -18,31 +18,9 @@ skip() { echo "SKIP netns: $*"; exit 77; }
 command -v ip >/dev/null || skip "no 'ip' program (iproute2)"
 command -v tc >/dev/null || skip "no 'tc' program (iproute2)"
 
-ns_r=sgflow-robot-$$
-ns_s=sgflow-server-$$
-work=$(mktemp -d /tmp/sgflow-netns.XXXXXX)
-pids=()
-cleanup() {
-  for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done
-  ip netns del "$ns_r" 2>/dev/null
-  ip netns del "$ns_s" 2>/dev/null
-  [[ -n ${SGFLOW_NETNS_KEEP:-} ]] && echo "kept $work" || rm -rf "$work"
-}
-trap cleanup EXIT
-trap 'exit 130' INT TERM
-
-ip netns add "$ns_r" 2>"$work/err" || skip "cannot create a network namespace: $(cat "$work/err")"
-ip netns add "$ns_s" || skip "cannot create a second network namespace"
-# The pair is created inside the robot's namespace, its peer moved straight into the server's.
-ip -n "$ns_r" link add veth-r type veth peer name veth-s netns "$ns_s" || skip "cannot create a veth pair"
-ip -n "$ns_r" addr add 10.231.0.1/24 dev veth-r
-ip -n "$ns_s" addr add 10.231.0.2/24 dev veth-s
-for ns in "$ns_r" "$ns_s"; do
-  ip -n "$ns" link set lo up
-done
-ip -n "$ns_r" link set veth-r up
-ip -n "$ns_s" link set veth-s up
-ip -n "$ns_r" route get 10.231.0.2 >/dev/null || { echo "FAIL: no route over the veth link"; exit 1; }
+# shellcheck source=common.sh
+source "$src/tests/netns/common.sh"
+netns_pair netns 10.231.0
 
 # The graph for each host: UDP over its own address, the other's as initial peer; a best_effort
 # monitor of sense.out on the server (an edge that may lose messages and must count them).
