@@ -97,7 +97,10 @@ endif()
 # Two hosts over a veth pair between two network namespaces (tests/netns/two_hosts.sh, README
 # "Reliability"): the split graph over UDP, byte-identical to one process, then over a lossy link. Skipped
 # (exit 77) where namespaces cannot be created; label netns (ctest -L netns, or -LE netns to leave it out).
-add_test(NAME netns.two_hosts COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/netns/two_hosts.sh $<TARGET_FILE:sgflow_cli>)
+# The impaired link is netem where the kernel has it, else the user-space emulator between two TUN devices
+# (tests/netns/link_emulator.cpp: loss, delay with jitter, reordering).
+add_executable(sgflow_link_emulator netns/link_emulator.cpp)
+add_test(NAME netns.two_hosts COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/netns/two_hosts.sh $<TARGET_FILE:sgflow_cli> $<TARGET_FILE:sgflow_link_emulator>)
 set_tests_properties(netns.two_hosts PROPERTIES LABELS "netns;dds" TIMEOUT 600 RUN_SERIAL TRUE SKIP_RETURN_CODE 77)
 # A 10 s outage of that link mid-run (tests/netns/link_outage.sh): tolerated with on_peer_lost: wait, and
 # reported by edge when it outlasts peer_timeout_s or with on_peer_lost: stop. About 40 s.

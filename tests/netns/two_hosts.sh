@@ -7,11 +7,14 @@
 #   1. a clean link: the robot's output is byte-identical to a single-process run;
 #   2. netem on both ends (5 % loss, 20 ms +- 5 ms delay, 10 % reordering): the block edges lose
 #      nothing and end correctly (identical output again), the best_effort edge (a monitor added to the
-#      graph) counts its losses; per edge: sent, received, lost.
+#      graph) counts its losses; per edge: sent, received, lost. Where the kernel has no netem, the same
+#      impairments come from tests/netns/link_emulator.cpp (LINK_EMULATOR) between a TUN device in each
+#      namespace (10.231.4.1, 10.231.4.2), which must report packets dropped, held and reordered.
 # Exit 77 (ctest SKIP_RETURN_CODE) with a message where namespaces cannot be made (not root, no ip).
-#   bash tests/netns/two_hosts.sh BUILD_DIR/bin/sgflow
+#   bash tests/netns/two_hosts.sh BUILD_DIR/bin/sgflow [BUILD_DIR/bin/sgflow_link_emulator]
 set -uo pipefail
-sgflow=$(readlink -f "${1:?usage: two_hosts.sh SGFLOW_BINARY}")
+sgflow=$(readlink -f "${1:?usage: two_hosts.sh SGFLOW_BINARY [LINK_EMULATOR]}")
+emulator=${2:+$(readlink -f "$2")}
 src=$(cd "$(dirname "$0")/../.." && pwd)
 skip() { echo "SKIP netns: $*"; exit 77; }
 [[ $(id -u) -eq 0 ]] || skip "needs root (ip netns add)"
@@ -62,19 +65,20 @@ sys.exit(1 if bad or not sent else 0)
 PY
 }
 
-link_packets() {  # packets the veth pair carried since the last call
+link_dev=veth-r
+link_packets() {  # packets the robot's end of the link ($link_dev) carried since the last call
   local tx rx
-  tx=$(ip netns exec "$ns_r" cat /sys/class/net/veth-r/statistics/tx_packets)
-  rx=$(ip netns exec "$ns_r" cat /sys/class/net/veth-r/statistics/rx_packets)
-  echo "    veth: robot sent $((tx - ${last_tx:-0})) packets, received $((rx - ${last_rx:-0}))"
+  tx=$(ip netns exec "$ns_r" cat /sys/class/net/$link_dev/statistics/tx_packets)
+  rx=$(ip netns exec "$ns_r" cat /sys/class/net/$link_dev/statistics/rx_packets)
+  echo "    $link_dev: robot sent $((tx - ${last_tx:-0})) packets, received $((rx - ${last_rx:-0}))"
   last_tx=$tx last_rx=$rx
 }
 
-run_pair() {  # label monitor(0/1)
-  local label=$1 monitor=$2 d=$work/$1
+run_pair() {  # label monitor(0/1) [robot-address server-address]
+  local label=$1 monitor=$2 d=$work/$1 a_r=${3:-10.231.0.1} a_s=${4:-10.231.0.2}
   mkdir -p "$d/robot/out" "$d/server/out"
-  graph_for 10.231.0.1 10.231.0.2 "$monitor" > "$d/robot/graph.yaml"
-  graph_for 10.231.0.2 10.231.0.1 "$monitor" > "$d/server/graph.yaml"
+  graph_for "$a_r" "$a_s" "$monitor" > "$d/robot/graph.yaml"
+  graph_for "$a_s" "$a_r" "$monitor" > "$d/server/graph.yaml"
   local t0=$(date +%s.%N)
   (cd "$d/server" && exec ip netns exec "$ns_s" timeout 300 "$sgflow" run graph.yaml --partition server --run-id "$label" > out.txt 2> err.txt) &
   local ps=$!
@@ -111,32 +115,40 @@ else
   echo "FAIL clean link: a partition failed"; failed=1
 fi
 
-# The impaired link: netem where the kernel has it; else (a kernel built without sch_netem, as this
-# sandbox's) random loss with nftables, and the delay, jitter and reordering are said to be left out.
+# The impaired link: netem on the veth where the kernel has it; else (a kernel built without sch_netem,
+# as this sandbox's) the user-space emulator between a TUN device in each namespace (10.231.4.1 and
+# 10.231.4.2, point to point), with the same loss, delay, jitter and reordering, and the partitions
+# are told to use those addresses.
 netem=(loss 5% delay 20ms 5ms reorder 10%)
+impaired_r=10.231.0.1 impaired_s=10.231.0.2 emulator_pid=
 if ip netns exec "$ns_r" tc qdisc add dev veth-r root netem "${netem[@]}" 2>"$work/err" &&
    ip netns exec "$ns_s" tc qdisc add dev veth-s root netem "${netem[@]}"; then
   echo "impaired link: netem on both ends: ${netem[*]}"
-elif command -v nft >/dev/null; then
-  echo "impaired link: this kernel has no netem ($(head -1 "$work/err")): 5 % random loss on both ends with nftables; no delay, jitter or reordering"
-  for pair in "$ns_r veth-r" "$ns_s veth-s"; do
-    set -- $pair
-    # A kernel without nf_tables refuses the rule: the impaired link is then skipped, said, not failed.
-    ip netns exec "$1" nft -f - <<NFT || { echo "SKIP impaired link: nftables refused the loss rule (a kernel without nf_tables?)"; ((failed == 0)) && echo "netns two hosts: passed (clean link only)"; exit "$failed"; }
-table inet sgflow_impair {
-  chain out {
-    type filter hook output priority 0; policy accept;
-    oifname "$2" meta l4proto udp numgen random mod 100 < 5 counter drop
-  }
-}
-NFT
-  done
+elif [[ -x $emulator ]]; then
+  echo "impaired link: this kernel has no netem ($(head -1 "$work/err")); the user-space emulator between two TUN devices instead"
+  "$emulator" --ns "$ns_r" --dev tun-r --ns "$ns_s" --dev tun-s --loss 5 --delay-ms 20 --jitter-ms 5 --reorder 10 --seed 23 \
+    > "$work/emulator.txt" 2> "$work/emulator.err" &
+  emulator_pid=$!
+  pids+=("$emulator_pid")
+  for _ in $(seq 50); do grep -q '^ready' "$work/emulator.txt" 2>/dev/null && break; kill -0 "$emulator_pid" 2>/dev/null || break; sleep 0.1; done
+  if ! grep -q '^ready' "$work/emulator.txt" 2>/dev/null; then
+    echo "SKIP impaired link: this kernel has no netem and the emulator could not start: $(cat "$work/emulator.err")"
+    ((failed == 0)) && echo "netns two hosts: passed (clean link only)"
+    exit "$failed"
+  fi
+  echo "    $(cat "$work/emulator.txt")"
+  ip -n "$ns_r" addr add 10.231.4.1 peer 10.231.4.2 dev tun-r
+  ip -n "$ns_s" addr add 10.231.4.2 peer 10.231.4.1 dev tun-s
+  ip -n "$ns_r" link set tun-r up multicast on
+  ip -n "$ns_s" link set tun-s up multicast on
+  ip -n "$ns_r" route get 10.231.4.2 | grep -q 'dev tun-r' || { echo "FAIL: no route over the emulated link"; exit 1; }
+  impaired_r=10.231.4.1 impaired_s=10.231.4.2 link_dev=tun-r last_tx=0 last_rx=0
 else
-  echo "SKIP impaired link: this kernel has no netem and nft is not installed"
+  echo "SKIP impaired link: this kernel has no netem and no emulator was given"
   ((failed == 0)) && echo "netns two hosts: passed (clean link only)"
   exit "$failed"
 fi
-if run_pair impaired 1; then
+if run_pair impaired 1 "$impaired_r" "$impaired_s"; then
   if cmp -s "$reference" "$work/impaired/robot/out/split_robot_server.jsonl"; then
     echo "impaired link: block edges lost nothing (act's output byte-identical to the single-process run)"
   else
@@ -148,7 +160,24 @@ else
 fi
 for ns in "$ns_r" "$ns_s"; do
   ip netns exec "$ns" tc -s qdisc show 2>/dev/null | grep -A1 netem | sed 's/^/    /'
-  ip netns exec "$ns" nft list ruleset 2>/dev/null | grep -o 'counter packets [0-9]* bytes [0-9]* drop' | sed "s/^/    $ns: nftables dropped: /"
 done
+if [[ -n $emulator_pid ]]; then
+  kill -TERM "$emulator_pid"; wait "$emulator_pid"
+  echo "    emulator, per direction:"; grep -v '^ready' "$work/emulator.txt" | sed 's/^/      /'
+  # The impairments must have happened for the check above to mean anything.
+  python3 - "$work/emulator.txt" <<'PY' || failed=1
+import re, sys
+rows = [l for l in open(sys.argv[1]) if "->" in l and not l.startswith("ready")]
+total = {k: 0 for k in ("read", "dropped", "reordered")}
+for l in rows:
+    for k in total:
+        total[k] += int(re.search(k + r" (\d+)", l).group(1))
+hold = [float(x) for x in re.findall(r"mean hold ([0-9.]+) ms", "".join(rows))]
+ok = total["read"] > 100 and total["dropped"] > 0 and total["reordered"] > 0 and all(h > 10 for h in hold)
+if not ok:
+    print(f"FAIL: the emulated link was not impaired as asked: {total}, mean holds {hold}")
+sys.exit(0 if ok else 1)
+PY
+fi
 ((failed == 0)) && echo "netns two hosts: passed" || echo "netns two hosts: FAILED"
 exit "$failed"
