@@ -52,16 +52,21 @@ Palette parse_palette(const YAML::Node& root, const std::string& file_name, int&
   auto where = [&](const YAML::Node& n) {
     return file_name + ":" + std::to_string(n.Mark().line + 1) + ":" + std::to_string(n.Mark().column + 1) + ": ";
   };
+  // Names and states are non-empty single values (`name: !tag` is an empty scalar); numbers are finite
+  // (`.nan` and `.inf` read as doubles).
   auto text = [&](const YAML::Node& n, const std::string& what) {
-    if (!n.IsScalar()) throw std::runtime_error(where(n) + what + " must be a single value");
+    if (!n.IsScalar() || n.Scalar().empty()) throw std::runtime_error(where(n) + what + " must be a single, non-empty value");
     return n.Scalar();
   };
   auto number = [&](const YAML::Node& n, const std::string& what) {
+    double v = 0;
     try {
-      return n.as<double>();
+      v = n.as<double>();
     } catch (const YAML::Exception&) {
       throw std::runtime_error(where(n) + what + " must be a number");
     }
+    if (!std::isfinite(v)) throw std::runtime_error(where(n) + what + " must be a finite number");
+    return v;
   };
   if (!root.IsMap() || !root["classes"] || !root["classes"].IsSequence()) {
     throw std::runtime_error(file_name + ":1:1: a palette file is a mapping with a `classes:` list");
@@ -77,6 +82,7 @@ Palette parse_palette(const YAML::Node& root, const std::string& file_name, int&
       } catch (const YAML::Exception&) {
         throw std::runtime_error(where(n) + what + " must be a list of three numbers");
       }
+      if (!std::isfinite(v[k])) throw std::runtime_error(where(n) + what + " must be a list of three finite numbers");
     }
     return v;
   };
@@ -96,6 +102,7 @@ Palette parse_palette(const YAML::Node& root, const std::string& file_name, int&
       double total = 0;
       for (const auto& m : mix) {
         k.mix.push_back(number(m, "class '" + k.name + "': a share of mix"));
+        if (k.mix.back() < 0) throw std::runtime_error(where(m) + "class '" + k.name + "': a share of mix is negative");
         total += k.mix.back();
       }
       if (std::abs(total - 1.0) > 0.02) throw std::runtime_error(where(mix) + "class '" + k.name + "': the shares of mix add up to 1");

@@ -76,6 +76,28 @@ TEST(Palette, ParsesTheShippedPaletteAndNamesTheLineOfABadEntry) {
   EXPECT_THROW(Palette::load("/nonexistent/palette.yaml"), std::runtime_error);
 }
 
+// Found by tests/fuzz/fuzz_palette: a tag alone (`name: !kiwi`) is an empty name, and `.nan`/`.inf` read as
+// numbers, so a palette with a nameless class or a NaN size was accepted.
+TEST(Palette, RefusesEmptyNamesNonFiniteNumbersAndNegativeShares) {
+  const std::string ok_colors = "colors: [[0.1, 0.2, 0.3]]";
+  for (const auto& [entry, expect] : std::vector<std::pair<std::string, std::string>>{
+           {"{name: !kiwi, " + ok_colors + ", size: [0.1, 0.1, 0.1]}", "non-empty"},
+           {"{name: a, " + ok_colors + ", size: [.nan, 0.1, 0.1]}", "finite"},
+           {"{name: a, " + ok_colors + ", size: [0.1, .inf, 0.1]}", "finite"},
+           {"{name: a, colors: [[0.1, .nan, 0.3]], size: [0.1, 0.1, 0.1]}", "finite"},
+           {"{name: a, colors: [[0.1, 0.2, 0.3], [0.5, 0.5, 0.5]], mix: [1.5, -0.5], size: [0.1, 0.1, 0.1]}", "negative"},
+           {"{name: a, " + ok_colors + ", size: [0.1, 0.1, 0.1], parts: [{name: door, size: [0.3, 0.02, .nan], state: open}]}", "finite"},
+           {"{name: a, " + ok_colors + ", size: [0.1, 0.1, 0.1], parts: [{name: door, size: [0.3, 0.02, 0.2], state: ''}]}", "non-empty"}}) {
+    try {
+      (void)Palette::parse("classes:\n  - " + entry + "\n", "p.yaml");
+      ADD_FAILURE() << "accepted " << entry;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(expect), std::string::npos) << entry << ": " << e.what();
+      EXPECT_NE(std::string(e.what()).find("p.yaml:2:"), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(Segment, FindsTheObjectsOfEveryTaskWithTheirClasses) {
   for (const char* scene : {"task1_stack.yaml", "task2_fruit_bowl.yaml", "task3_microwave.yaml", "task4_tower.yaml", "task5_bowl_next_to_box.yaml"}) {
     const DetectionScore s = evaluate_segmenter(sweep(scene, 4));
@@ -649,7 +671,7 @@ TEST(Palette, MutatedPalettesGiveOnlyPositionedErrors) {
     }
     return std::string();
   };
-  EXPECT_EQ(message("classes:\n  - {name: [a], colors: [[0.1, 0.2, 0.3]], size: [0.1, 0.1, 0.1]}\n"), "p.yaml:2:12: a class's name must be a single value");
+  EXPECT_EQ(message("classes:\n  - {name: [a], colors: [[0.1, 0.2, 0.3]], size: [0.1, 0.1, 0.1]}\n"), "p.yaml:2:12: a class's name must be a single, non-empty value");
   EXPECT_EQ(message("classes:\n  - {name: a, colors: [[0.1, 0.2, 0.3]], mix: [{x: 1}], size: [0.1, 0.1, 0.1]}\n"),
             "p.yaml:2:48: class 'a': a share of mix must be a number");
   EXPECT_EQ(message("classes: {name: a}\n"), "p.yaml:1:1: a palette file is a mapping with a `classes:` list");

@@ -641,6 +641,13 @@ Model Model::load(const std::string& path) {
   std::size_t nc = 0;
   in >> nc;
   if (!in || nc > 100000 || c.hidden < 1 || c.hidden > 4096 || c.bases < 1 || c.bases > 64) throw std::runtime_error(path + ": malformed header");
+  // The matrices are allocated before their numbers are read: a header may not ask for more than 16 M
+  // parameters (128 MiB; hidden 4096 with 64 bases would be 17 GiB). The paper's model has 0.1 M.
+  const double d = c.dim(), parameters = (c.mlp ? (kInput + 1) * d : 0) + 2 * ((c.bases + 1) * d * d + kRelations * c.bases + d) + d * d;
+  if (parameters > 16e6) {
+    throw std::runtime_error(path + ": the header asks for " + std::to_string(static_cast<long long>(parameters)) +
+                             " parameters (hidden " + std::to_string(c.hidden) + ", bases " + std::to_string(c.bases) + "), more than 16 M");
+  }
   classes.resize(nc);
   for (auto& s : classes) in >> s;
   Model m(c, classes);

@@ -249,6 +249,16 @@ TEST(Ergcn, TheWeightsFileRoundTripsAndRefusesOtherVersionsAndShapes) {
   const std::string junk = ::testing::TempDir() + "/ergcn_junk.model";
   std::ofstream(junk) << "hello\n";
   EXPECT_THROW(Model::load(junk), std::runtime_error);
+  // A header asking for hidden 4096 and 64 bases (17 GiB of matrices, allocated before the numbers are
+  // read) is refused before anything is allocated.
+  const std::string huge = ::testing::TempDir() + "/ergcn_huge.model";
+  std::ofstream(huge) << "sgflow-ergcn 1\nmlp 1\nhidden 4096\nsubgraphs 1\nl1 1\naugment 1\nbases 64\nlambda 0.8\nseed 1\nclasses 1 apple\n";
+  try {
+    Model::load(huge);
+    ADD_FAILURE() << "a 17 GiB header was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("more than 16 M"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Ergcn, ThePairDistanceVariantIsSavedOnlyWhenOnAndNeedsThePreparedGraph) {

@@ -14,6 +14,82 @@ namespace sgflow::sgg2d {
 namespace {
 constexpr const char* kFormat = "sgflow-sgg2d-rtrees";
 constexpr int kVersion = 1;
+
+// OpenCV 4.6's RTrees::read trusts the file: a split node without its two children, a class index past
+// the labels or a missing `class_labels` give a forest whose predict() reads out of bounds (found by
+// tests/fuzz/fuzz_sgg2d_model). So the model section is checked against what `sgflow train sgg2d` writes
+// (kFeatures ordered inputs, a categorical response with one label per relation, trees in pre-order
+// where a node with `splits` is followed by its two sub-trees) before OpenCV reads it. Throws a reason.
+void check_forest_section(const cv::FileNode& m) {
+  auto fail = [](const std::string& why) { throw std::runtime_error("the model section " + why); };
+  auto integer = [&](const cv::FileNode& n, const char* name) {
+    if (!n[name].isInt()) fail(std::string("has no integer '") + name + "'");
+    return static_cast<int>(n[name]);
+  };
+  auto ints = [&](const cv::FileNode& n, const char* name, bool required) {
+    std::vector<int> v;
+    const cv::FileNode f = n[name];
+    if (f.empty() && !required) return v;
+    if (!f.isSeq()) fail(std::string("has no list '") + name + "'");
+    for (const auto& e : f) {
+      if (!e.isInt()) fail(std::string("'") + name + "' holds a non-integer");
+      v.push_back(static_cast<int>(e));
+    }
+    return v;
+  };
+  if (!m.isMap()) fail("is missing");
+  const int relations = static_cast<int>(kRelations.size());
+  if (integer(m, "is_classifier") != 1 || integer(m, "var_all") != kFeatures + 1 || integer(m, "var_count") != kFeatures ||
+      integer(m, "ord_var_count") != kFeatures || integer(m, "cat_var_count") != 1) {
+    fail("is not a classifier over " + std::to_string(kFeatures) + " ordered features");
+  }
+  const auto var_idx = ints(m, "var_idx", false);
+  for (std::size_t k = 0; k < var_idx.size(); ++k) {
+    if (var_idx.size() != static_cast<std::size_t>(kFeatures) || var_idx[k] != static_cast<int>(k)) fail("has an unexpected var_idx");
+  }
+  const auto var_type = ints(m, "var_type", true);
+  if (var_type.size() != static_cast<std::size_t>(kFeatures + 1) || var_type.back() != 1 ||
+      std::any_of(var_type.begin(), var_type.end() - 1, [](int t) { return t != 0; })) {
+    fail("has an unexpected var_type");
+  }
+  const auto cat_ofs = ints(m, "cat_ofs", false);
+  if (cat_ofs.size() % 2 != 0 || std::any_of(cat_ofs.begin(), cat_ofs.end(), [](int v) { return v != 0; })) fail("has categorical inputs");
+  if (!m["cat_map"].empty()) fail("has categorical inputs");
+  const auto labels = ints(m, "class_labels", true);
+  if (labels.size() != kRelations.size()) fail("has " + std::to_string(labels.size()) + " class labels for " + std::to_string(relations) + " relations");
+  for (int k = 0; k < relations; ++k) {
+    if (labels[static_cast<std::size_t>(k)] != k) fail("has unexpected class labels");
+  }
+  if (const cv::FileNode ms = m["missing_subst"]; !ms.empty() && (!ms.isSeq() || ms.size() != static_cast<std::size_t>(kFeatures + 1))) {
+    fail("has a missing_subst of the wrong size");
+  }
+  const cv::FileNode trees = m["trees"];
+  if (!trees.isSeq() || trees.size() == 0 || integer(m, "ntrees") != static_cast<int>(trees.size())) fail("has no trees, or not ntrees of them");
+  for (const auto& tree : trees) {
+    const cv::FileNode nodes = tree["nodes"];
+    if (!nodes.isSeq() || nodes.size() == 0) fail("has a tree without nodes");
+    int open = 1;  // sub-trees still to come: one (the root), then one more per split node
+    for (const auto& node : nodes) {
+      if (open == 0) fail("has a tree with nodes after its last leaf");
+      --open;
+      if (!node.isMap() || (!node["value"].isReal() && !node["value"].isInt())) fail("has a node without a value");
+      const int cls = integer(node, "norm_class_idx");
+      if (cls < 0 || cls >= relations) fail("has a node of class " + std::to_string(cls));
+      const cv::FileNode splits = node["splits"];
+      if (splits.empty()) continue;
+      if (!splits.isSeq() || splits.size() == 0) fail("has a node with malformed splits");
+      for (const auto& sp : splits) {
+        if (!sp.isMap()) fail("has a malformed split");
+        const int var = integer(sp, "var");
+        if (var < 0 || var >= kFeatures || !(sp["le"].isReal() || sp["le"].isInt()) || !sp["in"].empty() || !sp["not_in"].empty()) {
+          fail("has a split that is not a threshold on one of the features");
+        }
+      }
+      open += 2;
+    }
+    if (open != 0) fail("has a tree whose split nodes lack children");
+  }
+}
 }  // namespace
 
 int relation_index(const std::string& name) {
@@ -159,26 +235,42 @@ std::unique_ptr<ForestClassifier> ForestClassifier::load(const std::string& path
     fs.open(path, cv::FileStorage::READ);
   } catch (const cv::Exception& e) {
     throw std::runtime_error(path + ": not an OpenCV model file (" + e.msg + ")");
+  } catch (const std::exception& e) {  // OpenCV's parser lets std::length_error through on some garbage
+    throw std::runtime_error(path + ": not an OpenCV model file (" + e.what() + ")");
   }
   if (!fs.isOpened()) throw std::runtime_error(path + ": not an OpenCV model file");
-  const std::string format = fs["sgflow_format"].empty() ? "" : static_cast<std::string>(fs["sgflow_format"]);
-  if (format != kFormat) throw std::runtime_error(path + ": not an sgg2d random-trees model (format '" + format + "', expected '" + kFormat + "')");
-  const int version = static_cast<int>(fs["version"]), features = static_cast<int>(fs["features"]);
-  if (version != kVersion) {
-    throw std::runtime_error(path + ": sgg2d model version " + std::to_string(version) + ", this build reads version " + std::to_string(kVersion) +
-                             "; retrain with `sgflow train sgg2d`");
-  }
-  if (features != kFeatures) {
-    throw std::runtime_error(path + ": the model uses " + std::to_string(features) + " features, this build computes " + std::to_string(kFeatures));
-  }
+  // OpenCV's accessors throw cv::Exception on a file of the wrong shape (a top-level list: `isMap()`),
+  // and a header field of the wrong type reads as 0 or "": both end in the errors below.
   auto model = std::unique_ptr<ForestClassifier>(new ForestClassifier());
-  model->impl_->forest = cv::ml::RTrees::create();
   try {
-    model->impl_->forest->read(fs["model"]);
+    if (!fs.root().isMap()) throw std::runtime_error(path + ": not an sgg2d random-trees model (the file is not a mapping)");
+    const cv::FileNode format_node = fs["sgflow_format"];
+    const std::string format = format_node.isString() ? static_cast<std::string>(format_node) : "";
+    if (format != kFormat) throw std::runtime_error(path + ": not an sgg2d random-trees model (format '" + format + "', expected '" + kFormat + "')");
+    const int version = fs["version"].isInt() ? static_cast<int>(fs["version"]) : -1;
+    const int features = fs["features"].isInt() ? static_cast<int>(fs["features"]) : -1;
+    if (version != kVersion) {
+      throw std::runtime_error(path + ": sgg2d model version " + std::to_string(version) + ", this build reads version " + std::to_string(kVersion) +
+                               "; retrain with `sgflow train sgg2d`");
+    }
+    if (features != kFeatures) {
+      throw std::runtime_error(path + ": the model uses " + std::to_string(features) + " features, this build computes " + std::to_string(kFeatures));
+    }
+    try {
+      check_forest_section(fs["model"]);
+    } catch (const std::runtime_error& e) {
+      throw std::runtime_error(path + ": " + e.what());
+    }
+    model->impl_->forest = cv::ml::RTrees::create();
+    try {
+      model->impl_->forest->read(fs["model"]);
+    } catch (const cv::Exception& e) {
+      throw std::runtime_error(path + ": the model section cannot be read (" + e.msg + ")");
+    }
+    model->impl_->trees = fs["trees"].isInt() ? static_cast<int>(fs["trees"]) : 0;
   } catch (const cv::Exception& e) {
-    throw std::runtime_error(path + ": the model section cannot be read (" + e.msg + ")");
+    throw std::runtime_error(path + ": not an sgg2d random-trees model (" + e.msg + ")");
   }
-  model->impl_->trees = static_cast<int>(fs["trees"]);
   if (!model->impl_->forest->isTrained()) throw std::runtime_error(path + ": the model section holds no trained forest");
   return model;
 }

@@ -10,8 +10,11 @@
 #include <Eigen/Core>
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <fstream>
 #include <random>
+#include <sstream>
+#include <tuple>
 
 using namespace sgflow;
 using namespace sgflow::sgg2d;
@@ -80,8 +83,16 @@ TEST(Sgg2dLearned, ModelFilesOfAnotherKindOrVersionAreRefusedClearly) {
   std::ofstream(dir + "/other.yml") << "%YAML:1.0\n---\nsgflow_format: something-else\nversion: 1\n";
   std::ofstream(dir + "/future.yml") << "%YAML:1.0\n---\nsgflow_format: sgflow-sgg2d-rtrees\nversion: 99\nfeatures: 26\n";
   std::ofstream(dir + "/text.yml") << "just some text\n";
+  // Found by tests/fuzz/fuzz_sgg2d_model: a top-level list made OpenCV's operator[] throw cv::Exception
+  // (`isMap()`), which escaped the loader; a header field of the wrong type read as 0.
+  std::ofstream(dir + "/list.yml") << "%YAML:1.0\n---\n- 1\n- 2\n";
+  std::ofstream(dir + "/typed.yml") << "%YAML:1.0\n---\nsgflow_format: sgflow-sgg2d-rtrees\nversion: one\nfeatures: 26\n";
+  // And one whose garbage made OpenCV's parser throw std::length_error (kept in the fuzz corpus).
+  const std::string corpus = std::string(SGFLOW_SOURCE_DIR) + "/tests/fuzz/corpus/fuzz_sgg2d_model/regression_parser_length_error.yml";
+  std::filesystem::copy_file(corpus, dir + "/length.yml", std::filesystem::copy_options::overwrite_existing);
   for (const auto& [file, expect] : std::vector<std::pair<std::string, std::string>>{
-           {"other.yml", "not an sgg2d random-trees model"}, {"future.yml", "version 99"}, {"text.yml", "text.yml"}}) {
+           {"other.yml", "not an sgg2d random-trees model"}, {"future.yml", "version 99"}, {"text.yml", "text.yml"},
+           {"list.yml", "not an sgg2d random-trees model"}, {"typed.yml", "version -1"}, {"length.yml", "not an OpenCV model file"}}) {
     try {
       (void)ForestClassifier::load(dir + "/" + file);
       ADD_FAILURE() << file << " was accepted";
@@ -117,6 +128,29 @@ TEST(Sgg2dLearned, TrainingSavingAndLoadingGiveTheSameVerdicts) {
   }
   EXPECT_GT(right, 500);
   EXPECT_THROW(ForestClassifier::train({}, {}, o), std::invalid_argument);
+
+  // Found by tests/fuzz/fuzz_sgg2d_model: OpenCV reads a forest whose split node lost its children, or
+  // whose class labels are gone, and its predict() then reads out of bounds. The loader refuses both.
+  const std::string text_path = ::testing::TempDir() + "/roundtrip.yml";
+  model->save(text_path, "test");
+  std::stringstream text;
+  text << std::ifstream(text_path).rdbuf();
+  const std::string good = text.str();
+  const std::size_t last_node = good.rfind("\n            -\n");  // the last tree's last node (a leaf)
+  ASSERT_NE(last_node, std::string::npos);
+  const std::size_t labels = good.find("   class_labels:");
+  ASSERT_NE(labels, std::string::npos);
+  for (const auto& [name, bad, expect] : std::vector<std::tuple<std::string, std::string, std::string>>{
+           {"childless.yml", good.substr(0, last_node + 1), "lack children"},
+           {"unlabelled.yml", good.substr(0, labels) + good.substr(good.find('\n', labels) + 1), "class_labels"}}) {
+    std::ofstream(::testing::TempDir() + "/" + name) << bad;
+    try {
+      (void)ForestClassifier::load(::testing::TempDir() + "/" + name);
+      ADD_FAILURE() << name << " was accepted";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(expect), std::string::npos) << name << ": " << e.what();
+    }
+  }
 }
 
 namespace {

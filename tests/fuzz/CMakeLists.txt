@@ -32,5 +32,9 @@ endforeach()
 sgflow_fuzz_harness(fuzz_scene_json SOURCES fuzz_scene_json.cpp
   LIBS sgflow_building_core sgflow_functional_core sgflow_atomic_core)
 sgflow_fuzz_harness(fuzz_taskography SOURCES fuzz_taskography.cpp LIBS sgflow_building_core)
+# The model files a stage reads: the detector's palette, the E-RGCN model and the 2DSGG random trees.
+sgflow_fuzz_harness(fuzz_palette SOURCES fuzz_palette.cpp LIBS sgflow_detectors)
+sgflow_fuzz_harness(fuzz_ergcn_model SOURCES fuzz_ergcn_model.cpp LIBS sgflow_ergcn_core)
+sgflow_fuzz_harness(fuzz_sgg2d_model SOURCES fuzz_sgg2d_model.cpp LIBS sgflow_relations)
 
 add_custom_target(sgflow_fuzz DEPENDS ${SGFLOW_FUZZ_HARNESSES})

@@ -13,7 +13,8 @@ cd "$(dirname "$0")/../.."
 build_dir=${SGFLOW_FUZZ_BUILD_DIR:-build-fuzz}
 total_seconds=${SGFLOW_FUZZ_SECONDS:-60}
 jobs=$(nproc)
-harnesses=(${SGFLOW_FUZZ_ONLY:-fuzz_graph_loader fuzz_set_overrides fuzz_pddl fuzz_dds_sample fuzz_mcap fuzz_scene_json fuzz_taskography})
+harnesses=(${SGFLOW_FUZZ_ONLY:-fuzz_graph_loader fuzz_set_overrides fuzz_pddl fuzz_dds_sample fuzz_mcap fuzz_scene_json fuzz_taskography
+  fuzz_palette fuzz_ergcn_model fuzz_sgg2d_model})
 
 start=$(date +%s)
 cmake -S . -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_COMPILER=clang++ \
