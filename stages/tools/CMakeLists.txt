@@ -100,6 +100,12 @@ if(SGFLOW_BUILD_TESTS)
   set_tests_properties(tools.eval_replan PROPERTIES PASS_REGULAR_EXPRESSION "task3_microwave +[0-9]+/1 ")
   add_test(NAME tools.eval_failures COMMAND sgflow_eval_cli failures --trials 1 --max-episodes 2 --no-single-view --no-ablation --scenes examples/scenes/tabletop/task1_stack.yaml ${small})
   set_tests_properties(tools.eval_failures PROPERTIES PASS_REGULAR_EXPRESSION "task1_stack +[0-9]+ ")
+  # A loop that cannot run (here an empty palette path) ends the evaluation at once, naming the stage,
+  # with exit 1; before, Table III printed 0 scenarios for every task and exited 0.
+  add_test(NAME tools.eval_failures_when_the_loop_cannot_run
+           COMMAND sh -c "$<TARGET_FILE:sgflow_eval_cli> failures --trials 1 --no-single-view --no-ablation --scenes examples/scenes/tabletop/task1_stack.yaml --set detect.palette= ; echo \"exit $?\"")
+  set_tests_properties(tools.eval_failures_when_the_loop_cannot_run PROPERTIES
+    PASS_REGULAR_EXPRESSION "the closed loop does not run: stage 'detect' \\(detector.segment\\): open failed.*exit 1")
   add_test(NAME tools.eval_diff_bench COMMAND sgflow_eval_cli diff-bench)
   set_tests_properties(tools.eval_diff_bench PROPERTIES PASS_REGULAR_EXPRESSION "10000 +12498 +200 +200 +100 +[0-9.]+")
   # sgflow eval dispatches a family's evaluation to its own command (sgflow eval atomic runs sgflow-eval-atomic).
@@ -118,7 +124,7 @@ if(SGFLOW_BUILD_TESTS)
            $<TARGET_FILE:sgflow_eval_cli> building --buildings 200 --taskography none)
   set_tests_properties(tools.eval_family_sigint_partial_table PROPERTIES
     PASS_REGULAR_EXPRESSION "symbolic +single-shot, full +generated +all +[0-9.]+%.*Paper 001 Table 1.*${partial}")
-  set(tools_planning_tests tools.eval_replan_sigint_partial_table tools.eval_family_sigint_partial_table tools.eval_replan tools.eval_failures tools.eval_diff_bench tools.eval_dispatches_to_the_family tools.eval_lists_the_families)
+  set(tools_planning_tests tools.eval_failures_when_the_loop_cannot_run tools.eval_replan_sigint_partial_table tools.eval_family_sigint_partial_table tools.eval_replan tools.eval_failures tools.eval_diff_bench tools.eval_dispatches_to_the_family tools.eval_lists_the_families)
   if(EXISTS ${PROJECT_SOURCE_DIR}/../shared/data/taskography)
     add_test(NAME tools.eval_taskography COMMAND sgflow_eval_cli taskography --sets tiny1 --limit 3)
     set_tests_properties(tools.eval_taskography PROPERTIES PASS_REGULAR_EXPRESSION "tiny1 +3 +100% +100%")

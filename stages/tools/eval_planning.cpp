@@ -243,6 +243,33 @@ struct EpisodeRun {
   std::vector<msg::UnifiedSceneGraph> truth;
 };
 
+// Episodes that did not run (the loop failed to open or stopped with an error). The first error ends
+// the evaluation at once when no episode has run yet (a bad --set or a missing file: every episode
+// would fail the same way); later ones are counted, and the evaluation exits 1 naming the first.
+struct EpisodeErrors {
+  int count = 0, ran = 0;
+  std::string first;
+  // False when the evaluation must stop now.
+  bool note(const EpisodeRun& r) {
+    if (r.ran) {
+      ++ran;
+      return true;
+    }
+    if (count++ == 0) first = r.error;
+    if (ran == 0) {
+      std::fprintf(stderr, "\nsgflow eval: the closed loop does not run: %s\n", r.error.c_str());
+      return false;
+    }
+    return true;
+  }
+  [[nodiscard]] int exit_code(const char* what) const {
+    if (count == 0) return 0;
+    std::fprintf(stderr, "sgflow eval %s: %d episodes did not run (the first: %s); the table counts only those that ran\n", what, count,
+                 first.c_str());
+    return 1;
+  }
+};
+
 // The closed loop exactly as graphs/tabletop_replan.yaml wires it, without its file outputs (views,
 // Graphviz, JSON lines) and with collectors on what the evaluation reads.
 std::string loop_yaml_unguarded(const std::string& path) {
@@ -407,6 +434,7 @@ int eval_replan(const LoopOptions& o0) {
   std::printf("Sensing profile %s; duplicate track ids merged by %s.\n", o.profile.c_str(), o.merge.c_str());
   std::printf("\n  %-26s %10s %12s %9s %12s %9s\n", "task", "planning", "replanning", "episodes", "mean replans", "errors");
   int total = 0, ok_total = 0;
+  EpisodeErrors failed;
   for (const auto& scene_file : o.scenes) {
     if (interrupted()) break;
     const tabletop::Scene scene = tabletop::load_scene(scene_file);
@@ -416,6 +444,7 @@ int eval_replan(const LoopOptions& o0) {
       progress.update(name + ": planning trials", static_cast<std::size_t>(t), static_cast<std::size_t>(o.trials));
       const EpisodeRun r = run_episode(episode(o, scene_file, o.seed + static_cast<std::uint64_t>(t), false));
       write_log(o, name + "_plan_" + std::to_string(t), r);
+      if (!failed.note(r)) return 1;
       if (!r.ran) ++errors;
       plan_ok += r.ran && succeeded(r) && !r.truth.empty() && goal_done(scene, r.truth.back());
       ++plan_n;
@@ -428,6 +457,7 @@ int eval_replan(const LoopOptions& o0) {
       const EpisodeRun r = run_episode(episode(o, scene_file, o.seed + 100000 + static_cast<std::uint64_t>(t), true));
       ++episodes;
       write_log(o, name + "_replan_" + std::to_string(t), r);
+      if (!failed.note(r)) return 1;
       if (!r.ran) ++errors;
       if (!r.ran || injected_failures(r) == 0) continue;
       ++re_n;
@@ -443,7 +473,7 @@ int eval_replan(const LoopOptions& o0) {
   }
   std::printf("\n  all: %d/%d (%.1f%%). Paper 000 Table I: planning 85-95%%, replanning 70-95%% per task; target >= 95%% on every task, both phases.\n",
               ok_total, total, total ? 100.0 * ok_total / total : 0.0);
-  return interrupted() ? interrupted_exit() : 0;
+  return interrupted() ? interrupted_exit() : failed.exit_code("replan");
 }
 
 int eval_failures(const LoopOptions& o0) {
@@ -469,14 +499,15 @@ int eval_failures(const LoopOptions& o0) {
               "single-view harsh R 0. Target: D = 100 and R >= 95 on every task, harsh included.\n",
               o.trials, o.p_failure);
   std::printf("Sensing profile %s; duplicate track ids merged by %s (the \"no E-RGCN\" setting merges none).\n", o.profile.c_str(), o.merge.c_str());
+  EpisodeErrors failed;
   for (const auto& st : settings) {
     if (interrupted()) break;
-    std::printf("\n  %s\n  %-26s %10s %14s %14s %14s %14s %9s\n", st.name.c_str(), "task", "scenarios", "sub-task D", "sub-task R", "final D", "final R",
-                "episodes");
+    std::printf("\n  %s\n  %-26s %10s %14s %14s %14s %14s %9s %7s\n", st.name.c_str(), "task", "scenarios", "sub-task D", "sub-task R", "final D", "final R",
+                "episodes", "errors");
     for (const auto& scene_file : o.scenes) {
       if (interrupted()) break;
       const std::string name = task_name(scene_file);
-      int sub_n = 0, sub_d = 0, sub_r = 0, fin_n = 0, fin_d = 0, fin_r = 0, episodes = 0;
+      int sub_n = 0, sub_d = 0, sub_r = 0, fin_n = 0, fin_d = 0, fin_r = 0, episodes = 0, errors = 0;
       const int cap = o.max_episodes > 0 ? o.max_episodes : 4 * o.trials;
       for (int t = 0; sub_n + fin_n < o.trials && t < cap && !interrupted(); ++t) {
         progress.update(st.name + ", " + name + ": scenarios (episode " + std::to_string(t + 1) + ")", static_cast<std::size_t>(sub_n + fin_n),
@@ -487,7 +518,11 @@ int eval_failures(const LoopOptions& o0) {
         const EpisodeRun r = run_episode(e);
         ++episodes;
         write_log(o, name + "_" + (st.single_view ? "single" : st.merge ? "multi" : "noergcn") + "_" + std::to_string(t), r);
-        if (!r.ran) continue;
+        if (!failed.note(r)) return 1;
+        if (!r.ran) {
+          ++errors;
+          continue;
+        }
         std::map<std::uint32_t, const msg::UnifiedSceneGraph*> truth_at;
         for (const auto& g : r.truth) truth_at[g.step] = &g;
         const std::size_t n = std::min(r.expectations.size(), r.reports.size());
@@ -538,12 +573,12 @@ int eval_failures(const LoopOptions& o0) {
         else std::snprintf(buf, sizeof buf, "%5.1f (%d/%d)", 100.0 * a / b, a, b);
         return std::string(buf);
       };
-      std::printf("  %-26s %10d %14s %14s %14s %14s %9d\n", name.c_str(), sub_n + fin_n, pct(sub_d, sub_n).c_str(), pct(sub_r, sub_n).c_str(),
-                  pct(fin_d, fin_n).c_str(), pct(fin_r, fin_n).c_str(), episodes);
+      std::printf("  %-26s %10d %14s %14s %14s %14s %9d %7d\n", name.c_str(), sub_n + fin_n, pct(sub_d, sub_n).c_str(), pct(sub_r, sub_n).c_str(),
+                  pct(fin_d, fin_n).c_str(), pct(fin_r, fin_n).c_str(), episodes, errors);
       std::fflush(stdout);
     }
   }
-  return interrupted() ? interrupted_exit() : 0;
+  return interrupted() ? interrupted_exit() : failed.exit_code("failures");
 }
 
 int eval_diff_bench() {
