@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <random>
 #include <stdexcept>
 
@@ -133,9 +134,30 @@ void finish_sweep(const SweepPoints& sweep, std::map<std::string, ClassObservati
     const double lo = quantile(zs, 0.02), hi = quantile(zs, 0.98);
     // An instance that reaches down to the table stands on it (the detector's rule: its foreground cut).
     obs.heights.push_back(hi - (lo < 0.010 ? 0.0 : lo));
-    Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
-    for (const auto& p : pts) cov += (p.head<2>() - mean) * (p.head<2>() - mean).transpose();
-    const double angle = 0.5 * std::atan2(2 * cov(0, 1), cov(0, 0) - cov(1, 1));
+    // The footprint's axes: those of the points' bounding rectangle of least area, over yaw 0..89
+    // degrees in steps of 1 (on at most 2000 of the points); its extents: the 2-98 % range of all the
+    // points along them. The principal axes of the visible points (the top and one or two faces) lean
+    // towards a box's diagonal: they measured the 0.32 x 0.40 m microwave 0.47 m long. (Trimmed ranges
+    // would not do for choosing the axes: a turned rectangle loses its corners to the trim.)
+    std::vector<Eigen::Vector2d> flat;
+    const std::size_t step = std::max<std::size_t>(1, pts.size() / 2000);
+    for (std::size_t q = 0; q < pts.size(); q += step) flat.push_back(pts[q].head<2>() - mean);
+    double angle = 0, best = std::numeric_limits<double>::infinity();
+    for (int deg = 0; deg < 90; ++deg) {
+      const double t = deg * M_PI / 180.0, c = std::cos(t), sn = std::sin(t);
+      double a_lo = 1e9, a_hi = -1e9, b_lo = 1e9, b_hi = -1e9;
+      for (const auto& q : flat) {
+        const double a = c * q.x() + sn * q.y(), b = -sn * q.x() + c * q.y();
+        a_lo = std::min(a_lo, a);
+        a_hi = std::max(a_hi, a);
+        b_lo = std::min(b_lo, b);
+        b_hi = std::max(b_hi, b);
+      }
+      if ((a_hi - a_lo) * (b_hi - b_lo) < best) {
+        best = (a_hi - a_lo) * (b_hi - b_lo);
+        angle = t;
+      }
+    }
     const Eigen::Vector2d ax(std::cos(angle), std::sin(angle)), ay(-std::sin(angle), std::cos(angle));
     std::vector<double> a, b;
     for (const auto& p : pts) {

@@ -82,9 +82,10 @@ TEST(PaletteCalibration, RecoversColoursSharesAndSizesAndLeavesOutWhatItNeverSaw
   ASSERT_EQ(two.mix.size(), 2u);
   EXPECT_NEAR(two.mix[0], 0.7, 1e-9);
   // Its points span x from -0.199 (the side row's first pixel) to -0.1045 m and y from 0.0398 to
-  // 0.095 m, less the 2 % trimmed at each end; 5 cm tall from the table.
+  // 0.095 m; the 2 % trimmed at each end leave x from -0.19 (the first column) to -0.1045; 5 cm tall
+  // from the table.
   EXPECT_NEAR(two.size.z(), 0.05, 0.002);
-  EXPECT_NEAR(two.size.x(), 0.0945, 0.008);
+  EXPECT_NEAR(two.size.x(), 0.0855, 0.003);
   EXPECT_NEAR(two.size.y(), 0.0552, 0.008);
   const auto& grey = p.classes[1];
   ASSERT_EQ(grey.colors.size(), 1u);
@@ -116,4 +117,34 @@ TEST(PaletteCalibration, AnOpenDoorGivesColoursButNoSizeAndAFrameWithoutMasksIsR
   msg::RgbdFrame bare = frame(0);
   bare.instance_mask.clear();
   EXPECT_THROW(observe_frame(bare, label_of, {}, {}, seen, points), std::invalid_argument);
+}
+
+// A box seen from one side, turned 30 degrees: its top and the two faces towards the camera. The
+// principal axes of such points lean towards the diagonal (the 0.32 x 0.40 m microwave measured 0.47 m
+// long that way); the least-area rectangle finds the box's own axes.
+TEST(PaletteCalibration, ABoxSeenFromOneSideGetsItsOwnFootprintNotItsDiagonal) {
+  const double L = 0.40, W = 0.32, H = 0.26, t = 30 * M_PI / 180;
+  std::vector<Eigen::Vector3d> pts;
+  auto add = [&](double u, double v, double z) {
+    pts.emplace_back(0.6 + std::cos(t) * u - std::sin(t) * v, 0.1 + std::sin(t) * u + std::cos(t) * v, z);
+  };
+  for (int i = 0; i <= 40; ++i) {
+    for (int j = 0; j <= 32; ++j) add(-L / 2 + L * i / 40, -W / 2 + W * j / 32, H);  // the top
+    for (int k = 0; k <= 26; ++k) add(-L / 2 + L * i / 40, -W / 2, H * k / 26);     // a long face
+  }
+  for (int j = 0; j <= 32; ++j) {
+    for (int k = 0; k <= 26; ++k) add(L / 2, -W / 2 + W * j / 32, H * k / 26);  // a short face
+  }
+  SweepPoints sweep;
+  sweep.of["box_1"] = {"box", pts};
+  std::map<std::string, ClassObservations> seen;
+  finish_sweep(sweep, seen);
+  ASSERT_EQ(seen["box"].e1.size(), 1u);
+  // The 2-98 % range: between 96 % of each side (points evenly spread) and all of it (the faces' points
+  // lie on the sides' ends).
+  EXPECT_GE(seen["box"].e1[0], 0.955 * L);
+  EXPECT_LE(seen["box"].e1[0], 1.005 * L);
+  EXPECT_GE(seen["box"].e2[0], 0.955 * W);
+  EXPECT_LE(seen["box"].e2[0], 1.005 * W);
+  EXPECT_NEAR(seen["box"].heights[0], H, 0.01);
 }
