@@ -30,7 +30,10 @@ stages:
       actions: {from: sequencer.actions, feedback: true}
   detect:
     type: detector.segment
-    params: {palette: ../examples/models/tabletop_palette.yaml}
+    # Colours and sizes measured on rendered training episodes (`sgflow train palette`, stages/detector);
+    # the catalogue's own albedos and sizes: ../examples/models/tabletop_palette.yaml. With
+    # world.profile=realistic use ../examples/models/tabletop_palette_calibrated_realistic.yaml.
+    params: {palette: ../examples/models/tabletop_palette_calibrated.yaml}
     inputs:
       frames: world.frames
   track:

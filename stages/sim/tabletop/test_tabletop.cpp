@@ -818,7 +818,7 @@ TEST(TabletopStage, TheMainJobsClosedLoopGivesTheSameWorldOutputsWithSeveralWork
 // and seed). Before, the open door became microwave_2 after the first step; now its state reaches G* as
 // the microwave's attribute. (A lemon seen as a yellow block in one view still becomes yellow_block_1:
 // printed, not asserted.)
-TEST(TabletopStage, TheMainJobsSceneGraphsHoldOneMicrowaveWithItsDoorState) {
+TEST(TabletopStage, TheMainJobsSceneGraphsHoldOneMicrowaveWithItsDoorStateAndNoPhantom) {
   const std::string file = std::string(SGFLOW_SOURCE_DIR) + "/graphs/tabletop_replan.yaml";
   YAML::Node g = YAML::LoadFile(file);
   for (const char* id : {"log", "reports", "draw", "graphs"}) ASSERT_TRUE(g["stages"].remove(id)) << id;
@@ -853,10 +853,11 @@ TEST(TabletopStage, TheMainJobsSceneGraphsHoldOneMicrowaveWithItsDoorState) {
       open_seen = open_seen || (n.class_name == "microwave" && n.attributes == std::vector<std::string>{"open"});
     }
     EXPECT_LE(in_graph["microwave"], in_world["microwave"]) << "G* #" << k << ": the open door made a second microwave";
+    // No phantom instance (issue 18): no class has more nodes than the world has objects of it. With
+    // the catalogue palette the lemon, seen as a yellow block in one view, was also yellow_block_1 in
+    // every G*; the calibrated palette the main job uses gives it the lemon's measured colours.
     for (const auto& [cls, n] : in_graph) {
-      // A look-alike seen as another class in one view still becomes a node of that class (the tracker's
-      // relabel_distance, off by default, removes it at a cost: stages/tracker/README.md).
-      if (n > in_world[cls]) std::printf("G* #%zu: %d nodes of class %s, %d in the world\n", k, n, cls.c_str(), in_world[cls]);
+      EXPECT_LE(n, in_world[cls]) << "G* #" << k << ": " << n << " nodes of class " << cls << ", " << in_world[cls] << " in the world";
     }
   }
   EXPECT_TRUE(open_seen) << "no G* knew the microwave's door was open";
