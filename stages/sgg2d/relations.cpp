@@ -18,7 +18,7 @@ constexpr int kVersion = 1;
 // OpenCV 4.6's RTrees::read trusts the file: a split node without its two children, a class index past
 // the labels or a missing `class_labels` give a forest whose predict() reads out of bounds (found by
 // tests/fuzz/fuzz_sgg2d_model). So the model section is checked against what `sgflow train sgg2d` writes
-// (kFeatures ordered inputs, a categorical response with one label per relation, trees in pre-order
+// (kFeatures ordered inputs, a categorical response labelled by relation indices, trees in pre-order
 // where a node with `splits` is followed by its two sub-trees) before OpenCV reads it. Throws a reason.
 void check_forest_section(const cv::FileNode& m) {
   auto fail = [](const std::string& why) { throw std::runtime_error("the model section " + why); };
@@ -55,11 +55,13 @@ void check_forest_section(const cv::FileNode& m) {
   const auto cat_ofs = ints(m, "cat_ofs", false);
   if (cat_ofs.size() % 2 != 0 || std::any_of(cat_ofs.begin(), cat_ofs.end(), [](int v) { return v != 0; })) fail("has categorical inputs");
   if (!m["cat_map"].empty()) fail("has categorical inputs");
+  // The relations the training data had (a small training set may lack some): ascending relation indices.
   const auto labels = ints(m, "class_labels", true);
-  if (labels.size() != kRelations.size()) fail("has " + std::to_string(labels.size()) + " class labels for " + std::to_string(relations) + " relations");
-  for (int k = 0; k < relations; ++k) {
-    if (labels[static_cast<std::size_t>(k)] != k) fail("has unexpected class labels");
+  if (labels.empty()) fail("has no class_labels");
+  for (std::size_t k = 0; k < labels.size(); ++k) {
+    if (labels[k] < 0 || labels[k] >= relations || (k > 0 && labels[k] <= labels[k - 1])) fail("has class labels that are not relation indices");
   }
+  const int classes = static_cast<int>(labels.size());
   if (const cv::FileNode ms = m["missing_subst"]; !ms.empty() && (!ms.isSeq() || ms.size() != static_cast<std::size_t>(kFeatures + 1))) {
     fail("has a missing_subst of the wrong size");
   }
@@ -74,7 +76,7 @@ void check_forest_section(const cv::FileNode& m) {
       --open;
       if (!node.isMap() || (!node["value"].isReal() && !node["value"].isInt())) fail("has a node without a value");
       const int cls = integer(node, "norm_class_idx");
-      if (cls < 0 || cls >= relations) fail("has a node of class " + std::to_string(cls));
+      if (cls < 0 || cls >= classes) fail("has a node of class " + std::to_string(cls) + " of " + std::to_string(classes));
       const cv::FileNode splits = node["splits"];
       if (splits.empty()) continue;
       if (!splits.isSeq() || splits.size() == 0) fail("has a node with malformed splits");
