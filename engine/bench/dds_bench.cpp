@@ -103,42 +103,70 @@ sgflow::RunResult run_split(const std::string& graph, const std::string& local, 
   return r;
 }
 
-void BM_SgflowDds_PingPong(benchmark::State& state) {
-  const auto bytes = state.range(0);
+// One run of a figure: its p50 and p99 (us) or frames per second, or why it failed.
+struct Figure {
+  double p50_us = 0, p99_us = 0, frames_per_s = 0;
+  std::string error;  // empty when it ran
+};
+
+Figure sgflow_pingpong(std::int64_t bytes) {
   const std::string graph = write_graph(
       "name: dds_pingpong\ndds: {max_message_bytes: " + std::to_string(kMaxMessage) + "}\nstages:\n"
       "  ping: {type: core.ping, partition: local, params: {count: " + std::to_string(kRoundTrips) + ", bytes: " + std::to_string(bytes) +
       ", warmup: 20}, inputs: {echo: {from: echo.out, feedback: true}}}\n"
       "  echo: {type: core.tee, partition: remote, inputs: {in: ping.out}}\n");
-  for (auto _ : state) {
-    auto r = run_split(graph, "local", "remote");
-    if (r.outcome != sgflow::RunResult::Outcome::kCompleted) {
-      state.SkipWithError(r.error.c_str());
-      break;
-    }
-    const auto& c = r.stage("ping")->counters;
-    state.counters["rtt_p50_us"] = static_cast<double>(c.at("rtt_p50_ns")) / 1000.0;
-    state.counters["rtt_p99_us"] = static_cast<double>(c.at("rtt_p99_ns")) / 1000.0;
-  }
+  Figure f;
+  auto r = run_split(graph, "local", "remote");
   std::filesystem::remove(graph);
+  if (r.outcome != sgflow::RunResult::Outcome::kCompleted) {
+    f.error = r.error.empty() ? "the run failed" : r.error;
+    return f;
+  }
+  const auto& c = r.stage("ping")->counters;
+  f.p50_us = static_cast<double>(c.at("rtt_p50_ns")) / 1000.0;
+  f.p99_us = static_cast<double>(c.at("rtt_p99_ns")) / 1000.0;
+  return f;
 }
 
-void BM_SgflowDds_Throughput1MiB(benchmark::State& state) {
+void BM_SgflowDds_PingPong(benchmark::State& state) {
+  for (auto _ : state) {
+    const Figure f = sgflow_pingpong(state.range(0));
+    if (!f.error.empty()) {
+      state.SkipWithError(f.error.c_str());
+      break;
+    }
+    state.counters["rtt_p50_us"] = f.p50_us;
+    state.counters["rtt_p99_us"] = f.p99_us;
+  }
+}
+
+Figure sgflow_stream() {
   const std::string graph = write_graph(
       "name: dds_stream\ndds: {max_message_bytes: " + std::to_string(kMaxMessage) + "}\nstages:\n"
       "  frames: {type: core.payload, partition: local, params: {count: " + std::to_string(kFrames) + ", bytes: 1048576}}\n"
       "  sink: {type: core.tee, partition: remote, inputs: {in: frames.out}}\n");
+  Figure f;
+  auto r = run_split(graph, "local", "remote");
+  std::filesystem::remove(graph);
+  if (r.outcome != sgflow::RunResult::Outcome::kCompleted) {
+    f.error = r.error.empty() ? "the run failed" : r.error;
+    return f;
+  }
+  // The local run ends when the last frame and the end-of-stream were acknowledged.
+  f.frames_per_s = kFrames / r.wall_seconds;
+  return f;
+}
+
+void BM_SgflowDds_Throughput1MiB(benchmark::State& state) {
   for (auto _ : state) {
-    auto r = run_split(graph, "local", "remote");
-    if (r.outcome != sgflow::RunResult::Outcome::kCompleted) {
-      state.SkipWithError(r.error.c_str());
+    const Figure f = sgflow_stream();
+    if (!f.error.empty()) {
+      state.SkipWithError(f.error.c_str());
       break;
     }
-    // The local run ends when the last frame and the end-of-stream were acknowledged.
-    state.counters["frames_per_s"] = kFrames / r.wall_seconds;
-    state.counters["MiB_per_s"] = kFrames / r.wall_seconds;
+    state.counters["frames_per_s"] = f.frames_per_s;
+    state.counters["MiB_per_s"] = f.frames_per_s;
   }
-  std::filesystem::remove(graph);
 }
 
 // ---------------------------------------------------------------------------------------------------
@@ -207,6 +235,12 @@ struct Arrivals : dds::DataReaderListener {
     cv.wait(lock, [&] { return pending > 0; });
     --pending;
   }
+  bool wait_for(std::chrono::milliseconds timeout) {
+    std::unique_lock lock(m);
+    if (!cv.wait_for(lock, timeout, [&] { return pending > 0; })) return false;
+    --pending;
+    return true;
+  }
 };
 
 template <class Endpoint, class Status>
@@ -241,59 +275,186 @@ int raw_peer(const std::string& mode, const std::string& prefix, int count) {
   return 0;
 }
 
-void BM_RawDds_PingPong(benchmark::State& state) {
-  const auto bytes = static_cast<std::size_t>(state.range(0));
-  for (auto _ : state) {
-    const std::string prefix = "rawbench/" + random_id();
-    const int total = kRoundTrips + 20;
-    const pid_t child = spawn({self_exe(), "bench", "--sgflow_raw_peer=echo:" + prefix + ":" + std::to_string(total)});
-    std::vector<std::int64_t> rtt;
-    {
-      Raw raw;
-      Arrivals arrivals;
-      auto* out = raw.writer(raw.topic(prefix + "/ping"));
-      auto* in = raw.reader(raw.topic(prefix + "/pong"), &arrivals);
-      wait_matched<dds::DataWriter, dds::PublicationMatchedStatus>(out);
-      wait_matched<dds::DataReader, dds::SubscriptionMatchedStatus>(in);
-      fastddsgen_ref::msg::Blob blob, back;
-      blob.bytes().assign(bytes, 0x5A);
-      dds::SampleInfo info;
-      for (int i = 0; i < total; ++i) {
-        const auto t0 = Clock::now();
-        while (!out->write(&blob)) {}
-        for (bool got = false; !got;) {
-          arrivals.wait();
-          while (in->take_next_sample(&back, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) got = got || info.valid_data;
+Figure raw_pingpong(std::size_t bytes) {
+  const std::string prefix = "rawbench/" + random_id();
+  const int total = kRoundTrips + 20;
+  const pid_t child = spawn({self_exe(), "bench", "--sgflow_raw_peer=echo:" + prefix + ":" + std::to_string(total)});
+  std::vector<std::int64_t> rtt;
+  {
+    Raw raw;
+    Arrivals arrivals;
+    auto* out = raw.writer(raw.topic(prefix + "/ping"));
+    auto* in = raw.reader(raw.topic(prefix + "/pong"), &arrivals);
+    wait_matched<dds::DataWriter, dds::PublicationMatchedStatus>(out);
+    wait_matched<dds::DataReader, dds::SubscriptionMatchedStatus>(in);
+    fastddsgen_ref::msg::Blob blob, back;
+    blob.bytes().assign(bytes, 0x5A);
+    dds::SampleInfo info;
+    bool silent = false;
+    for (int i = 0; i < total && !silent; ++i) {
+      const auto t0 = Clock::now();
+      while (!out->write(&blob)) {}
+      for (bool got = false; !got;) {
+        if (!arrivals.wait_for(std::chrono::seconds(1))) {
+          // The echo's reader may have matched this writer only after a first ping went out (both
+          // volatile: that ping is lost): during the warm-up, send again; later, give up.
+          if (i >= 20) {
+            silent = true;
+            break;
+          }
+          while (!out->write(&blob)) {}
+          continue;
         }
-        if (i >= 20) rtt.push_back(std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count());
+        while (in->take_next_sample(&back, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) got = got || info.valid_data;
       }
+      if (i >= 20 && !silent) rtt.push_back(std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count());
     }
-    reap(child);
-    std::sort(rtt.begin(), rtt.end());
-    state.counters["rtt_p50_us"] = static_cast<double>(rtt[rtt.size() / 2]) / 1000.0;
-    state.counters["rtt_p99_us"] = static_cast<double>(rtt[rtt.size() * 99 / 100]) / 1000.0;
   }
+  Figure f;
+  if (reap(child) != 0) f.error = "the raw echo failed";
+  if (rtt.size() != static_cast<std::size_t>(kRoundTrips)) f.error = "the raw echo stopped answering";
+  if (rtt.empty()) {
+    f.error = "no round trip was measured";
+    return f;
+  }
+  std::sort(rtt.begin(), rtt.end());
+  f.p50_us = static_cast<double>(rtt[rtt.size() / 2]) / 1000.0;
+  f.p99_us = static_cast<double>(rtt[rtt.size() * 99 / 100]) / 1000.0;
+  return f;
+}
+
+void BM_RawDds_PingPong(benchmark::State& state) {
+  for (auto _ : state) {
+    const Figure f = raw_pingpong(static_cast<std::size_t>(state.range(0)));
+    state.counters["rtt_p50_us"] = f.p50_us;
+    state.counters["rtt_p99_us"] = f.p99_us;
+  }
+}
+
+Figure raw_stream() {
+  const std::string prefix = "rawbench/" + random_id();
+  const pid_t child = spawn({self_exe(), "bench", "--sgflow_raw_peer=sink:" + prefix + ":" + std::to_string(kFrames)});
+  double seconds = 0;
+  {
+    Raw raw;
+    auto* out = raw.writer(raw.topic(prefix + "/ping"));
+    wait_matched<dds::DataWriter, dds::PublicationMatchedStatus>(out);
+    fastddsgen_ref::msg::Blob blob;
+    blob.bytes().assign(1u << 20, 0x5A);
+    const auto t0 = Clock::now();
+    for (int i = 0; i < kFrames; ++i) while (!out->write(&blob)) {}
+    out->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(10, 0));
+    seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  }
+  Figure f;
+  if (reap(child) != 0) f.error = "the raw sink failed";
+  f.frames_per_s = kFrames / seconds;
+  return f;
 }
 
 void BM_RawDds_Throughput1MiB(benchmark::State& state) {
   for (auto _ : state) {
-    const std::string prefix = "rawbench/" + random_id();
-    const pid_t child = spawn({self_exe(), "bench", "--sgflow_raw_peer=sink:" + prefix + ":" + std::to_string(kFrames)});
-    double seconds = 0;
-    {
-      Raw raw;
-      auto* out = raw.writer(raw.topic(prefix + "/ping"));
-      wait_matched<dds::DataWriter, dds::PublicationMatchedStatus>(out);
-      fastddsgen_ref::msg::Blob blob;
-      blob.bytes().assign(1u << 20, 0x5A);
-      const auto t0 = Clock::now();
-      for (int i = 0; i < kFrames; ++i) while (!out->write(&blob)) {}
-      out->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(10, 0));
-      seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    const Figure f = raw_stream();
+    state.counters["frames_per_s"] = f.frames_per_s;
+    state.counters["MiB_per_s"] = f.frames_per_s;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------------
+// Interleaved: sgflow, raw, sgflow, raw, ... for --sgflow_dds_rounds rounds (default 5), so both see the
+// same machine; each round's figures and their distribution over the rounds go to stderr, the medians
+// over the rounds (and their ratio sgflow / raw) are the counters.
+
+int g_rounds = 5;
+
+struct Spread {
+  double median = 0, min = 0, max = 0;
+};
+
+Spread spread(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  if (v.empty()) return {};
+  const std::size_t n = v.size();
+  const double median = n % 2 == 1 ? v[n / 2] : (v[n / 2 - 1] + v[n / 2]) / 2;
+  return {median, v.front(), v.back()};
+}
+
+std::string spread_text(const Spread& s, const char* unit) {
+  char buffer[96];
+  std::snprintf(buffer, sizeof buffer, "%9.1f %s [%.1f, %.1f]", s.median, unit, s.min, s.max);
+  return buffer;
+}
+
+void BM_DdsInterleaved_PingPong(benchmark::State& state) {
+  const auto bytes = state.range(0);
+  for (auto _ : state) {
+    std::vector<double> sg50, sg99, raw50, raw99, ratio50, ratio99;
+    for (int round = 0; round < g_rounds; ++round) {
+      const Figure s = sgflow_pingpong(bytes);
+      if (!s.error.empty()) {
+        state.SkipWithError(s.error.c_str());
+        return;
+      }
+      const Figure r = raw_pingpong(static_cast<std::size_t>(bytes));
+      if (!r.error.empty()) {
+        state.SkipWithError(r.error.c_str());
+        return;
+      }
+      sg50.push_back(s.p50_us);
+      sg99.push_back(s.p99_us);
+      raw50.push_back(r.p50_us);
+      raw99.push_back(r.p99_us);
+      ratio50.push_back(s.p50_us / r.p50_us);
+      ratio99.push_back(s.p99_us / r.p99_us);
+      std::fprintf(stderr, "[dds ping-pong %lld B] round %d/%d: sgflow p50 %.1f p99 %.1f us | raw p50 %.1f p99 %.1f us | ratio p50 %.2fx p99 %.2fx\n",
+                   static_cast<long long>(bytes), round + 1, g_rounds, s.p50_us, s.p99_us, r.p50_us, r.p99_us, ratio50.back(), ratio99.back());
     }
-    reap(child);
-    state.counters["frames_per_s"] = kFrames / seconds;
-    state.counters["MiB_per_s"] = kFrames / seconds;
+    const Spread s50 = spread(sg50), s99 = spread(sg99), r50 = spread(raw50), r99 = spread(raw99);
+    const Spread q50 = spread(ratio50), q99 = spread(ratio99);
+    std::fprintf(stderr,
+                 "[dds ping-pong %lld B] over %d rounds, median [min, max]:\n"
+                 "  p50: sgflow %s  raw %s  ratio of medians %.2fx, per-round ratio %.2fx [%.2f, %.2f]\n"
+                 "  p99: sgflow %s  raw %s  ratio of medians %.2fx, per-round ratio %.2fx [%.2f, %.2f]\n",
+                 static_cast<long long>(bytes), g_rounds, spread_text(s50, "us").c_str(), spread_text(r50, "us").c_str(), s50.median / r50.median,
+                 q50.median, q50.min, q50.max, spread_text(s99, "us").c_str(), spread_text(r99, "us").c_str(), s99.median / r99.median, q99.median,
+                 q99.min, q99.max);
+    state.counters["rounds"] = g_rounds;
+    state.counters["sgflow_p50_us"] = s50.median;
+    state.counters["raw_p50_us"] = r50.median;
+    state.counters["p50_ratio"] = s50.median / r50.median;
+    state.counters["sgflow_p99_us"] = s99.median;
+    state.counters["raw_p99_us"] = r99.median;
+    state.counters["p99_ratio"] = s99.median / r99.median;
+  }
+}
+
+void BM_DdsInterleaved_Throughput1MiB(benchmark::State& state) {
+  for (auto _ : state) {
+    std::vector<double> sg, raw, ratio;
+    for (int round = 0; round < g_rounds; ++round) {
+      const Figure s = sgflow_stream();
+      if (!s.error.empty()) {
+        state.SkipWithError(s.error.c_str());
+        return;
+      }
+      const Figure r = raw_stream();
+      if (!r.error.empty()) {
+        state.SkipWithError(r.error.c_str());
+        return;
+      }
+      sg.push_back(s.frames_per_s);
+      raw.push_back(r.frames_per_s);
+      ratio.push_back(s.frames_per_s / r.frames_per_s);
+      std::fprintf(stderr, "[dds 1 MiB stream] round %d/%d: sgflow %.0f frames/s | raw %.0f frames/s | ratio %.2fx\n", round + 1, g_rounds,
+                   s.frames_per_s, r.frames_per_s, ratio.back());
+    }
+    const Spread s = spread(sg), r = spread(raw), q = spread(ratio);
+    std::fprintf(stderr, "[dds 1 MiB stream] over %d rounds, median [min, max]: sgflow %s  raw %s  ratio of medians %.2fx, per-round ratio %.2fx [%.2f, %.2f]\n",
+                 g_rounds, spread_text(s, "frames/s").c_str(), spread_text(r, "frames/s").c_str(), s.median / r.median, q.median, q.min, q.max);
+    state.counters["rounds"] = g_rounds;
+    state.counters["sgflow_frames_per_s"] = s.median;
+    state.counters["raw_frames_per_s"] = r.median;
+    state.counters["ratio"] = s.median / r.median;
   }
 }
 
@@ -303,10 +464,32 @@ BENCHMARK(BM_SgflowDds_PingPong)->Arg(64)->Arg(64 << 10)->Arg(1 << 20)->Arg(4 <<
 BENCHMARK(BM_RawDds_PingPong)->Arg(64)->Arg(64 << 10)->Arg(1 << 20)->Arg(4 << 20)->ArgName("bytes")->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SgflowDds_Throughput1MiB)->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RawDds_Throughput1MiB)->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DdsInterleaved_PingPong)->Arg(64)->Arg(64 << 10)->Arg(1 << 20)->Arg(4 << 20)->ArgName("bytes")->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DdsInterleaved_Throughput1MiB)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 /// `sgflow bench --sgflow_raw_peer=MODE:PREFIX:COUNT` runs the raw peer process (for the benchmarks above).
-int maybe_run_raw_peer(int argc, char** argv, bool& handled) {
+/// `--sgflow_dds_rounds=N` (taken out of argv) sets the interleaved benchmarks' rounds; returns 2 when
+/// N is not a number from 1 to 1000.
+int maybe_run_raw_peer(int& argc, char** argv, bool& handled) {
   handled = false;
+  const std::string rounds_flag = "--sgflow_dds_rounds=";
+  for (int i = 1; i < argc;) {
+    const std::string arg = argv[i];
+    if (arg.rfind(rounds_flag, 0) != 0) {
+      ++i;
+      continue;
+    }
+    const std::string value = arg.substr(rounds_flag.size());
+    if (value.empty() || value.size() > 4 || value.find_first_not_of("0123456789") != std::string::npos || std::stoi(value) < 1 ||
+        std::stoi(value) > 1000) {
+      std::fprintf(stderr, "sgflow bench: --sgflow_dds_rounds wants a number from 1 to 1000, not '%s'\n", value.c_str());
+      handled = true;
+      return 2;
+    }
+    g_rounds = std::stoi(value);
+    for (int j = i; j + 1 < argc; ++j) argv[j] = argv[j + 1];
+    --argc;
+  }
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     const std::string flag = "--sgflow_raw_peer=";

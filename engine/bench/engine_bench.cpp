@@ -543,7 +543,7 @@ BENCHMARK(BM_Baseline_Throughput)->Iterations(3)->UseManualTime()->Unit(benchmar
 BENCHMARK(BM_Sgflow_LoadValidate200)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Baseline_YamlParse200)->Unit(benchmark::kMillisecond);
 
-int maybe_run_raw_peer(int argc, char** argv, bool& handled);  // dds_bench.cpp
+int maybe_run_raw_peer(int& argc, char** argv, bool& handled);  // dds_bench.cpp
 
 int run_engine_benchmarks(int argc, char** argv) {
   bool raw_peer = false;

@@ -586,7 +586,12 @@ int run_command(int argc, char** argv) {
             "4 MiB payloads, small-message throughput through a 2-stage chain, load+validate of a generated\n"
             "200-stage graph; each beside a hand-written std::thread + mutex/condition-variable baseline doing the\n"
             "same work. Recording (Frames: MCAP writes beside write(2)); replay (Replay: core.replay at rate max\n"
-            "beside an in-memory source). Every Google Benchmark flag is accepted; see --benchmark_list_tests.\n\n%s\n",
+            "beside an in-memory source). DDS (Dds: two processes over shared memory): a ping-pong at 64 B, 64 KiB,\n"
+            "1 MiB and 4 MiB and a stream of 1 MiB frames, each beside raw Fast DDS with the same QoS;\n"
+            "DdsInterleaved runs them as sgflow, raw, sgflow, raw, ... and prints each round's p50/p99 (or\n"
+            "frames/s) and their median [min, max] over the rounds, with the ratio sgflow/raw, on stderr.\n"
+            "Every Google Benchmark flag is accepted; see --benchmark_list_tests.\n\n"
+            "  --sgflow_dds_rounds=N  rounds of the DdsInterleaved benchmarks (1-1000, default 5)\n\n%s\n",
             sgflow::exit_code::kHelpFooter);
         return 0;
       }
