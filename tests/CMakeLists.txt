@@ -163,6 +163,7 @@ set_tests_properties(schema.graphs PROPERTIES LABELS graphs SKIP_RETURN_CODE 77)
 
 # Split pipelines over Fast DDS (shared memory and loopback only).
 add_executable(test_dds dds/test_dds.cpp)
+set_source_files_properties(dds/test_dds.cpp PROPERTIES INCLUDE_DIRECTORIES ${PROJECT_SOURCE_DIR}/engine/src)  # decode_dds_sample
 target_link_libraries(test_dds PRIVATE sgflow::sdk sgflow::msgs GTest::gtest_main fastrtps fastcdr)
 target_compile_definitions(test_dds PRIVATE SGFLOW_BINARY="$<TARGET_FILE:sgflow_cli>" SGFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_dds sgflow_core sgflow_cli)

@@ -42,6 +42,27 @@ using eprosima::fastcdr::Cdr;
 using eprosima::fastcdr::FastBuffer;
 using Clock = std::chrono::steady_clock;
 
+namespace {
+
+// A payload of the pool that only the pool owns is decoded into again; else a new one, kept when the
+// pool has room. use_count() == 1 means no packet shares it and none can start to (copies are made
+// from an owner); the fence orders this thread's writes after the last owner's reads, which happened
+// before its release of the count.
+std::shared_ptr<const void> decode_reusing(const TypeInfo& type, Cdr& cdr, DdsPayloadPool& pool) {
+  for (const auto& p : pool.kept) {
+    if (p.use_count() != 1) continue;
+    std::atomic_thread_fence(std::memory_order_acquire);
+    // The pool's payloads were made (not const) by wire_read: writing them is writing a T.
+    type.wire_read_into(const_cast<void*>(p.get()), cdr);
+    return p;
+  }
+  std::shared_ptr<const void> fresh = type.wire_read(cdr);
+  if (pool.kept.size() < DdsPayloadPool::kKept) pool.kept.push_back(fresh);
+  return fresh;
+}
+
+}  // namespace
+
 void decode_dds_sample(const TypeInfo& type, char* data, std::size_t size, DdsSample& out) {
   FastBuffer buffer(data, size);
   Cdr cdr(buffer, Cdr::DEFAULT_ENDIAN, Cdr::DDS_CDR);
@@ -53,7 +74,8 @@ void decode_dds_sample(const TypeInfo& type, char* data, std::size_t size, DdsSa
   out.end_of_stream = eos == 1;
   out.packet.type = &type;
   if (!out.end_of_stream && type.wire_read == nullptr) throw std::runtime_error("the type has no wire format");
-  out.packet.payload = out.end_of_stream ? nullptr : type.wire_read(cdr);
+  out.packet.payload = nullptr;
+  if (!out.end_of_stream) out.packet.payload = out.pool != nullptr && type.wire_read_into != nullptr ? decode_reusing(type, cdr, *out.pool) : type.wire_read(cdr);
   if (!out.end_of_stream && cdr.getSerializedDataLength() != size) {
     throw eprosima::fastcdr::exception::BadParamException("trailing bytes after the message");
   }
@@ -628,6 +650,7 @@ class ReaderProxy : public Stage {
                            "' could not be decoded (" + why + ")");
     };
     if (auto bad = corrupt()) return *bad;
+    sample.pool = &pool_;
     while (edge_->reader->take_next_sample(&sample, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
       if (auto bad = corrupt()) return *bad;
       if (!info.valid_data) continue;
@@ -720,6 +743,7 @@ class ReaderProxy : public Stage {
  private:
   std::shared_ptr<DdsSession> session_;
   CrossingEdge* edge_;
+  DdsPayloadPool pool_;  // decoded payloads, reused once downstream let go of them
   std::uint64_t expected_ = 0;
   // A kept edge (CrossingEdge::keep): reports on the acknowledgement topic that every message below
   // expected_ was taken, every ack_step_ messages, at the end of stream and whenever the history is

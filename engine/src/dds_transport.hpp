@@ -35,15 +35,27 @@ struct PartitionPlan {
 PartitionPlan plan_partition(const GraphModel& graph, const std::string& partition, const std::string& run_id, int domain,
                              const std::function<bool()>& interrupted);
 
+/// A reader's decoded payloads, kept for reuse: one that no packet shares any more (its only owner is
+/// the pool) is decoded into again (TypeInfo::wire_read_into) instead of allocating a new one. Allocating
+/// a fresh MiB-sized buffer per message, and filling memory not touched for a while, made some of a
+/// 1 MiB ping-pong's decodes take 1-3 ms instead of 30-40 us (the raw Fast DDS peer decodes into one
+/// reused sample). Used by one thread at a time (the reader proxy's firing that takes the sample).
+struct DdsPayloadPool {
+  static constexpr std::size_t kKept = 2;
+  std::vector<std::shared_ptr<const void>> kept;
+};
+
 /// One sample of a crossing edge as its reader decodes it.
 struct DdsSample {
   std::uint64_t edge_sequence = 0;
   bool end_of_stream = false;
   Packet packet;
+  DdsPayloadPool* pool = nullptr;  // the reader's, when it reuses payloads
 };
 
 /// Decodes a sample's `size` bytes at `data` (the encapsulation, the envelope, then the message of `type`
-/// unless it is the end of stream) into `out`. Throws std::exception (Fast CDR's exceptions) for a sample
+/// unless it is the end of stream) into `out`, into a payload of `out.pool` that nothing shares when
+/// there is one. Throws std::exception (Fast CDR's exceptions) for a sample
 /// cut short, a length longer than the sample, a bad end-of-stream flag or trailing bytes: the reader
 /// counts such a sample as corrupt and drops it.
 void decode_dds_sample(const TypeInfo& type, char* data, std::size_t size, DdsSample& out);

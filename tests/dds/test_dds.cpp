@@ -2,6 +2,7 @@
 // results in 1, 2 and 3 processes, backpressure and lossy edges across the boundary, schema mismatches,
 // peers that never come or die, corrupt samples and sequence gaps, and what the participants announce.
 #include "../engine/test_support.hpp"
+#include "dds_transport.hpp"
 
 #include <gtest/gtest.h>
 
@@ -688,6 +689,42 @@ TEST(Dds, ACorruptOrTruncatedSampleIsReported) {
   // The run aborts at the corrupt sample: the valid one before it may or may not have been written.
   EXPECT_LE(test::Collector::instance().size("raw"), 1u);
   test::Collector::instance().clear();
+}
+
+// A reader decodes into a payload of its pool only once no packet shares it, overwriting all of it.
+TEST(Dds, AReaderReusesAReceivePayloadOnlyOnceNoPacketSharesIt) {
+  using detail::DdsPayloadPool;
+  using detail::DdsSample;
+  DdsPayloadPool pool;
+  auto decode = [&](std::size_t bytes, std::uint8_t fill) {
+    msg::Blob blob;
+    blob.bytes.assign(bytes, fill);
+    std::vector<char> buffer(bytes + 256);
+    eprosima::fastcdr::FastBuffer fb(buffer.data(), buffer.size());
+    eprosima::fastcdr::Cdr cdr(fb, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN, eprosima::fastcdr::Cdr::DDS_CDR);
+    cdr.serialize_encapsulation();
+    cdr << std::uint64_t{0} << std::uint64_t{0} << std::int64_t{0} << std::uint64_t{0} << std::uint32_t{0} << std::uint32_t{0};
+    type_info<msg::Blob>().wire_write(&blob, cdr);
+    DdsSample sample;
+    sample.pool = &pool;
+    detail::decode_dds_sample(type_info<msg::Blob>(), buffer.data(), cdr.getSerializedDataLength(), sample);
+    return sample.packet;
+  };
+  Packet first = decode(1000, 1);
+  const void* first_at = first.payload.get();
+  Packet second = decode(10, 2);  // the first is still held: a new payload
+  EXPECT_NE(second.payload.get(), first_at);
+  EXPECT_EQ(first.as<msg::Blob>()->bytes, std::vector<std::uint8_t>(1000, 1));
+  first = Packet{};  // let go: its payload is decoded into again, all of it
+  Packet third = decode(20, 3);
+  EXPECT_EQ(third.payload.get(), first_at);
+  EXPECT_EQ(third.as<msg::Blob>()->bytes, std::vector<std::uint8_t>(20, 3));
+  EXPECT_EQ(second.as<msg::Blob>()->bytes, std::vector<std::uint8_t>(10, 2));
+  Packet fourth = decode(30, 4);  // both kept payloads are held: a new one, not kept
+  EXPECT_NE(fourth.payload.get(), second.payload.get());
+  EXPECT_NE(fourth.payload.get(), third.payload.get());
+  EXPECT_EQ(pool.kept.size(), DdsPayloadPool::kKept);
+  EXPECT_EQ(fourth.as<msg::Blob>()->bytes, std::vector<std::uint8_t>(30, 4));
 }
 
 TEST(Dds, ASequenceGapOnAReliableEdgeIsReported) {

@@ -59,6 +59,9 @@ struct TypeInfo {
   std::size_t (*wire_size)(const void* payload) = nullptr;
   void (*wire_write)(const void* payload, eprosima::fastcdr::Cdr& cdr) = nullptr;
   std::shared_ptr<const void> (*wire_read)(eprosima::fastcdr::Cdr& cdr) = nullptr;
+  /// Decodes into an existing payload of this type (made by wire_read, no longer shared), overwriting
+  /// every member: a DDS reader reuses its receive buffers instead of allocating one per message.
+  void (*wire_read_into)(void* payload, eprosima::fastcdr::Cdr& cdr) = nullptr;
 };
 
 namespace detail {
@@ -98,6 +101,7 @@ TypeInfo make_type_info() {
       MessageTraits<T>::wire_read(*value, cdr);
       return value;
     };
+    info.wire_read_into = [](void* p, eprosima::fastcdr::Cdr& cdr) { MessageTraits<T>::wire_read(*static_cast<T*>(p), cdr); };
   }
   return info;
 }
