@@ -262,13 +262,18 @@ int raw_peer(const std::string& mode, const std::string& prefix, int count) {
   dds::DataWriter* out = mode == "echo" ? raw.writer(raw.topic(prefix + "/pong")) : nullptr;
   fastddsgen_ref::msg::Blob blob;
   dds::SampleInfo info;
-  for (int got = 0; got < count;) {
+  // The echo answers until an empty ping (the ping side's end: it may have sent a first ping twice);
+  // the sink counts frames.
+  for (int got = 0; mode == "echo" || got < count;) {
     arrivals.wait();
+    bool end = false;
     while (in->take_next_sample(&blob, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;
       ++got;
-      if (out) while (!out->write(&blob)) {}
+      if (out && blob.bytes().empty()) end = true;
+      else if (out) while (!out->write(&blob)) {}
     }
+    if (end) break;
   }
   if (out) out->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(5, 0));
   std::this_thread::sleep_for(std::chrono::milliseconds(200));  // let the last acknowledgements go out
@@ -290,8 +295,15 @@ Figure raw_pingpong(std::size_t bytes) {
     fastddsgen_ref::msg::Blob blob, back;
     blob.bytes().assign(bytes, 0x5A);
     dds::SampleInfo info;
-    bool silent = false;
+    bool silent = false, resent = false;
     for (int i = 0; i < total && !silent; ++i) {
+      if (i == 20 && resent) {
+        // A ping sent twice may be answered twice: the extra answer goes before the measured round trips.
+        std::this_thread::sleep_for(std::chrono::milliseconds(300));
+        while (in->take_next_sample(&back, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {}
+        std::lock_guard lock(arrivals.m);
+        arrivals.pending = 0;
+      }
       const auto t0 = Clock::now();
       while (!out->write(&blob)) {}
       for (bool got = false; !got;) {
@@ -303,12 +315,16 @@ Figure raw_pingpong(std::size_t bytes) {
             break;
           }
           while (!out->write(&blob)) {}
+          resent = true;
           continue;
         }
         while (in->take_next_sample(&back, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) got = got || info.valid_data;
       }
       if (i >= 20 && !silent) rtt.push_back(std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count());
     }
+    blob.bytes().clear();  // the end
+    while (!out->write(&blob)) {}
+    out->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(5, 0));
   }
   Figure f;
   if (reap(child) != 0) f.error = "the raw echo failed";
