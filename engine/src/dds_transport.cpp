@@ -48,7 +48,20 @@ namespace {
 // pool has room. use_count() == 1 means no packet shares it and none can start to (copies are made
 // from an owner); the fence orders this thread's writes after the last owner's reads, which happened
 // before its release of the count.
+// ThreadSanitizer does not model std::atomic_thread_fence (GCC refuses it under -fsanitize=thread), so a
+// TSan build decodes every message into a new payload, as before the pool.
+#if defined(__SANITIZE_THREAD__)
+#define SGFLOW_NO_PAYLOAD_REUSE 1
+#elif defined(__has_feature)
+#if __has_feature(thread_sanitizer)
+#define SGFLOW_NO_PAYLOAD_REUSE 1
+#endif
+#endif
 std::shared_ptr<const void> decode_reusing(const TypeInfo& type, Cdr& cdr, DdsPayloadPool& pool) {
+#ifdef SGFLOW_NO_PAYLOAD_REUSE
+  (void)pool;
+  return type.wire_read(cdr);
+#else
   for (const auto& p : pool.kept) {
     if (p.use_count() != 1) continue;
     std::atomic_thread_fence(std::memory_order_acquire);
@@ -59,6 +72,7 @@ std::shared_ptr<const void> decode_reusing(const TypeInfo& type, Cdr& cdr, DdsPa
   std::shared_ptr<const void> fresh = type.wire_read(cdr);
   if (pool.kept.size() < DdsPayloadPool::kKept) pool.kept.push_back(fresh);
   return fresh;
+#endif
 }
 
 }  // namespace
