@@ -27,6 +27,7 @@
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#include <optional>
 #include <random>
 #include <string>
 #include <thread>
@@ -109,6 +110,17 @@ struct Figure {
   std::string error;  // empty when it ran
 };
 
+// Runs both partitions of `graph` (then removes the file): the result, or nothing with f.error set.
+std::optional<sgflow::RunResult> run_figure(const std::string& graph, Figure& f) {
+  auto r = run_split(graph, "local", "remote");
+  std::filesystem::remove(graph);
+  if (r.outcome != sgflow::RunResult::Outcome::kCompleted) {
+    f.error = r.error.empty() ? "the run failed" : r.error;
+    return std::nullopt;
+  }
+  return r;
+}
+
 Figure sgflow_pingpong(std::int64_t bytes) {
   const std::string graph = write_graph(
       "name: dds_pingpong\ndds: {max_message_bytes: " + std::to_string(kMaxMessage) + "}\nstages:\n"
@@ -116,13 +128,9 @@ Figure sgflow_pingpong(std::int64_t bytes) {
       ", warmup: 20}, inputs: {echo: {from: echo.out, feedback: true}}}\n"
       "  echo: {type: core.tee, partition: remote, inputs: {in: ping.out}}\n");
   Figure f;
-  auto r = run_split(graph, "local", "remote");
-  std::filesystem::remove(graph);
-  if (r.outcome != sgflow::RunResult::Outcome::kCompleted) {
-    f.error = r.error.empty() ? "the run failed" : r.error;
-    return f;
-  }
-  const auto& c = r.stage("ping")->counters;
+  const auto r = run_figure(graph, f);
+  if (!r) return f;
+  const auto& c = r->stage("ping")->counters;
   f.p50_us = static_cast<double>(c.at("rtt_p50_ns")) / 1000.0;
   f.p99_us = static_cast<double>(c.at("rtt_p99_ns")) / 1000.0;
   return f;
@@ -146,14 +154,10 @@ Figure sgflow_stream() {
       "  frames: {type: core.payload, partition: local, params: {count: " + std::to_string(kFrames) + ", bytes: 1048576}}\n"
       "  sink: {type: core.tee, partition: remote, inputs: {in: frames.out}}\n");
   Figure f;
-  auto r = run_split(graph, "local", "remote");
-  std::filesystem::remove(graph);
-  if (r.outcome != sgflow::RunResult::Outcome::kCompleted) {
-    f.error = r.error.empty() ? "the run failed" : r.error;
-    return f;
-  }
+  const auto r = run_figure(graph, f);
+  if (!r) return f;
   // The local run ends when the last frame and the end-of-stream were acknowledged.
-  f.frames_per_s = kFrames / r.wall_seconds;
+  f.frames_per_s = kFrames / r->wall_seconds;
   return f;
 }
 
