@@ -83,6 +83,8 @@ TEST(Building, InconsistentGraphsAreErrorsNamingTheNode) {
   // Found by fuzz_scene_json: a number too large for a double is nlohmann's out_of_range, not a
   // parse_error, and escaped the importer (as it did parse_llm_plan).
   EXPECT_NE(error_of("{\"floors\": 1e400}").find("g.json: not JSON"), std::string::npos);
+  // Found by fuzz_scene_json in CI: a "name" that is not a string was nlohmann's type_error.
+  EXPECT_EQ(error_of("{\"name\": [1], \"rooms\": []}"), "g.json: the scene graph.name must be a string");
   std::string why;
   EXPECT_FALSE(parse_llm_plan("Here is the plan: [1e400]", why).has_value());
   EXPECT_NE(why.find("not JSON"), std::string::npos) << why;

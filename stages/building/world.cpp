@@ -165,7 +165,7 @@ Building from_json(const std::string& text, const std::string& source) {
     return *it;
   };
   if (!j.is_object()) throw BuildingError(source + ": the scene graph must be a JSON object");
-  b.name = j.value("name", std::string());
+  b.name = str(j, "name", "the scene graph", false);  // j.value() threw json's type_error for a non-string (fuzz_scene_json)
   for (const auto& f : array("floors", false)) {
     if (!f.is_string()) throw BuildingError(source + ": floors must be strings");
     b.floors.push_back(f.get<std::string>());
