@@ -39,6 +39,9 @@ void check_forest_section(const cv::FileNode& m) {
   };
   if (!m.isMap()) fail("is missing");
   const int relations = static_cast<int>(kRelations.size());
+  // OpenCV reads format 2 (and older) differently; a format-2 header over a format-3 forest made
+  // predict() read address 0x8 (fuzz_sgg2d_model in CI).
+  if (integer(m, "format") != 3) fail("is not OpenCV's format 3, which `sgflow train sgg2d` writes");
   if (integer(m, "is_classifier") != 1 || integer(m, "var_all") != kFeatures + 1 || integer(m, "var_count") != kFeatures ||
       integer(m, "ord_var_count") != kFeatures || integer(m, "cat_var_count") != 1) {
     fail("is not a classifier over " + std::to_string(kFeatures) + " ordered features");

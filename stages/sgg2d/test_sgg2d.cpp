@@ -90,9 +90,12 @@ TEST(Sgg2dLearned, ModelFilesOfAnotherKindOrVersionAreRefusedClearly) {
   // And one whose garbage made OpenCV's parser throw std::length_error (kept in the fuzz corpus).
   const std::string corpus = std::string(SGFLOW_SOURCE_DIR) + "/tests/fuzz/corpus/fuzz_sgg2d_model/regression_parser_length_error.yml";
   std::filesystem::copy_file(corpus, dir + "/length.yml", std::filesystem::copy_options::overwrite_existing);
+  // And a forest headed `format: 2`, on which OpenCV's predict() read address 0x8 (fuzz_sgg2d_model in CI).
+  std::filesystem::copy_file(std::string(SGFLOW_SOURCE_DIR) + "/tests/fuzz/corpus/fuzz_sgg2d_model/regression_format_2.yml", dir + "/format2.yml",
+                             std::filesystem::copy_options::overwrite_existing);
   for (const auto& [file, expect] : std::vector<std::pair<std::string, std::string>>{
            {"other.yml", "not an sgg2d random-trees model"}, {"future.yml", "version 99"}, {"text.yml", "text.yml"},
-           {"list.yml", "not an sgg2d random-trees model"}, {"typed.yml", "version -1"}, {"length.yml", "not an OpenCV model file"}}) {
+           {"list.yml", "not an sgg2d random-trees model"}, {"typed.yml", "version -1"}, {"length.yml", "not an OpenCV model file"}, {"format2.yml", "format 3"}}) {
     try {
       (void)ForestClassifier::load(dir + "/" + file);
       ADD_FAILURE() << file << " was accepted";

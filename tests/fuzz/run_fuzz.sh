@@ -14,9 +14,7 @@ build_dir=${SGFLOW_FUZZ_BUILD_DIR:-build-fuzz}
 total_seconds=${SGFLOW_FUZZ_SECONDS:-60}
 jobs=$(nproc)
 harnesses=(${SGFLOW_FUZZ_ONLY:-fuzz_graph_loader fuzz_set_overrides fuzz_pddl fuzz_dds_sample fuzz_mcap fuzz_scene_json fuzz_taskography
-  fuzz_palette fuzz_ergcn_model})
-# fuzz_sgg2d_model is neither built nor run by default: it still finds forests that OpenCV's predict()
-# crashes on (tests/fuzz/open_crashes/; README "Reliability"). SGFLOW_FUZZ_ONLY=fuzz_sgg2d_model runs it.
+  fuzz_palette fuzz_ergcn_model fuzz_sgg2d_model})
 
 start=$(date +%s)
 cmake -S . -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_COMPILER=clang++ \
