@@ -446,7 +446,8 @@ int eval_replan(const LoopOptions& o0) {
       write_log(o, name + "_plan_" + std::to_string(t), r);
       if (!failed.note(r)) return 1;
       if (!r.ran) ++errors;
-      plan_ok += r.ran && succeeded(r) && !r.truth.empty() && goal_done(scene, r.truth.back());
+      if (!r.ran) continue;  // counted in errors, not as a planning failure
+      plan_ok += succeeded(r) && !r.truth.empty() && goal_done(scene, r.truth.back());
       ++plan_n;
     }
     int re_ok = 0, re_n = 0, episodes = 0, replans = 0;

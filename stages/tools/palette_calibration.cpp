@@ -135,7 +135,7 @@ void finish_sweep(const SweepPoints& sweep, std::map<std::string, ClassObservati
     // An instance that reaches down to the table stands on it (the detector's rule: its foreground cut).
     obs.heights.push_back(hi - (lo < 0.010 ? 0.0 : lo));
     // The footprint's axes: those of the points' bounding rectangle of least area, over yaw 0..89
-    // degrees in steps of 1 (on at most 2000 of the points); its extents: the 2-98 % range of all the
+    // degrees in steps of 1 (on every k-th point, k = n / 2000, so 2000 to 3999 of them); its extents: the 2-98 % range of all the
     // points along them. The principal axes of the visible points (the top and one or two faces) lean
     // towards a box's diagonal: they measured the 0.32 x 0.40 m microwave 0.47 m long. (Trimmed ranges
     // would not do for choosing the axes: a turned rectangle loses its corners to the trim.)

@@ -84,10 +84,10 @@ run_pair() {  # label monitor(0/1) [robot-address server-address]
   local ps=$!
   (cd "$d/robot" && exec ip netns exec "$ns_r" timeout 300 "$sgflow" run graph.yaml --partition robot --run-id "$label" > out.txt 2> err.txt) &
   local pr=$!
-  pids=("$ps" "$pr")
+  pids+=("$ps" "$pr")
   wait "$pr"; local rc_r=$?
   wait "$ps"; local rc_s=$?
-  pids=()
+  pids=(${emulator_pid:-})
   local t1=$(date +%s.%N)
   printf '%s: robot exit %d, server exit %d, %.1f s\n' "$label" "$rc_r" "$rc_s" "$(echo "$t1 - $t0" | bc)"
   link_packets
