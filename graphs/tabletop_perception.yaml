@@ -21,7 +21,8 @@ stages:
       views: 8
   detect:
     type: detector.segment
-    params: {palette: ../examples/models/tabletop_palette.yaml}
+    # workspace: the table (centre [0.55, 0], 0.8 x 1.2 m) and 5 cm around it, base frame.
+    params: {palette: ../examples/models/tabletop_palette.yaml, workspace: [0.10, 1.00, -0.65, 0.65]}
     inputs:
       frames: world.frames
   track:

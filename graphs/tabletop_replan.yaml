@@ -33,7 +33,9 @@ stages:
     # Colours and sizes measured on rendered training episodes (`sgflow train palette`, stages/detector);
     # the catalogue's own albedos and sizes: ../examples/models/tabletop_palette.yaml. With
     # world.profile=realistic use ../examples/models/tabletop_palette_calibrated_realistic.yaml.
-    params: {palette: ../examples/models/tabletop_palette_calibrated.yaml}
+    # workspace: the table of the tabletop scenes (stages/sim: centre [0.55, 0], 0.8 x 1.2 m) and 5 cm
+    # around it, in the base frame; what lies beyond (floor, walls) is not an object to name.
+    params: {palette: ../examples/models/tabletop_palette_calibrated.yaml, workspace: [0.10, 1.00, -0.65, 0.65]}
     inputs:
       frames: world.frames
   track:

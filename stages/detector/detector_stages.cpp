@@ -66,6 +66,9 @@ class SegmentStage : public Stage {
     b.param("min_pixels", &Settings::min_pixels, "segments with fewer pixels are not reported").at_least(1);
     b.param("max_cost", &Settings::max_cost, "segments whose best class costs more are dropped as unknown (counted)").at_least(0.0);
     b.param("min_score", &Settings::min_score, "detections with a lower score are dropped").range(0.0, 1.0);
+    b.param("workspace", &Settings::workspace,
+            "[x_min, x_max, y_min, y_max], metres in the base frame: segments whose centre lies outside are dropped (counted as "
+            "outside_workspace); empty: everywhere");
     b.param("denoise", &Settings::denoise,
             "clean up a real depth camera's frame first: 3x3 median of each colour channel, 5x5 median of the valid depths (fills small holes)");
     b.param("fit_plane", &Settings::fit_plane,
@@ -91,6 +94,9 @@ class SegmentStage : public Stage {
     denoise_ = s.denoise;
     fit_plane_ = s.fit_plane;
     plane_z_ = s.plane_z;
+    if (!s.workspace.empty() && (s.workspace.size() != 4 || !(s.workspace[0] < s.workspace[1]) || !(s.workspace[2] < s.workspace[3]))) {
+      return Status::error("workspace: give four numbers [x_min, x_max, y_min, y_max] with x_min < x_max and y_min < y_max (or leave it empty)");
+    }
     try {
       segmenter_ = std::make_unique<Segmenter>(Palette::load(s.palette), s);
     } catch (const std::exception& e) {
@@ -115,6 +121,7 @@ class SegmentStage : public Stage {
       if (parts.orphans > 0) ctx.count("parts_orphaned", parts.orphans);
       if (r.invalid_depth > 0) ctx.count("invalid_depth_pixels", r.invalid_depth);
       ctx.count("unknown_segments", r.unknown);
+      if (r.outside_workspace > 0) ctx.count("outside_workspace", r.outside_workspace);
       for (const auto& s : r.segments) {
         if (s.detection.score >= min_score_) out.detections.push_back(s.detection);
       }

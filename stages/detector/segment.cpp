@@ -1036,8 +1036,13 @@ class Pass {
     }
     std::vector<std::pair<std::uint16_t, int>> votes;
     std::vector<Eigen::Vector2f> samples;
+    const std::vector<double>& room = options_.workspace;
     for (const Region& g : final_regions) {
       const Shape& shp = g.shape;
+      if (room.size() == 4 && !(shp.mean.x() >= room[0] && shp.mean.x() <= room[1] && shp.mean.y() >= room[2] && shp.mean.y() <= room[3])) {
+        ++result.outside_workspace;
+        continue;
+      }
       bool sampled = false;
       // The class of least cost, the first in palette order of equal ones. Single-coloured classes
       // first (cheap); then a multi-coloured class's colour cost (a pass over the samples) only when its

@@ -60,6 +60,10 @@ struct SegmentOptions {
   int min_pixels = 60;           // pixels: smaller final segments are not reported
   double max_cost = 4.0;         // segments whose best class costs more are reported as unknown (dropped)
   double size_tolerance = 1.25;  // a merged region may exceed the class size by this factor
+  // The workspace, [x_min, x_max, y_min, y_max] metres in the base frame: a segment whose points' mean
+  // lies outside it (the floor or a wall beyond the table, seen at the image's edge) is not classified
+  // (counted in SegmentResult::outside_workspace). Empty: everywhere.
+  std::vector<double> workspace;
 };
 
 struct Segment {
@@ -71,6 +75,7 @@ struct Segment {
 struct SegmentResult {
   std::vector<Segment> segments;  // classified, reported
   int unknown = 0;                // segments no class fitted
+  int outside_workspace = 0;      // segments whose centre lies outside SegmentOptions::workspace
   int foreground_pixels = 0;
   int invalid_depth = 0;          // NaN, infinite or negative depth values (treated as no return)
 };

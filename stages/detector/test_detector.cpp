@@ -373,6 +373,56 @@ TEST(Palette, PartsNeedANameASizeWidthFirstAndAState) {
   EXPECT_EQ(ok.classes.at(0).parts[0].state, "open");
 }
 
+// Issue 18: on the realistic profile, regions of the floor or a wall beyond the table, seen at an image's
+// edge, were named box or bowl 1.1-1.4 m from every object, and "the box" became ambiguous. The
+// workspace drops a segment whose centre lies outside it, and nothing else.
+TEST(SegmentStage, TheWorkspaceDropsExactlyTheSegmentsCentredOutsideIt) {
+  const auto frames = sweep("task5_bowl_next_to_box.yaml", 3);
+  auto run = [&](const std::string& extra) {
+    sgflow::testing::StageHarness h("type: detector.segment\nparams: {palette: " + kPalette + extra + "}\n");
+    for (const auto& f : frames) h.feed("frames", f);
+    EXPECT_EQ(h.run().outcome, RunResult::Outcome::kCompleted);
+    const auto& counters = h.result().stage("stage")->counters;
+    const auto it = counters.find("outside_workspace");
+    return std::make_pair(h.values<msg::Detections>("detections"), it == counters.end() ? std::int64_t{0} : it->second);
+  };
+  const auto [all, none_outside] = run("");
+  const auto [left, outside] = run(", workspace: [0.1, 1.0, 0.0, 0.65]");  // the table's half at y >= 0
+  EXPECT_EQ(none_outside, 0);
+  ASSERT_EQ(all.size(), frames.size());
+  ASSERT_EQ(left.size(), frames.size());
+  std::size_t kept = 0, dropped = 0;
+  for (std::size_t f = 0; f < frames.size(); ++f) {
+    std::vector<std::string> want, got;
+    auto key = [](const msg::Detection& d) {
+      return d.class_name + "@" + std::to_string(d.box.x) + "," + std::to_string(d.box.y) + "," + std::to_string(d.box.width);
+    };
+    for (const auto& d : all[f].detections) {
+      if (d.position_in_base.y >= 0.0) want.push_back(key(d));
+      else ++dropped;
+    }
+    for (const auto& d : left[f].detections) {
+      EXPECT_GE(d.position_in_base.y, 0.0) << d.class_name;
+      got.push_back(key(d));
+    }
+    std::sort(want.begin(), want.end());
+    std::sort(got.begin(), got.end());
+    EXPECT_EQ(got, want) << "frame " << f;
+    kept += got.size();
+  }
+  EXPECT_GT(kept, 3u);
+  EXPECT_GT(dropped, 3u);  // the scene has objects on both halves: the test can fail both ways
+  EXPECT_GE(outside, static_cast<std::int64_t>(dropped));
+
+  for (const char* bad : {", workspace: [0.1, 1.0, 0.0]", ", workspace: [1.0, 0.1, 0.0, 0.65]"}) {
+    sgflow::testing::StageHarness h("type: detector.segment\nparams: {palette: " + kPalette + bad + "}\n");
+    h.feed("frames", frames[0]);
+    const auto& r = h.run();
+    EXPECT_EQ(r.outcome, RunResult::Outcome::kFailed) << bad;
+    EXPECT_NE(r.error.find("workspace"), std::string::npos) << r.error;
+  }
+}
+
 TEST(SegmentStage, AMissingOrBrokenPaletteFailsAtOpenNamingTheFile) {
   sgflow::testing::StageHarness missing("type: detector.segment\nparams: {palette: /nonexistent/palette.yaml}\n");
   missing.feed("frames", msg::RgbdFrame{});
