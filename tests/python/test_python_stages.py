@@ -465,12 +465,18 @@ def test_ctrl_c_stops_a_python_stage_that_never_returns(tmp_path):
             params = {"gain": sgflow.Param(1.0)}
 
             def process(self, ctx):
+                open("spinning", "w").close()
                 while True:
                     pass
         """)
     g = graph(tmp_path, tmp_path / "spin.py", count=3, cli=True)
     p = subprocess.Popen([SGFLOW, "run", str(g)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
-    time.sleep(1.5)
+    # SIGINT once the stage spins (a fixed sleep raced a slow start on a loaded machine: the signal came
+    # before the handlers were installed and killed the process outright, returncode -2).
+    deadline = time.monotonic() + 60
+    while not (tmp_path / "spinning").exists() and p.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert (tmp_path / "spinning").exists(), "the stage never started: " + (p.communicate(timeout=20)[1] if p.poll() is not None else "")
     p.send_signal(signal.SIGINT)
     try:
         _, err = p.communicate(timeout=20)
