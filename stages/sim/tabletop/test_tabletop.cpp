@@ -859,6 +859,11 @@ TEST(TabletopStage, TheMainJobsSceneGraphsHoldOneMicrowaveWithItsDoorStateAndNoP
     for (const auto& [cls, n] : in_graph) {
       EXPECT_LE(n, in_world[cls]) << "G* #" << k << ": " << n << " nodes of class " << cls << ", " << in_world[cls] << " in the world";
     }
+    // And none missing before the first action, when every object stands in view of the sweep (later
+    // ones may hide the kiwi inside the microwave).
+    if (k == 0) {
+      for (const auto& [cls, n] : in_world) EXPECT_EQ(in_graph[cls], n) << "the first G* has " << in_graph[cls] << " nodes of class " << cls;
+    }
   }
   EXPECT_TRUE(open_seen) << "no G* knew the microwave's door was open";
 }
