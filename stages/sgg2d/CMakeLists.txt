@@ -1,7 +1,8 @@
 # The 2DSGG family: sgg2d.learned (OpenCV random trees), sgg2d.geometric (rules), sgg2d.onnx (a user's model).
 add_library(sgflow_relations STATIC relations.cpp)
 target_include_directories(sgflow_relations PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(sgflow_relations PUBLIC sgflow::msgs PRIVATE opencv_core opencv_ml opencv_dnn)
+find_package(ZLIB REQUIRED)
+target_link_libraries(sgflow_relations PUBLIC sgflow::msgs PRIVATE opencv_core opencv_ml opencv_dnn ZLIB::ZLIB)
 set_target_properties(sgflow_relations PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 
 # Relation datasets (JSON images with annotated triples) and their per-relation scores, for
@@ -15,5 +16,5 @@ sgflow_add_plugin(sgflow_sgg2d sgg2d_stages.cpp)
 target_link_libraries(sgflow_sgg2d PRIVATE sgflow_relations)
 install(TARGETS sgflow_sgg2d LIBRARY DESTINATION ${SGFLOW_PLUGIN_INSTALL_DIR})
 
-sgflow_stage_test(test_sgg2d SOURCES test_sgg2d.cpp LIBS sgflow_relations sgflow_vision Eigen3::Eigen PLUGINS sgflow_sgg2d LABEL sgg2d)
+sgflow_stage_test(test_sgg2d SOURCES test_sgg2d.cpp LIBS sgflow_relations sgflow_vision Eigen3::Eigen ZLIB::ZLIB PLUGINS sgflow_sgg2d LABEL sgg2d)
 sgflow_stage_test(test_relation_dataset SOURCES test_relation_dataset.cpp LIBS sgflow_relation_dataset sgflow_vision LABEL sgg2d)

@@ -4,10 +4,18 @@
 #include <opencv2/dnn.hpp>
 #include <opencv2/ml.hpp>
 
+#include <sys/wait.h>
+#include <unistd.h>
+#include <zlib.h>
+
 #include <algorithm>
+#include <array>
+#include <chrono>
 #include <cmath>
+#include <csignal>
 #include <filesystem>
 #include <stdexcept>
+#include <thread>
 
 namespace sgflow::sgg2d {
 
@@ -232,12 +240,75 @@ void ForestClassifier::save(const std::string& path, const std::string& provenan
   fs << "}";
 }
 
+namespace {
+
+// The model file's text, gunzipped when it is gzip-compressed (zlib reads a plain file as it is). A NUL
+// byte is refused before OpenCV sees the text: OpenCV 4.6's YAML parser loops forever on one
+// (fuzz_sgg2d_model in CI), and no model `sgflow train sgg2d` writes has one.
+std::string model_text(const std::string& path) {
+  constexpr std::size_t kLimit = 256u << 20;  // 27 times the shipped model's 9.5 MB
+  gzFile f = gzopen(path.c_str(), "rb");
+  if (f == nullptr) throw std::runtime_error(path + ": cannot open the sgg2d model file");
+  std::string text;
+  std::array<char, 1 << 16> buffer;
+  int n = 0;
+  while ((n = gzread(f, buffer.data(), static_cast<unsigned>(buffer.size()))) > 0) {
+    text.append(buffer.data(), static_cast<std::size_t>(n));
+    if (text.size() > kLimit) {
+      gzclose(f);
+      throw std::runtime_error(path + ": the sgg2d model is over " + std::to_string(kLimit >> 20) + " MiB uncompressed");
+    }
+  }
+  int code = Z_OK;
+  const std::string why = n < 0 ? gzerror(f, &code) : "";
+  gzclose(f);
+  if (n < 0) throw std::runtime_error(path + ": the sgg2d model cannot be decompressed (" + why + ")");
+  if (const auto at = text.find('\0'); at != std::string::npos) {
+    throw std::runtime_error(path + ": not an OpenCV model file (a NUL byte at offset " + std::to_string(at) + " of its text)");
+  }
+  return text;
+}
+
+// OpenCV 4.6's YAML parser never returns on some malformed text: fuzz_sgg2d_model found a NUL byte
+// (refused above) and a document marker run into the next key. Which inputs do it is not known, so the
+// text is first parsed in a child process that must finish within 2 s plus 1 ms per kB (the shipped
+// model's 9.5 MB: about 12 s), and only then in this one. Where fork() fails the parse runs directly.
+void check_parser_finishes(const std::string& path, const std::string& text) {
+  const pid_t pid = fork();
+  if (pid < 0) return;
+  if (pid == 0) {
+    try {
+      cv::FileStorage fs(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
+    } catch (...) {
+    }
+    _exit(0);
+  }
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(2000 + text.size() / 1000);
+  int status = 0;
+  pid_t done = 0;
+  while ((done = waitpid(pid, &status, WNOHANG)) == 0 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  if (done == 0) {
+    kill(pid, SIGKILL);
+    waitpid(pid, &status, 0);
+    throw std::runtime_error(path + ": not an OpenCV model file (OpenCV's parser did not finish reading it)");
+  }
+  if (done == pid && WIFSIGNALED(status)) {
+    throw std::runtime_error(path + ": not an OpenCV model file (OpenCV's parser crashed on it, signal " + std::to_string(WTERMSIG(status)) + ")");
+  }
+}
+
+}  // namespace
+
 std::unique_ptr<ForestClassifier> ForestClassifier::load(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) throw std::runtime_error(path + ": sgg2d model file not found");
+  const std::string text = model_text(path);
+  check_parser_finishes(path, text);
   cv::FileStorage fs;
   try {
-    fs.open(path, cv::FileStorage::READ);
+    fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
   } catch (const cv::Exception& e) {
     throw std::runtime_error(path + ": not an OpenCV model file (" + e.msg + ")");
   } catch (const std::exception& e) {  // OpenCV's parser lets std::length_error through on some garbage

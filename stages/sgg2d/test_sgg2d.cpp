@@ -9,9 +9,11 @@
 
 #include <Eigen/Core>
 #include <gtest/gtest.h>
+#include <zlib.h>
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <random>
 #include <sstream>
 #include <tuple>
@@ -93,9 +95,27 @@ TEST(Sgg2dLearned, ModelFilesOfAnotherKindOrVersionAreRefusedClearly) {
   // And a forest headed `format: 2`, on which OpenCV's predict() read address 0x8 (fuzz_sgg2d_model in CI).
   std::filesystem::copy_file(std::string(SGFLOW_SOURCE_DIR) + "/tests/fuzz/corpus/fuzz_sgg2d_model/regression_format_2.yml", dir + "/format2.yml",
                              std::filesystem::copy_options::overwrite_existing);
+  // And text with a NUL byte, on which OpenCV's YAML parser never returned (fuzz_sgg2d_model in CI: a
+  // timeout), plain and gzip-compressed.
+  const std::string nul = std::string(SGFLOW_SOURCE_DIR) + "/tests/fuzz/corpus/fuzz_sgg2d_model/regression_nul_byte_hang.yml";
+  std::filesystem::copy_file(nul, dir + "/nul.yml", std::filesystem::copy_options::overwrite_existing);
+  {
+    std::ifstream in(nul, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    ASSERT_NE(bytes.find('\0'), std::string::npos);
+    gzFile gz = gzopen((dir + "/nul.yml.gz").c_str(), "wb");
+    ASSERT_NE(gz, nullptr);
+    ASSERT_EQ(gzwrite(gz, bytes.data(), static_cast<unsigned>(bytes.size())), static_cast<int>(bytes.size()));
+    gzclose(gz);
+  }
+  // And text without a NUL on which the parser did not return either (the document marker run into the
+  // next key; fuzz_sgg2d_model): refused once a child process's parse of it misses its deadline.
+  std::filesystem::copy_file(std::string(SGFLOW_SOURCE_DIR) + "/tests/fuzz/corpus/fuzz_sgg2d_model/regression_parser_hang.yml", dir + "/hang.yml",
+                             std::filesystem::copy_options::overwrite_existing);
   for (const auto& [file, expect] : std::vector<std::pair<std::string, std::string>>{
            {"other.yml", "not an sgg2d random-trees model"}, {"future.yml", "version 99"}, {"text.yml", "text.yml"},
-           {"list.yml", "not an sgg2d random-trees model"}, {"typed.yml", "version -1"}, {"length.yml", "not an OpenCV model file"}, {"format2.yml", "format 3"}}) {
+           {"list.yml", "not an sgg2d random-trees model"}, {"typed.yml", "version -1"}, {"length.yml", "not an OpenCV model file"}, {"format2.yml", "format 3"},
+           {"nul.yml", "a NUL byte at offset 13"}, {"nul.yml.gz", "a NUL byte at offset 13"}, {"hang.yml", "did not finish"}}) {
     try {
       (void)ForestClassifier::load(dir + "/" + file);
       ADD_FAILURE() << file << " was accepted";
