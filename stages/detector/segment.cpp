@@ -378,7 +378,12 @@ struct ClassColours {
 
 }  // namespace
 
-Segmenter::Segmenter(Palette palette, SegmentOptions options) : palette_(std::move(palette)), options_(options) {}
+Segmenter::Segmenter(Palette palette, SegmentOptions options) : palette_(std::move(palette)), options_(std::move(options)) {
+  const auto& w = options_.workspace;
+  if (!w.empty() && (w.size() != 4 || !(w[0] < w[1]) || !(w[2] < w[3]))) {
+    throw std::invalid_argument("workspace: give four numbers [x_min, x_max, y_min, y_max] with x_min < x_max and y_min < y_max (or leave it empty)");
+  }
+}
 
 namespace {
 

@@ -4,6 +4,8 @@
 #include <opencv2/dnn.hpp>
 #include <opencv2/ml.hpp>
 
+#include <sys/prctl.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 #include <zlib.h>
@@ -12,8 +14,12 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cerrno>
 #include <csignal>
 #include <filesystem>
+#include <functional>
+#include <mutex>
+#include <set>
 #include <stdexcept>
 #include <thread>
 
@@ -261,8 +267,9 @@ std::string model_text(const std::string& path) {
   }
   int code = Z_OK;
   const std::string why = n < 0 ? gzerror(f, &code) : "";
-  gzclose(f);
+  const int closed = gzclose(f);
   if (n < 0) throw std::runtime_error(path + ": the sgg2d model cannot be decompressed (" + why + ")");
+  if (closed != Z_OK) throw std::runtime_error(path + ": the sgg2d model's compressed stream is truncated or corrupt");
   if (const auto at = text.find('\0'); at != std::string::npos) {
     throw std::runtime_error(path + ": not an OpenCV model file (a NUL byte at offset " + std::to_string(at) + " of its text)");
   }
@@ -271,32 +278,60 @@ std::string model_text(const std::string& path) {
 
 // OpenCV 4.6's YAML parser never returns on some malformed text: fuzz_sgg2d_model found a NUL byte
 // (refused above) and a document marker run into the next key. Which inputs do it is not known, so the
-// text is first parsed in a child process that must finish within 2 s plus 1 ms per kB (the shipped
-// model's 9.5 MB: about 12 s), and only then in this one. Where fork() fails the parse runs directly.
+// text is first parsed in a child process, and only then in this one. The child may use 3 s of CPU plus
+// 1 s per MB of text (RLIMIT_CPU: a parser that loops is killed by SIGXCPU, however loaded the machine)
+// and dies with its parent. A text already parsed this way in this process (the same bytes: an
+// evaluation opens the model once per episode) is not checked again. Where no verdict comes (fork()
+// fails, or after 60 s plus 3 ms per kB of wall time the child has neither finished nor used its CPU:
+// starved, or stuck on a lock another thread held at the fork), the parse runs here directly.
 void check_parser_finishes(const std::string& path, const std::string& text) {
+  static std::mutex mutex;
+  static std::set<std::pair<std::size_t, std::size_t>> finished;  // (size, hash) of texts that parsed
+  const std::pair<std::size_t, std::size_t> key{text.size(), std::hash<std::string>{}(text)};
+  {
+    const std::lock_guard<std::mutex> lock(mutex);
+    if (finished.count(key) != 0) return;
+  }
+  const pid_t parent = getpid();
   const pid_t pid = fork();
   if (pid < 0) return;
   if (pid == 0) {
+    prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (getppid() != parent) _exit(0);
+    const rlim_t cpu = 3 + static_cast<rlim_t>(text.size() >> 20);
+    const rlimit limit{cpu, cpu + 1};
+    setrlimit(RLIMIT_CPU, &limit);
     try {
       cv::FileStorage fs(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
     } catch (...) {
     }
     _exit(0);
   }
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(2000 + text.size() / 1000);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(60000 + 3 * (text.size() / 1000));
   int status = 0;
   pid_t done = 0;
-  while ((done = waitpid(pid, &status, WNOHANG)) == 0 && std::chrono::steady_clock::now() < deadline) {
+  while (true) {
+    done = waitpid(pid, &status, WNOHANG);
+    if (done == -1 && errno == EINTR) continue;
+    if (done != 0 || std::chrono::steady_clock::now() >= deadline) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
-  if (done == 0) {
+  if (done == 0) {  // no verdict: see above
     kill(pid, SIGKILL);
-    waitpid(pid, &status, 0);
-    throw std::runtime_error(path + ": not an OpenCV model file (OpenCV's parser did not finish reading it)");
+    while (waitpid(pid, &status, 0) == -1 && errno == EINTR) {
+    }
+    return;
   }
-  if (done == pid && WIFSIGNALED(status)) {
+  if (done != pid) return;  // waitpid failed (SIGCHLD ignored: ECHILD): no verdict
+  if (WIFSIGNALED(status) && WTERMSIG(status) == SIGXCPU) {
+    throw std::runtime_error(path + ": not an OpenCV model file (OpenCV's parser did not finish reading it in " + std::to_string(3 + (text.size() >> 20)) +
+                             " s of CPU)");
+  }
+  if (WIFSIGNALED(status)) {
     throw std::runtime_error(path + ": not an OpenCV model file (OpenCV's parser crashed on it, signal " + std::to_string(WTERMSIG(status)) + ")");
   }
+  const std::lock_guard<std::mutex> lock(mutex);
+  finished.insert(key);
 }
 
 }  // namespace

@@ -115,7 +115,7 @@ TEST(Sgg2dLearned, ModelFilesOfAnotherKindOrVersionAreRefusedClearly) {
   for (const auto& [file, expect] : std::vector<std::pair<std::string, std::string>>{
            {"other.yml", "not an sgg2d random-trees model"}, {"future.yml", "version 99"}, {"text.yml", "text.yml"},
            {"list.yml", "not an sgg2d random-trees model"}, {"typed.yml", "version -1"}, {"length.yml", "not an OpenCV model file"}, {"format2.yml", "format 3"},
-           {"nul.yml", "a NUL byte at offset 13"}, {"nul.yml.gz", "a NUL byte at offset 13"}, {"hang.yml", "did not finish"}}) {
+           {"nul.yml", "a NUL byte at offset 13"}, {"nul.yml.gz", "a NUL byte at offset 13"}, {"hang.yml", "did not finish reading it in 3 s of CPU"}}) {
     try {
       (void)ForestClassifier::load(dir + "/" + file);
       ADD_FAILURE() << file << " was accepted";

@@ -39,7 +39,8 @@ std::string number(double v) {
 }
 
 // The perception half of the main job as a graph: the captured frames go through detector.segment and
-// tracker.ocsort (which starts afresh at each sweep) exactly as in graphs/tabletop_perception.yaml.
+// tracker.ocsort (which starts afresh at each sweep) as in graphs/tabletop_perception.yaml, but without
+// its workspace (the datasets and figures made from these episodes predate it).
 std::string perception_yaml(const EpisodeOptions& o) {
   const auto& t = o.tracking;
   const std::string palette = std::filesystem::absolute(o.palette).string();
