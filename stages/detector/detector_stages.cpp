@@ -12,6 +12,8 @@
 #include <sgflow/stage.hpp>
 
 #include <memory>
+#include <stdexcept>
+#include <utility>
 
 namespace sgflow::detector {
 
@@ -94,13 +96,16 @@ class SegmentStage : public Stage {
     denoise_ = s.denoise;
     fit_plane_ = s.fit_plane;
     plane_z_ = s.plane_z;
-    if (!s.workspace.empty() && (s.workspace.size() != 4 || !(s.workspace[0] < s.workspace[1]) || !(s.workspace[2] < s.workspace[3]))) {
-      return Status::error("workspace: give four numbers [x_min, x_max, y_min, y_max] with x_min < x_max and y_min < y_max (or leave it empty)");
-    }
+    Palette palette;
     try {
-      segmenter_ = std::make_unique<Segmenter>(Palette::load(s.palette), s);
+      palette = Palette::load(s.palette);
     } catch (const std::exception& e) {
       return Status::error(std::string("palette: ") + e.what());
+    }
+    try {
+      segmenter_ = std::make_unique<Segmenter>(std::move(palette), s);  // checks the workspace
+    } catch (const std::invalid_argument& e) {
+      return Status::error(e.what());
     }
     return Status::ok();
   }

@@ -292,14 +292,14 @@ void check_parser_finishes(const std::string& path, const std::string& text) {
     const std::lock_guard<std::mutex> lock(mutex);
     if (finished.count(key) != 0) return;
   }
+  const rlim_t cpu_seconds = 3 + static_cast<rlim_t>(text.size() >> 20);
   const pid_t parent = getpid();
   const pid_t pid = fork();
   if (pid < 0) return;
   if (pid == 0) {
     prctl(PR_SET_PDEATHSIG, SIGKILL);
     if (getppid() != parent) _exit(0);
-    const rlim_t cpu = 3 + static_cast<rlim_t>(text.size() >> 20);
-    const rlimit limit{cpu, cpu + 1};
+    const rlimit limit{cpu_seconds, cpu_seconds + 1};
     setrlimit(RLIMIT_CPU, &limit);
     try {
       cv::FileStorage fs(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
@@ -324,7 +324,7 @@ void check_parser_finishes(const std::string& path, const std::string& text) {
   }
   if (done != pid) return;  // waitpid failed (SIGCHLD ignored: ECHILD): no verdict
   if (WIFSIGNALED(status) && WTERMSIG(status) == SIGXCPU) {
-    throw std::runtime_error(path + ": not an OpenCV model file (OpenCV's parser did not finish reading it in " + std::to_string(3 + (text.size() >> 20)) +
+    throw std::runtime_error(path + ": not an OpenCV model file (OpenCV's parser did not finish reading it in " + std::to_string(cpu_seconds) +
                              " s of CPU)");
   }
   if (WIFSIGNALED(status)) {
