@@ -41,6 +41,12 @@ namespace dds = eprosima::fastdds::dds;
 using Clock = std::chrono::steady_clock;
 
 constexpr int kRoundTrips = 1000;
+// Round trips before the measured ones, on both sides (--sgflow_dds_warmup). Fast DDS grows each
+// endpoint's payload pool one payload at a time, and on this VM the first touch of a new 1 MiB payload
+// costs about 3 ms (page faults). Both sides allocate about as many 1 MiB payloads, but raw's come within
+// its first 20 round trips and sgflow's over its first 200 or so: a 20-round-trip warm-up measured
+// sgflow's start-up, not its steady state (README, "Over DDS").
+int g_warmup = 300;
 constexpr int kFrames = 300;
 constexpr std::uint64_t kMaxMessage = 8u << 20;
 
@@ -125,7 +131,7 @@ Figure sgflow_pingpong(std::int64_t bytes) {
   const std::string graph = write_graph(
       "name: dds_pingpong\ndds: {max_message_bytes: " + std::to_string(kMaxMessage) + "}\nstages:\n"
       "  ping: {type: core.ping, partition: local, params: {count: " + std::to_string(kRoundTrips) + ", bytes: " + std::to_string(bytes) +
-      ", warmup: 20}, inputs: {echo: {from: echo.out, feedback: true}}}\n"
+      ", warmup: " + std::to_string(g_warmup) + "}, inputs: {echo: {from: echo.out, feedback: true}}}\n"
       "  echo: {type: core.tee, partition: remote, inputs: {in: ping.out}}\n");
   Figure f;
   const auto r = run_figure(graph, f);
@@ -286,7 +292,7 @@ int raw_peer(const std::string& mode, const std::string& prefix, int count) {
 
 Figure raw_pingpong(std::size_t bytes) {
   const std::string prefix = "rawbench/" + random_id();
-  const int total = kRoundTrips + 20;
+  const int total = kRoundTrips + g_warmup;
   const pid_t child = spawn({self_exe(), "bench", "--sgflow_raw_peer=echo:" + prefix + ":" + std::to_string(total)});
   std::vector<std::int64_t> rtt;
   {
@@ -301,7 +307,7 @@ Figure raw_pingpong(std::size_t bytes) {
     dds::SampleInfo info;
     bool silent = false, resent = false;
     for (int i = 0; i < total && !silent; ++i) {
-      if (i == 20 && resent) {
+      if (i == g_warmup && resent) {
         // A ping sent twice may be answered twice: the extra answer goes before the measured round trips.
         std::this_thread::sleep_for(std::chrono::milliseconds(300));
         while (in->take_next_sample(&back, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {}
@@ -314,7 +320,7 @@ Figure raw_pingpong(std::size_t bytes) {
         if (!arrivals.wait_for(std::chrono::seconds(1))) {
           // The echo's reader may have matched this writer only after a first ping went out (both
           // volatile: that ping is lost): during the warm-up, send again; later, give up.
-          if (i >= 20) {
+          if (i >= g_warmup) {
             silent = true;
             break;
           }
@@ -324,7 +330,7 @@ Figure raw_pingpong(std::size_t bytes) {
         }
         while (in->take_next_sample(&back, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) got = got || info.valid_data;
       }
-      if (i >= 20 && !silent) rtt.push_back(std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count());
+      if (i >= g_warmup && !silent) rtt.push_back(std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count());
     }
     blob.bytes().clear();  // the end
     while (!out->write(&blob)) {}
@@ -488,25 +494,34 @@ BENCHMARK(BM_DdsInterleaved_PingPong)->Arg(64)->Arg(64 << 10)->Arg(1 << 20)->Arg
 BENCHMARK(BM_DdsInterleaved_Throughput1MiB)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 /// `sgflow bench --sgflow_raw_peer=MODE:PREFIX:COUNT` runs the raw peer process (for the benchmarks above).
-/// `--sgflow_dds_rounds=N` (taken out of argv) sets the interleaved benchmarks' rounds; returns 2 when
-/// N is not a number from 1 to 1000.
+/// `--sgflow_dds_rounds=N` and `--sgflow_dds_warmup=N` (taken out of argv) set the interleaved benchmarks'
+/// rounds and every ping-pong's warm-up; returns 2 when N is not a number in the flag's range.
 int maybe_run_raw_peer(int& argc, char** argv, bool& handled) {
   handled = false;
-  const std::string rounds_flag = "--sgflow_dds_rounds=";
+  struct Flag {
+    const char* name;
+    int* value;
+    int min, max;
+  };
+  const Flag flags[] = {{"--sgflow_dds_rounds=", &g_rounds, 1, 1000}, {"--sgflow_dds_warmup=", &g_warmup, 1, 10000}};
   for (int i = 1; i < argc;) {
     const std::string arg = argv[i];
-    if (arg.rfind(rounds_flag, 0) != 0) {
+    const Flag* flag = nullptr;
+    for (const Flag& f : flags)
+      if (arg.rfind(f.name, 0) == 0) flag = &f;
+    if (flag == nullptr) {
       ++i;
       continue;
     }
-    const std::string value = arg.substr(rounds_flag.size());
-    if (value.empty() || value.size() > 4 || value.find_first_not_of("0123456789") != std::string::npos || std::stoi(value) < 1 ||
-        std::stoi(value) > 1000) {
-      std::fprintf(stderr, "sgflow bench: --sgflow_dds_rounds wants a number from 1 to 1000, not '%s'\n", value.c_str());
+    const std::string name(flag->name), value = arg.substr(name.size());
+    if (value.empty() || value.size() > 5 || value.find_first_not_of("0123456789") != std::string::npos || std::stoi(value) < flag->min ||
+        std::stoi(value) > flag->max) {
+      std::fprintf(stderr, "sgflow bench: %s wants a number from %d to %d, not '%s'\n", name.substr(0, name.size() - 1).c_str(), flag->min,
+                   flag->max, value.c_str());
       handled = true;
       return 2;
     }
-    g_rounds = std::stoi(value);
+    *flag->value = std::stoi(value);
     for (int j = i; j + 1 < argc; ++j) argv[j] = argv[j + 1];
     --argc;
   }

@@ -591,7 +591,9 @@ int run_command(int argc, char** argv) {
             "DdsInterleaved runs them as sgflow, raw, sgflow, raw, ... and prints each round's p50/p99 (or\n"
             "frames/s) and their median [min, max] over the rounds, with the ratio sgflow/raw, on stderr.\n"
             "Every Google Benchmark flag is accepted; see --benchmark_list_tests.\n\n"
-            "  --sgflow_dds_rounds=N  rounds of the DdsInterleaved benchmarks (1-1000, default 5)\n\n%s\n",
+            "  --sgflow_dds_rounds=N  rounds of the DdsInterleaved benchmarks (1-1000, default 5)\n"
+            "  --sgflow_dds_warmup=N  round trips of every DDS ping-pong before the 1000 measured ones, sgflow\n"
+            "                         and raw alike (1-10000, default 300)\n\n%s\n",
             sgflow::exit_code::kHelpFooter);
         return 0;
       }
