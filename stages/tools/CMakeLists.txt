@@ -1,6 +1,6 @@
 # Tools that cross stage families: simulated perception episodes (world + detector + tracker with ground
 # truth), `sgflow eval` and `sgflow train`.
-add_library(sgflow_episodes STATIC episodes.cpp ergcn_tools.cpp palette_calibration.cpp goal_check.cpp)
+add_library(sgflow_episodes STATIC episodes.cpp ergcn_tools.cpp palette_calibration.cpp goal_check.cpp failure_check.cpp)
 target_include_directories(sgflow_episodes PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sgflow_episodes PUBLIC sgflow::sdk sgflow_tabletop sgflow_detectors sgflow_tracking sgflow_relations sgflow_ergcn_core sgflow_evaluation Threads::Threads)
 set_target_properties(sgflow_episodes PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
@@ -33,6 +33,7 @@ install(TARGETS sgflow_train_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 if(SGFLOW_BUILD_TESTS)
   sgflow_stage_test(test_palette_calibration SOURCES test_palette_calibration.cpp LIBS sgflow_episodes LABEL tools)
   sgflow_stage_test(test_goal_check SOURCES test_goal_check.cpp LIBS sgflow_episodes LABEL tools)
+  sgflow_stage_test(test_failure_check SOURCES test_failure_check.cpp LIBS sgflow_episodes LABEL tools)
   # The commands end to end on small runs: they exit 0 and print their tables; bad input exits 1 with
   # a message naming the file.
   set(tiny --episodes 1 --actions 1 --views 3)

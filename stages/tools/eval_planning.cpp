@@ -2,6 +2,7 @@
 
 #include "common.hpp"
 #include "eval_throughput.hpp"
+#include "failure_check.hpp"
 #include "goal_check.hpp"
 #include <interrupt.hpp>
 #include <progress.hpp>
@@ -457,18 +458,22 @@ int eval_failures(const LoopOptions& o0) {
               "reasons are exactly those of the ground truth), sub-task and final validation, %d failure scenarios per task and setting\n"
               "(episodes with per-action failure probability %.2f; a scenario is a validation at which the ground truth differs from the\n"
               "expectation, each world state counted once). Paper (multi-view): sub-task D 100 on every task, R 95/100/100/100/75; final D 100, R 95/100/100/100/70;\n"
-              "single-view harsh R 0. Target: D = 100 and R >= 95 on every task, harsh included.\n",
+              "single-view harsh R 0. Target: D = 100 and R >= 95 on every task, harsh included.\n"
+              "The ground truth's report is the judge's (failure_check.cpp: plan objects bound to the simulator's objects before the\n"
+              "action, relations read from the simulator; no diff code). \"validate\" counts where the diff's own function run on the\n"
+              "ground truth disagrees with the judge: at a failure scenario / at a validation the judge finds no failure in.\n",
               o.trials, o.p_failure);
   std::printf("Sensing profile %s; duplicate track ids merged by %s (the \"no E-RGCN\" setting merges none).\n", o.profile.c_str(), o.merge.c_str());
   EpisodeErrors failed;
   for (const auto& st : settings) {
     if (interrupted()) break;
-    std::printf("\n  %s\n  %-26s %10s %14s %14s %14s %14s %9s %7s\n", st.name.c_str(), "task", "scenarios", "sub-task D", "sub-task R", "final D", "final R",
-                "episodes", "errors");
+    std::printf("\n  %s\n  %-26s %10s %14s %14s %14s %14s %9s %7s %9s\n", st.name.c_str(), "task", "scenarios", "sub-task D", "sub-task R", "final D", "final R",
+                "episodes", "errors", "validate");
     for (const auto& scene_file : o.scenes) {
       if (interrupted()) break;
       const std::string name = task_name(scene_file);
       int sub_n = 0, sub_d = 0, sub_r = 0, fin_n = 0, fin_d = 0, fin_r = 0, episodes = 0, errors = 0;
+      int validate_differs = 0, validate_extra = 0;  // diff::validate on the ground truth against the judge
       const int cap = o.max_episodes > 0 ? o.max_episodes : 4 * o.trials;
       for (int t = 0; sub_n + fin_n < o.trials && t < cap && !interrupted(); ++t) {
         progress.update(st.name + ", " + name + ": scenarios (episode " + std::to_string(t + 1) + ")", static_cast<std::size_t>(sub_n + fin_n),
@@ -493,18 +498,25 @@ int eval_failures(const LoopOptions& o0) {
           if (!seen.emplace(ex.step, ex.final_validation).second) continue;
           const auto it = truth_at.find(ex.step);
           if (it == truth_at.end()) continue;
-          // The truth graph contains occluders in single-view mode; they are not plan objects.
-          const msg::ValidationReport truth = diff::validate(ex, *it->second);
-          if (truth.success) continue;  // no real failure at this validation
+          // The world before the sub-task's action, where the expectation's objects were last seen (one
+          // ActionResult, then one expectation, per action).
+          const bool executed = k < r.results.size() && r.results[k].executed && ex.step > 0;
+          const auto before = truth_at.find(executed ? ex.step - 1 : ex.step);
+          if (before == truth_at.end()) continue;
+          // The reference: the ground truth read by the judge of failure_check.hpp (no diff code). The
+          // truth graph contains occluders in single-view mode; they are not plan objects.
+          const tools::FailureKey truth = tools::true_failures(ex, *before->second, *it->second);
+          // The diff stage's own function on the ground truth, only to count where it and the judge differ.
+          const bool validate_agrees = tools::failure_key(diff::validate(ex, *it->second)) == truth;
+          if (truth.empty()) {
+            validate_extra += !validate_agrees;
+            continue;  // no real failure at this validation
+          }
+          validate_differs += !validate_agrees;
           const auto& rep = r.reports[k];
-          auto key = [](const msg::ValidationReport& v) {
-            std::set<std::string> s;
-            for (const auto& w : v.wrong_results) s.insert("-" + w.subject + " " + w.relation + " " + w.object);
-            for (const auto& f : v.fail_reasons) s.insert("+" + f.subject + " " + f.relation + " " + f.object);
-            return s;
-          };
+          const auto key = [](const msg::ValidationReport& v) { return tools::failure_key(v); };
           const bool d = !rep.success;
-          const bool reason = d && key(rep) == key(truth);
+          const bool reason = d && key(rep) == truth;
           if (!reason && !o.log_dir.empty()) {
             // What perception and the ground truth said, for the cases that differ.
             std::ofstream f(o.log_dir + "/" + name + "_reasoning.txt", std::ios::app);
@@ -514,7 +526,7 @@ int eval_failures(const LoopOptions& o0) {
               return j;
             };
             f << st.name << " episode " << t << " step " << ex.step << (ex.final_validation ? " final" : " sub-task") << ": perceived {" << join(key(rep))
-              << "} truth {" << join(key(truth)) << "}\n";
+              << "} truth {" << join(truth) << "}\n";
           }
           if (ex.final_validation) {
             ++fin_n;
@@ -534,8 +546,8 @@ int eval_failures(const LoopOptions& o0) {
         else std::snprintf(buf, sizeof buf, "%5.1f (%d/%d)", 100.0 * a / b, a, b);
         return std::string(buf);
       };
-      std::printf("  %-26s %10d %14s %14s %14s %14s %9d %7d\n", name.c_str(), sub_n + fin_n, pct(sub_d, sub_n).c_str(), pct(sub_r, sub_n).c_str(),
-                  pct(fin_d, fin_n).c_str(), pct(fin_r, fin_n).c_str(), episodes, errors);
+      std::printf("  %-26s %10d %14s %14s %14s %14s %9d %7d %5d/%-3d\n", name.c_str(), sub_n + fin_n, pct(sub_d, sub_n).c_str(), pct(sub_r, sub_n).c_str(),
+                  pct(fin_d, fin_n).c_str(), pct(fin_r, fin_n).c_str(), episodes, errors, validate_differs, validate_extra);
       std::fflush(stdout);
     }
   }
