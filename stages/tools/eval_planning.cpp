@@ -32,6 +32,7 @@
 #include <map>
 #include <mutex>
 #include <set>
+#include <tuple>
 #include <sstream>
 #include <stdexcept>
 
@@ -492,22 +493,40 @@ int eval_failures(const LoopOptions& o0) {
         std::map<std::uint32_t, const msg::UnifiedSceneGraph*> truth_at;
         for (const auto& g : r.truth) truth_at[g.step] = &g;
         const std::size_t n = std::min(r.expectations.size(), r.reports.size());
-        std::set<std::pair<std::uint32_t, bool>> seen;  // a refused or blocked action validates the same world state again: count it once
+        // A refused or blocked action validates the same world state again: count a state and
+        // expectation once.
+        std::set<std::tuple<std::uint32_t, bool, std::string>> seen;
+        tools::Bindings acted_on;  // what the world acted on under each plan name, so far
         for (std::size_t k = 0; k < n && sub_n + fin_n < o.trials; ++k) {
           const auto& ex = r.expectations[k];
-          if (!seen.emplace(ex.step, ex.final_validation).second) continue;
+          // One ActionResult, then one expectation, per action (a plan with no sub-task validates with no
+          // action: then the world's bindings may come one action early, which names the same objects).
+          if (k < r.results.size()) tools::add_bindings(r.results[k], acted_on);
+          std::string expected_text;
+          for (const auto& x : ex.expected) expected_text += x.subject + " " + x.relation + " " + x.object + ";";
+          if (!seen.emplace(ex.step, ex.final_validation, expected_text).second) continue;
           const auto it = truth_at.find(ex.step);
           if (it == truth_at.end()) continue;
-          // The world before the sub-task's action, where the expectation's objects were last seen (one
-          // ActionResult, then one expectation, per action).
-          const bool executed = k < r.results.size() && r.results[k].executed && ex.step > 0;
-          const auto before = truth_at.find(executed ? ex.step - 1 : ex.step);
+          // The expectation's objects were last seen at the previous validation (the sequencer takes them
+          // from its report), or at the start.
+          const auto before = truth_at.find(k == 0 ? 0U : r.reports[k - 1].step);
           if (before == truth_at.end()) continue;
           // The reference: the ground truth read by the judge of failure_check.hpp (no diff code). The
           // truth graph contains occluders in single-view mode; they are not plan objects.
-          const tools::FailureKey truth = tools::true_failures(ex, *before->second, *it->second);
+          const tools::FailureKey truth = tools::true_failures(ex, *before->second, *it->second, acted_on);
           // The diff stage's own function on the ground truth, only to count where it and the judge differ.
-          const bool validate_agrees = tools::failure_key(diff::validate(ex, *it->second)) == truth;
+          const tools::FailureKey by_validate = tools::failure_key(diff::validate(ex, *it->second));
+          const bool validate_agrees = by_validate == truth;
+          if (!validate_agrees && !o.log_dir.empty()) {
+            std::ofstream f(o.log_dir + "/" + name + "_judge.txt", std::ios::app);
+            auto join = [](const std::set<std::string>& v) {
+              std::string j;
+              for (const auto& x : v) j += (j.empty() ? "" : ", ") + x;
+              return j;
+            };
+            f << st.name << " episode " << t << " step " << ex.step << (ex.final_validation ? " final" : " sub-task") << ": judge {" << join(truth)
+              << "} diff::validate on the truth {" << join(by_validate) << "}\n";
+          }
           if (truth.empty()) {
             validate_extra += !validate_agrees;
             continue;  // no real failure at this validation

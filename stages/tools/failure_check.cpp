@@ -31,20 +31,39 @@ FailureKey failure_key(const msg::ValidationReport& report) {
   return key;
 }
 
-FailureKey true_failures(const msg::Expectation& expected, const msg::UnifiedSceneGraph& before, const msg::UnifiedSceneGraph& after) {
-  // Bind: every (plan object, simulator object of its class) pair by distance in `before`, nearest first,
-  // each object used once. Horizontal distance: a perceived centre's height depends on how much of the
-  // object the views saw, its footprint much less.
+void add_bindings(const msg::ActionResult& result, Bindings& bindings) {
+  if (result.resolved.size() != result.arguments.size()) return;
+  for (std::size_t i = 0; i < result.arguments.size(); ++i) {
+    if (result.arguments[i] != "table") bindings[result.arguments[i]] = result.resolved[i];
+  }
+}
+
+FailureKey true_failures(const msg::Expectation& expected, const msg::UnifiedSceneGraph& before, const msg::UnifiedSceneGraph& after,
+                         const Bindings& acted_on) {
+  std::map<std::string, std::string> plan_of;  // simulator name -> plan name
+  std::vector<char> bound_plan(expected.objects.size(), 0), bound_sim(before.nodes.size(), 0);
+  // First what the world acted on, where that object is of the plan object's class.
+  for (std::size_t p = 0; p < expected.objects.size(); ++p) {
+    const auto a = acted_on.find(expected.objects[p].name);
+    if (a == acted_on.end()) continue;
+    for (std::size_t s = 0; s < before.nodes.size(); ++s) {
+      if (bound_sim[s] || before.nodes[s].name != a->second || before.nodes[s].class_name != expected.objects[p].class_name) continue;
+      bound_plan[p] = bound_sim[s] = 1;
+      plan_of[before.nodes[s].name] = expected.objects[p].name;
+    }
+  }
+  // Then every other (plan object, simulator object of its class) pair by distance in `before`, nearest
+  // first, each object used once. Horizontal distance: a perceived centre's height depends on how much
+  // of the object the views saw, its footprint much less.
   std::vector<std::tuple<double, std::size_t, std::size_t>> candidates;
   for (std::size_t p = 0; p < expected.objects.size(); ++p) {
+    if (bound_plan[p]) continue;
     for (std::size_t s = 0; s < before.nodes.size(); ++s) {
-      if (before.nodes[s].class_name != expected.objects[p].class_name) continue;
+      if (bound_sim[s] || before.nodes[s].class_name != expected.objects[p].class_name) continue;
       candidates.emplace_back(horizontal(expected.objects[p].position, before.nodes[s].position), p, s);
     }
   }
   std::sort(candidates.begin(), candidates.end());
-  std::map<std::string, std::string> plan_of;  // simulator name -> plan name
-  std::vector<char> bound_plan(expected.objects.size(), 0), bound_sim(before.nodes.size(), 0);
   for (const auto& [d, p, s] : candidates) {
     if (bound_plan[p] || bound_sim[s]) continue;
     bound_plan[p] = bound_sim[s] = 1;

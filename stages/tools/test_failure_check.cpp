@@ -83,6 +83,35 @@ TEST(FailureCheck, IdentitiesFollowTheSimulatorsObjectsNotTheirNamesOrWhereTheyE
   EXPECT_EQ(tools::true_failures(ex, before, graph({{"kiwi_2", "kiwi", 1.5, 0.9}})), (tools::FailureKey{"+kiwi_1 in bowl_1"}));
 }
 
+TEST(FailureCheck, WhatTheWorldActedOnBindsBeforeWhereThePlanObjectWasSeen) {
+  // The plan's kiwi_1 was last seen nearer the simulator's kiwi_1, but the world resolved the action's
+  // kiwi_1 to its kiwi_2: that is the kiwi the sub-task is about.
+  const auto ex = expectation({{"kiwi_1", "kiwi", 0.20, 0.0}, {"kiwi_2", "kiwi", 0.40, 0.0}, {"bowl_1", "bowl", 0.6, 0.3}},
+                              {{"kiwi_1", "in", "bowl_1"}});
+  const auto before = graph({{"kiwi_1", "kiwi", 0.21, 0.0}, {"kiwi_2", "kiwi", 0.39, 0.0}, {"bowl_9", "bowl", 0.6, 0.3}});
+  msg::ActionResult r;
+  r.arguments = {"kiwi_1", "bowl_1"};
+  r.resolved = {"kiwi_2", "bowl_9"};
+  tools::Bindings acted_on;
+  tools::add_bindings(r, acted_on);
+  EXPECT_EQ(acted_on, (tools::Bindings{{"bowl_1", "bowl_9"}, {"kiwi_1", "kiwi_2"}}));
+  EXPECT_TRUE(tools::true_failures(ex, before, graph({}, {{"kiwi_2", "in", "bowl_9"}}), acted_on).empty());
+  EXPECT_EQ(tools::true_failures(ex, before, graph({}, {{"kiwi_1", "in", "bowl_9"}}), acted_on), (tools::FailureKey{"+kiwi_1 in bowl_1"}));
+  // Without the world's word the nearer kiwi would be taken.
+  EXPECT_TRUE(tools::true_failures(ex, before, graph({}, {{"kiwi_1", "in", "bowl_9"}})).empty());
+
+  // "table" and a result the world did not resolve bind nothing.
+  msg::ActionResult to_table;
+  to_table.arguments = {"kiwi_2", "table"};
+  to_table.resolved = {"kiwi_1", "table"};
+  msg::ActionResult refused;
+  refused.arguments = {"bowl_1"};
+  tools::Bindings more;
+  tools::add_bindings(to_table, more);
+  tools::add_bindings(refused, more);
+  EXPECT_EQ(more, (tools::Bindings{{"kiwi_2", "kiwi_1"}}));
+}
+
 TEST(FailureCheck, APlanObjectWithNothingOfItsClassToBindFailsItsRelations) {
   const auto ex = expectation({{"apple_1", "apple", 0.3, 0.0}, {"apple_2", "apple", 0.5, 0.0}, {"plate_1", "plate", 0.6, 0.2}},
                               {{"apple_1", "on", "plate_1"}, {"apple_2", "on", "plate_1"}});

@@ -80,7 +80,7 @@ class TabletopStage : public Stage {
     c.optional_input(kActions, "actions to execute (connect with feedback: true); a command with done = true ends the episode. With `positions`, "
                                 "each argument names a class (class_k) and the object of that class nearest to its position (within 15 cm of its footprint) is used");
     c.output(kFrames, "one RgbdFrame per view; step, view and views say where it belongs in the sweep; stamp_ns is simulated robot time");
-    c.output(kResults, "one ActionResult per action: executed, success, outcome, error, blocking object, injected failure");
+    c.output(kResults, "one ActionResult per action: executed, success, outcome, error, blocking object, injected failure, the arguments and the world objects they were resolved to");
     c.output(kTruth, "ground truth (evaluation only): every object with its class and centre, the relations among them");
     c.output(kInstruction, "the task's instruction (phrasing chosen by `phrasing`), once at start");
     declare_params(c, &bind);
@@ -186,6 +186,7 @@ class TabletopStage : public Stage {
     r.episode = cmd.episode;
     r.step = cmd.step;
     r.action = cmd.action;
+    r.arguments = cmd.arguments;
     if (actions_ >= max_actions_) {
       r.outcome = "refused";
       r.error = "max_actions (" + std::to_string(max_actions_) + ") reached";
@@ -207,6 +208,7 @@ class TabletopStage : public Stage {
     r.error = rep.error;
     r.blocking_object = rep.blocking;
     r.injected_failure = rep.injected;
+    if (unresolved.empty()) r.resolved = args;
     ctx.count(rep.outcome.empty() ? "unknown" : rep.outcome);
     queue(emits, kResults, std::move(r), cmd.step);
     if (rep.executed) {

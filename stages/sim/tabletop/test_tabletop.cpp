@@ -633,6 +633,42 @@ TEST(TabletopStage, ExecutesActionsAndReportsResults) {
   EXPECT_EQ(last.nodes[0].attributes.at(0), "open");
 }
 
+// What the evaluations' judge reads (stages/tools/failure_check.hpp): each result names the command's
+// arguments and the world objects they were resolved to, by position when the command gives positions.
+TEST(TabletopStage, ResultsNameTheWorldObjectsTheArgumentsWereResolvedTo) {
+  const std::string stage = "type: sim.tabletop\nparams: {scene: " + kScenes + "task3_microwave.yaml, views: 2, width: 48, height: 32}\n";
+  sgflow::testing::StageHarness first(stage);
+  ASSERT_EQ(first.run().outcome, sgflow::RunResult::Outcome::kCompleted) << first.result().error;
+  const auto truth = first.values<sgflow::msg::UnifiedSceneGraph>("truth");
+  ASSERT_EQ(truth.size(), 1u);
+  sgflow::msg::Vector3 kiwi{}, microwave{};
+  for (const auto& n : truth[0].nodes) {
+    if (n.name == "kiwi_1") kiwi = n.position;
+    if (n.name == "microwave_1") microwave = n.position;
+  }
+  sgflow::testing::StageHarness h(stage);
+  auto open = cmd(1, "open", {"microwave_4"});
+  open.positions = {microwave};
+  auto put = cmd(2, "pick_and_place", {"kiwi_7", "microwave_4"});
+  put.positions = {kiwi, microwave};
+  auto far = cmd(3, "pick_and_place", {"kiwi_7", "table"});
+  far.positions = {sgflow::msg::Vector3{kiwi.x + 0.5, kiwi.y, kiwi.z}, sgflow::msg::Vector3{}};
+  h.feed("actions", open);
+  h.feed("actions", put);
+  h.feed("actions", far);
+  ASSERT_EQ(h.run().outcome, sgflow::RunResult::Outcome::kCompleted) << h.result().error;
+  const auto results = h.values<sgflow::msg::ActionResult>("results");
+  ASSERT_EQ(results.size(), 3u);
+  EXPECT_EQ(results[0].resolved, (std::vector<std::string>{"microwave_1"}));
+  EXPECT_TRUE(results[1].success) << results[1].error;
+  EXPECT_EQ(results[1].arguments, (std::vector<std::string>{"kiwi_7", "microwave_4"}));
+  EXPECT_EQ(results[1].resolved, (std::vector<std::string>{"kiwi_1", "microwave_1"}));
+  // Nothing of its class within reach of where it was seen: refused, and nothing resolved.
+  EXPECT_EQ(results[2].outcome, "refused");
+  EXPECT_EQ(results[2].arguments, (std::vector<std::string>{"kiwi_7", "table"}));
+  EXPECT_TRUE(results[2].resolved.empty());
+}
+
 TEST(TabletopStage, BadSceneIsAnErrorNamingTheFile) {
   sgflow::testing::StageHarness h("type: sim.tabletop\nparams: {scene: /nonexistent/scene.yaml}\n");
   const auto& r = h.run();
