@@ -517,36 +517,30 @@ int eval_failures(const LoopOptions& o0) {
           // The diff stage's own function on the ground truth, only to count where it and the judge differ.
           const tools::FailureKey by_validate = tools::failure_key(diff::validate(ex, *it->second));
           const bool validate_agrees = by_validate == truth;
-          if (!validate_agrees && !o.log_dir.empty()) {
-            std::ofstream f(o.log_dir + "/" + name + "_judge.txt", std::ios::app);
-            auto join = [](const std::set<std::string>& v) {
+          // One line per validation where two reports differ, in the log folder's FILE.
+          const auto log_difference = [&](const char* file, const char* a_name, const tools::FailureKey& a, const char* b_name, const tools::FailureKey& b) {
+            if (o.log_dir.empty()) return;
+            auto join = [](const tools::FailureKey& v) {
               std::string j;
               for (const auto& x : v) j += (j.empty() ? "" : ", ") + x;
               return j;
             };
-            f << st.name << " episode " << t << " step " << ex.step << (ex.final_validation ? " final" : " sub-task") << ": judge {" << join(truth)
-              << "} diff::validate on the truth {" << join(by_validate) << "}\n";
-          }
+            std::ofstream f(o.log_dir + "/" + name + file, std::ios::app);
+            f << st.name << " episode " << t << " step " << ex.step << (ex.final_validation ? " final" : " sub-task") << ": " << a_name << " {" << join(a)
+              << "} " << b_name << " {" << join(b) << "}\n";
+          };
+          if (!validate_agrees) log_difference("_judge.txt", "judge", truth, "diff::validate on the truth", by_validate);
           if (truth.empty()) {
             validate_extra += !validate_agrees;
             continue;  // no real failure at this validation
           }
           validate_differs += !validate_agrees;
           const auto& rep = r.reports[k];
-          const auto key = [](const msg::ValidationReport& v) { return tools::failure_key(v); };
+          const tools::FailureKey perceived = tools::failure_key(rep);
           const bool d = !rep.success;
-          const bool reason = d && key(rep) == truth;
-          if (!reason && !o.log_dir.empty()) {
-            // What perception and the ground truth said, for the cases that differ.
-            std::ofstream f(o.log_dir + "/" + name + "_reasoning.txt", std::ios::app);
-            auto join = [](const std::set<std::string>& v) {
-              std::string j;
-              for (const auto& x : v) j += (j.empty() ? "" : ", ") + x;
-              return j;
-            };
-            f << st.name << " episode " << t << " step " << ex.step << (ex.final_validation ? " final" : " sub-task") << ": perceived {" << join(key(rep))
-              << "} truth {" << join(truth) << "}\n";
-          }
+          const bool reason = d && perceived == truth;
+          // What perception and the ground truth said, for the cases that differ.
+          if (!reason) log_difference("_reasoning.txt", "perceived", perceived, "truth", truth);
           if (ex.final_validation) {
             ++fin_n;
             fin_d += d;

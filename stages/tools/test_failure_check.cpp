@@ -19,6 +19,14 @@ struct Node {
   double x, y;
 };
 
+msg::Triplet triplet(const std::vector<std::string>& e) {
+  msg::Triplet t;
+  t.subject = e[0];
+  t.relation = e[1];
+  t.object = e[2];
+  return t;
+}
+
 msg::UnifiedSceneGraph graph(const std::vector<Node>& nodes, const std::vector<std::vector<std::string>>& edges = {}) {
   msg::UnifiedSceneGraph g;
   for (const auto& n : nodes) {
@@ -30,26 +38,14 @@ msg::UnifiedSceneGraph graph(const std::vector<Node>& nodes, const std::vector<s
     s.position.z = 0.8;
     g.nodes.push_back(s);
   }
-  for (const auto& e : edges) {
-    msg::Triplet t;
-    t.subject = e[0];
-    t.relation = e[1];
-    t.object = e[2];
-    g.edges.push_back(t);
-  }
+  for (const auto& e : edges) g.edges.push_back(triplet(e));
   return g;
 }
 
 msg::Expectation expectation(const std::vector<Node>& objects, const std::vector<std::vector<std::string>>& expected) {
   msg::Expectation ex;
   ex.objects = graph(objects).nodes;
-  for (const auto& e : expected) {
-    msg::Triplet t;
-    t.subject = e[0];
-    t.relation = e[1];
-    t.object = e[2];
-    ex.expected.push_back(t);
-  }
+  for (const auto& e : expected) ex.expected.push_back(triplet(e));
   return ex;
 }
 
@@ -122,16 +118,8 @@ TEST(FailureCheck, APlanObjectWithNothingOfItsClassToBindFailsItsRelations) {
 
 TEST(FailureCheck, TheDiffsReportReadsInTheSameForm) {
   msg::ValidationReport r;
-  msg::Triplet w;
-  w.subject = "red_block_1";
-  w.relation = "next_to";
-  w.object = "blue_block_1";
-  r.wrong_results.push_back(w);
-  msg::Triplet f;
-  f.subject = "red_block_1";
-  f.relation = "on";
-  f.object = "blue_block_1";
-  r.fail_reasons.push_back(f);
+  r.wrong_results.push_back(triplet({"red_block_1", "next_to", "blue_block_1"}));
+  r.fail_reasons.push_back(triplet({"red_block_1", "on", "blue_block_1"}));
   EXPECT_EQ(tools::failure_key(r), (tools::FailureKey{"+red_block_1 on blue_block_1", "-blue_block_1 next_to red_block_1"}));
   EXPECT_TRUE(tools::failure_key(msg::ValidationReport{}).empty());
 }
