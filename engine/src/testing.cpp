@@ -6,6 +6,10 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <system_error>
+#include <unistd.h>
 #include <atomic>
 #include <map>
 #include <mutex>
@@ -13,6 +17,43 @@
 #include <stdexcept>
 
 namespace sgflow::testing {
+
+namespace {
+
+// The folders scratch_dir made, each with the process that made it, removed at exit.
+struct ScratchDirs {
+  std::mutex mutex;
+  std::vector<std::pair<std::filesystem::path, pid_t>> dirs;
+  ~ScratchDirs() {
+    const char* keep = std::getenv("SGFLOW_KEEP_TEST_DIRS");
+    if (keep != nullptr && std::string(keep) == "1") return;
+    for (const auto& [dir, maker] : dirs) {
+      std::error_code ignored;
+      if (maker == ::getpid()) std::filesystem::remove_all(dir, ignored);
+    }
+  }
+};
+
+ScratchDirs& scratch_dirs() {
+  static ScratchDirs dirs;
+  return dirs;
+}
+
+}  // namespace
+
+std::string scratch_dir(const std::string& name) {
+  ScratchDirs& s = scratch_dirs();
+  const pid_t self = ::getpid();
+  const auto dir = std::filesystem::temp_directory_path() / ("sgflow-test-" + name + "-" + std::to_string(self));
+  std::lock_guard lock(s.mutex);
+  const bool made = std::any_of(s.dirs.begin(), s.dirs.end(), [&](const auto& d) { return d.first == dir && d.second == self; });
+  if (!made) {
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    s.dirs.emplace_back(dir, self);
+  }
+  return dir.string();
+}
 
 namespace {
 std::atomic<int> g_harness_counter{0};

@@ -30,7 +30,7 @@ const std::vector<llm::ChatMessage> kHello = {{"system", "be brief"}, {"user", "
 constexpr const char* kKey = "sk-test-7f3c1e9a-never-logged";
 
 fs::path scratch(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("sgflow_test_llm_" + std::to_string(::getpid())) / name;
+  const fs::path p = fs::path(sgflow::testing::scratch_dir("llm")) / name;
   fs::remove_all(p);
   fs::create_directories(p);
   return p;

@@ -277,7 +277,7 @@ TEST(TrackerStage, ANewSweepRestartsTheIdsAsANewTrackerWould) {
 // sgflow eval mot's reader and scorer on folders the test writes, against figures worked by hand.
 namespace {
 std::filesystem::path mot_dir(const std::string& name) {
-  const auto p = std::filesystem::temp_directory_path() / ("sgflow_test_mot_" + std::to_string(::getpid())) / name;
+  const auto p = std::filesystem::path(sgflow::testing::scratch_dir("mot")) / name;
   std::filesystem::remove_all(p);
   std::filesystem::create_directories(p);
   return p;

@@ -2,6 +2,7 @@
 // table is run as written, every command and subcommand answers a bad argument with 2 and states the
 // scheme at the end of its --help.
 #include <sgflow/exit_codes.hpp>
+#include <sgflow/testing.hpp>
 
 #include <gtest/gtest.h>
 
@@ -39,8 +40,7 @@ const fs::path kBin = fs::path(SGFLOW_BINARY).parent_path();
 // in the source tree, as a user following the README would.
 Result run(const std::string& command_line) {
   static int n = 0;
-  const fs::path tmp = fs::temp_directory_path() / ("sgflow-exit-codes-" + std::to_string(::getpid()));
-  fs::create_directories(tmp);
+  static const fs::path tmp = sgflow::testing::scratch_dir("exit-codes");
   const auto out = tmp / ("out" + std::to_string(++n));
   const auto err = tmp / ("err" + std::to_string(n));
   const std::string command = "cd '" SGFLOW_SOURCE_DIR "' && PATH='" + kBin.string() + "':\"$PATH\" " + command_line + " >'" + out.string() +

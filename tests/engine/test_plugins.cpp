@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <fstream>
 
 using namespace sgflow;
@@ -196,6 +197,38 @@ TEST(Plugins, MessagesMayOutliveTheirPipelineAndRegistry) {
   EXPECT_EQ(kept[2].as<msg::Int>()->value, 30);
   EXPECT_EQ(kept[2].to_json(), "{\"value\":30}");
   kept.clear();
+}
+
+// A stage test's scratch folder: empty at first, the same folder (files kept) when asked again, gone
+// once the process that made it exits, and never removed by a forked process that did not make it.
+TEST(Sdk, AScratchFolderIsFreshThenKeptAndGoneWhenItsProcessExits) {
+  namespace fs = std::filesystem;
+  const fs::path mine = sgflow::testing::scratch_dir("mine");
+  EXPECT_TRUE(fs::is_directory(mine));
+  EXPECT_TRUE(fs::is_empty(mine));
+  std::ofstream(mine / "kept") << "x";
+  EXPECT_EQ(fs::path(sgflow::testing::scratch_dir("mine")), mine);
+  EXPECT_TRUE(fs::exists(mine / "kept"));
+
+  // A child process makes its own folder, writes where it is, and exits: its folder goes, ours stays.
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    const std::string made = sgflow::testing::scratch_dir("child");
+    std::ofstream(made + "/file") << "y";
+    std::ofstream(mine / "child_path") << made;
+    std::exit(fs::exists(made + "/file") ? 0 : 3);
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  std::string made;
+  std::ifstream(mine / "child_path") >> made;
+  ASSERT_FALSE(made.empty());
+  EXPECT_NE(fs::path(made), mine);
+  EXPECT_FALSE(fs::exists(made)) << made << " outlived the process that made it";
+  EXPECT_TRUE(fs::exists(mine / "kept"));
 }
 
 TEST(Sdk, ACollectorKeepsMessagesByKeyAndTwoCollectorsNeverMix) {

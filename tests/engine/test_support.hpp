@@ -323,10 +323,7 @@ inline std::optional<int> wait_for_exit(pid_t pid, double seconds) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
-inline std::filesystem::path temp_dir(const std::string& name) {
-  auto d = std::filesystem::temp_directory_path() / ("sgflow-test-" + name + "-" + std::to_string(::getpid()));
-  std::filesystem::create_directories(d);
-  return d;
-}
+// The SDK's scratch folder (removed when the test process exits).
+inline std::filesystem::path temp_dir(const std::string& name) { return sgflow::testing::scratch_dir(name); }
 
 }  // namespace sgflow::test

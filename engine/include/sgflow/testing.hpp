@@ -81,6 +81,12 @@ class StageHarness {
   std::unique_ptr<Impl> impl_;
 };
 
+/// A folder for a test's files, `<temp>/sgflow-test-NAME-PID`: empty when a process first asks for it
+/// (left from an earlier process of the same id, it is emptied), the same folder with its files when
+/// the process asks again. Every folder a process made this way is removed when it exits normally;
+/// a process forked from it removes only the ones it made itself. SGFLOW_KEEP_TEST_DIRS=1 keeps them.
+std::string scratch_dir(const std::string& name);
+
 /// One structural mutation of a YAML document, for testing a reader's errors.
 struct YamlMutation {
   std::string what;  ///< e.g. "stages.write.inputs.in -> a mapping", "remove stages.numbers.type"
