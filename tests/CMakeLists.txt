@@ -143,9 +143,10 @@ set_tests_properties(engine.bench_runs PROPERTIES LABELS bench TIMEOUT 300 RUN_S
                      PASS_REGULAR_EXPRESSION "BM_Sgflow_HopLatency/stages:10/bytes:4194304[^\n]*hop_p50_us=.*BM_Sgflow_LoadValidate200")
 
 # The DDS ping-pongs take their warm-up from --sgflow_dds_warmup (both sides), and refuse a bad one.
-add_test(NAME engine.bench_dds_warmup COMMAND sgflow_cli bench --benchmark_filter=BM_SgflowDds_PingPong/bytes:64/ --sgflow_dds_warmup=5)
+add_test(NAME engine.bench_dds_warmup COMMAND sgflow_cli bench "--benchmark_filter=BM_(Sgflow|Raw)Dds_PingPong/bytes:64/" --sgflow_dds_warmup=5)
 set_tests_properties(engine.bench_dds_warmup PROPERTIES LABELS bench TIMEOUT 120 RUN_SERIAL TRUE
-                     PASS_REGULAR_EXPRESSION "BM_SgflowDds_PingPong/bytes:64/[^\n]*rtt_p99_us=" FAIL_REGULAR_EXPRESSION "ERROR OCCURRED")
+                     PASS_REGULAR_EXPRESSION "BM_SgflowDds_PingPong/bytes:64/[^\n]*rtt_p99_us=.*BM_RawDds_PingPong/bytes:64/[^\n]*rtt_p99_us="
+                     FAIL_REGULAR_EXPRESSION "ERROR OCCURRED")
 add_test(NAME engine.bench_dds_warmup_refused COMMAND sgflow_cli bench --sgflow_dds_warmup=0)
 set_tests_properties(engine.bench_dds_warmup_refused PROPERTIES LABELS bench WILL_FAIL TRUE)
 add_test(NAME engine.bench_dds_warmup_message COMMAND sgflow_cli bench --sgflow_dds_warmup=abc)

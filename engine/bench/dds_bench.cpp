@@ -43,9 +43,9 @@ using Clock = std::chrono::steady_clock;
 constexpr int kRoundTrips = 1000;
 // Round trips before the measured ones, on both sides (--sgflow_dds_warmup). Fast DDS grows each
 // endpoint's payload pool one payload at a time, and on this VM the first touch of a new 1 MiB payload
-// costs about 3 ms (page faults). Both sides allocate about as many 1 MiB payloads, but raw's come within
-// its first 20 round trips and sgflow's over its first 200 or so: a 20-round-trip warm-up measured
-// sgflow's start-up, not its steady state (README, "Over DDS").
+// costs about 3 ms (page faults). Both sides allocate about as many 1 MiB payloads, but raw's come in its
+// first 18 writes and sgflow's spread over the run (on a quiet machine within about 240 ms, under load
+// late too): a 20-round-trip warm-up measured mostly sgflow's pool growth (README, "Over DDS").
 int g_warmup = 300;
 constexpr int kFrames = 300;
 constexpr std::uint64_t kMaxMessage = 8u << 20;

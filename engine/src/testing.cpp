@@ -44,14 +44,15 @@ ScratchDirs& scratch_dirs() {
 std::string scratch_dir(const std::string& name) {
   ScratchDirs& s = scratch_dirs();
   const pid_t self = ::getpid();
-  const auto dir = std::filesystem::temp_directory_path() / ("sgflow-test-" + name + "-" + std::to_string(self));
+  // Absolute, so that removal at exit does not depend on the working directory then.
+  const auto dir = std::filesystem::absolute(std::filesystem::temp_directory_path() / ("sgflow-test-" + name + "-" + std::to_string(self)));
   std::lock_guard lock(s.mutex);
   const bool made = std::any_of(s.dirs.begin(), s.dirs.end(), [&](const auto& d) { return d.first == dir && d.second == self; });
   if (!made) {
     std::filesystem::remove_all(dir);
-    std::filesystem::create_directories(dir);
     s.dirs.emplace_back(dir, self);
   }
+  std::filesystem::create_directories(dir);  // again if a test removed it
   return dir.string();
 }
 

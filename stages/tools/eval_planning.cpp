@@ -497,11 +497,18 @@ int eval_failures(const LoopOptions& o0) {
         // expectation once.
         std::set<std::tuple<std::uint32_t, bool, std::string>> seen;
         tools::Bindings acted_on;  // what the world acted on under each plan name, so far
+        std::size_t next_result = 0;
         for (std::size_t k = 0; k < n && sub_n + fin_n < o.trials; ++k) {
           const auto& ex = r.expectations[k];
-          // One ActionResult, then one expectation, per action (a plan with no sub-task validates with no
-          // action: then the world's bindings may come one action early, which names the same objects).
-          if (k < r.results.size()) tools::add_bindings(r.results[k], acted_on);
+          // Each action's result comes before the expectation of its sub-task; a plan with no sub-task
+          // validates with no action. The expectation of a pick_and_place names what it moved, that of
+          // another action nothing (an open or close right after such a validation would be taken for
+          // its action: it binds only the appliance).
+          if (next_result < r.results.size()) {
+            const auto& res = r.results[next_result];
+            const bool moved = res.action == "pick_and_place" && !res.arguments.empty();
+            if (moved ? ex.moved == res.arguments[0] : ex.moved.empty()) tools::add_bindings(r.results[next_result++], acted_on);
+          }
           std::string expected_text;
           for (const auto& x : ex.expected) expected_text += x.subject + " " + x.relation + " " + x.object + ";";
           if (!seen.emplace(ex.step, ex.final_validation, expected_text).second) continue;

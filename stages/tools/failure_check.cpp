@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <map>
 #include <tuple>
 #include <utility>
@@ -34,7 +35,13 @@ FailureKey failure_key(const msg::ValidationReport& report) {
 void add_bindings(const msg::ActionResult& result, Bindings& bindings) {
   if (result.resolved.size() != result.arguments.size()) return;
   for (std::size_t i = 0; i < result.arguments.size(); ++i) {
-    if (result.arguments[i] != "table") bindings[result.arguments[i]] = result.resolved[i];
+    if (result.arguments[i] == "table") continue;
+    // The newest action says which name an object goes by: an older name of it (perception had split
+    // the object in two) no longer binds it.
+    for (auto it = bindings.begin(); it != bindings.end();) {
+      it = it->second == result.resolved[i] && it->first != result.arguments[i] ? bindings.erase(it) : std::next(it);
+    }
+    bindings[result.arguments[i]] = result.resolved[i];
   }
 }
 

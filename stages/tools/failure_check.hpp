@@ -25,8 +25,9 @@ FailureKey failure_key(const msg::ValidationReport& report);
 /// Plan name -> the simulator object the world acted on under that name (ActionResult::resolved).
 using Bindings = std::map<std::string, std::string>;
 
-/// Adds what `result` says the world resolved each plan-named argument to (a later result of the same
-/// name replaces an earlier one). "table" and a result the world did not resolve add nothing.
+/// Adds what `result` says the world resolved each plan-named argument to: a later result replaces an
+/// earlier one of the same name, and drops another name bound to the same object. "table" and a
+/// result the world did not resolve add nothing.
 void add_bindings(const msg::ActionResult& result, Bindings& bindings);
 
 /// The true failure report of an expectation.

@@ -106,6 +106,13 @@ TEST(FailureCheck, WhatTheWorldActedOnBindsBeforeWhereThePlanObjectWasSeen) {
   tools::add_bindings(to_table, more);
   tools::add_bindings(refused, more);
   EXPECT_EQ(more, (tools::Bindings{{"kiwi_2", "kiwi_1"}}));
+  // A later action on the same object under another name (perception had split it): the newer name
+  // binds it, the older one no longer does.
+  msg::ActionResult renamed;
+  renamed.arguments = {"kiwi_5"};
+  renamed.resolved = {"kiwi_1"};
+  tools::add_bindings(renamed, more);
+  EXPECT_EQ(more, (tools::Bindings{{"kiwi_5", "kiwi_1"}}));
 }
 
 TEST(FailureCheck, APlanObjectWithNothingOfItsClassToBindFailsItsRelations) {

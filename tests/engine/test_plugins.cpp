@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 
@@ -199,18 +200,27 @@ TEST(Plugins, MessagesMayOutliveTheirPipelineAndRegistry) {
   kept.clear();
 }
 
-// A stage test's scratch folder: empty at first, the same folder (files kept) when asked again, gone
+// A stage test's scratch folder: empty at first, the same folder (files kept, or made again if removed)
+// when asked again, gone
 // once the process that made it exits, and never removed by a forked process that did not make it.
 TEST(Sdk, AScratchFolderIsFreshThenKeptAndGoneWhenItsProcessExits) {
   namespace fs = std::filesystem;
-  const fs::path mine = sgflow::testing::scratch_dir("mine");
+  static int run = 0;  // a name of its own per run (--gtest_repeat): the folder is fresh only at a name's first use
+  const std::string name = "mine" + std::to_string(run++);
+  const fs::path mine = sgflow::testing::scratch_dir(name);
   EXPECT_TRUE(fs::is_directory(mine));
   EXPECT_TRUE(fs::is_empty(mine));
   std::ofstream(mine / "kept") << "x";
-  EXPECT_EQ(fs::path(sgflow::testing::scratch_dir("mine")), mine);
+  EXPECT_EQ(fs::path(sgflow::testing::scratch_dir(name)), mine);
   EXPECT_TRUE(fs::exists(mine / "kept"));
 
+  // Removed by the test, it is made again.
+  std::filesystem::remove_all(mine);
+  EXPECT_TRUE(fs::is_directory(sgflow::testing::scratch_dir(name)));
+  std::ofstream(mine / "kept") << "x";
+
   // A child process makes its own folder, writes where it is, and exits: its folder goes, ours stays.
+  std::fflush(nullptr);  // nothing buffered is written twice
   const pid_t child = ::fork();
   ASSERT_GE(child, 0);
   if (child == 0) {

@@ -83,7 +83,7 @@ class StageHarness {
 
 /// A folder for a test's files, `<temp>/sgflow-test-NAME-PID`: empty when a process first asks for it
 /// (left from an earlier process of the same id, it is emptied), the same folder with its files when
-/// the process asks again. Every folder a process made this way is removed when it exits normally;
+/// the process asks again (made again if the test removed it). Every folder a process made this way is removed when it exits normally;
 /// a process forked from it removes only the ones it made itself. SGFLOW_KEEP_TEST_DIRS=1 keeps them.
 std::string scratch_dir(const std::string& name);
 
