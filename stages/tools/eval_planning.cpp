@@ -458,10 +458,10 @@ int eval_failures(const LoopOptions& o0) {
   std::printf("Table III of paper 000: failure detection D (a failure is reported) and reasoning R (the reported wrong results and fail\n"
               "reasons are exactly those of the ground truth), sub-task and final validation, %d failure scenarios per task and setting\n"
               "(episodes with per-action failure probability %.2f; a scenario is a validation at which the ground truth differs from the\n"
-              "expectation, each world state counted once). Paper (multi-view): sub-task D 100 on every task, R 95/100/100/100/75; final D 100, R 95/100/100/100/70;\n"
+              "expectation, each world state and expectation counted once). Paper (multi-view): sub-task D 100 on every task, R 95/100/100/100/75; final D 100, R 95/100/100/100/70;\n"
               "single-view harsh R 0. Target: D = 100 and R >= 95 on every task, harsh included.\n"
-              "The ground truth's report is the judge's (failure_check.cpp: plan objects bound to the simulator's objects before the\n"
-              "action, relations read from the simulator; no diff code). \"validate\" counts where the diff's own function run on the\n"
+              "The ground truth's report is the judge's (failure_check.cpp: plan objects bound to the simulator objects the world acted\n"
+              "on under their names, else to the nearest of their class where last seen; relations read from the simulator; no diff code). \"validate\" counts where the diff's own function run on the\n"
               "ground truth disagrees with the judge: at a failure scenario / at a validation the judge finds no failure in.\n",
               o.trials, o.p_failure);
   std::printf("Sensing profile %s; duplicate track ids merged by %s (the \"no E-RGCN\" setting merges none).\n", o.profile.c_str(), o.merge.c_str());
