@@ -65,6 +65,14 @@ TEST(FailureCheck, ASubTaskThatWorkedHasNoFailureAndAMisplacedOneItsReasonAndWro
   EXPECT_EQ(key, (tools::FailureKey{"+red_block_1 on blue_block_1", "-blue_block_1 next_to red_block_1"}));
 }
 
+TEST(FailureCheck, TheOppositeStackIsAFailureBothWays) {
+  const auto ex = expectation({{"red_block_1", "red_block", 0.30, 0.10}, {"blue_block_1", "blue_block", 0.50, -0.10}},
+                              {{"red_block_1", "on", "blue_block_1"}});
+  const auto before = graph({{"r", "red_block", 0.30, 0.10}, {"b", "blue_block", 0.50, -0.10}});
+  EXPECT_EQ(tools::true_failures(ex, before, graph({}, {{"b", "on", "r"}, {"r", "under", "b"}})),
+            (tools::FailureKey{"+red_block_1 on blue_block_1", "-blue_block_1 on red_block_1", "-red_block_1 under blue_block_1"}));
+}
+
 TEST(FailureCheck, IdentitiesFollowTheSimulatorsObjectsNotTheirNamesOrWhereTheyEndUp) {
   // Two kiwis: the plan's kiwi_1 is the simulator's kiwi_2 (the one at x = 0.2), and it is the one put
   // in the bowl. The plan's kiwi_2 stays on the table.
