@@ -210,7 +210,7 @@ struct Episode {
   bool randomize = true;
   double p_misplace = 0, p_grasp_miss = 0, p_drop = 0;
   bool single_view = false;
-  bool merge = true;  // E-RGCN merges duplicate track ids (false: the ablation)
+  bool merge = true;  // duplicate track ids merged by the --merge method (false: the ablation, no merge)
   int views = 8, width = 480, height = 360;
   std::vector<std::string> extra;  // the profile, the merge method and the user's overrides
 };
@@ -454,7 +454,7 @@ int eval_failures(const LoopOptions& o0) {
   };
   std::vector<Setting> settings = {{"multi-view", false, true}};
   if (o.single_view) settings.push_back({"single-view (harsh)", true, true});
-  if (o.ablation) settings.push_back({"multi-view, no E-RGCN", false, false});
+  if (o.ablation) settings.push_back({"multi-view, no merge", false, false});
   std::printf("Table III of paper 000: failure detection D (a failure is reported) and reasoning R (the reported wrong results and fail\n"
               "reasons are exactly those of the ground truth), sub-task and final validation, %d failure scenarios per task and setting\n"
               "(episodes with per-action failure probability %.2f; a scenario is a validation at which the ground truth differs from the\n"
@@ -464,7 +464,7 @@ int eval_failures(const LoopOptions& o0) {
               "on under their names, else to the nearest of their class where last seen; relations read from the simulator; no diff code). \"validate\" counts where the diff's own function run on the\n"
               "ground truth disagrees with the judge: at a failure scenario / at a validation the judge finds no failure in.\n",
               o.trials, o.p_failure);
-  std::printf("Sensing profile %s; duplicate track ids merged by %s (the \"no E-RGCN\" setting merges none).\n", o.profile.c_str(), o.merge.c_str());
+  std::printf("Sensing profile %s; duplicate track ids merged by %s (the \"no merge\" setting merges none).\n", o.profile.c_str(), o.merge.c_str());
   EpisodeErrors failed;
   for (const auto& st : settings) {
     if (interrupted()) break;
