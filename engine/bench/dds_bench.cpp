@@ -18,6 +18,7 @@
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 
 #include "corePubSubTypes.h"
+#include "dds_qos.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -42,10 +43,11 @@ using Clock = std::chrono::steady_clock;
 
 constexpr int kRoundTrips = 1000;
 // Round trips before the measured ones, on both sides (--sgflow_dds_warmup). Fast DDS grows each
-// endpoint's payload pool one payload at a time, and on this VM the first touch of a new 1 MiB payload
-// costs about 3 ms (page faults). Both sides allocate about as many 1 MiB payloads, but raw's come in its
-// first 18 writes and sgflow's spread over the run (on a quiet machine within about 240 ms, under load
-// late too): a 20-round-trip warm-up measured mostly sgflow's pool growth (README, "Over DDS").
+// endpoint's payload pool one payload at a time, when its history holds more unacknowledged samples
+// than ever before, and on this VM the first touch of a new 1 MiB payload costs about 3 ms (page faults).
+// A VOLATILE writer (both sides here) removes a sample once it is acknowledged, so its pool grows
+// whenever acknowledgements fall further behind than before, late in a run too; the warm-up leaves
+// most of that growth out of the measured round trips on both sides (README, "Over DDS").
 int g_warmup = 300;
 constexpr int kFrames = 300;
 constexpr std::uint64_t kMaxMessage = 8u << 20;
@@ -180,7 +182,8 @@ void BM_SgflowDds_Throughput1MiB(benchmark::State& state) {
 }
 
 // ---------------------------------------------------------------------------------------------------
-// Raw Fast DDS with the same transport and QoS as an sgflow block edge of depth 16
+// Raw Fast DDS with the same transport (a shared-memory segment sized as sgflow sizes it for one
+// outgoing edge of kMaxMessage) and the same QoS as an sgflow block edge of depth 16
 
 struct Raw {
   dds::DomainParticipant* participant = nullptr;
@@ -192,7 +195,7 @@ struct Raw {
     dds::DomainParticipantQos q = dds::PARTICIPANT_QOS_DEFAULT;
     q.transport().use_builtin_transports = false;
     auto shm = std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>();
-    shm->segment_size(static_cast<std::uint32_t>(2 * kMaxMessage + (1u << 20)));
+    shm->segment_size(static_cast<std::uint32_t>(2 * (kMaxMessage + (64u << 10))));
     shm->max_message_size(static_cast<std::uint32_t>(kMaxMessage + (64u << 10)));
     q.transport().user_transports.push_back(shm);
     participant = dds::DomainParticipantFactory::get_instance()->create_participant(0, q);
@@ -205,28 +208,16 @@ struct Raw {
     dds::DomainParticipantFactory::get_instance()->delete_participant(participant);
   }
   dds::Topic* topic(const std::string& name) { return participant->create_topic(name, type.get_type_name(), dds::TOPIC_QOS_DEFAULT); }
-  static void common(auto& q) {
-    q.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
-    q.history().kind = dds::KEEP_ALL_HISTORY_QOS;
-    q.resource_limits().max_samples = 17;
-    q.resource_limits().max_instances = 1;
-    q.resource_limits().max_samples_per_instance = 17;
-    q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
-    q.data_sharing().off();
+  // The QoS of an sgflow block edge of depth 16 (dds_qos.hpp): VOLATILE, KEEP_ALL of 17 samples.
+  static sgflow::detail::EdgeModel edge() {
+    sgflow::detail::EdgeModel e;
+    e.policy = sgflow::detail::QueuePolicy::kBlock;
+    e.depth = 16;
+    return e;
   }
-  dds::DataWriter* writer(dds::Topic* t) {
-    dds::DataWriterQos q = dds::DATAWRITER_QOS_DEFAULT;
-    common(q);
-    q.reliability().max_blocking_time = eprosima::fastrtps::Duration_t(0, 100'000'000);
-    q.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 20'000'000);
-    q.reliable_writer_qos().times.nackResponseDelay = eprosima::fastrtps::Duration_t(0, 0);
-    return publisher->create_datawriter(t, q);
-  }
+  dds::DataWriter* writer(dds::Topic* t) { return publisher->create_datawriter(t, sgflow::detail::edge_writer_qos(edge(), false)); }
   dds::DataReader* reader(dds::Topic* t, dds::DataReaderListener* l) {
-    dds::DataReaderQos q = dds::DATAREADER_QOS_DEFAULT;
-    common(q);
-    q.reliable_reader_qos().times.heartbeatResponseDelay = eprosima::fastrtps::Duration_t(0, 0);
-    return subscriber->create_datareader(t, q, l);
+    return subscriber->create_datareader(t, sgflow::detail::edge_reader_qos(edge(), false), l);
   }
 };
 

@@ -1,4 +1,5 @@
 #include "dds_transport.hpp"
+#include "dds_qos.hpp"
 
 #include <fastcdr/Cdr.h>
 #include <fastcdr/FastBuffer.h>
@@ -963,6 +964,8 @@ void create_participant(const GraphModel& graph, DdsSession& session) {
   session.subscriber = session.participant->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
 }
 
+}  // namespace
+
 // Reliability, history and resource limits of an edge's endpoints, from its queue policy and depth.
 dds::DataWriterQos edge_writer_qos(const EdgeModel& edge, bool keep_for_lost_peer) {
   const bool block = edge.policy == QueuePolicy::kBlock;
@@ -1006,6 +1009,8 @@ dds::DataReaderQos edge_reader_qos(const EdgeModel& edge, bool keep_for_lost_pee
   q.data_sharing().off();
   return q;
 }
+
+namespace {
 
 // One topic, type and endpoint (a writer for an outgoing edge, a reader for an incoming one) per crossing edge.
 void create_edge_endpoints(DdsSession& session) {
