@@ -20,7 +20,13 @@ namespace {
 constexpr std::size_t kNoInput = static_cast<std::size_t>(-1);
 constexpr std::size_t kMaxTraceEvents = 4'000'000;  // of each kind, per worker
 constexpr std::int64_t kLifecycleTid = 1000;          // the trace's track of the open and run phases
-constexpr int kSpinsBeforeParking = 2000;
+// An idle worker polls the run queue this many times (a pause each, about 18 ns on the 2-core VM, so
+// some 4 us) before it parks, where another worker may hand it work: a hand-off across cores costs
+// 1-3 us, a futex wake-up tens. A single worker has no sibling to hand it anything, only outside
+// threads (DDS listeners, timers) that wake it anyway: it parks at once. 2000 polls (37 us) made a
+// 64 B DDS round trip 1.5x raw Fast DDS's on 2 cores, the spinning worker taking the core its
+// process's receive thread needed (README, "Over DDS").
+constexpr int kSpinsBeforeParking = 200;
 // Stages whose firings take longer than this on average are worth handing to another worker (a
 // cross-core hand-off costs 1-3 us on the 2-core machines this was measured on).
 constexpr std::uint64_t kHeavyNs = 5000;
@@ -366,18 +372,27 @@ void Scheduler::dispatch(Node& n) {
 }
 
 void Scheduler::push_global(Node& n) {
-  std::lock_guard lock(queue_mutex_);
-  run_queue_.push_back(&n);
-  queue_length_.fetch_add(1, std::memory_order_release);
-  if (idle_workers_ > 0) queue_cv_.notify_one();
+  bool idle = false;
+  {
+    std::lock_guard lock(queue_mutex_);
+    run_queue_.push_back(&n);
+    queue_length_.fetch_add(1, std::memory_order_release);
+    idle = idle_workers_ > 0;
+  }
+  // Notified after the unlock: a worker woken while the lock is still held goes straight back to
+  // sleep on the mutex (a second futex round trip for every message an outside thread hands over).
+  // No wake-up is lost: a parked worker re-checks run_queue_ under the lock before it waits again.
+  if (idle) queue_cv_.notify_one();
 }
 
 void Scheduler::arm_timer(Node& n) {
   if (n.timer_armed) return;
   n.timer_armed = true;
   pending_.fetch_add(1, std::memory_order_acq_rel);
-  std::lock_guard lock(queue_mutex_);
-  timers_.emplace(n.not_before, &n);
+  {
+    std::lock_guard lock(queue_mutex_);
+    timers_.emplace(n.not_before, &n);
+  }
   queue_cv_.notify_one();
 }
 
@@ -872,7 +887,8 @@ Node* Scheduler::next_job(Worker& w) {
     w.local.pop_front();
     return n;
   }
-  for (int spin = 0; spin < kSpinsBeforeParking && queue_length_.load(std::memory_order_acquire) == 0; ++spin) {
+  const int spins = workers_.size() > 1 ? kSpinsBeforeParking : 0;
+  for (int spin = 0; spin < spins && queue_length_.load(std::memory_order_acquire) == 0; ++spin) {
     SGFLOW_PAUSE();
   }
   std::unique_lock lock(queue_mutex_);
