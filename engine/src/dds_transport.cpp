@@ -703,7 +703,14 @@ class ReaderProxy : public Stage {
         return Status::stop();
       }
       ctx.emit_packet("out", std::move(sample.packet));
-      return Status::ok();  // one message per firing: the engine applies backpressure between firings
+      // One message per firing: the engine applies backpressure between firings. With nothing more
+      // to take the proxy waits for the listener's wake-up instead of firing once more to find out:
+      // that empty firing ran before the consumer did (the engine refires a source first), in every
+      // round trip of a ping-pong. A sample that arrives meanwhile wakes it (the engine keeps a wake
+      // that comes during a firing). A kept or best-effort edge takes the empty firing: it reports
+      // "all taken" to a waiting writer, or looks for an end of stream sent on the control topic.
+      if (!edge_->keep && !edge_->edge->best_effort && edge_->reader->get_unread_count() == 0) return Status::wait();
+      return Status::ok();
     }
     if (auto bad = corrupt()) return *bad;
     acknowledge(true);  // all taken: tell the writer, which may be waiting for it
