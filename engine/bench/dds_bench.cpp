@@ -15,7 +15,6 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
-#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 
 #include "corePubSubTypes.h"
 #include "dds_qos.hpp"
@@ -182,8 +181,9 @@ void BM_SgflowDds_Throughput1MiB(benchmark::State& state) {
 }
 
 // ---------------------------------------------------------------------------------------------------
-// Raw Fast DDS with the same transport (a shared-memory segment sized as sgflow sizes it for one
-// outgoing edge of kMaxMessage) and the same QoS as an sgflow block edge of depth 16
+// Raw Fast DDS with sgflow's participant QoS (shared memory only, the segment sized as sgflow sizes it
+// for one outgoing edge of kMaxMessage, the same lease) and the endpoint QoS of an sgflow block edge
+// of depth 16
 
 struct Raw {
   dds::DomainParticipant* participant = nullptr;
@@ -192,12 +192,10 @@ struct Raw {
   dds::TypeSupport type{new fastddsgen_ref::msg::BlobPubSubType()};
 
   Raw() {
-    dds::DomainParticipantQos q = dds::PARTICIPANT_QOS_DEFAULT;
-    q.transport().use_builtin_transports = false;
-    auto shm = std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>();
-    shm->segment_size(static_cast<std::uint32_t>(2 * (kMaxMessage + (64u << 10))));
-    shm->max_message_size(static_cast<std::uint32_t>(kMaxMessage + (64u << 10)));
-    q.transport().user_transports.push_back(shm);
+    // As sgflow sizes a partition's segment for one outgoing edge of kMaxMessage (shm_sizes): 1 MiB
+    // for discovery plus two messages of the edge, each with 64 KiB of slack.
+    const std::uint64_t message = kMaxMessage + (64u << 10);
+    const dds::DomainParticipantQos q = sgflow::detail::participant_qos(sgflow::detail::DdsSettings{}, "raw", {(1u << 20) + 2 * message, message});
     participant = dds::DomainParticipantFactory::get_instance()->create_participant(0, q);
     type.register_type(participant);
     publisher = participant->create_publisher(dds::PUBLISHER_QOS_DEFAULT);

@@ -802,11 +802,6 @@ std::string sanitize(std::string s) {
 // message's buffer in the sending participant's segment, so the segment holds two messages of each
 // edge the partition writes (one being read, one being written) and room for discovery traffic; the
 // largest message bounds the transport's message size (larger ones would be sent in fragments).
-struct ShmSizes {
-  std::uint64_t segment = 0;
-  std::uint64_t max_message = 0;
-};
-
 ShmSizes shm_sizes(const std::vector<std::unique_ptr<CrossingEdge>>& edges, const DdsSettings& d) {
   constexpr std::uint64_t kSlack = 64u << 10, kLimit = 0xFFFFFFFFull >> 1;
   ShmSizes s{1u << 20, 0};
@@ -819,6 +814,8 @@ ShmSizes shm_sizes(const std::vector<std::unique_ptr<CrossingEdge>>& edges, cons
   s.segment = std::max(s.segment, s.max_message + (1u << 20));
   return ShmSizes{std::min(s.segment, kLimit), std::min(s.max_message, kLimit)};
 }
+
+}  // namespace
 
 dds::DomainParticipantQos participant_qos(const DdsSettings& d, const std::string& name, const ShmSizes& sizes) {
   dds::DomainParticipantQos q = dds::PARTICIPANT_QOS_DEFAULT;
@@ -853,6 +850,8 @@ dds::DomainParticipantQos participant_qos(const DdsSettings& d, const std::strin
   q.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod = duration_of(0.5);
   return q;
 }
+
+namespace {
 
 }  // namespace
 

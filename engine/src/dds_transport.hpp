@@ -9,7 +9,8 @@
 // the message in Fast CDR. Queue policies map onto QoS: block -> RELIABLE + KEEP_ALL bounded to the
 // edge's depth, so a full reader holds the writer back across the process boundary (and TRANSIENT_LOCAL
 // with on_peer_lost: wait, so a reader that comes back gets what it may have missed); drop_oldest and
-// latest -> RELIABLE + KEEP_LAST(depth). Participants use shared memory only unless the graph's `dds:`
+// latest -> RELIABLE + KEEP_LAST(depth + 1, room for the end of stream); a best_effort edge is
+// BEST_EFFORT (dds_qos.hpp). Participants use shared memory only unless the graph's `dds:`
 // section says otherwise; UDP is whitelisted to the configured interfaces (default 127.0.0.1).
 #pragma once
 
