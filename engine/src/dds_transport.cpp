@@ -851,10 +851,6 @@ dds::DomainParticipantQos participant_qos(const DdsSettings& d, const std::strin
   return q;
 }
 
-namespace {
-
-}  // namespace
-
 std::string dds_session_error(const DdsSession& session) { return session.first_error(); }
 
 std::vector<std::string> dds_session_locators(const DdsSession& session) {
