@@ -141,6 +141,27 @@ stages:
   test::Collector::instance().clear();
 }
 
+// A ping-pong: every message reaches an idle reader proxy. Each proxy passes its message on and then
+// waits for the listener's wake-up, instead of firing once more to take nothing before the consumer
+// runs (that empty firing came in every round trip: fired was about twice the messages).
+TEST(Dds, AnIdleReaderProxyFiresOncePerMessageAndLosesNone) {
+  auto results = run_partitions(R"(
+stages:
+  ping: {type: core.ping, partition: a, params: {count: 200, bytes: 64, warmup: 0}, inputs: {echo: {from: echo.out, feedback: true}}}
+  echo: {type: core.tee, partition: b, inputs: {in: ping.out}}
+)");
+  for (auto& [p, r] : results) ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << p << ": " << r.error;
+  EXPECT_EQ(results["a"].stage("ping")->messages_in, 200u);
+  for (const auto& [partition, id] : {std::pair<std::string, std::string>{"b", "dds_reader[ping.out -> echo.in]"}, {"a", "dds_reader[echo.out -> ping.echo]"}}) {
+    const StageStats* reader = results[partition].stage(id);
+    ASSERT_NE(reader, nullptr) << id;
+    EXPECT_EQ(reader->messages_out, 200u) << id;
+    // One firing per message, one for the end of stream, and some where a wake-up that came during a
+    // firing found nothing (a handful on a quiet machine; the old empty firing made it 402).
+    EXPECT_LE(reader->fired, 250u) << id;
+  }
+}
+
 TEST(Dds, ALatestEdgeDropsButDeliversTheNewest) {
   test::Collector::instance().clear();
   auto results = run_partitions(R"(
