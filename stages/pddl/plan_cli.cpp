@@ -51,7 +51,8 @@ int main(int argc, char** argv) {
   CLI::App app{
       "sgflow plan: find a plan for a PDDL problem (typed STRIPS with negative preconditions and '=') by grounding with\n"
       "relaxed reachability and greedy best-first search with the FF heuristic and preferred operators, then shorten it\n"
-      "(redundant actions removed; optionally weighted A* rounds bounded by the plan found, --improve-time).\n"
+      "(cycles cut, redundant actions removed, single actions moved where that lets more go, --shorten-time; optionally\n"
+      "weighted A* rounds bounded by the plan found, --improve-time). --search optimal: A* with h_max, a shortest plan.\n"
       "Prints one \"(action arg ...)\" per line."};
   app.name("sgflow plan");
   app.footer("Exit status: 0 plan found (or --validate: the plan is valid), 1 invalid input or failed run (a file that is missing or does "
@@ -66,11 +67,17 @@ int main(int argc, char** argv) {
   app.add_option("--problem,-p", problem_file, "Problem file (.pddl)")->required();
   app.add_option("--time-limit,-t", o.time_limit_s, "Seconds for grounding and search together (0: none)")->capture_default_str()->check(CLI::Range(0.0, 86400.0));
   app.add_option("--max-expansions", o.max_expansions, "Stop after this many expansions (0: none)")->capture_default_str()->check(CLI::NonNegativeNumber);
-  app.add_option("--search", algorithm, "gbfs (greedy best-first, the default) or wastar (weighted A*, see --weight)")
-      ->check(CLI::IsMember({"gbfs", "wastar"}))->capture_default_str();
+  app.add_option("--search", algorithm,
+                 "gbfs (greedy best-first, the default), wastar (weighted A* with h_FF, see --weight) or optimal (A* with the admissible "
+                 "h_max: a shortest plan, slowly)")
+      ->check(CLI::IsMember({"gbfs", "wastar", "optimal"}))->capture_default_str();
   app.add_option("--weight", o.weight, "Weight of h in weighted A* (1: A* with the inadmissible FF heuristic)")->capture_default_str()->check(CLI::Range(1.0, 100.0));
   app.add_option("--improve-time", improve, "Seconds for weighted A* rounds bounded by the first plan's length, looking for a shorter one (default 0: none; they seldom finish on Taskography)")
       ->check(CLI::Range(0.0, 86400.0));
+  app.add_option("--shorten-time", o.shorten_time_s,
+                 "Seconds for shortening the first plan: cycles cut, redundant actions removed, single actions moved where that lets "
+                 "more go (0: only redundant actions removed)")
+      ->capture_default_str()->check(CLI::Range(0.0, 86400.0));
   app.add_flag("--stats", stats, "Print grounding and search statistics to stderr");
   app.add_flag("--check", check, "Simulate the plan on the lifted task before printing it (exit 1 if it is invalid: a planner bug)");
   app.add_option("--validate", validate_file, "Do not plan: check this plan file against the problem (exit 0 valid, 1 invalid)");
@@ -79,7 +86,9 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;  // --help: 0; a usage error: 2
   }
-  o.algorithm = algorithm == "wastar" ? SearchOptions::Algorithm::kWeightedAStar : SearchOptions::Algorithm::kGreedy;
+  o.algorithm = algorithm == "wastar"    ? SearchOptions::Algorithm::kWeightedAStar
+                : algorithm == "optimal" ? SearchOptions::Algorithm::kOptimal
+                                         : SearchOptions::Algorithm::kGreedy;
   if (improve >= 0) {
     o.improve = improve > 0;
     o.improve_time_s = improve;
@@ -122,7 +131,7 @@ int main(int argc, char** argv) {
   if (stats) {
     std::fprintf(stderr,
                  "parse %.1f ms, ground %.1f ms (%zu facts, %zu actions), search %.1f ms (%lld expanded, %lld evaluated, %lld generated; "
-                 "initial h %d; first plan %d steps, %d shortening rounds)\n",
+                 "initial h %d; first plan %d steps, %d weighted A* rounds)\n",
                  parse_ms, r.ground_ms, r.facts, r.actions, r.stats.search_ms, static_cast<long long>(r.stats.expanded),
                  static_cast<long long>(r.stats.evaluated), static_cast<long long>(r.stats.generated), r.stats.initial_h,
                  r.stats.first_plan_length, r.stats.improvement_rounds);

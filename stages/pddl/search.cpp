@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstring>
 #include <limits>
+#include <optional>
 #include <queue>
 #include <unordered_map>
 
@@ -185,7 +186,7 @@ class Engine {
 
   // h_FF: a relaxed plan over h_add best supporters (negative preconditions and goals ignored). Fills
   // `preferred` with the relaxed plan's actions applicable in s. kInf: a dead end.
-  int ff(const std::uint64_t* s, std::vector<int>* preferred, int view = 0) {
+  int ff(const std::uint64_t* s, std::vector<int>* preferred, int view = 0, bool hmax = false) {
     ++evaluated_;
     std::fill(cost_.begin(), cost_.end(), kInf);
     // h_max layers with unit costs (FF's relaxed planning graph), explored breadth first: an action
@@ -229,9 +230,12 @@ class Engine {
       ++c;
     }
     for (int g : t_.goal) goal_seen_[static_cast<std::size_t>(g)] = 0;
+    int most = 0;
     for (int g : t_.goal) {
       if (cost_[static_cast<std::size_t>(g)] >= kInf) return kInf;
+      most = std::max(most, cost_[static_cast<std::size_t>(g)]);
     }
+    if (hmax) return most;  // h_max: admissible (negative preconditions and goals relaxed away)
     // Extract the relaxed plan.
     int h = 0;
     stack_.clear();
@@ -368,7 +372,7 @@ class Engine {
   }
 
   // Eager weighted A* with reopening, pruned by an upper bound on plan length.
-  SearchResult wastar(double w, int bound, double limit_s) {
+  SearchResult wastar(double w, int bound, double limit_s, bool hmax = false) {
     SearchResult r;
     struct Entry {
       double f;
@@ -391,7 +395,7 @@ class Engine {
     g.assign(reg_.size(), kInf);
     hval.assign(reg_.size(), -1);
     g[root] = 0;
-    hval[root] = ff(reg_.get(root), nullptr);
+    hval[root] = ff(reg_.get(root), nullptr, 0, hmax);
     if (hval[root] >= kInf) {
       r.status = SearchStatus::kUnsolvable;
       r.reason = "the goal is unreachable even in the relaxed task";
@@ -429,7 +433,7 @@ class Engine {
         if (ng >= g[sid]) continue;
         g[sid] = ng;
         parent_[sid] = {id, a};
-        if (hval[sid] < 0) hval[sid] = ff(reg_.get(sid), nullptr);
+        if (hval[sid] < 0) hval[sid] = ff(reg_.get(sid), nullptr, 0, hmax);
         if (hval[sid] >= kInf) continue;
         open.push({ng + w * hval[sid], hval[sid], order++, sid});
       }
@@ -520,6 +524,119 @@ std::vector<int> eliminate_redundant(const GroundTask& task, std::vector<int> pl
   return plan;
 }
 
+namespace {
+
+// Bit-packed states for the plan rewriting below.
+class PlanStates {
+ public:
+  explicit PlanStates(const GroundTask& t) : t_(t), words_((t.facts.size() + 63) / 64) {}
+
+  [[nodiscard]] std::vector<std::uint64_t> initial() const {
+    std::vector<std::uint64_t> s(words_, 0);
+    for (int f : t_.init) set(s.data(), f);
+    return s;
+  }
+  // Applies a to s; false (s unchanged) if a is not applicable.
+  bool step(std::vector<std::uint64_t>& s, int a) const {
+    const auto& act = t_.actions[static_cast<std::size_t>(a)];
+    for (int f : act.pre) {
+      if (!test(s.data(), f)) return false;
+    }
+    for (int f : act.pre_not) {
+      if (test(s.data(), f)) return false;
+    }
+    for (int f : act.del) clear(s.data(), f);
+    for (int f : act.add) set(s.data(), f);
+    return true;
+  }
+  [[nodiscard]] bool goal(const std::vector<std::uint64_t>& s) const {
+    for (int f : t_.goal) {
+      if (!test(s.data(), f)) return false;
+    }
+    for (int f : t_.goal_not) {
+      if (test(s.data(), f)) return false;
+    }
+    return true;
+  }
+
+  // The plan with every cycle cut out (a state visited twice: the actions between the visits go), if
+  // it is valid and reaches the goal; else nothing.
+  [[nodiscard]] std::optional<std::vector<int>> without_loops(const std::vector<int>& plan) const {
+    std::vector<std::uint64_t> s = initial();
+    std::vector<std::vector<std::uint64_t>> states{s};
+    std::vector<int> kept;
+    std::unordered_multimap<std::uint64_t, std::size_t> index{{hash(s), 0}};
+    for (int a : plan) {
+      if (!step(s, a)) return std::nullopt;
+      const std::uint64_t h = hash(s);
+      std::size_t earlier = kept.size() + 1;
+      for (auto [it, end] = index.equal_range(h); it != end; ++it) {
+        if (states[it->second] == s) earlier = it->second;
+      }
+      if (earlier <= kept.size()) {
+        // Back at the state after `earlier` actions: drop the loop and the states it visited.
+        for (std::size_t k = earlier + 1; k < states.size(); ++k) {
+          for (auto [it, end] = index.equal_range(hash(states[k])); it != end; ++it) {
+            if (it->second == k) {
+              index.erase(it);
+              break;
+            }
+          }
+        }
+        states.resize(earlier + 1);
+        kept.resize(earlier);
+        continue;
+      }
+      kept.push_back(a);
+      states.push_back(s);
+      index.emplace(h, states.size() - 1);
+    }
+    if (!goal(s)) return std::nullopt;
+    return kept;
+  }
+
+ private:
+  [[nodiscard]] std::uint64_t hash(const std::vector<std::uint64_t>& s) const {
+    std::uint64_t h = 0x9E3779B97F4A7C15ULL;
+    for (const std::uint64_t w : s) h = (h ^ w) * 0xBF58476D1CE4E5B9ULL + (h >> 29);
+    return h;
+  }
+  const GroundTask& t_;
+  std::size_t words_;
+};
+
+}  // namespace
+
+std::vector<int> shorten(const GroundTask& task, std::vector<int> plan, double budget_s) {
+  const auto t0 = Clock::now();
+  const PlanStates states(task);
+  auto cut = [&](std::vector<int> p) {
+    if (auto q = states.without_loops(p)) p = std::move(*q);
+    return eliminate_redundant(task, std::move(p));
+  };
+  plan = cut(std::move(plan));
+  // Move one action to another place in the plan; keep the result when, with its loops cut and its
+  // redundant actions removed, it is shorter. Repeat until no move helps (or the budget is spent).
+  for (bool improved = true; improved;) {
+    improved = false;
+    for (std::size_t i = 0; i < plan.size() && !improved; ++i) {
+      for (std::size_t j = 0; j < plan.size() && !improved; ++j) {
+        if (j == i) continue;
+        if (budget_s > 0 && std::chrono::duration<double>(Clock::now() - t0).count() > budget_s) return plan;
+        std::vector<int> trial = plan;
+        const int a = trial[i];
+        trial.erase(trial.begin() + static_cast<long>(i));
+        trial.insert(trial.begin() + static_cast<long>(j), a);
+        auto q = states.without_loops(trial);
+        if (!q || q->size() >= plan.size()) continue;
+        plan = eliminate_redundant(task, std::move(*q));
+        improved = true;
+      }
+    }
+  }
+  return plan;
+}
+
 SearchResult search(const GroundTask& task, const SearchOptions& options) {
   const auto t0 = Clock::now();
   SearchResult r;
@@ -529,6 +646,15 @@ SearchResult search(const GroundTask& task, const SearchOptions& options) {
     return r;
   }
   Engine e(task, options);
+  if (options.algorithm == SearchOptions::Algorithm::kOptimal) {
+    r = e.wastar(1.0, kInf, options.time_limit_s, true);
+    r.stats.expanded = e.expanded_;
+    r.stats.evaluated = e.evaluated_;
+    r.stats.generated = e.generated_;
+    r.stats.first_plan_length = static_cast<int>(r.plan.size());
+    r.stats.search_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    return r;  // already optimal: nothing to shorten
+  }
   if (options.algorithm == SearchOptions::Algorithm::kWeightedAStar) {
     r = e.wastar(options.weight, kInf, options.time_limit_s);
   } else {
@@ -536,7 +662,7 @@ SearchResult search(const GroundTask& task, const SearchOptions& options) {
   }
   if (r.status == SearchStatus::kSolved) {
     r.stats.first_plan_length = static_cast<int>(r.plan.size());
-    r.plan = eliminate_redundant(task, r.plan);
+    r.plan = options.shorten_time_s > 0 ? shorten(task, r.plan, options.shorten_time_s) : eliminate_redundant(task, r.plan);
     if (options.improve) {
       const double budget = options.improve_time_s > 0 ? options.improve_time_s : 0.1 * options.time_limit_s;
       const double spent = std::chrono::duration<double>(Clock::now() - t0).count();

@@ -171,3 +171,83 @@ TEST(Pddl, GroundingRefusesAPredicateWiderThanItsBindingBuffers) {
     EXPECT_NE(std::string(e.what()).find("predicate 'p' has more than 32 arguments"), std::string::npos) << e.what();
   }
 }
+
+namespace {
+
+// A corridor of four rooms; the item lies in r0, the closed box stands in r3, the agent starts in r1.
+const char* kCorridor = R"(
+(define (domain corridor)
+  (:requirements :typing :negative-preconditions)
+  (:types room item box)
+  (:predicates (at ?r - room) (link ?a - room ?b - room) (item_in ?i - item ?r - room) (box_in ?b - box ?r - room)
+               (holding ?i - item) (handfull) (opened ?b - box) (inside ?i - item ?b - box))
+  (:action move :parameters (?a - room ?b - room)
+    :precondition (and (at ?a) (link ?a ?b)) :effect (and (at ?b) (not (at ?a))))
+  (:action open :parameters (?b - box ?r - room)
+    :precondition (and (at ?r) (box_in ?b ?r) (not (opened ?b))) :effect (opened ?b))
+  (:action pick :parameters (?i - item ?r - room)
+    :precondition (and (at ?r) (item_in ?i ?r) (not (handfull))) :effect (and (holding ?i) (handfull) (not (item_in ?i ?r))))
+  (:action put :parameters (?i - item ?b - box ?r - room)
+    :precondition (and (at ?r) (box_in ?b ?r) (opened ?b) (holding ?i))
+    :effect (and (inside ?i ?b) (not (holding ?i)) (not (handfull)))))
+)";
+const char* kCorridorProblem = R"(
+(define (problem fetch) (:domain corridor)
+  (:objects r0 r1 r2 r3 - room apple - item crate - box)
+  (:init (at r1) (link r0 r1) (link r1 r0) (link r1 r2) (link r2 r1) (link r2 r3) (link r3 r2) (item_in apple r0) (box_in crate r3))
+  (:goal (inside apple crate)))
+)";
+
+std::vector<int> ground_plan(const Domain& d, const Problem& p, const GroundTask& t, const std::vector<std::string>& steps) {
+  std::vector<int> plan;
+  for (const auto& text : steps) {
+    int found = -1;
+    for (std::size_t a = 0; a < t.actions.size(); ++a) {
+      if (step_text(t.step(d, p, t.actions[a])) == text) found = static_cast<int>(a);
+    }
+    EXPECT_GE(found, 0) << text;
+    plan.push_back(found);
+  }
+  return plan;
+}
+
+}  // namespace
+
+TEST(Pddl, ShorteningMovesAnEarlyActionLateAndCutsTheLoopItLeaves) {
+  const Domain d = parse_domain(kCorridor, "corridor.pddl");
+  const Problem p = parse_problem(d, kCorridorProblem, "fetch.pddl");
+  const GroundTask t = ground(d, p);
+  // Opens the box first: a walk to r3 and back that no single action's removal shortens.
+  const std::vector<int> detour = ground_plan(d, p, t,
+                                              {"(move r1 r2)", "(move r2 r3)", "(open crate r3)", "(move r3 r2)", "(move r2 r1)", "(move r1 r0)",
+                                               "(pick apple r0)", "(move r0 r1)", "(move r1 r2)", "(move r2 r3)", "(put apple crate r3)"});
+  ASSERT_TRUE(simulate(t, detour));
+  EXPECT_EQ(eliminate_redundant(t, detour).size(), 11u);
+  const std::vector<int> shorter = shorten(t, detour);
+  EXPECT_EQ(shorter.size(), 7u);  // to r0, pick, to r3, open, put
+  std::vector<Step> steps;
+  for (int a : shorter) steps.push_back(t.step(d, p, t.actions[static_cast<std::size_t>(a)]));
+  EXPECT_EQ(validate_plan(d, p, steps), "");
+  // The optimal search agrees on the length, and the default search returns a plan no longer.
+  SearchOptions optimal;
+  optimal.algorithm = SearchOptions::Algorithm::kOptimal;
+  const PlanOutcome best = plan(d, p, optimal);
+  ASSERT_EQ(best.status, SearchStatus::kSolved) << best.reason;
+  EXPECT_EQ(best.plan.size(), 7u);
+  EXPECT_EQ(plan(d, p).plan.size(), 7u);
+}
+
+TEST(Pddl, ShorteningCutsARevisitedStateAndKeepsAnOptimalPlan) {
+  const Domain d = parse_domain(kCorridor, "corridor.pddl");
+  const Problem p = parse_problem(d, kCorridorProblem, "fetch.pddl");
+  const GroundTask t = ground(d, p);
+  const std::vector<int> optimal = ground_plan(d, p, t, {"(move r1 r0)", "(pick apple r0)", "(move r0 r1)", "(move r1 r2)", "(move r2 r3)", "(open crate r3)",
+                                                         "(put apple crate r3)"});
+  EXPECT_EQ(shorten(t, optimal), optimal);
+  // A wander r2 -> r1 -> r2 in the middle returns to a state already visited: cut.
+  std::vector<int> wander = optimal;
+  const std::vector<int> loop = ground_plan(d, p, t, {"(move r2 r1)", "(move r1 r2)"});
+  wander.insert(wander.begin() + 4, loop.begin(), loop.end());
+  ASSERT_TRUE(simulate(t, wander));
+  EXPECT_EQ(shorten(t, wander), optimal);
+}

@@ -1311,6 +1311,9 @@ int main(int argc, char** argv) {
   tgc->add_option("--time-limit", tg.time_limit, "Seconds per problem")->capture_default_str()->check(CLI::Range(0.01, 3600.0));
   tgc->add_option("--limit", tg.limit, "Problems per set (0: all)")->capture_default_str()->check(CLI::NonNegativeNumber);
   tgc->add_flag("!--no-process", tg.process, "Do not also time `sgflow plan` as its own process per problem");
+  tgc->add_option("--optimal-time", tg.optimal_time,
+                  "Also find each problem's optimal length by A* with h_max, within this many seconds (0: not run; some tiny1 problems take minutes)")
+      ->capture_default_str()->check(CLI::Range(0.0, 3600.0));
   LoopOptions lo_replan, lo_fail;
   lo_fail.p_failure = 0.6;  // Table III wants failures in most episodes
   auto add_loop = [&](CLI::App* c, LoopOptions& lo, bool failures) {

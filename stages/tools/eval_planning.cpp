@@ -104,7 +104,9 @@ int eval_taskography(const TaskographyOptions& o) {
   struct Row {
     std::string set;
     int problems = 0, solved = 0, valid = 0;
-    double length = 0;
+    double length = 0, first_length = 0;
+    int proven = 0;                  // problems whose optimal length A* found (optimal_time > 0)
+    double proven_length = 0, proven_ours = 0;
     std::vector<double> ms, ground_ms, parse_ms, search_ms, process_ms;
     int process_failed = 0;
     std::size_t max_actions = 0;
@@ -112,7 +114,11 @@ int eval_taskography(const TaskographyOptions& o) {
   std::vector<Row> rows;
   for (const auto& set : o.sets) {
     if (interrupted()) break;
-    const std::string domain_file = dir + "/taskographyv2" + set + ".pddl";
+    // A test split (pddlgym's taskographyv2tiny1_test/) shares the domain of its set.
+    std::string domain_file = dir + "/taskographyv2" + set + ".pddl";
+    if (const auto cut = set.rfind("_test"); !std::filesystem::exists(domain_file) && cut != std::string::npos && cut + 5 == set.size()) {
+      domain_file = dir + "/taskographyv2" + set.substr(0, cut) + ".pddl";
+    }
     Row row;
     row.set = set;
     pddl::Domain d;
@@ -129,8 +135,8 @@ int eval_taskography(const TaskographyOptions& o) {
     }
     std::sort(files.begin(), files.end());
     if (o.limit > 0 && static_cast<int>(files.size()) > o.limit) files.resize(static_cast<std::size_t>(o.limit));
-    std::printf("\n  %-8s %-10s %6s %6s %8s %9s %9s %9s %9s %9s %11s\n", set.c_str(), "problem", "solved", "valid", "length", "actions", "parse ms", "ground ms",
-                "search ms", "total ms", "process ms");
+    std::printf("\n  %-8s %-10s %6s %6s %8s %8s %8s %9s %9s %9s %9s %9s %11s\n", set.c_str(), "problem", "solved", "valid", "first", "length", "optimal",
+                "actions", "parse ms", "ground ms", "search ms", "total ms", "process ms");
     for (const auto& [k, file] : files) {
       if (interrupted()) break;
       ++row.problems;
@@ -154,7 +160,27 @@ int eval_taskography(const TaskographyOptions& o) {
       const bool valid = solved && pddl::validate_plan(d, p, r.plan).empty();
       row.solved += solved;
       row.valid += valid;
-      if (valid) row.length += static_cast<double>(r.plan.size());
+      if (valid) {
+        row.length += static_cast<double>(r.plan.size());
+        row.first_length += r.stats.first_plan_length;
+      }
+      std::string optimal = "-";
+      if (o.optimal_time > 0) {
+        pddl::SearchOptions a;
+        a.algorithm = pddl::SearchOptions::Algorithm::kOptimal;
+        a.time_limit_s = o.optimal_time;
+        const pddl::PlanOutcome best = pddl::plan(d, p, a);
+        if (best.status == pddl::SearchStatus::kSolved && pddl::validate_plan(d, p, best.plan).empty()) {
+          optimal = std::to_string(best.plan.size());
+          if (valid) {
+            ++row.proven;
+            row.proven_length += static_cast<double>(best.plan.size());
+            row.proven_ours += static_cast<double>(r.plan.size());
+          }
+        } else {
+          optimal = best.status == pddl::SearchStatus::kLimit ? "limit" : "failed";
+        }
+      }
       row.ms.push_back(ms);
       row.ground_ms.push_back(r.ground_ms);
       row.parse_ms.push_back(parse);
@@ -164,30 +190,41 @@ int eval_taskography(const TaskographyOptions& o) {
         else ++row.process_failed;
       }
       row.max_actions = std::max(row.max_actions, r.actions);
-      std::printf("  %-8s %-10d %6s %6s %8zu %9zu %9.1f %9.1f %9.1f %9.1f %11s\n", "", k, solved ? "yes" : "no", valid ? "yes" : "no", r.plan.size(), r.actions, parse,
+      std::printf("  %-8s %-10d %6s %6s %8d %8zu %8s %9zu %9.1f %9.1f %9.1f %9.1f %11s\n", "", k, solved ? "yes" : "no", valid ? "yes" : "no",
+                  r.stats.first_plan_length, r.plan.size(), optimal.c_str(), r.actions, parse,
                   r.ground_ms, r.stats.search_ms, ms, !o.process ? "-" : whole < 0 ? "failed" : std::to_string(static_cast<int>(whole + 0.5)).c_str());
       std::fflush(stdout);
     }
     progress.clear();
     rows.push_back(std::move(row));
   }
-  std::printf("\n  %-8s %9s %7s %12s %11s %11s %11s %13s %13s %13s %15s\n", "set", "problems", "solved", "valid/exec.", "mean len.", "median ms", "max ms",
-              "parse (med.)", "ground (med.)", "search (med.)", "process (med.)");
+  std::printf("\n  %-11s %9s %7s %12s %11s %11s %11s %11s %13s %13s %13s %15s\n", "set", "problems", "solved", "valid/exec.", "first len.", "mean len.",
+              "median ms", "max ms", "parse (med.)", "ground (med.)", "search (med.)", "process (med.)");
   for (const auto& r : rows) {
     char process[48] = "-";
     if (o.process && !r.process_ms.empty()) std::snprintf(process, sizeof process, "%.0f ms%s", median(r.process_ms), r.process_failed ? " *" : "");
-    std::printf("  %-8s %9d %6.0f%% %11.0f%% %11.2f %11.1f %11.0f %10.1f ms %10.1f ms %10.1f ms %15s\n", r.set.c_str(), r.problems, 100.0 * r.solved / std::max(1, r.problems),
-                100.0 * r.valid / std::max(1, r.problems), r.valid ? r.length / r.valid : 0.0, median(r.ms),
+    std::printf("  %-11s %9d %6.0f%% %11.0f%% %11.2f %11.2f %11.1f %11.0f %10.1f ms %10.1f ms %10.1f ms %15s\n", r.set.c_str(), r.problems,
+                100.0 * r.solved / std::max(1, r.problems), 100.0 * r.valid / std::max(1, r.problems), r.valid ? r.first_length / r.valid : 0.0,
+                r.valid ? r.length / r.valid : 0.0, median(r.ms),
                 r.ms.empty() ? 0.0 : *std::max_element(r.ms.begin(), r.ms.end()), median(r.parse_ms), median(r.ground_ms), median(r.search_ms), process);
     if (r.process_failed) std::printf("  * %d runs of sgflow plan did not exit 0 (left out of the median)\n", r.process_failed);
+  }
+  std::printf("\n  first = the greedy search's plan; length = after shortening (cycles cut, redundant actions removed, single actions moved)\n");
+  if (o.optimal_time > 0) {
+    std::printf("  optimal = A* with the admissible h_max (%.0f s per problem; limit: not proven). On the problems it proved:\n", o.optimal_time);
+    for (const auto& r : rows) {
+      std::printf("    %-11s %d/%d proven, mean optimal %.2f, mean sgflow plan %.2f (+%.1f %%)\n", r.set.c_str(), r.proven, r.problems,
+                  r.proven ? r.proven_length / r.proven : 0.0, r.proven ? r.proven_ours / r.proven : 0.0,
+                  r.proven_length > 0 ? 100.0 * (r.proven_ours / r.proven_length - 1.0) : 0.0);
+    }
   }
   if (o.process) {
     std::printf("\n  process = `%s plan -d D -p P` as its own process, from spawn to exit (start-up, parse, ground, search, printing), "
                 "one after the in-process run of the same problem\n", sgflow.c_str());
   }
   std::printf(
-      "\n  Published (Taskography paper and ../shared/design/EVALUATION.md), on the 55-problem *test* splits (these are the 40 training\n"
-      "  problems, so lengths are not directly comparable):\n"
+      "\n  Published (Taskography paper and ../shared/design/EVALUATION.md), on the 55-problem *test* splits (sets tiny1_test and\n"
+      "  tiny10_test; tiny1 and tiny10 are the 40 training problems each, whose lengths compare only loosely):\n"
       "    tiny1:  FF success 100%%, mean length 16.71; Fast Downward lmcut (optimal) 96.4%%, 15.77; lama-first 55/55, 16.42, median 10.7 s\n"
       "    tiny10: lama-first 52/55, median 13.7 s (up to 189k ground operators)\n");
   return interrupted() ? interrupted_exit() : 0;

@@ -15,6 +15,7 @@ struct TaskographyOptions {
   double time_limit = 60;    // seconds per problem
   int limit = 0;             // problems per set (0: all)
   bool process = true;       // also time `sgflow plan` as its own process per problem (start-up, parse, ground, search, exit)
+  double optimal_time = 0;   // > 0: also A* with h_max per problem, this many seconds, for the optimal length (0: not run)
 };
 int eval_taskography(const TaskographyOptions& o);
 
