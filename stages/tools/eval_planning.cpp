@@ -111,14 +111,26 @@ int eval_taskography(const TaskographyOptions& o) {
     int process_failed = 0;
     std::size_t max_actions = 0;
   };
+  // Every set's folder and domain first, so that a typo fails at once and not after an hour of planning.
+  auto domain_of = [&](const std::string& set) {
+    std::string domain_file = dir + "/taskographyv2" + set + ".pddl";
+    if (const auto cut = set.rfind("_test"); !std::filesystem::exists(domain_file) && cut != std::string::npos && cut + 5 == set.size()) {
+      domain_file = dir + "/taskographyv2" + set.substr(0, cut) + ".pddl";  // a test split shares its set's domain
+    }
+    return domain_file;
+  };
+  for (const auto& set : o.sets) {
+    for (const std::string& need : {dir + "/taskographyv2" + set, domain_of(set)}) {
+      if (!std::filesystem::exists(need)) {
+        std::fprintf(stderr, "sgflow eval taskography: set '%s': %s not found\n", set.c_str(), need.c_str());
+        return 1;
+      }
+    }
+  }
   std::vector<Row> rows;
   for (const auto& set : o.sets) {
     if (interrupted()) break;
-    // A test split (pddlgym's taskographyv2tiny1_test/) shares the domain of its set.
-    std::string domain_file = dir + "/taskographyv2" + set + ".pddl";
-    if (const auto cut = set.rfind("_test"); !std::filesystem::exists(domain_file) && cut != std::string::npos && cut + 5 == set.size()) {
-      domain_file = dir + "/taskographyv2" + set.substr(0, cut) + ".pddl";
-    }
+    const std::string domain_file = domain_of(set);
     Row row;
     row.set = set;
     pddl::Domain d;
