@@ -662,7 +662,10 @@ SearchResult search(const GroundTask& task, const SearchOptions& options) {
   }
   if (r.status == SearchStatus::kSolved) {
     r.stats.first_plan_length = static_cast<int>(r.plan.size());
-    r.plan = options.shorten_time_s > 0 ? shorten(task, r.plan, options.shorten_time_s) : eliminate_redundant(task, r.plan);
+    // Shortening stays within the search's time limit as well as its own budget.
+    double shorten_budget = options.shorten_time_s;
+    if (options.time_limit_s > 0) shorten_budget = std::min(shorten_budget, options.time_limit_s - std::chrono::duration<double>(Clock::now() - t0).count());
+    r.plan = shorten_budget > 0 ? shorten(task, r.plan, shorten_budget) : eliminate_redundant(task, r.plan);
     if (options.improve) {
       const double budget = options.improve_time_s > 0 ? options.improve_time_s : 0.1 * options.time_limit_s;
       const double spent = std::chrono::duration<double>(Clock::now() - t0).count();
