@@ -184,8 +184,9 @@ class Engine {
     return true;
   }
 
-  // h_FF: a relaxed plan over h_add best supporters (negative preconditions and goals ignored). Fills
-  // `preferred` with the relaxed plan's actions applicable in s. kInf: a dead end.
+  // h_FF: a relaxed plan over the first achievers of h_max layers (deletes ignored; view 0 keeps the
+  // complement preconditions "not p", view 1 drops them). Fills `preferred` with the relaxed plan's
+  // actions applicable in s. With `hmax`, returns h_max of view `view` instead. kInf: a dead end.
   int ff(const std::uint64_t* s, std::vector<int>* preferred, int view = 0, bool hmax = false) {
     ++evaluated_;
     std::fill(cost_.begin(), cost_.end(), kInf);
@@ -235,7 +236,7 @@ class Engine {
       if (cost_[static_cast<std::size_t>(g)] >= kInf) return kInf;
       most = std::max(most, cost_[static_cast<std::size_t>(g)]);
     }
-    if (hmax) return most;  // h_max: admissible (negative preconditions and goals relaxed away)
+    if (hmax) return most;  // h_max: admissible (the delete relaxation's cost of the costliest goal)
     // Extract the relaxed plan.
     int h = 0;
     stack_.clear();
@@ -396,6 +397,7 @@ class Engine {
     hval.assign(reg_.size(), -1);
     g[root] = 0;
     hval[root] = ff(reg_.get(root), nullptr, 0, hmax);
+    r.stats.initial_h = hval[root];
     if (hval[root] >= kInf) {
       r.status = SearchStatus::kUnsolvable;
       r.reason = "the goal is unreachable even in the relaxed task";
@@ -419,6 +421,11 @@ class Engine {
         return r;
       }
       if (g[id] + 1 >= bound) continue;
+      if (o_.max_expansions > 0 && expanded_ >= o_.max_expansions) {
+        r.status = SearchStatus::kLimit;
+        r.reason = "expansion limit (" + std::to_string(o_.max_expansions) + ") reached";
+        return r;
+      }
       ++expanded_;
       successors(s, succ);
       for (int a : succ) {
@@ -615,8 +622,10 @@ std::vector<int> shorten(const GroundTask& task, std::vector<int> plan, double b
     return eliminate_redundant(task, std::move(p));
   };
   plan = cut(std::move(plan));
-  // Move one action to another place in the plan; keep the result when, with its loops cut and its
-  // redundant actions removed, it is shorter. Repeat until no move helps (or the budget is spent).
+  // Move one action to another place in the plan; keep the result when cutting the cycles it leaves
+  // makes it shorter, then remove redundant actions again. Repeat until no move helps (or the budget is
+  // spent). A move that helps only through action elimination is not found (checking that for every
+  // move costs a quadratic elimination per move).
   for (bool improved = true; improved;) {
     improved = false;
     for (std::size_t i = 0; i < plan.size() && !improved; ++i) {

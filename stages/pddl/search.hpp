@@ -53,8 +53,8 @@ bool simulate(const GroundTask& task, const std::vector<int>& plan, std::vector<
 std::vector<int> eliminate_redundant(const GroundTask& task, std::vector<int> plan);
 
 /// Shortens a valid plan: cycles (a state visited twice) cut out, redundant actions removed, and single
-/// actions moved to another place in the plan whenever that lets the first two shorten it further,
-/// until no move helps or `budget_s` seconds are spent (0: no limit).
+/// actions moved to another place in the plan whenever the cycles the move leaves can be cut (then
+/// redundant actions are removed again), until no move helps or `budget_s` seconds are spent (0: no limit).
 std::vector<int> shorten(const GroundTask& task, std::vector<int> plan, double budget_s = 0);
 
 /// Parse, ground and search in one call, with the timings `sgflow plan --stats` prints.

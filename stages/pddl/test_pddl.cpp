@@ -228,7 +228,7 @@ TEST(Pddl, ShorteningMovesAnEarlyActionLateAndCutsTheLoopItLeaves) {
   std::vector<Step> steps;
   for (int a : shorter) steps.push_back(t.step(d, p, t.actions[static_cast<std::size_t>(a)]));
   EXPECT_EQ(validate_plan(d, p, steps), "");
-  // The optimal search agrees on the length, and the default search returns a plan no longer.
+  // The optimal search agrees on the length (the default search finds 7 on this small task by itself).
   SearchOptions optimal;
   optimal.algorithm = SearchOptions::Algorithm::kOptimal;
   const PlanOutcome best = plan(d, p, optimal);
@@ -250,4 +250,11 @@ TEST(Pddl, ShorteningCutsARevisitedStateAndKeepsAnOptimalPlan) {
   wander.insert(wander.begin() + 4, loop.begin(), loop.end());
   ASSERT_TRUE(simulate(t, wander));
   EXPECT_EQ(shorten(t, wander), optimal);
+  // Back to r0 with the apple: the walk returns to two earlier states in turn (after "move r0 r1", then
+  // after the pick); the first cut's states must leave the index before the second.
+  std::vector<int> back = optimal;
+  const std::vector<int> walk = ground_plan(d, p, t, {"(move r2 r1)", "(move r1 r0)", "(move r0 r1)", "(move r1 r2)"});
+  back.insert(back.begin() + 4, walk.begin(), walk.end());
+  ASSERT_TRUE(simulate(t, back));
+  EXPECT_EQ(shorten(t, back), optimal);
 }
