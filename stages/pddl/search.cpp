@@ -15,6 +15,15 @@ namespace {
 using Clock = std::chrono::steady_clock;
 constexpr int kInf = std::numeric_limits<int>::max() / 4;
 
+// A packed state's hash (the state registry's and the plan rewriting's).
+std::size_t hash_words(const std::uint64_t* s, std::size_t words) {
+  std::uint64_t h = 0x9E3779B97F4A7C15ULL;
+  for (std::size_t w = 0; w < words; ++w) {
+    h ^= s[w] + 0x9E3779B97F4A7C15ULL + (h << 6) + (h >> 2);
+  }
+  return static_cast<std::size_t>(h * 0xBF58476D1CE4E5B9ULL);
+}
+
 // Packed states in one pool, interned by a hash table of ids.
 class StateRegistry {
  public:
@@ -41,13 +50,7 @@ class StateRegistry {
 
  private:
   static constexpr std::size_t kEmpty = std::numeric_limits<std::size_t>::max();
-  [[nodiscard]] std::size_t hash(const std::uint64_t* s) const {
-    std::uint64_t h = 0x9E3779B97F4A7C15ULL;
-    for (std::size_t w = 0; w < words_; ++w) {
-      h ^= s[w] + 0x9E3779B97F4A7C15ULL + (h << 6) + (h >> 2);
-    }
-    return static_cast<std::size_t>(h * 0xBF58476D1CE4E5B9ULL);
-  }
+  [[nodiscard]] std::size_t hash(const std::uint64_t* s) const { return hash_words(s, words_); }
   void rehash() {
     std::vector<std::size_t> old(slots_.size() * 2, kEmpty);
     old.swap(slots_);
@@ -478,62 +481,9 @@ class Engine {
 
 }  // namespace
 
-bool simulate(const GroundTask& task, const std::vector<int>& plan, std::vector<char>* final_state) {
-  std::vector<char> s(task.facts.size(), 0);
-  for (int f : task.init) s[static_cast<std::size_t>(f)] = 1;
-  for (int a : plan) {
-    const auto& act = task.actions[static_cast<std::size_t>(a)];
-    for (int f : act.pre) {
-      if (!s[static_cast<std::size_t>(f)]) return false;
-    }
-    for (int f : act.pre_not) {
-      if (s[static_cast<std::size_t>(f)]) return false;
-    }
-    for (int f : act.del) s[static_cast<std::size_t>(f)] = 0;
-    for (int f : act.add) s[static_cast<std::size_t>(f)] = 1;
-  }
-  if (final_state) *final_state = std::move(s);
-  return true;
-}
-
-namespace {
-bool reaches_goal(const GroundTask& task, const std::vector<int>& plan) {
-  std::vector<char> s;
-  if (!simulate(task, plan, &s)) return false;
-  for (int f : task.goal) {
-    if (!s[static_cast<std::size_t>(f)]) return false;
-  }
-  for (int f : task.goal_not) {
-    if (s[static_cast<std::size_t>(f)]) return false;
-  }
-  return true;
-}
-}  // namespace
-
-std::vector<int> eliminate_redundant(const GroundTask& task, std::vector<int> plan) {
-  bool changed = true;
-  while (changed) {
-    changed = false;
-    for (std::size_t i = 0; i < plan.size(); ++i) {
-      // Try removing action i, then i together with the actions that only it enabled (greedy).
-      std::vector<int> trial;
-      trial.reserve(plan.size());
-      for (std::size_t k = 0; k < plan.size(); ++k) {
-        if (k != i) trial.push_back(plan[k]);
-      }
-      if (reaches_goal(task, trial)) {
-        plan = std::move(trial);
-        changed = true;
-        break;
-      }
-    }
-  }
-  return plan;
-}
-
 namespace {
 
-// Bit-packed states for the plan rewriting below.
+// Bit-packed states along a plan: simulation, the goal test and cycle cutting.
 class PlanStates {
  public:
   explicit PlanStates(const GroundTask& t) : t_(t), words_((t.facts.size() + 63) / 64) {}
@@ -556,6 +506,14 @@ class PlanStates {
     for (int f : act.add) set(s.data(), f);
     return true;
   }
+  // The state after `plan` from the initial state in *s; false if an action is not applicable.
+  bool run(const std::vector<int>& plan, std::vector<std::uint64_t>* s) const {
+    *s = initial();
+    for (int a : plan) {
+      if (!step(*s, a)) return false;
+    }
+    return true;
+  }
   [[nodiscard]] bool goal(const std::vector<std::uint64_t>& s) const {
     for (int f : t_.goal) {
       if (!test(s.data(), f)) return false;
@@ -570,12 +528,13 @@ class PlanStates {
   // it is valid and reaches the goal; else nothing.
   [[nodiscard]] std::optional<std::vector<int>> without_loops(const std::vector<int>& plan) const {
     std::vector<std::uint64_t> s = initial();
-    std::vector<std::vector<std::uint64_t>> states{s};
+    std::vector<std::vector<std::uint64_t>> states{s};  // states[k]: after the first k kept actions
+    std::vector<std::size_t> hashes{hash(s)};
     std::vector<int> kept;
-    std::unordered_multimap<std::uint64_t, std::size_t> index{{hash(s), 0}};
+    std::unordered_multimap<std::size_t, std::size_t> index{{hashes[0], 0}};
     for (int a : plan) {
       if (!step(s, a)) return std::nullopt;
-      const std::uint64_t h = hash(s);
+      const std::size_t h = hash(s);
       std::size_t earlier = kept.size() + 1;
       for (auto [it, end] = index.equal_range(h); it != end; ++it) {
         if (states[it->second] == s) earlier = it->second;
@@ -583,7 +542,7 @@ class PlanStates {
       if (earlier <= kept.size()) {
         // Back at the state after `earlier` actions: drop the loop and the states it visited.
         for (std::size_t k = earlier + 1; k < states.size(); ++k) {
-          for (auto [it, end] = index.equal_range(hash(states[k])); it != end; ++it) {
+          for (auto [it, end] = index.equal_range(hashes[k]); it != end; ++it) {
             if (it->second == k) {
               index.erase(it);
               break;
@@ -591,11 +550,13 @@ class PlanStates {
           }
         }
         states.resize(earlier + 1);
+        hashes.resize(earlier + 1);
         kept.resize(earlier);
         continue;
       }
       kept.push_back(a);
       states.push_back(s);
+      hashes.push_back(h);
       index.emplace(h, states.size() - 1);
     }
     if (!goal(s)) return std::nullopt;
@@ -603,25 +564,55 @@ class PlanStates {
   }
 
  private:
-  [[nodiscard]] std::uint64_t hash(const std::vector<std::uint64_t>& s) const {
-    std::uint64_t h = 0x9E3779B97F4A7C15ULL;
-    for (const std::uint64_t w : s) h = (h ^ w) * 0xBF58476D1CE4E5B9ULL + (h >> 29);
-    return h;
-  }
+  [[nodiscard]] std::size_t hash(const std::vector<std::uint64_t>& s) const { return hash_words(s.data(), words_); }
   const GroundTask& t_;
   std::size_t words_;
 };
 
+bool reaches_goal(const GroundTask& task, const std::vector<int>& plan) {
+  const PlanStates states(task);
+  std::vector<std::uint64_t> s;
+  return states.run(plan, &s) && states.goal(s);
+}
+
 }  // namespace
+
+bool simulate(const GroundTask& task, const std::vector<int>& plan, std::vector<char>* final_state) {
+  std::vector<std::uint64_t> s;
+  if (!PlanStates(task).run(plan, &s)) return false;
+  if (final_state) {
+    final_state->assign(task.facts.size(), 0);
+    for (std::size_t f = 0; f < task.facts.size(); ++f) (*final_state)[f] = test(s.data(), static_cast<int>(f)) ? 1 : 0;
+  }
+  return true;
+}
+
+std::vector<int> eliminate_redundant(const GroundTask& task, std::vector<int> plan) {
+  bool changed = true;
+  while (changed) {
+    changed = false;
+    for (std::size_t i = 0; i < plan.size(); ++i) {
+      // Try removing action i, then i together with the actions that only it enabled (greedy).
+      std::vector<int> trial;
+      trial.reserve(plan.size());
+      for (std::size_t k = 0; k < plan.size(); ++k) {
+        if (k != i) trial.push_back(plan[k]);
+      }
+      if (reaches_goal(task, trial)) {
+        plan = std::move(trial);
+        changed = true;
+        break;
+      }
+    }
+  }
+  return plan;
+}
 
 std::vector<int> shorten(const GroundTask& task, std::vector<int> plan, double budget_s) {
   const auto t0 = Clock::now();
   const PlanStates states(task);
-  auto cut = [&](std::vector<int> p) {
-    if (auto q = states.without_loops(p)) p = std::move(*q);
-    return eliminate_redundant(task, std::move(p));
-  };
-  plan = cut(std::move(plan));
+  if (auto q = states.without_loops(plan)) plan = std::move(*q);
+  plan = eliminate_redundant(task, std::move(plan));
   // Move one action to another place in the plan; keep the result when cutting the cycles it leaves
   // makes it shorter, then remove redundant actions again. Repeat until no move helps (or the budget is
   // spent). A move that helps only through action elimination is not found (checking that for every
@@ -655,22 +646,16 @@ SearchResult search(const GroundTask& task, const SearchOptions& options) {
     return r;
   }
   Engine e(task, options);
-  if (options.algorithm == SearchOptions::Algorithm::kOptimal) {
+  const bool optimal = options.algorithm == SearchOptions::Algorithm::kOptimal;
+  if (optimal) {
     r = e.wastar(1.0, kInf, options.time_limit_s, true);
-    r.stats.expanded = e.expanded_;
-    r.stats.evaluated = e.evaluated_;
-    r.stats.generated = e.generated_;
-    r.stats.first_plan_length = static_cast<int>(r.plan.size());
-    r.stats.search_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-    return r;  // already optimal: nothing to shorten
-  }
-  if (options.algorithm == SearchOptions::Algorithm::kWeightedAStar) {
+  } else if (options.algorithm == SearchOptions::Algorithm::kWeightedAStar) {
     r = e.wastar(options.weight, kInf, options.time_limit_s);
   } else {
     r = e.greedy(options.time_limit_s);
   }
-  if (r.status == SearchStatus::kSolved) {
-    r.stats.first_plan_length = static_cast<int>(r.plan.size());
+  if (r.status == SearchStatus::kSolved) r.stats.first_plan_length = static_cast<int>(r.plan.size());
+  if (r.status == SearchStatus::kSolved && !optimal) {  // an optimal plan has nothing to shorten
     // Shortening stays within the search's time limit as well as its own budget.
     double shorten_budget = options.shorten_time_s;
     if (options.time_limit_s > 0) shorten_budget = std::min(shorten_budget, options.time_limit_s - std::chrono::duration<double>(Clock::now() - t0).count());
