@@ -11,6 +11,7 @@
 #include <cmath>
 #include <fstream>
 #include <random>
+#include <set>
 #include <sstream>
 
 using namespace sgflow::ergcn;
@@ -382,6 +383,35 @@ TEST(Unify, MergesLinkedIdsRemapsAndDeduplicatesRelations) {
   }
   // Below the threshold: nothing merges.
   EXPECT_EQ(unify(g, {0.2}, 0.5).nodes.size(), 3u);
+}
+
+// next_to excludes on, in and under between the same two objects, in either order (the relation
+// definitions): the family seen in more frames wins for the pair. The votes of a misplaced-kiwi episode
+// (realistic profile, dev seed): "in" in one frame, next_to from the microwave in two, from the kiwi in one.
+TEST(Unify, NextToAndContainmentExcludeEachOtherPerPairByFrames) {
+  sgflow::msg::Tracks last;
+  last.tracks = {track(1, "microwave", 0.0, 4.0, {0.70, -0.19, 0.15}, ""), track(3, "kiwi", 0.0, 4.0, {0.50, -0.17, 0.04}, ""),
+                 track(5, "bowl", 0.0, 4.0, {0.30, 0.20, 0.035}, ""), track(6, "apple", 0.0, 4.0, {0.30, 0.20, 0.04}, "")};
+  std::vector<sgflow::msg::LocalSceneGraph> frames(4);
+  frames[0].triplets = {triplet("kiwi#3", "in", "microwave#1", 0.68), triplet("apple#6", "in", "bowl#5", 0.8)};
+  frames[1].triplets = {triplet("apple#6", "in", "bowl#5", 0.8)};
+  frames[2].triplets = {triplet("microwave#1", "next_to", "kiwi#3", 0.53), triplet("apple#6", "next_to", "bowl#5", 0.6)};
+  frames[3].triplets = {triplet("microwave#1", "next_to", "kiwi#3", 0.55), triplet("kiwi#3", "next_to", "microwave#1", 0.57)};
+  const Graph g = redundant_graph(last, frames, {0.5, 1.0, 1.5, 2.0});
+  const auto u = unify(g, std::vector<double>(g.pairs.size(), 0.0), 0.5);
+  std::set<std::string> edges;
+  for (const auto& e : u.edges) edges.insert(e.subject + " " + e.relation + " " + e.object);
+  // Kiwi and microwave: next_to in frames 2 and 3 beats "in" in frame 0 (before: "in" won its ordered
+  // pair on confidence, and G* held in and next_to at once). Apple and bowl: "in" in two frames beats
+  // next_to in one.
+  EXPECT_EQ(edges, (std::set<std::string>{"kiwi_1 next_to microwave_1", "microwave_1 next_to kiwi_1", "apple_1 in bowl_1"}));
+  // One frame each, next_to with the larger summed confidence: next_to.
+  frames = std::vector<sgflow::msg::LocalSceneGraph>(2);
+  frames[0].triplets = {triplet("kiwi#3", "in", "microwave#1", 0.5)};
+  frames[1].triplets = {triplet("microwave#1", "next_to", "kiwi#3", 0.6)};
+  edges.clear();
+  for (const auto& e : unify(redundant_graph(last, frames, {0.5, 1.0}), {}, 0.5).edges) edges.insert(e.subject + " " + e.relation + " " + e.object);
+  EXPECT_EQ(edges, (std::set<std::string>{"microwave_1 next_to kiwi_1"}));
 }
 
 TEST(ErgcnStage, EmitsOneUnifiedSceneGraphPerSweepFromATrainedModel) {

@@ -1,6 +1,8 @@
 #include "unify.hpp"
 
 #include <algorithm>
+#include <array>
+#include <set>
 #include <cmath>
 #include <map>
 #include <numeric>
@@ -134,12 +136,25 @@ msg::UnifiedSceneGraph unify(const Graph& g, const std::vector<double>& prob, do
     out.nodes.push_back(std::move(sn));
     out.merges.push_back(std::move(me));
   }
-  // Relations: per ordered pair of merged nodes, the relation seen in most frames.
+  // Relations. The tabletop relation definitions make next_to exclusive of the vertical and containment
+  // relations (on, in, under) between the same two objects, in either order (stages/sim/README.md,
+  // "Relations (the ground truth)"). So per unordered pair of nodes the family seen in more frames wins: the frames with a
+  // next_to in either direction against the frames with on, in or under in either direction (ties: the
+  // larger summed confidence, then the vertical family). Within the winning family each ordered pair
+  // keeps the relation seen in most of its frames. Without this a single frame's "in" (the open door
+  // taken into the microwave's bounds) beat two frames of next_to from the other direction, and G* held
+  // both.
+  static constexpr int kNextTo = 1;
   struct Votes {
     int count = 0;
     double confidence = 0;
   };
+  struct Family {
+    std::set<double> frames;
+    double confidence = 0;
+  };
   std::map<std::pair<std::string, std::string>, std::map<int, Votes>> votes;
+  std::map<std::pair<std::string, std::string>, std::array<Family, 2>> families;  // [0] vertical, [1] next_to; by unordered pair
   for (const auto& e : g.edges) {
     const auto si = index.find(e.subject), oi = index.find(e.object);
     if (si == index.end() || oi == index.end()) continue;
@@ -149,9 +164,20 @@ msg::UnifiedSceneGraph unify(const Graph& g, const std::vector<double>& prob, do
     auto& v = votes[{s, o}][e.relation];
     ++v.count;
     v.confidence += e.confidence;
+    Family& f = families[std::minmax(s, o)][e.relation == kNextTo ? 1 : 0];
+    f.frames.insert(e.t);
+    f.confidence += e.confidence;
   }
   static const char* names[kBaseRelations] = {"on", "next_to", "in", "under"};
-  for (const auto& [pair, by_relation] : votes) {
+  for (auto& [pair, by_relation] : votes) {
+    const auto& fam = families.at(std::minmax(pair.first, pair.second));
+    const bool next_to_wins = fam[1].frames.size() != fam[0].frames.size() ? fam[1].frames.size() > fam[0].frames.size()
+                                                                            : fam[1].confidence > fam[0].confidence;
+    for (auto it = by_relation.begin(); it != by_relation.end();) {
+      if ((it->first == kNextTo) != next_to_wins) it = by_relation.erase(it);
+      else ++it;
+    }
+    if (by_relation.empty()) continue;
     const auto best = std::max_element(by_relation.begin(), by_relation.end(), [](const auto& a, const auto& b) {
       return a.second.count != b.second.count ? a.second.count < b.second.count : a.second.confidence < b.second.confidence;
     });
