@@ -45,7 +45,9 @@ stages:
       detections: detect.detections
   relate:
     type: sgg2d.learned
-    params: {model: ../examples/models/sgg2d_rtrees.yml.gz, min_confidence: 0.5}
+    # interiors: the containers' interior floors from the catalogue; an "in" whose subject stands below
+    # the container's floor (put down beside it) becomes next_to (stages/sgg2d/README.md).
+    params: {model: ../examples/models/sgg2d_rtrees.yml.gz, min_confidence: 0.5, interiors: ../examples/models/tabletop_palette.yaml}
     inputs:
       tracks: track.tracks
   unify:

@@ -32,7 +32,7 @@ classes:
   - {name: apple, colors: [[0.780, 0.100, 0.080], [0.850, 0.650, 0.200]], mix: [0.875, 0.125], size: [0.080, 0.080, 0.075], top: round}
   - {name: orange, colors: [[0.960, 0.520, 0.050], [0.850, 0.420, 0.030]], mix: [0.875, 0.125], size: [0.075, 0.075, 0.072], top: round}
   - {name: lemon, colors: [[0.960, 0.880, 0.150], [0.850, 0.780, 0.100]], mix: [0.875, 0.125], size: [0.085, 0.060, 0.060], top: round}
-  - {name: bowl, colors: [[0.900, 0.900, 0.840]], size: [0.260, 0.260, 0.070], top: any}
-  - {name: box, colors: [[0.620, 0.460, 0.280]], size: [0.200, 0.160, 0.080], top: any}
-  - {name: microwave, colors: [[0.820, 0.820, 0.840], [0.150, 0.150, 0.170], [0.250, 0.250, 0.280]], size: [0.320, 0.400, 0.260], top: flat, parts: [{name: door, size: [0.300, 0.020, 0.252], state: open}]}
+  - {name: bowl, colors: [[0.900, 0.900, 0.840]], size: [0.260, 0.260, 0.070], top: any, interior: {floor: 0.008}}
+  - {name: box, colors: [[0.620, 0.460, 0.280]], size: [0.200, 0.160, 0.080], top: any, interior: {floor: 0.008}}
+  - {name: microwave, colors: [[0.820, 0.820, 0.840], [0.150, 0.150, 0.170], [0.250, 0.250, 0.280]], size: [0.320, 0.400, 0.260], top: flat, parts: [{name: door, size: [0.300, 0.020, 0.252], state: open}], interior: {floor: 0.020}}
   - {name: cereal_box, colors: [[0.920, 0.780, 0.180], [0.800, 0.180, 0.100]], mix: [0.5, 0.5], size: [0.060, 0.200, 0.300], top: flat}

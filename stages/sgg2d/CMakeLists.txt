@@ -1,8 +1,8 @@
 # The 2DSGG family: sgg2d.learned (OpenCV random trees), sgg2d.geometric (rules), sgg2d.onnx (a user's model).
-add_library(sgflow_relations STATIC relations.cpp)
+add_library(sgflow_relations STATIC relations.cpp interior.cpp)
 target_include_directories(sgflow_relations PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 find_package(ZLIB REQUIRED)
-target_link_libraries(sgflow_relations PUBLIC sgflow::msgs PRIVATE opencv_core opencv_ml opencv_dnn ZLIB::ZLIB)
+target_link_libraries(sgflow_relations PUBLIC sgflow::msgs PRIVATE opencv_core opencv_ml opencv_dnn ZLIB::ZLIB yaml-cpp)
 set_target_properties(sgflow_relations PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 
 # Relation datasets (JSON images with annotated triples) and their per-relation scores, for

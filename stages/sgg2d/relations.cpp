@@ -455,7 +455,7 @@ std::vector<PairClassifier::Verdict> OnnxClassifier::classify(const std::vector<
   return out;
 }
 
-msg::LocalSceneGraph local_graph(const msg::Tracks& tracks, PairClassifier& classifier, double min_confidence) {
+msg::LocalSceneGraph local_graph(const msg::Tracks& tracks, PairClassifier& classifier, double min_confidence, const InteriorCheck* interiors) {
   msg::LocalSceneGraph g;
   g.stamp_ns = tracks.stamp_ns;
   g.view = tracks.view;
@@ -479,7 +479,9 @@ msg::LocalSceneGraph local_graph(const msg::Tracks& tracks, PairClassifier& clas
   for (std::size_t k = 0; k < verdicts.size(); ++k) {
     const auto& v = verdicts[k];
     if (v.relation <= 0 || v.relation >= static_cast<int>(kRelations.size()) || v.confidence < min_confidence) continue;
-    g.triplets.push_back({track_name(*who[k].first), kRelations[static_cast<std::size_t>(v.relation)], track_name(*who[k].second), v.confidence});
+    int r = v.relation;
+    if (interiors != nullptr && r == kRelationIn && !interiors->inside(*who[k].first, *who[k].second)) r = kRelationNextTo;
+    g.triplets.push_back({track_name(*who[k].first), kRelations[static_cast<std::size_t>(r)], track_name(*who[k].second), v.confidence});
   }
   return g;
 }

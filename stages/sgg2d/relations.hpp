@@ -4,6 +4,8 @@
 // for a user's ONNX model live here; OpenCV stays in the .cpp files.
 #pragma once
 
+#include "interior.hpp"
+
 #include <sgflow/msg/perception.hpp>
 #include <sgflow/msg/scene_graph.hpp>
 
@@ -17,6 +19,7 @@ namespace sgflow::sgg2d {
 /// Relation labels in model output order.
 inline constexpr std::array<const char*, 5> kRelations{"none", "on", "next_to", "in", "under"};
 int relation_index(const std::string& name);  // -1 when unknown
+inline constexpr int kRelationNextTo = 2, kRelationIn = 3;  // indices into kRelations
 
 /// The pair features of subject a and object b (both visible in the frame), kFeatures values:
 /// 2D box offsets, size ratios and overlaps; depth difference and ratio; 3D centroid offset; vertical
@@ -91,8 +94,11 @@ class OnnxClassifier : public PairClassifier {
 };
 
 /// The local scene graph of one frame: every ordered pair of visible tracks, classified; pairs whose
-/// verdict is `none` or below min_confidence are left out. Track names are class#id.
-msg::LocalSceneGraph local_graph(const msg::Tracks& tracks, PairClassifier& classifier, double min_confidence);
+/// verdict is `none` or below min_confidence are left out. Track names are class#id. With `interiors`,
+/// an "in" whose subject is not inside the container's interior (interior.hpp) becomes next_to: the
+/// subject is beside the container, with the verdict's confidence.
+msg::LocalSceneGraph local_graph(const msg::Tracks& tracks, PairClassifier& classifier, double min_confidence,
+                                 const InteriorCheck* interiors = nullptr);
 std::string track_name(const msg::Track& t);
 
 }  // namespace sgflow::sgg2d

@@ -7,6 +7,7 @@
 #include <sgflow/stage.hpp>
 
 #include <memory>
+#include <optional>
 
 namespace sgflow::sgg2d {
 
@@ -18,9 +19,25 @@ constexpr Output<msg::LocalSceneGraph> kGraph{"graph"};
 // What every backend's settings start with.
 struct Common {
   double min_confidence = 0.0;
+  std::string interiors;
 };
 void bind_common(ParamBinder<Common>& b) {
   b.param("min_confidence", &Common::min_confidence, "leave out triplets with a lower confidence").range(0.0, 1.0);
+  b.input_path("interiors", &Common::interiors,
+               "palette file whose container classes carry `interior: {floor}` (examples/models/tabletop_palette.yaml): an \"in\" "
+               "whose subject is not inside the container's interior becomes next_to (stages/sgg2d/README.md); empty: every verdict as the model gives it");
+}
+
+// The interior check of the common settings, or none. Returns an error naming the file when it cannot be read.
+Status open_interiors(const Common& c, std::optional<InteriorCheck>& out) {
+  out.reset();
+  if (c.interiors.empty()) return Status::ok();
+  try {
+    out = InteriorCheck::load(c.interiors);
+  } catch (const std::exception& e) {
+    return Status::error(e.what());
+  }
+  return Status::ok();
 }
 
 // A model file to load, and the common settings.
@@ -33,11 +50,11 @@ void declare(Contract& c) {
   c.output(kGraph, "the frame's local scene graph: <subject, relation, object> over visible tracks named class#id, with confidence");
 }
 
-Status run(Context& ctx, PairClassifier& classifier, double min_confidence) {
+Status run(Context& ctx, PairClassifier& classifier, double min_confidence, const std::optional<InteriorCheck>& interiors) {
   const auto tracks = ctx.get(kTracks);
   msg::LocalSceneGraph g;
   try {
-    g = local_graph(*tracks, classifier, min_confidence);
+    g = local_graph(*tracks, classifier, min_confidence, interiors ? &*interiors : nullptr);
   } catch (const std::exception& e) {
     return Status::error(e.what());
   }
@@ -65,6 +82,7 @@ class LearnedStage : public Stage {
   Status open(const Params& p) override {
     const ModelSettings s = read_params(p, &bind);
     min_confidence_ = s.min_confidence;
+    if (Status st = open_interiors(s, interiors_); !st.is_ok()) return st;
     try {
       model_ = ForestClassifier::load(s.model);
     } catch (const std::exception& e) {
@@ -72,11 +90,12 @@ class LearnedStage : public Stage {
     }
     return Status::ok();
   }
-  Status process(Context& ctx) override { return run(ctx, *model_, min_confidence_); }
+  Status process(Context& ctx) override { return run(ctx, *model_, min_confidence_, interiors_); }
 
  private:
   std::unique_ptr<ForestClassifier> model_;
   double min_confidence_ = 0;
+  std::optional<InteriorCheck> interiors_;
 };
 
 class GeometricStage : public Stage {
@@ -104,14 +123,16 @@ class GeometricStage : public Stage {
   Status open(const Params& p) override {
     const Settings s = read_params(p, &bind);
     min_confidence_ = s.min_confidence;
+    if (Status st = open_interiors(s, interiors_); !st.is_ok()) return st;
     classifier_ = std::make_unique<GeometricClassifier>(s.rules);
     return Status::ok();
   }
-  Status process(Context& ctx) override { return run(ctx, *classifier_, min_confidence_); }
+  Status process(Context& ctx) override { return run(ctx, *classifier_, min_confidence_, interiors_); }
 
  private:
   std::unique_ptr<GeometricClassifier> classifier_;
   double min_confidence_ = 0;
+  std::optional<InteriorCheck> interiors_;
 };
 
 class OnnxStage : public Stage {
@@ -130,6 +151,7 @@ class OnnxStage : public Stage {
   Status open(const Params& p) override {
     const ModelSettings s = read_params(p, &bind);
     min_confidence_ = s.min_confidence;
+    if (Status st = open_interiors(s, interiors_); !st.is_ok()) return st;
     try {
       model_ = std::make_unique<OnnxClassifier>(s.model);
     } catch (const std::exception& e) {
@@ -137,11 +159,12 @@ class OnnxStage : public Stage {
     }
     return Status::ok();
   }
-  Status process(Context& ctx) override { return run(ctx, *model_, min_confidence_); }
+  Status process(Context& ctx) override { return run(ctx, *model_, min_confidence_, interiors_); }
 
  private:
   std::unique_ptr<OnnxClassifier> model_;
   double min_confidence_ = 0;
+  std::optional<InteriorCheck> interiors_;
 };
 
 }  // namespace sgflow::sgg2d

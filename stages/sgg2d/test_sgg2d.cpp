@@ -15,6 +15,7 @@
 #include <fstream>
 #include <iterator>
 #include <random>
+#include <set>
 #include <sstream>
 #include <tuple>
 
@@ -254,4 +255,72 @@ TEST(Sgg2dStages, AMissingModelFailsAtOpenNamingTheFile) {
   const auto& r = h.run();
   EXPECT_EQ(r.outcome, RunResult::Outcome::kFailed);
   EXPECT_NE(r.error.find("/nonexistent/sgg2d.yml.gz"), std::string::npos) << r.error;
+}
+
+// The interior check (issue 18, item 5) through the stage: a kiwi put down on the table in front of an
+// open microwave, its centre inside the microwave's observed bounds (the door's pixels joined to the
+// body), is "in" by the geometric rule; the check makes it next_to, because the kiwi stands below the
+// microwave's 2 cm floor. A kiwi on that floor stays in; a kiwi in the bowl (8 mm floor) too.
+TEST(Sgg2dStages, TheInteriorCheckTurnsAnInBesideTheContainersFloorIntoNextTo) {
+  const std::string palette = std::string(SGFLOW_SOURCE_DIR) + "/examples/models/tabletop_palette.yaml";
+  // Observed extents as the realistic profile gives them: the body's bottom 1.2 cm up (the foreground
+  // cut and noise), the kiwi beside it 0.2 cm above that, the kiwi inside 1.6 cm above it.
+  const auto microwave = track(1, "microwave", {0.35, -0.40, 0.012}, {0.93, 0.00, 0.26});
+  const auto beside = track(2, "kiwi", {0.47, -0.18, 0.014}, {0.53, -0.14, 0.06});
+  const auto inside = track(3, "kiwi", {0.70, -0.25, 0.028}, {0.77, -0.19, 0.085});
+  const auto bowl = track(4, "bowl", {0.57, 0.17, 0.008}, {0.83, 0.43, 0.07});
+  const auto fruit = track(5, "apple", {0.66, 0.26, 0.014}, {0.74, 0.34, 0.09});
+  msg::Tracks frame;
+  frame.tracks = {microwave, beside, inside, bowl, fruit};
+  auto relations_of = [&](const std::string& snippet) {
+    sgflow::testing::StageHarness h(snippet);
+    h.feed("tracks", frame);
+    h.run();
+    std::set<std::string> out;
+    for (const auto& t : h.values<msg::LocalSceneGraph>("graph").at(0).triplets) {
+      if (t.object == "microwave#1" || t.object == "bowl#4") out.insert(t.subject + " " + t.relation + " " + t.object);
+    }
+    return out;
+  };
+  const auto plain = relations_of("type: sgg2d.geometric\n");
+  EXPECT_TRUE(plain.count("kiwi#2 in microwave#1")) << "the case the check is for: the rule alone says in";
+  const auto checked = relations_of("type: sgg2d.geometric\nparams: {interiors: " + palette + "}\n");
+  EXPECT_FALSE(checked.count("kiwi#2 in microwave#1"));
+  EXPECT_TRUE(checked.count("kiwi#2 next_to microwave#1"));
+  EXPECT_TRUE(checked.count("kiwi#3 in microwave#1"));
+  EXPECT_TRUE(checked.count("apple#5 in bowl#4"));
+}
+
+TEST(Sgg2dInterior, ReadsTheContainersOfAPaletteAndNamesTheLineOfABadEntry) {
+  const auto check = InteriorCheck::load(std::string(SGFLOW_SOURCE_DIR) + "/examples/models/tabletop_palette.yaml");
+  ASSERT_EQ(check.containers.size(), 3u);
+  EXPECT_DOUBLE_EQ(check.containers.at("microwave").floor, 0.02);
+  EXPECT_DOUBLE_EQ(check.containers.at("bowl").floor, 0.008);
+  EXPECT_FALSE(check.containers.count("kiwi"));
+  // Not a container: never "in", whatever the heights.
+  const auto block = track(1, "red_block", {0.4, 0.0, 0.0}, {0.6, 0.2, 0.05});
+  const auto kiwi = track(2, "kiwi", {0.47, 0.07, 0.03}, {0.53, 0.13, 0.09});
+  EXPECT_FALSE(check.inside(kiwi, block));
+  // Above the rim by more than 2 cm (on top of the microwave): not in.
+  const auto microwave = track(3, "microwave", {0.6, -0.4, 0.01}, {0.92, 0.0, 0.26});
+  EXPECT_FALSE(check.inside(track(4, "kiwi", {0.7, -0.2, 0.26}, {0.77, -0.14, 0.32}), microwave));
+  auto error_of = [](const std::string& yaml) {
+    try {
+      (void)InteriorCheck::parse(yaml, "p.yaml");
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(error_of("classes:\n  - {name: bowl}\n"), "p.yaml:1: no class has an `interior:` (sgflow sim palette writes them)");
+  EXPECT_EQ(error_of("classes:\n  - {name: bowl, interior: {floor: -1}}\n"), "p.yaml:2: class 'bowl': interior floor must lie in 0..1 m");
+  EXPECT_EQ(error_of("classes:\n  - {name: bowl, interior: {floor: deep}}\n"), "p.yaml:2: class 'bowl': interior floor must be a number of metres");
+  EXPECT_EQ(error_of("classes:\n  - {name: bowl, interior: 3}\n"), "p.yaml:2: class 'bowl': interior is {floor: METRES}");
+  EXPECT_EQ(error_of("fruit: []\n"), "p.yaml:1: a palette file is a mapping with a `classes:` list");
+  EXPECT_NE(error_of("classes: [\n").find("p.yaml:"), std::string::npos);
+  sgflow::testing::StageHarness missing("type: sgg2d.geometric\nparams: {interiors: /nonexistent/palette.yaml}\n");
+  missing.feed("tracks", msg::Tracks{});
+  const auto& r = missing.run();
+  EXPECT_EQ(r.outcome, RunResult::Outcome::kFailed);
+  EXPECT_NE(r.error.find("/nonexistent/palette.yaml"), std::string::npos) << r.error;
 }

@@ -57,6 +57,10 @@ inline void add_episode_options(CLI::App* app, EpisodeOptions& o) {
   app->add_option("--seed", o.seed, "Seed of the configurations and actions")->capture_default_str();
   app->add_option("--rgb-noise", o.rgb_noise, "RGB noise (8-bit levels)")->capture_default_str()->check(CLI::Range(0.0, 64.0));
   app->add_option("--depth-noise", o.depth_noise, "Depth noise at 1 m (metres)")->capture_default_str()->check(CLI::Range(0.0, 0.1));
+  app->add_option("--p-misplace", o.p_misplace, "Probability that a random action puts its object down beside the target instead of on or in "
+                                                "it (the closed loop's misplace failure)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
 }
 
 inline void resolve_defaults(EpisodeOptions& o) {

@@ -71,6 +71,7 @@ std::vector<Sweep> simulate_episode(const EpisodeOptions& o, const tabletop::Sce
   wo.rgb_noise = static_cast<float>(o.rgb_noise);
   wo.depth_noise = static_cast<float>(o.depth_noise);
   wo.plan_time = 0.5;
+  wo.failures.misplace = o.p_misplace;
   tabletop::TabletopWorld world(scene, wo);
   std::mt19937_64 rng(wo.seed ^ 0x9e3779b97f4a7c15ULL);
   std::uint64_t clock_ns = 0;
@@ -175,6 +176,8 @@ std::vector<PairSample> pair_samples(const Sweep& sweep) {
         PairSample p;
         p.features = sgg2d::pair_features(*a, *b);
         p.duplicate = a->truth == b->truth;
+        p.subject = a;
+        p.object = b;
         p.label = p.duplicate ? 0 : sgg2d::relation_index(truth_relation(sweep.truth, a->truth, b->truth));
         out.push_back(p);
       }

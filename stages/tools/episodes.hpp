@@ -32,6 +32,7 @@ struct EpisodeOptions {
   std::uint64_t seed = 1;
   bool randomize = true;             // start each episode from a seeded random configuration
   double rgb_noise = 0, depth_noise = 0;
+  double p_misplace = 0;             // a random action ends beside its target instead of on or in it
   tracker::OcSortOptions tracking;
 };
 
@@ -64,6 +65,8 @@ struct PairSample {
   std::array<float, 26> features;
   int label;            // index into sgg2d::kRelations
   bool duplicate;       // both tracks cover the same object
+  const msg::Track* subject = nullptr;  // the pair's tracks, in the sweep pair_samples read
+  const msg::Track* object = nullptr;
 };
 std::vector<PairSample> pair_samples(const Sweep& sweep);
 

@@ -601,14 +601,14 @@ int eval_fragmentation(EpisodeOptions o, const std::vector<std::string>& profile
   return stopped || interrupted() ? interrupted_exit() : 0;
 }
 
-int eval_sgg2d(EpisodeOptions o, const std::string& model_file) {
+int eval_sgg2d(EpisodeOptions o, const std::string& model_file, const sgg2d::InteriorCheck& interiors, double min_confidence) {
   resolve_defaults(o);
   auto forest = sgg2d::ForestClassifier::load(model_file);
   sgg2d::GeometricClassifier geometric;
   constexpr std::size_t kR = sgg2d::kRelations.size();
   struct Counts {
     std::array<int, kR> tp{}, predicted{}, truth{};
-  } learned_c, geometric_c;
+  } learned_c, geometric_c, learned_interior_c, geometric_interior_c;
   int pairs = 0, duplicates = 0;
   const bool stopped = interruptible([&] {
    run_episodes(o, [&](const Sweep& s) {
@@ -621,7 +621,15 @@ int eval_sgg2d(EpisodeOptions o, const std::string& model_file) {
       const auto y = static_cast<std::size_t>(samples[k].label);
       ++pairs;
       duplicates += samples[k].duplicate ? 1 : 0;
-      for (auto [c, v] : {std::pair<Counts*, int>{&learned_c, lv[k].relation}, {&geometric_c, gv[k].relation}}) {
+      // As the stages emit them: below min_confidence a verdict is none; with the interiors an "in" whose
+      // subject is not inside the container's interior is next_to.
+      const auto emitted = [&](const sgg2d::PairClassifier::Verdict& v, bool interior) {
+        if (v.confidence < min_confidence) return 0;
+        if (interior && v.relation == sgg2d::kRelationIn && !interiors.inside(*samples[k].subject, *samples[k].object)) return sgg2d::kRelationNextTo;
+        return v.relation;
+      };
+      for (auto [c, v] : {std::pair<Counts*, int>{&learned_c, emitted(lv[k], false)}, {&geometric_c, emitted(gv[k], false)},
+                          {&learned_interior_c, emitted(lv[k], true)}, {&geometric_interior_c, emitted(gv[k], true)}}) {
         ++c->truth[y];
         ++c->predicted[static_cast<std::size_t>(v)];
         if (static_cast<std::size_t>(v) == y) ++c->tp[y];
@@ -632,12 +640,16 @@ int eval_sgg2d(EpisodeOptions o, const std::string& model_file) {
   });
   std::printf("2DSGG on held-out simulator frames: %d ordered pairs of visible tracks (%d of them two tracks of one object, truth none); "
               "%zu scenes, %d episodes, seed %llu\n", pairs, duplicates, o.scenes.size(), o.episodes, static_cast<unsigned long long>(o.seed));
-  std::printf("  %-9s %7s | %-25s | %-25s\n", "relation", "truth", "sgg2d.learned  P      R", "sgg2d.geometric  P    R");
+  std::printf("  verdicts below confidence %.2f count as none; \"+ interior\": an \"in\" whose subject is not inside the container's interior "
+              "is next_to (%zu container classes, floor tolerance %.3f m)\n",
+              min_confidence, interiors.containers.size(), interiors.floor_tolerance);
+  std::printf("  %-9s %7s | %-15s | %-15s | %-15s | %-15s\n", "relation", "truth", "learned   P   R", "+ interior P  R", "geometric P   R", "+ interior P  R");
   for (std::size_t r = 1; r < kR; ++r) {
     auto p = [&](const Counts& c) { return c.predicted[r] ? static_cast<double>(c.tp[r]) / c.predicted[r] : 0.0; };
     auto rc = [&](const Counts& c) { return c.truth[r] ? static_cast<double>(c.tp[r]) / c.truth[r] : 0.0; };
-    std::printf("  %-9s %7d |          %6.3f %6.3f   |          %6.3f %6.3f\n", sgg2d::kRelations[r], learned_c.truth[r], p(learned_c), rc(learned_c), p(geometric_c),
-                rc(geometric_c));
+    std::printf("  %-9s %7d |", sgg2d::kRelations[r], learned_c.truth[r]);
+    for (const Counts* c : {&learned_c, &learned_interior_c, &geometric_c, &geometric_interior_c}) std::printf("  %6.3f %6.3f |", p(*c), rc(*c));
+    std::printf("\n");
   }
   return stopped ? interrupted_exit() : 0;
 }
@@ -1211,6 +1223,12 @@ int main(int argc, char** argv) {
                                          "sgg2d.onnx on a relation dataset");
   add_episode_options(sgg, o);
   sgg->add_option("--model", model, "sgg2d model")->capture_default_str();
+  std::string interiors_file = "examples/models/tabletop_palette.yaml";
+  double interior_floor_tolerance = sgg2d::InteriorCheck{}.floor_tolerance;
+  std::vector<CLI::Option*> simulated_only{
+      sgg->add_option("--interiors", interiors_file, "Palette whose container classes carry `interior: {floor}`, for the \"+ interior\" columns")
+          ->capture_default_str(),
+      sgg->add_option("--interior-floor-tolerance", interior_floor_tolerance, "Slack of the interior's floor test, metres")->capture_default_str()->check(CLI::Range(0.0, 0.5))};
   RelationsOptions rel;
   auto* rel_file = sgg->add_option("--relations", rel.file, "Score on this relation dataset (JSON: images with object boxes, classes, optional 3D "
                                                        "centroids, extents and depths, and subject-predicate-object triples; stages/sgg2d/README.md) "
@@ -1224,13 +1242,14 @@ int main(int argc, char** argv) {
                                              "geometric and learned, and onnx with --onnx-model)")->check(CLI::IsMember({"geometric", "learned", "onnx"})),
       sgg->add_option("--onnx-model", rel.onnx_model, "With --relations: the ONNX relation model of sgg2d.onnx (input [pairs, 26] features, output "
                                                       "[pairs, 5] scores)")->type_name("FILE"),
-      sgg->add_option("--min-confidence", rel.min_confidence, "With --relations: verdicts below this confidence count as none (the stages' "
-                                                              "min_confidence)")->capture_default_str()->check(CLI::Range(0.0, 1.0)),
       sgg->add_flag("--json", rel.json, "With --relations: one JSON object instead of the table")};
   for (auto* opt : with_relations) opt->needs(rel_file);
-  for (const char* name : {"--scenes", "--palette", "--episodes", "--actions", "--views", "--width", "--height", "--seed", "--rgb-noise", "--depth-noise"}) {
+  sgg->add_option("--min-confidence", rel.min_confidence, "Verdicts below this confidence count as none (the stages' min_confidence; the main "
+                                                          "graph's is 0.5)")->capture_default_str()->check(CLI::Range(0.0, 1.0));
+  for (const char* name : {"--scenes", "--palette", "--episodes", "--actions", "--views", "--width", "--height", "--seed", "--rgb-noise", "--depth-noise", "--p-misplace"}) {
     rel_file->excludes(sgg->get_option(name));
   }
+  for (auto* opt : simulated_only) rel_file->excludes(opt);
 
   EpisodeOptions frag;
   frag.seed = 1000;
@@ -1399,7 +1418,11 @@ int main(int argc, char** argv) {
       }
       return eval_relations(rel, model);
     }
-    if (*sgg) return eval_sgg2d(o, model);
+    if (*sgg) {
+      sgg2d::InteriorCheck check = sgg2d::InteriorCheck::load(project_file(interiors_file));
+      check.floor_tolerance = interior_floor_tolerance;
+      return eval_sgg2d(o, model, check, rel.min_confidence);
+    }
     if (*thr) return eval_throughput(tp);
     if (*sbench) return eval_segment_bench(scene, project_file("examples/models/tabletop_palette.yaml"), views, width, height, seg_rounds);
     if (*lat) return eval_latency(scene, project_file("examples/models/tabletop_palette.yaml"), model, views, width, height, lat_profiles);

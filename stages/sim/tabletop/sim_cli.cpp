@@ -262,9 +262,16 @@ int main(int argc, char** argv) {
                       p.size.y(), p.size.z(), p.state.c_str());
         part_list += line;
       }
-      std::snprintf(line, sizeof line, "  - {name: %s, colors: [%s], %ssize: [%.3f, %.3f, %.3f], top: %s%s}\n", name.c_str(), cs.c_str(),
+      // A container's interior from its cavity (scene.cpp): its floor's height (sgg2d's interior check,
+      // stages/sgg2d/interior.hpp).
+      std::string interior;
+      if (k.container) {
+        std::snprintf(line, sizeof line, ", interior: {floor: %.3f}", cavity(make_object(k.name, "")).first.z());
+        interior = line;
+      }
+      std::snprintf(line, sizeof line, "  - {name: %s, colors: [%s], %ssize: [%.3f, %.3f, %.3f], top: %s%s%s}\n", name.c_str(), cs.c_str(),
                     mix.empty() ? "" : ("mix: [" + mix + "], ").c_str(), k.size.x(), k.size.y(), k.size.z(), top,
-                    part_list.empty() ? "" : (", parts: [" + part_list + "]").c_str());
+                    part_list.empty() ? "" : (", parts: [" + part_list + "]").c_str(), interior.c_str());
       text += line;
     };
     for (const Kind& k : catalog()) {
