@@ -29,7 +29,7 @@ echo "$out" | grep -q "world.frames/image" && fail "the view channel was taken f
 
 # A record: section asking for the view.
 sed 's#^stages:#record: {path: section_view.mcap, edges: [world.frames], viewer: foxglove}\nstages:#' "$graph" > section.yaml
-sed -i "s#\.\./examples/#$src/examples/#" section.yaml
+sed -i "s#\.\./examples/#$src/examples/#g" section.yaml
 "$sgflow" run section.yaml --quiet --no-stats --set world.views=1 || fail "the graph with a record: section did not run"
 info=$("$sgflow" record info section_view.mcap) || fail "the record: section did not record: $info"
 echo "$info" | grep -Eq "^[0-9]+ +world\.frames/image +foxglove::CompressedImage +1 " || fail "the section's viewer: foxglove made no view channel"
