@@ -277,7 +277,8 @@ TEST(Sgg2dStages, TheInteriorCheckTurnsAnInBesideTheContainersFloorIntoNextTo) {
     h.feed("tracks", frame);
     h.run();
     std::set<std::string> out;
-    for (const auto& t : h.values<msg::LocalSceneGraph>("graph").at(0).triplets) {
+    const auto graphs = h.values<msg::LocalSceneGraph>("graph");  // kept: a range-for would not extend its life
+    for (const auto& t : graphs.at(0).triplets) {
       if (t.object == "microwave#1" || t.object == "bowl#4") out.insert(t.subject + " " + t.relation + " " + t.object);
     }
     return out;
