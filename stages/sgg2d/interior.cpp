@@ -3,7 +3,8 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
-#include <cstdio>
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 namespace sgflow::sgg2d {
@@ -27,15 +28,13 @@ InteriorCheck InteriorCheck::parse(const std::string& yaml, const std::string& f
     if (name.empty()) throw std::runtime_error(where(c) + "a class with an interior needs a name");
     if (!in.IsMap() || !in["floor"]) throw std::runtime_error(where(in) + "class '" + name + "': interior is {floor: METRES}");
     Interior i;
-    for (auto [key, value] : {std::pair<const char*, double*>{"floor", &i.floor}}) {
-      try {
-        *value = in[key].as<double>();
-      } catch (const YAML::Exception&) {
-        throw std::runtime_error(where(in[key]) + "class '" + name + "': interior " + key + " must be a number of metres");
-      }
-      if (!std::isfinite(*value) || *value < 0 || *value > 1) {
-        throw std::runtime_error(where(in[key]) + "class '" + name + "': interior " + key + " must lie in 0..1 m");
-      }
+    try {
+      i.floor = in["floor"].as<double>();
+    } catch (const YAML::Exception&) {
+      throw std::runtime_error(where(in["floor"]) + "class '" + name + "': interior floor must be a number of metres");
+    }
+    if (!std::isfinite(i.floor) || i.floor < 0 || i.floor > 1) {
+      throw std::runtime_error(where(in["floor"]) + "class '" + name + "': interior floor must lie in 0..1 m");
     }
     if (!check.containers.emplace(name, i).second) throw std::runtime_error(where(c) + "class '" + name + "' is listed twice");
   }
@@ -44,22 +43,21 @@ InteriorCheck InteriorCheck::parse(const std::string& yaml, const std::string& f
 }
 
 InteriorCheck InteriorCheck::load(const std::string& palette_file) {
-  std::string text;
-  {
-    FILE* f = std::fopen(palette_file.c_str(), "rb");
-    if (f == nullptr) throw std::runtime_error(palette_file + ": cannot open the palette file");
-    char buffer[1 << 14];
-    std::size_t n = 0;
-    while ((n = std::fread(buffer, 1, sizeof buffer, f)) > 0) text.append(buffer, n);
-    std::fclose(f);
-  }
-  return parse(text, palette_file);
+  std::ifstream in(palette_file);
+  if (!in) throw std::runtime_error(palette_file + ": cannot open the palette file");
+  std::stringstream text;
+  text << in.rdbuf();
+  return parse(text.str(), palette_file);
 }
 
 bool InteriorCheck::inside(const msg::Track& a, const msg::Track& b) const {
   const auto it = containers.find(b.class_name);
   if (it == containers.end()) return false;
   return a.extent_min.z >= b.extent_min.z + it->second.floor - floor_tolerance && a.position_now.z <= b.extent_max.z + above_rim;
+}
+
+int InteriorCheck::relation(int verdict, const msg::Track& a, const msg::Track& b) const {
+  return verdict == kIn && !inside(a, b) ? kNextTo : verdict;
 }
 
 }  // namespace sgflow::sgg2d

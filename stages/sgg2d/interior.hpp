@@ -34,6 +34,10 @@ struct InteriorCheck {
   /// b's floor (within floor_tolerance) and a's centre no higher than b's top plus above_rim. An object
   /// put down beside a container stands on the table, below the floor of the container's interior.
   [[nodiscard]] bool inside(const msg::Track& a, const msg::Track& b) const;
+  /// A classifier's verdict for (a, b) after the check: an "in" that fails inside() becomes next_to
+  /// (indices into kRelations); any other verdict is returned as it is.
+  [[nodiscard]] int relation(int verdict, const msg::Track& a, const msg::Track& b) const;
+  static constexpr int kNextTo = 2, kIn = 3;
 };
 
 }  // namespace sgflow::sgg2d

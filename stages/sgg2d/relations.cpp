@@ -479,8 +479,7 @@ msg::LocalSceneGraph local_graph(const msg::Tracks& tracks, PairClassifier& clas
   for (std::size_t k = 0; k < verdicts.size(); ++k) {
     const auto& v = verdicts[k];
     if (v.relation <= 0 || v.relation >= static_cast<int>(kRelations.size()) || v.confidence < min_confidence) continue;
-    int r = v.relation;
-    if (interiors != nullptr && r == kRelationIn && !interiors->inside(*who[k].first, *who[k].second)) r = kRelationNextTo;
+    const int r = interiors != nullptr ? interiors->relation(v.relation, *who[k].first, *who[k].second) : v.relation;
     g.triplets.push_back({track_name(*who[k].first), kRelations[static_cast<std::size_t>(r)], track_name(*who[k].second), v.confidence});
   }
   return g;

@@ -19,7 +19,7 @@ namespace sgflow::sgg2d {
 /// Relation labels in model output order.
 inline constexpr std::array<const char*, 5> kRelations{"none", "on", "next_to", "in", "under"};
 int relation_index(const std::string& name);  // -1 when unknown
-inline constexpr int kRelationNextTo = 2, kRelationIn = 3;  // indices into kRelations
+static_assert(kRelations[InteriorCheck::kNextTo][0] == 'n' && kRelations[InteriorCheck::kIn][1] == 'n');  // next_to, in
 
 /// The pair features of subject a and object b (both visible in the frame), kFeatures values:
 /// 2D box offsets, size ratios and overlaps; depth difference and ratio; 3D centroid offset; vertical

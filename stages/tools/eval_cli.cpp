@@ -625,8 +625,7 @@ int eval_sgg2d(EpisodeOptions o, const std::string& model_file, const sgg2d::Int
       // subject is not inside the container's interior is next_to.
       const auto emitted = [&](const sgg2d::PairClassifier::Verdict& v, bool interior) {
         if (v.confidence < min_confidence) return 0;
-        if (interior && v.relation == sgg2d::kRelationIn && !interiors.inside(*samples[k].subject, *samples[k].object)) return sgg2d::kRelationNextTo;
-        return v.relation;
+        return interior ? interiors.relation(v.relation, *samples[k].subject, *samples[k].object) : v.relation;
       };
       for (auto [c, v] : {std::pair<Counts*, int>{&learned_c, emitted(lv[k], false)}, {&geometric_c, emitted(gv[k], false)},
                           {&learned_interior_c, emitted(lv[k], true)}, {&geometric_interior_c, emitted(gv[k], true)}}) {
