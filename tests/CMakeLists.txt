@@ -152,6 +152,15 @@ set_tests_properties(engine.bench_dds_warmup_refused PROPERTIES LABELS bench WIL
 add_test(NAME engine.bench_dds_warmup_message COMMAND sgflow_cli bench --sgflow_dds_warmup=abc)
 set_tests_properties(engine.bench_dds_warmup_message PROPERTIES LABELS bench
                      PASS_REGULAR_EXPRESSION "--sgflow_dds_warmup wants a number from 1 to 10000, not 'abc'")
+# --sgflow_dds_workers runs each sgflow partition with that many workers (the interleaved ping-pong says so).
+add_test(NAME engine.bench_dds_workers COMMAND sgflow_cli bench "--benchmark_filter=BM_DdsInterleaved_PingPong/bytes:64/" --sgflow_dds_rounds=1
+                                                 --sgflow_dds_warmup=5 --sgflow_dds_workers=2)
+set_tests_properties(engine.bench_dds_workers PROPERTIES LABELS bench TIMEOUT 120 RUN_SERIAL TRUE
+                     PASS_REGULAR_EXPRESSION "64 B, 2 sgflow worker\\(s\\)\\] over 1 rounds.*workers=2"
+                     FAIL_REGULAR_EXPRESSION "ERROR OCCURRED")
+add_test(NAME engine.bench_dds_workers_refused COMMAND sgflow_cli bench --sgflow_dds_workers=17)
+set_tests_properties(engine.bench_dds_workers_refused PROPERTIES LABELS bench
+                     PASS_REGULAR_EXPRESSION "--sgflow_dds_workers wants a number from 1 to 16, not '17'")
 
 if(SGFLOW_PYTHON_BUILT AND NOT SGFLOW_SANITIZE)
   add_test(NAME python.bench_runs COMMAND sgflow_cli bench --benchmark_filter=BM_Python_)

@@ -48,6 +48,9 @@ constexpr int kRoundTrips = 1000;
 // whenever acknowledgements fall further behind than before, late in a run too; the warm-up leaves
 // most of that growth out of the measured round trips on both sides (README, "Over DDS").
 int g_warmup = 300;
+// Workers of each sgflow partition (--sgflow_dds_workers). One by default, as the raw peers use one
+// application thread; with more, an idle worker polls the run queue before it parks (README, "Over DDS").
+int g_workers = 1;
 constexpr int kFrames = 300;
 constexpr std::uint64_t kMaxMessage = 8u << 20;
 
@@ -94,12 +97,12 @@ std::string write_graph(const std::string& yaml) {
 sgflow::RunResult run_split(const std::string& graph, const std::string& local, const std::string& remote) {
   const std::string run_id = random_id();
   const int domain = 100 + static_cast<int>(std::random_device{}() % 133);
-  const pid_t child = spawn({self_exe(), "run", graph, "--partition", remote, "--run-id", run_id, "--quiet", "--no-stats", "--threads", "1",
+  const pid_t child = spawn({self_exe(), "run", graph, "--partition", remote, "--run-id", run_id, "--quiet", "--no-stats", "--threads", std::to_string(g_workers),
                              "--dds-domain", std::to_string(domain)});
   auto pipeline = sgflow::Pipeline::from_file(graph, sgflow::PluginRegistry::with_defaults());
   sgflow::RunOptions o;
   o.quiet = true;
-  o.threads = 1;  // one worker per partition, as the raw peers use one application thread
+  o.threads = g_workers;  // one worker per partition by default, as the raw peers use one application thread
   o.partition = local;
   o.run_id = run_id;
   o.dds_domain = domain;
@@ -421,19 +424,20 @@ void BM_DdsInterleaved_PingPong(benchmark::State& state) {
       raw99.push_back(r.p99_us);
       ratio50.push_back(s.p50_us / r.p50_us);
       ratio99.push_back(s.p99_us / r.p99_us);
-      std::fprintf(stderr, "[dds ping-pong %lld B] round %d/%d: sgflow p50 %.1f p99 %.1f us | raw p50 %.1f p99 %.1f us | ratio p50 %.2fx p99 %.2fx\n",
-                   static_cast<long long>(bytes), round + 1, g_rounds, s.p50_us, s.p99_us, r.p50_us, r.p99_us, ratio50.back(), ratio99.back());
+      std::fprintf(stderr, "[dds ping-pong %lld B, %d sgflow worker(s)] round %d/%d: sgflow p50 %.1f p99 %.1f us | raw p50 %.1f p99 %.1f us | ratio p50 %.2fx p99 %.2fx\n",
+                   static_cast<long long>(bytes), g_workers, round + 1, g_rounds, s.p50_us, s.p99_us, r.p50_us, r.p99_us, ratio50.back(), ratio99.back());
     }
     const Spread s50 = spread(sg50), s99 = spread(sg99), r50 = spread(raw50), r99 = spread(raw99);
     const Spread q50 = spread(ratio50), q99 = spread(ratio99);
     std::fprintf(stderr,
-                 "[dds ping-pong %lld B] over %d rounds, median [min, max]:\n"
+                 "[dds ping-pong %lld B, %d sgflow worker(s)] over %d rounds, median [min, max]:\n"
                  "  p50: sgflow %s  raw %s  ratio of medians %.2fx, per-round ratio %.2fx [%.2f, %.2f]\n"
                  "  p99: sgflow %s  raw %s  ratio of medians %.2fx, per-round ratio %.2fx [%.2f, %.2f]\n",
-                 static_cast<long long>(bytes), g_rounds, spread_text(s50, "us").c_str(), spread_text(r50, "us").c_str(), s50.median / r50.median,
+                 static_cast<long long>(bytes), g_workers, g_rounds, spread_text(s50, "us").c_str(), spread_text(r50, "us").c_str(), s50.median / r50.median,
                  q50.median, q50.min, q50.max, spread_text(s99, "us").c_str(), spread_text(r99, "us").c_str(), s99.median / r99.median, q99.median,
                  q99.min, q99.max);
     state.counters["rounds"] = g_rounds;
+    state.counters["workers"] = g_workers;
     state.counters["sgflow_p50_us"] = s50.median;
     state.counters["raw_p50_us"] = r50.median;
     state.counters["p50_ratio"] = s50.median / r50.median;
@@ -484,7 +488,7 @@ BENCHMARK(BM_DdsInterleaved_Throughput1MiB)->Iterations(1)->Unit(benchmark::kMil
 
 /// `sgflow bench --sgflow_raw_peer=MODE:PREFIX:COUNT` runs the raw peer process (for the benchmarks above).
 /// `--sgflow_dds_rounds=N` and `--sgflow_dds_warmup=N` (taken out of argv) set the interleaved benchmarks'
-/// rounds and every ping-pong's warm-up; returns 2 when N is not a number in the flag's range.
+/// rounds and every ping-pong's warm-up, `--sgflow_dds_workers=N` the workers of each sgflow partition; returns 2 when N is not a number in the flag's range.
 int maybe_run_raw_peer(int& argc, char** argv, bool& handled) {
   handled = false;
   struct Flag {
@@ -492,7 +496,8 @@ int maybe_run_raw_peer(int& argc, char** argv, bool& handled) {
     int* value;
     int min, max;
   };
-  const Flag flags[] = {{"--sgflow_dds_rounds=", &g_rounds, 1, 1000}, {"--sgflow_dds_warmup=", &g_warmup, 1, 10000}};
+  const Flag flags[] = {{"--sgflow_dds_rounds=", &g_rounds, 1, 1000}, {"--sgflow_dds_warmup=", &g_warmup, 1, 10000},
+                        {"--sgflow_dds_workers=", &g_workers, 1, 16}};
   for (int i = 1; i < argc;) {
     const std::string arg = argv[i];
     const Flag* flag = nullptr;

@@ -593,7 +593,9 @@ int run_command(int argc, char** argv) {
             "Every Google Benchmark flag is accepted; see --benchmark_list_tests.\n\n"
             "  --sgflow_dds_rounds=N  rounds of the DdsInterleaved benchmarks (1-1000, default 5)\n"
             "  --sgflow_dds_warmup=N  round trips of every DDS ping-pong before the 1000 measured ones, sgflow\n"
-            "                         and raw alike (1-10000, default 300)\n\n%s\n",
+            "                         and raw alike (1-10000, default 300)\n"
+            "  --sgflow_dds_workers=N workers of each sgflow partition in the DDS benchmarks (1-16, default 1:\n"
+            "                         one, as the raw peers use one application thread)\n\n%s\n",
             sgflow::exit_code::kHelpFooter);
         return 0;
       }

@@ -71,6 +71,7 @@ std::shared_ptr<const void> decode_reusing(const TypeInfo& type, Cdr& cdr, DdsPa
     return p;
   }
   std::shared_ptr<const void> fresh = type.wire_read(cdr);
+  ++pool.fresh;
   if (pool.kept.size() < DdsPayloadPool::kKept) pool.kept.push_back(fresh);
   return fresh;
 #endif
@@ -668,6 +669,11 @@ class ReaderProxy : public Stage {
     sample.pool = &pool_;
     while (edge_->reader->take_next_sample(&sample, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
       if (auto bad = corrupt()) return *bad;
+      if (pool_.fresh != fresh_counted_) {
+        // Decodes that found no kept payload free (one still held downstream) and allocated one.
+        ctx.count("dds_payloads_allocated", static_cast<std::int64_t>(pool_.fresh - fresh_counted_));
+        fresh_counted_ = pool_.fresh;
+      }
       if (!info.valid_data) continue;
       const bool block = edge_->edge->policy == QueuePolicy::kBlock;
       if (!writer_ || *writer_ != info.publication_handle) {
@@ -766,6 +772,7 @@ class ReaderProxy : public Stage {
   std::shared_ptr<DdsSession> session_;
   CrossingEdge* edge_;
   DdsPayloadPool pool_;  // decoded payloads, reused once downstream let go of them
+  std::uint64_t fresh_counted_ = 0;  // of pool_.fresh, already counted as dds_payloads_allocated
   std::uint64_t expected_ = 0;
   // A kept edge (CrossingEdge::keep): reports on the acknowledgement topic that every message below
   // expected_ was taken, every ack_step_ messages, at the end of stream and whenever the history is

@@ -44,6 +44,7 @@ PartitionPlan plan_partition(const GraphModel& graph, const std::string& partiti
 struct DdsPayloadPool {
   static constexpr std::size_t kKept = 2;
   std::vector<std::shared_ptr<const void>> kept;
+  std::uint64_t fresh = 0;  // payloads allocated because none of the kept ones was free
 };
 
 /// One sample of a crossing edge as its reader decodes it.

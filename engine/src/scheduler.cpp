@@ -362,8 +362,14 @@ void Scheduler::poke(const std::vector<std::size_t>& producers) {
 
 void Scheduler::dispatch(Node& n) {
   // Cheap work stays on the worker that made it ready: next, or this worker's own backlog. Expensive
-  // (and reentrant) work is offered to the pool, where it is worth a hand-off to another core.
-  if (t_worker != nullptr && !n.reentrant && !n.heavy.load(std::memory_order_relaxed)) {
+  // work is offered to the pool, where it is worth a hand-off to another core, unless this worker has
+  // nothing else to do: then it runs here next, where its input is still in this core's cache. Handing
+  // a 4 MiB message that this worker had just decoded to the other core doubled the copy that
+  // serializes it (a DDS writer firing of 1.4 ms against 0.7 ms) and made a 4 MiB ping-pong over DDS
+  // with two workers per partition 1.8x raw Fast DDS's (README, "Over DDS"). Reentrant work always goes
+  // to the pool, so that its firings can overlap.
+  const bool idle_here = t_worker != nullptr && t_worker->next == nullptr && t_worker->local.empty();
+  if (t_worker != nullptr && !n.reentrant && (!n.heavy.load(std::memory_order_relaxed) || idle_here)) {
     if (t_worker->next == nullptr) t_worker->next = &n;
     else t_worker->local.push_back(&n);
     return;

@@ -485,6 +485,31 @@ stages:
   }
 }
 
+TEST_P(Scheduler, HeavyWorkStaysOnAWorkerThatHasNothingElseToDo) {
+  // A heavy stage (30 us a firing) made ready by a worker with nothing else queued runs on that worker,
+  // where its input is still in the cache, not on another core (README, "Over DDS": a 4 MiB message
+  // handed to the other core doubled its serialization). Nothing else in this loop is ready meanwhile.
+  {
+    std::lock_guard lock(test::WhereStage::mutex);
+    test::WhereStage::thread_of.clear();
+  }
+  auto r = run(R"(
+stages:
+  ping: {type: test.ping, params: {count: 200}, inputs: {ack: {from: far.out, feedback: true}}}
+  near: {type: test.where, params: {key: near}, inputs: {in: ping.out}}
+  far: {type: test.where, params: {key: far, spin_us: 30}, inputs: {in: near.out}}
+)");
+  ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  std::lock_guard lock(test::WhereStage::mutex);
+  auto& near = test::WhereStage::thread_of["near"];
+  auto& far = test::WhereStage::thread_of["far"];
+  ASSERT_EQ(near.size(), 200u);
+  ASSERT_EQ(far.size(), 200u);
+  int elsewhere = 0;
+  for (std::int64_t v = 20; v < 200; ++v) elsewhere += near.at(v) != far.at(v) ? 1 : 0;  // once its mean says heavy
+  EXPECT_EQ(elsewhere, 0) << "of 180 heavy firings, " << elsewhere << " ran on another worker than the one that made them ready";
+}
+
 TEST(SchedulerDeterminism, DeterministicRunsGiveIdenticalOutputs) {
   const std::string yaml = R"(
 stages:

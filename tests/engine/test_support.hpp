@@ -272,6 +272,45 @@ class GatedOpenStage : public Stage {
   }
 };
 
+/// test.where: records which thread ran each firing (by message value: thread_of[value]), spins
+/// `spin_us` (a stage above the scheduler's 5 us counts as heavy) and forwards its input.
+class WhereStage : public Stage {
+ public:
+  static constexpr Input<msg::Int> kIn{"in"};
+  static constexpr Output<msg::Int> kOut{"out"};
+  static inline std::mutex mutex;
+  static inline std::map<std::string, std::map<std::int64_t, std::thread::id>> thread_of;  // by key, then value
+  static Contract contract() {
+    Contract c("test: records the thread of each firing");
+    c.input(kIn, "in");
+    c.output(kOut, "out");
+    c.param<std::string>("key", "where", "which record");
+    c.param<std::int64_t>("spin_us", 0, "busy time per firing");
+    return c;
+  }
+  Status open(const Params& p) override {
+    key_ = p.get<std::string>("key");
+    spin_us_ = p.get<std::int64_t>("spin_us");
+    return Status::ok();
+  }
+  Status process(Context& ctx) override {
+    const auto in = ctx.get(kIn);
+    {
+      std::lock_guard lock(mutex);
+      thread_of[key_][in->value] = std::this_thread::get_id();
+    }
+    const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(spin_us_);
+    while (std::chrono::steady_clock::now() < until) {
+    }
+    ctx.emit(kOut, *in);
+    return Status::ok();
+  }
+
+ private:
+  std::string key_;
+  std::int64_t spin_us_ = 0;
+};
+
 inline std::shared_ptr<PluginRegistry> test_registry(const std::vector<std::string>& extra = {}) {
   auto r = PluginRegistry::with_defaults(extra);
   Collector::instance().install(*r, "test.collect");
@@ -283,6 +322,7 @@ inline std::shared_ptr<PluginRegistry> test_registry(const std::vector<std::stri
   r->add_stage(stage_type<TurnSource>("test.turns"));
   r->add_stage(stage_type<MergeStage>("test.merge"));
   r->add_stage(stage_type<GatedOpenStage>("test.gated_open"));
+  r->add_stage(stage_type<WhereStage>("test.where"));
   return r;
 }
 
