@@ -52,7 +52,9 @@ stages:
       tracks: track.tracks
   unify:
     type: ergcn.unify
-    params: {model: ../examples/models/ergcn.model}
+    # sizes: the catalogue's, so no two tracks farther apart than 1.3 times their class's size merge
+    # (two kiwis side by side in a bowl; stages/ergcn/README.md, "G*").
+    params: {model: ../examples/models/ergcn.model, sizes: ../examples/models/tabletop_palette.yaml}
     inputs:
       frames: world.frames
       tracks: track.tracks

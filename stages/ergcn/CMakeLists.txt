@@ -6,7 +6,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(OPENBLAS REQUIRED IMPORTED_TARGET openblas)
 add_library(sgflow_ergcn_core STATIC ergcn.cpp unify.cpp)
 target_include_directories(sgflow_ergcn_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(sgflow_ergcn_core PUBLIC Eigen3::Eigen sgflow::msgs PRIVATE nlohmann_json::nlohmann_json PkgConfig::OPENBLAS)
+target_link_libraries(sgflow_ergcn_core PUBLIC Eigen3::Eigen sgflow::msgs PRIVATE nlohmann_json::nlohmann_json PkgConfig::OPENBLAS yaml-cpp)
 set_target_properties(sgflow_ergcn_core PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 
 sgflow_add_plugin(sgflow_ergcn ergcn_stage.cpp)

@@ -26,6 +26,8 @@ class ErgcnStage : public Stage {
     double max_merge_distance = 0.15;
     std::string merge = "ergcn";
     double rule_distance = 0.111;
+    std::string sizes;
+    double size_factor = 1.3;
   };
   static void bind(ParamBinder<Settings>& b) {
     b.required_input_path("model", &Settings::model, "E-RGCN weights written by `sgflow train ergcn` (examples/models/ergcn.model)");
@@ -41,6 +43,12 @@ class ErgcnStage : public Stage {
             "metres, for merge: distance (0.111: the threshold `sgflow eval ergcn --rules-only` fits on the realistic profile's folds; "
             "0.055-0.061 on the clean profile's)")
         .range(0.0, 10.0);
+    b.input_path("sizes", &Settings::sizes,
+                 "palette file whose classes carry `size: [x, y, z]` (the catalogue: examples/models/tabletop_palette.yaml): two tracks "
+                 "of a class are never merged when they lie farther apart than size_factor times its larger horizontal size (complete "
+                 "linkage, as max_merge_distance, whichever is tighter); empty: max_merge_distance alone");
+    b.param("size_factor", &Settings::size_factor, "multiple of a class's catalogue size beyond which its tracks are not merged (with sizes)")
+        .range(0.1, 100.0);
   }
 
   static Contract contract() {
@@ -63,6 +71,10 @@ class ErgcnStage : public Stage {
     if (max_merge_distance_ <= 0) max_merge_distance_ = std::numeric_limits<double>::infinity();
     try {
       model_ = std::make_unique<Model>(Model::load(s.model));
+      class_max_distance_.clear();
+      if (!s.sizes.empty()) {
+        for (const auto& [name, size] : catalogue_sizes(s.sizes)) class_max_distance_[name] = s.size_factor * size;
+      }
     } catch (const std::exception& e) {
       return Status::error(e.what());
     }
@@ -107,7 +119,7 @@ class ErgcnStage : public Stage {
         prob.push_back(d < rule_distance_ ? 0.5 + 0.5 * (1.0 - d / rule_distance_) : 0.0);
       }
     }  // none: no probabilities, no merges
-    msg::UnifiedSceneGraph u = unify(g, prob, threshold_, max_merge_distance_);
+    msg::UnifiedSceneGraph u = unify(g, prob, threshold_, max_merge_distance_, class_max_distance_);
     u.step = step_;
     u.stamp_ns = static_cast<std::uint64_t>(times_.empty() ? 0 : times_.back() * 1e9);
     ctx.count("sweeps");
@@ -124,6 +136,7 @@ class ErgcnStage : public Stage {
   double max_merge_distance_ = 0.15;
   std::string merge_ = "ergcn";
   double rule_distance_ = 0.111;
+  std::map<std::string, double> class_max_distance_;  // metres by class, from sizes and size_factor
   std::uint32_t step_ = 0;
   std::vector<msg::LocalSceneGraph> frames_;
   std::vector<double> times_;

@@ -10,6 +10,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <random>
 #include <set>
 #include <sstream>
@@ -512,6 +513,89 @@ TEST(Unify, AChainOfLikelyPairsNeverFusesDistantObjects) {
   const auto guarded = unify(g, p, 0.5, 0.15);
   ASSERT_EQ(guarded.nodes.size(), 2u);            // 1-2 merged (the likelier pair), 3 kept apart from both
   EXPECT_EQ(guarded.merges.size(), 2u);
+}
+
+// Issue 18: the class-size guard. Two kiwis side by side in a bowl (10.5 cm apart, a likely pair) stay two
+// nodes when kiwis may not merge beyond 1.3 x 7.5 cm, while the two pieces of one bowl, 11 cm apart,
+// still merge under the bowl's 1.3 x 26 cm (capped by max_distance).
+TEST(Unify, TheClassSizeGuardKeepsLookAlikesApartAndStillJoinsAContainersPieces) {
+  Graph g;
+  auto add = [&](unsigned id, const std::string& cls, double x) {
+    Node n;
+    n.id = id;
+    n.class_name = cls;
+    n.position = Eigen::Vector3d(x, 0, 0.03);
+    g.nodes.push_back(n);
+  };
+  add(1, "kiwi", 0.50);
+  add(2, "kiwi", 0.605);
+  add(3, "bowl", 0.40);
+  add(4, "bowl", 0.51);
+  g.pairs = candidate_pairs(g.nodes);
+  ASSERT_EQ(g.pairs.size(), 2u);
+  const std::vector<double> p(g.pairs.size(), 0.9);
+  EXPECT_EQ(unify(g, p, 0.5, 0.15).nodes.size(), 2u);  // without the guard: both pairs merged
+  const auto guarded = unify(g, p, 0.5, 0.15, {{"kiwi", 1.3 * 0.075}, {"bowl", 1.3 * 0.26}});
+  ASSERT_EQ(guarded.nodes.size(), 3u);
+  std::set<std::vector<std::uint32_t>> groups;
+  for (const auto& m : guarded.merges) groups.insert(m.track_ids);
+  EXPECT_EQ(groups, (std::set<std::vector<std::uint32_t>>{{1}, {2}, {3, 4}}));
+}
+
+TEST(Unify, CatalogueSizesAreTheLargerHorizontalSideAndABadEntryNamesItsLine) {
+  const std::string good = ::testing::TempDir() + "/sizes_good.yaml";
+  std::ofstream(good) << "classes:\n  - {name: kiwi, size: [0.075, 0.060, 0.060]}\n  - {name: bowl, size: [0.20, 0.26, 0.07]}\n"
+                         "  - {name: ghost}\n";
+  const auto sizes = catalogue_sizes(good);
+  EXPECT_EQ(sizes, (std::map<std::string, double>{{"kiwi", 0.075}, {"bowl", 0.26}}));
+  auto message = [](const std::string& text) {
+    const std::string path = ::testing::TempDir() + "/sizes_bad.yaml";
+    std::ofstream(path) << text;
+    try {
+      (void)catalogue_sizes(path);
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  const std::string dir = ::testing::TempDir();
+  EXPECT_EQ(message("classes:\n  - {name: kiwi, size: [0.07, 0.06, 0.06]}\n  - {name: apple, size: [0.08, 0.08]}\n"),
+            dir + "/sizes_bad.yaml:3: class 'apple': size is [X, Y, Z] in metres");
+  EXPECT_EQ(message("classes:\n  - {name: apple, size: [0.08, -1, 0.07]}\n"), dir + "/sizes_bad.yaml:2: class 'apple': sizes must be positive metres");
+  EXPECT_EQ(message("classes:\n  - {name: ghost}\n"), dir + "/sizes_bad.yaml:1: no class has a `size:`");
+  EXPECT_EQ(message("kiwi: 1\n"), dir + "/sizes_bad.yaml:1: a palette file is a mapping with a `classes:` list");
+  EXPECT_THROW((void)catalogue_sizes("/nonexistent/palette.yaml"), std::runtime_error);
+}
+
+// Through the stage: the distance rule at 0.2 m would merge two kiwis 10.5 cm apart; with the catalogue's
+// sizes it does not. A sizes file that cannot be read fails the run naming it.
+TEST(ErgcnStage, TheSizesParameterGuardsEveryMergeSetting) {
+  const Model m = trained(synthetic(20, 3), 8, 10);
+  const std::string model = ::testing::TempDir() + "/ergcn_sizes.model";
+  m.save(model);
+  const std::string sizes = ::testing::TempDir() + "/ergcn_sizes.yaml";
+  std::ofstream(sizes) << "classes:\n  - {name: kiwi, size: [0.075, 0.060, 0.060]}\n";
+  for (const bool guarded : {false, true}) {
+    SCOPED_TRACE(guarded);
+    std::string params = "model: " + model + ", merge: distance, rule_distance: 0.2";
+    if (guarded) params += ", sizes: " + sizes;
+    sgflow::testing::StageHarness h("type: ergcn.unify\nparams: {" + params + "}\n");
+    sgflow::msg::RgbdFrame f;
+    f.views = 1;
+    sgflow::msg::Tracks t;
+    t.tracks = {track(1, "kiwi", 0.0, 1.0, {0.50, 0.1, 0.03}, ""), track(2, "kiwi", 0.0, 1.0, {0.605, 0.1, 0.03}, "")};
+    h.feed("frames", f);
+    h.feed("tracks", t);
+    h.feed("graph", sgflow::msg::LocalSceneGraph{});
+    h.run();
+    const auto out = h.values<sgflow::msg::UnifiedSceneGraph>("unified");
+    ASSERT_EQ(out.size(), 1u);
+    EXPECT_EQ(out[0].nodes.size(), guarded ? 2u : 1u);
+  }
+  sgflow::testing::StageHarness missing("type: ergcn.unify\nparams: {model: " + model + ", sizes: /nonexistent/sizes.yaml}\n");
+  const auto& r = missing.run();
+  EXPECT_EQ(r.outcome, sgflow::RunResult::Outcome::kFailed);
+  EXPECT_NE(r.error.find("/nonexistent/sizes.yaml"), std::string::npos) << r.error;
 }
 
 // Issue 21: inference runs over the links only (aggregate_sparse), decodes all pairs with one product and

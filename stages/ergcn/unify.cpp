@@ -6,6 +6,11 @@
 #include <cmath>
 #include <map>
 #include <numeric>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include <yaml-cpp/yaml.h>
 
 namespace sgflow::ergcn {
 
@@ -57,7 +62,44 @@ std::vector<double> link_probabilities(const Model& model, const Graph& g) {
   return model.probabilities(e, p.index_of_pair_s, p.index_of_pair_o, &p);
 }
 
-msg::UnifiedSceneGraph unify(const Graph& g, const std::vector<double>& prob, double threshold, double max_distance) {
+std::map<std::string, double> catalogue_sizes(const std::string& palette_file) {
+  std::ifstream in(palette_file);
+  if (!in) throw std::runtime_error(palette_file + ": cannot open the palette file");
+  std::stringstream text;
+  text << in.rdbuf();
+  YAML::Node root;
+  try {
+    root = YAML::Load(text.str());
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(palette_file + ":" + std::to_string(e.mark.line + 1) + ":" + std::to_string(e.mark.column + 1) + ": " + e.msg);
+  }
+  auto where = [&](const YAML::Node& n) { return palette_file + ":" + std::to_string(n.Mark().line + 1) + ": "; };
+  if (!root.IsMap() || !root["classes"] || !root["classes"].IsSequence()) {
+    throw std::runtime_error(palette_file + ":1: a palette file is a mapping with a `classes:` list");
+  }
+  std::map<std::string, double> sizes;
+  for (const auto& c : root["classes"]) {
+    if (!c.IsMap() || !c["size"]) continue;
+    const std::string name = c["name"] && c["name"].IsScalar() ? c["name"].as<std::string>() : std::string();
+    if (name.empty()) throw std::runtime_error(where(c) + "a class with a size needs a name");
+    const YAML::Node size = c["size"];
+    double x = 0, y = 0;
+    try {
+      if (!size.IsSequence() || size.size() != 3) throw YAML::Exception(size.Mark(), "");
+      x = size[0].as<double>();
+      y = size[1].as<double>();
+    } catch (const YAML::Exception&) {
+      throw std::runtime_error(where(size) + "class '" + name + "': size is [X, Y, Z] in metres");
+    }
+    if (!(x > 0 && y > 0 && x < 100 && y < 100)) throw std::runtime_error(where(size) + "class '" + name + "': sizes must be positive metres");
+    if (!sizes.emplace(name, std::max(x, y)).second) throw std::runtime_error(where(c) + "class '" + name + "' is listed twice");
+  }
+  if (sizes.empty()) throw std::runtime_error(palette_file + ":1: no class has a `size:`");
+  return sizes;
+}
+
+msg::UnifiedSceneGraph unify(const Graph& g, const std::vector<double>& prob, double threshold, double max_distance,
+                             const std::map<std::string, double>& class_max_distance) {
   const std::size_t n = g.nodes.size();
   std::map<unsigned, std::size_t> index;
   for (std::size_t i = 0; i < n; ++i) index[g.nodes[i].id] = i;
@@ -77,10 +119,12 @@ msg::UnifiedSceneGraph unify(const Graph& g, const std::vector<double>& prob, do
   for (const std::size_t k : order) {
     if (!(prob[k] > threshold)) continue;
     const std::size_t a = find(index.at(g.pairs[k].s)), b = find(index.at(g.pairs[k].o));
-    if (a != b && std::isfinite(max_distance)) {
+    double limit = max_distance;
+    if (const auto it = class_max_distance.find(g.nodes[a].class_name); it != class_max_distance.end()) limit = std::min(limit, it->second);
+    if (a != b && std::isfinite(limit)) {
       bool close = true;
       for (std::size_t i : group_of[a]) {
-        for (std::size_t j : group_of[b]) close = close && (g.nodes[i].position - g.nodes[j].position).norm() <= max_distance;
+        for (std::size_t j : group_of[b]) close = close && (g.nodes[i].position - g.nodes[j].position).norm() <= limit;
       }
       if (!close) continue;
     }

@@ -8,6 +8,7 @@
 #include <sgflow/msg/perception.hpp>
 #include <sgflow/msg/scene_graph.hpp>
 
+#include <map>
 #include <string>
 #include <limits>
 #include <vector>
@@ -28,7 +29,16 @@ std::vector<double> link_probabilities(const Model& model, const Graph& g);
 /// `max_distance` (metres) is a physical guard on the transitive merges: two groups are joined only when
 /// every pair of their members lies within it (complete linkage), so a chain of likely pairs cannot
 /// fuse two distant objects of one class into one node.
+/// `class_max_distance` tightens that guard per class (metres, by class name; classes not in it keep
+/// max_distance): the stage sets it to a multiple of each class's catalogue size, so two kiwis side by
+/// side in one bowl stay two objects while the pieces of one bowl still merge.
 msg::UnifiedSceneGraph unify(const Graph& g, const std::vector<double>& probabilities, double threshold,
-                             double max_distance = std::numeric_limits<double>::infinity());
+                             double max_distance = std::numeric_limits<double>::infinity(),
+                             const std::map<std::string, double>& class_max_distance = {});
+
+/// The largest horizontal size (metres) of each class of a palette file's `classes:` list (`size: [x, y,
+/// z]`; classes without one are left out). Throws std::runtime_error naming the file and line of a
+/// malformed entry, or when no class has a size.
+std::map<std::string, double> catalogue_sizes(const std::string& palette_file);
 
 }  // namespace sgflow::ergcn
