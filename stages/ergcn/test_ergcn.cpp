@@ -569,7 +569,7 @@ TEST(Unify, CatalogueSizesAreTheLargerHorizontalSideAndABadEntryNamesItsLine) {
 
 // Through the stage: the distance rule at 0.2 m would merge two kiwis 10.5 cm apart; with the catalogue's
 // sizes it does not. A sizes file that cannot be read fails the run naming it.
-TEST(ErgcnStage, TheSizesParameterGuardsEveryMergeSetting) {
+TEST(ErgcnStage, TheSizesParameterGuardsTheRulesMerges) {
   const Model m = trained(synthetic(20, 3), 8, 10);
   const std::string model = ::testing::TempDir() + "/ergcn_sizes.model";
   m.save(model);
