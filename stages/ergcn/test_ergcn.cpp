@@ -48,6 +48,13 @@ std::vector<int> labels(const Graph& g) {
   return y;
 }
 
+// Feeds one view to an ergcn.unify harness: its frame, its tracks and an empty local graph.
+void feed_view(sgflow::testing::StageHarness& h, const sgflow::msg::RgbdFrame& f, const sgflow::msg::Tracks& t) {
+  h.feed("frames", f);
+  h.feed("tracks", t);
+  h.feed("graph", sgflow::msg::LocalSceneGraph{});
+}
+
 }  // namespace
 
 TEST(Ergcn, CandidatePairsAreSameClassDifferentIdsLabelledByIdentity) {
@@ -473,9 +480,7 @@ TEST(ErgcnStage, TheDistanceRuleAndNoMergeSettingsAndTheNodesStates) {
       t.tracks = {track(1, "kiwi", 0.0, 0.5, {0.5, 0.1, 0.03}, ""), track(2, "kiwi", 0.0, 1.0, {0.5, -0.3, 0.03}, ""),
                   track(3, "kiwi", 1.0, 1.0, {0.502, 0.1, 0.03}, "")};
       t.tracks[2].attributes = {"open"};
-      h.feed("frames", f);
-      h.feed("tracks", t);
-      h.feed("graph", sgflow::msg::LocalSceneGraph{});
+      feed_view(h, f, t);
     }
     h.run();
     const auto out = h.values<sgflow::msg::UnifiedSceneGraph>("unified");
@@ -584,9 +589,7 @@ TEST(ErgcnStage, TheSizesParameterGuardsTheRulesMerges) {
     f.views = 1;
     sgflow::msg::Tracks t;
     t.tracks = {track(1, "kiwi", 0.0, 1.0, {0.50, 0.1, 0.03}, ""), track(2, "kiwi", 0.0, 1.0, {0.605, 0.1, 0.03}, "")};
-    h.feed("frames", f);
-    h.feed("tracks", t);
-    h.feed("graph", sgflow::msg::LocalSceneGraph{});
+    feed_view(h, f, t);
     h.run();
     const auto out = h.values<sgflow::msg::UnifiedSceneGraph>("unified");
     ASSERT_EQ(out.size(), 1u);
