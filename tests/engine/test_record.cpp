@@ -254,9 +254,18 @@ TEST(RecordFiles, ReadsLz4ChunksMadeByTheLz4Tool) {
   EXPECT_EQ(c.code, 0) << c.err;
   EXPECT_NE(c.out.find("chunks: 1 (lz4 1)"), std::string::npos) << c.out;
   EXPECT_NE(c.out.find("600 messages on 2 channels"), std::string::npos) << c.out;
-  // A flipped byte inside the frame, and the frame cut short: errors naming the chunk, exit 1.
-  std::string corrupt = frame;
-  corrupt[corrupt.size() / 2] = static_cast<char>(corrupt[corrupt.size() / 2] ^ 0x40);
+  // A flipped byte inside the frame, and the frame cut short: errors naming the chunk, exit 1. Not every
+  // flip changes what a frame decodes to (a match offset moved by 64 bytes can point at the same bytes of
+  // these repetitive records: seen once in CI), so the flip is the first one from the middle on that
+  // the lz4 tool itself finds corrupt.
+  std::string corrupt;
+  for (std::size_t at = frame.size() / 2; at + 8 < frame.size() && corrupt.empty(); ++at) {
+    std::string flipped = frame;
+    flipped[at] = static_cast<char>(flipped[at] ^ 0x40);
+    spit(kTmp / "lz4_flipped.lz4", flipped);
+    if (std::system(("lz4 -q -t '" + (kTmp / "lz4_flipped.lz4").string() + "' 2> /dev/null").c_str()) != 0) corrupt = flipped;
+  }
+  ASSERT_FALSE(corrupt.empty()) << "no flipped byte made the frame corrupt for the lz4 tool";
   spit(kTmp / "lz4_corrupt.mcap", file_with(corrupt));
   spit(kTmp / "lz4_cut.mcap", file_with(frame.substr(0, frame.size() - 12)));
   for (const std::string name : {"lz4_corrupt.mcap", "lz4_cut.mcap"}) {
