@@ -81,6 +81,8 @@ struct Scheduler::Worker {
   std::vector<TraceCounter> counters;
   std::vector<TracePhase> phases;
   std::thread thread;
+  std::condition_variable wake;  // a parked worker waits on its own, under queue_mutex_
+  bool signaled = false;         // taken off idle_ to run what was queued (under queue_mutex_)
 };
 
 namespace {
@@ -378,28 +380,45 @@ void Scheduler::dispatch(Node& n) {
 }
 
 void Scheduler::push_global(Node& n) {
-  bool idle = false;
+  Worker* w = nullptr;
   {
     std::lock_guard lock(queue_mutex_);
     run_queue_.push_back(&n);
     queue_length_.fetch_add(1, std::memory_order_release);
-    idle = idle_workers_ > 0;
+    w = take_idle_locked();
   }
   // Notified after the unlock: a worker woken while the lock is still held goes straight back to
   // sleep on the mutex (a second futex round trip for every message an outside thread hands over).
   // No wake-up is lost: a parked worker re-checks run_queue_ under the lock before it waits again.
-  if (idle) queue_cv_.notify_one();
+  if (w != nullptr) w->wake.notify_one();
+}
+
+Scheduler::Worker* Scheduler::take_idle_locked() {
+  // The most recently parked worker: its core's caches still hold what it last touched (a DDS reader's
+  // decoded payload, the writer's serialization buffers), and the others stay parked. Waking them in
+  // turn, as one shared condition variable does, moved every 1 MiB message of a DDS ping-pong with two
+  // workers per partition to the other core and back: its writer firing took 348 us against 170 us with
+  // one worker, and the round trip was 1.5x raw Fast DDS's (README, "Over DDS").
+  if (idle_.empty()) return nullptr;
+  Worker* w = idle_.back();
+  idle_.pop_back();
+  w->signaled = true;
+  return w;
 }
 
 void Scheduler::arm_timer(Node& n) {
   if (n.timer_armed) return;
   n.timer_armed = true;
   pending_.fetch_add(1, std::memory_order_acq_rel);
+  Worker* w = nullptr;
   {
     std::lock_guard lock(queue_mutex_);
     timers_.emplace(n.not_before, &n);
+    // A parked worker waits for the earliest timer it saw; this one may be earlier. With none parked,
+    // a worker looks at the timers before it parks.
+    w = take_idle_locked();
   }
-  queue_cv_.notify_one();
+  if (w != nullptr) w->wake.notify_one();
 }
 
 // ---------------------------------------------------------------------------------------------------
@@ -929,10 +948,12 @@ Node* Scheduler::next_job(Worker& w) {
       queue_length_.fetch_sub(1, std::memory_order_release);
       return n;
     }
-    ++idle_workers_;
-    if (timers_.empty()) queue_cv_.wait(lock);
-    else queue_cv_.wait_until(lock, timers_.top().first);
-    --idle_workers_;
+    w.signaled = false;
+    idle_.push_back(&w);
+    if (timers_.empty()) w.wake.wait(lock, [&] { return w.signaled; });
+    else w.wake.wait_until(lock, timers_.top().first, [&] { return w.signaled; });
+    // Timed out for a timer: off the idle list before it looks again (signaled ones were taken off).
+    if (!w.signaled) idle_.erase(std::find(idle_.begin(), idle_.end(), &w));
   }
 }
 
@@ -1085,7 +1106,7 @@ RunResult Scheduler::run_graph() {
       }
     }
     shutdown_ = true;
-    queue_cv_.notify_all();
+    while (Worker* w = take_idle_locked()) w->wake.notify_one();
   }
   for (auto& w : workers_) w->thread.join();
   running_.store(false);

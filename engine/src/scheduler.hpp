@@ -257,6 +257,7 @@ class Scheduler {
   void trace_queue(const Node& node, std::size_t input, std::size_t depth);
   void trace_phase(std::string name, const char* category, std::int64_t start_ns);
   void push_global(Node& node);
+  Worker* take_idle_locked();
   void arm_timer(Node& node);
   void job_done();
   void on_idle();
@@ -269,13 +270,13 @@ class Scheduler {
   std::vector<std::unique_ptr<Node>> nodes_;
 
   std::mutex queue_mutex_;
-  std::condition_variable queue_cv_;
   std::condition_variable done_cv_;
   std::deque<Node*> run_queue_;
   std::atomic<std::size_t> queue_length_{0};
   using Timer = std::pair<Clock::time_point, Node*>;
   std::priority_queue<Timer, std::vector<Timer>, std::greater<Timer>> timers_;
-  int idle_workers_ = 0;
+  // Parked workers, the most recently parked last: work from outside goes to the last one (below).
+  std::vector<Worker*> idle_;
   bool shutdown_ = false;
   bool done_ = false;
 

@@ -510,6 +510,36 @@ stages:
   EXPECT_EQ(elsewhere, 0) << "of 180 heavy firings, " << elsewhere << " ran on another worker than the one that made them ready";
 }
 
+TEST_P(Scheduler, WorkFromOutsideGoesToTheWorkerThatParkedLast) {
+  // Messages handed over one at a time by an outside thread (a DDS listener) wake the most recently
+  // parked worker, so one stream keeps to one core. Woken in turn, as by one shared condition variable,
+  // two workers took alternate 1 MiB messages of a DDS ping-pong, and the round trip was 1.5x raw Fast
+  // DDS's (README, "Over DDS").
+  {
+    std::lock_guard lock(test::WhereStage::mutex);
+    test::WhereStage::thread_of.clear();
+  }
+  auto r = run(R"(
+stages:
+  feed: {type: test.outside, params: {count: 60, gap_us: 1000}}
+  at: {type: test.where, params: {key: at}, inputs: {in: feed.out}}
+)");
+  ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
+  std::lock_guard lock(test::WhereStage::mutex);
+  const auto& at = test::WhereStage::thread_of["at"];
+  ASSERT_EQ(at.size(), 60u);
+  int moved = 0;
+  std::string where;
+  for (std::int64_t v = 10; v < 60; ++v) {  // after the workers have all started and parked
+    if (at.at(v) == at.at(v - 1)) continue;
+    ++moved;
+    where += " " + std::to_string(v);
+  }
+  // Woken in turn, every one of the 50 moves. A few may move on a loaded machine, where the worker
+  // that ran a value can be preempted for the whole gap before it parks again.
+  EXPECT_LE(moved, 5) << "of 50 hand-overs, " << moved << " went to another worker than the previous one (values" << where << ")";
+}
+
 TEST(SchedulerDeterminism, DeterministicRunsGiveIdenticalOutputs) {
   const std::string yaml = R"(
 stages:

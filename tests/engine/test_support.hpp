@@ -311,6 +311,72 @@ class WhereStage : public Stage {
   std::int64_t spin_us_ = 0;
 };
 
+/// test.outside: a source fed by a thread of its own, as a DDS reader is by Fast DDS's listener. The
+/// thread hands over `count` values one at a time through the stage's waker, waiting for each to be
+/// emitted and then `gap_us` (so that every worker has parked) before the next.
+class OutsideSource : public Stage {
+ public:
+  static constexpr Output<msg::Int> kOut{"out"};
+  static Contract contract() {
+    Contract c("test: values handed over by an outside thread");
+    c.output(kOut, "out");
+    c.param<std::int64_t>("count", 100, "values");
+    c.param<std::int64_t>("gap_us", 300, "pause after each value is emitted");
+    return c;
+  }
+  Status open(const Params& p) override {
+    count_ = p.get<std::int64_t>("count");
+    gap_us_ = p.get<std::int64_t>("gap_us");
+    return Status::ok();
+  }
+  Status process(Context& ctx) override {
+    if (!feeder_.joinable()) {
+      feeder_ = std::thread([this, wake = ctx.waker()] {
+        for (std::int64_t v = 0; v < count_; ++v) {
+          {
+            std::lock_guard lock(mutex_);
+            value_ = v;
+          }
+          wake();  // then wait for the emit: the stage takes the value under the lock
+          {
+            std::unique_lock lock(mutex_);
+            cv_.wait(lock, [&] { return taken_ > v; });
+          }
+          std::this_thread::sleep_for(std::chrono::microseconds(gap_us_));
+        }
+        {
+          std::lock_guard lock(mutex_);
+          ended_ = true;
+        }
+        wake();
+      });
+    }
+    std::lock_guard lock(mutex_);
+    if (value_) {
+      ctx.emit(kOut, msg::Int{*value_});
+      value_.reset();
+      ++taken_;
+      cv_.notify_all();
+    }
+    return ended_ ? Status::stop() : Status::wait();
+  }
+  void close() override {
+    if (feeder_.joinable()) feeder_.join();
+  }
+  ~OutsideSource() override {
+    if (feeder_.joinable()) feeder_.join();
+  }
+
+ private:
+  std::int64_t count_ = 0, gap_us_ = 0;
+  std::thread feeder_;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::optional<std::int64_t> value_;
+  std::int64_t taken_ = 0;
+  bool ended_ = false;
+};
+
 inline std::shared_ptr<PluginRegistry> test_registry(const std::vector<std::string>& extra = {}) {
   auto r = PluginRegistry::with_defaults(extra);
   Collector::instance().install(*r, "test.collect");
@@ -323,6 +389,7 @@ inline std::shared_ptr<PluginRegistry> test_registry(const std::vector<std::stri
   r->add_stage(stage_type<MergeStage>("test.merge"));
   r->add_stage(stage_type<GatedOpenStage>("test.gated_open"));
   r->add_stage(stage_type<WhereStage>("test.where"));
+  r->add_stage(stage_type<OutsideSource>("test.outside"));
   return r;
 }
 
