@@ -489,10 +489,7 @@ TEST_P(Scheduler, HeavyWorkStaysOnAWorkerThatHasNothingElseToDo) {
   // A heavy stage (30 us a firing) made ready by a worker with nothing else queued runs on that worker,
   // where its input is still in the cache, not on another core (README, "Over DDS": a 4 MiB message
   // handed to the other core doubled its serialization). Nothing else in this loop is ready meanwhile.
-  {
-    std::lock_guard lock(test::WhereStage::mutex);
-    test::WhereStage::thread_of.clear();
-  }
+  test::WhereStage::forget();
   auto r = run(R"(
 stages:
   ping: {type: test.ping, params: {count: 200}, inputs: {ack: {from: far.out, feedback: true}}}
@@ -515,10 +512,7 @@ TEST_P(Scheduler, WorkFromOutsideGoesToTheWorkerThatParkedLast) {
   // parked worker, so one stream keeps to one core. Woken in turn, as by one shared condition variable,
   // two workers took alternate 1 MiB messages of a DDS ping-pong, and the round trip was 1.5x raw Fast
   // DDS's (README, "Over DDS").
-  {
-    std::lock_guard lock(test::WhereStage::mutex);
-    test::WhereStage::thread_of.clear();
-  }
+  test::WhereStage::forget();
   auto r = run(R"(
 stages:
   feed: {type: test.outside, params: {count: 60, gap_us: 1000}}

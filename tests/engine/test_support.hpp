@@ -280,6 +280,10 @@ class WhereStage : public Stage {
   static constexpr Output<msg::Int> kOut{"out"};
   static inline std::mutex mutex;
   static inline std::map<std::string, std::map<std::int64_t, std::thread::id>> thread_of;  // by key, then value
+  static void forget() {
+    std::lock_guard lock(mutex);
+    thread_of.clear();
+  }
   static Contract contract() {
     Contract c("test: records the thread of each firing");
     c.input(kIn, "in");
