@@ -919,10 +919,14 @@ Node* Scheduler::next_job(Worker& w) {
   std::unique_lock lock(queue_mutex_);
   for (;;) {
     if (shutdown_) return nullptr;
-    if (!timers_.empty() && timers_.top().first <= Clock::now()) {
+    if (const auto now = Clock::now(); !timers_.empty() && timers_.top().first <= now) {
       Node* n = timers_.top().second;
       timers_.pop();
+      // This worker takes one due timer and runs what it makes ready: another due timer, or queued work
+      // whose wake-up this worker may have used, goes to the next parked worker rather than waiting.
+      Worker* other = !run_queue_.empty() || (!timers_.empty() && timers_.top().first <= now) ? take_idle_locked() : nullptr;
       lock.unlock();
+      if (other != nullptr) other->wake.notify_one();
       {
         std::lock_guard nlock(n->mutex);
         n->timer_armed = false;

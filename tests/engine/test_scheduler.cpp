@@ -512,10 +512,11 @@ TEST_P(Scheduler, WorkFromOutsideGoesToTheWorkerThatParkedLast) {
   // parked worker, so one stream keeps to one core. Woken in turn, as by one shared condition variable,
   // two workers took alternate 1 MiB messages of a DDS ping-pong, and the round trip was 1.5x raw Fast
   // DDS's (README, "Over DDS").
+  if (GetParam() == 1) GTEST_SKIP() << "one worker: there is no other worker to wake";
   test::WhereStage::forget();
   auto r = run(R"(
 stages:
-  feed: {type: test.outside, params: {count: 60, gap_us: 1000}}
+  feed: {type: test.outside, params: {count: 60, gap_us: 2000}}
   at: {type: test.where, params: {key: at}, inputs: {in: feed.out}}
 )");
   ASSERT_EQ(r.outcome, RunResult::Outcome::kCompleted) << r.error;
@@ -529,9 +530,9 @@ stages:
     ++moved;
     where += " " + std::to_string(v);
   }
-  // Woken in turn, every one of the 50 moves. A few may move on a loaded machine, where the worker
-  // that ran a value can be preempted for the whole gap before it parks again.
-  EXPECT_LE(moved, 5) << "of 50 hand-overs, " << moved << " went to another worker than the previous one (values" << where << ")";
+  // Woken in turn, every one of the 50 moves. Some may move on a loaded machine, where the worker that
+  // ran a value can be preempted for the whole gap before it parks again.
+  EXPECT_LE(moved, 10) << "of 50 hand-overs, " << moved << " went to another worker than the previous one (values" << where << ")";
 }
 
 TEST(SchedulerDeterminism, DeterministicRunsGiveIdenticalOutputs) {

@@ -343,8 +343,10 @@ class OutsideSource : public Stage {
           }
           wake();  // then wait for the emit: the stage takes the value under the lock
           {
+            // A value never taken (a lost wake-up, a run ended early) ends the feed, so the test fails
+            // on the missing values instead of hanging.
             std::unique_lock lock(mutex_);
-            cv_.wait(lock, [&] { return taken_ > v; });
+            if (!cv_.wait_for(lock, std::chrono::seconds(10), [&] { return taken_ > v; })) break;
           }
           std::this_thread::sleep_for(std::chrono::microseconds(gap_us_));
         }
